@@ -1,0 +1,44 @@
+# One test executable per area (tests/<area>/*.cpp), sharing one precompiled doctest main.
+include(${PROJECT_SOURCE_DIR}/cmake/chibiWarnings.cmake)
+
+find_package(doctest QUIET)
+if(NOT TARGET doctest::doctest)
+  find_path(DOCTEST_INCLUDE_DIR doctest/doctest.h REQUIRED)
+  add_library(doctest::doctest INTERFACE IMPORTED)
+  set_target_properties(doctest::doctest PROPERTIES INTERFACE_INCLUDE_DIRECTORIES ${DOCTEST_INCLUDE_DIR})
+endif()
+
+add_library(chibi_test_main STATIC support/main.cpp)
+target_link_libraries(chibi_test_main PUBLIC doctest::doctest chibi::chibi)
+target_include_directories(chibi_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# The real test characters live beside the project (../shared/data/meshes); tests skip without them.
+get_filename_component(CHIBI_TEST_MESHES "${PROJECT_SOURCE_DIR}/../shared/data/meshes" ABSOLUTE)
+target_compile_definitions(chibi_test_main PUBLIC CHIBI_TEST_MESHES="${CHIBI_TEST_MESHES}")
+chibi_target_warnings(chibi_test_main)
+
+find_package(glm QUIET)
+
+set(CHIBI_TEST_AREAS mesh io skeleton weights energy stylize embed render)
+foreach(area IN LISTS CHIBI_TEST_AREAS)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
+  if(sources)
+    add_executable(test_${area} ${sources})
+    target_link_libraries(test_${area} PRIVATE chibi_test_main)
+    if(TARGET glm::glm)
+      target_link_libraries(test_${area} PRIVATE glm::glm)
+      target_compile_definitions(test_${area} PRIVATE CHIBI_HAVE_GLM=1)
+    endif()
+    chibi_target_warnings(test_${area})
+    add_test(NAME ${area} COMMAND test_${area})
+  endif()
+endforeach()
+
+if(TARGET test_render)
+  find_path(STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb)
+  if(STB_INCLUDE_DIR)
+    target_include_directories(test_render PRIVATE ${STB_INCLUDE_DIR} ${PROJECT_SOURCE_DIR}/examples)
+  endif()
+endif()
+
+add_subdirectory(single_header)
+add_subdirectory(consumer)
