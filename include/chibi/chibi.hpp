@@ -7,3 +7,5 @@
 #include "chibi/mesh/soup.hpp"
 #include "chibi/skeleton/skeleton.hpp"
 #include "chibi/skeleton/templates.hpp"
+#include "chibi/mesh/topology.hpp"
+#include "chibi/mesh/check.hpp"
