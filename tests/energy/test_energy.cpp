@@ -1,0 +1,122 @@
+// The energy builder: assembly, solves against a dense reference, kept factorization, anchoring.
+#include "support/fixtures.hpp"
+
+#include <chibi/energy/terms.hpp>
+#include <chibi/mesh/topology.hpp>
+
+#include <Eigen/Dense>
+
+using namespace chibi;
+
+namespace {
+// A small closed mesh: an octahedron.
+MeshData<double> octahedron() {
+  MeshData<double> m;
+  m.V.resize(6, 3);
+  m.V << 1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1;
+  m.F.resize(8, 3);
+  m.F << 0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4, 2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5;
+  return m;
+}
+
+// A user's own term: pulls one vertex toward a point with a given strength.
+struct PullOne : EnergyTerm<double> {
+  int v;
+  Vec3<double> target;
+  PullOne(int v_, Vec3<double> t) : v(v_), target(t) {}
+  void add_matrix(double w, std::vector<Eigen::Triplet<double>>& t) const override { t.emplace_back(v, v, w); }
+  void add_rhs(double w, Positions<double>& b) const override { b.row(v) += w * target.transpose(); }
+  double energy(const Positions<double>& X) const override { return (X.row(v).transpose() - target).squaredNorm(); }
+};
+}  // namespace
+
+TEST_CASE_TEMPLATE("targets + umbrella Laplacian: solve equals the dense normal equations", T, float, double) {
+  const auto m = octahedron();
+  const Eigen::Index n = 6;
+  const auto adj = vertex_adjacency(m.F, 6);
+  Eigen::Matrix<T, Eigen::Dynamic, 1> c(n), rho(n);
+  c << 1, 2, 0.5, 1, 1, 3;
+  rho << 1, 1, 2, 0.5, 1, 1;
+  Positions<T> tgt = m.V.cast<T>() * T(1.5);
+  tgt(0, 1) += T(0.3);
+  auto targets = std::make_shared<WeightedTargets<T>>(c, tgt);
+  auto smooth = std::make_shared<UmbrellaLaplacian<T>>(adj, rho);
+  for (auto kind : {SolverKind::direct, SolverKind::iterative}) {
+    EnergySystem<T> sys(n, kind);
+    sys.iterative.tolerance = T(1e-10);
+    sys.add("targets", T(1), targets);
+    sys.add("smooth", T(10), smooth);
+    const Positions<T> X = sys.solve();
+    // independent dense reference: A = diag(c) + 10 L^T diag(rho) L with L = I - D^-1 Adj
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic> L = Eigen::MatrixXd::Identity(n, n);
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (int j : adj[std::size_t(i)]) L(i, j) = -1.0 / double(adj[std::size_t(i)].size());
+    Eigen::MatrixXd A = Eigen::MatrixXd(c.template cast<double>().asDiagonal()) + 10 * L.transpose() * rho.template cast<double>().asDiagonal() * L;
+    Eigen::MatrixXd b = c.template cast<double>().asDiagonal() * tgt.template cast<double>();
+    Eigen::MatrixXd ref = A.ldlt().solve(b);
+    CHECK((X.template cast<double>() - ref).norm() < (std::is_same_v<T, double> ? 1e-8 : 1e-3));
+    // the minimiser: energy at X is below the energy at perturbed points
+    const T e0 = sys.energy(X);
+    Positions<T> Y = X;
+    Y(2, 0) += T(0.01);
+    CHECK(sys.energy(Y) > e0);
+  }
+}
+
+TEST_CASE("changing targets re-uses the factorization; changing coefficients or weights does not") {
+  const auto m = octahedron();
+  auto targets = std::make_shared<WeightedTargets<double>>(Eigen::VectorXd::Ones(6), m.V);
+  auto smooth = std::make_shared<UmbrellaLaplacian<double>>(vertex_adjacency(m.F, 6), Eigen::VectorXd::Ones(6));
+  EnergySystem<double> sys(6);
+  sys.add("p", 1, targets);
+  const auto is = sys.add("s", 10, smooth);
+  CHECK(sys.needs_factorization());
+  const auto X1 = sys.solve();
+  CHECK(!sys.needs_factorization());
+  targets->set_targets(m.V * 2.0);
+  CHECK(!sys.needs_factorization());
+  const auto X2 = sys.solve();
+  CHECK(X2.isApprox(2.0 * X1, 1e-12));  // linear in the targets
+  sys.set_weight(is, 5);
+  CHECK(sys.needs_factorization());
+  sys.solve();
+  targets->set_coefficients(Eigen::VectorXd::Constant(6, 2.0));
+  CHECK(sys.needs_factorization());
+  smooth->set_importance(Eigen::VectorXd::Constant(6, 0.5));
+  CHECK(sys.needs_factorization());
+}
+
+TEST_CASE("a user's own term plugs in without touching the library") {
+  const auto m = octahedron();
+  auto smooth = std::make_shared<UmbrellaLaplacian<double>>(vertex_adjacency(m.F, 6), Eigen::VectorXd::Ones(6));
+  EnergySystem<double> sys(6);
+  sys.add("s", 1, smooth);
+  sys.add("pull", 1e6, std::make_shared<PullOne>(0, Vec3<double>(5, 0, 0)));
+  sys.add("pull2", 1e6, std::make_shared<PullOne>(1, Vec3<double>(-5, 0, 0)));
+  const auto X = sys.solve();
+  CHECK(X(0, 0) == doctest::Approx(5).epsilon(1e-4));
+  CHECK(X(1, 0) == doctest::Approx(-5).epsilon(1e-4));
+  CHECK(std::abs(X(2, 0)) < 5);  // the others are smoothed in between
+}
+
+TEST_CASE("an unanchored system is refused, not silently solved") {
+  const auto m = octahedron();
+  auto smooth = std::make_shared<UmbrellaLaplacian<double>>(vertex_adjacency(m.F, 6), Eigen::VectorXd::Ones(6));
+  EnergySystem<double> sys(6);
+  sys.add("s", 1, smooth);
+  CHECK_THROWS_WITH_AS(sys.solve(), doctest::Contains("no target term"), SolverError);
+  // two components, only one anchored
+  MeshData<double> two;
+  two.V.resize(12, 3);
+  two.V << m.V, m.V.array() + 3.0;
+  two.F.resize(16, 3);
+  two.F << m.F, m.F.array() + 6;
+  Eigen::VectorXd c = Eigen::VectorXd::Zero(12);
+  c.head(6).setOnes();
+  EnergySystem<double> sys2(12);
+  sys2.add("p", 1, std::make_shared<WeightedTargets<double>>(c, two.V));
+  sys2.add("s", 1, std::make_shared<UmbrellaLaplacian<double>>(vertex_adjacency(two.F, 12), Eigen::VectorXd::Ones(12)));
+  CHECK_THROWS_WITH(sys2.solve(), doctest::Contains("unknown 6 belongs to a group with no target term"));
+  CHECK_THROWS_AS(sys2.add("bad", -1, std::make_shared<PullOne>(0, Vec3<double>(0, 0, 0))), InvalidInput);
+  CHECK_THROWS_AS(WeightedTargets<double>(Eigen::VectorXd::Constant(2, -1), Positions<double>::Zero(2, 3)), InvalidInput);
+}
