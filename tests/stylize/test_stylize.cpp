@@ -1,0 +1,173 @@
+// The whole method (Eq. 1-13) through the staged and the one-call API.
+#include "support/figures.hpp"
+#include "support/fixtures.hpp"
+
+#include <chibi/mesh/eigen.hpp>
+#include <chibi/skeleton/templates.hpp>
+#include <chibi/stylize.hpp>
+
+using namespace chibi;
+using chibi_test::tube_figure;
+
+namespace {
+template <class T>
+double flipped_fraction(const MeshData<T>& before, const Positions<T>& after) {
+  int flipped = 0;
+  for (Eigen::Index f = 0; f < before.F.rows(); ++f) {
+    auto n = [&](const auto& V) {
+      const Vec3<T> a = V.row(before.F(f, 0)).transpose(), b = V.row(before.F(f, 1)).transpose(), c = V.row(before.F(f, 2)).transpose();
+      return Vec3<T>((b - a).cross(c - a));
+    };
+    if (n(before.V).dot(n(after)) < 0) ++flipped;
+  }
+  return double(flipped) / double(before.F.rows());
+}
+template <class T>
+T extent_y(const Positions<T>& V) { return V.col(1).maxCoeff() - V.col(1).minCoeff(); }
+}  // namespace
+
+TEST_CASE_TEMPLATE("identity parameters with only E_p give back the mesh", T, float, double) {
+  const auto skel = human_template<T>();
+  const auto mesh = tube_figure(skel);
+  Stylizer<T> st(mesh, skel);
+  // weights: partition of unity on every vertex (several components here)
+  CHECK((st.weights().rowwise().sum().array() - T(1)).abs().maxCoeff() < T(1e-4));
+  StylizeParams<T> p;
+  p.proportions.head_ratio = measure_proportions(skel).head_ratio;
+  p.weights = {T(1), T(0), T(0), T(0), T(0)};
+  const auto r = st.run(p);
+  const double tol = std::is_same_v<T, double> ? 1e-9 : 1e-4;
+  CHECK((r.V - mesh.V).cwiseAbs().maxCoeff() < tol);
+  CHECK((r.skinned - mesh.V).cwiseAbs().maxCoeff() < tol);
+}
+
+TEST_CASE_TEMPLATE("head ratio 2.5: the head keeps its size, the body shrinks, the feet stay down", T, float, double) {
+  const auto skel = human_template<T>();
+  const auto mesh = tube_figure(skel);
+  Stylizer<T> st(mesh, skel);
+  StylizeParams<T> p;
+  p.proportions.head_ratio = T(2.5);
+  const auto r = st.run(p);
+  REQUIRE(r.V.allFinite());
+  CHECK(r.V.rows() == mesh.V.rows());
+  CHECK(double(r.report.achieved.head_ratio) == doctest::Approx(2.5).epsilon(1e-4));
+  // vertices dominated by the head bone: their extent stays (within 10%)
+  const auto bones = skel.bones();
+  Eigen::Index hb = 0;
+  for (std::size_t b = 0; b < bones.size(); ++b) if (skel.joints[std::size_t(bones[b].child)].label == BoneLabel::head) hb = Eigen::Index(b);
+  std::vector<int> head;
+  for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) if (st.weights()(i, hb) > T(0.5) && mesh.V(i, 1) > T(0.9)) head.push_back(int(i));
+  REQUIRE(head.size() > 20);
+  auto ext = [&](const Positions<T>& V) {
+    Vec3<T> lo = V.row(head[0]).transpose(), hi = lo;
+    for (int i : head) { lo = lo.cwiseMin(V.row(i).transpose()); hi = hi.cwiseMax(V.row(i).transpose()); }
+    return (hi - lo).norm();
+  };
+  CHECK(double(ext(r.V) / ext(mesh.V)) == doctest::Approx(1.0).epsilon(0.1));
+  // total height: head part kept, the rest scaled; the skeleton predicts the new height
+  const T h0 = extent_y(mesh.V), h1 = extent_y(r.V);
+  CHECK(h1 < T(0.75) * h0);
+  // feet on the ground
+  CHECK(double(r.V.col(1).minCoeff()) == doctest::Approx(double(mesh.V.col(1).minCoeff())).epsilon(0.02));
+  CHECK(flipped_fraction(mesh, r.V) < 0.01);
+}
+
+TEST_CASE("a slider re-solve re-uses the factorization and equals a fresh solve") {
+  const auto skel = human_template<double>();
+  const auto mesh = tube_figure(skel);
+  Stylizer<double> st(mesh, skel);
+  StylizeParams<double> p;
+  p.proportions.head_ratio = 3;
+  const auto r1 = st.run(p);
+  CHECK(r1.report.refactorized);
+  p.proportions.head_ratio = 2;
+  p.proportions.shoulder_head_ratio = 0.8;
+  p.head_radius = 0.05;
+  const auto r2 = st.run(p);
+  CHECK(!r2.report.refactorized);
+  Stylizer<double> fresh(mesh, skel);
+  const auto r3 = fresh.run(p);
+  CHECK((r2.V - r3.V).cwiseAbs().maxCoeff() < 1e-9);
+  // a weight change does re-factorize
+  p.weights.smoothing = 5;
+  CHECK(st.run(p).report.refactorized);
+}
+
+TEST_CASE("the iterative path agrees with the direct solve within 1e-4 of the model size") {
+  const auto skel = human_template<double>();
+  const auto mesh = tube_figure(skel);
+  StylizeParams<double> p;
+  p.proportions.head_ratio = 2.5;
+  Stylizer<double> a(mesh, skel), b(mesh, skel);
+  const auto ra = a.run(p);
+  p.solver = SolverKind::iterative;
+  const auto rb = b.run(p);
+  const double size = extent_y(mesh.V);
+  CHECK((ra.V - rb.V).cwiseAbs().maxCoeff() < 1e-4 * size);
+}
+
+TEST_CASE("one call, user weights, and parameter errors") {
+  const auto skel = human_template<double>();
+  const auto mesh = tube_figure(skel);
+  StylizeParams<double> p;
+  p.proportions.head_ratio = 3;
+  const auto r = stylize(eigen_mesh(mesh.V, mesh.F), skel, p);
+  CHECK(r.V.rows() == mesh.V.rows());
+  CHECK(r.report.timings_ms.count("solve") == 1);
+  Stylizer<double> st(mesh, skel);
+  Stylizer<double> user(mesh, skel, st.weights());
+  CHECK((user.run(p).V - st.run(p).V).cwiseAbs().maxCoeff() < 1e-12);
+  Eigen::MatrixXd bad = st.weights();
+  bad(3, 0) += 0.5;
+  CHECK_THROWS_AS(Stylizer<double>(mesh, skel, bad), InvalidInput);
+  p.importance = Eigen::VectorXd::Ones(3);
+  CHECK_THROWS_WITH(st.run(p), doctest::Contains("importance has 3 values"));
+  p.importance.resize(0);
+  p.head_radius = -1.0;
+  CHECK_THROWS_WITH(st.run(p), doctest::Contains("head radius r_H must be a number > 0"));
+  p.head_radius.reset();
+  p.enlarge.push_back(Emphasis<double>{{int(mesh.V.rows())}, 0.5});
+  CHECK_THROWS_WITH(st.run(p), doctest::Contains("enlarge set marks vertex"));
+  MeshData<double> empty;
+  CHECK_THROWS_WITH(Stylizer<double>(empty, skel), doctest::Contains("the mesh is empty"));
+  auto nanmesh = mesh;
+  nanmesh.V(5, 1) = std::nan("");
+  CHECK_THROWS_WITH(Stylizer<double>(nanmesh, skel), doctest::Contains("vertex 5 has a non-finite coordinate"));
+}
+
+TEST_CASE("emphasis: stretching a marked region lengthens it; enlarging pushes it away from the bone") {
+  const auto skel = human_template<double>();
+  const auto mesh = tube_figure(skel);
+  Stylizer<double> st(mesh, skel);
+  StylizeParams<double> p;
+  p.proportions.head_ratio = 2.5;
+  const auto base = st.run(p);
+  // mark the vertices of the left forearm tube (between elbow_l and wrist_l)
+  const auto e = skel.joints[std::size_t(skel.at("elbow_l"))].position, w = skel.joints[std::size_t(skel.at("wrist_l"))].position;
+  std::vector<int> marked;
+  for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) {
+    const Eigen::Vector3d v = mesh.V.row(i).transpose();
+    if (v.x() > e.x() + 0.05 && v.x() < w.x() - 0.05 && std::abs(v.y() - e.y()) < 0.05) marked.push_back(int(i));
+  }
+  REQUIRE(marked.size() > 10);
+  auto span_x = [&](const Positions<double>& V) {
+    double lo = 1e9, hi = -1e9;
+    for (int i : marked) { lo = std::min(lo, V(i, 0)); hi = std::max(hi, V(i, 0)); }
+    return hi - lo;
+  };
+  p.stretch.push_back(Emphasis<double>{marked, 2.0});
+  const auto st1 = st.run(p);
+  CHECK(!st1.report.refactorized);  // stretch changes targets only
+  // Eq. 10 with S = 2 predicts (m + mS) / (l + mS) / (m / l) = 1.43 for this region (m = 0.12, l = 0.22)
+  CHECK(span_x(st1.V) > 1.25 * span_x(base.V));
+  p.stretch.clear();
+  p.enlarge.push_back(Emphasis<double>{marked, 2.0});
+  const auto en = st.run(p);
+  auto radius = [&](const Positions<double>& V, const Skeleton<double>& d) {
+    const auto a = d.joints[std::size_t(d.at("elbow_l"))].position, b = d.joints[std::size_t(d.at("wrist_l"))].position;
+    double s = 0;
+    for (int i : marked) s += std::sqrt(detail::closest_point_on_segment<double>(V.row(i).transpose(), a, b).squared_distance);
+    return s / double(marked.size());
+  };
+  CHECK(radius(en.V, en.deformed_skeleton) > 1.2 * radius(base.V, base.deformed_skeleton));
+}

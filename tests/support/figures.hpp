@@ -1,0 +1,61 @@
+#pragma once
+// Procedural test figures: a closed tube (capped cylinder) around every bone of a skeleton, as
+// separate components. Cheap, exact, and independent from the sample generator.
+#include <chibi/mesh/traits.hpp>
+#include <chibi/skeleton/skeleton.hpp>
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+
+namespace chibi_test {
+
+/// Appends a closed tube from a to b with the given radius (rings x segments quads, capped).
+template <class T>
+void add_tube(chibi::MeshData<T>& m, const chibi::Vec3<T>& a, const chibi::Vec3<T>& b, T radius, int rings = 8, int seg = 12) {
+  using V3 = chibi::Vec3<T>;
+  const V3 axis = (b - a).normalized();
+  V3 u = axis.unitOrthogonal(), w = axis.cross(u);
+  const Eigen::Index base = m.V.rows();
+  const Eigen::Index nv = Eigen::Index(rings + 1) * seg + 2;
+  m.V.conservativeResize(base + nv, 3);
+  for (int r = 0; r <= rings; ++r)
+    for (int s = 0; s < seg; ++s) {
+      const T ang = T(2 * M_PI * s / seg);
+      const V3 p = a + (b - a) * (T(r) / T(rings)) + radius * (std::cos(ang) * u + std::sin(ang) * w);
+      m.V.row(base + r * seg + s) = p.transpose();
+    }
+  const Eigen::Index ca = base + (rings + 1) * seg, cb = ca + 1;
+  m.V.row(ca) = (a - axis * radius * T(0.5)).transpose();
+  m.V.row(cb) = (b + axis * radius * T(0.5)).transpose();
+  const Eigen::Index fbase = m.F.rows();
+  m.F.conservativeResize(fbase + Eigen::Index(rings) * seg * 2 + 2 * seg, 3);
+  Eigen::Index f = fbase;
+  auto id = [&](int r, int s) { return int(base + r * seg + (s % seg)); };
+  for (int r = 0; r < rings; ++r)
+    for (int s = 0; s < seg; ++s) {
+      m.F.row(f++) << id(r, s), id(r, s + 1), id(r + 1, s + 1);
+      m.F.row(f++) << id(r, s), id(r + 1, s + 1), id(r + 1, s);
+    }
+  for (int s = 0; s < seg; ++s) {
+    m.F.row(f++) << int(ca), id(0, s + 1), id(0, s);
+    m.F.row(f++) << int(cb), id(rings, s), id(rings, s + 1);
+  }
+}
+
+/// A tube figure around every bone of the skeleton; radius relative to the skeleton's height.
+template <class T>
+chibi::MeshData<T> tube_figure(const chibi::Skeleton<T>& s, T radius = T(0.03)) {
+  chibi::MeshData<T> m;
+  m.V.resize(0, 3);
+  m.F.resize(0, 3);
+  for (const auto& b : s.bones()) {
+    const auto& a = s.joints[std::size_t(b.parent)].position;
+    const auto& c = s.joints[std::size_t(b.child)].position;
+    const T r = s.joints[std::size_t(b.child)].label == chibi::BoneLabel::head ? radius * T(2.5) : radius;
+    add_tube(m, a, c, r);
+  }
+  return m;
+}
+
+}  // namespace chibi_test
