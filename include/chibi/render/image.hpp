@@ -108,12 +108,12 @@ struct Image {
     if (w < 0 || h < 0 || w > 32768 || h > 32768)
       detail::fail(ErrorCode::invalid_argument, "render::Image", "image size ", w, " by ", h,
                    " is out of range (expected 0..32768 each)");
-    rgb.resize(3 * static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
-    for (std::size_t i = 0; i < rgb.size(); i += 3) {
-      rgb[i] = fill.r;
-      rgb[i + 1] = fill.g;
-      rgb[i + 2] = fill.b;
-    }
+    rgb.assign(3 * static_cast<std::size_t>(w) * static_cast<std::size_t>(h), fill.r);
+    if (fill.g != fill.r || fill.b != fill.r)
+      for (std::size_t i = 0; i < rgb.size(); i += 3) {
+        rgb[i + 1] = fill.g;
+        rgb[i + 2] = fill.b;
+      }
   }
   /// @brief True when (x, y) is a pixel of the image.
   bool contains(int x, int y) const noexcept { return x >= 0 && y >= 0 && x < width && y < height; }
