@@ -247,8 +247,10 @@ class Stylizer {
     auto t3 = clock::now();
     rep.refactorized = sys_->needs_factorization();
     if (rep.refactorized) sys_->factorize();
-    const Positions<Scalar>* guess = last_.rows() == n ? &last_ : &vstar;
-    res.V = sys_->solve(guess);
+    // warm start (iterative): the last solution moved by the change of v*, else v* itself
+    Positions<Scalar> guess = last_.rows() == n ? Positions<Scalar>(last_ + (vstar - last_skinned_)) : vstar;
+    res.V = sys_->solve(&guess);
+    last_skinned_ = vstar;
     last_ = res.V;
     if (!res.V.allFinite()) detail::fail(ErrorCode::solver_failure, fn, "the result has non-finite coordinates");
 
@@ -358,7 +360,7 @@ class Stylizer {
   Matrix E0_, WE_;
   std::unique_ptr<Matrix> E_;
   std::vector<Emphasis<Scalar>> stretch_cache_;
-  Positions<Scalar> Q_body_, Q_head_, last_;
+  Positions<Scalar> Q_body_, Q_head_, last_, last_skinned_;
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> limb_c_;
   std::unique_ptr<EnergySystem<Scalar>> sys_;
   std::size_t t_pos_ = 0, t_head_ = 1, t_limb_ = 2, t_smooth_ = 3, t_emph_ = 4;

@@ -43,7 +43,7 @@ TEST_CASE_TEMPLATE("targets + umbrella Laplacian: solve equals the dense normal 
   auto smooth = std::make_shared<UmbrellaLaplacian<T>>(adj, rho);
   for (auto kind : {SolverKind::direct, SolverKind::iterative}) {
     EnergySystem<T> sys(n, kind);
-    sys.iterative.tolerance = T(1e-10);
+    sys.iterative.tolerance = T(std::is_same_v<T, float> ? 1e-6 : 1e-10);
     sys.add("targets", T(1), targets);
     sys.add("smooth", T(10), smooth);
     const Positions<T> X = sys.solve();
@@ -61,6 +61,48 @@ TEST_CASE_TEMPLATE("targets + umbrella Laplacian: solve equals the dense normal 
     Y(2, 0) += T(0.01);
     CHECK(sys.energy(Y) > e0);
   }
+}
+
+TEST_CASE_TEMPLATE("the three forms of a term agree: triplets, compressed matrix, matrix-free product", T, float, double) {
+  // an irregular mesh: the octahedron with one face split, so degrees differ
+  auto m = octahedron();
+  m.V.conservativeResize(7, 3);
+  m.V.row(6) << 0.3, 0.3, 0.4;
+  m.F.row(0) << 0, 2, 6;
+  m.F.conservativeResize(10, 3);
+  m.F.row(8) << 2, 4, 6;
+  m.F.row(9) << 4, 0, 6;
+  const auto adj = vertex_adjacency(m.F, 7);
+  Eigen::Matrix<T, Eigen::Dynamic, 1> rho(7);
+  rho << 1, 0.5, 2, 0, 1, 3, 1;
+  UmbrellaLaplacian<T> u(adj, rho);
+  std::vector<Eigen::Triplet<T>> trip;
+  u.add_matrix(T(2), trip);
+  Eigen::SparseMatrix<T> A1(7, 7);
+  A1.setFromTriplets(trip.begin(), trip.end());
+  const Eigen::SparseMatrix<T> A2 = u.matrix(T(2), 7);
+  const T tol = std::is_same_v<T, float> ? T(1e-5) : T(1e-12);
+  CHECK(Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>(A1 - A2).cwiseAbs().maxCoeff() < tol);
+  Positions<T> X = m.V.cast<T>();
+  X(3, 2) += T(0.7);
+  Positions<T> Y = Positions<T>::Zero(7, 3);
+  u.apply(T(2), X, Y);
+  CHECK(Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>(Y - A2 * X).cwiseAbs().maxCoeff() < tol);
+  Eigen::Matrix<T, Eigen::Dynamic, 1> d = Eigen::Matrix<T, Eigen::Dynamic, 1>::Zero(7);
+  u.add_diagonal(T(2), d);
+  CHECK((d - A2.diagonal()).cwiseAbs().maxCoeff() < tol);
+  // L * 1 = 0 and the energy is |diag(sqrt rho) L X|^2
+  CHECK(u.laplacian(Positions<T>::Ones(7, 3)).cwiseAbs().maxCoeff() < tol);
+  CHECK(double(u.energy(X)) == doctest::Approx(double((X.transpose() * A2 * X).trace() / T(2))).epsilon(1e-4));
+  // a target Laplacian delta: the right-hand side is L^T diag(rho) delta
+  Positions<T> delta = Positions<T>::Random(7, 3);
+  u.set_delta(delta);
+  Positions<T> b = Positions<T>::Zero(7, 3);
+  u.add_rhs(T(2), b);
+  Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic> L = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>::Identity(7, 7);
+  for (int i = 0; i < 7; ++i)
+    for (int j : adj[std::size_t(i)]) L(i, j) = T(-1) / T(adj[std::size_t(i)].size());
+  CHECK((b - T(2) * L.transpose() * rho.asDiagonal() * delta).cwiseAbs().maxCoeff() < tol * 10);
 }
 
 TEST_CASE("changing targets re-uses the factorization; changing coefficients or weights does not") {

@@ -2,22 +2,25 @@
 /// @file energy/builder.hpp
 /// @brief A small DSL for separable quadratic energies in V' (#V by 3), summed into one SPD system.
 ///
-/// Every term is a least-squares energy whose normal equations it writes itself: triplets of the
-/// #V by #V matrix (depending only on weights, marks and importance) and rows of the #V by 3
-/// right-hand side (depending on targets). EnergySystem sums weighted terms, factorizes once and
-/// keeps the factorization: when only targets change (a proportion slider), solve() assembles the
-/// new right-hand side and back-substitutes, without rebuilding the matrix.
-/// A user adds a term by deriving from EnergyTerm; nothing in the library needs to change.
+/// Every term is a least-squares energy that writes its own normal equations: the #V by #V matrix
+/// (as Eigen triplets, or a sparse matrix, or as a matrix-free product) depending only on weights,
+/// marks and importance, and rows of the #V by 3 right-hand side depending on targets.
+/// EnergySystem sums weighted terms and keeps the solver state: when only targets change (a
+/// proportion slider), solve() assembles the new right-hand side and re-uses the factorization
+/// (direct) or warm-starts from the last solution (iterative), without rebuilding the matrix.
+/// A user adds a term by deriving from EnergyTerm and implementing add_matrix, add_rhs and
+/// energy; nothing in the library needs to change.
 
+#include "chibi/detail/block_cg.hpp"
 #include "chibi/error.hpp"
 #include "chibi/mesh/traits.hpp"
 
-#include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <numeric>
 #include <string>
@@ -29,13 +32,42 @@ namespace chibi {
 template <class Scalar>
 class EnergyTerm {
  public:
+  using SparseMatrix = Eigen::SparseMatrix<Scalar>;
+  using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
   virtual ~EnergyTerm() = default;
+
   /// @brief Appends this term's normal-matrix entries, multiplied by `weight`.
   virtual void add_matrix(Scalar weight, std::vector<Eigen::Triplet<Scalar>>& triplets) const = 0;
   /// @brief Adds this term's right-hand side, multiplied by `weight`, to rhs (#V by 3).
   virtual void add_rhs(Scalar weight, Positions<Scalar>& rhs) const = 0;
   /// @brief The energy at X (for reports and tests).
   virtual Scalar energy(const Positions<Scalar>& X) const = 0;
+
+  /// @brief This term's normal matrix (n by n) times `weight`. The default assembles add_matrix's
+  /// triplets (validating their indices); terms with many entries override it to assemble faster.
+  /// @throws chibi::SolverError if a triplet lies outside the system or is not finite.
+  virtual SparseMatrix matrix(Scalar weight, Eigen::Index n) const {
+    std::vector<Eigen::Triplet<Scalar>> trip;
+    add_matrix(weight, trip);
+    for (const auto& tr : trip)
+      if (tr.row() < 0 || tr.row() >= n || tr.col() < 0 || tr.col() >= n || !std::isfinite(tr.value()))
+        detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "a term wrote entry (", tr.row(), ", ", tr.col(), ") = ", tr.value(),
+                     " outside the ", n, " by ", n, " system or non-finite");
+    SparseMatrix M(n, n);
+    M.setFromTriplets(trip.begin(), trip.end());
+    return M;
+  }
+
+  /// @brief True when the term implements the matrix-free product below (used by the iterative solver).
+  virtual bool has_apply() const { return false; }
+  /// @brief Y += weight * A_t X (X, Y #V by 3). Only called when has_apply().
+  virtual void apply(Scalar /*weight*/, const Positions<Scalar>& /*X*/, Positions<Scalar>& /*Y*/) const {}
+  /// @brief d += weight * diag(A_t). Only called when has_apply().
+  virtual void add_diagonal(Scalar /*weight*/, Vector& /*d*/) const {}
+  /// @brief Calls f(i, j) for pairs of unknowns the term couples (enough to connect what its matrix
+  /// connects). Only called when has_apply(); used to check that the system is anchored.
+  virtual void for_each_coupling(const std::function<void(int, int)>& /*f*/) const {}
+
   /// @brief True when the matrix part changed since the last factorization (set by setters).
   bool matrix_changed() const { return matrix_changed_; }
   void clear_matrix_changed() { matrix_changed_ = false; }
@@ -49,14 +81,15 @@ class EnergyTerm {
 
 /// @brief Which linear solver EnergySystem uses.
 enum class SolverKind {
-  direct,     ///< sparse LDL^T (Eigen SimplicialLDLT, AMD ordering), factorization kept
-  iterative   ///< conjugate gradients with Jacobi preconditioner, warm-started
+  direct,    ///< sparse LDL^T (Eigen SimplicialLDLT, AMD ordering), factorization kept
+  iterative  ///< matrix-free conjugate gradients, Jacobi preconditioner, 3 columns per pass, warm-started
 };
 
-/// @brief Options of EnergySystem::solve with the iterative solver.
+/// @brief Options of the iterative solver.
 template <class Scalar>
 struct IterativeOptions {
-  Scalar tolerance = Scalar(1e-7);  ///< relative residual
+  /// relative residual |b - A x| / |b| per column
+  Scalar tolerance = Scalar(std::is_same_v<Scalar, float> ? 1e-5 : 1e-6);
   int max_iterations = 2000;
 };
 
@@ -65,11 +98,12 @@ template <class Scalar>
 class EnergySystem {
  public:
   using SparseMatrix = Eigen::SparseMatrix<Scalar>;
+  using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
 
   explicit EnergySystem(Eigen::Index n = 0, SolverKind kind = SolverKind::direct) : n_(n), kind_(kind) {}
 
   /// @brief Adds a term with a weight; returns its index. The system keeps a shared reference.
-  /// @throws chibi::InvalidInput if the weight is negative or not finite.
+  /// @throws chibi::InvalidInput if the weight is negative or not finite, or the term is null.
   std::size_t add(const std::string& name, Scalar weight, std::shared_ptr<EnergyTerm<Scalar>> term) {
     check_weight(name, weight);
     if (!term) detail::fail(ErrorCode::invalid_argument, "EnergySystem::add", "term '", name, "' is null");
@@ -77,7 +111,7 @@ class EnergySystem {
     dirty_ = true;
     return terms_.size() - 1;
   }
-  /// @brief Changes a term's weight (the matrix is re-factorized at the next solve).
+  /// @brief Changes a term's weight (the matrix is rebuilt at the next solve).
   void set_weight(std::size_t i, Scalar weight) {
     check_weight(terms_.at(i).name, weight);
     if (terms_[i].weight != weight) dirty_ = true;
@@ -88,49 +122,67 @@ class EnergySystem {
   std::size_t size() const { return terms_.size(); }
   EnergyTerm<Scalar>& term(std::size_t i) { return *terms_.at(i).term; }
   SolverKind solver() const { return kind_; }
-  void set_solver(SolverKind k) { if (k != kind_) { kind_ = k; dirty_ = true; } }
+  void set_solver(SolverKind k) {
+    if (k != kind_) {
+      kind_ = k;
+      dirty_ = true;
+    }
+  }
   IterativeOptions<Scalar> iterative;
 
-  /// @brief True when the next solve must (re)assemble and factorize the matrix.
+  /// @brief True when the next solve must rebuild (and, direct, factorize) the matrix.
   bool needs_factorization() const {
     if (dirty_) return true;
-    for (const auto& t : terms_) if (t.term->matrix_changed()) return true;
+    for (const auto& t : terms_)
+      if (t.term->matrix_changed()) return true;
     return false;
   }
 
-  /// @brief Assembles the matrix and factorizes it (direct) or prepares the preconditioner.
+  /// @brief Builds the matrix: assembles and factorizes it (direct) or assembles the parts that
+  /// are not matrix-free and the Jacobi preconditioner (iterative).
   /// @throws chibi::SolverError if a group of unknowns has no anchoring term (the system would be
   ///         singular) or the factorization fails.
   void factorize() {
-    auto t0 = std::chrono::steady_clock::now();
-    std::vector<Eigen::Triplet<Scalar>> trip;
-    for (const auto& t : terms_) {
-      if (t.weight == Scalar(0)) continue;
-      t.term->add_matrix(t.weight, trip);
-    }
-    for (const auto& tr : trip)
-      if (tr.row() < 0 || tr.row() >= n_ || tr.col() < 0 || tr.col() >= n_ || !std::isfinite(tr.value()))
-        detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "a term wrote entry (", tr.row(), ", ", tr.col(), ") = ", tr.value(),
-                     " outside the ", n_, " by ", n_, " system or non-finite");
+    const auto t0 = std::chrono::steady_clock::now();
+    if (n_ <= 0) detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "the system has no unknowns");
+    const bool free = kind_ == SolverKind::iterative;
     SparseMatrix A(n_, n_);
-    A.setFromTriplets(trip.begin(), trip.end());
+    for (const auto& t : terms_) {
+      if (t.weight == Scalar(0) || (free && t.term->has_apply())) continue;
+      SparseMatrix M = t.term->matrix(t.weight, n_);
+      if (M.rows() != n_ || M.cols() != n_)
+        detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "term '", t.name, "' returned a ", M.rows(), " by ", M.cols(),
+                     " matrix for a system of ", n_, " unknowns");
+      if (A.nonZeros() == 0) A = std::move(M);
+      else A += M;
+    }
     A.makeCompressed();
-    check_anchored(A);
-    auto t1 = std::chrono::steady_clock::now();
-    const bool same_pattern = has_pattern_ && A.nonZeros() == A_.nonZeros() && pattern_equal(A, A_);
+    for (Eigen::Index k = 0; k < A.nonZeros(); ++k)
+      if (!std::isfinite(A.valuePtr()[k]))
+        detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "the assembled matrix has a non-finite entry");
     A_ = std::move(A);
-    if (kind_ == SolverKind::direct) {
-      if (!same_pattern || !has_pattern_direct_) { ldlt_.analyzePattern(A_); has_pattern_direct_ = true; }
+    if (free) {
+      diag_ = A_.diagonal();
+      for (const auto& t : terms_)
+        if (t.weight != Scalar(0) && t.term->has_apply()) t.term->add_diagonal(t.weight, diag_);
+      A_rows_ = Eigen::Map<const Eigen::SparseMatrix<Scalar, Eigen::RowMajor>>(n_, n_, A_.nonZeros(), A_.outerIndexPtr(), A_.innerIndexPtr(),
+                                                                              A_.valuePtr());  // A_ is symmetric: its CSC is A's CSR
+    }
+    check_anchored();
+    const auto t1 = std::chrono::steady_clock::now();
+    if (!free) {
+      if (!has_pattern_ || !pattern_equal(A_, pattern_)) {
+        ldlt_.analyzePattern(A_);
+        pattern_ = A_;
+        has_pattern_ = true;
+      }
       ldlt_.factorize(A_);
       if (ldlt_.info() != Eigen::Success)
         detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "sparse LDL^T factorization failed (matrix not positive definite?)");
-    } else {
-      cg_.compute(A_);
     }
-    has_pattern_ = true;
     dirty_ = false;
     for (auto& t : terms_) t.term->clear_matrix_changed();
-    auto t2 = std::chrono::steady_clock::now();
+    const auto t2 = std::chrono::steady_clock::now();
     assemble_ms_ = std::chrono::duration<double, std::milli>(t1 - t0).count();
     factorize_ms_ = std::chrono::duration<double, std::milli>(t2 - t1).count();
   }
@@ -143,34 +195,43 @@ class EnergySystem {
     return b;
   }
 
-  /// @brief Solves for X (#V by 3); factorizes first if needed.
+  /// @brief Y = A X with the current matrix (after factorize).
+  void multiply(const Positions<Scalar>& X, Positions<Scalar>& Y) const {
+    if (kind_ == SolverKind::direct) {
+      Y = A_ * X;
+      return;
+    }
+    detail::spmm_rows(A_rows_, X, Y, 1);
+    for (const auto& t : terms_)
+      if (t.weight != Scalar(0) && t.term->has_apply()) t.term->apply(t.weight, X, Y);
+  }
+
+  /// @brief Solves for X (#V by 3); builds/factorizes the matrix first if needed.
   /// @param[in] guess optional warm start for the iterative solver (#V by 3)
   /// @throws chibi::SolverError if the solve fails or gives non-finite values.
   Positions<Scalar> solve(const Positions<Scalar>* guess = nullptr) {
     if (needs_factorization()) factorize();
-    auto t0 = std::chrono::steady_clock::now();
+    const auto t0 = std::chrono::steady_clock::now();
     const Positions<Scalar> b = rhs();
-    auto t1 = std::chrono::steady_clock::now();
-    Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> X(n_, 3);
+    if (!b.allFinite()) detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "the right-hand side has non-finite values");
+    const auto t1 = std::chrono::steady_clock::now();
+    Positions<Scalar> X(n_, 3);
     iterations_ = 0;
     if (kind_ == SolverKind::direct) {
       X = ldlt_.solve(Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>(b));
       if (ldlt_.info() != Eigen::Success) detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "back-substitution failed");
     } else {
-      cg_.setTolerance(iterative.tolerance);
-      cg_.setMaxIterations(iterative.max_iterations);
-      for (int k = 0; k < 3; ++k) {
-        Eigen::Matrix<Scalar, Eigen::Dynamic, 1> bk = b.col(k);
-        if (guess && guess->rows() == n_) X.col(k) = cg_.solveWithGuess(bk, Eigen::Matrix<Scalar, Eigen::Dynamic, 1>(guess->col(k)));
-        else X.col(k) = cg_.solve(bk);
-        iterations_ += static_cast<int>(cg_.iterations());
-        if (cg_.info() != Eigen::Success)
-          detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "conjugate gradients did not converge for column ", k, " in ",
-                       cg_.iterations(), " iterations (error ", cg_.error(), ")");
-      }
+      if (guess && guess->rows() == n_ && guess->allFinite()) X = *guess;
+      else X.setZero();
+      const auto info = detail::block_cg<Scalar>([this](const Positions<Scalar>& P, Positions<Scalar>& AP) { multiply(P, AP); }, diag_, b, X,
+                                                 iterative.tolerance, iterative.max_iterations);
+      iterations_ = info.iterations;
+      if (!info.converged)
+        detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "conjugate gradients did not converge in ", info.iterations,
+                     " iterations (relative residual ", info.max_residual, ", tolerance ", iterative.tolerance, ")");
     }
     if (!X.allFinite()) detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "the solution has non-finite values");
-    auto t2 = std::chrono::steady_clock::now();
+    const auto t2 = std::chrono::steady_clock::now();
     rhs_ms_ = std::chrono::duration<double, std::milli>(t1 - t0).count();
     solve_ms_ = std::chrono::duration<double, std::milli>(t2 - t1).count();
     return X;
@@ -183,7 +244,7 @@ class EnergySystem {
     return e;
   }
 
-  /// @brief The assembled matrix (after factorize).
+  /// @brief The assembled matrix (after factorize; iterative: only the terms without apply).
   const SparseMatrix& matrix() const { return A_; }
   double assemble_ms() const { return assemble_ms_; }
   double factorize_ms() const { return factorize_ms_; }
@@ -204,7 +265,7 @@ class EnergySystem {
   }
 
   static bool pattern_equal(const SparseMatrix& a, const SparseMatrix& b) {
-    if (a.outerSize() != b.outerSize()) return false;
+    if (a.outerSize() != b.outerSize() || a.nonZeros() != b.nonZeros()) return false;
     for (Eigen::Index k = 0; k <= a.outerSize(); ++k)
       if (a.outerIndexPtr()[k] != b.outerIndexPtr()[k]) return false;
     for (Eigen::Index k = 0; k < a.nonZeros(); ++k)
@@ -215,33 +276,38 @@ class EnergySystem {
   // Every connected group of unknowns needs a row whose entries do not sum to ~0 (a target):
   // terms built from targets and constant-annihilating operators are otherwise singular, and
   // Eigen's simplicial Cholesky does not reliably report that.
-  void check_anchored(const SparseMatrix& A) const {
-    const Eigen::Index n = A.rows();
-    if (n == 0) detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "the system has no unknowns");
-    std::vector<Eigen::Index> parent(static_cast<std::size_t>(n));
-    std::iota(parent.begin(), parent.end(), Eigen::Index(0));
-    auto find = [&](Eigen::Index x) {
-      while (parent[static_cast<std::size_t>(x)] != x) x = parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
+  void check_anchored() const {
+    const Eigen::Index n = n_;
+    std::vector<int> parent(static_cast<std::size_t>(n));
+    std::iota(parent.begin(), parent.end(), 0);
+    auto find = [&](int x) {
+      while (parent[static_cast<std::size_t>(x)] != x)
+        x = parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
       return x;
     };
-    Scalar maxdiag = 0;
-    std::vector<Scalar> rowsum(static_cast<std::size_t>(n), Scalar(0)), diag(static_cast<std::size_t>(n), Scalar(0));
-    for (Eigen::Index k = 0; k < A.outerSize(); ++k)
-      for (typename SparseMatrix::InnerIterator it(A, k); it; ++it) {
-        rowsum[static_cast<std::size_t>(it.row())] += it.value();
-        if (it.row() == it.col()) diag[static_cast<std::size_t>(it.row())] = it.value();
-        else if (it.value() != Scalar(0)) {
-          const auto a = find(it.row()), b = find(it.col());
-          if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
-        }
-      }
-    for (Scalar d : diag) maxdiag = std::max(maxdiag, d);
+    auto unite = [&](int i, int j) {
+      const int a = find(i), b = find(j);
+      if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+    };
+    for (Eigen::Index k = 0; k < A_.outerSize(); ++k)
+      for (typename SparseMatrix::InnerIterator it(A_, k); it; ++it)
+        if (it.row() != it.col() && it.value() != Scalar(0)) unite(static_cast<int>(it.row()), static_cast<int>(it.col()));
+    const bool free = kind_ == SolverKind::iterative;
+    if (free)
+      for (const auto& t : terms_)
+        if (t.weight != Scalar(0) && t.term->has_apply()) t.term->for_each_coupling(unite);
+    // row sums = A * 1
+    Positions<Scalar> ones = Positions<Scalar>::Ones(n, 3), rows(n, 3);
+    if (free) multiply(ones, rows);
+    else rows = A_ * ones;
+    Vector diag = free ? diag_ : Vector(A_.diagonal());
+    const Scalar maxdiag = n > 0 ? diag.maxCoeff() : Scalar(0);
     const Scalar eps = std::sqrt(std::numeric_limits<Scalar>::epsilon()) * maxdiag;
     std::vector<char> anchored(static_cast<std::size_t>(n), 0);
     for (Eigen::Index i = 0; i < n; ++i)
-      if (rowsum[static_cast<std::size_t>(i)] > eps) anchored[static_cast<std::size_t>(find(i))] = 1;
+      if (rows(i, 0) > eps) anchored[static_cast<std::size_t>(find(static_cast<int>(i)))] = 1;
     for (Eigen::Index i = 0; i < n; ++i)
-      if (!anchored[static_cast<std::size_t>(find(i))])
+      if (!anchored[static_cast<std::size_t>(find(static_cast<int>(i)))])
         detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "unknown ", i,
                      " belongs to a group with no target term (the system is singular; give w_p > 0 or anchor it)");
   }
@@ -250,10 +316,11 @@ class EnergySystem {
   SolverKind kind_;
   std::vector<Entry> terms_;
   bool dirty_ = true;
-  bool has_pattern_ = false, has_pattern_direct_ = false;
-  SparseMatrix A_;
+  bool has_pattern_ = false;
+  SparseMatrix A_, pattern_;
+  Eigen::SparseMatrix<Scalar, Eigen::RowMajor> A_rows_;
+  Vector diag_;
   Eigen::SimplicialLDLT<SparseMatrix> ldlt_;
-  Eigen::ConjugateGradient<SparseMatrix, Eigen::Lower | Eigen::Upper, Eigen::DiagonalPreconditioner<Scalar>> cg_;
   double assemble_ms_ = 0, factorize_ms_ = 0, rhs_ms_ = 0, solve_ms_ = 0;
   int iterations_ = 0;
 };

@@ -9,8 +9,13 @@
 /// - UmbrellaLaplacian: E = sum_i rho_i |x_i - mean_{j in N(i)} x_j - delta_i|^2 (Eq. 9 with
 ///   delta = 0), assembled straight into L^T diag(rho) L from the one-rings.
 
+#include "chibi/detail/parallel.hpp"
 #include "chibi/energy/builder.hpp"
 
+#include <Eigen/SparseCore>
+
+#include <algorithm>
+#include <functional>
 #include <vector>
 
 namespace chibi {
@@ -43,6 +48,21 @@ class WeightedTargets : public EnergyTerm<Scalar> {
     for (Eigen::Index i = 0; i < c_.rows(); ++i)
       if (c_(i) != Scalar(0)) trip.emplace_back(static_cast<int>(i), static_cast<int>(i), w * c_(i));
   }
+  Eigen::SparseMatrix<Scalar> matrix(Scalar w, Eigen::Index n) const override {
+    if (n != c_.rows())
+      detail::fail(ErrorCode::solver_failure, "WeightedTargets::matrix", "term has ", c_.rows(), " vertices, the system ", n);
+    Eigen::SparseMatrix<Scalar> M(n, n);
+    M.reserve(Eigen::VectorXi::Ones(n));
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (c_(i) != Scalar(0)) M.insert(i, i) = w * c_(i);
+    M.makeCompressed();
+    return M;
+  }
+  bool has_apply() const override { return true; }
+  void apply(Scalar w, const Positions<Scalar>& X, Positions<Scalar>& Y) const override {
+    for (Eigen::Index i = 0; i < c_.rows(); ++i) Y.row(i) += (w * c_(i)) * X.row(i);
+  }
+  void add_diagonal(Scalar w, Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& d) const override { d += w * c_; }
   void add_rhs(Scalar w, Positions<Scalar>& b) const override {
     for (Eigen::Index i = 0; i < c_.rows(); ++i)
       if (c_(i) != Scalar(0)) b.row(i) += (w * c_(i)) * t_.row(i);
@@ -66,81 +86,183 @@ class WeightedTargets : public EnergyTerm<Scalar> {
 
 /// @brief Uniform one-ring Laplacian energy with importance: sum_i rho_i |(L x)_i - delta_i|^2,
 /// (L x)_i = x_i - mean of the neighbours. delta defaults to 0 (Eq. 9: smooth details away).
+/// Matrix-free for the iterative solver (two passes over the one-rings per product); assembled
+/// straight into compressed storage for the direct one.
 template <class Scalar>
 class UmbrellaLaplacian : public EnergyTerm<Scalar> {
  public:
-  /// @param adjacency one-ring neighbour lists (#V); @param rho #V importances (>= 0)
-  UmbrellaLaplacian(std::vector<std::vector<int>> adjacency, Eigen::Matrix<Scalar, Eigen::Dynamic, 1> rho)
-      : adj_(std::move(adjacency)), rho_(std::move(rho)), delta_(Positions<Scalar>::Zero(static_cast<Eigen::Index>(adj_.size()), 3)) {
-    if (static_cast<std::size_t>(rho_.rows()) != adj_.size())
-      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian", "importance has ", rho_.rows(), " values for ", adj_.size(), " vertices");
-    for (Eigen::Index i = 0; i < rho_.rows(); ++i)
-      if (!std::isfinite(rho_(i)) || rho_(i) < Scalar(0))
-        detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian", "importance of vertex ", i, " is ", rho_(i), " (expected a finite number >= 0)");
+  using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+
+  /// @param adjacency one-ring neighbour lists (#V, symmetric); @param rho #V importances (>= 0)
+  UmbrellaLaplacian(const std::vector<std::vector<int>>& adjacency, Vector rho) : rho_(std::move(rho)) {
+    const std::size_t n = adjacency.size();
+    if (static_cast<std::size_t>(rho_.rows()) != n)
+      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian", "importance has ", rho_.rows(), " values for ", n, " vertices");
+    check_rho(rho_, "UmbrellaLaplacian");
+    offset_.assign(n + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) offset_[i + 1] = offset_[i] + static_cast<int>(adjacency[i].size());
+    nbr_.reserve(static_cast<std::size_t>(offset_[n]));
+    inv_deg_.resize(static_cast<Eigen::Index>(n));
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int j : adjacency[i]) {
+        if (j < 0 || static_cast<std::size_t>(j) >= n)
+          detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian", "vertex ", i, " has neighbour ", j, " out of range (", n, " vertices)");
+        nbr_.push_back(j);
+      }
+      inv_deg_(static_cast<Eigen::Index>(i)) = adjacency[i].empty() ? Scalar(0) : Scalar(1) / Scalar(adjacency[i].size());
+    }
+    delta_ = Positions<Scalar>::Zero(static_cast<Eigen::Index>(n), 3);
   }
   /// @brief New importances rho (#V, >= 0): the matrix changes.
-  void set_importance(Eigen::Matrix<Scalar, Eigen::Dynamic, 1> rho) {
+  void set_importance(Vector rho) {
     if (rho.rows() != rho_.rows())
-      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian::set_importance", "importance has ", rho.rows(), " values for ", rho_.rows(), " vertices");
-    for (Eigen::Index i = 0; i < rho.rows(); ++i)
-      if (!std::isfinite(rho(i)) || rho(i) < Scalar(0))
-        detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian::set_importance", "importance of vertex ", i, " is ", rho(i), " (expected a finite number >= 0)");
+      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian::set_importance", "importance has ", rho.rows(), " values for ", rho_.rows(),
+                   " vertices");
+    check_rho(rho, "UmbrellaLaplacian::set_importance");
     rho_ = std::move(rho);
     this->touch_matrix();
   }
-  const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& importance() const { return rho_; }
-  /// @brief Target Laplacian coordinates (#V by 3); zero smooths, L(V) preserves details.
+  const Vector& importance() const { return rho_; }
+  /// @brief Target Laplacian coordinates (#V by 3); zero smooths, laplacian(V) preserves details.
   void set_delta(Positions<Scalar> d) { delta_ = std::move(d); }
 
-  /// @brief The Laplacian coordinates (L X)_i.
-  Positions<Scalar> apply(const Positions<Scalar>& X) const {
-    Positions<Scalar> out = X;
-    for (std::size_t i = 0; i < adj_.size(); ++i) {
-      if (adj_[i].empty()) continue;
-      Vec3<Scalar> m = Vec3<Scalar>::Zero();
-      for (int j : adj_[i]) m += X.row(j).transpose();
-      out.row(static_cast<Eigen::Index>(i)) -= (m / Scalar(adj_[i].size())).transpose();
-    }
+  /// @brief The Laplacian coordinates (L X)_i (0 for a vertex without neighbours).
+  Positions<Scalar> laplacian(const Positions<Scalar>& X) const {
+    Positions<Scalar> out(X.rows(), 3);
+    detail::parallel_blocks(X.rows(), [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+      for (Eigen::Index i = b; i < e; ++i) {
+        Eigen::Matrix<Scalar, 1, 3> m = Eigen::Matrix<Scalar, 1, 3>::Zero();
+        for (int p = offset_[static_cast<std::size_t>(i)]; p < offset_[static_cast<std::size_t>(i) + 1]; ++p) m += X.row(nbr_[static_cast<std::size_t>(p)]);
+        out.row(i) = empty(i) ? Eigen::Matrix<Scalar, 1, 3>::Zero() : Eigen::Matrix<Scalar, 1, 3>(X.row(i) - inv_deg_(i) * m);
+      }
+    });
     return out;
   }
 
   void add_matrix(Scalar w, std::vector<Eigen::Triplet<Scalar>>& trip) const override {
-    // row i of L: +1 at i, -1/deg at each neighbour; L^T diag(rho) L = sum_i rho_i l_i l_i^T
-    std::size_t total = 0;
-    for (const auto& a : adj_) total += (a.size() + 1) * (a.size() + 1);
-    trip.reserve(trip.size() + total);
-    std::vector<int> idx;
-    std::vector<Scalar> val;
-    for (std::size_t i = 0; i < adj_.size(); ++i) {
-      const Scalar r = w * rho_(static_cast<Eigen::Index>(i));
-      if (r == Scalar(0) || adj_[i].empty()) continue;
-      const Scalar inv = Scalar(-1) / Scalar(adj_[i].size());
-      idx.assign(1, static_cast<int>(i));
-      val.assign(1, Scalar(1));
-      for (int j : adj_[i]) { idx.push_back(j); val.push_back(inv); }
-      for (std::size_t a = 0; a < idx.size(); ++a)
-        for (std::size_t b = 0; b < idx.size(); ++b) trip.emplace_back(idx[a], idx[b], r * val[a] * val[b]);
+    // L^T diag(rho) L = sum_i rho_i l_i l_i^T, l_i = row i of L
+    for (Eigen::Index i = 0; i < rho_.rows(); ++i) {
+      const Scalar r = w * rho_(i);
+      if (r == Scalar(0) || empty(i)) continue;
+      const int b = offset_[static_cast<std::size_t>(i)], e = offset_[static_cast<std::size_t>(i) + 1];
+      auto idx = [&](int k) { return k < 0 ? static_cast<int>(i) : nbr_[static_cast<std::size_t>(k)]; };
+      auto val = [&](int k) { return k < 0 ? Scalar(1) : -inv_deg_(i); };
+      for (int a = b - 1; a < e; ++a)
+        for (int c = b - 1; c < e; ++c) trip.emplace_back(idx(a < b ? -1 : a), idx(c < b ? -1 : c), r * val(a < b ? -1 : a) * val(c < b ? -1 : c));
     }
   }
+
+  /// Row a of L^T diag(rho) L is the sum over i in {a} u N(a) of rho_i L_ia L_i,: (Gustavson's
+  /// row-by-row product, straight into compressed storage; the matrix is symmetric).
+  Eigen::SparseMatrix<Scalar> matrix(Scalar w, Eigen::Index n) const override {
+    if (n != rho_.rows())
+      detail::fail(ErrorCode::solver_failure, "UmbrellaLaplacian::matrix", "term has ", rho_.rows(), " vertices, the system ", n);
+    const std::size_t N = static_cast<std::size_t>(n);
+    std::vector<Scalar> acc(N, Scalar(0));
+    std::vector<int> mark(N, -1), cols, outer(N + 1, 0), inner;
+    std::vector<Scalar> vals;
+    inner.reserve(N * 20);
+    vals.reserve(N * 20);
+    for (std::size_t a = 0; a < N; ++a) {
+      cols.clear();
+      const int ia = static_cast<int>(a);
+      auto add = [&](int c, Scalar v) {
+        const auto sc = static_cast<std::size_t>(c);
+        if (mark[sc] != ia) {
+          mark[sc] = ia;
+          acc[sc] = v;
+          cols.push_back(c);
+        } else {
+          acc[sc] += v;
+        }
+      };
+      auto visit = [&](std::size_t i, Scalar l_ia) {  // row i of L, whose entry at column a is l_ia
+        const Scalar f = w * rho_(static_cast<Eigen::Index>(i)) * l_ia;
+        if (f == Scalar(0) || empty(static_cast<Eigen::Index>(i))) return;
+        add(static_cast<int>(i), f);
+        const Scalar g = -f * inv_deg_(static_cast<Eigen::Index>(i));
+        for (int p = offset_[i]; p < offset_[i + 1]; ++p) add(nbr_[static_cast<std::size_t>(p)], g);
+      };
+      visit(a, Scalar(1));
+      for (int p = offset_[a]; p < offset_[a + 1]; ++p) {
+        const auto i = static_cast<std::size_t>(nbr_[static_cast<std::size_t>(p)]);
+        visit(i, -inv_deg_(static_cast<Eigen::Index>(i)));
+      }
+      std::sort(cols.begin(), cols.end());
+      for (int c : cols) {
+        inner.push_back(c);
+        vals.push_back(acc[static_cast<std::size_t>(c)]);
+      }
+      outer[a + 1] = static_cast<int>(inner.size());
+    }
+    Eigen::Map<const Eigen::SparseMatrix<Scalar>> M(n, n, static_cast<Eigen::Index>(inner.size()), outer.data(), inner.data(), vals.data());
+    return Eigen::SparseMatrix<Scalar>(M);
+  }
+
+  bool has_apply() const override { return true; }
+  /// Y += w L^T diag(rho) L X, in two passes over the one-rings.
+  void apply(Scalar w, const Positions<Scalar>& X, Positions<Scalar>& Y) const override {
+    // U_i = w rho_i (L X)_i / deg_i and T_i = w rho_i (L X)_i; (L^T T)_a = T_a - sum_{i in N(a)} U_i
+    Positions<Scalar> T = laplacian(X);
+    Positions<Scalar> U(T.rows(), 3);
+    detail::parallel_blocks(T.rows(), [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+      for (Eigen::Index i = b; i < e; ++i) {
+        T.row(i) *= w * rho_(i);
+        U.row(i) = inv_deg_(i) * T.row(i);
+      }
+    });
+    detail::parallel_blocks(T.rows(), [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+      for (Eigen::Index a = b; a < e; ++a) {
+        Eigen::Matrix<Scalar, 1, 3> m = T.row(a);
+        for (int p = offset_[static_cast<std::size_t>(a)]; p < offset_[static_cast<std::size_t>(a) + 1]; ++p) m -= U.row(nbr_[static_cast<std::size_t>(p)]);
+        Y.row(a) += m;
+      }
+    });
+  }
+  void add_diagonal(Scalar w, Vector& d) const override {
+    // (L^T R L)_aa = rho_a [a has neighbours] + sum_{i in N(a)} rho_i / deg_i^2
+    for (Eigen::Index a = 0; a < rho_.rows(); ++a) {
+      Scalar s = empty(a) ? Scalar(0) : rho_(a);
+      for (int p = offset_[static_cast<std::size_t>(a)]; p < offset_[static_cast<std::size_t>(a) + 1]; ++p) {
+        const int i = nbr_[static_cast<std::size_t>(p)];
+        s += rho_(i) * inv_deg_(i) * inv_deg_(i);
+      }
+      d(a) += w * s;
+    }
+  }
+  void for_each_coupling(const std::function<void(int, int)>& f) const override {
+    for (Eigen::Index i = 0; i < rho_.rows(); ++i)
+      if (rho_(i) != Scalar(0))
+        for (int p = offset_[static_cast<std::size_t>(i)]; p < offset_[static_cast<std::size_t>(i) + 1]; ++p) f(static_cast<int>(i), nbr_[static_cast<std::size_t>(p)]);
+  }
+
   void add_rhs(Scalar w, Positions<Scalar>& b) const override {
     if (delta_.isZero(0)) return;
-    for (std::size_t i = 0; i < adj_.size(); ++i) {
-      const Scalar r = w * rho_(static_cast<Eigen::Index>(i));
-      if (r == Scalar(0) || adj_[i].empty()) continue;
-      const auto d = delta_.row(static_cast<Eigen::Index>(i));
-      b.row(static_cast<Eigen::Index>(i)) += r * d;
-      const Scalar inv = Scalar(-1) / Scalar(adj_[i].size());
-      for (int j : adj_[i]) b.row(j) += (r * inv) * d;
+    Positions<Scalar> T = delta_;
+    for (Eigen::Index i = 0; i < T.rows(); ++i) T.row(i) *= empty(i) ? Scalar(0) : w * rho_(i);
+    for (Eigen::Index a = 0; a < T.rows(); ++a) {
+      b.row(a) += T.row(a);
+      for (int p = offset_[static_cast<std::size_t>(a)]; p < offset_[static_cast<std::size_t>(a) + 1]; ++p) {
+        const int i = nbr_[static_cast<std::size_t>(p)];
+        b.row(a) -= inv_deg_(i) * T.row(i);
+      }
     }
   }
   Scalar energy(const Positions<Scalar>& X) const override {
-    const Positions<Scalar> LX = apply(X) - delta_;
+    const Positions<Scalar> LX = laplacian(X) - delta_;
     return (LX.rowwise().squaredNorm().array() * rho_.array()).sum();
   }
 
  private:
-  std::vector<std::vector<int>> adj_;
-  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> rho_;
+  bool empty(Eigen::Index i) const { return offset_[static_cast<std::size_t>(i)] == offset_[static_cast<std::size_t>(i) + 1]; }
+  static void check_rho(const Vector& rho, const char* fn) {
+    for (Eigen::Index i = 0; i < rho.rows(); ++i)
+      if (!std::isfinite(rho(i)) || rho(i) < Scalar(0))
+        detail::fail(ErrorCode::invalid_argument, fn, "importance of vertex ", i, " is ", rho(i), " (expected a finite number >= 0)");
+  }
+  std::vector<int> offset_, nbr_;
+  Vector inv_deg_;
+  Vector rho_;
   Positions<Scalar> delta_;
 };
 
