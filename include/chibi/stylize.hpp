@@ -47,7 +47,7 @@ struct StylizeParams {
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> importance;  ///< rho_v of Eq. 9 (#V, default all 1)
   std::vector<Emphasis<Scalar>> stretch;  ///< marked sets with stretch factor S (Eq. 10)
   std::vector<Emphasis<Scalar>> enlarge;  ///< marked sets with enlarging factor S_E (Eq. 11-12)
-  SolverKind solver = SolverKind::direct; ///< see README "Speed" for the measurements behind it
+  SolverKind solver = SolverKind::iterative;  ///< default by measurement, see README "Speed"
 };
 
 /// @brief Timings (ms), proportions and warnings of one run.

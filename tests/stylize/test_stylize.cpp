@@ -77,6 +77,7 @@ TEST_CASE("a slider re-solve re-uses the factorization and equals a fresh solve"
   const auto mesh = tube_figure(skel);
   Stylizer<double> st(mesh, skel);
   StylizeParams<double> p;
+  p.solver = SolverKind::direct;
   p.proportions.head_ratio = 3;
   const auto r1 = st.run(p);
   CHECK(r1.report.refactorized);
@@ -88,6 +89,16 @@ TEST_CASE("a slider re-solve re-uses the factorization and equals a fresh solve"
   Stylizer<double> fresh(mesh, skel);
   const auto r3 = fresh.run(p);
   CHECK((r2.V - r3.V).cwiseAbs().maxCoeff() < 1e-9);
+  // the same with the (default) iterative solver, warm-started: equal within its tolerance
+  StylizeParams<double> q = p;
+  q.solver = SolverKind::iterative;
+  Stylizer<double> it(mesh, skel);
+  q.proportions.head_ratio = 3;
+  it.run(q);
+  q.proportions.head_ratio = 2;
+  const auto r4 = it.run(q);
+  CHECK(!r4.report.refactorized);
+  CHECK((r4.V - r3.V).cwiseAbs().maxCoeff() < 1e-5 * extent_y(mesh.V));
   // a weight change does re-factorize
   p.weights.smoothing = 5;
   CHECK(st.run(p).report.refactorized);
@@ -99,6 +110,7 @@ TEST_CASE("the iterative path agrees with the direct solve within 1e-4 of the mo
   StylizeParams<double> p;
   p.proportions.head_ratio = 2.5;
   Stylizer<double> a(mesh, skel), b(mesh, skel);
+  p.solver = SolverKind::direct;
   const auto ra = a.run(p);
   p.solver = SolverKind::iterative;
   const auto rb = b.run(p);
