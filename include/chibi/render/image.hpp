@@ -151,35 +151,49 @@ struct Image {
 /// Block (x, y) of factor by factor source pixels becomes pixel (x0 + x, y0 + y) of dst, the rounded
 /// mean of the block; blocks falling outside dst and a source remainder that is not a whole block
 /// are dropped.
-/// @throws chibi::InvalidInput (invalid_argument) if factor < 1.
+/// @throws chibi::InvalidInput (invalid_argument) if factor is not in 1..16.
 inline void downsample_into(const Image& src, int factor, Image& dst, int x0, int y0) {
-  if (factor < 1)
-    detail::fail(ErrorCode::invalid_argument, "render::downsample", "factor ", factor, " (expected >= 1)");
+  if (factor < 1 || factor > 16)
+    detail::fail(ErrorCode::invalid_argument, "render::downsample", "factor ", factor, " (expected 1..16)");
   const int w = src.width / factor, h = src.height / factor;
+  const int xa = std::max(0, -x0), xb = std::min(w, dst.width - x0);
+  if (xa >= xb) return;
   const unsigned n = static_cast<unsigned>(factor * factor);
-  for (int y = std::max(0, -y0); y < h && y0 + y < dst.height; ++y)
-    for (int x = std::max(0, -x0); x < w && x0 + x < dst.width; ++x) {
-      unsigned s[3] = {0, 0, 0};
-      for (int dy = 0; dy < factor; ++dy) {
-        const std::size_t o = src.offset(x * factor, y * factor + dy);
-        for (int dx = 0; dx < factor; ++dx)
-          for (int c = 0; c < 3; ++c)
-            s[c] += src.rgb[o + 3 * static_cast<std::size_t>(dx) + static_cast<std::size_t>(c)];
-      }
-      const std::size_t o = dst.offset(x0 + x, y0 + y);
-      for (int c = 0; c < 3; ++c)
-        dst.rgb[o + static_cast<std::size_t>(c)] = static_cast<std::uint8_t>((s[c] + n / 2) / n);
+  const std::size_t f3 = 3 * static_cast<std::size_t>(factor);
+  const std::size_t src_bytes = 3 * static_cast<std::size_t>(xb - xa) * static_cast<std::size_t>(factor);
+  std::vector<unsigned> col(src_bytes);  // per source byte: the sum over the block's rows
+  std::vector<std::uint8_t> mean(255 * n + 1);  // block sum -> rounded mean, without a division per byte
+  for (unsigned sum = 0; sum < mean.size(); ++sum) mean[sum] = static_cast<std::uint8_t>((sum + n / 2) / n);
+  for (int y = std::max(0, -y0); y < h && y0 + y < dst.height; ++y) {
+    std::fill(col.begin(), col.end(), 0u);
+    for (int dy = 0; dy < factor; ++dy) {
+      const std::uint8_t* row = src.rgb.data() + src.offset(xa * factor, y * factor + dy);
+      for (std::size_t i = 0; i < src_bytes; ++i) col[i] += row[i];
     }
+    std::uint8_t* out = dst.rgb.data() + dst.offset(x0 + xa, y0 + y);
+    const unsigned* c = col.data();
+    for (int x = xa; x < xb; ++x, out += 3, c += f3) {
+      unsigned r = 0, g = 0, b = 0;
+      for (std::size_t k = 0; k < f3; k += 3) {
+        r += c[k];
+        g += c[k + 1];
+        b += c[k + 2];
+      }
+      out[0] = mean[r];
+      out[1] = mean[g];
+      out[2] = mean[b];
+    }
+  }
 }
 
 /// @brief Box-filter reduction by an integer factor (anti-aliasing of a supersampled picture).
 /// @param[in] img source image; its size need not be a multiple of factor (the remainder is dropped)
-/// @param[in] factor >= 1
+/// @param[in] factor 1..16
 /// @return an img.width / factor by img.height / factor image; each pixel the rounded mean of its block
-/// @throws chibi::InvalidInput (invalid_argument) if factor < 1.
+/// @throws chibi::InvalidInput (invalid_argument) if factor is not in 1..16.
 inline Image downsample(const Image& img, int factor) {
-  if (factor < 1)
-    detail::fail(ErrorCode::invalid_argument, "render::downsample", "factor ", factor, " (expected >= 1)");
+  if (factor < 1 || factor > 16)
+    detail::fail(ErrorCode::invalid_argument, "render::downsample", "factor ", factor, " (expected 1..16)");
   if (factor == 1) return img;
   Image out(img.width / factor, img.height / factor);
   downsample_into(img, factor, out, 0, 0);

@@ -307,7 +307,11 @@ class Canvas {
       }
       const std::int64_t x0 = q[0]->x, y0 = q[0]->y, x1 = q[1]->x, y1 = q[1]->y, x2 = q[2]->x, y2 = q[2]->y;
       // pixel i has its centre at i * 256 + 128 in snapped units
-      auto floor_div = [&](std::int64_t n) { return static_cast<int>(n >= 0 ? n / step : -((-n + step - 1) / step)); };
+      // floor(n / 256) for |n| < 2^40 without a division: shift a positive offset copy
+      auto floor_div = [](std::int64_t n) {
+        return static_cast<int>(static_cast<std::int64_t>(static_cast<std::uint64_t>(n + (std::int64_t{1} << 40)) >> 8) -
+                                (std::int64_t{1} << 32));
+      };
       auto first_pixel = [&](std::int64_t lo) { return floor_div(lo - half + step - 1); };
       auto last_pixel = [&](std::int64_t hi) { return floor_div(hi - half); };
       const int px0 = std::max(box.x, first_pixel(std::min({x0, x1, x2})));
@@ -363,20 +367,29 @@ class Canvas {
     const float thr = static_cast<float>(depth_threshold);
     const int bx0 = box.x, by0 = box.y, bx1 = box.x + box.width, by1 = box.y + box.height;
     // painting changes no depth, so edges can be painted as they are found
-    for (int y = scan.y; y < scan.y + scan.height; ++y)
+    const std::ptrdiff_t W = image_.width;
+    for (int y = scan.y; y < scan.y + scan.height; ++y) {
+      const float* row = depth_.data() + index(0, y);
+      const bool rows_inside = y - width >= by0 && y + width < by1;
       for (int x = scan.x; x < scan.x + scan.width; ++x) {
-        const float z = depth_[index(x, y)];
+        const float z = row[x];
         if (z == empty_depth()) continue;
-        const float limit = z - thr;
+        const float limit = z - thr;  // empty neighbours (-infinity) are always below it
         bool e = false;
-        for (int d = 1; d <= width && !e; ++d) {
-          if (x - d >= bx0) e = e || depth_[index(x - d, y)] < limit;
-          if (x + d < bx1) e = e || depth_[index(x + d, y)] < limit;
-          if (y - d >= by0) e = e || depth_[index(x, y - d)] < limit;
-          if (y + d < by1) e = e || depth_[index(x, y + d)] < limit;
+        if (rows_inside && x - width >= bx0 && x + width < bx1) {
+          for (int d = 1; d <= width; ++d)
+            e |= (row[x - d] < limit) | (row[x + d] < limit) | (row[x - d * W] < limit) | (row[x + d * W] < limit);
+        } else {
+          for (int d = 1; d <= width; ++d) {
+            if (x - d >= bx0) e |= row[x - d] < limit;
+            if (x + d < bx1) e |= row[x + d] < limit;
+            if (y - d >= by0) e |= row[x - d * W] < limit;
+            if (y + d < by1) e |= row[x + d * W] < limit;
+          }
         }
         if (e) image_.set(x, y, color);
       }
+    }
   }
 
   /// @brief Draws an anti-aliased segment between two pixel positions (a capsule of the given width).
