@@ -12,6 +12,13 @@
 /// of proportions between items is a change of size in the picture. Default size: 512 by 512
 /// pixels per item (1024 by 512 for a before / after pair: four 256 by 512 panels).
 ///
+/// Each panel shows, in drawing order: a thin ground line, the mesh (z-buffer, Lambert shading,
+/// per-vertex colours if given, marked vertices in marked_color), outlines, the skeleton on top
+/// (bones in label_color of their label, joints as white dots; legend in render/image.hpp), and a
+/// small dot on every visible marked vertex. Panels are rendered at `supersample` times the size
+/// and box-filtered down (anti-aliasing). About 75 ms for the 43k-vertex armadillo at 1024 by 512
+/// (supersample 2, one 2-core VM), 40 ms with supersample 1.
+///
 /// Degenerate input: an empty item list or an item without vertices or triangles throws; a
 /// non-finite vertex or joint, an index out of range, or a colour array of the wrong size throws
 /// (messages name the item and the element). Triangles of zero area are simply not drawn.
