@@ -851,3 +851,49 @@ TEST_CASE("writes are atomic: failures throw io_error naming the path and leave 
   }
   CHECK(entries() == 2);
 }
+
+TEST_CASE("write_mesh with new positions writes what with_positions gives, in every format") {
+  const auto dir = chibi_test::temp_dir("io_newpos");
+  std::vector<std::pair<std::string, MeshFile>> files;
+  files.emplace_back(".obj", chibi::io::read_obj_string(kRichObj, "rich.obj"));
+  files.emplace_back(".off", chibi::io::read_off_string("NOFF\n4 2 0\n0 0 0 0 0 1\n1 0 0 0 0 1\n1 1 0 0 0 1\n0 1 0 0 0 1\n"
+                                                        "3 0 1 2\n3 0 2 3\n", "n.off"));
+  files.emplace_back(".ply", chibi::io::read_ply_string(ply_file("binary_big_endian"), "c.ply"));
+  files.emplace_back(".stl", chibi::io::read_stl_string(stl_binary(), "t.stl"));
+  for (const auto& [ext, m] : files) {
+    CAPTURE(ext);
+    chibi::Positions<double> P = m.V * 1.5;
+    P.array() += 0.125;
+    const fs::path out = dir / ("out" + ext);
+    chibi::io::write_mesh(out, m, P);
+    const MeshFile w = chibi::io::with_positions(m, P);
+    const std::string expect = ext == ".obj"   ? chibi::io::write_obj_string(w)
+                               : ext == ".off" ? chibi::io::write_off_string(w)
+                               : ext == ".ply" ? chibi::io::write_ply_string(w)
+                                               : chibi::io::write_stl_string(w);
+    CHECK(slurp(out) == expect);
+    const MeshFile r = chibi::io::read_mesh(out);
+    CHECK(same_bits(r.V, P.cast<float>().cast<double>()));  // exact in float: 1.5 x + 0.125 of these values
+    CHECK(r.polygon_start == m.polygon_start);
+    CHECK(r.corner_vertex == m.corner_vertex);
+    CHECK(m.V.rows() == r.V.rows());
+  }
+}
+
+TEST_CASE("writes go through symbolic links and keep the replaced file's permissions") {
+  const auto dir = chibi_test::temp_dir("io_link");
+  const MeshFile m = chibi::io::read_obj_string(kRichObj, "rich.obj");
+  spit(dir / "real.obj", "old");
+  fs::permissions(dir / "real.obj", fs::perms::owner_read | fs::perms::owner_write);
+  std::error_code ec;
+  fs::create_symlink(dir / "real.obj", dir / "link.obj", ec);
+  if (ec) {
+    MESSAGE("skipped: cannot create a symbolic link here (" << ec.message() << ")");
+    return;
+  }
+  chibi::io::write_mesh(dir / "link.obj", m);
+  CHECK(fs::is_symlink(dir / "link.obj"));
+  CHECK(slurp(dir / "real.obj") == kRichObj);
+  CHECK((fs::status(dir / "real.obj").permissions() & fs::perms::all) ==
+        (fs::perms::owner_read | fs::perms::owner_write));
+}

@@ -76,7 +76,16 @@ inline void write_file_atomic(const std::filesystem::path& path, const std::stri
   const fs::path name = path.filename();
   if (name.empty() || name == "." || name == "..")
     fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': not a file name");
-  const fs::path dir = path.parent_path();
+  // write through a symbolic link (replace the file it points to, not the link)
+  fs::path target = path;
+  {
+    std::error_code ec;
+    if (fs::is_symlink(path, ec)) {
+      const fs::path real = fs::canonical(path, ec);
+      if (!ec) target = real;
+    }
+  }
+  const fs::path dir = target.parent_path();
   static std::atomic<unsigned long long> counter{0};
   fs::path tmp;
   std::ofstream os;
@@ -86,7 +95,7 @@ inline void write_file_atomic(const std::filesystem::path& path, const std::stri
         (counter.fetch_add(1) * 0x9E3779B97F4A7C15ull) ^ reinterpret_cast<std::uintptr_t>(&bytes);
     char hex[17];
     const auto r = std::to_chars(hex, hex + 16, tag & 0xFFFFFFFFFFFFull, 16);
-    tmp = dir / ("." + name.string() + ".chibi-tmp-" + std::string(hex, r.ptr));
+    tmp = dir / ("." + target.filename().string() + ".chibi-tmp-" + std::string(hex, r.ptr));
     std::error_code ec;
     if (fs::exists(tmp, ec)) continue;
     errno = 0;
@@ -111,7 +120,10 @@ inline void write_file_atomic(const std::filesystem::path& path, const std::stri
       fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': writing ", bytes.size(),
            " bytes to the temporary file failed (disk full?)");
     std::error_code ec;
-    fs::rename(tmp, path, ec);
+    const fs::file_status st = fs::status(target, ec);  // a replaced file keeps its permissions
+    if (!ec && fs::is_regular_file(st)) fs::permissions(tmp, st.permissions(), ec);
+    ec.clear();
+    fs::rename(tmp, target, ec);
     if (ec) fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': ", ec.message());
   } catch (...) {
     if (os.is_open()) os.close();
@@ -437,7 +449,7 @@ inline void triangulate_polygon(const Positions<double>& V, const int* poly, int
     }
   };
   std::vector<int> ids(poly, poly + n);
-  if (n > 256) {  // ear clipping is O(n^2): large polygons are fanned
+  if (n > 64) {  // ear clipping is O(n^3) at worst: large polygons are fanned
     fan(ids);
     return;
   }

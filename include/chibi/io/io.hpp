@@ -76,8 +76,19 @@ inline void write_mesh(const std::filesystem::path& path, const MeshFile& m) {
 ///         #V by 3 or not finite.
 template <class Derived>
 void write_mesh(const std::filesystem::path& path, const MeshFile& m, const Eigen::MatrixBase<Derived>& new_positions) {
-  (void)format_from_path(path);  // an unknown extension fails before any work
-  write_mesh(path, with_positions(m, new_positions));
+  namespace dio = chibi::detail::io;
+  const Format f = format_from_path(path);  // an unknown extension fails before any work
+  const Positions<double> P = dio::checked_positions(m, new_positions, "write_mesh");
+  dio::validate_for_write(m, dio::geometry_of(m), "write_mesh");
+  Positions<double> N = m.N, FN = m.stl.facet_normals;
+  dio::update_normals(m, P, N, FN);
+  const dio::Geometry g{P, N, FN};
+  switch (f) {
+    case Format::obj: return dio::write_file_atomic(path, dio::obj_to_string(m, g), "write_obj");
+    case Format::off: return dio::write_file_atomic(path, dio::off_to_string(m, g), "write_off");
+    case Format::ply: return dio::write_file_atomic(path, dio::ply_to_string(m, g, std::nullopt), "write_ply");
+    case Format::stl: return dio::write_file_atomic(path, dio::stl_to_string(m, g, std::nullopt), "write_stl");
+  }
 }
 
 }  // namespace chibi::io

@@ -210,15 +210,25 @@ inline void fill_polygons_from_triangles(chibi::io::MeshFile& m) {
   m.polygon_start[nf] = static_cast<int>(3 * nf);
 }
 
-/// Throws invalid_argument unless the MeshFile is consistent enough to be written safely.
-inline void validate_for_write(const chibi::io::MeshFile& m, const char* where) {
-  const Eigen::Index nv = m.V.rows();
+/// What a writer takes from outside the MeshFile: positions, normals, STL facet normals (so a
+/// write with new positions needs no copy of the whole MeshFile).
+struct Geometry {
+  const Positions<double>& V;
+  const Positions<double>& N;
+  const Positions<double>& facet_normals;
+};
+inline Geometry geometry_of(const chibi::io::MeshFile& m) { return {m.V, m.N, m.stl.facet_normals}; }
+
+/// Throws invalid_argument unless the MeshFile (with geometry g) is consistent enough to be
+/// written safely.
+inline void validate_for_write(const chibi::io::MeshFile& m, const Geometry& g, const char* where) {
+  const Eigen::Index nv = g.V.rows();
   if (nv > std::numeric_limits<int>::max())
     fail(ErrorCode::invalid_argument, where, "too many vertices (", nv, ")");
   for (Eigen::Index i = 0; i < nv; ++i)
     for (int k = 0; k < 3; ++k)
-      if (!std::isfinite(m.V(i, k)))
-        fail(ErrorCode::invalid_argument, where, "vertex ", i, " has a non-finite coordinate (", m.V(i, k), ")");
+      if (!std::isfinite(g.V(i, k)))
+        fail(ErrorCode::invalid_argument, where, "vertex ", i, " has a non-finite coordinate (", g.V(i, k), ")");
   for (Eigen::Index f = 0; f < m.F.rows(); ++f)
     for (int k = 0; k < 3; ++k)
       if (m.F(f, k) < 0 || m.F(f, k) >= nv)
@@ -248,7 +258,45 @@ inline void validate_for_write(const chibi::io::MeshFile& m, const char* where) 
         fail(ErrorCode::invalid_argument, where, what, "[", c, "] = ", idx[c], " but there are ", rows, " rows");
   };
   check_attr(m.corner_uv, m.UV.rows(), "corner_uv");
-  check_attr(m.corner_normal, m.N.rows(), "corner_normal");
+  check_attr(m.corner_normal, g.N.rows(), "corner_normal");
+}
+
+/// Normals after moving the vertices of m to P (see chibi::io::with_positions): N (MeshFile::N)
+/// and FN (STL facet normals) start as m's and are updated where the geometry moved.
+inline void update_normals(const chibi::io::MeshFile& m, const Positions<double>& P, Positions<double>& N,
+                           Positions<double>& FN) {
+  if (N.rows() > 0) {
+    if (!m.corner_normal.empty())
+      recompute_normals(m.V, P, m.polygon_start, m.corner_vertex, m.corner_normal, N);
+    else if (N.rows() == m.V.rows())
+      recompute_normals(m.V, P, m.polygon_start, m.corner_vertex, m.corner_vertex, N);
+  }
+  if (m.stl.present() && FN.rows() == m.F.rows()) {
+    for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+      bool moved = false;
+      for (int k = 0; k < 3; ++k) moved = moved || !same_row_bits(m.V, m.F(f, k), P, m.F(f, k));
+      if (!moved || FN.row(f).isZero(0)) continue;
+      const Vec3<double> a = P.row(m.F(f, 0)).transpose(), b = P.row(m.F(f, 1)).transpose(),
+                         c = P.row(m.F(f, 2)).transpose();
+      const Vec3<double> n = cross3(b - a, c - a);
+      const double len = n.norm();
+      if (len > 0 && std::isfinite(len)) FN.row(f) = (n / len).transpose();
+    }
+  }
+}
+
+/// New positions as double, checked to be #V by 3 and finite (invalid_argument otherwise).
+template <class Derived>
+Positions<double> checked_positions(const chibi::io::MeshFile& m, const Eigen::MatrixBase<Derived>& P, const char* where) {
+  if (P.rows() != m.V.rows() || P.cols() != 3)
+    fail(ErrorCode::invalid_argument, where, "new positions are ", P.rows(), " by ", P.cols(), " but the mesh has ",
+         m.V.rows(), " vertices (expected #V by 3)");
+  Positions<double> Pd = P.template cast<double>();
+  for (Eigen::Index i = 0; i < Pd.rows(); ++i)
+    for (int k = 0; k < 3; ++k)
+      if (!std::isfinite(Pd(i, k)))
+        fail(ErrorCode::invalid_argument, where, "new position of vertex ", i, " is not finite (", Pd(i, k), ")");
+  return Pd;
 }
 }  // namespace chibi::detail::io
 
@@ -299,37 +347,10 @@ MeshData<Scalar> mesh_data(const MeshFile& m) {
 /// @throws chibi::InvalidInput (invalid_argument) if P is not #V by 3 or not finite.
 template <class Derived>
 MeshFile with_positions(const MeshFile& m, const Eigen::MatrixBase<Derived>& P) {
-  using chibi::detail::fail;
-  if (P.rows() != m.V.rows() || P.cols() != 3)
-    fail(ErrorCode::invalid_argument, "with_positions", "new positions are ", P.rows(), " by ", P.cols(),
-         " but the mesh has ", m.V.rows(), " vertices (expected #V by 3)");
-  Positions<double> Pd = P.template cast<double>();
-  for (Eigen::Index i = 0; i < Pd.rows(); ++i)
-    for (int k = 0; k < 3; ++k)
-      if (!std::isfinite(Pd(i, k)))
-        fail(ErrorCode::invalid_argument, "with_positions", "new position of vertex ", i, " is not finite (",
-             Pd(i, k), ")");
-  chibi::detail::io::validate_for_write(m, "with_positions");
+  Positions<double> Pd = chibi::detail::io::checked_positions(m, P, "with_positions");
+  chibi::detail::io::validate_for_write(m, chibi::detail::io::geometry_of(m), "with_positions");
   MeshFile out = m;
-  if (out.N.rows() > 0) {
-    if (!out.corner_normal.empty())
-      chibi::detail::io::recompute_normals(m.V, Pd, m.polygon_start, m.corner_vertex, m.corner_normal, out.N);
-    else if (out.N.rows() == out.V.rows())
-      chibi::detail::io::recompute_normals(m.V, Pd, m.polygon_start, m.corner_vertex, m.corner_vertex, out.N);
-  }
-  if (m.stl.present() && m.stl.facet_normals.rows() == m.F.rows()) {
-    for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
-      bool moved = false;
-      for (int k = 0; k < 3; ++k)
-        moved = moved || !chibi::detail::io::same_row_bits(m.V, m.F(f, k), Pd, m.F(f, k));
-      if (!moved || m.stl.facet_normals.row(f).isZero(0)) continue;
-      const Vec3<double> a = Pd.row(m.F(f, 0)).transpose(), b = Pd.row(m.F(f, 1)).transpose(),
-                         c = Pd.row(m.F(f, 2)).transpose();
-      const Vec3<double> n = chibi::detail::io::cross3(b - a, c - a);
-      const double len = n.norm();
-      if (len > 0 && std::isfinite(len)) out.stl.facet_normals.row(f) = (n / len).transpose();
-    }
-  }
+  chibi::detail::io::update_normals(m, Pd, out.N, out.stl.facet_normals);
   out.V = std::move(Pd);
   return out;
 }

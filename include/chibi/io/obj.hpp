@@ -294,9 +294,11 @@ inline void append_obj_face(std::string& o, const chibi::io::MeshFile& m, std::s
   }
 }
 
-inline std::string obj_to_string(const chibi::io::MeshFile& m) {
+inline std::string obj_to_string(const chibi::io::MeshFile& m, const Geometry& g) {
+  const Positions<double>& V = g.V;
+  const Positions<double>& N = g.N;
   constexpr const char* fn = "write_obj";
-  validate_for_write(m, fn);
+  validate_for_write(m, g, fn);
   std::string o;
   const std::size_t np = m.polygon_count();
   if (const std::string* orig = m.obj.original.get()) {
@@ -307,7 +309,7 @@ inline std::string obj_to_string(const chibi::io::MeshFile& m) {
     std::size_t ip = 0;
     auto mismatch = [&]() {
       fail(ErrorCode::invalid_argument, fn, "the mesh no longer matches the OBJ it was read from (", m.source,
-           "): it has ", m.V.rows(), " v, ", m.UV.rows(), " vt, ", m.N.rows(), " vn, ", np,
+           "): it has ", V.rows(), " v, ", m.UV.rows(), " vt, ", N.rows(), " vn, ", np,
            " f, the file more or fewer; to write a different mesh, start from make_mesh_file(V, F)");
     };
     std::vector<ObjCorner> corners;
@@ -326,15 +328,15 @@ inline std::string obj_to_string(const chibi::io::MeshFile& m) {
         o.append(t, L.content_end, L.next - L.content_end);
       };
       if (key == "v") {
-        if (iv >= m.V.rows()) mismatch();
+        if (iv >= V.rows()) mismatch();
         double x[3];
         parse_obj_numbers(q, L.e, x, 3, 3, "vertex", static_cast<std::size_t>(iv) + 1, m.source, L.line_no);
-        if (same_bits(x[0], m.V(iv, 0)) && same_bits(x[1], m.V(iv, 1)) && same_bits(x[2], m.V(iv, 2))) {
+        if (same_bits(x[0], V(iv, 0)) && same_bits(x[1], V(iv, 1)) && same_bits(x[2], V(iv, 2))) {
           keep();
         } else {
           start();
           o += 'v';
-          for (int k = 0; k < 3; ++k) o += ' ', append_real(o, m.V(iv, k));
+          for (int k = 0; k < 3; ++k) o += ' ', append_real(o, V(iv, k));
           finish(4);
         }
         ++iv;
@@ -353,15 +355,15 @@ inline std::string obj_to_string(const chibi::io::MeshFile& m) {
         }
         ++it;
       } else if (key == "vn") {
-        if (in >= m.N.rows()) mismatch();
+        if (in >= N.rows()) mismatch();
         double x[3];
         parse_obj_numbers(q, L.e, x, 3, 3, "normal", static_cast<std::size_t>(in) + 1, m.source, L.line_no);
-        if (same_bits(x[0], m.N(in, 0)) && same_bits(x[1], m.N(in, 1)) && same_bits(x[2], m.N(in, 2))) {
+        if (same_bits(x[0], N(in, 0)) && same_bits(x[1], N(in, 1)) && same_bits(x[2], N(in, 2))) {
           keep();
         } else {
           start();
           o += "vn";
-          for (int k = 0; k < 3; ++k) o += ' ', append_real(o, m.N(in, k));
+          for (int k = 0; k < 3; ++k) o += ' ', append_real(o, N(in, k));
           finish(4);
         }
         ++in;
@@ -390,15 +392,15 @@ inline std::string obj_to_string(const chibi::io::MeshFile& m) {
         keep();
       }
     }
-    if (iv != m.V.rows() || it != m.UV.rows() || in != m.N.rows() || ip != np) mismatch();
+    if (iv != V.rows() || it != m.UV.rows() || in != N.rows() || ip != np) mismatch();
     return o;
   }
   // a mesh not read from OBJ: geometry, UVs, normals
-  const bool per_vertex_n = m.normals_per_vertex();
-  o.reserve(static_cast<std::size_t>(m.V.rows()) * 40 + np * 24);
-  for (Eigen::Index i = 0; i < m.V.rows(); ++i) {
+  const bool per_vertex_n = N.rows() > 0 && m.corner_normal.empty() && N.rows() == V.rows();
+  o.reserve(static_cast<std::size_t>(V.rows()) * 40 + np * 24);
+  for (Eigen::Index i = 0; i < V.rows(); ++i) {
     o += 'v';
-    for (int k = 0; k < 3; ++k) o += ' ', append_real(o, m.V(i, k));
+    for (int k = 0; k < 3; ++k) o += ' ', append_real(o, V(i, k));
     o += '\n';
   }
   for (Eigen::Index i = 0; i < m.UV.rows(); ++i) {
@@ -406,9 +408,9 @@ inline std::string obj_to_string(const chibi::io::MeshFile& m) {
     for (int k = 0; k < 2; ++k) o += ' ', append_real(o, m.UV(i, k));
     o += '\n';
   }
-  for (Eigen::Index i = 0; i < m.N.rows(); ++i) {
+  for (Eigen::Index i = 0; i < N.rows(); ++i) {
     o += "vn";
-    for (int k = 0; k < 3; ++k) o += ' ', append_real(o, m.N(i, k));
+    for (int k = 0; k < 3; ++k) o += ' ', append_real(o, N(i, k));
     o += '\n';
   }
   for (std::size_t p = 0; p < np; ++p) append_obj_face(o, m, p, per_vertex_n), o += '\n';
@@ -446,7 +448,9 @@ inline MeshFile read_obj(const std::filesystem::path& path) {
 /// @brief The OBJ text of a MeshFile (what write_obj writes).
 /// @throws chibi::InvalidInput (invalid_argument) if the MeshFile is inconsistent, or was read
 ///         from an OBJ and its counts (v, vt, vn, f) have changed since.
-inline std::string write_obj_string(const MeshFile& m) { return chibi::detail::io::obj_to_string(m); }
+inline std::string write_obj_string(const MeshFile& m) {
+  return chibi::detail::io::obj_to_string(m, chibi::detail::io::geometry_of(m));
+}
 
 /// @brief Writes a MeshFile as OBJ, atomically (temporary file, then rename).
 /// @throws chibi::Error (io_error) naming the path if it cannot be written; nothing partial is left.

@@ -223,9 +223,11 @@ inline chibi::io::MeshFile parse_off(std::string text, const std::string& name) 
   return out;
 }
 
-inline std::string off_to_string(const chibi::io::MeshFile& m) {
+inline std::string off_to_string(const chibi::io::MeshFile& m, const Geometry& g) {
+  const Positions<double>& V = g.V;
+  const Positions<double>& N = g.N;
   constexpr const char* fn = "write_off";
-  validate_for_write(m, fn);
+  validate_for_write(m, g, fn);
   std::string o;
   const std::size_t np = m.polygon_count();
   if (const std::string* orig = m.off.original.get()) {
@@ -235,9 +237,9 @@ inline std::string off_to_string(const chibi::io::MeshFile& m) {
     const bool normals = m.off.has_normals;
     auto mismatch = [&]() {
       fail(ErrorCode::invalid_argument, fn, "the mesh no longer matches the OFF it was read from (", m.source,
-           "): it has ", m.V.rows(), " vertices and ", np, " faces; to write a different mesh, start from make_mesh_file(V, F)");
+           "): it has ", V.rows(), " vertices and ", np, " faces; to write a different mesh, start from make_mesh_file(V, F)");
     };
-    if (normals && m.N.rows() != m.V.rows()) mismatch();
+    if (normals && N.rows() != V.rows()) mismatch();
     TextLines lines(t, false);
     TextLine L;
     std::vector<int> corners;
@@ -251,19 +253,19 @@ inline std::string off_to_string(const chibi::io::MeshFile& m) {
         o.append(raw_b + (rest - L.q), raw_e);
         o.append(t, L.content_end, L.next - L.content_end);
       };
-      if (kind == off_counts && (w.nv != m.V.rows() || static_cast<std::size_t>(w.nf) != np)) mismatch();
+      if (kind == off_counts && (w.nv != V.rows() || static_cast<std::size_t>(w.nf) != np)) mismatch();
       if (kind == off_vertex) {
         const Eigen::Index i = w.iv - 1;
         double x[3], n[3] = {0, 0, 0};
         w.vertex(q, L.e, L, x, n);
-        bool same = same_bits(x[0], m.V(i, 0)) && same_bits(x[1], m.V(i, 1)) && same_bits(x[2], m.V(i, 2));
-        for (int k = 0; normals && k < 3; ++k) same = same && same_bits(n[k], m.N(i, k));
+        bool same = same_bits(x[0], V(i, 0)) && same_bits(x[1], V(i, 1)) && same_bits(x[2], V(i, 2));
+        for (int k = 0; normals && k < 3; ++k) same = same && same_bits(n[k], N(i, k));
         if (same) {
           keep();
         } else {
           o.append(t.data() + L.begin, raw_b);
-          for (int k = 0; k < 3; ++k) append_real(o, m.V(i, k)), o += k < 2 ? " " : "";
-          for (int k = 0; normals && k < 3; ++k) o += ' ', append_real(o, m.N(i, k));
+          for (int k = 0; k < 3; ++k) append_real(o, V(i, k)), o += k < 2 ? " " : "";
+          for (int k = 0; normals && k < 3; ++k) o += ' ', append_real(o, N(i, k));
           finish(q);
         }
       } else if (kind == off_face) {
@@ -288,16 +290,16 @@ inline std::string off_to_string(const chibi::io::MeshFile& m) {
     }
     return o;
   }
-  const bool normals = m.normals_per_vertex();
+  const bool normals = N.rows() > 0 && m.corner_normal.empty() && N.rows() == V.rows();
   o += normals ? "NOFF\n" : "OFF\n";
   const auto nfaces = np > 0 ? np : static_cast<std::size_t>(m.F.rows());
-  append_int(o, m.V.rows());
+  append_int(o, V.rows());
   o += ' ';
   append_int(o, static_cast<long long>(nfaces));
   o += " 0\n";
-  for (Eigen::Index i = 0; i < m.V.rows(); ++i) {
-    for (int k = 0; k < 3; ++k) append_real(o, m.V(i, k)), o += k < 2 ? " " : "";
-    for (int k = 0; normals && k < 3; ++k) o += ' ', append_real(o, m.N(i, k));
+  for (Eigen::Index i = 0; i < V.rows(); ++i) {
+    for (int k = 0; k < 3; ++k) append_real(o, V(i, k)), o += k < 2 ? " " : "";
+    for (int k = 0; normals && k < 3; ++k) o += ' ', append_real(o, N(i, k));
     o += '\n';
   }
   if (np > 0) {
@@ -340,7 +342,9 @@ inline MeshFile read_off(const std::filesystem::path& path) {
 /// @brief The OFF text of a MeshFile (what write_off writes).
 /// @throws chibi::InvalidInput (invalid_argument) if the MeshFile is inconsistent, or was read
 ///         from an OFF and its vertex or face count has changed since.
-inline std::string write_off_string(const MeshFile& m) { return chibi::detail::io::off_to_string(m); }
+inline std::string write_off_string(const MeshFile& m) {
+  return chibi::detail::io::off_to_string(m, chibi::detail::io::geometry_of(m));
+}
 
 /// @brief Writes a MeshFile as OFF, atomically (temporary file, then rename).
 /// @throws chibi::Error (io_error) naming the path if it cannot be written; nothing partial is left.

@@ -465,14 +465,16 @@ inline chibi::io::PlyLayout default_ply_layout(const chibi::io::MeshFile& m) {
   return lay;
 }
 
-inline std::string ply_to_string(const chibi::io::MeshFile& m, std::optional<PlyEncoding> encoding) {
+inline std::string ply_to_string(const chibi::io::MeshFile& m, const Geometry& g, std::optional<PlyEncoding> encoding) {
+  const Positions<double>& V = g.V;
+  const Positions<double>& N = g.N;
   constexpr const char* fn = "write_ply";
-  validate_for_write(m, fn);
+  validate_for_write(m, g, fn);
   const chibi::io::PlyLayout fresh = m.ply.present() ? chibi::io::PlyLayout{} : default_ply_layout(m);
   const chibi::io::PlyLayout& lay = m.ply.present() ? m.ply : fresh;
   const PlyEncoding enc = encoding ? *encoding : m.ply.present() ? lay.encoding : PlyEncoding::binary_little_endian;
   const bool ascii = enc == PlyEncoding::ascii, big = enc == PlyEncoding::binary_big_endian;
-  const bool has_normals = m.normals_per_vertex();
+  const bool has_normals = N.rows() > 0 && m.corner_normal.empty() && N.rows() == V.rows();
   const std::size_t np = m.polygon_count();
   const bool tri_only = np == 0 && m.F.rows() > 0;  // faces from F
   const std::size_t nfaces = tri_only ? static_cast<std::size_t>(m.F.rows()) : np;
@@ -481,7 +483,7 @@ inline std::string ply_to_string(const chibi::io::MeshFile& m, std::optional<Ply
   std::vector<std::size_t> count(lay.elements.size());
   for (std::size_t e = 0; e < lay.elements.size(); ++e) {
     const PlyElement& el = lay.elements[e];
-    count[e] = static_cast<int>(e) == lay.vertex_element ? static_cast<std::size_t>(m.V.rows())
+    count[e] = static_cast<int>(e) == lay.vertex_element ? static_cast<std::size_t>(V.rows())
                : static_cast<int>(e) == lay.face_element ? nfaces
                                                          : el.count;
     for (const PlyProperty& p : el.properties) {
@@ -569,7 +571,7 @@ inline std::string ply_to_string(const chibi::io::MeshFile& m, std::optional<Ply
         if (ascii && k > 0) o += ' ';
         const int bd = bind[k];
         if (!p.is_list) {
-          const double v = bd == 0 ? p.values[r] : bd <= 3 ? m.V(ri, bd - 1) : m.N(ri, bd - 4);
+          const double v = bd == 0 ? p.values[r] : bd <= 3 ? V(ri, bd - 1) : N(ri, bd - 4);
           put(v, p.type, el, p);
           continue;
         }
@@ -630,7 +632,7 @@ inline MeshFile read_ply(const std::filesystem::path& path) {
 /// @throws chibi::InvalidInput (invalid_argument) if the MeshFile is inconsistent (e.g. a kept
 ///         property's values no longer match its element's count, or do not fit their type).
 inline std::string write_ply_string(const MeshFile& m, std::optional<PlyEncoding> encoding = std::nullopt) {
-  return chibi::detail::io::ply_to_string(m, encoding);
+  return chibi::detail::io::ply_to_string(m, chibi::detail::io::geometry_of(m), encoding);
 }
 
 /// @brief Writes a MeshFile as PLY, atomically (temporary file, then rename).

@@ -21,17 +21,18 @@
 #include <filesystem>
 #include <optional>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 namespace chibi::detail::io {
 
-/// Welds exactly equal positions into shared vertices.
+/// Welds exactly equal positions into shared vertices (open addressing on the coordinates' bits).
 class Welder {
  public:
   explicit Welder(std::size_t expected) {
-    map_.reserve(expected);
     pos_.reserve(3 * expected);
+    std::size_t cap = 64;
+    while (cap < 2 * expected) cap *= 2;
+    table_.assign(cap, -1);
   }
   /// Adds a corner's position; returns its vertex. A position equal to its vertex's but for the
   /// sign of a zero is noted in `signed_zero` (corner, position).
@@ -43,14 +44,19 @@ class Welder {
     return v;
   }
   int add(const double* p) {
-    Key k;
-    for (int i = 0; i < 3; ++i) {
-      const double v = p[i] == 0 ? 0.0 : p[i];  // -0 and +0 are the same point
-      std::memcpy(&k.b[i], &v, 8);
+    const std::size_t mask = table_.size() - 1;
+    for (std::size_t i = hash(p) & mask;; i = (i + 1) & mask) {
+      const int v = table_[i];
+      if (v < 0) {
+        const int nv = static_cast<int>(pos_.size() / 3);
+        table_[i] = nv;
+        pos_.insert(pos_.end(), p, p + 3);
+        if (2 * pos_.size() / 3 > table_.size()) grow();
+        return nv;
+      }
+      const double* q = pos_.data() + 3 * static_cast<std::size_t>(v);
+      if (q[0] == p[0] && q[1] == p[1] && q[2] == p[2]) return v;  // -0 == +0
     }
-    const auto [it, inserted] = map_.emplace(k, static_cast<int>(pos_.size() / 3));
-    if (inserted) pos_.insert(pos_.end(), p, p + 3);
-    return it->second;
   }
   Positions<double> positions() const {
     Positions<double> V(static_cast<Eigen::Index>(pos_.size() / 3), 3);
@@ -59,21 +65,28 @@ class Welder {
   }
 
  private:
-  struct Key {
-    std::uint64_t b[3];
-    bool operator==(const Key& o) const { return b[0] == o.b[0] && b[1] == o.b[1] && b[2] == o.b[2]; }
-  };
-  struct Hash {
-    std::size_t operator()(const Key& k) const {
-      std::uint64_t h = 0x9E3779B97F4A7C15ull;
-      for (const std::uint64_t x : k.b) {
-        h ^= x + 0x9E3779B97F4A7C15ull + (h << 6) + (h >> 2);
-        h *= 0xBF58476D1CE4E5B9ull;
-      }
-      return static_cast<std::size_t>(h ^ (h >> 31));
+  static std::size_t hash(const double* p) {
+    std::uint64_t h = 0x9E3779B97F4A7C15ull;
+    for (int k = 0; k < 3; ++k) {
+      const double v = p[k] == 0 ? 0.0 : p[k];  // -0 and +0 hash alike
+      std::uint64_t x;
+      std::memcpy(&x, &v, 8);
+      h = (h ^ x) * 0xBF58476D1CE4E5B9ull;
+      h ^= h >> 29;
     }
-  };
-  std::unordered_map<Key, int, Hash> map_;
+    return static_cast<std::size_t>(h ^ (h >> 32));
+  }
+  void grow() {
+    std::vector<int> t(table_.size() * 2, -1);
+    const std::size_t mask = t.size() - 1;
+    for (std::size_t v = 0; v < pos_.size() / 3; ++v) {
+      std::size_t i = hash(pos_.data() + 3 * v) & mask;
+      while (t[i] >= 0) i = (i + 1) & mask;
+      t[i] = static_cast<int>(v);
+    }
+    table_.swap(t);
+  }
+  std::vector<int> table_;
   std::vector<double> pos_;
 };
 
@@ -123,7 +136,7 @@ inline chibi::io::MeshFile parse_stl(std::string data, const std::string& name) 
     lay.attributes.resize(nt);
     lay.facet_normals.resize(static_cast<Eigen::Index>(nt), 3);
     tri.resize(3 * nt);
-    Welder weld(nt / 2 + 16);
+    Welder weld(nt / 2 + 16);  // a closed mesh has about half as many vertices as triangles
     for (std::size_t t = 0; t < nt; ++t) {
       const unsigned char* r = ub + 84 + 50 * t;
       for (int k = 0; k < 3; ++k) lay.facet_normals(static_cast<Eigen::Index>(t), k) = stl_f32(r + 4 * k);
@@ -241,18 +254,20 @@ inline chibi::io::MeshFile parse_stl(std::string data, const std::string& name) 
   return out;
 }
 
-inline std::string stl_to_string(const chibi::io::MeshFile& m, std::optional<chibi::io::StlEncoding> encoding) {
+inline std::string stl_to_string(const chibi::io::MeshFile& m, const Geometry& g,
+                                 std::optional<chibi::io::StlEncoding> encoding) {
+  const Positions<double>& V = g.V;
   constexpr const char* fn = "write_stl";
-  validate_for_write(m, fn);
+  validate_for_write(m, g, fn);
   const auto& lay = m.stl;
   const bool binary =
       (encoding ? *encoding : lay.present() ? lay.encoding : chibi::io::StlEncoding::binary) == chibi::io::StlEncoding::binary;
   const Eigen::Index nt = m.F.rows();
-  const bool keep_normals = lay.present() && lay.facet_normals.rows() == nt;
+  const bool keep_normals = lay.present() && g.facet_normals.rows() == nt;
   auto normal = [&](Eigen::Index t, int k) -> double {
-    if (keep_normals) return lay.facet_normals(t, k);
-    const Vec3<double> a = m.V.row(m.F(t, 0)).transpose(), b = m.V.row(m.F(t, 1)).transpose(),
-                       c = m.V.row(m.F(t, 2)).transpose();
+    if (keep_normals) return g.facet_normals(t, k);
+    const Vec3<double> a = V.row(m.F(t, 0)).transpose(), b = V.row(m.F(t, 1)).transpose(),
+                       c = V.row(m.F(t, 2)).transpose();
     const Vec3<double> nn = cross3(b - a, c - a);
     const double len = nn.norm();
     return len > 0 && std::isfinite(len) ? nn[k] / len : 0.0;
@@ -262,11 +277,11 @@ inline std::string stl_to_string(const chibi::io::MeshFile& m, std::optional<chi
   const auto& sz = lay.signed_zero_corners;
   auto corner = [&](Eigen::Index t, int c, int k) -> double {
     const auto ci = 3 * static_cast<std::size_t>(t) + static_cast<std::size_t>(c);
-    const double v = m.V(m.F(t, c), k);
+    const double v = V(m.F(t, c), k);
     while (next_sz < sz.size() && sz[next_sz].first < ci) ++next_sz;
     if (next_sz < sz.size() && sz[next_sz].first == ci) {
       const auto& p = sz[next_sz].second;
-      const auto row = m.V.row(m.F(t, c));
+      const auto row = V.row(m.F(t, c));
       if (p[0] == row(0) && p[1] == row(1) && p[2] == row(2)) return p[static_cast<std::size_t>(k)];
     }
     return v;
@@ -359,7 +374,7 @@ inline MeshFile read_stl(const std::filesystem::path& path) {
 /// @param[in] encoding default: the one read (binary for other sources)
 /// @throws chibi::InvalidInput (invalid_argument) if the MeshFile is inconsistent.
 inline std::string write_stl_string(const MeshFile& m, std::optional<StlEncoding> encoding = std::nullopt) {
-  return chibi::detail::io::stl_to_string(m, encoding);
+  return chibi::detail::io::stl_to_string(m, chibi::detail::io::geometry_of(m), encoding);
 }
 
 /// @brief Writes a MeshFile as STL, atomically (temporary file, then rename).
