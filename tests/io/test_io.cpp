@@ -897,3 +897,25 @@ TEST_CASE("writes go through symbolic links and keep the replaced file's permiss
   CHECK((fs::status(dir / "real.obj").permissions() & fs::perms::all) ==
         (fs::perms::owner_read | fs::perms::owner_write));
 }
+
+TEST_CASE("concave polygons are ear-clipped: every triangle keeps the winding, areas add up") {
+  // a dart (reflex corner 1) and an L-shaped hexagon (reflex corner 4), counter-clockwise in z = 0;
+  // a fan from the first corner would make a clockwise (or overlapping) triangle for both
+  const std::string text =
+      "v 0 0 0\nv 1 0.3 0\nv 2 0 0\nv 1 2 0\n"
+      "v 0 0 0\nv 2 0 0\nv 2 1 0\nv 1 1 0\nv 1 2 0\nv 0 2 0\n"
+      "f 1 2 3 4\nf 5 6 7 8 9 10\n";
+  const MeshFile m = chibi::io::read_obj_string(text, "concave.obj");
+  REQUIRE(m.F.rows() == 2 + 4);
+  std::vector<double> area(2, 0.0);
+  for (Eigen::Index t = 0; t < m.F.rows(); ++t) {
+    const Eigen::Vector3d a = m.V.row(m.F(t, 0)), b = m.V.row(m.F(t, 1)), c = m.V.row(m.F(t, 2));
+    const double z = 0.5 * ((b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x()));
+    CHECK(z > 0);
+    area[static_cast<std::size_t>(m.polygon_of_triangle[static_cast<std::size_t>(t)])] += z;
+  }
+  // shoelace areas, by hand: dart = 2 - 0.3 = 1.7, L = 4 - 1 = 3
+  CHECK(area[0] == doctest::Approx(1.7));
+  CHECK(area[1] == doctest::Approx(3.0));
+  CHECK(chibi::io::write_obj_string(m) == text);  // written back as the original polygons
+}
