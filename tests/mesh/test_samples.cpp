@@ -1,0 +1,474 @@
+// The built-in sample characters (chibi/samples/samples.hpp): topology, orientation, size, pose,
+// ground-truth skeleton, determinism, scalar types, parameter validation.
+// Every fact is computed here independently of the generator (own edge/fan/component/Euler
+// checks, signed volume, generalized winding numbers for "inside", point-triangle distances).
+#include "support/fixtures.hpp"
+
+#include <chibi/mesh/check.hpp>
+#include <chibi/samples/samples.hpp>
+#include <chibi/skeleton/templates.hpp>
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numeric>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace {
+
+using chibi::samples::HumanParams;
+using chibi::samples::QuadrupedParams;
+using V3 = Eigen::Vector3d;
+constexpr double kPi = 3.14159265358979323846;
+
+template <class T>
+V3 vtx(const chibi::MeshData<T>& m, int i) {
+  return m.V.row(i).transpose().template cast<double>();
+}
+
+// ---- independent topology checks -------------------------------------------------------------
+struct Topology {
+  bool indices_ok = true, finite = true;
+  bool edges_two_opposite = true;  // every undirected edge: exactly one a->b and one b->a
+  bool vertex_fans = true;         // the link of every vertex is one cycle
+  int components = 0;
+  long long euler = 0;
+  double volume = 0;               // signed
+  std::size_t duplicates = 0, tiny_faces = 0;
+};
+
+template <class T>
+Topology topology(const chibi::MeshData<T>& m, double height) {
+  Topology t;
+  const int nv = static_cast<int>(m.V.rows()), nf = static_cast<int>(m.F.rows());
+  for (int i = 0; i < nv; ++i) t.finite = t.finite && m.V.row(i).allFinite();
+  for (int f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k) t.indices_ok = t.indices_ok && m.F(f, k) >= 0 && m.F(f, k) < nv;
+  if (!t.indices_ok) return t;
+  std::map<std::pair<int, int>, int> directed;
+  for (int f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k) ++directed[{m.F(f, k), m.F(f, (k + 1) % 3)}];
+  std::size_t undirected = 0;
+  for (const auto& d : directed) {
+    if (d.second != 1) t.edges_two_opposite = false;
+    auto it = directed.find({d.first.second, d.first.first});
+    if (it == directed.end() || it->second != 1) t.edges_two_opposite = false;
+    if (d.first.first < d.first.second) ++undirected;
+  }
+  // link of v: for faces (v, b, c) the map b -> c must be one cycle through all of v's faces
+  std::vector<std::vector<std::pair<int, int>>> link(static_cast<std::size_t>(nv));
+  for (int f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k)
+      link[static_cast<std::size_t>(m.F(f, k))].push_back({m.F(f, (k + 1) % 3), m.F(f, (k + 2) % 3)});
+  for (int v = 0; v < nv && t.vertex_fans; ++v) {
+    auto& l = link[static_cast<std::size_t>(v)];
+    if (l.size() < 3) { t.vertex_fans = false; break; }
+    std::map<int, int> next(l.begin(), l.end());
+    if (next.size() != l.size()) { t.vertex_fans = false; break; }
+    int x = l[0].first;
+    std::size_t steps = 0;
+    do {
+      auto it = next.find(x);
+      if (it == next.end()) { steps = 0; break; }
+      x = it->second;
+      ++steps;
+    } while (x != l[0].first && steps <= l.size());
+    if (steps != l.size()) t.vertex_fans = false;
+  }
+  // components
+  std::vector<int> parent(static_cast<std::size_t>(nv));
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int x) {
+    while (parent[static_cast<std::size_t>(x)] != x) x = parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
+    return x;
+  };
+  for (int f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = find(m.F(f, k)), b = find(m.F(f, (k + 1) % 3));
+      if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+    }
+  for (int v = 0; v < nv; ++v) t.components += find(v) == v ? 1 : 0;
+  t.euler = static_cast<long long>(nv) - static_cast<long long>(undirected) + nf;
+  for (int f = 0; f < nf; ++f) {
+    const V3 a = vtx(m, m.F(f, 0)), b = vtx(m, m.F(f, 1)), c = vtx(m, m.F(f, 2));
+    t.volume += a.dot(b.cross(c)) / 6;
+    if (!((b - a).cross(c - a).norm() > 1e-12 * height * height)) ++t.tiny_faces;
+  }
+  std::vector<std::array<double, 3>> pts(static_cast<std::size_t>(nv));
+  for (int i = 0; i < nv; ++i) pts[static_cast<std::size_t>(i)] = {double(m.V(i, 0)), double(m.V(i, 1)), double(m.V(i, 2))};
+  std::sort(pts.begin(), pts.end());
+  for (std::size_t i = 1; i < pts.size(); ++i) t.duplicates += pts[i] == pts[i - 1] ? 1 : 0;
+  return t;
+}
+
+// Generalized winding number of a closed oriented mesh around p (1 inside, 0 outside).
+template <class T>
+double winding_number(const chibi::MeshData<T>& m, const V3& p) {
+  double w = 0;
+  for (int f = 0; f < m.F.rows(); ++f) {
+    const V3 a = vtx(m, m.F(f, 0)) - p, b = vtx(m, m.F(f, 1)) - p, c = vtx(m, m.F(f, 2)) - p;
+    const double la = a.norm(), lb = b.norm(), lc = c.norm();
+    const double num = a.dot(b.cross(c));
+    const double den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
+    w += 2 * std::atan2(num, den);
+  }
+  return w / (4 * kPi);
+}
+
+// Distance from p to triangle abc (closest point, Ericson's regions).
+double point_triangle_distance(const V3& p, const V3& a, const V3& b, const V3& c) {
+  const V3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return (p - a).norm();
+  const V3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return (p - b).norm();
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return (p - (a + ab * (d1 / (d1 - d3)))).norm();
+  const V3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return (p - c).norm();
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return (p - (a + ac * (d2 / (d2 - d6)))).norm();
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return (p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).norm();
+  const double den = 1 / (va + vb + vc);
+  return (p - (a + ab * (vb * den) + ac * (vc * den))).norm();
+}
+
+template <class T>
+double surface_distance(const chibi::MeshData<T>& m, const V3& p) {
+  double d = std::numeric_limits<double>::infinity();
+  for (int f = 0; f < m.F.rows(); ++f)
+    d = std::min(d, point_triangle_distance(p, vtx(m, m.F(f, 0)), vtx(m, m.F(f, 1)), vtx(m, m.F(f, 2))));
+  return d;
+}
+
+// Largest angle (degrees) between the normals of two faces sharing an edge.
+template <class T>
+double max_dihedral(const chibi::MeshData<T>& m) {
+  std::map<std::pair<int, int>, int> first;
+  double worst = 0;
+  auto normal = [&](int f) {
+    const V3 a = vtx(m, m.F(f, 0)), b = vtx(m, m.F(f, 1)), c = vtx(m, m.F(f, 2));
+    return V3((b - a).cross(c - a).normalized());
+  };
+  for (int f = 0; f < m.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = m.F(f, k), b = m.F(f, (k + 1) % 3);
+      const auto key = std::make_pair(std::min(a, b), std::max(a, b));
+      auto it = first.find(key);
+      if (it == first.end()) first[key] = f;
+      else worst = std::max(worst, std::acos(std::max(-1.0, std::min(1.0, normal(f).dot(normal(it->second))))) * 180 / kPi);
+    }
+  return worst;
+}
+
+template <class T>
+V3 joint(const chibi::Skeleton<T>& s, const std::string& name) {
+  return s.joints[static_cast<std::size_t>(s.at(name))].position.template cast<double>();
+}
+
+// Everything every sample must satisfy.
+template <class T>
+void check_sample(const chibi::samples::Sample<T>& s, double height, const chibi::Skeleton<double>& tmpl) {
+  const auto& m = s.mesh;
+  // -- a closed, oriented, genus-0 2-manifold in one piece (own checks)
+  const Topology t = topology(m, height);
+  REQUIRE(t.indices_ok);
+  CHECK(t.finite);
+  CHECK(t.edges_two_opposite);
+  CHECK(t.vertex_fans);
+  CHECK(t.components == 1);
+  CHECK(t.euler == 2);
+  CHECK(t.volume > 0);  // outward orientation
+  CHECK(t.duplicates == 0);
+  CHECK(t.tiny_faces == 0);
+  // -- and the library's checker agrees
+  const auto r = chibi::check(m);
+  CHECK(r.closed());
+  CHECK(r.manifold());
+  CHECK(r.oriented());
+  CHECK(r.components == 1);
+  CHECK(r.euler_characteristic == 2);
+  CHECK(r.degenerate_faces == 0);
+  CHECK(r.duplicate_vertices == 0);
+  CHECK(r.unused_vertices == 0);
+  // -- size and smoothness
+  CHECK(m.vertex_count() >= 3000);
+  CHECK(m.vertex_count() <= 8000);
+  CHECK(max_dihedral(m) < 110.0);  // no fold-overs or spikes
+  // -- bounding box: on the floor, requested height
+  const double ymin = m.V.col(1).template cast<double>().minCoeff(), ymax = m.V.col(1).template cast<double>().maxCoeff();
+  CHECK(std::abs(ymin) <= 1e-6 * height);
+  CHECK(std::abs((ymax - ymin) - height) <= 0.02 * height);
+  // -- skeleton: the template's joints, parents, labels, sides and kind, in order
+  const auto& sk = s.skeleton;
+  CHECK_NOTHROW(sk.validate());
+  CHECK(sk.kind == tmpl.kind);
+  REQUIRE(sk.joint_count() == tmpl.joint_count());
+  for (std::size_t j = 0; j < tmpl.joint_count(); ++j) {
+    INFO("joint " << j << " " << tmpl.joints[j].name);
+    CHECK(sk.joints[j].name == tmpl.joints[j].name);
+    CHECK(sk.joints[j].parent == tmpl.joints[j].parent);
+    CHECK(sk.joints[j].label == tmpl.joints[j].label);
+    CHECK(sk.joints[j].side == tmpl.joints[j].side);
+  }
+  // -- left/right joints mirror (x -> -x), centre joints on x = 0
+  for (const auto& j : sk.joints) {
+    const V3 p = j.position.template cast<double>();
+    if (j.side == chibi::Side::center) {
+      CHECK(std::abs(p.x()) <= 1e-9);
+    } else if (j.side == chibi::Side::left) {
+      INFO("joint " << j.name);
+      CHECK(p.x() > 0);  // the character's left is +X
+      const V3 q = joint(sk, j.name.substr(0, j.name.size() - 2) + "_r");
+      CHECK(std::abs(p.x() + q.x()) <= 1e-9);
+      CHECK(std::abs(p.y() - q.y()) <= 1e-9);
+      CHECK(std::abs(p.z() - q.z()) <= 1e-9);
+    }
+  }
+  // -- every joint strictly inside the mesh
+  for (const auto& j : sk.joints) {
+    INFO("joint " << j.name);
+    const V3 p = j.position.template cast<double>();
+    CHECK(std::abs(winding_number(m, p) - 1.0) < 1e-3);
+    CHECK(surface_distance(m, p) > 0.002 * height);
+  }
+}
+
+double bone_sum(const chibi::Skeleton<double>& s, chibi::BoneLabel label) {
+  double sum = 0;
+  for (std::size_t j = 0; j < s.joint_count(); ++j)
+    if (s.joints[j].parent >= 0 && s.joints[j].label == label) sum += s.bone_length(static_cast<int>(j));
+  return sum;
+}
+
+// Human-specific facts that follow from the parameters' documented meaning.
+void check_human(const chibi::samples::Sample<double>& s, const HumanParams& p) {
+  const auto& m = s.mesh;
+  const auto& sk = s.skeleton;
+  const double H = p.height;
+  const double mesh_height = m.V.col(1).maxCoeff() - m.V.col(1).minCoeff();
+  // the head bone gives the requested head ratio (rho_H)
+  const double head_len = (joint(sk, "head") - joint(sk, "neck")).norm();
+  CHECK(std::abs(mesh_height / head_len - p.head_ratio) <= 0.03 * p.head_ratio);
+  // the head joint is the top of the head: only a little of the mesh is above it
+  CHECK(joint(sk, "head").y() > H - 0.1 * head_len);
+  // facing +Z: the face (nose) sticks out further forward than the back of the head does backwards;
+  // the feet point forward
+  const double neck_y = joint(sk, "neck").y(), ankle_y = joint(sk, "ankle_l").y();
+  double hz_max = -1e9, hz_min = 1e9, fz_max = -1e9, fz_min = 1e9;
+  for (int i = 0; i < m.V.rows(); ++i) {
+    if (m.V(i, 1) > neck_y) { hz_max = std::max(hz_max, m.V(i, 2)); hz_min = std::min(hz_min, m.V(i, 2)); }
+    if (m.V(i, 1) < ankle_y) { fz_max = std::max(fz_max, m.V(i, 2)); fz_min = std::min(fz_min, m.V(i, 2)); }
+  }
+  CHECK(hz_max > 1.05 * -hz_min);
+  CHECK(fz_max > 1.5 * -fz_min);
+  // the left hand is at +X: the vertex furthest along +X is nearest to a left joint
+  Eigen::Index imax = 0;
+  m.V.col(0).maxCoeff(&imax);
+  const V3 pmax = m.V.row(imax).transpose();
+  std::size_t nearest = 0;
+  for (std::size_t j = 0; j < sk.joint_count(); ++j)
+    if ((sk.joints[j].position - pmax).norm() < (sk.joints[nearest].position - pmax).norm()) nearest = j;
+  CHECK(sk.joints[nearest].side == chibi::Side::left);
+  CHECK(pmax.x() > joint(sk, "wrist_l").x());
+  // pose and proportions
+  const V3 sh = joint(sk, "shoulder_l"), wr = joint(sk, "wrist_l");
+  CHECK(std::atan2(sh.y() - wr.y(), wr.x() - sh.x()) * 180 / kPi == doctest::Approx(p.arm_angle_deg).epsilon(1e-9).scale(1));
+  const V3 hip = joint(sk, "hip_l"), an = joint(sk, "ankle_l");
+  CHECK(std::atan2(an.x() - hip.x(), hip.y() - an.y()) * 180 / kPi == doctest::Approx(p.leg_spread_deg).epsilon(1e-9).scale(1));
+  CHECK((sh - joint(sk, "shoulder_r")).norm() == doctest::Approx(p.shoulder_width * H).epsilon(1e-9));
+  const double legs = bone_sum(sk, chibi::BoneLabel::feet) / chibi::leg_count(sk);
+  CHECK(bone_sum(sk, chibi::BoneLabel::body) / legs == doctest::Approx(p.body_leg_ratio).epsilon(1e-6));
+  CHECK(chibi::leg_count(sk) == 2);
+}
+
+void check_quadruped(const chibi::samples::Sample<double>& s, const QuadrupedParams& p) {
+  const auto& m = s.mesh;
+  const auto& sk = s.skeleton;
+  // the head is at +Z: snout, then neck, chest, pelvis backwards; the most forward vertex is on the head
+  const V3 head = joint(sk, "head"), neck = joint(sk, "neck"), chest = joint(sk, "chest"), pelvis = joint(sk, "pelvis");
+  CHECK(head.z() > neck.z());
+  CHECK(neck.z() > chest.z());
+  CHECK(chest.z() > pelvis.z());
+  Eigen::Index imax = 0;
+  m.V.col(2).maxCoeff(&imax);
+  CHECK((V3(m.V.row(imax).transpose()) - head).norm() < (head - neck).norm());
+  CHECK(m.V(imax, 1) > chest.y());
+  // proportions (relative lengths, see QuadrupedParams)
+  const double leg = joint(sk, "shoulder_l").y() - joint(sk, "forefoot_l").y();
+  CHECK(joint(sk, "hip_l").y() - joint(sk, "hindfoot_l").y() == doctest::Approx(leg).epsilon(1e-9));
+  CHECK((chest.z() - pelvis.z()) / leg == doctest::Approx(p.body_length / p.leg_length).epsilon(1e-9));
+  CHECK((neck - chest).norm() / leg == doctest::Approx(p.neck_length / p.leg_length).epsilon(1e-9));
+  CHECK((head - neck).norm() / leg == doctest::Approx(p.head_size / p.leg_length).epsilon(1e-9));
+  CHECK(chibi::leg_count(sk) == 4);
+  CHECK((sk.find("tail") >= 0) == p.tail);
+  if (p.tail) CHECK(joint(sk, "tail").z() < pelvis.z());
+}
+
+}  // namespace
+
+TEST_CASE("sample human: default is a closed genus-0 character with its ground-truth skeleton") {
+  const HumanParams p;
+  const auto s = chibi::samples::human(p);
+  check_sample(s, p.height, chibi::human_template<double>());
+  check_human(s, p);
+  CHECK(p.arm_angle_deg == 0);  // the default is the T-pose of the template
+}
+
+TEST_CASE("sample human: pose and proportion variants") {
+  struct Variant { const char* name; HumanParams p; };
+  std::vector<Variant> vs;
+  auto add = [&](const char* n, auto&& f) { HumanParams p; f(p); vs.push_back({n, p}); };
+  add("A-pose", [](HumanParams& p) { p.arm_angle_deg = 45; });
+  add("arms down 70", [](HumanParams& p) { p.arm_angle_deg = 70; });
+  add("head ratio 3 (chibi)", [](HumanParams& p) { p.head_ratio = 3; });
+  add("head ratio 8", [](HumanParams& p) { p.head_ratio = 8; p.arm_angle_deg = 30; });
+  add("thin limbs", [](HumanParams& p) { p.limb_thickness = 0.6; });
+  add("thick limbs", [](HumanParams& p) { p.limb_thickness = 1.6; p.arm_angle_deg = 20; });
+  add("legs spread", [](HumanParams& p) { p.leg_spread_deg = 20; p.arm_angle_deg = 60; });
+  add("long body, short legs", [](HumanParams& p) { p.body_leg_ratio = 1.2; p.shoulder_width = 0.3; });
+  add("short body, long legs, small", [](HumanParams& p) { p.body_leg_ratio = 0.35; p.height = 0.02; p.shoulder_width = 0.15; });
+  for (const auto& v : vs) {
+    INFO("variant: " << v.name);
+    const auto s = chibi::samples::human(v.p);
+    check_sample(s, v.p.height, chibi::human_template<double>());
+    check_human(s, v.p);
+  }
+}
+
+TEST_CASE("sample quadruped: default, with and without tail") {
+  for (bool tail : {true, false}) {
+    INFO("tail: " << tail);
+    QuadrupedParams p;
+    p.tail = tail;
+    const auto s = chibi::samples::quadruped(p);
+    check_sample(s, p.height, chibi::quadruped_template<double>(tail));
+    check_quadruped(s, p);
+  }
+  // the tail really is geometry behind the rump
+  QuadrupedParams no_tail;
+  no_tail.tail = false;
+  const auto with = chibi::samples::quadruped(), without = chibi::samples::quadruped(no_tail);
+  CHECK(with.mesh.V.col(2).minCoeff() < without.mesh.V.col(2).minCoeff() - 0.1);
+}
+
+TEST_CASE("sample quadruped: proportion variants") {
+  struct Variant { const char* name; QuadrupedParams p; };
+  std::vector<Variant> vs;
+  auto add = [&](const char* n, auto&& f) { QuadrupedParams p; f(p); vs.push_back({n, p}); };
+  add("long legs", [](QuadrupedParams& p) { p.leg_length = 0.9; });
+  add("short legs", [](QuadrupedParams& p) { p.leg_length = 0.35; p.tail = false; });
+  add("long neck, big head", [](QuadrupedParams& p) { p.neck_length = 0.5; p.head_size = 0.45; });
+  add("long body, thin limbs", [](QuadrupedParams& p) { p.body_length = 1.2; p.limb_thickness = 0.6; });
+  add("short body, thick limbs, tall", [](QuadrupedParams& p) { p.body_length = 0.45; p.limb_thickness = 1.6; p.height = 3; });
+  for (const auto& v : vs) {
+    INFO("variant: " << v.name);
+    const auto s = chibi::samples::quadruped(v.p);
+    check_sample(s, v.p.height, chibi::quadruped_template<double>(v.p.tail));
+    check_quadruped(s, v.p);
+  }
+}
+
+TEST_CASE("samples are deterministic") {
+  HumanParams hp;
+  hp.arm_angle_deg = 30;
+  const auto a = chibi::samples::human(hp), b = chibi::samples::human(hp);
+  CHECK(a.mesh.V == b.mesh.V);
+  CHECK(a.mesh.F == b.mesh.F);
+  for (std::size_t j = 0; j < a.skeleton.joint_count(); ++j) CHECK(a.skeleton.joints[j].position == b.skeleton.joints[j].position);
+  const auto c = chibi::samples::quadruped(), d = chibi::samples::quadruped();
+  CHECK(c.mesh.V == d.mesh.V);
+  CHECK(c.mesh.F == d.mesh.F);
+  for (std::size_t j = 0; j < c.skeleton.joint_count(); ++j) CHECK(c.skeleton.joints[j].position == d.skeleton.joints[j].position);
+}
+
+TEST_CASE_TEMPLATE("samples in both scalar types agree", T, float, double) {
+  const auto hd = chibi::samples::human<double>();
+  const auto h = chibi::samples::human<T>();
+  CHECK(h.mesh.V == hd.mesh.V.template cast<T>());
+  CHECK(h.mesh.F == hd.mesh.F);
+  REQUIRE(h.skeleton.joint_count() == hd.skeleton.joint_count());
+  for (std::size_t j = 0; j < h.skeleton.joint_count(); ++j)
+    CHECK(h.skeleton.joints[j].position == hd.skeleton.joints[j].position.template cast<T>());
+  check_sample(h, 1.8, chibi::human_template<double>());
+  const auto q = chibi::samples::quadruped<T>();
+  CHECK(q.mesh.V == chibi::samples::quadruped<double>().mesh.V.template cast<T>());
+  check_sample(q, 1.0, chibi::quadruped_template<double>(true));
+}
+
+TEST_CASE("sample parameters are validated, the message names the parameter") {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  auto expect_human = [](const char* name, auto&& f) {
+    HumanParams p;
+    f(p);
+    INFO("parameter: " << name);
+    try {
+      (void)chibi::samples::human(p);
+      FAIL("no exception");
+    } catch (const chibi::InvalidInput& e) {
+      CHECK(e.code() == chibi::ErrorCode::invalid_argument);
+      CHECK(std::string(e.what()).find(std::string("chibi::samples::human: HumanParams::") + name) == 0);
+    }
+  };
+  expect_human("height", [](HumanParams& p) { p.height = 0; });
+  expect_human("height", [&](HumanParams& p) { p.height = nan; });
+  expect_human("height", [](HumanParams& p) { p.height = -1; });
+  expect_human("head_ratio", [](HumanParams& p) { p.head_ratio = 1; });
+  expect_human("head_ratio", [&](HumanParams& p) { p.head_ratio = nan; });
+  expect_human("head_ratio", [](HumanParams& p) { p.head_ratio = 11; });
+  expect_human("arm_angle_deg", [](HumanParams& p) { p.arm_angle_deg = -5; });
+  expect_human("arm_angle_deg", [](HumanParams& p) { p.arm_angle_deg = 90; });
+  expect_human("leg_spread_deg", [](HumanParams& p) { p.leg_spread_deg = 40; });
+  expect_human("leg_spread_deg", [&](HumanParams& p) { p.leg_spread_deg = nan; });
+  expect_human("shoulder_width", [](HumanParams& p) { p.shoulder_width = 0.05; });
+  expect_human("limb_thickness", [](HumanParams& p) { p.limb_thickness = 0; });
+  expect_human("limb_thickness", [](HumanParams& p) { p.limb_thickness = std::numeric_limits<double>::infinity(); });
+  expect_human("body_leg_ratio", [](HumanParams& p) { p.body_leg_ratio = 0.1; });
+  expect_human("resolution", [](HumanParams& p) { p.resolution = 10; });
+  expect_human("resolution", [](HumanParams& p) { p.resolution = 5000; });
+
+  auto expect_quad = [](const char* name, auto&& f) {
+    QuadrupedParams p;
+    f(p);
+    INFO("parameter: " << name);
+    try {
+      (void)chibi::samples::quadruped(p);
+      FAIL("no exception");
+    } catch (const chibi::InvalidInput& e) {
+      CHECK(e.code() == chibi::ErrorCode::invalid_argument);
+      CHECK(std::string(e.what()).find(std::string("chibi::samples::quadruped: QuadrupedParams::") + name) == 0);
+    }
+  };
+  expect_quad("height", [](QuadrupedParams& p) { p.height = -2; });
+  expect_quad("body_length", [](QuadrupedParams& p) { p.body_length = 0.1; });
+  expect_quad("leg_length", [&](QuadrupedParams& p) { p.leg_length = nan; });
+  expect_quad("leg_length", [](QuadrupedParams& p) { p.leg_length = 2; });
+  expect_quad("neck_length", [](QuadrupedParams& p) { p.neck_length = 0; });
+  expect_quad("head_size", [](QuadrupedParams& p) { p.head_size = 0.9; });
+  expect_quad("limb_thickness", [](QuadrupedParams& p) { p.limb_thickness = 3; });
+  expect_quad("resolution", [](QuadrupedParams& p) { p.resolution = 0; });
+}
+
+TEST_CASE("sample human: arms that would touch the body at this grid size are refused, not returned broken") {
+  HumanParams p;
+  p.arm_angle_deg = 75;
+  p.shoulder_width = 0.12;  // narrow shoulders: the hanging arms meet the chest in thin gaps
+  try {
+    const auto s = chibi::samples::human(p);
+    // if it is produced at all, it must be a valid sample
+    check_sample(s, p.height, chibi::human_template<double>());
+  } catch (const chibi::InvalidInput& e) {
+    CHECK(e.code() == chibi::ErrorCode::invalid_argument);
+    CHECK(std::string(e.what()).find("touch") != std::string::npos);
+  }
+}
