@@ -171,6 +171,19 @@ double max_dihedral(const chibi::MeshData<T>& m) {
   return worst;
 }
 
+// Smallest corner angle (degrees) of any triangle.
+template <class T>
+double min_angle(const chibi::MeshData<T>& m) {
+  double worst = 180;
+  for (int f = 0; f < m.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const V3 a = vtx(m, m.F(f, k)), b = vtx(m, m.F(f, (k + 1) % 3)), c = vtx(m, m.F(f, (k + 2) % 3));
+      const double cs = (b - a).normalized().dot((c - a).normalized());
+      worst = std::min(worst, std::acos(std::max(-1.0, std::min(1.0, cs))) * 180 / kPi);
+    }
+  return worst;
+}
+
 template <class T>
 V3 joint(const chibi::Skeleton<T>& s, const std::string& name) {
   return s.joints[static_cast<std::size_t>(s.at(name))].position.template cast<double>();
@@ -204,7 +217,8 @@ void check_sample(const chibi::samples::Sample<T>& s, double height, const chibi
   // -- size and smoothness
   CHECK(m.vertex_count() >= 3000);
   CHECK(m.vertex_count() <= 8000);
-  CHECK(max_dihedral(m) < 110.0);  // no fold-overs or spikes
+  CHECK(max_dihedral(m) < 100.0);  // smooth: no creases, fold-overs or spikes
+  CHECK(min_angle(m) > 10.0);      // no slivers
   // -- bounding box: on the floor, requested height
   const double ymin = m.V.col(1).template cast<double>().minCoeff(), ymax = m.V.col(1).template cast<double>().maxCoeff();
   CHECK(std::abs(ymin) <= 1e-6 * height);

@@ -514,6 +514,28 @@ inline bool remesh_onto_implicit(const MeshData<double>& m, const ImplicitSolid&
         ++val[sz(d)];
       }
     }
+    // 3b. flip the edge opposite a very obtuse angle (caps), whatever the valences
+    for (std::size_t hh = 0; hh < M.to.size(); ++hh) {
+      const int h = static_cast<int>(hh);
+      if (!M.alive_he(h) || M.op(h) < h) continue;
+      const int a = M.from(h), b = M.tv(h), c = M.tv(M.nx(h)), d = M.tv(M.nx(M.op(h)));
+      if (c == d) continue;
+      const V3 &pa = M.pos[sz(a)], &pb = M.pos[sz(b)], &pc = M.pos[sz(c)], &pd = M.pos[sz(d)];
+      auto angle_cos = [](const V3& apex, const V3& x, const V3& y) {
+        const V3 u = x - apex, w = y - apex;
+        const double l = u.norm() * w.norm();
+        return l > 0 ? u.dot(w) / l : 1.0;
+      };
+      const double cos_obtuse = -0.77;  // 140 degrees
+      if (!(angle_cos(pc, pa, pb) < cos_obtuse || angle_cos(pd, pa, pb) < cos_obtuse)) continue;
+      if (M.valence(a) <= 3 || M.valence(b) <= 3) continue;
+      bool exists = false;
+      M.for_each_neighbour(c, [&](int nb) { exists = exists || nb == d; });
+      if (exists) continue;
+      if (!face_ok(pc, pa, pd, nrm[sz(c)], nrm[sz(a)], nrm[sz(d)]) || !face_ok(pd, pb, pc, nrm[sz(d)], nrm[sz(b)], nrm[sz(c)]))
+        continue;
+      M.flip(h);
+    }
     // 4. tangential relaxation towards the one-ring centroid, then projection (a move is kept
     //    only if every face around the vertex stays valid)
     {

@@ -310,9 +310,9 @@ Sample<Scalar> human(const HumanParams& p = {}) {
   chibi::detail::ImplicitSolid S;
   const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
   // torso: hips, waist, chest, shoulder line
-  S.add_ellipsoid(Vec(0, y_pelvis + 0.01 * R, -0.005 * R), I, Vec(hip_x + 0.35 * r_thigh, 0.085 * R, 0.075 * R), 0,
+  S.add_ellipsoid(Vec(0, y_pelvis + 0.02 * R, -0.006 * R), I, Vec(hip_x + 0.3 * r_thigh, 0.11 * R, 0.078 * R), 0,
                   0.075 * R);
-  S.add_ellipsoid(Vec(0, y_pelvis + 0.55 * L_B, 0.004 * R), I, Vec(0.098 * R, 0.6 * L_B, 0.07 * R), 0.06 * R, 0.07 * R);
+  S.add_ellipsoid(Vec(0, y_pelvis + 0.55 * L_B, 0.004 * R), I, Vec(0.1 * R, 0.6 * L_B, 0.072 * R), 0.08 * R, 0.072 * R);
   // the chest leaves room for arms hanging at 75 degrees (upper arm inside x = sw / 2 - 0.055 R)
   const double chest_x = std::max(0.085 * R, 0.5 * sw - 0.055 * R);
   S.add_ellipsoid(Vec(0, y_chest - 0.075 * R, 0.01 * R), I, Vec(chest_x, 0.135 * R, 0.082 * R), 0.06 * R, 0.08 * R);
@@ -337,8 +337,8 @@ Sample<Scalar> human(const HumanParams& p = {}) {
     const std::string sfx = side == 0 ? "_l" : "_r";
     const Vec sh = L.get("shoulder" + sfx), el = L.get("elbow" + sfx), wr = L.get("wrist" + sfx);
     const Vec d = (wr - sh).normalized();
-    S.add_ellipsoid(sh + 0.01 * R * d, I, Vec::Constant(1.1 * r_shoulder), 0.035 * R, r_shoulder);
-    S.add_round_cone(sh, el, r_shoulder, r_elbow, 0.035 * R);
+    S.add_ellipsoid(sh, I, Vec::Constant(r_shoulder), 0.045 * R, r_shoulder);
+    S.add_round_cone(sh, el, r_shoulder, r_elbow, 0.055 * R);
     S.add_round_cone(el, wr, 1.05 * r_elbow, r_wrist, 0.015 * R);
     const Eigen::Matrix3d fr = si::frame(d, Vec(0, 0, 1));
     const double hand_w = rad(0.045 * R * (0.75 + 0.25 * t)), hand_t = rad(0.019 * R * (0.6 + 0.4 * t));
