@@ -473,16 +473,21 @@ TEST_CASE("sample parameters are validated, the message names the parameter") {
   expect_quad("resolution", [](QuadrupedParams& p) { p.resolution = 0; });
 }
 
-TEST_CASE("sample human: arms that would touch the body at this grid size are refused, not returned broken") {
+TEST_CASE("sample human: parts that would touch at this grid size are refused, not returned broken") {
   HumanParams p;
-  p.arm_angle_deg = 75;
-  p.shoulder_width = 0.12;  // narrow shoulders: the hanging arms meet the chest in thin gaps
+  p.limb_thickness = 2;
+  p.arm_angle_deg = 60;
+  p.shoulder_width = 0.25;  // thick forearms and hands end up a thin gap away from the hips
   try {
-    const auto s = chibi::samples::human(p);
-    // if it is produced at all, it must be a valid sample
-    check_sample(s, p.height, chibi::human_template<double>());
+    (void)chibi::samples::human(p);
+    FAIL("expected a refusal");
   } catch (const chibi::InvalidInput& e) {
     CHECK(e.code() == chibi::ErrorCode::invalid_argument);
-    CHECK(std::string(e.what()).find("touch") != std::string::npos);
+    CHECK(std::string(e.what()).find("chibi::samples::human: these parameters make parts of the human touch") == 0);
   }
+  // the same arms in a T-pose are fine
+  p.arm_angle_deg = 0;
+  const auto s = chibi::samples::human(p);
+  CHECK(chibi::check(s.mesh).closed());
+  CHECK(chibi::check(s.mesh).euler_characteristic == 2);
 }
