@@ -14,7 +14,6 @@
 #include <array>
 #include <cmath>
 #include <limits>
-#include <map>
 #include <numeric>
 #include <string>
 #include <utility>
@@ -51,15 +50,17 @@ Topology topology(const chibi::MeshData<T>& m, double height) {
   for (int f = 0; f < nf; ++f)
     for (int k = 0; k < 3; ++k) t.indices_ok = t.indices_ok && m.F(f, k) >= 0 && m.F(f, k) < nv;
   if (!t.indices_ok) return t;
-  std::map<std::pair<int, int>, int> directed;
+  std::vector<std::pair<int, int>> directed;
+  directed.reserve(static_cast<std::size_t>(3 * nf));
   for (int f = 0; f < nf; ++f)
-    for (int k = 0; k < 3; ++k) ++directed[{m.F(f, k), m.F(f, (k + 1) % 3)}];
+    for (int k = 0; k < 3; ++k) directed.push_back({m.F(f, k), m.F(f, (k + 1) % 3)});
+  std::sort(directed.begin(), directed.end());
   std::size_t undirected = 0;
-  for (const auto& d : directed) {
-    if (d.second != 1) t.edges_two_opposite = false;
-    auto it = directed.find({d.first.second, d.first.first});
-    if (it == directed.end() || it->second != 1) t.edges_two_opposite = false;
-    if (d.first.first < d.first.second) ++undirected;
+  for (std::size_t i = 0; i < directed.size(); ++i) {
+    if (i + 1 < directed.size() && directed[i + 1] == directed[i]) t.edges_two_opposite = false;  // used twice
+    const std::pair<int, int> rev{directed[i].second, directed[i].first};
+    if (!std::binary_search(directed.begin(), directed.end(), rev)) t.edges_two_opposite = false;
+    if (directed[i].first < directed[i].second) ++undirected;
   }
   // link of v: for faces (v, b, c) the map b -> c must be one cycle through all of v's faces
   std::vector<std::vector<std::pair<int, int>>> link(static_cast<std::size_t>(nv));
@@ -67,19 +68,23 @@ Topology topology(const chibi::MeshData<T>& m, double height) {
     for (int k = 0; k < 3; ++k)
       link[static_cast<std::size_t>(m.F(f, k))].push_back({m.F(f, (k + 1) % 3), m.F(f, (k + 2) % 3)});
   for (int v = 0; v < nv && t.vertex_fans; ++v) {
-    auto& l = link[static_cast<std::size_t>(v)];
+    auto l = link[static_cast<std::size_t>(v)];
     if (l.size() < 3) { t.vertex_fans = false; break; }
-    std::map<int, int> next(l.begin(), l.end());
-    if (next.size() != l.size()) { t.vertex_fans = false; break; }
+    std::sort(l.begin(), l.end());
+    for (std::size_t i = 1; i < l.size(); ++i)
+      if (l[i].first == l[i - 1].first) t.vertex_fans = false;
+    if (!t.vertex_fans) break;
+    auto next = [&](int x) {
+      auto it = std::lower_bound(l.begin(), l.end(), std::make_pair(x, std::numeric_limits<int>::min()));
+      return (it != l.end() && it->first == x) ? it->second : -1;
+    };
     int x = l[0].first;
     std::size_t steps = 0;
     do {
-      auto it = next.find(x);
-      if (it == next.end()) { steps = 0; break; }
-      x = it->second;
+      x = next(x);
       ++steps;
-    } while (x != l[0].first && steps <= l.size());
-    if (steps != l.size()) t.vertex_fans = false;
+    } while (x >= 0 && x != l[0].first && steps <= l.size());
+    if (x < 0 || steps != l.size()) t.vertex_fans = false;
   }
   // components
   std::vector<int> parent(static_cast<std::size_t>(nv));
@@ -154,19 +159,22 @@ double surface_distance(const chibi::MeshData<T>& m, const V3& p) {
 // Largest angle (degrees) between the normals of two faces sharing an edge.
 template <class T>
 double max_dihedral(const chibi::MeshData<T>& m) {
-  std::map<std::pair<int, int>, int> first;
-  double worst = 0;
+  std::vector<std::array<int, 3>> edges;  // (min, max, face)
+  for (int f = 0; f < m.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = m.F(f, k), b = m.F(f, (k + 1) % 3);
+      edges.push_back({std::min(a, b), std::max(a, b), f});
+    }
+  std::sort(edges.begin(), edges.end());
   auto normal = [&](int f) {
     const V3 a = vtx(m, m.F(f, 0)), b = vtx(m, m.F(f, 1)), c = vtx(m, m.F(f, 2));
     return V3((b - a).cross(c - a).normalized());
   };
-  for (int f = 0; f < m.F.rows(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int a = m.F(f, k), b = m.F(f, (k + 1) % 3);
-      const auto key = std::make_pair(std::min(a, b), std::max(a, b));
-      auto it = first.find(key);
-      if (it == first.end()) first[key] = f;
-      else worst = std::max(worst, std::acos(std::max(-1.0, std::min(1.0, normal(f).dot(normal(it->second))))) * 180 / kPi);
+  double worst = 0;
+  for (std::size_t i = 0; i + 1 < edges.size(); ++i)
+    if (edges[i][0] == edges[i + 1][0] && edges[i][1] == edges[i + 1][1]) {
+      const double c = normal(edges[i][2]).dot(normal(edges[i + 1][2]));
+      worst = std::max(worst, std::acos(std::max(-1.0, std::min(1.0, c))) * 180 / kPi);
     }
   return worst;
 }
@@ -329,6 +337,36 @@ void check_quadruped(const chibi::samples::Sample<double>& s, const QuadrupedPar
   if (p.tail) CHECK(joint(sk, "tail").z() < pelvis.z());
 }
 
+void check_human_variants(const std::vector<std::pair<const char*, HumanParams>>& vs) {
+  for (const auto& v : vs) {
+    INFO("variant: " << v.first);
+    const auto s = chibi::samples::human(v.second);
+    check_sample(s, v.second.height, chibi::human_template<double>());
+    check_human(s, v.second);
+  }
+}
+
+HumanParams human_with(void (*f)(HumanParams&)) {
+  HumanParams p;
+  f(p);
+  return p;
+}
+
+void check_quadruped_variants(const std::vector<std::pair<const char*, QuadrupedParams>>& vs) {
+  for (const auto& v : vs) {
+    INFO("variant: " << v.first);
+    const auto s = chibi::samples::quadruped(v.second);
+    check_sample(s, v.second.height, chibi::quadruped_template<double>(v.second.tail));
+    check_quadruped(s, v.second);
+  }
+}
+
+QuadrupedParams quadruped_with(void (*f)(QuadrupedParams&)) {
+  QuadrupedParams p;
+  f(p);
+  return p;
+}
+
 }  // namespace
 
 TEST_CASE("sample human: default is a closed genus-0 character with its ground-truth skeleton") {
@@ -339,28 +377,38 @@ TEST_CASE("sample human: default is a closed genus-0 character with its ground-t
   CHECK(p.arm_angle_deg == 0);  // the default is the T-pose of the template
 }
 
-TEST_CASE("sample human: pose and proportion variants") {
-  struct Variant { const char* name; HumanParams p; };
-  std::vector<Variant> vs;
-  auto add = [&](const char* n, auto&& f) { HumanParams p; f(p); vs.push_back({n, p}); };
-  add("A-pose", [](HumanParams& p) { p.arm_angle_deg = 45; });
-  add("arms down 70", [](HumanParams& p) { p.arm_angle_deg = 70; });
-  add("head ratio 3 (chibi)", [](HumanParams& p) { p.head_ratio = 3; });
-  add("head ratio 8", [](HumanParams& p) { p.head_ratio = 8; p.arm_angle_deg = 30; });
-  add("thin limbs", [](HumanParams& p) { p.limb_thickness = 0.6; });
-  add("thick limbs", [](HumanParams& p) { p.limb_thickness = 1.6; p.arm_angle_deg = 20; });
-  add("legs spread", [](HumanParams& p) { p.leg_spread_deg = 20; p.arm_angle_deg = 60; });
-  add("long body, short legs", [](HumanParams& p) { p.body_leg_ratio = 1.2; p.shoulder_width = 0.3; });
-  add("short body, long legs, small", [](HumanParams& p) { p.body_leg_ratio = 0.35; p.height = 0.02; p.shoulder_width = 0.15; });
-  for (const auto& v : vs) {
-    INFO("variant: " << v.name);
-    const auto s = chibi::samples::human(v.p);
-    check_sample(s, v.p.height, chibi::human_template<double>());
-    check_human(s, v.p);
-  }
+TEST_CASE("sample human: poses (A-pose, arms down, legs spread)") {
+  check_human_variants({
+      {"A-pose", human_with([](HumanParams& p) { p.arm_angle_deg = 45; })},
+      {"arms down 70", human_with([](HumanParams& p) { p.arm_angle_deg = 70; })},
+      {"legs spread", human_with([](HumanParams& p) { p.leg_spread_deg = 20; p.arm_angle_deg = 60; })},
+  });
+}
+
+TEST_CASE("sample human: head ratios") {
+  check_human_variants({
+      {"head ratio 3 (chibi)", human_with([](HumanParams& p) { p.head_ratio = 3; })},
+      {"head ratio 8", human_with([](HumanParams& p) { p.head_ratio = 8; p.arm_angle_deg = 30; })},
+  });
+}
+
+TEST_CASE("sample human: limb thickness") {
+  check_human_variants({
+      {"thin limbs", human_with([](HumanParams& p) { p.limb_thickness = 0.6; })},
+      {"thick limbs", human_with([](HumanParams& p) { p.limb_thickness = 1.6; p.arm_angle_deg = 20; })},
+  });
+}
+
+TEST_CASE("sample human: body and leg proportions, shoulders, scale") {
+  check_human_variants({
+      {"long body, short legs", human_with([](HumanParams& p) { p.body_leg_ratio = 1.2; p.shoulder_width = 0.3; })},
+      {"short body, long legs, small",
+       human_with([](HumanParams& p) { p.body_leg_ratio = 0.35; p.height = 0.02; p.shoulder_width = 0.15; })},
+  });
 }
 
 TEST_CASE("sample quadruped: default, with and without tail") {
+  double zmin[2] = {0, 0};
   for (bool tail : {true, false}) {
     INFO("tail: " << tail);
     QuadrupedParams p;
@@ -368,56 +416,49 @@ TEST_CASE("sample quadruped: default, with and without tail") {
     const auto s = chibi::samples::quadruped(p);
     check_sample(s, p.height, chibi::quadruped_template<double>(tail));
     check_quadruped(s, p);
+    zmin[tail ? 0 : 1] = s.mesh.V.col(2).minCoeff();
   }
   // the tail really is geometry behind the rump
-  QuadrupedParams no_tail;
-  no_tail.tail = false;
-  const auto with = chibi::samples::quadruped(), without = chibi::samples::quadruped(no_tail);
-  CHECK(with.mesh.V.col(2).minCoeff() < without.mesh.V.col(2).minCoeff() - 0.1);
+  CHECK(zmin[0] < zmin[1] - 0.1);
 }
 
-TEST_CASE("sample quadruped: proportion variants") {
-  struct Variant { const char* name; QuadrupedParams p; };
-  std::vector<Variant> vs;
-  auto add = [&](const char* n, auto&& f) { QuadrupedParams p; f(p); vs.push_back({n, p}); };
-  add("long legs", [](QuadrupedParams& p) { p.leg_length = 0.9; });
-  add("short legs", [](QuadrupedParams& p) { p.leg_length = 0.35; p.tail = false; });
-  add("long neck, big head", [](QuadrupedParams& p) { p.neck_length = 0.5; p.head_size = 0.45; });
-  add("long body, thin limbs", [](QuadrupedParams& p) { p.body_length = 1.2; p.limb_thickness = 0.6; });
-  add("short body, thick limbs, tall", [](QuadrupedParams& p) { p.body_length = 0.45; p.limb_thickness = 1.6; p.height = 3; });
-  for (const auto& v : vs) {
-    INFO("variant: " << v.name);
-    const auto s = chibi::samples::quadruped(v.p);
-    check_sample(s, v.p.height, chibi::quadruped_template<double>(v.p.tail));
-    check_quadruped(s, v.p);
-  }
+TEST_CASE("sample quadruped: long and short legs") {
+  check_quadruped_variants({
+      {"long legs", quadruped_with([](QuadrupedParams& p) { p.leg_length = 0.9; })},
+      {"short legs", quadruped_with([](QuadrupedParams& p) { p.leg_length = 0.35; p.tail = false; })},
+  });
 }
 
-TEST_CASE("samples are deterministic") {
-  HumanParams hp;
-  hp.arm_angle_deg = 30;
-  const auto a = chibi::samples::human(hp), b = chibi::samples::human(hp);
+TEST_CASE("sample quadruped: neck, head, body and limb proportions") {
+  check_quadruped_variants({
+      {"long neck, big head", quadruped_with([](QuadrupedParams& p) { p.neck_length = 0.5; p.head_size = 0.45; })},
+      {"long body, thin limbs", quadruped_with([](QuadrupedParams& p) { p.body_length = 1.2; p.limb_thickness = 0.6; })},
+      {"short body, thick limbs, tall",
+       quadruped_with([](QuadrupedParams& p) { p.body_length = 0.45; p.limb_thickness = 1.6; p.height = 3; })},
+  });
+}
+
+TEST_CASE("samples are deterministic, and float samples are the double ones rounded") {
+  const auto a = chibi::samples::human<double>(), b = chibi::samples::human<double>();
   CHECK(a.mesh.V == b.mesh.V);
   CHECK(a.mesh.F == b.mesh.F);
   for (std::size_t j = 0; j < a.skeleton.joint_count(); ++j) CHECK(a.skeleton.joints[j].position == b.skeleton.joints[j].position);
-  const auto c = chibi::samples::quadruped(), d = chibi::samples::quadruped();
+  const auto hf = chibi::samples::human<float>();
+  CHECK(hf.mesh.V == a.mesh.V.cast<float>());
+  CHECK(hf.mesh.F == a.mesh.F);
+  REQUIRE(hf.skeleton.joint_count() == a.skeleton.joint_count());
+  for (std::size_t j = 0; j < a.skeleton.joint_count(); ++j)
+    CHECK(hf.skeleton.joints[j].position == a.skeleton.joints[j].position.cast<float>());
+  check_sample(hf, 1.8, chibi::human_template<double>());
+
+  const auto c = chibi::samples::quadruped<double>(), d = chibi::samples::quadruped<double>();
   CHECK(c.mesh.V == d.mesh.V);
   CHECK(c.mesh.F == d.mesh.F);
   for (std::size_t j = 0; j < c.skeleton.joint_count(); ++j) CHECK(c.skeleton.joints[j].position == d.skeleton.joints[j].position);
-}
-
-TEST_CASE_TEMPLATE("samples in both scalar types agree", T, float, double) {
-  const auto hd = chibi::samples::human<double>();
-  const auto h = chibi::samples::human<T>();
-  CHECK(h.mesh.V == hd.mesh.V.template cast<T>());
-  CHECK(h.mesh.F == hd.mesh.F);
-  REQUIRE(h.skeleton.joint_count() == hd.skeleton.joint_count());
-  for (std::size_t j = 0; j < h.skeleton.joint_count(); ++j)
-    CHECK(h.skeleton.joints[j].position == hd.skeleton.joints[j].position.template cast<T>());
-  check_sample(h, 1.8, chibi::human_template<double>());
-  const auto q = chibi::samples::quadruped<T>();
-  CHECK(q.mesh.V == chibi::samples::quadruped<double>().mesh.V.template cast<T>());
-  check_sample(q, 1.0, chibi::quadruped_template<double>(true));
+  const auto qf = chibi::samples::quadruped<float>();
+  CHECK(qf.mesh.V == c.mesh.V.cast<float>());
+  CHECK(qf.mesh.F == c.mesh.F);
+  check_sample(qf, 1.0, chibi::quadruped_template<double>(true));
 }
 
 TEST_CASE("sample parameters are validated, the message names the parameter") {
