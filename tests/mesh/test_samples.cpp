@@ -490,7 +490,7 @@ TEST_CASE("sample parameters are validated, the message names the parameter") {
   expect_human("limb_thickness", [](HumanParams& p) { p.limb_thickness = std::numeric_limits<double>::infinity(); });
   expect_human("body_leg_ratio", [](HumanParams& p) { p.body_leg_ratio = 0.1; });
   expect_human("resolution", [](HumanParams& p) { p.resolution = 10; });
-  expect_human("resolution", [](HumanParams& p) { p.resolution = 5000; });
+  expect_human("resolution", [](HumanParams& p) { p.resolution = 257; });
 
   auto expect_quad = [](const char* name, auto&& f) {
     QuadrupedParams p;

@@ -52,7 +52,7 @@ struct HumanParams {
   double shoulder_width = 0.22; ///< distance between the shoulder joints / height; [0.12, 0.4]
   double limb_thickness = 1;    ///< scale of the arm and leg radii; [0.5, 2]
   double body_leg_ratio = 0.55; ///< body bones (pelvis-spine-chest) / leg bones (hip-knee-ankle), rho_BF; [0.3, 2]
-  int resolution = 96;          ///< grid cells along the height (see the note below); [48, 512]
+  int resolution = 96;          ///< grid cells along the height (see the note below); [48, 256]
 };
 
 /// @brief Parameters of the quadruped sample. The four proportions are relative lengths: the
@@ -66,7 +66,7 @@ struct QuadrupedParams {
   double head_size = 0.28;    ///< head length, neck to snout end; [0.12, 0.5]
   bool tail = true;           ///< add a tail (and the template's "tail" joint)
   double limb_thickness = 1;  ///< scale of the leg and tail radii; [0.5, 2]
-  int resolution = 64;        ///< grid cells along the height (see HumanParams); [48, 512]
+  int resolution = 64;        ///< grid cells along the height (see HumanParams); [48, 256]
 };
 
 /// @brief A sample character: a closed manifold mesh and its ground-truth skeleton.
@@ -96,8 +96,8 @@ inline void check_positive(const char* fn, const char* name, double v) {
 }
 
 inline void check_resolution(const char* fn, const char* name, int v) {
-  if (v < 48 || v > 512)
-    chibi::detail::fail(ErrorCode::invalid_argument, fn, name, " must be in [48, 512] (got ", v, ")");
+  if (v < 48 || v > 256)
+    chibi::detail::fail(ErrorCode::invalid_argument, fn, name, " must be in [48, 256] (got ", v, ")");
 }
 
 /// Orthonormal frame whose first column is `u` and second is as close as possible to `v`.
@@ -141,6 +141,16 @@ Skeleton<Scalar> skeleton_from(Skeleton<double> s, const Layout& L, const char* 
 /// Sampling, polygonization and remeshing of a solid with grid spacing h.
 inline MeshData<double> polygonize(chibi::detail::ImplicitSolid& solid, double h, double max_edge,
                                    const char* fn) {
+  // at most ~12 million grid nodes (~100 MB of samples): coarser beyond that
+  {
+    solid.cap = 4 * h;
+    Vec lo, hi;
+    solid.reach_bounds(lo, hi);
+    const Vec ext = hi - lo;
+    const double nodes = (ext(0) / h + 3) * (ext(1) / h + 3) * (ext(2) / h + 3);
+    if (nodes > 12e6) h *= std::cbrt(nodes / 12e6);
+    max_edge = std::max(max_edge, 1.25 * h);
+  }
   solid.cap = 4 * h;
   solid.build_bins(3 * h);
   Vec lo, hi;
@@ -333,7 +343,6 @@ Sample<Scalar> human(const HumanParams& p = {}) {
   }
   // arms
   for (int side = 0; side < 2; ++side) {
-    const double sx = side == 0 ? 1.0 : -1.0;
     const std::string sfx = side == 0 ? "_l" : "_r";
     const Vec sh = L.get("shoulder" + sfx), el = L.get("elbow" + sfx), wr = L.get("wrist" + sfx);
     const Vec d = (wr - sh).normalized();
@@ -343,11 +352,9 @@ Sample<Scalar> human(const HumanParams& p = {}) {
     const Eigen::Matrix3d fr = si::frame(d, Vec(0, 0, 1));
     const double hand_w = rad(0.045 * R * (0.75 + 0.25 * t)), hand_t = rad(0.019 * R * (0.6 + 0.4 * t));
     S.add_ellipsoid(wr + 0.5 * L_hand * d, fr, Vec(0.5 * L_hand, hand_w, hand_t), 0.015 * R, hand_t);
-    (void)sx;
   }
   // legs
   for (int side = 0; side < 2; ++side) {
-    const double sx = side == 0 ? 1.0 : -1.0;
     const std::string sfx = side == 0 ? "_l" : "_r";
     const Vec hip = L.get("hip" + sfx), kn = L.get("knee" + sfx), an = L.get("ankle" + sfx);
     S.add_round_cone(hip, kn, r_thigh, r_knee, 0.05 * R);
@@ -358,7 +365,6 @@ Sample<Scalar> human(const HumanParams& p = {}) {
     const double fs = 0.7 + 0.3 * t;
     const double hf = std::max(0.028 * R * fs, rmin);
     S.add_ellipsoid(Vec(an(0), hf, an(2) + 0.045 * R), I, Vec(rad(0.036 * R * fs), hf, 0.09 * R), 0.02 * R, hf);
-    (void)sx;
   }
   const MeshData<double> mesh = si::polygonize(S, h, edge, fn);
   return si::finish<Scalar>(mesh, L, human_template<double>(), fn, "human");
