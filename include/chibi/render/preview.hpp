@@ -98,6 +98,10 @@ struct PreviewOptions {
   Rgb marked_color = render::marked_color;
   double marked_radius = 2.0;      ///< dots on visible marked vertices (0: colour only)
   Rgb background = background_color;
+  /// false: every panel has the same width (1/(2 columns) of the picture); true: panel widths follow
+  /// what they show at the common scale (a T-pose's front view gets more room than its side
+  /// view), so the characters come out larger. The scale stays one for all panels either way.
+  bool fit_content = false;
 };
 
 /// @brief One panel of a preview: where it is, what it shows and its camera (final resolution).
@@ -203,17 +207,50 @@ inline PreviewLayout preview_layout(const std::vector<PreviewItem>& items, const
     }
   if (!std::isfinite(scale)) scale = 1;  // every item is a single point: nothing visible anyway
   L.pixels_per_unit = scale;
+  // panel widths: equal, or (fit_content) proportional to the widest content of each panel column
+  std::vector<int> px(static_cast<std::size_t>(2 * cols), pw);
+  if (options.fit_content) {
+    std::vector<double> w(static_cast<std::size_t>(2 * cols), 0.0);
+    double vmax = 0;
+    for (std::size_t i = 0; i < items.size(); ++i)
+      for (int k = 0; k < 2; ++k) {
+        const Ext& e = ext[i][static_cast<std::size_t>(k)];
+        auto& wc = w[static_cast<std::size_t>(2 * (static_cast<int>(i) % cols) + k)];
+        wc = std::max(wc, std::max(0.0, e.h1 - e.h0));
+        vmax = std::max(vmax, e.v1 - e.v0);
+      }
+    double wsum = 0;
+    for (double x : w) wsum += x;
+    const double free_w = L.width - 2.0 * options.margin * 2 * cols;
+    double s2 = std::numeric_limits<double>::infinity();
+    if (wsum > 0 && free_w > 0) s2 = free_w / wsum;
+    if (vmax > 0) s2 = std::min(s2, ah / vmax);
+    if (std::isfinite(s2) && s2 > 0) {
+      scale = s2;
+      L.pixels_per_unit = scale;
+      int used = 0;
+      for (std::size_t c = 0; c < px.size(); ++c) {
+        px[c] = static_cast<int>(std::floor(scale * w[c] + 2.0 * options.margin));
+        used += px[c];
+      }
+      const int extra = std::max(0, L.width - used);  // leftover, shared equally
+      for (std::size_t c = 0; c < px.size(); ++c) px[c] += extra / static_cast<int>(px.size()) + (static_cast<int>(c) < extra % static_cast<int>(px.size()) ? 1 : 0);
+    }
+  }
+  std::vector<int> x0(px.size() + 1, 0);
+  for (std::size_t c = 0; c < px.size(); ++c) x0[c + 1] = x0[c] + px[c];
   for (std::size_t i = 0; i < items.size(); ++i) {
     const int r = static_cast<int>(i) / cols, c = static_cast<int>(i) % cols;
     for (int k = 0; k < 2; ++k) {
+      const auto col = static_cast<std::size_t>(2 * c + k);
       PreviewPanel p;
-      p.rect = {(2 * c + k) * pw, r * ph, pw, ph};
+      p.rect = {x0[col], r * ph, px[col], ph};
       p.item = i;
       p.view = views[k];
       p.camera = base[k];
       const Ext& e = ext[i][static_cast<std::size_t>(k)];
       p.camera.center = 0.5 * (e.h0 + e.h1) * base[k].right + e.v0 * base[k].up;
-      p.camera.cx = p.rect.x + 0.5 * pw;
+      p.camera.cx = p.rect.x + 0.5 * px[col];
       p.camera.cy = p.rect.y + ph - options.margin;
       p.camera.pixels_per_unit = scale;
       L.panels.push_back(p);
@@ -247,11 +284,17 @@ inline Image preview(const std::vector<PreviewItem>& items, const PreviewOptions
   sk.bone_width *= ss;
   sk.joint_radius *= ss;
   sk.joint_rim *= ss;
-  // one supersampled panel canvas, reused for every panel, then reduced into the picture
-  const int pw = L.panels[0].rect.width, ph = L.panels[0].rect.height;
+  // one supersampled panel canvas, reused while the panel size stays, then reduced into the picture
+  int pw = L.panels[0].rect.width;
+  const int ph = L.panels[0].rect.height;
   Canvas canvas(pw * ss, ph * ss, options.background);
-  const Rect all = canvas.bounds();
+  Rect all = canvas.bounds();
   for (const PreviewPanel& p : L.panels) {
+    if (p.rect.width != pw) {
+      pw = p.rect.width;
+      canvas = Canvas(pw * ss, ph * ss, options.background);
+      all = canvas.bounds();
+    }
     canvas.clear(options.background);
     Camera cam = p.camera;
     cam.cx = (cam.cx - p.rect.x) * ss;
@@ -276,8 +319,8 @@ inline Image preview(const std::vector<PreviewItem>& items, const PreviewOptions
       for (int y = std::max(0, y0); y < std::min(out.height, y0 + h); ++y)
         for (int x = std::max(0, x0); x < std::min(out.width, x0 + w); ++x) out.set(x, y, separator_color);
     };
-    for (int c = 1; c < L.columns; ++c) fill(2 * c * pw - 1, 0, 2, L.rows * ph);
-    for (int r = 1; r < L.rows; ++r) fill(0, r * ph - 1, 2 * L.columns * pw, 2);
+    for (int c = 1; c < L.columns; ++c) fill(L.panels[static_cast<std::size_t>(2 * c)].rect.x - 1, 0, 2, L.rows * ph);
+    for (int r = 1; r < L.rows; ++r) fill(0, r * ph - 1, L.width, 2);
   }
   return out;
 }
