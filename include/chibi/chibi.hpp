@@ -1,11 +1,21 @@
 #pragma once
 /// @file chibi.hpp
-/// @brief Umbrella header: everything in chibi's core (no GLM, no renderer).
+/// @brief Umbrella header: everything in chibi's core (no GLM adapter, no renderer).
 #include "chibi/error.hpp"
 #include "chibi/mesh/traits.hpp"
 #include "chibi/mesh/eigen.hpp"
 #include "chibi/mesh/soup.hpp"
-#include "chibi/skeleton/skeleton.hpp"
-#include "chibi/skeleton/templates.hpp"
 #include "chibi/mesh/topology.hpp"
 #include "chibi/mesh/check.hpp"
+#include "chibi/mesh/laplacian.hpp"
+#include "chibi/io/io.hpp"
+#include "chibi/skeleton/skeleton.hpp"
+#include "chibi/skeleton/templates.hpp"
+#include "chibi/skeleton/io.hpp"
+#include "chibi/skeleton/proportions.hpp"
+#include "chibi/weights/heat.hpp"
+#include "chibi/weights/joint.hpp"
+#include "chibi/energy/builder.hpp"
+#include "chibi/energy/terms.hpp"
+#include "chibi/stylize.hpp"
+#include "chibi/samples/samples.hpp"

@@ -2,7 +2,7 @@
 #pragma once
 // begin chibi/chibi.hpp
 /// @file chibi.hpp
-/// @brief Umbrella header: everything in chibi's core (no GLM, no renderer).
+/// @brief Umbrella header: everything in chibi's core (no GLM adapter, no renderer).
 // begin chibi/error.hpp
 /// @file error.hpp
 /// @brief The one exception type of chibi and its stable error codes.
@@ -444,6 +444,3415 @@ struct mesh_traits<TriangleSoup<Point, Index>> {
 
 }  // namespace chibi
 // end chibi/mesh/soup.hpp
+// begin chibi/mesh/topology.hpp
+/// @file mesh/topology.hpp
+/// @brief Mesh connectivity: undirected edges with their faces, one-rings, connected components.
+///
+/// All functions take the canonical triangle matrix F (#F by 3, 0-based) and the vertex count,
+/// and assume indices are in range (to_mesh_data validates them).
+
+
+#include <algorithm>
+#include <cstdint>
+#include <numeric>
+#include <utility>
+#include <vector>
+
+namespace chibi {
+
+/// @brief An undirected edge (v0 < v1) with the faces that use it.
+struct EdgeUse {
+  int v0, v1;
+  int faces;              ///< number of faces using this edge
+  int forward;            ///< how many of them traverse it as v0 -> v1
+};
+
+/// @brief All undirected edges of F, sorted by (v0, v1), with their use counts.
+inline std::vector<EdgeUse> edge_uses(const Triangles& F) {
+  std::vector<std::pair<std::uint64_t, int>> e;  // key, +1 if forward
+  e.reserve(static_cast<std::size_t>(F.rows()) * 3);
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = F(f, k), b = F(f, (k + 1) % 3);
+      if (a == b) continue;
+      const auto lo = static_cast<std::uint64_t>(std::min(a, b)), hi = static_cast<std::uint64_t>(std::max(a, b));
+      e.emplace_back((lo << 32) | hi, a < b ? 1 : 0);
+    }
+  std::sort(e.begin(), e.end());
+  std::vector<EdgeUse> out;
+  for (std::size_t i = 0; i < e.size();) {
+    std::size_t j = i;
+    int fwd = 0;
+    while (j < e.size() && e[j].first == e[i].first) fwd += e[j++].second;
+    out.push_back({static_cast<int>(e[i].first >> 32), static_cast<int>(e[i].first & 0xffffffffu),
+                   static_cast<int>(j - i), fwd});
+    i = j;
+  }
+  return out;
+}
+
+/// @brief One-ring neighbours of every vertex (sorted, unique), from the triangles.
+/// @param[in] F #F by 3 triangles
+/// @param[in] n number of vertices
+/// @return n lists of neighbour indices
+inline std::vector<std::vector<int>> vertex_adjacency(const Triangles& F, std::size_t n) {
+  std::vector<std::vector<int>> adj(n);
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = F(f, k), b = F(f, (k + 1) % 3);
+      if (a == b) continue;
+      adj[static_cast<std::size_t>(a)].push_back(b);
+      adj[static_cast<std::size_t>(b)].push_back(a);
+    }
+  for (auto& a : adj) {
+    std::sort(a.begin(), a.end());
+    a.erase(std::unique(a.begin(), a.end()), a.end());
+  }
+  return adj;
+}
+
+/// @brief Connected components of the vertices through the triangles' edges.
+/// @return per vertex its component id in [0, count); isolated (unused) vertices get their own id
+inline std::vector<int> connected_components(const Triangles& F, std::size_t n, int* count = nullptr) {
+  std::vector<int> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int x) {
+    while (parent[static_cast<std::size_t>(x)] != x) {
+      parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
+      x = parent[static_cast<std::size_t>(x)];
+    }
+    return x;
+  };
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 1; k < 3; ++k) {
+      const int a = find(F(f, 0)), b = find(F(f, k));
+      if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+    }
+  std::vector<int> id(n, -1), comp(n);
+  int c = 0;
+  for (std::size_t v = 0; v < n; ++v) {
+    const int r = find(static_cast<int>(v));
+    if (id[static_cast<std::size_t>(r)] < 0) id[static_cast<std::size_t>(r)] = c++;
+    comp[v] = id[static_cast<std::size_t>(r)];
+  }
+  if (count) *count = c;
+  return comp;
+}
+
+}  // namespace chibi
+// end chibi/mesh/topology.hpp
+// begin chibi/mesh/check.hpp
+/// @file mesh/check.hpp
+/// @brief chibi::check(mesh): a report of the conditions algorithms care about.
+///
+/// Which algorithm needs what: the stylization needs finite coordinates and valid indices and
+/// tolerates open meshes, several components and degenerate faces (weights fall back, cotangents
+/// are clamped); embedding tolerates holes and several pieces (winding numbers).
+
+
+#include <Eigen/Geometry>
+
+#include <sstream>
+#include <string>
+
+namespace chibi {
+
+/// @brief What chibi::check found in a mesh. Counts are of elements, not of incidences.
+template <class Scalar>
+struct MeshReport {
+  std::size_t vertices = 0, faces = 0, edges = 0;
+  std::size_t boundary_edges = 0;        ///< edges used by one face
+  std::size_t non_manifold_edges = 0;    ///< edges used by three or more faces
+  std::size_t non_manifold_vertices = 0; ///< vertices whose faces form more than one fan
+  std::size_t inconsistent_edges = 0;    ///< interior edges traversed twice in the same direction
+  std::size_t degenerate_faces = 0;      ///< zero area (repeated index or collinear corners)
+  std::size_t duplicate_vertices = 0;    ///< vertices at exactly the position of an earlier one
+  std::size_t unused_vertices = 0;       ///< referenced by no face
+  std::size_t non_finite_vertices = 0;   ///< NaN or inf coordinate
+  int components = 0;                    ///< connected components of the used vertices
+  long long euler_characteristic = 0;    ///< V - E + F over used vertices
+  Vec3<Scalar> bbox_min = Vec3<Scalar>::Zero(), bbox_max = Vec3<Scalar>::Zero();  ///< of finite vertices
+
+  /// @brief No boundary and no non-manifold edges or vertices.
+  bool closed() const { return boundary_edges == 0 && manifold(); }
+  /// @brief Every edge used by at most two faces and every vertex a single fan.
+  bool manifold() const { return non_manifold_edges == 0 && non_manifold_vertices == 0; }
+  /// @brief Consistently oriented (adjacent faces agree).
+  bool oriented() const { return inconsistent_edges == 0; }
+  /// @brief Multi-line human-readable summary, for a CLI.
+  std::string summary() const {
+    std::ostringstream os;
+    os << vertices << " vertices, " << faces << " faces, " << components << " component(s)\n"
+       << (closed() ? "closed" : "open") << ", " << (manifold() ? "manifold" : "NOT manifold") << ", "
+       << (oriented() ? "consistently oriented" : "inconsistently oriented") << "\n";
+    auto line = [&](std::size_t n, const char* what) { if (n) os << "  " << n << " " << what << "\n"; };
+    line(boundary_edges, "boundary edges");
+    line(non_manifold_edges, "non-manifold edges");
+    line(non_manifold_vertices, "non-manifold vertices");
+    line(inconsistent_edges, "inconsistently oriented edges");
+    line(degenerate_faces, "degenerate (zero-area) faces");
+    line(duplicate_vertices, "duplicate vertices");
+    line(unused_vertices, "unused vertices");
+    line(non_finite_vertices, "non-finite vertices");
+    os << "  bounding box (" << bbox_min.transpose() << ") - (" << bbox_max.transpose() << ")\n";
+    return os.str();
+  }
+};
+
+/// @brief Checks a mesh in canonical form (indices must be in range).
+/// @throws chibi::InvalidInput (invalid_mesh) if an index is out of range.
+template <class Scalar>
+MeshReport<Scalar> check(const MeshData<Scalar>& m) {
+  MeshReport<Scalar> r;
+  const std::size_t n = m.vertex_count();
+  r.vertices = n;
+  r.faces = m.face_count();
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k)
+      if (m.F(f, k) < 0 || static_cast<std::size_t>(m.F(f, k)) >= n)
+        detail::fail(ErrorCode::invalid_mesh, "check", "face ", f, " corner ", k, " references vertex ", m.F(f, k),
+                     " but the mesh has ", n, " vertices");
+  // vertices
+  bool any = false;
+  for (std::size_t v = 0; v < n; ++v) {
+    const auto p = m.V.row(static_cast<Eigen::Index>(v)).transpose();
+    if (!p.allFinite()) { ++r.non_finite_vertices; continue; }
+    if (!any) { r.bbox_min = r.bbox_max = p; any = true; }
+    r.bbox_min = r.bbox_min.cwiseMin(p);
+    r.bbox_max = r.bbox_max.cwiseMax(p);
+  }
+  {
+    std::vector<int> idx(n);
+    std::iota(idx.begin(), idx.end(), 0);
+    auto row = [&](int i) { return m.V.row(i); };
+    std::sort(idx.begin(), idx.end(), [&](int a, int b) {
+      for (int k = 0; k < 3; ++k) {
+        if (row(a)(k) < row(b)(k)) return true;
+        if (row(b)(k) < row(a)(k)) return false;
+      }
+      return a < b;
+    });
+    for (std::size_t i = 1; i < idx.size(); ++i)
+      if (row(idx[i]) == row(idx[i - 1]) && row(idx[i]).allFinite()) ++r.duplicate_vertices;
+  }
+  std::vector<char> used(n, 0);
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    const int a = m.F(f, 0), b = m.F(f, 1), c = m.F(f, 2);
+    used[static_cast<std::size_t>(a)] = used[static_cast<std::size_t>(b)] = used[static_cast<std::size_t>(c)] = 1;
+    const Vec3<Scalar> e1 = (m.V.row(b) - m.V.row(a)).transpose(), e2 = (m.V.row(c) - m.V.row(a)).transpose();
+    if (a == b || b == c || a == c || !(e1.cross(e2).norm() > Scalar(0))) ++r.degenerate_faces;
+  }
+  std::size_t n_used = 0;
+  for (char u : used) n_used += u ? 1 : 0;
+  r.unused_vertices = n - n_used;
+  // edges
+  const auto edges = edge_uses(m.F);
+  r.edges = edges.size();
+  for (const auto& e : edges) {
+    if (e.faces == 1) ++r.boundary_edges;
+    if (e.faces > 2) ++r.non_manifold_edges;
+    if (e.faces == 2 && e.forward != 1) ++r.inconsistent_edges;
+  }
+  // vertex fans: faces around v connected through edges containing v
+  {
+    std::vector<std::vector<int>> vf(n);
+    for (Eigen::Index f = 0; f < m.F.rows(); ++f)
+      for (int k = 0; k < 3; ++k) vf[static_cast<std::size_t>(m.F(f, k))].push_back(static_cast<int>(f));
+    std::vector<int> lab;
+    for (std::size_t v = 0; v < n; ++v) {
+      const auto& fs = vf[v];
+      if (fs.size() < 2) continue;
+      // union faces sharing another vertex besides v (they share an edge through v)
+      lab.assign(fs.size(), 0);
+      std::iota(lab.begin(), lab.end(), 0);
+      auto find = [&](int x) { while (lab[static_cast<std::size_t>(x)] != x) x = lab[static_cast<std::size_t>(x)]; return x; };
+      for (std::size_t i = 0; i < fs.size(); ++i)
+        for (std::size_t j = i + 1; j < fs.size(); ++j) {
+          bool share = false;
+          for (int a = 0; a < 3 && !share; ++a) {
+            const int x = m.F(fs[i], a);
+            if (x == static_cast<int>(v)) continue;
+            for (int b = 0; b < 3; ++b) if (m.F(fs[j], b) == x) { share = true; break; }
+          }
+          if (share) {
+            const int ri = find(static_cast<int>(i)), rj = find(static_cast<int>(j));
+            if (ri != rj) lab[static_cast<std::size_t>(std::max(ri, rj))] = std::min(ri, rj);
+          }
+        }
+      int fans = 0;
+      for (std::size_t i = 0; i < fs.size(); ++i) fans += find(static_cast<int>(i)) == static_cast<int>(i) ? 1 : 0;
+      if (fans > 1) ++r.non_manifold_vertices;
+    }
+  }
+  int comps = 0;
+  const auto comp = connected_components(m.F, n, &comps);
+  std::vector<char> seen(static_cast<std::size_t>(comps), 0);
+  int used_comps = 0;
+  for (std::size_t v = 0; v < n; ++v)
+    if (used[v] && !seen[static_cast<std::size_t>(comp[v])]) { seen[static_cast<std::size_t>(comp[v])] = 1; ++used_comps; }
+  r.components = used_comps;
+  r.euler_characteristic = static_cast<long long>(n_used) - static_cast<long long>(r.edges) + static_cast<long long>(r.faces);
+  return r;
+}
+
+/// @brief Checks any adapted mesh (reads it into canonical form first).
+template <class M, class = std::enable_if_t<is_adapted_mesh<M>::value>>
+auto check(const M& mesh) {
+  return check(to_mesh_data(mesh));
+}
+
+}  // namespace chibi
+// end chibi/mesh/check.hpp
+// begin chibi/mesh/laplacian.hpp
+/// @file mesh/laplacian.hpp
+/// @brief Cotangent Laplacian and mixed Voronoi areas (Meyer, Desbrun, Schroder, Barr 2003,
+/// "Discrete Differential-Geometry Operators for Triangulated 2-Manifolds", Eq. 8 and Fig. 4),
+/// the Delta of the heat weights (Baran & Popovic 2007, Sec. 4; Shen et al. 2012, Sec. 3.3.1), and
+/// the uniform one-ring adjacency of the smoothing energy E_s (Eq. 9 of Shen et al. 2012).
+///
+/// Conventions (as libigl's cotmatrix / massmatrix(MASSMATRIX_TYPE_VORONOI)):
+/// - L is symmetric, L_ij = (cot a_ij + cot b_ij) / 2 for an edge ij (a_ij, b_ij the angles
+///   opposite the edge; one of them on a boundary edge), L_ii = -sum_j L_ij, so L * 1 = 0 and L is
+///   negative semi-definite. The area-normalised Laplace-Beltrami operator is M^-1 L with
+///   M = diag(mixed_voronoi_areas(V, F)); on a smooth surface M^-1 L x ~ -2 H n (mean curvature normal).
+/// - Degenerate triangles: every cotangent of a triangle is divided by 2 A' with
+///   A' = max(A, 2.5e-6 (l0^2 + l1^2 + l2^2)), one common floor per triangle. This bounds
+///   |cot| <= 1e5 and keeps each triangle's contribution negative semi-definite (the identity
+///   cot0 cot1 + cot1 cot2 + cot2 cot0 = (A / A')^2 >= 0 still holds), so -L stays PSD and no
+///   zero-area triangle produces inf or NaN. Triangles with a repeated vertex index or three
+///   coincident corners contribute nothing.
+/// Units: L is dimensionless, the areas are in the mesh's units squared.
+
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <Eigen/SparseCore>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace chibi {
+namespace detail {
+
+/// Relative area floor of a triangle (see the file comment): |cot| <= 1 / (4 * kCotAreaFloor) = 1e5.
+constexpr double kCotAreaFloor = 2.5e-6;
+
+/// @brief Throws InvalidInput naming the first bad element unless (V, F) is a usable mesh:
+/// 3 columns each, finite positions, indices in [0, #V).
+template <class DerivedV, class DerivedF>
+void require_valid_mesh(const Eigen::MatrixBase<DerivedV>& V, const Eigen::MatrixBase<DerivedF>& F,
+                        const char* fn) {
+  if (V.cols() != 3) fail(ErrorCode::invalid_mesh, fn, "V has ", V.cols(), " columns (expected #V by 3)");
+  if (F.cols() != 3) fail(ErrorCode::invalid_mesh, fn, "F has ", F.cols(), " columns (expected #F by 3)");
+  for (Eigen::Index i = 0; i < V.rows(); ++i)
+    for (int k = 0; k < 3; ++k)
+      if (!std::isfinite(static_cast<double>(V(i, k))))
+        fail(ErrorCode::invalid_mesh, fn, "vertex ", i, " has a non-finite coordinate (", V(i, k), ")");
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const auto x = F(f, k);
+      if (x < 0 || static_cast<Eigen::Index>(x) >= V.rows())
+        fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", x,
+             " but the mesh has ", V.rows(), " vertices");
+    }
+}
+
+/// @brief Copies any Eigen V, F into the canonical form (no validation).
+template <class Scalar, class DerivedV, class DerivedF>
+MeshData<Scalar> to_canonical(const Eigen::MatrixBase<DerivedV>& V, const Eigen::MatrixBase<DerivedF>& F) {
+  MeshData<Scalar> m;
+  m.V = V.template cast<Scalar>();
+  m.F = F.template cast<int>();
+  return m;
+}
+
+/// @brief Half cotangents of one triangle: c[k] = cot(angle at corner k) / 2, the weight of the
+/// edge opposite corner k, with the area floor of the file comment; all 0 for a triangle without
+/// extent. (Repeated indices are the caller's business: such faces are skipped.)
+/// @return the triangle's area (unfloored)
+template <class Scalar>
+Scalar face_half_cotangents(const Vec3<Scalar>& p0, const Vec3<Scalar>& p1, const Vec3<Scalar>& p2, Scalar c[3]) {
+  const Vec3<Scalar> e01 = p1 - p0, e02 = p2 - p0, e12 = p2 - p1;
+  const Scalar l2sum = e01.squaredNorm() + e02.squaredNorm() + e12.squaredNorm();
+  const Scalar area = Scalar(0.5) * e01.cross(e02).norm();
+  const Scalar floored = std::max(area, static_cast<Scalar>(kCotAreaFloor) * l2sum);
+  if (!(floored > Scalar(0))) {
+    c[0] = c[1] = c[2] = Scalar(0);
+    return area;
+  }
+  // cot at corner k = dot / (2 A'); half of it = dot / (4 A')
+  const Scalar s = Scalar(1) / (Scalar(4) * floored);
+  c[0] = e01.dot(e02) * s;
+  c[1] = -e01.dot(e12) * s;
+  c[2] = e02.dot(e12) * s;
+  return area;
+}
+
+/// @brief Mixed Voronoi areas of one triangle's corners (Meyer et al. 2003, Fig. 4), added to a[k].
+template <class Scalar>
+void face_mixed_areas(const Vec3<Scalar>& p0, const Vec3<Scalar>& p1, const Vec3<Scalar>& p2, Scalar a[3]) {
+  const Vec3<Scalar>* p[3] = {&p0, &p1, &p2};
+  Scalar l2[3], dot[3];  // l2[k]: squared length of the edge opposite corner k
+  for (int k = 0; k < 3; ++k) {
+    const Vec3<Scalar>& pk = *p[k];
+    const Vec3<Scalar>& pj = *p[(k + 1) % 3];
+    const Vec3<Scalar>& pl = *p[(k + 2) % 3];
+    l2[k] = (pl - pj).squaredNorm();
+    dot[k] = (pj - pk).dot(pl - pk);
+  }
+  const Scalar area = Scalar(0.5) * (p1 - p0).cross(p2 - p0).norm();
+  if (!(area > static_cast<Scalar>(kCotAreaFloor) * (l2[0] + l2[1] + l2[2]))) {
+    // (near) degenerate: no reliable angles; split the (tiny) area equally
+    for (int k = 0; k < 3; ++k) a[k] += area / Scalar(3);
+    return;
+  }
+  int obtuse = -1;
+  for (int k = 0; k < 3; ++k)
+    if (dot[k] < Scalar(0)) obtuse = k;
+  if (obtuse >= 0) {
+    for (int k = 0; k < 3; ++k) a[k] += k == obtuse ? area / Scalar(2) : area / Scalar(4);
+    return;
+  }
+  // Voronoi region: (1/8) sum over the two incident edges of |e|^2 cot(opposite angle),
+  // cot = dot / (2 area); edge k-j is opposite corner l, edge k-l opposite corner j
+  const Scalar s = Scalar(1) / (Scalar(16) * area);
+  for (int k = 0; k < 3; ++k) {
+    const int j = (k + 1) % 3, l = (k + 2) % 3;
+    a[k] += (l2[l] * dot[l] + l2[j] * dot[j]) * s;
+  }
+}
+
+/// @brief Core of cotangent_laplacian on the canonical form.
+template <class Scalar>
+Eigen::SparseMatrix<Scalar> cotangent_laplacian_core(const Positions<Scalar>& V, const Triangles& F) {
+  std::vector<Eigen::Triplet<Scalar>> trip;
+  trip.reserve(static_cast<std::size_t>(F.rows()) * 12);
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const int idx[3] = {F(f, 0), F(f, 1), F(f, 2)};
+    if (idx[0] == idx[1] || idx[1] == idx[2] || idx[2] == idx[0]) continue;
+    Scalar c[3];
+    face_half_cotangents<Scalar>(V.row(idx[0]).transpose(), V.row(idx[1]).transpose(), V.row(idx[2]).transpose(), c);
+    for (int k = 0; k < 3; ++k) {
+      const Scalar w = c[k];
+      if (w == Scalar(0)) continue;
+      const int a = idx[(k + 1) % 3], b = idx[(k + 2) % 3];
+      trip.emplace_back(a, b, w);
+      trip.emplace_back(b, a, w);
+      trip.emplace_back(a, a, -w);
+      trip.emplace_back(b, b, -w);
+    }
+  }
+  Eigen::SparseMatrix<Scalar> L(V.rows(), V.rows());
+  L.setFromTriplets(trip.begin(), trip.end());
+  return L;
+}
+
+/// @brief Core of mixed_voronoi_areas on the canonical form.
+template <class Scalar>
+Eigen::Matrix<Scalar, Eigen::Dynamic, 1> mixed_voronoi_areas_core(const Positions<Scalar>& V, const Triangles& F) {
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> A = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>::Zero(V.rows());
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const int idx[3] = {F(f, 0), F(f, 1), F(f, 2)};
+    if (idx[0] == idx[1] || idx[1] == idx[2] || idx[2] == idx[0]) continue;
+    Scalar a[3] = {Scalar(0), Scalar(0), Scalar(0)};
+    face_mixed_areas<Scalar>(V.row(idx[0]).transpose(), V.row(idx[1]).transpose(), V.row(idx[2]).transpose(), a);
+    for (int k = 0; k < 3; ++k) A(idx[k]) += a[k];
+  }
+  return A;
+}
+
+}  // namespace detail
+
+/// @brief The cotangent Laplacian of a triangle mesh (Meyer et al. 2003, Eq. 8, without the area).
+/// @tparam DerivedV Eigen type of V (float or double scalar)
+/// @param[in] V #V by 3 vertex positions
+/// @param[in] F #F by 3 triangle indices into V
+/// @return #V by #V symmetric sparse matrix: L_ij = (cot a_ij + cot b_ij) / 2 for every edge ij,
+///         L_ii = -sum_j L_ij (negative semi-definite, L * 1 = 0; see the file comment for
+///         degenerate triangles). Vertices in no triangle have empty rows.
+/// @throws chibi::InvalidInput (invalid_mesh) if V or F do not have 3 columns, a coordinate is not
+///         finite or an index is out of range (naming the face and corner).
+template <class DerivedV, class DerivedF>
+Eigen::SparseMatrix<typename DerivedV::Scalar> cotangent_laplacian(const Eigen::MatrixBase<DerivedV>& V,
+                                                                   const Eigen::MatrixBase<DerivedF>& F) {
+  using Scalar = typename DerivedV::Scalar;
+  static_assert(std::is_floating_point_v<Scalar>, "chibi::cotangent_laplacian: V must hold float or double");
+  detail::require_valid_mesh(V, F, "cotangent_laplacian");
+  const auto m = detail::to_canonical<Scalar>(V, F);
+  return detail::cotangent_laplacian_core(m.V, m.F);
+}
+
+/// @brief cotangent_laplacian of a MeshData.
+template <class Scalar>
+Eigen::SparseMatrix<Scalar> cotangent_laplacian(const MeshData<Scalar>& mesh) {
+  detail::require_valid_mesh(mesh.V, mesh.F, "cotangent_laplacian");
+  return detail::cotangent_laplacian_core(mesh.V, mesh.F);
+}
+
+/// @brief Mixed Voronoi area of every vertex (Meyer et al. 2003, Fig. 4): the Voronoi region of
+/// the vertex in each non-obtuse triangle, else half (obtuse corner) or a quarter of the triangle.
+/// @param[in] V #V by 3 vertex positions
+/// @param[in] F #F by 3 triangle indices into V
+/// @return #V vector; sums to the surface area. Near-degenerate triangles (see the file comment)
+///         split their area in thirds; vertices in no triangle get 0.
+/// @throws chibi::InvalidInput (invalid_mesh) as cotangent_laplacian.
+template <class DerivedV, class DerivedF>
+Eigen::Matrix<typename DerivedV::Scalar, Eigen::Dynamic, 1> mixed_voronoi_areas(
+    const Eigen::MatrixBase<DerivedV>& V, const Eigen::MatrixBase<DerivedF>& F) {
+  using Scalar = typename DerivedV::Scalar;
+  static_assert(std::is_floating_point_v<Scalar>, "chibi::mixed_voronoi_areas: V must hold float or double");
+  detail::require_valid_mesh(V, F, "mixed_voronoi_areas");
+  const auto m = detail::to_canonical<Scalar>(V, F);
+  return detail::mixed_voronoi_areas_core(m.V, m.F);
+}
+
+/// @brief mixed_voronoi_areas of a MeshData.
+template <class Scalar>
+Eigen::Matrix<Scalar, Eigen::Dynamic, 1> mixed_voronoi_areas(const MeshData<Scalar>& mesh) {
+  detail::require_valid_mesh(mesh.V, mesh.F, "mixed_voronoi_areas");
+  return detail::mixed_voronoi_areas_core(mesh.V, mesh.F);
+}
+
+/// @brief The one-ring neighbours of every vertex (for the uniform Laplacian of Eq. 9).
+/// @param[in] F #F by 3 triangle indices
+/// @param[in] vertex_count #V (vertices in no triangle get an empty list)
+/// @return #V lists, each sorted ascending without duplicates and without the vertex itself.
+/// @throws chibi::InvalidInput (invalid_mesh) if F does not have 3 columns or an index is outside
+///         [0, vertex_count); (invalid_argument) if vertex_count < 0.
+template <class DerivedF>
+std::vector<std::vector<int>> uniform_adjacency(const Eigen::MatrixBase<DerivedF>& F, Eigen::Index vertex_count) {
+  const char* fn = "uniform_adjacency";
+  if (vertex_count < 0) detail::fail(ErrorCode::invalid_argument, fn, "vertex count ", vertex_count, " is negative");
+  if (F.cols() != 3) detail::fail(ErrorCode::invalid_mesh, fn, "F has ", F.cols(), " columns (expected #F by 3)");
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const auto x = F(f, k);
+      if (x < 0 || static_cast<Eigen::Index>(x) >= vertex_count)
+        detail::fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", x,
+                     " but the mesh has ", vertex_count, " vertices");
+    }
+  std::vector<std::vector<int>> adj(static_cast<std::size_t>(vertex_count));
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = static_cast<int>(F(f, k)), b = static_cast<int>(F(f, (k + 1) % 3));
+      if (a == b) continue;
+      adj[static_cast<std::size_t>(a)].push_back(b);
+      adj[static_cast<std::size_t>(b)].push_back(a);
+    }
+  for (auto& n : adj) {
+    std::sort(n.begin(), n.end());
+    n.erase(std::unique(n.begin(), n.end()), n.end());
+  }
+  return adj;
+}
+
+}  // namespace chibi
+// end chibi/mesh/laplacian.hpp
+// begin chibi/io/io.hpp
+/// @file io/io.hpp
+/// @brief Mesh files in and out: read_mesh / write_mesh by file extension (OBJ, OFF, PLY, STL).
+///
+/// Reading keeps everything needed to write the file back losslessly (see chibi/io/mesh_file.hpp);
+/// writing to the format that was read reproduces the file (unchanged OBJ/OFF lines byte for
+/// byte). Writes are atomic: a temporary file in the target's folder, renamed onto the target;
+/// on failure nothing partial is left and chibi::Error (io_error) names the path.
+///
+///     auto file = chibi::io::read_mesh("spot.obj");          // file.V, file.F for the algorithms
+///     Positions<double> P = ...;                              // new positions, same vertices
+///     chibi::io::write_mesh("spot_chibi.obj", file, P);       // only v (and vn) lines change
+///
+/// A MeshFile is itself a chibi mesh (mesh_traits specialization below).
+
+// begin chibi/io/mesh_file.hpp
+/// @file io/mesh_file.hpp
+/// @brief chibi::io::MeshFile: what a mesh file (OBJ, OFF, PLY, STL) holds, kept losslessly.
+///
+/// A MeshFile has the geometry every algorithm needs (V: #V by 3 double positions, F: #F by 3
+/// triangles, the polygons they come from) plus what each format needs to be written back
+/// unchanged: UVs and normals with their per-corner indices, and a per-format layout (the
+/// original text of OBJ/OFF lines, PLY elements and properties, STL facet normals and headers).
+///
+/// Writing the format a file was read from reproduces it: OBJ and OFF lines whose values did not
+/// change are re-emitted byte for byte; PLY and STL are rewritten value for value (equal after
+/// re-reading). Writing another format keeps the geometry (positions, polygons) and loses what
+/// the target cannot hold or chibi does not translate: OBJ UVs, per-corner normals, groups,
+/// materials and comments; PLY extra properties and elements; STL facet normals, attribute bytes
+/// and solid names; OFF colours and comments. Per-vertex normals (NOFF, PLY nx ny nz) carry over
+/// to OBJ, OFF and PLY.
+///
+/// Units: whatever the file uses. Indices are 0-based in memory.
+
+// begin chibi/detail/io_common.hpp
+/// @file detail/io_common.hpp
+/// @brief Shared machinery of chibi's mesh file readers and writers (not API).
+///
+/// Whole-file reads, atomic writes (temporary file in the target's folder, then rename),
+/// locale-independent number parsing (std::from_chars) and shortest round-trip formatting
+/// (std::to_chars), text/binary sniffing, error messages that name the file and line, polygon
+/// triangulation (ear clipping on the polygon's plane, fan fallback) and area-weighted normals.
+
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cerrno>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <tuple>
+#include <utility>
+#include <vector>
+
+namespace chibi::detail::io {
+
+// ------------------------------------------------------------------------------------------------
+// Files
+
+/// Reads a whole file into memory. Throws io_error naming the path when it cannot be read.
+inline std::string read_file_bytes(const std::filesystem::path& path, const char* where) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    fail(ErrorCode::io_error, where, "cannot read '", path.string(), "': it is a directory");
+  errno = 0;
+  std::ifstream is(path, std::ios::binary);
+  if (!is) {
+    const int err = errno;
+    fail(ErrorCode::io_error, where, "cannot open '", path.string(), "' for reading",
+         err ? std::string(" (") + std::strerror(err) + ")" : std::string());
+  }
+  std::string bytes;
+  is.seekg(0, std::ios::end);
+  const std::streamoff size = is.tellg();
+  if (size >= 0) {
+    is.seekg(0, std::ios::beg);
+    bytes.resize(static_cast<std::size_t>(size));
+    if (size > 0) is.read(bytes.data(), static_cast<std::streamsize>(size));
+    if (is.bad() || is.gcount() != static_cast<std::streamsize>(size))
+      fail(ErrorCode::io_error, where, "cannot read '", path.string(), "' (read ", is.gcount(), " of ",
+           size, " bytes)");
+  } else {  // not seekable: read in chunks
+    is.clear();
+    char buf[1 << 16];
+    while (is.read(buf, sizeof buf) || is.gcount() > 0) bytes.append(buf, static_cast<std::size_t>(is.gcount()));
+    if (is.bad()) fail(ErrorCode::io_error, where, "cannot read '", path.string(), "'");
+  }
+  return bytes;
+}
+
+/// Writes bytes to path atomically: a temporary file in the same folder, then a rename onto the
+/// target. On any failure the temporary file is removed and io_error is thrown naming the path;
+/// the target is then either untouched or (after the rename) complete, never partial.
+inline void write_file_atomic(const std::filesystem::path& path, const std::string& bytes, const char* where) {
+  namespace fs = std::filesystem;
+  const fs::path name = path.filename();
+  if (name.empty() || name == "." || name == "..")
+    fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': not a file name");
+  // write through a symbolic link (replace the file it points to, not the link)
+  fs::path target = path;
+  {
+    std::error_code ec;
+    if (fs::is_symlink(path, ec)) {
+      const fs::path real = fs::canonical(path, ec);
+      if (!ec) target = real;
+    }
+  }
+  const fs::path dir = target.parent_path();
+  static std::atomic<unsigned long long> counter{0};
+  fs::path tmp;
+  std::ofstream os;
+  for (int attempt = 0; attempt < 16 && !os.is_open(); ++attempt) {
+    const unsigned long long tag =
+        static_cast<unsigned long long>(std::chrono::steady_clock::now().time_since_epoch().count()) ^
+        (counter.fetch_add(1) * 0x9E3779B97F4A7C15ull) ^ reinterpret_cast<std::uintptr_t>(&bytes);
+    char hex[17];
+    const auto r = std::to_chars(hex, hex + 16, tag & 0xFFFFFFFFFFFFull, 16);
+    tmp = dir / ("." + target.filename().string() + ".chibi-tmp-" + std::string(hex, r.ptr));
+    std::error_code ec;
+    if (fs::exists(tmp, ec)) continue;
+    errno = 0;
+    os.open(tmp, std::ios::binary | std::ios::trunc);
+  }
+  if (!os.is_open()) {
+    const int err = errno;
+    fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': cannot create a temporary file in '",
+         dir.empty() ? std::string(".") : dir.string(), "'",
+         err ? std::string(" (") + std::strerror(err) + ")" : std::string());
+  }
+  auto remove_tmp = [&]() {
+    std::error_code ec2;
+    fs::remove(tmp, ec2);
+  };
+  try {
+    os.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    os.flush();
+    const bool ok = static_cast<bool>(os);
+    os.close();
+    if (!ok || os.fail())
+      fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': writing ", bytes.size(),
+           " bytes to the temporary file failed (disk full?)");
+    std::error_code ec;
+    const fs::file_status st = fs::status(target, ec);  // a replaced file keeps its permissions
+    if (!ec && fs::is_regular_file(st)) fs::permissions(tmp, st.permissions(), ec);
+    ec.clear();
+    fs::rename(tmp, target, ec);
+    if (ec) fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': ", ec.message());
+  } catch (...) {
+    if (os.is_open()) os.close();
+    remove_tmp();
+    throw;
+  }
+}
+
+// ------------------------------------------------------------------------------------------------
+// Characters, numbers
+
+inline bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
+inline bool is_space_or_nl(char c) { return is_space(c) || c == '\n'; }
+
+inline const char* skip_spaces(const char* p, const char* e) {
+  while (p < e && is_space(*p)) ++p;
+  return p;
+}
+inline const char* skip_token(const char* p, const char* e) {
+  while (p < e && !is_space_or_nl(*p)) ++p;
+  return p;
+}
+inline bool iequals(std::string_view a, std::string_view b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    char x = a[i], y = b[i];
+    if (x >= 'A' && x <= 'Z') x = static_cast<char>(x - 'A' + 'a');
+    if (y >= 'A' && y <= 'Z') y = static_cast<char>(y - 'A' + 'a');
+    if (x != y) return false;
+  }
+  return true;
+}
+inline std::string lower(std::string s) {
+  for (char& c : s)
+    if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
+  return s;
+}
+
+/// A token for an error message: at most 40 characters, non-printable bytes escaped.
+inline std::string quote(std::string_view t) {
+  std::string s = "'";
+  const std::size_t n = std::min<std::size_t>(t.size(), 40);
+  for (std::size_t i = 0; i < n; ++i) {
+    const unsigned char c = static_cast<unsigned char>(t[i]);
+    if (c < 0x20 || c == 0x7f) {
+      const char* hexd = "0123456789abcdef";
+      s += "\\x";
+      s += hexd[c >> 4];
+      s += hexd[c & 15];
+    } else {
+      s += static_cast<char>(c);
+    }
+  }
+  if (t.size() > n) s += "...";
+  return s + "'";
+}
+
+/// Result of parsing one number token.
+enum class NumberStatus { ok, none, bad, out_of_range };
+
+/// Parses a floating-point token at p (after skipping spaces) up to the next whitespace.
+/// `none` when the line ends (or a '#' comment starts) first. Accepts a leading '+'.
+/// An underflowing value (1e-400) becomes a signed zero; an overflowing one is out_of_range.
+template <class Real>
+inline NumberStatus parse_real(const char*& p, const char* e, Real& x) {
+  p = skip_spaces(p, e);
+  if (p == e || *p == '\n' || *p == '#') return NumberStatus::none;
+  const char* end = skip_token(p, e);
+  const char* q = p;
+  if (*q == '+' && q + 1 < end && *(q + 1) != '-' && *(q + 1) != '+') ++q;
+  const auto r = std::from_chars(q, end, x, std::chars_format::general);
+  if (r.ec == std::errc::result_out_of_range && r.ptr == end) {
+    // underflow when the exponent is negative, else overflow
+    const char* ex = q;
+    while (ex < end && *ex != 'e' && *ex != 'E') ++ex;
+    if (ex + 1 < end && *(ex + 1) == '-') {
+      x = (*q == '-') ? -Real(0) : Real(0);
+      p = end;
+      return NumberStatus::ok;
+    }
+    return NumberStatus::out_of_range;
+  }
+  if (r.ec != std::errc() || r.ptr != end) return NumberStatus::bad;
+  p = end;
+  return NumberStatus::ok;
+}
+
+/// Parses an integer token (optional sign) up to the next whitespace or, when stop_at_slash, '/'.
+inline NumberStatus parse_integer(const char*& p, const char* e, long long& x, bool stop_at_slash = false) {
+  if (p == e || is_space_or_nl(*p) || (stop_at_slash && *p == '/')) return NumberStatus::none;
+  const char* q = p;
+  if (*q == '+' && q + 1 < e && *(q + 1) >= '0' && *(q + 1) <= '9') ++q;
+  const auto r = std::from_chars(q, e, x, 10);
+  if (r.ec == std::errc::result_out_of_range) return NumberStatus::out_of_range;
+  if (r.ec != std::errc()) return NumberStatus::bad;
+  const char* t = r.ptr;
+  if (t < e && !is_space_or_nl(*t) && !(stop_at_slash && *t == '/')) return NumberStatus::bad;
+  p = t;
+  return NumberStatus::ok;
+}
+
+/// Appends the shortest decimal text that reads back as exactly x (std::to_chars).
+inline void append_real(std::string& out, double x) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  out.append(buf, r.ptr);
+}
+inline void append_real(std::string& out, float x) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  out.append(buf, r.ptr);
+}
+inline void append_int(std::string& out, long long x) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  out.append(buf, r.ptr);
+}
+
+/// True when the two doubles have identical bits (so NaN equals itself, -0 differs from +0).
+inline bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
+
+template <class DA, class DB>
+inline bool same_row_bits(const Eigen::MatrixBase<DA>& A, Eigen::Index i, const Eigen::MatrixBase<DB>& B,
+                          Eigen::Index j) {
+  for (Eigen::Index k = 0; k < A.cols(); ++k)
+    if (!same_bits(A(i, k), B(j, k))) return false;
+  return true;
+}
+
+// ------------------------------------------------------------------------------------------------
+// Text files: location of a byte, binary sniffing, logical lines
+
+/// 1-based line number of byte offset `at` in the text.
+inline std::size_t line_of_offset(std::string_view text, std::size_t at) {
+  at = std::min(at, text.size());
+  return 1 + static_cast<std::size_t>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
+}
+
+/// Throws parse_error when a text file holds control bytes that never occur in text
+/// (NUL, 0x01-0x08, 0x0e-0x1f): binary garbage, or a binary file with a text extension.
+inline void check_text(std::string_view text, const char* where, const std::string& source) {
+  const auto* b = reinterpret_cast<const unsigned char*>(text.data());
+  const std::size_t n = text.size();
+  auto bad = [](unsigned char c) {
+    return c < 0x20 && !(c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v');
+  };
+  std::size_t i = 0;
+  // 8 bytes at a time: only words holding a byte < 0x20 (newlines, mostly) are looked at closely
+  for (; i + 8 <= n; i += 8) {
+    std::uint64_t w;
+    std::memcpy(&w, b + i, 8);
+    if (((w - 0x2020202020202020ull) & ~w & 0x8080808080808080ull) == 0) continue;
+    bool any = false;
+    for (std::size_t k = 0; k < 8; ++k) any = any || bad(b[i + k]);
+    if (any) break;
+  }
+  for (; i < n; ++i) {
+    const unsigned char c = b[i];
+    if (bad(c)) {
+      const char* hexd = "0123456789abcdef";
+      std::string hx = "0x";
+      hx += hexd[c >> 4];
+      hx += hexd[c & 15];
+      fail(ErrorCode::parse_error, where, "binary data (byte ", hx, ") in a text file (", source, " line ",
+           line_of_offset(text, i), ", byte offset ", i, ")");
+    }
+  }
+}
+
+/// Length of a UTF-8 byte order mark at the start of text (0 or 3).
+inline std::size_t bom_length(std::string_view text) {
+  return text.size() >= 3 && static_cast<unsigned char>(text[0]) == 0xEF &&
+                 static_cast<unsigned char>(text[1]) == 0xBB && static_cast<unsigned char>(text[2]) == 0xBF
+             ? 3
+             : 0;
+}
+
+/// [begin, end) of a line's content: its text without the "\n" or "\r\n" terminator.
+inline std::pair<std::size_t, std::size_t> line_content(std::string_view text, std::size_t begin, std::size_t next) {
+  std::size_t end = next;
+  if (end > begin && text[end - 1] == '\n') --end;
+  if (end > begin && text[end - 1] == '\r') --end;
+  return {begin, end};
+}
+
+/// Skips n whitespace-separated tokens of [p, e) (a backslash-newline counts as whitespace) and
+/// returns where the rest of the line starts (including its leading whitespace).
+inline const char* after_tokens(const char* p, const char* e, std::size_t n) {
+  auto ws = [&](const char* q) -> const char* {
+    for (;;) {
+      while (q < e && is_space_or_nl(*q)) ++q;
+      if (q + 1 < e && *q == '\\' && (q[1] == '\n' || (q[1] == '\r' && q + 2 < e && q[2] == '\n'))) {
+        q += (q[1] == '\n') ? 2 : 3;
+        continue;
+      }
+      return q;
+    }
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    p = ws(p);
+    while (p < e && !is_space_or_nl(*p)) {
+      if (*p == '\\' && p + 1 < e && (p[1] == '\n' || p[1] == '\r')) break;
+      ++p;
+    }
+  }
+  return p;
+}
+
+/// One logical line of a text file (with continuations, a trailing backslash joins the next line).
+struct TextLine {
+  std::size_t begin = 0;        ///< byte offset of the line in the text
+  std::size_t content_end = 0;  ///< end of its content (before "\n" or "\r\n")
+  std::size_t next = 0;         ///< byte offset just after its terminator
+  std::size_t line_no = 1;      ///< 1-based physical line number of its start
+  std::size_t lines = 1;        ///< physical lines it spans
+  const char* q = nullptr;      ///< content to parse: BOM skipped, continuations turned into spaces
+  const char* e = nullptr;
+};
+
+/// Iterates the logical lines of a text (a file read into memory).
+class TextLines {
+ public:
+  TextLines(std::string_view text, bool continuation) : t_(text), cont_(continuation), bom_(bom_length(text)) {}
+
+  bool next(TextLine& L) {
+    const std::size_t n = t_.size();
+    if (pos_ >= n) return false;
+    const char* b = t_.data();
+    L.begin = pos_;
+    L.line_no = line_no_;
+    L.lines = 1;
+    auto step = [&](std::size_t from) {
+      const void* nl = std::memchr(b + from, '\n', n - from);
+      const std::size_t next = nl ? static_cast<std::size_t>(static_cast<const char*>(nl) - b) + 1 : n;
+      std::size_t ce = next;
+      if (ce > from && b[ce - 1] == '\n') --ce;
+      if (ce > from && b[ce - 1] == '\r') --ce;
+      return std::pair<std::size_t, std::size_t>(ce, next);
+    };
+    auto [ce, next] = step(pos_);
+    bool joined = false;
+    while (cont_ && ce > L.begin && b[ce - 1] == '\\' && next < n) {
+      std::tie(ce, next) = step(next);
+      ++L.lines;
+      joined = true;
+    }
+    L.content_end = ce;
+    L.next = next;
+    const std::size_t skip = (L.begin == 0) ? std::min(bom_, ce) : 0;
+    if (!joined) {
+      L.q = b + L.begin + skip;
+      L.e = b + ce;
+    } else {
+      joined_.assign(b + L.begin + skip, b + ce);
+      for (std::size_t i = 0; i + 1 < joined_.size(); ++i) {
+        if (joined_[i] != '\\') continue;
+        if (joined_[i + 1] == '\n') {
+          joined_[i] = joined_[i + 1] = ' ';
+        } else if (joined_[i + 1] == '\r' && i + 2 < joined_.size() && joined_[i + 2] == '\n') {
+          joined_[i] = joined_[i + 1] = joined_[i + 2] = ' ';
+        }
+      }
+      L.q = joined_.data();
+      L.e = joined_.data() + joined_.size();
+    }
+    line_no_ += L.lines;
+    pos_ = next;
+    return true;
+  }
+
+ private:
+  std::string_view t_;
+  bool cont_;
+  std::size_t bom_;
+  std::size_t pos_ = 0, line_no_ = 1;
+  std::string joined_;
+};
+
+/// Keyword (first token) of a line's content and the position after it.
+inline std::string_view first_token(const char*& q, const char* e) {
+  q = skip_spaces(q, e);
+  const char* k = q;
+  q = skip_token(q, e);
+  return std::string_view(k, static_cast<std::size_t>(q - k));
+}
+
+// ------------------------------------------------------------------------------------------------
+// Geometry helpers
+
+inline Vec3<double> cross3(const Vec3<double>& a, const Vec3<double>& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+
+/// Vector area of polygon p (sum of fan cross products / 2; its length is the area of a planar polygon).
+inline Vec3<double> polygon_vector_area(const Positions<double>& V, const std::vector<int>& start,
+                                        const std::vector<int>& corner, std::size_t p) {
+  Vec3<double> a = Vec3<double>::Zero();
+  const int b = start[p], n = start[p + 1] - b;
+  if (n < 3) return a;
+  const Vec3<double> o = V.row(corner[static_cast<std::size_t>(b)]).transpose();
+  for (int k = 1; k + 1 < n; ++k) {
+    const Vec3<double> u = V.row(corner[static_cast<std::size_t>(b + k)]).transpose() - o;
+    const Vec3<double> w = V.row(corner[static_cast<std::size_t>(b + k + 1)]).transpose() - o;
+    a += cross3(u, w);
+  }
+  return 0.5 * a;
+}
+
+/// Triangulates one polygon (its vertex indices `poly`) into `out` (3 indices per triangle,
+/// n-2 triangles, same winding). Triangles and convex polygons give the fan from the first corner;
+/// other polygons are ear-clipped on the plane of their vector area; degenerate or
+/// self-intersecting ones (no ear found) fall back to the fan of what is left.
+inline void triangulate_polygon(const Positions<double>& V, const int* poly, int n, std::vector<int>& out) {
+  if (n == 3) {
+    out.insert(out.end(), poly, poly + 3);
+    return;
+  }
+  auto fan = [&](const std::vector<int>& ids) {
+    for (std::size_t k = 1; k + 1 < ids.size(); ++k) {
+      out.push_back(ids[0]);
+      out.push_back(ids[k]);
+      out.push_back(ids[k + 1]);
+    }
+  };
+  std::vector<int> ids(poly, poly + n);
+  if (n > 64) {  // ear clipping is O(n^3) at worst: large polygons are fanned
+    fan(ids);
+    return;
+  }
+  // plane: drop the dominant axis of the vector area, keep orientation
+  Vec3<double> nrm = Vec3<double>::Zero();
+  {
+    const Vec3<double> o = V.row(poly[0]).transpose();
+    for (int k = 1; k + 1 < n; ++k)
+      nrm += cross3(V.row(poly[k]).transpose() - o, V.row(poly[k + 1]).transpose() - o);
+  }
+  int axis = 0;
+  for (int k = 1; k < 3; ++k)
+    if (std::abs(nrm[k]) > std::abs(nrm[axis])) axis = k;
+  if (!(std::abs(nrm[axis]) > 0)) {
+    fan(ids);
+    return;
+  }
+  const int ax = (axis + 1) % 3, ay = (axis + 2) % 3;
+  const double sign = nrm[axis] > 0 ? 1.0 : -1.0;
+  std::vector<std::array<double, 2>> P(static_cast<std::size_t>(n));
+  for (int k = 0; k < n; ++k) P[static_cast<std::size_t>(k)] = {V(poly[k], ax), V(poly[k], ay)};
+  std::vector<int> rem(static_cast<std::size_t>(n));
+  for (int k = 0; k < n; ++k) rem[static_cast<std::size_t>(k)] = k;
+  auto cross = [&](int a, int b, int c) {
+    const auto& A = P[static_cast<std::size_t>(a)];
+    const auto& B = P[static_cast<std::size_t>(b)];
+    const auto& C = P[static_cast<std::size_t>(c)];
+    return sign * ((B[0] - A[0]) * (C[1] - A[1]) - (B[1] - A[1]) * (C[0] - A[0]));
+  };
+  while (rem.size() > 3) {
+    bool clipped = false;
+    const std::size_t m = rem.size();
+    for (std::size_t i = 1; i <= m && !clipped; ++i) {  // start at corner 1: convex -> fan from corner 0
+      const std::size_t ii = i % m;
+      const int a = rem[(ii + m - 1) % m], b = rem[ii], c = rem[(ii + 1) % m];
+      if (!(cross(a, b, c) > 0)) continue;  // reflex or degenerate
+      bool inside = false;
+      for (std::size_t j = 0; j < m && !inside; ++j) {
+        const int q = rem[j];
+        if (q == a || q == b || q == c) continue;
+        if (P[static_cast<std::size_t>(q)] == P[static_cast<std::size_t>(a)] ||
+            P[static_cast<std::size_t>(q)] == P[static_cast<std::size_t>(b)] ||
+            P[static_cast<std::size_t>(q)] == P[static_cast<std::size_t>(c)])
+          continue;
+        inside = cross(a, b, q) >= 0 && cross(b, c, q) >= 0 && cross(c, a, q) >= 0;
+      }
+      if (inside) continue;
+      out.push_back(poly[a]);
+      out.push_back(poly[b]);
+      out.push_back(poly[c]);
+      rem.erase(rem.begin() + static_cast<std::ptrdiff_t>(ii));
+      clipped = true;
+    }
+    if (!clipped) {
+      std::vector<int> left;
+      for (int r : rem) left.push_back(poly[r]);
+      fan(left);
+      return;
+    }
+  }
+  out.push_back(poly[rem[0]]);
+  out.push_back(poly[rem[1]]);
+  out.push_back(poly[rem[2]]);
+}
+
+/// Triangulates all polygons: F (#T by 3) and the polygon of each triangle.
+inline void triangulate(const Positions<double>& V, const std::vector<int>& start, const std::vector<int>& corner,
+                        Triangles& F, std::vector<int>& polygon_of_triangle) {
+  const std::size_t np = start.empty() ? 0 : start.size() - 1;
+  std::size_t nt = 0;
+  for (std::size_t p = 0; p < np; ++p) nt += static_cast<std::size_t>(std::max(0, start[p + 1] - start[p] - 2));
+  if (nt > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+    fail(ErrorCode::unsupported, "triangulate", "too many triangles (", nt, ") for int indices");
+  std::vector<int> tri;
+  tri.reserve(3 * nt);
+  std::vector<int> pot;
+  pot.reserve(nt);
+  for (std::size_t p = 0; p < np; ++p) {
+    const int n = start[p + 1] - start[p];
+    if (n < 3) continue;
+    const std::size_t before = tri.size();
+    triangulate_polygon(V, corner.data() + start[p], n, tri);
+    pot.insert(pot.end(), (tri.size() - before) / 3, static_cast<int>(p));
+  }
+  F.resize(static_cast<Eigen::Index>(pot.size()), 3);
+  if (!tri.empty()) std::memcpy(F.data(), tri.data(), tri.size() * sizeof(int));
+  polygon_of_triangle = std::move(pot);
+}
+
+/// Recomputes, in place, the normals N whose polygons moved between Vold and Vnew: normal k gets
+/// the normalized sum of the vector areas (area-weighted normals) of the polygons having a corner
+/// with normal index k (corner_normal, e.g. OBJ vn indices or the vertex indices for per-vertex
+/// normals). Normals with no moved polygon, no polygon, or a zero sum keep their value.
+inline void recompute_normals(const Positions<double>& Vold, const Positions<double>& Vnew,
+                              const std::vector<int>& start, const std::vector<int>& corner_vertex,
+                              const std::vector<int>& corner_normal, Positions<double>& N) {
+  const std::size_t np = start.empty() ? 0 : start.size() - 1;
+  const Eigen::Index nn = N.rows();
+  std::vector<char> moved(static_cast<std::size_t>(Vnew.rows()), 0);
+  bool any = false;
+  for (Eigen::Index i = 0; i < Vnew.rows(); ++i)
+    if (i >= Vold.rows() || !same_row_bits(Vold, i, Vnew, i)) moved[static_cast<std::size_t>(i)] = 1, any = true;
+  if (!any) return;
+  std::vector<char> dirty(static_cast<std::size_t>(nn), 0);
+  for (std::size_t p = 0; p < np; ++p) {
+    bool m = false;
+    for (int c = start[p]; c < start[p + 1] && !m; ++c) m = moved[static_cast<std::size_t>(corner_vertex[static_cast<std::size_t>(c)])];
+    if (!m) continue;
+    for (int c = start[p]; c < start[p + 1]; ++c) {
+      const int k = corner_normal[static_cast<std::size_t>(c)];
+      if (k >= 0 && k < nn) dirty[static_cast<std::size_t>(k)] = 1;
+    }
+  }
+  Positions<double> acc = Positions<double>::Zero(nn, 3);
+  for (std::size_t p = 0; p < np; ++p) {
+    bool need = false;
+    for (int c = start[p]; c < start[p + 1] && !need; ++c) {
+      const int k = corner_normal[static_cast<std::size_t>(c)];
+      need = k >= 0 && k < nn && dirty[static_cast<std::size_t>(k)];
+    }
+    if (!need) continue;
+    const Vec3<double> a = polygon_vector_area(Vnew, start, corner_vertex, p);
+    for (int c = start[p]; c < start[p + 1]; ++c) {
+      const int k = corner_normal[static_cast<std::size_t>(c)];
+      if (k >= 0 && k < nn && dirty[static_cast<std::size_t>(k)]) acc.row(k) += a.transpose();
+    }
+  }
+  for (Eigen::Index k = 0; k < nn; ++k) {
+    if (!dirty[static_cast<std::size_t>(k)]) continue;
+    const double len = acc.row(k).norm();
+    if (len > 0 && std::isfinite(len)) N.row(k) = acc.row(k) / len;
+  }
+}
+
+}  // namespace chibi::detail::io
+// end chibi/detail/io_common.hpp
+
+#include <Eigen/Core>
+
+#include <array>
+#include <cstdint>
+#include <utility>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace chibi::io {
+
+/// @brief The mesh file formats chibi reads and writes.
+enum class Format { obj, off, ply, stl };
+
+/// @brief Name of a format ("obj", "off", "ply", "stl").
+inline const char* to_string(Format f) noexcept {
+  switch (f) {
+    case Format::obj: return "obj";
+    case Format::off: return "off";
+    case Format::ply: return "ply";
+    case Format::stl: return "stl";
+  }
+  return "unknown";
+}
+
+/// @brief #UV by 2 texture coordinates (u, v).
+using TexCoords = Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>;
+
+/// @brief What an OBJ file needs to be written back: its lines as read, and (informative) the
+/// groups, objects and materials each polygon was in.
+struct ObjLayout {
+  std::vector<std::string> material_libraries;  ///< `mtllib` arguments, in file order
+  std::vector<std::string> materials;           ///< `usemtl` names, in order of first use
+  std::vector<std::string> groups;              ///< `g` arguments, in order of first use
+  std::vector<std::string> objects;             ///< `o` names, in order of first use
+  std::vector<int> polygon_material;  ///< #P: index into materials (-1 before any usemtl); empty if none
+  std::vector<int> polygon_group;     ///< #P: index into groups (-1 before any g); empty if none
+  std::vector<int> polygon_object;    ///< #P: index into objects (-1 before any o); empty if none
+  /// The file's bytes as read (shared, immutable); null when the MeshFile was not read from an OBJ.
+  std::shared_ptr<const std::string> original;
+  /// @brief True when this MeshFile was read from an OBJ file.
+  bool present() const { return original != nullptr; }
+};
+
+/// @brief What an OFF file needs to be written back.
+struct OffLayout {
+  std::string keyword;       ///< "OFF", "COFF", "NOFF", "CNOFF", "STOFF"... ("" if the file had none)
+  bool has_normals = false;  ///< N flag: per-vertex normals follow the positions (MeshFile::N)
+  bool has_colors = false;   ///< C flag: per-vertex colours (kept as text, not interpreted)
+  /// The file's bytes as read (shared, immutable); null when the MeshFile was not read from an OFF.
+  std::shared_ptr<const std::string> original;
+  /// @brief True when this MeshFile was read from an OFF file.
+  bool present() const { return original != nullptr; }
+};
+
+/// @brief PLY data encodings.
+enum class PlyEncoding { ascii, binary_little_endian, binary_big_endian };
+
+/// @brief PLY scalar types (8 to 64 bit; `char`/`int8` ... `double`/`float64`).
+enum class PlyType { int8, uint8, int16, uint16, int32, uint32, float32, float64 };
+
+/// @brief One PLY property, with its values. All PLY types are exactly representable in double.
+struct PlyProperty {
+  std::string name;
+  PlyType type = PlyType::float32;       ///< type of the value (of each item, for a list)
+  bool is_list = false;
+  PlyType count_type = PlyType::uint8;   ///< type of a list's length
+  std::string type_name;                 ///< spelling in the header ("float" or "float32"), kept on write
+  std::string count_type_name;           ///< spelling of the count type (lists)
+  /// Values: one per record (scalar) or all items of all records concatenated (list).
+  /// Empty for `bound` properties, which are written from MeshFile::V, N or the polygons.
+  std::vector<double> values;
+  std::vector<std::size_t> list_start;   ///< list: #records+1 offsets into values
+  bool bound = false;                    ///< vertex x y z / nx ny nz, face vertex_indices
+};
+
+/// @brief One PLY element (vertex, face, or any other) with its properties.
+struct PlyElement {
+  std::string name;
+  std::size_t count = 0;
+  std::vector<PlyProperty> properties;
+  /// @brief The property with this name, or nullptr.
+  const PlyProperty* find(const std::string& n) const {
+    for (const auto& p : properties)
+      if (p.name == n) return &p;
+    return nullptr;
+  }
+};
+
+/// @brief A `comment` or `obj_info` header line and its place among the declarations.
+struct PlyHeaderLine {
+  std::string text;            ///< the whole line, without its terminator
+  std::size_t element = 0;     ///< number of elements declared before it
+  std::size_t property = 0;    ///< number of properties of the last of those declared before it
+  bool before_format = false;  ///< it came before the `format` line
+};
+
+/// @brief What a PLY file needs to be written back: header lines, elements, properties, values.
+struct PlyLayout {
+  bool read = false;                                    ///< this MeshFile was read from a PLY file
+  PlyEncoding encoding = PlyEncoding::binary_little_endian;
+  std::string version = "1.0";
+  std::vector<PlyHeaderLine> header_lines;
+  std::vector<PlyElement> elements;
+  int vertex_element = -1, face_element = -1;          ///< indices into elements, -1 if absent
+  /// @brief True when this MeshFile was read from a PLY file.
+  bool present() const { return read; }
+  /// @brief The element with this name, or nullptr.
+  const PlyElement* find(const std::string& n) const {
+    for (const auto& e : elements)
+      if (e.name == n) return &e;
+    return nullptr;
+  }
+};
+
+/// @brief STL encodings.
+enum class StlEncoding { ascii, binary };
+
+/// @brief One `solid ... endsolid` block of an ASCII STL file.
+struct StlSolid {
+  std::string name;            ///< text after `solid` on its line (trimmed)
+  std::string end_name;        ///< text after `endsolid` on its line (trimmed)
+  std::size_t first_triangle = 0, triangle_count = 0;
+};
+
+/// @brief What an STL file needs to be written back: it has no shared vertices, so F keeps one
+/// triangle per facet in file order (exact-duplicate positions welded into shared vertices).
+struct StlLayout {
+  bool read = false;                          ///< this MeshFile was read from an STL file
+  StlEncoding encoding = StlEncoding::binary;
+  std::string header;                         ///< binary: the 80 header bytes
+  std::vector<std::uint16_t> attributes;      ///< binary: #F attribute byte counts (often colours)
+  Positions<double> facet_normals;            ///< #F by 3 facet normals as read
+  std::vector<StlSolid> solids;               ///< ascii: the solids, covering F in order
+  /// Corners (3 * triangle + k) whose own position differs from their welded vertex only in the
+  /// sign of a zero (-0 vs +0), with that position: written back while the vertex is unmoved.
+  std::vector<std::pair<std::size_t, std::array<double, 3>>> signed_zero_corners;
+  /// @brief True when this MeshFile was read from an STL file.
+  bool present() const { return read; }
+};
+
+/// @brief A mesh file as read, losslessly. See the file comment for what each format keeps.
+///
+/// Polygons are stored as corners: polygon p has the corners polygon_start[p] ..
+/// polygon_start[p+1]-1; corner c is at vertex corner_vertex[c], has texture coordinate
+/// corner_uv[c] (row of UV, -1 for none) and normal corner_normal[c] (row of N, -1 for none).
+/// corner_uv / corner_normal are empty when no corner has one. Per-vertex normals (NOFF, PLY
+/// nx ny nz) have N.rows() == V.rows() and corner_normal empty.
+struct MeshFile {
+  Format format = Format::obj;           ///< the format it was read from (obj for made ones)
+  std::string source;                    ///< path (or name) read, for messages
+  Positions<double> V;                   ///< #V by 3 positions
+  Triangles F;                           ///< #F by 3 triangles (polygons triangulated), for the algorithms
+  std::vector<int> polygon_of_triangle;  ///< #F: the polygon each triangle comes from
+  std::vector<int> polygon_start;        ///< #P+1 offsets into the corner arrays (empty: no polygons)
+  std::vector<int> corner_vertex;        ///< #C vertex of each corner
+  TexCoords UV;                          ///< #UV by 2 texture coordinates (OBJ vt)
+  std::vector<int> corner_uv;            ///< #C or empty
+  Positions<double> N;                   ///< #N by 3 normals (OBJ vn; per-vertex for OFF, PLY)
+  std::vector<int> corner_normal;        ///< #C or empty
+  ObjLayout obj;
+  OffLayout off;
+  PlyLayout ply;
+  StlLayout stl;
+
+  /// @brief Number of polygons (faces as written in the file).
+  std::size_t polygon_count() const { return polygon_start.empty() ? 0 : polygon_start.size() - 1; }
+  /// @brief Number of corners of polygon p.
+  int polygon_size(std::size_t p) const { return polygon_start[p + 1] - polygon_start[p]; }
+  /// @brief True when the normals are per vertex (N.rows() == V.rows(), no corner indices).
+  bool normals_per_vertex() const { return N.rows() > 0 && corner_normal.empty() && N.rows() == V.rows(); }
+};
+
+}  // namespace chibi::io
+
+namespace chibi::detail::io {
+inline void fill_polygons_from_triangles(chibi::io::MeshFile& m) {
+  const auto nf = static_cast<std::size_t>(m.F.rows());
+  m.polygon_start.resize(nf + 1);
+  m.corner_vertex.resize(3 * nf);
+  m.polygon_of_triangle.resize(nf);
+  for (std::size_t f = 0; f < nf; ++f) {
+    m.polygon_start[f] = static_cast<int>(3 * f);
+    m.polygon_of_triangle[f] = static_cast<int>(f);
+    for (int k = 0; k < 3; ++k) m.corner_vertex[3 * f + static_cast<std::size_t>(k)] = m.F(static_cast<Eigen::Index>(f), k);
+  }
+  m.polygon_start[nf] = static_cast<int>(3 * nf);
+}
+
+/// What a writer takes from outside the MeshFile: positions, normals, STL facet normals (so a
+/// write with new positions needs no copy of the whole MeshFile).
+struct Geometry {
+  const Positions<double>& V;
+  const Positions<double>& N;
+  const Positions<double>& facet_normals;
+};
+inline Geometry geometry_of(const chibi::io::MeshFile& m) { return {m.V, m.N, m.stl.facet_normals}; }
+
+/// Throws invalid_argument unless the MeshFile (with geometry g) is consistent enough to be
+/// written safely.
+inline void validate_for_write(const chibi::io::MeshFile& m, const Geometry& g, const char* where) {
+  const Eigen::Index nv = g.V.rows();
+  if (nv > std::numeric_limits<int>::max())
+    fail(ErrorCode::invalid_argument, where, "too many vertices (", nv, ")");
+  for (Eigen::Index i = 0; i < nv; ++i)
+    for (int k = 0; k < 3; ++k)
+      if (!std::isfinite(g.V(i, k)))
+        fail(ErrorCode::invalid_argument, where, "vertex ", i, " has a non-finite coordinate (", g.V(i, k), ")");
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k)
+      if (m.F(f, k) < 0 || m.F(f, k) >= nv)
+        fail(ErrorCode::invalid_argument, where, "triangle ", f, " corner ", k, " references vertex ", m.F(f, k),
+             " but there are ", nv, " vertices");
+  const std::size_t np = m.polygon_count(), nc = m.corner_vertex.size();
+  if (!m.polygon_start.empty()) {
+    if (m.polygon_start[0] != 0 || static_cast<std::size_t>(m.polygon_start[np]) != nc)
+      fail(ErrorCode::invalid_argument, where, "polygon_start must run from 0 to the number of corners (", nc, ")");
+    for (std::size_t p = 0; p < np; ++p)
+      if (m.polygon_start[p + 1] - m.polygon_start[p] < 3)
+        fail(ErrorCode::invalid_argument, where, "polygon ", p, " has ", m.polygon_start[p + 1] - m.polygon_start[p],
+             " corners (at least 3 needed)");
+  } else if (nc != 0) {
+    fail(ErrorCode::invalid_argument, where, "corner_vertex is not empty but polygon_start is");
+  }
+  for (std::size_t c = 0; c < nc; ++c)
+    if (m.corner_vertex[c] < 0 || m.corner_vertex[c] >= nv)
+      fail(ErrorCode::invalid_argument, where, "corner ", c, " references vertex ", m.corner_vertex[c], " but there are ",
+           nv, " vertices");
+  auto check_attr = [&](const std::vector<int>& idx, Eigen::Index rows, const char* what) {
+    if (idx.empty()) return;
+    if (idx.size() != nc)
+      fail(ErrorCode::invalid_argument, where, what, " has ", idx.size(), " entries but there are ", nc, " corners");
+    for (std::size_t c = 0; c < nc; ++c)
+      if (idx[c] < -1 || idx[c] >= rows)
+        fail(ErrorCode::invalid_argument, where, what, "[", c, "] = ", idx[c], " but there are ", rows, " rows");
+  };
+  check_attr(m.corner_uv, m.UV.rows(), "corner_uv");
+  check_attr(m.corner_normal, g.N.rows(), "corner_normal");
+}
+
+/// Normals after moving the vertices of m to P (see chibi::io::with_positions): N (MeshFile::N)
+/// and FN (STL facet normals) start as m's and are updated where the geometry moved.
+inline void update_normals(const chibi::io::MeshFile& m, const Positions<double>& P, Positions<double>& N,
+                           Positions<double>& FN) {
+  if (N.rows() > 0) {
+    if (!m.corner_normal.empty())
+      recompute_normals(m.V, P, m.polygon_start, m.corner_vertex, m.corner_normal, N);
+    else if (N.rows() == m.V.rows())
+      recompute_normals(m.V, P, m.polygon_start, m.corner_vertex, m.corner_vertex, N);
+  }
+  if (m.stl.present() && FN.rows() == m.F.rows()) {
+    for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+      bool moved = false;
+      for (int k = 0; k < 3; ++k) moved = moved || !same_row_bits(m.V, m.F(f, k), P, m.F(f, k));
+      if (!moved || FN.row(f).isZero(0)) continue;
+      const Vec3<double> a = P.row(m.F(f, 0)).transpose(), b = P.row(m.F(f, 1)).transpose(),
+                         c = P.row(m.F(f, 2)).transpose();
+      const Vec3<double> n = cross3(b - a, c - a);
+      const double len = n.norm();
+      if (len > 0 && std::isfinite(len)) FN.row(f) = (n / len).transpose();
+    }
+  }
+}
+
+/// New positions as double, checked to be #V by 3 and finite (invalid_argument otherwise).
+template <class Derived>
+Positions<double> checked_positions(const chibi::io::MeshFile& m, const Eigen::MatrixBase<Derived>& P, const char* where) {
+  if (P.rows() != m.V.rows() || P.cols() != 3)
+    fail(ErrorCode::invalid_argument, where, "new positions are ", P.rows(), " by ", P.cols(), " but the mesh has ",
+         m.V.rows(), " vertices (expected #V by 3)");
+  Positions<double> Pd = P.template cast<double>();
+  for (Eigen::Index i = 0; i < Pd.rows(); ++i)
+    for (int k = 0; k < 3; ++k)
+      if (!std::isfinite(Pd(i, k)))
+        fail(ErrorCode::invalid_argument, where, "new position of vertex ", i, " is not finite (", Pd(i, k), ")");
+  return Pd;
+}
+}  // namespace chibi::detail::io
+
+namespace chibi::io {
+
+/// @brief A MeshFile holding just a triangle mesh (no layout), ready to be written in any format.
+/// @param[in] V #V by 3 positions (float or double)
+/// @param[in] F #F by 3 triangle indices
+/// @return a MeshFile whose polygons are the triangles of F
+/// @throws chibi::InvalidInput (invalid_mesh) for wrong shapes, non-finite positions or indices out of range.
+template <class DV, class DF>
+MeshFile make_mesh_file(const Eigen::MatrixBase<DV>& V, const Eigen::MatrixBase<DF>& F) {
+  using chibi::detail::fail;
+  if (V.cols() != 3) fail(ErrorCode::invalid_mesh, "make_mesh_file", "V has ", V.cols(), " columns (expected #V by 3)");
+  if (F.cols() != 3) fail(ErrorCode::invalid_mesh, "make_mesh_file", "F has ", F.cols(), " columns (expected #F by 3)");
+  MeshFile m;
+  m.source = "(made)";
+  m.V = V.template cast<double>();
+  if (!m.V.allFinite()) fail(ErrorCode::invalid_mesh, "make_mesh_file", "V has non-finite coordinates");
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k)
+      if (F(f, k) < 0 || static_cast<Eigen::Index>(F(f, k)) >= V.rows())
+        fail(ErrorCode::invalid_mesh, "make_mesh_file", "face ", f, " corner ", k, " references vertex ",
+             static_cast<long long>(F(f, k)), " but there are ", V.rows(), " vertices");
+  m.F = F.template cast<int>();
+  chibi::detail::io::fill_polygons_from_triangles(m);
+  return m;
+}
+
+/// @brief The canonical mesh (positions and triangles) of a MeshFile, in the scalar of choice.
+template <class Scalar = double>
+MeshData<Scalar> mesh_data(const MeshFile& m) {
+  MeshData<Scalar> d;
+  d.V = m.V.template cast<Scalar>();
+  d.F = m.F;
+  return d;
+}
+
+/// @brief A copy of m with new positions; normals that depend on moved vertices are recomputed.
+///
+/// Normals (OBJ vn, NOFF and PLY nx ny nz) become area-weighted: normal k is the normalized sum of
+/// the vector areas of the polygons having a corner that uses k. So per-vertex normals, and OBJ vn
+/// indices that follow the v indices, get area-weighted vertex normals; vn shared by a face's
+/// corners get the face normal. STL facet normals of moved triangles are recomputed (a zero normal,
+/// meaning "none", stays zero). Normals of unmoved geometry keep their value (and their text).
+/// @param[in] m what was read
+/// @param[in] P #V by 3 new positions (float or double)
+/// @throws chibi::InvalidInput (invalid_argument) if P is not #V by 3 or not finite.
+template <class Derived>
+MeshFile with_positions(const MeshFile& m, const Eigen::MatrixBase<Derived>& P) {
+  Positions<double> Pd = chibi::detail::io::checked_positions(m, P, "with_positions");
+  chibi::detail::io::validate_for_write(m, chibi::detail::io::geometry_of(m), "with_positions");
+  MeshFile out = m;
+  chibi::detail::io::update_normals(m, Pd, out.N, out.stl.facet_normals);
+  out.V = std::move(Pd);
+  return out;
+}
+
+}  // namespace chibi::io
+// end chibi/io/mesh_file.hpp
+// begin chibi/io/obj.hpp
+/// @file io/obj.hpp
+/// @brief Wavefront OBJ reader and writer, lossless.
+///
+/// Read: `v x y z [w | r g b]`, `vt u [v [w]]`, `vn x y z`, and `f` with corners `v`, `v/vt`,
+/// `v//vn`, `v/vt/vn`, positive (1-based) or negative (relative) indices; a backslash at the end
+/// of a line continues it. Polygons are kept as read and triangulated into MeshFile::F (fan for
+/// convex ones, ear clipping otherwise). Every other line (comments, `mtllib`, `usemtl`, `g`, `o`,
+/// `s`, `l`, anything else) is kept verbatim in place; `mtllib`/`usemtl`/`g`/`o` are also listed in
+/// MeshFile::obj. Write: every line whose parsed values are unchanged is re-emitted byte for byte;
+/// a changed `v`/`vt`/`vn` line gets the new numbers (shortest round-trip text) followed by the
+/// rest of its original line (w, colours, comments); a changed `f` line is regenerated.
+///
+/// Errors (chibi::Error, parse_error) name the file and line; faces and corners in messages are
+/// 1-based like OBJ indices, e.g. `chibi::read_obj: face 12 corner 3 references vertex 907 but the
+/// file has 900 vertices (file.obj line 1834)`.
+
+
+#include <filesystem>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+namespace chibi::detail::io {
+
+/// A face corner: vertex, texture coordinate and normal indices, 0-based, -1 when absent.
+struct ObjCorner {
+  int v = -1, t = -1, n = -1;
+};
+
+/// Parses the corners of an `f` line (q: after the keyword) and calls sink(corner, has_vt, has_vn)
+/// for each. counts: v, vt, vn lines so far (to resolve negative indices). Positive indices are
+/// returned unchecked (forward references are checked by the caller against the final counts).
+/// @return the number of corners (>= 3)
+template <class Sink>
+int parse_obj_corners(const char* q, const char* le, const long long counts[3], std::size_t face,
+                      const std::string& name, std::size_t line_no, Sink&& sink) {
+  constexpr const char* fn = "read_obj";
+  int corners = 0;
+  for (;;) {
+    q = skip_spaces(q, le);
+    if (q == le || *q == '#') break;
+    ++corners;
+    const char* tok = q;
+    auto corner_fail = [&](const char* msg) {
+      const std::string_view t(tok, static_cast<std::size_t>(skip_token(tok, le) - tok));
+      fail(ErrorCode::parse_error, fn, "face ", face, " corner ", corners, " ", quote(t), ": ", msg, " (", name, " line ",
+           line_no, ")");
+    };
+    long long idx[3] = {0, 0, 0};
+    bool has[3] = {false, false, false};
+    for (int slot = 0; slot < 3; ++slot) {
+      if (slot > 0) {
+        if (q == le || *q != '/') break;
+        ++q;  // the '/'
+      }
+      const NumberStatus st = parse_integer(q, le, idx[slot], true);
+      if (st == NumberStatus::ok) {
+        has[slot] = true;
+      } else if (st == NumberStatus::none) {
+        if (slot == 0) corner_fail("expected a vertex index");
+        if (slot == 1 && (q == le || *q != '/')) corner_fail("expected a texture coordinate index after '/'");
+        if (slot == 2) corner_fail("expected a normal index after the second '/'");
+      } else if (st == NumberStatus::out_of_range) {
+        corner_fail("index out of range");
+      } else {
+        corner_fail("expected v, v/vt, v//vn or v/vt/vn");
+      }
+    }
+    if (q < le && !is_space(*q)) corner_fail("expected v, v/vt, v//vn or v/vt/vn");
+    static const char* const what[3] = {"vertex", "texture coordinate", "normal"};
+    static const char* const plural[3] = {"vertices", "texture coordinates", "normals"};
+    int res[3] = {-1, -1, -1};
+    for (int slot = 0; slot < 3; ++slot) {
+      if (!has[slot]) continue;
+      const long long i = idx[slot];
+      if (i == 0)
+        fail(ErrorCode::parse_error, fn, "face ", face, " corner ", corners, " references ", what[slot],
+             " 0 (OBJ indices start at 1) (", name, " line ", line_no, ")");
+      if (i < 0) {
+        if (-i > counts[slot])
+          fail(ErrorCode::parse_error, fn, "face ", face, " corner ", corners, " references ", what[slot], " ", i,
+               " (relative) but only ", counts[slot], " ", plural[slot], " precede it (", name, " line ",
+               line_no, ")");
+        res[slot] = static_cast<int>(counts[slot] + i);
+      } else {
+        if (i > std::numeric_limits<int>::max())
+          fail(ErrorCode::parse_error, fn, "face ", face, " corner ", corners, " references ", what[slot], " ", i,
+               " which is too large (", name, " line ", line_no, ")");
+        res[slot] = static_cast<int>(i - 1);
+      }
+    }
+    sink(ObjCorner{res[0], res[1], res[2]}, has[1], has[2]);
+  }
+  if (corners < 3)
+    fail(ErrorCode::parse_error, fn, "face ", face, " has ", corners, " vertices (at least 3 needed) (", name, " line ",
+         line_no, ")");
+  return corners;
+}
+
+/// Parses up to `want` numbers of a v/vt/vn line into x; returns how many were found.
+/// Throws for a token that is not a number; `need` is the minimum count.
+inline int parse_obj_numbers(const char* q, const char* le, double* x, int want, int need, const char* what,
+                             std::size_t index, const std::string& name, std::size_t line_no) {
+  constexpr const char* fn = "read_obj";
+  int k = 0;
+  for (; k < want; ++k) {
+    const NumberStatus st = parse_real(q, le, x[k]);
+    if (st == NumberStatus::none) break;
+    if (st != NumberStatus::ok) {
+      const std::string_view tok(q, static_cast<std::size_t>(skip_token(q, le) - q));
+      fail(ErrorCode::parse_error, fn, what, " ", index, " component ", k + 1, ": ",
+           st == NumberStatus::out_of_range ? "number out of range " : "expected a number, got ", quote(tok), " (", name,
+           " line ", line_no, ")");
+    }
+  }
+  if (k < need)
+    fail(ErrorCode::parse_error, fn, what, " ", index, " has ", k, " components (expected ", need, ") (", name,
+         " line ", line_no, ")");
+  return k;
+}
+
+/// 1-based line of the face-th `f` line (error messages only).
+inline std::size_t obj_face_line(std::string_view text, std::size_t face) {
+  TextLines lines(text, true);
+  TextLine L;
+  std::size_t k = 0;
+  while (lines.next(L)) {
+    const char* q = L.q;
+    if (first_token(q, L.e) == "f" && ++k == face) return L.line_no;
+  }
+  return 0;
+}
+
+inline chibi::io::MeshFile parse_obj(std::string text, const std::string& name) {
+  constexpr const char* fn = "read_obj";
+  check_text(text, fn, name);
+  auto original = std::make_shared<std::string>(std::move(text));
+  const std::string& s = *original;
+  const char* const b = s.data();
+  const char* const e = b + s.size();
+
+  chibi::io::MeshFile out;
+  out.format = chibi::io::Format::obj;
+  out.source = name;
+  auto& lay = out.obj;
+
+  // count the lines of each kind first, so that nothing is reallocated while parsing
+  std::size_t n_v = 0, n_f = 0;
+  for (const char* c = b; c < e;) {
+    const char* t = c;
+    while (t < e && (*t == ' ' || *t == '\t')) ++t;
+    if (t + 1 < e && (t[1] == ' ' || t[1] == '\t')) {
+      if (*t == 'v') ++n_v;
+      else if (*t == 'f') ++n_f;
+    }
+    const void* nl = std::memchr(t, '\n', static_cast<std::size_t>(e - t));
+    c = nl ? static_cast<const char*>(nl) + 1 : e;
+  }
+  Positions<double>& V = out.V;  // parsed in place (grown if the count above was short)
+  V.resize(static_cast<Eigen::Index>(n_v), 3);
+  std::size_t nv = 0;
+  std::vector<double> uvs, nrm;
+  std::vector<int>& pstart = out.polygon_start;
+  std::vector<int>& cv = out.corner_vertex;
+  std::vector<int>& cuv = out.corner_uv;
+  std::vector<int>& cn = out.corner_normal;
+  pstart.reserve(n_f + 1);
+  cv.reserve(3 * n_f);
+  pstart.push_back(0);
+  bool any_uv = false, any_normal = false;
+  std::unordered_map<std::string, int> mat_id, group_id, object_id;
+  int cur_mat = -1, cur_group = -1, cur_object = -1;
+
+  auto intern = [](std::unordered_map<std::string, int>& ids, std::vector<std::string>& names, std::string v) {
+    auto it = ids.find(v);
+    if (it != ids.end()) return it->second;
+    const int id = static_cast<int>(names.size());
+    ids.emplace(v, id);
+    names.push_back(std::move(v));
+    return id;
+  };
+  auto tag = [&](std::vector<int>& per_polygon, int cur) {  // empty until the first tag is set
+    if (cur < 0 && per_polygon.empty()) return;
+    per_polygon.resize(pstart.size() - 1, -1);
+    per_polygon.push_back(cur);
+  };
+
+  TextLines lines(s, true);
+  TextLine L;
+  while (lines.next(L)) {
+    const char* q = L.q;
+    const char* le = L.e;
+    const std::string_view key = first_token(q, le);
+    if (key.empty() || key[0] == '#') continue;
+    if (key == "v") {
+      if (nv == static_cast<std::size_t>(V.rows())) V.conservativeResize(static_cast<Eigen::Index>(2 * nv + 16), 3);
+      double* row = V.data() + 3 * nv;
+      parse_obj_numbers(q, le, row, 3, 3, "vertex", nv + 1, name, L.line_no);
+      for (int k = 0; k < 3; ++k)
+        if (!std::isfinite(row[k]))
+          fail(ErrorCode::parse_error, fn, "vertex ", nv + 1, " has a non-finite coordinate (", row[k], ") (", name,
+               " line ", L.line_no, ")");
+      ++nv;
+    } else if (key == "vt") {
+      double t[3] = {0, 0, 0};
+      parse_obj_numbers(q, le, t, 3, 1, "texture coordinate", uvs.size() / 2 + 1, name, L.line_no);
+      uvs.push_back(t[0]);
+      uvs.push_back(t[1]);
+    } else if (key == "vn") {
+      double t[3] = {0, 0, 0};
+      parse_obj_numbers(q, le, t, 3, 3, "normal", nrm.size() / 3 + 1, name, L.line_no);
+      nrm.insert(nrm.end(), t, t + 3);
+    } else if (key == "f") {
+      const long long counts[3] = {static_cast<long long>(nv), static_cast<long long>(uvs.size() / 2),
+                                   static_cast<long long>(nrm.size() / 3)};
+      parse_obj_corners(q, le, counts, pstart.size(), name, L.line_no, [&](const ObjCorner& c, bool ht, bool hn) {
+        cv.push_back(c.v);
+        // corner_uv / corner_normal stay empty until a corner has a vt / vn
+        if (ht && !any_uv) cuv.assign(cv.size() - 1, -1), any_uv = true;
+        if (any_uv) cuv.push_back(c.t);
+        if (hn && !any_normal) cn.assign(cv.size() - 1, -1), any_normal = true;
+        if (any_normal) cn.push_back(c.n);
+      });
+      if (cv.size() > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+        fail(ErrorCode::parse_error, fn, "too many face corners (", name, " line ", L.line_no, ")");
+      tag(lay.polygon_material, cur_mat);
+      tag(lay.polygon_group, cur_group);
+      tag(lay.polygon_object, cur_object);
+      pstart.push_back(static_cast<int>(cv.size()));
+    } else if (key == "usemtl" || key == "g" || key == "o" || key == "mtllib") {
+      const char* a = skip_spaces(q, le);
+      const char* z = le;
+      while (z > a && is_space(z[-1])) --z;
+      std::string arg(a, z);
+      if (key == "usemtl") cur_mat = intern(mat_id, lay.materials, std::move(arg));
+      else if (key == "g") cur_group = intern(group_id, lay.groups, std::move(arg));
+      else if (key == "o") cur_object = intern(object_id, lay.objects, std::move(arg));
+      else lay.material_libraries.push_back(std::move(arg));
+    }
+  }
+
+  const std::size_t nt = uvs.size() / 2, nn = nrm.size() / 3;
+  constexpr auto imax = static_cast<std::size_t>(std::numeric_limits<int>::max());
+  if (nv > imax || nt > imax || nn > imax)
+    fail(ErrorCode::parse_error, fn, "too many vertices for int indices (", name, ")");
+  // forward references: every corner against the final counts
+  const std::size_t np = pstart.size() - 1;
+  const std::size_t cnt[3] = {nv, nt, nn};
+  static const char* const what[3] = {"vertex", "texture coordinate", "normal"};
+  static const char* const plural[3] = {"vertices", "texture coordinates", "normals"};
+  for (std::size_t f = 0; f < np; ++f) {
+    for (int c = pstart[f]; c < pstart[f + 1]; ++c) {
+      const auto cc = static_cast<std::size_t>(c);
+      const int idx[3] = {cv[cc], any_uv ? cuv[cc] : -1, any_normal ? cn[cc] : -1};
+      for (int slot = 0; slot < 3; ++slot)
+        if (idx[slot] >= 0 && static_cast<std::size_t>(idx[slot]) >= cnt[slot])
+          fail(ErrorCode::parse_error, fn, "face ", f + 1, " corner ", c - pstart[f] + 1, " references ", what[slot], " ",
+               idx[slot] + 1, " but the file has ", cnt[slot], " ", plural[slot], " (", name, " line ",
+               obj_face_line(s, f + 1), ")");
+    }
+  }
+  if (static_cast<std::size_t>(V.rows()) != nv) V.conservativeResize(static_cast<Eigen::Index>(nv), 3);
+  out.UV.resize(static_cast<Eigen::Index>(nt), 2);
+  if (nt) std::memcpy(out.UV.data(), uvs.data(), uvs.size() * sizeof(double));
+  out.N.resize(static_cast<Eigen::Index>(nn), 3);
+  if (nn) std::memcpy(out.N.data(), nrm.data(), nrm.size() * sizeof(double));
+  if (np == 0) pstart.clear();
+  triangulate(out.V, pstart, cv, out.F, out.polygon_of_triangle);
+  lay.original = std::move(original);
+  return out;
+}
+
+/// Appends face p as an `f` line body ("f a/b/c ...", 1-based), without a terminator.
+/// per_vertex_normals: corners use the normal of their vertex (N has one normal per vertex).
+inline void append_obj_face(std::string& o, const chibi::io::MeshFile& m, std::size_t p, bool per_vertex_normals) {
+  o += 'f';
+  for (int c = m.polygon_start[p]; c < m.polygon_start[p + 1]; ++c) {
+    const auto cc = static_cast<std::size_t>(c);
+    o += ' ';
+    append_int(o, m.corner_vertex[cc] + 1);
+    const int t = m.corner_uv.empty() ? -1 : m.corner_uv[cc];
+    const int n = per_vertex_normals ? m.corner_vertex[cc] : m.corner_normal.empty() ? -1 : m.corner_normal[cc];
+    if (t >= 0 || n >= 0) {
+      o += '/';
+      if (t >= 0) append_int(o, t + 1);
+      if (n >= 0) {
+        o += '/';
+        append_int(o, n + 1);
+      }
+    }
+  }
+}
+
+inline std::string obj_to_string(const chibi::io::MeshFile& m, const Geometry& g) {
+  const Positions<double>& V = g.V;
+  const Positions<double>& N = g.N;
+  constexpr const char* fn = "write_obj";
+  validate_for_write(m, g, fn);
+  std::string o;
+  const std::size_t np = m.polygon_count();
+  if (const std::string* orig = m.obj.original.get()) {
+    // Re-walk the file as read: a line whose values are unchanged is copied byte for byte.
+    const std::string& t = *orig;
+    o.reserve(t.size() + t.size() / 16);
+    Eigen::Index iv = 0, it = 0, in = 0;
+    std::size_t ip = 0;
+    auto mismatch = [&]() {
+      fail(ErrorCode::invalid_argument, fn, "the mesh no longer matches the OBJ it was read from (", m.source,
+           "): it has ", V.rows(), " v, ", m.UV.rows(), " vt, ", N.rows(), " vn, ", np,
+           " f, the file more or fewer; to write a different mesh, start from make_mesh_file(V, F)");
+    };
+    std::vector<ObjCorner> corners;
+    TextLines lines(t, true);
+    TextLine L;
+    while (lines.next(L)) {
+      const char* q = L.q;
+      const std::string_view key = first_token(q, L.e);
+      const char* raw_b = t.data() + L.begin + ((L.begin == 0) ? std::min(bom_length(t), L.content_end) : 0);
+      const char* raw_e = t.data() + L.content_end;
+      auto keep = [&]() { o.append(t, L.begin, L.next - L.begin); };
+      auto start = [&]() { o.append(t.data() + L.begin, raw_b); };  // a BOM, if any
+      auto finish = [&](std::size_t tokens) {  // the rest of the original line and its terminator
+        const char* rest = after_tokens(raw_b, raw_e, tokens);
+        o.append(rest, raw_e);
+        o.append(t, L.content_end, L.next - L.content_end);
+      };
+      if (key == "v") {
+        if (iv >= V.rows()) mismatch();
+        double x[3];
+        parse_obj_numbers(q, L.e, x, 3, 3, "vertex", static_cast<std::size_t>(iv) + 1, m.source, L.line_no);
+        if (same_bits(x[0], V(iv, 0)) && same_bits(x[1], V(iv, 1)) && same_bits(x[2], V(iv, 2))) {
+          keep();
+        } else {
+          start();
+          o += 'v';
+          for (int k = 0; k < 3; ++k) o += ' ', append_real(o, V(iv, k));
+          finish(4);
+        }
+        ++iv;
+      } else if (key == "vt") {
+        if (it >= m.UV.rows()) mismatch();
+        double x[3] = {0, 0, 0};
+        const int nc = parse_obj_numbers(q, L.e, x, 3, 1, "texture coordinate", static_cast<std::size_t>(it) + 1,
+                                         m.source, L.line_no);
+        if (same_bits(x[0], m.UV(it, 0)) && same_bits(x[1], m.UV(it, 1))) {
+          keep();
+        } else {
+          start();
+          o += "vt";
+          for (int k = 0; k < 2; ++k) o += ' ', append_real(o, m.UV(it, k));
+          finish(1 + static_cast<std::size_t>(std::min(nc, 2)));
+        }
+        ++it;
+      } else if (key == "vn") {
+        if (in >= N.rows()) mismatch();
+        double x[3];
+        parse_obj_numbers(q, L.e, x, 3, 3, "normal", static_cast<std::size_t>(in) + 1, m.source, L.line_no);
+        if (same_bits(x[0], N(in, 0)) && same_bits(x[1], N(in, 1)) && same_bits(x[2], N(in, 2))) {
+          keep();
+        } else {
+          start();
+          o += "vn";
+          for (int k = 0; k < 3; ++k) o += ' ', append_real(o, N(in, k));
+          finish(4);
+        }
+        ++in;
+      } else if (key == "f") {
+        if (ip >= np) mismatch();
+        corners.clear();
+        const long long counts[3] = {iv, it, in};
+        parse_obj_corners(q, L.e, counts, ip + 1, m.source, L.line_no,
+                          [&](const ObjCorner& c, bool, bool) { corners.push_back(c); });
+        const int c0 = m.polygon_start[ip];
+        bool same = static_cast<int>(corners.size()) == m.polygon_start[ip + 1] - c0;
+        for (std::size_t k = 0; same && k < corners.size(); ++k) {
+          const auto c = static_cast<std::size_t>(c0) + k;
+          same = corners[k].v == m.corner_vertex[c] && corners[k].t == (m.corner_uv.empty() ? -1 : m.corner_uv[c]) &&
+                 corners[k].n == (m.corner_normal.empty() ? -1 : m.corner_normal[c]);
+        }
+        if (same) {
+          keep();
+        } else {
+          start();
+          append_obj_face(o, m, ip, false);
+          finish(1 + corners.size());
+        }
+        ++ip;
+      } else {
+        keep();
+      }
+    }
+    if (iv != V.rows() || it != m.UV.rows() || in != N.rows() || ip != np) mismatch();
+    return o;
+  }
+  // a mesh not read from OBJ: geometry, UVs, normals
+  const bool per_vertex_n = N.rows() > 0 && m.corner_normal.empty() && N.rows() == V.rows();
+  o.reserve(static_cast<std::size_t>(V.rows()) * 40 + np * 24);
+  for (Eigen::Index i = 0; i < V.rows(); ++i) {
+    o += 'v';
+    for (int k = 0; k < 3; ++k) o += ' ', append_real(o, V(i, k));
+    o += '\n';
+  }
+  for (Eigen::Index i = 0; i < m.UV.rows(); ++i) {
+    o += "vt";
+    for (int k = 0; k < 2; ++k) o += ' ', append_real(o, m.UV(i, k));
+    o += '\n';
+  }
+  for (Eigen::Index i = 0; i < N.rows(); ++i) {
+    o += "vn";
+    for (int k = 0; k < 3; ++k) o += ' ', append_real(o, N(i, k));
+    o += '\n';
+  }
+  for (std::size_t p = 0; p < np; ++p) append_obj_face(o, m, p, per_vertex_n), o += '\n';
+  if (np == 0) {  // triangles without polygons
+    for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+      o += 'f';
+      for (int k = 0; k < 3; ++k) o += ' ', append_int(o, m.F(f, k) + 1);
+      o += '\n';
+    }
+  }
+  return o;
+}
+
+}  // namespace chibi::detail::io
+
+namespace chibi::io {
+
+/// @brief Reads OBJ text (e.g. a file's contents) into a MeshFile.
+/// @param[in] text the OBJ text
+/// @param[in] name the name used in error messages and MeshFile::source
+/// @return what was read; F holds the triangulated polygons
+/// @throws chibi::Error (parse_error) naming the line, for malformed numbers, fewer than 3
+///         coordinates, non-finite positions, faces with fewer than 3 corners, indices 0, beyond
+///         the end or (negative) before the start, and binary data.
+inline MeshFile read_obj_string(std::string text, const std::string& name = "(string)") {
+  return chibi::detail::io::parse_obj(std::move(text), name);
+}
+
+/// @brief Reads an OBJ file.
+/// @throws chibi::Error (io_error) if it cannot be read, (parse_error) as read_obj_string.
+inline MeshFile read_obj(const std::filesystem::path& path) {
+  return read_obj_string(chibi::detail::io::read_file_bytes(path, "read_obj"), path.string());
+}
+
+/// @brief The OBJ text of a MeshFile (what write_obj writes).
+/// @throws chibi::InvalidInput (invalid_argument) if the MeshFile is inconsistent, or was read
+///         from an OBJ and its counts (v, vt, vn, f) have changed since.
+inline std::string write_obj_string(const MeshFile& m) {
+  return chibi::detail::io::obj_to_string(m, chibi::detail::io::geometry_of(m));
+}
+
+/// @brief Writes a MeshFile as OBJ, atomically (temporary file, then rename).
+/// @throws chibi::Error (io_error) naming the path if it cannot be written; nothing partial is left.
+inline void write_obj(const std::filesystem::path& path, const MeshFile& m) {
+  chibi::detail::io::write_file_atomic(path, write_obj_string(m), "write_obj");
+}
+
+}  // namespace chibi::io
+// end chibi/io/obj.hpp
+// begin chibi/io/off.hpp
+/// @file io/off.hpp
+/// @brief Geomview OFF reader and writer (ASCII), lossless.
+///
+/// Read: an optional header keyword `[ST][C][N]OFF` (N: per-vertex normals after each position,
+/// read into MeshFile::N; C colours and ST texture coordinates are kept as text), the counts
+/// `#V #F [#E]` (on the keyword's line or the next), one vertex per line, one face per line
+/// (`n i_0 ... i_n-1 [colour]`, 0-based), `#` comments and blank lines anywhere. Polygons are
+/// triangulated into MeshFile::F. Binary OFF and 4D/nD OFF are not supported (unsupported).
+/// Write: lines whose values are unchanged are re-emitted byte for byte; a changed vertex line
+/// gets the new numbers followed by the rest of its original line (colours, comments).
+///
+/// Errors (parse_error) name the file and line; faces, corners and vertices in messages are
+/// 0-based like OFF indices.
+
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace chibi::detail::io {
+
+enum OffLine : unsigned char { off_other, off_header, off_counts, off_vertex, off_face };
+
+/// Walks the lines of an OFF file the same way for the reader and the writer: classifies each
+/// line and parses the header, the counts and the vertex/face lines' leading numbers.
+struct OffWalker {
+  OffWalker(const std::string& n, std::string_view t) : name(n), text(t) {}
+  const std::string& name;
+  std::string_view text;
+  enum State { header, counts, vertices, faces, done } state = header;
+  std::string keyword;
+  bool normals = false, colors = false;
+  long long nv = 0, nf = 0;
+  long long iv = 0, jf = 0;   // vertex / face lines seen
+
+  static constexpr const char* fn = "read_off";
+
+  [[noreturn]] void error(std::size_t line, const std::string& what) const {
+    fail(ErrorCode::parse_error, fn, what, " (", name, " line ", line, ")");
+  }
+
+  static bool parse_keyword(std::string_view k, bool& st, bool& c, bool& n, bool& four, bool& dim) {
+    std::size_t i = 0;
+    auto eat = [&](std::string_view p) {
+      if (k.substr(i, p.size()) == p) return i += p.size(), true;
+      return false;
+    };
+    st = eat("ST");
+    c = eat("C");
+    n = eat("N");
+    four = eat("4");
+    dim = eat("n");
+    return k.substr(i) == "OFF";
+  }
+
+  bool parse_counts(const char*& q, const char* le, const TextLine& L) {
+    long long c[3] = {0, 0, 0};
+    int k = 0;
+    for (; k < 3; ++k) {
+      q = skip_spaces(q, le);
+      if (q == le || *q == '#') break;
+      const char* tok = q;
+      const NumberStatus st = parse_integer(q, le, c[k]);
+      if (st != NumberStatus::ok || c[k] < 0)
+        error(L.line_no, cat("expected the counts '#vertices #faces #edges', got ",
+                             quote(std::string_view(tok, static_cast<std::size_t>(skip_token(tok, le) - tok)))));
+    }
+    if (k == 0) return false;
+    if (k < 2) error(L.line_no, "expected the counts '#vertices #faces #edges', got only one number");
+    nv = c[0];
+    nf = c[1];
+    // every vertex and face needs a line of its own: check before anything is allocated
+    const char* b = text.data();
+    const std::size_t rest_begin = L.next, n = text.size();
+    std::size_t rest_lines = static_cast<std::size_t>(std::count(b + rest_begin, b + n, '\n'));
+    if (n > rest_begin && b[n - 1] != '\n') ++rest_lines;
+    if (static_cast<unsigned long long>(nv) > rest_lines || static_cast<unsigned long long>(nf) > rest_lines - static_cast<std::size_t>(nv))
+      error(L.line_no, cat("the header declares ", nv, " vertices and ", nf, " faces but only ", rest_lines,
+                           " lines follow"));
+    if (nv > std::numeric_limits<int>::max() || nf > std::numeric_limits<int>::max())
+      error(L.line_no, "too many vertices or faces for int indices");
+    state = nv > 0 ? vertices : nf > 0 ? faces : done;
+    return true;
+  }
+
+  /// Classifies line L; for header/counts lines parses them. q is left after what was consumed.
+  unsigned char classify(const TextLine& L, const char*& q) {
+    const char* le = L.e;
+    q = skip_spaces(L.q, le);
+    if (q == le || *q == '#') return off_other;
+    switch (state) {
+      case header: {
+        const char* t = q;
+        const std::string_view k = first_token(t, le);
+        bool st = false, c = false, n = false, four = false, dim = false;
+        if (parse_keyword(k, st, c, n, four, dim)) {
+          keyword.assign(k);
+          normals = n;
+          colors = c;
+          if (four || dim)
+            fail(ErrorCode::unsupported, fn, "'", keyword, "' (4D or nD OFF) is not supported (", name, " line ",
+                 L.line_no, ")");
+          const char* u = t;
+          if (iequals(first_token(u, le), "BINARY"))
+            fail(ErrorCode::unsupported, fn, "binary OFF is not supported (", name, " line ", L.line_no, ")");
+          q = t;
+          state = counts;
+          return parse_counts(q, le, L) ? off_counts : off_header;  // counts on the keyword's line
+        }
+        if ((*q < '0' || *q > '9') && *q != '+')
+          error(L.line_no, cat("not an OFF file: expected 'OFF' or the counts, got ", quote(k)));
+        state = counts;
+        [[fallthrough]];
+      }
+      case counts:
+        parse_counts(q, le, L);
+        return off_counts;
+      case vertices:
+        if (++iv == nv) state = nf > 0 ? faces : done;
+        return off_vertex;
+      case faces:
+        if (++jf == nf) state = done;
+        return off_face;
+      case done:
+        error(L.line_no, cat("unexpected data after the ", nv, " vertices and ", nf, " faces the header declares"));
+    }
+    return off_other;
+  }
+
+  void finish(std::size_t total_lines) const {
+    if (state == header) fail(ErrorCode::parse_error, fn, "empty file: no OFF header (", name, ")");
+    if (state == counts) error(total_lines, "file ends before the counts '#vertices #faces #edges'");
+    if (state == vertices)
+      error(total_lines, cat("file ends after ", iv, " of the ", nv, " vertices the header declares (truncated?)"));
+    if (state == faces)
+      error(total_lines, cat("file ends after ", jf, " of the ", nf, " faces the header declares (truncated?)"));
+  }
+
+  /// Parses a vertex line: 3 coordinates (+3 normal components with N). q ends after them.
+  void vertex(const char*& q, const char* le, const TextLine& L, double* x, double* nrm) const {
+    const int want = normals ? 6 : 3;
+    for (int k = 0; k < want; ++k) {
+      double& y = k < 3 ? x[k] : nrm[k - 3];
+      const NumberStatus st = parse_real(q, le, y);
+      if (st == NumberStatus::none)
+        error(L.line_no, cat("vertex ", iv - 1, " has ", k, " numbers (expected ", want, normals ? ": x y z nx ny nz)" : ": x y z)"));
+      if (st != NumberStatus::ok)
+        error(L.line_no, cat("vertex ", iv - 1, ": expected a number, got ",
+                             quote(std::string_view(q, static_cast<std::size_t>(skip_token(q, le) - q)))));
+      if (k < 3 && !std::isfinite(y))
+        error(L.line_no, cat("vertex ", iv - 1, " has a non-finite coordinate (", y, ")"));
+    }
+  }
+
+  /// Parses a face line's `n i_0 ... i_n-1`, calling sink(index) per corner; returns n.
+  template <class Sink>
+  int face(const char*& q, const char* le, const TextLine& L, Sink&& sink) const {
+    const long long f = jf - 1;
+    long long n = 0;
+    q = skip_spaces(q, le);
+    const char* tok = q;
+    if (parse_integer(q, le, n) != NumberStatus::ok)
+      error(L.line_no, cat("face ", f, ": expected the number of vertices, got ",
+                           quote(std::string_view(tok, static_cast<std::size_t>(skip_token(tok, le) - tok)))));
+    if (n < 3) error(L.line_no, cat("face ", f, " has ", n, " vertices (at least 3 needed)"));
+    for (long long k = 0; k < n; ++k) {
+      q = skip_spaces(q, le);
+      long long i = 0;
+      tok = q;
+      const NumberStatus st = (q == le || *q == '#') ? NumberStatus::none : parse_integer(q, le, i);
+      if (st == NumberStatus::none)
+        error(L.line_no, cat("face ", f, " declares ", n, " vertices but lists ", k));
+      if (st != NumberStatus::ok)
+        error(L.line_no, cat("face ", f, " corner ", k, ": expected a vertex index, got ",
+                             quote(std::string_view(tok, static_cast<std::size_t>(skip_token(tok, le) - tok)))));
+      if (i < 0 || i >= nv)
+        error(L.line_no, cat("face ", f, " corner ", k, " references vertex ", i, " but the file has ", nv, " vertices"));
+      sink(static_cast<int>(i));
+    }
+    return static_cast<int>(n);
+  }
+};
+
+inline chibi::io::MeshFile parse_off(std::string text, const std::string& name) {
+  check_text(text, "read_off", name);
+  auto original = std::make_shared<std::string>(std::move(text));
+  const std::string& s = *original;
+  chibi::io::MeshFile out;
+  out.format = chibi::io::Format::off;
+  out.source = name;
+  OffWalker w(name, s);
+  TextLines lines(s, false);
+  TextLine L;
+  std::size_t total = 0;
+  while (lines.next(L)) {
+    total = L.line_no;
+    const char* q = nullptr;
+    const unsigned char kind = w.classify(L, q);
+    if (kind == off_counts) {
+      out.V.resize(static_cast<Eigen::Index>(w.nv), 3);
+      if (w.normals) out.N.resize(static_cast<Eigen::Index>(w.nv), 3);
+      out.polygon_start.reserve(static_cast<std::size_t>(w.nf) + 1);
+      out.polygon_start.assign(1, 0);
+      out.corner_vertex.reserve(3 * static_cast<std::size_t>(w.nf));
+    } else if (kind == off_vertex) {
+      const Eigen::Index i = w.iv - 1;
+      w.vertex(q, L.e, L, out.V.data() + 3 * i, w.normals ? out.N.data() + 3 * i : nullptr);
+    } else if (kind == off_face) {
+      w.face(q, L.e, L, [&](int v) { out.corner_vertex.push_back(v); });
+      out.polygon_start.push_back(static_cast<int>(out.corner_vertex.size()));
+    }
+  }
+  w.finish(total);
+  if (out.polygon_start.size() <= 1) out.polygon_start.clear();
+  out.off.keyword = w.keyword;
+  out.off.has_normals = w.normals;
+  out.off.has_colors = w.colors;
+  triangulate(out.V, out.polygon_start, out.corner_vertex, out.F, out.polygon_of_triangle);
+  out.off.original = std::move(original);
+  return out;
+}
+
+inline std::string off_to_string(const chibi::io::MeshFile& m, const Geometry& g) {
+  const Positions<double>& V = g.V;
+  const Positions<double>& N = g.N;
+  constexpr const char* fn = "write_off";
+  validate_for_write(m, g, fn);
+  std::string o;
+  const std::size_t np = m.polygon_count();
+  if (const std::string* orig = m.off.original.get()) {
+    const std::string& t = *orig;
+    o.reserve(t.size() + t.size() / 16);
+    OffWalker w(m.source, t);
+    const bool normals = m.off.has_normals;
+    auto mismatch = [&]() {
+      fail(ErrorCode::invalid_argument, fn, "the mesh no longer matches the OFF it was read from (", m.source,
+           "): it has ", V.rows(), " vertices and ", np, " faces; to write a different mesh, start from make_mesh_file(V, F)");
+    };
+    if (normals && N.rows() != V.rows()) mismatch();
+    TextLines lines(t, false);
+    TextLine L;
+    std::vector<int> corners;
+    while (lines.next(L)) {
+      const char* q = nullptr;
+      const unsigned char kind = w.classify(L, q);
+      const char* raw_b = t.data() + L.begin + ((L.begin == 0) ? std::min(bom_length(t), L.content_end) : 0);
+      const char* raw_e = t.data() + L.content_end;
+      auto keep = [&]() { o.append(t, L.begin, L.next - L.begin); };
+      auto finish = [&](const char* rest) {  // rest: where the consumed numbers end in L.q
+        o.append(raw_b + (rest - L.q), raw_e);
+        o.append(t, L.content_end, L.next - L.content_end);
+      };
+      if (kind == off_counts && (w.nv != V.rows() || static_cast<std::size_t>(w.nf) != np)) mismatch();
+      if (kind == off_vertex) {
+        const Eigen::Index i = w.iv - 1;
+        double x[3], n[3] = {0, 0, 0};
+        w.vertex(q, L.e, L, x, n);
+        bool same = same_bits(x[0], V(i, 0)) && same_bits(x[1], V(i, 1)) && same_bits(x[2], V(i, 2));
+        for (int k = 0; normals && k < 3; ++k) same = same && same_bits(n[k], N(i, k));
+        if (same) {
+          keep();
+        } else {
+          o.append(t.data() + L.begin, raw_b);
+          for (int k = 0; k < 3; ++k) append_real(o, V(i, k)), o += k < 2 ? " " : "";
+          for (int k = 0; normals && k < 3; ++k) o += ' ', append_real(o, N(i, k));
+          finish(q);
+        }
+      } else if (kind == off_face) {
+        const std::size_t p = static_cast<std::size_t>(w.jf - 1);
+        corners.clear();
+        w.face(q, L.e, L, [&](int v) { corners.push_back(v); });
+        const int c0 = m.polygon_start[p];
+        bool same = static_cast<int>(corners.size()) == m.polygon_start[p + 1] - c0;
+        for (std::size_t k = 0; same && k < corners.size(); ++k)
+          same = corners[k] == m.corner_vertex[static_cast<std::size_t>(c0) + k];
+        if (same) {
+          keep();
+        } else {
+          o.append(t.data() + L.begin, raw_b);
+          append_int(o, m.polygon_start[p + 1] - c0);
+          for (int c = c0; c < m.polygon_start[p + 1]; ++c) o += ' ', append_int(o, m.corner_vertex[static_cast<std::size_t>(c)]);
+          finish(q);
+        }
+      } else {
+        keep();
+      }
+    }
+    return o;
+  }
+  const bool normals = N.rows() > 0 && m.corner_normal.empty() && N.rows() == V.rows();
+  o += normals ? "NOFF\n" : "OFF\n";
+  const auto nfaces = np > 0 ? np : static_cast<std::size_t>(m.F.rows());
+  append_int(o, V.rows());
+  o += ' ';
+  append_int(o, static_cast<long long>(nfaces));
+  o += " 0\n";
+  for (Eigen::Index i = 0; i < V.rows(); ++i) {
+    for (int k = 0; k < 3; ++k) append_real(o, V(i, k)), o += k < 2 ? " " : "";
+    for (int k = 0; normals && k < 3; ++k) o += ' ', append_real(o, N(i, k));
+    o += '\n';
+  }
+  if (np > 0) {
+    for (std::size_t p = 0; p < np; ++p) {
+      append_int(o, m.polygon_start[p + 1] - m.polygon_start[p]);
+      for (int c = m.polygon_start[p]; c < m.polygon_start[p + 1]; ++c) o += ' ', append_int(o, m.corner_vertex[static_cast<std::size_t>(c)]);
+      o += '\n';
+    }
+  } else {
+    for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+      o += '3';
+      for (int k = 0; k < 3; ++k) o += ' ', append_int(o, m.F(f, k));
+      o += '\n';
+    }
+  }
+  return o;
+}
+
+}  // namespace chibi::detail::io
+
+namespace chibi::io {
+
+/// @brief Reads OFF text into a MeshFile.
+/// @param[in] text the OFF text
+/// @param[in] name the name used in error messages and MeshFile::source
+/// @throws chibi::Error (parse_error) naming the line, for a missing or malformed header, counts
+///         larger than the file can hold, missing (truncated) or extra vertex/face lines, malformed
+///         or non-finite coordinates, faces with fewer than 3 vertices or indices out of range,
+///         and binary data; (unsupported) for binary or nD OFF.
+inline MeshFile read_off_string(std::string text, const std::string& name = "(string)") {
+  return chibi::detail::io::parse_off(std::move(text), name);
+}
+
+/// @brief Reads an OFF file.
+/// @throws chibi::Error (io_error) if it cannot be read, else as read_off_string.
+inline MeshFile read_off(const std::filesystem::path& path) {
+  return read_off_string(chibi::detail::io::read_file_bytes(path, "read_off"), path.string());
+}
+
+/// @brief The OFF text of a MeshFile (what write_off writes).
+/// @throws chibi::InvalidInput (invalid_argument) if the MeshFile is inconsistent, or was read
+///         from an OFF and its vertex or face count has changed since.
+inline std::string write_off_string(const MeshFile& m) {
+  return chibi::detail::io::off_to_string(m, chibi::detail::io::geometry_of(m));
+}
+
+/// @brief Writes a MeshFile as OFF, atomically (temporary file, then rename).
+/// @throws chibi::Error (io_error) naming the path if it cannot be written; nothing partial is left.
+inline void write_off(const std::filesystem::path& path, const MeshFile& m) {
+  chibi::detail::io::write_file_atomic(path, write_off_string(m), "write_off");
+}
+
+}  // namespace chibi::io
+// end chibi/io/off.hpp
+// begin chibi/io/ply.hpp
+/// @file io/ply.hpp
+/// @brief Stanford PLY reader and writer (ascii, binary_little_endian, binary_big_endian), lossless.
+///
+/// Every element, property (scalar or list, all eight PLY types under either spelling), comment
+/// and obj_info line is kept and written back in its place. The `vertex` element's x y z (any
+/// scalar type) become MeshFile::V and nx ny nz (if all three are there) MeshFile::N; the `face`
+/// element's `vertex_indices` (or `vertex_index`) list becomes the polygons, triangulated into
+/// MeshFile::F. All other values are kept in MeshFile::ply (as double, which holds every PLY value
+/// exactly) and written back with their own type: re-reading gives the same values. Positions
+/// written into float properties are rounded to float.
+///
+/// Declared counts are checked against the file size before anything is allocated. Errors
+/// (parse_error) name the file and the header line, or the element, record and property with the
+/// line (ascii) or byte offset (binary); elements and records are 0-based.
+
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace chibi::detail::io {
+
+using chibi::io::PlyElement;
+using chibi::io::PlyEncoding;
+using chibi::io::PlyProperty;
+using chibi::io::PlyType;
+
+inline std::size_t ply_size(PlyType t) {
+  switch (t) {
+    case PlyType::int8:
+    case PlyType::uint8: return 1;
+    case PlyType::int16:
+    case PlyType::uint16: return 2;
+    case PlyType::int32:
+    case PlyType::uint32:
+    case PlyType::float32: return 4;
+    case PlyType::float64: return 8;
+  }
+  return 1;
+}
+inline bool ply_is_integer(PlyType t) { return t != PlyType::float32 && t != PlyType::float64; }
+inline bool ply_type_from_name(std::string_view s, PlyType& t) {
+  static const std::pair<const char*, PlyType> names[] = {
+      {"char", PlyType::int8},      {"int8", PlyType::int8},       {"uchar", PlyType::uint8},
+      {"uint8", PlyType::uint8},    {"short", PlyType::int16},     {"int16", PlyType::int16},
+      {"ushort", PlyType::uint16},  {"uint16", PlyType::uint16},   {"int", PlyType::int32},
+      {"int32", PlyType::int32},    {"uint", PlyType::uint32},     {"uint32", PlyType::uint32},
+      {"float", PlyType::float32},  {"float32", PlyType::float32}, {"double", PlyType::float64},
+      {"float64", PlyType::float64}};
+  for (const auto& [n, v] : names)
+    if (s == n) return t = v, true;
+  return false;
+}
+inline const char* ply_type_name(PlyType t) {
+  switch (t) {
+    case PlyType::int8: return "char";
+    case PlyType::uint8: return "uchar";
+    case PlyType::int16: return "short";
+    case PlyType::uint16: return "ushort";
+    case PlyType::int32: return "int";
+    case PlyType::uint32: return "uint";
+    case PlyType::float32: return "float";
+    case PlyType::float64: return "double";
+  }
+  return "?";
+}
+inline void ply_int_range(PlyType t, long long& lo, long long& hi) {
+  switch (t) {
+    case PlyType::int8: lo = -128, hi = 127; return;
+    case PlyType::uint8: lo = 0, hi = 255; return;
+    case PlyType::int16: lo = -32768, hi = 32767; return;
+    case PlyType::uint16: lo = 0, hi = 65535; return;
+    case PlyType::int32: lo = -2147483648LL, hi = 2147483647LL; return;
+    case PlyType::uint32: lo = 0, hi = 4294967295LL; return;
+    default: lo = hi = 0;
+  }
+}
+
+/// Reads one binary value (the caller checked that ply_size(t) bytes are there).
+inline double ply_get(const unsigned char* p, PlyType t, bool big) {
+  const std::size_t n = ply_size(t);
+  std::uint64_t u = 0;
+  for (std::size_t i = 0; i < n; ++i) u |= static_cast<std::uint64_t>(p[big ? n - 1 - i : i]) << (8 * i);
+  switch (t) {
+    case PlyType::int8: return static_cast<std::int8_t>(static_cast<std::uint8_t>(u));
+    case PlyType::uint8: return static_cast<std::uint8_t>(u);
+    case PlyType::int16: return static_cast<std::int16_t>(static_cast<std::uint16_t>(u));
+    case PlyType::uint16: return static_cast<std::uint16_t>(u);
+    case PlyType::int32: return static_cast<std::int32_t>(static_cast<std::uint32_t>(u));
+    case PlyType::uint32: return static_cast<std::uint32_t>(u);
+    case PlyType::float32: {
+      const auto w = static_cast<std::uint32_t>(u);
+      float f;
+      std::memcpy(&f, &w, 4);
+      return f;
+    }
+    case PlyType::float64: {
+      double d;
+      std::memcpy(&d, &u, 8);
+      return d;
+    }
+  }
+  return 0;
+}
+
+/// Appends one binary value (v already checked to be representable for integer types).
+inline void ply_put(std::string& out, double v, PlyType t, bool big) {
+  std::uint64_t u = 0;
+  switch (t) {
+    case PlyType::int8:
+    case PlyType::int16:
+    case PlyType::int32: u = static_cast<std::uint64_t>(static_cast<long long>(v)); break;
+    case PlyType::uint8:
+    case PlyType::uint16:
+    case PlyType::uint32: u = static_cast<std::uint64_t>(v); break;
+    case PlyType::float32: {
+      const float f = static_cast<float>(v);
+      std::uint32_t w;
+      std::memcpy(&w, &f, 4);
+      u = w;
+      break;
+    }
+    case PlyType::float64: std::memcpy(&u, &v, 8); break;
+  }
+  const std::size_t n = ply_size(t);
+  char b[8];
+  for (std::size_t i = 0; i < n; ++i) b[big ? n - 1 - i : i] = static_cast<char>((u >> (8 * i)) & 0xFF);
+  out.append(b, n);
+}
+
+/// Which MeshFile field a property is written from: 0 none, 1-3 x y z, 4-6 nx ny nz, 7 face corners.
+inline int ply_binding(const chibi::io::PlyLayout& lay, std::size_t e, const PlyProperty& p, bool has_normals) {
+  if (static_cast<int>(e) == lay.vertex_element) {
+    if (p.name == "x") return 1;
+    if (p.name == "y") return 2;
+    if (p.name == "z") return 3;
+    if (has_normals && p.name == "nx") return 4;
+    if (has_normals && p.name == "ny") return 5;
+    if (has_normals && p.name == "nz") return 6;
+  }
+  if (static_cast<int>(e) == lay.face_element && p.is_list && (p.name == "vertex_indices" || p.name == "vertex_index"))
+    return 7;
+  return 0;
+}
+
+inline chibi::io::MeshFile parse_ply(std::string data, const std::string& name) {
+  constexpr const char* fn = "read_ply";
+  chibi::io::MeshFile out;
+  out.format = chibi::io::Format::ply;
+  out.source = name;
+  chibi::io::PlyLayout& lay = out.ply;
+  const char* const b = data.data();
+  const std::size_t n = data.size();
+
+  // ---- header
+  std::size_t pos = 0, line_no = 0;
+  auto header_fail = [&](const std::string& what) {
+    fail(ErrorCode::parse_error, fn, what, " (", name, " header line ", line_no, ")");
+  };
+  auto next_line = [&](std::string_view& line) {  // false at the end of the data
+    if (pos >= n) return false;
+    const void* nl = std::memchr(b + pos, '\n', n - pos);
+    const std::size_t end = nl ? static_cast<std::size_t>(static_cast<const char*>(nl) - b) : n;
+    std::size_t ce = end;
+    if (ce > pos && b[ce - 1] == '\r') --ce;
+    line = std::string_view(b + pos, ce - pos);
+    pos = nl ? end + 1 : n;
+    ++line_no;
+    for (const char c : line)
+      if (static_cast<unsigned char>(c) < 0x20 && c != '\t')
+        header_fail("binary data in the header (a missing 'end_header'?)");
+    return true;
+  };
+  std::string_view line;
+  {
+    const bool got = next_line(line);
+    std::size_t k = line.size();
+    while (k > 0 && is_space(line[k - 1])) --k;
+    if (!got || line.substr(0, k) != "ply")
+      fail(ErrorCode::parse_error, fn, "not a PLY file: the first line must be 'ply' (", name, ")");
+  }
+  bool have_format = false, ended = false;
+  while (!ended && next_line(line)) {
+    const char* q = line.data();
+    const char* le = q + line.size();
+    const std::string_view key = first_token(q, le);
+    auto token = [&]() { return first_token(q, le); };
+    if (key == "comment" || key == "obj_info") {
+      chibi::io::PlyHeaderLine h;
+      h.text = std::string(line);
+      h.element = lay.elements.size();
+      h.property = lay.elements.empty() ? 0 : lay.elements.back().properties.size();
+      h.before_format = !have_format;
+      lay.header_lines.push_back(std::move(h));
+    } else if (key == "format") {
+      if (have_format) header_fail("a second 'format' line");
+      const std::string_view enc = token(), ver = token();
+      if (enc == "ascii") lay.encoding = PlyEncoding::ascii;
+      else if (enc == "binary_little_endian") lay.encoding = PlyEncoding::binary_little_endian;
+      else if (enc == "binary_big_endian") lay.encoding = PlyEncoding::binary_big_endian;
+      else header_fail(cat("unknown format ", quote(enc), " (expected ascii, binary_little_endian or binary_big_endian)"));
+      if (ver.empty()) header_fail("the format line has no version");
+      lay.version = std::string(ver);
+      have_format = true;
+    } else if (key == "element") {
+      PlyElement el;
+      el.name = std::string(token());
+      const char* c = skip_spaces(q, le);
+      long long count = -1;
+      if (el.name.empty() || parse_integer(c, le, count) != NumberStatus::ok || count < 0 ||
+          !first_token(c, le).empty())
+        header_fail(cat("expected 'element <name> <count>', got ", quote(line)));
+      el.count = static_cast<std::size_t>(count);
+      lay.elements.push_back(std::move(el));
+    } else if (key == "property") {
+      if (lay.elements.empty()) header_fail("a property before any element");
+      PlyProperty pr;
+      std::string_view t = token();
+      if (t == "list") {
+        pr.is_list = true;
+        const std::string_view ct = token();
+        if (!ply_type_from_name(ct, pr.count_type)) header_fail(cat("unknown property type ", quote(ct)));
+        if (!ply_is_integer(pr.count_type)) header_fail(cat("the count type of a list must be an integer type, got ", quote(ct)));
+        pr.count_type_name = std::string(ct);
+        t = token();
+      }
+      if (!ply_type_from_name(t, pr.type)) header_fail(cat("unknown property type ", quote(t)));
+      pr.type_name = std::string(t);
+      pr.name = std::string(token());
+      if (pr.name.empty() || !token().empty()) header_fail(cat("expected 'property <type> <name>', got ", quote(line)));
+      lay.elements.back().properties.push_back(std::move(pr));
+    } else if (key == "end_header") {
+      ended = true;
+    } else if (key.empty()) {
+      header_fail("an empty header line");
+    } else {
+      header_fail(cat("unknown header keyword ", quote(key)));
+    }
+  }
+  if (!ended) fail(ErrorCode::parse_error, fn, "missing 'end_header' (", name, ", ", line_no, " header lines)");
+  if (!have_format) fail(ErrorCode::parse_error, fn, "missing 'format' line in the header (", name, ")");
+  const std::size_t data_start = pos;
+
+  // ---- what the geometry is made of
+  for (std::size_t e = 0; e < lay.elements.size(); ++e) {
+    if (lay.elements[e].name == "vertex" && lay.vertex_element < 0) lay.vertex_element = static_cast<int>(e);
+    if (lay.elements[e].name == "face" && lay.face_element < 0) lay.face_element = static_cast<int>(e);
+  }
+  std::size_t nv = 0;
+  bool has_normals = false;
+  if (lay.vertex_element >= 0) {
+    const PlyElement& ve = lay.elements[static_cast<std::size_t>(lay.vertex_element)];
+    for (const char* c : {"x", "y", "z"}) {
+      const PlyProperty* p = ve.find(c);
+      if (!p || p->is_list)
+        fail(ErrorCode::parse_error, fn, "element 'vertex' has no scalar property '", c, "' (", name, ")");
+    }
+    const PlyProperty *px = ve.find("nx"), *py = ve.find("ny"), *pz = ve.find("nz");
+    has_normals = px && py && pz && !px->is_list && !py->is_list && !pz->is_list;
+    nv = ve.count;
+  }
+  if (lay.face_element >= 0) {
+    const PlyElement& fe = lay.elements[static_cast<std::size_t>(lay.face_element)];
+    const PlyProperty* p = fe.find("vertex_indices");
+    if (!p) p = fe.find("vertex_index");
+    if (!p || !p->is_list)
+      fail(ErrorCode::parse_error, fn, "element 'face' has no list property 'vertex_indices' (", name, ")");
+    if (!ply_is_integer(p->type))
+      fail(ErrorCode::parse_error, fn, "the face property '", p->name, "' must hold integers, not ", p->type_name, " (",
+           name, ")");
+  }
+
+  // ---- declared counts against the size of the file, before allocating
+  const bool ascii = lay.encoding == PlyEncoding::ascii;
+  const bool big = lay.encoding == PlyEncoding::binary_big_endian;
+  {
+    const std::size_t avail = n - data_start;
+    std::size_t budget = ascii ? avail + 1 : avail;
+    for (const PlyElement& el : lay.elements) {
+      std::size_t rec = 0;  // least bytes (binary) or characters (ascii) a record takes
+      for (const PlyProperty& p : el.properties) rec += ascii ? 2 : ply_size(p.is_list ? p.count_type : p.type);
+      if (rec == 0) rec = 1;  // an element without properties: at most one record per byte
+      if (el.count > budget / rec)
+        fail(ErrorCode::parse_error, fn, "element '", el.name, "' declares ", el.count, " records but the ", avail,
+             " bytes of data after the header can hold at most ", budget / rec, " (", name, ")");
+      budget -= el.count * rec;
+    }
+    if (nv > static_cast<std::size_t>(std::numeric_limits<int>::max()) ||
+        (lay.face_element >= 0 &&
+         lay.elements[static_cast<std::size_t>(lay.face_element)].count > static_cast<std::size_t>(std::numeric_limits<int>::max())))
+      fail(ErrorCode::parse_error, fn, "too many vertices or faces for int indices (", name, ")");
+  }
+
+  // ---- data
+  out.V.resize(static_cast<Eigen::Index>(nv), 3);
+  if (has_normals) out.N.resize(static_cast<Eigen::Index>(nv), 3);
+  if (lay.face_element >= 0) {
+    const std::size_t nf = lay.elements[static_cast<std::size_t>(lay.face_element)].count;
+    out.polygon_start.reserve(nf + 1);
+    out.corner_vertex.reserve(std::min(3 * nf, n - data_start));
+    out.polygon_start.push_back(0);
+  }
+  const unsigned char* const ub = reinterpret_cast<const unsigned char*>(b);
+  std::size_t at = data_start;  // binary: byte offset; ascii: cursor
+  std::size_t aline = line_no + 1;  // ascii: current line
+  const char* const de = b + n;
+
+  for (std::size_t e = 0; e < lay.elements.size(); ++e) {
+    PlyElement& el = lay.elements[e];
+    const std::size_t np = el.properties.size();
+    std::vector<int> bind(np);
+    for (std::size_t k = 0; k < np; ++k) {
+      PlyProperty& p = el.properties[k];
+      bind[k] = ply_binding(lay, e, p, has_normals);
+      p.bound = bind[k] != 0;
+      if (!p.bound) {
+        if (p.is_list) {
+          p.list_start.reserve(el.count + 1);
+          p.list_start.push_back(0);
+        } else {
+          p.values.reserve(el.count);
+        }
+      }
+    }
+    if (np == 0) continue;
+    for (std::size_t r = 0; r < el.count; ++r) {
+      for (std::size_t k = 0; k < np; ++k) {
+        PlyProperty& p = el.properties[k];
+        auto where = [&]() {
+          return ascii ? cat(name, " line ", aline) : cat(name, " byte offset ", at);
+        };
+        auto value_fail = [&](const std::string& what) {
+          fail(ErrorCode::parse_error, fn, "element '", el.name, "' record ", r, " property '", p.name, "': ", what, " (",
+               where(), ")");
+        };
+        // reads one value of type t
+        auto read = [&](PlyType t) -> double {
+          if (!ascii) {
+            const std::size_t sz = ply_size(t);
+            if (n - at < sz) value_fail(cat("the file ends here (truncated: ", n - at, " bytes left, ", sz, " needed)"));
+            const double v = ply_get(ub + at, t, big);
+            at += sz;
+            return v;
+          }
+          const char* c = b + at;
+          while (c < de && is_space_or_nl(*c)) aline += (*c++ == '\n');
+          at = static_cast<std::size_t>(c - b);
+          if (c == de) value_fail("the file ends here (truncated)");
+          const char* te = skip_token(c, de);
+          const std::string_view tok(c, static_cast<std::size_t>(te - c));
+          double v = 0;
+          if (ply_is_integer(t)) {
+            long long iv = 0;
+            const auto res = std::from_chars(c, te, iv);
+            long long lo, hi;
+            ply_int_range(t, lo, hi);
+            if (res.ec != std::errc() || res.ptr != te)
+              value_fail(cat("expected an integer (", ply_type_name(t), "), got ", quote(tok)));
+            if (iv < lo || iv > hi) value_fail(cat("value ", iv, " is out of range for ", ply_type_name(t)));
+            v = static_cast<double>(iv);
+          } else if (t == PlyType::float32) {
+            float f = 0;
+            const char* cc = c;
+            const NumberStatus st = parse_real(cc, te, f);
+            if (st != NumberStatus::ok) value_fail(cat("expected a number (float), got ", quote(tok)));
+            v = f;
+          } else {
+            const char* cc = c;
+            const NumberStatus st = parse_real(cc, te, v);
+            if (st != NumberStatus::ok) value_fail(cat("expected a number (double), got ", quote(tok)));
+          }
+          at = static_cast<std::size_t>(te - b);
+          return v;
+        };
+        if (!p.is_list) {
+          const std::size_t start = at, start_line = aline;
+          const double v = read(p.type);
+          const int bd = bind[k];
+          if (bd == 0) {
+            p.values.push_back(v);
+          } else if (bd <= 3) {
+            if (!std::isfinite(v)) {
+              at = start, aline = start_line;
+              value_fail(cat("vertex ", r, " has a non-finite coordinate (", v, ")"));
+            }
+            out.V(static_cast<Eigen::Index>(r), bd - 1) = v;
+          } else {
+            out.N(static_cast<Eigen::Index>(r), bd - 4) = v;
+          }
+          continue;
+        }
+        const double cnt_d = read(p.count_type);
+        if (cnt_d < 0) value_fail(cat("negative list length ", cnt_d));
+        const auto cnt = static_cast<std::size_t>(cnt_d);
+        if (!ascii && cnt > (n - at) / ply_size(p.type))
+          value_fail(cat("a list of ", cnt, " ", ply_type_name(p.type), " needs ", cnt * ply_size(p.type), " bytes but only ",
+                         n - at, " are left (truncated)"));
+        if (bind[k] == 7) {
+          if (cnt < 3) value_fail(cat("face ", r, " has ", cnt, " vertices (at least 3 needed)"));
+          for (std::size_t c = 0; c < cnt; ++c) {
+            const std::size_t start = at, start_line = aline;
+            const double v = read(p.type);
+            if (v < 0 || v >= static_cast<double>(nv)) {
+              at = start, aline = start_line;
+              value_fail(cat("face ", r, " corner ", c, " references vertex ", v, " but the file has ", nv, " vertices"));
+            }
+            out.corner_vertex.push_back(static_cast<int>(v));
+          }
+          if (out.corner_vertex.size() > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+            value_fail("too many face corners");
+          out.polygon_start.push_back(static_cast<int>(out.corner_vertex.size()));
+        } else {
+          for (std::size_t c = 0; c < cnt; ++c) p.values.push_back(read(p.type));
+          p.list_start.push_back(p.values.size());
+        }
+      }
+    }
+  }
+  // nothing but whitespace may follow the last element
+  for (std::size_t i = at; i < n; ++i) {
+    if (!is_space_or_nl(b[i]))
+      fail(ErrorCode::parse_error, fn, n - at, " bytes of unexpected data after the last element (", name,
+           ascii ? cat(" line ", line_of_offset(data, i)) : cat(" byte offset ", i), "); do the header's counts match the data?");
+  }
+  if (out.polygon_start.size() <= 1) out.polygon_start.clear();
+  triangulate(out.V, out.polygon_start, out.corner_vertex, out.F, out.polygon_of_triangle);
+  lay.read = true;
+  return out;
+}
+
+/// The layout used to write a MeshFile that was not read from a PLY file: x y z (double),
+/// nx ny nz (double) for per-vertex normals, and the face list.
+inline chibi::io::PlyLayout default_ply_layout(const chibi::io::MeshFile& m) {
+  chibi::io::PlyLayout lay;
+  PlyElement ve;
+  ve.name = "vertex";
+  auto scalar = [](const char* nm, PlyType t) {
+    PlyProperty p;
+    p.name = nm;
+    p.type = t;
+    p.type_name = ply_type_name(t);
+    p.bound = true;
+    return p;
+  };
+  for (const char* c : {"x", "y", "z"}) ve.properties.push_back(scalar(c, PlyType::float64));
+  if (m.normals_per_vertex())
+    for (const char* c : {"nx", "ny", "nz"}) ve.properties.push_back(scalar(c, PlyType::float64));
+  lay.elements.push_back(std::move(ve));
+  lay.vertex_element = 0;
+  PlyElement fe;
+  fe.name = "face";
+  PlyProperty fp = scalar("vertex_indices", PlyType::int32);
+  fp.is_list = true;
+  int maxn = 3;
+  for (std::size_t p = 0; p < m.polygon_count(); ++p) maxn = std::max(maxn, m.polygon_size(p));
+  fp.count_type = maxn <= 255 ? PlyType::uint8 : PlyType::int32;
+  fp.count_type_name = ply_type_name(fp.count_type);
+  fe.properties.push_back(std::move(fp));
+  lay.elements.push_back(std::move(fe));
+  lay.face_element = 1;
+  return lay;
+}
+
+inline std::string ply_to_string(const chibi::io::MeshFile& m, const Geometry& g, std::optional<PlyEncoding> encoding) {
+  const Positions<double>& V = g.V;
+  const Positions<double>& N = g.N;
+  constexpr const char* fn = "write_ply";
+  validate_for_write(m, g, fn);
+  const chibi::io::PlyLayout fresh = m.ply.present() ? chibi::io::PlyLayout{} : default_ply_layout(m);
+  const chibi::io::PlyLayout& lay = m.ply.present() ? m.ply : fresh;
+  const PlyEncoding enc = encoding ? *encoding : m.ply.present() ? lay.encoding : PlyEncoding::binary_little_endian;
+  const bool ascii = enc == PlyEncoding::ascii, big = enc == PlyEncoding::binary_big_endian;
+  const bool has_normals = N.rows() > 0 && m.corner_normal.empty() && N.rows() == V.rows();
+  const std::size_t np = m.polygon_count();
+  const bool tri_only = np == 0 && m.F.rows() > 0;  // faces from F
+  const std::size_t nfaces = tri_only ? static_cast<std::size_t>(m.F.rows()) : np;
+
+  // counts, and consistency of the values kept for each property
+  std::vector<std::size_t> count(lay.elements.size());
+  for (std::size_t e = 0; e < lay.elements.size(); ++e) {
+    const PlyElement& el = lay.elements[e];
+    count[e] = static_cast<int>(e) == lay.vertex_element ? static_cast<std::size_t>(V.rows())
+               : static_cast<int>(e) == lay.face_element ? nfaces
+                                                         : el.count;
+    for (const PlyProperty& p : el.properties) {
+      if (ply_binding(lay, e, p, has_normals)) continue;
+      const bool ok = p.is_list ? p.list_start.size() == count[e] + 1 && p.list_start.back() == p.values.size()
+                                : p.values.size() == count[e];
+      if (!ok)
+        fail(ErrorCode::invalid_argument, fn, "element '", el.name, "' has ", count[e], " records but property '", p.name,
+             "' holds values for ", p.is_list ? (p.list_start.empty() ? 0 : p.list_start.size() - 1) : p.values.size(),
+             " (", m.source, "); to write a different mesh, start from make_mesh_file(V, F)");
+    }
+  }
+
+  std::string o;
+  o += "ply\n";
+  auto lines_at = [&](std::size_t e, std::size_t k, bool before_format) {
+    for (const auto& h : lay.header_lines)
+      if (h.before_format == before_format && (before_format || (h.element == e && h.property == k)))
+        o += h.text, o += '\n';
+  };
+  lines_at(0, 0, true);
+  o += "format ";
+  o += ascii ? "ascii" : big ? "binary_big_endian" : "binary_little_endian";
+  o += ' ';
+  o += lay.version.empty() ? "1.0" : lay.version;
+  o += '\n';
+  lines_at(0, 0, false);
+  for (std::size_t e = 0; e < lay.elements.size(); ++e) {
+    const PlyElement& el = lay.elements[e];
+    o += "element " + el.name + " ";
+    append_int(o, static_cast<long long>(count[e]));
+    o += '\n';
+    for (std::size_t k = 0; k < el.properties.size(); ++k) {
+      lines_at(e + 1, k, false);
+      const PlyProperty& p = el.properties[k];
+      o += "property ";
+      if (p.is_list) {
+        o += "list ";
+        o += p.count_type_name.empty() ? ply_type_name(p.count_type) : p.count_type_name;
+        o += ' ';
+      }
+      o += p.type_name.empty() ? ply_type_name(p.type) : p.type_name;
+      o += ' ';
+      o += p.name;
+      o += '\n';
+    }
+    lines_at(e + 1, el.properties.size(), false);
+  }
+  o += "end_header\n";
+
+  // data
+  std::size_t est = 0;
+  for (std::size_t e = 0; e < lay.elements.size(); ++e) est += count[e] * lay.elements[e].properties.size() * (ascii ? 10 : 4);
+  o.reserve(o.size() + est + 3 * m.corner_vertex.size() * (ascii ? 8 : 4));
+  auto put = [&](double v, PlyType t, const PlyElement& el, const PlyProperty& p) {
+    if (ply_is_integer(t)) {
+      long long lo, hi;
+      ply_int_range(t, lo, hi);
+      const double r = std::nearbyint(v);
+      if (!(r >= static_cast<double>(lo) && r <= static_cast<double>(hi)))
+        fail(ErrorCode::invalid_argument, fn, "element '", el.name, "' property '", p.name, "': value ", v,
+             " does not fit in ", ply_type_name(t), " (", m.source, ")");
+      if (ascii) append_int(o, static_cast<long long>(r));
+      else ply_put(o, r, t, big);
+    } else if (ascii) {
+      if (t == PlyType::float32) append_real(o, static_cast<float>(v));
+      else append_real(o, v);
+    } else {
+      ply_put(o, v, t, big);
+    }
+  };
+  for (std::size_t e = 0; e < lay.elements.size(); ++e) {
+    const PlyElement& el = lay.elements[e];
+    const std::size_t nprop = el.properties.size();
+    if (nprop == 0) {
+      if (ascii) o.append(count[e], '\n');
+      continue;
+    }
+    std::vector<int> bind(nprop);
+    for (std::size_t k = 0; k < nprop; ++k) bind[k] = ply_binding(lay, e, el.properties[k], has_normals);
+    for (std::size_t r = 0; r < count[e]; ++r) {
+      const auto ri = static_cast<Eigen::Index>(r);
+      for (std::size_t k = 0; k < nprop; ++k) {
+        const PlyProperty& p = el.properties[k];
+        if (ascii && k > 0) o += ' ';
+        const int bd = bind[k];
+        if (!p.is_list) {
+          const double v = bd == 0 ? p.values[r] : bd <= 3 ? V(ri, bd - 1) : N(ri, bd - 4);
+          put(v, p.type, el, p);
+          continue;
+        }
+        if (bd == 7) {
+          if (tri_only) {
+            put(3, p.count_type, el, p);
+            for (int c = 0; c < 3; ++c) {
+              if (ascii) o += ' ';
+              put(m.F(ri, c), p.type, el, p);
+            }
+          } else {
+            const int c0 = m.polygon_start[r], c1 = m.polygon_start[r + 1];
+            put(c1 - c0, p.count_type, el, p);
+            for (int c = c0; c < c1; ++c) {
+              if (ascii) o += ' ';
+              put(m.corner_vertex[static_cast<std::size_t>(c)], p.type, el, p);
+            }
+          }
+          continue;
+        }
+        const std::size_t a = p.list_start[r], z = p.list_start[r + 1];
+        put(static_cast<double>(z - a), p.count_type, el, p);
+        for (std::size_t i = a; i < z; ++i) {
+          if (ascii) o += ' ';
+          put(p.values[i], p.type, el, p);
+        }
+      }
+      if (ascii) o += '\n';
+    }
+  }
+  return o;
+}
+
+}  // namespace chibi::detail::io
+
+namespace chibi::io {
+
+/// @brief Reads PLY data (the bytes of a file, ascii or binary) into a MeshFile.
+/// @param[in] data the file's bytes
+/// @param[in] name the name used in error messages and MeshFile::source
+/// @throws chibi::Error (parse_error) for a missing 'ply' line, 'format' or 'end_header', unknown
+///         keywords or property types, counts the file cannot hold, truncated or malformed data,
+///         trailing data, non-finite positions, faces with fewer than 3 vertices or indices out of
+///         range; naming the header line, or element, record, property and line / byte offset.
+inline MeshFile read_ply_string(std::string data, const std::string& name = "(string)") {
+  return chibi::detail::io::parse_ply(std::move(data), name);
+}
+
+/// @brief Reads a PLY file.
+/// @throws chibi::Error (io_error) if it cannot be read, else as read_ply_string.
+inline MeshFile read_ply(const std::filesystem::path& path) {
+  return read_ply_string(chibi::detail::io::read_file_bytes(path, "read_ply"), path.string());
+}
+
+/// @brief The bytes of a MeshFile as PLY (what write_ply writes).
+/// @param[in] m the mesh file
+/// @param[in] encoding the encoding; default: the one read (binary_little_endian for other sources)
+/// @throws chibi::InvalidInput (invalid_argument) if the MeshFile is inconsistent (e.g. a kept
+///         property's values no longer match its element's count, or do not fit their type).
+inline std::string write_ply_string(const MeshFile& m, std::optional<PlyEncoding> encoding = std::nullopt) {
+  return chibi::detail::io::ply_to_string(m, chibi::detail::io::geometry_of(m), encoding);
+}
+
+/// @brief Writes a MeshFile as PLY, atomically (temporary file, then rename).
+/// @throws chibi::Error (io_error) naming the path if it cannot be written; nothing partial is left.
+inline void write_ply(const std::filesystem::path& path, const MeshFile& m,
+                      std::optional<PlyEncoding> encoding = std::nullopt) {
+  chibi::detail::io::write_file_atomic(path, write_ply_string(m, encoding), "write_ply");
+}
+
+}  // namespace chibi::io
+// end chibi/io/ply.hpp
+// begin chibi/io/stl.hpp
+/// @file io/stl.hpp
+/// @brief STL reader and writer (ASCII and binary), lossless.
+///
+/// STL stores each triangle with its own three positions. The reader welds exactly equal
+/// positions (-0 and +0 count as equal) into shared vertices, in order of first appearance, so
+/// MeshFile::V / F are an indexed mesh for the algorithms; F keeps one triangle per facet in file
+/// order, so writing gives back the same number of triangles in the same order with the same
+/// positions (a vertex first seen as -0 is written as -0 at all its corners). Facet normals, the
+/// binary header and attribute bytes, and ASCII solid names are kept in MeshFile::stl.
+/// A file is binary when its size is exactly 84 + 50 * (the triangle count at byte 80), else
+/// ASCII if it starts with `solid`; binary positions are float, so positions written to a binary
+/// STL are rounded to float.
+///
+/// Errors (parse_error) name the file and the line (ASCII) or the triangle and byte offset
+/// (binary); triangles are 0-based.
+
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace chibi::detail::io {
+
+/// Welds exactly equal positions into shared vertices (open addressing on the coordinates' bits).
+class Welder {
+ public:
+  explicit Welder(std::size_t expected) {
+    pos_.reserve(3 * expected);
+    std::size_t cap = 64;
+    while (cap < 2 * expected) cap *= 2;
+    table_.assign(cap, -1);
+  }
+  /// Adds a corner's position; returns its vertex. A position equal to its vertex's but for the
+  /// sign of a zero is noted in `signed_zero` (corner, position).
+  int add(const double* p, std::size_t corner, std::vector<std::pair<std::size_t, std::array<double, 3>>>& signed_zero) {
+    const int v = add(p);
+    const double* q = pos_.data() + 3 * static_cast<std::size_t>(v);
+    if (!same_bits(p[0], q[0]) || !same_bits(p[1], q[1]) || !same_bits(p[2], q[2]))
+      signed_zero.push_back({corner, {p[0], p[1], p[2]}});
+    return v;
+  }
+  int add(const double* p) {
+    const std::size_t mask = table_.size() - 1;
+    for (std::size_t i = hash(p) & mask;; i = (i + 1) & mask) {
+      const int v = table_[i];
+      if (v < 0) {
+        const int nv = static_cast<int>(pos_.size() / 3);
+        table_[i] = nv;
+        pos_.insert(pos_.end(), p, p + 3);
+        if (2 * pos_.size() / 3 > table_.size()) grow();
+        return nv;
+      }
+      const double* q = pos_.data() + 3 * static_cast<std::size_t>(v);
+      if (q[0] == p[0] && q[1] == p[1] && q[2] == p[2]) return v;  // -0 == +0
+    }
+  }
+  Positions<double> positions() const {
+    Positions<double> V(static_cast<Eigen::Index>(pos_.size() / 3), 3);
+    if (!pos_.empty()) std::memcpy(V.data(), pos_.data(), pos_.size() * sizeof(double));
+    return V;
+  }
+
+ private:
+  static std::size_t hash(const double* p) {
+    std::uint64_t h = 0x9E3779B97F4A7C15ull;
+    for (int k = 0; k < 3; ++k) {
+      const double v = p[k] == 0 ? 0.0 : p[k];  // -0 and +0 hash alike
+      std::uint64_t x;
+      std::memcpy(&x, &v, 8);
+      h = (h ^ x) * 0xBF58476D1CE4E5B9ull;
+      h ^= h >> 29;
+    }
+    return static_cast<std::size_t>(h ^ (h >> 32));
+  }
+  void grow() {
+    std::vector<int> t(table_.size() * 2, -1);
+    const std::size_t mask = t.size() - 1;
+    for (std::size_t v = 0; v < pos_.size() / 3; ++v) {
+      std::size_t i = hash(pos_.data() + 3 * v) & mask;
+      while (t[i] >= 0) i = (i + 1) & mask;
+      t[i] = static_cast<int>(v);
+    }
+    table_.swap(t);
+  }
+  std::vector<int> table_;
+  std::vector<double> pos_;
+};
+
+inline std::uint32_t stl_u32(const unsigned char* p) {
+  return static_cast<std::uint32_t>(p[0]) | (static_cast<std::uint32_t>(p[1]) << 8) |
+         (static_cast<std::uint32_t>(p[2]) << 16) | (static_cast<std::uint32_t>(p[3]) << 24);
+}
+inline float stl_f32(const unsigned char* p) {
+  const std::uint32_t u = stl_u32(p);
+  float f;
+  std::memcpy(&f, &u, 4);
+  return f;
+}
+
+inline bool stl_starts_with_solid(std::string_view d) {
+  std::size_t i = bom_length(d);
+  while (i < d.size() && is_space_or_nl(d[i])) ++i;
+  return d.size() - i >= 5 && iequals(d.substr(i, 5), "solid") && (d.size() - i == 5 || is_space_or_nl(d[i + 5]));
+}
+
+inline chibi::io::MeshFile parse_stl(std::string data, const std::string& name) {
+  constexpr const char* fn = "read_stl";
+  chibi::io::MeshFile out;
+  out.format = chibi::io::Format::stl;
+  out.source = name;
+  chibi::io::StlLayout& lay = out.stl;
+  lay.read = true;
+  const std::size_t n = data.size();
+  const auto* ub = reinterpret_cast<const unsigned char*>(data.data());
+  const unsigned long long declared = n >= 84 ? stl_u32(ub + 80) : 0;
+  const bool binary = n >= 84 && 84ull + 50ull * declared == n;
+  std::vector<int> tri;
+
+  if (binary || !stl_starts_with_solid(data)) {
+    if (n < 84)
+      fail(ErrorCode::parse_error, fn, "not an STL file: ", n,
+           " bytes, too short for a binary STL (at least 84) and it does not start with 'solid' (", name, ")");
+    if (!binary)
+      fail(ErrorCode::parse_error, fn, "binary STL declares ", declared, " triangles (", 84ull + 50ull * declared,
+           " bytes) but the file has ", n, " bytes", 84ull + 50ull * declared > n ? " (truncated)" : " (trailing data)",
+           " (", name, " byte offset 80)");
+    lay.encoding = chibi::io::StlEncoding::binary;
+    lay.header = data.substr(0, 80);
+    const std::size_t nt = static_cast<std::size_t>(declared);
+    if (nt > static_cast<std::size_t>(std::numeric_limits<int>::max()) / 3)
+      fail(ErrorCode::parse_error, fn, "too many triangles (", nt, ") for int indices (", name, ")");
+    lay.attributes.resize(nt);
+    lay.facet_normals.resize(static_cast<Eigen::Index>(nt), 3);
+    tri.resize(3 * nt);
+    Welder weld(nt / 2 + 16);  // a closed mesh has about half as many vertices as triangles
+    for (std::size_t t = 0; t < nt; ++t) {
+      const unsigned char* r = ub + 84 + 50 * t;
+      for (int k = 0; k < 3; ++k) lay.facet_normals(static_cast<Eigen::Index>(t), k) = stl_f32(r + 4 * k);
+      for (int c = 0; c < 3; ++c) {
+        double p[3];
+        for (int k = 0; k < 3; ++k) {
+          p[k] = stl_f32(r + 12 + 12 * c + 4 * k);
+          if (!std::isfinite(p[k]))
+            fail(ErrorCode::parse_error, fn, "triangle ", t, " vertex ", c, " has a non-finite coordinate (", p[k], ") (",
+                 name, " byte offset ", 84 + 50 * t + 12 + 12 * c + 4 * k, ")");
+        }
+        tri[3 * t + static_cast<std::size_t>(c)] = weld.add(p, 3 * t + static_cast<std::size_t>(c), lay.signed_zero_corners);
+      }
+      lay.attributes[t] = static_cast<std::uint16_t>(r[48] | (r[49] << 8));
+    }
+    out.V = weld.positions();
+  } else {
+    lay.encoding = chibi::io::StlEncoding::ascii;
+    try {
+      check_text(data, fn, name);
+    } catch (const chibi::Error& err) {
+      if (n < 84) throw;
+      fail(ErrorCode::parse_error, fn, "starts with 'solid' but holds binary data, and as a binary STL its ", n,
+           " bytes do not match the ", declared, " triangles it declares (", 84ull + 50ull * declared,
+           " bytes): truncated or corrupt (", name, "); as text: ", err.what());
+    }
+    const char* const b = data.data();
+    const char* const e = b + n;
+    const char* p = b + bom_length(data);
+    std::size_t line = 1;
+    auto skip_ws = [&]() {
+      while (p < e && is_space_or_nl(*p)) line += (*p++ == '\n');
+    };
+    auto token = [&]() {
+      skip_ws();
+      const char* t = p;
+      p = skip_token(p, e);
+      return std::string_view(t, static_cast<std::size_t>(p - t));
+    };
+    auto rest_of_line = [&]() {
+      const char* t = skip_spaces(p, e);
+      const char* z = t;
+      while (z < e && *z != '\n') ++z;
+      p = z;
+      while (z > t && is_space(z[-1])) --z;
+      return std::string(t, z);
+    };
+    auto error = [&](const std::string& what) {
+      fail(ErrorCode::parse_error, fn, what, " (", name, " line ", line, ")");
+    };
+    auto expect = [&](const char* kw, const char* context) {
+      const std::string_view t = token();
+      if (t.empty()) error(cat("the file ends inside ", context, " (truncated?): expected '", kw, "'"));
+      if (!iequals(t, kw)) error(cat("expected '", kw, "' in ", context, ", got ", quote(t)));
+    };
+    const std::size_t estimate = n / 250 + 1;  // an ASCII facet takes ~250 bytes
+    Welder weld(estimate);
+    tri.reserve(3 * estimate);
+    std::vector<double> normals;
+    normals.reserve(3 * estimate);
+    auto numbers = [&](double* x, std::size_t t, const char* what, bool finite) {
+      for (int k = 0; k < 3; ++k) {
+        skip_ws();
+        const char* tok = p;
+        const NumberStatus st = parse_real(p, e, x[k]);
+        if (st != NumberStatus::ok)
+          error(cat("triangle ", t, " ", what, ": expected a number, got ",
+                    quote(std::string_view(tok, static_cast<std::size_t>(skip_token(tok, e) - tok)))));
+        if (finite && !std::isfinite(x[k])) error(cat("triangle ", t, " ", what, " has a non-finite coordinate (", x[k], ")"));
+      }
+    };
+    for (;;) {
+      const std::string_view s = token();
+      if (s.empty()) break;
+      if (!iequals(s, "solid")) error(cat("expected 'solid', got ", quote(s)));
+      chibi::io::StlSolid solid;
+      solid.name = rest_of_line();
+      solid.first_triangle = tri.size() / 3;
+      for (;;) {
+        const std::string_view t = token();
+        if (t.empty()) error("the file ends without 'endsolid' (truncated?)");
+        if (iequals(t, "endsolid")) {
+          solid.end_name = rest_of_line();
+          break;
+        }
+        if (!iequals(t, "facet")) error(cat("expected 'facet' or 'endsolid', got ", quote(t)));
+        const std::size_t ti = tri.size() / 3;
+        if (ti >= static_cast<std::size_t>(std::numeric_limits<int>::max()) / 3) error("too many triangles");
+        expect("normal", "a facet");
+        double nrm[3];
+        numbers(nrm, ti, "normal", false);
+        normals.insert(normals.end(), nrm, nrm + 3);
+        expect("outer", "a facet");
+        expect("loop", "a facet");
+        for (int c = 0; c < 3; ++c) {
+          expect("vertex", "a facet's loop (a facet has 3 vertices)");
+          double x[3];
+          numbers(x, ti, c == 0 ? "vertex 0" : c == 1 ? "vertex 1" : "vertex 2", true);
+          tri.push_back(weld.add(x, tri.size(), lay.signed_zero_corners));
+        }
+        expect("endloop", "a facet (a facet has 3 vertices)");
+        expect("endfacet", "a facet");
+      }
+      solid.triangle_count = tri.size() / 3 - solid.first_triangle;
+      lay.solids.push_back(std::move(solid));
+    }
+    if (lay.solids.empty()) fail(ErrorCode::parse_error, fn, "empty file: no 'solid' (", name, ")");
+    out.V = weld.positions();
+    lay.facet_normals.resize(static_cast<Eigen::Index>(normals.size() / 3), 3);
+    if (!normals.empty()) std::memcpy(lay.facet_normals.data(), normals.data(), normals.size() * sizeof(double));
+  }
+  out.F.resize(static_cast<Eigen::Index>(tri.size() / 3), 3);
+  if (!tri.empty()) std::memcpy(out.F.data(), tri.data(), tri.size() * sizeof(int));
+  fill_polygons_from_triangles(out);
+  return out;
+}
+
+inline std::string stl_to_string(const chibi::io::MeshFile& m, const Geometry& g,
+                                 std::optional<chibi::io::StlEncoding> encoding) {
+  const Positions<double>& V = g.V;
+  constexpr const char* fn = "write_stl";
+  validate_for_write(m, g, fn);
+  const auto& lay = m.stl;
+  const bool binary =
+      (encoding ? *encoding : lay.present() ? lay.encoding : chibi::io::StlEncoding::binary) == chibi::io::StlEncoding::binary;
+  const Eigen::Index nt = m.F.rows();
+  const bool keep_normals = lay.present() && g.facet_normals.rows() == nt;
+  auto normal = [&](Eigen::Index t, int k) -> double {
+    if (keep_normals) return g.facet_normals(t, k);
+    const Vec3<double> a = V.row(m.F(t, 0)).transpose(), b = V.row(m.F(t, 1)).transpose(),
+                       c = V.row(m.F(t, 2)).transpose();
+    const Vec3<double> nn = cross3(b - a, c - a);
+    const double len = nn.norm();
+    return len > 0 && std::isfinite(len) ? nn[k] / len : 0.0;
+  };
+  // a corner's own position: its vertex's, or the -0/+0 variant it was read with
+  std::size_t next_sz = 0;
+  const auto& sz = lay.signed_zero_corners;
+  auto corner = [&](Eigen::Index t, int c, int k) -> double {
+    const auto ci = 3 * static_cast<std::size_t>(t) + static_cast<std::size_t>(c);
+    const double v = V(m.F(t, c), k);
+    while (next_sz < sz.size() && sz[next_sz].first < ci) ++next_sz;
+    if (next_sz < sz.size() && sz[next_sz].first == ci) {
+      const auto& p = sz[next_sz].second;
+      const auto row = V.row(m.F(t, c));
+      if (p[0] == row(0) && p[1] == row(1) && p[2] == row(2)) return p[static_cast<std::size_t>(k)];
+    }
+    return v;
+  };
+  std::string o;
+  if (binary) {
+    if (static_cast<unsigned long long>(nt) > 0xFFFFFFFFull)
+      fail(ErrorCode::invalid_argument, fn, "too many triangles for a binary STL (", nt, ")");
+    o.reserve(84 + 50 * static_cast<std::size_t>(nt));
+    if (lay.present() && lay.header.size() == 80) {
+      o = lay.header;
+    } else {
+      o = "binary STL written by chibi";
+      o.resize(80, '\0');
+    }
+    auto u32 = [&](std::uint32_t u) {
+      for (int i = 0; i < 4; ++i) o += static_cast<char>((u >> (8 * i)) & 0xFF);
+    };
+    auto f32 = [&](double v) {
+      const float f = static_cast<float>(v);
+      std::uint32_t u;
+      std::memcpy(&u, &f, 4);
+      u32(u);
+    };
+    u32(static_cast<std::uint32_t>(nt));
+    const bool keep_attr = lay.present() && lay.attributes.size() == static_cast<std::size_t>(nt);
+    for (Eigen::Index t = 0; t < nt; ++t) {
+      for (int k = 0; k < 3; ++k) f32(normal(t, k));
+      for (int c = 0; c < 3; ++c)
+        for (int k = 0; k < 3; ++k) f32(corner(t, c, k));
+      const std::uint16_t a = keep_attr ? lay.attributes[static_cast<std::size_t>(t)] : 0;
+      o += static_cast<char>(a & 0xFF);
+      o += static_cast<char>(a >> 8);
+    }
+    return o;
+  }
+  std::vector<chibi::io::StlSolid> solids;
+  if (lay.present()) {  // keep the solids if they still cover the triangles
+    std::size_t next = 0;
+    for (const auto& s : lay.solids) next = s.first_triangle == next ? next + s.triangle_count : static_cast<std::size_t>(-1);
+    if (next == static_cast<std::size_t>(nt)) solids = lay.solids;
+  }
+  if (solids.empty()) {
+    chibi::io::StlSolid s;
+    s.name = s.end_name = "chibi";
+    s.triangle_count = static_cast<std::size_t>(nt);
+    solids.push_back(s);
+  }
+  o.reserve(static_cast<std::size_t>(nt) * 260 + 64);
+  for (const auto& s : solids) {
+    o += s.name.empty() ? "solid\n" : "solid " + s.name + "\n";
+    for (std::size_t f = s.first_triangle; f < s.first_triangle + s.triangle_count; ++f) {
+      const auto t = static_cast<Eigen::Index>(f);
+      o += "  facet normal";
+      for (int k = 0; k < 3; ++k) o += ' ', append_real(o, normal(t, k));
+      o += "\n    outer loop\n";
+      for (int c = 0; c < 3; ++c) {
+        o += "      vertex";
+        for (int k = 0; k < 3; ++k) o += ' ', append_real(o, corner(t, c, k));
+        o += '\n';
+      }
+      o += "    endloop\n  endfacet\n";
+    }
+    o += s.end_name.empty() ? "endsolid\n" : "endsolid " + s.end_name + "\n";
+  }
+  return o;
+}
+
+}  // namespace chibi::detail::io
+
+namespace chibi::io {
+
+/// @brief Reads STL data (the bytes of a file, ASCII or binary) into a MeshFile.
+/// @param[in] data the file's bytes
+/// @param[in] name the name used in error messages and MeshFile::source
+/// @throws chibi::Error (parse_error) for a binary size that does not match its triangle count
+///         (truncated or trailing data), malformed or truncated ASCII (missing keywords, numbers,
+///         `endsolid`), non-finite positions, and binary data in an ASCII file.
+inline MeshFile read_stl_string(std::string data, const std::string& name = "(string)") {
+  return chibi::detail::io::parse_stl(std::move(data), name);
+}
+
+/// @brief Reads an STL file.
+/// @throws chibi::Error (io_error) if it cannot be read, else as read_stl_string.
+inline MeshFile read_stl(const std::filesystem::path& path) {
+  return read_stl_string(chibi::detail::io::read_file_bytes(path, "read_stl"), path.string());
+}
+
+/// @brief The bytes of a MeshFile as STL (what write_stl writes): the triangles of F.
+/// @param[in] encoding default: the one read (binary for other sources)
+/// @throws chibi::InvalidInput (invalid_argument) if the MeshFile is inconsistent.
+inline std::string write_stl_string(const MeshFile& m, std::optional<StlEncoding> encoding = std::nullopt) {
+  return chibi::detail::io::stl_to_string(m, chibi::detail::io::geometry_of(m), encoding);
+}
+
+/// @brief Writes a MeshFile as STL, atomically (temporary file, then rename).
+/// @throws chibi::Error (io_error) naming the path if it cannot be written; nothing partial is left.
+inline void write_stl(const std::filesystem::path& path, const MeshFile& m,
+                      std::optional<StlEncoding> encoding = std::nullopt) {
+  chibi::detail::io::write_file_atomic(path, write_stl_string(m, encoding), "write_stl");
+}
+
+}  // namespace chibi::io
+// end chibi/io/stl.hpp
+
+#include <array>
+#include <filesystem>
+#include <string>
+
+namespace chibi::io {
+
+/// @brief The format of a path's extension (.obj, .off, .ply, .stl; case-insensitive).
+/// @throws chibi::Error (unsupported) for any other extension, naming the path.
+inline Format format_from_path(const std::filesystem::path& path) {
+  const std::string ext = chibi::detail::io::lower(path.extension().string());
+  if (ext == ".obj") return Format::obj;
+  if (ext == ".off") return Format::off;
+  if (ext == ".ply") return Format::ply;
+  if (ext == ".stl") return Format::stl;
+  chibi::detail::fail(ErrorCode::unsupported, "format_from_path", "unknown mesh file extension '",
+                      path.extension().string(), "' of '", path.string(), "' (expected .obj, .off, .ply or .stl)");
+}
+
+/// @brief Reads a mesh file in the format of its extension.
+/// @return what was read, losslessly; V and F are ready for the algorithms
+/// @throws chibi::Error: unsupported (extension), io_error (cannot read), parse_error (bad file,
+///         naming the line or element).
+inline MeshFile read_mesh(const std::filesystem::path& path) {
+  switch (format_from_path(path)) {
+    case Format::obj: return read_obj(path);
+    case Format::off: return read_off(path);
+    case Format::ply: return read_ply(path);
+    case Format::stl: return read_stl(path);
+  }
+  chibi::detail::fail(ErrorCode::unsupported, "read_mesh", "unknown format");
+}
+
+/// @brief Writes a mesh file in the format of the path's extension, atomically.
+///
+/// The format it was read from round-trips losslessly; another format gets the geometry
+/// (positions, polygons; STL: triangles) and what it can hold (see chibi/io/mesh_file.hpp).
+/// PLY and STL keep the encoding read (binary little endian / binary for other sources).
+/// @throws chibi::Error: unsupported (extension), io_error (cannot write; nothing partial is left),
+///         chibi::InvalidInput (invalid_argument) if the MeshFile is inconsistent.
+inline void write_mesh(const std::filesystem::path& path, const MeshFile& m) {
+  switch (format_from_path(path)) {
+    case Format::obj: return write_obj(path, m);
+    case Format::off: return write_off(path, m);
+    case Format::ply: return write_ply(path, m);
+    case Format::stl: return write_stl(path, m);
+  }
+}
+
+/// @brief Writes a mesh file with new positions: only positions (and normals, recomputed where
+/// the geometry moved; see with_positions) change, everything else is written as read.
+/// @param[in] new_positions #V by 3 (float or double)
+/// @throws as write_mesh, and chibi::InvalidInput (invalid_argument) if new_positions is not
+///         #V by 3 or not finite.
+template <class Derived>
+void write_mesh(const std::filesystem::path& path, const MeshFile& m, const Eigen::MatrixBase<Derived>& new_positions) {
+  namespace dio = chibi::detail::io;
+  const Format f = format_from_path(path);  // an unknown extension fails before any work
+  const Positions<double> P = dio::checked_positions(m, new_positions, "write_mesh");
+  dio::validate_for_write(m, dio::geometry_of(m), "write_mesh");
+  Positions<double> N = m.N, FN = m.stl.facet_normals;
+  dio::update_normals(m, P, N, FN);
+  const dio::Geometry g{P, N, FN};
+  switch (f) {
+    case Format::obj: return dio::write_file_atomic(path, dio::obj_to_string(m, g), "write_obj");
+    case Format::off: return dio::write_file_atomic(path, dio::off_to_string(m, g), "write_off");
+    case Format::ply: return dio::write_file_atomic(path, dio::ply_to_string(m, g, std::nullopt), "write_ply");
+    case Format::stl: return dio::write_file_atomic(path, dio::stl_to_string(m, g, std::nullopt), "write_stl");
+  }
+}
+
+}  // namespace chibi::io
+
+namespace chibi {
+
+/// @brief A MeshFile is a (writable) chibi mesh: its positions V and triangles F.
+template <>
+struct mesh_traits<io::MeshFile> {
+  using M = io::MeshFile;
+  using scalar_type = double;
+  static std::size_t vertex_count(const M& m) { return static_cast<std::size_t>(m.V.rows()); }
+  static std::size_t face_count(const M& m) { return static_cast<std::size_t>(m.F.rows()); }
+  static std::array<double, 3> position(const M& m, std::size_t v) {
+    const auto i = static_cast<Eigen::Index>(v);
+    return {m.V(i, 0), m.V(i, 1), m.V(i, 2)};
+  }
+  static std::array<std::size_t, 3> triangle(const M& m, std::size_t f) {
+    const auto i = static_cast<Eigen::Index>(f);
+    std::array<std::size_t, 3> t{};
+    for (int k = 0; k < 3; ++k) {
+      const int x = m.F(i, k);
+      t[static_cast<std::size_t>(k)] = x < 0 ? std::numeric_limits<std::size_t>::max() : static_cast<std::size_t>(x);
+    }
+    return t;
+  }
+  static void set_position(M& m, std::size_t v, const std::array<double, 3>& p) {
+    const auto i = static_cast<Eigen::Index>(v);
+    for (int k = 0; k < 3; ++k) m.V(i, k) = p[static_cast<std::size_t>(k)];
+  }
+};
+
+}  // namespace chibi
+// end chibi/io/io.hpp
 // begin chibi/skeleton/skeleton.hpp
 /// @file skeleton/skeleton.hpp
 /// @brief The labelled skeleton S = (J, B) of Shen et al. 2012, Sec. 3.1 (Fig. 3).
@@ -808,78 +4217,4424 @@ Skeleton<Scalar> make_template(TemplateKind kind) {
 
 }  // namespace chibi
 // end chibi/skeleton/templates.hpp
-// begin chibi/mesh/topology.hpp
-/// @file mesh/topology.hpp
-/// @brief Mesh connectivity: undirected edges with their faces, one-rings, connected components.
+// begin chibi/skeleton/io.hpp
+/// @file skeleton/io.hpp
+/// @brief Skeleton files: chibi's own text format and libigl's TGF (mapped onto a template).
 ///
-/// All functions take the canonical triangle matrix F (#F by 3, 0-based) and the vertex count,
-/// and assume indices are in range (to_mesh_data validates them).
+/// chibi format, one joint per line, parents before children:
+///     # comment
+///     template human            (human | quadruped | custom)
+///     joint NAME X Y Z PARENT LABEL
+/// PARENT is `-` for the root; LABEL is the label of the bone PARENT -> NAME (head, neck, body,
+/// shoulder, hand, feet, other; `-` for the root). Names of sided joints end in `_l` / `_r`.
+///
+/// TGF (libigl): lines "index x y z" (1-based), a line "#", lines "parent child", a line "#".
+/// TGF carries no names or labels, so read_tgf maps its joints onto the human or quadruped
+/// template by topology and geometry (see map_to_template).
 
 
 #include <algorithm>
-#include <cstdint>
-#include <numeric>
-#include <utility>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace chibi {
+namespace detail {
+
+inline std::string read_text_file(const std::filesystem::path& path, const char* fn, std::size_t max_bytes = 64u << 20) {
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) detail::fail(ErrorCode::io_error, fn, "cannot open '", path.string(), "' (", ec.message(), ")");
+  if (size > max_bytes) detail::fail(ErrorCode::parse_error, fn, "'", path.string(), "' is ", size, " bytes, too large for a skeleton file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) detail::fail(ErrorCode::io_error, fn, "cannot open '", path.string(), "'");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+inline std::vector<std::string> split_ws(const std::string& line) {
+  std::vector<std::string> t;
+  std::istringstream is(line);
+  std::string w;
+  while (is >> w) t.push_back(w);
+  return t;
+}
+
+template <class Scalar>
+bool parse_number(const std::string& s, Scalar& out) {
+  double v = 0;
+  const char* b = s.data();
+  const char* e = s.data() + s.size();
+  if (b != e && *b == '+') ++b;
+  auto r = std::from_chars(b, e, v);
+  if (r.ec != std::errc() || r.ptr != e || !std::isfinite(v)) return false;
+  out = static_cast<Scalar>(v);
+  return true;
+}
+
+}  // namespace detail
+
+/// @brief Parses chibi's skeleton format from text. `source` names the file in messages.
+/// @throws chibi::Error (parse_error) naming the line for unknown keywords, bad numbers, unknown
+///         parents or labels; (invalid_skeleton) if the result is not a valid skeleton.
+template <class Scalar = double>
+Skeleton<Scalar> parse_skeleton(const std::string& text, const std::string& source = "<string>") {
+  const char* fn = "read_skeleton";
+  Skeleton<Scalar> s;
+  std::istringstream in(text);
+  std::string line;
+  int ln = 0;
+  while (std::getline(in, line)) {
+    ++ln;
+    const auto hash = line.find('#');
+    if (hash != std::string::npos) line.erase(hash);
+    const auto t = detail::split_ws(line);
+    if (t.empty()) continue;
+    if (t[0] == "template") {
+      if (t.size() != 2) detail::fail(ErrorCode::parse_error, fn, "expected 'template human|quadruped|custom' (", source, " line ", ln, ")");
+      if (t[1] == "human") s.kind = TemplateKind::human;
+      else if (t[1] == "quadruped") s.kind = TemplateKind::quadruped;
+      else if (t[1] == "custom") s.kind = TemplateKind::custom;
+      else detail::fail(ErrorCode::parse_error, fn, "unknown template '", t[1], "' (", source, " line ", ln, ")");
+    } else if (t[0] == "joint") {
+      if (t.size() != 7)
+        detail::fail(ErrorCode::parse_error, fn, "expected 'joint NAME X Y Z PARENT LABEL' with 7 fields, got ", t.size(), " (", source, " line ", ln, ")");
+      Vec3<Scalar> p;
+      for (int k = 0; k < 3; ++k)
+        if (!detail::parse_number(t[static_cast<std::size_t>(2 + k)], p(k)))
+          detail::fail(ErrorCode::parse_error, fn, "bad coordinate '", t[static_cast<std::size_t>(2 + k)], "' (", source, " line ", ln, ")");
+      if (s.find(t[1]) >= 0) detail::fail(ErrorCode::parse_error, fn, "joint '", t[1], "' defined twice (", source, " line ", ln, ")");
+      int parent = -1;
+      BoneLabel label = BoneLabel::other;
+      if (t[5] != "-") {
+        parent = s.find(t[5]);
+        if (parent < 0)
+          detail::fail(ErrorCode::parse_error, fn, "parent '", t[5], "' of joint '", t[1], "' is not defined before it (", source, " line ", ln, ")");
+        const auto l = parse_label(t[6]);
+        if (!l) detail::fail(ErrorCode::parse_error, fn, "unknown label '", t[6], "' (", source, " line ", ln, "; expected head, neck, body, shoulder, hand, feet or other)");
+        label = *l;
+      }
+      s.add(t[1], p, parent, label);
+    } else {
+      detail::fail(ErrorCode::parse_error, fn, "unknown keyword '", t[0], "' (", source, " line ", ln, ")");
+    }
+  }
+  if (s.joints.empty()) detail::fail(ErrorCode::parse_error, fn, source, " defines no joints");
+  s.validate();
+  return s;
+}
+
+/// @brief Writes a skeleton in chibi's format (parents are written before children).
+template <class Scalar>
+std::string format_skeleton(const Skeleton<Scalar>& s0) {
+  Skeleton<Scalar> s = s0;
+  bool ordered = true;
+  for (std::size_t i = 0; i < s.joints.size(); ++i) ordered = ordered && s.joints[i].parent < static_cast<int>(i);
+  if (!ordered) sort_topologically(s);  // keep the caller's order when it already lists parents first
+  std::ostringstream os;
+  os.precision(9);
+  os << "# chibi skeleton: joint NAME X Y Z PARENT LABEL (LABEL is that of the bone PARENT -> NAME)\n";
+  os << "template " << to_string(s.kind) << "\n";
+  for (const auto& j : s.joints) {
+    os << "joint " << j.name << ' ' << j.position(0) << ' ' << j.position(1) << ' ' << j.position(2) << ' ';
+    if (j.parent < 0) os << "- -\n";
+    else os << s.joints[static_cast<std::size_t>(j.parent)].name << ' ' << to_string(j.label) << "\n";
+  }
+  return os.str();
+}
+
+namespace detail {
+/// Writes text to `path` atomically (temporary file beside it, then rename).
+inline void write_text_atomic(const std::filesystem::path& path, const std::string& text, const char* fn) {
+  auto tmp = path;
+  tmp += ".chibi-tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) detail::fail(ErrorCode::io_error, fn, "cannot write '", tmp.string(), "'");
+    out << text;
+    out.flush();
+    if (!out) {
+      out.close();
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      detail::fail(ErrorCode::io_error, fn, "writing '", tmp.string(), "' failed");
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    detail::fail(ErrorCode::io_error, fn, "cannot rename the temporary file onto '", path.string(), "'");
+  }
+}
+}  // namespace detail
+
+/// @brief Writes a skeleton file in chibi's format, atomically.
+/// @throws chibi::Error (io_error) if the file cannot be written.
+template <class Scalar>
+void write_skeleton(const std::filesystem::path& path, const Skeleton<Scalar>& s) {
+  detail::write_text_atomic(path, format_skeleton(s), "write_skeleton");
+}
+
+/// @brief Maps an unnamed, unlabelled joint tree onto the human or quadruped template.
+///
+/// Rules (up = +Y unless given): leaves are found; human: the highest leaf is the head, the two
+/// lowest the feet, the other two the hands; quadruped: the four lowest leaves are the feet, of
+/// the rest the highest is the head and one more is a tail. The spine is the path root -> head;
+/// the joint where the arms (human) or front legs (quadruped) leave it is the chest. Above the
+/// chest the last bone is the head, the one before the neck, the rest body; below it body. A
+/// limb's first bone is shoulder (arms, front legs) or, if it is more horizontal than vertical,
+/// a hip (other); the rest hand (arms) or feet (legs). Left is +X (the character faces +Z).
+/// Joints get template names (pelvis, chest, neck, head, shoulder_l, elbow_l, wrist_l, hip_l,
+/// knee_l, ankle_l, forefoot_l, hindfoot_l, tail; extra joints spine, spine2, ..., armN_l, legN_l,
+/// foot_l, toe_l).
+/// @param[in] positions joint positions
+/// @param[in] parent    parent index per joint (-1 for the root)
+/// @throws chibi::InvalidInput (invalid_skeleton) naming the joints that could not be mapped.
+template <class Scalar>
+Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, const std::vector<int>& parent,
+                                 TemplateKind kind, const Vec3<Scalar>& up_in = Vec3<Scalar>::UnitY()) {
+  const char* fn = "map_to_template";
+  const int n = static_cast<int>(positions.size());
+  if (n < 2 || parent.size() != positions.size())
+    detail::fail(ErrorCode::invalid_skeleton, fn, "need at least 2 joints with one parent entry each");
+  const Vec3<Scalar> up = up_in.normalized();
+  std::vector<std::vector<int>> ch(static_cast<std::size_t>(n));
+  int root = -1;
+  for (int i = 0; i < n; ++i) {
+    if (parent[static_cast<std::size_t>(i)] < 0) {
+      if (root >= 0) detail::fail(ErrorCode::invalid_skeleton, fn, "joints ", root + 1, " and ", i + 1, " both have no parent");
+      root = i;
+    } else {
+      ch[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])].push_back(i);
+    }
+  }
+  if (root < 0) detail::fail(ErrorCode::invalid_skeleton, fn, "no root joint (every joint has a parent)");
+  auto h = [&](int j) { return positions[static_cast<std::size_t>(j)].dot(up); };
+  std::vector<int> leaves;
+  for (int i = 0; i < n; ++i) if (ch[static_cast<std::size_t>(i)].empty() && i != root) leaves.push_back(i);
+  auto path_to_root = [&](int j) {
+    std::vector<int> p;
+    for (int k = j, steps = 0; k >= 0 && steps <= n; k = parent[static_cast<std::size_t>(k)], ++steps) p.push_back(k);
+    std::reverse(p.begin(), p.end());
+    return p;  // root ... j
+  };
+  auto list = [&](const std::vector<int>& js) {
+    std::string s;
+    for (int j : js) s += (s.empty() ? "" : ", ") + std::to_string(j + 1);
+    return s;
+  };
+  std::vector<int> by_height = leaves;
+  std::sort(by_height.begin(), by_height.end(), [&](int a, int b) { return h(a) < h(b); });
+  const std::size_t want_feet = kind == TemplateKind::quadruped ? 4u : 2u;
+  const std::size_t max_leaves = kind == TemplateKind::quadruped ? 6u : 5u;
+  if (kind == TemplateKind::custom) detail::fail(ErrorCode::invalid_argument, fn, "the template must be human or quadruped");
+  if (leaves.size() < want_feet + 1 || leaves.size() > max_leaves)
+    detail::fail(ErrorCode::invalid_skeleton, fn, "the ", to_string(kind), " template needs ", want_feet + 1, " to ", max_leaves,
+                 " end joints but the file has ", leaves.size(), " (joints ", list(leaves), "); could not map them");
+  std::vector<int> feet(by_height.begin(), by_height.begin() + static_cast<long>(want_feet));
+  std::vector<int> rest(by_height.begin() + static_cast<long>(want_feet), by_height.end());
+  const int head_leaf = rest.back();
+  rest.pop_back();
+  std::vector<int> arms, tail;
+  if (kind == TemplateKind::human) {
+    arms = rest;
+    if (arms.size() != 2)
+      detail::fail(ErrorCode::invalid_skeleton, fn, "expected two hand end joints besides head and feet, found ", arms.size(), " (joints ", list(arms), ")");
+  } else {
+    tail = rest;
+  }
+  const auto spine = path_to_root(head_leaf);
+  std::vector<int> on_spine(static_cast<std::size_t>(n), -1);
+  for (std::size_t k = 0; k < spine.size(); ++k) on_spine[static_cast<std::size_t>(spine[k])] = static_cast<int>(k);
+  auto branch_of = [&](int leaf) {  // index on the spine where the leaf's path leaves it
+    const auto p = path_to_root(leaf);
+    int b = 0;
+    for (int j : p) if (on_spine[static_cast<std::size_t>(j)] >= 0) b = on_spine[static_cast<std::size_t>(j)];
+    return b;
+  };
+  // chest: where the arms (human) or the front pair of feet (quadruped: the two leaving highest up the spine) branch
+  std::vector<int> upper = kind == TemplateKind::human ? arms : feet;
+  std::vector<int> front, hind;
+  if (kind == TemplateKind::quadruped) {
+    std::sort(upper.begin(), upper.end(), [&](int a, int b) { return branch_of(a) > branch_of(b); });
+    front = {upper[0], upper[1]};
+    hind = {upper[2], upper[3]};
+    if (branch_of(front[0]) == branch_of(hind[0]))
+      detail::fail(ErrorCode::invalid_skeleton, fn, "all four legs (joints ", list(feet), ") branch from the same joint: cannot tell front from hind");
+    upper = front;
+  }
+  const int chest_idx = std::max(branch_of(upper[0]), branch_of(upper[1]));
+  if (branch_of(upper[0]) != branch_of(upper[1]))
+    detail::fail(ErrorCode::invalid_skeleton, fn, "the two ", kind == TemplateKind::human ? "arms" : "front legs", " (joints ", list(upper),
+                 ") branch from different spine joints ", spine[static_cast<std::size_t>(branch_of(upper[0]))] + 1, " and ",
+                 spine[static_cast<std::size_t>(branch_of(upper[1]))] + 1);
+  const int above = static_cast<int>(spine.size()) - 1 - chest_idx;
+  if (above < 1) detail::fail(ErrorCode::invalid_skeleton, fn, "no bone between the chest (joint ", spine[static_cast<std::size_t>(chest_idx)] + 1, ") and the head end");
+
+  Skeleton<Scalar> s;
+  s.kind = kind;
+  std::vector<int> newidx(static_cast<std::size_t>(n), -1);
+  std::vector<std::string> names(static_cast<std::size_t>(n));
+  std::vector<BoneLabel> labels(static_cast<std::size_t>(n), BoneLabel::other);
+  // spine
+  int spine_count = 0;
+  for (std::size_t k = 0; k < spine.size(); ++k) {
+    const int j = spine[k];
+    const int kk = static_cast<int>(k);
+    if (kk == 0) names[static_cast<std::size_t>(j)] = "pelvis";
+    else if (kk == static_cast<int>(spine.size()) - 1) { names[static_cast<std::size_t>(j)] = "head"; labels[static_cast<std::size_t>(j)] = BoneLabel::head; }
+    else if (kk == static_cast<int>(spine.size()) - 2 && above >= 2) { names[static_cast<std::size_t>(j)] = "neck"; labels[static_cast<std::size_t>(j)] = BoneLabel::neck; }
+    else if (kk == chest_idx) { names[static_cast<std::size_t>(j)] = "chest"; labels[static_cast<std::size_t>(j)] = BoneLabel::body; }
+    else { ++spine_count; names[static_cast<std::size_t>(j)] = spine_count == 1 ? "spine" : "spine" + std::to_string(spine_count); labels[static_cast<std::size_t>(j)] = BoneLabel::body; }
+  }
+  if (above == 1) labels[static_cast<std::size_t>(spine.back())] = BoneLabel::head;
+  const Vec3<Scalar> origin = positions[static_cast<std::size_t>(root)];
+  auto side_sfx = [&](int leaf) { return (positions[static_cast<std::size_t>(leaf)] - origin)(0) >= 0 ? std::string("_l") : std::string("_r"); };
+  auto map_limb = [&](int leaf, bool is_arm, bool front_leg) {
+    const auto p = path_to_root(leaf);
+    std::size_t start = 0;  // first joint after the spine
+    while (start < p.size() && on_spine[static_cast<std::size_t>(p[start])] >= 0) ++start;
+    const std::string sfx = side_sfx(leaf);
+    std::vector<int> chain(p.begin() + static_cast<long>(start), p.end());
+    if (chain.size() < 2)
+      detail::fail(ErrorCode::invalid_skeleton, fn, "the limb ending at joint ", leaf + 1, " has ", chain.size(), " bone(s); at least 2 are needed");
+    std::size_t first = 0;
+    auto horizontal = [&](int j) {
+      const Vec3<Scalar> d = positions[static_cast<std::size_t>(j)] - positions[static_cast<std::size_t>(parent[static_cast<std::size_t>(j)])];
+      return std::abs(d.dot(up)) < Scalar(0.5) * d.norm();
+    };
+    if (is_arm || front_leg) {
+      names[static_cast<std::size_t>(chain[0])] = "shoulder" + sfx;
+      labels[static_cast<std::size_t>(chain[0])] = BoneLabel::shoulder;
+      first = 1;
+    } else if (horizontal(chain[0]) && chain.size() >= 3) {
+      names[static_cast<std::size_t>(chain[0])] = "hip" + sfx;
+      labels[static_cast<std::size_t>(chain[0])] = BoneLabel::other;
+      first = 1;
+    }
+    const BoneLabel lab = is_arm ? BoneLabel::hand : BoneLabel::feet;
+    std::vector<int> rest_chain(chain.begin() + static_cast<long>(first), chain.end());
+    if (rest_chain.size() < (is_arm ? 1u : 2u))
+      detail::fail(ErrorCode::invalid_skeleton, fn, "the limb ending at joint ", leaf + 1, " is too short after its first bone");
+    for (int j : rest_chain) labels[static_cast<std::size_t>(j)] = lab;
+    // end name; legs: the "ankle" is the first joint near the ground, later joints foot/toe
+    std::size_t end = rest_chain.size() - 1;
+    if (!is_arm) {
+      const Scalar lo = h(leaf), top = h(chain.front());
+      for (std::size_t k = 0; k < rest_chain.size(); ++k)
+        if (h(rest_chain[k]) - lo <= Scalar(0.12) * std::abs(top - lo)) { end = k; break; }
+      end = std::max<std::size_t>(end, 1);
+    }
+    // middle joint (elbow/knee): nearest to half the chain length before `end`
+    std::size_t mid = 0;
+    if (end >= 1) {
+      std::vector<Scalar> acc(end + 1, Scalar(0));
+      Vec3<Scalar> prev = positions[static_cast<std::size_t>(parent[static_cast<std::size_t>(rest_chain[0])])];
+      Scalar sum = 0;
+      for (std::size_t k = 0; k <= end; ++k) {
+        sum += (positions[static_cast<std::size_t>(rest_chain[k])] - prev).norm();
+        acc[k] = sum;
+        prev = positions[static_cast<std::size_t>(rest_chain[k])];
+      }
+      Scalar best = std::numeric_limits<Scalar>::max();
+      for (std::size_t k = 0; k < end; ++k)
+        if (std::abs(acc[k] - sum / 2) < best) { best = std::abs(acc[k] - sum / 2); mid = k; }
+    }
+    const std::string mid_name = is_arm ? "elbow" : "knee";
+    const std::string mid_q = kind == TemplateKind::quadruped && front_leg ? "elbow" : mid_name;
+    const std::string end_name = is_arm ? "wrist" : (kind == TemplateKind::human ? "ankle" : (front_leg ? "forefoot" : "hindfoot"));
+    int extra = 0, after = 0;
+    for (std::size_t k = 0; k < rest_chain.size(); ++k) {
+      std::string nm;
+      if (k == mid && end >= 1) nm = mid_q;
+      else if (k == end) nm = end_name;
+      else if (k > end) nm = ++after == 1 ? "foot" : (after == 2 ? "toe" : "toe" + std::to_string(after - 1));
+      else nm = (is_arm ? "arm" : "leg") + std::to_string(++extra);
+      names[static_cast<std::size_t>(rest_chain[k])] = nm + sfx;
+    }
+  };
+  if (kind == TemplateKind::human) {
+    for (int a : arms) map_limb(a, true, false);
+    for (int f : feet) map_limb(f, false, false);
+  } else {
+    for (int f : front) map_limb(f, false, true);
+    for (int f : hind) map_limb(f, false, false);
+    for (std::size_t t = 0; t < tail.size(); ++t) {
+      const auto p = path_to_root(tail[t]);
+      int k = 0;
+      for (int j : p)
+        if (on_spine[static_cast<std::size_t>(j)] < 0 && names[static_cast<std::size_t>(j)].empty()) {
+          names[static_cast<std::size_t>(j)] = k == 0 ? "tail" : "tail" + std::to_string(k + 1);
+          ++k;
+        }
+    }
+  }
+  // anything unnamed could not be placed
+  std::vector<int> unmapped;
+  for (int i = 0; i < n; ++i) if (names[static_cast<std::size_t>(i)].empty()) unmapped.push_back(i);
+  if (!unmapped.empty())
+    detail::fail(ErrorCode::invalid_skeleton, fn, "could not map joints ", list(unmapped), " onto the ", to_string(kind), " template");
+  // check sides: the two limbs of a pair must be on opposite sides
+  std::map<std::string, int> seen;
+  for (int i = 0; i < n; ++i) {
+    if (seen.count(names[static_cast<std::size_t>(i)]))
+      detail::fail(ErrorCode::invalid_skeleton, fn, "joints ", seen[names[static_cast<std::size_t>(i)]] + 1, " and ", i + 1, " both map to '",
+                   names[static_cast<std::size_t>(i)], "' (left and right limbs are on the same side; is the character facing +Z with +Y up?)");
+    seen[names[static_cast<std::size_t>(i)]] = i;
+  }
+  // emit parents first
+  std::vector<int> order{root};
+  for (std::size_t k = 0; k < order.size(); ++k)
+    for (int c : ch[static_cast<std::size_t>(order[k])]) order.push_back(c);
+  for (int j : order) {
+    const int p = parent[static_cast<std::size_t>(j)];
+    newidx[static_cast<std::size_t>(j)] = s.add(names[static_cast<std::size_t>(j)], positions[static_cast<std::size_t>(j)],
+                                                p < 0 ? -1 : newidx[static_cast<std::size_t>(p)], labels[static_cast<std::size_t>(j)]);
+  }
+  s.validate();
+  return s;
+}
+
+/// @brief Parses TGF text and maps it onto a template (see map_to_template).
+/// @throws chibi::Error (parse_error) naming the line; (invalid_skeleton) if it cannot be mapped.
+template <class Scalar = double>
+Skeleton<Scalar> parse_tgf(const std::string& text, TemplateKind kind = TemplateKind::human,
+                           const std::string& source = "<string>", const Vec3<Scalar>& up = Vec3<Scalar>::UnitY()) {
+  const char* fn = "read_tgf";
+  std::istringstream in(text);
+  std::string line;
+  int ln = 0, section = 0;
+  std::map<long, int> index_of;
+  std::vector<Vec3<Scalar>> pos;
+  std::vector<std::pair<long, long>> edges;
+  std::vector<int> edge_line;
+  while (std::getline(in, line)) {
+    ++ln;
+    const auto t = detail::split_ws(line);
+    if (t.empty()) continue;
+    if (t[0] == "#") { ++section; continue; }
+    if (section == 0) {
+      long id = 0;
+      double idd = 0;
+      if (t.size() < 4 || !detail::parse_number(t[0], idd) || idd != std::floor(idd))
+        detail::fail(ErrorCode::parse_error, fn, "expected 'index x y z' (", source, " line ", ln, ")");
+      id = static_cast<long>(idd);
+      Vec3<Scalar> p;
+      for (int k = 0; k < 3; ++k)
+        if (!detail::parse_number(t[static_cast<std::size_t>(1 + k)], p(k)))
+          detail::fail(ErrorCode::parse_error, fn, "bad coordinate '", t[static_cast<std::size_t>(1 + k)], "' (", source, " line ", ln, ")");
+      if (index_of.count(id)) detail::fail(ErrorCode::parse_error, fn, "joint index ", id, " defined twice (", source, " line ", ln, ")");
+      index_of[id] = static_cast<int>(pos.size());
+      pos.push_back(p);
+    } else if (section == 1) {
+      double a, b;
+      if (t.size() < 2 || !detail::parse_number(t[0], a) || !detail::parse_number(t[1], b))
+        detail::fail(ErrorCode::parse_error, fn, "expected 'parent child' (", source, " line ", ln, ")");
+      edges.emplace_back(static_cast<long>(a), static_cast<long>(b));
+      edge_line.push_back(ln);
+    }
+  }
+  if (pos.empty()) detail::fail(ErrorCode::parse_error, fn, source, " has no joints");
+  std::vector<int> parent(pos.size(), -1);
+  for (std::size_t e = 0; e < edges.size(); ++e) {
+    const auto a = index_of.find(edges[e].first), b = index_of.find(edges[e].second);
+    if (a == index_of.end() || b == index_of.end())
+      detail::fail(ErrorCode::parse_error, fn, "bone ", edges[e].first, " -> ", edges[e].second, " names an undefined joint (", source, " line ", edge_line[e], ")");
+    if (parent[static_cast<std::size_t>(b->second)] >= 0)
+      detail::fail(ErrorCode::parse_error, fn, "joint ", edges[e].second, " has two parents (", source, " line ", edge_line[e], ")");
+    parent[static_cast<std::size_t>(b->second)] = a->second;
+  }
+  return map_to_template<Scalar>(pos, parent, kind, up);
+}
+
+/// @brief Reads a skeleton file: `.tgf` as TGF (mapped onto `kind`), anything else as chibi's format.
+/// @throws chibi::Error (io_error, parse_error, invalid_skeleton) naming the file and line.
+template <class Scalar = double>
+Skeleton<Scalar> read_skeleton(const std::filesystem::path& path, TemplateKind kind = TemplateKind::human,
+                               const Vec3<Scalar>& up = Vec3<Scalar>::UnitY()) {
+  const std::string text = detail::read_text_file(path, "read_skeleton");
+  auto ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (ext == ".tgf") return parse_tgf<Scalar>(text, kind, path.string(), up);
+  return parse_skeleton<Scalar>(text, path.string());
+}
+
+}  // namespace chibi
+// end chibi/skeleton/io.hpp
+// begin chibi/skeleton/proportions.hpp
+/// @file skeleton/proportions.hpp
+/// @brief Skeleton deformation for body proportions: Eq. 1 and Eq. 2 of Shen et al. 2012 (Sec. 3.2).
+///
+/// Definitions (L = bone length; B_H head bone, B_N neck bones, B_B body, B_S shoulder, B_F feet):
+///   l_F      = sum_{B_F} L / (number of legs)        (general form of the paper's 2/|B_F| sum)
+///   rho_H    = (L_H + L_N + sum_B + l_F) / L_H        head proportion: height in heads
+///   rho_BF   = sum_B / l_F                            body-to-feet
+///   delta_BH = sum_S / L_H                            shoulder width in heads
+/// The deformation keeps the head bone's length, scales each set by one common factor and the neck
+/// like "body + leg", which has the closed form (with X = sum_B' + l_F'):
+///   X = (rho_H - 1) L_H / (1 + L_N / (sum_B + l_F)),  l_F' = X / (1 + rho_BF),  sum_B' = rho_BF l_F',
+///   s_S = delta_BH L_H / sum_S.
+/// Decisions (README, "Decisions"):
+///  - Symmetric bones (names differing only in _l/_r) are measured at their average length, so the
+///    deformed skeleton is exactly symmetric; the input skeleton itself is not moved.
+///  - Hand (arm) bones take the leg factor s_F (stubby limbs); `other` bones that lead to a leg
+///    (hips) take the shoulder factor s_S (the body keeps its width with the shoulders); any other
+///    `other` bone (tails, extras) takes its parent bone's factor (the body factor at the root).
+///    Every factor can be overridden per label.
+///  - Bones keep their directions; joints are placed by walking the tree from the root; then the
+///    skeleton is translated along the up axis so the lowest foot joint keeps its height.
+
+
+#include <array>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <string>
 #include <vector>
 
 namespace chibi {
 
-/// @brief An undirected edge (v0 < v1) with the faces that use it.
-struct EdgeUse {
-  int v0, v1;
-  int faces;              ///< number of faces using this edge
-  int forward;            ///< how many of them traverse it as v0 -> v1
+/// @brief The three proportions of Sec. 3 measured on a skeleton.
+template <class Scalar>
+struct Proportions {
+  Scalar head_ratio = 0;           ///< rho_H
+  Scalar body_leg_ratio = 0;       ///< rho_BF
+  Scalar shoulder_head_ratio = 0;  ///< delta_BH
 };
 
-/// @brief All undirected edges of F, sorted by (v0, v1), with their use counts.
-inline std::vector<EdgeUse> edge_uses(const Triangles& F) {
-  std::vector<std::pair<std::uint64_t, int>> e;  // key, +1 if forward
-  e.reserve(static_cast<std::size_t>(F.rows()) * 3);
-  for (Eigen::Index f = 0; f < F.rows(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int a = F(f, k), b = F(f, (k + 1) % 3);
-      if (a == b) continue;
-      const auto lo = static_cast<std::uint64_t>(std::min(a, b)), hi = static_cast<std::uint64_t>(std::max(a, b));
-      e.emplace_back((lo << 32) | hi, a < b ? 1 : 0);
+/// @brief Requested proportions. Unset optional values keep the input skeleton's.
+template <class Scalar>
+struct ProportionParams {
+  Scalar head_ratio = Scalar(2.5);           ///< rho_H, usual range [1.5, 5]; must be > 1
+  std::optional<Scalar> body_leg_ratio;      ///< rho_BF, usual range [0.5, 1.5]; default: keep
+  std::optional<Scalar> shoulder_head_ratio; ///< delta_BH, usual range [0.3, 1]; default: keep
+  /// Optional per-label override of the scale factor (index = BoneLabel); NaN = use the rule.
+  std::array<Scalar, 7> label_scale_override{
+      {std::numeric_limits<Scalar>::quiet_NaN(), std::numeric_limits<Scalar>::quiet_NaN(),
+       std::numeric_limits<Scalar>::quiet_NaN(), std::numeric_limits<Scalar>::quiet_NaN(),
+       std::numeric_limits<Scalar>::quiet_NaN(), std::numeric_limits<Scalar>::quiet_NaN(),
+       std::numeric_limits<Scalar>::quiet_NaN()}};
+  Vec3<Scalar> up = Vec3<Scalar>::UnitY();   ///< for keeping the feet on the ground
+};
+
+/// @brief The deformed skeleton and everything the skinning needs about it.
+template <class Scalar>
+struct SkeletonDeformation {
+  Skeleton<Scalar> deformed;          ///< same joints, names and labels; new positions
+  std::vector<Scalar> bone_scale;     ///< per bone (skeleton.bones() order): |B'| / |B|
+  Scalar s_head = 1, s_neck = 1, s_body = 1, s_shoulder = 1, s_feet = 1;  ///< the set factors
+  Proportions<Scalar> input, requested, achieved;
+  std::vector<std::string> warnings;
+};
+
+namespace detail {
+
+/// Index of the mirror partner of every joint (by _l/_r name), or -1.
+template <class Scalar>
+std::vector<int> mirror_partners(const Skeleton<Scalar>& s) {
+  std::vector<int> m(s.joints.size(), -1);
+  for (std::size_t i = 0; i < s.joints.size(); ++i) {
+    const std::string& n = s.joints[i].name;
+    if (s.joints[i].side == Side::center) continue;
+    const std::string other = n.substr(0, n.size() - 2) + (s.joints[i].side == Side::left ? "_r" : "_l");
+    m[i] = s.find(other);
+  }
+  return m;
+}
+
+/// Bone lengths (per joint, 0 at the root) with mirror pairs set to their average.
+template <class Scalar>
+std::vector<Scalar> symmetric_lengths(const Skeleton<Scalar>& s) {
+  const auto m = mirror_partners(s);
+  std::vector<Scalar> L(s.joints.size(), Scalar(0));
+  for (std::size_t i = 0; i < s.joints.size(); ++i) L[i] = s.bone_length(static_cast<int>(i));
+  std::vector<Scalar> out = L;
+  for (std::size_t i = 0; i < s.joints.size(); ++i)
+    if (m[i] >= 0 && s.joints[static_cast<std::size_t>(m[i])].label == s.joints[i].label)
+      out[i] = (L[i] + L[static_cast<std::size_t>(m[i])]) / Scalar(2);
+  return out;
+}
+
+template <class Scalar>
+struct SetLengths {
+  Scalar head = 0, neck = 0, body = 0, shoulder = 0, feet = 0;
+  int legs = 0;
+  Scalar leg() const { return legs > 0 ? feet / Scalar(legs) : Scalar(0); }
+};
+
+template <class Scalar>
+SetLengths<Scalar> set_lengths(const Skeleton<Scalar>& s, const std::vector<Scalar>& L) {
+  SetLengths<Scalar> r;
+  for (std::size_t i = 0; i < s.joints.size(); ++i) {
+    if (s.joints[i].parent < 0) continue;
+    switch (s.joints[i].label) {
+      case BoneLabel::head: r.head += L[i]; break;
+      case BoneLabel::neck: r.neck += L[i]; break;
+      case BoneLabel::body: r.body += L[i]; break;
+      case BoneLabel::shoulder: r.shoulder += L[i]; break;
+      case BoneLabel::feet: r.feet += L[i]; break;
+      default: break;
     }
-  std::sort(e.begin(), e.end());
-  std::vector<EdgeUse> out;
-  for (std::size_t i = 0; i < e.size();) {
-    std::size_t j = i;
-    int fwd = 0;
-    while (j < e.size() && e[j].first == e[i].first) fwd += e[j++].second;
-    out.push_back({static_cast<int>(e[i].first >> 32), static_cast<int>(e[i].first & 0xffffffffu),
-                   static_cast<int>(j - i), fwd});
-    i = j;
+  }
+  r.legs = leg_count(s);
+  return r;
+}
+
+template <class Scalar>
+Proportions<Scalar> proportions_from(const SetLengths<Scalar>& l) {
+  Proportions<Scalar> p;
+  p.head_ratio = (l.head + l.neck + l.body + l.leg()) / l.head;
+  p.body_leg_ratio = l.leg() > 0 ? l.body / l.leg() : Scalar(0);
+  p.shoulder_head_ratio = l.shoulder / l.head;
+  return p;
+}
+
+/// True when bone j (an `other` bone) has a feet bone below it: a hip.
+template <class Scalar>
+bool leads_to_leg(const Skeleton<Scalar>& s, int j) {
+  for (int c : s.children(j)) {
+    const auto& cj = s.joints[static_cast<std::size_t>(c)];
+    if (cj.label == BoneLabel::feet) return true;
+    if (cj.label == BoneLabel::other && leads_to_leg(s, c)) return true;
+  }
+  return false;
+}
+
+}  // namespace detail
+
+/// @brief Measures rho_H, rho_BF and delta_BH on a skeleton (symmetric pairs averaged).
+/// @throws chibi::InvalidInput (invalid_skeleton) if the skeleton is invalid or has no head bone.
+template <class Scalar>
+Proportions<Scalar> measure_proportions(const Skeleton<Scalar>& s) {
+  s.validate();
+  return detail::proportions_from(detail::set_lengths(s, detail::symmetric_lengths(s)));
+}
+
+/// @brief Deforms a skeleton to the requested proportions (Eq. 1-2, closed form).
+/// @param[in] s      the embedded skeleton (validated; needs a head bone, body bones and legs)
+/// @param[in] params requested proportions; unset ones keep the input's
+/// @return the deformed skeleton, per-bone scale factors and the measured proportions
+/// @throws chibi::InvalidInput (invalid_argument) for meaningless parameters (rho_H <= 1,
+///         rho_BF <= 0, delta_BH <= 0, NaN), (invalid_skeleton) for a skeleton without body or feet
+///         bones. Values outside the paper's usual ranges only warn.
+template <class Scalar>
+SkeletonDeformation<Scalar> deform_skeleton(const Skeleton<Scalar>& s, const ProportionParams<Scalar>& params) {
+  const char* fn = "deform_skeleton";
+  s.validate();
+  const auto L = detail::symmetric_lengths(s);
+  const auto sets = detail::set_lengths(s, L);
+  if (sets.legs == 0 || !(sets.feet > 0))
+    detail::fail(ErrorCode::invalid_skeleton, fn, "the skeleton has no bone labelled feet (legs are needed for Eq. 1)");
+  if (!(sets.body > 0))
+    detail::fail(ErrorCode::invalid_skeleton, fn, "the skeleton has no bone labelled body (needed for Eq. 1)");
+  SkeletonDeformation<Scalar> out;
+  out.input = detail::proportions_from(sets);
+
+  const Scalar rho_h = params.head_ratio;
+  const Scalar rho_bf = params.body_leg_ratio.value_or(out.input.body_leg_ratio);
+  const Scalar delta = params.shoulder_head_ratio.value_or(out.input.shoulder_head_ratio);
+  if (!std::isfinite(rho_h) || !(rho_h > Scalar(1)))
+    detail::fail(ErrorCode::invalid_argument, fn, "head ratio rho_H must be a number > 1 (got ", rho_h, ")");
+  if (!std::isfinite(rho_bf) || !(rho_bf > Scalar(0)))
+    detail::fail(ErrorCode::invalid_argument, fn, "body-to-leg ratio rho_BF must be a number > 0 (got ", rho_bf, ")");
+  if (params.shoulder_head_ratio && (!std::isfinite(delta) || !(delta > Scalar(0))))
+    detail::fail(ErrorCode::invalid_argument, fn, "shoulder-to-head ratio delta_BH must be a number > 0 (got ", delta, ")");
+  if (!params.up.allFinite() || !(params.up.norm() > Scalar(0)))
+    detail::fail(ErrorCode::invalid_argument, fn, "the up axis must be a finite non-zero vector");
+  if (rho_h < Scalar(1.5) || rho_h > Scalar(5))
+    out.warnings.push_back(detail::cat("head ratio ", rho_h, " is outside the usual range [1.5, 5]"));
+  if (params.body_leg_ratio && (rho_bf < Scalar(0.5) || rho_bf > Scalar(1.5)))
+    out.warnings.push_back(detail::cat("body-to-leg ratio ", rho_bf, " is outside the usual range [0.5, 1.5]"));
+  if (params.shoulder_head_ratio && (delta < Scalar(0.3) || delta > Scalar(1)))
+    out.warnings.push_back(detail::cat("shoulder-to-head ratio ", delta, " is outside the usual range [0.3, 1]"));
+
+  const Scalar X = (rho_h - Scalar(1)) * sets.head / (Scalar(1) + sets.neck / (sets.body + sets.leg()));
+  const Scalar leg_new = X / (Scalar(1) + rho_bf);
+  const Scalar body_new = rho_bf * leg_new;
+  out.s_head = Scalar(1);
+  out.s_neck = X / (sets.body + sets.leg());
+  out.s_body = body_new / sets.body;
+  out.s_feet = leg_new / sets.leg();
+  if (sets.shoulder > 0) {
+    out.s_shoulder = delta * sets.head / sets.shoulder;
+  } else {
+    out.s_shoulder = Scalar(1);
+    if (params.shoulder_head_ratio) out.warnings.push_back("the skeleton has no shoulder bones: delta_BH is ignored");
+  }
+
+  // per-joint factor by label, in an order where parents come first
+  const std::size_t n = s.joints.size();
+  std::vector<Scalar> f(n, Scalar(1));
+  std::vector<int> order;
+  order.push_back(s.root());
+  for (std::size_t k = 0; k < order.size(); ++k)
+    for (int c : s.children(order[k])) order.push_back(c);
+  for (int j : order) {
+    const auto& jt = s.joints[static_cast<std::size_t>(j)];
+    if (jt.parent < 0) continue;
+    Scalar fac = Scalar(1);
+    switch (jt.label) {
+      case BoneLabel::head: fac = out.s_head; break;
+      case BoneLabel::neck: fac = out.s_neck; break;
+      case BoneLabel::body: fac = out.s_body; break;
+      case BoneLabel::shoulder: fac = out.s_shoulder; break;
+      case BoneLabel::feet: fac = out.s_feet; break;
+      case BoneLabel::hand: fac = out.s_feet; break;
+      case BoneLabel::other: {
+        const auto& p = s.joints[static_cast<std::size_t>(jt.parent)];
+        if (detail::leads_to_leg(s, j)) fac = out.s_shoulder;
+        else if (p.parent < 0) fac = out.s_body;
+        else fac = f[static_cast<std::size_t>(jt.parent)];
+        break;
+      }
+    }
+    const Scalar o = params.label_scale_override[static_cast<std::size_t>(jt.label)];
+    if (!std::isnan(o)) {
+      if (!std::isfinite(o) || !(o > 0))
+        detail::fail(ErrorCode::invalid_argument, fn, "scale override for label ", to_string(jt.label), " must be > 0 (got ", o, ")");
+      fac = o;
+    }
+    f[static_cast<std::size_t>(j)] = fac;
+  }
+
+  Skeleton<Scalar> d = s;
+  for (int j : order) {
+    const auto& jt = s.joints[static_cast<std::size_t>(j)];
+    if (jt.parent < 0) continue;
+    const Vec3<Scalar> dir = (jt.position - s.joints[static_cast<std::size_t>(jt.parent)].position).normalized();
+    d.joints[static_cast<std::size_t>(j)].position =
+        d.joints[static_cast<std::size_t>(jt.parent)].position + dir * (f[static_cast<std::size_t>(j)] * L[static_cast<std::size_t>(j)]);
+  }
+  // keep the lowest foot joint's height
+  const Vec3<Scalar> up = params.up.normalized();
+  Scalar low_in = std::numeric_limits<Scalar>::max(), low_out = std::numeric_limits<Scalar>::max();
+  for (std::size_t j = 0; j < n; ++j)
+    if (s.joints[j].parent >= 0 && s.joints[j].label == BoneLabel::feet) {
+      low_in = std::min(low_in, s.joints[j].position.dot(up));
+      low_out = std::min(low_out, d.joints[j].position.dot(up));
+    }
+  for (auto& j : d.joints) j.position += up * (low_in - low_out);
+
+  out.bone_scale.clear();
+  for (std::size_t j = 0; j < n; ++j)
+    if (s.joints[j].parent >= 0) out.bone_scale.push_back(d.bone_length(static_cast<int>(j)) / s.bone_length(static_cast<int>(j)));
+  out.requested = {rho_h, rho_bf, delta};
+  if (!(sets.shoulder > 0)) out.requested.shoulder_head_ratio = out.input.shoulder_head_ratio;
+  out.achieved = detail::proportions_from(detail::set_lengths(d, detail::symmetric_lengths(d)));
+  for (const auto& j : d.joints)
+    if (!j.position.allFinite())
+      detail::fail(ErrorCode::invalid_argument, fn, "the deformation produced a non-finite joint '", j.name, "'");
+  out.deformed = std::move(d);
+  return out;
+}
+
+}  // namespace chibi
+// end chibi/skeleton/proportions.hpp
+// begin chibi/weights/heat.hpp
+/// @file weights/heat.hpp
+/// @brief Bone weights by heat equilibrium (Baran & Popovic 2007, "Automatic Rigging and Animation
+/// of 3D Characters", Sec. 4), the w_j(v_i) of Shen et al. 2012, Sec. 3.3.1 (used by Eq. 4-12).
+///
+/// For every bone j, solve (-Delta + H) w_j = H p_j, Delta = M^-1 L the cotangent Laplacian with
+/// mixed Voronoi areas (chibi/mesh/laplacian.hpp). Multiplied by M this is the symmetric system
+///
+///     (-L + M H) w_j = M H p_j,     H_ii = c / d(v_i)^2,
+///
+/// SPD when every connected component has a vertex with H_ii > 0. d(v_i) is the distance from v_i
+/// to the nearest *visible* bone: the segment from v_i to its closest point on the bone does not
+/// cross the surface (AABB tree, chibi/detail/aabb.hpp; the triangles incident to v_i are ignored
+/// and the segment start is moved slightly toward the bone). p_j(i) = 1 / t if bone j is one of
+/// the t nearest visible bones (ties within a relative tie_tolerance), else 0. A vertex that sees
+/// no bone has H_ii = 0. One factorization (sparse LDL^T), one solve with a #V by #bones
+/// right-hand side; weights below min_weight are set to 0 and every row is normalised to sum 1.
+///
+/// **Decisions** (documented here and in the README):
+/// - c = 1 against Meyer's area-normalised Laplacian, the paper's rule. Pinocchio's code divides
+///   by the sum of the incident triangle areas, about 3 times the mixed area, so its balance
+///   corresponds to heat_constant = 3 here (a little more locality).
+/// - A connected component none of whose vertices sees a bone would make the system singular (and
+///   Eigen's simplicial Cholesky does not reliably report that). Such a component is detected
+///   before factorizing; its vertices use the nearest bone ignoring visibility, with a warning.
+/// - A vertex whose row is all zero after clamping takes its nearest bone, with a warning.
+/// - Distances are floored at 1e-6 of the bounding-box diagonal (a vertex on a bone).
+/// - Everything is computed in double precision, whatever Scalar is; W is rounded at the end.
+/// Units: heat_constant is dimensionless; distances and areas are in the mesh's units.
+
+// begin chibi/detail/aabb.hpp
+/// @file detail/aabb.hpp
+/// @brief A bounding-volume hierarchy (axis-aligned boxes) over the triangles of a mesh, with
+/// segment-vs-surface intersection and closest-point queries.
+///
+/// Used for the visibility test of the heat weights [Baran & Popovic 2007, Sec. 4]: "the segment
+/// from a vertex to its closest point on a bone does not cross the surface". Not API.
+///
+/// Build: the triangles are sorted by the Morton (Z-order) code of their centroid; a range is split
+/// where its highest differing code bit flips (an octree-like spatial split, as in Karras 2012's
+/// linear BVH); ranges of equal codes are halved; leaves hold at most 4 triangles. Every node
+/// stores the boxes of its two children (float, rounded outward and padded), so one 64-byte node
+/// fetch tests both children. The tree keeps a copy of V and 16 bytes per triangle: little memory,
+/// since first-touch page faults are a real cost on the machines measured. Queries are iterative
+/// with a fixed stack and never allocate, so several threads can query one tree at once.
+
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <utility>
+#include <vector>
+
+namespace chibi::detail {
+
+/// @brief AABB tree over the triangles of a mesh (see the file comment).
+/// @tparam Scalar float or double; triangle tests are done in this type, boxes are float.
+template <class Scalar>
+class TriangleTree {
+ public:
+  using Vec = Vec3<Scalar>;
+
+  /// @brief Result of closest_point.
+  struct Closest {
+    Scalar squared_distance = std::numeric_limits<Scalar>::infinity();  ///< to the surface
+    int face = -1;                                                       ///< closest triangle, -1 if none
+    Vec point = Vec::Zero();                                             ///< the closest surface point
+  };
+
+  TriangleTree() = default;
+
+  /// @brief Builds the tree over all triangles of (V, F).
+  /// @param[in] V #V by 3 positions (finite)
+  /// @param[in] F #F by 3 triangle indices into V (in range: callers validate)
+  TriangleTree(const Positions<Scalar>& V, const Triangles& F) { build(V, F); }
+
+  /// @brief Rebuilds the tree over all triangles of (V, F) (same preconditions as the constructor).
+  void build(const Positions<Scalar>& V, const Triangles& F) {
+    nodes_.clear();
+    prims_.clear();
+    V_.resize(0, 3);
+    const int nf = static_cast<int>(F.rows());
+    if (nf == 0) return;
+    V_ = V;
+    // 1. Morton codes of the centroids, quantised in the vertices' bounding box, sorted.
+    float qlo[3], qext[3];
+    for (int k = 0; k < 3; ++k) {
+      qlo[k] = static_cast<float>(V.col(k).minCoeff());
+      qext[k] = static_cast<float>(V.col(k).maxCoeff()) - qlo[k];
+    }
+    std::vector<std::pair<std::uint64_t, int>> key(static_cast<std::size_t>(nf));
+    for (int f = 0; f < nf; ++f) {
+      std::uint64_t code = 0;
+      for (int k = 0; k < 3; ++k) {
+        const float c = static_cast<float>((V(F(f, 0), k) + V(F(f, 1), k) + V(F(f, 2), k)) / Scalar(3));
+        const float x = qext[k] > 0 ? (c - qlo[k]) / qext[k] : 0.0f;
+        code |= spread_bits(static_cast<std::uint64_t>(std::clamp(x, 0.0f, 1.0f) * 2097151.0f)) << (2 - k);
+      }
+      key[static_cast<std::size_t>(f)] = {code, f};
+    }
+    std::sort(key.begin(), key.end());
+    // 2. The triangles in that order.
+    prims_.resize(static_cast<std::size_t>(nf));
+    for (int i = 0; i < nf; ++i) {
+      const int f = key[static_cast<std::size_t>(i)].second;
+      Prim& p = prims_[static_cast<std::size_t>(i)];
+      p.face = f;
+      for (int k = 0; k < 3; ++k) p.v[k] = F(f, k);
+    }
+    // 3. Top-down over ranges; a child range of at most kLeafSize triangles is a leaf stored in
+    //    its parent node, a larger one gets a node of its own.
+    nodes_.reserve(static_cast<std::size_t>(nf / 2 + 1));
+    nodes_.emplace_back();
+    struct Task { int node, begin, end; };
+    std::vector<Task> work;
+    if (nf <= kLeafSize) {
+      set_leaf(nodes_[0], 0, 0, nf);
+      set_leaf(nodes_[0], 1, nf, nf);  // empty leaf, empty box
+    } else {
+      work.push_back({0, 0, nf});
+    }
+    while (!work.empty()) {
+      const Task task = work.back();
+      work.pop_back();
+      const int count = task.end - task.begin;
+      int mid = task.begin + count / 2;
+      const std::uint64_t ka = key[static_cast<std::size_t>(task.begin)].first;
+      const std::uint64_t kb = key[static_cast<std::size_t>(task.end - 1)].first;
+      if (ka != kb) {
+        std::uint64_t bit = std::uint64_t(1) << 63;
+        while (!((ka ^ kb) & bit)) bit >>= 1;
+        const auto it = std::partition_point(key.begin() + task.begin, key.begin() + task.end,
+                                             [bit](const std::pair<std::uint64_t, int>& x) { return !(x.first & bit); });
+        mid = static_cast<int>(it - key.begin());
+      }
+      const int range[2][2] = {{task.begin, mid}, {mid, task.end}};
+      for (int c = 0; c < 2; ++c) {
+        const int b = range[c][0], e = range[c][1];
+        if (e - b <= kLeafSize) {
+          set_leaf(nodes_[static_cast<std::size_t>(task.node)], c, b, e);
+        } else {
+          const int child = static_cast<int>(nodes_.size());
+          nodes_.emplace_back();  // may reallocate: index, never hold references across this
+          nodes_[static_cast<std::size_t>(task.node)].child[c] = child;
+          nodes_[static_cast<std::size_t>(task.node)].count[c] = 0;
+          work.push_back({child, b, e});
+        }
+      }
+    }
+    // 4. Boxes of inner children bottom-up (a child always has a larger index than its parent).
+    for (std::size_t i = nodes_.size(); i-- > 0;) {
+      Node& n = nodes_[i];
+      for (int c = 0; c < 2; ++c) {
+        if (n.child[c] < 0) continue;
+        const Node& ch = nodes_[static_cast<std::size_t>(n.child[c])];
+        for (int k = 0; k < 3; ++k) {
+          n.lo[c][k] = std::min(ch.lo[0][k], ch.lo[1][k]);
+          n.hi[c][k] = std::max(ch.hi[0][k], ch.hi[1][k]);
+        }
+      }
+    }
+  }
+
+  /// @brief Number of triangles in the tree.
+  int size() const { return static_cast<int>(prims_.size()); }
+  /// @brief True when the tree holds no triangle.
+  bool empty() const { return prims_.empty(); }
+
+  /// @brief Does the closed segment [s, e] intersect a triangle for which skip(face, v) is false?
+  /// @param[in] s, e segment end points
+  /// @param[in] skip callable `bool(int face, const int* v)` (v: the face's 3 vertex indices);
+  ///            return true to ignore that triangle (e.g. the triangles incident to the query vertex)
+  /// @return true at the first non-skipped hit (traversal stops there).
+  /// Triangles coplanar with the segment are not hits; hits on edges and vertices are (barycentric
+  /// tolerance 1e-9), so a segment cannot slip between two triangles through their common edge.
+  template <class Skip>
+  bool segment_hits(const Vec& s, const Vec& e, Skip&& skip) const {
+    if (nodes_.empty()) return false;
+    const Vec d = e - s;
+    Scalar inv[3];
+    for (int k = 0; k < 3; ++k)
+      inv[k] = std::abs(d[k]) > std::numeric_limits<Scalar>::min() ? Scalar(1) / d[k]
+                                                                   : Scalar(1) / std::numeric_limits<Scalar>::min();
+    int stack[kStackSize];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const Node& n = nodes_[static_cast<std::size_t>(stack[--top])];
+      for (int c = 0; c < 2; ++c) {
+        if (!(segment_box(s, inv, n.lo[c], n.hi[c]) <= Scalar(1))) continue;
+        if (n.child[c] >= 0) {
+          stack[top++] = n.child[c];
+          continue;
+        }
+        const int first = -1 - n.child[c];
+        for (int i = first; i < first + n.count[c]; ++i) {
+          const Prim& p = prims_[static_cast<std::size_t>(i)];
+          if (segment_triangle(s, d, p) && !skip(p.face, p.v)) return true;
+        }
+      }
+    }
+    return false;
+  }
+
+  /// @brief Does the closed segment [s, e] intersect any triangle?
+  bool segment_hits(const Vec& s, const Vec& e) const {
+    return segment_hits(s, e, [](int, const int*) { return false; });
+  }
+
+  /// @brief Closest point of the surface to p.
+  /// @param[in] p query point
+  /// @param[in] max_squared_distance only look closer than this (infinity: everywhere)
+  /// @return squared distance, face and point; face == -1 if the tree is empty or nothing is
+  ///         closer than max_squared_distance.
+  Closest closest_point(const Vec& p,
+                        Scalar max_squared_distance = std::numeric_limits<Scalar>::infinity()) const {
+    Closest best;
+    best.squared_distance = max_squared_distance;
+    if (nodes_.empty()) return best;
+    // stack of (node, squared distance to its box) so that stale entries are pruned on pop
+    std::pair<int, Scalar> stack[kStackSize];
+    int top = 0;
+    stack[top++] = {0, Scalar(0)};
+    while (top > 0) {
+      const auto [ni, nd] = stack[--top];
+      if (!(nd < best.squared_distance)) continue;
+      const Node& n = nodes_[static_cast<std::size_t>(ni)];
+      Scalar dc[2];
+      for (int c = 0; c < 2; ++c) dc[c] = box_squared_distance(p, n.lo[c], n.hi[c]);
+      const int order[2] = {dc[0] <= dc[1] ? 0 : 1, dc[0] <= dc[1] ? 1 : 0};
+      // leaves now (nearer first); inner children pushed farther first, so the nearer pops first
+      int inner[2];
+      int ni2 = 0;
+      for (int o = 0; o < 2; ++o) {
+        const int c = order[o];
+        if (!(dc[c] < best.squared_distance)) continue;
+        if (n.child[c] >= 0) {
+          inner[ni2++] = c;
+          continue;
+        }
+        const int first = -1 - n.child[c];
+        for (int i = first; i < first + n.count[c]; ++i) {
+          const Prim& t = prims_[static_cast<std::size_t>(i)];
+          const Vec q = closest_on_triangle(p, t);
+          const Scalar d2 = (p - q).squaredNorm();
+          if (d2 < best.squared_distance) {
+            best.squared_distance = d2;
+            best.face = t.face;
+            best.point = q;
+          }
+        }
+      }
+      for (int k = ni2 - 1; k >= 0; --k) stack[top++] = {n.child[inner[k]], dc[inner[k]]};
+    }
+    return best;
+  }
+
+ private:
+  static constexpr int kLeafSize = 4;
+  // depth <= 63 code bits + 31 halvings of equal codes; each level pushes at most 2 entries
+  static constexpr int kStackSize = 2 * 96;
+  static constexpr double kBoxPad = 1e-6;
+  static constexpr Scalar kBaryTol = Scalar(1e-9);
+
+  struct alignas(64) Node {
+    float lo[2][3], hi[2][3];  ///< boxes of the two children (conservative)
+    int child[2] = {0, 0};     ///< >= 0: index of an inner child node; < 0: leaf, first = -1 - child
+    int count[2] = {0, 0};     ///< leaf: number of triangles (0: empty)
+  };
+  struct Prim {
+    int v[3];  ///< vertex indices
+    int face;  ///< index in F
+  };
+
+  // 21-bit integer -> every third bit of a 63-bit Morton code
+  static std::uint64_t spread_bits(std::uint64_t x) {
+    x &= 0x1fffffULL;
+    x = (x | (x << 32)) & 0x1f00000000ffffULL;
+    x = (x | (x << 16)) & 0x1f0000ff0000ffULL;
+    x = (x | (x << 8)) & 0x100f00f00f00f00fULL;
+    x = (x | (x << 4)) & 0x10c30c30c30c30c3ULL;
+    x = (x | (x << 2)) & 0x1249249249249249ULL;
+    return x;
+  }
+  static float round_down(Scalar x) {
+    float f = static_cast<float>(x);
+    if (static_cast<Scalar>(f) > x) f = std::nextafter(f, -std::numeric_limits<float>::infinity());
+    return f;
+  }
+  static float round_up(Scalar x) {
+    float f = static_cast<float>(x);
+    if (static_cast<Scalar>(f) < x) f = std::nextafter(f, std::numeric_limits<float>::infinity());
+    return f;
+  }
+
+  // Makes child c of n the leaf of triangles [b, e), with its padded box (empty range: empty box).
+  void set_leaf(Node& n, int c, int b, int e) const {
+    n.child[c] = -1 - b;
+    n.count[c] = e - b;
+    Scalar lo[3], hi[3];
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::numeric_limits<Scalar>::infinity();
+      hi[k] = -std::numeric_limits<Scalar>::infinity();
+    }
+    for (int i = b; i < e; ++i) {
+      const Prim& p = prims_[static_cast<std::size_t>(i)];
+      for (int k = 0; k < 3; ++k) {
+        const Scalar x0 = V_(p.v[0], k), x1 = V_(p.v[1], k), x2 = V_(p.v[2], k);
+        lo[k] = std::min({lo[k], x0, x1, x2});
+        hi[k] = std::max({hi[k], x0, x1, x2});
+      }
+    }
+    for (int k = 0; k < 3; ++k) {
+      if (b == e) {
+        n.lo[c][k] = std::numeric_limits<float>::infinity();
+        n.hi[c][k] = -std::numeric_limits<float>::infinity();
+        continue;
+      }
+      // relative pad (also covers the rounding to float) so that the tolerant triangle test is
+      // never pruned by its box
+      const Scalar pad = static_cast<Scalar>(kBoxPad) * (std::abs(lo[k]) + std::abs(hi[k]) + (hi[k] - lo[k]));
+      n.lo[c][k] = round_down(lo[k] - pad);
+      n.hi[c][k] = round_up(hi[k] + pad);
+    }
+  }
+
+  // Slab test of the segment s + t d, t in [0, 1], against a box, branch-free: inv[k] = 1 / d[k],
+  // or a huge finite value for a (near) zero d[k], for which a point outside the slab gives an
+  // empty interval and a point inside gives no constraint.
+  // @return the entry parameter in [0, 1], or infinity if the segment misses the box
+  static Scalar segment_box(const Vec& s, const Scalar* inv, const float* lo, const float* hi) {
+    Scalar t0 = Scalar(0), t1 = Scalar(1);
+    for (int k = 0; k < 3; ++k) {
+      const Scalar a = (static_cast<Scalar>(lo[k]) - s[k]) * inv[k];
+      const Scalar b = (static_cast<Scalar>(hi[k]) - s[k]) * inv[k];
+      t0 = std::max(t0, std::min(a, b));
+      t1 = std::min(t1, std::max(a, b));
+    }
+    return t0 <= t1 ? t0 : std::numeric_limits<Scalar>::infinity();
+  }
+
+  Vec corner(const Prim& p, int k) const { return V_.row(p.v[k]).transpose(); }
+
+  // Moller-Trumbore restricted to t in [0, 1]
+  bool segment_triangle(const Vec& s, const Vec& d, const Prim& p) const {
+    const Vec p0 = corner(p, 0), e1 = corner(p, 1) - p0, e2 = corner(p, 2) - p0;
+    const Vec pvec = d.cross(e2);
+    const Scalar det = e1.dot(pvec);
+    if (det == Scalar(0) || !std::isfinite(det)) return false;  // parallel or degenerate triangle
+    const Scalar inv = Scalar(1) / det;
+    const Vec tvec = s - p0;
+    const Scalar u = tvec.dot(pvec) * inv;
+    if (u < -kBaryTol || u > Scalar(1) + kBaryTol) return false;
+    const Vec qvec = tvec.cross(e1);
+    const Scalar v = d.dot(qvec) * inv;
+    if (v < -kBaryTol || u + v > Scalar(1) + kBaryTol) return false;
+    const Scalar t = e2.dot(qvec) * inv;
+    return t >= Scalar(0) && t <= Scalar(1);
+  }
+
+  static Scalar box_squared_distance(const Vec& p, const float* lo, const float* hi) {
+    Scalar d2 = Scalar(0);
+    for (int k = 0; k < 3; ++k) {
+      const Scalar l = static_cast<Scalar>(lo[k]), h = static_cast<Scalar>(hi[k]);
+      if (!(l <= h)) return std::numeric_limits<Scalar>::infinity();  // empty box
+      const Scalar e = p[k] < l ? l - p[k] : (p[k] > h ? p[k] - h : Scalar(0));
+      d2 += e * e;
+    }
+    return d2;
+  }
+
+  // Closest point on a triangle (Ericson, Real-Time Collision Detection, Sec. 5.1.5).
+  Vec closest_on_triangle(const Vec& p, const Prim& t) const {
+    const Vec a = corner(t, 0);
+    const Vec ab = corner(t, 1) - a;
+    const Vec ac = corner(t, 2) - a;
+    const Vec ap = p - a;
+    const Scalar d1 = ab.dot(ap), d2 = ac.dot(ap);
+    if (d1 <= Scalar(0) && d2 <= Scalar(0)) return a;
+    const Vec bp = ap - ab;
+    const Scalar d3 = ab.dot(bp), d4 = ac.dot(bp);
+    if (d3 >= Scalar(0) && d4 <= d3) return a + ab;
+    const Scalar vc = d1 * d4 - d3 * d2;
+    if (vc <= Scalar(0) && d1 >= Scalar(0) && d3 <= Scalar(0)) {
+      const Scalar den = d1 - d3;
+      return den > Scalar(0) ? Vec(a + (d1 / den) * ab) : a;
+    }
+    const Vec cp = ap - ac;
+    const Scalar d5 = ab.dot(cp), d6 = ac.dot(cp);
+    if (d6 >= Scalar(0) && d5 <= d6) return a + ac;
+    const Scalar vb = d5 * d2 - d1 * d6;
+    if (vb <= Scalar(0) && d2 >= Scalar(0) && d6 <= Scalar(0)) {
+      const Scalar den = d2 - d6;
+      return den > Scalar(0) ? Vec(a + (d2 / den) * ac) : a;
+    }
+    const Scalar va = d3 * d6 - d5 * d4;
+    if (va <= Scalar(0) && (d4 - d3) >= Scalar(0) && (d5 - d6) >= Scalar(0)) {
+      const Scalar den = (d4 - d3) + (d5 - d6);
+      return den > Scalar(0) ? Vec(a + ab + ((d4 - d3) / den) * (ac - ab)) : Vec(a + ab);
+    }
+    const Scalar sum = va + vb + vc;
+    if (!(sum > Scalar(0))) {
+      // degenerate triangle: the best point of its three edges
+      Vec best = a;
+      Scalar bd = ap.squaredNorm();
+      const Vec ends[3][2] = {{a, Vec(a + ab)}, {a, Vec(a + ac)}, {Vec(a + ab), Vec(a + ac)}};
+      for (const auto& e : ends) {
+        const Vec dir = e[1] - e[0];
+        const Scalar l2 = dir.squaredNorm();
+        const Scalar s = l2 > Scalar(0) ? std::clamp((p - e[0]).dot(dir) / l2, Scalar(0), Scalar(1)) : Scalar(0);
+        const Vec q = e[0] + s * dir;
+        const Scalar qd = (p - q).squaredNorm();
+        if (qd < bd) {
+          bd = qd;
+          best = q;
+        }
+      }
+      return best;
+    }
+    const Scalar denom = Scalar(1) / sum;
+    return a + (vb * denom) * ab + (vc * denom) * ac;
+  }
+
+  std::vector<Node> nodes_;   ///< nodes_[0] is the root
+  Positions<Scalar> V_;       ///< copy of the positions
+  std::vector<Prim> prims_;   ///< triangles in leaf order
+};
+
+}  // namespace chibi::detail
+// end chibi/detail/aabb.hpp
+// begin chibi/detail/segment.hpp
+/// @file detail/segment.hpp
+/// @brief Closest point of a line segment to a point: proj_j(v) and t_j(v) of Eq. 3-5 (Shen et
+/// al. 2012), also the bone distance d(v) of the heat weights [Baran & Popovic 2007].
+///
+/// Not API: used by weights/heat.hpp and the skinning code.
+
+
+#include <algorithm>
+
+namespace chibi::detail {
+
+/// @brief Result of closest_point_on_segment.
+template <class Scalar>
+struct SegmentPoint {
+  Vec3<Scalar> point;       ///< closest point a + t (b - a) of the segment
+  Scalar t;                 ///< its parameter in [0, 1] (0 at a, 1 at b)
+  Scalar squared_distance;  ///< |p - point|^2
+};
+
+/// @brief Closest point of the segment [a, b] to p, with its parameter t in [0, 1].
+/// @param[in] p query point
+/// @param[in] a segment start (t = 0)
+/// @param[in] b segment end (t = 1)
+/// @return the closest point, t and the squared distance. A degenerate segment (a == b) gives t = 0.
+///         The end points are returned exactly (t == 0 gives a, t == 1 gives b), so two bones
+///         meeting at a joint give bit-identical distances to points whose closest point is that joint.
+template <class Scalar>
+SegmentPoint<Scalar> closest_point_on_segment(const Vec3<Scalar>& p, const Vec3<Scalar>& a,
+                                              const Vec3<Scalar>& b) {
+  const Vec3<Scalar> ab = b - a;
+  const Scalar len2 = ab.squaredNorm();
+  Scalar t = Scalar(0);
+  if (len2 > Scalar(0)) t = std::clamp((p - a).dot(ab) / len2, Scalar(0), Scalar(1));
+  SegmentPoint<Scalar> r;
+  r.t = t;
+  if (t <= Scalar(0))
+    r.point = a;
+  else if (t >= Scalar(1))
+    r.point = b;
+  else
+    r.point = a + t * ab;
+  r.squared_distance = (p - r.point).squaredNorm();
+  return r;
+}
+
+}  // namespace chibi::detail
+// end chibi/detail/segment.hpp
+
+#include <Eigen/Core>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <string>
+#include <vector>
+
+namespace chibi {
+
+/// @brief Parameters of heat_weights.
+template <class Scalar>
+struct HeatWeightsOptions {
+  /// c in H_ii = c / d^2 (> 0). 1 is the paper's; larger values make weights more local.
+  Scalar heat_constant = Scalar(1);
+  /// Use only bones visible from the vertex (the paper). false: the nearest bone, always.
+  bool visibility = true;
+  /// When the nearest bone of a vertex is hidden: true looks farther for the nearest bone that is
+  /// visible (METHOD.md); false gives the vertex no heat source (H_ii = 0), so it gets its weights
+  /// by diffusion from its neighbours, as Pinocchio's code does. (Ties are checked either way.)
+  bool search_farther = true;
+  /// Fraction of the vertex-to-bone segment skipped at the vertex end in the visibility test,
+  /// in [0, 1): keeps the segment off the vertex's own one-ring neighbourhood.
+  Scalar visibility_shrink = Scalar(1e-3);
+  /// Bones whose distance is within this relative tolerance of the nearest share the vertex (>= 0).
+  Scalar tie_tolerance = Scalar(1e-6);
+  /// Weights below this are set to 0 before normalisation, in [0, 1).
+  Scalar min_weight = Scalar(1e-8);
+  /// Threads for the visibility tests and the solve (>= 0; 0: the hardware's, at most 8). The
+  /// result does not depend on it.
+  int threads = 0;
+};
+
+/// @brief What heat_weights did, for reports and profiling (milliseconds are wall-clock).
+struct HeatWeightsStats {
+  int vertices_without_visible_bone = 0;  ///< vertices that saw no bone (before any fallback)
+  int components = 0;                     ///< connected components (vertices in no face count as one each)
+  int fallback_components = 0;            ///< components that saw no bone (nearest bone used)
+  int fallback_rows = 0;                  ///< rows all zero after clamping (nearest bone used)
+  double assemble_ms = 0;    ///< cotangents, areas, sparse matrix, components, right-hand sides
+  double visibility_ms = 0;  ///< AABB build + nearest visible bone of every vertex
+  double analyze_ms = 0;     ///< fill-reducing ordering (AMD) + symbolic factorization
+  double factorize_ms = 0;   ///< numeric sparse LDL^T
+  double solve_ms = 0;       ///< all #bones right-hand sides at once
+  double finish_ms = 0;      ///< clamping, normalisation, fallbacks
+  double total_ms = 0;       ///< the whole call (wall clock)
+};
+
+/// @brief Bone weights: row i holds the weights of vertex i.
+template <class Scalar>
+struct BoneWeights {
+  /// #V by #bones, column b = skeleton.bones()[b]; every entry in [0, 1], every row sums to 1.
+  Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> W;
+  std::vector<std::string> warnings;  ///< fallbacks taken (see the file comment)
+  HeatWeightsStats stats;
+};
+
+namespace detail {
+
+/// Union-find with path halving.
+struct DisjointSets {
+  std::vector<int> parent;
+  explicit DisjointSets(int n) : parent(static_cast<std::size_t>(n)) { std::iota(parent.begin(), parent.end(), 0); }
+  int find(int x) {
+    while (parent[static_cast<std::size_t>(x)] != x) {
+      auto& p = parent[static_cast<std::size_t>(x)];
+      p = parent[static_cast<std::size_t>(p)];
+      x = p;
+    }
+    return x;
+  }
+  void unite(int a, int b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+  }
+};
+
+inline double elapsed_ms(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// Distances of one vertex to every bone, and the extraction of bones in increasing distance.
+struct BoneDistances {
+  std::vector<double> d2;
+  std::vector<Vec3<double>> proj;
+  std::vector<char> used;
+};
+
+/// The nearest bones of vertex i, visible ones only if `tree` is given. Fills `ties` with the
+/// nearest bones within the tolerance; returns the squared distance, or -1 if none qualifies.
+inline double nearest_bones(const Positions<double>& V, int i, const std::vector<Vec3<double>>& A,
+                            const std::vector<Vec3<double>>& B, const TriangleTree<double>* tree,
+                            double shrink, double tol2, bool search_farther, BoneDistances& work,
+                            std::vector<int>& ties) {
+  const std::size_t nb = A.size();
+  work.d2.resize(nb);
+  work.proj.resize(nb);
+  work.used.assign(nb, 0);
+  const Vec3<double> v = V.row(i).transpose();
+  for (std::size_t j = 0; j < nb; ++j) {
+    const auto s = closest_point_on_segment(v, A[j], B[j]);
+    work.d2[j] = s.squared_distance;
+    work.proj[j] = s.point;
+  }
+  ties.clear();
+  double best = -1, nearest = 0;
+  const auto skip = [i](int, const int* f) { return f[0] == i || f[1] == i || f[2] == i; };
+  for (std::size_t n = 0; n < nb; ++n) {
+    std::size_t j = nb;
+    for (std::size_t k = 0; k < nb; ++k)
+      if (!work.used[k] && (j == nb || work.d2[k] < work.d2[j])) j = k;
+    work.used[j] = 1;
+    if (best >= 0 && work.d2[j] > best * tol2) break;
+    if (!search_farther && n > 0 && work.d2[j] > nearest * tol2) break;
+    if (n == 0) nearest = work.d2[j];
+    bool visible = true;
+    if (tree) {
+      const Vec3<double> start = v + shrink * (work.proj[j] - v);
+      visible = !tree->segment_hits(start, work.proj[j], skip);
+    }
+    if (!visible) continue;
+    if (best < 0) best = work.d2[j];
+    ties.push_back(static_cast<int>(j));
+  }
+  return best;
+}
+
+/// Runs fn(begin, end) over [0, n) in chunks of `chunk`, on `threads` threads (the calling one
+/// included) taking chunks in turn. Results are deterministic when fn's work per index is
+/// independent. Exceptions thrown by fn are rethrown here (the first one).
+template <class Fn>
+void parallel_chunks(int n, int threads, int chunk, Fn&& fn) {
+  const int nchunks = (n + chunk - 1) / chunk;
+  threads = std::max(1, std::min(threads, nchunks));
+  if (threads == 1) {
+    if (n > 0) fn(0, n);
+    return;
+  }
+  std::atomic<int> next{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto worker = [&]() {
+    try {
+      for (int c = next++; c < nchunks; c = next++) fn(c * chunk, std::min(n, (c + 1) * chunk));
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(error_mutex);
+      if (!error) error = std::current_exception();
+      next = nchunks;
+    }
+  };
+  std::vector<std::thread> pool;
+  pool.reserve(static_cast<std::size_t>(threads - 1));
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+}
+
+/// Number of threads to use for an option value (0: the hardware's, at most 8).
+inline int thread_count(int requested) {
+  if (requested > 0) return requested;
+  const unsigned hw = std::thread::hardware_concurrency();
+  return static_cast<int>(std::clamp(hw, 1u, 8u));
+}
+
+/// The core, in double precision, on validated input.
+inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const Triangles& F,
+                                             const std::vector<Vec3<double>>& A,
+                                             const std::vector<Vec3<double>>& B,
+                                             const HeatWeightsOptions<double>& opt) {
+  using Clock = std::chrono::steady_clock;
+  const auto t_begin = Clock::now();
+  const char* fn = "heat_weights";
+  const int n = static_cast<int>(V.rows());
+  const int nf = static_cast<int>(F.rows());
+  const int nb = static_cast<int>(A.size());
+  const int threads = thread_count(opt.threads);
+  BoneWeights<double> out;
+  auto& st = out.stats;
+
+  // Bounding-box diagonal: scale of the distance and mass floors.
+  Vec3<double> lo = V.colwise().minCoeff().transpose(), hi = V.colwise().maxCoeff().transpose();
+  for (int j = 0; j < nb; ++j) {
+    lo = lo.cwiseMin(A[static_cast<std::size_t>(j)]).cwiseMin(B[static_cast<std::size_t>(j)]);
+    hi = hi.cwiseMax(A[static_cast<std::size_t>(j)]).cwiseMax(B[static_cast<std::size_t>(j)]);
+  }
+  const double diag = (hi - lo).norm();
+  const double dmin2 = diag > 0 ? (1e-6 * diag) * (1e-6 * diag) : 1e-300;
+  const double tol2 = (1 + opt.tie_tolerance) * (1 + opt.tie_tolerance);
+  const auto set_source = [&](Eigen::MatrixXd& R, Eigen::VectorXd& H, int i, double d2, const std::vector<int>& ties) {
+    H(i) = opt.heat_constant / std::max(d2, dmin2);
+    for (int j : ties) R(i, j) = 1.0 / static_cast<double>(ties.size());
+  };
+
+  // --- assemble -L (lower triangle, compressed columns built directly), the mixed areas M and
+  //     the connected components: none of it depends on the bones
+  auto t0 = Clock::now();
+  Eigen::VectorXd M = Eigen::VectorXd::Zero(n);
+  Eigen::SparseMatrix<double> Amat(n, n);
+  DisjointSets ds(n);
+  std::vector<char> in_face(static_cast<std::size_t>(n), 0);
+  {
+    Eigen::VectorXd D = Eigen::VectorXd::Zero(n);  // diagonal of -L
+    std::vector<int> start(static_cast<std::size_t>(n) + 1, 0);
+    std::vector<int> erow(3 * static_cast<std::size_t>(nf)), ecol(3 * static_cast<std::size_t>(nf));
+    std::vector<double> eval(3 * static_cast<std::size_t>(nf));
+    std::size_t ne = 0;
+    for (int f = 0; f < nf; ++f) {
+      const int idx[3] = {F(f, 0), F(f, 1), F(f, 2)};
+      for (int k = 0; k < 3; ++k) in_face[static_cast<std::size_t>(idx[k])] = 1;
+      ds.unite(idx[0], idx[1]);
+      ds.unite(idx[0], idx[2]);
+      if (idx[0] == idx[1] || idx[1] == idx[2] || idx[2] == idx[0]) continue;
+      const Vec3<double> p0 = V.row(idx[0]).transpose(), p1 = V.row(idx[1]).transpose(), p2 = V.row(idx[2]).transpose();
+      double c[3], a[3] = {0, 0, 0};
+      face_half_cotangents(p0, p1, p2, c);
+      face_mixed_areas(p0, p1, p2, a);
+      for (int k = 0; k < 3; ++k) {
+        M(idx[k]) += a[k];
+        const int u = idx[(k + 1) % 3], v = idx[(k + 2) % 3];
+        D(u) += c[k];
+        D(v) += c[k];
+        erow[ne] = std::max(u, v);
+        ecol[ne] = std::min(u, v);
+        eval[ne] = -c[k];
+        ++start[static_cast<std::size_t>(ecol[ne]) + 1];
+        ++ne;
+      }
+    }
+    for (int j = 0; j < n; ++j) start[static_cast<std::size_t>(j) + 1] += start[static_cast<std::size_t>(j)];
+    // bucket the entries by column, then per column: the diagonal first, then the rows > j
+    // ascending with duplicates (an edge of two faces) summed
+    std::vector<std::pair<int, double>> bucket(ne);
+    {
+      std::vector<int> fill(start.begin(), start.end() - 1);
+      for (std::size_t e = 0; e < ne; ++e)
+        bucket[static_cast<std::size_t>(fill[static_cast<std::size_t>(ecol[e])]++)] = {erow[e], eval[e]};
+    }
+    std::vector<int>().swap(erow);
+    std::vector<int>().swap(ecol);
+    std::vector<double>().swap(eval);
+    Amat.resizeNonZeros(static_cast<Eigen::Index>(ne) + n);  // upper bound; trimmed below
+    int* outer = Amat.outerIndexPtr();
+    int* inner = Amat.innerIndexPtr();
+    double* value = Amat.valuePtr();
+    int nz = 0;
+    for (int j = 0; j < n; ++j) {
+      outer[j] = nz;
+      inner[nz] = j;
+      value[nz] = D(j);
+      ++nz;
+      const auto b0 = bucket.begin() + start[static_cast<std::size_t>(j)];
+      const auto b1 = bucket.begin() + start[static_cast<std::size_t>(j) + 1];
+      std::sort(b0, b1, [](const std::pair<int, double>& x, const std::pair<int, double>& y) { return x.first < y.first; });
+      for (auto it = b0; it != b1; ++it) {
+        if (inner[nz - 1] == it->first) {
+          value[nz - 1] += it->second;
+        } else {
+          inner[nz] = it->first;
+          value[nz] = it->second;
+          ++nz;
+        }
+      }
+    }
+    outer[n] = nz;
+    Amat.data().resize(nz);
+  }
+  {
+    const double mean = M.sum() / n;
+    const double floor = 1e-8 * (mean > 0 ? mean : (diag > 0 ? diag * diag : 1.0));
+    for (int i = 0; i < n; ++i) M(i) = std::max(M(i), floor);
+  }
+  st.assemble_ms = elapsed_ms(t0);
+
+  // --- fill-reducing ordering and symbolic factorization (the pattern only). (Running it on a
+  //     thread of its own during the visibility tests was measured: no gain on 2 cores.)
+  t0 = Clock::now();
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> solver;
+  solver.analyzePattern(Amat);
+  st.analyze_ms = elapsed_ms(t0);
+
+  // --- visibility: nearest visible bone(s) of every vertex -> H (without the mass) and p in R
+  t0 = Clock::now();
+  TriangleTree<double> tree;
+  const TriangleTree<double>* tree_ptr = opt.visibility ? &tree : nullptr;
+  if (opt.visibility) tree.build(V, F);
+  Eigen::VectorXd H = Eigen::VectorXd::Zero(n);
+  Eigen::MatrixXd R = Eigen::MatrixXd::Zero(n, nb);  // p now, M H p later
+  parallel_chunks(n, threads, 128, [&](int begin, int end) {
+    BoneDistances work;
+    std::vector<int> ties;
+    for (int i = begin; i < end; ++i) {
+      const double d2 = nearest_bones(V, i, A, B, tree_ptr, opt.visibility_shrink, tol2, opt.search_farther, work, ties);
+      if (d2 >= 0) set_source(R, H, i, d2, ties);
+    }
+  });
+  st.vertices_without_visible_bone = static_cast<int>((H.array() == 0).count());
+  st.visibility_ms = elapsed_ms(t0);
+
+  // --- components that see no bone, then the heat terms M H on the diagonal and in R
+  t0 = Clock::now();
+  std::vector<int> comp(static_cast<std::size_t>(n));
+  std::vector<int> comp_size, comp_first;
+  std::vector<char> comp_anchored;
+  {
+    std::vector<int> id(static_cast<std::size_t>(n), -1);
+    for (int i = 0; i < n; ++i) {
+      const int r = ds.find(i);
+      if (id[static_cast<std::size_t>(r)] < 0) {
+        id[static_cast<std::size_t>(r)] = static_cast<int>(comp_size.size());
+        comp_size.push_back(0);
+        comp_first.push_back(i);
+        comp_anchored.push_back(0);
+      }
+      const int c = id[static_cast<std::size_t>(r)];
+      comp[static_cast<std::size_t>(i)] = c;
+      ++comp_size[static_cast<std::size_t>(c)];
+      if (H(i) > 0) comp_anchored[static_cast<std::size_t>(c)] = 1;
+    }
+  }
+  st.components = static_cast<int>(comp_size.size());
+  {
+    const int isolated = static_cast<int>(std::count(in_face.begin(), in_face.end(), char(0)));
+    if (isolated > 0) {
+      int first = 0;
+      while (in_face[static_cast<std::size_t>(first)]) ++first;
+      out.warnings.push_back(cat(fn, ": ", isolated, " vertices (first ", first,
+                                 ") are in no triangle; each takes its nearest bone"));
+    }
+  }
+  // A component that sees no bone would leave the system singular (and Eigen's simplicial
+  // Cholesky does not reliably say so): its vertices take the nearest bone ignoring visibility.
+  {
+    std::vector<int> bad;
+    for (std::size_t c = 0; c < comp_size.size(); ++c)
+      if (!comp_anchored[c]) bad.push_back(static_cast<int>(c));
+    st.fallback_components = static_cast<int>(bad.size());
+    if (!bad.empty()) {
+      BoneDistances work;
+      std::vector<int> ties;
+      for (int i = 0; i < n; ++i) {
+        if (comp_anchored[static_cast<std::size_t>(comp[static_cast<std::size_t>(i)])]) continue;
+        const double d2 = nearest_bones(V, i, A, B, nullptr, 0, tol2, true, work, ties);
+        R.row(i).setZero();
+        set_source(R, H, i, d2, ties);
+      }
+      const std::size_t shown = std::min<std::size_t>(bad.size(), 10);
+      for (std::size_t k = 0; k < shown; ++k) {
+        const auto c = static_cast<std::size_t>(bad[k]);
+        out.warnings.push_back(cat(fn, ": connected component ", c, " of ", comp_size.size(), " (", comp_size[c],
+                                   " vertices, first vertex ", comp_first[c],
+                                   ") sees no bone; its vertices take the nearest bone ignoring visibility"));
+      }
+      if (bad.size() > shown)
+        out.warnings.push_back(cat(fn, ": ", bad.size() - shown, " more components see no bone (same fallback)"));
+    }
+  }
+  {
+    double* value = Amat.valuePtr();
+    const int* outer = Amat.outerIndexPtr();
+    for (int i = 0; i < n; ++i) {
+      const double mh = M(i) * H(i);
+      value[outer[i]] += mh;  // the diagonal is the first entry of its column
+      if (mh != 0) R.row(i) *= mh;
+    }
+  }
+  st.assemble_ms += elapsed_ms(t0);
+
+  // --- numeric factorization
+  t0 = Clock::now();
+  solver.factorize(Amat);
+  if (solver.info() != Eigen::Success)
+    fail(ErrorCode::solver_failure, fn, "factorization of the ", n, " by ", n, " heat matrix failed (",
+         solver.info() == Eigen::NumericalIssue ? "numerical issue" : "invalid input", ")");
+  st.factorize_ms = elapsed_ms(t0);
+
+  // --- solve all bones at once (columns split between threads: each column is independent)
+  t0 = Clock::now();
+  Eigen::MatrixXd W(n, nb);
+  {
+    const int groups = std::min(threads, nb);
+    const int per = (nb + groups - 1) / groups;
+    parallel_chunks(nb, groups, per, [&](int b0, int b1) {
+      W.middleCols(b0, b1 - b0) = solver.solve(R.middleCols(b0, b1 - b0));
+    });
+  }
+  if (!W.allFinite())
+    fail(ErrorCode::solver_failure, fn, "solving the heat system for ", nb, " bones produced non-finite values");
+  st.solve_ms = elapsed_ms(t0);
+  Eigen::MatrixXd().swap(R);
+
+  // --- clamp, fall back, normalise
+  t0 = Clock::now();
+  {
+    int bad = 0, first = -1;
+    BoneDistances work;
+    std::vector<int> ties;
+    for (int i = 0; i < n; ++i) {
+      double sum = 0;
+      for (int j = 0; j < nb; ++j) {
+        double& w = W(i, j);
+        if (!(w >= opt.min_weight)) w = 0;
+        sum += w;
+      }
+      if (sum > 0) {
+        W.row(i) /= sum;
+        continue;
+      }
+      ++bad;
+      if (first < 0) first = i;
+      // the nearest visible bone(s) if any, else the nearest
+      if (nearest_bones(V, i, A, B, tree_ptr, opt.visibility_shrink, tol2, true, work, ties) < 0)
+        nearest_bones(V, i, A, B, nullptr, 0, tol2, true, work, ties);
+      for (int j : ties) W(i, j) = 1.0 / static_cast<double>(ties.size());
+    }
+    st.fallback_rows = bad;
+    if (bad > 0)
+      out.warnings.push_back(cat(fn, ": ", bad, " vertices (first ", first,
+                                 ") had no weight left after clamping; each takes its nearest bone"));
+  }
+  st.finish_ms = elapsed_ms(t0);
+  out.W = std::move(W);
+  st.total_ms = elapsed_ms(t_begin);
+  return out;
+}
+
+template <class Scalar>
+void require_valid_options(const HeatWeightsOptions<Scalar>& o, const char* fn) {
+  if (!(std::isfinite(o.heat_constant) && o.heat_constant > 0))
+    fail(ErrorCode::invalid_argument, fn, "heat_constant must be finite and > 0 (got ", o.heat_constant, ")");
+  if (!(o.visibility_shrink >= 0 && o.visibility_shrink < 1))
+    fail(ErrorCode::invalid_argument, fn, "visibility_shrink must be in [0, 1) (got ", o.visibility_shrink, ")");
+  if (!(std::isfinite(o.tie_tolerance) && o.tie_tolerance >= 0))
+    fail(ErrorCode::invalid_argument, fn, "tie_tolerance must be finite and >= 0 (got ", o.tie_tolerance, ")");
+  if (!(o.min_weight >= 0 && o.min_weight < 1))
+    fail(ErrorCode::invalid_argument, fn, "min_weight must be in [0, 1) (got ", o.min_weight, ")");
+  if (o.threads < 0) fail(ErrorCode::invalid_argument, fn, "threads must be >= 0 (got ", o.threads, ")");
+}
+
+}  // namespace detail
+
+/// @brief Bone weights of every vertex by heat equilibrium (see the file comment).
+/// @tparam Scalar float or double (the computation itself is always in double)
+/// @param[in] mesh the character: #V by 3 positions, #F by 3 triangles; may be open, have several
+///            connected components, degenerate triangles and vertices in no triangle
+/// @param[in] skeleton the embedded skeleton; only joint positions and parents are used
+/// @param[in] options see HeatWeightsOptions
+/// @return W (#V by #bones, column b = skeleton.bones()[b], rows in [0, 1] summing to 1), the
+///         warnings of every fallback taken, and stats (counts, stage timings).
+/// @throws chibi::InvalidInput (invalid_mesh) for an empty mesh, a non-finite coordinate or an
+///         index out of range; (invalid_skeleton) for a skeleton without bones, a joint parent out
+///         of range or a non-finite joint; (invalid_argument) for an option out of range.
+/// @throws chibi::SolverError if the factorization fails or the solve produces non-finite values.
+template <class Scalar>
+BoneWeights<Scalar> heat_weights(const MeshData<Scalar>& mesh, const Skeleton<Scalar>& skeleton,
+                                 const HeatWeightsOptions<Scalar>& options = {}) {
+  static_assert(std::is_floating_point_v<Scalar>, "chibi::heat_weights: Scalar must be float or double");
+  const char* fn = "heat_weights";
+  detail::require_valid_options(options, fn);
+  detail::require_valid_mesh(mesh.V, mesh.F, fn);
+  if (mesh.V.rows() == 0) detail::fail(ErrorCode::invalid_mesh, fn, "the mesh has no vertices");
+  const int nj = static_cast<int>(skeleton.joints.size());
+  for (int j = 0; j < nj; ++j) {
+    const auto& jt = skeleton.joints[static_cast<std::size_t>(j)];
+    if (!jt.position.allFinite())
+      detail::fail(ErrorCode::invalid_skeleton, fn, "joint ", j, " '", jt.name, "' has a non-finite position");
+    if (jt.parent < -1 || jt.parent >= nj)
+      detail::fail(ErrorCode::invalid_skeleton, fn, "joint ", j, " '", jt.name, "' has parent ", jt.parent,
+                   " out of range (", nj, " joints)");
+  }
+  const auto bones = skeleton.bones();
+  if (bones.empty()) detail::fail(ErrorCode::invalid_skeleton, fn, "the skeleton has no bone (", nj, " joints)");
+  std::vector<Vec3<double>> A, B;
+  A.reserve(bones.size());
+  B.reserve(bones.size());
+  for (const auto& b : bones) {
+    A.push_back(skeleton.joints[static_cast<std::size_t>(b.parent)].position.template cast<double>());
+    B.push_back(skeleton.joints[static_cast<std::size_t>(b.child)].position.template cast<double>());
+  }
+  HeatWeightsOptions<double> o;
+  o.heat_constant = static_cast<double>(options.heat_constant);
+  o.visibility = options.visibility;
+  o.search_farther = options.search_farther;
+  o.visibility_shrink = static_cast<double>(options.visibility_shrink);
+  o.tie_tolerance = static_cast<double>(options.tie_tolerance);
+  o.min_weight = static_cast<double>(options.min_weight);
+  o.threads = options.threads;
+  BoneWeights<double> r;
+  if constexpr (std::is_same_v<Scalar, double>) {
+    r = detail::heat_weights_core(mesh.V, mesh.F, A, B, o);
+    return r;
+  } else {
+    const Positions<double> Vd = mesh.V.template cast<double>();
+    r = detail::heat_weights_core(Vd, mesh.F, A, B, o);
+    BoneWeights<Scalar> out;
+    out.W = r.W.template cast<Scalar>();
+    out.warnings = std::move(r.warnings);
+    out.stats = r.stats;
+    return out;
+  }
+}
+
+/// @brief heat_weights of Eigen matrices V (#V by 3) and F (#F by 3), any layout.
+/// @throws as heat_weights(mesh, skeleton, options), plus invalid_mesh if V or F is not #. by 3.
+template <class DerivedV, class DerivedF>
+BoneWeights<typename DerivedV::Scalar> heat_weights(
+    const Eigen::MatrixBase<DerivedV>& V, const Eigen::MatrixBase<DerivedF>& F,
+    const Skeleton<typename DerivedV::Scalar>& skeleton,
+    const HeatWeightsOptions<typename DerivedV::Scalar>& options = {}) {
+  using Scalar = typename DerivedV::Scalar;
+  static_assert(std::is_floating_point_v<Scalar>, "chibi::heat_weights: V must hold float or double");
+  if (V.cols() != 3) detail::fail(ErrorCode::invalid_mesh, "heat_weights", "V has ", V.cols(), " columns (expected #V by 3)");
+  if (F.cols() != 3) detail::fail(ErrorCode::invalid_mesh, "heat_weights", "F has ", F.cols(), " columns (expected #F by 3)");
+  return heat_weights(detail::to_canonical<Scalar>(V, F), skeleton, options);
+}
+
+/// @brief Checks a user-provided weight matrix.
+/// @param[in] W #V by #bones weights
+/// @param[in] vertex_count expected #V
+/// @param[in] bone_count expected #bones
+/// @param[in] tolerance allowed deviation of a row sum from 1
+/// @throws chibi::InvalidInput (invalid_argument) if W is not vertex_count by bone_count, or
+///         naming the first bad row: a non-finite entry, a negative entry, a row sum off by more
+///         than the tolerance.
+template <class Derived>
+void validate_weights(const Eigen::MatrixBase<Derived>& W, Eigen::Index vertex_count, Eigen::Index bone_count,
+                      double tolerance = 1e-4) {
+  const char* fn = "validate_weights";
+  if (W.rows() != vertex_count || W.cols() != bone_count)
+    detail::fail(ErrorCode::invalid_argument, fn, "weights are ", W.rows(), " by ", W.cols(), " (expected #V by #bones = ",
+                 vertex_count, " by ", bone_count, ")");
+  for (Eigen::Index i = 0; i < W.rows(); ++i) {
+    double sum = 0;
+    for (Eigen::Index j = 0; j < W.cols(); ++j) {
+      const double w = static_cast<double>(W(i, j));
+      if (!std::isfinite(w))
+        detail::fail(ErrorCode::invalid_argument, fn, "weight of vertex ", i, " for bone ", j, " is not finite (", w, ")");
+      if (w < 0)
+        detail::fail(ErrorCode::invalid_argument, fn, "weight of vertex ", i, " for bone ", j, " is negative (", w, ")");
+      sum += w;
+    }
+    if (!(std::abs(sum - 1) <= tolerance))
+      detail::fail(ErrorCode::invalid_argument, fn, "weights of vertex ", i, " sum to ", sum, " (expected 1 within ",
+                   tolerance, ")");
+  }
+}
+
+/// @brief Makes every row of W a partition of unity: negative entries become 0, rows are divided
+/// by their sum.
+/// @param[in,out] W #V by #bones weights (a matrix, Map or block)
+/// @throws chibi::InvalidInput (invalid_argument), with W unchanged, if an entry is not finite or
+///         a row has no positive entry (naming the first such row).
+template <class Derived>
+void normalize_weights(Eigen::MatrixBase<Derived>& W) {
+  using S = typename Derived::Scalar;
+  const char* fn = "normalize_weights";
+  for (Eigen::Index i = 0; i < W.rows(); ++i) {
+    bool positive = false;
+    for (Eigen::Index j = 0; j < W.cols(); ++j) {
+      const S w = W(i, j);
+      if (!std::isfinite(static_cast<double>(w)))
+        detail::fail(ErrorCode::invalid_argument, fn, "weight of vertex ", i, " for bone ", j, " is not finite (", w, ")");
+      positive = positive || w > S(0);
+    }
+    if (!positive) detail::fail(ErrorCode::invalid_argument, fn, "vertex ", i, " has no positive weight (cannot normalise)");
+  }
+  for (Eigen::Index i = 0; i < W.rows(); ++i) {
+    S sum = S(0);
+    for (Eigen::Index j = 0; j < W.cols(); ++j) {
+      if (W(i, j) < S(0)) W(i, j) = S(0);
+      sum += W(i, j);
+    }
+    W.row(i) /= sum;
+  }
+}
+
+}  // namespace chibi
+// end chibi/weights/heat.hpp
+// begin chibi/weights/joint.hpp
+/// @file weights/joint.hpp
+/// @brief Joint weights (Eq. 5), emphasis along bones (Eq. 10), emphasis radii (Eq. 11) and the
+/// modified linear blend skinning of Eq. 4 (Shen et al. 2012, Sec. 3.3.1 and 3.3.4).
+///
+/// Conventions: bone b is skeleton.bones()[b], from joint a_b (parent) to b_b (child).
+/// W is #V by #bones (bone weights, rows sum to 1); E (joint weights) is #V by #bones in [0, 1].
+///
+/// Decision (README): Eq. 4 is used in the form
+///     v*_i = sum_j w_j(v_i) { a'_j + e_j(v_i) (b'_j - a'_j) + R_j (v_i - proj_j(v_i)) },
+/// which equals the printed form when e_j = t_j and is the only one that reproduces Fig. 7 with
+/// the emphasized joint weights of Eq. 10.
+
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace chibi {
+
+/// @brief Dense per-vertex, per-bone values (#V by #bones).
+template <class Scalar>
+using VertexBoneMatrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
+
+/// @brief Parameter t in [0, 1] of the closest point of segment [a, b] to p (t_j(v) of Eq. 5).
+template <class Scalar>
+Scalar segment_parameter(const Vec3<Scalar>& p, const Vec3<Scalar>& a, const Vec3<Scalar>& b) {
+  return detail::closest_point_on_segment(p, a, b).t;
+}
+
+/// @brief A set of marked vertices with a factor: stretch S along bones (Eq. 10) or enlarging S_E
+/// across bones (Eq. 11-12).
+template <class Scalar>
+struct Emphasis {
+  std::vector<int> vertices;  ///< marked vertex indices
+  Scalar factor = Scalar(1);  ///< S or S_E
+};
+
+/// @brief Joint weights e_j(v) = t_j(v) of Eq. 5 for every vertex and bone.
+/// @param[in] V #V by 3 original positions
+/// @param[in] s the (original) skeleton
+/// @return #V by #bones matrix of t in [0, 1]
+template <class Scalar>
+VertexBoneMatrix<Scalar> joint_weights(const Positions<Scalar>& V, const Skeleton<Scalar>& s) {
+  const auto bones = s.bones();
+  VertexBoneMatrix<Scalar> E(V.rows(), static_cast<Eigen::Index>(bones.size()));
+  for (std::size_t b = 0; b < bones.size(); ++b) {
+    const Vec3<Scalar> a = s.joints[static_cast<std::size_t>(bones[b].parent)].position;
+    const Vec3<Scalar> c = s.joints[static_cast<std::size_t>(bones[b].child)].position;
+    for (Eigen::Index i = 0; i < V.rows(); ++i) E(i, static_cast<Eigen::Index>(b)) = segment_parameter<Scalar>(V.row(i).transpose(), a, c);
+  }
+  return E;
+}
+
+/// @brief The emphasized joint weight of Eq. 10 for one vertex.
+/// @param D distance along the bone of the vertex's projection, |proj_j(v) - a_j|
+/// @param l bone length; @param D1, D2 the marked region [D1, D2] along the bone; @param S stretch
+template <class Scalar>
+Scalar emphasized_joint_weight(Scalar D, Scalar l, Scalar D1, Scalar D2, Scalar S) {
+  const Scalar m = D2 - D1;
+  const Scalar denom = l + m * S;
+  if (D < D1) return D / denom;
+  if (D <= D2) return (D + (D - D1) * S) / denom;
+  return (D + m * S) / denom;
+}
+
+/// @brief Applies Eq. 10 in place: for every bone j on which some marked vertex has weight
+/// w_j >= min_weight, the marked region [D1, D2] is found from the projections of those vertices and
+/// the joint weights of all vertices on that bone are recomputed.
+/// @param[in,out] E #V by #bones joint weights (from joint_weights)
+/// @param[in] W #V by #bones bone weights
+/// @throws chibi::InvalidInput if a marked index is out of range or the factor is negative/NaN.
+template <class Scalar>
+void apply_stretch_emphasis(VertexBoneMatrix<Scalar>& E, const Positions<Scalar>& V, const Skeleton<Scalar>& s,
+                            const VertexBoneMatrix<Scalar>& W, const Emphasis<Scalar>& em,
+                            Scalar min_weight = Scalar(0.1)) {
+  const char* fn = "apply_stretch_emphasis";
+  if (!std::isfinite(em.factor) || em.factor < Scalar(0))
+    detail::fail(ErrorCode::invalid_argument, fn, "stretch factor S must be a number >= 0 (got ", em.factor, ")");
+  const auto bones = s.bones();
+  for (int v : em.vertices)
+    if (v < 0 || v >= V.rows())
+      detail::fail(ErrorCode::invalid_argument, fn, "marked vertex ", v, " is out of range (", V.rows(), " vertices)");
+  for (std::size_t b = 0; b < bones.size(); ++b) {
+    const Eigen::Index bj = static_cast<Eigen::Index>(b);
+    const Vec3<Scalar> a = s.joints[static_cast<std::size_t>(bones[b].parent)].position;
+    const Vec3<Scalar> c = s.joints[static_cast<std::size_t>(bones[b].child)].position;
+    const Scalar l = (c - a).norm();
+    Scalar D1 = std::numeric_limits<Scalar>::max(), D2 = -1;
+    for (int v : em.vertices) {
+      if (W(v, bj) < min_weight) continue;
+      const Scalar D = segment_parameter<Scalar>(V.row(v).transpose(), a, c) * l;
+      D1 = std::min(D1, D);
+      D2 = std::max(D2, D);
+    }
+    if (D2 < Scalar(0) || !(l > Scalar(0))) continue;
+    for (Eigen::Index i = 0; i < V.rows(); ++i)
+      E(i, bj) = emphasized_joint_weight(E(i, bj) * l, l, D1, D2, em.factor);
+  }
+}
+
+/// @brief The emphasis radii r_j(v) of Eq. 11 for the marked vertices: normalized distance to each
+/// bone over the marked set, 0 where all marked weights of the bone are 0 or dmax = dmin.
+/// @return #marked by #bones matrix in [0, 1]
+template <class Scalar>
+VertexBoneMatrix<Scalar> emphasis_radii(const Positions<Scalar>& V, const Skeleton<Scalar>& s,
+                                        const VertexBoneMatrix<Scalar>& W, const std::vector<int>& marked) {
+  const auto bones = s.bones();
+  VertexBoneMatrix<Scalar> R = VertexBoneMatrix<Scalar>::Zero(static_cast<Eigen::Index>(marked.size()), static_cast<Eigen::Index>(bones.size()));
+  for (std::size_t b = 0; b < bones.size(); ++b) {
+    const Eigen::Index bj = static_cast<Eigen::Index>(b);
+    const Vec3<Scalar> a = s.joints[static_cast<std::size_t>(bones[b].parent)].position;
+    const Vec3<Scalar> c = s.joints[static_cast<std::size_t>(bones[b].child)].position;
+    std::vector<Scalar> d(marked.size());
+    Scalar dmin = std::numeric_limits<Scalar>::max(), dmax = -1;
+    for (std::size_t k = 0; k < marked.size(); ++k) {
+      const Vec3<Scalar> p = V.row(marked[k]).transpose();
+      d[k] = std::sqrt(detail::closest_point_on_segment(p, a, c).squared_distance);
+      if (W(marked[k], bj) > Scalar(0)) { dmin = std::min(dmin, d[k]); dmax = std::max(dmax, d[k]); }
+    }
+    if (!(dmax > dmin)) continue;
+    for (std::size_t k = 0; k < marked.size(); ++k)
+      R(static_cast<Eigen::Index>(k), bj) = std::clamp((d[k] - dmin) / (dmax - dmin), Scalar(0), Scalar(1));
+  }
+  return R;
+}
+
+/// @brief Skeleton-driven positions v* of Eq. 4 (second form, see the file comment).
+/// @param[in] V  #V by 3 original positions
+/// @param[in] s  original skeleton; @param[in] d deformed skeleton (same joints)
+/// @param[in] W  #V by #bones bone weights; @param[in] E #V by #bones joint weights
+/// @param[in] R  per-bone radial scale R_j (the paper: s_S for every bone but the head, 1 there)
+/// @return #V by 3 positions v*
+template <class Scalar>
+Positions<Scalar> skin(const Positions<Scalar>& V, const Skeleton<Scalar>& s, const Skeleton<Scalar>& d,
+                       const VertexBoneMatrix<Scalar>& W, const VertexBoneMatrix<Scalar>& E, const std::vector<Scalar>& R) {
+  const auto bones = s.bones();
+  const Eigen::Index nb = static_cast<Eigen::Index>(bones.size());
+  if (W.rows() != V.rows() || W.cols() != nb || E.rows() != V.rows() || E.cols() != nb || R.size() != bones.size() ||
+      d.joints.size() != s.joints.size())
+    detail::fail(ErrorCode::invalid_argument, "skin", "shape mismatch: V ", V.rows(), ", W ", W.rows(), "x", W.cols(), ", E ", E.rows(), "x",
+                 E.cols(), ", R ", R.size(), ", bones ", nb);
+  Positions<Scalar> out = Positions<Scalar>::Zero(V.rows(), 3);
+  for (std::size_t b = 0; b < bones.size(); ++b) {
+    const Eigen::Index bj = static_cast<Eigen::Index>(b);
+    const Vec3<Scalar> a = s.joints[static_cast<std::size_t>(bones[b].parent)].position;
+    const Vec3<Scalar> c = s.joints[static_cast<std::size_t>(bones[b].child)].position;
+    const Vec3<Scalar> a2 = d.joints[static_cast<std::size_t>(bones[b].parent)].position;
+    const Vec3<Scalar> c2 = d.joints[static_cast<std::size_t>(bones[b].child)].position;
+    for (Eigen::Index i = 0; i < V.rows(); ++i) {
+      const Scalar w = W(i, bj);
+      if (w == Scalar(0)) continue;
+      const Vec3<Scalar> p = V.row(i).transpose();
+      const Vec3<Scalar> proj = detail::closest_point_on_segment(p, a, c).point;
+      out.row(i) += (w * (a2 + E(i, bj) * (c2 - a2) + R[b] * (p - proj))).transpose();
+    }
   }
   return out;
 }
 
-/// @brief One-ring neighbours of every vertex (sorted, unique), from the triangles.
-/// @param[in] F #F by 3 triangles
-/// @param[in] n number of vertices
-/// @return n lists of neighbour indices
-inline std::vector<std::vector<int>> vertex_adjacency(const Triangles& F, std::size_t n) {
-  std::vector<std::vector<int>> adj(n);
-  for (Eigen::Index f = 0; f < F.rows(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int a = F(f, k), b = F(f, (k + 1) % 3);
-      if (a == b) continue;
-      adj[static_cast<std::size_t>(a)].push_back(b);
-      adj[static_cast<std::size_t>(b)].push_back(a);
+}  // namespace chibi
+// end chibi/weights/joint.hpp
+// begin chibi/energy/builder.hpp
+/// @file energy/builder.hpp
+/// @brief A small DSL for separable quadratic energies in V' (#V by 3), summed into one SPD system.
+///
+/// Every term is a least-squares energy that writes its own normal equations: the #V by #V matrix
+/// (as Eigen triplets, or a sparse matrix, or as a matrix-free product) depending only on weights,
+/// marks and importance, and rows of the #V by 3 right-hand side depending on targets.
+/// EnergySystem sums weighted terms and keeps the solver state: when only targets change (a
+/// proportion slider), solve() assembles the new right-hand side and re-uses the factorization
+/// (direct) or warm-starts from the last solution (iterative), without rebuilding the matrix.
+/// A user adds a term by deriving from EnergyTerm and implementing add_matrix, add_rhs and
+/// energy; nothing in the library needs to change.
+
+// begin chibi/detail/block_cg.hpp
+/// @file detail/block_cg.hpp
+/// @brief Jacobi-preconditioned conjugate gradients for k right-hand sides at once (k independent
+/// recurrences sharing one pass over the sparse matrix per iteration), with the matrix-product
+/// split over two threads for large systems. Not API: used by EnergySystem's iterative solver.
+///
+/// The normal matrix of Eq. 13 is diag(>= w_p) + w_s L^T diag(rho) L with L the umbrella
+/// operator, whose spectrum lies in [w_p, w_p + 4 w_s max(rho)]: it is well conditioned, so Jacobi
+/// CG converges in a few dozen iterations, and a warm start from the previous solution (a slider)
+/// in fewer.
+
+
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+
+#include <algorithm>
+#include <cmath>
+#include <thread>
+#include <vector>
+
+namespace chibi::detail {
+
+/// Y = A X for a row-major sparse A (n by n) and dense X (n by k), rows split over `threads`.
+template <class Scalar, class DenseX, class DenseY>
+void spmm_rows(const Eigen::SparseMatrix<Scalar, Eigen::RowMajor>& A, const DenseX& X, DenseY& Y, int threads) {
+  const Eigen::Index n = A.rows(), k = X.cols();
+  const auto* outer = A.outerIndexPtr();
+  const auto* inner = A.innerIndexPtr();
+  const Scalar* val = A.valuePtr();
+  auto work = [&](Eigen::Index r0, Eigen::Index r1) {
+    for (Eigen::Index r = r0; r < r1; ++r) {
+      Scalar acc[4] = {0, 0, 0, 0};
+      if (k <= 4) {
+        for (auto p = outer[r]; p < outer[r + 1]; ++p) {
+          const Scalar v = val[p];
+          const auto c = inner[p];
+          for (Eigen::Index j = 0; j < k; ++j) acc[j] += v * X(c, j);
+        }
+        for (Eigen::Index j = 0; j < k; ++j) Y(r, j) = acc[j];
+      } else {
+        Y.row(r).setZero();
+        for (auto p = outer[r]; p < outer[r + 1]; ++p) Y.row(r) += val[p] * X.row(inner[p]);
+      }
     }
-  for (auto& a : adj) {
-    std::sort(a.begin(), a.end());
-    a.erase(std::unique(a.begin(), a.end()), a.end());
+  };
+  if (threads <= 1 || n < 20000) {
+    work(0, n);
+    return;
   }
-  return adj;
+  // split by non-zeros, not rows, so both halves cost the same
+  const auto half = A.nonZeros() / 2;
+  const Eigen::Index mid = static_cast<Eigen::Index>(std::lower_bound(outer, outer + n, half) - outer);
+  std::thread t([&] { work(mid, n); });
+  work(0, mid);
+  t.join();
 }
 
-/// @brief Connected components of the vertices through the triangles' edges.
-/// @return per vertex its component id in [0, count); isolated (unused) vertices get their own id
-inline std::vector<int> connected_components(const Triangles& F, std::size_t n, int* count = nullptr) {
-  std::vector<int> parent(n);
-  std::iota(parent.begin(), parent.end(), 0);
+/// Result of block_cg.
+struct BlockCgInfo {
+  int iterations = 0;       ///< the most iterations any column took
+  double max_residual = 0;  ///< largest relative residual at the end
+  bool converged = false;
+};
+
+/// Solves A X = B (A SPD, given as the product op(P, AP): AP = A P; B and X n by k, k <= 4,
+/// row-major) by Jacobi-preconditioned CG per column, starting from X (warm start; zeros for a
+/// cold start). Each column stops when |r| <= tol |b|; all stop after max_iter iterations.
+/// @param diag the diagonal of A (for the preconditioner)
+template <class Scalar, class Op, class Block>
+BlockCgInfo block_cg(const Op& op, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& diag, const Block& B, Block& X, Scalar tol,
+                     int max_iter) {
+  const Eigen::Index n = B.rows(), k = B.cols();
+  if (k > 4 || X.rows() != n || X.cols() != k || diag.rows() != n)
+    detail::fail(ErrorCode::invalid_argument, "block_cg", "expected n by k blocks with k <= 4 and a diagonal of n");
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> inv_diag = diag;
+  for (Eigen::Index i = 0; i < n; ++i) inv_diag(i) = inv_diag(i) > Scalar(0) ? Scalar(1) / inv_diag(i) : Scalar(1);
+  using Row = Eigen::Array<Scalar, 1, Eigen::Dynamic>;
+  Block R(n, k), P(n, k), AP(n, k);
+  op(X, AP);
+  R = B - AP;
+  const Row bnorm = B.colwise().norm().array();
+  Row thr = tol * bnorm.max(std::numeric_limits<Scalar>::min());
+  Eigen::Array<bool, 1, Eigen::Dynamic> done = R.colwise().norm().array() <= thr;
+  P = inv_diag.asDiagonal() * R;
+  Row rz = R.cwiseProduct(P).colwise().sum().array();
+  int it = 0;
+  while (!done.all() && it < max_iter) {
+    ++it;
+    op(P, AP);
+    const Row pap = P.cwiseProduct(AP).colwise().sum().array();
+    Row alpha = Row::Zero(k);
+    for (Eigen::Index j = 0; j < k; ++j) {
+      if (done(j)) continue;
+      if (!(pap(j) > Scalar(0))) { done(j) = true; continue; }  // breakdown: not SPD here
+      alpha(j) = rz(j) / pap(j);
+    }
+    X.noalias() += P * alpha.matrix().asDiagonal();
+    R.noalias() -= AP * alpha.matrix().asDiagonal();
+    const Row rr = R.colwise().squaredNorm().array();
+    const Row rz_new = (inv_diag.asDiagonal() * R.cwiseProduct(R)).colwise().sum().array();
+    Row beta = Row::Zero(k);
+    for (Eigen::Index j = 0; j < k; ++j) {
+      if (done(j)) continue;
+      if (std::sqrt(rr(j)) <= thr(j)) { done(j) = true; continue; }
+      beta(j) = rz_new(j) / rz(j);
+      rz(j) = rz_new(j);
+    }
+    Row keep = (!done).template cast<Scalar>();
+    P = (inv_diag.asDiagonal() * R) * keep.matrix().asDiagonal() + P * (beta * keep).matrix().asDiagonal();
+  }
+  BlockCgInfo info;
+  info.iterations = it;
+  op(X, AP);
+  for (Eigen::Index j = 0; j < k; ++j) {
+    const Scalar b = std::max(bnorm(j), std::numeric_limits<Scalar>::min());
+    info.max_residual = std::max(info.max_residual, static_cast<double>((B.col(j) - AP.col(j)).norm() / b));
+  }
+  info.converged = info.max_residual <= static_cast<double>(tol) * 10;
+  return info;
+}
+
+}  // namespace chibi::detail
+// end chibi/detail/block_cg.hpp
+
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <memory>
+#include <numeric>
+#include <string>
+#include <vector>
+
+namespace chibi {
+
+/// @brief One quadratic energy term E(X) = sum of squared residuals, X #V by 3, separable in x, y, z.
+template <class Scalar>
+class EnergyTerm {
+ public:
+  using SparseMatrix = Eigen::SparseMatrix<Scalar>;
+  using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+  virtual ~EnergyTerm() = default;
+
+  /// @brief Appends this term's normal-matrix entries, multiplied by `weight`.
+  virtual void add_matrix(Scalar weight, std::vector<Eigen::Triplet<Scalar>>& triplets) const = 0;
+  /// @brief Adds this term's right-hand side, multiplied by `weight`, to rhs (#V by 3).
+  virtual void add_rhs(Scalar weight, Positions<Scalar>& rhs) const = 0;
+  /// @brief The energy at X (for reports and tests).
+  virtual Scalar energy(const Positions<Scalar>& X) const = 0;
+
+  /// @brief This term's normal matrix (n by n) times `weight`. The default assembles add_matrix's
+  /// triplets (validating their indices); terms with many entries override it to assemble faster.
+  /// @throws chibi::SolverError if a triplet lies outside the system or is not finite.
+  virtual SparseMatrix matrix(Scalar weight, Eigen::Index n) const {
+    std::vector<Eigen::Triplet<Scalar>> trip;
+    add_matrix(weight, trip);
+    for (const auto& tr : trip)
+      if (tr.row() < 0 || tr.row() >= n || tr.col() < 0 || tr.col() >= n || !std::isfinite(tr.value()))
+        detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "a term wrote entry (", tr.row(), ", ", tr.col(), ") = ", tr.value(),
+                     " outside the ", n, " by ", n, " system or non-finite");
+    SparseMatrix M(n, n);
+    M.setFromTriplets(trip.begin(), trip.end());
+    return M;
+  }
+
+  /// @brief True when the term implements the matrix-free product below (used by the iterative solver).
+  virtual bool has_apply() const { return false; }
+  /// @brief Y += weight * A_t X (X, Y #V by 3). Only called when has_apply().
+  virtual void apply(Scalar /*weight*/, const Positions<Scalar>& /*X*/, Positions<Scalar>& /*Y*/) const {}
+  /// @brief d += weight * diag(A_t). Only called when has_apply().
+  virtual void add_diagonal(Scalar /*weight*/, Vector& /*d*/) const {}
+  /// @brief Calls f(i, j) for pairs of unknowns the term couples (enough to connect what its matrix
+  /// connects). Only called when has_apply(); used to check that the system is anchored.
+  virtual void for_each_coupling(const std::function<void(int, int)>& /*f*/) const {}
+
+  /// @brief True when the matrix part changed since the last factorization (set by setters).
+  bool matrix_changed() const { return matrix_changed_; }
+  void clear_matrix_changed() { matrix_changed_ = false; }
+
+ protected:
+  void touch_matrix() { matrix_changed_ = true; }
+
+ private:
+  bool matrix_changed_ = true;
+};
+
+/// @brief Which linear solver EnergySystem uses.
+enum class SolverKind {
+  direct,    ///< sparse LDL^T (Eigen SimplicialLDLT, AMD ordering), factorization kept
+  iterative  ///< matrix-free conjugate gradients, Jacobi preconditioner, 3 columns per pass, warm-started
+};
+
+/// @brief Options of the iterative solver.
+template <class Scalar>
+struct IterativeOptions {
+  /// relative residual |b - A x| / |b| per column
+  Scalar tolerance = Scalar(std::is_same_v<Scalar, float> ? 1e-5 : 1e-6);
+  int max_iterations = 2000;
+};
+
+/// @brief The weighted sum of energy terms over #V unknown positions, and its solver state.
+template <class Scalar>
+class EnergySystem {
+ public:
+  using SparseMatrix = Eigen::SparseMatrix<Scalar>;
+  using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+
+  explicit EnergySystem(Eigen::Index n = 0, SolverKind kind = SolverKind::direct) : n_(n), kind_(kind) {}
+
+  /// @brief Adds a term with a weight; returns its index. The system keeps a shared reference.
+  /// @throws chibi::InvalidInput if the weight is negative or not finite, or the term is null.
+  std::size_t add(const std::string& name, Scalar weight, std::shared_ptr<EnergyTerm<Scalar>> term) {
+    check_weight(name, weight);
+    if (!term) detail::fail(ErrorCode::invalid_argument, "EnergySystem::add", "term '", name, "' is null");
+    terms_.push_back({name, weight, std::move(term)});
+    dirty_ = true;
+    return terms_.size() - 1;
+  }
+  /// @brief Changes a term's weight (the matrix is rebuilt at the next solve).
+  void set_weight(std::size_t i, Scalar weight) {
+    check_weight(terms_.at(i).name, weight);
+    if (terms_[i].weight != weight) dirty_ = true;
+    terms_[i].weight = weight;
+  }
+  Scalar weight(std::size_t i) const { return terms_.at(i).weight; }
+  const std::string& name(std::size_t i) const { return terms_.at(i).name; }
+  std::size_t size() const { return terms_.size(); }
+  EnergyTerm<Scalar>& term(std::size_t i) { return *terms_.at(i).term; }
+  SolverKind solver() const { return kind_; }
+  void set_solver(SolverKind k) {
+    if (k != kind_) {
+      kind_ = k;
+      dirty_ = true;
+    }
+  }
+  IterativeOptions<Scalar> iterative;
+
+  /// @brief True when the next solve must rebuild (and, direct, factorize) the matrix.
+  bool needs_factorization() const {
+    if (dirty_) return true;
+    for (const auto& t : terms_)
+      if (t.term->matrix_changed()) return true;
+    return false;
+  }
+
+  /// @brief Builds the matrix: assembles and factorizes it (direct) or assembles the parts that
+  /// are not matrix-free and the Jacobi preconditioner (iterative).
+  /// @throws chibi::SolverError if a group of unknowns has no anchoring term (the system would be
+  ///         singular) or the factorization fails.
+  void factorize() {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (n_ <= 0) detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "the system has no unknowns");
+    const bool free = kind_ == SolverKind::iterative;
+    SparseMatrix A(n_, n_);
+    for (const auto& t : terms_) {
+      if (t.weight == Scalar(0) || (free && t.term->has_apply())) continue;
+      SparseMatrix M = t.term->matrix(t.weight, n_);
+      if (M.rows() != n_ || M.cols() != n_)
+        detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "term '", t.name, "' returned a ", M.rows(), " by ", M.cols(),
+                     " matrix for a system of ", n_, " unknowns");
+      if (A.nonZeros() == 0) A = std::move(M);
+      else A += M;
+    }
+    A.makeCompressed();
+    for (Eigen::Index k = 0; k < A.nonZeros(); ++k)
+      if (!std::isfinite(A.valuePtr()[k]))
+        detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "the assembled matrix has a non-finite entry");
+    A_ = std::move(A);
+    if (free) {
+      diag_ = A_.diagonal();
+      for (const auto& t : terms_)
+        if (t.weight != Scalar(0) && t.term->has_apply()) t.term->add_diagonal(t.weight, diag_);
+      A_rows_ = Eigen::Map<const Eigen::SparseMatrix<Scalar, Eigen::RowMajor>>(n_, n_, A_.nonZeros(), A_.outerIndexPtr(), A_.innerIndexPtr(),
+                                                                              A_.valuePtr());  // A_ is symmetric: its CSC is A's CSR
+    }
+    check_anchored();
+    const auto t1 = std::chrono::steady_clock::now();
+    if (!free) {
+      if (!has_pattern_ || !pattern_equal(A_, pattern_)) {
+        ldlt_.analyzePattern(A_);
+        pattern_ = A_;
+        has_pattern_ = true;
+      }
+      ldlt_.factorize(A_);
+      if (ldlt_.info() != Eigen::Success)
+        detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "sparse LDL^T factorization failed (matrix not positive definite?)");
+    }
+    dirty_ = false;
+    for (auto& t : terms_) t.term->clear_matrix_changed();
+    const auto t2 = std::chrono::steady_clock::now();
+    assemble_ms_ = std::chrono::duration<double, std::milli>(t1 - t0).count();
+    factorize_ms_ = std::chrono::duration<double, std::milli>(t2 - t1).count();
+  }
+
+  /// @brief The right-hand side (#V by 3) of the current targets.
+  Positions<Scalar> rhs() const {
+    Positions<Scalar> b = Positions<Scalar>::Zero(n_, 3);
+    for (const auto& t : terms_)
+      if (t.weight != Scalar(0)) t.term->add_rhs(t.weight, b);
+    return b;
+  }
+
+  /// @brief Y = A X with the current matrix (after factorize).
+  void multiply(const Positions<Scalar>& X, Positions<Scalar>& Y) const {
+    if (kind_ == SolverKind::direct) {
+      Y = A_ * X;
+      return;
+    }
+    detail::spmm_rows(A_rows_, X, Y, 1);
+    for (const auto& t : terms_)
+      if (t.weight != Scalar(0) && t.term->has_apply()) t.term->apply(t.weight, X, Y);
+  }
+
+  /// @brief Solves for X (#V by 3); builds/factorizes the matrix first if needed.
+  /// @param[in] guess optional warm start for the iterative solver (#V by 3)
+  /// @throws chibi::SolverError if the solve fails or gives non-finite values.
+  Positions<Scalar> solve(const Positions<Scalar>* guess = nullptr) {
+    if (needs_factorization()) factorize();
+    const auto t0 = std::chrono::steady_clock::now();
+    const Positions<Scalar> b = rhs();
+    if (!b.allFinite()) detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "the right-hand side has non-finite values");
+    const auto t1 = std::chrono::steady_clock::now();
+    Positions<Scalar> X(n_, 3);
+    iterations_ = 0;
+    if (kind_ == SolverKind::direct) {
+      X = ldlt_.solve(Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>(b));
+      if (ldlt_.info() != Eigen::Success) detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "back-substitution failed");
+    } else {
+      if (guess && guess->rows() == n_ && guess->allFinite()) X = *guess;
+      else X.setZero();
+      const auto info = detail::block_cg<Scalar>([this](const Positions<Scalar>& P, Positions<Scalar>& AP) { multiply(P, AP); }, diag_, b, X,
+                                                 iterative.tolerance, iterative.max_iterations);
+      iterations_ = info.iterations;
+      if (!info.converged)
+        detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "conjugate gradients did not converge in ", info.iterations,
+                     " iterations (relative residual ", info.max_residual, ", tolerance ", iterative.tolerance, ")");
+    }
+    if (!X.allFinite()) detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "the solution has non-finite values");
+    const auto t2 = std::chrono::steady_clock::now();
+    rhs_ms_ = std::chrono::duration<double, std::milli>(t1 - t0).count();
+    solve_ms_ = std::chrono::duration<double, std::milli>(t2 - t1).count();
+    return X;
+  }
+
+  /// @brief The total weighted energy at X.
+  Scalar energy(const Positions<Scalar>& X) const {
+    Scalar e = 0;
+    for (const auto& t : terms_) e += t.weight * t.term->energy(X);
+    return e;
+  }
+
+  /// @brief The assembled matrix (after factorize; iterative: only the terms without apply).
+  const SparseMatrix& matrix() const { return A_; }
+  double assemble_ms() const { return assemble_ms_; }
+  double factorize_ms() const { return factorize_ms_; }
+  double rhs_ms() const { return rhs_ms_; }
+  double solve_ms() const { return solve_ms_; }
+  int iterations() const { return iterations_; }
+
+ private:
+  struct Entry {
+    std::string name;
+    Scalar weight;
+    std::shared_ptr<EnergyTerm<Scalar>> term;
+  };
+
+  static void check_weight(const std::string& name, Scalar w) {
+    if (!std::isfinite(w) || w < Scalar(0))
+      detail::fail(ErrorCode::invalid_argument, "EnergySystem", "weight of term '", name, "' must be a finite number >= 0 (got ", w, ")");
+  }
+
+  static bool pattern_equal(const SparseMatrix& a, const SparseMatrix& b) {
+    if (a.outerSize() != b.outerSize() || a.nonZeros() != b.nonZeros()) return false;
+    for (Eigen::Index k = 0; k <= a.outerSize(); ++k)
+      if (a.outerIndexPtr()[k] != b.outerIndexPtr()[k]) return false;
+    for (Eigen::Index k = 0; k < a.nonZeros(); ++k)
+      if (a.innerIndexPtr()[k] != b.innerIndexPtr()[k]) return false;
+    return true;
+  }
+
+  // Every connected group of unknowns needs a row whose entries do not sum to ~0 (a target):
+  // terms built from targets and constant-annihilating operators are otherwise singular, and
+  // Eigen's simplicial Cholesky does not reliably report that.
+  void check_anchored() const {
+    const Eigen::Index n = n_;
+    std::vector<int> parent(static_cast<std::size_t>(n));
+    std::iota(parent.begin(), parent.end(), 0);
+    auto find = [&](int x) {
+      while (parent[static_cast<std::size_t>(x)] != x)
+        x = parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
+      return x;
+    };
+    auto unite = [&](int i, int j) {
+      const int a = find(i), b = find(j);
+      if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+    };
+    for (Eigen::Index k = 0; k < A_.outerSize(); ++k)
+      for (typename SparseMatrix::InnerIterator it(A_, k); it; ++it)
+        if (it.row() != it.col() && it.value() != Scalar(0)) unite(static_cast<int>(it.row()), static_cast<int>(it.col()));
+    const bool free = kind_ == SolverKind::iterative;
+    if (free)
+      for (const auto& t : terms_)
+        if (t.weight != Scalar(0) && t.term->has_apply()) t.term->for_each_coupling(unite);
+    // row sums = A * 1
+    Positions<Scalar> ones = Positions<Scalar>::Ones(n, 3), rows(n, 3);
+    if (free) multiply(ones, rows);
+    else rows = A_ * ones;
+    Vector diag = free ? diag_ : Vector(A_.diagonal());
+    const Scalar maxdiag = n > 0 ? diag.maxCoeff() : Scalar(0);
+    const Scalar eps = std::sqrt(std::numeric_limits<Scalar>::epsilon()) * maxdiag;
+    std::vector<char> anchored(static_cast<std::size_t>(n), 0);
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (rows(i, 0) > eps) anchored[static_cast<std::size_t>(find(static_cast<int>(i)))] = 1;
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (!anchored[static_cast<std::size_t>(find(static_cast<int>(i)))])
+        detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "unknown ", i,
+                     " belongs to a group with no target term (the system is singular; give w_p > 0 or anchor it)");
+  }
+
+  Eigen::Index n_;
+  SolverKind kind_;
+  std::vector<Entry> terms_;
+  bool dirty_ = true;
+  bool has_pattern_ = false;
+  SparseMatrix A_, pattern_;
+  Eigen::SparseMatrix<Scalar, Eigen::RowMajor> A_rows_;
+  Vector diag_;
+  Eigen::SimplicialLDLT<SparseMatrix> ldlt_;
+  double assemble_ms_ = 0, factorize_ms_ = 0, rhs_ms_ = 0, solve_ms_ = 0;
+  int iterations_ = 0;
+};
+
+}  // namespace chibi
+// end chibi/energy/builder.hpp
+// begin chibi/energy/terms.hpp
+/// @file energy/terms.hpp
+/// @brief The building blocks of Eq. 6-13 (Shen et al. 2012): weighted targets and the uniform
+/// Laplacian with per-vertex importance.
+///
+/// - WeightedTargets: E = sum_i c_i |x_i - t_i|^2. E_p (Eq. 6, c = 1), E_fH (Eq. 7, c = w_H),
+///   E_fL (Eq. 8, c = w_j per limb bone) and E_a (Eq. 12, c = sum_j w_j over marked vertices,
+///   t the w-weighted mean of the per-bone targets) are all of this form.
+/// - UmbrellaLaplacian: E = sum_i rho_i |x_i - mean_{j in N(i)} x_j - delta_i|^2 (Eq. 9 with
+///   delta = 0), assembled straight into L^T diag(rho) L from the one-rings.
+
+// begin chibi/detail/parallel.hpp
+/// @file detail/parallel.hpp
+/// @brief A minimal deterministic parallel-for over index ranges (std::thread; no pool). Each
+/// thread gets one contiguous block and writes only its own outputs, so results do not depend on
+/// the number of threads. Small ranges run on the calling thread.
+
+#include <algorithm>
+#include <cstddef>
+#include <thread>
+#include <vector>
+
+namespace chibi::detail {
+
+/// Threads used for large loops: 2 by default (the machines chibi is tuned for have 2 cores),
+/// at most std::thread::hardware_concurrency().
+inline unsigned loop_threads() {
+  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+  return std::min(2u, hw);
+}
+
+/// Calls f(begin, end) on blocks that cover [0, n); in parallel when n >= min_parallel.
+template <class F>
+void parallel_blocks(std::ptrdiff_t n, F&& f, std::ptrdiff_t min_parallel = 20000) {
+  const unsigned t = loop_threads();
+  if (t <= 1 || n < min_parallel) {
+    f(std::ptrdiff_t(0), n);
+    return;
+  }
+  std::vector<std::thread> pool;
+  const std::ptrdiff_t chunk = (n + std::ptrdiff_t(t) - 1) / std::ptrdiff_t(t);
+  for (unsigned k = 1; k < t; ++k) {
+    const std::ptrdiff_t b = std::ptrdiff_t(k) * chunk, e = std::min(n, b + chunk);
+    if (b < e) pool.emplace_back([&f, b, e] { f(b, e); });
+  }
+  f(std::ptrdiff_t(0), std::min(n, chunk));
+  for (auto& th : pool) th.join();
+}
+
+}  // namespace chibi::detail
+// end chibi/detail/parallel.hpp
+
+#include <Eigen/SparseCore>
+
+#include <algorithm>
+#include <functional>
+#include <vector>
+
+namespace chibi {
+
+/// @brief E = sum_i c_i |x_i - t_i|^2: diagonal matrix c, right-hand side c_i t_i.
+template <class Scalar>
+class WeightedTargets : public EnergyTerm<Scalar> {
+ public:
+  /// @param c #V coefficients (>= 0); @param targets #V by 3
+  WeightedTargets(Eigen::Matrix<Scalar, Eigen::Dynamic, 1> c, Positions<Scalar> targets)
+      : c_(std::move(c)), t_(std::move(targets)) {
+    check();
+  }
+  /// @brief New targets; the matrix is unchanged (no re-factorization).
+  void set_targets(Positions<Scalar> t) {
+    if (t.rows() != c_.rows()) detail::fail(ErrorCode::invalid_argument, "WeightedTargets::set_targets", "targets have ", t.rows(), " rows, expected ", c_.rows());
+    t_ = std::move(t);
+    if (!t_.allFinite()) detail::fail(ErrorCode::invalid_argument, "WeightedTargets::set_targets", "non-finite target");
+  }
+  /// @brief New coefficients: the matrix changes.
+  void set_coefficients(Eigen::Matrix<Scalar, Eigen::Dynamic, 1> c) {
+    c_ = std::move(c);
+    check();
+    this->touch_matrix();
+  }
+  const Positions<Scalar>& targets() const { return t_; }
+  const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& coefficients() const { return c_; }
+
+  void add_matrix(Scalar w, std::vector<Eigen::Triplet<Scalar>>& trip) const override {
+    for (Eigen::Index i = 0; i < c_.rows(); ++i)
+      if (c_(i) != Scalar(0)) trip.emplace_back(static_cast<int>(i), static_cast<int>(i), w * c_(i));
+  }
+  Eigen::SparseMatrix<Scalar> matrix(Scalar w, Eigen::Index n) const override {
+    if (n != c_.rows())
+      detail::fail(ErrorCode::solver_failure, "WeightedTargets::matrix", "term has ", c_.rows(), " vertices, the system ", n);
+    Eigen::SparseMatrix<Scalar> M(n, n);
+    M.reserve(Eigen::VectorXi::Ones(n));
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (c_(i) != Scalar(0)) M.insert(i, i) = w * c_(i);
+    M.makeCompressed();
+    return M;
+  }
+  bool has_apply() const override { return true; }
+  void apply(Scalar w, const Positions<Scalar>& X, Positions<Scalar>& Y) const override {
+    for (Eigen::Index i = 0; i < c_.rows(); ++i) Y.row(i) += (w * c_(i)) * X.row(i);
+  }
+  void add_diagonal(Scalar w, Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& d) const override { d += w * c_; }
+  void add_rhs(Scalar w, Positions<Scalar>& b) const override {
+    for (Eigen::Index i = 0; i < c_.rows(); ++i)
+      if (c_(i) != Scalar(0)) b.row(i) += (w * c_(i)) * t_.row(i);
+  }
+  Scalar energy(const Positions<Scalar>& X) const override {
+    return ((X - t_).rowwise().squaredNorm().array() * c_.array()).sum();
+  }
+
+ private:
+  void check() const {
+    if (t_.rows() != c_.rows())
+      detail::fail(ErrorCode::invalid_argument, "WeightedTargets", "coefficients (", c_.rows(), ") and targets (", t_.rows(), ") differ in size");
+    for (Eigen::Index i = 0; i < c_.rows(); ++i)
+      if (!std::isfinite(c_(i)) || c_(i) < Scalar(0))
+        detail::fail(ErrorCode::invalid_argument, "WeightedTargets", "coefficient ", i, " is ", c_(i), " (expected a finite number >= 0)");
+    if (!t_.allFinite()) detail::fail(ErrorCode::invalid_argument, "WeightedTargets", "non-finite target");
+  }
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> c_;
+  Positions<Scalar> t_;
+};
+
+/// @brief Uniform one-ring Laplacian energy with importance: sum_i rho_i |(L x)_i - delta_i|^2,
+/// (L x)_i = x_i - mean of the neighbours. delta defaults to 0 (Eq. 9: smooth details away).
+/// Matrix-free for the iterative solver (two passes over the one-rings per product); assembled
+/// straight into compressed storage for the direct one.
+template <class Scalar>
+class UmbrellaLaplacian : public EnergyTerm<Scalar> {
+ public:
+  using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+
+  /// @param adjacency one-ring neighbour lists (#V, symmetric); @param rho #V importances (>= 0)
+  UmbrellaLaplacian(const std::vector<std::vector<int>>& adjacency, Vector rho) : rho_(std::move(rho)) {
+    const std::size_t n = adjacency.size();
+    if (static_cast<std::size_t>(rho_.rows()) != n)
+      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian", "importance has ", rho_.rows(), " values for ", n, " vertices");
+    check_rho(rho_, "UmbrellaLaplacian");
+    offset_.assign(n + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) offset_[i + 1] = offset_[i] + static_cast<int>(adjacency[i].size());
+    nbr_.reserve(static_cast<std::size_t>(offset_[n]));
+    inv_deg_.resize(static_cast<Eigen::Index>(n));
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int j : adjacency[i]) {
+        if (j < 0 || static_cast<std::size_t>(j) >= n)
+          detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian", "vertex ", i, " has neighbour ", j, " out of range (", n, " vertices)");
+        nbr_.push_back(j);
+      }
+      inv_deg_(static_cast<Eigen::Index>(i)) = adjacency[i].empty() ? Scalar(0) : Scalar(1) / Scalar(adjacency[i].size());
+    }
+    delta_ = Positions<Scalar>::Zero(static_cast<Eigen::Index>(n), 3);
+  }
+  /// @brief New importances rho (#V, >= 0): the matrix changes.
+  void set_importance(Vector rho) {
+    if (rho.rows() != rho_.rows())
+      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian::set_importance", "importance has ", rho.rows(), " values for ", rho_.rows(),
+                   " vertices");
+    check_rho(rho, "UmbrellaLaplacian::set_importance");
+    rho_ = std::move(rho);
+    this->touch_matrix();
+  }
+  const Vector& importance() const { return rho_; }
+  /// @brief Target Laplacian coordinates (#V by 3); zero smooths, laplacian(V) preserves details.
+  void set_delta(Positions<Scalar> d) { delta_ = std::move(d); }
+
+  /// @brief The Laplacian coordinates (L X)_i (0 for a vertex without neighbours).
+  Positions<Scalar> laplacian(const Positions<Scalar>& X) const {
+    Positions<Scalar> out(X.rows(), 3);
+    detail::parallel_blocks(X.rows(), [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+      for (Eigen::Index i = b; i < e; ++i) {
+        Eigen::Matrix<Scalar, 1, 3> m = Eigen::Matrix<Scalar, 1, 3>::Zero();
+        for (int p = offset_[static_cast<std::size_t>(i)]; p < offset_[static_cast<std::size_t>(i) + 1]; ++p) m += X.row(nbr_[static_cast<std::size_t>(p)]);
+        out.row(i) = empty(i) ? Eigen::Matrix<Scalar, 1, 3>::Zero() : Eigen::Matrix<Scalar, 1, 3>(X.row(i) - inv_deg_(i) * m);
+      }
+    });
+    return out;
+  }
+
+  void add_matrix(Scalar w, std::vector<Eigen::Triplet<Scalar>>& trip) const override {
+    // L^T diag(rho) L = sum_i rho_i l_i l_i^T, l_i = row i of L
+    for (Eigen::Index i = 0; i < rho_.rows(); ++i) {
+      const Scalar r = w * rho_(i);
+      if (r == Scalar(0) || empty(i)) continue;
+      const int b = offset_[static_cast<std::size_t>(i)], e = offset_[static_cast<std::size_t>(i) + 1];
+      auto idx = [&](int k) { return k < 0 ? static_cast<int>(i) : nbr_[static_cast<std::size_t>(k)]; };
+      auto val = [&](int k) { return k < 0 ? Scalar(1) : -inv_deg_(i); };
+      for (int a = b - 1; a < e; ++a)
+        for (int c = b - 1; c < e; ++c) trip.emplace_back(idx(a < b ? -1 : a), idx(c < b ? -1 : c), r * val(a < b ? -1 : a) * val(c < b ? -1 : c));
+    }
+  }
+
+  /// Row a of L^T diag(rho) L is the sum over i in {a} u N(a) of rho_i L_ia L_i,: (Gustavson's
+  /// row-by-row product, straight into compressed storage; the matrix is symmetric).
+  Eigen::SparseMatrix<Scalar> matrix(Scalar w, Eigen::Index n) const override {
+    if (n != rho_.rows())
+      detail::fail(ErrorCode::solver_failure, "UmbrellaLaplacian::matrix", "term has ", rho_.rows(), " vertices, the system ", n);
+    const std::size_t N = static_cast<std::size_t>(n);
+    std::vector<Scalar> acc(N, Scalar(0));
+    std::vector<int> mark(N, -1), cols, outer(N + 1, 0), inner;
+    std::vector<Scalar> vals;
+    inner.reserve(N * 20);
+    vals.reserve(N * 20);
+    for (std::size_t a = 0; a < N; ++a) {
+      cols.clear();
+      const int ia = static_cast<int>(a);
+      auto add = [&](int c, Scalar v) {
+        const auto sc = static_cast<std::size_t>(c);
+        if (mark[sc] != ia) {
+          mark[sc] = ia;
+          acc[sc] = v;
+          cols.push_back(c);
+        } else {
+          acc[sc] += v;
+        }
+      };
+      auto visit = [&](std::size_t i, Scalar l_ia) {  // row i of L, whose entry at column a is l_ia
+        const Scalar f = w * rho_(static_cast<Eigen::Index>(i)) * l_ia;
+        if (f == Scalar(0) || empty(static_cast<Eigen::Index>(i))) return;
+        add(static_cast<int>(i), f);
+        const Scalar g = -f * inv_deg_(static_cast<Eigen::Index>(i));
+        for (int p = offset_[i]; p < offset_[i + 1]; ++p) add(nbr_[static_cast<std::size_t>(p)], g);
+      };
+      visit(a, Scalar(1));
+      for (int p = offset_[a]; p < offset_[a + 1]; ++p) {
+        const auto i = static_cast<std::size_t>(nbr_[static_cast<std::size_t>(p)]);
+        visit(i, -inv_deg_(static_cast<Eigen::Index>(i)));
+      }
+      std::sort(cols.begin(), cols.end());
+      for (int c : cols) {
+        inner.push_back(c);
+        vals.push_back(acc[static_cast<std::size_t>(c)]);
+      }
+      outer[a + 1] = static_cast<int>(inner.size());
+    }
+    Eigen::Map<const Eigen::SparseMatrix<Scalar>> M(n, n, static_cast<Eigen::Index>(inner.size()), outer.data(), inner.data(), vals.data());
+    return Eigen::SparseMatrix<Scalar>(M);
+  }
+
+  bool has_apply() const override { return true; }
+  /// Y += w L^T diag(rho) L X, in two passes over the one-rings.
+  void apply(Scalar w, const Positions<Scalar>& X, Positions<Scalar>& Y) const override {
+    // U_i = w rho_i (L X)_i / deg_i and T_i = w rho_i (L X)_i; (L^T T)_a = T_a - sum_{i in N(a)} U_i
+    Positions<Scalar> T = laplacian(X);
+    Positions<Scalar> U(T.rows(), 3);
+    detail::parallel_blocks(T.rows(), [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+      for (Eigen::Index i = b; i < e; ++i) {
+        T.row(i) *= w * rho_(i);
+        U.row(i) = inv_deg_(i) * T.row(i);
+      }
+    });
+    detail::parallel_blocks(T.rows(), [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+      for (Eigen::Index a = b; a < e; ++a) {
+        Eigen::Matrix<Scalar, 1, 3> m = T.row(a);
+        for (int p = offset_[static_cast<std::size_t>(a)]; p < offset_[static_cast<std::size_t>(a) + 1]; ++p) m -= U.row(nbr_[static_cast<std::size_t>(p)]);
+        Y.row(a) += m;
+      }
+    });
+  }
+  void add_diagonal(Scalar w, Vector& d) const override {
+    // (L^T R L)_aa = rho_a [a has neighbours] + sum_{i in N(a)} rho_i / deg_i^2
+    for (Eigen::Index a = 0; a < rho_.rows(); ++a) {
+      Scalar s = empty(a) ? Scalar(0) : rho_(a);
+      for (int p = offset_[static_cast<std::size_t>(a)]; p < offset_[static_cast<std::size_t>(a) + 1]; ++p) {
+        const int i = nbr_[static_cast<std::size_t>(p)];
+        s += rho_(i) * inv_deg_(i) * inv_deg_(i);
+      }
+      d(a) += w * s;
+    }
+  }
+  void for_each_coupling(const std::function<void(int, int)>& f) const override {
+    for (Eigen::Index i = 0; i < rho_.rows(); ++i)
+      if (rho_(i) != Scalar(0))
+        for (int p = offset_[static_cast<std::size_t>(i)]; p < offset_[static_cast<std::size_t>(i) + 1]; ++p) f(static_cast<int>(i), nbr_[static_cast<std::size_t>(p)]);
+  }
+
+  void add_rhs(Scalar w, Positions<Scalar>& b) const override {
+    if (delta_.isZero(0)) return;
+    Positions<Scalar> T = delta_;
+    for (Eigen::Index i = 0; i < T.rows(); ++i) T.row(i) *= empty(i) ? Scalar(0) : w * rho_(i);
+    for (Eigen::Index a = 0; a < T.rows(); ++a) {
+      b.row(a) += T.row(a);
+      for (int p = offset_[static_cast<std::size_t>(a)]; p < offset_[static_cast<std::size_t>(a) + 1]; ++p) {
+        const int i = nbr_[static_cast<std::size_t>(p)];
+        b.row(a) -= inv_deg_(i) * T.row(i);
+      }
+    }
+  }
+  Scalar energy(const Positions<Scalar>& X) const override {
+    const Positions<Scalar> LX = laplacian(X) - delta_;
+    return (LX.rowwise().squaredNorm().array() * rho_.array()).sum();
+  }
+
+ private:
+  bool empty(Eigen::Index i) const { return offset_[static_cast<std::size_t>(i)] == offset_[static_cast<std::size_t>(i) + 1]; }
+  static void check_rho(const Vector& rho, const char* fn) {
+    for (Eigen::Index i = 0; i < rho.rows(); ++i)
+      if (!std::isfinite(rho(i)) || rho(i) < Scalar(0))
+        detail::fail(ErrorCode::invalid_argument, fn, "importance of vertex ", i, " is ", rho(i), " (expected a finite number >= 0)");
+  }
+  std::vector<int> offset_, nbr_;
+  Vector inv_deg_;
+  Vector rho_;
+  Positions<Scalar> delta_;
+};
+
+}  // namespace chibi
+// end chibi/energy/terms.hpp
+// begin chibi/stylize.hpp
+/// @file stylize.hpp
+/// @brief The SD stylization of Shen et al. 2012, end to end: the one-call API and the stages.
+///
+/// Pipeline: skeleton (given or embedded) -> proportions (Eq. 1-2, skeleton/proportions.hpp) ->
+/// bone weights (heat, weights/heat.hpp, or the user's) and joint weights (Eq. 5, Eq. 10,
+/// weights/joint.hpp) -> skinning v* (Eq. 4) -> energies E_p, E_fH, E_fL, E_s, E_a (Eq. 6-12)
+/// summed with the weights of Eq. 13 into one SPD system (energy/) -> one solve for x, y, z.
+///
+/// Staged use (a slider): build a Stylizer once (weights are computed there), then call run()
+/// with new parameters. The normal matrix depends only on the bone weights, the energy weights,
+/// the importance rho_v and the set of enlarged vertices; when only rho_H, rho_BF, delta_BH,
+/// r_H, S or S_E change, run() re-uses the factorization and only back-substitutes.
+
+
+#include <chrono>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace chibi {
+
+/// @brief The weights of Eq. 13 (defaults are the paper's).
+template <class Scalar>
+struct EnergyWeights {
+  Scalar position = Scalar(1);       ///< w_p, E_p (Eq. 6)
+  Scalar head_sphere = Scalar(0.3);  ///< w_fH, E_fH (Eq. 7)
+  Scalar limb = Scalar(0.2);         ///< w_fL, E_fL (Eq. 8), summed over hand and feet bones
+  Scalar smoothing = Scalar(10);     ///< w_s, E_s (Eq. 9)
+  Scalar emphasis = Scalar(1);       ///< w_a, E_a (Eq. 12)
+};
+
+/// @brief Everything a user sets for one stylization.
+template <class Scalar>
+struct StylizeParams {
+  ProportionParams<Scalar> proportions;   ///< rho_H, rho_BF, delta_BH, up axis
+  std::optional<Scalar> head_radius;      ///< r_H of Eq. 7; default: the weighted mean distance
+  EnergyWeights<Scalar> weights;          ///< Eq. 13
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> importance;  ///< rho_v of Eq. 9 (#V, default all 1)
+  std::vector<Emphasis<Scalar>> stretch;  ///< marked sets with stretch factor S (Eq. 10)
+  std::vector<Emphasis<Scalar>> enlarge;  ///< marked sets with enlarging factor S_E (Eq. 11-12)
+  SolverKind solver = SolverKind::iterative;  ///< default by measurement, see README "Speed"
+};
+
+/// @brief Timings (ms), proportions and warnings of one run.
+template <class Scalar>
+struct StylizeReport {
+  std::size_t vertices = 0, faces = 0;
+  std::map<std::string, double> timings_ms;  ///< weights, deform, skin, assemble, factorize, rhs, solve
+  Proportions<Scalar> input, requested, achieved;
+  std::vector<std::string> warnings;
+  bool refactorized = false;  ///< false when the kept factorization was re-used
+};
+
+/// @brief The result of a stylization.
+template <class Scalar>
+struct StylizeResult {
+  Positions<Scalar> V;                  ///< #V by 3 new positions (same connectivity)
+  Positions<Scalar> skinned;            ///< #V by 3 skeleton-driven positions v* (Eq. 4)
+  Skeleton<Scalar> deformed_skeleton;   ///< after Eq. 1-2
+  std::vector<Scalar> bone_scale;       ///< per bone |B'|/|B|
+  StylizeReport<Scalar> report;
+};
+
+/// @brief The staged stylizer: holds the mesh, skeleton, weights and the kept factorization.
+template <class Scalar>
+class Stylizer {
+ public:
+  using Matrix = VertexBoneMatrix<Scalar>;
+
+  /// @brief Computes heat bone weights for the mesh and skeleton.
+  /// @throws chibi::InvalidInput for an invalid mesh (empty, non-finite) or skeleton.
+  Stylizer(MeshData<Scalar> mesh, Skeleton<Scalar> skeleton, const HeatWeightsOptions<Scalar>& heat = {})
+      : mesh_(std::move(mesh)), skel_(std::move(skeleton)) {
+    validate_inputs();
+    const auto t0 = std::chrono::steady_clock::now();
+    auto bw = heat_weights(mesh_, skel_, heat);
+    weights_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    W_ = std::move(bw.W);
+    weight_warnings_ = std::move(bw.warnings);
+    precompute();
+  }
+
+  /// @brief Uses the caller's bone weights (#V by #bones, column b = skeleton.bones()[b]).
+  /// @throws chibi::InvalidInput if W has the wrong shape, negative/non-finite entries or rows
+  ///         that do not sum to 1.
+  Stylizer(MeshData<Scalar> mesh, Skeleton<Scalar> skeleton, Matrix W)
+      : mesh_(std::move(mesh)), skel_(std::move(skeleton)), W_(std::move(W)) {
+    validate_inputs();
+    validate_weights(W_, mesh_.V.rows(), static_cast<Eigen::Index>(skel_.bone_count()));
+    precompute();
+  }
+
+  const MeshData<Scalar>& mesh() const { return mesh_; }
+  const Skeleton<Scalar>& skeleton() const { return skel_; }
+  /// @brief The bone weights (#V by #bones).
+  const Matrix& weights() const { return W_; }
+  /// @brief Warnings of the weight computation (fallbacks).
+  const std::vector<std::string>& weight_warnings() const { return weight_warnings_; }
+  /// @brief Time the heat weights took (ms; 0 for user weights).
+  double weights_ms() const { return weights_ms_; }
+  /// @brief The energy system (terms, solver state); for inspection and extension.
+  EnergySystem<Scalar>& system() { return *sys_; }
+
+  /// @brief Adds a user-defined energy term (kept across runs). @return its index in system().
+  std::size_t add_term(const std::string& name, Scalar weight, std::shared_ptr<EnergyTerm<Scalar>> term) {
+    return sys_->add(name, weight, std::move(term));
+  }
+
+  /// @brief Stylizes with the given parameters, re-using the factorization when possible.
+  /// @throws chibi::InvalidInput for meaningless parameters; chibi::SolverError if the solve fails.
+  StylizeResult<Scalar> run(const StylizeParams<Scalar>& p) {
+    using clock = std::chrono::steady_clock;
+    auto ms = [](clock::time_point a, clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+    const char* fn = "stylize";
+    const Eigen::Index n = mesh_.V.rows();
+    StylizeResult<Scalar> res;
+    auto& rep = res.report;
+    rep.vertices = mesh_.vertex_count();
+    rep.faces = mesh_.face_count();
+    rep.warnings = weight_warnings_;
+    check_params(p);
+
+    auto t0 = clock::now();
+    const auto def = deform_skeleton(skel_, p.proportions);
+    for (const auto& w : def.warnings) rep.warnings.push_back(w);
+    rep.input = def.input;
+    rep.requested = def.requested;
+    rep.achieved = def.achieved;
+    auto t1 = clock::now();
+
+    // joint weights (Eq. 5 / Eq. 10), cached while the stretch sets are unchanged
+    if (!E_ || !same_sets(p.stretch, stretch_cache_)) {
+      Matrix E = E0_;
+      for (const auto& em : p.stretch) apply_stretch_emphasis(E, mesh_.V, skel_, W_, em);
+      WE_ = W_.cwiseProduct(E);
+      E_ = std::make_unique<Matrix>(std::move(E));
+      stretch_cache_ = p.stretch;
+    }
+    // v* of Eq. 4 in matrix form: W A' + (W o E) D' + s_S Q_body + Q_head
+    const auto bones = skel_.bones();
+    const Eigen::Index nb = static_cast<Eigen::Index>(bones.size());
+    Eigen::Matrix<Scalar, Eigen::Dynamic, 3> A2(nb, 3), D2(nb, 3);
+    for (Eigen::Index b = 0; b < nb; ++b) {
+      const auto& a = def.deformed.joints[static_cast<std::size_t>(bones[static_cast<std::size_t>(b)].parent)].position;
+      const auto& c = def.deformed.joints[static_cast<std::size_t>(bones[static_cast<std::size_t>(b)].child)].position;
+      A2.row(b) = a.transpose();
+      D2.row(b) = (c - a).transpose();
+    }
+    Positions<Scalar> vstar = W_ * A2 + WE_ * D2 + def.s_shoulder * Q_body_ + Q_head_;
+    auto t2 = clock::now();
+
+    // targets of E_fH (Eq. 7)
+    const auto& dj = def.deformed.joints;
+    const Vec3<Scalar> o = (dj[static_cast<std::size_t>(bones[static_cast<std::size_t>(head_bone_)].parent)].position +
+                            dj[static_cast<std::size_t>(bones[static_cast<std::size_t>(head_bone_)].child)].position) / Scalar(2);
+    const auto wH = W_.col(head_bone_);
+    Scalar rH = 0;
+    if (p.head_radius) {
+      rH = *p.head_radius;
+    } else {
+      Scalar sw = 0;
+      for (Eigen::Index i = 0; i < n; ++i) { rH += wH(i) * (vstar.row(i).transpose() - o).norm(); sw += wH(i); }
+      rH = sw > 0 ? rH / sw : Scalar(0);
+    }
+    Positions<Scalar> tH = vstar;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (wH(i) == Scalar(0)) continue;
+      const Vec3<Scalar> d = vstar.row(i).transpose() - o;
+      const Scalar len = d.norm();
+      if (len > Scalar(0)) tH.row(i) = (o + d * (rH / len)).transpose();
+    }
+    // targets of E_fL (Eq. 8), combined over limb bones: c = sum w_j, t = sum w_j p^j / c
+    Positions<Scalar> tL = Positions<Scalar>::Zero(n, 3);
+    for (Eigen::Index b : limb_bones_) {
+      const Vec3<Scalar> a = dj[static_cast<std::size_t>(bones[static_cast<std::size_t>(b)].parent)].position;
+      const Vec3<Scalar> c = dj[static_cast<std::size_t>(bones[static_cast<std::size_t>(b)].child)].position;
+      Scalar r = 0, sw = 0;
+      for (Eigen::Index i = 0; i < n; ++i) {
+        if (W_(i, b) == Scalar(0)) continue;
+        r += W_(i, b) * std::sqrt(detail::closest_point_on_segment<Scalar>(vstar.row(i).transpose(), a, c).squared_distance);
+        sw += W_(i, b);
+      }
+      r = sw > 0 ? r / sw : Scalar(0);
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const Scalar w = W_(i, b);
+        if (w == Scalar(0)) continue;
+        const Vec3<Scalar> v = vstar.row(i).transpose();
+        const Vec3<Scalar> q = detail::closest_point_on_segment(v, a, c).point;
+        const Vec3<Scalar> d = v - q;
+        const Scalar len = d.norm();
+        tL.row(i) += (w * (len > Scalar(0) ? Vec3<Scalar>(q + d * (r / len)) : v)).transpose();
+      }
+    }
+    for (Eigen::Index i = 0; i < n; ++i) tL.row(i) = limb_c_(i) > 0 ? Eigen::Matrix<Scalar, 1, 3>(tL.row(i) / limb_c_(i)) : vstar.row(i);
+    // targets of E_a (Eq. 11-12) for the enlarged sets
+    Eigen::Matrix<Scalar, Eigen::Dynamic, 1> cA = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>::Zero(n);
+    Positions<Scalar> tA = vstar;
+    std::vector<Scalar> Rj(bones.size(), def.s_shoulder);
+    Rj[static_cast<std::size_t>(head_bone_)] = Scalar(1);
+    if (!p.enlarge.empty()) {
+      Positions<Scalar> acc = Positions<Scalar>::Zero(n, 3);
+      for (const auto& em : p.enlarge) {
+        const auto R = emphasis_radii(mesh_.V, skel_, W_, em.vertices);
+        for (std::size_t k = 0; k < em.vertices.size(); ++k) {
+          const int i = em.vertices[k];
+          const Vec3<Scalar> v = mesh_.V.row(i).transpose();
+          Vec3<Scalar> sum = Vec3<Scalar>::Zero();
+          for (Eigen::Index b = 0; b < nb; ++b) {
+            const Scalar w = W_(i, b);
+            if (w == Scalar(0)) continue;
+            const auto& bb = bones[static_cast<std::size_t>(b)];
+            const auto sp = detail::closest_point_on_segment(v, skel_.joints[static_cast<std::size_t>(bb.parent)].position,
+                                                             skel_.joints[static_cast<std::size_t>(bb.child)].position);
+            const Vec3<Scalar> a2 = dj[static_cast<std::size_t>(bb.parent)].position, c2 = dj[static_cast<std::size_t>(bb.child)].position;
+            sum += w * (a2 + sp.t * (c2 - a2) + Rj[static_cast<std::size_t>(b)] * (em.factor * R(static_cast<Eigen::Index>(k), b) + Scalar(1)) * (v - sp.point));
+          }
+          acc.row(i) += sum.transpose();
+          cA(i) += Scalar(1);
+        }
+      }
+      for (Eigen::Index i = 0; i < n; ++i) if (cA(i) > 0) tA.row(i) = acc.row(i) / cA(i);
+    }
+    // the system: matrix parts change only with weights, importance and marks
+    const Eigen::Matrix<Scalar, Eigen::Dynamic, 1> rho =
+        p.importance.size() ? p.importance : Eigen::Matrix<Scalar, Eigen::Dynamic, 1>::Ones(n);
+    if (!(rho == smooth_->importance())) smooth_->set_importance(rho);
+    pos_->set_targets(vstar);
+    head_->set_targets(tH);
+    limb_->set_targets(tL);
+    if (!(cA == emph_->coefficients())) emph_->set_coefficients(cA);
+    emph_->set_targets(tA);
+    sys_->set_weight(t_pos_, p.weights.position);
+    sys_->set_weight(t_head_, p.weights.head_sphere);
+    sys_->set_weight(t_limb_, p.weights.limb);
+    sys_->set_weight(t_smooth_, p.weights.smoothing);
+    sys_->set_weight(t_emph_, p.weights.emphasis);
+    sys_->set_solver(p.solver);
+    auto t3 = clock::now();
+    rep.refactorized = sys_->needs_factorization();
+    if (rep.refactorized) sys_->factorize();
+    // warm start (iterative): the last solution moved by the change of v*, else v* itself
+    Positions<Scalar> guess = last_.rows() == n ? Positions<Scalar>(last_ + (vstar - last_skinned_)) : vstar;
+    res.V = sys_->solve(&guess);
+    last_skinned_ = vstar;
+    last_ = res.V;
+    if (!res.V.allFinite()) detail::fail(ErrorCode::solver_failure, fn, "the result has non-finite coordinates");
+
+    rep.timings_ms["weights"] = weights_ms_;
+    rep.timings_ms["deform"] = ms(t0, t1);
+    rep.timings_ms["skin"] = ms(t1, t2);
+    rep.timings_ms["targets"] = ms(t2, t3);
+    rep.timings_ms["assemble"] = rep.refactorized ? sys_->assemble_ms() : 0.0;
+    rep.timings_ms["factorize"] = rep.refactorized ? sys_->factorize_ms() : 0.0;
+    rep.timings_ms["solve"] = sys_->rhs_ms() + sys_->solve_ms();
+    res.skinned = std::move(vstar);
+    res.deformed_skeleton = def.deformed;
+    res.bone_scale = def.bone_scale;
+    return res;
+  }
+
+ private:
+  void validate_inputs() {
+    const char* fn = "stylize";
+    if (mesh_.V.rows() == 0 || mesh_.F.rows() == 0)
+      detail::fail(ErrorCode::invalid_mesh, fn, "the mesh is empty (", mesh_.V.rows(), " vertices, ", mesh_.F.rows(), " faces)");
+    for (Eigen::Index i = 0; i < mesh_.V.rows(); ++i)
+      if (!mesh_.V.row(i).allFinite()) detail::fail(ErrorCode::invalid_mesh, fn, "vertex ", i, " has a non-finite coordinate");
+    for (Eigen::Index f = 0; f < mesh_.F.rows(); ++f)
+      for (int k = 0; k < 3; ++k)
+        if (mesh_.F(f, k) < 0 || mesh_.F(f, k) >= mesh_.V.rows())
+          detail::fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", mesh_.F(f, k), " but the mesh has ",
+                       mesh_.V.rows(), " vertices");
+    skel_.validate();
+  }
+
+  void check_params(const StylizeParams<Scalar>& p) const {
+    const char* fn = "stylize";
+    const Eigen::Index n = mesh_.V.rows();
+    if (p.importance.size() && p.importance.size() != n)
+      detail::fail(ErrorCode::invalid_argument, fn, "importance has ", p.importance.size(), " values but the mesh has ", n, " vertices");
+    if (p.head_radius && (!std::isfinite(*p.head_radius) || !(*p.head_radius > 0)))
+      detail::fail(ErrorCode::invalid_argument, fn, "head radius r_H must be a number > 0 (got ", *p.head_radius, ")");
+    auto check_set = [&](const Emphasis<Scalar>& e, const char* what) {
+      if (!std::isfinite(e.factor) || e.factor < 0)
+        detail::fail(ErrorCode::invalid_argument, fn, what, " factor must be a number >= 0 (got ", e.factor, ")");
+      for (int v : e.vertices)
+        if (v < 0 || v >= n) detail::fail(ErrorCode::invalid_argument, fn, what, " set marks vertex ", v, " but the mesh has ", n, " vertices");
+    };
+    for (const auto& e : p.stretch) check_set(e, "stretch");
+    for (const auto& e : p.enlarge) check_set(e, "enlarge");
+  }
+
+  void precompute() {
+    const auto bones = skel_.bones();
+    const Eigen::Index n = mesh_.V.rows(), nb = static_cast<Eigen::Index>(bones.size());
+    head_bone_ = -1;
+    limb_bones_.clear();
+    for (Eigen::Index b = 0; b < nb; ++b) {
+      const auto l = skel_.joints[static_cast<std::size_t>(bones[static_cast<std::size_t>(b)].child)].label;
+      if (l == BoneLabel::head) head_bone_ = b;
+      if (l == BoneLabel::hand || l == BoneLabel::feet) limb_bones_.push_back(b);
+    }
+    E0_ = joint_weights(mesh_.V, skel_);
+    Q_body_ = Positions<Scalar>::Zero(n, 3);
+    Q_head_ = Positions<Scalar>::Zero(n, 3);
+    for (Eigen::Index b = 0; b < nb; ++b) {
+      const auto& bb = bones[static_cast<std::size_t>(b)];
+      const Vec3<Scalar> a = skel_.joints[static_cast<std::size_t>(bb.parent)].position;
+      const Vec3<Scalar> c = skel_.joints[static_cast<std::size_t>(bb.child)].position;
+      auto& Q = b == head_bone_ ? Q_head_ : Q_body_;
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const Scalar w = W_(i, b);
+        if (w == Scalar(0)) continue;
+        const Vec3<Scalar> v = mesh_.V.row(i).transpose();
+        Q.row(i) += (w * (v - detail::closest_point_on_segment(v, a, c).point)).transpose();
+      }
+    }
+    limb_c_ = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>::Zero(n);
+    for (Eigen::Index b : limb_bones_) limb_c_ += W_.col(b);
+    // the five terms of Eq. 13, at fixed indices 0-4; user terms come after them
+    using Vec = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+    const Positions<Scalar> zero = Positions<Scalar>::Zero(n, 3);
+    const EnergyWeights<Scalar> w;
+    sys_ = std::make_unique<EnergySystem<Scalar>>(n);
+    pos_ = std::make_shared<WeightedTargets<Scalar>>(Vec::Ones(n), zero);
+    head_ = std::make_shared<WeightedTargets<Scalar>>(W_.col(head_bone_), zero);
+    limb_ = std::make_shared<WeightedTargets<Scalar>>(limb_c_, zero);
+    smooth_ = std::make_shared<UmbrellaLaplacian<Scalar>>(vertex_adjacency(mesh_.F, mesh_.vertex_count()), Vec::Ones(n));
+    emph_ = std::make_shared<WeightedTargets<Scalar>>(Vec::Zero(n), zero);
+    t_pos_ = sys_->add("E_p", w.position, pos_);
+    t_head_ = sys_->add("E_fH", w.head_sphere, head_);
+    t_limb_ = sys_->add("E_fL", w.limb, limb_);
+    t_smooth_ = sys_->add("E_s", w.smoothing, smooth_);
+    t_emph_ = sys_->add("E_a", w.emphasis, emph_);
+  }
+
+  static bool same_sets(const std::vector<Emphasis<Scalar>>& a, const std::vector<Emphasis<Scalar>>& b) {
+    if (a.size() != b.size()) return false;
+    for (std::size_t k = 0; k < a.size(); ++k)
+      if (a[k].factor != b[k].factor || a[k].vertices != b[k].vertices) return false;
+    return true;
+  }
+
+  MeshData<Scalar> mesh_;
+  Skeleton<Scalar> skel_;
+  Matrix W_;
+  std::vector<std::string> weight_warnings_;
+  double weights_ms_ = 0;
+  Eigen::Index head_bone_ = -1;
+  std::vector<Eigen::Index> limb_bones_;
+  Matrix E0_, WE_;
+  std::unique_ptr<Matrix> E_;
+  std::vector<Emphasis<Scalar>> stretch_cache_;
+  Positions<Scalar> Q_body_, Q_head_, last_, last_skinned_;
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> limb_c_;
+  std::unique_ptr<EnergySystem<Scalar>> sys_;
+  std::size_t t_pos_ = 0, t_head_ = 1, t_limb_ = 2, t_smooth_ = 3, t_emph_ = 4;
+  std::shared_ptr<WeightedTargets<Scalar>> pos_, head_, limb_, emph_;
+  std::shared_ptr<UmbrellaLaplacian<Scalar>> smooth_;
+};
+
+/// @brief One call for the common case: heat weights, proportions, energies, one solve.
+/// @tparam M any adapted mesh type (see mesh/traits.hpp)
+/// @throws chibi::InvalidInput for invalid mesh, skeleton or parameters; chibi::SolverError.
+template <class M, class Scalar>
+StylizeResult<Scalar> stylize(const M& mesh, const Skeleton<Scalar>& skeleton, const StylizeParams<Scalar>& params = {}) {
+  Stylizer<Scalar> s(to_mesh_data<Scalar>(mesh), skeleton);
+  return s.run(params);
+}
+
+}  // namespace chibi
+// end chibi/stylize.hpp
+// begin chibi/samples/samples.hpp
+/// @file samples/samples.hpp
+/// @brief Built-in sample characters with ground-truth skeletons: a human and a quadruped.
+///
+/// Each sample is a closed, oriented, genus-0 2-manifold triangle mesh (one component, a few
+/// thousand vertices) made deterministically from a smooth implicit solid: the polynomial smooth
+/// union of round cones (limbs, neck, tail) and ellipsoids (torso, head, hands, feet, paws, nose,
+/// ears), sampled on a regular grid, polygonized by marching tetrahedra and remeshed isotropically
+/// onto the implicit surface (detail/implicit_surface.hpp, detail/marching_tetrahedra.hpp,
+/// detail/implicit_remesh.hpp). The skeleton is the one the solid is built around: its joints are
+/// on the axes of the limb primitives, so they are inside the mesh, and it has exactly the joints,
+/// parents, labels and kind of human_template() / quadruped_template(tail), in the same order.
+///
+/// Conventions (those of skeleton/templates.hpp): +Y up, the character faces +Z, its left is +X,
+/// the lowest point of the mesh is at y = 0. "head" is the top of the head (human) or the snout end
+/// (quadruped), a little below the surface; "neck" is the base of the head, so
+/// |head - neck| is the head length L(B_H) of Eq. 1 (Shen et al. 2012).
+///
+/// The same parameters always give the same arrays (no randomness, fixed loop orders, all
+/// computed in double and cast to Scalar at the end), so float and double samples agree.
+
+// begin chibi/detail/implicit_remesh.hpp
+/// @file detail/implicit_remesh.hpp
+/// @brief Not API. Isotropic remeshing of a closed manifold triangle mesh onto an implicit
+/// surface (after Botsch and Kobbelt, "A remeshing approach to multiresolution modeling", 2004):
+/// split long edges, collapse short ones, flip towards valence 6, tangential relaxation, and
+/// projection of every new or moved vertex onto the surface by Newton steps on the field.
+///
+/// Every operation keeps the mesh a closed, oriented 2-manifold of the same genus: splits and flips
+/// are local re-triangulations (a flip is refused when the new edge exists already), a collapse is
+/// done only when the link condition holds. Geometric guards refuse operations that would flip a
+/// triangle. All loops run in a fixed order, so the result is deterministic.
+
+// begin chibi/detail/implicit_surface.hpp
+/// @file detail/implicit_surface.hpp
+/// @brief Not API. A smooth implicit solid: the polynomial smooth union of round cones and
+/// ellipsoids, used to build the sample characters (chibi/samples/samples.hpp).
+///
+/// The field f is negative inside, positive outside and close to a signed distance near the
+/// surface. Primitives are combined in order, f_i = smin(f_{i-1}, d_i, k_i), with the quadratic
+/// polynomial smooth minimum smin(a, b, k) = min(a, b) - k h^2 / 4, h = max(k - |a - b|, 0) / k
+/// (k = 0 is the plain union), starting from f_0 = cap > 0 (the value far from everything).
+/// smin(a, d, k) = a whenever d >= a + k, so a primitive whose distance lower bound (from its
+/// bounding capsule) is >= f_{i-1} + k_i is skipped without changing anything: both the point
+/// query (which only visits the primitives listed in its spatial bin) and the grid sampling
+/// (which visits each primitive's bounding box only) give bit-identical values. The cap blends
+/// with a primitive only where no earlier primitive is near it; with cap >= a few grid cells this
+/// moves the surface by at most (k - cap)^2 / (4k), a smooth, tiny bulge. Primitives should be
+/// added so that each one touches an earlier one.
+/// Everything is in double precision; all loops run in a fixed order (deterministic).
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+namespace chibi::detail {
+
+/// @brief One primitive of an ImplicitSolid.
+struct ImplicitPrimitive {
+  enum class Type { round_cone, ellipsoid };
+  Type type = Type::round_cone;
+  // round cone: sphere of radius ra at a swept to radius rb at b (|ra - rb| < |b - a|)
+  Eigen::Vector3d a = Eigen::Vector3d::Zero(), b = Eigen::Vector3d::Zero();
+  double ra = 0, rb = 0;
+  // ellipsoid: centre, orthonormal axes (columns) and semi-axes along them
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d radii = Eigen::Vector3d::Ones();
+  double blend = 0;     ///< k of the smooth union with everything before this primitive
+  double feature = 0;   ///< local feature radius (mesh density hint); round cones use ra..rb
+  // bounding capsule (segment ba-bb, radius br): a lower bound of the distance
+  Eigen::Vector3d ba = Eigen::Vector3d::Zero(), bb = Eigen::Vector3d::Zero();
+  double br = 0;
+  double inv_l2 = 0;  ///< 1 / |bb - ba|^2 (0 for a point)
+
+  /// Squared distance from p to the bounding segment.
+  double bound_distance2(const Eigen::Vector3d& p) const {
+    const Eigen::Vector3d d = bb - ba, w = p - ba;
+    double t = w.dot(d) * inv_l2;
+    t = t < 0 ? 0 : (t > 1 ? 1 : t);
+    return (w - t * d).squaredNorm();
+  }
+};
+
+/// @brief Distance from p to the segment a-b.
+inline double segment_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                               double* t_out = nullptr) {
+  const Eigen::Vector3d ab = b - a;
+  const double l2 = ab.squaredNorm();
+  double t = l2 > 0 ? (p - a).dot(ab) / l2 : 0.0;
+  t = std::min(1.0, std::max(0.0, t));
+  if (t_out) *t_out = t;
+  return (p - (a + t * ab)).norm();
+}
+
+/// @brief Exact signed distance to a round cone (after I. Quilez, "sdRoundCone", arbitrary endpoints).
+inline double sd_round_cone(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double r1,
+                            double r2) {
+  const Eigen::Vector3d ba = b - a;
+  const double l2 = ba.squaredNorm();
+  const double rr = r1 - r2;
+  const double a2 = l2 - rr * rr;
+  const double il2 = 1.0 / l2;
+  const Eigen::Vector3d pa = p - a;
+  const double y = pa.dot(ba);
+  const double z = y - l2;
+  const double x2 = (pa * l2 - ba * y).squaredNorm();
+  const double y2 = y * y * l2;
+  const double z2 = z * z * l2;
+  const double sg = rr > 0 ? 1.0 : (rr < 0 ? -1.0 : 0.0);
+  const double k = sg * rr * rr * x2;
+  const double sz = z > 0 ? 1.0 : (z < 0 ? -1.0 : 0.0);
+  const double sy = y > 0 ? 1.0 : (y < 0 ? -1.0 : 0.0);
+  if (sz * a2 * z2 > k) return std::sqrt(x2 + z2) * il2 - r2;
+  if (sy * a2 * y2 < k) return std::sqrt(x2 + y2) * il2 - r1;
+  return (std::sqrt(x2 * a2 * il2) + y * rr) * il2 - r1;
+}
+
+/// @brief Approximate signed distance to an axis-aligned ellipsoid centred at 0 (exact on the
+/// surface, a bound elsewhere; after I. Quilez, "sdEllipsoid").
+inline double sd_ellipsoid(const Eigen::Vector3d& q, const Eigen::Vector3d& r) {
+  const double k0 = q.cwiseQuotient(r).norm();
+  const double k1 = q.cwiseQuotient(r.cwiseProduct(r)).norm();
+  if (!(k1 > 1e-300)) return -r.minCoeff();
+  return k0 * (k0 - 1.0) / k1;
+}
+
+/// @brief Quadratic polynomial smooth minimum (k = 0: min).
+inline double smooth_min(double a, double b, double k) {
+  if (!(k > 0)) return std::min(a, b);
+  const double h = std::max(k - std::abs(a - b), 0.0) / k;
+  return std::min(a, b) - h * h * k * 0.25;
+}
+
+/// @brief An ordered smooth union of primitives.
+class ImplicitSolid {
+ public:
+  double cap = 1.0;  ///< the field far from every primitive (see the file comment); > 0
+
+  /// @brief Adds a round cone from (a, ra) to (b, rb), blended with radius k.
+  void add_round_cone(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double ra, double rb, double k) {
+    ImplicitPrimitive p;
+    p.type = ImplicitPrimitive::Type::round_cone;
+    p.a = a;
+    p.b = b;
+    // the SDF needs |ra - rb| < |b - a|: a cone swallowed by its end sphere degenerates to a sphere
+    const double len = (b - a).norm();
+    const double lim = 0.999 * len;
+    if (ra - rb > lim) rb = ra - lim;
+    if (rb - ra > lim) ra = rb - lim;
+    p.ra = ra;
+    p.rb = rb;
+    p.blend = k;
+    p.ba = a;
+    p.bb = b;
+    p.br = std::max(ra, rb);
+    finish_bound(p);
+    prims_.push_back(p);
+  }
+
+  /// @brief Adds an ellipsoid with the given centre, orthonormal axes (columns), semi-axes.
+  void add_ellipsoid(const Eigen::Vector3d& c, const Eigen::Matrix3d& axes, const Eigen::Vector3d& radii, double k,
+                     double feature) {
+    ImplicitPrimitive p;
+    p.type = ImplicitPrimitive::Type::ellipsoid;
+    p.center = c;
+    p.axes = axes;
+    p.radii = radii;
+    p.blend = k;
+    p.feature = feature;
+    // bounding capsule along the longest axis
+    int i = 0;
+    radii.maxCoeff(&i);
+    double others = 0;
+    for (int j = 0; j < 3; ++j)
+      if (j != i) others = std::max(others, radii(j));
+    const double half = std::max(0.0, radii(i) - others);
+    p.ba = c - half * axes.col(i);
+    p.bb = c + half * axes.col(i);
+    p.br = others;
+    if (half == 0.0) p.br = radii.maxCoeff();
+    finish_bound(p);
+    prims_.push_back(p);
+  }
+
+  /// @brief The same solid scaled by s about the origin, every radius at least rmin.
+  ImplicitSolid scaled(double s, double rmin) const {
+    ImplicitSolid out;
+    out.cap = s * cap;
+    for (const auto& q : prims_) {
+      if (q.type == ImplicitPrimitive::Type::round_cone)
+        out.add_round_cone(s * q.a, s * q.b, std::max(rmin, s * q.ra), std::max(rmin, s * q.rb), s * q.blend);
+      else
+        out.add_ellipsoid(s * q.center, q.axes, (s * q.radii).cwiseMax(Eigen::Vector3d::Constant(rmin)), s * q.blend,
+                          std::max(rmin, s * q.feature));
+    }
+    return out;
+  }
+
+  /// @brief Highest point of the primitives (not of the blends).
+  double top() const {
+    double t = -std::numeric_limits<double>::infinity();
+    for (const auto& q : prims_) {
+      if (q.type == ImplicitPrimitive::Type::round_cone) {
+        t = std::max(t, std::max(q.a(1) + q.ra, q.b(1) + q.rb));
+      } else {
+        double e2 = 0;  // support of the ellipsoid along +y
+        for (int k = 0; k < 3; ++k) e2 += (q.axes(1, k) * q.radii(k)) * (q.axes(1, k) * q.radii(k));
+        t = std::max(t, q.center(1) + std::sqrt(e2));
+      }
+    }
+    return t;
+  }
+
+  /// @brief Largest blend radius.
+  double max_blend() const {
+    double k = 0;
+    for (const auto& q : prims_) k = std::max(k, q.blend);
+    return k;
+  }
+
+  const std::vector<ImplicitPrimitive>& primitives() const { return prims_; }
+  std::vector<ImplicitPrimitive>& primitives() { return prims_; }
+
+  /// @brief Signed distance to one primitive.
+  static double primitive_distance(const ImplicitPrimitive& q, const Eigen::Vector3d& p) {
+    if (q.type == ImplicitPrimitive::Type::round_cone) return sd_round_cone(p, q.a, q.b, q.ra, q.rb);
+    return sd_ellipsoid(q.axes.transpose() * (p - q.center), q.radii);
+  }
+
+  /// @brief True when the lower bound of the distance to primitive i (from its bounding capsule)
+  /// is >= v, i.e. |p - segment| >= v + br.
+  bool bound_at_least(std::size_t i, const Eigen::Vector3d& p, double v) const {
+    const auto& q = prims_[i];
+    const double r = v + q.br;
+    return r <= 0 || q.bound_distance2(p) >= r * r;
+  }
+
+  /// @brief Lower bound of the distance to primitive i (from its bounding capsule).
+  double lower_bound(std::size_t i, const Eigen::Vector3d& p) const {
+    const auto& q = prims_[i];
+    return segment_distance(p, q.ba, q.bb) - q.br;
+  }
+
+  /// @brief One step of the chain: accumulates primitive i into the running value acc at p.
+  /// @return the primitive's distance, or +infinity when it was skipped (it cannot change acc)
+  double accumulate(std::size_t i, const Eigen::Vector3d& p, double& acc) const {
+    const auto& q = prims_[i];
+    if (bound_at_least(i, p, acc + q.blend)) return std::numeric_limits<double>::infinity();
+    const double d = primitive_distance(q, p);
+    acc = smooth_min(acc, d, q.blend);
+    return d;
+  }
+
+  /// @brief Builds the spatial bins used by value() (call after the last primitive and the cap).
+  void build_bins(double size) {
+    bin_size_ = size;
+    Eigen::Vector3d lo, hi;
+    reach_bounds(lo, hi);
+    bin_origin_ = lo;
+    for (int k = 0; k < 3; ++k) bin_n_[k] = std::max(1, static_cast<int>(std::ceil((hi(k) - lo(k)) / size)));
+    const std::size_t nb = static_cast<std::size_t>(bin_n_[0]) * static_cast<std::size_t>(bin_n_[1]) *
+                           static_cast<std::size_t>(bin_n_[2]);
+    bin_start_.assign(nb + 1, 0);
+    bin_items_.clear();
+    const double half_diag = 0.5 * std::sqrt(3.0) * size;
+    for (int z = 0; z < bin_n_[2]; ++z)
+      for (int y = 0; y < bin_n_[1]; ++y)
+        for (int x = 0; x < bin_n_[0]; ++x) {
+          const std::size_t b = (static_cast<std::size_t>(z) * static_cast<std::size_t>(bin_n_[1]) + static_cast<std::size_t>(y)) *
+                                    static_cast<std::size_t>(bin_n_[0]) + static_cast<std::size_t>(x);
+          const Eigen::Vector3d c = lo + size * Eigen::Vector3d(x + 0.5, y + 0.5, z + 0.5);
+          for (std::size_t i = 0; i < prims_.size(); ++i)
+            if (lower_bound(i, c) - half_diag < cap + prims_[i].blend) bin_items_.push_back(static_cast<int>(i));
+          bin_start_[b + 1] = bin_items_.size();
+        }
+  }
+
+  /// @brief The field at p; optionally the index of the primitive nearest to p (-1 if none near).
+  double value(const Eigen::Vector3d& p, int* nearest = nullptr) const {
+    double acc = cap, best = std::numeric_limits<double>::infinity();
+    int near = -1;
+    auto visit = [&](std::size_t i) {
+      const double d = accumulate(i, p, acc);
+      if (d < best) {
+        best = d;
+        near = static_cast<int>(i);
+      }
+    };
+    if (bin_size_ > 0) {
+      int c[3];
+      bool inside = true;
+      for (int k = 0; k < 3; ++k) {
+        const double u = (p(k) - bin_origin_(k)) / bin_size_;
+        if (!(u >= 0 && u < bin_n_[k])) { inside = false; break; }
+        c[k] = std::min(bin_n_[k] - 1, static_cast<int>(u));
+      }
+      // outside the bins every primitive is skipped: the value is the cap
+      if (inside) {
+        const std::size_t b = (static_cast<std::size_t>(c[2]) * static_cast<std::size_t>(bin_n_[1]) + static_cast<std::size_t>(c[1])) *
+                                  static_cast<std::size_t>(bin_n_[0]) + static_cast<std::size_t>(c[0]);
+        for (std::size_t k = bin_start_[b]; k < bin_start_[b + 1]; ++k) visit(static_cast<std::size_t>(bin_items_[k]));
+      }
+    } else {
+      for (std::size_t i = 0; i < prims_.size(); ++i) visit(i);
+    }
+    if (nearest) *nearest = near;
+    return acc;
+  }
+
+  /// @brief Forward-difference gradient of the field with step eps, given f = value(p).
+  Eigen::Vector3d gradient(const Eigen::Vector3d& p, double f, double eps) const {
+    Eigen::Vector3d g;
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Vector3d a = p;
+      a(k) += eps;
+      g(k) = (value(a) - f) / eps;
+    }
+    return g;
+  }
+
+  /// @brief Local feature radius at p (radius of the nearest primitive there), or `fallback`.
+  double feature_radius(const Eigen::Vector3d& p, double fallback) const {
+    int near = -1;
+    value(p, &near);
+    if (near < 0) return fallback;
+    const auto& q = prims_[static_cast<std::size_t>(near)];
+    if (q.type == ImplicitPrimitive::Type::ellipsoid) return q.feature;
+    double t = 0;
+    segment_distance(p, q.a, q.b, &t);
+    return q.ra + t * (q.rb - q.ra);
+  }
+
+  /// @brief Moves p onto the zero set by damped Newton steps along the gradient.
+  /// @param normal if not null, receives the unit gradient at (or next to) the result
+  Eigen::Vector3d project(Eigen::Vector3d p, double eps, double max_step, int iterations = 2,
+                          Eigen::Vector3d* normal = nullptr) const {
+    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    bool have_g = false;
+    for (int it = 0; it < iterations; ++it) {
+      const double f = value(p);
+      if (std::abs(f) < 0.1 * eps) break;
+      g = gradient(p, f, eps);
+      have_g = true;
+      const double g2 = g.squaredNorm();
+      if (!(g2 > 1e-12)) break;
+      Eigen::Vector3d step = (f / g2) * g;
+      const double n = step.norm();
+      if (n > max_step) step *= max_step / n;
+      p -= step;
+    }
+    if (normal) {
+      if (!have_g) g = gradient(p, value(p), eps);
+      const double l = g.norm();
+      *normal = l > 0 ? Eigen::Vector3d(g / l) : Eigen::Vector3d::Zero();
+    }
+    return p;
+  }
+
+  /// @brief Unit gradient of the field at p (zero where it vanishes).
+  Eigen::Vector3d normal(const Eigen::Vector3d& p, double eps) const {
+    const Eigen::Vector3d g = gradient(p, value(p), eps);
+    const double l = g.norm();
+    return l > 0 ? Eigen::Vector3d(g / l) : Eigen::Vector3d::Zero();
+  }
+
+  /// @brief Axis-aligned box containing every primitive (not the blends), expanded by `margin`.
+  void bounds(Eigen::Vector3d& lo, Eigen::Vector3d& hi, double margin) const {
+    lo.setConstant(std::numeric_limits<double>::infinity());
+    hi.setConstant(-std::numeric_limits<double>::infinity());
+    for (const auto& q : prims_) {
+      lo = lo.cwiseMin(q.ba.cwiseMin(q.bb) - Eigen::Vector3d::Constant(q.br));
+      hi = hi.cwiseMax(q.ba.cwiseMax(q.bb) + Eigen::Vector3d::Constant(q.br));
+    }
+    lo -= Eigen::Vector3d::Constant(margin);
+    hi += Eigen::Vector3d::Constant(margin);
+  }
+
+  /// @brief Box outside which every primitive is skipped (lower bound >= cap + blend).
+  void reach_bounds(Eigen::Vector3d& lo, Eigen::Vector3d& hi) const {
+    lo.setConstant(std::numeric_limits<double>::infinity());
+    hi.setConstant(-std::numeric_limits<double>::infinity());
+    for (const auto& q : prims_) {
+      const double r = q.br + cap + q.blend;
+      lo = lo.cwiseMin(q.ba.cwiseMin(q.bb) - Eigen::Vector3d::Constant(r));
+      hi = hi.cwiseMax(q.ba.cwiseMax(q.bb) + Eigen::Vector3d::Constant(r));
+    }
+  }
+
+  /// @brief Samples the field on the grid origin + h (i, j, k), 0 <= i < n[0] ... (i fastest).
+  /// Nodes that no primitive reaches get `cap`. Bit-identical to value() at every node.
+  std::vector<double> sample(const Eigen::Vector3d& origin, double h, const int n[3]) const {
+    const std::size_t total = static_cast<std::size_t>(n[0]) * static_cast<std::size_t>(n[1]) * static_cast<std::size_t>(n[2]);
+    std::vector<double> acc(total, cap);
+    for (std::size_t i = 0; i < prims_.size(); ++i) {
+      const auto& q = prims_[i];
+      const Eigen::Vector3d lo = q.ba.cwiseMin(q.bb) - Eigen::Vector3d::Constant(q.br + cap + q.blend);
+      const Eigen::Vector3d hi = q.ba.cwiseMax(q.bb) + Eigen::Vector3d::Constant(q.br + cap + q.blend);
+      int i0[3], i1[3];
+      for (int k = 0; k < 3; ++k) {
+        i0[k] = std::max(0, static_cast<int>(std::floor((lo(k) - origin(k)) / h)) - 1);
+        i1[k] = std::min(n[k] - 1, static_cast<int>(std::ceil((hi(k) - origin(k)) / h)) + 1);
+      }
+      for (int z = i0[2]; z <= i1[2]; ++z)
+        for (int y = i0[1]; y <= i1[1]; ++y)
+          for (int x = i0[0]; x <= i1[0]; ++x) {
+            const std::size_t id = (static_cast<std::size_t>(z) * static_cast<std::size_t>(n[1]) + static_cast<std::size_t>(y)) *
+                                       static_cast<std::size_t>(n[0]) + static_cast<std::size_t>(x);
+            const Eigen::Vector3d p = node(origin, h, x, y, z);
+            accumulate(i, p, acc[id]);
+          }
+    }
+    return acc;
+  }
+
+  /// @brief Position of grid node (x, y, z).
+  static Eigen::Vector3d node(const Eigen::Vector3d& origin, double h, int x, int y, int z) {
+    return Eigen::Vector3d(origin(0) + h * x, origin(1) + h * y, origin(2) + h * z);
+  }
+
+ private:
+  static void finish_bound(ImplicitPrimitive& p) {
+    const double l2 = (p.bb - p.ba).squaredNorm();
+    p.inv_l2 = l2 > 0 ? 1.0 / l2 : 0.0;
+  }
+  std::vector<ImplicitPrimitive> prims_;
+  double bin_size_ = 0;
+  Eigen::Vector3d bin_origin_ = Eigen::Vector3d::Zero();
+  int bin_n_[3] = {0, 0, 0};
+  std::vector<std::size_t> bin_start_;
+  std::vector<int> bin_items_;
+};
+
+}  // namespace chibi::detail
+// end chibi/detail/implicit_surface.hpp
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <utility>
+#include <vector>
+
+namespace chibi::detail {
+
+/// @brief A minimal half-edge mesh for closed manifold triangle meshes (explicit opposites).
+struct RemeshHalfEdges {
+  std::vector<Eigen::Vector3d> pos;
+  std::vector<int> vout;  ///< an outgoing half-edge per vertex, -1 if deleted
+  std::vector<int> to, next, opp, face;  ///< per half-edge; face -1 when deleted
+  std::vector<int> fhe;   ///< a half-edge per face, -1 if deleted
+
+  int from(int h) const { return to[static_cast<std::size_t>(opp[static_cast<std::size_t>(h)])]; }
+  int nx(int h) const { return next[static_cast<std::size_t>(h)]; }
+  int op(int h) const { return opp[static_cast<std::size_t>(h)]; }
+  int tv(int h) const { return to[static_cast<std::size_t>(h)]; }
+  /// next outgoing half-edge around the source of h
+  int rotate(int h) const { return op(nx(nx(h))); }
+  bool alive_he(int h) const { return face[static_cast<std::size_t>(h)] >= 0; }
+
+  /// @return false if the input is not a closed, consistently oriented manifold
+  bool build(const MeshData<double>& m) {
+    const std::size_t nv = m.vertex_count(), nf = m.face_count();
+    pos.resize(nv);
+    for (std::size_t v = 0; v < nv; ++v) pos[v] = m.V.row(static_cast<Eigen::Index>(v)).transpose();
+    const std::size_t nh = 3 * nf;
+    to.assign(nh, -1);
+    next.assign(nh, -1);
+    opp.assign(nh, -1);
+    face.assign(nh, -1);
+    fhe.assign(nf, -1);
+    vout.assign(nv, -1);
+    for (std::size_t f = 0; f < nf; ++f) {
+      for (int k = 0; k < 3; ++k) {
+        const std::size_t h = 3 * f + static_cast<std::size_t>(k);
+        const int a = m.F(static_cast<Eigen::Index>(f), k), b = m.F(static_cast<Eigen::Index>(f), (k + 1) % 3);
+        if (a < 0 || b < 0 || static_cast<std::size_t>(a) >= nv || static_cast<std::size_t>(b) >= nv || a == b) return false;
+        to[h] = b;
+        next[h] = static_cast<int>(3 * f + static_cast<std::size_t>((k + 1) % 3));
+        face[h] = static_cast<int>(f);
+        vout[static_cast<std::size_t>(a)] = static_cast<int>(h);
+      }
+      fhe[f] = static_cast<int>(3 * f);
+    }
+    // outgoing half-edges per vertex (CSR), then the opposite of a->b is the b->a among b's
+    std::vector<int> start(nv + 1, 0), items(nh);
+    for (std::size_t h = 0; h < nh; ++h) ++start[static_cast<std::size_t>(to[h - h % 3 + (h % 3 + 2) % 3]) + 1];
+    for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+    {
+      std::vector<int> fill(start.begin(), start.end() - 1);
+      for (std::size_t h = 0; h < nh; ++h) {
+        const int a = to[h - h % 3 + (h % 3 + 2) % 3];  // source of h = target of its predecessor
+        items[static_cast<std::size_t>(fill[static_cast<std::size_t>(a)]++)] = static_cast<int>(h);
+      }
+    }
+    for (std::size_t h = 0; h < nh; ++h) {
+      const int a = to[h - h % 3 + (h % 3 + 2) % 3], b = to[h];
+      int found = -1, count = 0, same = 0;
+      for (int k = start[static_cast<std::size_t>(b)]; k < start[static_cast<std::size_t>(b) + 1]; ++k)
+        if (to[static_cast<std::size_t>(items[static_cast<std::size_t>(k)])] == a) {
+          found = items[static_cast<std::size_t>(k)];
+          ++count;
+        }
+      for (int k = start[static_cast<std::size_t>(a)]; k < start[static_cast<std::size_t>(a) + 1]; ++k)
+        if (to[static_cast<std::size_t>(items[static_cast<std::size_t>(k)])] == b) ++same;
+      if (count != 1 || same != 1) return false;  // boundary, non-manifold or inconsistent edge
+      opp[h] = found;
+    }
+    for (std::size_t v = 0; v < nv; ++v) {
+      if (vout[v] < 0) return false;  // unused vertex
+      // a single fan: the rotation around v meets all its outgoing half-edges
+      int n = 0;
+      for_each_neighbour(static_cast<int>(v), [&](int) { ++n; });
+      if (n != start[v + 1] - start[v]) return false;
+    }
+    return true;
+  }
+  int valence(int v) const {
+    int n = 0;
+    for_each_neighbour(v, [&](int) { ++n; });
+    return n;
+  }
+
+  Eigen::Vector3d face_normal_raw(int f) const {
+    const int h = fhe[static_cast<std::size_t>(f)];
+    const Eigen::Vector3d& a = pos[static_cast<std::size_t>(tv(nx(nx(h))))];
+    const Eigen::Vector3d& b = pos[static_cast<std::size_t>(tv(h))];
+    const Eigen::Vector3d& c = pos[static_cast<std::size_t>(tv(nx(h)))];
+    return (b - a).cross(c - a);
+  }
+
+  Eigen::Vector3d vertex_normal(int v) const {
+    Eigen::Vector3d n = Eigen::Vector3d::Zero();
+    const int h0 = vout[static_cast<std::size_t>(v)];
+    int h = h0;
+    int guard = 0;
+    do {
+      n += face_normal_raw(face[static_cast<std::size_t>(h)]);
+      h = rotate(h);
+    } while (h != h0 && ++guard < 1000);
+    const double l = n.norm();
+    return l > 0 ? Eigen::Vector3d(n / l) : Eigen::Vector3d::Zero();
+  }
+
+  /// @brief Splits the edge of h at p (new vertex index returned).
+  int split(int h, const Eigen::Vector3d& p) {
+    const int h1 = nx(h), h2 = nx(h1);
+    const int o = op(h), o1 = nx(o), o2 = nx(o1);
+    const int a = tv(h2), b = tv(h), c = tv(h1), d = tv(o1);
+    (void)a;
+    const int f0 = face[static_cast<std::size_t>(h)], f1 = face[static_cast<std::size_t>(o)];
+    const int m = static_cast<int>(pos.size());
+    pos.push_back(p);
+    vout.push_back(-1);
+    const int f2 = static_cast<int>(fhe.size()), f3 = f2 + 1;
+    fhe.push_back(-1);
+    fhe.push_back(-1);
+    const int base = static_cast<int>(to.size());
+    const int x0 = base, x1 = base + 1, y0 = base + 2, z0 = base + 3, z1 = base + 4, w0 = base + 5;
+    for (int i = 0; i < 6; ++i) {
+      to.push_back(-1);
+      next.push_back(-1);
+      opp.push_back(-1);
+      face.push_back(-1);
+    }
+    auto set = [&](int e, int t, int nxt, int f) {
+      to[static_cast<std::size_t>(e)] = t;
+      next[static_cast<std::size_t>(e)] = nxt;
+      face[static_cast<std::size_t>(e)] = f;
+    };
+    auto pair = [&](int e1, int e2) {
+      opp[static_cast<std::size_t>(e1)] = e2;
+      opp[static_cast<std::size_t>(e2)] = e1;
+    };
+    // f0: a->m (h), m->c (x0), c->a (h2)
+    set(h, m, x0, f0);
+    set(x0, c, h2, f0);
+    next[static_cast<std::size_t>(h2)] = h;
+    // f2: m->b (y0), b->c (h1), c->m (x1)
+    set(y0, b, h1, f2);
+    next[static_cast<std::size_t>(h1)] = x1;
+    face[static_cast<std::size_t>(h1)] = f2;
+    set(x1, m, y0, f2);
+    // f1: b->m (o), m->d (z0), d->b (o2)
+    set(o, m, z0, f1);
+    set(z0, d, o2, f1);
+    next[static_cast<std::size_t>(o2)] = o;
+    // f3: m->a (w0), a->d (o1), d->m (z1)
+    set(w0, tv(h2), o1, f3);
+    next[static_cast<std::size_t>(o1)] = z1;
+    face[static_cast<std::size_t>(o1)] = f3;
+    set(z1, m, w0, f3);
+    pair(h, w0);
+    pair(o, y0);
+    pair(x0, x1);
+    pair(z0, z1);
+    fhe[static_cast<std::size_t>(f0)] = h;
+    fhe[static_cast<std::size_t>(f1)] = o;
+    fhe[static_cast<std::size_t>(f2)] = y0;
+    fhe[static_cast<std::size_t>(f3)] = w0;
+    vout[static_cast<std::size_t>(m)] = y0;
+    // b's outgoing o (b->a) is now b->m: still outgoing from b; a's h (a->m) too
+    return m;
+  }
+
+  /// @brief Link condition for collapsing the edge of h: the one-rings of its ends share exactly
+  /// the two opposite vertices, and no vertex drops below valence 3.
+  bool can_collapse_topologically(int h) {
+    const int v0 = from(h), v1 = tv(h);
+    const int c = tv(nx(h)), d = tv(nx(op(h)));
+    if (c == d) return false;
+    if (mark_.size() < pos.size()) mark_.resize(pos.size(), 0);
+    ++stamp_;
+    int n0 = 0, n1 = 0, common = 0;
+    for_each_neighbour(v0, [&](int x) { mark_[static_cast<std::size_t>(x)] = stamp_; ++n0; });
+    bool others = false;
+    for_each_neighbour(v1, [&](int x) {
+      ++n1;
+      if (mark_[static_cast<std::size_t>(x)] == stamp_) {
+        ++common;
+        if (x != c && x != d) others = true;
+      }
+    });
+    if (others || common != 2) return false;
+    // (c and d keep valence >= 3: a valence-3 c would give a third common neighbour, except on a
+    // tetrahedron, which is never collapsed)
+    if (n0 + n1 - 4 < 3 || n0 + n1 == 6) return false;
+    return true;
+  }
+
+  template <class Fn>
+  void for_each_neighbour(int v, Fn&& fn) const {
+    const int h0 = vout[static_cast<std::size_t>(v)];
+    int h = h0;
+    int guard = 0;
+    do {
+      fn(tv(h));
+      h = rotate(h);
+    } while (h != h0 && ++guard < 1000);
+  }
+
+  std::vector<int> mark_;
+  int stamp_ = 0;
+
+  /// @brief Collapses h: removes from(h), moves to(h) to p.
+  void collapse(int h, const Eigen::Vector3d& p) {
+    const int v0 = from(h), v1 = tv(h);
+    const int hn = nx(h), hp = nx(hn);
+    const int o = op(h), on = nx(o), opv = nx(on);
+    const int c = tv(hn), d = tv(on);
+    // redirect half-edges pointing at v0
+    {
+      const int g0 = vout[static_cast<std::size_t>(v0)];
+      int g = g0;
+      int guard = 0;
+      do {
+        to[static_cast<std::size_t>(op(g))] = v1;
+        g = rotate(g);
+      } while (g != g0 && ++guard < 1000);
+    }
+    const int a = op(hn), b = op(hp);
+    opp[static_cast<std::size_t>(a)] = b;
+    opp[static_cast<std::size_t>(b)] = a;
+    const int a2 = op(on), b2 = op(opv);
+    opp[static_cast<std::size_t>(a2)] = b2;
+    opp[static_cast<std::size_t>(b2)] = a2;
+    vout[static_cast<std::size_t>(v1)] = b;
+    vout[static_cast<std::size_t>(c)] = a;
+    vout[static_cast<std::size_t>(d)] = a2;
+    fhe[static_cast<std::size_t>(face[static_cast<std::size_t>(h)])] = -1;
+    fhe[static_cast<std::size_t>(face[static_cast<std::size_t>(o)])] = -1;
+    for (int e : {h, hn, hp, o, on, opv}) {
+      face[static_cast<std::size_t>(e)] = -1;
+      to[static_cast<std::size_t>(e)] = -1;
+    }
+    vout[static_cast<std::size_t>(v0)] = -1;
+    pos[static_cast<std::size_t>(v1)] = p;
+  }
+
+  /// @brief Flips the edge of h (caller checks conditions).
+  void flip(int h) {
+    const int h1 = nx(h), h2 = nx(h1);
+    const int o = op(h), o1 = nx(o), o2 = nx(o1);
+    const int a = tv(h2), b = tv(h), c = tv(h1), d = tv(o1);
+    const int f0 = face[static_cast<std::size_t>(h)], f1 = face[static_cast<std::size_t>(o)];
+    // f0 = (c, a, d): h2 (c->a), o1 (a->d), h (d->c); f1 = (d, b, c): o2 (d->b), h1 (b->c), o (c->d)
+    to[static_cast<std::size_t>(h)] = c;
+    to[static_cast<std::size_t>(o)] = d;
+    next[static_cast<std::size_t>(h2)] = o1;
+    next[static_cast<std::size_t>(o1)] = h;
+    next[static_cast<std::size_t>(h)] = h2;
+    next[static_cast<std::size_t>(o2)] = h1;
+    next[static_cast<std::size_t>(h1)] = o;
+    next[static_cast<std::size_t>(o)] = o2;
+    face[static_cast<std::size_t>(h2)] = face[static_cast<std::size_t>(o1)] = face[static_cast<std::size_t>(h)] = f0;
+    face[static_cast<std::size_t>(o2)] = face[static_cast<std::size_t>(h1)] = face[static_cast<std::size_t>(o)] = f1;
+    fhe[static_cast<std::size_t>(f0)] = h;
+    fhe[static_cast<std::size_t>(f1)] = o;
+    if (vout[static_cast<std::size_t>(a)] == h) vout[static_cast<std::size_t>(a)] = o1;
+    if (vout[static_cast<std::size_t>(b)] == o) vout[static_cast<std::size_t>(b)] = h1;
+  }
+
+  /// @brief Compacts into a MeshData (deleted elements removed, order kept).
+  /// @param remap_out if not null, receives old vertex index -> new index (-1 if deleted)
+  MeshData<double> extract(std::vector<int>* remap_out = nullptr) const {
+    std::vector<int> remap(pos.size(), -1);
+    int nv = 0;
+    for (std::size_t v = 0; v < pos.size(); ++v)
+      if (vout[v] >= 0) remap[v] = nv++;
+    int nf = 0;
+    for (int f : fhe) nf += f >= 0 ? 1 : 0;
+    MeshData<double> m;
+    m.V.resize(nv, 3);
+    m.F.resize(nf, 3);
+    for (std::size_t v = 0; v < pos.size(); ++v)
+      if (remap[v] >= 0) m.V.row(remap[v]) = pos[v].transpose();
+    int k = 0;
+    for (std::size_t f = 0; f < fhe.size(); ++f) {
+      const int h = fhe[f];
+      if (h < 0) continue;
+      m.F(k, 0) = remap[static_cast<std::size_t>(tv(nx(nx(h))))];
+      m.F(k, 1) = remap[static_cast<std::size_t>(tv(h))];
+      m.F(k, 2) = remap[static_cast<std::size_t>(tv(nx(h)))];
+      ++k;
+    }
+    if (remap_out) *remap_out = remap;
+    return m;
+  }
+};
+
+/// @brief Options of remesh_onto_implicit.
+struct ImplicitRemeshOptions {
+  double max_length = 1;    ///< target edge length on flat, thick parts
+  double min_length = 0.5;  ///< lower limit of the target length on thin parts
+  double feature_factor = 0.6;  ///< target length <= feature_factor * local feature radius
+  double flat_radius = 3;   ///< curvature radius from which on max_length is used (chord rule)
+  int iterations = 6;
+  double relax = 0.5;       ///< tangential relaxation step (0..1)
+};
+
+/// @brief Remeshes the closed manifold mesh m (roughly on the zero set of `solid`) into an
+/// isotropic mesh on that surface, with edge lengths following the local feature size and
+/// curvature.
+///
+/// Every vertex carries the unit field gradient at its position, and no operation may create a
+/// triangle whose normal is more than acos(0.4) away from the mean of its corners' gradients, so
+/// the result has no fold-overs. The first iteration only decimates the (dense) input with midpoint
+/// collapses (projected by the relaxation that follows).
+/// @param normals optional unit field gradients at m's vertices (computed from the solid if empty)
+/// @return false if m is not a closed oriented manifold (then `out` is untouched)
+inline bool remesh_onto_implicit(const MeshData<double>& m, const ImplicitSolid& solid,
+                                 const ImplicitRemeshOptions& opt, MeshData<double>& out,
+                                 const std::vector<Eigen::Vector3d>& normals = {}) {
+  using V3 = Eigen::Vector3d;
+  auto sz = [](int v) { return static_cast<std::size_t>(v); };
+  RemeshHalfEdges M;
+  if (!M.build(m)) return false;
+  const double eps = 1e-3 * opt.min_length;
+  const double max_step = opt.max_length;
+  const double tiny = 1e-10 * opt.min_length * opt.min_length;
+  const double cos_limit = 0.4;
+
+  std::vector<V3> nrm = normals;  // unit field gradient per vertex
+  if (nrm.size() != M.pos.size()) {
+    nrm.resize(M.pos.size());
+    for (std::size_t v = 0; v < M.pos.size(); ++v) nrm[v] = solid.normal(M.pos[v], eps);
+  }
+  auto face_ok = [&](const V3& x, const V3& y, const V3& z, const V3& nx, const V3& ny, const V3& nz) {
+    const V3 f = (y - x).cross(z - x);
+    const double lf = f.norm();
+    if (!(lf > tiny)) return false;
+    const V3 s = nx + ny + nz;
+    const double ls = s.norm();
+    return ls > 0 && f.dot(s) > cos_limit * lf * ls;
+  };
+
+  auto target_at = [&](const V3& p) {
+    const double r = solid.feature_radius(p, opt.max_length / opt.feature_factor);
+    return std::min(opt.max_length, std::max(opt.min_length, opt.feature_factor * r));
+  };
+  std::vector<double> target(M.pos.size());
+  // per-vertex target: the feature rule, and the chord rule L = sqrt(8 r tol) on the largest
+  // normal curvature 1/r estimated from the one-ring (kappa_ij = 2 |n_i . (p_j - p_i)| / |p_j - p_i|^2)
+  const double tol = opt.max_length * opt.max_length / (8 * opt.flat_radius);
+  auto refresh_targets = [&]() {
+    target.resize(M.pos.size());
+    for (std::size_t v = 0; v < M.pos.size(); ++v) {
+      if (M.vout[v] < 0) continue;
+      double t = target_at(M.pos[v]);
+      const V3& n = nrm[v];
+      double kappa = 0;
+      M.for_each_neighbour(static_cast<int>(v), [&](int x) {
+        const V3 e = M.pos[sz(x)] - M.pos[v];
+        const double l2 = e.squaredNorm();
+        if (l2 > 0) kappa = std::max(kappa, 2 * std::abs(n.dot(e)) / l2);
+      });
+      if (kappa > 0) t = std::min(t, std::max(opt.min_length, std::sqrt(8 * tol / kappa)));
+      target[v] = t;
+    }
+  };
+  auto edge_target = [&](int a, int b) { return 0.5 * (target[sz(a)] + target[sz(b)]); };
+  auto len = [&](int h) { return (M.pos[sz(M.tv(h))] - M.pos[sz(M.from(h))]).norm(); };
+
+  refresh_targets();
+  for (int iter = 0; iter < opt.iterations; ++iter) {
+    // 1. split edges longer than 4/3 of the target (longest first)
+    if (iter > 0) {
+      std::vector<std::pair<double, int>> cand;
+      for (std::size_t hh = 0; hh < M.to.size(); ++hh) {
+        const int h = static_cast<int>(hh);
+        if (!M.alive_he(h) || M.op(h) < h) continue;
+        const double r = len(h) / edge_target(M.from(h), M.tv(h));
+        if (r > 4.0 / 3.0) cand.push_back({-r, h});
+      }
+      std::sort(cand.begin(), cand.end());
+      for (const auto& c : cand) {
+        const int h = c.second;
+        const int a = M.from(h), b = M.tv(h), cc = M.tv(M.nx(h)), d = M.tv(M.nx(M.op(h)));
+        const V3 &pa = M.pos[sz(a)], &pb = M.pos[sz(b)], &pc = M.pos[sz(cc)], &pd = M.pos[sz(d)];
+        const V3 &na = nrm[sz(a)], &nb = nrm[sz(b)], &nc = nrm[sz(cc)], &nd = nrm[sz(d)];
+        const V3 mid = 0.5 * (pa + pb);
+        V3 n;
+        V3 p = solid.project(mid, eps, 0.5 * len(h), 2, &n);
+        auto all_ok = [&](const V3& q, const V3& nq) {
+          return face_ok(pa, q, pc, na, nq, nc) && face_ok(q, pb, pc, nq, nb, nc) && face_ok(pb, q, pd, nb, nq, nd) &&
+                 face_ok(q, pa, pd, nq, na, nd);
+        };
+        if (!all_ok(p, n)) {
+          p = mid;  // the planar split changes nothing geometrically
+          n = (na + nb).normalized();
+          if (!all_ok(p, n)) continue;
+        }
+        M.split(h, p);
+        nrm.push_back(n);
+        target.push_back(std::min(target_at(p), std::min(target[sz(a)], target[sz(b)])));
+      }
+    }
+    // 2. collapse edges shorter than 4/5 of the target, shortest first (sorted passes; the first
+    //    iteration repeats them while they still remove many vertices)
+    for (int pass = 0; pass < (iter == 0 ? 6 : 1); ++pass) {
+      std::vector<std::pair<double, int>> cand;
+      for (std::size_t hh = 0; hh < M.to.size(); ++hh) {
+        const int h = static_cast<int>(hh);
+        if (!M.alive_he(h) || M.op(h) < h) continue;
+        const double r = len(h) / edge_target(M.from(h), M.tv(h));
+        if (r < 0.8) cand.push_back({r, h});
+      }
+      std::sort(cand.begin(), cand.end());
+      std::size_t done = 0;
+      for (const auto& c : cand) {
+        const int h = c.second;
+        if (!M.alive_he(h)) continue;
+        const int a = M.from(h), b = M.tv(h);
+        const double t = edge_target(a, b);
+        if (!(len(h) < 0.8 * t)) continue;
+        if (!M.can_collapse_topologically(h)) continue;
+        const V3 mid = 0.5 * (M.pos[sz(a)] + M.pos[sz(b)]);
+        // (the first iteration only decimates the dense input: its midpoints are projected later)
+        V3 n = (nrm[sz(a)] + nrm[sz(b)]).normalized();
+        const V3 p = iter > 0 ? solid.project(mid, eps, len(h), 2, &n) : mid;
+        // every face around a and b except the two that vanish, with its corner a or b moved to p
+        const int fa = M.face[sz(h)], fb = M.face[sz(M.op(h))];
+        bool ok = true;
+        for (int v : {a, b}) {
+          const int g0 = M.vout[sz(v)];
+          int g = g0;
+          int guard = 0;
+          do {
+            const int f = M.face[sz(g)];
+            if (f != fa && f != fb) {
+              const int x = M.tv(g), y = M.tv(M.nx(g));
+              const V3 &px = M.pos[sz(x)], &py = M.pos[sz(y)];
+              if ((px - p).norm() > 4.0 / 3.0 * t) ok = false;
+              else ok = face_ok(p, px, py, n, nrm[sz(x)], nrm[sz(y)]);
+            }
+            if (!ok) break;
+            g = M.rotate(g);
+          } while (g != g0 && ++guard < 1000);
+          if (!ok) break;
+        }
+        if (!ok) continue;
+        M.collapse(h, p);
+        nrm[sz(b)] = n;
+        target[sz(b)] = std::min(target_at(p), std::min(target[sz(a)], target[sz(b)]));
+        ++done;
+      }
+      if (done < cand.size() / 8) break;
+    }
+    if (iter == 0) {
+      // drop the many deleted elements of the decimation (compact arrays, same order)
+      std::vector<int> remap;
+      const MeshData<double> tmp = M.extract(&remap);
+      std::vector<V3> n2(tmp.vertex_count());
+      std::vector<double> t2(tmp.vertex_count());
+      for (std::size_t v = 0; v < remap.size(); ++v)
+        if (remap[v] >= 0) {
+          n2[sz(remap[v])] = nrm[v];
+          t2[sz(remap[v])] = target[v];
+        }
+      if (!M.build(tmp)) return false;
+      nrm = std::move(n2);
+      target = std::move(t2);
+    }
+    // 3. flips towards valence 6
+    {
+      std::vector<int> val(M.pos.size(), 0);
+      for (std::size_t h = 0; h < M.to.size(); ++h)
+        if (M.alive_he(static_cast<int>(h))) ++val[sz(M.tv(static_cast<int>(h)))];
+      for (std::size_t hh = 0; hh < M.to.size(); ++hh) {
+        const int h = static_cast<int>(hh);
+        if (!M.alive_he(h) || M.op(h) < h) continue;
+        const int a = M.from(h), b = M.tv(h), c = M.tv(M.nx(h)), d = M.tv(M.nx(M.op(h)));
+        if (c == d) continue;
+        const int va = val[sz(a)], vb = val[sz(b)], vc = val[sz(c)], vd = val[sz(d)];
+        if (va <= 3 || vb <= 3) continue;
+        const int before = (va - 6) * (va - 6) + (vb - 6) * (vb - 6) + (vc - 6) * (vc - 6) + (vd - 6) * (vd - 6);
+        const int after = (va - 7) * (va - 7) + (vb - 7) * (vb - 7) + (vc - 5) * (vc - 5) + (vd - 5) * (vd - 5);
+        if (after >= before) continue;
+        bool exists = false;  // the new edge c-d must not exist
+        M.for_each_neighbour(c, [&](int nb) { exists = exists || nb == d; });
+        if (exists) continue;
+        const V3 &pa = M.pos[sz(a)], &pb = M.pos[sz(b)], &pc = M.pos[sz(c)], &pd = M.pos[sz(d)];
+        // nearly planar pair only (keeps the shape), and valid new triangles (c, a, d), (d, b, c)
+        const V3 n_old0 = (pb - pa).cross(pc - pa), n_old1 = (pa - pb).cross(pd - pb);
+        if (n_old0.dot(n_old1) < 0.7 * n_old0.norm() * n_old1.norm()) continue;
+        if (!face_ok(pc, pa, pd, nrm[sz(c)], nrm[sz(a)], nrm[sz(d)]) ||
+            !face_ok(pd, pb, pc, nrm[sz(d)], nrm[sz(b)], nrm[sz(c)]))
+          continue;
+        M.flip(h);
+        --val[sz(a)];
+        --val[sz(b)];
+        ++val[sz(c)];
+        ++val[sz(d)];
+      }
+    }
+    // 3b. flip the edge opposite a very obtuse angle (caps), whatever the valences
+    for (std::size_t hh = 0; hh < M.to.size(); ++hh) {
+      const int h = static_cast<int>(hh);
+      if (!M.alive_he(h) || M.op(h) < h) continue;
+      const int a = M.from(h), b = M.tv(h), c = M.tv(M.nx(h)), d = M.tv(M.nx(M.op(h)));
+      if (c == d) continue;
+      const V3 &pa = M.pos[sz(a)], &pb = M.pos[sz(b)], &pc = M.pos[sz(c)], &pd = M.pos[sz(d)];
+      auto angle_cos = [](const V3& apex, const V3& x, const V3& y) {
+        const V3 u = x - apex, w = y - apex;
+        const double l = u.norm() * w.norm();
+        return l > 0 ? u.dot(w) / l : 1.0;
+      };
+      const double cos_obtuse = -0.77;  // 140 degrees
+      if (!(angle_cos(pc, pa, pb) < cos_obtuse || angle_cos(pd, pa, pb) < cos_obtuse)) continue;
+      if (M.valence(a) <= 3 || M.valence(b) <= 3) continue;
+      bool exists = false;
+      M.for_each_neighbour(c, [&](int nb) { exists = exists || nb == d; });
+      if (exists) continue;
+      if (!face_ok(pc, pa, pd, nrm[sz(c)], nrm[sz(a)], nrm[sz(d)]) || !face_ok(pd, pb, pc, nrm[sz(d)], nrm[sz(b)], nrm[sz(c)]))
+        continue;
+      M.flip(h);
+    }
+    // 4. tangential relaxation towards the one-ring centroid, then projection (a move is kept
+    //    only if every face around the vertex stays valid)
+    {
+      std::vector<V3> np(M.pos.size());
+      for (std::size_t v = 0; v < M.pos.size(); ++v) {
+        if (M.vout[v] < 0) continue;
+        V3 c = V3::Zero();
+        double k = 0;
+        M.for_each_neighbour(static_cast<int>(v), [&](int x) {
+          c += M.pos[sz(x)];
+          k += 1;
+        });
+        c /= k;
+        const V3& n = nrm[v];
+        V3 u = c - M.pos[v];
+        u -= n * n.dot(u);
+        np[v] = M.pos[v] + opt.relax * u;
+      }
+      for (std::size_t v = 0; v < M.pos.size(); ++v) {
+        if (M.vout[v] < 0) continue;
+        V3 n;
+        const V3 q = solid.project(np[v], eps, max_step, 2, &n);
+        bool ok = true;
+        const int g0 = M.vout[v];
+        int g = g0;
+        int guard = 0;
+        do {
+          const int x = M.tv(g), y = M.tv(M.nx(g));
+          ok = face_ok(q, M.pos[sz(x)], M.pos[sz(y)], n, nrm[sz(x)], nrm[sz(y)]);
+          g = M.rotate(g);
+        } while (ok && g != g0 && ++guard < 1000);
+        if (ok) {
+          M.pos[v] = q;
+          nrm[v] = n;
+        }
+      }
+      refresh_targets();
+    }
+  }
+  out = M.extract();
+  return true;
+}
+
+}  // namespace chibi::detail
+// end chibi/detail/implicit_remesh.hpp
+// begin chibi/detail/marching_tetrahedra.hpp
+/// @file detail/marching_tetrahedra.hpp
+/// @brief Not API. Marching tetrahedra on a regular grid: a closed, consistently oriented
+/// 2-manifold iso-surface (used by the sample characters).
+///
+/// Each cube is split into the 6 Kuhn tetrahedra around its main diagonal; the split is the same in
+/// every cube, so the tetrahedra form a conforming mesh and every surface vertex (one per grid edge
+/// whose end values have opposite signs) is shared by all tetrahedra around that edge. A node is
+/// inside when its value is < 0 and outside otherwise (a value of exactly 0 counts as outside, and
+/// crossings are clamped away from the nodes), so there are no ambiguous cases: the result is a
+/// closed 2-manifold whenever every node on the grid boundary is outside. Triangles are
+/// counter-clockwise seen from outside (from the positive side); the orientation is decided from
+/// the edge midpoints, which never degenerate, not from the interpolated crossings.
+
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace chibi::detail {
+
+/// @brief Extracts the zero set of a sampled field.
+/// @param values n[0]*n[1]*n[2] node values, x fastest: values[(z*n1 + y)*n0 + x]
+/// @param origin position of node (0, 0, 0); @param h grid spacing
+/// @param normals if not null, receives per vertex the unit gradient of the field, from central
+///        differences at the grid nodes interpolated along the edge (one-sided at the border)
+/// @return the triangle mesh (#V by 3, #F by 3); empty when nothing is inside
+inline MeshData<double> marching_tetrahedra(const std::vector<double>& values, const int n[3],
+                                            const Eigen::Vector3d& origin, double h,
+                                            std::vector<Eigen::Vector3d>* normals = nullptr) {
+  const std::size_t n0 = static_cast<std::size_t>(n[0]), n1 = static_cast<std::size_t>(n[1]);
+  auto node_id = [&](int x, int y, int z) {
+    return (static_cast<std::size_t>(z) * n1 + static_cast<std::size_t>(y)) * n0 + static_cast<std::size_t>(x);
+  };
+  // The 6 Kuhn tetrahedra 0 -> e_i -> e_i + e_j -> (1,1,1) as cube corner indices (bit 0 = x,
+  // bit 1 = y, bit 2 = z); a tet edge always goes from a corner to one with more bits set.
+  static const int tets[6][4] = {{0, 1, 3, 7}, {0, 1, 5, 7}, {0, 2, 3, 7}, {0, 2, 6, 7}, {0, 4, 5, 7}, {0, 4, 6, 7}};
+  // Vertex ids of the grid edges leaving the nodes of two z-levels (slab z & 1), 7 directions
+  // each: direction code = (dx + 2 dy + 4 dz) - 1.
+  const std::size_t slab = n0 * n1 * 7;
+  std::vector<int> cache(2 * slab, -1);
+  std::vector<Eigen::Vector3d> verts;
+  std::vector<int> tris;
+  if (normals) normals->clear();
+  verts.reserve(1 << 15);
+  tris.reserve(1 << 16);
+
+  auto grad = [&](int x, int y, int z) {
+    const int c[3] = {x, y, z};
+    Eigen::Vector3d g;
+    for (int k = 0; k < 3; ++k) {
+      int lo[3] = {x, y, z}, hi[3] = {x, y, z};
+      lo[k] = std::max(0, c[k] - 1);
+      hi[k] = std::min(n[k] - 1, c[k] + 1);
+      g(k) = (values[node_id(hi[0], hi[1], hi[2])] - values[node_id(lo[0], lo[1], lo[2])]) / (h * std::max(1, hi[k] - lo[k]));
+    }
+    return g;
+  };
+  auto vertex = [&](int x, int y, int z, int ca, int cb) {
+    // grid edge from corner ca to corner cb (cb has all bits of ca) of the cube at (x, y, z)
+    const int ax = x + (ca & 1), ay = y + ((ca >> 1) & 1), az = z + ((ca >> 2) & 1);
+    const int d = (cb & ~ca);
+    const int dx = d & 1, dy = (d >> 1) & 1, dz = (d >> 2) & 1;
+    const std::size_t slot = static_cast<std::size_t>(az & 1) * slab +
+                             ((static_cast<std::size_t>(ay) * n0 + static_cast<std::size_t>(ax)) * 7) +
+                             static_cast<std::size_t>(dx + 2 * dy + 4 * dz - 1);
+    int& id = cache[slot];
+    if (id < 0) {
+      const double f0 = values[node_id(ax, ay, az)];
+      const double f1 = values[node_id(ax + dx, ay + dy, az + dz)];
+      double t = f0 / (f0 - f1);
+      t = std::min(0.99, std::max(0.01, t));
+      const Eigen::Vector3d p0(origin(0) + h * ax, origin(1) + h * ay, origin(2) + h * az);
+      const Eigen::Vector3d p1(origin(0) + h * (ax + dx), origin(1) + h * (ay + dy), origin(2) + h * (az + dz));
+      id = static_cast<int>(verts.size());
+      verts.push_back(p0 + t * (p1 - p0));
+      if (normals) {
+        const Eigen::Vector3d g = (1 - t) * grad(ax, ay, az) + t * grad(ax + dx, ay + dy, az + dz);
+        const double l = g.norm();
+        normals->push_back(l > 0 ? Eigen::Vector3d(g / l) : Eigen::Vector3d::Zero());
+      }
+    }
+    return id;
+  };
+  auto corner_pos = [](int c) { return Eigen::Vector3d(c & 1, (c >> 1) & 1, (c >> 2) & 1); };
+
+  for (int z = 0; z + 1 < n[2]; ++z) {
+    // level z + 1 reuses the slab of level z - 1
+    std::fill(cache.begin() + static_cast<std::ptrdiff_t>(((z + 1) & 1) * slab),
+              cache.begin() + static_cast<std::ptrdiff_t>((((z + 1) & 1) + 1) * slab), -1);
+    for (int y = 0; y + 1 < n[1]; ++y)
+      for (int x = 0; x + 1 < n[0]; ++x) {
+        double cv[8];
+        int inside = 0;
+        for (int c = 0; c < 8; ++c) {
+          cv[c] = values[node_id(x + (c & 1), y + ((c >> 1) & 1), z + ((c >> 2) & 1))];
+          inside += cv[c] < 0 ? 1 : 0;
+        }
+        if (inside == 0 || inside == 8) continue;
+        for (const auto& tet : tets) {
+          bool in[4];
+          int nin = 0;
+          for (int t = 0; t < 4; ++t) {
+            in[t] = cv[tet[t]] < 0;
+            nin += in[t] ? 1 : 0;
+          }
+          if (nin == 0 || nin == 4) continue;
+          Eigen::Vector3d cin = Eigen::Vector3d::Zero(), cout = Eigen::Vector3d::Zero();
+          for (int t = 0; t < 4; ++t) (in[t] ? cin : cout) += corner_pos(tet[t]) / (in[t] ? nin : 4 - nin);
+          const Eigen::Vector3d outward = cout - cin;
+          // emits the triangle through the edges (s_k, t_k) of the tet, oriented by edge midpoints
+          auto emit = [&](int s0, int t0, int s1, int t1, int s2, int t2) {
+            const int c[6] = {tet[s0], tet[t0], tet[s1], tet[t1], tet[s2], tet[t2]};
+            const Eigen::Vector3d m0 = corner_pos(c[0]) + corner_pos(c[1]);
+            const Eigen::Vector3d m1 = corner_pos(c[2]) + corner_pos(c[3]);
+            const Eigen::Vector3d m2 = corner_pos(c[4]) + corner_pos(c[5]);
+            const bool flip = (m1 - m0).cross(m2 - m0).dot(outward) < 0;
+            int id[3];
+            for (int k = 0; k < 3; ++k) {
+              const int a = std::min(c[2 * k], c[2 * k + 1]), b = std::max(c[2 * k], c[2 * k + 1]);
+              id[k] = vertex(x, y, z, a, b);
+            }
+            tris.push_back(id[0]);
+            tris.push_back(flip ? id[2] : id[1]);
+            tris.push_back(flip ? id[1] : id[2]);
+          };
+          if (nin == 1 || nin == 3) {
+            int lone = 0;
+            for (int t = 0; t < 4; ++t)
+              if (in[t] == (nin == 1)) lone = t;
+            int o[3], k = 0;
+            for (int t = 0; t < 4; ++t)
+              if (t != lone) o[k++] = t;
+            emit(lone, o[0], lone, o[1], lone, o[2]);
+          } else {
+            int a[2], b[2], ka = 0, kb = 0;
+            for (int t = 0; t < 4; ++t) {
+              if (in[t]) a[ka++] = t;
+              else b[kb++] = t;
+            }
+            // quad (a0 b0) (a0 b1) (a1 b1) (a1 b0): a cycle; split along a diagonal
+            emit(a[0], b[0], a[0], b[1], a[1], b[1]);
+            emit(a[0], b[0], a[1], b[1], a[1], b[0]);
+          }
+        }
+      }
+  }
+  MeshData<double> out;
+  out.V.resize(static_cast<Eigen::Index>(verts.size()), 3);
+  for (std::size_t i = 0; i < verts.size(); ++i) out.V.row(static_cast<Eigen::Index>(i)) = verts[i].transpose();
+  out.F.resize(static_cast<Eigen::Index>(tris.size() / 3), 3);
+  for (std::size_t i = 0; i < tris.size(); ++i) out.F(static_cast<Eigen::Index>(i / 3), static_cast<int>(i % 3)) = tris[i];
+  return out;
+}
+
+}  // namespace chibi::detail
+// end chibi/detail/marching_tetrahedra.hpp
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+namespace chibi::samples {
+
+/// @brief Parameters of the human sample. Lengths are in the mesh's units; ranges are checked.
+///
+/// `resolution` sets the density: the implicit solid is sampled with at least `resolution` grid
+/// cells along the height (up to twice as many when the thinnest limbs need it; radii are never
+/// below 1.3 cells), and the final mesh has edges of about 1.25 height / resolution, shorter on
+/// thin or strongly curved parts. The vertex count grows like resolution^2 (defaults: ~4,700 for
+/// the human, ~5,500 for the quadruped).
+struct HumanParams {
+  double height = 1.8;          ///< total height (feet at y = 0, top of the head at y = height); > 0
+  double head_ratio = 6.5;      ///< height / head length |head - neck| (the character's rho_H); [1.5, 10]
+  double arm_angle_deg = 0;     ///< arms below the horizontal: 0 T-pose, 45 A-pose, 75 arms down; [0, 75]
+  double leg_spread_deg = 0;    ///< each leg away from the vertical, in the frontal plane; [0, 30]
+  double shoulder_width = 0.22; ///< distance between the shoulder joints / height; [0.12, 0.4]
+  double limb_thickness = 1;    ///< scale of the arm and leg radii; [0.5, 2]
+  double body_leg_ratio = 0.55; ///< body bones (pelvis-spine-chest) / leg bones (hip-knee-ankle), rho_BF; [0.3, 2]
+  int resolution = 96;          ///< grid cells along the height (see above); [48, 256]
+};
+
+/// @brief Parameters of the quadruped sample. The four proportions are relative lengths: the
+/// animal is laid out with them and then scaled uniformly so that its total height is `height`
+/// (with the defaults the scale is close to 1, so they are then close to fractions of the height).
+struct QuadrupedParams {
+  double height = 1.0;        ///< total height (paws at y = 0, top of the head or ears at y = height); > 0
+  double body_length = 0.76;  ///< pelvis (hind hips) to chest (shoulders), along z; [0.3, 1.5]
+  double leg_length = 0.56;   ///< vertical drop from the hip / shoulder joints to the foot joints; [0.25, 1]
+  double neck_length = 0.30;  ///< chest to neck (base of the head); [0.1, 0.6]
+  double head_size = 0.28;    ///< head length, neck to snout end; [0.12, 0.5]
+  bool tail = true;           ///< add a tail (and the template's "tail" joint)
+  double limb_thickness = 1;  ///< scale of the leg and tail radii; [0.5, 2]
+  int resolution = 64;        ///< grid cells along the height (see HumanParams); [48, 256]
+};
+
+/// @brief A sample character: a closed manifold mesh and its ground-truth skeleton.
+template <class Scalar = double>
+struct Sample {
+  MeshData<Scalar> mesh;       ///< #V by 3 positions, #F by 3 triangles (counter-clockwise from outside)
+  Skeleton<Scalar> skeleton;   ///< same joints, parents, labels and kind as the matching template
+};
+
+}  // namespace chibi::samples
+
+/// Not API: helpers of the sample characters.
+namespace chibi::detail::sample_impl {
+
+using chibi::samples::Sample;
+
+using Vec = Eigen::Vector3d;
+
+inline void check_range(const char* fn, const char* name, double v, double lo, double hi) {
+  if (!std::isfinite(v) || v < lo || v > hi)
+    chibi::detail::fail(ErrorCode::invalid_argument, fn, name, " must be in [", lo, ", ", hi, "] (got ", v, ")");
+}
+
+inline void check_positive(const char* fn, const char* name, double v) {
+  if (!std::isfinite(v) || !(v > 0))
+    chibi::detail::fail(ErrorCode::invalid_argument, fn, name, " must be a finite number > 0 (got ", v, ")");
+}
+
+inline void check_resolution(const char* fn, const char* name, int v) {
+  if (v < 48 || v > 256)
+    chibi::detail::fail(ErrorCode::invalid_argument, fn, name, " must be in [48, 256] (got ", v, ")");
+}
+
+/// Orthonormal frame whose first column is `u` and second is as close as possible to `v`.
+inline Eigen::Matrix3d frame(const Vec& u, const Vec& v) {
+  const Vec a = u.normalized();
+  Vec b = v - a * a.dot(v);
+  b.normalize();
+  Eigen::Matrix3d m;
+  m.col(0) = a;
+  m.col(1) = b;
+  m.col(2) = a.cross(b);
+  return m;
+}
+
+/// Joint positions of a sample, keyed by the template's names.
+struct Layout {
+  std::vector<std::pair<std::string, Vec>> joints;
+  void set(const std::string& n, const Vec& p) { joints.push_back({n, p}); }
+  Vec get(const std::string& n) const {
+    for (const auto& j : joints)
+      if (j.first == n) return j.second;
+    return Vec::Zero();
+  }
+};
+
+/// Builds the ground-truth skeleton from the template (names, parents, labels, kind, order).
+template <class Scalar>
+Skeleton<Scalar> skeleton_from(Skeleton<double> s, const Layout& L, const char* fn) {
+  for (auto& j : s.joints) {
+    bool found = false;
+    for (const auto& p : L.joints)
+      if (p.first == j.name) {
+        j.position = p.second;
+        found = true;
+      }
+    if (!found) chibi::detail::fail(ErrorCode::invalid_argument, fn, "internal: no position for joint '", j.name, "'");
+  }
+  return s.template cast<Scalar>();
+}
+
+/// Sampling, polygonization and remeshing of a solid with grid spacing h.
+inline MeshData<double> polygonize(chibi::detail::ImplicitSolid& solid, double h, double max_edge,
+                                   const char* fn) {
+  // at most ~12 million grid nodes (~100 MB of samples): coarser beyond that
+  {
+    solid.cap = 4 * h;
+    Vec lo, hi;
+    solid.reach_bounds(lo, hi);
+    const Vec ext = hi - lo;
+    const double nodes = (ext(0) / h + 3) * (ext(1) / h + 3) * (ext(2) / h + 3);
+    if (nodes > 12e6) h *= std::cbrt(nodes / 12e6);
+    max_edge = std::max(max_edge, 1.25 * h);
+  }
+  solid.cap = 4 * h;
+  solid.build_bins(3 * h);
+  Vec lo, hi;
+  solid.reach_bounds(lo, hi);
+  // grid symmetric about x = 0 (node on the mid-plane), other axes on multiples of h
+  const double xm = std::max(std::abs(lo(0)), std::abs(hi(0)));
+  const int mx = static_cast<int>(std::ceil(xm / h)) + 1;
+  int n[3];
+  Vec origin;
+  origin(0) = -h * mx;
+  n[0] = 2 * mx + 1;
+  for (int k = 1; k < 3; ++k) {
+    const int i0 = static_cast<int>(std::floor(lo(k) / h)) - 1;
+    const int i1 = static_cast<int>(std::ceil(hi(k) / h)) + 1;
+    origin(k) = h * i0;
+    n[k] = i1 - i0 + 1;
+  }
+  const std::vector<double> values = solid.sample(origin, h, n);
+  std::vector<Vec> normals;
+  const MeshData<double> raw = chibi::detail::marching_tetrahedra(values, n, origin, h, &normals);
+  chibi::detail::ImplicitRemeshOptions opt;
+  opt.max_length = max_edge;
+  opt.min_length = 0.75 * h;
+  opt.feature_factor = 0.65;
+  opt.flat_radius = 2.5 * max_edge;
+  opt.iterations = 6;
+  opt.relax = 0.6;
+  MeshData<double> out;
+  if (raw.face_count() == 0 || !chibi::detail::remesh_onto_implicit(raw, solid, opt, out, normals))
+    chibi::detail::fail(ErrorCode::invalid_argument, fn, "internal: the iso-surface is not a closed manifold");
+  return out;
+}
+
+/// Euler characteristic and component count of a closed mesh (every edge in two faces).
+inline void topology(const MeshData<double>& m, long long& euler, int& components) {
+  const std::size_t nv = m.vertex_count();
+  std::vector<int> parent(nv);
+  for (std::size_t i = 0; i < nv; ++i) parent[i] = static_cast<int>(i);
   auto find = [&](int x) {
     while (parent[static_cast<std::size_t>(x)] != x) {
       parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
@@ -887,184 +8642,296 @@ inline std::vector<int> connected_components(const Triangles& F, std::size_t n, 
     }
     return x;
   };
-  for (Eigen::Index f = 0; f < F.rows(); ++f)
-    for (int k = 1; k < 3; ++k) {
-      const int a = find(F(f, 0)), b = find(F(f, k));
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = find(m.F(f, k)), b = find(m.F(f, (k + 1) % 3));
       if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
     }
-  std::vector<int> id(n, -1), comp(n);
-  int c = 0;
-  for (std::size_t v = 0; v < n; ++v) {
-    const int r = find(static_cast<int>(v));
-    if (id[static_cast<std::size_t>(r)] < 0) id[static_cast<std::size_t>(r)] = c++;
-    comp[v] = id[static_cast<std::size_t>(r)];
-  }
-  if (count) *count = c;
-  return comp;
+  components = 0;
+  for (std::size_t i = 0; i < nv; ++i) components += find(static_cast<int>(i)) == static_cast<int>(i) ? 1 : 0;
+  euler = static_cast<long long>(nv) - static_cast<long long>(m.face_count()) / 2;  // V - E + F, E = 3F/2
 }
 
-}  // namespace chibi
-// end chibi/mesh/topology.hpp
-// begin chibi/mesh/check.hpp
-/// @file mesh/check.hpp
-/// @brief chibi::check(mesh): a report of the conditions algorithms care about.
-///
-/// Which algorithm needs what: the stylization needs finite coordinates and valid indices and
-/// tolerates open meshes, several components and degenerate faces (weights fall back, cotangents
-/// are clamped); embedding tolerates holes and several pieces (winding numbers).
-
-
-#include <Eigen/Geometry>
-
-#include <sstream>
-#include <string>
-
-namespace chibi {
-
-/// @brief What chibi::check found in a mesh. Counts are of elements, not of incidences.
+/// Shifts the mesh and joints so that the lowest vertex is at y = 0, checks the topology, casts.
 template <class Scalar>
-struct MeshReport {
-  std::size_t vertices = 0, faces = 0, edges = 0;
-  std::size_t boundary_edges = 0;        ///< edges used by one face
-  std::size_t non_manifold_edges = 0;    ///< edges used by three or more faces
-  std::size_t non_manifold_vertices = 0; ///< vertices whose faces form more than one fan
-  std::size_t inconsistent_edges = 0;    ///< interior edges traversed twice in the same direction
-  std::size_t degenerate_faces = 0;      ///< zero area (repeated index or collinear corners)
-  std::size_t duplicate_vertices = 0;    ///< vertices at exactly the position of an earlier one
-  std::size_t unused_vertices = 0;       ///< referenced by no face
-  std::size_t non_finite_vertices = 0;   ///< NaN or inf coordinate
-  int components = 0;                    ///< connected components of the used vertices
-  long long euler_characteristic = 0;    ///< V - E + F over used vertices
-  Vec3<Scalar> bbox_min = Vec3<Scalar>::Zero(), bbox_max = Vec3<Scalar>::Zero();  ///< of finite vertices
-
-  /// @brief No boundary and no non-manifold edges or vertices.
-  bool closed() const { return boundary_edges == 0 && manifold(); }
-  /// @brief Every edge used by at most two faces and every vertex a single fan.
-  bool manifold() const { return non_manifold_edges == 0 && non_manifold_vertices == 0; }
-  /// @brief Consistently oriented (adjacent faces agree).
-  bool oriented() const { return inconsistent_edges == 0; }
-  /// @brief Multi-line human-readable summary, for a CLI.
-  std::string summary() const {
-    std::ostringstream os;
-    os << vertices << " vertices, " << faces << " faces, " << components << " component(s)\n"
-       << (closed() ? "closed" : "open") << ", " << (manifold() ? "manifold" : "NOT manifold") << ", "
-       << (oriented() ? "consistently oriented" : "inconsistently oriented") << "\n";
-    auto line = [&](std::size_t n, const char* what) { if (n) os << "  " << n << " " << what << "\n"; };
-    line(boundary_edges, "boundary edges");
-    line(non_manifold_edges, "non-manifold edges");
-    line(non_manifold_vertices, "non-manifold vertices");
-    line(inconsistent_edges, "inconsistently oriented edges");
-    line(degenerate_faces, "degenerate (zero-area) faces");
-    line(duplicate_vertices, "duplicate vertices");
-    line(unused_vertices, "unused vertices");
-    line(non_finite_vertices, "non-finite vertices");
-    os << "  bounding box (" << bbox_min.transpose() << ") - (" << bbox_max.transpose() << ")\n";
-    return os.str();
-  }
-};
-
-/// @brief Checks a mesh in canonical form (indices must be in range).
-/// @throws chibi::InvalidInput (invalid_mesh) if an index is out of range.
-template <class Scalar>
-MeshReport<Scalar> check(const MeshData<Scalar>& m) {
-  MeshReport<Scalar> r;
-  const std::size_t n = m.vertex_count();
-  r.vertices = n;
-  r.faces = m.face_count();
-  for (Eigen::Index f = 0; f < m.F.rows(); ++f)
-    for (int k = 0; k < 3; ++k)
-      if (m.F(f, k) < 0 || static_cast<std::size_t>(m.F(f, k)) >= n)
-        detail::fail(ErrorCode::invalid_mesh, "check", "face ", f, " corner ", k, " references vertex ", m.F(f, k),
-                     " but the mesh has ", n, " vertices");
-  // vertices
-  bool any = false;
-  for (std::size_t v = 0; v < n; ++v) {
-    const auto p = m.V.row(static_cast<Eigen::Index>(v)).transpose();
-    if (!p.allFinite()) { ++r.non_finite_vertices; continue; }
-    if (!any) { r.bbox_min = r.bbox_max = p; any = true; }
-    r.bbox_min = r.bbox_min.cwiseMin(p);
-    r.bbox_max = r.bbox_max.cwiseMax(p);
-  }
-  {
-    std::vector<int> idx(n);
-    std::iota(idx.begin(), idx.end(), 0);
-    auto row = [&](int i) { return m.V.row(i); };
-    std::sort(idx.begin(), idx.end(), [&](int a, int b) {
-      for (int k = 0; k < 3; ++k) {
-        if (row(a)(k) < row(b)(k)) return true;
-        if (row(b)(k) < row(a)(k)) return false;
-      }
-      return a < b;
-    });
-    for (std::size_t i = 1; i < idx.size(); ++i)
-      if (row(idx[i]) == row(idx[i - 1]) && row(idx[i]).allFinite()) ++r.duplicate_vertices;
-  }
-  std::vector<char> used(n, 0);
-  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
-    const int a = m.F(f, 0), b = m.F(f, 1), c = m.F(f, 2);
-    used[static_cast<std::size_t>(a)] = used[static_cast<std::size_t>(b)] = used[static_cast<std::size_t>(c)] = 1;
-    const Vec3<Scalar> e1 = (m.V.row(b) - m.V.row(a)).transpose(), e2 = (m.V.row(c) - m.V.row(a)).transpose();
-    if (a == b || b == c || a == c || !(e1.cross(e2).norm() > Scalar(0))) ++r.degenerate_faces;
-  }
-  std::size_t n_used = 0;
-  for (char u : used) n_used += u ? 1 : 0;
-  r.unused_vertices = n - n_used;
-  // edges
-  const auto edges = edge_uses(m.F);
-  r.edges = edges.size();
-  for (const auto& e : edges) {
-    if (e.faces == 1) ++r.boundary_edges;
-    if (e.faces > 2) ++r.non_manifold_edges;
-    if (e.faces == 2 && e.forward != 1) ++r.inconsistent_edges;
-  }
-  // vertex fans: faces around v connected through edges containing v
-  {
-    std::vector<std::vector<int>> vf(n);
-    for (Eigen::Index f = 0; f < m.F.rows(); ++f)
-      for (int k = 0; k < 3; ++k) vf[static_cast<std::size_t>(m.F(f, k))].push_back(static_cast<int>(f));
-    std::vector<int> lab;
-    for (std::size_t v = 0; v < n; ++v) {
-      const auto& fs = vf[v];
-      if (fs.size() < 2) continue;
-      // union faces sharing another vertex besides v (they share an edge through v)
-      lab.assign(fs.size(), 0);
-      std::iota(lab.begin(), lab.end(), 0);
-      auto find = [&](int x) { while (lab[static_cast<std::size_t>(x)] != x) x = lab[static_cast<std::size_t>(x)]; return x; };
-      for (std::size_t i = 0; i < fs.size(); ++i)
-        for (std::size_t j = i + 1; j < fs.size(); ++j) {
-          bool share = false;
-          for (int a = 0; a < 3 && !share; ++a) {
-            const int x = m.F(fs[i], a);
-            if (x == static_cast<int>(v)) continue;
-            for (int b = 0; b < 3; ++b) if (m.F(fs[j], b) == x) { share = true; break; }
-          }
-          if (share) {
-            const int ri = find(static_cast<int>(i)), rj = find(static_cast<int>(j));
-            if (ri != rj) lab[static_cast<std::size_t>(std::max(ri, rj))] = std::min(ri, rj);
-          }
-        }
-      int fans = 0;
-      for (std::size_t i = 0; i < fs.size(); ++i) fans += find(static_cast<int>(i)) == static_cast<int>(i) ? 1 : 0;
-      if (fans > 1) ++r.non_manifold_vertices;
-    }
-  }
+Sample<Scalar> finish(MeshData<double> mesh, Layout L, const Skeleton<double>& tmpl, const char* fn,
+                      const char* what) {
+  long long euler = 0;
   int comps = 0;
-  const auto comp = connected_components(m.F, n, &comps);
-  std::vector<char> seen(static_cast<std::size_t>(comps), 0);
-  int used_comps = 0;
-  for (std::size_t v = 0; v < n; ++v)
-    if (used[v] && !seen[static_cast<std::size_t>(comp[v])]) { seen[static_cast<std::size_t>(comp[v])] = 1; ++used_comps; }
-  r.components = used_comps;
-  r.euler_characteristic = static_cast<long long>(n_used) - static_cast<long long>(r.edges) + static_cast<long long>(r.faces);
-  return r;
+  topology(mesh, euler, comps);
+  if (euler != 2 || comps != 1)
+    chibi::detail::fail(ErrorCode::invalid_argument, fn, "these parameters make parts of the ", what,
+                        " touch or pinch at this grid size (", comps, " component(s), Euler characteristic ", euler,
+                        ", expected 1 and 2); raise the resolution or move the parts apart");
+  const double ymin = mesh.V.col(1).minCoeff();
+  mesh.V.col(1).array() -= ymin;
+  for (auto& j : L.joints) j.second(1) -= ymin;
+  Sample<Scalar> s;
+  s.mesh.V = mesh.V.cast<Scalar>();
+  s.mesh.F = mesh.F;
+  s.skeleton = skeleton_from<Scalar>(tmpl, L, fn);
+  return s;
 }
 
-/// @brief Checks any adapted mesh (reads it into canonical form first).
-template <class M, class = std::enable_if_t<is_adapted_mesh<M>::value>>
-auto check(const M& mesh) {
-  return check(to_mesh_data(mesh));
+inline double deg(double d) { return d * 3.14159265358979323846 / 180.0; }
+
+}  // namespace chibi::detail::sample_impl
+
+namespace chibi::samples {
+
+/// @brief The human sample: head, neck, torso, two arms with hands, two legs with feet; standing.
+///
+/// Layout (H = height, L_H = H / head_ratio): the head joint is 0.05 L_H below the top of the
+/// head, the neck joint L_H below it at the chin; the rest of the body (R = neck joint height /
+/// 1.05) gives the neck bone 0.12 R, the ankles 0.05 R above the floor, and splits the remainder
+/// between the body bones and the leg bones by body_leg_ratio. Arms (upper arm 0.2 R, forearm
+/// 0.165 R, hand 0.115 R) hang from shoulder joints shoulder_width * H apart, rotated by
+/// arm_angle_deg below the horizontal in the frontal plane. Limb radii scale with R and
+/// limb_thickness. The face (nose) points to +Z.
+/// @tparam Scalar float or double
+/// @param[in] p parameters (see HumanParams for meanings and ranges)
+/// @return mesh (#V by 3, #F by 3; a few thousand vertices at the default resolution) and skeleton
+/// @throws chibi::InvalidInput (invalid_argument) naming the parameter when one is NaN or out of
+///         range, or when the parameters make parts touch at this resolution (message says so).
+template <class Scalar = double>
+Sample<Scalar> human(const HumanParams& p = {}) {
+  namespace si = chibi::detail::sample_impl;
+  using si::Vec;
+  const char* fn = "samples::human";
+  si::check_positive(fn, "HumanParams::height", p.height);
+  si::check_range(fn, "HumanParams::head_ratio", p.head_ratio, 1.5, 10);
+  si::check_range(fn, "HumanParams::arm_angle_deg", p.arm_angle_deg, 0, 75);
+  si::check_range(fn, "HumanParams::leg_spread_deg", p.leg_spread_deg, 0, 30);
+  si::check_range(fn, "HumanParams::shoulder_width", p.shoulder_width, 0.12, 0.4);
+  si::check_range(fn, "HumanParams::limb_thickness", p.limb_thickness, 0.5, 2);
+  si::check_range(fn, "HumanParams::body_leg_ratio", p.body_leg_ratio, 0.3, 2);
+  si::check_resolution(fn, "HumanParams::resolution", p.resolution);
+
+  const double H = p.height, t = p.limb_thickness;
+  const double Lh = H / p.head_ratio, e = 0.05 * Lh;
+  const double y_head = H - e, y_neck = y_head - Lh;
+  const double R = y_neck / 1.05, ankle_y = 0.05 * R;
+  const double L_N = 0.12 * R, y_chest = y_neck - L_N;
+  const double T = y_chest - ankle_y;  // body bones + vertical extent of the legs
+  const double s = si::deg(p.leg_spread_deg), cs = std::cos(s), ts = std::tan(s);
+  const double knee_fwd = 0.012 * R;
+  auto leg_len = [&](double V) { return 2 * std::sqrt((V / (2 * cs)) * (V / (2 * cs)) + knee_fwd * knee_fwd); };
+  double v_lo = 0, v_hi = T;  // V + rho_BF * leg_len(V) = T, increasing in V
+  for (int it = 0; it < 200; ++it) {
+    const double mid = 0.5 * (v_lo + v_hi);
+    if (mid + p.body_leg_ratio * leg_len(mid) < T) v_lo = mid;
+    else v_hi = mid;
+  }
+  const double V = 0.5 * (v_lo + v_hi);
+  const double y_pelvis = ankle_y + V, L_B = y_chest - y_pelvis;
+  // grid: at least `resolution` cells along the height, finer when the thinnest limb needs it;
+  // radii are never thinner than the grid resolves
+  const double edge = 1.25 * H / p.resolution;
+  const double r_thin = std::min({0.022 * R * t, 0.019 * R * (0.6 + 0.4 * t), 0.024 * R * t});
+  const double h = std::max(0.5 * H / p.resolution, std::min(H / p.resolution, 0.8 * r_thin));
+  const double rmin = 1.3 * h;
+  auto rad = [&](double r) { return std::max(r, rmin); };
+  const double hip_x = R * (0.06 + 0.035 * t);
+  const double r_thigh = rad(0.062 * R * t), r_knee = rad(0.040 * R * t), r_ankle = rad(0.024 * R * t);
+  const double r_shoulder = rad(0.043 * R * t), r_elbow = rad(0.031 * R * t), r_wrist = rad(0.022 * R * t);
+  const double sw = p.shoulder_width * H;
+  const double y_sh = y_chest + 0.3 * L_N;
+  const double th = si::deg(p.arm_angle_deg);
+
+  si::Layout L;
+  L.set("pelvis", Vec(0, y_pelvis, 0));
+  L.set("spine", Vec(0, y_pelvis + 0.5 * L_B, 0));
+  L.set("chest", Vec(0, y_chest, 0));
+  L.set("neck", Vec(0, y_neck, 0));
+  L.set("head", Vec(0, y_head, 0));
+  const double L_ua = 0.2 * R, L_fa = 0.165 * R, L_hand = 0.115 * R;
+  for (int side = 0; side < 2; ++side) {
+    const double sx = side == 0 ? 1.0 : -1.0;
+    const std::string sfx = side == 0 ? "_l" : "_r";
+    const Vec sh(sx * 0.5 * sw, y_sh, 0);
+    const Vec d(sx * std::cos(th), -std::sin(th), 0);
+    L.set("shoulder" + sfx, sh);
+    L.set("elbow" + sfx, sh + L_ua * d + Vec(0, 0, -0.008 * R));
+    L.set("wrist" + sfx, sh + (L_ua + L_fa) * d);
+  }
+  for (int side = 0; side < 2; ++side) {
+    const double sx = side == 0 ? 1.0 : -1.0;
+    const std::string sfx = side == 0 ? "_l" : "_r";
+    const Vec hip(sx * hip_x, y_pelvis, 0);
+    L.set("hip" + sfx, hip);
+    L.set("knee" + sfx, hip + Vec(sx * 0.5 * V * ts, -0.5 * V, knee_fwd));
+    L.set("ankle" + sfx, hip + Vec(sx * V * ts, -V, 0));
+  }
+
+  chibi::detail::ImplicitSolid S;
+  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+  // torso: hips, waist, chest, shoulder line
+  S.add_ellipsoid(Vec(0, y_pelvis + 0.02 * R, -0.006 * R), I, Vec(hip_x + 0.3 * r_thigh, 0.11 * R, 0.078 * R), 0,
+                  0.075 * R);
+  S.add_ellipsoid(Vec(0, y_pelvis + 0.55 * L_B, 0.004 * R), I, Vec(0.1 * R, 0.6 * L_B, 0.072 * R), 0.08 * R, 0.072 * R);
+  // the chest leaves room for arms hanging at 75 degrees (upper arm inside x = sw / 2 - 0.055 R)
+  const double chest_x = std::max(0.085 * R, 0.5 * sw - 0.055 * R);
+  S.add_ellipsoid(Vec(0, y_chest - 0.075 * R, 0.01 * R), I, Vec(chest_x, 0.135 * R, 0.082 * R), 0.06 * R, 0.08 * R);
+  const double r_bar = std::max(0.8 * r_shoulder, rad(0.035 * R));
+  S.add_round_cone(Vec(-0.5 * sw, y_sh, -0.006 * R), Vec(0.5 * sw, y_sh, -0.006 * R), r_bar, r_bar, 0.04 * R);
+  // neck and head
+  const double r_neck = rad(std::min(0.045 * R, 0.22 * Lh));
+  S.add_round_cone(Vec(0, y_chest - 0.02 * R, 0), Vec(0, y_neck + 0.35 * Lh, -0.02 * Lh), r_neck * 1.1, r_neck,
+                   0.04 * R);
+  S.add_ellipsoid(Vec(0, H - 0.42 * Lh, 0.02 * Lh), I, Vec(0.38, 0.42, 0.45) * Lh, std::min(0.05 * R, 0.15 * Lh),
+                  0.38 * Lh);
+  S.add_ellipsoid(Vec(0, y_neck + 0.32 * Lh, 0.07 * Lh), I, Vec(0.30, 0.32, 0.36) * Lh, 0.1 * Lh, 0.3 * Lh);
+  S.add_ellipsoid(Vec(0, y_neck + 0.42 * Lh, 0.44 * Lh), I, Vec(0.055, 0.085, 0.07) * Lh, 0.04 * Lh, 0.07 * Lh);
+  for (int side = 0; side < 2; ++side) {
+    const double sx = side == 0 ? 1.0 : -1.0;
+    S.add_ellipsoid(Vec(sx * 0.37 * Lh, y_neck + 0.55 * Lh, -0.02 * Lh), I, Vec(0.05, 0.11, 0.07) * Lh, 0.03 * Lh,
+                    0.07 * Lh);
+  }
+  // arms
+  for (int side = 0; side < 2; ++side) {
+    const std::string sfx = side == 0 ? "_l" : "_r";
+    const Vec sh = L.get("shoulder" + sfx), el = L.get("elbow" + sfx), wr = L.get("wrist" + sfx);
+    const Vec d = (wr - sh).normalized();
+    S.add_ellipsoid(sh, I, Vec::Constant(r_shoulder), 0.045 * R, r_shoulder);
+    S.add_round_cone(sh, el, r_shoulder, r_elbow, 0.055 * R);
+    S.add_round_cone(el, wr, 1.05 * r_elbow, r_wrist, 0.015 * R);
+    const Eigen::Matrix3d fr = si::frame(d, Vec(0, 0, 1));
+    const double hand_w = rad(0.045 * R * (0.75 + 0.25 * t)), hand_t = rad(0.019 * R * (0.6 + 0.4 * t));
+    S.add_ellipsoid(wr + 0.5 * L_hand * d, fr, Vec(0.5 * L_hand, hand_w, hand_t), 0.015 * R, hand_t);
+  }
+  // legs
+  for (int side = 0; side < 2; ++side) {
+    const std::string sfx = side == 0 ? "_l" : "_r";
+    const Vec hip = L.get("hip" + sfx), kn = L.get("knee" + sfx), an = L.get("ankle" + sfx);
+    S.add_round_cone(hip, kn, r_thigh, r_knee, 0.05 * R);
+    S.add_round_cone(kn, an, r_knee, r_ankle, 0.015 * R);
+    const Vec shin = (an - kn).normalized();
+    S.add_ellipsoid(kn + 0.3 * (an - kn) + Vec(0, 0, -0.012 * R * t), si::frame(shin, Vec(1, 0, 0)),
+                    Vec(0.12 * R, 0.036 * R * t, 0.04 * R * t).cwiseMax(Vec::Constant(rmin)), 0.02 * R, r_knee);
+    const double fs = 0.7 + 0.3 * t;
+    const double hf = std::max(0.028 * R * fs, rmin);
+    S.add_ellipsoid(Vec(an(0), hf, an(2) + 0.045 * R), I, Vec(rad(0.036 * R * fs), hf, 0.09 * R), 0.02 * R, hf);
+  }
+  const MeshData<double> mesh = si::polygonize(S, h, edge, fn);
+  return si::finish<Scalar>(mesh, L, human_template<double>(), fn, "human");
 }
 
-}  // namespace chibi
-// end chibi/mesh/check.hpp
+/// @brief The quadruped sample: body, neck, head with snout and ears, four legs with paws, and an
+/// optional tail; standing, facing +Z.
+///
+/// Layout (design units, then scaled uniformly to `height`): foot joints 0.045 above the floor,
+/// hip and shoulder joints leg_length above them, pelvis at the hind hips (z = -body_length / 2),
+/// chest at the shoulders (z = +body_length / 2), the neck rising 48 degrees forward to the base of
+/// the head, the head bone nearly horizontal to the snout end, the tail rising backwards.
+/// @tparam Scalar float or double
+/// @param[in] p parameters (see QuadrupedParams for meanings and ranges)
+/// @return mesh (#V by 3, #F by 3) and skeleton (quadruped_template(p.tail)'s joints)
+/// @throws chibi::InvalidInput (invalid_argument) naming the parameter when one is NaN or out of
+///         range, or when the parameters make parts touch at this resolution (message says so).
+template <class Scalar = double>
+Sample<Scalar> quadruped(const QuadrupedParams& p = {}) {
+  namespace si = chibi::detail::sample_impl;
+  using si::Vec;
+  const char* fn = "samples::quadruped";
+  si::check_positive(fn, "QuadrupedParams::height", p.height);
+  si::check_range(fn, "QuadrupedParams::body_length", p.body_length, 0.3, 1.5);
+  si::check_range(fn, "QuadrupedParams::leg_length", p.leg_length, 0.25, 1);
+  si::check_range(fn, "QuadrupedParams::neck_length", p.neck_length, 0.1, 0.6);
+  si::check_range(fn, "QuadrupedParams::head_size", p.head_size, 0.12, 0.5);
+  si::check_range(fn, "QuadrupedParams::limb_thickness", p.limb_thickness, 0.5, 2);
+  si::check_resolution(fn, "QuadrupedParams::resolution", p.resolution);
+
+  // ---- design units
+  const double t = p.limb_thickness, hs = p.head_size;
+  const double foot_y = 0.045;
+  const double y_hip = foot_y + p.leg_length;
+  const double zp = -0.5 * p.body_length, zc = 0.5 * p.body_length;
+  const double leg_x = 0.1 + 0.02 * t;
+  const double na = si::deg(48), ha = si::deg(4), ta = si::deg(35);
+  si::Layout L;
+  const Vec pelvis(0, y_hip + 0.02, zp), chest(0, y_hip + 0.04, zc);
+  const Vec neck = chest + p.neck_length * Vec(0, std::sin(na), std::cos(na));
+  const Vec hdir(0, std::sin(ha), std::cos(ha));
+  const Vec head = neck + hs * hdir;
+  L.set("pelvis", pelvis);
+  L.set("spine", Vec(0, y_hip + 0.05, 0.5 * (zp + zc)));
+  L.set("chest", chest);
+  L.set("neck", neck);
+  L.set("head", head);
+  for (int side = 0; side < 2; ++side) {
+    const double sx = side == 0 ? 1.0 : -1.0;
+    const std::string sfx = side == 0 ? "_l" : "_r";
+    L.set("shoulder" + sfx, Vec(sx * leg_x, y_hip, zc));
+    L.set("elbow" + sfx, Vec(sx * leg_x, y_hip - 0.5 * p.leg_length, zc + 0.015));
+    L.set("forefoot" + sfx, Vec(sx * leg_x, foot_y, zc));
+  }
+  for (int side = 0; side < 2; ++side) {
+    const double sx = side == 0 ? 1.0 : -1.0;
+    const std::string sfx = side == 0 ? "_l" : "_r";
+    L.set("hip" + sfx, Vec(sx * leg_x, y_hip, zp));
+    L.set("knee" + sfx, Vec(sx * leg_x, y_hip - 0.5 * p.leg_length, zp - 0.03));
+    L.set("hindfoot" + sfx, Vec(sx * leg_x, foot_y, zp));
+  }
+  const Vec tail_base(0, y_hip + 0.07, zp - 0.08);
+  const Vec tail_dir = Vec(0, std::sin(ta), -std::cos(ta));
+  const double tail_len = 0.32;
+  if (p.tail) L.set("tail", tail_base + tail_len * tail_dir);
+
+  // primitives in design units, scaled below
+  chibi::detail::ImplicitSolid D;
+  auto cone = [&](const Vec& a, const Vec& b, double ra, double rb, double k) { D.add_round_cone(a, b, ra, rb, k); };
+  auto ell = [&](const Vec& c, const Eigen::Matrix3d& ax, const Vec& r, double k, double feature) {
+    D.add_ellipsoid(c, ax, r, k, feature);
+  };
+  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+  // body: rump, barrel, deep chest
+  ell(Vec(0, y_hip + 0.03, zp + 0.01), I, Vec(leg_x + 0.02, 0.12, 0.14), 0, 0.12);
+  cone(Vec(0, y_hip + 0.04, zp + 0.05), Vec(0, y_hip + 0.03, zc - 0.02), 0.12, 0.135, 0.08);
+  ell(Vec(0, y_hip + 0.01, zc), I, Vec(leg_x + 0.025, 0.15, 0.15), 0.08, 0.13);
+  // neck, cranium, snout, nose, ears
+  const double r_neck_top = 0.25 * hs;
+  cone(chest + Vec(0, -0.02, -0.02), neck + 0.12 * hs * hdir, 0.1, r_neck_top, 0.06);
+  const Vec cran = neck + 0.25 * hs * hdir + Vec(0, 0.09 * hs, 0);
+  ell(cran, I, Vec(0.34, 0.32, 0.36) * hs, 0.25 * hs, 0.32 * hs);
+  const double r_tip = 0.13 * hs;
+  const Vec snout_end = head - 0.5 * r_tip * hdir;
+  cone(cran + Vec(0, -0.06 * hs, 0.05 * hs), snout_end, 0.23 * hs, r_tip, 0.12 * hs);
+  ell(snout_end + 0.75 * r_tip * hdir + Vec(0, 0.45 * r_tip, 0), I, Vec::Constant(0.45 * r_tip), 0.3 * r_tip, r_tip);
+  for (int side = 0; side < 2; ++side) {
+    const double sx = side == 0 ? 1.0 : -1.0;
+    const Vec up = Vec(sx * 0.35, 1, -0.15).normalized();
+    const Eigen::Matrix3d fr = si::frame(up, Vec(0, 0, 1));
+    ell(cran + Vec(sx * 0.19 * hs, 0.3 * hs, -0.1 * hs), fr, Vec(0.2, 0.12, 0.05) * hs, 0.06 * hs, 0.07 * hs);
+  }
+  // legs and paws
+  for (int side = 0; side < 2; ++side) {
+    const std::string sfx = side == 0 ? "_l" : "_r";
+    const Vec sh = L.get("shoulder" + sfx), el = L.get("elbow" + sfx), ff = L.get("forefoot" + sfx);
+    cone(sh + Vec(0, 0.03, 0), el, 0.065 * t, 0.038 * t, 0.05);
+    cone(el, ff, 0.038 * t, 0.03 * t, 0.02);
+    const double ps = 0.7 + 0.3 * t;
+    ell(Vec(ff(0), 0.04, ff(2) + 0.025), I, Vec(0.042 * ps, 0.04, 0.06 * ps), 0.02, 0.04);
+  }
+  for (int side = 0; side < 2; ++side) {
+    const std::string sfx = side == 0 ? "_l" : "_r";
+    const Vec hp = L.get("hip" + sfx), kn = L.get("knee" + sfx), hf = L.get("hindfoot" + sfx);
+    cone(hp + Vec(0, 0.03, 0), kn, 0.08 * t, 0.042 * t, 0.05);
+    cone(kn, hf, 0.042 * t, 0.03 * t, 0.02);
+    const double ps = 0.7 + 0.3 * t;
+    ell(Vec(hf(0), 0.04, hf(2) + 0.025), I, Vec(0.042 * ps, 0.04, 0.06 * ps), 0.02, 0.04);
+  }
+  if (p.tail) cone(tail_base, L.get("tail") + 0.02 * tail_dir, 0.045 * t, 0.025 * t, 0.04);
+
+  // ---- scale to the requested height (top of the primitives; paws rest on y = 0)
+  const double sc = p.height / D.top();
+  const double edge = 1.25 * p.height / p.resolution;
+  const double h = std::max(0.5 * p.height / p.resolution, std::min(p.height / p.resolution, 0.8 * sc * 0.025 * t));
+  chibi::detail::ImplicitSolid S = D.scaled(sc, 1.3 * h);
+  for (auto& j : L.joints) j.second *= sc;
+  const MeshData<double> mesh = si::polygonize(S, h, edge, fn);
+  return si::finish<Scalar>(mesh, L, quadruped_template<double>(p.tail), fn, "quadruped");
+}
+
+}  // namespace chibi::samples
+// end chibi/samples/samples.hpp
 // end chibi/chibi.hpp
