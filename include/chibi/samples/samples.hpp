@@ -42,7 +42,7 @@ namespace chibi::samples {
 /// `resolution` sets the density: the implicit solid is sampled with at least `resolution` grid
 /// cells along the height (up to twice as many when the thinnest limbs need it; radii are never
 /// below 1.3 cells), and the final mesh has edges of about 1.25 height / resolution, shorter on
-/// thin or strongly curved parts. The vertex count grows like resolution^2 (defaults: ~4,600 for
+/// thin or strongly curved parts. The vertex count grows like resolution^2 (defaults: ~4,700 for
 /// the human, ~5,500 for the quadruped).
 struct HumanParams {
   double height = 1.8;          ///< total height (feet at y = 0, top of the head at y = height); > 0
@@ -52,7 +52,7 @@ struct HumanParams {
   double shoulder_width = 0.22; ///< distance between the shoulder joints / height; [0.12, 0.4]
   double limb_thickness = 1;    ///< scale of the arm and leg radii; [0.5, 2]
   double body_leg_ratio = 0.55; ///< body bones (pelvis-spine-chest) / leg bones (hip-knee-ankle), rho_BF; [0.3, 2]
-  int resolution = 96;          ///< grid cells along the height (see the note below); [48, 256]
+  int resolution = 96;          ///< grid cells along the height (see above); [48, 256]
 };
 
 /// @brief Parameters of the quadruped sample. The four proportions are relative lengths: the
