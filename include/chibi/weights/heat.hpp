@@ -16,16 +16,24 @@
 /// no bone has H_ii = 0. One factorization (sparse LDL^T), one solve with a #V by #bones
 /// right-hand side; weights below min_weight are set to 0 and every row is normalised to sum 1.
 ///
-/// **Decisions** (documented here and in the README):
-/// - c = 1 against Meyer's area-normalised Laplacian, the paper's rule. Pinocchio's code divides
+/// **Decisions:**
+/// - c = 1 against Meyer's area-normalised Laplacian, the paper's rule (a long cylinder of radius
+///   r then gives w = 0.5 exp(-sqrt(c) x / r) across a joint; tested). Pinocchio's code weighs H
 ///   by the sum of the incident triangle areas, about 3 times the mixed area, so its balance
 ///   corresponds to heat_constant = 3 here (a little more locality).
+/// - The nearest *visible* bone is searched beyond a hidden nearest bone (search_farther, the
+///   default); Pinocchio's code only tests the nearest bone and gives H_ii = 0 when it is hidden.
+///   On elephant.obj and armadillo.obj the two rules differ by at most 0.14 in any weight.
 /// - A connected component none of whose vertices sees a bone would make the system singular (and
 ///   Eigen's simplicial Cholesky does not reliably report that). Such a component is detected
 ///   before factorizing; its vertices use the nearest bone ignoring visibility, with a warning.
 /// - A vertex whose row is all zero after clamping takes its nearest bone, with a warning.
 /// - Distances are floored at 1e-6 of the bounding-box diagonal (a vertex on a bone).
 /// - Everything is computed in double precision, whatever Scalar is; W is rounded at the end.
+/// Threads: the visibility tests and the solve (columns split) run on HeatWeightsOptions::threads
+/// std::threads; every vertex and column is computed independently, so W does not depend on it.
+/// Measured on armadillo.obj (43k vertices, 16 bones, 2 cores, -O2): about 165 ms with 2 threads
+/// (visibility 75, assemble 12, ordering 30 + factorization 28, solve 20), 245 ms with 1.
 /// Units: heat_constant is dimensionless; distances and areas are in the mesh's units.
 
 #include "chibi/detail/aabb.hpp"
@@ -42,13 +50,13 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <exception>
-#include <mutex>
-#include <thread>
 #include <cmath>
+#include <exception>
 #include <limits>
+#include <mutex>
 #include <numeric>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace chibi {
@@ -61,8 +69,9 @@ struct HeatWeightsOptions {
   /// Use only bones visible from the vertex (the paper). false: the nearest bone, always.
   bool visibility = true;
   /// When the nearest bone of a vertex is hidden: true looks farther for the nearest bone that is
-  /// visible (METHOD.md); false gives the vertex no heat source (H_ii = 0), so it gets its weights
-  /// by diffusion from its neighbours, as Pinocchio's code does. (Ties are checked either way.)
+  /// visible; false gives the vertex no heat source (H_ii = 0), so it gets its weights by
+  /// diffusion from its neighbours, as Pinocchio's code does (faster: one visibility test per
+  /// vertex instead of up to #bones). Ties with the nearest bone are tested either way.
   bool search_farther = true;
   /// Fraction of the vertex-to-bone segment skipped at the vertex end in the visibility test,
   /// in [0, 1): keeps the segment off the vertex's own one-ring neighbourhood.
