@@ -1,0 +1,61 @@
+// The built-in characters made SD: counts and connectivity kept, finite, < 1% flipped faces.
+#include "support/fixtures.hpp"
+
+#include <chibi/samples/samples.hpp>
+#include <chibi/stylize.hpp>
+
+using namespace chibi;
+
+namespace {
+template <class T>
+double flipped_fraction(const MeshData<T>& m, const Positions<T>& V) {
+  int n = 0;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    auto nrm = [&](const Positions<T>& P) {
+      const Vec3<T> a = P.row(m.F(f, 0)).transpose(), b = P.row(m.F(f, 1)).transpose(), c = P.row(m.F(f, 2)).transpose();
+      return Vec3<T>((b - a).cross(c - a));
+    };
+    n += nrm(m.V).dot(nrm(V)) < 0 ? 1 : 0;
+  }
+  return double(n) / double(m.F.rows());
+}
+}  // namespace
+
+TEST_CASE_TEMPLATE("samples at rho_H 2.5 and 4: valid SD meshes", T, float, double) {
+  for (int kind = 0; kind < 2; ++kind) {
+    const auto s = kind == 0 ? samples::human<T>() : samples::quadruped<T>();
+    Stylizer<T> st(s.mesh, s.skeleton);
+    for (double rho : {2.5, 4.0}) {
+      StylizeParams<T> p;
+      p.proportions.head_ratio = T(rho);
+      const auto r = st.run(p);
+      CAPTURE(kind);
+      CAPTURE(rho);
+      REQUIRE(r.V.rows() == s.mesh.V.rows());
+      CHECK(r.V.allFinite());
+      CHECK(flipped_fraction(s.mesh, r.V) < 0.01);
+      CHECK(double(r.report.achieved.head_ratio) == doctest::Approx(rho).epsilon(1e-4));
+      // the height shrinks with rho_H, the head part does not: the top of the head stays one head
+      // length above the neck joint of the deformed skeleton (within 15%)
+      const auto& d = r.deformed_skeleton;
+      const T head_len = (d.joints[std::size_t(d.at("head"))].position - d.joints[std::size_t(d.at("neck"))].position).norm();
+      const T in_len = (s.skeleton.joints[std::size_t(s.skeleton.at("head"))].position - s.skeleton.joints[std::size_t(s.skeleton.at("neck"))].position).norm();
+      CHECK(double(head_len / in_len) == doctest::Approx(1.0).epsilon(1e-4));
+    }
+  }
+}
+
+TEST_CASE("the human sample: the SD height follows rho_H on the mesh") {
+  const auto s = samples::human<double>();
+  Stylizer<double> st(s.mesh, s.skeleton);
+  const double h0 = s.mesh.V.col(1).maxCoeff() - s.mesh.V.col(1).minCoeff();
+  const double rho0 = measure_proportions(s.skeleton).head_ratio;
+  for (double rho : {2.0, 3.0, 4.0}) {
+    StylizeParams<double> p;
+    p.proportions.head_ratio = rho;
+    const auto r = st.run(p);
+    const double h = r.V.col(1).maxCoeff() - r.V.col(1).minCoeff();
+    // height in heads: the mesh height scales like the skeleton's (rho_H / rho_H0), within 15%
+    CHECK(h / h0 == doctest::Approx(rho / rho0).epsilon(0.15));
+  }
+}
