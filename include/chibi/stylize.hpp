@@ -12,6 +12,7 @@
 /// the importance rho_v and the set of enlarged vertices; when only rho_H, rho_BF, delta_BH,
 /// r_H, S or S_E change, run() re-uses the factorization and only back-substitutes.
 
+#include "chibi/detail/parallel.hpp"
 #include "chibi/energy/builder.hpp"
 #include "chibi/energy/terms.hpp"
 #include "chibi/mesh/topology.hpp"
@@ -178,27 +179,60 @@ class Stylizer {
       const Scalar len = d.norm();
       if (len > Scalar(0)) tH.row(i) = (o + d * (rH / len)).transpose();
     }
-    // targets of E_fL (Eq. 8), combined over limb bones: c = sum w_j, t = sum w_j p^j / c
+    // targets of E_fL (Eq. 8), combined over limb bones: c = sum w_j, t = sum w_j p^j / c. Each
+    // bone uses the vertices where its weight is at least kActiveWeight (see precompute). Pass 1
+    // finds the closest points on the deformed bones and the weighted mean radii r_j (partial
+    // sums per fixed chunk, added in chunk order: deterministic), pass 2 the targets.
+    const std::size_t nl = limb_bones_.size();
     Positions<Scalar> tL = Positions<Scalar>::Zero(n, 3);
-    for (Eigen::Index b : limb_bones_) {
-      const Vec3<Scalar> a = dj[static_cast<std::size_t>(bones[static_cast<std::size_t>(b)].parent)].position;
-      const Vec3<Scalar> c = dj[static_cast<std::size_t>(bones[static_cast<std::size_t>(b)].child)].position;
-      Scalar r = 0, sw = 0;
-      for (Eigen::Index i = 0; i < n; ++i) {
-        if (W_(i, b) == Scalar(0)) continue;
-        r += W_(i, b) * std::sqrt(detail::closest_point_on_segment<Scalar>(vstar.row(i).transpose(), a, c).squared_distance);
-        sw += W_(i, b);
+    if (nl > 0) {
+      std::vector<Vec3<Scalar>> la(nl), lc(nl);
+      for (std::size_t lb = 0; lb < nl; ++lb) {
+        const auto& bb = bones[static_cast<std::size_t>(limb_bones_[lb])];
+        la[lb] = dj[static_cast<std::size_t>(bb.parent)].position;
+        lc[lb] = dj[static_cast<std::size_t>(bb.child)].position;
       }
-      r = sw > 0 ? r / sw : Scalar(0);
-      for (Eigen::Index i = 0; i < n; ++i) {
-        const Scalar w = W_(i, b);
-        if (w == Scalar(0)) continue;
-        const Vec3<Scalar> v = vstar.row(i).transpose();
-        const Vec3<Scalar> q = detail::closest_point_on_segment(v, a, c).point;
-        const Vec3<Scalar> d = v - q;
-        const Scalar len = d.norm();
-        tL.row(i) += (w * (len > Scalar(0) ? Vec3<Scalar>(q + d * (r / len)) : v)).transpose();
+      constexpr int kChunks = 8;
+      limb_t_.resize(static_cast<std::size_t>(n) * nl);
+      limb_d_.resize(static_cast<std::size_t>(n) * nl);
+      std::vector<Scalar> part(2 * nl * kChunks, Scalar(0));
+      detail::parallel_chunks(n, kChunks, [&](int chunk, std::ptrdiff_t b, std::ptrdiff_t e) {
+        Scalar* pr = &part[2 * nl * static_cast<std::size_t>(chunk)];
+        for (Eigen::Index i = b; i < e; ++i)
+          for (std::size_t lb = 0; lb < nl; ++lb) {
+            const Scalar w = W_(i, limb_bones_[lb]);
+            if (w < kActiveWeight) continue;
+            const auto sp = detail::closest_point_on_segment<Scalar>(vstar.row(i).transpose(), la[lb], lc[lb]);
+            const Scalar d = std::sqrt(sp.squared_distance);
+            limb_t_[static_cast<std::size_t>(i) * nl + lb] = sp.t;
+            limb_d_[static_cast<std::size_t>(i) * nl + lb] = d;
+            pr[2 * lb] += w * d;
+            pr[2 * lb + 1] += w;
+          }
+      });
+      std::vector<Scalar> radius(nl, Scalar(0));
+      for (std::size_t lb = 0; lb < nl; ++lb) {
+        Scalar r = 0, sw = 0;
+        for (int c = 0; c < kChunks; ++c) {
+          r += part[2 * nl * static_cast<std::size_t>(c) + 2 * lb];
+          sw += part[2 * nl * static_cast<std::size_t>(c) + 2 * lb + 1];
+        }
+        radius[lb] = sw > 0 ? r / sw : Scalar(0);
       }
+      detail::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+        for (Eigen::Index i = b; i < e; ++i) {
+          const Vec3<Scalar> v = vstar.row(i).transpose();
+          Vec3<Scalar> acc = Vec3<Scalar>::Zero();
+          for (std::size_t lb = 0; lb < nl; ++lb) {
+            const Scalar w = W_(i, limb_bones_[lb]);
+            if (w < kActiveWeight) continue;
+            const Scalar t = limb_t_[static_cast<std::size_t>(i) * nl + lb], d = limb_d_[static_cast<std::size_t>(i) * nl + lb];
+            const Vec3<Scalar> q = t <= Scalar(0) ? la[lb] : (t >= Scalar(1) ? lc[lb] : Vec3<Scalar>(la[lb] + t * (lc[lb] - la[lb])));
+            acc += w * (d > Scalar(0) ? Vec3<Scalar>(q + (v - q) * (radius[lb] / d)) : v);
+          }
+          tL.row(i) = acc.transpose();
+        }
+      });
     }
     for (Eigen::Index i = 0; i < n; ++i) tL.row(i) = limb_c_(i) > 0 ? Eigen::Matrix<Scalar, 1, 3>(tL.row(i) / limb_c_(i)) : vstar.row(i);
     // targets of E_a (Eq. 11-12) for the enlarged sets
@@ -324,8 +358,14 @@ class Stylizer {
         Q.row(i) += (w * (v - detail::closest_point_on_segment(v, a, c).point)).transpose();
       }
     }
+    // E_fL uses, per limb bone, the vertices with weight >= kActiveWeight: heat weights are nowhere
+    // exactly 0, and the rest changes the targets by less than 1e-6 of the bone's radius
     limb_c_ = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>::Zero(n);
-    for (Eigen::Index b : limb_bones_) limb_c_ += W_.col(b);
+    for (std::size_t lb = 0; lb < limb_bones_.size(); ++lb) {
+      const Eigen::Index b = limb_bones_[lb];
+      for (Eigen::Index i = 0; i < n; ++i)
+        if (W_(i, b) >= kActiveWeight) limb_c_(i) += W_(i, b);
+    }
     // the five terms of Eq. 13, at fixed indices 0-4; user terms come after them
     using Vec = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
     const Positions<Scalar> zero = Positions<Scalar>::Zero(n, 3);
@@ -356,7 +396,9 @@ class Stylizer {
   std::vector<std::string> weight_warnings_;
   double weights_ms_ = 0;
   Eigen::Index head_bone_ = -1;
+  static constexpr Scalar kActiveWeight = Scalar(1e-6);
   std::vector<Eigen::Index> limb_bones_;
+  std::vector<Scalar> limb_t_, limb_d_;  // per vertex and limb bone: closest point parameter, distance (kept buffers)
   Matrix E0_, WE_;
   std::unique_ptr<Matrix> E_;
   std::vector<Emphasis<Scalar>> stretch_cache_;

@@ -67,53 +67,84 @@ struct BlockCgInfo {
 /// row-major) by Jacobi-preconditioned CG per column, starting from X (warm start; zeros for a
 /// cold start). Each column stops when |r| <= tol |b|; all stop after max_iter iterations.
 /// @param diag the diagonal of A (for the preconditioner)
+/// Scratch blocks of block_cg, kept by the caller between solves: fresh memory is slow to touch
+/// (page faults cost about 2.5 ms per MB on the machines measured), so a slider re-uses them.
+template <class Block>
+struct BlockCgWorkspace {
+  Block R, P, AP;
+};
+
 template <class Scalar, class Op, class Block>
 BlockCgInfo block_cg(const Op& op, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& diag, const Block& B, Block& X, Scalar tol,
-                     int max_iter) {
+                     int max_iter, BlockCgWorkspace<Block>& ws) {
   const Eigen::Index n = B.rows(), k = B.cols();
   if (k > 4 || X.rows() != n || X.cols() != k || diag.rows() != n)
     detail::fail(ErrorCode::invalid_argument, "block_cg", "expected n by k blocks with k <= 4 and a diagonal of n");
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> inv_diag = diag;
   for (Eigen::Index i = 0; i < n; ++i) inv_diag(i) = inv_diag(i) > Scalar(0) ? Scalar(1) / inv_diag(i) : Scalar(1);
-  using Row = Eigen::Array<Scalar, 1, Eigen::Dynamic>;
-  Block R(n, k), P(n, k), AP(n, k);
+  ws.R.resize(n, k);
+  ws.P.resize(n, k);
+  ws.AP.resize(n, k);
+  Block& R = ws.R;
+  Block& P = ws.P;
+  Block& AP = ws.AP;
+  // the vector updates are fused into two passes per iteration over the n by k blocks
   op(X, AP);
   R = B - AP;
-  const Row bnorm = B.colwise().norm().array();
-  Row thr = tol * bnorm.max(std::numeric_limits<Scalar>::min());
-  Eigen::Array<bool, 1, Eigen::Dynamic> done = R.colwise().norm().array() <= thr;
-  P = inv_diag.asDiagonal() * R;
-  Row rz = R.cwiseProduct(P).colwise().sum().array();
+  Scalar bnorm[4] = {0, 0, 0, 0}, thr[4] = {0, 0, 0, 0}, rz[4] = {0, 0, 0, 0};
+  bool done[4] = {true, true, true, true};
+  for (Eigen::Index j = 0; j < k; ++j) {
+    bnorm[j] = B.col(j).norm();
+    thr[j] = tol * std::max(bnorm[j], std::numeric_limits<Scalar>::min());
+    done[j] = !(R.col(j).norm() > thr[j]);
+  }
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = 0; j < k; ++j) {
+      P(i, j) = inv_diag(i) * R(i, j);
+      rz[j] += R(i, j) * P(i, j);
+    }
+  auto active = [&] {
+    for (Eigen::Index j = 0; j < k; ++j)
+      if (!done[j]) return true;
+    return false;
+  };
   int it = 0;
-  while (!done.all() && it < max_iter) {
+  while (active() && it < max_iter) {
     ++it;
     op(P, AP);
-    const Row pap = P.cwiseProduct(AP).colwise().sum().array();
-    Row alpha = Row::Zero(k);
+    Scalar pap[4] = {0, 0, 0, 0};
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (Eigen::Index j = 0; j < k; ++j) pap[j] += P(i, j) * AP(i, j);
+    Scalar alpha[4] = {0, 0, 0, 0};
     for (Eigen::Index j = 0; j < k; ++j) {
-      if (done(j)) continue;
-      if (!(pap(j) > Scalar(0))) { done(j) = true; continue; }  // breakdown: not SPD here
-      alpha(j) = rz(j) / pap(j);
+      if (done[j]) continue;
+      if (!(pap[j] > Scalar(0))) { done[j] = true; continue; }  // breakdown: not SPD here
+      alpha[j] = rz[j] / pap[j];
     }
-    X.noalias() += P * alpha.matrix().asDiagonal();
-    R.noalias() -= AP * alpha.matrix().asDiagonal();
-    const Row rr = R.colwise().squaredNorm().array();
-    const Row rz_new = (inv_diag.asDiagonal() * R.cwiseProduct(R)).colwise().sum().array();
-    Row beta = Row::Zero(k);
+    Scalar rr[4] = {0, 0, 0, 0}, rz_new[4] = {0, 0, 0, 0};
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (Eigen::Index j = 0; j < k; ++j) {
+        X(i, j) += alpha[j] * P(i, j);
+        const Scalar r = R(i, j) - alpha[j] * AP(i, j);
+        R(i, j) = r;
+        rr[j] += r * r;
+        rz_new[j] += r * r * inv_diag(i);
+      }
+    Scalar beta[4] = {0, 0, 0, 0};
     for (Eigen::Index j = 0; j < k; ++j) {
-      if (done(j)) continue;
-      if (std::sqrt(rr(j)) <= thr(j)) { done(j) = true; continue; }
-      beta(j) = rz_new(j) / rz(j);
-      rz(j) = rz_new(j);
+      if (done[j]) continue;
+      if (!(std::sqrt(rr[j]) > thr[j])) { done[j] = true; continue; }
+      beta[j] = rz_new[j] / rz[j];
+      rz[j] = rz_new[j];
     }
-    Row keep = (!done).template cast<Scalar>();
-    P = (inv_diag.asDiagonal() * R) * keep.matrix().asDiagonal() + P * (beta * keep).matrix().asDiagonal();
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (Eigen::Index j = 0; j < k; ++j) P(i, j) = done[j] ? Scalar(0) : inv_diag(i) * R(i, j) + beta[j] * P(i, j);
   }
   BlockCgInfo info;
   info.iterations = it;
   op(X, AP);
   for (Eigen::Index j = 0; j < k; ++j) {
-    const Scalar b = std::max(bnorm(j), std::numeric_limits<Scalar>::min());
+    const Scalar b = std::max(bnorm[j], std::numeric_limits<Scalar>::min());
     info.max_residual = std::max(info.max_residual, static_cast<double>((B.col(j) - AP.col(j)).norm() / b));
   }
   info.converged = info.max_residual <= static_cast<double>(tol) * 10;

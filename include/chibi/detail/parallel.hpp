@@ -37,3 +37,30 @@ void parallel_blocks(std::ptrdiff_t n, F&& f, std::ptrdiff_t min_parallel = 2000
 }
 
 }  // namespace chibi::detail
+
+namespace chibi::detail {
+
+/// Splits [0, n) into `chunks` fixed contiguous chunks (independent of the thread count, so a
+/// reduction over chunk partials in chunk order is deterministic) and calls f(chunk, begin, end)
+/// for each, on up to loop_threads() threads when n >= min_parallel.
+template <class F>
+void parallel_chunks(std::ptrdiff_t n, int chunks, F&& f, std::ptrdiff_t min_parallel = 20000) {
+  const std::ptrdiff_t size = (n + chunks - 1) / std::max(1, chunks);
+  auto run = [&](int c0, int c1) {
+    for (int c = c0; c < c1; ++c) {
+      const std::ptrdiff_t b = std::min(n, std::ptrdiff_t(c) * size), e = std::min(n, b + size);
+      f(c, b, e);
+    }
+  };
+  const unsigned t = loop_threads();
+  if (t <= 1 || n < min_parallel || chunks < 2) {
+    run(0, chunks);
+    return;
+  }
+  const int half = chunks / 2;
+  std::thread th([&] { run(half, chunks); });
+  run(0, half);
+  th.join();
+}
+
+}  // namespace chibi::detail

@@ -88,8 +88,9 @@ enum class SolverKind {
 /// @brief Options of the iterative solver.
 template <class Scalar>
 struct IterativeOptions {
-  /// relative residual |b - A x| / |b| per column
-  Scalar tolerance = Scalar(std::is_same_v<Scalar, float> ? 1e-5 : 1e-6);
+  /// relative residual |b - A x| / |b| per column; 1e-5 keeps the result within about 1e-5 of
+  /// the model's size of the direct solve (measured on the armadillo), the bound asked is 1e-4
+  Scalar tolerance = Scalar(1e-5);
   int max_iterations = 2000;
 };
 
@@ -201,7 +202,9 @@ class EnergySystem {
       Y = A_ * X;
       return;
     }
-    detail::spmm_rows(A_rows_, X, Y, 1);
+    Y.resize(X.rows(), 3);
+    if (A_rows_.nonZeros() > 0) detail::spmm_rows(A_rows_, X, Y, 1);
+    else Y.setZero();
     for (const auto& t : terms_)
       if (t.weight != Scalar(0) && t.term->has_apply()) t.term->apply(t.weight, X, Y);
   }
@@ -224,7 +227,7 @@ class EnergySystem {
       if (guess && guess->rows() == n_ && guess->allFinite()) X = *guess;
       else X.setZero();
       const auto info = detail::block_cg<Scalar>([this](const Positions<Scalar>& P, Positions<Scalar>& AP) { multiply(P, AP); }, diag_, b, X,
-                                                 iterative.tolerance, iterative.max_iterations);
+                                                 iterative.tolerance, iterative.max_iterations, cg_work_);
       iterations_ = info.iterations;
       if (!info.converged)
         detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "conjugate gradients did not converge in ", info.iterations,
@@ -320,6 +323,7 @@ class EnergySystem {
   SparseMatrix A_, pattern_;
   Eigen::SparseMatrix<Scalar, Eigen::RowMajor> A_rows_;
   Vector diag_;
+  detail::BlockCgWorkspace<Positions<Scalar>> cg_work_;
   Eigen::SimplicialLDLT<SparseMatrix> ldlt_;
   double assemble_ms_ = 0, factorize_ms_ = 0, rhs_ms_ = 0, solve_ms_ = 0;
   int iterations_ = 0;

@@ -128,7 +128,13 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
 
   /// @brief The Laplacian coordinates (L X)_i (0 for a vertex without neighbours).
   Positions<Scalar> laplacian(const Positions<Scalar>& X) const {
-    Positions<Scalar> out(X.rows(), 3);
+    Positions<Scalar> out;
+    laplacian_into(X, out);
+    return out;
+  }
+  /// @brief As laplacian(), into `out` (resized; no allocation when it has the size already).
+  void laplacian_into(const Positions<Scalar>& X, Positions<Scalar>& out) const {
+    out.resize(X.rows(), 3);
     detail::parallel_blocks(X.rows(), [&](std::ptrdiff_t b, std::ptrdiff_t e) {
       for (Eigen::Index i = b; i < e; ++i) {
         Eigen::Matrix<Scalar, 1, 3> m = Eigen::Matrix<Scalar, 1, 3>::Zero();
@@ -136,7 +142,6 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
         out.row(i) = empty(i) ? Eigen::Matrix<Scalar, 1, 3>::Zero() : Eigen::Matrix<Scalar, 1, 3>(X.row(i) - inv_deg_(i) * m);
       }
     });
-    return out;
   }
 
   void add_matrix(Scalar w, std::vector<Eigen::Triplet<Scalar>>& trip) const override {
@@ -203,8 +208,11 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
   /// Y += w L^T diag(rho) L X, in two passes over the one-rings.
   void apply(Scalar w, const Positions<Scalar>& X, Positions<Scalar>& Y) const override {
     // U_i = w rho_i (L X)_i / deg_i and T_i = w rho_i (L X)_i; (L^T T)_a = T_a - sum_{i in N(a)} U_i
-    Positions<Scalar> T = laplacian(X);
-    Positions<Scalar> U(T.rows(), 3);
+    // scratch kept between calls (fresh memory is slow to touch); not thread-safe
+    Positions<Scalar>& T = scratch_t_;
+    Positions<Scalar>& U = scratch_u_;
+    laplacian_into(X, T);
+    U.resize(T.rows(), 3);
     detail::parallel_blocks(T.rows(), [&](std::ptrdiff_t b, std::ptrdiff_t e) {
       for (Eigen::Index i = b; i < e; ++i) {
         T.row(i) *= w * rho_(i);
@@ -262,6 +270,7 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
   }
   std::vector<int> offset_, nbr_;
   Vector inv_deg_;
+  mutable Positions<Scalar> scratch_t_, scratch_u_;
   Vector rho_;
   Positions<Scalar> delta_;
 };
