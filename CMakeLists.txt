@@ -18,6 +18,8 @@ endif()
 if(NOT TARGET Eigen3::Eigen)
   find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 endif()
+# the heat weights, the solver and the targets use std::thread (2 threads on large meshes)
+find_package(Threads REQUIRED)
 
 include(GNUInstallDirs)
 
@@ -28,7 +30,7 @@ target_compile_features(chibi INTERFACE cxx_std_17)
 target_include_directories(chibi INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(chibi INTERFACE Eigen3::Eigen)
+target_link_libraries(chibi INTERFACE Eigen3::Eigen Threads::Threads)
 
 if(CHIBI_INSTALL)
   include(CMakePackageConfigHelpers)

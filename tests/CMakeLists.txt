@@ -42,3 +42,15 @@ endif()
 
 add_subdirectory(single_header)
 add_subdirectory(consumer)
+
+# chibify end to end (tests/cli/test_cli.sh)
+if(TARGET chibify)
+  add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:chibify>
+           ${CHIBI_TEST_MESHES} ${CMAKE_CURRENT_BINARY_DIR}/cli_work)
+  set_tests_properties(cli PROPERTIES TIMEOUT 300)
+endif()
+
+# the custom adapter example runs and checks itself
+if(TARGET custom_adapter)
+  add_test(NAME custom_adapter COMMAND custom_adapter)
+endif()

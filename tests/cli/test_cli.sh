@@ -1,0 +1,93 @@
+#!/usr/bin/env bash
+# End-to-end tests of chibify: outputs, the JSON report, and the error contract (one line on
+# stderr, exit code 2, no output written, input untouched).
+# usage: test_cli.sh CHIBIFY MESHES_DIR WORK_DIR
+set -u
+chibify=$1 meshes=$2 work=$3
+rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
+pass=0 fail=0
+ok() { pass=$((pass + 1)); }
+bad() { fail=$((fail + 1)); echo "FAILED: $*"; }
+check() { if eval "$2"; then ok; else bad "$1"; fi; }
+
+# expects exit code 2, exactly one line on stderr containing $2, and no file $3
+expect_error() {
+  local name=$1 needle=$2 nofile=$3; shift 3
+  "$@" >out.txt 2>err.txt
+  local rc=$?
+  check "$name: exit code 2 (got $rc)" "[ $rc -eq 2 ]"
+  check "$name: one line on stderr" "[ \$(wc -l <err.txt) -eq 1 ]"
+  check "$name: message mentions '$needle' ($(head -c 300 err.txt))" "grep -q -- \"$needle\" err.txt"
+  [ -n "$nofile" ] && check "$name: no output file" "[ ! -e \"$nofile\" ]"
+}
+
+# 1. the built-in samples
+for s in human quadruped; do
+  "$chibify" --sample $s -o $s.obj --head-ratio 2.5 --report $s.json --preview $s.png \
+    --save-skeleton $s.skel --save-deformed-skeleton ${s}_sd.skel --quiet 2>err.txt
+  rc=$?
+  check "sample $s: exit 0 ($(head -c 300 err.txt))" "[ $rc -eq 0 ]"
+  check "sample $s: OBJ written" "[ -s $s.obj ] && grep -q '^v ' $s.obj && grep -q '^f ' $s.obj"
+  check "sample $s: PNG written" "[ \"\$(head -c 8 $s.png | od -An -tx1 | tr -d ' \n')\" = 89504e470d0a1a0a ]"
+  check "sample $s: skeletons written" "grep -q '^joint head ' $s.skel && grep -q '^joint head ' ${s}_sd.skel"
+  check "sample $s: quiet means no stderr" "[ ! -s err.txt ]"
+  check "sample $s: no temporary files left" "[ -z \"\$(ls | grep chibi-tmp)\" ]"
+  python3 - "$s.json" "$s.obj" <<'PY' >py.txt 2>&1
+import json, math, sys
+r = json.load(open(sys.argv[1]))
+for k in ["vertices", "faces", "timings_ms", "proportions", "warnings"]:
+    assert k in r, k
+for k in ["load", "weights", "assemble", "solve", "write", "total"]:
+    assert k in r["timings_ms"] and r["timings_ms"][k] >= 0, k
+a = r["proportions"]["achieved"]["head_ratio"]
+assert abs(a - 2.5) < 1e-6, a
+assert abs(r["proportions"]["requested"]["head_ratio"] - 2.5) < 1e-12
+v = [l for l in open(sys.argv[2]) if l.startswith("v ")]
+assert len(v) == r["vertices"], (len(v), r["vertices"])
+for l in v:
+    assert all(math.isfinite(float(x)) for x in l.split()[1:4]), l
+PY
+  check "sample $s: report consistent ($(tail -1 py.txt))" "[ \$? -eq 0 ]"
+done
+# the SD human is shorter than the input: compare the heights of the two OBJ files
+"$chibify" --sample human -o human_ref.obj --head-ratio 2.5 --weights 1,0,0,0,0 --quiet
+python3 - human.obj <<'PY' >py.txt 2>&1
+import sys
+ys = [float(l.split()[2]) for l in open(sys.argv[1]) if l.startswith("v ")]
+h = max(ys) - min(ys)
+assert h < 0.75 * 1.8, h   # the sample is 1.8 tall; rho_H 2.5 makes it much shorter
+PY
+check "sample human: SD version is shorter ($(tail -1 py.txt))" "[ \$? -eq 0 ]"
+
+# 2. a real mesh with its TGF skeleton, other output formats
+if [ -f "$meshes/elephant.obj" ]; then
+  cp "$meshes/elephant.obj" in.obj && chmod u+w in.obj
+  sum=$(md5sum <in.obj)
+  "$chibify" in.obj -o el.ply --skeleton "$meshes/elephant.tgf" --head-ratio 3 --quiet
+  check "elephant: PLY written" "[ \$? -eq 0 ] && head -1 el.ply | grep -q ply"
+  "$chibify" in.obj -o el.obj --skeleton "$meshes/elephant.tgf" --head-ratio 3 --quiet
+  check "elephant: OBJ keeps the face lines" "[ \"\$(grep -c '^f ' el.obj)\" = \"\$(grep -c '^f ' in.obj)\" ]"
+  check "elephant: input untouched" "[ \"\$(md5sum <in.obj)\" = \"$sum\" ]"
+  expect_error "output names input" "is the input" "" "$chibify" in.obj -o in.obj --skeleton "$meshes/elephant.tgf"
+  check "output names input: input untouched" "[ \"\$(md5sum <in.obj)\" = \"$sum\" ]"
+else
+  echo "skipped: $meshes/elephant.obj not found"
+fi
+
+# 3. errors
+printf 'v 0 0 0\nv 1 0 0\nf 1 2 3\n' >broken.obj
+expect_error "bad index" "broken.obj" broken_out.obj "$chibify" broken.obj -o broken_out.obj --skeleton human.skel
+expect_error "missing input" "missing.obj" x.obj "$chibify" missing.obj -o x.obj
+expect_error "head ratio 1" "rho_H" y.obj "$chibify" --sample human -o y.obj --head-ratio 1
+expect_error "head ratio text" "expects a number" y.obj "$chibify" --sample human -o y.obj --head-ratio abc
+expect_error "unknown option" "unknown option" y.obj "$chibify" --sample human -o y.obj --frobnicate
+expect_error "no output" "no output" "" "$chibify" --sample human
+expect_error "bad weights" "5 comma-separated" y.obj "$chibify" --sample human -o y.obj --weights 1,2
+expect_error "bad stretch file" "not a vertex index" y.obj sh -c "printf '3\n-1\n' >marks.txt; \"$chibify\" --sample human -o y.obj --stretch marks.txt:2"
+expect_error "bad skeleton" "skeleton" y.obj sh -c "printf 'joint a 0 0 0 - -\n' >one.skel; \"$chibify\" --sample human -o y.obj --skeleton one.skel"
+expect_error "unknown extension" "extension" y.xyz "$chibify" --sample human -o y.xyz
+expect_error "bad up axis" "--up" y.obj "$chibify" --sample human -o y.obj --up w
+"$chibify" --help >help.txt; check "help: exit 0 and lists the flags" "[ \$? -eq 0 ] && grep -q -- --head-ratio help.txt"
+
+echo "$pass passed, $fail failed"
+[ $fail -eq 0 ]
