@@ -8,7 +8,7 @@ out=docs/gallery
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 mkdir -p "$out"
-size=640x320
+size=560x280
 # head ratios, like Fig. 10 of the paper
 for r in 4 3 2.5 2; do
   "$chibify" --sample human -o "$tmp/h.obj" --head-ratio $r --preview "$out/human_$r.png" --preview-size $size --quiet
@@ -22,7 +22,7 @@ done
 # bone weights of the left upper arm
 "$chibify" --sample human -o "$tmp/h.obj" --head-ratio 2.5 --preview "$out/human_weights_elbow_l.png" --preview-size $size \
   --preview-weights elbow_l --quiet
-# emphasis along a bone (like Fig. 12): stretch the quadruped's neck by S = 1
+# emphasis along a bone (like Fig. 12): stretch the quadruped's neck by S = 3
 "$chibify" --sample quadruped -o "$tmp/q.obj" --head-ratio 2.5 --save-input "$tmp/q_in.obj" --save-skeleton "$tmp/q.skel" --quiet
 python3 - "$tmp/q_in.obj" "$tmp/q.skel" "$tmp/neck.txt" <<'PY'
 import sys
@@ -46,7 +46,7 @@ with open(sys.argv[3], "w") as f:
         if 0.25 < t < 0.9 and d < 0.6 * L:
             f.write(f"{i}\n")
 PY
-"$chibify" --sample quadruped -o "$tmp/q.obj" --head-ratio 2.5 --stretch "$tmp/neck.txt:1" \
+"$chibify" --sample quadruped -o "$tmp/q.obj" --head-ratio 2.5 --stretch "$tmp/neck.txt:3" \
   --preview "$out/quadruped_neck_stretch.png" --preview-size $size --quiet
 ls -l "$out"
 du -ch "$out"/*.png | tail -1
