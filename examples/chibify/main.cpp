@@ -195,38 +195,40 @@ std::string trim(const std::string& s) {
   return s.substr(b, e - b + 1);
 }
 
-std::vector<int> read_vertex_list(const std::string& path, Eigen::Index n) {
-  std::vector<int> v;
-  const auto lines = read_lines(path, "vertex list");
+// The non-comment, non-blank lines of a list file, each parsed by `parse` (false: bad line).
+template <class T, class Parse>
+std::vector<T> read_list(const std::string& path, const char* what, const std::string& expected, Parse parse) {
+  std::vector<T> out;
+  const auto lines = read_lines(path, what);
   for (std::size_t k = 0; k < lines.size(); ++k) {
-    std::string t = trim(lines[k].substr(0, lines[k].find('#')));
+    const std::string t = trim(lines[k].substr(0, lines[k].find('#')));
     if (t.empty()) continue;
-    std::size_t used = 0;
-    long x = -1;
-    try { x = std::stol(t, &used); } catch (...) { used = 0; }
-    if (used != t.size() || x < 0 || x >= n)
-      throw chibi::Error(chibi::ErrorCode::parse_error, "chibify: " + path + " line " + std::to_string(k + 1) + ": '" + t +
-                                                            "' is not a vertex index in [0, " + std::to_string(n) + ")");
-    v.push_back(static_cast<int>(x));
+    T x{};
+    if (!parse(t, x))
+      throw chibi::Error(chibi::ErrorCode::parse_error, "chibify: " + path + " line " + std::to_string(k + 1) + ": '" + t + "' is not " + expected);
+    out.push_back(x);
   }
+  return out;
+}
+
+std::vector<int> read_vertex_list(const std::string& path, Eigen::Index n) {
+  const auto v = read_list<int>(path, "vertex list", "a vertex index in [0, " + std::to_string(n) + ")", [n](const std::string& t, int& x) {
+    std::size_t used = 0;
+    long y = -1;
+    try { y = std::stol(t, &used); } catch (...) { return false; }
+    x = static_cast<int>(y);
+    return used == t.size() && y >= 0 && y < n;
+  });
   if (v.empty()) throw chibi::Error(chibi::ErrorCode::parse_error, "chibify: " + path + " lists no vertices");
   return v;
 }
 
 Eigen::VectorXd read_importance(const std::string& path, Eigen::Index n) {
-  std::vector<double> vals;
-  const auto lines = read_lines(path, "importance");
-  for (std::size_t k = 0; k < lines.size(); ++k) {
-    std::string t = trim(lines[k].substr(0, lines[k].find('#')));
-    if (t.empty()) continue;
+  auto vals = read_list<double>(path, "importance", "a number >= 0", [](const std::string& t, double& x) {
     std::size_t used = 0;
-    double x = -1;
-    try { x = std::stod(t, &used); } catch (...) { used = 0; }
-    if (used != t.size() || !std::isfinite(x) || x < 0)
-      throw chibi::Error(chibi::ErrorCode::parse_error, "chibify: " + path + " line " + std::to_string(k + 1) + ": '" + t +
-                                                            "' is not a number >= 0");
-    vals.push_back(x);
-  }
+    try { x = std::stod(t, &used); } catch (...) { return false; }
+    return used == t.size() && std::isfinite(x) && x >= 0;
+  });
   if (static_cast<Eigen::Index>(vals.size()) != n)
     throw chibi::Error(chibi::ErrorCode::parse_error, "chibify: " + path + " has " + std::to_string(vals.size()) +
                                                           " values but the mesh has " + std::to_string(n) + " vertices");

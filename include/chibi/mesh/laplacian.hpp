@@ -19,6 +19,7 @@
 /// Units: L is dimensionless, the areas are in the mesh's units squared.
 
 #include "chibi/error.hpp"
+#include "chibi/mesh/topology.hpp"
 #include "chibi/mesh/traits.hpp"
 
 #include <Eigen/Core>
@@ -229,19 +230,7 @@ std::vector<std::vector<int>> uniform_adjacency(const Eigen::MatrixBase<DerivedF
         detail::fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", x,
                      " but the mesh has ", vertex_count, " vertices");
     }
-  std::vector<std::vector<int>> adj(static_cast<std::size_t>(vertex_count));
-  for (Eigen::Index f = 0; f < F.rows(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int a = static_cast<int>(F(f, k)), b = static_cast<int>(F(f, (k + 1) % 3));
-      if (a == b) continue;
-      adj[static_cast<std::size_t>(a)].push_back(b);
-      adj[static_cast<std::size_t>(b)].push_back(a);
-    }
-  for (auto& n : adj) {
-    std::sort(n.begin(), n.end());
-    n.erase(std::unique(n.begin(), n.end()), n.end());
-  }
-  return adj;
+  return vertex_adjacency(Triangles(F.template cast<int>()), static_cast<std::size_t>(vertex_count));
 }
 
 }  // namespace chibi
