@@ -1,0 +1,274 @@
+#pragma once
+/// @file detail/embed_human.hpp
+/// @brief Fitting the human template (skeleton/templates.hpp) to the curve-skeleton tree. Not API.
+///
+/// Extremities first: every choice of two feet, two hands and a head among the most important
+/// leaves is scored (feet low, head high, legs and arms of equal lengths, hands and feet
+/// symmetric about the body, the arms meeting the body between the legs and the head, a neck
+/// narrowing between the arms and the head, lengths in wide human bands); the best choice fixes
+/// the pelvis (where the legs meet) and the chest (where the arms meet). The other joints are
+/// put along the tree paths at fixed fractions or at features (the narrowest point of the neck,
+/// the height of the ankle, the bend of a limb) and centred in the solid's cross-section.
+
+#include "chibi/detail/embed_fit.hpp"
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+namespace chibi::detail {
+
+/// @brief The extremity assignment of a human.
+struct HumanChoice {
+  int foot[2] = {-1, -1}, hand[2] = {-1, -1}, head = -1, pelvis = -1, chest = -1, neck_base = -1;
+  double cost = std::numeric_limits<double>::infinity();
+};
+
+
+/// @brief Scores one human assignment (lower is better); infinity when it is not a human layout.
+///        `terms`, when given, receives the weighted cost terms (for diagnostics).
+inline double score_human(const EmbedSpace& s, HumanChoice& c, std::vector<std::pair<const char*, double>>* terms = nullptr) {
+  const double H = s.H, inf = std::numeric_limits<double>::infinity();
+  const int f1 = c.foot[0], f2 = c.foot[1], a1 = c.hand[0], a2 = c.hand[1], h = c.head;
+  const int P = s.median(f1, f2, h);
+  if (P == f1 || P == f2 || P == h) return inf;
+  // where each arm joins the central line (pelvis junction -> head)
+  const int m1 = s.median(a1, h, P), m2 = s.median(a2, h, P);
+  if (m1 == a1 || m2 == a2 || m1 == h || m2 == h) return inf;
+  const int C = s.dist_nodes(m1, P) >= s.dist_nodes(m2, P) ? m1 : m2;  // the upper one
+  c.pelvis = P;
+  c.chest = C;
+  c.neck_base = C;
+  const Eigen::Vector3d pf1 = s.node_pos(f1), pf2 = s.node_pos(f2), pa1 = s.node_pos(a1), pa2 = s.node_pos(a2),
+                        ph = s.node_pos(h), pP = s.node_pos(P), pC = 0.5 * (s.node_pos(m1) + s.node_pos(m2));
+  const double Lf1 = s.dist_nodes(f1, P) / H, Lf2 = s.dist_nodes(f2, P) / H;
+  const double La1 = s.dist_nodes(a1, m1) / H, La2 = s.dist_nodes(a2, m2) / H;
+  const double Lt = 0.5 * (s.dist_nodes(P, m1) + s.dist_nodes(P, m2)) / H, Lh = s.dist_nodes(C, h) / H, Lc = s.dist_nodes(m1, m2) / H;
+  // the legs must part below the arms: each foot's path to the head passes the pelvis junction
+  const double knot = s.dist_nodes(s.median(f1, f2, a1), P) / H + s.dist_nodes(s.median(f1, f2, a2), P) / H;
+  const Eigen::Vector3d ha = horizontal(pa1 - pa2), hf = horizontal(pf1 - pf2);
+  const double rise = s.yrel(pC) - s.yrel(pP);
+  const Polyline q = s.path(C, h);
+  double weak = 0;
+  for (int l : {f1, f2, a1, a2, h}) weak += std::max(0.0, 1.0 - s.importance[static_cast<std::size_t>(l)] / (0.25 * H));
+  const std::pair<const char*, double> t[] = {
+      {"feet low", 4.0 * (s.yrel(pf1) + s.yrel(pf2))},
+      {"head high", 3.0 * (1.0 - s.yrel(ph))},
+      {"equal lengths", 2.0 * (std::abs(Lf1 - Lf2) / (Lf1 + Lf2) + std::abs(La1 - La2) / (La1 + La2))},
+      {"one chest", 4.0 * Lc + 6.0 * knot},
+      {"hands symmetric", horizontal(0.5 * (pa1 + pa2) - pC).norm() / std::max(ha.norm(), 0.05 * H)},
+      {"feet symmetric", 0.5 * horizontal(0.5 * (pf1 + pf2) - pP).norm() / std::max(hf.norm(), 0.05 * H)},
+      {"proportions", 3.0 * (band_penalty(std::min(Lf1, Lf2), 0.1, 0.75) + band_penalty(std::min(La1, La2), 0.1, 0.8) +
+                             band_penalty(Lt, 0.04, 0.55) + band_penalty(Lh, 0.1, 0.75) + band_penalty(s.yrel(pP), 0.08, 0.7))},
+      {"chest above pelvis", rise < 0.04 ? 4.0 * (0.04 - rise) / 0.04 : 0.0},
+      {"neck", 1.0 * narrowing(q, 0.0, q.length())},
+      {"arms vs legs", 2.0 * band_penalty((La1 + La2) / (Lf1 + Lf2), 0.5, 2.0)},
+      {"head vs body", 2.0 * band_penalty(Lh / std::max(Lt, 1e-9), 0.5, 15.0)},
+      {"weak extremities", 1.0 * weak},
+  };
+  double e = 0;
+  for (const auto& x : t) e += x.second;
+  if (terms) terms->assign(std::begin(t), std::end(t));
+  return e;
+}
+
+/// @brief Exhaustive search over the candidate leaves.
+inline HumanChoice choose_human(const EmbedSpace& s) {
+  const std::vector<int> cand = top_leaves(s, 12);
+  HumanChoice best;
+  const std::size_t m = cand.size();
+  for (std::size_t i = 0; i < m; ++i)
+    for (std::size_t j = i + 1; j < m; ++j) {
+      const int f1 = cand[i], f2 = cand[j];
+      if (s.yrel(s.node_pos(f1)) > 0.3 || s.yrel(s.node_pos(f2)) > 0.3) continue;
+      for (std::size_t k = 0; k < m; ++k) {
+        const int h = cand[k];
+        if (h == f1 || h == f2) continue;
+        for (std::size_t a = 0; a < m; ++a)
+          for (std::size_t b = a + 1; b < m; ++b) {
+            const int a1 = cand[a], a2 = cand[b];
+            if (a1 == f1 || a1 == f2 || a1 == h || a2 == f1 || a2 == f2 || a2 == h) continue;
+            HumanChoice c;
+            c.foot[0] = f1;
+            c.foot[1] = f2;
+            c.hand[0] = a1;
+            c.hand[1] = a2;
+            c.head = h;
+            c.cost = score_human(s, c);
+            if (c.cost < best.cost) best = c;
+          }
+      }
+    }
+  return best;
+}
+
+/// @brief Joint positions of a human before the sides are named (index 0/1 = the two members of a pair).
+struct HumanPlacement {
+  Eigen::Vector3d pelvis, spine, chest, neck, head;
+  Eigen::Vector3d shoulder[2], elbow[2], wrist[2], hip[2], knee[2], ankle[2];
+  Eigen::Vector3d toe[2], hand_tip[2];  ///< the extremity leaves (for the front detection)
+  Polyline central, leg[2], arm[2];      ///< crotch -> head top, crotch -> toe, chest -> hand tip
+  double crotch_y = 0, r_thigh = 0, s_jump[2] = {0, 0};
+  bool legs_part = false;  ///< the two legs are separate somewhere above the ground
+};
+
+
+
+
+
+
+/// @brief Places the human joints for a chosen assignment. All paths are taken in the centred
+///        shortest-path tree rooted at the head, so the two arms part at the chest and the two
+///        legs at the crotch whatever the shape of the extraction tree.
+inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
+  HumanPlacement out;
+  const double H = s.H, h = s.h();
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
+  const std::vector<int> par = centred_tree(s.sg, s.cs.nodes[static_cast<std::size_t>(c.head)].voxel);
+  auto from_head = [&](int node) {
+    std::vector<int> p = path_to_root(par, s.cs.nodes[static_cast<std::size_t>(node)].voxel);
+    std::reverse(p.begin(), p.end());
+    return p;
+  };
+  const std::vector<int> F[2] = {from_head(c.foot[0]), from_head(c.foot[1])};
+  const std::vector<int> A[2] = {from_head(c.hand[0]), from_head(c.hand[1])};
+  const std::size_t kf = std::max<std::size_t>(1, common_prefix(s, F[0], F[1]));
+  const std::size_t ka = std::max<std::size_t>(1, common_prefix(s, A[0], A[1]));
+  const Polyline central = s.line(std::vector<int>(F[0].rbegin() + static_cast<long>(F[0].size() - kf), F[0].rend()));  // crotch -> head
+  // legs
+  double r_thigh = 0;
+  Polyline leg[2];
+  for (int i = 0; i < 2; ++i) {
+    leg[i] = s.line(std::vector<int>(F[i].begin() + static_cast<long>(kf - 1), F[i].end()));
+    const Polyline& q = leg[i];
+    for (std::size_t k = 0; k < q.size(); ++k)
+      if (q.s[k] >= 0.25 * q.length() && q.s[k] <= 0.45 * q.length()) r_thigh = std::max(r_thigh, double(q.r[k]));
+    out.toe[i] = q.p.back();
+  }
+  // crotch: going down from where the leg paths part, the first height at which the two legs are
+  // separate in the horizontal section; the hip joints are about a thigh radius higher
+  {
+    const double y0 = std::min(leg[0].p.front().y(), leg[1].p.front().y());
+    const double yp = parting_height(s, leg[0], leg[1], y0, s.ymin + 0.03 * H, 2 * r_thigh + 2 * h);
+    out.legs_part = std::isfinite(yp);
+    out.crotch_y = out.legs_part ? std::max(yp, s.ymin + 0.08 * H) : s.ymin + 0.08 * H;
+  }
+  out.r_thigh = r_thigh;
+  // neck: a little above the narrowest point of the central path in its upper part
+  const double s_top = central.length();
+  double s_narrow = 0.75 * s_top;
+  const double y_div = 0.5 * (s.sg.position(A[0][ka - 1]).y() + s.sg.position(A[1][ka - 1]).y());
+  narrowing(central, arc_at_height(central, y_div - 0.02 * H), s_top - 0.02 * H, &s_narrow);
+  const double y_top = std::max(central.p.back().y() + 0.5 * h, central.at(s_narrow).y() + 2 * h);
+  const double y_narrow = central.at(s_narrow).y();
+  out.neck = central.at(arc_at_height(central, y_narrow + 0.08 * (y_top - y_narrow)));
+  const double y_pelvis = out.crotch_y + 0.08 * (out.neck.y() - s.ymin);
+  for (int i = 0; i < 2; ++i) {
+    const Polyline& q = leg[i];
+    // thigh axis from the upper-middle part of the leg, extended up to the pelvis height
+    const double sc = arc_from_start_at_height(q, out.crotch_y);
+    const double a0 = sc + 0.1 * (q.length() - sc), a1 = sc + 0.35 * (q.length() - sc);
+    Eigen::Vector3d m = Eigen::Vector3d::Zero();
+    int cnt = 0;
+    const Eigen::Vector3d d = (q.at(a1) - q.at(a0)).normalized();
+    for (std::size_t k = 0; k < q.size(); ++k)
+      if (q.s[k] >= a0 && q.s[k] <= a1) { m += q.p[k]; ++cnt; }
+    m /= std::max(cnt, 1);
+    if (std::abs(d.y()) > 0.4) out.hip[i] = m + d * ((y_pelvis - m.y()) / d.y());
+    else out.hip[i] = q.at(sc);
+  }
+  // ankles: on the shin's axis (through the centres of two horizontal sections of the lower leg),
+  // at 4% of the height (the foot itself reaches forward of it); knees at the bend or half way
+  // between hip and ankle
+  for (int i = 0; i < 2; ++i) {
+    const Polyline& q = leg[i];
+    const double ya = s.ymin + 0.04 * H, span = out.crotch_y - ya;
+    auto axis_at = [&](double y) {
+      const Eigen::Vector3d p = q.at(arc_from_start_at_height(q, y));
+      return s.section_centroid(p, up, std::max(2.0 * s.radius_at(p), 2.5 * h));
+    };
+    const Eigen::Vector3d c1 = axis_at(ya + 0.2 * span), c2 = axis_at(ya + 0.4 * span);
+    const Eigen::Vector3d d = c2 - c1;
+    if (span < 0.12 * H)  // legs too short for a shin: straight below the hip
+      out.ankle[i] = Eigen::Vector3d(out.hip[i].x(), ya, out.hip[i].z());
+    else
+      out.ankle[i] = d.y() > 0.5 * d.norm() ? Eigen::Vector3d(c1 + d * ((ya - c1.y()) / d.y())) : Eigen::Vector3d(c1.x(), ya, c1.z());
+    if (s.voxel_at(out.ankle[i]) < 0) out.ankle[i] = s.section_centroid(q.at(arc_from_end_at_height(q, ya)), up, 2.5 * h);
+    const double sh = closest_arc(q, out.hip[i]), sa = closest_arc(q, out.ankle[i]);
+    Eigen::Vector3d k = bend_point(q, sh, sa, 0.5);
+    if ((k - q.at(0.5 * (sh + sa))).norm() < 1e-12) {  // no bend: half way between the joints
+      const Eigen::Vector3d m = 0.5 * (out.hip[i] + out.ankle[i]);
+      k = q.at(closest_arc(q, m));
+      k.y() = m.y();
+      if (s.voxel_at(k) < 0) k = q.at(closest_arc(q, m));
+    }
+    out.knee[i] = s.section_centroid(k, q.tangent(closest_arc(q, k), 2 * h), std::max(2.0 * s.radius_at(k), 2.5 * h));
+  }
+  out.pelvis = 0.5 * (out.hip[0] + out.hip[1]);
+  // arms, from where they part; the shoulder is where the section orthogonal to the arm path
+  // stops being the arm's (it takes in the torso), the elbow and wrist at arm proportions
+  for (int i = 0; i < 2; ++i) {
+    const Polyline q = s.line(std::vector<int>(A[i].begin() + static_cast<long>(ka - 1), A[i].end()));
+    out.arm[i] = q;
+    const double L = q.length();
+    out.hand_tip[i] = q.p.back();
+    const double reach = 0.15 * H;
+    std::vector<int> area;
+    for (double t = 0.5 * L; t <= 0.8 * L; t += h) area.push_back(s.section(q.at(t), q.tangent(t, 2 * h), reach).cells);
+    std::sort(area.begin(), area.end());
+    const double typical = area.empty() ? 1.0 : double(area[area.size() / 2]);
+    double s_jump = 0;
+    for (double t = 0.5 * L; t > 0; t -= h)
+      if (s.section(q.at(t), q.tangent(t, 2 * h), reach).cells > 2.5 * typical) { s_jump = t; break; }
+    out.s_jump[i] = s_jump;
+    std::vector<float> ra;
+    for (std::size_t k = 0; k < q.size(); ++k)
+      if (q.s[k] >= s_jump && q.s[k] <= s_jump + 0.3 * (L - s_jump)) ra.push_back(q.r[k]);
+    std::sort(ra.begin(), ra.end());
+    const double r_arm = ra.empty() ? h : double(ra[ra.size() / 2]);
+    double s_sh = std::max(0.0, s_jump - r_arm);
+    // an arm that hangs or rises: the path turns at the shoulder, from going out of the chest to
+    // going along the arm; take that corner when it is clear and nearer the body
+    {
+      const Eigen::Vector3d A0 = q.p.front(), B0 = q.at(0.6 * L);
+      const Eigen::Vector3d d = B0 - A0;
+      double best = 0, bs = -1;
+      for (std::size_t k = 0; k < q.size() && q.s[k] < 0.6 * L; ++k) {
+        const double t = std::clamp((q.p[k] - A0).dot(d) / d.squaredNorm(), 0.0, 1.0);
+        const double e = (A0 + t * d - q.p[k]).norm();
+        if (e > best) { best = e; bs = q.s[k]; }
+      }
+      // (the arm beyond the corner steeper than the way to it: not a T-pose arm's path coming
+      // down from the neck to the shoulder line)
+      const Eigen::Vector3d before = (q.at(bs) - A0).normalized(), after = (B0 - q.at(bs)).normalized();
+      if (bs > 0 && best > 0.1 * d.norm() && bs < s_sh && std::abs(after.y()) > std::abs(before.y()) + 0.2) s_sh = bs;
+    }
+    out.shoulder[i] = q.at(s_sh);
+    const double se = s_sh + 0.42 * (L - s_sh), sw = s_sh + 0.76 * (L - s_sh);
+    const Eigen::Vector3d e = bend_point(q, s_sh, sw, (se - s_sh) / (sw - s_sh));
+    out.elbow[i] = s.section_centroid(e, q.tangent(closest_arc(q, e), 2 * h), std::max(2.0 * s.radius_at(e), 2.5 * h));
+    const Eigen::Vector3d w = q.at(sw);
+    out.wrist[i] = s.section_centroid(w, q.tangent(sw, 2 * h), std::max(2.0 * s.radius_at(w), 2.5 * h));
+  }
+  // chest a little below the shoulders, on the central path
+  const double y_sh = 0.5 * (out.shoulder[0].y() + out.shoulder[1].y());
+  const double s_pelvis = arc_at_height(central, out.pelvis.y());
+  const double s_chest = std::max(arc_at_height(central, 0.5 * (y_sh - 0.03 * H + y_div - 0.035 * H)), s_pelvis + 2 * h);
+  out.chest = central.at(s_chest);
+  out.spine = 0.5 * (out.pelvis + out.chest);
+  out.spine = central.at(arc_at_height(central, out.spine.y()));
+  const double lh = y_top - out.neck.y();
+  Eigen::Vector3d top = central.p.back();
+  top.y() = y_top - 0.08 * lh;
+  out.head = s.section_centroid(top, up, 0.5 * lh);
+  out.head.y() = y_top - 0.05 * lh;
+  out.central = central;
+  out.leg[0] = leg[0];
+  out.leg[1] = leg[1];
+  return out;
+}
+
+}  // namespace chibi::detail

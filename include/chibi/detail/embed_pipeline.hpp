@@ -1,0 +1,403 @@
+#pragma once
+/// @file detail/embed_pipeline.hpp
+/// @brief The embedding pipeline in the canonical frame (+Y up), in double: voxelization,
+///        curve skeleton, template choice and fit, front detection, sides, symmetrization and
+///        the checks that refuse an untrustworthy result. Not API (see skeleton/embed.hpp).
+
+#include "chibi/detail/embed_human.hpp"
+#include "chibi/detail/embed_quadruped.hpp"
+#include "chibi/detail/embed_space.hpp"
+#include "chibi/error.hpp"
+#include "chibi/skeleton/skeleton.hpp"
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace chibi::detail {
+
+/// @brief What the pipeline needs (canonical frame).
+struct EmbedJob {
+  int kind = 0;                                 ///< 0 automatic, 1 human, 2 quadruped
+  int tail = -1;                                ///< -1 automatic, 0 off, 1 on
+  std::optional<Eigen::Vector3d> front;         ///< unit, horizontal; detected when empty
+  std::vector<std::pair<std::string, Eigen::Vector3d>> hints;
+  int resolution = 96;
+  bool symmetrize = true;
+};
+
+/// @brief What the pipeline found (canonical frame).
+struct EmbedOutcome {
+  int kind = 1;                                 ///< 1 human, 2 quadruped
+  bool tail = false;
+  std::vector<std::pair<std::string, Eigen::Vector3d>> joints;
+  std::string why, front_source;
+  Eigen::Vector3d front = Eigen::Vector3d::UnitZ(), left = Eigen::Vector3d::UnitX();
+  double quality = 0, cost = 0, symmetry = 0;
+  bool symmetrized = false;
+  std::vector<std::string> warnings;
+  double t_tree = 0, t_voxels = 0, t_skeleton = 0, t_fit = 0;
+  std::array<int, 3> grid{{0, 0, 0}};
+  std::size_t solid_cells = 0, ambiguous_cells = 0, leaves = 0;
+  int pieces = 0;
+};
+
+inline double embed_seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// @brief Fraction of the solid's cells whose mirror image about the plane (point o, unit normal
+///        n) is solid too (1 for a mirror-symmetric solid).
+inline double mirror_overlap(const EmbedSpace& s, const Eigen::Vector3d& o, const Eigen::Vector3d& n) {
+  std::size_t hit = 0, all = 0;
+  for (int v = 0; v < s.sg.size(); v += 2) {
+    const Eigen::Vector3d p = s.sg.position(v);
+    const Eigen::Vector3d m = p - 2.0 * (p - o).dot(n) * n;
+    ++all;
+    if (s.voxel_at(m) >= 0) ++hit;
+  }
+  return all ? double(hit) / double(all) : 0.0;
+}
+
+/// @brief Snaps a horizontal unit vector to the nearest of +-X, +-Z when within 15 degrees.
+inline Eigen::Vector3d snap_horizontal(const Eigen::Vector3d& f) {
+  const Eigen::Vector3d axes[4] = {Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ(), -Eigen::Vector3d::UnitZ()};
+  for (const auto& a : axes)
+    if (f.dot(a) > std::cos(15.0 * 3.14159265358979323846 / 180.0)) return a;
+  return f;
+}
+
+/// @brief Votes for the human's front among +-f0 (f0 horizontal, unit): > 0 means f0. Each cue is
+///        a signed offset along f0 relative to the height: the soles reach forward of the ankles,
+///        the knees bend forward, relaxed hands hang in front of the shoulders, the face (nose)
+///        sticks out further than the back of the head.
+inline double human_front_vote(const EmbedSpace& s, const HumanPlacement& p, const Eigen::Vector3d& f0, std::string& cues) {
+  const double H = s.H, h = s.h();
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
+  double feet = 0, knees = 0, hands = 0, face = 0;
+  for (int i = 0; i < 2; ++i) {
+    Eigen::Vector3d a = p.ankle[i];
+    a.y() = s.ymin + 0.6 * h;
+    const Eigen::Vector3d sole = s.section_centroid(a, up, 0.08 * H);
+    feet += (sole - p.ankle[i]).dot(f0) / H;
+    knees += (p.knee[i] - 0.5 * (p.hip[i] + p.ankle[i])).dot(f0) / H;
+    hands += (p.wrist[i] - p.shoulder[i]).dot(f0) / H;
+  }
+  // face: furthest solid along +-f0 from the head's axis, over horizontal sections of the head
+  const Eigen::Vector3d axis = p.head - p.neck;
+  for (double t = 0.25; t <= 0.75; t += 0.125) {
+    const Eigen::Vector3d c = p.neck + t * axis;
+    double fwd = 0, back = 0;
+    for (double d = 0; d < 0.4 * H; d += 0.5 * h) {
+      if (s.voxel_at(c + d * f0) >= 0) fwd = d;
+      else if (d > fwd + 2 * h) break;
+    }
+    for (double d = 0; d < 0.4 * H; d += 0.5 * h) {
+      if (s.voxel_at(c - d * f0) >= 0) back = d;
+      else if (d > back + 2 * h) break;
+    }
+    face += (fwd - back) / H / 5.0;
+  }
+  const double vote = 3.0 * feet + 1.0 * knees + 1.0 * hands + 2.0 * face;
+  std::ostringstream os;
+  os.precision(2);
+  os << "feet " << 3.0 * feet << ", knees " << knees << ", hands " << hands << ", face " << 2.0 * face;
+  cues = os.str();
+  return vote;
+}
+
+/// @brief Places the named joints of a fitted human in the canonical frame, sides by `left`.
+inline std::vector<std::pair<std::string, Eigen::Vector3d>> human_joints(const HumanPlacement& p, const Eigen::Vector3d& left) {
+  std::vector<std::pair<std::string, Eigen::Vector3d>> j = {
+      {"pelvis", p.pelvis}, {"spine", p.spine}, {"chest", p.chest}, {"neck", p.neck}, {"head", p.head}};
+  const int la = (p.shoulder[0] - p.shoulder[1]).dot(left) > 0 ? 0 : 1;
+  const int ll = (p.hip[0] - p.hip[1]).dot(left) > 0 ? 0 : 1;
+  for (int side = 0; side < 2; ++side) {
+    const int a = side == 0 ? la : 1 - la, l = side == 0 ? ll : 1 - ll;
+    const std::string sfx = side == 0 ? "_l" : "_r";
+    j.push_back({"shoulder" + sfx, p.shoulder[a]});
+    j.push_back({"elbow" + sfx, p.elbow[a]});
+    j.push_back({"wrist" + sfx, p.wrist[a]});
+    j.push_back({"hip" + sfx, p.hip[l]});
+    j.push_back({"knee" + sfx, p.knee[l]});
+    j.push_back({"ankle" + sfx, p.ankle[l]});
+  }
+  return j;
+}
+
+/// @brief Places the named joints of a fitted quadruped in the canonical frame, sides by `left`.
+inline std::vector<std::pair<std::string, Eigen::Vector3d>> quadruped_joints(const QuadrupedPlacement& p, const Eigen::Vector3d& left) {
+  std::vector<std::pair<std::string, Eigen::Vector3d>> j = {
+      {"pelvis", p.pelvis}, {"spine", p.spine}, {"chest", p.chest}, {"neck", p.neck}, {"head", p.head}};
+  const int lf = (p.shoulder[0] - p.shoulder[1]).dot(left) > 0 ? 0 : 1;
+  const int lh = (p.hip[0] - p.hip[1]).dot(left) > 0 ? 0 : 1;
+  for (int side = 0; side < 2; ++side) {
+    const int a = side == 0 ? lf : 1 - lf, b = side == 0 ? lh : 1 - lh;
+    const std::string sfx = side == 0 ? "_l" : "_r";
+    j.push_back({"shoulder" + sfx, p.shoulder[a]});
+    j.push_back({"elbow" + sfx, p.elbow[a]});
+    j.push_back({"forefoot" + sfx, p.forefoot[a]});
+    j.push_back({"hip" + sfx, p.hip[b]});
+    j.push_back({"knee" + sfx, p.knee[b]});
+    j.push_back({"hindfoot" + sfx, p.hindfoot[b]});
+  }
+  if (p.has_tail) j.push_back({"tail", p.tail});
+  return j;
+}
+
+inline Eigen::Vector3d& joint_ref(std::vector<std::pair<std::string, Eigen::Vector3d>>& j, const std::string& n) {
+  for (auto& x : j)
+    if (x.first == n) return x.second;
+  return j.front().second;
+}
+
+/// @brief Mirrors the left/right pairs onto each other and the centre joints onto the plane, each
+///        only where it moves the joints by less than `tol` (an asymmetric pose keeps its limbs).
+inline void symmetrize_joints(std::vector<std::pair<std::string, Eigen::Vector3d>>& j, const Eigen::Vector3d& o, const Eigen::Vector3d& n,
+                              double tol) {
+  auto mirror = [&](const Eigen::Vector3d& p) { return Eigen::Vector3d(p - 2.0 * (p - o).dot(n) * n); };
+  for (auto& x : j) {
+    const std::string& name = x.first;
+    if (name.size() > 2 && name.compare(name.size() - 2, 2, "_l") == 0) {
+      Eigen::Vector3d& r = joint_ref(j, name.substr(0, name.size() - 2) + "_r");
+      if ((x.second - mirror(r)).norm() > 2.0 * tol) continue;
+      const Eigen::Vector3d avg = 0.5 * (x.second + mirror(r));
+      x.second = avg;
+      r = mirror(avg);
+    } else if (!(name.size() > 2 && name.compare(name.size() - 2, 2, "_r") == 0)) {
+      if (std::abs((x.second - o).dot(n)) < tol) x.second -= (x.second - o).dot(n) * n;
+    }
+  }
+}
+
+[[noreturn]] inline void embed_fail(const std::string& what, const char* kind) {
+  fail(ErrorCode::embedding_failed, "embed", what, " (", kind,
+       "); try another template (--template / EmbedTemplate), the right up axis (--up / EmbedOptions::up), "
+       "a skeleton file (--skeleton), or joint hints for the parts that were missed (--hint name=x,y,z / EmbedOptions::hints)");
+}
+
+/// @brief Runs the pipeline on the canonical mesh (V: +Y up).
+/// @throws chibi::Error (embedding_failed) when no trustworthy embedding is found.
+inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const std::vector<std::array<int, 3>>& F,
+                                  const EmbedJob& job) {
+  using clock = std::chrono::steady_clock;
+  EmbedOutcome out;
+  auto t0 = clock::now();
+  const WindingTree tree(V, F);
+  out.t_tree = embed_seconds_since(t0);
+  t0 = clock::now();
+  EmbedSpace s;
+  build_space_voxels(s, V, F, tree, job.resolution);
+  out.t_voxels = embed_seconds_since(t0);
+  t0 = clock::now();
+  build_space_skeleton(s);
+  out.t_skeleton = embed_seconds_since(t0);
+  out.grid = s.grid.n;
+  out.ambiguous_cells = s.grid.ambiguous;
+  out.solid_cells = s.sg.solid_total;
+  out.pieces = s.sg.pieces;
+  out.leaves = s.leaves.size();
+  if (s.sg.size() < 50 || s.n < 3)
+    embed_fail("the mesh encloses almost no volume at this resolution (" + std::to_string(s.sg.size()) + " solid cells)", "no solid");
+  if (s.sg.pieces > 1 && double(s.sg.size()) < 0.9 * double(s.sg.solid_total))
+    out.warnings.push_back("the solid has " + std::to_string(s.sg.pieces) + " separate pieces; the skeleton is in the largest (" +
+                           std::to_string(int(100.0 * s.sg.size() / double(s.sg.solid_total))) + "% of the volume)");
+  t0 = clock::now();
+  const double H = s.H;
+
+  // ---- template choice
+  HumanChoice hc;
+  QuadrupedChoice qc;
+  if (job.kind != 2) hc = choose_human(s);
+  if (job.kind != 1) qc = choose_quadruped(s, job.tail);
+  auto spine_rise = [&](int a, int b) {  // |vertical| / length of the segment between two nodes
+    const Eigen::Vector3d d = s.node_pos(b) - s.node_pos(a);
+    return d.norm() > 0 ? std::abs(d.y()) / d.norm() : 0.0;
+  };
+  int kind = job.kind;
+  std::ostringstream why;
+  why.precision(3);
+  if (kind == 0) {
+    // the body's axis decides first (upright for a human, level for a quadruped), then the costs
+    // (the quadruped's without the price of a missing tail)
+    const bool human_ok = hc.head >= 0 && std::isfinite(hc.cost) && spine_rise(hc.pelvis, hc.chest) > 0.8;
+    const bool quad_ok = qc.head >= 0 && std::isfinite(qc.cost) && spine_rise(qc.pelvis, qc.chest) < 0.7;
+    const double hcost = human_ok ? hc.cost : std::numeric_limits<double>::infinity();
+    const double qbase = qc.tail >= 0 ? qc.cost : qc.cost - qc.tail_cost;
+    const double qcost = quad_ok ? qbase + 0.5 : std::numeric_limits<double>::infinity();
+    if (!human_ok && !quad_ok) embed_fail("neither a standing human nor a quadruped on four feet was found", "automatic template");
+    kind = hcost <= qcost ? 1 : 2;
+    if (kind == 1)
+      why << "human: two feet on the ground, an upright body (pelvis to chest " << int(std::round(std::asin(std::min(1.0, spine_rise(hc.pelvis, hc.chest))) * 57.3))
+          << " degrees from horizontal), arms and a head; fit cost " << hc.cost
+          << (quad_ok ? " vs " + std::to_string(qcost) + " as a quadruped" : std::string(", no quadruped layout"));
+    else
+      why << "quadruped: four feet on the ground, a horizontal body (pelvis to chest " << int(std::round(std::asin(std::min(1.0, spine_rise(qc.pelvis, qc.chest))) * 57.3))
+          << " degrees from horizontal), a head in front; fit cost " << qcost
+          << (human_ok ? " vs " + std::to_string(hc.cost) + " as a human" : std::string(", no human layout"));
+  } else {
+    why << "requested";
+  }
+  out.kind = kind;
+  out.why = why.str();
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
+
+  if (kind == 1) {
+    if (hc.head < 0 || !std::isfinite(hc.cost)) embed_fail("no two feet, two hands and a head were found in the shape's extremities", "human template");
+    if (hc.cost > 8.0)
+      embed_fail("the best human layout is implausible (cost " + std::to_string(hc.cost) + ")", "human template");
+    out.cost = hc.cost;
+    const HumanPlacement p = place_human(s, hc);
+    if (!p.legs_part) embed_fail("the two feet found are not on separate legs", "human template");
+    // front: given, or voted among the two horizontal normals of the body's lateral axis
+    Eigen::Vector3d lat = horizontal(p.hip[0] - p.hip[1]);
+    const Eigen::Vector3d lat_arm = horizontal(p.shoulder[0] - p.shoulder[1]);
+    lat += lat.dot(lat_arm) >= 0 ? lat_arm : Eigen::Vector3d(-lat_arm);
+    if (lat.norm() < 1e-9) lat = Eigen::Vector3d::UnitX();
+    lat.normalize();
+    Eigen::Vector3d front;
+    if (job.front) {
+      front = *job.front;
+      out.front_source = "given";
+    } else {
+      const Eigen::Vector3d f0 = lat.cross(up);
+      std::string cues;
+      const double vote = human_front_vote(s, p, f0, cues);
+      if (vote < 0) human_front_vote(s, p, -f0, cues);  // report the cues for the chosen side
+      front = snap_horizontal(vote >= 0 ? f0 : Eigen::Vector3d(-f0));
+      out.front_source = "detected (" + cues + ")";
+      if (std::abs(vote) < 0.01) out.warnings.push_back("the front of the character is uncertain (" + cues + "); pass the front axis if left and right are swapped");
+    }
+    out.front = front;
+    out.left = up.cross(front);
+    out.joints = human_joints(p, out.left);
+  } else {
+    if (qc.head < 0 || !std::isfinite(qc.cost)) embed_fail("no four feet and a head were found in the shape's extremities", "quadruped template");
+    if (qc.cost > 6.0)
+      embed_fail("the best quadruped layout is implausible (cost " + std::to_string(qc.cost) + ")", "quadruped template");
+    out.cost = qc.cost;
+    const QuadrupedPlacement p = place_quadruped(s, qc);
+    // four separate legs: left from right in each pair, and the front legs from the hind legs
+    const double lo = s.ymin + 0.02 * H, extra = 4 * s.h();
+    if (!std::isfinite(parting_height(s, p.fore[0], p.fore[1], p.fore[0].p.front().y(), lo, extra)) ||
+        !std::isfinite(parting_height(s, p.hind[0], p.hind[1], p.hind[0].p.front().y(), lo, extra)) ||
+        !std::isfinite(parting_height(s, p.fore[0], p.hind[0], std::min(p.fore[0].p.front().y(), p.hind[0].p.front().y()), lo, extra)))
+      embed_fail("the four feet found are not on four separate legs", "quadruped template");
+    out.tail = p.has_tail;
+    Eigen::Vector3d front = horizontal(p.chest - p.pelvis);
+    if (job.front) {
+      if (front.dot(*job.front) < 0) out.warnings.push_back("the given front is opposite the head found; the head was kept");
+      front = *job.front;
+      out.front_source = "given";
+    } else {
+      front = snap_horizontal(front.normalized());
+      out.front_source = "detected (from the hind legs to the front legs and the head)";
+    }
+    out.front = front;
+    out.left = up.cross(front);
+    out.joints = quadruped_joints(p, out.left);
+  }
+  if (job.tail == 1 && kind == 2 && !out.tail) embed_fail("no tail was found", "quadruped template with tail");
+
+  // ---- hints: the user's positions win
+  for (const auto& [name, pos] : job.hints) {
+    bool found = false;
+    for (auto& j : out.joints)
+      if (j.first == name) {
+        if ((j.second - pos).norm() > 0.15 * H)
+          out.warnings.push_back("hint for '" + name + "' is far from where the joint was found; kept the hint");
+        j.second = pos;
+        found = true;
+      }
+    if (!found) out.warnings.push_back("hint for '" + name + "' names no joint of the " + std::string(kind == 1 ? "human" : "quadruped") + " template; ignored");
+  }
+
+  // ---- symmetry: on a mirror-symmetric solid, mirror the pairs onto each other
+  {
+    const Eigen::Vector3d n = out.left;
+    double off = 0;
+    int cnt = 0;
+    for (const auto& j : out.joints)
+      if (side_from_name(j.first) == Side::center) { off += j.second.dot(n); ++cnt; }
+    off /= std::max(cnt, 1);
+    double best = -1, best_off = off;
+    for (double d = -2.0 * s.h(); d <= 2.0 * s.h() + 1e-12; d += 0.25 * s.h()) {
+      const double ov = mirror_overlap(s, (off + d) * n, n);
+      if (ov > best) { best = ov; best_off = off + d; }
+    }
+    out.symmetry = best;
+    if (job.symmetrize && best > 0.85) {
+      auto sym = out.joints;
+      symmetrize_joints(sym, best_off * n, n, 0.04 * H);
+      if (job.hints.empty()) {
+        // keep a mirrored joint only where it is still inside the solid
+        for (std::size_t k = 0; k < sym.size(); ++k)
+          if (s.voxel_at(sym[k].second) >= 0 || s.voxel_at(out.joints[k].second) < 0) out.joints[k].second = sym[k].second;
+        out.symmetrized = true;
+      }
+    }
+  }
+
+  // ---- every joint inside the mesh (winding number), moved to the nearest inside cell if not
+  for (auto& j : out.joints) {
+    if (std::abs(tree(j.second)) > 0.5) continue;
+    const Eigen::Vector3d g = s.grid.to_grid(j.second);
+    double best = 1e300;
+    Eigen::Vector3d bp = j.second;
+    const int R = 3;
+    for (int dz = -R; dz <= R; ++dz)
+      for (int dy = -R; dy <= R; ++dy)
+        for (int dx = -R; dx <= R; ++dx) {
+          const int x = static_cast<int>(std::lround(g.x())) + dx, y = static_cast<int>(std::lround(g.y())) + dy,
+                    z = static_cast<int>(std::lround(g.z())) + dz;
+          if (x < 0 || y < 0 || z < 0 || x >= s.grid.n[0] || y >= s.grid.n[1] || z >= s.grid.n[2]) continue;
+          if (s.sg.id[s.grid.index(x, y, z)] < 0) continue;
+          const Eigen::Vector3d c = s.grid.origin + s.h() * Eigen::Vector3d(x + 0.5, y + 0.5, z + 0.5);
+          const double d = (c - j.second).squaredNorm();
+          if (d < best && std::abs(tree(c)) > 0.5) { best = d; bp = c; }
+        }
+    if (best == 1e300) embed_fail("joint '" + j.first + "' is outside the mesh and no inside point is near", kind == 1 ? "human template" : "quadruped template");
+    j.second = bp;
+  }
+
+  // ---- sanity of the proportions
+  auto P = [&](const std::string& n) { return joint_ref(out.joints, n); };
+  const char* kname = kind == 1 ? "human template" : "quadruped template";
+  auto chain = [&](const std::string& a, const std::string& b, const std::string& c) { return (P(a) - P(b)).norm() + (P(b) - P(c)).norm(); };
+  for (const auto& j : out.joints)
+    for (const auto& k : out.joints)
+      if (&j < &k && (j.second - k.second).norm() < 1e-6 * H)
+        embed_fail("joints '" + j.first + "' and '" + k.first + "' coincide", kname);
+  if (kind == 1) {
+    const double ll = chain("hip_l", "knee_l", "ankle_l"), lr = chain("hip_r", "knee_r", "ankle_r");
+    const double al = chain("shoulder_l", "elbow_l", "wrist_l"), ar = chain("shoulder_r", "elbow_r", "wrist_r");
+    if (std::min(ll, lr) < 0.05 * H) embed_fail("a leg is shorter than 5% of the height", kname);
+    if (std::min(al, ar) < 0.04 * H) embed_fail("an arm is shorter than 4% of the height", kname);
+    if (std::max(ll, lr) > 1.7 * std::min(ll, lr)) embed_fail("the legs differ in length by more than 70%", kname);
+    if (std::max(al, ar) > 2.0 * std::min(al, ar)) embed_fail("the arms differ in length by a factor of more than 2", kname);
+    if (!(P("head").y() > P("neck").y() && P("neck").y() > P("pelvis").y()))
+      embed_fail("the head is not above the neck and the pelvis", kname);
+    if (s.yrel(P("ankle_l")) > 0.25 || s.yrel(P("ankle_r")) > 0.25) embed_fail("the feet are not near the ground", kname);
+  } else {
+    const double l[4] = {chain("shoulder_l", "elbow_l", "forefoot_l"), chain("shoulder_r", "elbow_r", "forefoot_r"),
+                         chain("hip_l", "knee_l", "hindfoot_l"), chain("hip_r", "knee_r", "hindfoot_r")};
+    if (*std::min_element(l, l + 4) < 0.08 * H) embed_fail("a leg is shorter than 8% of the height", kname);
+    if (*std::max_element(l, l + 4) > 2.5 * *std::min_element(l, l + 4)) embed_fail("the legs differ in length by a factor of more than 2.5", kname);
+    if ((P("chest") - P("pelvis")).norm() < 0.08 * H) embed_fail("the body (pelvis to chest) is shorter than 8% of the height", kname);
+    for (const char* f : {"forefoot_l", "forefoot_r", "hindfoot_l", "hindfoot_r"})
+      if (s.yrel(P(f)) > 0.25) embed_fail(std::string("foot '") + f + "' is not near the ground", kname);
+  }
+  out.quality = std::exp(-out.cost / 4.0);
+  out.t_fit = embed_seconds_since(t0);
+  return out;
+}
+
+}  // namespace chibi::detail

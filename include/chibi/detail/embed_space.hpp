@@ -1,0 +1,379 @@
+#pragma once
+/// @file detail/embed_space.hpp
+/// @brief The voxel solid, its distance field and its curve-skeleton tree in the embedding's
+///        canonical frame (+Y up), with the queries the template fitting needs. Not API.
+
+#include "chibi/detail/embed_curve.hpp"
+#include "chibi/detail/embed_distance.hpp"
+#include "chibi/detail/embed_voxels.hpp"
+#include "chibi/detail/embed_winding.hpp"
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <vector>
+
+namespace chibi::detail {
+
+/// @brief A polyline along voxel centres with arc length.
+struct Polyline {
+  std::vector<Eigen::Vector3d> p;
+  std::vector<double> s;  ///< cumulative arc length, s[0] = 0
+  std::vector<float> r;   ///< distance to the surface at each point (world units)
+
+  double length() const { return s.empty() ? 0.0 : s.back(); }
+  std::size_t size() const { return p.size(); }
+  /// @brief Index of the last point with s <= t.
+  std::size_t index_at(double t) const {
+    if (p.empty()) return 0;
+    const auto it = std::upper_bound(s.begin(), s.end(), t);
+    const std::size_t i = it == s.begin() ? 0 : static_cast<std::size_t>(it - s.begin()) - 1;
+    return std::min(i, p.size() - 1);
+  }
+  /// @brief The point at arc length t (clamped), linearly interpolated.
+  Eigen::Vector3d at(double t) const {
+    if (p.empty()) return Eigen::Vector3d::Zero();
+    if (t <= 0) return p.front();
+    if (t >= length()) return p.back();
+    const std::size_t i = index_at(t);
+    if (i + 1 >= p.size()) return p.back();
+    const double d = s[i + 1] - s[i];
+    const double a = d > 0 ? (t - s[i]) / d : 0.0;
+    return (1 - a) * p[i] + a * p[i + 1];
+  }
+  /// @brief Unit tangent at arc length t, from a window of +- w.
+  Eigen::Vector3d tangent(double t, double w) const {
+    const Eigen::Vector3d d = at(t + w) - at(t - w);
+    const double n = d.norm();
+    return n > 0 ? Eigen::Vector3d(d / n) : Eigen::Vector3d::UnitY();
+  }
+  /// @brief The polyline reversed.
+  Polyline reversed() const {
+    Polyline q;
+    q.p.assign(p.rbegin(), p.rend());
+    q.r.assign(r.rbegin(), r.rend());
+    q.s.resize(p.size());
+    for (std::size_t i = 0; i < p.size(); ++i) q.s[i] = length() - s[p.size() - 1 - i];
+    return q;
+  }
+};
+
+/// @brief Solid, distance field, curve skeleton and node graph (canonical frame, +Y up).
+struct EmbedSpace {
+  VoxelGrid grid;
+  std::vector<float> dist;  ///< per grid cell, in cells
+  SolidGraph sg;
+  CurveSkeleton cs;
+  double ymin = 0, ymax = 0, H = 1;  ///< vertical extent of the mesh
+  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();  ///< mesh bounding box
+  int n = 0;                         ///< tree nodes
+  std::vector<std::vector<std::pair<int, double>>> adj;  ///< node adjacency, world lengths
+  std::vector<double> D;             ///< all-pairs tree distances, world units (n by n)
+  std::vector<double> importance;    ///< per node: length of the branch it ends (leaves)
+  std::vector<int> leaves;
+
+  double h() const { return grid.h; }
+  double dist_nodes(int a, int b) const { return D[static_cast<std::size_t>(a) * static_cast<std::size_t>(n) + static_cast<std::size_t>(b)]; }
+  Eigen::Vector3d node_pos(int a) const { return sg.position(cs.nodes[static_cast<std::size_t>(a)].voxel); }
+  double yrel(const Eigen::Vector3d& p) const { return (p.y() - ymin) / H; }
+  /// @brief Compact voxel id of the cell containing p (largest piece), or -1.
+  int voxel_at(const Eigen::Vector3d& p) const {
+    const Eigen::Vector3d g = grid.to_grid(p);
+    int c[3];
+    for (int a = 0; a < 3; ++a) {
+      c[a] = static_cast<int>(std::lround(g[a]));
+      if (c[a] < 0 || c[a] >= grid.n[static_cast<std::size_t>(a)]) return -1;
+    }
+    return sg.id[grid.index(c[0], c[1], c[2])];
+  }
+  /// @brief Distance to the surface (world units) at the cell containing p, 0 outside.
+  double radius_at(const Eigen::Vector3d& p) const {
+    const int v = voxel_at(p);
+    return v < 0 ? 0.0 : double(sg.r[static_cast<std::size_t>(v)]) * grid.h;
+  }
+  /// @brief The median of three nodes of the tree.
+  int median(int a, int b, int c) const {
+    int best = -1;
+    double bs = std::numeric_limits<double>::infinity();
+    for (int m = 0; m < n; ++m) {
+      const double s = dist_nodes(a, m) + dist_nodes(b, m) + dist_nodes(c, m);
+      if (s < bs - 1e-12) {
+        bs = s;
+        best = m;
+      }
+    }
+    return best;
+  }
+  /// @brief True when node m is on the tree path from a to b.
+  bool between(int a, int m, int b) const {
+    return std::abs(dist_nodes(a, m) + dist_nodes(m, b) - dist_nodes(a, b)) < 1e-6 * (1 + dist_nodes(a, b));
+  }
+  /// @brief The voxel-centre polyline from node a to node b.
+  Polyline path(int a, int b) const { return line(cs.path(a, b)); }
+  /// @brief The polyline through the centres of the given voxels.
+  Polyline line(const std::vector<int>& voxels) const {
+    Polyline q;
+    for (int v : voxels) {
+      const Eigen::Vector3d x = sg.position(v);
+      q.s.push_back(q.p.empty() ? 0.0 : q.s.back() + (x - q.p.back()).norm());
+      q.p.push_back(x);
+      q.r.push_back(static_cast<float>(sg.r[static_cast<std::size_t>(v)] * grid.h));
+    }
+    return q;
+  }
+
+  /// @brief The solid cross-section through p orthogonal to dir, connected to the cell nearest p,
+  ///        within `reach` of p: its centroid (p itself when empty) and its number of cells.
+  ///        When `target` is given, also whether the section reaches the cell nearest it.
+  struct Section {
+    Eigen::Vector3d centroid;
+    int cells = 0;
+    bool reached = false;
+  };
+  Section section(const Eigen::Vector3d& p, const Eigen::Vector3d& dir, double reach,
+                  const Eigen::Vector3d* target = nullptr) const {
+    Section out;
+    out.centroid = p;
+    const double hh = grid.h;
+    const Eigen::Vector3d g = grid.to_grid(p);
+    const int R = std::max(1, static_cast<int>(std::ceil(reach / hh)));
+    int c0[3];
+    for (int a = 0; a < 3; ++a) c0[a] = static_cast<int>(std::lround(g[a]));
+    const int W = 2 * R + 1;
+    std::vector<signed char> in(static_cast<std::size_t>(W) * W * W, 0);
+    auto local = [&](int i, int j, int k) { return (static_cast<std::size_t>(k) * W + static_cast<std::size_t>(j)) * W + static_cast<std::size_t>(i); };
+    int seed = -1, goal = -1;
+    double seed_d = 1e300, goal_d = 1e300;
+    for (int k = 0; k < W; ++k)
+      for (int j = 0; j < W; ++j)
+        for (int i = 0; i < W; ++i) {
+          const int x = c0[0] + i - R, y = c0[1] + j - R, z = c0[2] + k - R;
+          if (x < 0 || y < 0 || z < 0 || x >= grid.n[0] || y >= grid.n[1] || z >= grid.n[2]) continue;
+          if (sg.id[grid.index(x, y, z)] < 0) continue;
+          const Eigen::Vector3d q = grid.origin + hh * Eigen::Vector3d(x + 0.5, y + 0.5, z + 0.5);
+          const Eigen::Vector3d d = q - p;
+          const double along = d.dot(dir);
+          if (std::abs(along) > 0.55 * hh) continue;
+          if ((d - along * dir).norm() > reach) continue;
+          in[local(i, j, k)] = 1;
+          const double dd = d.squaredNorm();
+          if (dd < seed_d) {
+            seed_d = dd;
+            seed = static_cast<int>(local(i, j, k));
+          }
+          if (target) {
+            const double dt = (q - *target).squaredNorm();
+            if (dt < goal_d) {
+              goal_d = dt;
+              goal = static_cast<int>(local(i, j, k));
+            }
+          }
+        }
+    if (seed < 0) return out;
+    std::vector<int> stack{seed};
+    in[static_cast<std::size_t>(seed)] = 2;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    while (!stack.empty()) {
+      const int id = stack.back();
+      stack.pop_back();
+      if (id == goal) out.reached = true;
+      const int i = id % W, j = (id / W) % W, k = id / (W * W);
+      sum += grid.origin + hh * Eigen::Vector3d(c0[0] + i - R + 0.5, c0[1] + j - R + 0.5, c0[2] + k - R + 0.5);
+      ++out.cells;
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int a = i + dx, b = j + dy, c = k + dz;
+            if (a < 0 || b < 0 || c < 0 || a >= W || b >= W || c >= W) continue;
+            const std::size_t l = local(a, b, c);
+            if (in[l] == 1) {
+              in[l] = 2;
+              stack.push_back(static_cast<int>(l));
+            }
+          }
+    }
+    out.centroid = sum / double(out.cells);
+    return out;
+  }
+  /// @brief Centroid of the solid cross-section through p orthogonal to dir (see section()).
+  Eigen::Vector3d section_centroid(const Eigen::Vector3d& p, const Eigen::Vector3d& dir, double reach) const {
+    return section(p, dir, reach).centroid;
+  }
+};
+
+/// @brief Builds the node graph, all-pairs distances and leaf importances of s.cs.
+inline void index_tree(EmbedSpace& s) {
+  const auto& nodes = s.cs.nodes;
+  s.n = static_cast<int>(nodes.size());
+  const std::size_t n = nodes.size();
+  s.adj.assign(n, {});
+  for (std::size_t i = 1; i < n; ++i) {
+    const int p = nodes[i].parent;
+    const double len = nodes[i].length * s.grid.h;
+    s.adj[i].push_back({p, len});
+    s.adj[static_cast<std::size_t>(p)].push_back({static_cast<int>(i), len});
+  }
+  s.D.assign(n * n, 0.0);
+  std::vector<int> stack;
+  std::vector<char> seen(n);
+  for (std::size_t a = 0; a < n; ++a) {
+    std::fill(seen.begin(), seen.end(), 0);
+    stack.assign(1, static_cast<int>(a));
+    seen[a] = 1;
+    while (!stack.empty()) {
+      const int x = stack.back();
+      stack.pop_back();
+      for (const auto& [y, l] : s.adj[static_cast<std::size_t>(x)])
+        if (!seen[static_cast<std::size_t>(y)]) {
+          seen[static_cast<std::size_t>(y)] = 1;
+          s.D[a * n + static_cast<std::size_t>(y)] = s.D[a * n + static_cast<std::size_t>(x)] + l;
+          stack.push_back(y);
+        }
+    }
+  }
+  s.leaves.clear();
+  for (std::size_t i = 0; i < n; ++i)
+    if (s.adj[i].size() == 1) s.leaves.push_back(static_cast<int>(i));
+  // importance: root the tree at its thickest node; each node continues its parent's branch
+  // through the child reaching farthest, the other children start new branches there
+  int centre = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (s.sg.r[static_cast<std::size_t>(nodes[i].voxel)] > s.sg.r[static_cast<std::size_t>(nodes[static_cast<std::size_t>(centre)].voxel)]) centre = static_cast<int>(i);
+  std::vector<int> order, parent(n, -1);
+  order.push_back(centre);
+  parent[static_cast<std::size_t>(centre)] = centre;
+  for (std::size_t k = 0; k < order.size(); ++k)
+    for (const auto& e : s.adj[static_cast<std::size_t>(order[k])])
+      if (parent[static_cast<std::size_t>(e.first)] < 0) {
+        parent[static_cast<std::size_t>(e.first)] = order[k];
+        order.push_back(e.first);
+      }
+  std::vector<double> reach(n, 0.0);
+  for (std::size_t k = order.size(); k-- > 1;) {
+    const int x = order[k], p = parent[static_cast<std::size_t>(x)];
+    reach[static_cast<std::size_t>(p)] = std::max(reach[static_cast<std::size_t>(p)], reach[static_cast<std::size_t>(x)] + s.dist_nodes(x, p));
+  }
+  std::vector<int> start(n, centre);
+  for (int x : order) {
+    int main_child = -1;
+    double best = -1;
+    for (const auto& [y, l] : s.adj[static_cast<std::size_t>(x)]) {
+      if (parent[static_cast<std::size_t>(y)] != x || y == x) continue;
+      if (reach[static_cast<std::size_t>(y)] + l > best) {
+        best = reach[static_cast<std::size_t>(y)] + l;
+        main_child = y;
+      }
+    }
+    for (const auto& e : s.adj[static_cast<std::size_t>(x)]) {
+      const int y = e.first;
+      if (parent[static_cast<std::size_t>(y)] != x || y == x) continue;
+      start[static_cast<std::size_t>(y)] = (y == main_child && x != centre) ? start[static_cast<std::size_t>(x)] : x;
+    }
+  }
+  s.importance.assign(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) s.importance[i] = s.dist_nodes(static_cast<int>(i), start[i]);
+}
+
+/// @brief Voxelizes (V, F) with `resolution` cells along the longest side of its bounding box and
+///        computes the distance field and the solid graph; V in the canonical frame (+Y up).
+inline void build_space_voxels(EmbedSpace& s, const std::vector<Eigen::Vector3d>& V, const std::vector<std::array<int, 3>>& F,
+                               const WindingTree& tree, int resolution) {
+  s.lo = Eigen::Vector3d::Constant(1e300);
+  s.hi = -s.lo;
+  for (const auto& f : F)
+    for (int k = 0; k < 3; ++k) {
+      s.lo = s.lo.cwiseMin(V[static_cast<std::size_t>(f[static_cast<std::size_t>(k)])]);
+      s.hi = s.hi.cwiseMax(V[static_cast<std::size_t>(f[static_cast<std::size_t>(k)])]);
+    }
+  s.ymin = s.lo.y();
+  s.ymax = s.hi.y();
+  s.H = s.ymax - s.ymin;
+  const double h = (s.hi - s.lo).maxCoeff() / resolution;
+  s.grid = voxelize(V, F, h, tree);
+  // distances to the surface: solid cells on either side of a surface crossing between two solid
+  // cells (a gap thinner than a cell) count as surface too
+  std::vector<std::uint8_t> core = s.grid.solid;
+  const std::size_t st[3] = {1, std::size_t(s.grid.n[0]), std::size_t(s.grid.n[0]) * std::size_t(s.grid.n[1])};
+  for (std::size_t c = 0; c + st[2] < core.size(); ++c) {
+    if (!s.grid.solid[c] || !s.grid.blocked[c]) continue;
+    for (int a = 0; a < 3; ++a)
+      if ((s.grid.blocked[c] >> a & 1u) && s.grid.solid[c + st[a]]) core[c] = core[c + st[a]] = 0;
+  }
+  s.dist = distance_transform(core, s.grid.n);
+  s.sg = solid_graph(s.grid, s.dist);
+}
+
+/// @brief Extracts the curve skeleton of the solid graph and indexes its tree.
+inline void build_space_skeleton(EmbedSpace& s) {
+  const double h = s.grid.h;
+  // the top of the solid always ends a branch (the top of a head without a protrusion)
+  std::vector<int> forced;
+  if (s.sg.size() > 0) {
+    double ytop = -1e300;
+    for (int v = 0; v < s.sg.size(); ++v) ytop = std::max(ytop, s.sg.position(v).y());
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    int cnt = 0;
+    for (int v = 0; v < s.sg.size(); ++v)
+      if (s.sg.position(v).y() > ytop - 0.5 * h) { c += s.sg.position(v); ++cnt; }
+    c /= cnt;
+    int best = -1;
+    for (int v = 0; v < s.sg.size(); ++v)
+      if (s.sg.position(v).y() > ytop - 0.5 * h && (best < 0 || (s.sg.position(v) - c).squaredNorm() < (s.sg.position(best) - c).squaredNorm())) best = v;
+    forced.push_back(best);
+    // standing on two feet: the top of the solid on the plane half way between them (the top of a
+    // head between raised hands or big ears)
+    std::vector<int> bottom, label(static_cast<std::size_t>(s.sg.size()), -1);
+    for (int v = 0; v < s.sg.size(); ++v)
+      if (s.sg.position(v).y() < s.ymin + 0.03 * s.H + h) bottom.push_back(v);
+    std::vector<std::pair<std::size_t, Eigen::Vector3d>> clusters;  // size, centroid
+    for (int v : bottom) {
+      if (label[static_cast<std::size_t>(v)] >= 0) continue;
+      std::vector<int> st{v};
+      label[static_cast<std::size_t>(v)] = static_cast<int>(clusters.size());
+      Eigen::Vector3d c0 = Eigen::Vector3d::Zero();
+      std::size_t n0 = 0;
+      while (!st.empty()) {
+        const int x = st.back();
+        st.pop_back();
+        c0 += s.sg.position(x);
+        ++n0;
+        s.sg.for_neighbors(x, [&](int y, float) {
+          if (label[static_cast<std::size_t>(y)] < 0 && s.sg.position(y).y() < s.ymin + 0.03 * s.H + h) {
+            label[static_cast<std::size_t>(y)] = label[static_cast<std::size_t>(v)];
+            st.push_back(y);
+          }
+        });
+      }
+      clusters.push_back({n0, c0 / double(n0)});
+    }
+    std::sort(clusters.begin(), clusters.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    if (clusters.size() >= 2 && (clusters.size() == 2 || clusters[2].first < clusters[1].first / 4)) {
+      Eigen::Vector3d lat = clusters[0].second - clusters[1].second;
+      lat.y() = 0;
+      if (lat.norm() > 2 * h) {
+        lat.normalize();
+        const Eigen::Vector3d mid = 0.5 * (clusters[0].second + clusters[1].second);
+        const double band = std::max(1.5 * h, 0.03 * s.H);
+        int top = -1;
+        for (int v = 0; v < s.sg.size(); ++v)
+          if (std::abs((s.sg.position(v) - mid).dot(lat)) < band && (top < 0 || s.sg.position(v).y() > s.sg.position(top).y())) top = v;
+        if (top >= 0 && top != best) forced.push_back(top);
+      }
+    }
+  }
+  s.cs = curve_skeleton(s.sg, CurveParams{}, forced);
+  index_tree(s);
+}
+
+/// @brief build_space_voxels then build_space_skeleton.
+inline void build_space(EmbedSpace& s, const std::vector<Eigen::Vector3d>& V, const std::vector<std::array<int, 3>>& F,
+                        const WindingTree& tree, int resolution) {
+  build_space_voxels(s, V, F, tree, resolution);
+  build_space_skeleton(s);
+}
+
+}  // namespace chibi::detail

@@ -1,0 +1,595 @@
+// Automatic skeleton embedding (chibi/skeleton/embed.hpp) and its parts: winding numbers,
+// voxelization of open meshes, the distance transform, accuracy on the built-in samples against
+// their ground truth, and the real test characters (inside, sides, symmetry, head, feet, front).
+// Facts are computed here independently: brute-force winding numbers over all triangles,
+// brute-force distances, the samples' own skeletons, the known facing of each real mesh.
+#include "support/fixtures.hpp"
+
+#include <chibi/detail/embed_distance.hpp>
+#include <chibi/detail/embed_voxels.hpp>
+#include <chibi/detail/embed_winding.hpp>
+#include <chibi/io/io.hpp>
+#include <chibi/samples/samples.hpp>
+#include <chibi/skeleton/embed.hpp>
+#include <chibi/skeleton/templates.hpp>
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+using V3 = Eigen::Vector3d;
+constexpr double kPi = 3.14159265358979323846;
+
+// ---- independent helpers
+
+/// Exact generalized winding number by summing solid angles (l'Huilier-free form of
+/// Van Oosterom-Strackee written out here, not the library's).
+template <class T>
+double winding(const chibi::MeshData<T>& m, const V3& q) {
+  double w = 0;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    const V3 a = m.V.row(m.F(f, 0)).template cast<double>().transpose() - q;
+    const V3 b = m.V.row(m.F(f, 1)).template cast<double>().transpose() - q;
+    const V3 c = m.V.row(m.F(f, 2)).template cast<double>().transpose() - q;
+    const double la = a.norm(), lb = b.norm(), lc = c.norm();
+    const double det = a.dot(b.cross(c));
+    const double div = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
+    w += 2.0 * std::atan2(det, div);
+  }
+  return w / (4.0 * kPi);
+}
+
+chibi::MeshData<double> box(const V3& lo, const V3& hi) {
+  chibi::MeshData<double> m;
+  m.V.resize(8, 3);
+  for (int i = 0; i < 8; ++i) m.V.row(i) << (i & 1 ? hi.x() : lo.x()), (i & 2 ? hi.y() : lo.y()), (i & 4 ? hi.z() : lo.z());
+  const int f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                        {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  m.F.resize(12, 3);
+  for (int i = 0; i < 12; ++i) m.F.row(i) << f[i][0], f[i][1], f[i][2];
+  return m;
+}
+
+/// A UV sphere (closed, outward).
+chibi::MeshData<double> sphere(const V3& c, double r, int n = 16) {
+  chibi::MeshData<double> m;
+  const int rings = n, segs = 2 * n;
+  m.V.resize(2 + (rings - 1) * segs, 3);
+  m.V.row(0) = (c + V3(0, r, 0)).transpose();
+  for (int i = 1; i < rings; ++i)
+    for (int j = 0; j < segs; ++j) {
+      const double th = kPi * i / rings, ph = 2 * kPi * j / segs;
+      m.V.row(1 + (i - 1) * segs + j) = (c + r * V3(std::sin(th) * std::cos(ph), std::cos(th), std::sin(th) * std::sin(ph))).transpose();
+    }
+  const int south = 1 + (rings - 1) * segs;
+  m.V.row(south) = (c - V3(0, r, 0)).transpose();
+  std::vector<std::array<int, 3>> F;
+  for (int j = 0; j < segs; ++j) F.push_back({0, 1 + (j + 1) % segs, 1 + j});
+  for (int i = 1; i < rings - 1; ++i)
+    for (int j = 0; j < segs; ++j) {
+      const int a = 1 + (i - 1) * segs + j, b = 1 + (i - 1) * segs + (j + 1) % segs, cc = a + segs, d = b + segs;
+      F.push_back({a, b, d});
+      F.push_back({a, d, cc});
+    }
+  for (int j = 0; j < segs; ++j) F.push_back({south, 1 + (rings - 2) * segs + j, 1 + (rings - 2) * segs + (j + 1) % segs});
+  m.F.resize(static_cast<Eigen::Index>(F.size()), 3);
+  for (std::size_t i = 0; i < F.size(); ++i) m.F.row(static_cast<Eigen::Index>(i)) << F[i][0], F[i][1], F[i][2];
+  return m;
+}
+
+template <class T>
+std::vector<V3> verts(const chibi::MeshData<T>& m) {
+  std::vector<V3> v;
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i) v.push_back(m.V.row(i).template cast<double>().transpose());
+  return v;
+}
+template <class T>
+std::vector<std::array<int, 3>> faces(const chibi::MeshData<T>& m) {
+  std::vector<std::array<int, 3>> f;
+  for (Eigen::Index i = 0; i < m.F.rows(); ++i) f.push_back({m.F(i, 0), m.F(i, 1), m.F(i, 2)});
+  return f;
+}
+
+template <class T>
+V3 jpos(const chibi::Skeleton<T>& s, const std::string& n) {
+  return s.joints[static_cast<std::size_t>(s.at(n))].position.template cast<double>();
+}
+
+/// Same joints, parents, labels, sides and kind as the template, in the template's order.
+template <class T>
+void check_structure(const chibi::Skeleton<T>& s, const chibi::Skeleton<double>& t) {
+  REQUIRE(s.joints.size() == t.joints.size());
+  CHECK(s.kind == t.kind);
+  for (std::size_t i = 0; i < t.joints.size(); ++i) {
+    CHECK(s.joints[i].name == t.joints[i].name);
+    CHECK(s.joints[i].parent == t.joints[i].parent);
+    CHECK(s.joints[i].label == t.joints[i].label);
+    CHECK(s.joints[i].side == t.joints[i].side);
+    CHECK(s.joints[i].position.allFinite());
+  }
+  CHECK_NOTHROW(s.validate());
+}
+
+// ---- the sample variants used for accuracy (deterministic)
+
+std::vector<chibi::samples::HumanParams> human_variants() {
+  std::vector<chibi::samples::HumanParams> out;
+  const double hr[] = {2.5, 4, 6.5, 8, 3, 5.5, 7};
+  const double arm[] = {0, 30, 45, 60, 75, 15, 70, 80};
+  const double spread[] = {0, 10, 25, 5};
+  const double sw[] = {0.22, 0.26, 0.3, 0.2, 0.24};
+  const double thick[] = {0.7, 1, 1.2, 0.85, 1.1};
+  const double bl[] = {0.4, 0.55, 1.0, 0.7, 1.4, 0.5};
+  for (int v = 0; v < 26; ++v) {
+    chibi::samples::HumanParams p;
+    p.resolution = 56;
+    p.head_ratio = hr[v % 7];
+    p.arm_angle_deg = arm[(v * 3) % 8];
+    p.leg_spread_deg = spread[(v * 5) % 4];
+    p.shoulder_width = sw[(v * 2) % 5];
+    p.limb_thickness = thick[(v * 3 + 1) % 5];
+    p.body_leg_ratio = bl[(v * 5 + 2) % 6];
+    p.height = 1.0 + 0.15 * (v % 5);
+    out.push_back(p);
+  }
+  return out;
+}
+
+std::vector<chibi::samples::QuadrupedParams> quadruped_variants() {
+  std::vector<chibi::samples::QuadrupedParams> out;
+  const double body[] = {0.76, 0.4, 1.2, 0.6, 1.0};
+  const double leg[] = {0.56, 0.35, 0.8, 0.45, 0.65, 0.3};
+  const double neck[] = {0.3, 0.15, 0.5, 0.25};
+  const double head[] = {0.28, 0.18, 0.4, 0.22, 0.33};
+  const double thick[] = {1, 0.7, 1.5, 1.2, 0.85};
+  for (int v = 0; v < 22; ++v) {
+    chibi::samples::QuadrupedParams p;
+    p.resolution = 48;
+    p.body_length = body[v % 5];
+    p.leg_length = leg[(v * 3 + 1) % 6];
+    p.neck_length = neck[(v * 5) % 4];
+    p.head_size = head[(v * 2 + 1) % 5];
+    p.limb_thickness = thick[(v * 3) % 5];
+    p.tail = v % 3 != 2;
+    p.height = 0.8 + 0.2 * (v % 4);
+    out.push_back(p);
+  }
+  return out;
+}
+
+struct Accuracy {
+  double sum = 0, worst = 0;
+  int count = 0, variants = 0;
+  std::string worst_name;
+};
+
+template <class T>
+void accumulate(Accuracy& a, const chibi::Skeleton<T>& got, const chibi::Skeleton<T>& truth, double H, int v) {
+  for (const auto& j : truth.joints) {
+    const double e = (jpos(got, j.name) - j.position.template cast<double>()).norm() / H;
+    a.sum += e;
+    ++a.count;
+    if (e > a.worst) {
+      a.worst = e;
+      a.worst_name = "variant " + std::to_string(v) + " " + j.name;
+    }
+  }
+  ++a.variants;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- winding numbers, voxels, EDT
+
+TEST_CASE("embed: winding number is 1 inside a closed mesh, 0 outside; the tree agrees with the exact sum") {
+  const auto m = sphere(V3(0.1, -0.2, 0.3), 1.0, 12);
+  const auto V = verts(m);
+  const auto F = faces(m);
+  const chibi::detail::WindingTree tree(V, F);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  for (int i = 0; i < 200; ++i) {
+    const V3 q = V3(0.1, -0.2, 0.3) + V3(u(rng), u(rng), u(rng));
+    const double d = (q - V3(0.1, -0.2, 0.3)).norm();
+    if (std::abs(d - 1.0) < 0.05) continue;  // too near the (faceted) surface
+    const double exact = winding(m, q);
+    CHECK(exact == doctest::Approx(d < 1.0 ? 1.0 : 0.0).epsilon(0.01));
+    CHECK(chibi::detail::winding_number_exact(V, F, q) == doctest::Approx(exact).epsilon(1e-9));
+    CHECK(std::abs(tree(q) - exact) < 0.02);
+  }
+}
+
+TEST_CASE("embed: voxelization of an open mesh and of two pieces matches the exact winding number") {
+  // a box with one face (two triangles) missing, and a second closed box beside it
+  auto a = box(V3(0, 0, 0), V3(1, 0.6, 0.8));
+  chibi::MeshData<double> m;
+  const auto b = box(V3(1.3, 0.1, 0.1), V3(1.8, 0.5, 0.5));
+  m.V.resize(16, 3);
+  m.V << a.V, b.V;
+  m.F.resize(22, 3);
+  int r = 0;
+  for (int f = 0; f < 12; ++f)
+    if (f != 10 && f != 11) m.F.row(r++) = a.F.row(f);  // the +x face of the first box is open
+  for (int f = 0; f < 12; ++f) m.F.row(r++) = b.F.row(f).array() + 8;
+  const auto V = verts(m);
+  const auto F = faces(m);
+  const chibi::detail::WindingTree tree(V, F);
+  const auto g = chibi::detail::voxelize(V, F, 0.05, tree);
+  CHECK(g.ambiguous > 0);  // the hole is seen along some axes
+  std::size_t solid = 0, mismatch = 0;
+  for (std::size_t c = 0; c < g.size(); ++c) {
+    const double w = std::abs(winding(m, g.center(c)));
+    if (std::abs(w - 0.5) < 0.05) continue;  // undecidable by definition
+    solid += g.solid[c];
+    if ((w > 0.5) != (g.solid[c] != 0)) ++mismatch;
+  }
+  CHECK(mismatch == 0);
+  // both boxes are there: the volume in cells is about the volume of the two boxes
+  const double vol = 1.0 * 0.6 * 0.8 + 0.5 * 0.4 * 0.4;
+  CHECK(double(solid) * 0.05 * 0.05 * 0.05 == doctest::Approx(vol).epsilon(0.15));
+}
+
+TEST_CASE("embed: the distance transform equals brute-force distances to the nearest empty cell") {
+  std::mt19937 rng(3);
+  const std::array<int, 3> n{{11, 9, 7}};
+  std::vector<std::uint8_t> solid(static_cast<std::size_t>(n[0] * n[1] * n[2]), 0);
+  for (int k = 1; k < n[2] - 1; ++k)
+    for (int j = 1; j < n[1] - 1; ++j)
+      for (int i = 1; i < n[0] - 1; ++i) solid[static_cast<std::size_t>((k * n[1] + j) * n[0] + i)] = rng() % 5 != 0;
+  const auto d = chibi::detail::distance_transform(solid, n);
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        double best = 1e9;
+        for (int z = 0; z < n[2]; ++z)
+          for (int y = 0; y < n[1]; ++y)
+            for (int x = 0; x < n[0]; ++x)
+              if (!solid[static_cast<std::size_t>((z * n[1] + y) * n[0] + x)])
+                best = std::min(best, std::sqrt(double((x - i) * (x - i) + (y - j) * (y - j) + (z - k) * (z - k))));
+        CHECK(d[static_cast<std::size_t>((k * n[1] + j) * n[0] + i)] == doctest::Approx(best).epsilon(1e-5));
+      }
+}
+
+// ---------------------------------------------------------------- API and errors
+
+TEST_CASE("embed: axes parse and print") {
+  CHECK(chibi::parse_axis("y") == chibi::Axis::pos_y);
+  CHECK(chibi::parse_axis("+Z") == chibi::Axis::pos_z);
+  CHECK(chibi::parse_axis("-x") == chibi::Axis::neg_x);
+  CHECK(!chibi::parse_axis("up").has_value());
+  CHECK(!chibi::parse_axis("").has_value());
+  CHECK(std::string(chibi::to_string(chibi::Axis::neg_y)) == "-y");
+  CHECK(chibi::axis_vector(chibi::Axis::neg_z) == Eigen::Vector3d(0, 0, -1));
+}
+
+TEST_CASE("embed: invalid input is rejected with a message that names it") {
+  chibi::MeshData<double> empty;
+  try {
+    chibi::embed(empty);
+    FAIL("no throw");
+  } catch (const chibi::Error& e) {
+    CHECK(e.code() == chibi::ErrorCode::invalid_mesh);
+    CHECK(std::string(e.what()).find("empty") != std::string::npos);
+  }
+  const auto m = box(V3(0, 0, 0), V3(1, 2, 1));
+  chibi::EmbedOptions<double> o;
+  o.resolution = 8;
+  CHECK_THROWS_WITH_AS(chibi::embed(m, chibi::EmbedTemplate::human, o), doctest::Contains("resolution"), chibi::InvalidInput);
+  o = {};
+  o.front = chibi::Axis::neg_y;
+  CHECK_THROWS_WITH_AS(chibi::embed(m, chibi::EmbedTemplate::human, o), doctest::Contains("perpendicular"), chibi::InvalidInput);
+  o = {};
+  o.hints["toe_l"] = Eigen::Vector3d(0, 0, 0);
+  CHECK_THROWS_WITH_AS(chibi::embed(m, chibi::EmbedTemplate::human, o), doctest::Contains("toe_l"), chibi::InvalidInput);
+  CHECK_THROWS_WITH_AS(chibi::embed(m, chibi::TemplateKind::custom), doctest::Contains("custom"), chibi::InvalidInput);
+  auto bad = m;
+  bad.F(3, 1) = 99;
+  CHECK_THROWS_WITH_AS(chibi::embed(bad), doctest::Contains("face 3"), chibi::InvalidInput);
+  bad = m;
+  bad.V(2, 0) = std::nan("");
+  CHECK_THROWS_WITH_AS(chibi::embed(bad), doctest::Contains("vertex 2"), chibi::InvalidInput);
+}
+
+TEST_CASE("embed: shapes that are no character are refused with embedding_failed and advice") {
+  for (const auto& m : {box(V3(0, 0, 0), V3(1, 2, 1)), sphere(V3(0, 0, 0), 1.0)}) {
+    for (auto kind : {chibi::EmbedTemplate::human, chibi::EmbedTemplate::quadruped, chibi::EmbedTemplate::automatic}) {
+      try {
+        chibi::embed(m, kind);
+        FAIL("a " << m.V.rows() << "-vertex blob was embedded as " << chibi::to_string(kind));
+      } catch (const chibi::Error& e) {
+        CHECK(e.code() == chibi::ErrorCode::embedding_failed);
+        const std::string w = e.what();
+        CHECK(w.rfind("chibi::embed: ", 0) == 0);
+        CHECK(w.find("--template") != std::string::npos);
+        CHECK(w.find("--up") != std::string::npos);
+        CHECK(w.find("skeleton") != std::string::npos);
+        CHECK(w.find("hint") != std::string::npos);
+      }
+    }
+  }
+}
+
+// ---------------------------------------------------------------- accuracy on the samples
+
+TEST_CASE("embed: human samples, 20+ variants: mean joint error < 3% of the height, none > 8%") {
+  Accuracy acc;
+  int v = 0;
+  for (const auto& p : human_variants()) {
+    chibi::samples::Sample<double> s;
+    try {
+      s = chibi::samples::human<double>(p);
+    } catch (const chibi::InvalidInput&) {  // parameters the generator cannot make at this resolution
+      ++v;
+      continue;
+    }
+    const auto r = chibi::embed(s.mesh, chibi::EmbedTemplate::automatic);
+    INFO("variant " << v << " arm " << p.arm_angle_deg << " head ratio " << p.head_ratio);
+    CHECK(r.chosen == chibi::TemplateKind::human);
+    check_structure(r.skeleton, chibi::human_template<double>());
+    CHECK(r.front.isApprox(Eigen::Vector3d(0, 0, 1)));
+    CHECK(r.left.isApprox(Eigen::Vector3d(1, 0, 0)));
+    accumulate(acc, r.skeleton, s.skeleton, p.height, v);
+    ++v;
+  }
+  MESSAGE("human samples: " << acc.variants << " variants, mean error " << 100 * acc.sum / acc.count << "% of the height, worst "
+                            << 100 * acc.worst << "% (" << acc.worst_name << ")");
+  CHECK(acc.variants >= 20);
+  CHECK(acc.sum / acc.count < 0.03);
+  CHECK(acc.worst < 0.08);
+}
+
+TEST_CASE("embed: quadruped samples, 20+ variants: mean joint error < 3% of the height, none > 8%") {
+  Accuracy acc;
+  int v = 0;
+  for (const auto& p : quadruped_variants()) {
+    chibi::samples::Sample<double> s;
+    try {
+      s = chibi::samples::quadruped<double>(p);
+    } catch (const chibi::InvalidInput&) {
+      ++v;
+      continue;
+    }
+    const auto r = chibi::embed(s.mesh, chibi::EmbedTemplate::automatic);
+    INFO("variant " << v << " tail " << p.tail);
+    CHECK(r.chosen == chibi::TemplateKind::quadruped);
+    check_structure(r.skeleton, chibi::quadruped_template<double>(p.tail));
+    CHECK(r.front.isApprox(Eigen::Vector3d(0, 0, 1)));
+    if (r.skeleton.joint_count() == s.skeleton.joint_count()) accumulate(acc, r.skeleton, s.skeleton, p.height, v);
+    ++v;
+  }
+  MESSAGE("quadruped samples: " << acc.variants << " variants, mean error " << 100 * acc.sum / acc.count << "% of the height, worst "
+                                << 100 * acc.worst << "% (" << acc.worst_name << ")");
+  CHECK(acc.variants >= 20);
+  CHECK(acc.sum / acc.count < 0.03);
+  CHECK(acc.worst < 0.08);
+}
+
+TEST_CASE_TEMPLATE("embed: float and double give the same skeleton", T, float, double) {
+  chibi::samples::HumanParams p;
+  p.resolution = 56;
+  p.arm_angle_deg = 30;
+  const auto s = chibi::samples::human<T>(p);
+  const auto sd = chibi::samples::human<double>(p);
+  const auto r = chibi::embed(s.mesh);
+  const auto rd = chibi::embed(sd.mesh);
+  check_structure(r.skeleton, chibi::human_template<double>());
+  for (std::size_t j = 0; j < r.skeleton.joints.size(); ++j)
+    CHECK((r.skeleton.joints[j].position.template cast<double>() - rd.skeleton.joints[j].position).norm() < 0.02 * p.height);
+}
+
+TEST_CASE("embed: any up axis; a given front; hints are kept; the tail can be turned off") {
+  chibi::samples::QuadrupedParams qp;
+  qp.resolution = 48;
+  const auto q = chibi::samples::quadruped<double>(qp);
+  const auto ref = chibi::embed(q.mesh, chibi::EmbedTemplate::quadruped);
+  // the same animal with its up along -x, facing +y (a rotation R: up +Y -> -X, front +Z -> +Y)
+  Eigen::Matrix3d R;
+  R << 0, -1, 0, 0, 0, 1, -1, 0, 0;
+  REQUIRE(R.determinant() == doctest::Approx(1.0));
+  REQUIRE((R * V3(0, 1, 0)).isApprox(V3(-1, 0, 0)));
+  REQUIRE((R * V3(0, 0, 1)).isApprox(V3(0, 1, 0)));
+  chibi::MeshData<double> rot = q.mesh;
+  for (Eigen::Index i = 0; i < rot.V.rows(); ++i) rot.V.row(i) = (R * q.mesh.V.row(i).transpose()).transpose();
+  chibi::EmbedOptions<double> o;
+  o.up = chibi::Axis::neg_x;
+  const auto r = chibi::embed(rot, chibi::EmbedTemplate::quadruped, o);
+  CHECK(r.front.isApprox(V3(0, 1, 0)));
+  CHECK(r.left.isApprox(R * V3(1, 0, 0)));
+  for (const auto& j : ref.skeleton.joints) CHECK((jpos(r.skeleton, j.name) - R * j.position).norm() < 0.03 * qp.height);
+  // given front, hints, no tail
+  o.front = chibi::Axis::pos_y;
+  o.tail = chibi::TailMode::off;
+  const V3 hint = R * jpos(ref.skeleton, "knee_l") + V3(0.01, 0, 0);
+  o.hints["knee_l"] = hint;
+  const auto r2 = chibi::embed(rot, chibi::EmbedTemplate::quadruped, o);
+  check_structure(r2.skeleton, chibi::quadruped_template<double>(false));
+  CHECK(r2.front_source == "given");
+  CHECK(jpos(r2.skeleton, "knee_l").isApprox(hint));
+  // a report lists every joint
+  const std::string text = chibi::embed_report(r2);
+  for (const auto& j : r2.skeleton.joints) CHECK(text.find("\n" + j.name + " ") != std::string::npos);
+}
+
+// ---------------------------------------------------------------- the real characters
+
+namespace {
+
+struct RealCase {
+  const char* file;
+  chibi::TemplateKind kind;
+  V3 front;         // the way the character faces (known)
+  bool symmetric;   // modelled mirror-symmetric (the test checks this itself, see mirror_fraction)
+};
+
+/// Distance from p to triangle (a, b, c) (Ericson's closest-point regions, written out here).
+double point_triangle(const V3& p, const V3& a, const V3& b, const V3& c) {
+  const V3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return (p - a).norm();
+  const V3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return (p - b).norm();
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return (p - (a + d1 / (d1 - d3) * ab)).norm();
+  const V3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return (p - c).norm();
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return (p - (a + d2 / (d2 - d6) * ac)).norm();
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return (p - (b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b))).norm();
+  const double den = 1.0 / (va + vb + vc);
+  return (p - (a + ab * (vb * den) + ac * (vc * den))).norm();
+}
+
+/// Fraction of (sampled) vertices whose mirror image about the plane x . n = d lies within 1.5%
+/// of the height of the surface: near 1 for a mirror-symmetric mesh.
+double mirror_fraction(const chibi::MeshData<double>& m, const V3& n, double d, double H) {
+  int hit = 0, all = 0;
+  const Eigen::Index step = std::max<Eigen::Index>(1, m.V.rows() / 200);
+  for (Eigen::Index i = 0; i < m.V.rows(); i += step) {
+    const V3 p = m.V.row(i).transpose();
+    const V3 q = p - 2.0 * (p.dot(n) - d) * n;
+    double best = 1e300;
+    for (Eigen::Index f = 0; f < m.F.rows() && best > 0.015 * H; ++f)
+      best = std::min(best, point_triangle(q, m.V.row(m.F(f, 0)).transpose(), m.V.row(m.F(f, 1)).transpose(), m.V.row(m.F(f, 2)).transpose()));
+    hit += best <= 0.015 * H ? 1 : 0;
+    ++all;
+  }
+  return double(hit) / all;
+}
+
+void check_real(const RealCase& c) {
+  const auto path = ::chibi_test::real_mesh(c.file);
+  if (path.empty()) return;
+  const auto file = chibi::io::read_mesh(path);
+  chibi::MeshData<double> m;
+  m.V = file.V;
+  m.F = file.F;
+  const double ymin = m.V.col(1).minCoeff(), ymax = m.V.col(1).maxCoeff(), H = ymax - ymin;
+  const auto r = chibi::embed(m, chibi::EmbedTemplate::automatic);
+  INFO(c.file << "\n" << chibi::embed_report(r));
+  const auto& s = r.skeleton;
+  CHECK(r.chosen == c.kind);
+  check_structure(s, c.kind == chibi::TemplateKind::human ? chibi::human_template<double>()
+                                                         : chibi::quadruped_template<double>(s.find("tail") >= 0));
+  // the front is found, left = up x front
+  CHECK(r.front.isApprox(c.front, 1e-9));
+  const V3 left = V3(0, 1, 0).cross(c.front);
+  CHECK(r.left.isApprox(left, 1e-9));
+  // every joint inside the mesh (exact winding number over all triangles)
+  for (const auto& j : s.joints) {
+    INFO(j.name << " at " << j.position.transpose());
+    CHECK(winding(m, j.position) > 0.5);
+  }
+  // left and right on their sides of the body's middle plane (through the middle of the
+  // bounding box), mirroring each other when the mesh is mirror-symmetric
+  const Eigen::VectorXd lat = m.V * left;
+  const double mid = 0.5 * (lat.maxCoeff() + lat.minCoeff());
+  if (c.symmetric) {
+    const double sym = mirror_fraction(m, left, mid, H);
+    INFO("mesh mirror fraction " << sym);
+    CHECK(sym > 0.8);
+  }
+  for (const auto& j : s.joints) {
+    if (j.side != chibi::Side::left) continue;
+    const std::string base = j.name.substr(0, j.name.size() - 2);
+    const V3 l = j.position, rr = jpos(s, base + "_r");
+    INFO(base);
+    CHECK(l.dot(left) > mid);
+    CHECK(rr.dot(left) < mid);
+    if (c.symmetric) {
+      const V3 mirrored = rr - 2.0 * (rr.dot(left) - mid) * left;
+      CHECK((mirrored - l).norm() < 0.04 * H);
+    }
+  }
+  // the head bone runs inside the head
+  const V3 head = jpos(s, "head"), neck = jpos(s, "neck");
+  for (double t = 0; t <= 1.0; t += 0.1) CHECK(winding(m, neck + t * (head - neck)) > 0.5);
+  if (c.kind == chibi::TemplateKind::human) {
+    // the head joint is in the top region; the feet reach the ground
+    CHECK(head.y() > ymax - 0.12 * H);
+    for (const auto& j : s.joints) CHECK(j.position.y() <= head.y() + 0.2 * H);
+    const double foot = std::min(jpos(s, "ankle_l").y(), jpos(s, "ankle_r").y());
+    CHECK(foot - ymin < 0.08 * H);
+    CHECK(std::max(jpos(s, "ankle_l").y(), jpos(s, "ankle_r").y()) - ymin < 0.12 * H);
+  } else {
+    // the head in front of the body; all four feet reach the ground
+    CHECK((head - jpos(s, "chest")).dot(c.front) > 0);
+    CHECK((jpos(s, "chest") - jpos(s, "pelvis")).dot(c.front) > 0);
+    for (const char* f : {"forefoot_l", "forefoot_r", "hindfoot_l", "hindfoot_r"}) CHECK(jpos(s, f).y() - ymin < 0.1 * H);
+    const double low = std::min({jpos(s, "forefoot_l").y(), jpos(s, "forefoot_r").y(), jpos(s, "hindfoot_l").y(), jpos(s, "hindfoot_r").y()});
+    CHECK(low - ymin < 0.06 * H);
+  }
+}
+
+}  // namespace
+
+TEST_CASE("embed: real humans (knight, homer arms down, elephant, cheburashka, armadillo)") {
+  check_real({"decimated-knight.off", chibi::TemplateKind::human, V3(0, 0, 1), true});
+  check_real({"homer.obj", chibi::TemplateKind::human, V3(0, 0, 1), true});
+  check_real({"elephant.obj", chibi::TemplateKind::human, V3(0, 0, 1), true});
+  check_real({"cheburashka.obj", chibi::TemplateKind::human, V3(0, 0, 1), false});  // not modelled mirror-symmetric
+  check_real({"armadillo.obj", chibi::TemplateKind::human, V3(0, 0, 1), false});
+}
+
+TEST_CASE("embed: real quadrupeds (cow facing +x, spot facing -z, open camel)") {
+  check_real({"cow.obj", chibi::TemplateKind::quadruped, V3(1, 0, 0), true});
+  check_real({"spot.obj", chibi::TemplateKind::quadruped, V3(0, 0, -1), true});
+  check_real({"camel_b.obj", chibi::TemplateKind::quadruped, V3(0, 0, 1), true});
+}
+
+TEST_CASE("embed: the elephant's skeleton agrees with its reference skeleton (elephant.tgf)") {
+  const auto mpath = ::chibi_test::real_mesh("elephant.obj");
+  const auto tpath = ::chibi_test::real_mesh("elephant.tgf");
+  if (mpath.empty() || tpath.empty()) return;
+  const auto file = chibi::io::read_mesh(mpath);
+  chibi::MeshData<double> m;
+  m.V = file.V;
+  m.F = file.F;
+  const double H = m.V.col(1).maxCoeff() - m.V.col(1).minCoeff();
+  const auto r = chibi::embed(m, chibi::EmbedTemplate::human);
+  // every embedded joint is near the reference skeleton (its joints and bones)
+  std::ifstream in(tpath);
+  std::vector<V3> J;
+  std::vector<std::pair<int, int>> B;
+  std::string line;
+  int part = 0;
+  while (std::getline(in, line)) {
+    if (line.rfind("#", 0) == 0) { ++part; continue; }
+    std::istringstream ss(line);
+    if (part == 0) {
+      int i;
+      double x, y, z;
+      if (ss >> i >> x >> y >> z) J.push_back(V3(x, y, z));
+    } else if (part == 1) {
+      int a, b;
+      if (ss >> a >> b) B.push_back({a - 1, b - 1});
+    }
+  }
+  REQUIRE(J.size() > 10);
+  REQUIRE(B.size() > 10);
+  auto dist_to_reference = [&](const V3& p) {
+    double best = 1e300;
+    for (const auto& [a, b] : B) {
+      const V3 d = J[static_cast<std::size_t>(b)] - J[static_cast<std::size_t>(a)];
+      const double t = std::clamp((p - J[static_cast<std::size_t>(a)]).dot(d) / d.squaredNorm(), 0.0, 1.0);
+      best = std::min(best, (J[static_cast<std::size_t>(a)] + t * d - p).norm());
+    }
+    return best;
+  };
+  for (const auto& j : r.skeleton.joints) {
+    INFO(j.name);
+    CHECK(dist_to_reference(j.position) < 0.1 * H);
+  }
+}
