@@ -932,19 +932,7 @@ std::vector<std::vector<int>> uniform_adjacency(const Eigen::MatrixBase<DerivedF
         detail::fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", x,
                      " but the mesh has ", vertex_count, " vertices");
     }
-  std::vector<std::vector<int>> adj(static_cast<std::size_t>(vertex_count));
-  for (Eigen::Index f = 0; f < F.rows(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int a = static_cast<int>(F(f, k)), b = static_cast<int>(F(f, (k + 1) % 3));
-      if (a == b) continue;
-      adj[static_cast<std::size_t>(a)].push_back(b);
-      adj[static_cast<std::size_t>(b)].push_back(a);
-    }
-  for (auto& n : adj) {
-    std::sort(n.begin(), n.end());
-    n.erase(std::unique(n.begin(), n.end()), n.end());
-  }
-  return adj;
+  return vertex_adjacency(Triangles(F.template cast<int>()), static_cast<std::size_t>(vertex_count));
 }
 
 }  // namespace chibi
@@ -4955,16 +4943,24 @@ SkeletonDeformation<Scalar> deform_skeleton(const Skeleton<Scalar>& s, const Pro
 /// no bone has H_ii = 0. One factorization (sparse LDL^T), one solve with a #V by #bones
 /// right-hand side; weights below min_weight are set to 0 and every row is normalised to sum 1.
 ///
-/// **Decisions** (documented here and in the README):
-/// - c = 1 against Meyer's area-normalised Laplacian, the paper's rule. Pinocchio's code divides
+/// **Decisions:**
+/// - c = 1 against Meyer's area-normalised Laplacian, the paper's rule (a long cylinder of radius
+///   r then gives w = 0.5 exp(-sqrt(c) x / r) across a joint; tested). Pinocchio's code weighs H
 ///   by the sum of the incident triangle areas, about 3 times the mixed area, so its balance
 ///   corresponds to heat_constant = 3 here (a little more locality).
+/// - The nearest *visible* bone is searched beyond a hidden nearest bone (search_farther, the
+///   default); Pinocchio's code only tests the nearest bone and gives H_ii = 0 when it is hidden.
+///   On elephant.obj and armadillo.obj the two rules differ by at most 0.14 in any weight.
 /// - A connected component none of whose vertices sees a bone would make the system singular (and
 ///   Eigen's simplicial Cholesky does not reliably report that). Such a component is detected
 ///   before factorizing; its vertices use the nearest bone ignoring visibility, with a warning.
 /// - A vertex whose row is all zero after clamping takes its nearest bone, with a warning.
 /// - Distances are floored at 1e-6 of the bounding-box diagonal (a vertex on a bone).
 /// - Everything is computed in double precision, whatever Scalar is; W is rounded at the end.
+/// Threads: the visibility tests and the solve (columns split) run on HeatWeightsOptions::threads
+/// std::threads; every vertex and column is computed independently, so W does not depend on it.
+/// Measured on armadillo.obj (43k vertices, 16 bones, 2 cores, -O2): about 165 ms with 2 threads
+/// (visibility 75, assemble 12, ordering 30 + factorization 28, solve 20), 245 ms with 1.
 /// Units: heat_constant is dimensionless; distances and areas are in the mesh's units.
 
 // begin chibi/detail/aabb.hpp
@@ -5427,13 +5423,13 @@ SegmentPoint<Scalar> closest_point_on_segment(const Vec3<Scalar>& p, const Vec3<
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <exception>
-#include <mutex>
-#include <thread>
 #include <cmath>
+#include <exception>
 #include <limits>
+#include <mutex>
 #include <numeric>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace chibi {
@@ -5446,8 +5442,9 @@ struct HeatWeightsOptions {
   /// Use only bones visible from the vertex (the paper). false: the nearest bone, always.
   bool visibility = true;
   /// When the nearest bone of a vertex is hidden: true looks farther for the nearest bone that is
-  /// visible (METHOD.md); false gives the vertex no heat source (H_ii = 0), so it gets its weights
-  /// by diffusion from its neighbours, as Pinocchio's code does. (Ties are checked either way.)
+  /// visible; false gives the vertex no heat source (H_ii = 0), so it gets its weights by
+  /// diffusion from its neighbours, as Pinocchio's code does (faster: one visibility test per
+  /// vertex instead of up to #bones). Ties with the nearest bone are tested either way.
   bool search_farther = true;
   /// Fraction of the vertex-to-bone segment skipped at the vertex end in the visibility test,
   /// in [0, 1): keeps the segment off the vertex's own one-ring neighbourhood.
@@ -6254,53 +6251,84 @@ struct BlockCgInfo {
 /// row-major) by Jacobi-preconditioned CG per column, starting from X (warm start; zeros for a
 /// cold start). Each column stops when |r| <= tol |b|; all stop after max_iter iterations.
 /// @param diag the diagonal of A (for the preconditioner)
+/// Scratch blocks of block_cg, kept by the caller between solves: fresh memory is slow to touch
+/// (page faults cost about 2.5 ms per MB on the machines measured), so a slider re-uses them.
+template <class Block>
+struct BlockCgWorkspace {
+  Block R, P, AP;
+};
+
 template <class Scalar, class Op, class Block>
 BlockCgInfo block_cg(const Op& op, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& diag, const Block& B, Block& X, Scalar tol,
-                     int max_iter) {
+                     int max_iter, BlockCgWorkspace<Block>& ws) {
   const Eigen::Index n = B.rows(), k = B.cols();
   if (k > 4 || X.rows() != n || X.cols() != k || diag.rows() != n)
     detail::fail(ErrorCode::invalid_argument, "block_cg", "expected n by k blocks with k <= 4 and a diagonal of n");
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> inv_diag = diag;
   for (Eigen::Index i = 0; i < n; ++i) inv_diag(i) = inv_diag(i) > Scalar(0) ? Scalar(1) / inv_diag(i) : Scalar(1);
-  using Row = Eigen::Array<Scalar, 1, Eigen::Dynamic>;
-  Block R(n, k), P(n, k), AP(n, k);
+  ws.R.resize(n, k);
+  ws.P.resize(n, k);
+  ws.AP.resize(n, k);
+  Block& R = ws.R;
+  Block& P = ws.P;
+  Block& AP = ws.AP;
+  // the vector updates are fused into two passes per iteration over the n by k blocks
   op(X, AP);
   R = B - AP;
-  const Row bnorm = B.colwise().norm().array();
-  Row thr = tol * bnorm.max(std::numeric_limits<Scalar>::min());
-  Eigen::Array<bool, 1, Eigen::Dynamic> done = R.colwise().norm().array() <= thr;
-  P = inv_diag.asDiagonal() * R;
-  Row rz = R.cwiseProduct(P).colwise().sum().array();
+  Scalar bnorm[4] = {0, 0, 0, 0}, thr[4] = {0, 0, 0, 0}, rz[4] = {0, 0, 0, 0};
+  bool done[4] = {true, true, true, true};
+  for (Eigen::Index j = 0; j < k; ++j) {
+    bnorm[j] = B.col(j).norm();
+    thr[j] = tol * std::max(bnorm[j], std::numeric_limits<Scalar>::min());
+    done[j] = !(R.col(j).norm() > thr[j]);
+  }
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = 0; j < k; ++j) {
+      P(i, j) = inv_diag(i) * R(i, j);
+      rz[j] += R(i, j) * P(i, j);
+    }
+  auto active = [&] {
+    for (Eigen::Index j = 0; j < k; ++j)
+      if (!done[j]) return true;
+    return false;
+  };
   int it = 0;
-  while (!done.all() && it < max_iter) {
+  while (active() && it < max_iter) {
     ++it;
     op(P, AP);
-    const Row pap = P.cwiseProduct(AP).colwise().sum().array();
-    Row alpha = Row::Zero(k);
+    Scalar pap[4] = {0, 0, 0, 0};
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (Eigen::Index j = 0; j < k; ++j) pap[j] += P(i, j) * AP(i, j);
+    Scalar alpha[4] = {0, 0, 0, 0};
     for (Eigen::Index j = 0; j < k; ++j) {
-      if (done(j)) continue;
-      if (!(pap(j) > Scalar(0))) { done(j) = true; continue; }  // breakdown: not SPD here
-      alpha(j) = rz(j) / pap(j);
+      if (done[j]) continue;
+      if (!(pap[j] > Scalar(0))) { done[j] = true; continue; }  // breakdown: not SPD here
+      alpha[j] = rz[j] / pap[j];
     }
-    X.noalias() += P * alpha.matrix().asDiagonal();
-    R.noalias() -= AP * alpha.matrix().asDiagonal();
-    const Row rr = R.colwise().squaredNorm().array();
-    const Row rz_new = (inv_diag.asDiagonal() * R.cwiseProduct(R)).colwise().sum().array();
-    Row beta = Row::Zero(k);
+    Scalar rr[4] = {0, 0, 0, 0}, rz_new[4] = {0, 0, 0, 0};
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (Eigen::Index j = 0; j < k; ++j) {
+        X(i, j) += alpha[j] * P(i, j);
+        const Scalar r = R(i, j) - alpha[j] * AP(i, j);
+        R(i, j) = r;
+        rr[j] += r * r;
+        rz_new[j] += r * r * inv_diag(i);
+      }
+    Scalar beta[4] = {0, 0, 0, 0};
     for (Eigen::Index j = 0; j < k; ++j) {
-      if (done(j)) continue;
-      if (std::sqrt(rr(j)) <= thr(j)) { done(j) = true; continue; }
-      beta(j) = rz_new(j) / rz(j);
-      rz(j) = rz_new(j);
+      if (done[j]) continue;
+      if (!(std::sqrt(rr[j]) > thr[j])) { done[j] = true; continue; }
+      beta[j] = rz_new[j] / rz[j];
+      rz[j] = rz_new[j];
     }
-    Row keep = (!done).template cast<Scalar>();
-    P = (inv_diag.asDiagonal() * R) * keep.matrix().asDiagonal() + P * (beta * keep).matrix().asDiagonal();
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (Eigen::Index j = 0; j < k; ++j) P(i, j) = done[j] ? Scalar(0) : inv_diag(i) * R(i, j) + beta[j] * P(i, j);
   }
   BlockCgInfo info;
   info.iterations = it;
   op(X, AP);
   for (Eigen::Index j = 0; j < k; ++j) {
-    const Scalar b = std::max(bnorm(j), std::numeric_limits<Scalar>::min());
+    const Scalar b = std::max(bnorm[j], std::numeric_limits<Scalar>::min());
     info.max_residual = std::max(info.max_residual, static_cast<double>((B.col(j) - AP.col(j)).norm() / b));
   }
   info.converged = info.max_residual <= static_cast<double>(tol) * 10;
@@ -6383,8 +6411,9 @@ enum class SolverKind {
 /// @brief Options of the iterative solver.
 template <class Scalar>
 struct IterativeOptions {
-  /// relative residual |b - A x| / |b| per column
-  Scalar tolerance = Scalar(std::is_same_v<Scalar, float> ? 1e-5 : 1e-6);
+  /// relative residual |b - A x| / |b| per column; 1e-5 keeps the result within about 1e-5 of
+  /// the model's size of the direct solve (measured on the armadillo), the bound asked is 1e-4
+  Scalar tolerance = Scalar(1e-5);
   int max_iterations = 2000;
 };
 
@@ -6496,7 +6525,9 @@ class EnergySystem {
       Y = A_ * X;
       return;
     }
-    detail::spmm_rows(A_rows_, X, Y, 1);
+    Y.resize(X.rows(), 3);
+    if (A_rows_.nonZeros() > 0) detail::spmm_rows(A_rows_, X, Y, 1);
+    else Y.setZero();
     for (const auto& t : terms_)
       if (t.weight != Scalar(0) && t.term->has_apply()) t.term->apply(t.weight, X, Y);
   }
@@ -6519,7 +6550,7 @@ class EnergySystem {
       if (guess && guess->rows() == n_ && guess->allFinite()) X = *guess;
       else X.setZero();
       const auto info = detail::block_cg<Scalar>([this](const Positions<Scalar>& P, Positions<Scalar>& AP) { multiply(P, AP); }, diag_, b, X,
-                                                 iterative.tolerance, iterative.max_iterations);
+                                                 iterative.tolerance, iterative.max_iterations, cg_work_);
       iterations_ = info.iterations;
       if (!info.converged)
         detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "conjugate gradients did not converge in ", info.iterations,
@@ -6615,6 +6646,7 @@ class EnergySystem {
   SparseMatrix A_, pattern_;
   Eigen::SparseMatrix<Scalar, Eigen::RowMajor> A_rows_;
   Vector diag_;
+  detail::BlockCgWorkspace<Positions<Scalar>> cg_work_;
   Eigen::SimplicialLDLT<SparseMatrix> ldlt_;
   double assemble_ms_ = 0, factorize_ms_ = 0, rhs_ms_ = 0, solve_ms_ = 0;
   int iterations_ = 0;
@@ -6669,6 +6701,33 @@ void parallel_blocks(std::ptrdiff_t n, F&& f, std::ptrdiff_t min_parallel = 2000
   }
   f(std::ptrdiff_t(0), std::min(n, chunk));
   for (auto& th : pool) th.join();
+}
+
+}  // namespace chibi::detail
+
+namespace chibi::detail {
+
+/// Splits [0, n) into `chunks` fixed contiguous chunks (independent of the thread count, so a
+/// reduction over chunk partials in chunk order is deterministic) and calls f(chunk, begin, end)
+/// for each, on up to loop_threads() threads when n >= min_parallel.
+template <class F>
+void parallel_chunks(std::ptrdiff_t n, int chunks, F&& f, std::ptrdiff_t min_parallel = 20000) {
+  const std::ptrdiff_t size = (n + chunks - 1) / std::max(1, chunks);
+  auto run = [&](int c0, int c1) {
+    for (int c = c0; c < c1; ++c) {
+      const std::ptrdiff_t b = std::min(n, std::ptrdiff_t(c) * size), e = std::min(n, b + size);
+      f(c, b, e);
+    }
+  };
+  const unsigned t = loop_threads();
+  if (t <= 1 || n < min_parallel || chunks < 2) {
+    run(0, chunks);
+    return;
+  }
+  const int half = chunks / 2;
+  std::thread th([&] { run(half, chunks); });
+  run(0, half);
+  th.join();
 }
 
 }  // namespace chibi::detail
@@ -6790,7 +6849,13 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
 
   /// @brief The Laplacian coordinates (L X)_i (0 for a vertex without neighbours).
   Positions<Scalar> laplacian(const Positions<Scalar>& X) const {
-    Positions<Scalar> out(X.rows(), 3);
+    Positions<Scalar> out;
+    laplacian_into(X, out);
+    return out;
+  }
+  /// @brief As laplacian(), into `out` (resized; no allocation when it has the size already).
+  void laplacian_into(const Positions<Scalar>& X, Positions<Scalar>& out) const {
+    out.resize(X.rows(), 3);
     detail::parallel_blocks(X.rows(), [&](std::ptrdiff_t b, std::ptrdiff_t e) {
       for (Eigen::Index i = b; i < e; ++i) {
         Eigen::Matrix<Scalar, 1, 3> m = Eigen::Matrix<Scalar, 1, 3>::Zero();
@@ -6798,7 +6863,6 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
         out.row(i) = empty(i) ? Eigen::Matrix<Scalar, 1, 3>::Zero() : Eigen::Matrix<Scalar, 1, 3>(X.row(i) - inv_deg_(i) * m);
       }
     });
-    return out;
   }
 
   void add_matrix(Scalar w, std::vector<Eigen::Triplet<Scalar>>& trip) const override {
@@ -6865,8 +6929,11 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
   /// Y += w L^T diag(rho) L X, in two passes over the one-rings.
   void apply(Scalar w, const Positions<Scalar>& X, Positions<Scalar>& Y) const override {
     // U_i = w rho_i (L X)_i / deg_i and T_i = w rho_i (L X)_i; (L^T T)_a = T_a - sum_{i in N(a)} U_i
-    Positions<Scalar> T = laplacian(X);
-    Positions<Scalar> U(T.rows(), 3);
+    // scratch kept between calls (fresh memory is slow to touch); not thread-safe
+    Positions<Scalar>& T = scratch_t_;
+    Positions<Scalar>& U = scratch_u_;
+    laplacian_into(X, T);
+    U.resize(T.rows(), 3);
     detail::parallel_blocks(T.rows(), [&](std::ptrdiff_t b, std::ptrdiff_t e) {
       for (Eigen::Index i = b; i < e; ++i) {
         T.row(i) *= w * rho_(i);
@@ -6924,6 +6991,7 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
   }
   std::vector<int> offset_, nbr_;
   Vector inv_deg_;
+  mutable Positions<Scalar> scratch_t_, scratch_u_;
   Vector rho_;
   Positions<Scalar> delta_;
 };
@@ -7104,27 +7172,60 @@ class Stylizer {
       const Scalar len = d.norm();
       if (len > Scalar(0)) tH.row(i) = (o + d * (rH / len)).transpose();
     }
-    // targets of E_fL (Eq. 8), combined over limb bones: c = sum w_j, t = sum w_j p^j / c
+    // targets of E_fL (Eq. 8), combined over limb bones: c = sum w_j, t = sum w_j p^j / c. Each
+    // bone uses the vertices where its weight is at least kActiveWeight (see precompute). Pass 1
+    // finds the closest points on the deformed bones and the weighted mean radii r_j (partial
+    // sums per fixed chunk, added in chunk order: deterministic), pass 2 the targets.
+    const std::size_t nl = limb_bones_.size();
     Positions<Scalar> tL = Positions<Scalar>::Zero(n, 3);
-    for (Eigen::Index b : limb_bones_) {
-      const Vec3<Scalar> a = dj[static_cast<std::size_t>(bones[static_cast<std::size_t>(b)].parent)].position;
-      const Vec3<Scalar> c = dj[static_cast<std::size_t>(bones[static_cast<std::size_t>(b)].child)].position;
-      Scalar r = 0, sw = 0;
-      for (Eigen::Index i = 0; i < n; ++i) {
-        if (W_(i, b) == Scalar(0)) continue;
-        r += W_(i, b) * std::sqrt(detail::closest_point_on_segment<Scalar>(vstar.row(i).transpose(), a, c).squared_distance);
-        sw += W_(i, b);
+    if (nl > 0) {
+      std::vector<Vec3<Scalar>> la(nl), lc(nl);
+      for (std::size_t lb = 0; lb < nl; ++lb) {
+        const auto& bb = bones[static_cast<std::size_t>(limb_bones_[lb])];
+        la[lb] = dj[static_cast<std::size_t>(bb.parent)].position;
+        lc[lb] = dj[static_cast<std::size_t>(bb.child)].position;
       }
-      r = sw > 0 ? r / sw : Scalar(0);
-      for (Eigen::Index i = 0; i < n; ++i) {
-        const Scalar w = W_(i, b);
-        if (w == Scalar(0)) continue;
-        const Vec3<Scalar> v = vstar.row(i).transpose();
-        const Vec3<Scalar> q = detail::closest_point_on_segment(v, a, c).point;
-        const Vec3<Scalar> d = v - q;
-        const Scalar len = d.norm();
-        tL.row(i) += (w * (len > Scalar(0) ? Vec3<Scalar>(q + d * (r / len)) : v)).transpose();
+      constexpr int kChunks = 8;
+      limb_t_.resize(static_cast<std::size_t>(n) * nl);
+      limb_d_.resize(static_cast<std::size_t>(n) * nl);
+      std::vector<Scalar> part(2 * nl * kChunks, Scalar(0));
+      detail::parallel_chunks(n, kChunks, [&](int chunk, std::ptrdiff_t b, std::ptrdiff_t e) {
+        Scalar* pr = &part[2 * nl * static_cast<std::size_t>(chunk)];
+        for (Eigen::Index i = b; i < e; ++i)
+          for (std::size_t lb = 0; lb < nl; ++lb) {
+            const Scalar w = W_(i, limb_bones_[lb]);
+            if (w < kActiveWeight) continue;
+            const auto sp = detail::closest_point_on_segment<Scalar>(vstar.row(i).transpose(), la[lb], lc[lb]);
+            const Scalar d = std::sqrt(sp.squared_distance);
+            limb_t_[static_cast<std::size_t>(i) * nl + lb] = sp.t;
+            limb_d_[static_cast<std::size_t>(i) * nl + lb] = d;
+            pr[2 * lb] += w * d;
+            pr[2 * lb + 1] += w;
+          }
+      });
+      std::vector<Scalar> radius(nl, Scalar(0));
+      for (std::size_t lb = 0; lb < nl; ++lb) {
+        Scalar r = 0, sw = 0;
+        for (int c = 0; c < kChunks; ++c) {
+          r += part[2 * nl * static_cast<std::size_t>(c) + 2 * lb];
+          sw += part[2 * nl * static_cast<std::size_t>(c) + 2 * lb + 1];
+        }
+        radius[lb] = sw > 0 ? r / sw : Scalar(0);
       }
+      detail::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+        for (Eigen::Index i = b; i < e; ++i) {
+          const Vec3<Scalar> v = vstar.row(i).transpose();
+          Vec3<Scalar> acc = Vec3<Scalar>::Zero();
+          for (std::size_t lb = 0; lb < nl; ++lb) {
+            const Scalar w = W_(i, limb_bones_[lb]);
+            if (w < kActiveWeight) continue;
+            const Scalar t = limb_t_[static_cast<std::size_t>(i) * nl + lb], d = limb_d_[static_cast<std::size_t>(i) * nl + lb];
+            const Vec3<Scalar> q = t <= Scalar(0) ? la[lb] : (t >= Scalar(1) ? lc[lb] : Vec3<Scalar>(la[lb] + t * (lc[lb] - la[lb])));
+            acc += w * (d > Scalar(0) ? Vec3<Scalar>(q + (v - q) * (radius[lb] / d)) : v);
+          }
+          tL.row(i) = acc.transpose();
+        }
+      });
     }
     for (Eigen::Index i = 0; i < n; ++i) tL.row(i) = limb_c_(i) > 0 ? Eigen::Matrix<Scalar, 1, 3>(tL.row(i) / limb_c_(i)) : vstar.row(i);
     // targets of E_a (Eq. 11-12) for the enlarged sets
@@ -7250,8 +7351,14 @@ class Stylizer {
         Q.row(i) += (w * (v - detail::closest_point_on_segment(v, a, c).point)).transpose();
       }
     }
+    // E_fL uses, per limb bone, the vertices with weight >= kActiveWeight: heat weights are nowhere
+    // exactly 0, and the rest changes the targets by less than 1e-6 of the bone's radius
     limb_c_ = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>::Zero(n);
-    for (Eigen::Index b : limb_bones_) limb_c_ += W_.col(b);
+    for (std::size_t lb = 0; lb < limb_bones_.size(); ++lb) {
+      const Eigen::Index b = limb_bones_[lb];
+      for (Eigen::Index i = 0; i < n; ++i)
+        if (W_(i, b) >= kActiveWeight) limb_c_(i) += W_(i, b);
+    }
     // the five terms of Eq. 13, at fixed indices 0-4; user terms come after them
     using Vec = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
     const Positions<Scalar> zero = Positions<Scalar>::Zero(n, 3);
@@ -7282,7 +7389,9 @@ class Stylizer {
   std::vector<std::string> weight_warnings_;
   double weights_ms_ = 0;
   Eigen::Index head_bone_ = -1;
+  static constexpr Scalar kActiveWeight = Scalar(1e-6);
   std::vector<Eigen::Index> limb_bones_;
+  std::vector<Scalar> limb_t_, limb_d_;  // per vertex and limb bone: closest point parameter, distance (kept buffers)
   Matrix E0_, WE_;
   std::unique_ptr<Matrix> E_;
   std::vector<Emphasis<Scalar>> stretch_cache_;
