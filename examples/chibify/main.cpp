@@ -38,7 +38,9 @@ format of its extension; UVs, normals, groups and materials are kept.
 Skeleton (default: embedded automatically):
   --skeleton FILE            skeleton file: chibi format, or .tgf (mapped onto --template)
   --template T               human | quadruped | auto (default: auto for embedding, human for .tgf)
-  --up x|y|z                 the character's up axis (default y); the front is detected
+  --up x|y|z                 the character's up axis (default y)
+  --front AXIS               the way the character faces: +x, -x, +y, -y, +z or -z (default: detected)
+  --hint NAME=X,Y,Z          fix a template joint (e.g. head, wrist_l) at a position; repeatable
   --save-skeleton FILE       write the skeleton used (before deformation), chibi format
   --save-deformed-skeleton FILE  write the deformed skeleton, chibi format
 Proportions (Sec. 3 of Shen et al. 2012):
@@ -73,6 +75,8 @@ struct Options {
   std::string templ, up = "y", solver = "iterative";
   std::optional<double> head_ratio, body_leg, shoulder_head, head_radius;
   std::vector<std::pair<std::string, double>> stretch, enlarge;
+  std::string front;
+  std::vector<std::pair<std::string, Eigen::Vector3d>> hints;
   std::string importance, weights;
   bool quiet = false, verbose = false, preview_skeleton = false, help = false;
 };
@@ -123,6 +127,18 @@ Options parse_args(int argc, char** argv) {
     else if (a == "--report") o.report = need(i, a);
     else if (a == "--sample") o.sample = need(i, a);
     else if (a == "--up") o.up = need(i, a);
+    else if (a == "--front") o.front = need(i, a);
+    else if (a == "--hint") {
+      const std::string v = need(i, a);
+      const auto eq = v.find('=');
+      if (eq == std::string::npos || eq == 0) usage_error("--hint expects NAME=X,Y,Z, got '" + v + "'");
+      std::vector<double> c;
+      std::stringstream ss(v.substr(eq + 1));
+      std::string item;
+      while (std::getline(ss, item, ',')) c.push_back(parse_double("--hint", item));
+      if (c.size() != 3) usage_error("--hint expects NAME=X,Y,Z, got '" + v + "'");
+      o.hints.emplace_back(v.substr(0, eq), Eigen::Vector3d(c[0], c[1], c[2]));
+    }
     else if (a == "--solver") o.solver = need(i, a);
     else if (a == "--preview") o.preview = need(i, a);
     else if (a == "--preview-skeleton") o.preview_skeleton = true;
@@ -331,6 +347,17 @@ int run(const Options& o) {
     progress("embedding a skeleton");
     t = clock::now();
     chibi::EmbedOptions<double> eo;
+    if (!o.front.empty()) {
+      const auto ax = chibi::parse_axis(o.front);
+      if (!ax) usage_error("--front expects +x, -x, +y, -y, +z or -z, got '" + o.front + "'");
+      Eigen::Vector3d d = Eigen::Vector3d::Zero();
+      const int k = static_cast<int>(*ax) / 2;
+      d(k) = static_cast<int>(*ax) % 2 ? -1.0 : 1.0;
+      const Eigen::Vector3d w = frame.R * d;  // into chibi's Y-up working frame
+      for (int c = 0; c < 3; ++c)
+        if (std::abs(w(c)) > 0.5) eo.front = static_cast<chibi::Axis>(2 * c + (w(c) < 0 ? 1 : 0));
+    }
+    for (const auto& [name, pos] : o.hints) eo.hints[name] = frame.R * pos;
     const bool automatic = o.templ.empty() || o.templ == "auto";
     auto er = chibi::embed(mesh, automatic ? chibi::EmbedTemplate::automatic : (parse_template(o.templ) == chibi::TemplateKind::human
                                                                                      ? chibi::EmbedTemplate::human
