@@ -94,7 +94,7 @@ inline std::uint32_t cell_links(const VoxelGrid& g, std::size_t c, const std::ar
   return m;
 }
 
-/// @brief Builds the graph of the largest 26-connected piece (cells on the grid border are ignored).
+/// @brief Builds the graph of the largest 26-connected piece (voxelize() leaves the grid border empty).
 inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist) {
   SolidGraph s;
   s.grid = &g;
@@ -109,15 +109,27 @@ inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist
       }
   const std::size_t N = g.size();
   std::vector<int> label(N, -1);
-  auto inner = [&](std::size_t c) {
-    const auto q = g.coords(c);
-    for (int a = 0; a < 3; ++a)
-      if (q[static_cast<std::size_t>(a)] <= 0 || q[static_cast<std::size_t>(a)] >= g.n[static_cast<std::size_t>(a)] - 1) return false;
-    return true;
+  // cells with a surface crossing towards a solid neighbour (a gap thinner than a cell)
+  std::vector<std::uint8_t> gap(g.size(), 0);
+  {
+    const std::size_t st[3] = {1, std::size_t(g.n[0]), std::size_t(g.n[0]) * std::size_t(g.n[1])};
+    for (std::size_t c = 0; c + st[2] < g.size(); ++c)
+      if (g.solid[c] && g.blocked[c])
+        for (int a = 0; a < 3; ++a)
+          if ((g.blocked[c] >> a & 1u) && g.solid[c + st[a]]) gap[c] = gap[c + st[a]] = 1;
+  }
+  auto links_of = [&](std::size_t c) {
+    bool near_gap = gap[c] != 0;
+    for (int k = 0; k < 26 && !near_gap; ++k) near_gap = gap[static_cast<std::size_t>(static_cast<long long>(c) + s.offset[static_cast<std::size_t>(k)])];
+    if (near_gap) return cell_links(g, c, s.offset);
+    std::uint32_t m = 0;
+    for (int k = 0; k < 26; ++k)
+      if (g.solid[static_cast<std::size_t>(static_cast<long long>(c) + s.offset[static_cast<std::size_t>(k)])]) m |= 1u << k;
+    return m;
   };
   std::vector<std::size_t> stack, sizes;
   for (std::size_t c = 0; c < N; ++c) {
-    if (!g.solid[c] || label[c] >= 0 || !inner(c)) continue;
+    if (!g.solid[c] || label[c] >= 0) continue;
     const int l = static_cast<int>(sizes.size());
     std::size_t count = 0;
     label[c] = l;
@@ -126,11 +138,11 @@ inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist
       const std::size_t x = stack.back();
       stack.pop_back();
       ++count;
-      const std::uint32_t lk = cell_links(g, x, s.offset);
+      const std::uint32_t lk = links_of(x);
       for (int k = 0; k < 26; ++k) {
         if (!(lk >> k & 1u)) continue;
         const std::size_t y = static_cast<std::size_t>(static_cast<long long>(x) + s.offset[static_cast<std::size_t>(k)]);
-        if (g.solid[y] && label[y] < 0 && inner(y)) {
+        if (g.solid[y] && label[y] < 0) {
           label[y] = l;
           stack.push_back(y);
         }
@@ -148,7 +160,7 @@ inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist
       s.id[c] = static_cast<int>(s.cell.size());
       s.cell.push_back(c);
       s.r.push_back(std::max(dist[c], 0.7f));
-      s.links.push_back(cell_links(g, c, s.offset));
+      s.links.push_back(links_of(c));
     }
   return s;
 }
@@ -198,6 +210,38 @@ inline std::vector<int> path_to_root(const std::vector<int>& parent, int v) {
   std::vector<int> p;
   for (int x = v; x >= 0 && p.size() <= parent.size(); x = parent[static_cast<std::size_t>(x)]) p.push_back(x);
   return p;
+}
+
+/// @brief Geodesic distance from src in the solid (steps of 1, 1.4, 1.7 cells), by Dial's bucket
+///        queue on integer weights (10, 14, 17): linear time.
+inline void geodesic(const SolidGraph& s, int src, std::vector<float>& d) {
+  const std::size_t n = static_cast<std::size_t>(s.size());
+  constexpr int kB = 18;
+  std::vector<int> dist(n, std::numeric_limits<int>::max());
+  std::array<std::vector<int>, kB> bucket;
+  dist[static_cast<std::size_t>(src)] = 0;
+  bucket[0].push_back(src);
+  std::size_t pending = 1;
+  for (int cur = 0; pending > 0; ++cur) {
+    std::vector<int>& b = bucket[static_cast<std::size_t>(cur % kB)];
+    while (!b.empty()) {
+      const int u = b.back();
+      b.pop_back();
+      --pending;
+      if (dist[static_cast<std::size_t>(u)] != cur) continue;
+      s.for_neighbors(u, [&](int v, float st) {
+        const int nd = cur + (st < 1.2f ? 10 : (st < 1.6f ? 14 : 17));
+        if (nd < dist[static_cast<std::size_t>(v)]) {
+          dist[static_cast<std::size_t>(v)] = nd;
+          bucket[static_cast<std::size_t>(nd % kB)].push_back(v);
+          ++pending;
+        }
+      });
+    }
+  }
+  d.resize(n);
+  for (std::size_t i = 0; i < n; ++i)
+    d[i] = dist[i] == std::numeric_limits<int>::max() ? std::numeric_limits<float>::infinity() : 0.1f * float(dist[i]);
 }
 
 /// @brief A node of the compressed skeleton tree.
@@ -322,9 +366,9 @@ inline CurveSkeleton curve_skeleton(const SolidGraph& s, const CurveParams& prm 
   // deepest cell, then the farthest from it: the root
   int deep = static_cast<int>(std::max_element(s.r.begin(), s.r.end()) - s.r.begin());
   std::vector<float> d;
-  dijkstra(s, deep, [](int, int, float st) { return st; }, d, nullptr);
+  geodesic(s, deep, d);
   const int root = static_cast<int>(std::max_element(d.begin(), d.end()) - d.begin());
-  dijkstra(s, root, [](int, int, float st) { return st; }, out.geo, nullptr);
+  geodesic(s, root, out.geo);
   std::vector<float> pen;
   dijkstra(s, root, [&](int, int v, float st) { return centred_cost(s, v, st); }, pen, &out.spt);
 

@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace chibi::detail {
@@ -30,7 +31,8 @@ struct HumanChoice {
 
 /// @brief Scores one human assignment (lower is better); infinity when it is not a human layout.
 ///        `terms`, when given, receives the weighted cost terms (for diagnostics).
-inline double score_human(const EmbedSpace& s, HumanChoice& c, std::vector<std::pair<const char*, double>>* terms = nullptr) {
+inline double score_human(const EmbedSpace& s, HumanChoice& c, std::vector<std::pair<const char*, double>>* terms = nullptr,
+                          std::unordered_map<long long, double>* cache = nullptr) {
   const double H = s.H, inf = std::numeric_limits<double>::infinity();
   const int f1 = c.foot[0], f2 = c.foot[1], a1 = c.hand[0], a2 = c.hand[1], h = c.head;
   const int P = s.median(f1, f2, h);
@@ -51,7 +53,18 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c, std::vector<std::
   const double knot = s.dist_nodes(s.median(f1, f2, a1), P) / H + s.dist_nodes(s.median(f1, f2, a2), P) / H;
   const Eigen::Vector3d ha = horizontal(pa1 - pa2), hf = horizontal(pf1 - pf2);
   const double rise = s.yrel(pC) - s.yrel(pP);
-  const Polyline q = s.path(C, h);
+  double neck = 1.0;
+  {
+    const long long key = static_cast<long long>(C) * s.n + h;
+    const auto it = cache ? cache->find(key) : std::unordered_map<long long, double>::iterator{};
+    if (cache && it != cache->end()) {
+      neck = it->second;
+    } else {
+      const Polyline q = s.path(C, h);
+      neck = narrowing(q, 0.0, q.length());
+      if (cache) (*cache)[key] = neck;
+    }
+  }
   double weak = 0;
   for (int l : {f1, f2, a1, a2, h}) weak += std::max(0.0, 1.0 - s.importance[static_cast<std::size_t>(l)] / (0.25 * H));
   const std::pair<const char*, double> t[] = {
@@ -64,7 +77,7 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c, std::vector<std::
       {"proportions", 3.0 * (band_penalty(std::min(Lf1, Lf2), 0.1, 0.75) + band_penalty(std::min(La1, La2), 0.1, 0.8) +
                              band_penalty(Lt, 0.04, 0.55) + band_penalty(Lh, 0.1, 0.75) + band_penalty(s.yrel(pP), 0.08, 0.7))},
       {"chest above pelvis", rise < 0.04 ? 4.0 * (0.04 - rise) / 0.04 : 0.0},
-      {"neck", 1.0 * narrowing(q, 0.0, q.length())},
+      {"neck", 1.0 * neck},
       {"arms vs legs", 2.0 * band_penalty((La1 + La2) / (Lf1 + Lf2), 0.5, 2.0)},
       {"head vs body", 2.0 * band_penalty(Lh / std::max(Lt, 1e-9), 0.5, 15.0)},
       {"weak extremities", 1.0 * weak},
@@ -78,6 +91,7 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c, std::vector<std::
 /// @brief Exhaustive search over the candidate leaves.
 inline HumanChoice choose_human(const EmbedSpace& s) {
   const std::vector<int> cand = top_leaves(s, 12);
+  std::unordered_map<long long, double> neck_cache;  // narrowing of the path chest -> head
   HumanChoice best;
   const std::size_t m = cand.size();
   for (std::size_t i = 0; i < m; ++i)
@@ -97,7 +111,7 @@ inline HumanChoice choose_human(const EmbedSpace& s) {
             c.hand[0] = a1;
             c.hand[1] = a2;
             c.head = h;
-            c.cost = score_human(s, c);
+            c.cost = score_human(s, c, nullptr, &neck_cache);
             if (c.cost < best.cost) best = c;
           }
       }
@@ -112,6 +126,8 @@ struct HumanPlacement {
   Eigen::Vector3d toe[2], hand_tip[2];  ///< the extremity leaves (for the front detection)
   Polyline central, leg[2], arm[2];      ///< crotch -> head top, crotch -> toe, chest -> hand tip
   double crotch_y = 0, r_thigh = 0, s_jump[2] = {0, 0};
+  Eigen::Vector3d lateral = Eigen::Vector3d::UnitX();  ///< unit, horizontal, from member 1 towards member 0 of the pairs
+  MirrorPlane mirror;                                   ///< the solid's best vertical mirror plane
   bool legs_part = false;  ///< the two legs are separate somewhere above the ground
 };
 
@@ -177,8 +193,13 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
     for (std::size_t k = 0; k < q.size(); ++k)
       if (q.s[k] >= a0 && q.s[k] <= a1) { m += q.p[k]; ++cnt; }
     m /= std::max(cnt, 1);
-    if (std::abs(d.y()) > 0.4) out.hip[i] = m + d * ((y_pelvis - m.y()) / d.y());
-    else out.hip[i] = q.at(sc);
+    if (std::abs(d.y()) > 0.4) {
+      out.hip[i] = m + d * ((y_pelvis - m.y()) / d.y());
+    } else {  // no thigh to follow (the body sits on its feet): above the crotch point
+      out.hip[i] = q.at(sc);
+      const Eigen::Vector3d up_hip(out.hip[i].x(), y_pelvis, out.hip[i].z());
+      if (s.voxel_at(up_hip) >= 0) out.hip[i] = up_hip;
+    }
   }
   // ankles: on the shin's axis (through the centres of two horizontal sections of the lower leg),
   // at 4% of the height (the foot itself reaches forward of it); knees at the bend or half way
@@ -253,6 +274,45 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
     const Eigen::Vector3d w = q.at(sw);
     out.wrist[i] = s.section_centroid(w, q.tangent(sw, 2 * h), std::max(2.0 * s.radius_at(w), 2.5 * h));
   }
+  // the body's lateral axis: the normal of the solid's mirror plane when it has one, else the
+  // line through the hips and the shoulders
+  {
+    Eigen::Vector3d lat = horizontal(out.hip[0] - out.hip[1]);
+    const Eigen::Vector3d lat_arm = horizontal(out.shoulder[0] - out.shoulder[1]);
+    lat += lat.dot(lat_arm) >= 0 ? lat_arm : Eigen::Vector3d(-lat_arm);
+    if (lat.norm() < 1e-12) lat = Eigen::Vector3d::UnitX();
+    lat.normalize();
+    const MirrorPlane mp = mirror_plane(s, 0.25 * (out.hip[0] + out.hip[1] + out.shoulder[0] + out.shoulder[1]), lat);
+    out.mirror = mp;
+    if (mp.overlap > 0.75) lat = mp.normal.dot(lat) >= 0 ? mp.normal : Eigen::Vector3d(-mp.normal);
+    out.lateral = lat;
+  }
+  // the shoulders belong to the torso, not to the pose: make them mirror images across the body
+  // (same height, same distance out, same depth), where that keeps them inside
+  {
+    const Eigen::Vector3d lat = out.lateral;
+    {
+      const Eigen::Vector3d fwd = lat.cross(up);
+      Eigen::Vector3d c = 0.5 * (out.hip[0] + out.hip[1]);
+      if (out.mirror.overlap > 0.75) c -= (c - out.mirror.point).dot(lat) * lat;  // on the mirror plane
+      const double u0 = (out.shoulder[0] - c).dot(lat), u1 = (out.shoulder[1] - c).dot(lat);
+      if (u0 * u1 < 0) {
+        const double u = 0.5 * (std::abs(u0) - std::abs(u1)) + std::abs(u1);
+        const double v = 0.5 * ((out.shoulder[0] - c).dot(fwd) + (out.shoulder[1] - c).dot(fwd));
+        const double y = 0.5 * (out.shoulder[0].y() + out.shoulder[1].y());
+        Eigen::Vector3d sh[2];
+        for (int i = 0; i < 2; ++i) {
+          const double ui = (i == 0 ? u0 : u1) > 0 ? u : -u;
+          sh[i] = c + ui * lat + v * fwd;
+          sh[i].y() = y;
+        }
+        if (s.voxel_at(sh[0]) >= 0 && s.voxel_at(sh[1]) >= 0) {
+          out.shoulder[0] = sh[0];
+          out.shoulder[1] = sh[1];
+        }
+      }
+    }
+  }
   // chest a little below the shoulders, on the central path
   const double y_sh = 0.5 * (out.shoulder[0].y() + out.shoulder[1].y());
   const double s_pelvis = arc_at_height(central, out.pelvis.y());
@@ -260,11 +320,14 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
   out.chest = central.at(s_chest);
   out.spine = 0.5 * (out.pelvis + out.chest);
   out.spine = central.at(arc_at_height(central, out.spine.y()));
-  const double lh = y_top - out.neck.y();
-  Eigen::Vector3d top = central.p.back();
-  top.y() = y_top - 0.08 * lh;
+  // head: the top of the solid straight above the neck, centred in the section just below it
+  double y_head_top = out.neck.y();
+  while (y_head_top < s.ymax + h && s.voxel_at(Eigen::Vector3d(out.neck.x(), y_head_top + 0.5 * h, out.neck.z())) >= 0) y_head_top += 0.5 * h;
+  const double y_top2 = std::max(y_head_top + 0.5 * h, std::min(y_top, out.neck.y() + 2 * h));
+  const double lh = y_top2 - out.neck.y();
+  Eigen::Vector3d top(out.neck.x(), y_top2 - 0.08 * lh, out.neck.z());
   out.head = s.section_centroid(top, up, 0.5 * lh);
-  out.head.y() = y_top - 0.05 * lh;
+  out.head.y() = y_top2 - 0.05 * lh;
   out.central = central;
   out.leg[0] = leg[0];
   out.leg[1] = leg[1];

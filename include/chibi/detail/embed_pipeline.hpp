@@ -54,19 +54,6 @@ inline double embed_seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-/// @brief Fraction of the solid's cells whose mirror image about the plane (point o, unit normal
-///        n) is solid too (1 for a mirror-symmetric solid).
-inline double mirror_overlap(const EmbedSpace& s, const Eigen::Vector3d& o, const Eigen::Vector3d& n) {
-  std::size_t hit = 0, all = 0;
-  for (int v = 0; v < s.sg.size(); v += 2) {
-    const Eigen::Vector3d p = s.sg.position(v);
-    const Eigen::Vector3d m = p - 2.0 * (p - o).dot(n) * n;
-    ++all;
-    if (s.voxel_at(m) >= 0) ++hit;
-  }
-  return all ? double(hit) / double(all) : 0.0;
-}
-
 /// @brief Snaps a horizontal unit vector to the nearest of +-X, +-Z when within 15 degrees.
 inline Eigen::Vector3d snap_horizontal(const Eigen::Vector3d& f) {
   const Eigen::Vector3d axes[4] = {Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ(), -Eigen::Vector3d::UnitZ()};
@@ -257,12 +244,9 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
     out.cost = hc.cost;
     const HumanPlacement p = place_human(s, hc);
     if (!p.legs_part) embed_fail("the two feet found are not on separate legs", "human template");
-    // front: given, or voted among the two horizontal normals of the body's lateral axis
-    Eigen::Vector3d lat = horizontal(p.hip[0] - p.hip[1]);
-    const Eigen::Vector3d lat_arm = horizontal(p.shoulder[0] - p.shoulder[1]);
-    lat += lat.dot(lat_arm) >= 0 ? lat_arm : Eigen::Vector3d(-lat_arm);
-    if (lat.norm() < 1e-9) lat = Eigen::Vector3d::UnitX();
-    lat.normalize();
+    // front: given, or voted among the two horizontal normals of the body's lateral axis (the
+    // normal of the solid's mirror plane, or the line through the hips and shoulders)
+    Eigen::Vector3d lat = p.lateral;
     Eigen::Vector3d front;
     if (job.front) {
       front = *job.front;

@@ -62,6 +62,12 @@ inline double score_quadruped(const EmbedSpace& s, QuadrupedChoice& c,
   const double head_off = std::abs((ph - ma).dot(nrm)) / std::max(0.5 * (sa.norm() + sb.norm()), 0.05 * H);
   double weak = 0;
   for (int l : {a1, a2, b1, b2, h}) weak += std::max(0.0, 1.0 - s.importance[static_cast<std::size_t>(l)] / (0.25 * H));
+  // a head has ears, horns or a snout besides: other leaves on its side of the front legs
+  int ears = 0;
+  for (int l : s.leaves) {
+    if (l == h || l == a1 || l == a2) continue;
+    if (s.between(l, C, P) && s.between(l, C, a1) && s.between(l, C, a2) && s.median(l, h, C) != C) ++ears;
+  }
   (void)pC;
   (void)pP;
   const std::pair<const char*, double> t[] = {
@@ -75,6 +81,7 @@ inline double score_quadruped(const EmbedSpace& s, QuadrupedChoice& c,
       {"head in front", head_ahead < 0.05 ? 3.0 * (0.05 - head_ahead) / 0.05 : 0.0},
       {"head up", 1.0 * std::max(0.0, 0.6 - s.yrel(ph))},
       {"weak extremities", 1.0 * weak},
+      {"head features", 0.6 * std::max(0, 2 - ears)},
   };
   double e = 0;
   for (const auto& x : t) e += x.second;
@@ -122,7 +129,7 @@ inline QuadrupedChoice choose_quadruped(const EmbedSpace& s, int tail) {
   std::vector<int> low;
   for (int l : cand)
     if (s.yrel(s.node_pos(l)) < 0.3) low.push_back(l);
-  const double no_tail = tail == 1 ? std::numeric_limits<double>::infinity() : (tail == 0 ? 0.0 : 1.0);
+  const double no_tail = tail == 1 ? std::numeric_limits<double>::infinity() : (tail == 0 ? 0.0 : 0.5);
   QuadrupedChoice best;
   const std::size_t m = low.size();
   for (std::size_t i = 0; i < m; ++i)

@@ -73,8 +73,13 @@ struct EmbedSpace {
   int n = 0;                         ///< tree nodes
   std::vector<std::vector<std::pair<int, double>>> adj;  ///< node adjacency, world lengths
   std::vector<double> D;             ///< all-pairs tree distances, world units (n by n)
+  std::vector<int> next;             ///< next[a * n + b]: a's neighbour on the way to b (n by n)
   std::vector<double> importance;    ///< per node: length of the branch it ends (leaves)
   std::vector<int> leaves;
+  // scratch of section() (so an EmbedSpace is not to be shared between threads)
+  mutable std::vector<unsigned> stamp_;
+  mutable unsigned stamp_id_ = 0;
+  mutable std::vector<int> scratch_;
 
   double h() const { return grid.h; }
   double dist_nodes(int a, int b) const { return D[static_cast<std::size_t>(a) * static_cast<std::size_t>(n) + static_cast<std::size_t>(b)]; }
@@ -95,18 +100,13 @@ struct EmbedSpace {
     const int v = voxel_at(p);
     return v < 0 ? 0.0 : double(sg.r[static_cast<std::size_t>(v)]) * grid.h;
   }
-  /// @brief The median of three nodes of the tree.
+  /// @brief The median of three nodes of the tree: on the path from a to b, at
+  ///        (D(a, b) + D(a, c) - D(b, c)) / 2 from a.
   int median(int a, int b, int c) const {
-    int best = -1;
-    double bs = std::numeric_limits<double>::infinity();
-    for (int m = 0; m < n; ++m) {
-      const double s = dist_nodes(a, m) + dist_nodes(b, m) + dist_nodes(c, m);
-      if (s < bs - 1e-12) {
-        bs = s;
-        best = m;
-      }
-    }
-    return best;
+    const double t = 0.5 * (dist_nodes(a, b) + dist_nodes(a, c) - dist_nodes(b, c));
+    int x = a;
+    while (x != b && dist_nodes(a, x) < t - 1e-9 * (1 + t)) x = next[static_cast<std::size_t>(x) * static_cast<std::size_t>(n) + static_cast<std::size_t>(b)];
+    return x;
   }
   /// @brief True when node m is on the tree path from a to b.
   bool between(int a, int m, int b) const {
@@ -126,9 +126,10 @@ struct EmbedSpace {
     return q;
   }
 
-  /// @brief The solid cross-section through p orthogonal to dir, connected to the cell nearest p,
-  ///        within `reach` of p: its centroid (p itself when empty) and its number of cells.
-  ///        When `target` is given, also whether the section reaches the cell nearest it.
+  /// @brief The solid cross-section through p orthogonal to dir (the cells within half a cell of
+  ///        the plane and `reach` of p) connected to the cell nearest p: its centroid (p itself
+  ///        when empty) and its number of cells. When `target` is given, also whether the section
+  ///        reaches the section's cell nearest it. Flood fill, so it costs the section's size.
   struct Section {
     Eigen::Vector3d centroid;
     int cells = 0;
@@ -139,62 +140,52 @@ struct EmbedSpace {
     Section out;
     out.centroid = p;
     const double hh = grid.h;
-    const Eigen::Vector3d g = grid.to_grid(p);
-    const int R = std::max(1, static_cast<int>(std::ceil(reach / hh)));
-    int c0[3];
-    for (int a = 0; a < 3; ++a) c0[a] = static_cast<int>(std::lround(g[a]));
-    const int W = 2 * R + 1;
-    std::vector<signed char> in(static_cast<std::size_t>(W) * W * W, 0);
-    auto local = [&](int i, int j, int k) { return (static_cast<std::size_t>(k) * W + static_cast<std::size_t>(j)) * W + static_cast<std::size_t>(i); };
-    int seed = -1, goal = -1;
-    double seed_d = 1e300, goal_d = 1e300;
-    for (int k = 0; k < W; ++k)
-      for (int j = 0; j < W; ++j)
-        for (int i = 0; i < W; ++i) {
-          const int x = c0[0] + i - R, y = c0[1] + j - R, z = c0[2] + k - R;
-          if (x < 0 || y < 0 || z < 0 || x >= grid.n[0] || y >= grid.n[1] || z >= grid.n[2]) continue;
-          if (sg.id[grid.index(x, y, z)] < 0) continue;
-          const Eigen::Vector3d q = grid.origin + hh * Eigen::Vector3d(x + 0.5, y + 0.5, z + 0.5);
-          const Eigen::Vector3d d = q - p;
-          const double along = d.dot(dir);
-          if (std::abs(along) > 0.55 * hh) continue;
-          if ((d - along * dir).norm() > reach) continue;
-          in[local(i, j, k)] = 1;
-          const double dd = d.squaredNorm();
-          if (dd < seed_d) {
-            seed_d = dd;
-            seed = static_cast<int>(local(i, j, k));
-          }
-          if (target) {
-            const double dt = (q - *target).squaredNorm();
-            if (dt < goal_d) {
-              goal_d = dt;
-              goal = static_cast<int>(local(i, j, k));
-            }
-          }
-        }
-    if (seed < 0) return out;
-    std::vector<int> stack{seed};
-    in[static_cast<std::size_t>(seed)] = 2;
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    while (!stack.empty()) {
-      const int id = stack.back();
-      stack.pop_back();
-      if (id == goal) out.reached = true;
-      const int i = id % W, j = (id / W) % W, k = id / (W * W);
-      sum += grid.origin + hh * Eigen::Vector3d(c0[0] + i - R + 0.5, c0[1] + j - R + 0.5, c0[2] + k - R + 0.5);
-      ++out.cells;
+    auto in_slab = [&](int v) {
+      const Eigen::Vector3d d = sg.position(v) - p;
+      const double along = d.dot(dir);
+      return std::abs(along) <= 0.55 * hh && (d - along * dir).squaredNorm() <= reach * reach;
+    };
+    // the solid cell of the slab nearest to x, among the cells around x
+    auto nearest = [&](const Eigen::Vector3d& x, bool slab) {
+      const Eigen::Vector3d g = grid.to_grid(x);
+      int best = -1;
+      double bd = 1e300;
       for (int dz = -1; dz <= 1; ++dz)
         for (int dy = -1; dy <= 1; ++dy)
           for (int dx = -1; dx <= 1; ++dx) {
-            const int a = i + dx, b = j + dy, c = k + dz;
-            if (a < 0 || b < 0 || c < 0 || a >= W || b >= W || c >= W) continue;
-            const std::size_t l = local(a, b, c);
-            if (in[l] == 1) {
-              in[l] = 2;
-              stack.push_back(static_cast<int>(l));
-            }
+            const int c[3] = {static_cast<int>(std::lround(g.x())) + dx, static_cast<int>(std::lround(g.y())) + dy,
+                              static_cast<int>(std::lround(g.z())) + dz};
+            if (c[0] < 0 || c[1] < 0 || c[2] < 0 || c[0] >= grid.n[0] || c[1] >= grid.n[1] || c[2] >= grid.n[2]) continue;
+            const int v = sg.id[grid.index(c[0], c[1], c[2])];
+            if (v < 0 || (slab && !in_slab(v))) continue;
+            const double d = (sg.position(v) - x).squaredNorm();
+            if (d < bd) { bd = d; best = v; }
           }
+      return best;
+    };
+    const int seed = nearest(p, true);
+    if (seed < 0) return out;
+    const int goal = target ? nearest(*target, true) : -1;
+    if (stamp_.size() != static_cast<std::size_t>(sg.size())) stamp_.assign(static_cast<std::size_t>(sg.size()), 0);
+    if (++stamp_id_ == 0) {
+      std::fill(stamp_.begin(), stamp_.end(), 0);
+      stamp_id_ = 1;
+    }
+    std::vector<int>& stack = scratch_;
+    stack.assign(1, seed);
+    stamp_[static_cast<std::size_t>(seed)] = stamp_id_;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    while (!stack.empty()) {
+      const int v = stack.back();
+      stack.pop_back();
+      if (v == goal) out.reached = true;
+      sum += sg.position(v);
+      ++out.cells;
+      sg.for_neighbors(v, [&](int w, float) {
+        if (stamp_[static_cast<std::size_t>(w)] == stamp_id_ || !in_slab(w)) return;
+        stamp_[static_cast<std::size_t>(w)] = stamp_id_;
+        stack.push_back(w);
+      });
     }
     out.centroid = sum / double(out.cells);
     return out;
@@ -204,6 +195,51 @@ struct EmbedSpace {
     return section(p, dir, reach).centroid;
   }
 };
+
+/// @brief Fraction of (every fifth of) the solid's cells whose mirror image about the plane
+///        through o with unit normal n is solid too (1 for a mirror-symmetric solid).
+inline double mirror_overlap(const EmbedSpace& s, const Eigen::Vector3d& o, const Eigen::Vector3d& n) {
+  std::size_t hit = 0, all = 0;
+  for (int v = 0; v < s.sg.size(); v += 5) {
+    const Eigen::Vector3d p = s.sg.position(v);
+    const Eigen::Vector3d m = p - 2.0 * (p - o).dot(n) * n;
+    ++all;
+    if (s.voxel_at(m) >= 0) ++hit;
+  }
+  return all ? double(hit) / double(all) : 0.0;
+}
+
+/// @brief The vertical plane of best mirror symmetry of the solid near the point o, with a normal
+///        within 36 degrees of the horizontal unit vector `guess`: its unit normal, a point on it,
+///        and its overlap (see mirror_overlap).
+struct MirrorPlane {
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitX(), point = Eigen::Vector3d::Zero();
+  double overlap = 0;
+};
+inline MirrorPlane mirror_plane(const EmbedSpace& s, const Eigen::Vector3d& o, const Eigen::Vector3d& guess) {
+  MirrorPlane best;
+  best.point = o;
+  auto eval = [&](double th, double off) {
+    const Eigen::Vector3d n(std::cos(th), 0.0, std::sin(th));
+    const Eigen::Vector3d p = o + off * n;
+    const double ov = mirror_overlap(s, p, n);
+    if (ov > best.overlap) {
+      best.overlap = ov;
+      best.normal = n;
+      best.point = p;
+    }
+  };
+  const double deg = 3.14159265358979323846 / 180.0, h = s.h();
+  const double g = std::atan2(guess.z(), guess.x());
+  for (int a = -36; a <= 36; a += 6)
+    for (double off = -4 * h; off <= 4 * h + 1e-12; off += h) eval(g + a * deg, off);
+  // refine angle and offset around the best
+  const double th0 = std::atan2(best.normal.z(), best.normal.x());
+  const double off0 = (best.point - o).dot(best.normal);
+  for (int a = -5; a <= 5; ++a)
+    for (double off = off0 - h; off <= off0 + h + 1e-12; off += 0.25 * h) eval(th0 + a * deg, off);
+  return best;
+}
 
 /// @brief Builds the node graph, all-pairs distances and leaf importances of s.cs.
 inline void index_tree(EmbedSpace& s) {
@@ -218,12 +254,14 @@ inline void index_tree(EmbedSpace& s) {
     s.adj[static_cast<std::size_t>(p)].push_back({static_cast<int>(i), len});
   }
   s.D.assign(n * n, 0.0);
+  s.next.assign(n * n, -1);
   std::vector<int> stack;
   std::vector<char> seen(n);
   for (std::size_t a = 0; a < n; ++a) {
     std::fill(seen.begin(), seen.end(), 0);
     stack.assign(1, static_cast<int>(a));
     seen[a] = 1;
+    s.next[a * n + a] = static_cast<int>(a);
     while (!stack.empty()) {
       const int x = stack.back();
       stack.pop_back();
@@ -231,6 +269,7 @@ inline void index_tree(EmbedSpace& s) {
         if (!seen[static_cast<std::size_t>(y)]) {
           seen[static_cast<std::size_t>(y)] = 1;
           s.D[a * n + static_cast<std::size_t>(y)] = s.D[a * n + static_cast<std::size_t>(x)] + l;
+          s.next[static_cast<std::size_t>(y) * n + a] = x;  // from y, towards a, go to x
           stack.push_back(y);
         }
     }
@@ -292,7 +331,17 @@ inline void build_space_voxels(EmbedSpace& s, const std::vector<Eigen::Vector3d>
   s.ymin = s.lo.y();
   s.ymax = s.hi.y();
   s.H = s.ymax - s.ymin;
-  const double h = (s.hi - s.lo).maxCoeff() / resolution;
+  // cells along the longest side, fewer for a bulky shape: at most about 70k solid cells (by the
+  // mesh's volume), but never under 64 along the longest side
+  double vol = 0;
+  for (const auto& f : F) {
+    const Eigen::Vector3d& a = V[static_cast<std::size_t>(f[0])];
+    vol += a.dot(V[static_cast<std::size_t>(f[1])].cross(V[static_cast<std::size_t>(f[2])])) / 6.0;
+  }
+  const double ext = (s.hi - s.lo).maxCoeff();
+  double h = ext / resolution;
+  const double h_cap = std::cbrt(std::abs(vol) / 70000.0);
+  if (h_cap > h) h = std::min(h_cap, ext / std::min(64, resolution));
   s.grid = voxelize(V, F, h, tree);
   // distances to the surface: solid cells on either side of a surface crossing between two solid
   // cells (a gap thinner than a cell) count as surface too
@@ -310,20 +359,31 @@ inline void build_space_voxels(EmbedSpace& s, const std::vector<Eigen::Vector3d>
 /// @brief Extracts the curve skeleton of the solid graph and indexes its tree.
 inline void build_space_skeleton(EmbedSpace& s) {
   const double h = s.grid.h;
-  // the top of the solid always ends a branch (the top of a head without a protrusion)
+  // the top of the solid and its four horizontal extremes always end branches (the top of a head
+  // without a protrusion, a snout between two nostrils)
   std::vector<int> forced;
   if (s.sg.size() > 0) {
-    double ytop = -1e300;
-    for (int v = 0; v < s.sg.size(); ++v) ytop = std::max(ytop, s.sg.position(v).y());
-    Eigen::Vector3d c = Eigen::Vector3d::Zero();
-    int cnt = 0;
-    for (int v = 0; v < s.sg.size(); ++v)
-      if (s.sg.position(v).y() > ytop - 0.5 * h) { c += s.sg.position(v); ++cnt; }
-    c /= cnt;
-    int best = -1;
-    for (int v = 0; v < s.sg.size(); ++v)
-      if (s.sg.position(v).y() > ytop - 0.5 * h && (best < 0 || (s.sg.position(v) - c).squaredNorm() < (s.sg.position(best) - c).squaredNorm())) best = v;
+    // the middle of the solid's extreme layer along d (the top of a head, a snout, a tail end)
+    auto extreme = [&](const Eigen::Vector3d& d) {
+      double top = -1e300;
+      for (int v = 0; v < s.sg.size(); ++v) top = std::max(top, s.sg.position(v).dot(d));
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      int cnt = 0;
+      for (int v = 0; v < s.sg.size(); ++v)
+        if (s.sg.position(v).dot(d) > top - 0.5 * h) { c += s.sg.position(v); ++cnt; }
+      c /= cnt;
+      int best = -1;
+      for (int v = 0; v < s.sg.size(); ++v)
+        if (s.sg.position(v).dot(d) > top - 0.5 * h && (best < 0 || (s.sg.position(v) - c).squaredNorm() < (s.sg.position(best) - c).squaredNorm())) best = v;
+      return best;
+    };
+    const int best = extreme(Eigen::Vector3d::UnitY());
     forced.push_back(best);
+    for (const Eigen::Vector3d& d : {Eigen::Vector3d(Eigen::Vector3d::UnitX()), Eigen::Vector3d(-Eigen::Vector3d::UnitX()),
+                                     Eigen::Vector3d(Eigen::Vector3d::UnitZ()), Eigen::Vector3d(-Eigen::Vector3d::UnitZ())}) {
+      const int e = extreme(d);
+      if (std::find(forced.begin(), forced.end(), e) == forced.end()) forced.push_back(e);
+    }
     // standing on two feet: the top of the solid on the plane half way between them (the top of a
     // head between raised hands or big ears)
     std::vector<int> bottom, label(static_cast<std::size_t>(s.sg.size()), -1);

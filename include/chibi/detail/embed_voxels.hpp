@@ -154,6 +154,8 @@ inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vect
   }
   g.solid.assign(N, 0);
   for (std::size_t id = 0; id < N; ++id) {
+    const auto c = g.coords(id);
+    if (c[0] == 0 || c[1] == 0 || c[2] == 0 || c[0] == g.n[0] - 1 || c[1] == g.n[1] - 1 || c[2] == g.n[2] - 1) continue;  // border: empty
     if (amb[id]) {
       ++g.ambiguous;
       g.solid[id] = std::abs(tree(g.center(id))) > 0.5 ? 1 : 0;
