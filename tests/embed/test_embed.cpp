@@ -549,6 +549,45 @@ TEST_CASE("embed: real quadrupeds (cow facing +x, spot facing -z, open camel)") 
   check_real({"camel_b.obj", chibi::TemplateKind::quadruped, V3(0, 0, 1), true});
 }
 
+TEST_CASE("embed: holes and extra pieces do not matter (homer with the scalp and a sole cut away, plus a box)") {
+  const auto path = ::chibi_test::real_mesh("homer.obj");
+  if (path.empty()) return;
+  const auto file = chibi::io::read_mesh(path);
+  chibi::MeshData<double> closed;
+  closed.V = file.V;
+  closed.F = file.F;
+  const double ymin = closed.V.col(1).minCoeff(), ymax = closed.V.col(1).maxCoeff(), H = ymax - ymin;
+  const double xmid = 0.5 * (closed.V.col(0).minCoeff() + closed.V.col(0).maxCoeff());
+  // cut: faces above 95% of the height (an open scalp) and under the left foot (its sole)
+  std::vector<int> keep;
+  for (Eigen::Index f = 0; f < closed.F.rows(); ++f) {
+    V3 c = V3::Zero();
+    for (int k = 0; k < 3; ++k) c += closed.V.row(closed.F(f, k)).transpose() / 3.0;
+    const bool scalp = c.y() > ymax - 0.05 * H, sole = c.y() < ymin + 0.025 * H && c.x() > xmid;
+    if (!scalp && !sole) keep.push_back(static_cast<int>(f));
+  }
+  const auto extra = box(V3(xmid + 0.6 * H, ymin, 0.45), V3(xmid + 0.7 * H, ymin + 0.1 * H, 0.55));
+  chibi::MeshData<double> m;
+  m.V.resize(closed.V.rows() + 8, 3);
+  m.V << closed.V, extra.V;
+  m.F.resize(static_cast<Eigen::Index>(keep.size()) + 12, 3);
+  for (std::size_t i = 0; i < keep.size(); ++i) m.F.row(static_cast<Eigen::Index>(i)) = closed.F.row(keep[i]);
+  for (int f = 0; f < 12; ++f) m.F.row(static_cast<Eigen::Index>(keep.size()) + f) = extra.F.row(f).array() + static_cast<int>(closed.V.rows());
+  REQUIRE(m.F.rows() < closed.F.rows());
+  const auto r = chibi::embed(m);
+  INFO(chibi::embed_report(r));
+  CHECK(r.chosen == chibi::TemplateKind::human);
+  CHECK(r.ambiguous_cells > 0);  // the holes were seen
+  CHECK(r.pieces >= 2);          // and the box
+  CHECK(r.front.isApprox(V3(0, 0, 1)));
+  for (const auto& j : r.skeleton.joints) {
+    INFO(j.name);
+    CHECK(winding(closed, j.position) > 0.5);  // inside the intact character
+    if (j.side == chibi::Side::left) CHECK(j.position.x() > xmid);
+    if (j.side == chibi::Side::right) CHECK(j.position.x() < xmid);
+  }
+}
+
 TEST_CASE("embed: the elephant's skeleton agrees with its reference skeleton (elephant.tgf)") {
   const auto mpath = ::chibi_test::real_mesh("elephant.obj");
   const auto tpath = ::chibi_test::real_mesh("elephant.tgf");

@@ -196,11 +196,11 @@ struct EmbedSpace {
   }
 };
 
-/// @brief Fraction of (every fifth of) the solid's cells whose mirror image about the plane
+/// @brief Fraction of (every stride-th of) the solid's cells whose mirror image about the plane
 ///        through o with unit normal n is solid too (1 for a mirror-symmetric solid).
-inline double mirror_overlap(const EmbedSpace& s, const Eigen::Vector3d& o, const Eigen::Vector3d& n) {
+inline double mirror_overlap(const EmbedSpace& s, const Eigen::Vector3d& o, const Eigen::Vector3d& n, int stride = 5) {
   std::size_t hit = 0, all = 0;
-  for (int v = 0; v < s.sg.size(); v += 5) {
+  for (int v = 0; v < s.sg.size(); v += stride) {
     const Eigen::Vector3d p = s.sg.position(v);
     const Eigen::Vector3d m = p - 2.0 * (p - o).dot(n) * n;
     ++all;
@@ -219,10 +219,11 @@ struct MirrorPlane {
 inline MirrorPlane mirror_plane(const EmbedSpace& s, const Eigen::Vector3d& o, const Eigen::Vector3d& guess) {
   MirrorPlane best;
   best.point = o;
+  const int stride = std::max(5, s.sg.size() / 4000);  // about 4000 cells per trial
   auto eval = [&](double th, double off) {
     const Eigen::Vector3d n(std::cos(th), 0.0, std::sin(th));
     const Eigen::Vector3d p = o + off * n;
-    const double ov = mirror_overlap(s, p, n);
+    const double ov = mirror_overlap(s, p, n, stride);
     if (ov > best.overlap) {
       best.overlap = ov;
       best.normal = n;
@@ -232,12 +233,13 @@ inline MirrorPlane mirror_plane(const EmbedSpace& s, const Eigen::Vector3d& o, c
   const double deg = 3.14159265358979323846 / 180.0, h = s.h();
   const double g = std::atan2(guess.z(), guess.x());
   for (int a = -36; a <= 36; a += 6)
-    for (double off = -4 * h; off <= 4 * h + 1e-12; off += h) eval(g + a * deg, off);
+    for (double off = -4 * h; off <= 4 * h + 1e-12; off += 2 * h) eval(g + a * deg, off);
   // refine angle and offset around the best
   const double th0 = std::atan2(best.normal.z(), best.normal.x());
   const double off0 = (best.point - o).dot(best.normal);
-  for (int a = -5; a <= 5; ++a)
-    for (double off = off0 - h; off <= off0 + h + 1e-12; off += 0.25 * h) eval(th0 + a * deg, off);
+  for (int a = -4; a <= 4; a += 2)
+    for (double off = off0 - h; off <= off0 + h + 1e-12; off += 0.5 * h) eval(th0 + a * deg, off);
+  best.overlap = mirror_overlap(s, best.point, best.normal);
   return best;
 }
 
