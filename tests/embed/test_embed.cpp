@@ -420,6 +420,51 @@ TEST_CASE("embed: any up axis; a given front; hints are kept; the tail can be tu
   for (const auto& j : r2.skeleton.joints) CHECK(text.find("\n" + j.name + " ") != std::string::npos);
 }
 
+TEST_CASE("embed: hints find hands lying against the body and decide left and right") {
+  // narrow shoulders and arms down: the upper arms merge with the chest
+  chibi::samples::HumanParams p;
+  p.resolution = 56;
+  p.head_ratio = 7;
+  p.arm_angle_deg = 75;
+  p.shoulder_width = 0.15;
+  p.body_leg_ratio = 0.4;
+  p.height = 1.5;
+  const auto s = chibi::samples::human<double>(p);
+  const auto V = verts(s.mesh);
+  chibi::EmbedOptions<double> o;
+  o.hints["wrist_l"] = jpos(s.skeleton, "wrist_l");
+  o.hints["wrist_r"] = jpos(s.skeleton, "wrist_r");
+  const auto r = chibi::embed(s.mesh, chibi::EmbedTemplate::human, o);
+  check_structure(r.skeleton, chibi::human_template<double>());
+  CHECK(r.front.isApprox(V3(0, 0, 1)));
+  CHECK(jpos(r.skeleton, "wrist_l").isApprox(o.hints["wrist_l"]));
+  for (const auto& j : r.skeleton.joints) {
+    INFO(j.name);
+    CHECK(winding(s.mesh, j.position) > 0.5);
+    if (j.side != chibi::Side::center) CHECK((j.side == chibi::Side::left) == (j.position.x() > 0));
+  }
+  // the hands were found where the hints are: the elbows hang between shoulders and wrists, and
+  // the whole skeleton is near the truth
+  for (const char* side : {"_l", "_r"}) {
+    const V3 e = jpos(r.skeleton, std::string("elbow") + side), w = jpos(r.skeleton, std::string("wrist") + side);
+    CHECK(e.y() > w.y());
+    CHECK(std::abs(e.x()) > 0.02 * p.height);
+  }
+  Accuracy acc;
+  accumulate(acc, r.skeleton, s.skeleton, p.height, 0);
+  MESSAGE("arms against the body, with wrist hints: mean error " << 100 * acc.sum / acc.count << "% of the height, worst "
+                                                                  << 100 * acc.worst << "% (" << acc.worst_name << ")");
+  CHECK(acc.sum / acc.count < 0.05);
+  // hints with the sides the other way round: the character is taken to face -z
+  chibi::EmbedOptions<double> sw;
+  sw.hints["wrist_l"] = jpos(s.skeleton, "wrist_r");
+  sw.hints["wrist_r"] = jpos(s.skeleton, "wrist_l");
+  const auto r2 = chibi::embed(s.mesh, chibi::EmbedTemplate::human, sw);
+  CHECK(r2.front.isApprox(V3(0, 0, -1)));
+  CHECK(r2.left.isApprox(V3(-1, 0, 0)));
+  CHECK(jpos(r2.skeleton, "ankle_l").x() < 0);
+}
+
 // ---------------------------------------------------------------- the real characters
 
 namespace {

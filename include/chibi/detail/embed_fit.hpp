@@ -13,6 +13,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -221,6 +222,47 @@ inline std::size_t common_prefix(const EmbedSpace& s, const std::vector<int>& a,
     j0 = bj;
   }
   return k;
+}
+
+/// @brief Distance from p to leaf l's branch (the path from the leaf to its junction).
+inline double branch_distance(const EmbedSpace& s, int l, const Eigen::Vector3d& p) {
+  double best = (s.node_pos(l) - p).norm();
+  if (s.adj[static_cast<std::size_t>(l)].empty()) return best;
+  const Polyline q = s.path(l, s.adj[static_cast<std::size_t>(l)].front().first);
+  for (const auto& x : q.p) best = std::min(best, (x - p).norm());
+  return best;
+}
+
+/// @brief Cost of the user's hints for extremity roles: 20 * (distance / height) from each hinted
+///        joint to the branch of the leaf given that role; a left/right pair of leaves takes the
+///        better of its two matchings. `roles` maps a joint name without side to the leaf (or pair).
+struct HintCache {
+  std::unordered_map<long long, double> d;  // (leaf, hint index) -> branch distance
+  double get(const EmbedSpace& s, int leaf, std::size_t hint) {
+    const long long key = static_cast<long long>(leaf) * 64 + static_cast<long long>(hint);
+    const auto it = d.find(key);
+    if (it != d.end()) return it->second;
+    return d[key] = branch_distance(s, leaf, s.hints[hint].second);
+  }
+};
+inline double hint_cost(const EmbedSpace& s, HintCache& cache, const std::string& role, int a, int b = -1) {
+  double e = 0;
+  double dl = -1, dr = -1, dl2 = -1, dr2 = -1;
+  for (std::size_t k = 0; k < s.hints.size(); ++k) {
+    const std::string& n = s.hints[k].first;
+    if (b < 0) {
+      if (n == role) e += 20.0 * cache.get(s, a, k) / s.H;
+      continue;
+    }
+    if (n == role + "_l") { dl = cache.get(s, a, k); dl2 = cache.get(s, b, k); }
+    if (n == role + "_r") { dr = cache.get(s, b, k); dr2 = cache.get(s, a, k); }
+  }
+  if (b >= 0) {
+    // matching a -> left, b -> right, or the other way
+    const double m1 = (dl >= 0 ? dl : 0) + (dr >= 0 ? dr : 0), m2 = (dl2 >= 0 ? dl2 : 0) + (dr2 >= 0 ? dr2 : 0);
+    e += 20.0 * std::min(m1, m2) / s.H;
+  }
+  return e;
 }
 
 /// @brief Candidate leaves: the k most important, plus the extreme leaf in each of 14 directions

@@ -25,6 +25,7 @@ namespace chibi::detail {
 /// @brief The extremity assignment of a human.
 struct HumanChoice {
   int foot[2] = {-1, -1}, hand[2] = {-1, -1}, head = -1, pelvis = -1, chest = -1, neck_base = -1;
+  bool hands_pinned = false;  ///< the hands were fixed by hints (the arm terms are not scored)
   double cost = std::numeric_limits<double>::infinity();
 };
 
@@ -32,14 +33,14 @@ struct HumanChoice {
 /// @brief Scores one human assignment (lower is better); infinity when it is not a human layout.
 ///        `terms`, when given, receives the weighted cost terms (for diagnostics).
 inline double score_human(const EmbedSpace& s, HumanChoice& c, std::vector<std::pair<const char*, double>>* terms = nullptr,
-                          std::unordered_map<long long, double>* cache = nullptr) {
+                          std::unordered_map<long long, double>* cache = nullptr, HintCache* hints = nullptr) {
   const double H = s.H, inf = std::numeric_limits<double>::infinity();
   const int f1 = c.foot[0], f2 = c.foot[1], a1 = c.hand[0], a2 = c.hand[1], h = c.head;
   const int P = s.median(f1, f2, h);
   if (P == f1 || P == f2 || P == h) return inf;
   // where each arm joins the central line (pelvis junction -> head)
   const int m1 = s.median(a1, h, P), m2 = s.median(a2, h, P);
-  if (m1 == a1 || m2 == a2 || m1 == h || m2 == h) return inf;
+  if (!c.hands_pinned && (m1 == a1 || m2 == a2 || m1 == h || m2 == h)) return inf;
   const int C = s.dist_nodes(m1, P) >= s.dist_nodes(m2, P) ? m1 : m2;  // the upper one
   c.pelvis = P;
   c.chest = C;
@@ -81,17 +82,53 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c, std::vector<std::
       {"arms vs legs", 2.0 * band_penalty((La1 + La2) / (Lf1 + Lf2), 0.5, 2.0)},
       {"head vs body", 2.0 * band_penalty(Lh / std::max(Lt, 1e-9), 0.5, 15.0)},
       {"weak extremities", 1.0 * weak},
+      {"hints", hints && !s.hints.empty() ? hint_cost(s, *hints, "head", h) + hint_cost(s, *hints, "wrist", a1, a2) +
+                                                hint_cost(s, *hints, "ankle", f1, f2)
+                                          : 0.0},
   };
   double e = 0;
-  for (const auto& x : t) e += x.second;
+  for (const auto& x : t) {
+    const std::string n = x.first;
+    const bool arm_term = n == "one chest" || n == "hands symmetric" || n == "proportions" || n == "chest above pelvis" ||
+                          n == "arms vs legs" || n == "head vs body" || n == "equal lengths" || n == "neck";
+    if (c.hands_pinned && arm_term) continue;
+    e += x.second;
+  }
+  if (c.hands_pinned)  // the legs' proportions still count
+    e += 3.0 * (band_penalty(std::min(Lf1, Lf2), 0.1, 0.75) + band_penalty(s.yrel(pP), 0.08, 0.7)) + 2.0 * std::abs(Lf1 - Lf2) / (Lf1 + Lf2);
   if (terms) terms->assign(std::begin(t), std::end(t));
   return e;
 }
 
 /// @brief Exhaustive search over the candidate leaves.
 inline HumanChoice choose_human(const EmbedSpace& s) {
-  const std::vector<int> cand = top_leaves(s, 12);
+  std::vector<int> cand = top_leaves(s, 12);
   std::unordered_map<long long, double> neck_cache;  // narrowing of the path chest -> head
+  HintCache hint_cache;
+  // hints for both wrists pin the hands to the leaves nearest them (an arm lying against the body
+  // joins the extraction tree anywhere, so the arm terms would not be fair)
+  int pinned[2] = {-1, -1};
+  {
+    std::size_t hl = s.hints.size(), hr = s.hints.size();
+    for (std::size_t k = 0; k < s.hints.size(); ++k) {
+      if (s.hints[k].first == "wrist_l") hl = k;
+      if (s.hints[k].first == "wrist_r") hr = k;
+    }
+    if (hl < s.hints.size() && hr < s.hints.size()) {
+      for (int side = 0; side < 2; ++side) {
+        const std::size_t k = side == 0 ? hl : hr;
+        double bd = std::numeric_limits<double>::infinity();
+        for (int l : s.leaves) {
+          if (l == pinned[0]) continue;
+          const double d = hint_cache.get(s, l, k);
+          if (d < bd) { bd = d; pinned[side] = l; }
+        }
+      }
+      for (int l : pinned)
+        if (l >= 0 && std::find(cand.begin(), cand.end(), l) == cand.end()) cand.push_back(l);
+    }
+  }
+  const bool pin = pinned[0] >= 0 && pinned[1] >= 0;
   HumanChoice best;
   const std::size_t m = cand.size();
   for (std::size_t i = 0; i < m; ++i)
@@ -103,7 +140,8 @@ inline HumanChoice choose_human(const EmbedSpace& s) {
         if (h == f1 || h == f2) continue;
         for (std::size_t a = 0; a < m; ++a)
           for (std::size_t b = a + 1; b < m; ++b) {
-            const int a1 = cand[a], a2 = cand[b];
+            const int a1 = pin ? pinned[0] : cand[a], a2 = pin ? pinned[1] : cand[b];
+            if (pin && (a > 0 || b > 1)) continue;  // one pass when the hands are pinned
             if (a1 == f1 || a1 == f2 || a1 == h || a2 == f1 || a2 == f2 || a2 == h) continue;
             HumanChoice c;
             c.foot[0] = f1;
@@ -111,7 +149,8 @@ inline HumanChoice choose_human(const EmbedSpace& s) {
             c.hand[0] = a1;
             c.hand[1] = a2;
             c.head = h;
-            c.cost = score_human(s, c, nullptr, &neck_cache);
+            c.hands_pinned = pin;
+            c.cost = score_human(s, c, nullptr, &neck_cache, &hint_cache);
             if (c.cost < best.cost) best = c;
           }
       }
@@ -129,6 +168,8 @@ struct HumanPlacement {
   Eigen::Vector3d lateral = Eigen::Vector3d::UnitX();  ///< unit, horizontal, from member 1 towards member 0 of the pairs
   MirrorPlane mirror;                                   ///< the solid's best vertical mirror plane
   bool legs_part = false;  ///< the two legs are separate somewhere above the ground
+  bool arm_on_body[2] = {false, false};  ///< the arm's path ran through the torso (arm lying against it)
+  bool arms_on_body = false;             ///< both arms' paths parted low in the torso: placed by the torso
 };
 
 
@@ -273,6 +314,35 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
     out.elbow[i] = s.section_centroid(e, q.tangent(closest_arc(q, e), 2 * h), std::max(2.0 * s.radius_at(e), 2.5 * h));
     const Eigen::Vector3d w = q.at(sw);
     out.wrist[i] = s.section_centroid(w, q.tangent(sw, 2 * h), std::max(2.0 * s.radius_at(w), 2.5 * h));
+    // an arm lying against the body: its path runs through the torso, much thicker than the
+    // forearm; then the shoulder is at the outside of the body's horizontal section at the chest
+    // (one arm's radius in) and the elbow half way to the wrist
+    std::vector<float> rm, rf;
+    for (std::size_t k = 0; k < q.size(); ++k) {
+      const double t = (q.s[k] - s_sh) / std::max(sw - s_sh, 1e-12);
+      if (t >= 0.25 && t <= 0.75) rm.push_back(q.r[k]);
+      if (t >= 0.8 && t <= 1.0) rf.push_back(q.r[k]);
+    }
+    std::sort(rm.begin(), rm.end());
+    std::sort(rf.begin(), rf.end());
+    if (!rm.empty() && !rf.empty() && rm[rm.size() / 2] > 1.8f * rf[rf.size() / 2]) {
+      out.arm_on_body[i] = true;
+      const double r_fore = rf[rf.size() / 2];
+      Eigen::Vector3d c = q.p.front();
+      c.y() -= 0.02 * H;
+      Eigen::Vector3d side = horizontal(out.wrist[i] - c);
+      if (side.norm() > 0) {
+        side.normalize();
+        const auto sec = s.section(c, up, 0.35 * H, nullptr, &side);
+        if (std::isfinite(sec.extent) && sec.extent > 2.0 * r_fore) {
+          const Eigen::Vector3d sh = c + (sec.extent - 1.5 * r_fore) * side;
+          if (s.voxel_at(sh) >= 0) out.shoulder[i] = sh;
+        }
+      }
+      Eigen::Vector3d mid = 0.5 * (out.shoulder[i] + out.wrist[i]);
+      if (s.voxel_at(mid) < 0) mid = s.section_centroid(mid, up, 0.05 * H);
+      if (s.voxel_at(mid) >= 0) out.elbow[i] = mid;
+    }
   }
   // the body's lateral axis: the normal of the solid's mirror plane when it has one, else the
   // line through the hips and the shoulders
@@ -286,6 +356,35 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
     out.mirror = mp;
     if (mp.overlap > 0.75) lat = mp.normal.dot(lat) >= 0 ? mp.normal : Eigen::Vector3d(-mp.normal);
     out.lateral = lat;
+  }
+  // arms whose centred paths part only low in the torso lie against the body all along: place
+  // them by the torso instead (shoulders at the outside of the chest's section, elbows half way
+  // to the wrists, wrists a quarter of the arm up from the hand tips)
+  out.arms_on_body = y_div < out.crotch_y + 0.5 * (out.neck.y() - out.crotch_y);
+  if (out.arms_on_body) {
+    const double yc = out.crotch_y + 0.75 * (out.neck.y() - out.crotch_y);
+    const Eigen::Vector3d c = central.at(arc_at_height(central, yc));
+    for (int i = 0; i < 2; ++i) {
+      Eigen::Vector3d side = horizontal(out.hand_tip[i] - c);
+      const double dl = side.dot(out.lateral);
+      side = dl >= 0 ? out.lateral : Eigen::Vector3d(-out.lateral);
+      std::vector<float> rf;
+      const Polyline& q = out.arm[i];
+      for (std::size_t k = 0; k < q.size(); ++k)
+        if (q.s[k] > q.length() - 0.1 * H) rf.push_back(q.r[k]);
+      std::sort(rf.begin(), rf.end());
+      const double r_fore = rf.empty() ? 2 * h : double(rf[rf.size() / 2]);
+      const auto sec = s.section(c, up, 0.4 * H, nullptr, &side);
+      Eigen::Vector3d sh = c + std::max(0.0, sec.extent - 1.5 * r_fore) * side;
+      if (s.voxel_at(sh) < 0) sh = c + 0.5 * std::max(0.0, sec.extent) * side;
+      out.shoulder[i] = sh;
+      Eigen::Vector3d w = out.hand_tip[i] + 0.24 * (sh - out.hand_tip[i]);
+      if (s.voxel_at(w) < 0) w = q.at(q.length() - 0.24 * (sh - out.hand_tip[i]).norm());
+      out.wrist[i] = w;
+      Eigen::Vector3d e = 0.5 * (sh + w);
+      if (s.voxel_at(e) < 0) e = s.section_centroid(e, up, 0.06 * H);
+      out.elbow[i] = e;
+    }
   }
   // the shoulders belong to the torso, not to the pose: make them mirror images across the body
   // (same height, same distance out, same depth), where that keeps them inside
@@ -316,7 +415,8 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
   // chest a little below the shoulders, on the central path
   const double y_sh = 0.5 * (out.shoulder[0].y() + out.shoulder[1].y());
   const double s_pelvis = arc_at_height(central, out.pelvis.y());
-  const double s_chest = std::max(arc_at_height(central, 0.5 * (y_sh - 0.03 * H + y_div - 0.035 * H)), s_pelvis + 2 * h);
+  const double y_chest = out.arms_on_body ? y_sh - 0.03 * H : 0.5 * (y_sh - 0.03 * H + y_div - 0.035 * H);
+  const double s_chest = std::max(arc_at_height(central, y_chest), s_pelvis + 2 * h);
   out.chest = central.at(s_chest);
   out.spine = 0.5 * (out.pelvis + out.chest);
   out.spine = central.at(arc_at_height(central, out.spine.y()));

@@ -165,78 +165,33 @@ inline void symmetrize_joints(std::vector<std::pair<std::string, Eigen::Vector3d
   }
 }
 
-[[noreturn]] inline void embed_fail(const std::string& what, const char* kind) {
-  fail(ErrorCode::embedding_failed, "embed", what, " (", kind,
-       "); try another template (--template / EmbedTemplate), the right up axis (--up / EmbedOptions::up), "
-       "a skeleton file (--skeleton), or joint hints for the parts that were missed (--hint name=x,y,z / EmbedOptions::hints)");
+/// @brief What a refused embedding's message suggests.
+inline const char* embed_advice() {
+  return "; try another template (--template / EmbedTemplate), the right up axis (--up / EmbedOptions::up), "
+         "a skeleton file (--skeleton), or joint hints for the parts that were missed (--hint name=x,y,z / EmbedOptions::hints)";
 }
 
-/// @brief Runs the pipeline on the canonical mesh (V: +Y up).
-/// @throws chibi::Error (embedding_failed) when no trustworthy embedding is found.
-inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const std::vector<std::array<int, 3>>& F,
-                                  const EmbedJob& job) {
-  using clock = std::chrono::steady_clock;
-  EmbedOutcome out;
-  auto t0 = clock::now();
-  const WindingTree tree(V, F);
-  out.t_tree = embed_seconds_since(t0);
-  t0 = clock::now();
-  EmbedSpace s;
-  build_space_voxels(s, V, F, tree, job.resolution);
-  out.t_voxels = embed_seconds_since(t0);
-  t0 = clock::now();
-  build_space_skeleton(s);
-  out.t_skeleton = embed_seconds_since(t0);
-  out.grid = s.grid.n;
-  out.ambiguous_cells = s.grid.ambiguous;
-  out.solid_cells = s.sg.solid_total;
-  out.pieces = s.sg.pieces;
-  out.leaves = s.leaves.size();
-  if (s.sg.size() < 50 || s.n < 3)
-    embed_fail("the mesh encloses almost no volume at this resolution (" + std::to_string(s.sg.size()) + " solid cells)", "no solid");
-  if (s.sg.pieces > 1 && double(s.sg.size()) < 0.9 * double(s.sg.solid_total))
-    out.warnings.push_back("the solid has " + std::to_string(s.sg.pieces) + " separate pieces; the skeleton is in the largest (" +
-                           std::to_string(int(100.0 * s.sg.size() / double(s.sg.solid_total))) + "% of the volume)");
-  t0 = clock::now();
+[[noreturn]] inline void embed_fail(const std::string& what, const char* kind) {
+  fail(ErrorCode::embedding_failed, "embed", what, " (", kind, ")", embed_advice());
+}
+
+/// @brief The reason in a refused embedding's message (without the prefix and the advice).
+inline std::string embed_reason(const std::string& msg) {
+  std::string r = msg;
+  const std::size_t a = r.find(": ");
+  if (a != std::string::npos) r = r.substr(a + 2);
+  const std::size_t b = r.find(embed_advice());
+  if (b != std::string::npos) r = r.substr(0, b);
+  return r;
+}
+
+/// @brief Fits template `kind` (1 human, 2 quadruped) to the prepared space and checks the result.
+/// @throws chibi::Error (embedding_failed) when the fit is not trustworthy.
+inline void fit_template(const EmbedSpace& s, const WindingTree& tree, const EmbedJob& job, int kind, const HumanChoice& hc,
+                         const QuadrupedChoice& qc, EmbedOutcome& out) {
   const double H = s.H;
-
-  // ---- template choice
-  HumanChoice hc;
-  QuadrupedChoice qc;
-  if (job.kind != 2) hc = choose_human(s);
-  if (job.kind != 1) qc = choose_quadruped(s, job.tail);
-  auto spine_rise = [&](int a, int b) {  // |vertical| / length of the segment between two nodes
-    const Eigen::Vector3d d = s.node_pos(b) - s.node_pos(a);
-    return d.norm() > 0 ? std::abs(d.y()) / d.norm() : 0.0;
-  };
-  int kind = job.kind;
-  std::ostringstream why;
-  why.precision(3);
-  if (kind == 0) {
-    // the body's axis decides first (upright for a human, level for a quadruped), then the costs
-    // (the quadruped's without the price of a missing tail)
-    const bool human_ok = hc.head >= 0 && std::isfinite(hc.cost) && spine_rise(hc.pelvis, hc.chest) > 0.8;
-    const bool quad_ok = qc.head >= 0 && std::isfinite(qc.cost) && spine_rise(qc.pelvis, qc.chest) < 0.7;
-    const double hcost = human_ok ? hc.cost : std::numeric_limits<double>::infinity();
-    const double qbase = qc.tail >= 0 ? qc.cost : qc.cost - qc.tail_cost;
-    const double qcost = quad_ok ? qbase + 0.5 : std::numeric_limits<double>::infinity();
-    if (!human_ok && !quad_ok) embed_fail("neither a standing human nor a quadruped on four feet was found", "automatic template");
-    kind = hcost <= qcost ? 1 : 2;
-    if (kind == 1)
-      why << "human: two feet on the ground, an upright body (pelvis to chest " << int(std::round(std::asin(std::min(1.0, spine_rise(hc.pelvis, hc.chest))) * 57.3))
-          << " degrees from horizontal), arms and a head; fit cost " << hc.cost
-          << (quad_ok ? " vs " + std::to_string(qcost) + " as a quadruped" : std::string(", no quadruped layout"));
-    else
-      why << "quadruped: four feet on the ground, a horizontal body (pelvis to chest " << int(std::round(std::asin(std::min(1.0, spine_rise(qc.pelvis, qc.chest))) * 57.3))
-          << " degrees from horizontal), a head in front; fit cost " << qcost
-          << (human_ok ? " vs " + std::to_string(hc.cost) + " as a human" : std::string(", no human layout"));
-  } else {
-    why << "requested";
-  }
-  out.kind = kind;
-  out.why = why.str();
   const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
-
+  out.kind = kind;
   if (kind == 1) {
     if (hc.head < 0 || !std::isfinite(hc.cost)) embed_fail("no two feet, two hands and a head were found in the shape's extremities", "human template");
     if (hc.cost > 8.0)
@@ -246,7 +201,7 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
     if (!p.legs_part) embed_fail("the two feet found are not on separate legs", "human template");
     // front: given, or voted among the two horizontal normals of the body's lateral axis (the
     // normal of the solid's mirror plane, or the line through the hips and shoulders)
-    Eigen::Vector3d lat = p.lateral;
+    const Eigen::Vector3d lat = p.lateral;
     Eigen::Vector3d front;
     if (job.front) {
       front = *job.front;
@@ -291,7 +246,30 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
   }
   if (job.tail == 1 && kind == 2 && !out.tail) embed_fail("no tail was found", "quadruped template with tail");
 
-  // ---- hints: the user's positions win
+  // ---- hints: sided hints name the sides (swap left and right if they say so), then the user's
+  // positions win
+  {
+    int agree = 0, disagree = 0;
+    for (const auto& [name, pos] : job.hints) {
+      const Side sd = side_from_name(name);
+      if (sd == Side::center) continue;
+      const std::string other = name.substr(0, name.size() - 2) + (sd == Side::left ? "_r" : "_l");
+      bool has = false;
+      for (const auto& j : out.joints) has = has || j.first == name;
+      if (!has) continue;
+      const double d_same = (joint_ref(out.joints, name) - pos).norm(), d_other = (joint_ref(out.joints, other) - pos).norm();
+      (d_same <= d_other ? agree : disagree) += 1;
+    }
+    if (disagree > agree) {
+      out.front = -out.front;
+      out.left = -out.left;
+      out.front_source += ", sides from the hints";
+      for (auto& j : out.joints) {
+        const Side sd = side_from_name(j.first);
+        if (sd != Side::center) j.first = j.first.substr(0, j.first.size() - 2) + (sd == Side::left ? "_r" : "_l");
+      }
+    }
+  }
   for (const auto& [name, pos] : job.hints) {
     bool found = false;
     for (auto& j : out.joints)
@@ -318,15 +296,13 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
       if (ov > best) { best = ov; best_off = off + d; }
     }
     out.symmetry = best;
-    if (job.symmetrize && best > 0.85) {
+    if (job.symmetrize && best > 0.85 && job.hints.empty()) {
       auto sym = out.joints;
       symmetrize_joints(sym, best_off * n, n, 0.04 * H);
-      if (job.hints.empty()) {
-        // keep a mirrored joint only where it is still inside the solid
-        for (std::size_t k = 0; k < sym.size(); ++k)
-          if (s.voxel_at(sym[k].second) >= 0 || s.voxel_at(out.joints[k].second) < 0) out.joints[k].second = sym[k].second;
-        out.symmetrized = true;
-      }
+      // keep a mirrored joint only where it is still inside the solid
+      for (std::size_t k = 0; k < sym.size(); ++k)
+        if (s.voxel_at(sym[k].second) >= 0 || s.voxel_at(out.joints[k].second) < 0) out.joints[k].second = sym[k].second;
+      out.symmetrized = true;
     }
   }
 
@@ -349,6 +325,11 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
           if (d < best && std::abs(tree(c)) > 0.5) { best = d; bp = c; }
         }
     if (best == 1e300) embed_fail("joint '" + j.first + "' is outside the mesh and no inside point is near", kind == 1 ? "human template" : "quadruped template");
+    if (job.hints.empty() || (bp - j.second).norm() > 0) {
+      bool hinted = false;
+      for (const auto& hnt : job.hints) hinted = hinted || hnt.first == j.first;
+      if (hinted) out.warnings.push_back("hint for '" + j.first + "' is outside the mesh; moved to the nearest inside point");
+    }
     j.second = bp;
   }
 
@@ -380,8 +361,113 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
       if (s.yrel(P(f)) > 0.25) embed_fail(std::string("foot '") + f + "' is not near the ground", kname);
   }
   out.quality = std::exp(-out.cost / 4.0);
-  out.t_fit = embed_seconds_since(t0);
+}
+
+/// @brief The extremity hints of a job (positions of joints that end limbs in either template).
+inline std::vector<std::pair<std::string, Eigen::Vector3d>> extremity_hints(const EmbedJob& job) {
+  static const char* names[] = {"head", "wrist_l", "wrist_r", "ankle_l", "ankle_r", "forefoot_l", "forefoot_r", "hindfoot_l", "hindfoot_r", "tail"};
+  std::vector<std::pair<std::string, Eigen::Vector3d>> out;
+  for (const auto& h : job.hints)
+    for (const char* n : names)
+      if (h.first == n) out.push_back(h);
   return out;
+}
+
+/// @brief Runs the pipeline on the canonical mesh (V: +Y up).
+/// @throws chibi::Error (embedding_failed) when no trustworthy embedding is found.
+inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const std::vector<std::array<int, 3>>& F,
+                                  const EmbedJob& job) {
+  using clock = std::chrono::steady_clock;
+  EmbedOutcome out;
+  auto t0 = clock::now();
+  const WindingTree tree(V, F);
+  out.t_tree = embed_seconds_since(t0);
+  t0 = clock::now();
+  EmbedSpace s;
+  build_space_voxels(s, V, F, tree, job.resolution);
+  out.t_voxels = embed_seconds_since(t0);
+  t0 = clock::now();
+  const auto ext_hints = extremity_hints(job);
+  std::vector<Eigen::Vector3d> tips;
+  for (const auto& h : ext_hints) tips.push_back(h.second);
+  build_space_skeleton(s, tips);
+  s.hints = ext_hints;
+  out.t_skeleton = embed_seconds_since(t0);
+  out.grid = s.grid.n;
+  out.ambiguous_cells = s.grid.ambiguous;
+  out.solid_cells = s.sg.solid_total;
+  out.pieces = s.sg.pieces;
+  out.leaves = s.leaves.size();
+  if (s.sg.size() < 50 || s.n < 3)
+    embed_fail("the mesh encloses almost no volume at this resolution (" + std::to_string(s.sg.size()) + " solid cells)", "no solid");
+  std::vector<std::string> warnings;
+  if (s.sg.pieces > 1 && double(s.sg.size()) < 0.9 * double(s.sg.solid_total))
+    warnings.push_back("the solid has " + std::to_string(s.sg.pieces) + " separate pieces; the skeleton is in the largest (" +
+                       std::to_string(int(100.0 * s.sg.size() / double(s.sg.solid_total))) + "% of the volume)");
+  t0 = clock::now();
+
+  // ---- template choice: the body's axis decides first (upright for a human, level for a
+  // quadruped), then the fit costs (the quadruped's without the price of a missing tail); in
+  // automatic mode a template whose fit fails its checks gives way to the other
+  HumanChoice hc;
+  QuadrupedChoice qc;
+  if (job.kind != 2) hc = choose_human(s);
+  if (job.kind != 1) qc = choose_quadruped(s, job.tail);
+  auto spine_rise = [&](int a, int b) {  // |vertical| / length of the segment between two nodes
+    if (a < 0 || b < 0) return 0.0;
+    const Eigen::Vector3d d = s.node_pos(b) - s.node_pos(a);
+    return d.norm() > 0 ? std::abs(d.y()) / d.norm() : 0.0;
+  };
+  auto degrees = [&](double rise) { return int(std::round(std::asin(std::min(1.0, rise)) * 57.2958)); };
+  std::vector<int> order;
+  std::string why_h, why_q;
+  if (job.kind == 0) {
+    const bool human_ok = hc.head >= 0 && std::isfinite(hc.cost) &&
+                          std::max(spine_rise(hc.pelvis, hc.chest), spine_rise(hc.pelvis, hc.head)) > 0.8;
+    const bool quad_ok = qc.head >= 0 && std::isfinite(qc.cost) && spine_rise(qc.pelvis, qc.chest) < 0.7;
+    const double hcost = human_ok ? hc.cost : std::numeric_limits<double>::infinity();
+    const double qbase = qc.tail >= 0 ? qc.cost : qc.cost - qc.tail_cost;
+    const double qcost = quad_ok ? qbase + 0.5 : std::numeric_limits<double>::infinity();
+    if (!human_ok && !quad_ok) embed_fail("neither a standing human nor a quadruped on four feet was found", "automatic template");
+    std::ostringstream wh, wq;
+    wh.precision(3);
+    wq.precision(3);
+    wh << "human: two feet on the ground, an upright body (pelvis to head " << degrees(spine_rise(hc.pelvis, hc.head))
+       << " degrees from horizontal), arms and a head; fit cost " << hc.cost;
+    if (quad_ok) wh << " vs " << qcost << " as a quadruped";
+    else wh << ", no quadruped layout";
+    wq << "quadruped: four feet on the ground, a horizontal body (pelvis to chest " << degrees(spine_rise(qc.pelvis, qc.chest))
+       << " degrees from horizontal), a head in front; fit cost " << qcost;
+    if (human_ok) wq << " vs " << hc.cost << " as a human";
+    else wq << ", no human layout";
+    why_h = wh.str();
+    why_q = wq.str();
+    order.push_back(hcost <= qcost ? 1 : 2);
+    if ((order[0] == 1 && quad_ok) || (order[0] == 2 && human_ok)) order.push_back(3 - order[0]);
+  } else {
+    order.push_back(job.kind);
+    why_h = why_q = "requested";
+  }
+  std::string first_failure;
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    EmbedOutcome attempt = out;
+    attempt.warnings = warnings;
+    try {
+      fit_template(s, tree, job, order[i], hc, qc, attempt);
+    } catch (const Error& e) {
+      if (i + 1 == order.size()) {
+        if (first_failure.empty()) throw;
+        fail(ErrorCode::embedding_failed, "embed", first_failure, "; and ", embed_reason(e.what()), embed_advice());
+      }
+      first_failure = embed_reason(e.what());
+      continue;
+    }
+    attempt.why = order[i] == 1 ? why_h : why_q;
+    if (i > 0) attempt.why += " (the " + std::string(order[0] == 1 ? "human" : "quadruped") + " fit failed its checks: " + first_failure + ")";
+    attempt.t_fit = embed_seconds_since(t0);
+    return attempt;
+  }
+  return out;  // not reached
 }
 
 }  // namespace chibi::detail

@@ -32,7 +32,7 @@ struct QuadrupedChoice {
 
 /// @brief Scores a quadruped assignment without tail (lower is better; infinity if impossible).
 inline double score_quadruped(const EmbedSpace& s, QuadrupedChoice& c,
-                              std::vector<std::pair<const char*, double>>* terms = nullptr) {
+                              std::vector<std::pair<const char*, double>>* terms = nullptr, HintCache* hints = nullptr) {
   const double H = s.H, inf = std::numeric_limits<double>::infinity();
   const int a1 = c.fore[0], a2 = c.fore[1], b1 = c.hind[0], b2 = c.hind[1], h = c.head;
   const int C = s.median(a1, a2, h), P = s.median(b1, b2, h);
@@ -82,6 +82,9 @@ inline double score_quadruped(const EmbedSpace& s, QuadrupedChoice& c,
       {"head up", 1.0 * std::max(0.0, 0.6 - s.yrel(ph))},
       {"weak extremities", 1.0 * weak},
       {"head features", 0.6 * std::max(0, 2 - ears)},
+      {"hints", hints && !s.hints.empty() ? hint_cost(s, *hints, "head", h) + hint_cost(s, *hints, "forefoot", a1, a2) +
+                                                hint_cost(s, *hints, "hindfoot", b1, b2)
+                                          : 0.0},
   };
   double e = 0;
   for (const auto& x : t) e += x.second;
@@ -129,6 +132,7 @@ inline QuadrupedChoice choose_quadruped(const EmbedSpace& s, int tail) {
   std::vector<int> low;
   for (int l : cand)
     if (s.yrel(s.node_pos(l)) < 0.3) low.push_back(l);
+  HintCache hint_cache;
   const double no_tail = tail == 1 ? std::numeric_limits<double>::infinity() : (tail == 0 ? 0.0 : 0.5);
   QuadrupedChoice best;
   const std::size_t m = low.size();
@@ -150,7 +154,7 @@ inline QuadrupedChoice choose_quadruped(const EmbedSpace& s, int tail) {
                 c.hind[0] = f[B[0]];
                 c.hind[1] = f[B[1]];
                 c.head = h;
-                const double base = score_quadruped(s, c);
+                const double base = score_quadruped(s, c, nullptr, &hint_cache);
                 if (!(base < best.cost)) continue;
                 // the best tail for this body (or none)
                 double bt = no_tail;
@@ -158,7 +162,7 @@ inline QuadrupedChoice choose_quadruped(const EmbedSpace& s, int tail) {
                 if (tail != 0)
                   for (int t : cand) {
                     if (t == h || t == f[0] || t == f[1] || t == f[2] || t == f[3]) continue;
-                    const double e = score_tail(s, c, t);
+                    const double e = score_tail(s, c, t) + hint_cost(s, hint_cache, "tail", t);
                     if (e < bt) {
                       bt = e;
                       bl = t;

@@ -15,6 +15,8 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <string>
+#include <utility>
 #include <vector>
 
 namespace chibi::detail {
@@ -76,6 +78,7 @@ struct EmbedSpace {
   std::vector<int> next;             ///< next[a * n + b]: a's neighbour on the way to b (n by n)
   std::vector<double> importance;    ///< per node: length of the branch it ends (leaves)
   std::vector<int> leaves;
+  std::vector<std::pair<std::string, Eigen::Vector3d>> hints;  ///< the user's extremity hints (canonical frame)
   // scratch of section() (so an EmbedSpace is not to be shared between threads)
   mutable std::vector<unsigned> stamp_;
   mutable unsigned stamp_id_ = 0;
@@ -134,9 +137,10 @@ struct EmbedSpace {
     Eigen::Vector3d centroid;
     int cells = 0;
     bool reached = false;
+    double extent = -std::numeric_limits<double>::infinity();  ///< max of (cell - p) . along
   };
   Section section(const Eigen::Vector3d& p, const Eigen::Vector3d& dir, double reach,
-                  const Eigen::Vector3d* target = nullptr) const {
+                  const Eigen::Vector3d* target = nullptr, const Eigen::Vector3d* along = nullptr) const {
     Section out;
     out.centroid = p;
     const double hh = grid.h;
@@ -179,6 +183,7 @@ struct EmbedSpace {
       const int v = stack.back();
       stack.pop_back();
       if (v == goal) out.reached = true;
+      if (along) out.extent = std::max(out.extent, (sg.position(v) - p).dot(*along));
       sum += sg.position(v);
       ++out.cells;
       sg.for_neighbors(v, [&](int w, float) {
@@ -359,7 +364,7 @@ inline void build_space_voxels(EmbedSpace& s, const std::vector<Eigen::Vector3d>
 }
 
 /// @brief Extracts the curve skeleton of the solid graph and indexes its tree.
-inline void build_space_skeleton(EmbedSpace& s) {
+inline void build_space_skeleton(EmbedSpace& s, const std::vector<Eigen::Vector3d>& tips = {}) {
   const double h = s.grid.h;
   // the top of the solid and its four horizontal extremes always end branches (the top of a head
   // without a protrusion, a snout between two nostrils)
@@ -426,6 +431,16 @@ inline void build_space_skeleton(EmbedSpace& s) {
         if (top >= 0 && top != best) forced.push_back(top);
       }
     }
+  }
+  // the user's extremity hints end branches too (a hand lying against the body)
+  for (const Eigen::Vector3d& t : tips) {
+    int best = -1;
+    double bd = 1e300;
+    for (int v = 0; v < s.sg.size(); ++v) {
+      const double d = (s.sg.position(v) - t).squaredNorm();
+      if (d < bd) { bd = d; best = v; }
+    }
+    if (best >= 0 && std::find(forced.begin(), forced.end(), best) == forced.end()) forced.push_back(best);
   }
   s.cs = curve_skeleton(s.sg, CurveParams{}, forced);
   index_tree(s);
