@@ -358,8 +358,10 @@ inline void compress_tree(const SolidGraph& s, int root, const std::vector<char>
 }
 
 /// @brief Extracts the curve skeleton of the solid graph s.
-/// `forced` voxels always end a branch (kept whatever their protrusion).
-inline CurveSkeleton curve_skeleton(const SolidGraph& s, const CurveParams& prm = {}, const std::vector<int>& forced = {}) {
+/// `forced` voxels always end a branch (kept whatever their protrusion); `suggested` ones end a
+/// branch that is pruned like any other.
+inline CurveSkeleton curve_skeleton(const SolidGraph& s, const CurveParams& prm = {}, const std::vector<int>& forced = {},
+                                    const std::vector<int>& suggested = {}) {
   CurveSkeleton out;
   const int n = s.size();
   if (n == 0) return out;
@@ -451,6 +453,10 @@ inline CurveSkeleton curve_skeleton(const SolidGraph& s, const CurveParams& prm 
       len += (s.position(path[k]) - s.position(k + 1 < path.size() ? path[k + 1] : v)).norm() / s.grid->h;
     if (len - s.r[static_cast<std::size_t>(v)] >= 1.5) attach(path, v);
     cover(path);
+  }
+  for (int f : suggested) {
+    const int v = trace(f, path);
+    if (v >= 0 && !path.empty()) attach(path, v);
   }
   for (int f : forced) {
     const int v = trace(f, path);

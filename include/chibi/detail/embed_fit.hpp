@@ -119,7 +119,7 @@ inline double rise_after_narrowest(const Polyline& q, double a, double b, double
 ///        away from the tip): walking back from the tip, past the widest point of the head
 ///        (cranium) to the narrowest point of the neck, the arc length where the radius has risen
 ///        `frac` of the way from that narrowest radius back to the cranium's. When the path never
-///        narrows and widens again (a head no wider than its neck), 45% of the way from a to the tip.
+///        narrows and widens again (a head no wider than its neck), -1.
 inline double head_base(const Polyline& q, double a, double frac) {
   if (q.size() < 3) return q.length();
   const std::size_t i0 = q.index_at(a);
@@ -135,7 +135,7 @@ inline double head_base(const Polyline& q, double a, double frac) {
       else if (r > q.r[imin] + 0.03f * q.r[imax]) { state = 2; break; }
     }
   }
-  if (state != 2) return q.s[i0] + 0.45 * (q.length() - q.s[i0]);
+  if (state != 2) return -1.0;  // no clear neck
   const float thr = q.r[imin] + static_cast<float>(frac) * (q.r[imax] - q.r[imin]);
   for (std::size_t i = imin; i <= imax; ++i)
     if (q.r[i] >= thr) return q.s[i];

@@ -423,7 +423,7 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
   std::string why_h, why_q;
   if (job.kind == 0) {
     const bool human_ok = hc.head >= 0 && std::isfinite(hc.cost) &&
-                          std::max(spine_rise(hc.pelvis, hc.chest), spine_rise(hc.pelvis, hc.head)) > 0.8;
+                          spine_rise(hc.pelvis, hc.hands_pinned ? hc.head : hc.chest) > 0.8;
     const bool quad_ok = qc.head >= 0 && std::isfinite(qc.cost) && spine_rise(qc.pelvis, qc.chest) < 0.7;
     const double hcost = human_ok ? hc.cost : std::numeric_limits<double>::infinity();
     const double qbase = qc.tail >= 0 ? qc.cost : qc.cost - qc.tail_cost;
@@ -432,7 +432,7 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
     std::ostringstream wh, wq;
     wh.precision(3);
     wq.precision(3);
-    wh << "human: two feet on the ground, an upright body (pelvis to head " << degrees(spine_rise(hc.pelvis, hc.head))
+    wh << "human: two feet on the ground, an upright body (pelvis to chest " << degrees(spine_rise(hc.pelvis, hc.hands_pinned ? hc.head : hc.chest))
        << " degrees from horizontal), arms and a head; fit cost " << hc.cost;
     if (quad_ok) wh << " vs " << qcost << " as a quadruped";
     else wh << ", no quadruped layout";

@@ -62,11 +62,11 @@ inline double score_quadruped(const EmbedSpace& s, QuadrupedChoice& c,
   const double head_off = std::abs((ph - ma).dot(nrm)) / std::max(0.5 * (sa.norm() + sb.norm()), 0.05 * H);
   double weak = 0;
   for (int l : {a1, a2, b1, b2, h}) weak += std::max(0.0, 1.0 - s.importance[static_cast<std::size_t>(l)] / (0.25 * H));
-  // a head has ears, horns or a snout besides: other leaves on its side of the front legs
+  // a head has ears, horns or a snout besides: other leaves near it, off the ground
   int ears = 0;
   for (int l : s.leaves) {
     if (l == h || l == a1 || l == a2) continue;
-    if (s.between(l, C, P) && s.between(l, C, a1) && s.between(l, C, a2) && s.median(l, h, C) != C) ++ears;
+    if ((s.node_pos(l) - ph).norm() < 0.35 * H && s.yrel(s.node_pos(l)) > 0.3) ++ears;
   }
   (void)pC;
   (void)pP;
@@ -182,10 +182,12 @@ inline QuadrupedChoice choose_quadruped(const EmbedSpace& s, int tail) {
     const Eigen::Vector3d fwd = horizontal(pC - s.node_pos(best.pelvis)).normalized();
     double ahead = horizontal(s.node_pos(best.head) - pC).dot(fwd);
     for (int l : s.leaves) {
-      if (l == best.tail || !s.between(l, best.chest, best.pelvis) || !s.between(l, best.chest, best.fore[0]) ||
-          !s.between(l, best.chest, best.fore[1]))
+      if (l == best.tail || l == best.fore[0] || l == best.fore[1] || l == best.hind[0] || l == best.hind[1]) continue;
+      // in the head's part of the tree: nearer the head than the body and the legs along the tree
+      const double dh = s.dist_nodes(l, best.head);
+      if (!(dh < s.dist_nodes(l, best.pelvis) && dh < s.dist_nodes(l, best.chest) && dh < s.dist_nodes(l, best.fore[0]) &&
+            dh < s.dist_nodes(l, best.fore[1])))
         continue;
-      if (s.dist_nodes(s.median(l, best.head, best.chest), best.chest) < 1e-9) continue;  // not in the head's part
       const double a = horizontal(s.node_pos(l) - pC).dot(fwd);
       if (a > ahead) {
         ahead = a;
@@ -271,9 +273,35 @@ inline QuadrupedPlacement place_quadruped(const EmbedSpace& s, const QuadrupedCh
   const Polyline head_path = out.central.reversed();  // hind divergence -> snout
   const double hC = head_path.length() - sC;
   out.neck_bend = bend_point(head_path, hC, head_path.length(), 0.5, 0.4);
-  out.neck_dip = head_path.at(head_base(head_path, hC + 0.02 * H, 0.3));
+  const double s_dip = head_base(head_path, hC + 0.02 * H, 0.3);
+  // (no clear neck: between the bend and 30% of the way from the chest to the snout)
+  const double L = head_path.length();
+  out.neck_dip = s_dip >= 0 ? head_path.at(s_dip) : Eigen::Vector3d(0.5 * (out.neck_bend + head_path.at(hC + 0.3 * (L - hC))));
   out.neck = (out.neck_dip - out.neck_bend).norm() > 0.12 * H ? out.neck_bend : out.neck_dip;
-  out.head = out.central.at(std::min(0.02 * H, 0.25 * out.central.length()));
+  // head: the snout's end, the solid's furthest point forward near the middle plane, off the
+  // ground (a snout between two nostril leaves, a nose beside horns), a cell inside
+  {
+    const Eigen::Vector3d ph = out.central.p.front();
+    Eigen::Vector3d fwd = horizontal(out.chest - out.pelvis);
+    fwd = fwd.norm() > 0 ? Eigen::Vector3d(fwd.normalized()) : Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d lat = fwd.cross(Eigen::Vector3d::UnitY());
+    const Eigen::Vector3d mid = 0.5 * (out.chest + out.pelvis);
+    double best = -1e300;
+    Eigen::Vector3d tip = ph;
+    for (int v = 0; v < s.sg.size(); ++v) {
+      const Eigen::Vector3d x = s.sg.position(v);
+      if (x.y() < s.ymin + 0.25 * H || (x - out.chest).dot(fwd) < 0) continue;
+      const double off = std::abs((x - mid).dot(lat));
+      if (off > 0.08 * H) continue;
+      const double score = (x - out.chest).dot(fwd) - 0.5 * off;
+      if (score > best) {
+        best = score;
+        tip = x;
+      }
+    }
+    const Eigen::Vector3d in = tip - s.h() * fwd;
+    out.head = s.voxel_at(in) >= 0 ? in : tip;
+  }
   if (c.tail >= 0) {
     // the tail joint at the centre of the tail's end, about its radius in from the tip
     std::vector<int> T = from_head(c.tail);

@@ -368,7 +368,7 @@ inline void build_space_skeleton(EmbedSpace& s, const std::vector<Eigen::Vector3
   const double h = s.grid.h;
   // the top of the solid and its four horizontal extremes always end branches (the top of a head
   // without a protrusion, a snout between two nostrils)
-  std::vector<int> forced;
+  std::vector<int> forced, suggested;  // suggested: pruned like other branches (a blunt rump goes)
   if (s.sg.size() > 0) {
     // the middle of the solid's extreme layer along d (the top of a head, a snout, a tail end)
     auto extreme = [&](const Eigen::Vector3d& d) {
@@ -389,7 +389,7 @@ inline void build_space_skeleton(EmbedSpace& s, const std::vector<Eigen::Vector3
     for (const Eigen::Vector3d& d : {Eigen::Vector3d(Eigen::Vector3d::UnitX()), Eigen::Vector3d(-Eigen::Vector3d::UnitX()),
                                      Eigen::Vector3d(Eigen::Vector3d::UnitZ()), Eigen::Vector3d(-Eigen::Vector3d::UnitZ())}) {
       const int e = extreme(d);
-      if (std::find(forced.begin(), forced.end(), e) == forced.end()) forced.push_back(e);
+      if (std::find(suggested.begin(), suggested.end(), e) == suggested.end()) suggested.push_back(e);
     }
     // standing on two feet: the top of the solid on the plane half way between them (the top of a
     // head between raised hands or big ears)
@@ -442,7 +442,7 @@ inline void build_space_skeleton(EmbedSpace& s, const std::vector<Eigen::Vector3
     }
     if (best >= 0 && std::find(forced.begin(), forced.end(), best) == forced.end()) forced.push_back(best);
   }
-  s.cs = curve_skeleton(s.sg, CurveParams{}, forced);
+  s.cs = curve_skeleton(s.sg, CurveParams{}, forced, suggested);
   index_tree(s);
 }
 
