@@ -119,12 +119,22 @@ class Stylizer {
   /// @brief Stylizes with the given parameters, re-using the factorization when possible.
   /// @throws chibi::InvalidInput for meaningless parameters; chibi::SolverError if the solve fails.
   StylizeResult<Scalar> run(const StylizeParams<Scalar>& p) {
+    StylizeResult<Scalar> res;
+    run(p, res);
+    return res;
+  }
+
+  /// @brief As run(p), into `out`. A slider that passes the same result every time re-uses its
+  /// storage: fresh memory is slow to touch (page faults cost about 2.5 ms per MB on the machines
+  /// measured, about 2.5 ms per result of the 43k-vertex armadillo).
+  /// @throws as run(p); `out` is then unspecified.
+  void run(const StylizeParams<Scalar>& p, StylizeResult<Scalar>& out) {
     using clock = std::chrono::steady_clock;
     auto ms = [](clock::time_point a, clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
     const char* fn = "stylize";
     const Eigen::Index n = mesh_.V.rows();
-    StylizeResult<Scalar> res;
-    auto& rep = res.report;
+    auto& rep = out.report;
+    rep = StylizeReport<Scalar>{};
     rep.vertices = mesh_.vertex_count();
     rep.faces = mesh_.face_count();
     rep.warnings = weight_warnings_;
@@ -142,11 +152,15 @@ class Stylizer {
     if (!E_ || !same_sets(p.stretch, stretch_cache_)) {
       Matrix E = E0_;
       for (const auto& em : p.stretch) apply_stretch_emphasis(E, mesh_.V, skel_, W_, em);
-      WE_ = W_.cwiseProduct(E);
+      // [W, W o E] per vertex, row-major: v* is then one pass over it (below)
+      const Eigen::Index nbw = W_.cols();
+      WWE_.resize(W_.rows(), 2 * nbw);
+      WWE_.leftCols(nbw) = W_;
+      WWE_.rightCols(nbw) = W_.cwiseProduct(E);
       E_ = std::make_unique<Matrix>(std::move(E));
       stretch_cache_ = p.stretch;
     }
-    // v* of Eq. 4 in matrix form: W A' + (W o E) D' + s_S Q_body + Q_head
+    // v* of Eq. 4 in matrix form: W A' + (W o E) D' + s_S Q_body + Q_head (rows split over threads)
     const auto bones = skel_.bones();
     const Eigen::Index nb = static_cast<Eigen::Index>(bones.size());
     Eigen::Matrix<Scalar, Eigen::Dynamic, 3> A2(nb, 3), D2(nb, 3);
@@ -156,7 +170,29 @@ class Stylizer {
       A2.row(b) = a.transpose();
       D2.row(b) = (c - a).transpose();
     }
-    Positions<Scalar> vstar = W_ * A2 + WE_ * D2 + def.s_shoulder * Q_body_ + Q_head_;
+    Positions<Scalar>& vstar = vstar_;
+    vstar.resize(n, 3);
+    {
+      Eigen::Matrix<Scalar, Eigen::Dynamic, 3, Eigen::RowMajor> AD(2 * nb, 3);
+      AD.topRows(nb) = A2;
+      AD.bottomRows(nb) = D2;
+      const Scalar ss = def.s_shoulder;
+      detail::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+        for (Eigen::Index i = b; i < e; ++i) {
+          const Scalar* w = WWE_.data() + i * 2 * nb;
+          const Scalar* ad = AD.data();
+          Scalar v0 = 0, v1 = 0, v2 = 0;
+          for (Eigen::Index k = 0; k < 2 * nb; ++k, ad += 3) {
+            v0 += w[k] * ad[0];
+            v1 += w[k] * ad[1];
+            v2 += w[k] * ad[2];
+          }
+          vstar(i, 0) = v0 + ss * Q_body_(i, 0) + Q_head_(i, 0);
+          vstar(i, 1) = v1 + ss * Q_body_(i, 1) + Q_head_(i, 1);
+          vstar(i, 2) = v2 + ss * Q_body_(i, 2) + Q_head_(i, 2);
+        }
+      });
+    }
     auto t2 = clock::now();
 
     // targets of E_fH (Eq. 7)
@@ -172,43 +208,57 @@ class Stylizer {
       for (Eigen::Index i = 0; i < n; ++i) { rH += wH(i) * (vstar.row(i).transpose() - o).norm(); sw += wH(i); }
       rH = sw > 0 ? rH / sw : Scalar(0);
     }
-    Positions<Scalar> tH = vstar;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      if (wH(i) == Scalar(0)) continue;
-      const Vec3<Scalar> d = vstar.row(i).transpose() - o;
-      const Scalar len = d.norm();
-      if (len > Scalar(0)) tH.row(i) = (o + d * (rH / len)).transpose();
-    }
+    Positions<Scalar>& tH = tH_;
+    tH.resize(n, 3);
+    detail::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+      for (Eigen::Index i = b; i < e; ++i) {
+        const Vec3<Scalar> d = vstar.row(i).transpose() - o;
+        const Scalar len = d.norm();
+        tH.row(i) = wH(i) != Scalar(0) && len > Scalar(0) ? Eigen::Matrix<Scalar, 1, 3>((o + d * (rH / len)).transpose()) : vstar.row(i);
+      }
+    });
     // targets of E_fL (Eq. 8), combined over limb bones: c = sum w_j, t = sum w_j p^j / c. Each
-    // bone uses the vertices where its weight is at least kActiveWeight (see precompute). Pass 1
-    // finds the closest points on the deformed bones and the weighted mean radii r_j (partial
-    // sums per fixed chunk, added in chunk order: deterministic), pass 2 the targets.
+    // bone uses the vertices where its weight is at least kActiveWeight (the lists of precompute).
+    // Pass 1 finds the closest points on the deformed bones and the weighted mean radii r_j
+    // (partial sums per fixed chunk, added in chunk order: deterministic), pass 2 the targets.
     const std::size_t nl = limb_bones_.size();
-    Positions<Scalar> tL = Positions<Scalar>::Zero(n, 3);
+    Positions<Scalar>& tL = tL_;
+    tL.resize(n, 3);
     if (nl > 0) {
-      std::vector<Vec3<Scalar>> la(nl), lc(nl);
+      std::vector<Vec3<Scalar>> la(nl), lc(nl), lab(nl);
+      std::vector<Scalar> linv(nl);
       for (std::size_t lb = 0; lb < nl; ++lb) {
         const auto& bb = bones[static_cast<std::size_t>(limb_bones_[lb])];
         la[lb] = dj[static_cast<std::size_t>(bb.parent)].position;
         lc[lb] = dj[static_cast<std::size_t>(bb.child)].position;
+        lab[lb] = lc[lb] - la[lb];
+        const Scalar len2 = lab[lb].squaredNorm();
+        linv[lb] = len2 > Scalar(0) ? Scalar(1) / len2 : Scalar(0);
       }
+      // the closest point of bone lb to v (as detail::closest_point_on_segment, inlined: the ends exactly)
+      auto closest = [&](std::size_t lb, const Vec3<Scalar>& v, Scalar& t) -> Vec3<Scalar> {
+        t = std::clamp((v - la[lb]).dot(lab[lb]) * linv[lb], Scalar(0), Scalar(1));
+        return t <= Scalar(0) ? la[lb] : (t >= Scalar(1) ? lc[lb] : Vec3<Scalar>(la[lb] + t * lab[lb]));
+      };
       constexpr int kChunks = 8;
-      limb_t_.resize(static_cast<std::size_t>(n) * nl);
-      limb_d_.resize(static_cast<std::size_t>(n) * nl);
+      limb_t_.resize(limb_w_.size());
+      limb_d_.resize(limb_w_.size());
       std::vector<Scalar> part(2 * nl * kChunks, Scalar(0));
       detail::parallel_chunks(n, kChunks, [&](int chunk, std::ptrdiff_t b, std::ptrdiff_t e) {
         Scalar* pr = &part[2 * nl * static_cast<std::size_t>(chunk)];
-        for (Eigen::Index i = b; i < e; ++i)
-          for (std::size_t lb = 0; lb < nl; ++lb) {
-            const Scalar w = W_(i, limb_bones_[lb]);
-            if (w < kActiveWeight) continue;
-            const auto sp = detail::closest_point_on_segment<Scalar>(vstar.row(i).transpose(), la[lb], lc[lb]);
-            const Scalar d = std::sqrt(sp.squared_distance);
-            limb_t_[static_cast<std::size_t>(i) * nl + lb] = sp.t;
-            limb_d_[static_cast<std::size_t>(i) * nl + lb] = d;
-            pr[2 * lb] += w * d;
-            pr[2 * lb + 1] += w;
+        for (Eigen::Index i = b; i < e; ++i) {
+          const Vec3<Scalar> v = vstar.row(i).transpose();
+          for (int q = limb_off_[static_cast<std::size_t>(i)]; q < limb_off_[static_cast<std::size_t>(i) + 1]; ++q) {
+            const auto uq = static_cast<std::size_t>(q);
+            const std::size_t lb = static_cast<std::size_t>(limb_lb_[uq]);
+            Scalar t;
+            const Scalar d = (v - closest(lb, v, t)).norm();
+            limb_t_[uq] = t;
+            limb_d_[uq] = d;
+            pr[2 * lb] += limb_w_[uq] * d;
+            pr[2 * lb + 1] += limb_w_[uq];
           }
+        }
       });
       std::vector<Scalar> radius(nl, Scalar(0));
       for (std::size_t lb = 0; lb < nl; ++lb) {
@@ -222,22 +272,27 @@ class Stylizer {
       detail::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
         for (Eigen::Index i = b; i < e; ++i) {
           const Vec3<Scalar> v = vstar.row(i).transpose();
-          Vec3<Scalar> acc = Vec3<Scalar>::Zero();
-          for (std::size_t lb = 0; lb < nl; ++lb) {
-            const Scalar w = W_(i, limb_bones_[lb]);
-            if (w < kActiveWeight) continue;
-            const Scalar t = limb_t_[static_cast<std::size_t>(i) * nl + lb], d = limb_d_[static_cast<std::size_t>(i) * nl + lb];
-            const Vec3<Scalar> q = t <= Scalar(0) ? la[lb] : (t >= Scalar(1) ? lc[lb] : Vec3<Scalar>(la[lb] + t * (lc[lb] - la[lb])));
-            acc += w * (d > Scalar(0) ? Vec3<Scalar>(q + (v - q) * (radius[lb] / d)) : v);
+          if (!(limb_c_(i) > Scalar(0))) {
+            tL.row(i) = v.transpose();
+            continue;
           }
-          tL.row(i) = acc.transpose();
+          Vec3<Scalar> acc = Vec3<Scalar>::Zero();
+          for (int q = limb_off_[static_cast<std::size_t>(i)]; q < limb_off_[static_cast<std::size_t>(i) + 1]; ++q) {
+            const auto uq = static_cast<std::size_t>(q);
+            const std::size_t lb = static_cast<std::size_t>(limb_lb_[uq]);
+            const Scalar t = limb_t_[uq], d = limb_d_[uq];
+            const Vec3<Scalar> c = t <= Scalar(0) ? la[lb] : (t >= Scalar(1) ? lc[lb] : Vec3<Scalar>(la[lb] + t * lab[lb]));
+            acc += limb_w_[uq] * (d > Scalar(0) ? Vec3<Scalar>(c + (v - c) * (radius[lb] / d)) : v);
+          }
+          tL.row(i) = (acc / limb_c_(i)).transpose();
         }
       });
+    } else {
+      tL = vstar;
     }
-    for (Eigen::Index i = 0; i < n; ++i) tL.row(i) = limb_c_(i) > 0 ? Eigen::Matrix<Scalar, 1, 3>(tL.row(i) / limb_c_(i)) : vstar.row(i);
     // targets of E_a (Eq. 11-12) for the enlarged sets
-    Eigen::Matrix<Scalar, Eigen::Dynamic, 1> cA = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>::Zero(n);
-    Positions<Scalar> tA = vstar;
+    cA_.resize(n);
+    cA_.setZero();
     std::vector<Scalar> Rj(bones.size(), def.s_shoulder);
     Rj[static_cast<std::size_t>(head_bone_)] = Scalar(1);
     if (!p.enlarge.empty()) {
@@ -258,20 +313,20 @@ class Stylizer {
             sum += w * (a2 + sp.t * (c2 - a2) + Rj[static_cast<std::size_t>(b)] * (em.factor * R(static_cast<Eigen::Index>(k), b) + Scalar(1)) * (v - sp.point));
           }
           acc.row(i) += sum.transpose();
-          cA(i) += Scalar(1);
+          cA_(i) += Scalar(1);
         }
       }
-      for (Eigen::Index i = 0; i < n; ++i) if (cA(i) > 0) tA.row(i) = acc.row(i) / cA(i);
+      Positions<Scalar> tA = vstar;
+      for (Eigen::Index i = 0; i < n; ++i) if (cA_(i) > 0) tA.row(i) = acc.row(i) / cA_(i);
+      emph_->set_targets(tA);
     }
     // the system: matrix parts change only with weights, importance and marks
-    const Eigen::Matrix<Scalar, Eigen::Dynamic, 1> rho =
-        p.importance.size() ? p.importance : Eigen::Matrix<Scalar, Eigen::Dynamic, 1>::Ones(n);
+    const auto& rho = p.importance.size() ? p.importance : ones_;
     if (!(rho == smooth_->importance())) smooth_->set_importance(rho);
     pos_->set_targets(vstar);
     head_->set_targets(tH);
     limb_->set_targets(tL);
-    if (!(cA == emph_->coefficients())) emph_->set_coefficients(cA);
-    emph_->set_targets(tA);
+    if (!(cA_ == emph_->coefficients())) emph_->set_coefficients(cA_);
     sys_->set_weight(t_pos_, p.weights.position);
     sys_->set_weight(t_head_, p.weights.head_sphere);
     sys_->set_weight(t_limb_, p.weights.limb);
@@ -282,11 +337,12 @@ class Stylizer {
     rep.refactorized = sys_->needs_factorization();
     if (rep.refactorized) sys_->factorize();
     // warm start (iterative): the last solution moved by the change of v*, else v* itself
-    Positions<Scalar> guess = last_.rows() == n ? Positions<Scalar>(last_ + (vstar - last_skinned_)) : vstar;
-    res.V = sys_->solve(&guess);
+    if (last_.rows() == n) out.V = last_ + (vstar - last_skinned_);
+    else out.V = vstar;
+    sys_->solve_into(out.V);
+    if (!out.V.allFinite()) detail::fail(ErrorCode::solver_failure, fn, "the result has non-finite coordinates");
     last_skinned_ = vstar;
-    last_ = res.V;
-    if (!res.V.allFinite()) detail::fail(ErrorCode::solver_failure, fn, "the result has non-finite coordinates");
+    last_ = out.V;
 
     rep.timings_ms["weights"] = weights_ms_;
     rep.timings_ms["deform"] = ms(t0, t1);
@@ -295,10 +351,9 @@ class Stylizer {
     rep.timings_ms["assemble"] = rep.refactorized ? sys_->assemble_ms() : 0.0;
     rep.timings_ms["factorize"] = rep.refactorized ? sys_->factorize_ms() : 0.0;
     rep.timings_ms["solve"] = sys_->rhs_ms() + sys_->solve_ms();
-    res.skinned = std::move(vstar);
-    res.deformed_skeleton = def.deformed;
-    res.bone_scale = def.bone_scale;
-    return res;
+    out.skinned = vstar;
+    out.deformed_skeleton = def.deformed;
+    out.bone_scale = def.bone_scale;
   }
 
  private:
@@ -361,11 +416,20 @@ class Stylizer {
     // E_fL uses, per limb bone, the vertices with weight >= kActiveWeight: heat weights are nowhere
     // exactly 0, and the rest changes the targets by less than 1e-6 of the bone's radius
     limb_c_ = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>::Zero(n);
-    for (std::size_t lb = 0; lb < limb_bones_.size(); ++lb) {
-      const Eigen::Index b = limb_bones_[lb];
-      for (Eigen::Index i = 0; i < n; ++i)
-        if (W_(i, b) >= kActiveWeight) limb_c_(i) += W_(i, b);
+    limb_off_.assign(static_cast<std::size_t>(n) + 1, 0);
+    limb_lb_.clear();
+    limb_w_.clear();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (std::size_t lb = 0; lb < limb_bones_.size(); ++lb) {
+        const Scalar w = W_(i, limb_bones_[lb]);
+        if (w < kActiveWeight) continue;
+        limb_c_(i) += w;
+        limb_lb_.push_back(static_cast<int>(lb));
+        limb_w_.push_back(w);
+      }
+      limb_off_[static_cast<std::size_t>(i) + 1] = static_cast<int>(limb_w_.size());
     }
+    ones_ = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>::Ones(n);
     // the five terms of Eq. 13, at fixed indices 0-4; user terms come after them
     using Vec = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
     const Positions<Scalar> zero = Positions<Scalar>::Zero(n, 3);
@@ -398,8 +462,13 @@ class Stylizer {
   Eigen::Index head_bone_ = -1;
   static constexpr Scalar kActiveWeight = Scalar(1e-6);
   std::vector<Eigen::Index> limb_bones_;
-  std::vector<Scalar> limb_t_, limb_d_;  // per vertex and limb bone: closest point parameter, distance (kept buffers)
-  Matrix E0_, WE_;
+  std::vector<int> limb_off_, limb_lb_;   // per vertex (CSR): the limb bones with weight >= kActiveWeight
+  std::vector<Scalar> limb_w_;            // ... and those weights
+  std::vector<Scalar> limb_t_, limb_d_;   // per entry: closest point parameter, distance (kept buffers)
+  Positions<Scalar> vstar_, tH_, tL_;     // per-run buffers, kept (fresh memory is slow to touch)
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> cA_, ones_;
+  Matrix E0_;
+  Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> WWE_;  // [W, W o E] (#V by 2 #bones)
   std::unique_ptr<Matrix> E_;
   std::vector<Emphasis<Scalar>> stretch_cache_;
   Positions<Scalar> Q_body_, Q_head_, last_, last_skinned_;

@@ -6200,44 +6200,24 @@ Positions<Scalar> skin(const Positions<Scalar>& V, const Skeleton<Scalar>& s, co
 
 #include <algorithm>
 #include <cmath>
-#include <thread>
+#include <limits>
 #include <vector>
 
 namespace chibi::detail {
 
-/// Y = A X for a row-major sparse A (n by n) and dense X (n by k), rows split over `threads`.
+/// Y += A X for a row-major sparse A (n by n) and dense row-major X, Y (n by k, k <= 4).
 template <class Scalar, class DenseX, class DenseY>
-void spmm_rows(const Eigen::SparseMatrix<Scalar, Eigen::RowMajor>& A, const DenseX& X, DenseY& Y, int threads) {
+void spmm_rows_add(const Eigen::SparseMatrix<Scalar, Eigen::RowMajor>& A, const DenseX& X, DenseY& Y) {
   const Eigen::Index n = A.rows(), k = X.cols();
   const auto* outer = A.outerIndexPtr();
   const auto* inner = A.innerIndexPtr();
   const Scalar* val = A.valuePtr();
-  auto work = [&](Eigen::Index r0, Eigen::Index r1) {
-    for (Eigen::Index r = r0; r < r1; ++r) {
-      Scalar acc[4] = {0, 0, 0, 0};
-      if (k <= 4) {
-        for (auto p = outer[r]; p < outer[r + 1]; ++p) {
-          const Scalar v = val[p];
-          const auto c = inner[p];
-          for (Eigen::Index j = 0; j < k; ++j) acc[j] += v * X(c, j);
-        }
-        for (Eigen::Index j = 0; j < k; ++j) Y(r, j) = acc[j];
-      } else {
-        Y.row(r).setZero();
-        for (auto p = outer[r]; p < outer[r + 1]; ++p) Y.row(r) += val[p] * X.row(inner[p]);
-      }
-    }
-  };
-  if (threads <= 1 || n < 20000) {
-    work(0, n);
-    return;
+  for (Eigen::Index r = 0; r < n; ++r) {
+    Scalar acc[4] = {0, 0, 0, 0};
+    for (auto p = outer[r]; p < outer[r + 1]; ++p)
+      for (Eigen::Index j = 0; j < k; ++j) acc[j] += val[p] * X(inner[p], j);
+    for (Eigen::Index j = 0; j < k; ++j) Y(r, j) += acc[j];
   }
-  // split by non-zeros, not rows, so both halves cost the same
-  const auto half = A.nonZeros() / 2;
-  const Eigen::Index mid = static_cast<Eigen::Index>(std::lower_bound(outer, outer + n, half) - outer);
-  std::thread t([&] { work(mid, n); });
-  work(0, mid);
-  t.join();
 }
 
 /// Result of block_cg.
@@ -6247,89 +6227,117 @@ struct BlockCgInfo {
   bool converged = false;
 };
 
-/// Solves A X = B (A SPD, given as the product op(P, AP): AP = A P; B and X n by k, k <= 4,
-/// row-major) by Jacobi-preconditioned CG per column, starting from X (warm start; zeros for a
-/// cold start). Each column stops when |r| <= tol |b|; all stop after max_iter iterations.
-/// @param diag the diagonal of A (for the preconditioner)
 /// Scratch blocks of block_cg, kept by the caller between solves: fresh memory is slow to touch
 /// (page faults cost about 2.5 ms per MB on the machines measured), so a slider re-uses them.
 template <class Block>
 struct BlockCgWorkspace {
   Block R, P, AP;
+  Eigen::Matrix<typename Block::Scalar, Eigen::Dynamic, 1> inv_diag;
 };
 
+/// Solves A X = B (A SPD, given as the product op(P, AP): AP = A P; B and X n by K, row-major
+/// with K = 3 columns fixed at compile time, as Positions) by Jacobi-preconditioned CG per column,
+/// starting from X (warm start; zeros for a cold start). Each column stops when |r| <= tol |b|;
+/// all stop after max_iter iterations. The vector updates run over the contiguous n*K arrays in
+/// two fused passes per iteration.
+/// @param diag the diagonal of A (for the preconditioner)
 template <class Scalar, class Op, class Block>
 BlockCgInfo block_cg(const Op& op, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& diag, const Block& B, Block& X, Scalar tol,
                      int max_iter, BlockCgWorkspace<Block>& ws) {
-  const Eigen::Index n = B.rows(), k = B.cols();
-  if (k > 4 || X.rows() != n || X.cols() != k || diag.rows() != n)
-    detail::fail(ErrorCode::invalid_argument, "block_cg", "expected n by k blocks with k <= 4 and a diagonal of n");
-  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> inv_diag = diag;
-  for (Eigen::Index i = 0; i < n; ++i) inv_diag(i) = inv_diag(i) > Scalar(0) ? Scalar(1) / inv_diag(i) : Scalar(1);
+  static_assert(Block::IsRowMajor && Block::ColsAtCompileTime != Eigen::Dynamic && Block::ColsAtCompileTime <= 4,
+                "block_cg works on row-major blocks with a fixed number (<= 4) of columns, such as chibi::Positions");
+  constexpr int k = Block::ColsAtCompileTime;
+  const Eigen::Index n = B.rows();
+  if (X.rows() != n || diag.rows() != n)
+    detail::fail(ErrorCode::invalid_argument, "block_cg", "expected n by ", k, " blocks and a diagonal of n (got ", X.rows(), " and ", diag.rows(), ")");
+  auto& inv_diag = ws.inv_diag;
+  inv_diag.resize(n);
+  for (Eigen::Index i = 0; i < n; ++i) inv_diag(i) = diag(i) > Scalar(0) ? Scalar(1) / diag(i) : Scalar(1);
   ws.R.resize(n, k);
   ws.P.resize(n, k);
   ws.AP.resize(n, k);
-  Block& R = ws.R;
-  Block& P = ws.P;
-  Block& AP = ws.AP;
-  // the vector updates are fused into two passes per iteration over the n by k blocks
-  op(X, AP);
-  R = B - AP;
-  Scalar bnorm[4] = {0, 0, 0, 0}, thr[4] = {0, 0, 0, 0}, rz[4] = {0, 0, 0, 0};
-  bool done[4] = {true, true, true, true};
-  for (Eigen::Index j = 0; j < k; ++j) {
-    bnorm[j] = B.col(j).norm();
-    thr[j] = tol * std::max(bnorm[j], std::numeric_limits<Scalar>::min());
-    done[j] = !(R.col(j).norm() > thr[j]);
-  }
+  Scalar* x = X.data();
+  Scalar* r = ws.R.data();
+  Scalar* p = ws.P.data();
+  Scalar* ap = ws.AP.data();
+  const Scalar* b = B.data();
+  const Scalar* m = inv_diag.data();
+  op(X, ws.AP);
+  Scalar bnorm[k], thr[k], rz[k], rr0[k];
+  bool done[k];
+  for (int j = 0; j < k; ++j) bnorm[j] = rz[j] = rr0[j] = Scalar(0);
   for (Eigen::Index i = 0; i < n; ++i)
-    for (Eigen::Index j = 0; j < k; ++j) {
-      P(i, j) = inv_diag(i) * R(i, j);
-      rz[j] += R(i, j) * P(i, j);
+    for (int j = 0; j < k; ++j) {
+      const Eigen::Index q = i * k + j;
+      const Scalar ri = b[q] - ap[q];
+      r[q] = ri;
+      p[q] = m[i] * ri;
+      rz[j] += ri * p[q];
+      rr0[j] += ri * ri;
+      bnorm[j] += b[q] * b[q];
     }
+  for (int j = 0; j < k; ++j) {
+    bnorm[j] = std::sqrt(bnorm[j]);
+    thr[j] = tol * std::max(bnorm[j], std::numeric_limits<Scalar>::min());
+    done[j] = !(std::sqrt(rr0[j]) > thr[j]);
+  }
   auto active = [&] {
-    for (Eigen::Index j = 0; j < k; ++j)
+    for (int j = 0; j < k; ++j)
       if (!done[j]) return true;
     return false;
   };
   int it = 0;
   while (active() && it < max_iter) {
     ++it;
-    op(P, AP);
-    Scalar pap[4] = {0, 0, 0, 0};
+    op(ws.P, ws.AP);
+    Scalar pap[k];
+    for (int j = 0; j < k; ++j) pap[j] = Scalar(0);
     for (Eigen::Index i = 0; i < n; ++i)
-      for (Eigen::Index j = 0; j < k; ++j) pap[j] += P(i, j) * AP(i, j);
-    Scalar alpha[4] = {0, 0, 0, 0};
-    for (Eigen::Index j = 0; j < k; ++j) {
+      for (int j = 0; j < k; ++j) pap[j] += p[i * k + j] * ap[i * k + j];
+    Scalar alpha[k];
+    for (int j = 0; j < k; ++j) {
+      alpha[j] = Scalar(0);
       if (done[j]) continue;
       if (!(pap[j] > Scalar(0))) { done[j] = true; continue; }  // breakdown: not SPD here
       alpha[j] = rz[j] / pap[j];
     }
-    Scalar rr[4] = {0, 0, 0, 0}, rz_new[4] = {0, 0, 0, 0};
+    Scalar rr[k], rz_new[k];
+    for (int j = 0; j < k; ++j) rr[j] = rz_new[j] = Scalar(0);
     for (Eigen::Index i = 0; i < n; ++i)
-      for (Eigen::Index j = 0; j < k; ++j) {
-        X(i, j) += alpha[j] * P(i, j);
-        const Scalar r = R(i, j) - alpha[j] * AP(i, j);
-        R(i, j) = r;
-        rr[j] += r * r;
-        rz_new[j] += r * r * inv_diag(i);
+      for (int j = 0; j < k; ++j) {
+        const Eigen::Index q = i * k + j;
+        x[q] += alpha[j] * p[q];
+        const Scalar ri = r[q] - alpha[j] * ap[q];
+        r[q] = ri;
+        rr[j] += ri * ri;
+        rz_new[j] += ri * ri * m[i];
       }
-    Scalar beta[4] = {0, 0, 0, 0};
-    for (Eigen::Index j = 0; j < k; ++j) {
+    Scalar beta[k];
+    for (int j = 0; j < k; ++j) {
+      beta[j] = Scalar(0);
       if (done[j]) continue;
       if (!(std::sqrt(rr[j]) > thr[j])) { done[j] = true; continue; }
       beta[j] = rz_new[j] / rz[j];
       rz[j] = rz_new[j];
     }
+    Scalar keep[k];
+    for (int j = 0; j < k; ++j) keep[j] = done[j] ? Scalar(0) : Scalar(1);
     for (Eigen::Index i = 0; i < n; ++i)
-      for (Eigen::Index j = 0; j < k; ++j) P(i, j) = done[j] ? Scalar(0) : inv_diag(i) * R(i, j) + beta[j] * P(i, j);
+      for (int j = 0; j < k; ++j) {
+        const Eigen::Index q = i * k + j;
+        p[q] = keep[j] * (m[i] * r[q] + beta[j] * p[q]);
+      }
   }
   BlockCgInfo info;
   info.iterations = it;
-  op(X, AP);
-  for (Eigen::Index j = 0; j < k; ++j) {
-    const Scalar b = std::max(bnorm[j], std::numeric_limits<Scalar>::min());
-    info.max_residual = std::max(info.max_residual, static_cast<double>((B.col(j) - AP.col(j)).norm() / b));
+  op(X, ws.AP);
+  for (int j = 0; j < k; ++j) {
+    Scalar e = 0;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const Scalar d = b[i * k + j] - ap[i * k + j];
+      e += d * d;
+    }
+    info.max_residual = std::max(info.max_residual, static_cast<double>(std::sqrt(e) / std::max(bnorm[j], std::numeric_limits<Scalar>::min())));
   }
   info.converged = info.max_residual <= static_cast<double>(tol) * 10;
   return info;
@@ -6337,6 +6345,418 @@ BlockCgInfo block_cg(const Op& op, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1
 
 }  // namespace chibi::detail
 // end chibi/detail/block_cg.hpp
+// begin chibi/detail/one_ring_cg.hpp
+/// @file detail/one_ring_cg.hpp
+/// @brief Conjugate gradients for the systems of Eq. 13 with the iterative solver: A = diag(d) +
+/// w L^T diag(rho) L, L the uniform one-ring Laplacian, three right-hand sides (x, y, z) at once,
+/// Jacobi preconditioner. Not API: EnergySystem uses it when the system has exactly this form
+/// (the diagonal terms plus one UmbrellaLaplacian), else the generic block_cg.
+///
+/// The unknowns are renumbered once per operator: breadth-first order, split into two connected
+/// halves at half the neighbour entries, each half sorted by degree (stable). Each of two threads
+/// owns one half (one region per solve, SPMD, a spinning barrier between the passes), so only the
+/// rows along the cut are shared between the cores, and the loops over the neighbours run the same
+/// number of times for long stretches (their exit branch is predicted). The dot products are
+/// summed from per-half partials in a fixed order, so both threads take the same decisions and the
+/// result does not depend on the number of threads; with one thread (small systems, one core) the
+/// halves run one after the other. Measured on the armadillo: README "Speed".
+///
+/// Per iteration: (1) S_i = w rho_i (L p)_i and 1/deg_i; (2) q = A p = d o p + S - sum S_j/deg_j,
+/// fused with p.q; (3) x += alpha p, r -= alpha q with r.r and r.M r; (4) p = M r + beta p.
+
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <thread>
+#include <vector>
+
+namespace chibi::detail {
+
+/// The raw one-ring data of an UmbrellaLaplacian: CSR neighbour lists, 1/deg (0 for a vertex
+/// without neighbours) and importances.
+template <class Scalar>
+struct OneRingView {
+  Eigen::Index n = 0;
+  const int* offset = nullptr;  ///< n + 1 entries
+  const int* neighbours = nullptr;
+  const Scalar* inv_degree = nullptr;
+  const Scalar* rho = nullptr;
+};
+
+/// A reusable barrier for two threads (sense-reversing; spins briefly, then yields).
+class SpinBarrier2 {
+ public:
+  explicit SpinBarrier2(int threads) : threads_(threads) {}
+  void wait() {
+    if (threads_ < 2) return;
+    const int sense = sense_.load(std::memory_order_relaxed);
+    if (count_.fetch_add(1, std::memory_order_acq_rel) == threads_ - 1) {
+      count_.store(0, std::memory_order_relaxed);
+      sense_.store(1 - sense, std::memory_order_release);
+      return;
+    }
+    for (long spin = 0; sense_.load(std::memory_order_acquire) == sense; ++spin)
+      if (spin > 2000) std::this_thread::yield();
+  }
+
+ private:
+  int threads_;
+  std::atomic<int> count_{0};
+  std::atomic<int> sense_{0};
+};
+
+/// Kept between solves (fresh memory is slow to touch), with the renumbering of the operator.
+template <class Scalar>
+struct OneRingCgWorkspace {
+  std::vector<Scalar> x, b, r, p, q, s, m, f, d;
+  std::vector<int> perm, off, nbr;  // perm[new] = old; off, nbr: the one-rings in new numbering
+  const int* key_offset = nullptr;
+  const int* key_neighbours = nullptr;
+  Eigen::Index key_n = -1;
+  Eigen::Index half = 0;
+};
+
+/// Renumbers the one-rings of L into ws (once per operator; see the file comment).
+template <class Scalar>
+void one_ring_renumber(const OneRingView<Scalar>& L, OneRingCgWorkspace<Scalar>& ws) {
+  if (ws.key_offset == L.offset && ws.key_neighbours == L.neighbours && ws.key_n == L.n) return;
+  const Eigen::Index n = L.n;
+  const std::size_t N = static_cast<std::size_t>(n);
+  // breadth-first order (each component in turn): a prefix of it is a connected region
+  ws.perm.clear();
+  ws.perm.reserve(N);
+  {
+    std::vector<char> seen(N, 0);
+    for (std::size_t s0 = 0; s0 < N; ++s0) {
+      if (seen[s0]) continue;
+      seen[s0] = 1;
+      std::size_t head = ws.perm.size();
+      ws.perm.push_back(static_cast<int>(s0));
+      while (head < ws.perm.size()) {
+        const int a = ws.perm[head++];
+        for (int e = L.offset[a]; e < L.offset[a + 1]; ++e) {
+          const int b = L.neighbours[e];
+          if (!seen[static_cast<std::size_t>(b)]) { seen[static_cast<std::size_t>(b)] = 1; ws.perm.push_back(b); }
+        }
+      }
+    }
+  }
+  // split where half the neighbour entries lie before; sort each half by degree (stable)
+  {
+    const long total = L.offset[n];
+    long acc = 0;
+    std::size_t h = 0;
+    while (h < N && acc * 2 < total) { acc += L.offset[ws.perm[h] + 1] - L.offset[ws.perm[h]]; ++h; }
+    ws.half = static_cast<Eigen::Index>(h);
+    auto deg = [&](int a, int b) { return L.offset[a + 1] - L.offset[a] < L.offset[b + 1] - L.offset[b]; };
+    std::stable_sort(ws.perm.begin(), ws.perm.begin() + static_cast<std::ptrdiff_t>(h), deg);
+    std::stable_sort(ws.perm.begin() + static_cast<std::ptrdiff_t>(h), ws.perm.end(), deg);
+  }
+  std::vector<int> inv(N);
+  for (std::size_t k = 0; k < N; ++k) inv[static_cast<std::size_t>(ws.perm[k])] = static_cast<int>(k);
+  ws.off.assign(N + 1, 0);
+  ws.nbr.resize(static_cast<std::size_t>(L.offset[n]));
+  for (std::size_t k = 0; k < N; ++k) {
+    const int o = ws.perm[k];
+    int at = ws.off[k];
+    for (int e = L.offset[o]; e < L.offset[o + 1]; ++e) ws.nbr[static_cast<std::size_t>(at++)] = inv[static_cast<std::size_t>(L.neighbours[e])];
+    ws.off[k + 1] = at;
+  }
+  ws.key_offset = L.offset;
+  ws.key_neighbours = L.neighbours;
+  ws.key_n = n;
+}
+
+/// Solves (diag(d) + w L^T diag(rho) L) X = B for n by 3 row-major X, B (X holds the warm start).
+/// @param diag the diagonal of A (preconditioner)
+template <class Scalar, class Block>
+BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& d,
+                        const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& diag, const Block& B, Block& X, Scalar tol, int max_iter,
+                        OneRingCgWorkspace<Scalar>& ws, int threads) {
+  static_assert(Block::IsRowMajor && Block::ColsAtCompileTime == 3, "one_ring_cg works on n by 3 row-major blocks (chibi::Positions)");
+  const Eigen::Index n = L.n;
+  if (B.rows() != n || X.rows() != n || d.rows() != n || diag.rows() != n)
+    detail::fail(ErrorCode::invalid_argument, "one_ring_cg", "blocks of ", B.rows(), " and ", X.rows(), " rows for ", n, " unknowns");
+  const std::size_t N = static_cast<std::size_t>(n);
+  one_ring_renumber(L, ws);
+  for (auto* v : {&ws.x, &ws.b, &ws.r, &ws.p, &ws.q}) v->resize(3 * N);
+  ws.s.resize(4 * N);
+  for (auto* v : {&ws.m, &ws.f, &ws.d}) v->resize(N);
+  const int* off = ws.off.data();
+  const int* nb = ws.nbr.data();
+  const int* perm = ws.perm.data();
+  const Scalar* inv = L.inv_degree;  // indexed by old numbers, read only while renumbering below
+  Scalar* x = ws.x.data();
+  Scalar* b = ws.b.data();
+  Scalar* r = ws.r.data();
+  Scalar* p = ws.p.data();
+  Scalar* q = ws.q.data();
+  Scalar* S = ws.s.data();
+  Scalar* m = ws.m.data();
+  Scalar* f = ws.f.data();
+  Scalar* dd = ws.d.data();
+  std::vector<Scalar> invn(N);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Eigen::Index o = perm[k];
+    m[k] = diag(o) > Scalar(0) ? Scalar(1) / diag(o) : Scalar(1);
+    f[k] = L.offset[o] == L.offset[o + 1] ? Scalar(0) : w * L.rho[o];
+    dd[k] = d(o);
+    invn[static_cast<std::size_t>(k)] = inv[o];
+    for (int j = 0; j < 3; ++j) {
+      x[3 * k + j] = X(o, j);
+      b[3 * k + j] = B(o, j);
+    }
+  }
+  inv = invn.data();
+  // two fixed halves, balanced by neighbour count
+  const Eigen::Index half = ws.half;
+  const Eigen::Index lo[2] = {0, half}, hi[2] = {half, n};
+  const int nt = threads >= 2 ? 2 : 1;
+  SpinBarrier2 barrier(nt);
+
+  // pass 1 on rows [i0, i1): S = f (v - inv sum of neighbours), S[3] = inv
+  auto laplace = [&](const Scalar* v, Eigen::Index i0, Eigen::Index i1) {
+    for (Eigen::Index i = i0; i < i1; ++i) {
+      Scalar s0 = 0, s1 = 0, s2 = 0;
+      for (int k = off[i]; k < off[i + 1]; ++k) {
+        const Scalar* vj = v + 3 * static_cast<Eigen::Index>(nb[k]);
+        s0 += vj[0];
+        s1 += vj[1];
+        s2 += vj[2];
+      }
+      const Scalar* vi = v + 3 * i;
+      Scalar* si = S + 4 * i;
+      si[0] = f[i] * (vi[0] - inv[i] * s0);
+      si[1] = f[i] * (vi[1] - inv[i] * s1);
+      si[2] = f[i] * (vi[2] - inv[i] * s2);
+      si[3] = inv[i];
+    }
+  };
+  // pass 2: out = d o v + S - sum S_j inv_j; returns v . out per column in dot
+  auto gather = [&](const Scalar* v, Scalar* out, Eigen::Index i0, Eigen::Index i1, Scalar* dot) {
+    Scalar d0 = 0, d1 = 0, d2 = 0;
+    for (Eigen::Index a = i0; a < i1; ++a) {
+      const Scalar* sa = S + 4 * a;
+      Scalar m0 = sa[0], m1 = sa[1], m2 = sa[2];
+      for (int k = off[a]; k < off[a + 1]; ++k) {
+        const Scalar* sj = S + 4 * static_cast<Eigen::Index>(nb[k]);
+        m0 -= sj[3] * sj[0];
+        m1 -= sj[3] * sj[1];
+        m2 -= sj[3] * sj[2];
+      }
+      const Scalar* va = v + 3 * a;
+      Scalar* oa = out + 3 * a;
+      oa[0] = dd[a] * va[0] + m0;
+      oa[1] = dd[a] * va[1] + m1;
+      oa[2] = dd[a] * va[2] + m2;
+      d0 += va[0] * oa[0];
+      d1 += va[1] * oa[1];
+      d2 += va[2] * oa[2];
+    }
+    dot[0] = d0;
+    dot[1] = d1;
+    dot[2] = d2;
+  };
+
+  // per-half partial sums, combined in half order by both threads
+  Scalar part[2][9] = {};
+  BlockCgInfo info;
+  Scalar bnorm[3] = {0, 0, 0}, final_rr[3] = {0, 0, 0};
+  auto body = [&](int tid) {
+    auto halves = [&](auto&& fn) {  // this thread's halves
+      for (int h = 0; h < 2; ++h)
+        if (nt == 1 || h == tid) fn(h);
+    };
+    auto sum = [&](int k) { return part[0][k] + part[1][k]; };
+    // r = b - A x, p = M r
+    halves([&](int h) { laplace(x, lo[h], hi[h]); });
+    barrier.wait();
+    halves([&](int h) {
+      Scalar dot[3];
+      gather(x, q, lo[h], hi[h], dot);
+      Scalar rz[3] = {0, 0, 0}, rr[3] = {0, 0, 0}, bb[3] = {0, 0, 0};
+      for (Eigen::Index i = lo[h]; i < hi[h]; ++i)
+        for (int j = 0; j < 3; ++j) {
+          const Eigen::Index t = 3 * i + j;
+          const Scalar ri = b[t] - q[t];
+          r[t] = ri;
+          p[t] = m[i] * ri;
+          rz[j] += ri * p[t];
+          rr[j] += ri * ri;
+          bb[j] += b[t] * b[t];
+        }
+      for (int j = 0; j < 3; ++j) {
+        part[h][j] = rz[j];
+        part[h][3 + j] = rr[j];
+        part[h][6 + j] = bb[j];
+      }
+    });
+    barrier.wait();
+    Scalar rz[3], thr[3], res2[3];
+    bool done[3];
+    for (int j = 0; j < 3; ++j) {
+      rz[j] = sum(j);
+      res2[j] = sum(3 + j);
+      const Scalar bn = std::sqrt(sum(6 + j));
+      if (tid == 0) bnorm[j] = bn;
+      thr[j] = tol * std::max(bn, std::numeric_limits<Scalar>::min());
+      done[j] = !(std::sqrt(sum(3 + j)) > thr[j]);
+    }
+    barrier.wait();  // everyone has read part
+    int it = 0;
+    while (!(done[0] && done[1] && done[2]) && it < max_iter) {
+      ++it;
+      halves([&](int h) { laplace(p, lo[h], hi[h]); });
+      barrier.wait();
+      halves([&](int h) { gather(p, q, lo[h], hi[h], part[h]); });
+      barrier.wait();
+      Scalar alpha[3];
+      for (int j = 0; j < 3; ++j) {
+        const Scalar pq = sum(j);
+        alpha[j] = Scalar(0);
+        if (done[j]) continue;
+        if (!(pq > Scalar(0))) { done[j] = true; continue; }  // breakdown: not SPD here
+        alpha[j] = rz[j] / pq;
+      }
+      barrier.wait();  // everyone has read part
+      halves([&](int h) {
+        Scalar rr[3] = {0, 0, 0}, rzn[3] = {0, 0, 0};
+        for (Eigen::Index i = lo[h]; i < hi[h]; ++i)
+          for (int j = 0; j < 3; ++j) {
+            const Eigen::Index t = 3 * i + j;
+            x[t] += alpha[j] * p[t];
+            const Scalar ri = r[t] - alpha[j] * q[t];
+            r[t] = ri;
+            rr[j] += ri * ri;
+            rzn[j] += ri * ri * m[i];
+          }
+        for (int j = 0; j < 3; ++j) {
+          part[h][j] = rr[j];
+          part[h][3 + j] = rzn[j];
+        }
+      });
+      barrier.wait();
+      Scalar beta[3], keep[3];
+      for (int j = 0; j < 3; ++j) {
+        beta[j] = Scalar(0);
+        res2[j] = sum(j);
+        if (!done[j]) {
+          if (!(std::sqrt(sum(j)) > thr[j])) done[j] = true;
+          else {
+            const Scalar rzn = sum(3 + j);
+            beta[j] = rzn / rz[j];
+            rz[j] = rzn;
+          }
+        }
+        keep[j] = done[j] ? Scalar(0) : Scalar(1);
+      }
+      barrier.wait();  // everyone has read part
+      halves([&](int h) {
+        for (Eigen::Index i = lo[h]; i < hi[h]; ++i)
+          for (int j = 0; j < 3; ++j) {
+            const Eigen::Index t = 3 * i + j;
+            p[t] = keep[j] * (m[i] * r[t] + beta[j] * p[t]);
+          }
+      });
+      barrier.wait();
+    }
+    if (tid == 0) {
+      info.iterations = it;
+      // the recurrence's residual, as Eigen's ConjugateGradient reports it (a true residual cost
+      // one more product); the caller checks that the result is finite
+      for (int j = 0; j < 3; ++j) final_rr[j] = res2[j];
+    }
+  };
+  if (nt == 2) {
+    std::thread worker([&] { body(1); });
+    body(0);
+    worker.join();
+  } else {
+    body(0);
+  }
+  for (Eigen::Index k = 0; k < n; ++k)
+    for (int j = 0; j < 3; ++j) X(perm[k], j) = x[3 * k + j];
+  for (int j = 0; j < 3; ++j)
+    info.max_residual = std::max(info.max_residual, static_cast<double>(std::sqrt(final_rr[j]) /
+                                                                        std::max(bnorm[j], std::numeric_limits<Scalar>::min())));
+  info.converged = info.max_residual <= static_cast<double>(tol) * 10;
+  return info;
+}
+
+}  // namespace chibi::detail
+// end chibi/detail/one_ring_cg.hpp
+// begin chibi/detail/parallel.hpp
+/// @file detail/parallel.hpp
+/// @brief A minimal deterministic parallel-for over index ranges (std::thread; no pool). Each
+/// thread gets one contiguous block and writes only its own outputs, so results do not depend on
+/// the number of threads. Small ranges run on the calling thread.
+
+#include <algorithm>
+#include <cstddef>
+#include <thread>
+#include <vector>
+
+namespace chibi::detail {
+
+/// Threads used for large loops: 2 by default (the machines chibi is tuned for have 2 cores),
+/// at most std::thread::hardware_concurrency().
+inline unsigned loop_threads() {
+  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+  return std::min(2u, hw);
+}
+
+/// Calls f(begin, end) on blocks that cover [0, n); in parallel when n >= min_parallel.
+template <class F>
+void parallel_blocks(std::ptrdiff_t n, F&& f, std::ptrdiff_t min_parallel = 20000) {
+  const unsigned t = loop_threads();
+  if (t <= 1 || n < min_parallel) {
+    f(std::ptrdiff_t(0), n);
+    return;
+  }
+  std::vector<std::thread> pool;
+  const std::ptrdiff_t chunk = (n + std::ptrdiff_t(t) - 1) / std::ptrdiff_t(t);
+  for (unsigned k = 1; k < t; ++k) {
+    const std::ptrdiff_t b = std::ptrdiff_t(k) * chunk, e = std::min(n, b + chunk);
+    if (b < e) pool.emplace_back([&f, b, e] { f(b, e); });
+  }
+  f(std::ptrdiff_t(0), std::min(n, chunk));
+  for (auto& th : pool) th.join();
+}
+
+}  // namespace chibi::detail
+
+namespace chibi::detail {
+
+/// Splits [0, n) into `chunks` fixed contiguous chunks (independent of the thread count, so a
+/// reduction over chunk partials in chunk order is deterministic) and calls f(chunk, begin, end)
+/// for each, on up to loop_threads() threads when n >= min_parallel.
+template <class F>
+void parallel_chunks(std::ptrdiff_t n, int chunks, F&& f, std::ptrdiff_t min_parallel = 20000) {
+  const std::ptrdiff_t size = (n + chunks - 1) / std::max(1, chunks);
+  auto run = [&](int c0, int c1) {
+    for (int c = c0; c < c1; ++c) {
+      const std::ptrdiff_t b = std::min(n, std::ptrdiff_t(c) * size), e = std::min(n, b + size);
+      f(c, b, e);
+    }
+  };
+  const unsigned t = loop_threads();
+  if (t <= 1 || n < min_parallel || chunks < 2) {
+    run(0, chunks);
+    return;
+  }
+  const int half = chunks / 2;
+  std::thread th([&] { run(half, chunks); });
+  run(0, half);
+  th.join();
+}
+
+}  // namespace chibi::detail
+// end chibi/detail/parallel.hpp
 
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
@@ -6383,10 +6803,23 @@ class EnergyTerm {
 
   /// @brief True when the term implements the matrix-free product below (used by the iterative solver).
   virtual bool has_apply() const { return false; }
+  /// @brief True when the term's matrix is diagonal: the iterative solver then adds add_diagonal()
+  /// into one diagonal shared by all such terms instead of applying each term.
+  virtual bool is_diagonal() const { return false; }
   /// @brief Y += weight * A_t X (X, Y #V by 3). Only called when has_apply().
   virtual void apply(Scalar /*weight*/, const Positions<Scalar>& /*X*/, Positions<Scalar>& /*Y*/) const {}
-  /// @brief d += weight * diag(A_t). Only called when has_apply().
+  /// @brief Y = diag(d) X + weight * A_t X (Y is sized by the caller). Terms override it to fuse
+  /// the diagonal into their own pass; the default is one extra pass. Only called when has_apply().
+  virtual void apply_plus_diagonal(Scalar weight, const Positions<Scalar>& X, const Vector& d, Positions<Scalar>& Y) const {
+    Y.noalias() = d.asDiagonal() * X;
+    apply(weight, X, Y);
+  }
+  /// @brief d += weight * diag(A_t). Only called when has_apply() or is_diagonal().
   virtual void add_diagonal(Scalar /*weight*/, Vector& /*d*/) const {}
+  /// @brief Terms whose matrix is exactly L^T diag(rho) L (L the uniform one-ring Laplacian)
+  /// describe themselves here; the iterative solver then runs a fused two-thread solve. Only
+  /// called when has_apply().
+  virtual bool one_ring(detail::OneRingView<Scalar>& /*view*/) const { return false; }
   /// @brief Calls f(i, j) for pairs of unknowns the term couples (enough to connect what its matrix
   /// connects). Only called when has_apply(); used to check that the system is anchored.
   virtual void for_each_coupling(const std::function<void(int, int)>& /*f*/) const {}
@@ -6472,7 +6905,7 @@ class EnergySystem {
     const bool free = kind_ == SolverKind::iterative;
     SparseMatrix A(n_, n_);
     for (const auto& t : terms_) {
-      if (t.weight == Scalar(0) || (free && t.term->has_apply())) continue;
+      if (t.weight == Scalar(0) || (free && (t.term->has_apply() || t.term->is_diagonal()))) continue;
       SparseMatrix M = t.term->matrix(t.weight, n_);
       if (M.rows() != n_ || M.cols() != n_)
         detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "term '", t.name, "' returned a ", M.rows(), " by ", M.cols(),
@@ -6486,9 +6919,14 @@ class EnergySystem {
         detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "the assembled matrix has a non-finite entry");
     A_ = std::move(A);
     if (free) {
-      diag_ = A_.diagonal();
+      // the operator: diag(fold_) X (all diagonal terms) + matrix-free terms + A_rows_ (the rest)
+      fold_ = Vector::Zero(n_);
       for (const auto& t : terms_)
-        if (t.weight != Scalar(0) && t.term->has_apply()) t.term->add_diagonal(t.weight, diag_);
+        if (t.weight != Scalar(0) && t.term->is_diagonal()) t.term->add_diagonal(t.weight, fold_);
+      diag_ = fold_;
+      if (A_.nonZeros() > 0) diag_ += A_.diagonal();
+      for (const auto& t : terms_)
+        if (t.weight != Scalar(0) && t.term->has_apply() && !t.term->is_diagonal()) t.term->add_diagonal(t.weight, diag_);
       A_rows_ = Eigen::Map<const Eigen::SparseMatrix<Scalar, Eigen::RowMajor>>(n_, n_, A_.nonZeros(), A_.outerIndexPtr(), A_.innerIndexPtr(),
                                                                               A_.valuePtr());  // A_ is symmetric: its CSC is A's CSR
     }
@@ -6513,10 +6951,16 @@ class EnergySystem {
 
   /// @brief The right-hand side (#V by 3) of the current targets.
   Positions<Scalar> rhs() const {
-    Positions<Scalar> b = Positions<Scalar>::Zero(n_, 3);
+    Positions<Scalar> b;
+    rhs_into(b);
+    return b;
+  }
+  /// @brief As rhs(), into `b` (no allocation when it has the size already).
+  void rhs_into(Positions<Scalar>& b) const {
+    b.resize(n_, 3);
+    b.setZero();
     for (const auto& t : terms_)
       if (t.weight != Scalar(0)) t.term->add_rhs(t.weight, b);
-    return b;
   }
 
   /// @brief Y = A X with the current matrix (after factorize).
@@ -6526,31 +6970,60 @@ class EnergySystem {
       return;
     }
     Y.resize(X.rows(), 3);
-    if (A_rows_.nonZeros() > 0) detail::spmm_rows(A_rows_, X, Y, 1);
-    else Y.setZero();
-    for (const auto& t : terms_)
-      if (t.weight != Scalar(0) && t.term->has_apply()) t.term->apply(t.weight, X, Y);
+    bool first = true;
+    for (const auto& t : terms_) {
+      if (t.weight == Scalar(0) || !t.term->has_apply() || t.term->is_diagonal()) continue;
+      if (first) t.term->apply_plus_diagonal(t.weight, X, fold_, Y);
+      else t.term->apply(t.weight, X, Y);
+      first = false;
+    }
+    if (first) Y.noalias() = fold_.asDiagonal() * X;
+    if (A_rows_.nonZeros() > 0) detail::spmm_rows_add(A_rows_, X, Y);
   }
 
   /// @brief Solves for X (#V by 3); builds/factorizes the matrix first if needed.
   /// @param[in] guess optional warm start for the iterative solver (#V by 3)
   /// @throws chibi::SolverError if the solve fails or gives non-finite values.
   Positions<Scalar> solve(const Positions<Scalar>* guess = nullptr) {
+    Positions<Scalar> X;
+    if (guess && guess->rows() == n_ && guess->allFinite()) X = *guess;
+    else X = Positions<Scalar>::Zero(n_, 3);
+    solve_into(X);
+    return X;
+  }
+
+  /// @brief As solve(), in place: X (#V by 3) holds the warm start on entry (iterative; zeros
+  /// are used when it has the wrong size or non-finite values; ignored by the direct solver) and
+  /// the solution on exit. Re-uses X's storage.
+  /// @throws chibi::SolverError if the solve fails or gives non-finite values.
+  void solve_into(Positions<Scalar>& X) {
     if (needs_factorization()) factorize();
     const auto t0 = std::chrono::steady_clock::now();
-    const Positions<Scalar> b = rhs();
+    rhs_into(b_);
+    const Positions<Scalar>& b = b_;
     if (!b.allFinite()) detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "the right-hand side has non-finite values");
     const auto t1 = std::chrono::steady_clock::now();
-    Positions<Scalar> X(n_, 3);
     iterations_ = 0;
     if (kind_ == SolverKind::direct) {
       X = ldlt_.solve(Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>(b));
       if (ldlt_.info() != Eigen::Success) detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "back-substitution failed");
     } else {
-      if (guess && guess->rows() == n_ && guess->allFinite()) X = *guess;
-      else X.setZero();
-      const auto info = detail::block_cg<Scalar>([this](const Positions<Scalar>& P, Positions<Scalar>& AP) { multiply(P, AP); }, diag_, b, X,
-                                                 iterative.tolerance, iterative.max_iterations, cg_work_);
+      if (X.rows() != n_ || !X.allFinite()) X = Positions<Scalar>::Zero(n_, 3);
+      // the fused path when the system is the diagonal terms plus one one-ring Laplacian
+      const Entry* ring = nullptr;
+      int free_terms = 0;
+      for (const auto& t : terms_)
+        if (t.weight != Scalar(0) && t.term->has_apply() && !t.term->is_diagonal()) {
+          ++free_terms;
+          ring = &t;
+        }
+      detail::OneRingView<Scalar> view;
+      const bool fused = free_terms == 1 && A_rows_.nonZeros() == 0 && ring->term->one_ring(view) && view.n == n_;
+      const auto info =
+          fused ? detail::one_ring_cg<Scalar>(view, ring->weight, fold_, diag_, b, X, iterative.tolerance, iterative.max_iterations, ring_work_,
+                                              n_ >= 20000 ? static_cast<int>(detail::loop_threads()) : 1)
+                : detail::block_cg<Scalar>([this](const Positions<Scalar>& P, Positions<Scalar>& AP) { multiply(P, AP); }, diag_, b, X,
+                                           iterative.tolerance, iterative.max_iterations, cg_work_);
       iterations_ = info.iterations;
       if (!info.converged)
         detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "conjugate gradients did not converge in ", info.iterations,
@@ -6560,7 +7033,6 @@ class EnergySystem {
     const auto t2 = std::chrono::steady_clock::now();
     rhs_ms_ = std::chrono::duration<double, std::milli>(t1 - t0).count();
     solve_ms_ = std::chrono::duration<double, std::milli>(t2 - t1).count();
-    return X;
   }
 
   /// @brief The total weighted energy at X.
@@ -6646,7 +7118,10 @@ class EnergySystem {
   SparseMatrix A_, pattern_;
   Eigen::SparseMatrix<Scalar, Eigen::RowMajor> A_rows_;
   Vector diag_;
+  Vector fold_;     // iterative: the summed diagonal terms
+  Positions<Scalar> b_;  // the right-hand side (kept: fresh memory is slow to touch)
   detail::BlockCgWorkspace<Positions<Scalar>> cg_work_;
+  detail::OneRingCgWorkspace<Scalar> ring_work_;
   Eigen::SimplicialLDLT<SparseMatrix> ldlt_;
   double assemble_ms_ = 0, factorize_ms_ = 0, rhs_ms_ = 0, solve_ms_ = 0;
   int iterations_ = 0;
@@ -6665,73 +7140,6 @@ class EnergySystem {
 /// - UmbrellaLaplacian: E = sum_i rho_i |x_i - mean_{j in N(i)} x_j - delta_i|^2 (Eq. 9 with
 ///   delta = 0), assembled straight into L^T diag(rho) L from the one-rings.
 
-// begin chibi/detail/parallel.hpp
-/// @file detail/parallel.hpp
-/// @brief A minimal deterministic parallel-for over index ranges (std::thread; no pool). Each
-/// thread gets one contiguous block and writes only its own outputs, so results do not depend on
-/// the number of threads. Small ranges run on the calling thread.
-
-#include <algorithm>
-#include <cstddef>
-#include <thread>
-#include <vector>
-
-namespace chibi::detail {
-
-/// Threads used for large loops: 2 by default (the machines chibi is tuned for have 2 cores),
-/// at most std::thread::hardware_concurrency().
-inline unsigned loop_threads() {
-  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
-  return std::min(2u, hw);
-}
-
-/// Calls f(begin, end) on blocks that cover [0, n); in parallel when n >= min_parallel.
-template <class F>
-void parallel_blocks(std::ptrdiff_t n, F&& f, std::ptrdiff_t min_parallel = 20000) {
-  const unsigned t = loop_threads();
-  if (t <= 1 || n < min_parallel) {
-    f(std::ptrdiff_t(0), n);
-    return;
-  }
-  std::vector<std::thread> pool;
-  const std::ptrdiff_t chunk = (n + std::ptrdiff_t(t) - 1) / std::ptrdiff_t(t);
-  for (unsigned k = 1; k < t; ++k) {
-    const std::ptrdiff_t b = std::ptrdiff_t(k) * chunk, e = std::min(n, b + chunk);
-    if (b < e) pool.emplace_back([&f, b, e] { f(b, e); });
-  }
-  f(std::ptrdiff_t(0), std::min(n, chunk));
-  for (auto& th : pool) th.join();
-}
-
-}  // namespace chibi::detail
-
-namespace chibi::detail {
-
-/// Splits [0, n) into `chunks` fixed contiguous chunks (independent of the thread count, so a
-/// reduction over chunk partials in chunk order is deterministic) and calls f(chunk, begin, end)
-/// for each, on up to loop_threads() threads when n >= min_parallel.
-template <class F>
-void parallel_chunks(std::ptrdiff_t n, int chunks, F&& f, std::ptrdiff_t min_parallel = 20000) {
-  const std::ptrdiff_t size = (n + chunks - 1) / std::max(1, chunks);
-  auto run = [&](int c0, int c1) {
-    for (int c = c0; c < c1; ++c) {
-      const std::ptrdiff_t b = std::min(n, std::ptrdiff_t(c) * size), e = std::min(n, b + size);
-      f(c, b, e);
-    }
-  };
-  const unsigned t = loop_threads();
-  if (t <= 1 || n < min_parallel || chunks < 2) {
-    run(0, chunks);
-    return;
-  }
-  const int half = chunks / 2;
-  std::thread th([&] { run(half, chunks); });
-  run(0, half);
-  th.join();
-}
-
-}  // namespace chibi::detail
-// end chibi/detail/parallel.hpp
 
 #include <Eigen/SparseCore>
 
@@ -6751,9 +7159,9 @@ class WeightedTargets : public EnergyTerm<Scalar> {
     check();
   }
   /// @brief New targets; the matrix is unchanged (no re-factorization).
-  void set_targets(Positions<Scalar> t) {
+  void set_targets(const Positions<Scalar>& t) {
     if (t.rows() != c_.rows()) detail::fail(ErrorCode::invalid_argument, "WeightedTargets::set_targets", "targets have ", t.rows(), " rows, expected ", c_.rows());
-    t_ = std::move(t);
+    t_ = t;  // into the kept storage
     if (!t_.allFinite()) detail::fail(ErrorCode::invalid_argument, "WeightedTargets::set_targets", "non-finite target");
   }
   /// @brief New coefficients: the matrix changes.
@@ -6780,6 +7188,7 @@ class WeightedTargets : public EnergyTerm<Scalar> {
     return M;
   }
   bool has_apply() const override { return true; }
+  bool is_diagonal() const override { return true; }
   void apply(Scalar w, const Positions<Scalar>& X, Positions<Scalar>& Y) const override {
     for (Eigen::Index i = 0; i < c_.rows(); ++i) Y.row(i) += (w * c_(i)) * X.row(i);
   }
@@ -6927,26 +7336,20 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
 
   bool has_apply() const override { return true; }
   /// Y += w L^T diag(rho) L X, in two passes over the one-rings.
-  void apply(Scalar w, const Positions<Scalar>& X, Positions<Scalar>& Y) const override {
-    // U_i = w rho_i (L X)_i / deg_i and T_i = w rho_i (L X)_i; (L^T T)_a = T_a - sum_{i in N(a)} U_i
-    // scratch kept between calls (fresh memory is slow to touch); not thread-safe
-    Positions<Scalar>& T = scratch_t_;
-    Positions<Scalar>& U = scratch_u_;
-    laplacian_into(X, T);
-    U.resize(T.rows(), 3);
-    detail::parallel_blocks(T.rows(), [&](std::ptrdiff_t b, std::ptrdiff_t e) {
-      for (Eigen::Index i = b; i < e; ++i) {
-        T.row(i) *= w * rho_(i);
-        U.row(i) = inv_deg_(i) * T.row(i);
-      }
-    });
-    detail::parallel_blocks(T.rows(), [&](std::ptrdiff_t b, std::ptrdiff_t e) {
-      for (Eigen::Index a = b; a < e; ++a) {
-        Eigen::Matrix<Scalar, 1, 3> m = T.row(a);
-        for (int p = offset_[static_cast<std::size_t>(a)]; p < offset_[static_cast<std::size_t>(a) + 1]; ++p) m -= U.row(nbr_[static_cast<std::size_t>(p)]);
-        Y.row(a) += m;
-      }
-    });
+  void apply(Scalar w, const Positions<Scalar>& X, Positions<Scalar>& Y) const override { product(w, X, nullptr, Y); }
+  bool one_ring(detail::OneRingView<Scalar>& v) const override {
+    v.n = rho_.rows();
+    v.offset = offset_.data();
+    v.neighbours = nbr_.data();
+    v.inv_degree = inv_deg_.data();
+    v.rho = rho_.data();
+    return true;
+  }
+  /// Y = diag(d) X + w L^T diag(rho) L X, the diagonal fused into the second pass.
+  void apply_plus_diagonal(Scalar w, const Positions<Scalar>& X, const Vector& d, Positions<Scalar>& Y) const override {
+    if (d.rows() != X.rows())
+      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian::apply_plus_diagonal", "diagonal has ", d.rows(), " values for ", X.rows(), " rows");
+    product(w, X, &d, Y);
   }
   void add_diagonal(Scalar w, Vector& d) const override {
     // (L^T R L)_aa = rho_a [a has neighbours] + sum_{i in N(a)} rho_i / deg_i^2
@@ -6984,6 +7387,62 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
 
  private:
   bool empty(Eigen::Index i) const { return offset_[static_cast<std::size_t>(i)] == offset_[static_cast<std::size_t>(i) + 1]; }
+
+  // Y = diag(d) X + w L^T R L X (d given) or Y += w L^T R L X (d null). With T_i = w rho_i (L X)_i,
+  // (L^T T)_a = T_a - sum_{i in N(a)} T_i / deg_i. Pass 1 writes S_i = (T_i, 1/deg_i) as 4 values
+  // (one aligned load per neighbour in pass 2). Raw loops over the contiguous n by 3 arrays; the
+  // scratch is kept between calls (fresh memory is slow to touch), so this is not thread-safe.
+  void product(Scalar w, const Positions<Scalar>& X, const Vector* d, Positions<Scalar>& Y) const {
+    const Eigen::Index n = rho_.rows();
+    if (X.rows() != n || Y.rows() != n)
+      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian::apply", "blocks have ", X.rows(), " and ", Y.rows(), " rows for ", n, " vertices");
+    scratch_.resize(static_cast<std::size_t>(4 * n));
+    Scalar* S = scratch_.data();
+    const Scalar* x = X.data();
+    Scalar* y = Y.data();
+    const int* off = offset_.data();
+    const int* nb = nbr_.data();
+    const Scalar* inv = inv_deg_.data();
+    const Scalar* rho = rho_.data();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      Scalar s0 = 0, s1 = 0, s2 = 0;
+      for (int q = off[i]; q < off[i + 1]; ++q) {
+        const Scalar* xj = x + 3 * static_cast<Eigen::Index>(nb[q]);
+        s0 += xj[0];
+        s1 += xj[1];
+        s2 += xj[2];
+      }
+      const Scalar f = off[i] == off[i + 1] ? Scalar(0) : w * rho[i];
+      const Scalar* xi = x + 3 * i;
+      Scalar* si = S + 4 * i;
+      si[0] = f * (xi[0] - inv[i] * s0);
+      si[1] = f * (xi[1] - inv[i] * s1);
+      si[2] = f * (xi[2] - inv[i] * s2);
+      si[3] = inv[i];
+    }
+    const Scalar* dd = d ? d->data() : nullptr;
+    for (Eigen::Index a = 0; a < n; ++a) {
+      const Scalar* sa = S + 4 * a;
+      Scalar m0 = sa[0], m1 = sa[1], m2 = sa[2];
+      for (int q = off[a]; q < off[a + 1]; ++q) {
+        const Scalar* si = S + 4 * static_cast<Eigen::Index>(nb[q]);
+        m0 -= si[3] * si[0];
+        m1 -= si[3] * si[1];
+        m2 -= si[3] * si[2];
+      }
+      Scalar* ya = y + 3 * a;
+      if (dd) {
+        const Scalar* xa = x + 3 * a;
+        ya[0] = dd[a] * xa[0] + m0;
+        ya[1] = dd[a] * xa[1] + m1;
+        ya[2] = dd[a] * xa[2] + m2;
+      } else {
+        ya[0] += m0;
+        ya[1] += m1;
+        ya[2] += m2;
+      }
+    }
+  }
   static void check_rho(const Vector& rho, const char* fn) {
     for (Eigen::Index i = 0; i < rho.rows(); ++i)
       if (!std::isfinite(rho(i)) || rho(i) < Scalar(0))
@@ -6991,7 +7450,7 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
   }
   std::vector<int> offset_, nbr_;
   Vector inv_deg_;
-  mutable Positions<Scalar> scratch_t_, scratch_u_;
+  mutable std::vector<Scalar> scratch_;
   Vector rho_;
   Positions<Scalar> delta_;
 };
@@ -7112,12 +7571,22 @@ class Stylizer {
   /// @brief Stylizes with the given parameters, re-using the factorization when possible.
   /// @throws chibi::InvalidInput for meaningless parameters; chibi::SolverError if the solve fails.
   StylizeResult<Scalar> run(const StylizeParams<Scalar>& p) {
+    StylizeResult<Scalar> res;
+    run(p, res);
+    return res;
+  }
+
+  /// @brief As run(p), into `out`. A slider that passes the same result every time re-uses its
+  /// storage: fresh memory is slow to touch (page faults cost about 2.5 ms per MB on the machines
+  /// measured, about 2.5 ms per result of the 43k-vertex armadillo).
+  /// @throws as run(p); `out` is then unspecified.
+  void run(const StylizeParams<Scalar>& p, StylizeResult<Scalar>& out) {
     using clock = std::chrono::steady_clock;
     auto ms = [](clock::time_point a, clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
     const char* fn = "stylize";
     const Eigen::Index n = mesh_.V.rows();
-    StylizeResult<Scalar> res;
-    auto& rep = res.report;
+    auto& rep = out.report;
+    rep = StylizeReport<Scalar>{};
     rep.vertices = mesh_.vertex_count();
     rep.faces = mesh_.face_count();
     rep.warnings = weight_warnings_;
@@ -7135,11 +7604,15 @@ class Stylizer {
     if (!E_ || !same_sets(p.stretch, stretch_cache_)) {
       Matrix E = E0_;
       for (const auto& em : p.stretch) apply_stretch_emphasis(E, mesh_.V, skel_, W_, em);
-      WE_ = W_.cwiseProduct(E);
+      // [W, W o E] per vertex, row-major: v* is then one pass over it (below)
+      const Eigen::Index nbw = W_.cols();
+      WWE_.resize(W_.rows(), 2 * nbw);
+      WWE_.leftCols(nbw) = W_;
+      WWE_.rightCols(nbw) = W_.cwiseProduct(E);
       E_ = std::make_unique<Matrix>(std::move(E));
       stretch_cache_ = p.stretch;
     }
-    // v* of Eq. 4 in matrix form: W A' + (W o E) D' + s_S Q_body + Q_head
+    // v* of Eq. 4 in matrix form: W A' + (W o E) D' + s_S Q_body + Q_head (rows split over threads)
     const auto bones = skel_.bones();
     const Eigen::Index nb = static_cast<Eigen::Index>(bones.size());
     Eigen::Matrix<Scalar, Eigen::Dynamic, 3> A2(nb, 3), D2(nb, 3);
@@ -7149,7 +7622,29 @@ class Stylizer {
       A2.row(b) = a.transpose();
       D2.row(b) = (c - a).transpose();
     }
-    Positions<Scalar> vstar = W_ * A2 + WE_ * D2 + def.s_shoulder * Q_body_ + Q_head_;
+    Positions<Scalar>& vstar = vstar_;
+    vstar.resize(n, 3);
+    {
+      Eigen::Matrix<Scalar, Eigen::Dynamic, 3, Eigen::RowMajor> AD(2 * nb, 3);
+      AD.topRows(nb) = A2;
+      AD.bottomRows(nb) = D2;
+      const Scalar ss = def.s_shoulder;
+      detail::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+        for (Eigen::Index i = b; i < e; ++i) {
+          const Scalar* w = WWE_.data() + i * 2 * nb;
+          const Scalar* ad = AD.data();
+          Scalar v0 = 0, v1 = 0, v2 = 0;
+          for (Eigen::Index k = 0; k < 2 * nb; ++k, ad += 3) {
+            v0 += w[k] * ad[0];
+            v1 += w[k] * ad[1];
+            v2 += w[k] * ad[2];
+          }
+          vstar(i, 0) = v0 + ss * Q_body_(i, 0) + Q_head_(i, 0);
+          vstar(i, 1) = v1 + ss * Q_body_(i, 1) + Q_head_(i, 1);
+          vstar(i, 2) = v2 + ss * Q_body_(i, 2) + Q_head_(i, 2);
+        }
+      });
+    }
     auto t2 = clock::now();
 
     // targets of E_fH (Eq. 7)
@@ -7165,43 +7660,57 @@ class Stylizer {
       for (Eigen::Index i = 0; i < n; ++i) { rH += wH(i) * (vstar.row(i).transpose() - o).norm(); sw += wH(i); }
       rH = sw > 0 ? rH / sw : Scalar(0);
     }
-    Positions<Scalar> tH = vstar;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      if (wH(i) == Scalar(0)) continue;
-      const Vec3<Scalar> d = vstar.row(i).transpose() - o;
-      const Scalar len = d.norm();
-      if (len > Scalar(0)) tH.row(i) = (o + d * (rH / len)).transpose();
-    }
+    Positions<Scalar>& tH = tH_;
+    tH.resize(n, 3);
+    detail::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+      for (Eigen::Index i = b; i < e; ++i) {
+        const Vec3<Scalar> d = vstar.row(i).transpose() - o;
+        const Scalar len = d.norm();
+        tH.row(i) = wH(i) != Scalar(0) && len > Scalar(0) ? Eigen::Matrix<Scalar, 1, 3>((o + d * (rH / len)).transpose()) : vstar.row(i);
+      }
+    });
     // targets of E_fL (Eq. 8), combined over limb bones: c = sum w_j, t = sum w_j p^j / c. Each
-    // bone uses the vertices where its weight is at least kActiveWeight (see precompute). Pass 1
-    // finds the closest points on the deformed bones and the weighted mean radii r_j (partial
-    // sums per fixed chunk, added in chunk order: deterministic), pass 2 the targets.
+    // bone uses the vertices where its weight is at least kActiveWeight (the lists of precompute).
+    // Pass 1 finds the closest points on the deformed bones and the weighted mean radii r_j
+    // (partial sums per fixed chunk, added in chunk order: deterministic), pass 2 the targets.
     const std::size_t nl = limb_bones_.size();
-    Positions<Scalar> tL = Positions<Scalar>::Zero(n, 3);
+    Positions<Scalar>& tL = tL_;
+    tL.resize(n, 3);
     if (nl > 0) {
-      std::vector<Vec3<Scalar>> la(nl), lc(nl);
+      std::vector<Vec3<Scalar>> la(nl), lc(nl), lab(nl);
+      std::vector<Scalar> linv(nl);
       for (std::size_t lb = 0; lb < nl; ++lb) {
         const auto& bb = bones[static_cast<std::size_t>(limb_bones_[lb])];
         la[lb] = dj[static_cast<std::size_t>(bb.parent)].position;
         lc[lb] = dj[static_cast<std::size_t>(bb.child)].position;
+        lab[lb] = lc[lb] - la[lb];
+        const Scalar len2 = lab[lb].squaredNorm();
+        linv[lb] = len2 > Scalar(0) ? Scalar(1) / len2 : Scalar(0);
       }
+      // the closest point of bone lb to v (as detail::closest_point_on_segment, inlined: the ends exactly)
+      auto closest = [&](std::size_t lb, const Vec3<Scalar>& v, Scalar& t) -> Vec3<Scalar> {
+        t = std::clamp((v - la[lb]).dot(lab[lb]) * linv[lb], Scalar(0), Scalar(1));
+        return t <= Scalar(0) ? la[lb] : (t >= Scalar(1) ? lc[lb] : Vec3<Scalar>(la[lb] + t * lab[lb]));
+      };
       constexpr int kChunks = 8;
-      limb_t_.resize(static_cast<std::size_t>(n) * nl);
-      limb_d_.resize(static_cast<std::size_t>(n) * nl);
+      limb_t_.resize(limb_w_.size());
+      limb_d_.resize(limb_w_.size());
       std::vector<Scalar> part(2 * nl * kChunks, Scalar(0));
       detail::parallel_chunks(n, kChunks, [&](int chunk, std::ptrdiff_t b, std::ptrdiff_t e) {
         Scalar* pr = &part[2 * nl * static_cast<std::size_t>(chunk)];
-        for (Eigen::Index i = b; i < e; ++i)
-          for (std::size_t lb = 0; lb < nl; ++lb) {
-            const Scalar w = W_(i, limb_bones_[lb]);
-            if (w < kActiveWeight) continue;
-            const auto sp = detail::closest_point_on_segment<Scalar>(vstar.row(i).transpose(), la[lb], lc[lb]);
-            const Scalar d = std::sqrt(sp.squared_distance);
-            limb_t_[static_cast<std::size_t>(i) * nl + lb] = sp.t;
-            limb_d_[static_cast<std::size_t>(i) * nl + lb] = d;
-            pr[2 * lb] += w * d;
-            pr[2 * lb + 1] += w;
+        for (Eigen::Index i = b; i < e; ++i) {
+          const Vec3<Scalar> v = vstar.row(i).transpose();
+          for (int q = limb_off_[static_cast<std::size_t>(i)]; q < limb_off_[static_cast<std::size_t>(i) + 1]; ++q) {
+            const auto uq = static_cast<std::size_t>(q);
+            const std::size_t lb = static_cast<std::size_t>(limb_lb_[uq]);
+            Scalar t;
+            const Scalar d = (v - closest(lb, v, t)).norm();
+            limb_t_[uq] = t;
+            limb_d_[uq] = d;
+            pr[2 * lb] += limb_w_[uq] * d;
+            pr[2 * lb + 1] += limb_w_[uq];
           }
+        }
       });
       std::vector<Scalar> radius(nl, Scalar(0));
       for (std::size_t lb = 0; lb < nl; ++lb) {
@@ -7215,22 +7724,27 @@ class Stylizer {
       detail::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
         for (Eigen::Index i = b; i < e; ++i) {
           const Vec3<Scalar> v = vstar.row(i).transpose();
-          Vec3<Scalar> acc = Vec3<Scalar>::Zero();
-          for (std::size_t lb = 0; lb < nl; ++lb) {
-            const Scalar w = W_(i, limb_bones_[lb]);
-            if (w < kActiveWeight) continue;
-            const Scalar t = limb_t_[static_cast<std::size_t>(i) * nl + lb], d = limb_d_[static_cast<std::size_t>(i) * nl + lb];
-            const Vec3<Scalar> q = t <= Scalar(0) ? la[lb] : (t >= Scalar(1) ? lc[lb] : Vec3<Scalar>(la[lb] + t * (lc[lb] - la[lb])));
-            acc += w * (d > Scalar(0) ? Vec3<Scalar>(q + (v - q) * (radius[lb] / d)) : v);
+          if (!(limb_c_(i) > Scalar(0))) {
+            tL.row(i) = v.transpose();
+            continue;
           }
-          tL.row(i) = acc.transpose();
+          Vec3<Scalar> acc = Vec3<Scalar>::Zero();
+          for (int q = limb_off_[static_cast<std::size_t>(i)]; q < limb_off_[static_cast<std::size_t>(i) + 1]; ++q) {
+            const auto uq = static_cast<std::size_t>(q);
+            const std::size_t lb = static_cast<std::size_t>(limb_lb_[uq]);
+            const Scalar t = limb_t_[uq], d = limb_d_[uq];
+            const Vec3<Scalar> c = t <= Scalar(0) ? la[lb] : (t >= Scalar(1) ? lc[lb] : Vec3<Scalar>(la[lb] + t * lab[lb]));
+            acc += limb_w_[uq] * (d > Scalar(0) ? Vec3<Scalar>(c + (v - c) * (radius[lb] / d)) : v);
+          }
+          tL.row(i) = (acc / limb_c_(i)).transpose();
         }
       });
+    } else {
+      tL = vstar;
     }
-    for (Eigen::Index i = 0; i < n; ++i) tL.row(i) = limb_c_(i) > 0 ? Eigen::Matrix<Scalar, 1, 3>(tL.row(i) / limb_c_(i)) : vstar.row(i);
     // targets of E_a (Eq. 11-12) for the enlarged sets
-    Eigen::Matrix<Scalar, Eigen::Dynamic, 1> cA = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>::Zero(n);
-    Positions<Scalar> tA = vstar;
+    cA_.resize(n);
+    cA_.setZero();
     std::vector<Scalar> Rj(bones.size(), def.s_shoulder);
     Rj[static_cast<std::size_t>(head_bone_)] = Scalar(1);
     if (!p.enlarge.empty()) {
@@ -7251,20 +7765,20 @@ class Stylizer {
             sum += w * (a2 + sp.t * (c2 - a2) + Rj[static_cast<std::size_t>(b)] * (em.factor * R(static_cast<Eigen::Index>(k), b) + Scalar(1)) * (v - sp.point));
           }
           acc.row(i) += sum.transpose();
-          cA(i) += Scalar(1);
+          cA_(i) += Scalar(1);
         }
       }
-      for (Eigen::Index i = 0; i < n; ++i) if (cA(i) > 0) tA.row(i) = acc.row(i) / cA(i);
+      Positions<Scalar> tA = vstar;
+      for (Eigen::Index i = 0; i < n; ++i) if (cA_(i) > 0) tA.row(i) = acc.row(i) / cA_(i);
+      emph_->set_targets(tA);
     }
     // the system: matrix parts change only with weights, importance and marks
-    const Eigen::Matrix<Scalar, Eigen::Dynamic, 1> rho =
-        p.importance.size() ? p.importance : Eigen::Matrix<Scalar, Eigen::Dynamic, 1>::Ones(n);
+    const auto& rho = p.importance.size() ? p.importance : ones_;
     if (!(rho == smooth_->importance())) smooth_->set_importance(rho);
     pos_->set_targets(vstar);
     head_->set_targets(tH);
     limb_->set_targets(tL);
-    if (!(cA == emph_->coefficients())) emph_->set_coefficients(cA);
-    emph_->set_targets(tA);
+    if (!(cA_ == emph_->coefficients())) emph_->set_coefficients(cA_);
     sys_->set_weight(t_pos_, p.weights.position);
     sys_->set_weight(t_head_, p.weights.head_sphere);
     sys_->set_weight(t_limb_, p.weights.limb);
@@ -7275,11 +7789,12 @@ class Stylizer {
     rep.refactorized = sys_->needs_factorization();
     if (rep.refactorized) sys_->factorize();
     // warm start (iterative): the last solution moved by the change of v*, else v* itself
-    Positions<Scalar> guess = last_.rows() == n ? Positions<Scalar>(last_ + (vstar - last_skinned_)) : vstar;
-    res.V = sys_->solve(&guess);
+    if (last_.rows() == n) out.V = last_ + (vstar - last_skinned_);
+    else out.V = vstar;
+    sys_->solve_into(out.V);
+    if (!out.V.allFinite()) detail::fail(ErrorCode::solver_failure, fn, "the result has non-finite coordinates");
     last_skinned_ = vstar;
-    last_ = res.V;
-    if (!res.V.allFinite()) detail::fail(ErrorCode::solver_failure, fn, "the result has non-finite coordinates");
+    last_ = out.V;
 
     rep.timings_ms["weights"] = weights_ms_;
     rep.timings_ms["deform"] = ms(t0, t1);
@@ -7288,10 +7803,9 @@ class Stylizer {
     rep.timings_ms["assemble"] = rep.refactorized ? sys_->assemble_ms() : 0.0;
     rep.timings_ms["factorize"] = rep.refactorized ? sys_->factorize_ms() : 0.0;
     rep.timings_ms["solve"] = sys_->rhs_ms() + sys_->solve_ms();
-    res.skinned = std::move(vstar);
-    res.deformed_skeleton = def.deformed;
-    res.bone_scale = def.bone_scale;
-    return res;
+    out.skinned = vstar;
+    out.deformed_skeleton = def.deformed;
+    out.bone_scale = def.bone_scale;
   }
 
  private:
@@ -7354,11 +7868,20 @@ class Stylizer {
     // E_fL uses, per limb bone, the vertices with weight >= kActiveWeight: heat weights are nowhere
     // exactly 0, and the rest changes the targets by less than 1e-6 of the bone's radius
     limb_c_ = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>::Zero(n);
-    for (std::size_t lb = 0; lb < limb_bones_.size(); ++lb) {
-      const Eigen::Index b = limb_bones_[lb];
-      for (Eigen::Index i = 0; i < n; ++i)
-        if (W_(i, b) >= kActiveWeight) limb_c_(i) += W_(i, b);
+    limb_off_.assign(static_cast<std::size_t>(n) + 1, 0);
+    limb_lb_.clear();
+    limb_w_.clear();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (std::size_t lb = 0; lb < limb_bones_.size(); ++lb) {
+        const Scalar w = W_(i, limb_bones_[lb]);
+        if (w < kActiveWeight) continue;
+        limb_c_(i) += w;
+        limb_lb_.push_back(static_cast<int>(lb));
+        limb_w_.push_back(w);
+      }
+      limb_off_[static_cast<std::size_t>(i) + 1] = static_cast<int>(limb_w_.size());
     }
+    ones_ = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>::Ones(n);
     // the five terms of Eq. 13, at fixed indices 0-4; user terms come after them
     using Vec = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
     const Positions<Scalar> zero = Positions<Scalar>::Zero(n, 3);
@@ -7391,8 +7914,13 @@ class Stylizer {
   Eigen::Index head_bone_ = -1;
   static constexpr Scalar kActiveWeight = Scalar(1e-6);
   std::vector<Eigen::Index> limb_bones_;
-  std::vector<Scalar> limb_t_, limb_d_;  // per vertex and limb bone: closest point parameter, distance (kept buffers)
-  Matrix E0_, WE_;
+  std::vector<int> limb_off_, limb_lb_;   // per vertex (CSR): the limb bones with weight >= kActiveWeight
+  std::vector<Scalar> limb_w_;            // ... and those weights
+  std::vector<Scalar> limb_t_, limb_d_;   // per entry: closest point parameter, distance (kept buffers)
+  Positions<Scalar> vstar_, tH_, tL_;     // per-run buffers, kept (fresh memory is slow to touch)
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> cA_, ones_;
+  Matrix E0_;
+  Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> WWE_;  // [W, W o E] (#V by 2 #bones)
   std::unique_ptr<Matrix> E_;
   std::vector<Emphasis<Scalar>> stretch_cache_;
   Positions<Scalar> Q_body_, Q_head_, last_, last_skinned_;

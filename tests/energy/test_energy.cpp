@@ -162,3 +162,102 @@ TEST_CASE("an unanchored system is refused, not silently solved") {
   CHECK_THROWS_AS(sys2.add("bad", -1, std::make_shared<PullOne>(0, Vec3<double>(0, 0, 0))), InvalidInput);
   CHECK_THROWS_AS(WeightedTargets<double>(Eigen::VectorXd::Constant(2, -1), Positions<double>::Zero(2, 3)), InvalidInput);
 }
+
+namespace {
+// Forwards an UmbrellaLaplacian's matrix-free product without describing itself as a one-ring
+// operator, so EnergySystem takes the generic block-CG path.
+struct OpaqueUmbrella : EnergyTerm<double> {
+  std::shared_ptr<UmbrellaLaplacian<double>> u;
+  explicit OpaqueUmbrella(std::shared_ptr<UmbrellaLaplacian<double>> x) : u(std::move(x)) {}
+  void add_matrix(double w, std::vector<Eigen::Triplet<double>>& t) const override { u->add_matrix(w, t); }
+  void add_rhs(double w, Positions<double>& b) const override { u->add_rhs(w, b); }
+  double energy(const Positions<double>& X) const override { return u->energy(X); }
+  bool has_apply() const override { return true; }
+  void apply(double w, const Positions<double>& X, Positions<double>& Y) const override { u->apply(w, X, Y); }
+  void add_diagonal(double w, Eigen::VectorXd& d) const override { u->add_diagonal(w, d); }
+  void for_each_coupling(const std::function<void(int, int)>& f) const override { u->for_each_coupling(f); }
+};
+
+// A strip of quads (two triangles each) with varied valences, plus a separate triangle and an
+// isolated vertex: several components and a vertex without neighbours for the renumbering.
+MeshData<double> strip_and_pieces(int len) {
+  MeshData<double> m;
+  const int nv = 2 * (len + 1) + 3 + 1;
+  m.V.resize(nv, 3);
+  for (int i = 0; i <= len; ++i) {
+    m.V.row(2 * i) << i, 0, 0.1 * std::sin(i);
+    m.V.row(2 * i + 1) << i, 1, 0.1 * std::cos(i);
+  }
+  const int t0 = 2 * (len + 1);
+  m.V.row(t0) << 0, 5, 0;
+  m.V.row(t0 + 1) << 1, 5, 0;
+  m.V.row(t0 + 2) << 0, 6, 0;
+  m.V.row(t0 + 3) << 9, 9, 9;  // isolated
+  m.F.resize(2 * len + 1 + len / 3, 3);
+  int f = 0;
+  for (int i = 0; i < len; ++i) {
+    m.F.row(f++) << 2 * i, 2 * i + 2, 2 * i + 1;
+    m.F.row(f++) << 2 * i + 1, 2 * i + 2, 2 * i + 3;
+  }
+  for (int i = 0; i + 2 < len && f < m.F.rows() - 1; i += 3) m.F.row(f++) << 2 * i, 2 * i + 4, 2 * i + 3;  // extra fan edges
+  m.F.conservativeResize(f + 1, 3);
+  m.F.row(f) << t0, t0 + 1, t0 + 2;
+  return m;
+}
+}  // namespace
+
+TEST_CASE("the fused one-ring solver: same answer on one or two threads, as the generic and direct paths") {
+  const auto m = strip_and_pieces(300);
+  const Eigen::Index n = m.V.rows();
+  const auto adj = vertex_adjacency(m.F, m.vertex_count());
+  Eigen::VectorXd rho = Eigen::VectorXd::Ones(n), c = Eigen::VectorXd::Ones(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    rho(i) = 0.5 + 0.01 * double(i % 37);
+    c(i) = 0.2 + 0.1 * double(i % 5);
+  }
+  Positions<double> tgt = m.V * 1.3;
+  tgt.col(1).array() += 0.2;
+  auto umb = std::make_shared<UmbrellaLaplacian<double>>(adj, rho);
+  detail::OneRingView<double> view;
+  REQUIRE(umb->one_ring(view));
+  // the operator's diagonal, as EnergySystem builds it
+  Eigen::VectorXd diag = c;
+  umb->add_diagonal(10.0, diag);
+  const Positions<double> B = c.asDiagonal() * tgt;
+  detail::OneRingCgWorkspace<double> ws;
+  Positions<double> X1 = Positions<double>::Zero(n, 3), X2 = X1;
+  const auto i1 = detail::one_ring_cg<double>(view, 10.0, c, diag, B, X1, 1e-10, 1000, ws, 1);
+  const auto i2 = detail::one_ring_cg<double>(view, 10.0, c, diag, B, X2, 1e-10, 1000, ws, 2);
+  CHECK(i1.converged);
+  CHECK(i1.iterations == i2.iterations);
+  CHECK((X1 - X2).cwiseAbs().maxCoeff() == 0.0);  // bit for bit: fixed halves, fixed summation order
+  // the dense normal equations
+  Eigen::MatrixXd L = Eigen::MatrixXd::Identity(n, n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (adj[std::size_t(i)].empty()) L(i, i) = 0;
+    for (int j : adj[std::size_t(i)]) L(i, j) = -1.0 / double(adj[std::size_t(i)].size());
+  }
+  const Eigen::MatrixXd A = Eigen::MatrixXd(c.asDiagonal()) + 10 * L.transpose() * rho.asDiagonal() * L;
+  const Eigen::MatrixXd ref = A.ldlt().solve(Eigen::MatrixXd(B));
+  CHECK((X1 - ref).cwiseAbs().maxCoeff() < 1e-7);
+  // through EnergySystem: fused path (iterative), generic block CG (opaque term) and direct agree
+  auto targets = std::make_shared<WeightedTargets<double>>(c, tgt);
+  Positions<double> sol[3];
+  for (int k = 0; k < 3; ++k) {
+    EnergySystem<double> sys(n, k == 2 ? SolverKind::direct : SolverKind::iterative);
+    sys.iterative.tolerance = 1e-10;
+    sys.add("t", 1, targets);
+    if (k == 1) sys.add("s", 10, std::make_shared<OpaqueUmbrella>(umb));
+    else sys.add("s", 10, umb);
+    sol[k] = sys.solve();
+    // warm start in place from the answer: no iteration needed
+    if (k == 0) {
+      Positions<double> again = sol[k];
+      sys.solve_into(again);
+      CHECK(sys.iterations() == 0);
+    }
+  }
+  CHECK((sol[0] - ref).cwiseAbs().maxCoeff() < 1e-7);
+  CHECK((sol[1] - ref).cwiseAbs().maxCoeff() < 1e-7);
+  CHECK((sol[2] - ref).cwiseAbs().maxCoeff() < 1e-7);
+}

@@ -118,6 +118,23 @@ TEST_CASE("the iterative path agrees with the direct solve within 1e-4 of the mo
   CHECK((ra.V - rb.V).cwiseAbs().maxCoeff() < 1e-4 * size);
 }
 
+TEST_CASE("a slider's run into a kept result gives what a fresh result gets") {
+  const auto skel = human_template<double>();
+  const auto mesh = tube_figure(skel);
+  Stylizer<double> a(mesh, skel), b(mesh, skel);
+  StylizeParams<double> p;
+  StylizeResult<double> out;
+  for (double rh : {2.5, 3.0, 2.2}) {
+    p.proportions.head_ratio = rh;
+    a.run(p, out);
+    const auto fresh = b.run(p);
+    CHECK(out.V == fresh.V);  // same history, same warm starts: bit for bit
+    CHECK(out.skinned == fresh.skinned);
+    CHECK(out.report.achieved.head_ratio == doctest::Approx(fresh.report.achieved.head_ratio));
+    CHECK(out.report.warnings == fresh.report.warnings);
+  }
+}
+
 TEST_CASE("one call, user weights, and parameter errors") {
   const auto skel = human_template<double>();
   const auto mesh = tube_figure(skel);

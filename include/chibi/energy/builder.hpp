@@ -12,6 +12,8 @@
 /// energy; nothing in the library needs to change.
 
 #include "chibi/detail/block_cg.hpp"
+#include "chibi/detail/one_ring_cg.hpp"
+#include "chibi/detail/parallel.hpp"
 #include "chibi/error.hpp"
 #include "chibi/mesh/traits.hpp"
 
@@ -60,10 +62,23 @@ class EnergyTerm {
 
   /// @brief True when the term implements the matrix-free product below (used by the iterative solver).
   virtual bool has_apply() const { return false; }
+  /// @brief True when the term's matrix is diagonal: the iterative solver then adds add_diagonal()
+  /// into one diagonal shared by all such terms instead of applying each term.
+  virtual bool is_diagonal() const { return false; }
   /// @brief Y += weight * A_t X (X, Y #V by 3). Only called when has_apply().
   virtual void apply(Scalar /*weight*/, const Positions<Scalar>& /*X*/, Positions<Scalar>& /*Y*/) const {}
-  /// @brief d += weight * diag(A_t). Only called when has_apply().
+  /// @brief Y = diag(d) X + weight * A_t X (Y is sized by the caller). Terms override it to fuse
+  /// the diagonal into their own pass; the default is one extra pass. Only called when has_apply().
+  virtual void apply_plus_diagonal(Scalar weight, const Positions<Scalar>& X, const Vector& d, Positions<Scalar>& Y) const {
+    Y.noalias() = d.asDiagonal() * X;
+    apply(weight, X, Y);
+  }
+  /// @brief d += weight * diag(A_t). Only called when has_apply() or is_diagonal().
   virtual void add_diagonal(Scalar /*weight*/, Vector& /*d*/) const {}
+  /// @brief Terms whose matrix is exactly L^T diag(rho) L (L the uniform one-ring Laplacian)
+  /// describe themselves here; the iterative solver then runs a fused two-thread solve. Only
+  /// called when has_apply().
+  virtual bool one_ring(detail::OneRingView<Scalar>& /*view*/) const { return false; }
   /// @brief Calls f(i, j) for pairs of unknowns the term couples (enough to connect what its matrix
   /// connects). Only called when has_apply(); used to check that the system is anchored.
   virtual void for_each_coupling(const std::function<void(int, int)>& /*f*/) const {}
@@ -149,7 +164,7 @@ class EnergySystem {
     const bool free = kind_ == SolverKind::iterative;
     SparseMatrix A(n_, n_);
     for (const auto& t : terms_) {
-      if (t.weight == Scalar(0) || (free && t.term->has_apply())) continue;
+      if (t.weight == Scalar(0) || (free && (t.term->has_apply() || t.term->is_diagonal()))) continue;
       SparseMatrix M = t.term->matrix(t.weight, n_);
       if (M.rows() != n_ || M.cols() != n_)
         detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "term '", t.name, "' returned a ", M.rows(), " by ", M.cols(),
@@ -163,9 +178,14 @@ class EnergySystem {
         detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "the assembled matrix has a non-finite entry");
     A_ = std::move(A);
     if (free) {
-      diag_ = A_.diagonal();
+      // the operator: diag(fold_) X (all diagonal terms) + matrix-free terms + A_rows_ (the rest)
+      fold_ = Vector::Zero(n_);
       for (const auto& t : terms_)
-        if (t.weight != Scalar(0) && t.term->has_apply()) t.term->add_diagonal(t.weight, diag_);
+        if (t.weight != Scalar(0) && t.term->is_diagonal()) t.term->add_diagonal(t.weight, fold_);
+      diag_ = fold_;
+      if (A_.nonZeros() > 0) diag_ += A_.diagonal();
+      for (const auto& t : terms_)
+        if (t.weight != Scalar(0) && t.term->has_apply() && !t.term->is_diagonal()) t.term->add_diagonal(t.weight, diag_);
       A_rows_ = Eigen::Map<const Eigen::SparseMatrix<Scalar, Eigen::RowMajor>>(n_, n_, A_.nonZeros(), A_.outerIndexPtr(), A_.innerIndexPtr(),
                                                                               A_.valuePtr());  // A_ is symmetric: its CSC is A's CSR
     }
@@ -190,10 +210,16 @@ class EnergySystem {
 
   /// @brief The right-hand side (#V by 3) of the current targets.
   Positions<Scalar> rhs() const {
-    Positions<Scalar> b = Positions<Scalar>::Zero(n_, 3);
+    Positions<Scalar> b;
+    rhs_into(b);
+    return b;
+  }
+  /// @brief As rhs(), into `b` (no allocation when it has the size already).
+  void rhs_into(Positions<Scalar>& b) const {
+    b.resize(n_, 3);
+    b.setZero();
     for (const auto& t : terms_)
       if (t.weight != Scalar(0)) t.term->add_rhs(t.weight, b);
-    return b;
   }
 
   /// @brief Y = A X with the current matrix (after factorize).
@@ -203,31 +229,60 @@ class EnergySystem {
       return;
     }
     Y.resize(X.rows(), 3);
-    if (A_rows_.nonZeros() > 0) detail::spmm_rows(A_rows_, X, Y, 1);
-    else Y.setZero();
-    for (const auto& t : terms_)
-      if (t.weight != Scalar(0) && t.term->has_apply()) t.term->apply(t.weight, X, Y);
+    bool first = true;
+    for (const auto& t : terms_) {
+      if (t.weight == Scalar(0) || !t.term->has_apply() || t.term->is_diagonal()) continue;
+      if (first) t.term->apply_plus_diagonal(t.weight, X, fold_, Y);
+      else t.term->apply(t.weight, X, Y);
+      first = false;
+    }
+    if (first) Y.noalias() = fold_.asDiagonal() * X;
+    if (A_rows_.nonZeros() > 0) detail::spmm_rows_add(A_rows_, X, Y);
   }
 
   /// @brief Solves for X (#V by 3); builds/factorizes the matrix first if needed.
   /// @param[in] guess optional warm start for the iterative solver (#V by 3)
   /// @throws chibi::SolverError if the solve fails or gives non-finite values.
   Positions<Scalar> solve(const Positions<Scalar>* guess = nullptr) {
+    Positions<Scalar> X;
+    if (guess && guess->rows() == n_ && guess->allFinite()) X = *guess;
+    else X = Positions<Scalar>::Zero(n_, 3);
+    solve_into(X);
+    return X;
+  }
+
+  /// @brief As solve(), in place: X (#V by 3) holds the warm start on entry (iterative; zeros
+  /// are used when it has the wrong size or non-finite values; ignored by the direct solver) and
+  /// the solution on exit. Re-uses X's storage.
+  /// @throws chibi::SolverError if the solve fails or gives non-finite values.
+  void solve_into(Positions<Scalar>& X) {
     if (needs_factorization()) factorize();
     const auto t0 = std::chrono::steady_clock::now();
-    const Positions<Scalar> b = rhs();
+    rhs_into(b_);
+    const Positions<Scalar>& b = b_;
     if (!b.allFinite()) detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "the right-hand side has non-finite values");
     const auto t1 = std::chrono::steady_clock::now();
-    Positions<Scalar> X(n_, 3);
     iterations_ = 0;
     if (kind_ == SolverKind::direct) {
       X = ldlt_.solve(Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>(b));
       if (ldlt_.info() != Eigen::Success) detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "back-substitution failed");
     } else {
-      if (guess && guess->rows() == n_ && guess->allFinite()) X = *guess;
-      else X.setZero();
-      const auto info = detail::block_cg<Scalar>([this](const Positions<Scalar>& P, Positions<Scalar>& AP) { multiply(P, AP); }, diag_, b, X,
-                                                 iterative.tolerance, iterative.max_iterations, cg_work_);
+      if (X.rows() != n_ || !X.allFinite()) X = Positions<Scalar>::Zero(n_, 3);
+      // the fused path when the system is the diagonal terms plus one one-ring Laplacian
+      const Entry* ring = nullptr;
+      int free_terms = 0;
+      for (const auto& t : terms_)
+        if (t.weight != Scalar(0) && t.term->has_apply() && !t.term->is_diagonal()) {
+          ++free_terms;
+          ring = &t;
+        }
+      detail::OneRingView<Scalar> view;
+      const bool fused = free_terms == 1 && A_rows_.nonZeros() == 0 && ring->term->one_ring(view) && view.n == n_;
+      const auto info =
+          fused ? detail::one_ring_cg<Scalar>(view, ring->weight, fold_, diag_, b, X, iterative.tolerance, iterative.max_iterations, ring_work_,
+                                              n_ >= 20000 ? static_cast<int>(detail::loop_threads()) : 1)
+                : detail::block_cg<Scalar>([this](const Positions<Scalar>& P, Positions<Scalar>& AP) { multiply(P, AP); }, diag_, b, X,
+                                           iterative.tolerance, iterative.max_iterations, cg_work_);
       iterations_ = info.iterations;
       if (!info.converged)
         detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "conjugate gradients did not converge in ", info.iterations,
@@ -237,7 +292,6 @@ class EnergySystem {
     const auto t2 = std::chrono::steady_clock::now();
     rhs_ms_ = std::chrono::duration<double, std::milli>(t1 - t0).count();
     solve_ms_ = std::chrono::duration<double, std::milli>(t2 - t1).count();
-    return X;
   }
 
   /// @brief The total weighted energy at X.
@@ -323,7 +377,10 @@ class EnergySystem {
   SparseMatrix A_, pattern_;
   Eigen::SparseMatrix<Scalar, Eigen::RowMajor> A_rows_;
   Vector diag_;
+  Vector fold_;     // iterative: the summed diagonal terms
+  Positions<Scalar> b_;  // the right-hand side (kept: fresh memory is slow to touch)
   detail::BlockCgWorkspace<Positions<Scalar>> cg_work_;
+  detail::OneRingCgWorkspace<Scalar> ring_work_;
   Eigen::SimplicialLDLT<SparseMatrix> ldlt_;
   double assemble_ms_ = 0, factorize_ms_ = 0, rhs_ms_ = 0, solve_ms_ = 0;
   int iterations_ = 0;

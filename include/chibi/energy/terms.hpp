@@ -30,9 +30,9 @@ class WeightedTargets : public EnergyTerm<Scalar> {
     check();
   }
   /// @brief New targets; the matrix is unchanged (no re-factorization).
-  void set_targets(Positions<Scalar> t) {
+  void set_targets(const Positions<Scalar>& t) {
     if (t.rows() != c_.rows()) detail::fail(ErrorCode::invalid_argument, "WeightedTargets::set_targets", "targets have ", t.rows(), " rows, expected ", c_.rows());
-    t_ = std::move(t);
+    t_ = t;  // into the kept storage
     if (!t_.allFinite()) detail::fail(ErrorCode::invalid_argument, "WeightedTargets::set_targets", "non-finite target");
   }
   /// @brief New coefficients: the matrix changes.
@@ -59,6 +59,7 @@ class WeightedTargets : public EnergyTerm<Scalar> {
     return M;
   }
   bool has_apply() const override { return true; }
+  bool is_diagonal() const override { return true; }
   void apply(Scalar w, const Positions<Scalar>& X, Positions<Scalar>& Y) const override {
     for (Eigen::Index i = 0; i < c_.rows(); ++i) Y.row(i) += (w * c_(i)) * X.row(i);
   }
@@ -206,26 +207,20 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
 
   bool has_apply() const override { return true; }
   /// Y += w L^T diag(rho) L X, in two passes over the one-rings.
-  void apply(Scalar w, const Positions<Scalar>& X, Positions<Scalar>& Y) const override {
-    // U_i = w rho_i (L X)_i / deg_i and T_i = w rho_i (L X)_i; (L^T T)_a = T_a - sum_{i in N(a)} U_i
-    // scratch kept between calls (fresh memory is slow to touch); not thread-safe
-    Positions<Scalar>& T = scratch_t_;
-    Positions<Scalar>& U = scratch_u_;
-    laplacian_into(X, T);
-    U.resize(T.rows(), 3);
-    detail::parallel_blocks(T.rows(), [&](std::ptrdiff_t b, std::ptrdiff_t e) {
-      for (Eigen::Index i = b; i < e; ++i) {
-        T.row(i) *= w * rho_(i);
-        U.row(i) = inv_deg_(i) * T.row(i);
-      }
-    });
-    detail::parallel_blocks(T.rows(), [&](std::ptrdiff_t b, std::ptrdiff_t e) {
-      for (Eigen::Index a = b; a < e; ++a) {
-        Eigen::Matrix<Scalar, 1, 3> m = T.row(a);
-        for (int p = offset_[static_cast<std::size_t>(a)]; p < offset_[static_cast<std::size_t>(a) + 1]; ++p) m -= U.row(nbr_[static_cast<std::size_t>(p)]);
-        Y.row(a) += m;
-      }
-    });
+  void apply(Scalar w, const Positions<Scalar>& X, Positions<Scalar>& Y) const override { product(w, X, nullptr, Y); }
+  bool one_ring(detail::OneRingView<Scalar>& v) const override {
+    v.n = rho_.rows();
+    v.offset = offset_.data();
+    v.neighbours = nbr_.data();
+    v.inv_degree = inv_deg_.data();
+    v.rho = rho_.data();
+    return true;
+  }
+  /// Y = diag(d) X + w L^T diag(rho) L X, the diagonal fused into the second pass.
+  void apply_plus_diagonal(Scalar w, const Positions<Scalar>& X, const Vector& d, Positions<Scalar>& Y) const override {
+    if (d.rows() != X.rows())
+      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian::apply_plus_diagonal", "diagonal has ", d.rows(), " values for ", X.rows(), " rows");
+    product(w, X, &d, Y);
   }
   void add_diagonal(Scalar w, Vector& d) const override {
     // (L^T R L)_aa = rho_a [a has neighbours] + sum_{i in N(a)} rho_i / deg_i^2
@@ -263,6 +258,62 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
 
  private:
   bool empty(Eigen::Index i) const { return offset_[static_cast<std::size_t>(i)] == offset_[static_cast<std::size_t>(i) + 1]; }
+
+  // Y = diag(d) X + w L^T R L X (d given) or Y += w L^T R L X (d null). With T_i = w rho_i (L X)_i,
+  // (L^T T)_a = T_a - sum_{i in N(a)} T_i / deg_i. Pass 1 writes S_i = (T_i, 1/deg_i) as 4 values
+  // (one aligned load per neighbour in pass 2). Raw loops over the contiguous n by 3 arrays; the
+  // scratch is kept between calls (fresh memory is slow to touch), so this is not thread-safe.
+  void product(Scalar w, const Positions<Scalar>& X, const Vector* d, Positions<Scalar>& Y) const {
+    const Eigen::Index n = rho_.rows();
+    if (X.rows() != n || Y.rows() != n)
+      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian::apply", "blocks have ", X.rows(), " and ", Y.rows(), " rows for ", n, " vertices");
+    scratch_.resize(static_cast<std::size_t>(4 * n));
+    Scalar* S = scratch_.data();
+    const Scalar* x = X.data();
+    Scalar* y = Y.data();
+    const int* off = offset_.data();
+    const int* nb = nbr_.data();
+    const Scalar* inv = inv_deg_.data();
+    const Scalar* rho = rho_.data();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      Scalar s0 = 0, s1 = 0, s2 = 0;
+      for (int q = off[i]; q < off[i + 1]; ++q) {
+        const Scalar* xj = x + 3 * static_cast<Eigen::Index>(nb[q]);
+        s0 += xj[0];
+        s1 += xj[1];
+        s2 += xj[2];
+      }
+      const Scalar f = off[i] == off[i + 1] ? Scalar(0) : w * rho[i];
+      const Scalar* xi = x + 3 * i;
+      Scalar* si = S + 4 * i;
+      si[0] = f * (xi[0] - inv[i] * s0);
+      si[1] = f * (xi[1] - inv[i] * s1);
+      si[2] = f * (xi[2] - inv[i] * s2);
+      si[3] = inv[i];
+    }
+    const Scalar* dd = d ? d->data() : nullptr;
+    for (Eigen::Index a = 0; a < n; ++a) {
+      const Scalar* sa = S + 4 * a;
+      Scalar m0 = sa[0], m1 = sa[1], m2 = sa[2];
+      for (int q = off[a]; q < off[a + 1]; ++q) {
+        const Scalar* si = S + 4 * static_cast<Eigen::Index>(nb[q]);
+        m0 -= si[3] * si[0];
+        m1 -= si[3] * si[1];
+        m2 -= si[3] * si[2];
+      }
+      Scalar* ya = y + 3 * a;
+      if (dd) {
+        const Scalar* xa = x + 3 * a;
+        ya[0] = dd[a] * xa[0] + m0;
+        ya[1] = dd[a] * xa[1] + m1;
+        ya[2] = dd[a] * xa[2] + m2;
+      } else {
+        ya[0] += m0;
+        ya[1] += m1;
+        ya[2] += m2;
+      }
+    }
+  }
   static void check_rho(const Vector& rho, const char* fn) {
     for (Eigen::Index i = 0; i < rho.rows(); ++i)
       if (!std::isfinite(rho(i)) || rho(i) < Scalar(0))
@@ -270,7 +321,7 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
   }
   std::vector<int> offset_, nbr_;
   Vector inv_deg_;
-  mutable Positions<Scalar> scratch_t_, scratch_u_;
+  mutable std::vector<Scalar> scratch_;
   Vector rho_;
   Positions<Scalar> delta_;
 };
