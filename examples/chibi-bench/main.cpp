@@ -107,10 +107,11 @@ Result measure(const Input& in, int runs) {
     auto res = st->run(p);
     t_assemble.push_back(res.report.timings_ms["assemble"] + res.report.timings_ms["factorize"]);
     t_solve.push_back(res.report.timings_ms["skin"] + res.report.timings_ms["targets"] + res.report.timings_ms["solve"]);
+    // a slider: the result is passed back in, so its storage is re-used (Stylizer::run(p, out))
     p.proportions.head_ratio = 3.0;
-    t_rh.push_back(time_ms([&] { res = st->run(p); }));
+    t_rh.push_back(time_ms([&] { st->run(p, res); }));
     p.proportions.shoulder_head_ratio = 0.6;
-    t_rs.push_back(time_ms([&] { res = st->run(p); }));
+    t_rs.push_back(time_ms([&] { st->run(p, res); }));
     t_write.push_back(time_ms([&] { chibi::io::write_mesh(tmp, file, res.V); }));
     chibi::MeshData<double> after{res.V, mesh.F};
     t_render.push_back(time_ms([&] {
@@ -254,7 +255,7 @@ void print_table(const std::vector<Result>& results) {
   }
   std::printf("cells: median (min) in ms over the runs; total = load + embed + weights + assemble + solve + write;\n"
               "paper: Table 1 of Shen et al. 2012, optimization only, their i7 3.5 GHz with TAUCS (armadillo, 25,273 vertices);\n"
-              "re-rhoH / re-dBH: a whole run() after changing only rho_H / delta_BH (kept factorization).\n");
+              "re-rhoH / re-dBH: a whole run(p, result) after changing only rho_H / delta_BH (kept matrix, warm start, result storage re-used).\n");
 }
 
 void write_json(const fs::path& path, const std::vector<Result>& results) {
@@ -335,7 +336,7 @@ void scaling(const fs::path& armadillo, int runs) {
       a.push_back(res.report.timings_ms["assemble"] + res.report.timings_ms["factorize"]);
       s.push_back(res.report.timings_ms["skin"] + res.report.timings_ms["targets"] + res.report.timings_ms["solve"]);
       p.proportions.head_ratio = 3;
-      r.push_back(time_ms([&] { st->run(p); }));
+      r.push_back(time_ms([&] { st->run(p, res); }));
     }
     rusage ru{};
     ::getrusage(RUSAGE_SELF, &ru);
