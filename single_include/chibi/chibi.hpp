@@ -6186,8 +6186,9 @@ Positions<Scalar> skin(const Positions<Scalar>& V, const Skeleton<Scalar>& s, co
 // begin chibi/detail/block_cg.hpp
 /// @file detail/block_cg.hpp
 /// @brief Jacobi-preconditioned conjugate gradients for k right-hand sides at once (k independent
-/// recurrences sharing one pass over the sparse matrix per iteration), with the matrix-product
-/// split over two threads for large systems. Not API: used by EnergySystem's iterative solver.
+/// recurrences sharing one pass over the operator per iteration). Not API: EnergySystem's
+/// iterative solver uses it for systems with user terms; the plain Eq. 13 system goes through the
+/// fused two-thread solver of detail/one_ring_cg.hpp.
 ///
 /// The normal matrix of Eq. 13 is diag(>= w_p) + w_s L^T diag(rho) L with L the umbrella
 /// operator, whose spectrum lies in [w_p, w_p + 4 w_s max(rho)]: it is well conditioned, so Jacobi
