@@ -74,7 +74,34 @@ else
   echo "skipped: $meshes/elephant.obj not found"
 fi
 
-# 3. errors
+# 3. automatic embedding: no --skeleton
+if [ -f "$meshes/spot.obj" ]; then
+  "$chibify" "$meshes/spot.obj" -o spot_sd.obj --report spot.json --save-skeleton spot.skel \
+    --save-deformed-skeleton spot_sd.skel --quiet 2>err.txt
+  rc=$?
+  check "spot: embedded and stylized ($(head -c 300 err.txt))" "[ $rc -eq 0 ] && [ -s spot_sd.obj ]"
+  python3 - spot.json spot.skel spot_sd.skel <<'PY' >py.txt 2>&1
+import json, sys
+r = json.load(open(sys.argv[1]))
+assert r["timings_ms"]["embed"] > 0, r["timings_ms"]
+assert r["template"] == "quadruped", r["template"]
+def joints(path):
+    return {l.split()[1]: [float(x) for x in l.split()[2:5]] for l in open(path) if l.startswith("joint ")}
+a, b = joints(sys.argv[2]), joints(sys.argv[3])
+assert set(a) == set(b) and {"head", "tail", "forefoot_l", "hindfoot_r"} <= set(a), sorted(a)
+# the deformed skeleton is the SD one: the head is bigger relative to the body
+assert a != b
+PY
+  check "spot: report has the embed time, both skeletons written ($(tail -1 py.txt))" "[ \$? -eq 0 ]"
+else
+  echo "skipped: $meshes/spot.obj not found"
+fi
+printf 'v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n' >cube.obj
+printf 'f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n' >>cube.obj
+expect_error "a cube cannot be embedded" "--skeleton" cube_sd.obj "$chibify" cube.obj -o cube_sd.obj
+check "a cube cannot be embedded: the advice names --template and --hint" "grep -q -- --template err.txt && grep -q -- --hint err.txt"
+
+# 4. errors
 printf 'v 0 0 0\nv 1 0 0\nf 1 2 3\n' >broken.obj
 expect_error "bad index" "broken.obj" broken_out.obj "$chibify" broken.obj -o broken_out.obj --skeleton human.skel
 expect_error "missing input" "missing.obj" x.obj "$chibify" missing.obj -o x.obj
