@@ -149,15 +149,19 @@ class Stylizer {
     auto t1 = clock::now();
 
     // joint weights (Eq. 5 / Eq. 10), cached while the stretch sets are unchanged
-    if (!E_ || !same_sets(p.stretch, stretch_cache_)) {
-      Matrix E = E0_;
-      for (const auto& em : p.stretch) apply_stretch_emphasis(E, mesh_.V, skel_, W_, em);
+    if (!wwe_ready_ || !same_sets(p.stretch, stretch_cache_)) {
       // [W, W o E] per vertex, row-major: v* is then one pass over it (below)
       const Eigen::Index nbw = W_.cols();
       WWE_.resize(W_.rows(), 2 * nbw);
       WWE_.leftCols(nbw) = W_;
-      WWE_.rightCols(nbw) = W_.cwiseProduct(E);
-      E_ = std::make_unique<Matrix>(std::move(E));
+      if (p.stretch.empty()) {
+        WWE_.rightCols(nbw) = W_.cwiseProduct(E0_);
+      } else {
+        Matrix E = E0_;
+        for (const auto& em : p.stretch) apply_stretch_emphasis(E, mesh_.V, skel_, W_, em);
+        WWE_.rightCols(nbw) = W_.cwiseProduct(E);
+      }
+      wwe_ready_ = true;
       stretch_cache_ = p.stretch;
     }
     // v* of Eq. 4 in matrix form: W A' + (W o E) D' + s_S Q_body + Q_head (rows split over threads)
@@ -469,7 +473,7 @@ class Stylizer {
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> cA_, ones_;
   Matrix E0_;
   Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> WWE_;  // [W, W o E] (#V by 2 #bones)
-  std::unique_ptr<Matrix> E_;
+  bool wwe_ready_ = false;
   std::vector<Emphasis<Scalar>> stretch_cache_;
   Positions<Scalar> Q_body_, Q_head_, last_, last_skinned_;
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> limb_c_;

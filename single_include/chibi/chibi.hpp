@@ -6373,6 +6373,7 @@ BlockCgInfo block_cg(const Op& op, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -6393,6 +6394,8 @@ struct OneRingView {
 class SpinBarrier2 {
  public:
   explicit SpinBarrier2(int threads) : threads_(threads) {}
+  /// Before any thread waits: the number of threads that will.
+  void set_threads(int threads) { threads_ = threads; }
   void wait() {
     if (threads_ < 2) return;
     const int sense = sense_.load(std::memory_order_relaxed);
@@ -6517,7 +6520,7 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
   // two fixed halves, balanced by neighbour count
   const Eigen::Index half = ws.half;
   const Eigen::Index lo[2] = {0, half}, hi[2] = {half, n};
-  const int nt = threads >= 2 ? 2 : 1;
+  int nt = threads >= 2 ? 2 : 1;
   SpinBarrier2 barrier(nt);
 
   // pass 1 on rows [i0, i1): S = f (v - inv sum of neighbours), S[3] = inv
@@ -6673,13 +6676,17 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
       for (int j = 0; j < 3; ++j) final_rr[j] = res2[j];
     }
   };
+  std::thread worker;
   if (nt == 2) {
-    std::thread worker([&] { body(1); });
-    body(0);
-    worker.join();
-  } else {
-    body(0);
+    try {
+      worker = std::thread([&] { body(1); });
+    } catch (const std::system_error&) {  // no thread to be had: both halves on this one
+      nt = 1;
+      barrier.set_threads(1);
+    }
   }
+  body(0);
+  if (worker.joinable()) worker.join();
   for (Eigen::Index k = 0; k < n; ++k)
     for (int j = 0; j < 3; ++j) X(perm[k], j) = x[3 * k + j];
   for (int j = 0; j < 3; ++j)
@@ -7602,15 +7609,19 @@ class Stylizer {
     auto t1 = clock::now();
 
     // joint weights (Eq. 5 / Eq. 10), cached while the stretch sets are unchanged
-    if (!E_ || !same_sets(p.stretch, stretch_cache_)) {
-      Matrix E = E0_;
-      for (const auto& em : p.stretch) apply_stretch_emphasis(E, mesh_.V, skel_, W_, em);
+    if (!wwe_ready_ || !same_sets(p.stretch, stretch_cache_)) {
       // [W, W o E] per vertex, row-major: v* is then one pass over it (below)
       const Eigen::Index nbw = W_.cols();
       WWE_.resize(W_.rows(), 2 * nbw);
       WWE_.leftCols(nbw) = W_;
-      WWE_.rightCols(nbw) = W_.cwiseProduct(E);
-      E_ = std::make_unique<Matrix>(std::move(E));
+      if (p.stretch.empty()) {
+        WWE_.rightCols(nbw) = W_.cwiseProduct(E0_);
+      } else {
+        Matrix E = E0_;
+        for (const auto& em : p.stretch) apply_stretch_emphasis(E, mesh_.V, skel_, W_, em);
+        WWE_.rightCols(nbw) = W_.cwiseProduct(E);
+      }
+      wwe_ready_ = true;
       stretch_cache_ = p.stretch;
     }
     // v* of Eq. 4 in matrix form: W A' + (W o E) D' + s_S Q_body + Q_head (rows split over threads)
@@ -7922,7 +7933,7 @@ class Stylizer {
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> cA_, ones_;
   Matrix E0_;
   Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> WWE_;  // [W, W o E] (#V by 2 #bones)
-  std::unique_ptr<Matrix> E_;
+  bool wwe_ready_ = false;
   std::vector<Emphasis<Scalar>> stretch_cache_;
   Positions<Scalar> Q_body_, Q_head_, last_, last_skinned_;
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> limb_c_;

@@ -118,6 +118,30 @@ TEST_CASE("the iterative path agrees with the direct solve within 1e-4 of the mo
   CHECK((ra.V - rb.V).cwiseAbs().maxCoeff() < 1e-4 * size);
 }
 
+TEST_CASE("the Stylizer's v* is Eq. 4 as skin() computes it, with and without a stretched set") {
+  const auto skel = human_template<double>();
+  const auto mesh = tube_figure(skel);
+  Stylizer<double> st(mesh, skel);
+  StylizeParams<double> p;
+  p.proportions.head_ratio = 2.4;
+  p.proportions.shoulder_head_ratio = 0.7;
+  std::vector<int> marked;
+  for (int i = 0; i < int(mesh.V.rows()); i += 7) marked.push_back(i);
+  for (int pass = 0; pass < 2; ++pass) {
+    if (pass == 1) p.stretch.push_back(Emphasis<double>{marked, 1.8});
+    const auto r = st.run(p);
+    auto E = joint_weights(mesh.V, skel);
+    for (const auto& em : p.stretch) apply_stretch_emphasis(E, mesh.V, skel, st.weights(), em);
+    const auto def = deform_skeleton(skel, p.proportions);
+    std::vector<double> R(skel.bone_count(), def.s_shoulder);
+    const auto bones = skel.bones();
+    for (std::size_t b = 0; b < bones.size(); ++b)
+      if (skel.joints[std::size_t(bones[b].child)].label == BoneLabel::head) R[b] = 1.0;
+    const auto ref = skin(mesh.V, skel, def.deformed, st.weights(), E, R);
+    CHECK((r.skinned - ref).cwiseAbs().maxCoeff() < 1e-10 * extent_y(mesh.V));
+  }
+}
+
 TEST_CASE("a slider's run into a kept result gives what a fresh result gets") {
   const auto skel = human_template<double>();
   const auto mesh = tube_figure(skel);

@@ -26,6 +26,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -46,6 +47,8 @@ struct OneRingView {
 class SpinBarrier2 {
  public:
   explicit SpinBarrier2(int threads) : threads_(threads) {}
+  /// Before any thread waits: the number of threads that will.
+  void set_threads(int threads) { threads_ = threads; }
   void wait() {
     if (threads_ < 2) return;
     const int sense = sense_.load(std::memory_order_relaxed);
@@ -170,7 +173,7 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
   // two fixed halves, balanced by neighbour count
   const Eigen::Index half = ws.half;
   const Eigen::Index lo[2] = {0, half}, hi[2] = {half, n};
-  const int nt = threads >= 2 ? 2 : 1;
+  int nt = threads >= 2 ? 2 : 1;
   SpinBarrier2 barrier(nt);
 
   // pass 1 on rows [i0, i1): S = f (v - inv sum of neighbours), S[3] = inv
@@ -326,13 +329,17 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
       for (int j = 0; j < 3; ++j) final_rr[j] = res2[j];
     }
   };
+  std::thread worker;
   if (nt == 2) {
-    std::thread worker([&] { body(1); });
-    body(0);
-    worker.join();
-  } else {
-    body(0);
+    try {
+      worker = std::thread([&] { body(1); });
+    } catch (const std::system_error&) {  // no thread to be had: both halves on this one
+      nt = 1;
+      barrier.set_threads(1);
+    }
   }
+  body(0);
+  if (worker.joinable()) worker.join();
   for (Eigen::Index k = 0; k < n; ++k)
     for (int j = 0; j < 3; ++j) X(perm[k], j) = x[3 * k + j];
   for (int j = 0; j < 3; ++j)
