@@ -6414,6 +6414,67 @@ class SpinBarrier2 {
   std::atomic<int> sense_{0};
 };
 
+/// Pass 1 of the product with w L^T diag(rho) L, rows [i0, i1): S_i = f_i (v_i - inv_i sum of
+/// v_j over the neighbours), S_i[3] = inv_i, with f_i = w rho_i (0 without neighbours) and
+/// inv_i = 1/deg_i. v: 3 values per row, S: 4.
+template <class Scalar>
+void one_ring_scaled_laplacian(const int* off, const int* nb, const Scalar* f, const Scalar* inv, const Scalar* v, Scalar* S, Eigen::Index i0,
+                               Eigen::Index i1) {
+  for (Eigen::Index i = i0; i < i1; ++i) {
+    Scalar s0 = 0, s1 = 0, s2 = 0;
+    for (int k = off[i]; k < off[i + 1]; ++k) {
+      const Scalar* vj = v + 3 * static_cast<Eigen::Index>(nb[k]);
+      s0 += vj[0];
+      s1 += vj[1];
+      s2 += vj[2];
+    }
+    const Scalar* vi = v + 3 * i;
+    Scalar* si = S + 4 * i;
+    si[0] = f[i] * (vi[0] - inv[i] * s0);
+    si[1] = f[i] * (vi[1] - inv[i] * s1);
+    si[2] = f[i] * (vi[2] - inv[i] * s2);
+    si[3] = inv[i];
+  }
+}
+
+/// Pass 2, rows [i0, i1): (L^T T)_a = T_a - sum of T_j / deg_j over the neighbours, T from pass 1.
+/// With a diagonal d: out_a = d_a v_a + (L^T T)_a and dot = v . out per column; without (d and
+/// dot null): out_a += (L^T T)_a.
+template <class Scalar>
+void one_ring_gather(const int* off, const int* nb, const Scalar* S, const Scalar* d, const Scalar* v, Scalar* out, Eigen::Index i0,
+                     Eigen::Index i1, Scalar* dot) {
+  Scalar d0 = 0, d1 = 0, d2 = 0;
+  for (Eigen::Index a = i0; a < i1; ++a) {
+    const Scalar* sa = S + 4 * a;
+    Scalar m0 = sa[0], m1 = sa[1], m2 = sa[2];
+    for (int k = off[a]; k < off[a + 1]; ++k) {
+      const Scalar* sj = S + 4 * static_cast<Eigen::Index>(nb[k]);
+      m0 -= sj[3] * sj[0];
+      m1 -= sj[3] * sj[1];
+      m2 -= sj[3] * sj[2];
+    }
+    Scalar* oa = out + 3 * a;
+    if (d) {
+      const Scalar* va = v + 3 * a;
+      oa[0] = d[a] * va[0] + m0;
+      oa[1] = d[a] * va[1] + m1;
+      oa[2] = d[a] * va[2] + m2;
+      d0 += va[0] * oa[0];
+      d1 += va[1] * oa[1];
+      d2 += va[2] * oa[2];
+    } else {
+      oa[0] += m0;
+      oa[1] += m1;
+      oa[2] += m2;
+    }
+  }
+  if (dot) {
+    dot[0] = d0;
+    dot[1] = d1;
+    dot[2] = d2;
+  }
+}
+
 /// Kept between solves (fresh memory is slow to touch), with the renumbering of the operator.
 template <class Scalar>
 struct OneRingCgWorkspace {
@@ -6523,48 +6584,9 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
   int nt = threads >= 2 ? 2 : 1;
   SpinBarrier2 barrier(nt);
 
-  // pass 1 on rows [i0, i1): S = f (v - inv sum of neighbours), S[3] = inv
-  auto laplace = [&](const Scalar* v, Eigen::Index i0, Eigen::Index i1) {
-    for (Eigen::Index i = i0; i < i1; ++i) {
-      Scalar s0 = 0, s1 = 0, s2 = 0;
-      for (int k = off[i]; k < off[i + 1]; ++k) {
-        const Scalar* vj = v + 3 * static_cast<Eigen::Index>(nb[k]);
-        s0 += vj[0];
-        s1 += vj[1];
-        s2 += vj[2];
-      }
-      const Scalar* vi = v + 3 * i;
-      Scalar* si = S + 4 * i;
-      si[0] = f[i] * (vi[0] - inv[i] * s0);
-      si[1] = f[i] * (vi[1] - inv[i] * s1);
-      si[2] = f[i] * (vi[2] - inv[i] * s2);
-      si[3] = inv[i];
-    }
-  };
-  // pass 2: out = d o v + S - sum S_j inv_j; returns v . out per column in dot
+  auto laplace = [&](const Scalar* v, Eigen::Index i0, Eigen::Index i1) { one_ring_scaled_laplacian(off, nb, f, inv, v, S, i0, i1); };
   auto gather = [&](const Scalar* v, Scalar* out, Eigen::Index i0, Eigen::Index i1, Scalar* dot) {
-    Scalar d0 = 0, d1 = 0, d2 = 0;
-    for (Eigen::Index a = i0; a < i1; ++a) {
-      const Scalar* sa = S + 4 * a;
-      Scalar m0 = sa[0], m1 = sa[1], m2 = sa[2];
-      for (int k = off[a]; k < off[a + 1]; ++k) {
-        const Scalar* sj = S + 4 * static_cast<Eigen::Index>(nb[k]);
-        m0 -= sj[3] * sj[0];
-        m1 -= sj[3] * sj[1];
-        m2 -= sj[3] * sj[2];
-      }
-      const Scalar* va = v + 3 * a;
-      Scalar* oa = out + 3 * a;
-      oa[0] = dd[a] * va[0] + m0;
-      oa[1] = dd[a] * va[1] + m1;
-      oa[2] = dd[a] * va[2] + m2;
-      d0 += va[0] * oa[0];
-      d1 += va[1] * oa[1];
-      d2 += va[2] * oa[2];
-    }
-    dot[0] = d0;
-    dot[1] = d1;
-    dot[2] = d2;
+    one_ring_gather(off, nb, S, dd, v, out, i0, i1, dot);
   };
 
   // per-half partial sums, combined in half order by both threads
@@ -7396,61 +7418,22 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
  private:
   bool empty(Eigen::Index i) const { return offset_[static_cast<std::size_t>(i)] == offset_[static_cast<std::size_t>(i) + 1]; }
 
-  // Y = diag(d) X + w L^T R L X (d given) or Y += w L^T R L X (d null). With T_i = w rho_i (L X)_i,
-  // (L^T T)_a = T_a - sum_{i in N(a)} T_i / deg_i. Pass 1 writes S_i = (T_i, 1/deg_i) as 4 values
-  // (one aligned load per neighbour in pass 2). Raw loops over the contiguous n by 3 arrays; the
-  // scratch is kept between calls (fresh memory is slow to touch), so this is not thread-safe.
+  // Y = diag(d) X + w L^T R L X (d given) or Y += w L^T R L X (d null), with the kernels of the
+  // fused solver (detail/one_ring_cg.hpp). The scratch is kept between calls (fresh memory is
+  // slow to touch), so this is not thread-safe.
   void product(Scalar w, const Positions<Scalar>& X, const Vector* d, Positions<Scalar>& Y) const {
     const Eigen::Index n = rho_.rows();
     if (X.rows() != n || Y.rows() != n)
       detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian::apply", "blocks have ", X.rows(), " and ", Y.rows(), " rows for ", n, " vertices");
-    scratch_.resize(static_cast<std::size_t>(4 * n));
+    scratch_.resize(static_cast<std::size_t>(5 * n));
     Scalar* S = scratch_.data();
-    const Scalar* x = X.data();
-    Scalar* y = Y.data();
-    const int* off = offset_.data();
-    const int* nb = nbr_.data();
-    const Scalar* inv = inv_deg_.data();
-    const Scalar* rho = rho_.data();
-    for (Eigen::Index i = 0; i < n; ++i) {
-      Scalar s0 = 0, s1 = 0, s2 = 0;
-      for (int q = off[i]; q < off[i + 1]; ++q) {
-        const Scalar* xj = x + 3 * static_cast<Eigen::Index>(nb[q]);
-        s0 += xj[0];
-        s1 += xj[1];
-        s2 += xj[2];
-      }
-      const Scalar f = off[i] == off[i + 1] ? Scalar(0) : w * rho[i];
-      const Scalar* xi = x + 3 * i;
-      Scalar* si = S + 4 * i;
-      si[0] = f * (xi[0] - inv[i] * s0);
-      si[1] = f * (xi[1] - inv[i] * s1);
-      si[2] = f * (xi[2] - inv[i] * s2);
-      si[3] = inv[i];
-    }
-    const Scalar* dd = d ? d->data() : nullptr;
-    for (Eigen::Index a = 0; a < n; ++a) {
-      const Scalar* sa = S + 4 * a;
-      Scalar m0 = sa[0], m1 = sa[1], m2 = sa[2];
-      for (int q = off[a]; q < off[a + 1]; ++q) {
-        const Scalar* si = S + 4 * static_cast<Eigen::Index>(nb[q]);
-        m0 -= si[3] * si[0];
-        m1 -= si[3] * si[1];
-        m2 -= si[3] * si[2];
-      }
-      Scalar* ya = y + 3 * a;
-      if (dd) {
-        const Scalar* xa = x + 3 * a;
-        ya[0] = dd[a] * xa[0] + m0;
-        ya[1] = dd[a] * xa[1] + m1;
-        ya[2] = dd[a] * xa[2] + m2;
-      } else {
-        ya[0] += m0;
-        ya[1] += m1;
-        ya[2] += m2;
-      }
-    }
+    Scalar* f = S + 4 * n;
+    for (Eigen::Index i = 0; i < n; ++i) f[i] = empty(i) ? Scalar(0) : w * rho_(i);
+    detail::one_ring_scaled_laplacian(offset_.data(), nbr_.data(), f, inv_deg_.data(), X.data(), S, 0, n);
+    Scalar dot[3];
+    detail::one_ring_gather(offset_.data(), nbr_.data(), S, d ? d->data() : nullptr, X.data(), Y.data(), 0, n, d ? dot : nullptr);
   }
+
   static void check_rho(const Vector& rho, const char* fn) {
     for (Eigen::Index i = 0; i < rho.rows(); ++i)
       if (!std::isfinite(rho(i)) || rho(i) < Scalar(0))

@@ -9,6 +9,7 @@
 /// - UmbrellaLaplacian: E = sum_i rho_i |x_i - mean_{j in N(i)} x_j - delta_i|^2 (Eq. 9 with
 ///   delta = 0), assembled straight into L^T diag(rho) L from the one-rings.
 
+#include "chibi/detail/one_ring_cg.hpp"
 #include "chibi/detail/parallel.hpp"
 #include "chibi/energy/builder.hpp"
 
@@ -259,61 +260,22 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
  private:
   bool empty(Eigen::Index i) const { return offset_[static_cast<std::size_t>(i)] == offset_[static_cast<std::size_t>(i) + 1]; }
 
-  // Y = diag(d) X + w L^T R L X (d given) or Y += w L^T R L X (d null). With T_i = w rho_i (L X)_i,
-  // (L^T T)_a = T_a - sum_{i in N(a)} T_i / deg_i. Pass 1 writes S_i = (T_i, 1/deg_i) as 4 values
-  // (one aligned load per neighbour in pass 2). Raw loops over the contiguous n by 3 arrays; the
-  // scratch is kept between calls (fresh memory is slow to touch), so this is not thread-safe.
+  // Y = diag(d) X + w L^T R L X (d given) or Y += w L^T R L X (d null), with the kernels of the
+  // fused solver (detail/one_ring_cg.hpp). The scratch is kept between calls (fresh memory is
+  // slow to touch), so this is not thread-safe.
   void product(Scalar w, const Positions<Scalar>& X, const Vector* d, Positions<Scalar>& Y) const {
     const Eigen::Index n = rho_.rows();
     if (X.rows() != n || Y.rows() != n)
       detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian::apply", "blocks have ", X.rows(), " and ", Y.rows(), " rows for ", n, " vertices");
-    scratch_.resize(static_cast<std::size_t>(4 * n));
+    scratch_.resize(static_cast<std::size_t>(5 * n));
     Scalar* S = scratch_.data();
-    const Scalar* x = X.data();
-    Scalar* y = Y.data();
-    const int* off = offset_.data();
-    const int* nb = nbr_.data();
-    const Scalar* inv = inv_deg_.data();
-    const Scalar* rho = rho_.data();
-    for (Eigen::Index i = 0; i < n; ++i) {
-      Scalar s0 = 0, s1 = 0, s2 = 0;
-      for (int q = off[i]; q < off[i + 1]; ++q) {
-        const Scalar* xj = x + 3 * static_cast<Eigen::Index>(nb[q]);
-        s0 += xj[0];
-        s1 += xj[1];
-        s2 += xj[2];
-      }
-      const Scalar f = off[i] == off[i + 1] ? Scalar(0) : w * rho[i];
-      const Scalar* xi = x + 3 * i;
-      Scalar* si = S + 4 * i;
-      si[0] = f * (xi[0] - inv[i] * s0);
-      si[1] = f * (xi[1] - inv[i] * s1);
-      si[2] = f * (xi[2] - inv[i] * s2);
-      si[3] = inv[i];
-    }
-    const Scalar* dd = d ? d->data() : nullptr;
-    for (Eigen::Index a = 0; a < n; ++a) {
-      const Scalar* sa = S + 4 * a;
-      Scalar m0 = sa[0], m1 = sa[1], m2 = sa[2];
-      for (int q = off[a]; q < off[a + 1]; ++q) {
-        const Scalar* si = S + 4 * static_cast<Eigen::Index>(nb[q]);
-        m0 -= si[3] * si[0];
-        m1 -= si[3] * si[1];
-        m2 -= si[3] * si[2];
-      }
-      Scalar* ya = y + 3 * a;
-      if (dd) {
-        const Scalar* xa = x + 3 * a;
-        ya[0] = dd[a] * xa[0] + m0;
-        ya[1] = dd[a] * xa[1] + m1;
-        ya[2] = dd[a] * xa[2] + m2;
-      } else {
-        ya[0] += m0;
-        ya[1] += m1;
-        ya[2] += m2;
-      }
-    }
+    Scalar* f = S + 4 * n;
+    for (Eigen::Index i = 0; i < n; ++i) f[i] = empty(i) ? Scalar(0) : w * rho_(i);
+    detail::one_ring_scaled_laplacian(offset_.data(), nbr_.data(), f, inv_deg_.data(), X.data(), S, 0, n);
+    Scalar dot[3];
+    detail::one_ring_gather(offset_.data(), nbr_.data(), S, d ? d->data() : nullptr, X.data(), Y.data(), 0, n, d ? dot : nullptr);
   }
+
   static void check_rho(const Vector& rho, const char* fn) {
     for (Eigen::Index i = 0; i < rho.rows(); ++i)
       if (!std::isfinite(rho(i)) || rho(i) < Scalar(0))
