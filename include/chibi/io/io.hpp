@@ -19,6 +19,7 @@
 #include "chibi/io/off.hpp"
 #include "chibi/io/ply.hpp"
 #include "chibi/io/stl.hpp"
+#include "chibi/mesh/eigen.hpp"
 #include "chibi/mesh/traits.hpp"
 
 #include <array>
@@ -97,28 +98,6 @@ namespace chibi {
 
 /// @brief A MeshFile is a (writable) chibi mesh: its positions V and triangles F.
 template <>
-struct mesh_traits<io::MeshFile> {
-  using M = io::MeshFile;
-  using scalar_type = double;
-  static std::size_t vertex_count(const M& m) { return static_cast<std::size_t>(m.V.rows()); }
-  static std::size_t face_count(const M& m) { return static_cast<std::size_t>(m.F.rows()); }
-  static std::array<double, 3> position(const M& m, std::size_t v) {
-    const auto i = static_cast<Eigen::Index>(v);
-    return {m.V(i, 0), m.V(i, 1), m.V(i, 2)};
-  }
-  static std::array<std::size_t, 3> triangle(const M& m, std::size_t f) {
-    const auto i = static_cast<Eigen::Index>(f);
-    std::array<std::size_t, 3> t{};
-    for (int k = 0; k < 3; ++k) {
-      const int x = m.F(i, k);
-      t[static_cast<std::size_t>(k)] = x < 0 ? std::numeric_limits<std::size_t>::max() : static_cast<std::size_t>(x);
-    }
-    return t;
-  }
-  static void set_position(M& m, std::size_t v, const std::array<double, 3>& p) {
-    const auto i = static_cast<Eigen::Index>(v);
-    for (int k = 0; k < 3; ++k) m.V(i, k) = p[static_cast<std::size_t>(k)];
-  }
-};
+struct mesh_traits<io::MeshFile> : detail::vf_writable_mesh_traits<io::MeshFile, double> {};
 
 }  // namespace chibi

@@ -32,13 +32,14 @@ EigenMeshRef<DerivedV, DerivedF> eigen_mesh(const Eigen::MatrixBase<DerivedV>& V
   return {V, F};
 }
 
-template <class DerivedV, class DerivedF>
-struct mesh_traits<EigenMeshRef<DerivedV, DerivedF>> {
-  using M = EigenMeshRef<DerivedV, DerivedF>;
-  using scalar_type = typename DerivedV::Scalar;
+namespace detail {
+/// Traits of any type with Eigen members V (#V by 3) and F (#F by 3 integers): read access.
+template <class M, class Scalar>
+struct vf_mesh_traits {
+  using scalar_type = Scalar;
   static std::size_t vertex_count(const M& m) { return static_cast<std::size_t>(m.V.rows()); }
   static std::size_t face_count(const M& m) { return static_cast<std::size_t>(m.F.rows()); }
-  static std::array<scalar_type, 3> position(const M& m, std::size_t v) {
+  static std::array<Scalar, 3> position(const M& m, std::size_t v) {
     const auto i = static_cast<Eigen::Index>(v);
     return {m.V(i, 0), m.V(i, 1), m.V(i, 2)};
   }
@@ -53,33 +54,22 @@ struct mesh_traits<EigenMeshRef<DerivedV, DerivedF>> {
     return t;
   }
 };
+/// ... and write access to the positions.
+template <class M, class Scalar>
+struct vf_writable_mesh_traits : vf_mesh_traits<M, Scalar> {
+  static void set_position(M& m, std::size_t v, const std::array<Scalar, 3>& p) {
+    const auto i = static_cast<Eigen::Index>(v);
+    for (int k = 0; k < 3; ++k) m.V(i, k) = p[static_cast<std::size_t>(k)];
+  }
+};
+}  // namespace detail
+
+/// @brief An Eigen V/F view is a (read-only) mesh.
+template <class DerivedV, class DerivedF>
+struct mesh_traits<EigenMeshRef<DerivedV, DerivedF>> : detail::vf_mesh_traits<EigenMeshRef<DerivedV, DerivedF>, typename DerivedV::Scalar> {};
 
 /// @brief MeshData is itself a mesh (and writable).
 template <class Scalar>
-struct mesh_traits<MeshData<Scalar>> {
-  using M = MeshData<Scalar>;
-  using scalar_type = Scalar;
-  static std::size_t vertex_count(const M& m) { return m.vertex_count(); }
-  static std::size_t face_count(const M& m) { return m.face_count(); }
-  static std::array<Scalar, 3> position(const M& m, std::size_t v) {
-    const auto i = static_cast<Eigen::Index>(v);
-    return {m.V(i, 0), m.V(i, 1), m.V(i, 2)};
-  }
-  static std::array<std::size_t, 3> triangle(const M& m, std::size_t f) {
-    const auto i = static_cast<Eigen::Index>(f);
-    std::array<std::size_t, 3> t{};
-    for (int k = 0; k < 3; ++k) {
-      const int x = m.F(i, k);
-      t[static_cast<std::size_t>(k)] = x < 0 ? std::numeric_limits<std::size_t>::max() : static_cast<std::size_t>(x);
-    }
-    return t;
-  }
-  static void set_position(M& m, std::size_t v, const std::array<Scalar, 3>& p) {
-    const auto i = static_cast<Eigen::Index>(v);
-    m.V(i, 0) = p[0];
-    m.V(i, 1) = p[1];
-    m.V(i, 2) = p[2];
-  }
-};
+struct mesh_traits<MeshData<Scalar>> : detail::vf_writable_mesh_traits<MeshData<Scalar>, Scalar> {};
 
 }  // namespace chibi
