@@ -1,0 +1,28 @@
+// libFuzzer harness for the mesh readers: the first byte picks OBJ, OFF, PLY or STL, the rest is
+// the file. Every input must either parse into a mesh that to_mesh_data and check() accept, or
+// throw chibi::Error; anything else (a crash, a sanitizer report, a hang) is a bug. Run with
+// tools/fuzz.sh.
+#include <chibi/chibi.hpp>
+#include <cstdint>
+#include <string>
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  if (size < 1) return 0;
+  const int which = data[0] % 4;
+  std::string s(reinterpret_cast<const char*>(data + 1), size - 1);
+  try {
+    chibi::io::MeshFile m;
+    switch (which) {
+      case 0: m = chibi::detail::io::parse_obj(s, "f.obj"); break;
+      case 1: m = chibi::detail::io::parse_off(s, "f.off"); break;
+      case 2: m = chibi::detail::io::parse_ply(s, "f.ply"); break;
+      default: m = chibi::detail::io::parse_stl(s, "f.stl"); break;
+    }
+    auto md = chibi::to_mesh_data<double>(m);
+    (void)chibi::check(md);
+    // round trip through the writer of the same format
+    std::string out = which == 0 ? chibi::io::write_obj_string(m) : std::string();
+    if (which == 0) (void)chibi::detail::io::parse_obj(out, "rt.obj");
+  } catch (const chibi::Error&) {
+  }
+  return 0;
+}
