@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Fuzzes the mesh readers (OBJ, OFF, PLY, STL) with libFuzzer + ASan + UBSan for SECONDS (default
+# Fuzzes the file readers (OBJ, OFF, PLY, STL meshes; chibi and TGF skeletons) with libFuzzer + ASan + UBSan for SECONDS (default
 # 300). Needs Debian's clang (apt-get install clang). Crashing inputs are left as crash-* in
 # build-fuzz/; a run prints libFuzzer's summary.
 set -euo pipefail
@@ -14,5 +14,7 @@ printf '\000v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nf 1/1/1 2/1/1 3/1/1\n' 
 printf '\001OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n' >build-fuzz/corpus/off
 printf '\002ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n' >build-fuzz/corpus/ply
 printf '\003solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n' >build-fuzz/corpus/stl
+printf '\004template human\njoint pelvis 0 1 0 - -\njoint spine 0 1.2 0 pelvis spine\n' >build-fuzz/corpus/skel
+printf '\0051 0 1 0\n2 0 1.2 0\n#\n1 2\n' >build-fuzz/corpus/tgf
 cd build-fuzz
 ./fuzz_read -max_total_time="$secs" -max_len=4096 -rss_limit_mb=2048 -timeout=10 corpus 2>&1 | tail -3

@@ -250,6 +250,13 @@ TEST_CASE("TGF: ambiguous or broken files say which joints could not be mapped")
   CHECK_THROWS_WITH(parse_tgf<double>("1 0 0 0\n2 0 1 x\n#\n", TemplateKind::human, "c.tgf"), doctest::Contains("c.tgf line 2"));
   CHECK_THROWS_WITH(parse_tgf<double>("1 0 0 0\n2 0 1 0\n#\n1 9\n#\n", TemplateKind::human, "c.tgf"),
                     doctest::Contains("names an undefined joint (c.tgf line 4)"));
+  // indices that are not integers a long holds (found by tools/fuzz.sh: 1e39 was cast to long)
+  CHECK_THROWS_WITH(parse_tgf<double>("1111111111111111111111111111111111111111 0 1 0\n#\n", TemplateKind::human, "c.tgf"),
+                    doctest::Contains("integer index (c.tgf line 1)"));
+  CHECK_THROWS_WITH(parse_tgf<double>("1 0 0 0\n2 0 1 0\n#\n1 2.5\n", TemplateKind::human, "c.tgf"),
+                    doctest::Contains("joint indices (c.tgf line 4)"));
+  CHECK_THROWS_WITH(parse_tgf<double>("1 0 0 0\n2 0 1 0\n#\n1 1e300\n", TemplateKind::human, "c.tgf"),
+                    doctest::Contains("joint indices (c.tgf line 4)"));
   // a human whose two arms sit on the same side
   const std::string same_side =
       "1 0 1 0\n2 0 2 0\n3 0 2.5 0\n4 0 3 0\n5 1 2 0\n6 2 2 0\n7 1 2.1 0\n8 2 2.1 0\n9 0.5 0.5 0\n10 0.5 0 0\n11 -0.5 0.5 0\n12 -0.5 0 0\n"

@@ -1,15 +1,20 @@
-// libFuzzer harness for the mesh readers: the first byte picks OBJ, OFF, PLY or STL, the rest is
-// the file. Every input must either parse into a mesh that to_mesh_data and check() accept, or
-// throw chibi::Error; anything else (a crash, a sanitizer report, a hang) is a bug. Run with
+// libFuzzer harness for the file readers: the first byte picks OBJ, OFF, PLY, STL, a chibi
+// skeleton or a TGF skeleton, the rest is the file. Every input must either parse (into a mesh
+// that to_mesh_data and check() accept, or a skeleton that validates) or throw chibi::Error; anything else (a crash, a sanitizer report, a hang) is a bug. Run with
 // tools/fuzz.sh.
 #include <chibi/chibi.hpp>
 #include <cstdint>
 #include <string>
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size < 1) return 0;
-  const int which = data[0] % 4;
+  const int which = data[0] % 6;
   std::string s(reinterpret_cast<const char*>(data + 1), size - 1);
   try {
+    if (which >= 4) {
+      const auto sk = which == 4 ? chibi::parse_skeleton<double>(s, "f.skel") : chibi::parse_tgf<double>(s, chibi::TemplateKind::human);
+      sk.validate();
+      return 0;
+    }
     chibi::io::MeshFile m;
     switch (which) {
       case 0: m = chibi::detail::io::parse_obj(s, "f.obj"); break;

@@ -397,6 +397,13 @@ Skeleton<Scalar> parse_tgf(const std::string& text, TemplateKind kind = Template
   std::vector<Vec3<Scalar>> pos;
   std::vector<std::pair<long, long>> edges;
   std::vector<int> edge_line;
+  // a joint index: an integer of at most 15 digits (exact in a double, fits a long)
+  auto index = [](const std::string& tok, long& out) {
+    double v = 0;
+    if (!detail::parse_number(tok, v) || !(std::abs(v) <= 1e15) || v != std::floor(v)) return false;
+    out = static_cast<long>(v);
+    return true;
+  };
   while (std::getline(in, line)) {
     ++ln;
     const auto t = detail::split_ws(line);
@@ -404,10 +411,8 @@ Skeleton<Scalar> parse_tgf(const std::string& text, TemplateKind kind = Template
     if (t[0] == "#") { ++section; continue; }
     if (section == 0) {
       long id = 0;
-      double idd = 0;
-      if (t.size() < 4 || !detail::parse_number(t[0], idd) || idd != std::floor(idd))
-        detail::fail(ErrorCode::parse_error, fn, "expected 'index x y z' (", source, " line ", ln, ")");
-      id = static_cast<long>(idd);
+      if (t.size() < 4 || !index(t[0], id))
+        detail::fail(ErrorCode::parse_error, fn, "expected 'index x y z' with an integer index (", source, " line ", ln, ")");
       Vec3<Scalar> p;
       for (int k = 0; k < 3; ++k)
         if (!detail::parse_number(t[static_cast<std::size_t>(1 + k)], p(k)))
@@ -416,10 +421,10 @@ Skeleton<Scalar> parse_tgf(const std::string& text, TemplateKind kind = Template
       index_of[id] = static_cast<int>(pos.size());
       pos.push_back(p);
     } else if (section == 1) {
-      double a, b;
-      if (t.size() < 2 || !detail::parse_number(t[0], a) || !detail::parse_number(t[1], b))
-        detail::fail(ErrorCode::parse_error, fn, "expected 'parent child' (", source, " line ", ln, ")");
-      edges.emplace_back(static_cast<long>(a), static_cast<long>(b));
+      long a = 0, b = 0;
+      if (t.size() < 2 || !index(t[0], a) || !index(t[1], b))
+        detail::fail(ErrorCode::parse_error, fn, "expected 'parent child' joint indices (", source, " line ", ln, ")");
+      edges.emplace_back(a, b);
       edge_line.push_back(ln);
     }
   }
