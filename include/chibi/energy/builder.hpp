@@ -185,7 +185,7 @@ class EnergySystem {
       diag_ = fold_;
       if (A_.nonZeros() > 0) diag_ += A_.diagonal();
       for (const auto& t : terms_)
-        if (t.weight != Scalar(0) && t.term->has_apply() && !t.term->is_diagonal()) t.term->add_diagonal(t.weight, diag_);
+        if (matrix_free(t)) t.term->add_diagonal(t.weight, diag_);
       A_rows_ = Eigen::Map<const Eigen::SparseMatrix<Scalar, Eigen::RowMajor>>(n_, n_, A_.nonZeros(), A_.outerIndexPtr(), A_.innerIndexPtr(),
                                                                               A_.valuePtr());  // A_ is symmetric: its CSC is A's CSR
     }
@@ -231,7 +231,7 @@ class EnergySystem {
     Y.resize(X.rows(), 3);
     bool first = true;
     for (const auto& t : terms_) {
-      if (t.weight == Scalar(0) || !t.term->has_apply() || t.term->is_diagonal()) continue;
+      if (!matrix_free(t)) continue;
       if (first) t.term->apply_plus_diagonal(t.weight, X, fold_, Y);
       else t.term->apply(t.weight, X, Y);
       first = false;
@@ -272,7 +272,7 @@ class EnergySystem {
       const Entry* ring = nullptr;
       int free_terms = 0;
       for (const auto& t : terms_)
-        if (t.weight != Scalar(0) && t.term->has_apply() && !t.term->is_diagonal()) {
+        if (matrix_free(t)) {
           ++free_terms;
           ring = &t;
         }
@@ -316,6 +316,9 @@ class EnergySystem {
     std::shared_ptr<EnergyTerm<Scalar>> term;
   };
 
+  // a term the iterative solver applies through its own product (not folded, not assembled)
+  static bool matrix_free(const Entry& t) { return t.weight != Scalar(0) && t.term->has_apply() && !t.term->is_diagonal(); }
+
   static void check_weight(const std::string& name, Scalar w) {
     if (!std::isfinite(w) || w < Scalar(0))
       detail::fail(ErrorCode::invalid_argument, "EnergySystem", "weight of term '", name, "' must be a finite number >= 0 (got ", w, ")");
@@ -352,7 +355,7 @@ class EnergySystem {
     const bool free = kind_ == SolverKind::iterative;
     if (free)
       for (const auto& t : terms_)
-        if (t.weight != Scalar(0) && t.term->has_apply()) t.term->for_each_coupling(unite);
+        if (matrix_free(t)) t.term->for_each_coupling(unite);
     // row sums = A * 1
     Positions<Scalar> ones = Positions<Scalar>::Ones(n, 3), rows(n, 3);
     if (free) multiply(ones, rows);

@@ -59,11 +59,7 @@ class WeightedTargets : public EnergyTerm<Scalar> {
     M.makeCompressed();
     return M;
   }
-  bool has_apply() const override { return true; }
   bool is_diagonal() const override { return true; }
-  void apply(Scalar w, const Positions<Scalar>& X, Positions<Scalar>& Y) const override {
-    for (Eigen::Index i = 0; i < c_.rows(); ++i) Y.row(i) += (w * c_(i)) * X.row(i);
-  }
   void add_diagonal(Scalar w, Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& d) const override { d += w * c_; }
   void add_rhs(Scalar w, Positions<Scalar>& b) const override {
     for (Eigen::Index i = 0; i < c_.rows(); ++i)
