@@ -6453,6 +6453,7 @@ template <class Scalar>
 struct OneRingCgWorkspace {
   std::vector<Scalar> x, b, r, p, q, s, m, f, d;
   std::vector<int> perm, off, nbr;  // perm[new] = old; off, nbr: the one-rings in new numbering
+  std::vector<Scalar> inv;          // 1/deg in new numbering
   const int* key_offset = nullptr;
   const int* key_neighbours = nullptr;
   Eigen::Index key_n = -1;
@@ -6497,6 +6498,8 @@ void one_ring_renumber(const OneRingView<Scalar>& L, OneRingCgWorkspace<Scalar>&
   }
   std::vector<int> inv(N);
   for (std::size_t k = 0; k < N; ++k) inv[static_cast<std::size_t>(ws.perm[k])] = static_cast<int>(k);
+  ws.inv.resize(N);
+  for (std::size_t k = 0; k < N; ++k) ws.inv[k] = L.inv_degree[ws.perm[k]];
   ws.off.assign(N + 1, 0);
   ws.nbr.resize(static_cast<std::size_t>(L.offset[n]));
   for (std::size_t k = 0; k < N; ++k) {
@@ -6528,7 +6531,7 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
   const int* off = ws.off.data();
   const int* nb = ws.nbr.data();
   const int* perm = ws.perm.data();
-  const Scalar* inv = L.inv_degree;  // indexed by old numbers, read only while renumbering below
+  const Scalar* inv = ws.inv.data();
   Scalar* x = ws.x.data();
   Scalar* b = ws.b.data();
   Scalar* r = ws.r.data();
@@ -6538,19 +6541,16 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
   Scalar* m = ws.m.data();
   Scalar* f = ws.f.data();
   Scalar* dd = ws.d.data();
-  std::vector<Scalar> invn(N);
   for (Eigen::Index k = 0; k < n; ++k) {
     const Eigen::Index o = perm[k];
     m[k] = diag(o) > Scalar(0) ? Scalar(1) / diag(o) : Scalar(1);
     f[k] = L.offset[o] == L.offset[o + 1] ? Scalar(0) : w * L.rho[o];
     dd[k] = d(o);
-    invn[static_cast<std::size_t>(k)] = inv[o];
     for (int j = 0; j < 3; ++j) {
       x[3 * k + j] = X(o, j);
       b[3 * k + j] = B(o, j);
     }
   }
-  inv = invn.data();
   // two fixed halves, balanced by neighbour count
   const Eigen::Index half = ws.half;
   const Eigen::Index lo[2] = {0, half}, hi[2] = {half, n};
