@@ -4,6 +4,7 @@
 // Facts are computed here independently: brute-force winding numbers over all triangles,
 // brute-force distances, the samples' own skeletons, the known facing of each real mesh.
 #include "support/fixtures.hpp"
+#include "support/geometry.hpp"
 
 #include <chibi/detail/embed_distance.hpp>
 #include <chibi/detail/embed_voxels.hpp>
@@ -476,27 +477,6 @@ struct RealCase {
   bool symmetric;   // modelled mirror-symmetric (the test checks this itself, see mirror_fraction)
 };
 
-/// Distance from p to triangle (a, b, c) (Ericson's closest-point regions, written out here).
-double point_triangle(const V3& p, const V3& a, const V3& b, const V3& c) {
-  const V3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return (p - a).norm();
-  const V3 bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return (p - b).norm();
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return (p - (a + d1 / (d1 - d3) * ab)).norm();
-  const V3 cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return (p - c).norm();
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return (p - (a + d2 / (d2 - d6) * ac)).norm();
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return (p - (b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b))).norm();
-  const double den = 1.0 / (va + vb + vc);
-  return (p - (a + ab * (vb * den) + ac * (vc * den))).norm();
-}
-
 /// Fraction of (sampled) vertices whose mirror image about the plane x . n = d lies within 1.5%
 /// of the height of the surface: near 1 for a mirror-symmetric mesh.
 double mirror_fraction(const chibi::MeshData<double>& m, const V3& n, double d, double H) {
@@ -507,7 +487,7 @@ double mirror_fraction(const chibi::MeshData<double>& m, const V3& n, double d, 
     const V3 q = p - 2.0 * (p.dot(n) - d) * n;
     double best = 1e300;
     for (Eigen::Index f = 0; f < m.F.rows() && best > 0.015 * H; ++f)
-      best = std::min(best, point_triangle(q, m.V.row(m.F(f, 0)).transpose(), m.V.row(m.F(f, 1)).transpose(), m.V.row(m.F(f, 2)).transpose()));
+      best = std::min(best, chibi_test::point_triangle_distance(q, m.V.row(m.F(f, 0)).transpose(), m.V.row(m.F(f, 1)).transpose(), m.V.row(m.F(f, 2)).transpose()));
     hit += best <= 0.015 * H ? 1 : 0;
     ++all;
   }

@@ -3,6 +3,7 @@
 // Every fact is computed here independently of the generator (own edge/fan/component/Euler
 // checks, signed volume, generalized winding numbers for "inside", point-triangle distances).
 #include "support/fixtures.hpp"
+#include "support/geometry.hpp"
 
 #include <chibi/mesh/check.hpp>
 #include <chibi/samples/samples.hpp>
@@ -126,33 +127,11 @@ double winding_number(const chibi::MeshData<T>& m, const V3& p) {
   return w / (4 * kPi);
 }
 
-// Distance from p to triangle abc (closest point, Ericson's regions).
-double point_triangle_distance(const V3& p, const V3& a, const V3& b, const V3& c) {
-  const V3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return (p - a).norm();
-  const V3 bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return (p - b).norm();
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return (p - (a + ab * (d1 / (d1 - d3)))).norm();
-  const V3 cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return (p - c).norm();
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return (p - (a + ac * (d2 / (d2 - d6)))).norm();
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
-    return (p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).norm();
-  const double den = 1 / (va + vb + vc);
-  return (p - (a + ab * (vb * den) + ac * (vc * den))).norm();
-}
-
 template <class T>
 double surface_distance(const chibi::MeshData<T>& m, const V3& p) {
   double d = std::numeric_limits<double>::infinity();
   for (int f = 0; f < m.F.rows(); ++f)
-    d = std::min(d, point_triangle_distance(p, vtx(m, m.F(f, 0)), vtx(m, m.F(f, 1)), vtx(m, m.F(f, 2))));
+    d = std::min(d, chibi_test::point_triangle_distance(p, vtx(m, m.F(f, 0)), vtx(m, m.F(f, 1)), vtx(m, m.F(f, 2))));
   return d;
 }
 
