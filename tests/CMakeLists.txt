@@ -18,7 +18,7 @@ chibi_target_warnings(chibi_test_main)
 
 find_package(glm QUIET)
 
-set(CHIBI_TEST_AREAS mesh io skeleton weights energy stylize embed render)
+set(CHIBI_TEST_AREAS geometry mesh io skeleton embed weights energy solver stylize samples render)
 foreach(area IN LISTS CHIBI_TEST_AREAS)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
   if(sources)

@@ -8,7 +8,7 @@
 #include <chibi/io/io.hpp>
 #include <chibi/render/preview.hpp>
 #include <chibi/samples/samples.hpp>
-#include <chibi/skeleton/embed.hpp>
+#include <chibi/embed/embed.hpp>
 
 #include <sys/resource.h>
 #include <sys/utsname.h>
@@ -281,7 +281,7 @@ void write_json(const fs::path& path, const std::vector<Result>& results) {
     first = false;
   }
   js << "\n]}\n";
-  chibi::detail::write_text_atomic(path, js.str(), "chibi-bench");
+  chibi::io::write_file_atomic(path, js.str(), "chibi-bench");
 }
 
 // Midpoint subdivision: every triangle into four (shared edge midpoints).

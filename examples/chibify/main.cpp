@@ -8,7 +8,7 @@
 #include <chibi/io/io.hpp>
 #include <chibi/render/preview.hpp>
 #include <chibi/samples/samples.hpp>
-#include <chibi/skeleton/embed.hpp>
+#include <chibi/embed/embed.hpp>
 
 #include "common/png.hpp"
 
@@ -272,7 +272,7 @@ std::string json_escape(const std::string& s) {
   return o;
 }
 
-void write_text_atomic(const fs::path& path, const std::string& text) { chibi::detail::write_text_atomic(path, text, "chibify"); }
+void write_text_atomic(const fs::path& path, const std::string& text) { chibi::io::write_file_atomic(path, text, "chibify"); }
 
 bool same_file(const fs::path& a, const fs::path& b) {
   std::error_code ec;

@@ -12,6 +12,7 @@
 /// <stb/stb_image_write.h> (the default /usr/include).
 
 #include "chibi/error.hpp"
+#include "chibi/io/file.hpp"
 #include "chibi/render/image.hpp"
 
 #include <cstdio>
@@ -46,7 +47,7 @@ namespace chibi::render {
 inline std::vector<unsigned char> encode_png(const Image& img) {
   if (img.width <= 0 || img.height <= 0 ||
       img.rgb.size() != 3 * static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height))
-    chibi::detail::fail(ErrorCode::io_error, "write_png", "cannot encode a ", img.width, " by ", img.height,
+    chibi::fail(ErrorCode::io_error, "write_png", "cannot encode a ", img.width, " by ", img.height,
                         " image holding ", img.rgb.size(), " bytes");
   std::vector<unsigned char> out;
   stbi_write_png_compression_level = 9;
@@ -56,42 +57,18 @@ inline std::vector<unsigned char> encode_png(const Image& img) {
     v->insert(v->end(), p, p + size);
   };
   if (!stbi_write_png_to_func(sink, &out, img.width, img.height, 3, img.rgb.data(), 3 * img.width) || out.empty())
-    chibi::detail::fail(ErrorCode::io_error, "write_png", "PNG encoding of a ", img.width, " by ", img.height,
+    chibi::fail(ErrorCode::io_error, "write_png", "PNG encoding of a ", img.width, " by ", img.height,
                         " image failed");
   return out;
 }
 
-/// @brief Writes an image as a PNG file, atomically: into a temporary file in the same folder,
-/// then renamed over `path` (an existing file is replaced; a failed write leaves it untouched).
+/// @brief Writes an image as a PNG file with chibi's atomic writer (chibi/io/file.hpp).
 /// @param[in] path the PNG file to write (its folder must exist)
 /// @param[in] img  the picture
 /// @throws chibi::Error (io_error) naming the path if the file cannot be written or renamed.
 inline void write_png(const std::filesystem::path& path, const Image& img) {
   const std::vector<unsigned char> bytes = encode_png(img);
-  std::filesystem::path tmp = path;
-  tmp += ".tmp";
-  {
-    std::ofstream os(tmp, std::ios::binary | std::ios::trunc);
-    if (!os)
-      chibi::detail::fail(ErrorCode::io_error, "write_png", "cannot open '", tmp.string(), "' for writing (to write '",
-                          path.string(), "')");
-    os.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    os.close();
-    if (!os) {
-      std::error_code ignore;
-      std::filesystem::remove(tmp, ignore);
-      chibi::detail::fail(ErrorCode::io_error, "write_png", "writing '", tmp.string(), "' failed (to write '",
-                          path.string(), "')");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::error_code ignore;
-    std::filesystem::remove(tmp, ignore);
-    chibi::detail::fail(ErrorCode::io_error, "write_png", "cannot rename '", tmp.string(), "' to '", path.string(),
-                        "': ", ec.message());
-  }
+  chibi::io::write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), "write_png");
 }
 
 }  // namespace chibi::render

@@ -1,21 +1,33 @@
 #pragma once
 /// @file chibi.hpp
-/// @brief Umbrella header: everything in chibi's core (no GLM adapter, no renderer).
+/// @brief Umbrella header: the whole pipeline, in its order (mesh -> skeleton -> embedding ->
+/// weights -> energy -> solver -> stylize). Opt-in, not included here: chibi/samples/samples.hpp
+/// (built-in characters), chibi/render/ (pictures), chibi/mesh/glm.hpp (GLM adapter).
 #include "chibi/error.hpp"
+#include "chibi/geometry/aabb.hpp"
+#include "chibi/geometry/parallel.hpp"
+#include "chibi/geometry/segment.hpp"
+#include "chibi/geometry/union_find.hpp"
+#include "chibi/geometry/winding.hpp"
 #include "chibi/mesh/traits.hpp"
 #include "chibi/mesh/eigen.hpp"
 #include "chibi/mesh/soup.hpp"
 #include "chibi/mesh/topology.hpp"
 #include "chibi/mesh/check.hpp"
 #include "chibi/mesh/laplacian.hpp"
+#include "chibi/io/file.hpp"
+#include "chibi/io/number.hpp"
 #include "chibi/io/io.hpp"
 #include "chibi/skeleton/skeleton.hpp"
 #include "chibi/skeleton/templates.hpp"
 #include "chibi/skeleton/io.hpp"
 #include "chibi/skeleton/proportions.hpp"
+#include "chibi/embed/embed.hpp"
+#include "chibi/weights/bone_weights.hpp"
 #include "chibi/weights/heat.hpp"
 #include "chibi/weights/joint.hpp"
+#include "chibi/solver/block_cg.hpp"
+#include "chibi/solver/one_ring_cg.hpp"
 #include "chibi/energy/builder.hpp"
 #include "chibi/energy/terms.hpp"
 #include "chibi/stylize.hpp"
-#include "chibi/samples/samples.hpp"

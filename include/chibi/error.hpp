@@ -74,10 +74,14 @@ std::string cat(Args&&... args) {
   return os.str();
 }
 
-/// @brief Throws InvalidInput (for input codes) or Error with `chibi::<where>: <message parts>`.
+}  // namespace detail
+
+/// @brief Throws InvalidInput (for input codes), SolverError (solver_failure) or Error, with the
+/// message `chibi::<where>: <message parts>`. For adapters, terms and tools that report errors
+/// the way chibi does.
 template <class... Args>
 [[noreturn]] void fail(ErrorCode code, const char* where, Args&&... args) {
-  std::string msg = cat("chibi::", where, ": ", std::forward<Args>(args)...);
+  std::string msg = detail::cat("chibi::", where, ": ", std::forward<Args>(args)...);
   if (code == ErrorCode::invalid_argument || code == ErrorCode::invalid_mesh ||
       code == ErrorCode::invalid_skeleton)
     throw InvalidInput(code, msg);
@@ -85,5 +89,9 @@ template <class... Args>
   throw Error(code, msg);
 }
 
+
+namespace detail {
+using chibi::fail;
 }  // namespace detail
+
 }  // namespace chibi

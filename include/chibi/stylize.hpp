@@ -12,7 +12,7 @@
 /// the importance rho_v and the set of enlarged vertices; when only rho_H, rho_BF, delta_BH,
 /// r_H, S or S_E change, run() re-uses the factorization and only back-substitutes.
 
-#include "chibi/detail/parallel.hpp"
+#include "chibi/geometry/parallel.hpp"
 #include "chibi/energy/builder.hpp"
 #include "chibi/energy/terms.hpp"
 #include "chibi/mesh/topology.hpp"
@@ -181,7 +181,7 @@ class Stylizer {
       AD.topRows(nb) = A2;
       AD.bottomRows(nb) = D2;
       const Scalar ss = def.s_shoulder;
-      detail::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+      geometry::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
         for (Eigen::Index i = b; i < e; ++i) {
           const Scalar* w = WWE_.data() + i * 2 * nb;
           const Scalar* ad = AD.data();
@@ -214,7 +214,7 @@ class Stylizer {
     }
     Positions<Scalar>& tH = tH_;
     tH.resize(n, 3);
-    detail::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+    geometry::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
       for (Eigen::Index i = b; i < e; ++i) {
         const Vec3<Scalar> d = vstar.row(i).transpose() - o;
         const Scalar len = d.norm();
@@ -239,7 +239,7 @@ class Stylizer {
         const Scalar len2 = lab[lb].squaredNorm();
         linv[lb] = len2 > Scalar(0) ? Scalar(1) / len2 : Scalar(0);
       }
-      // the closest point of bone lb to v (as detail::closest_point_on_segment, inlined: the ends exactly)
+      // the closest point of bone lb to v (as geometry::closest_point_on_segment, inlined: the ends exactly)
       auto closest = [&](std::size_t lb, const Vec3<Scalar>& v, Scalar& t) -> Vec3<Scalar> {
         t = std::clamp((v - la[lb]).dot(lab[lb]) * linv[lb], Scalar(0), Scalar(1));
         return t <= Scalar(0) ? la[lb] : (t >= Scalar(1) ? lc[lb] : Vec3<Scalar>(la[lb] + t * lab[lb]));
@@ -248,7 +248,7 @@ class Stylizer {
       limb_t_.resize(limb_w_.size());
       limb_d_.resize(limb_w_.size());
       std::vector<Scalar> part(2 * nl * kChunks, Scalar(0));
-      detail::parallel_chunks(n, kChunks, [&](int chunk, std::ptrdiff_t b, std::ptrdiff_t e) {
+      geometry::parallel_chunks(n, kChunks, [&](int chunk, std::ptrdiff_t b, std::ptrdiff_t e) {
         Scalar* pr = &part[2 * nl * static_cast<std::size_t>(chunk)];
         for (Eigen::Index i = b; i < e; ++i) {
           const Vec3<Scalar> v = vstar.row(i).transpose();
@@ -273,7 +273,7 @@ class Stylizer {
         }
         radius[lb] = sw > 0 ? r / sw : Scalar(0);
       }
-      detail::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+      geometry::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
         for (Eigen::Index i = b; i < e; ++i) {
           const Vec3<Scalar> v = vstar.row(i).transpose();
           if (!(limb_c_(i) > Scalar(0))) {
@@ -311,7 +311,7 @@ class Stylizer {
             const Scalar w = W_(i, b);
             if (w == Scalar(0)) continue;
             const auto& bb = bones[static_cast<std::size_t>(b)];
-            const auto sp = detail::closest_point_on_segment(v, skel_.joints[static_cast<std::size_t>(bb.parent)].position,
+            const auto sp = geometry::closest_point_on_segment(v, skel_.joints[static_cast<std::size_t>(bb.parent)].position,
                                                              skel_.joints[static_cast<std::size_t>(bb.child)].position);
             const Vec3<Scalar> a2 = dj[static_cast<std::size_t>(bb.parent)].position, c2 = dj[static_cast<std::size_t>(bb.child)].position;
             sum += w * (a2 + sp.t * (c2 - a2) + Rj[static_cast<std::size_t>(b)] * (em.factor * R(static_cast<Eigen::Index>(k), b) + Scalar(1)) * (v - sp.point));
@@ -414,7 +414,7 @@ class Stylizer {
         const Scalar w = W_(i, b);
         if (w == Scalar(0)) continue;
         const Vec3<Scalar> v = mesh_.V.row(i).transpose();
-        Q.row(i) += (w * (v - detail::closest_point_on_segment(v, a, c).point)).transpose();
+        Q.row(i) += (w * (v - geometry::closest_point_on_segment(v, a, c).point)).transpose();
       }
     }
     // E_fL uses, per limb bone, the vertices with weight >= kActiveWeight: heat weights are nowhere

@@ -2,7 +2,9 @@
 #pragma once
 // begin chibi/chibi.hpp
 /// @file chibi.hpp
-/// @brief Umbrella header: everything in chibi's core (no GLM adapter, no renderer).
+/// @brief Umbrella header: the whole pipeline, in its order (mesh -> skeleton -> embedding ->
+/// weights -> energy -> solver -> stylize). Opt-in, not included here: chibi/samples/samples.hpp
+/// (built-in characters), chibi/render/ (pictures), chibi/mesh/glm.hpp (GLM adapter).
 // begin chibi/error.hpp
 /// @file error.hpp
 /// @brief The one exception type of chibi and its stable error codes.
@@ -79,10 +81,14 @@ std::string cat(Args&&... args) {
   return os.str();
 }
 
-/// @brief Throws InvalidInput (for input codes) or Error with `chibi::<where>: <message parts>`.
+}  // namespace detail
+
+/// @brief Throws InvalidInput (for input codes), SolverError (solver_failure) or Error, with the
+/// message `chibi::<where>: <message parts>`. For adapters, terms and tools that report errors
+/// the way chibi does.
 template <class... Args>
 [[noreturn]] void fail(ErrorCode code, const char* where, Args&&... args) {
-  std::string msg = cat("chibi::", where, ": ", std::forward<Args>(args)...);
+  std::string msg = detail::cat("chibi::", where, ": ", std::forward<Args>(args)...);
   if (code == ErrorCode::invalid_argument || code == ErrorCode::invalid_mesh ||
       code == ErrorCode::invalid_skeleton)
     throw InvalidInput(code, msg);
@@ -90,9 +96,29 @@ template <class... Args>
   throw Error(code, msg);
 }
 
+
+namespace detail {
+using chibi::fail;
 }  // namespace detail
+
 }  // namespace chibi
 // end chibi/error.hpp
+// begin chibi/geometry/aabb.hpp
+/// @file geometry/aabb.hpp
+/// @brief A bounding-volume hierarchy (axis-aligned boxes) over the triangles of a mesh, with
+/// segment-vs-surface intersection and closest-point queries.
+///
+/// Used for the visibility test of the heat weights [Baran & Popovic 2007, Sec. 4]: "the segment
+/// from a vertex to its closest point on a bone does not cross the surface". Not API.
+///
+/// Build: the triangles are sorted by the Morton (Z-order) code of their centroid; a range is split
+/// where its highest differing code bit flips (an octree-like spatial split, as in Karras 2012's
+/// linear BVH); ranges of equal codes are halved; leaves hold at most 4 triangles. Every node
+/// stores the boxes of its two children (float, rounded outward and padded), so one 64-byte node
+/// fetch tests both children. The tree keeps a copy of V and 16 bytes per triangle: little memory,
+/// since first-touch page faults are a real cost on the machines measured. Queries are iterative
+/// with a fixed stack and never allocate, so several threads can query one tree at once.
+
 // begin chibi/mesh/traits.hpp
 /// @file mesh/traits.hpp
 /// @brief How chibi reads any mesh type: the mesh_traits customization point and the canonical form.
@@ -244,6 +270,741 @@ void set_positions(M& mesh, const Eigen::MatrixBase<Derived>& V) {
 
 }  // namespace chibi
 // end chibi/mesh/traits.hpp
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <utility>
+#include <vector>
+
+namespace chibi::geometry {
+
+/// @brief AABB tree over the triangles of a mesh (see the file comment).
+/// @tparam Scalar float or double; triangle tests are done in this type, boxes are float.
+template <class Scalar>
+class TriangleTree {
+ public:
+  using Vec = Vec3<Scalar>;
+
+  /// @brief Result of closest_point.
+  struct Closest {
+    Scalar squared_distance = std::numeric_limits<Scalar>::infinity();  ///< to the surface
+    int face = -1;                                                       ///< closest triangle, -1 if none
+    Vec point = Vec::Zero();                                             ///< the closest surface point
+  };
+
+  TriangleTree() = default;
+
+  /// @brief Builds the tree over all triangles of (V, F).
+  /// @param[in] V #V by 3 positions (finite)
+  /// @param[in] F #F by 3 triangle indices into V (in range: callers validate)
+  TriangleTree(const Positions<Scalar>& V, const Triangles& F) { build(V, F); }
+
+  /// @brief Rebuilds the tree over all triangles of (V, F) (same preconditions as the constructor).
+  void build(const Positions<Scalar>& V, const Triangles& F) {
+    nodes_.clear();
+    prims_.clear();
+    V_.resize(0, 3);
+    const int nf = static_cast<int>(F.rows());
+    if (nf == 0) return;
+    V_ = V;
+    // 1. Morton codes of the centroids, quantised in the vertices' bounding box, sorted.
+    float qlo[3], qext[3];
+    for (int k = 0; k < 3; ++k) {
+      qlo[k] = static_cast<float>(V.col(k).minCoeff());
+      qext[k] = static_cast<float>(V.col(k).maxCoeff()) - qlo[k];
+    }
+    std::vector<std::pair<std::uint64_t, int>> key(static_cast<std::size_t>(nf));
+    for (int f = 0; f < nf; ++f) {
+      std::uint64_t code = 0;
+      for (int k = 0; k < 3; ++k) {
+        const float c = static_cast<float>((V(F(f, 0), k) + V(F(f, 1), k) + V(F(f, 2), k)) / Scalar(3));
+        const float x = qext[k] > 0 ? (c - qlo[k]) / qext[k] : 0.0f;
+        code |= spread_bits(static_cast<std::uint64_t>(std::clamp(x, 0.0f, 1.0f) * 2097151.0f)) << (2 - k);
+      }
+      key[static_cast<std::size_t>(f)] = {code, f};
+    }
+    std::sort(key.begin(), key.end());
+    // 2. The triangles in that order.
+    prims_.resize(static_cast<std::size_t>(nf));
+    for (int i = 0; i < nf; ++i) {
+      const int f = key[static_cast<std::size_t>(i)].second;
+      Prim& p = prims_[static_cast<std::size_t>(i)];
+      p.face = f;
+      for (int k = 0; k < 3; ++k) p.v[k] = F(f, k);
+    }
+    // 3. Top-down over ranges; a child range of at most kLeafSize triangles is a leaf stored in
+    //    its parent node, a larger one gets a node of its own.
+    nodes_.reserve(static_cast<std::size_t>(nf / 2 + 1));
+    nodes_.emplace_back();
+    struct Task { int node, begin, end; };
+    std::vector<Task> work;
+    if (nf <= kLeafSize) {
+      set_leaf(nodes_[0], 0, 0, nf);
+      set_leaf(nodes_[0], 1, nf, nf);  // empty leaf, empty box
+    } else {
+      work.push_back({0, 0, nf});
+    }
+    while (!work.empty()) {
+      const Task task = work.back();
+      work.pop_back();
+      const int count = task.end - task.begin;
+      int mid = task.begin + count / 2;
+      const std::uint64_t ka = key[static_cast<std::size_t>(task.begin)].first;
+      const std::uint64_t kb = key[static_cast<std::size_t>(task.end - 1)].first;
+      if (ka != kb) {
+        std::uint64_t bit = std::uint64_t(1) << 63;
+        while (!((ka ^ kb) & bit)) bit >>= 1;
+        const auto it = std::partition_point(key.begin() + task.begin, key.begin() + task.end,
+                                             [bit](const std::pair<std::uint64_t, int>& x) { return !(x.first & bit); });
+        mid = static_cast<int>(it - key.begin());
+      }
+      const int range[2][2] = {{task.begin, mid}, {mid, task.end}};
+      for (int c = 0; c < 2; ++c) {
+        const int b = range[c][0], e = range[c][1];
+        if (e - b <= kLeafSize) {
+          set_leaf(nodes_[static_cast<std::size_t>(task.node)], c, b, e);
+        } else {
+          const int child = static_cast<int>(nodes_.size());
+          nodes_.emplace_back();  // may reallocate: index, never hold references across this
+          nodes_[static_cast<std::size_t>(task.node)].child[c] = child;
+          nodes_[static_cast<std::size_t>(task.node)].count[c] = 0;
+          work.push_back({child, b, e});
+        }
+      }
+    }
+    // 4. Boxes of inner children bottom-up (a child always has a larger index than its parent).
+    for (std::size_t i = nodes_.size(); i-- > 0;) {
+      Node& n = nodes_[i];
+      for (int c = 0; c < 2; ++c) {
+        if (n.child[c] < 0) continue;
+        const Node& ch = nodes_[static_cast<std::size_t>(n.child[c])];
+        for (int k = 0; k < 3; ++k) {
+          n.lo[c][k] = std::min(ch.lo[0][k], ch.lo[1][k]);
+          n.hi[c][k] = std::max(ch.hi[0][k], ch.hi[1][k]);
+        }
+      }
+    }
+  }
+
+  /// @brief Number of triangles in the tree.
+  int size() const { return static_cast<int>(prims_.size()); }
+  /// @brief True when the tree holds no triangle.
+  bool empty() const { return prims_.empty(); }
+
+  /// @brief Does the closed segment [s, e] intersect a triangle for which skip(face, v) is false?
+  /// @param[in] s, e segment end points
+  /// @param[in] skip callable `bool(int face, const int* v)` (v: the face's 3 vertex indices);
+  ///            return true to ignore that triangle (e.g. the triangles incident to the query vertex)
+  /// @return true at the first non-skipped hit (traversal stops there).
+  /// Triangles coplanar with the segment are not hits; hits on edges and vertices are (barycentric
+  /// tolerance 1e-9), so a segment cannot slip between two triangles through their common edge.
+  template <class Skip>
+  bool segment_hits(const Vec& s, const Vec& e, Skip&& skip) const {
+    if (nodes_.empty()) return false;
+    const Vec d = e - s;
+    Scalar inv[3];
+    for (int k = 0; k < 3; ++k)
+      inv[k] = std::abs(d[k]) > std::numeric_limits<Scalar>::min() ? Scalar(1) / d[k]
+                                                                   : Scalar(1) / std::numeric_limits<Scalar>::min();
+    int stack[kStackSize];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const Node& n = nodes_[static_cast<std::size_t>(stack[--top])];
+      for (int c = 0; c < 2; ++c) {
+        if (!(segment_box(s, inv, n.lo[c], n.hi[c]) <= Scalar(1))) continue;
+        if (n.child[c] >= 0) {
+          stack[top++] = n.child[c];
+          continue;
+        }
+        const int first = -1 - n.child[c];
+        for (int i = first; i < first + n.count[c]; ++i) {
+          const Prim& p = prims_[static_cast<std::size_t>(i)];
+          if (segment_triangle(s, d, p) && !skip(p.face, p.v)) return true;
+        }
+      }
+    }
+    return false;
+  }
+
+  /// @brief Does the closed segment [s, e] intersect any triangle?
+  bool segment_hits(const Vec& s, const Vec& e) const {
+    return segment_hits(s, e, [](int, const int*) { return false; });
+  }
+
+  /// @brief Closest point of the surface to p.
+  /// @param[in] p query point
+  /// @param[in] max_squared_distance only look closer than this (infinity: everywhere)
+  /// @return squared distance, face and point; face == -1 if the tree is empty or nothing is
+  ///         closer than max_squared_distance.
+  Closest closest_point(const Vec& p,
+                        Scalar max_squared_distance = std::numeric_limits<Scalar>::infinity()) const {
+    Closest best;
+    best.squared_distance = max_squared_distance;
+    if (nodes_.empty()) return best;
+    // stack of (node, squared distance to its box) so that stale entries are pruned on pop
+    std::pair<int, Scalar> stack[kStackSize];
+    int top = 0;
+    stack[top++] = {0, Scalar(0)};
+    while (top > 0) {
+      const auto [ni, nd] = stack[--top];
+      if (!(nd < best.squared_distance)) continue;
+      const Node& n = nodes_[static_cast<std::size_t>(ni)];
+      Scalar dc[2];
+      for (int c = 0; c < 2; ++c) dc[c] = box_squared_distance(p, n.lo[c], n.hi[c]);
+      const int order[2] = {dc[0] <= dc[1] ? 0 : 1, dc[0] <= dc[1] ? 1 : 0};
+      // leaves now (nearer first); inner children pushed farther first, so the nearer pops first
+      int inner[2];
+      int ni2 = 0;
+      for (int o = 0; o < 2; ++o) {
+        const int c = order[o];
+        if (!(dc[c] < best.squared_distance)) continue;
+        if (n.child[c] >= 0) {
+          inner[ni2++] = c;
+          continue;
+        }
+        const int first = -1 - n.child[c];
+        for (int i = first; i < first + n.count[c]; ++i) {
+          const Prim& t = prims_[static_cast<std::size_t>(i)];
+          const Vec q = closest_on_triangle(p, t);
+          const Scalar d2 = (p - q).squaredNorm();
+          if (d2 < best.squared_distance) {
+            best.squared_distance = d2;
+            best.face = t.face;
+            best.point = q;
+          }
+        }
+      }
+      for (int k = ni2 - 1; k >= 0; --k) stack[top++] = {n.child[inner[k]], dc[inner[k]]};
+    }
+    return best;
+  }
+
+ private:
+  static constexpr int kLeafSize = 4;
+  // depth <= 63 code bits + 31 halvings of equal codes; each level pushes at most 2 entries
+  static constexpr int kStackSize = 2 * 96;
+  static constexpr double kBoxPad = 1e-6;
+  static constexpr Scalar kBaryTol = Scalar(1e-9);
+
+  struct alignas(64) Node {
+    float lo[2][3], hi[2][3];  ///< boxes of the two children (conservative)
+    int child[2] = {0, 0};     ///< >= 0: index of an inner child node; < 0: leaf, first = -1 - child
+    int count[2] = {0, 0};     ///< leaf: number of triangles (0: empty)
+  };
+  struct Prim {
+    int v[3];  ///< vertex indices
+    int face;  ///< index in F
+  };
+
+  // 21-bit integer -> every third bit of a 63-bit Morton code
+  static std::uint64_t spread_bits(std::uint64_t x) {
+    x &= 0x1fffffULL;
+    x = (x | (x << 32)) & 0x1f00000000ffffULL;
+    x = (x | (x << 16)) & 0x1f0000ff0000ffULL;
+    x = (x | (x << 8)) & 0x100f00f00f00f00fULL;
+    x = (x | (x << 4)) & 0x10c30c30c30c30c3ULL;
+    x = (x | (x << 2)) & 0x1249249249249249ULL;
+    return x;
+  }
+  static float round_down(Scalar x) {
+    float f = static_cast<float>(x);
+    if (static_cast<Scalar>(f) > x) f = std::nextafter(f, -std::numeric_limits<float>::infinity());
+    return f;
+  }
+  static float round_up(Scalar x) {
+    float f = static_cast<float>(x);
+    if (static_cast<Scalar>(f) < x) f = std::nextafter(f, std::numeric_limits<float>::infinity());
+    return f;
+  }
+
+  // Makes child c of n the leaf of triangles [b, e), with its padded box (empty range: empty box).
+  void set_leaf(Node& n, int c, int b, int e) const {
+    n.child[c] = -1 - b;
+    n.count[c] = e - b;
+    Scalar lo[3], hi[3];
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::numeric_limits<Scalar>::infinity();
+      hi[k] = -std::numeric_limits<Scalar>::infinity();
+    }
+    for (int i = b; i < e; ++i) {
+      const Prim& p = prims_[static_cast<std::size_t>(i)];
+      for (int k = 0; k < 3; ++k) {
+        const Scalar x0 = V_(p.v[0], k), x1 = V_(p.v[1], k), x2 = V_(p.v[2], k);
+        lo[k] = std::min({lo[k], x0, x1, x2});
+        hi[k] = std::max({hi[k], x0, x1, x2});
+      }
+    }
+    for (int k = 0; k < 3; ++k) {
+      if (b == e) {
+        n.lo[c][k] = std::numeric_limits<float>::infinity();
+        n.hi[c][k] = -std::numeric_limits<float>::infinity();
+        continue;
+      }
+      // relative pad (also covers the rounding to float) so that the tolerant triangle test is
+      // never pruned by its box
+      const Scalar pad = static_cast<Scalar>(kBoxPad) * (std::abs(lo[k]) + std::abs(hi[k]) + (hi[k] - lo[k]));
+      n.lo[c][k] = round_down(lo[k] - pad);
+      n.hi[c][k] = round_up(hi[k] + pad);
+    }
+  }
+
+  // Slab test of the segment s + t d, t in [0, 1], against a box, branch-free: inv[k] = 1 / d[k],
+  // or a huge finite value for a (near) zero d[k], for which a point outside the slab gives an
+  // empty interval and a point inside gives no constraint.
+  // @return the entry parameter in [0, 1], or infinity if the segment misses the box
+  static Scalar segment_box(const Vec& s, const Scalar* inv, const float* lo, const float* hi) {
+    Scalar t0 = Scalar(0), t1 = Scalar(1);
+    for (int k = 0; k < 3; ++k) {
+      const Scalar a = (static_cast<Scalar>(lo[k]) - s[k]) * inv[k];
+      const Scalar b = (static_cast<Scalar>(hi[k]) - s[k]) * inv[k];
+      t0 = std::max(t0, std::min(a, b));
+      t1 = std::min(t1, std::max(a, b));
+    }
+    return t0 <= t1 ? t0 : std::numeric_limits<Scalar>::infinity();
+  }
+
+  Vec corner(const Prim& p, int k) const { return V_.row(p.v[k]).transpose(); }
+
+  // Moller-Trumbore restricted to t in [0, 1]
+  bool segment_triangle(const Vec& s, const Vec& d, const Prim& p) const {
+    const Vec p0 = corner(p, 0), e1 = corner(p, 1) - p0, e2 = corner(p, 2) - p0;
+    const Vec pvec = d.cross(e2);
+    const Scalar det = e1.dot(pvec);
+    if (det == Scalar(0) || !std::isfinite(det)) return false;  // parallel or degenerate triangle
+    const Scalar inv = Scalar(1) / det;
+    const Vec tvec = s - p0;
+    const Scalar u = tvec.dot(pvec) * inv;
+    if (u < -kBaryTol || u > Scalar(1) + kBaryTol) return false;
+    const Vec qvec = tvec.cross(e1);
+    const Scalar v = d.dot(qvec) * inv;
+    if (v < -kBaryTol || u + v > Scalar(1) + kBaryTol) return false;
+    const Scalar t = e2.dot(qvec) * inv;
+    return t >= Scalar(0) && t <= Scalar(1);
+  }
+
+  static Scalar box_squared_distance(const Vec& p, const float* lo, const float* hi) {
+    Scalar d2 = Scalar(0);
+    for (int k = 0; k < 3; ++k) {
+      const Scalar l = static_cast<Scalar>(lo[k]), h = static_cast<Scalar>(hi[k]);
+      if (!(l <= h)) return std::numeric_limits<Scalar>::infinity();  // empty box
+      const Scalar e = p[k] < l ? l - p[k] : (p[k] > h ? p[k] - h : Scalar(0));
+      d2 += e * e;
+    }
+    return d2;
+  }
+
+  // Closest point on a triangle (Ericson, Real-Time Collision Detection, Sec. 5.1.5).
+  Vec closest_on_triangle(const Vec& p, const Prim& t) const {
+    const Vec a = corner(t, 0);
+    const Vec ab = corner(t, 1) - a;
+    const Vec ac = corner(t, 2) - a;
+    const Vec ap = p - a;
+    const Scalar d1 = ab.dot(ap), d2 = ac.dot(ap);
+    if (d1 <= Scalar(0) && d2 <= Scalar(0)) return a;
+    const Vec bp = ap - ab;
+    const Scalar d3 = ab.dot(bp), d4 = ac.dot(bp);
+    if (d3 >= Scalar(0) && d4 <= d3) return a + ab;
+    const Scalar vc = d1 * d4 - d3 * d2;
+    if (vc <= Scalar(0) && d1 >= Scalar(0) && d3 <= Scalar(0)) {
+      const Scalar den = d1 - d3;
+      return den > Scalar(0) ? Vec(a + (d1 / den) * ab) : a;
+    }
+    const Vec cp = ap - ac;
+    const Scalar d5 = ab.dot(cp), d6 = ac.dot(cp);
+    if (d6 >= Scalar(0) && d5 <= d6) return a + ac;
+    const Scalar vb = d5 * d2 - d1 * d6;
+    if (vb <= Scalar(0) && d2 >= Scalar(0) && d6 <= Scalar(0)) {
+      const Scalar den = d2 - d6;
+      return den > Scalar(0) ? Vec(a + (d2 / den) * ac) : a;
+    }
+    const Scalar va = d3 * d6 - d5 * d4;
+    if (va <= Scalar(0) && (d4 - d3) >= Scalar(0) && (d5 - d6) >= Scalar(0)) {
+      const Scalar den = (d4 - d3) + (d5 - d6);
+      return den > Scalar(0) ? Vec(a + ab + ((d4 - d3) / den) * (ac - ab)) : Vec(a + ab);
+    }
+    const Scalar sum = va + vb + vc;
+    if (!(sum > Scalar(0))) {
+      // degenerate triangle: the best point of its three edges
+      Vec best = a;
+      Scalar bd = ap.squaredNorm();
+      const Vec ends[3][2] = {{a, Vec(a + ab)}, {a, Vec(a + ac)}, {Vec(a + ab), Vec(a + ac)}};
+      for (const auto& e : ends) {
+        const Vec dir = e[1] - e[0];
+        const Scalar l2 = dir.squaredNorm();
+        const Scalar s = l2 > Scalar(0) ? std::clamp((p - e[0]).dot(dir) / l2, Scalar(0), Scalar(1)) : Scalar(0);
+        const Vec q = e[0] + s * dir;
+        const Scalar qd = (p - q).squaredNorm();
+        if (qd < bd) {
+          bd = qd;
+          best = q;
+        }
+      }
+      return best;
+    }
+    const Scalar denom = Scalar(1) / sum;
+    return a + (vb * denom) * ab + (vc * denom) * ac;
+  }
+
+  std::vector<Node> nodes_;   ///< nodes_[0] is the root
+  Positions<Scalar> V_;       ///< copy of the positions
+  std::vector<Prim> prims_;   ///< triangles in leaf order
+};
+
+}  // namespace chibi::geometry
+// end chibi/geometry/aabb.hpp
+// begin chibi/geometry/parallel.hpp
+/// @file geometry/parallel.hpp
+/// @brief chibi's one parallel-for and its one thread policy.
+///
+/// Work is cut into fixed contiguous chunks that do not depend on the number of threads; threads
+/// take chunks in turn and each chunk writes only its own outputs (or its own partial sums, added
+/// in chunk order afterwards), so every result is the same on 1 or N threads. Small ranges run on
+/// the calling thread. The thread count is, in order: the count a call is given, the count set
+/// with chibi::set_thread_count, the hardware's (std::thread::hardware_concurrency).
+
+#include <algorithm>
+#include <atomic>
+#include <cstddef>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace chibi {
+
+namespace geometry {
+inline std::atomic<int>& thread_count_setting() {
+  static std::atomic<int> setting{0};
+  return setting;
+}
+}  // namespace geometry
+
+/// @brief Sets the number of threads chibi's parallel loops use; 0 (the default) means the
+/// hardware's. Results do not depend on it.
+inline void set_thread_count(int threads) { geometry::thread_count_setting() = std::max(0, threads); }
+
+/// @brief The number of threads a loop uses: `requested` when > 0, else the set_thread_count
+/// value when > 0, else the hardware's (at least 1).
+inline int thread_count(int requested = 0) {
+  if (requested > 0) return requested;
+  const int set = geometry::thread_count_setting();
+  if (set > 0) return set;
+  return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+}  // namespace chibi
+
+namespace chibi::geometry {
+
+/// @brief Splits [0, n) into `chunks` fixed contiguous chunks and calls f(chunk, begin, end) for
+/// each, on up to thread_count(threads) threads when n >= min_parallel. The chunks do not depend
+/// on the thread count, so a reduction over per-chunk partials in chunk order is deterministic.
+/// The first exception thrown by f is rethrown here once every thread has stopped.
+template <class F>
+void parallel_chunks(std::ptrdiff_t n, std::ptrdiff_t chunks, F&& f, std::ptrdiff_t min_parallel = 20000, int threads = 0) {
+  chunks = std::max<std::ptrdiff_t>(1, chunks);
+  const std::ptrdiff_t size = (n + chunks - 1) / chunks;
+  auto run_chunk = [&](std::ptrdiff_t c) {
+    const std::ptrdiff_t b = std::min(n, c * size), e = std::min(n, b + size);
+    f(static_cast<int>(c), b, e);
+  };
+  const int t = static_cast<int>(std::min<std::ptrdiff_t>(thread_count(threads), chunks));
+  if (t <= 1 || n < min_parallel) {
+    for (std::ptrdiff_t c = 0; c < chunks; ++c) run_chunk(c);
+    return;
+  }
+  std::atomic<std::ptrdiff_t> next{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto worker = [&]() {
+    try {
+      for (std::ptrdiff_t c = next++; c < chunks; c = next++) run_chunk(c);
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(error_mutex);
+      if (!error) error = std::current_exception();
+      next = chunks;
+    }
+  };
+  std::vector<std::thread> pool;
+  pool.reserve(static_cast<std::size_t>(t - 1));
+  for (int k = 1; k < t; ++k) pool.emplace_back(worker);
+  worker();
+  for (auto& th : pool) th.join();
+  if (error) std::rethrow_exception(error);
+}
+
+/// @brief Calls f(begin, end) on blocks that cover [0, n), one block per thread, in parallel when
+/// n >= min_parallel. For loops whose work per index is independent.
+template <class F>
+void parallel_blocks(std::ptrdiff_t n, F&& f, std::ptrdiff_t min_parallel = 20000, int threads = 0) {
+  const int t = thread_count(threads);
+  if (t <= 1 || n < min_parallel) {
+    f(std::ptrdiff_t(0), n);
+    return;
+  }
+  parallel_chunks(
+      n, t, [&f](int, std::ptrdiff_t b, std::ptrdiff_t e) { f(b, e); }, min_parallel, t);
+}
+
+}  // namespace chibi::geometry
+// end chibi/geometry/parallel.hpp
+// begin chibi/geometry/segment.hpp
+/// @file geometry/segment.hpp
+/// @brief Closest point of a line segment to a point: proj_j(v) and t_j(v) of Eq. 3-5 (Shen et
+/// al. 2012), also the bone distance d(v) of the heat weights [Baran & Popovic 2007].
+///
+/// Not API: used by weights/heat.hpp and the skinning code.
+
+
+#include <algorithm>
+
+namespace chibi::geometry {
+
+/// @brief Result of closest_point_on_segment.
+template <class Scalar>
+struct SegmentPoint {
+  Vec3<Scalar> point;       ///< closest point a + t (b - a) of the segment
+  Scalar t;                 ///< its parameter in [0, 1] (0 at a, 1 at b)
+  Scalar squared_distance;  ///< |p - point|^2
+};
+
+/// @brief Closest point of the segment [a, b] to p, with its parameter t in [0, 1].
+/// @param[in] p query point
+/// @param[in] a segment start (t = 0)
+/// @param[in] b segment end (t = 1)
+/// @return the closest point, t and the squared distance. A degenerate segment (a == b) gives t = 0.
+///         The end points are returned exactly (t == 0 gives a, t == 1 gives b), so two bones
+///         meeting at a joint give bit-identical distances to points whose closest point is that joint.
+template <class Scalar>
+SegmentPoint<Scalar> closest_point_on_segment(const Vec3<Scalar>& p, const Vec3<Scalar>& a,
+                                              const Vec3<Scalar>& b) {
+  const Vec3<Scalar> ab = b - a;
+  const Scalar len2 = ab.squaredNorm();
+  Scalar t = Scalar(0);
+  if (len2 > Scalar(0)) t = std::clamp((p - a).dot(ab) / len2, Scalar(0), Scalar(1));
+  SegmentPoint<Scalar> r;
+  r.t = t;
+  if (t <= Scalar(0))
+    r.point = a;
+  else if (t >= Scalar(1))
+    r.point = b;
+  else
+    r.point = a + t * ab;
+  r.squared_distance = (p - r.point).squaredNorm();
+  return r;
+}
+
+}  // namespace chibi::geometry
+// end chibi/geometry/segment.hpp
+// begin chibi/geometry/union_find.hpp
+/// @file geometry/union_find.hpp
+/// @brief chibi's one union-find (disjoint sets over 0..n-1): path halving, the smaller index
+/// becomes the root, so a set's root is its smallest member whatever the order of the unions.
+
+#include <algorithm>
+#include <cstddef>
+#include <numeric>
+#include <vector>
+
+namespace chibi::geometry {
+
+/// @brief Disjoint sets over the integers 0..n-1.
+class UnionFind {
+ public:
+  explicit UnionFind(std::size_t n = 0) { reset(n); }
+
+  /// @brief n singleton sets.
+  void reset(std::size_t n) {
+    parent_.resize(n);
+    std::iota(parent_.begin(), parent_.end(), 0);
+  }
+  std::size_t size() const { return parent_.size(); }
+
+  /// @brief The root of x's set (its smallest member). @pre 0 <= x < size()
+  int find(int x) {
+    while (parent_[static_cast<std::size_t>(x)] != x) {
+      int& p = parent_[static_cast<std::size_t>(x)];
+      p = parent_[static_cast<std::size_t>(p)];
+      x = p;
+    }
+    return x;
+  }
+
+  /// @brief Joins the sets of a and b. @return true if they were different sets.
+  bool unite(int a, int b) {
+    a = find(a);
+    b = find(b);
+    if (a == b) return false;
+    parent_[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+    return true;
+  }
+
+ private:
+  std::vector<int> parent_;
+};
+
+}  // namespace chibi::geometry
+// end chibi/geometry/union_find.hpp
+// begin chibi/geometry/winding.hpp
+/// @file geometry/winding.hpp
+/// @brief Generalized winding number of a triangle soup (Jacobson et al. 2013), exact and fast.
+///
+/// w(q) = 1/(4 pi) sum_t Omega_t(q), Omega_t the signed solid angle of triangle t seen from q
+/// (Van Oosterom and Strackee 1983). w is 1 inside a closed outward-oriented mesh, 0 outside,
+/// and degrades gracefully for holes, several pieces and self-overlaps. The fast evaluation is a
+/// Barnes-Hut style tree walk (after Barill et al. 2018): a cluster of triangles far from q
+/// (distance > beta times its radius) is replaced by its first-order (dipole) term
+/// N . (c - q) / (4 pi |c - q|^3), with N the cluster's area-weighted normal and c its centroid.
+/// Not API.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <vector>
+
+namespace chibi::geometry {
+
+/// @brief Signed solid angle of triangle (a, b, c) seen from q, divided by 4 pi.
+inline double triangle_winding(const Eigen::Vector3d& q, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                               const Eigen::Vector3d& c) {
+  const Eigen::Vector3d x = a - q, y = b - q, z = c - q;
+  const double lx = x.norm(), ly = y.norm(), lz = z.norm();
+  const double num = x.dot(y.cross(z));
+  const double den = lx * ly * lz + x.dot(y) * lz + x.dot(z) * ly + y.dot(z) * lx;
+  if (num == 0.0 && den <= 0.0) return 0.0;  // q on the triangle's plane outside it, or on it
+  return std::atan2(num, den) / (2.0 * 3.14159265358979323846);
+}
+
+/// @brief Exact winding number of the soup (V, F) at q: O(#F).
+inline double winding_number_exact(const std::vector<Eigen::Vector3d>& V, const std::vector<std::array<int, 3>>& F,
+                                   const Eigen::Vector3d& q) {
+  double w = 0.0;
+  for (const auto& f : F) w += triangle_winding(q, V[static_cast<std::size_t>(f[0])], V[static_cast<std::size_t>(f[1])], V[static_cast<std::size_t>(f[2])]);
+  return w;
+}
+
+/// @brief A bounding-sphere hierarchy over the triangles with dipole moments, for fast w(q).
+class WindingTree {
+ public:
+  /// @brief Builds the tree (O(#F log #F)); V and F must outlive the tree.
+  WindingTree(const std::vector<Eigen::Vector3d>& V, const std::vector<std::array<int, 3>>& F, double beta = 2.0)
+      : V_(V), F_(F), beta_(beta) {
+    const std::size_t nf = F.size();
+    order_.resize(nf);
+    centroid_.resize(nf);
+    for (std::size_t t = 0; t < nf; ++t) {
+      order_[t] = static_cast<int>(t);
+      centroid_[t] = (p(t, 0) + p(t, 1) + p(t, 2)) / 3.0;
+    }
+    nodes_.reserve(2 * nf / kLeaf + 2);
+    if (nf > 0) build(0, static_cast<int>(nf));
+  }
+
+  /// @brief Approximate winding number at q (exact within leaves and near clusters).
+  double operator()(const Eigen::Vector3d& q) const {
+    if (nodes_.empty()) return 0.0;
+    double w = 0.0;
+    int stack[128];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const Node& n = nodes_[static_cast<std::size_t>(stack[--top])];
+      const Eigen::Vector3d d = n.c - q;
+      const double dist2 = d.squaredNorm();
+      if (dist2 > beta_ * beta_ * n.r * n.r) {
+        const double dist = std::sqrt(dist2);
+        w += n.N.dot(d) / (4.0 * 3.14159265358979323846 * dist2 * dist);
+      } else if (n.left < 0 || top > 120) {
+        for (int k = n.begin; k < n.end; ++k) {
+          const std::size_t t = static_cast<std::size_t>(order_[static_cast<std::size_t>(k)]);
+          w += triangle_winding(q, p(t, 0), p(t, 1), p(t, 2));
+        }
+      } else {
+        stack[top++] = n.left;
+        stack[top++] = n.right;
+      }
+    }
+    return w;
+  }
+
+ private:
+  static constexpr int kLeaf = 8;
+  struct Node {
+    Eigen::Vector3d c, N;  // area-weighted centroid, sum of area-weighted normals
+    double r = 0;          // radius about c enclosing all corners
+    int left = -1, right = -1, begin = 0, end = 0;
+  };
+
+  const Eigen::Vector3d& p(std::size_t t, int k) const {
+    return V_[static_cast<std::size_t>(F_[t][static_cast<std::size_t>(k)])];
+  }
+
+  int build(int begin, int end) {
+    const int id = static_cast<int>(nodes_.size());
+    nodes_.emplace_back();
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo, N = Eigen::Vector3d::Zero(), c = Eigen::Vector3d::Zero();
+    double area = 0.0;
+    for (int k = begin; k < end; ++k) {
+      const std::size_t t = static_cast<std::size_t>(order_[static_cast<std::size_t>(k)]);
+      const Eigen::Vector3d n = 0.5 * (p(t, 1) - p(t, 0)).cross(p(t, 2) - p(t, 0));
+      const double a = n.norm();
+      N += n;
+      c += a * centroid_[t];
+      area += a;
+      lo = lo.cwiseMin(centroid_[t]);
+      hi = hi.cwiseMax(centroid_[t]);
+    }
+    if (area > 0) {
+      c /= area;
+    } else {
+      c.setZero();
+      for (int k = begin; k < end; ++k) c += centroid_[static_cast<std::size_t>(order_[static_cast<std::size_t>(k)])];
+      c /= double(end - begin);
+    }
+    double r2 = 0.0;
+    for (int k = begin; k < end; ++k)
+      for (int j = 0; j < 3; ++j) r2 = std::max(r2, (p(static_cast<std::size_t>(order_[static_cast<std::size_t>(k)]), j) - c).squaredNorm());
+    Node& n = nodes_[static_cast<std::size_t>(id)];
+    n.c = c;
+    n.N = N;
+    n.r = std::sqrt(r2);
+    n.begin = begin;
+    n.end = end;
+    if (end - begin > kLeaf) {
+      int axis = 0;
+      (hi - lo).maxCoeff(&axis);
+      const int mid = (begin + end) / 2;
+      std::nth_element(order_.begin() + begin, order_.begin() + mid, order_.begin() + end, [&](int a, int b) {
+        return centroid_[static_cast<std::size_t>(a)][axis] < centroid_[static_cast<std::size_t>(b)][axis];
+      });
+      const int l = build(begin, mid);
+      const int r = build(mid, end);
+      nodes_[static_cast<std::size_t>(id)].left = l;
+      nodes_[static_cast<std::size_t>(id)].right = r;
+    }
+    return id;
+  }
+
+  const std::vector<Eigen::Vector3d>& V_;
+  const std::vector<std::array<int, 3>>& F_;
+  double beta_;
+  std::vector<int> order_;
+  std::vector<Eigen::Vector3d> centroid_;
+  std::vector<Node> nodes_;
+};
+
+}  // namespace chibi::geometry
+// end chibi/geometry/winding.hpp
 // begin chibi/mesh/eigen.hpp
 /// @file mesh/eigen.hpp
 /// @brief Adapter for Eigen matrices: V (#V by 3, float or double, any layout, Map) and F (#F by 3 int).
@@ -504,24 +1265,13 @@ inline std::vector<std::vector<int>> vertex_adjacency(const Triangles& F, std::s
 /// @brief Connected components of the vertices through the triangles' edges.
 /// @return per vertex its component id in [0, count); isolated (unused) vertices get their own id
 inline std::vector<int> connected_components(const Triangles& F, std::size_t n, int* count = nullptr) {
-  std::vector<int> parent(n);
-  std::iota(parent.begin(), parent.end(), 0);
-  auto find = [&](int x) {
-    while (parent[static_cast<std::size_t>(x)] != x) {
-      parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
-      x = parent[static_cast<std::size_t>(x)];
-    }
-    return x;
-  };
+  geometry::UnionFind sets(n);
   for (Eigen::Index f = 0; f < F.rows(); ++f)
-    for (int k = 1; k < 3; ++k) {
-      const int a = find(F(f, 0)), b = find(F(f, k));
-      if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
-    }
+    for (int k = 1; k < 3; ++k) sets.unite(F(f, 0), F(f, k));
   std::vector<int> id(n, -1), comp(n);
   int c = 0;
   for (std::size_t v = 0; v < n; ++v) {
-    const int r = find(static_cast<int>(v));
+    const int r = sets.find(static_cast<int>(v));
     if (id[static_cast<std::size_t>(r)] < 0) id[static_cast<std::size_t>(r)] = c++;
     comp[v] = id[static_cast<std::size_t>(r)];
   }
@@ -648,14 +1398,12 @@ MeshReport<Scalar> check(const MeshData<Scalar>& m) {
     std::vector<std::vector<int>> vf(n);
     for (Eigen::Index f = 0; f < m.F.rows(); ++f)
       for (int k = 0; k < 3; ++k) vf[static_cast<std::size_t>(m.F(f, k))].push_back(static_cast<int>(f));
-    std::vector<int> lab;
+    geometry::UnionFind fans_of_v;
     for (std::size_t v = 0; v < n; ++v) {
       const auto& fs = vf[v];
       if (fs.size() < 2) continue;
       // union faces sharing another vertex besides v (they share an edge through v)
-      lab.assign(fs.size(), 0);
-      std::iota(lab.begin(), lab.end(), 0);
-      auto find = [&](int x) { while (lab[static_cast<std::size_t>(x)] != x) x = lab[static_cast<std::size_t>(x)]; return x; };
+      fans_of_v.reset(fs.size());
       for (std::size_t i = 0; i < fs.size(); ++i)
         for (std::size_t j = i + 1; j < fs.size(); ++j) {
           bool share = false;
@@ -664,13 +1412,10 @@ MeshReport<Scalar> check(const MeshData<Scalar>& m) {
             if (x == static_cast<int>(v)) continue;
             for (int b = 0; b < 3; ++b) if (m.F(fs[j], b) == x) { share = true; break; }
           }
-          if (share) {
-            const int ri = find(static_cast<int>(i)), rj = find(static_cast<int>(j));
-            if (ri != rj) lab[static_cast<std::size_t>(std::max(ri, rj))] = std::min(ri, rj);
-          }
+          if (share) fans_of_v.unite(static_cast<int>(i), static_cast<int>(j));
         }
       int fans = 0;
-      for (std::size_t i = 0; i < fs.size(); ++i) fans += find(static_cast<int>(i)) == static_cast<int>(i) ? 1 : 0;
+      for (std::size_t i = 0; i < fs.size(); ++i) fans += fans_of_v.find(static_cast<int>(i)) == static_cast<int>(i) ? 1 : 0;
       if (fans > 1) ++r.non_manifold_vertices;
     }
   }
@@ -927,6 +1672,307 @@ std::vector<std::vector<int>> uniform_adjacency(const Eigen::MatrixBase<DerivedF
 
 }  // namespace chibi
 // end chibi/mesh/laplacian.hpp
+// begin chibi/io/file.hpp
+/// @file io/file.hpp
+/// @brief chibi's one whole-file reader and its one atomic file writer, used by the mesh and
+/// skeleton I/O, the PNG writer, chibify and chibi-bench.
+///
+/// Decisions:
+/// - A write goes to a fresh temporary file in the target's folder (a unique name created with
+///   O_CREAT | O_EXCL | O_NOFOLLOW, so an existing file or a planted symbolic link is never
+///   opened), is flushed to disk (fsync) and renamed onto the target. The target is then either
+///   untouched or complete, never partial; on any failure the temporary file is removed.
+/// - A target that is a symbolic link is written through: the file it points to is replaced,
+///   the link stays.
+/// - A target that exists and is not a regular file (a device such as /dev/null, a FIFO) is
+///   written in place, never replaced by a regular file. A directory is refused.
+/// - A replaced file keeps its permission bits.
+
+
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <string_view>
+#include <system_error>
+
+#if defined(__unix__) || defined(__APPLE__)
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#define CHIBI_POSIX_FILES 1
+#endif
+
+namespace chibi::detail {
+
+inline std::string errno_text(int err) { return err ? std::string(" (") + std::strerror(err) + ")" : std::string(); }
+
+/// A name for a temporary file beside `target` that is unlikely to exist.
+inline std::filesystem::path temporary_name(const std::filesystem::path& target, const void* salt) {
+  static std::atomic<unsigned long long> counter{0};
+  const unsigned long long tag =
+      static_cast<unsigned long long>(std::chrono::steady_clock::now().time_since_epoch().count()) ^
+      (counter.fetch_add(1) * 0x9E3779B97F4A7C15ull) ^ reinterpret_cast<std::uintptr_t>(salt);
+  static const char* digits = "0123456789abcdef";
+  std::string hex(12, '0');
+  for (int k = 0; k < 12; ++k) hex[static_cast<std::size_t>(k)] = digits[(tag >> (4 * k)) & 0xF];
+  return target.parent_path() / ("." + target.filename().string() + ".chibi-tmp-" + hex);
+}
+
+#ifdef CHIBI_POSIX_FILES
+/// Writes all bytes to an open descriptor. @return 0 or the errno of the failure.
+inline int write_all(int fd, std::string_view bytes) {
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t w = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (w < 0) {
+      if (errno == EINTR) continue;
+      return errno;
+    }
+    if (w == 0) return EIO;
+    done += static_cast<std::size_t>(w);
+  }
+  return 0;
+}
+#endif
+
+}  // namespace chibi::detail
+
+namespace chibi::io {
+
+/// @brief Reads a whole file into memory.
+/// @param[in] where the function named in error messages
+/// @throws chibi::Error (io_error) naming the path when it cannot be opened or read, or is a
+///         directory.
+inline std::string read_file(const std::filesystem::path& path, const char* where = "read_file") {
+  using chibi::detail::fail;
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    fail(ErrorCode::io_error, where, "cannot read '", path.string(), "': it is a directory");
+  errno = 0;
+  std::ifstream is(path, std::ios::binary);
+  if (!is) {
+    const int err = errno;
+    fail(ErrorCode::io_error, where, "cannot open '", path.string(), "' for reading",
+                 err ? std::string(" (") + std::strerror(err) + ")" : std::string());
+  }
+  std::string bytes;
+  is.seekg(0, std::ios::end);
+  const std::streamoff size = is.tellg();
+  if (size >= 0) {
+    is.seekg(0, std::ios::beg);
+    bytes.resize(static_cast<std::size_t>(size));
+    if (size > 0) is.read(bytes.data(), static_cast<std::streamsize>(size));
+    if (is.bad() || is.gcount() != static_cast<std::streamsize>(size))
+      fail(ErrorCode::io_error, where, "cannot read '", path.string(), "' (read ", is.gcount(), " of ", size,
+                   " bytes)");
+  } else {  // not seekable: read in chunks
+    is.clear();
+    char buf[1 << 16];
+    while (is.read(buf, sizeof buf) || is.gcount() > 0) bytes.append(buf, static_cast<std::size_t>(is.gcount()));
+    if (is.bad()) fail(ErrorCode::io_error, where, "cannot read '", path.string(), "'");
+  }
+  return bytes;
+}
+
+
+/// @brief Writes bytes to `path` atomically (see the file comment for the rules).
+/// @param[in] where the function named in error messages
+/// @throws chibi::Error (io_error) naming the path when the file cannot be written; the target is
+///         then untouched and no temporary file is left.
+inline void write_file_atomic(const std::filesystem::path& path, std::string_view bytes, const char* where = "write_file") {
+  namespace fs = std::filesystem;
+  using chibi::detail::fail;
+  const fs::path name = path.filename();
+  if (name.empty() || name == "." || name == "..")
+    fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': not a file name");
+  fs::path target = path;
+  std::error_code ec;
+  if (fs::is_symlink(path, ec)) {
+    const fs::path real = fs::canonical(path, ec);
+    if (!ec) target = real;
+  }
+  const fs::file_status st = fs::status(target, ec);
+  const bool exists = !ec && fs::exists(st);
+  if (exists && fs::is_directory(st)) fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': it is a directory");
+#ifdef CHIBI_POSIX_FILES
+  if (exists && !fs::is_regular_file(st)) {  // a device or a FIFO: written in place, never replaced
+    const int fd = ::open(target.c_str(), O_WRONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) {
+      const int err = errno;
+      fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': it is not a regular file and cannot be opened",
+           chibi::detail::errno_text(err), err == ENXIO ? "; a FIFO needs a reader" : "");
+    }
+    const int flags = ::fcntl(fd, F_GETFL);
+    if (flags >= 0) ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
+    const int err = chibi::detail::write_all(fd, bytes);
+    ::close(fd);
+    if (err)
+      fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': writing ", bytes.size(), " bytes failed",
+           chibi::detail::errno_text(err), err == ENOSPC ? ": disk full" : "");
+    return;
+  }
+  fs::path tmp;
+  int fd = -1, open_err = 0;
+  for (int attempt = 0; attempt < 32 && fd < 0; ++attempt) {
+    tmp = chibi::detail::temporary_name(target, &bytes);
+    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0666);
+    open_err = errno;
+    if (fd < 0 && open_err != EEXIST) break;
+  }
+  if (fd < 0)
+    fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': cannot create a temporary file in '",
+         target.parent_path().empty() ? std::string(".") : target.parent_path().string(), "'", chibi::detail::errno_text(open_err));
+  int err = chibi::detail::write_all(fd, bytes);
+  if (!err && ::fsync(fd) != 0 && errno != EINVAL) err = errno;
+  if (exists) ::fchmod(fd, static_cast<mode_t>(st.permissions()) & 07777);
+  if (::close(fd) != 0 && !err) err = errno;
+  if (!err && ::rename(tmp.c_str(), target.c_str()) != 0) err = errno;
+  if (err) {
+    ::unlink(tmp.c_str());
+    fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': ", err == ENOSPC ? "disk full" : "write failed",
+         chibi::detail::errno_text(err));
+  }
+#else
+  const fs::path tmp = chibi::detail::temporary_name(target, &bytes);
+  {
+    std::ofstream os(tmp, std::ios::binary | std::ios::trunc);
+    os.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    os.close();
+    if (!os) {
+      fs::remove(tmp, ec);
+      fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': writing the temporary file failed (disk full?)");
+    }
+  }
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    std::error_code ignore;
+    fs::remove(tmp, ignore);
+    fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': ", ec.message());
+  }
+#endif
+}
+
+}  // namespace chibi::io
+// end chibi/io/file.hpp
+// begin chibi/io/number.hpp
+/// @file io/number.hpp
+/// @brief chibi's one number parser and formatter: locale-independent and exact (a parsed
+/// decimal is the nearest float or double; a formatted number is the shortest text that reads
+/// back to the same bits). Used by the mesh and skeleton readers, chibify and chibi-bench.
+///
+/// Decisions: std::from_chars / std::to_chars where the standard library has them for floating
+/// point. Where it lacks floating from_chars (libc++ before LLVM 20, i.e. Apple's and
+/// Emscripten's), Debian's libfast-float-dev is used when present, else strtod_l / strtof_l in
+/// the "C" locale (correctly rounded on glibc, musl and Apple's libc).
+
+#include <charconv>
+#include <type_traits>
+#include <cmath>
+#include <string>
+#include <string_view>
+#include <system_error>
+
+#if defined(_LIBCPP_VERSION) && !defined(CHIBI_HAVE_FLOAT_FROM_CHARS)
+#if __has_include(<fast_float/fast_float.h>)
+#include <fast_float/fast_float.h>
+#define CHIBI_FAST_FLOAT 1
+#else
+#include <cerrno>
+#include <clocale>
+#include <cstdlib>
+#include <locale.h>
+#include <string>
+#if __has_include(<xlocale.h>)
+#include <xlocale.h>
+#endif
+#define CHIBI_STRTOD_L 1
+#endif
+#endif
+
+namespace chibi::io {
+
+/// @brief std::from_chars for float and double (general format), on every standard library.
+/// @return as std::from_chars: ptr past the number, ec = errc() or invalid_argument or
+///         result_out_of_range (x is then unchanged for invalid input).
+template <class Real>
+std::from_chars_result from_chars_real(const char* first, const char* last, Real& x) {
+  static_assert(std::is_same_v<Real, float> || std::is_same_v<Real, double>, "chibi: float or double");
+#if defined(CHIBI_FAST_FLOAT)
+  const auto r = fast_float::from_chars(first, last, x);
+  return {r.ptr, r.ec};
+#elif defined(CHIBI_STRTOD_L)
+  // strtod needs a terminated string and accepts more than from_chars (hex, leading spaces,
+  // "inf"/"nan" spellings, a '+' sign): copy the token and check its first character.
+  if (first == last || !((*first >= '0' && *first <= '9') || *first == '-' || *first == '.' || *first == 'i' ||
+                         *first == 'I' || *first == 'n' || *first == 'N'))
+    return {first, std::errc::invalid_argument};
+  const std::string token(first, last);
+  if (token.find_first_of("xXpP") != std::string::npos && token.find_first_of("nN") == std::string::npos)
+    return {first, std::errc::invalid_argument};
+  static const locale_t c_locale = newlocale(LC_ALL_MASK, "C", static_cast<locale_t>(nullptr));
+  char* end = nullptr;
+  errno = 0;
+  const Real v = std::is_same_v<Real, float> ? static_cast<Real>(strtof_l(token.c_str(), &end, c_locale))
+                                              : static_cast<Real>(strtod_l(token.c_str(), &end, c_locale));
+  if (end == token.c_str()) return {first, std::errc::invalid_argument};
+  const char* ptr = first + (end - token.c_str());
+  if (errno == ERANGE && (std::isinf(v) || v == Real(0))) return {ptr, std::errc::result_out_of_range};
+  x = v;
+  return {ptr, std::errc()};
+#else
+  return std::from_chars(first, last, x, std::chars_format::general);
+#endif
+}
+
+/// @brief Parses a whole token as a finite number (a leading '+' is accepted).
+/// @return false if the text is empty, has anything after the number, or is not finite.
+template <class Real>
+bool parse_number(std::string_view text, Real& out) {
+  const char* b = text.data();
+  const char* e = text.data() + text.size();
+  if (b != e && *b == '+') {
+    ++b;
+    if (b != e && (*b == '+' || *b == '-')) return false;
+  }
+  Real v = 0;
+  const auto r = from_chars_real(b, e, v);
+  if (r.ec != std::errc() || r.ptr != e || !std::isfinite(v)) return false;
+  out = v;
+  return true;
+}
+
+/// @brief Parses a whole token as an integer (a leading '+' is accepted).
+inline bool parse_integer(std::string_view text, long long& out) {
+  const char* b = text.data();
+  const char* e = text.data() + text.size();
+  if (b != e && *b == '+' && b + 1 != e && b[1] != '-') ++b;
+  const auto r = std::from_chars(b, e, out, 10);
+  return r.ec == std::errc() && r.ptr == e && b != e;
+}
+
+/// @brief Appends the shortest decimal text that reads back as exactly x.
+template <class Number>
+void append_number(std::string& out, Number x) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  out.append(buf, r.ptr);
+}
+
+/// @brief The shortest decimal text that reads back as exactly x.
+template <class Number>
+std::string format_number(Number x) {
+  std::string s;
+  append_number(s, x);
+  return s;
+}
+
+}  // namespace chibi::io
+// end chibi/io/number.hpp
 // begin chibi/io/io.hpp
 /// @file io/io.hpp
 /// @brief Mesh files in and out: read_mesh / write_mesh by file extension (OBJ, OFF, PLY, STL).
@@ -961,12 +2007,11 @@ std::vector<std::vector<int>> uniform_adjacency(const Eigen::MatrixBase<DerivedF
 ///
 /// Units: whatever the file uses. Indices are 0-based in memory.
 
-// begin chibi/detail/io_common.hpp
-/// @file detail/io_common.hpp
+// begin chibi/io/detail/common.hpp
+/// @file io/detail/common.hpp
 /// @brief Shared machinery of chibi's mesh file readers and writers (not API).
 ///
-/// Whole-file reads, atomic writes (temporary file in the target's folder, then rename),
-/// locale-independent number parsing (std::from_chars) and shortest round-trip formatting
+/// Locale-independent number parsing (std::from_chars) and shortest round-trip formatting
 /// (std::to_chars), text/binary sniffing, error messages that name the file and line, polygon
 /// triangulation (ear clipping on the polygon's plane, fan fallback) and area-weighted normals.
 
@@ -994,104 +2039,6 @@ std::vector<std::vector<int>> uniform_adjacency(const Eigen::MatrixBase<DerivedF
 #include <vector>
 
 namespace chibi::detail::io {
-
-// ------------------------------------------------------------------------------------------------
-// Files
-
-/// Reads a whole file into memory. Throws io_error naming the path when it cannot be read.
-inline std::string read_file_bytes(const std::filesystem::path& path, const char* where) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    fail(ErrorCode::io_error, where, "cannot read '", path.string(), "': it is a directory");
-  errno = 0;
-  std::ifstream is(path, std::ios::binary);
-  if (!is) {
-    const int err = errno;
-    fail(ErrorCode::io_error, where, "cannot open '", path.string(), "' for reading",
-         err ? std::string(" (") + std::strerror(err) + ")" : std::string());
-  }
-  std::string bytes;
-  is.seekg(0, std::ios::end);
-  const std::streamoff size = is.tellg();
-  if (size >= 0) {
-    is.seekg(0, std::ios::beg);
-    bytes.resize(static_cast<std::size_t>(size));
-    if (size > 0) is.read(bytes.data(), static_cast<std::streamsize>(size));
-    if (is.bad() || is.gcount() != static_cast<std::streamsize>(size))
-      fail(ErrorCode::io_error, where, "cannot read '", path.string(), "' (read ", is.gcount(), " of ",
-           size, " bytes)");
-  } else {  // not seekable: read in chunks
-    is.clear();
-    char buf[1 << 16];
-    while (is.read(buf, sizeof buf) || is.gcount() > 0) bytes.append(buf, static_cast<std::size_t>(is.gcount()));
-    if (is.bad()) fail(ErrorCode::io_error, where, "cannot read '", path.string(), "'");
-  }
-  return bytes;
-}
-
-/// Writes bytes to path atomically: a temporary file in the same folder, then a rename onto the
-/// target. On any failure the temporary file is removed and io_error is thrown naming the path;
-/// the target is then either untouched or (after the rename) complete, never partial.
-inline void write_file_atomic(const std::filesystem::path& path, const std::string& bytes, const char* where) {
-  namespace fs = std::filesystem;
-  const fs::path name = path.filename();
-  if (name.empty() || name == "." || name == "..")
-    fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': not a file name");
-  // write through a symbolic link (replace the file it points to, not the link)
-  fs::path target = path;
-  {
-    std::error_code ec;
-    if (fs::is_symlink(path, ec)) {
-      const fs::path real = fs::canonical(path, ec);
-      if (!ec) target = real;
-    }
-  }
-  const fs::path dir = target.parent_path();
-  static std::atomic<unsigned long long> counter{0};
-  fs::path tmp;
-  std::ofstream os;
-  for (int attempt = 0; attempt < 16 && !os.is_open(); ++attempt) {
-    const unsigned long long tag =
-        static_cast<unsigned long long>(std::chrono::steady_clock::now().time_since_epoch().count()) ^
-        (counter.fetch_add(1) * 0x9E3779B97F4A7C15ull) ^ reinterpret_cast<std::uintptr_t>(&bytes);
-    char hex[17];
-    const auto r = std::to_chars(hex, hex + 16, tag & 0xFFFFFFFFFFFFull, 16);
-    tmp = dir / ("." + target.filename().string() + ".chibi-tmp-" + std::string(hex, r.ptr));
-    std::error_code ec;
-    if (fs::exists(tmp, ec)) continue;
-    errno = 0;
-    os.open(tmp, std::ios::binary | std::ios::trunc);
-  }
-  if (!os.is_open()) {
-    const int err = errno;
-    fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': cannot create a temporary file in '",
-         dir.empty() ? std::string(".") : dir.string(), "'",
-         err ? std::string(" (") + std::strerror(err) + ")" : std::string());
-  }
-  auto remove_tmp = [&]() {
-    std::error_code ec2;
-    fs::remove(tmp, ec2);
-  };
-  try {
-    os.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    os.flush();
-    const bool ok = static_cast<bool>(os);
-    os.close();
-    if (!ok || os.fail())
-      fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': writing ", bytes.size(),
-           " bytes to the temporary file failed (disk full?)");
-    std::error_code ec;
-    const fs::file_status st = fs::status(target, ec);  // a replaced file keeps its permissions
-    if (!ec && fs::is_regular_file(st)) fs::permissions(tmp, st.permissions(), ec);
-    ec.clear();
-    fs::rename(tmp, target, ec);
-    if (ec) fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': ", ec.message());
-  } catch (...) {
-    if (os.is_open()) os.close();
-    remove_tmp();
-    throw;
-  }
-}
 
 // ------------------------------------------------------------------------------------------------
 // Characters, numbers
@@ -1155,7 +2102,7 @@ inline NumberStatus parse_real(const char*& p, const char* e, Real& x) {
   const char* end = skip_token(p, e);
   const char* q = p;
   if (*q == '+' && q + 1 < end && *(q + 1) != '-' && *(q + 1) != '+') ++q;
-  const auto r = std::from_chars(q, end, x, std::chars_format::general);
+  const auto r = chibi::io::from_chars_real(q, end, x);
   if (r.ec == std::errc::result_out_of_range && r.ptr == end) {
     // underflow when the exponent is negative, else overflow
     const char* ex = q;
@@ -1186,22 +2133,10 @@ inline NumberStatus parse_integer(const char*& p, const char* e, long long& x, b
   return NumberStatus::ok;
 }
 
-/// Appends the shortest decimal text that reads back as exactly x (std::to_chars).
-inline void append_real(std::string& out, double x) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, x);
-  out.append(buf, r.ptr);
-}
-inline void append_real(std::string& out, float x) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, x);
-  out.append(buf, r.ptr);
-}
-inline void append_int(std::string& out, long long x) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, x);
-  out.append(buf, r.ptr);
-}
+/// Appends the shortest decimal text that reads back as exactly x.
+inline void append_real(std::string& out, double x) { chibi::io::append_number(out, x); }
+inline void append_real(std::string& out, float x) { chibi::io::append_number(out, x); }
+inline void append_int(std::string& out, long long x) { chibi::io::append_number(out, x); }
 
 /// True when the two doubles have identical bits (so NaN equals itself, -0 differs from +0).
 inline bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
@@ -1546,7 +2481,7 @@ inline void recompute_normals(const Positions<double>& Vold, const Positions<dou
 }
 
 }  // namespace chibi::detail::io
-// end chibi/detail/io_common.hpp
+// end chibi/io/detail/common.hpp
 
 #include <Eigen/Core>
 
@@ -1901,6 +2836,14 @@ MeshFile with_positions(const MeshFile& m, const Eigen::MatrixBase<Derived>& P) 
 /// 1-based like OBJ indices, e.g. `chibi::read_obj: face 12 corner 3 references vertex 907 but the
 /// file has 900 vertices (file.obj line 1834)`.
 
+
+#include <filesystem>
+#include <string>
+#include <unordered_map>
+#include <vector>
+// begin chibi/io/detail/obj.hpp
+/// @file io/detail/obj.hpp
+/// @brief Not API: the OBJ parser and formatter behind io/obj.hpp.
 
 #include <filesystem>
 #include <string>
@@ -2309,6 +3252,7 @@ inline std::string obj_to_string(const chibi::io::MeshFile& m, const Geometry& g
 }
 
 }  // namespace chibi::detail::io
+// end chibi/io/detail/obj.hpp
 
 namespace chibi::io {
 
@@ -2326,7 +3270,7 @@ inline MeshFile read_obj_string(std::string text, const std::string& name = "(st
 /// @brief Reads an OBJ file.
 /// @throws chibi::Error (io_error) if it cannot be read, (parse_error) as read_obj_string.
 inline MeshFile read_obj(const std::filesystem::path& path) {
-  return read_obj_string(chibi::detail::io::read_file_bytes(path, "read_obj"), path.string());
+  return read_obj_string(chibi::io::read_file(path, "read_obj"), path.string());
 }
 
 /// @brief The OBJ text of a MeshFile (what write_obj writes).
@@ -2339,7 +3283,7 @@ inline std::string write_obj_string(const MeshFile& m) {
 /// @brief Writes a MeshFile as OBJ, atomically (temporary file, then rename).
 /// @throws chibi::Error (io_error) naming the path if it cannot be written; nothing partial is left.
 inline void write_obj(const std::filesystem::path& path, const MeshFile& m) {
-  chibi::detail::io::write_file_atomic(path, write_obj_string(m), "write_obj");
+  chibi::io::write_file_atomic(path, write_obj_string(m), "write_obj");
 }
 
 }  // namespace chibi::io
@@ -2359,6 +3303,13 @@ inline void write_obj(const std::filesystem::path& path, const MeshFile& m) {
 /// Errors (parse_error) name the file and line; faces, corners and vertices in messages are
 /// 0-based like OFF indices.
 
+
+#include <filesystem>
+#include <string>
+#include <vector>
+// begin chibi/io/detail/off.hpp
+/// @file io/detail/off.hpp
+/// @brief Not API: the OFF parser and formatter behind io/off.hpp.
 
 #include <filesystem>
 #include <string>
@@ -2663,6 +3614,7 @@ inline std::string off_to_string(const chibi::io::MeshFile& m, const Geometry& g
 }
 
 }  // namespace chibi::detail::io
+// end chibi/io/detail/off.hpp
 
 namespace chibi::io {
 
@@ -2680,7 +3632,7 @@ inline MeshFile read_off_string(std::string text, const std::string& name = "(st
 /// @brief Reads an OFF file.
 /// @throws chibi::Error (io_error) if it cannot be read, else as read_off_string.
 inline MeshFile read_off(const std::filesystem::path& path) {
-  return read_off_string(chibi::detail::io::read_file_bytes(path, "read_off"), path.string());
+  return read_off_string(chibi::io::read_file(path, "read_off"), path.string());
 }
 
 /// @brief The OFF text of a MeshFile (what write_off writes).
@@ -2693,7 +3645,7 @@ inline std::string write_off_string(const MeshFile& m) {
 /// @brief Writes a MeshFile as OFF, atomically (temporary file, then rename).
 /// @throws chibi::Error (io_error) naming the path if it cannot be written; nothing partial is left.
 inline void write_off(const std::filesystem::path& path, const MeshFile& m) {
-  chibi::detail::io::write_file_atomic(path, write_off_string(m), "write_off");
+  chibi::io::write_file_atomic(path, write_off_string(m), "write_off");
 }
 
 }  // namespace chibi::io
@@ -2714,6 +3666,14 @@ inline void write_off(const std::filesystem::path& path, const MeshFile& m) {
 /// (parse_error) name the file and the header line, or the element, record and property with the
 /// line (ascii) or byte offset (binary); elements and records are 0-based.
 
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+// begin chibi/io/detail/ply.hpp
+/// @file io/detail/ply.hpp
+/// @brief Not API: the PLY parser and formatter behind io/ply.hpp.
 
 #include <filesystem>
 #include <optional>
@@ -3304,6 +4264,7 @@ inline std::string ply_to_string(const chibi::io::MeshFile& m, const Geometry& g
 }
 
 }  // namespace chibi::detail::io
+// end chibi/io/detail/ply.hpp
 
 namespace chibi::io {
 
@@ -3321,7 +4282,7 @@ inline MeshFile read_ply_string(std::string data, const std::string& name = "(st
 /// @brief Reads a PLY file.
 /// @throws chibi::Error (io_error) if it cannot be read, else as read_ply_string.
 inline MeshFile read_ply(const std::filesystem::path& path) {
-  return read_ply_string(chibi::detail::io::read_file_bytes(path, "read_ply"), path.string());
+  return read_ply_string(chibi::io::read_file(path, "read_ply"), path.string());
 }
 
 /// @brief The bytes of a MeshFile as PLY (what write_ply writes).
@@ -3337,7 +4298,7 @@ inline std::string write_ply_string(const MeshFile& m, std::optional<PlyEncoding
 /// @throws chibi::Error (io_error) naming the path if it cannot be written; nothing partial is left.
 inline void write_ply(const std::filesystem::path& path, const MeshFile& m,
                       std::optional<PlyEncoding> encoding = std::nullopt) {
-  chibi::detail::io::write_file_atomic(path, write_ply_string(m, encoding), "write_ply");
+  chibi::io::write_file_atomic(path, write_ply_string(m, encoding), "write_ply");
 }
 
 }  // namespace chibi::io
@@ -3359,6 +4320,14 @@ inline void write_ply(const std::filesystem::path& path, const MeshFile& m,
 /// Errors (parse_error) name the file and the line (ASCII) or the triangle and byte offset
 /// (binary); triangles are 0-based.
 
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+// begin chibi/io/detail/stl.hpp
+/// @file io/detail/stl.hpp
+/// @brief Not API: the STL parser and formatter behind io/stl.hpp.
 
 #include <filesystem>
 #include <optional>
@@ -3693,6 +4662,7 @@ inline std::string stl_to_string(const chibi::io::MeshFile& m, const Geometry& g
 }
 
 }  // namespace chibi::detail::io
+// end chibi/io/detail/stl.hpp
 
 namespace chibi::io {
 
@@ -3709,7 +4679,7 @@ inline MeshFile read_stl_string(std::string data, const std::string& name = "(st
 /// @brief Reads an STL file.
 /// @throws chibi::Error (io_error) if it cannot be read, else as read_stl_string.
 inline MeshFile read_stl(const std::filesystem::path& path) {
-  return read_stl_string(chibi::detail::io::read_file_bytes(path, "read_stl"), path.string());
+  return read_stl_string(chibi::io::read_file(path, "read_stl"), path.string());
 }
 
 /// @brief The bytes of a MeshFile as STL (what write_stl writes): the triangles of F.
@@ -3723,7 +4693,7 @@ inline std::string write_stl_string(const MeshFile& m, std::optional<StlEncoding
 /// @throws chibi::Error (io_error) naming the path if it cannot be written; nothing partial is left.
 inline void write_stl(const std::filesystem::path& path, const MeshFile& m,
                       std::optional<StlEncoding> encoding = std::nullopt) {
-  chibi::detail::io::write_file_atomic(path, write_stl_string(m, encoding), "write_stl");
+  chibi::io::write_file_atomic(path, write_stl_string(m, encoding), "write_stl");
 }
 
 }  // namespace chibi::io
@@ -3792,10 +4762,10 @@ void write_mesh(const std::filesystem::path& path, const MeshFile& m, const Eige
   dio::update_normals(m, P, N, FN);
   const dio::Geometry g{P, N, FN};
   switch (f) {
-    case Format::obj: return dio::write_file_atomic(path, dio::obj_to_string(m, g), "write_obj");
-    case Format::off: return dio::write_file_atomic(path, dio::off_to_string(m, g), "write_off");
-    case Format::ply: return dio::write_file_atomic(path, dio::ply_to_string(m, g, std::nullopt), "write_ply");
-    case Format::stl: return dio::write_file_atomic(path, dio::stl_to_string(m, g, std::nullopt), "write_stl");
+    case Format::obj: return chibi::io::write_file_atomic(path, dio::obj_to_string(m, g), "write_obj");
+    case Format::off: return chibi::io::write_file_atomic(path, dio::off_to_string(m, g), "write_off");
+    case Format::ply: return chibi::io::write_file_atomic(path, dio::ply_to_string(m, g, std::nullopt), "write_ply");
+    case Format::stl: return chibi::io::write_file_atomic(path, dio::stl_to_string(m, g, std::nullopt), "write_stl");
   }
 }
 
@@ -4205,13 +5175,9 @@ namespace detail {
 inline std::string read_text_file(const std::filesystem::path& path, const char* fn, std::size_t max_bytes = 64u << 20) {
   std::error_code ec;
   const auto size = std::filesystem::file_size(path, ec);
-  if (ec) detail::fail(ErrorCode::io_error, fn, "cannot open '", path.string(), "' (", ec.message(), ")");
-  if (size > max_bytes) detail::fail(ErrorCode::parse_error, fn, "'", path.string(), "' is ", size, " bytes, too large for a skeleton file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) detail::fail(ErrorCode::io_error, fn, "cannot open '", path.string(), "'");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  if (!ec && size > max_bytes)
+    detail::fail(ErrorCode::parse_error, fn, "'", path.string(), "' is ", size, " bytes, too large for a skeleton file");
+  return chibi::io::read_file(path, fn);
 }
 
 inline std::vector<std::string> split_ws(const std::string& line) {
@@ -4220,18 +5186,6 @@ inline std::vector<std::string> split_ws(const std::string& line) {
   std::string w;
   while (is >> w) t.push_back(w);
   return t;
-}
-
-template <class Scalar>
-bool parse_number(const std::string& s, Scalar& out) {
-  double v = 0;
-  const char* b = s.data();
-  const char* e = s.data() + s.size();
-  if (b != e && *b == '+') ++b;
-  auto r = std::from_chars(b, e, v);
-  if (r.ec != std::errc() || r.ptr != e || !std::isfinite(v)) return false;
-  out = static_cast<Scalar>(v);
-  return true;
 }
 
 }  // namespace detail
@@ -4263,7 +5217,7 @@ Skeleton<Scalar> parse_skeleton(const std::string& text, const std::string& sour
         detail::fail(ErrorCode::parse_error, fn, "expected 'joint NAME X Y Z PARENT LABEL' with 7 fields, got ", t.size(), " (", source, " line ", ln, ")");
       Vec3<Scalar> p;
       for (int k = 0; k < 3; ++k)
-        if (!detail::parse_number(t[static_cast<std::size_t>(2 + k)], p(k)))
+        if (!chibi::io::parse_number(t[static_cast<std::size_t>(2 + k)], p(k)))
           detail::fail(ErrorCode::parse_error, fn, "bad coordinate '", t[static_cast<std::size_t>(2 + k)], "' (", source, " line ", ln, ")");
       if (s.find(t[1]) >= 0) detail::fail(ErrorCode::parse_error, fn, "joint '", t[1], "' defined twice (", source, " line ", ln, ")");
       int parent = -1;
@@ -4305,37 +5259,12 @@ std::string format_skeleton(const Skeleton<Scalar>& s0) {
   return os.str();
 }
 
-namespace detail {
-/// Writes text to `path` atomically (temporary file beside it, then rename).
-inline void write_text_atomic(const std::filesystem::path& path, const std::string& text, const char* fn) {
-  auto tmp = path;
-  tmp += ".chibi-tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) detail::fail(ErrorCode::io_error, fn, "cannot write '", tmp.string(), "'");
-    out << text;
-    out.flush();
-    if (!out) {
-      out.close();
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      detail::fail(ErrorCode::io_error, fn, "writing '", tmp.string(), "' failed");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    detail::fail(ErrorCode::io_error, fn, "cannot rename the temporary file onto '", path.string(), "'");
-  }
-}
-}  // namespace detail
 
 /// @brief Writes a skeleton file in chibi's format, atomically.
 /// @throws chibi::Error (io_error) if the file cannot be written.
 template <class Scalar>
 void write_skeleton(const std::filesystem::path& path, const Skeleton<Scalar>& s) {
-  detail::write_text_atomic(path, format_skeleton(s), "write_skeleton");
+  chibi::io::write_file_atomic(path, format_skeleton(s), "write_skeleton");
 }
 
 /// @brief Maps an unnamed, unlabelled joint tree onto the human or quadruped template.
@@ -4574,7 +5503,7 @@ Skeleton<Scalar> parse_tgf(const std::string& text, TemplateKind kind = Template
   // a joint index: an integer of at most 15 digits (exact in a double, fits a long)
   auto index = [](const std::string& tok, long& out) {
     double v = 0;
-    if (!detail::parse_number(tok, v) || !(std::abs(v) <= 1e15) || v != std::floor(v)) return false;
+    if (!chibi::io::parse_number(tok, v) || !(std::abs(v) <= 1e15) || v != std::floor(v)) return false;
     out = static_cast<long>(v);
     return true;
   };
@@ -4589,7 +5518,7 @@ Skeleton<Scalar> parse_tgf(const std::string& text, TemplateKind kind = Template
         detail::fail(ErrorCode::parse_error, fn, "expected 'index x y z' with an integer index (", source, " line ", ln, ")");
       Vec3<Scalar> p;
       for (int k = 0; k < 3; ++k)
-        if (!detail::parse_number(t[static_cast<std::size_t>(1 + k)], p(k)))
+        if (!chibi::io::parse_number(t[static_cast<std::size_t>(1 + k)], p(k)))
           detail::fail(ErrorCode::parse_error, fn, "bad coordinate '", t[static_cast<std::size_t>(1 + k)], "' (", source, " line ", ln, ")");
       if (index_of.count(id)) detail::fail(ErrorCode::parse_error, fn, "joint index ", id, " defined twice (", source, " line ", ln, ")");
       index_of[id] = static_cast<int>(pos.size());
@@ -4898,511 +5827,2995 @@ SkeletonDeformation<Scalar> deform_skeleton(const Skeleton<Scalar>& s, const Pro
 
 }  // namespace chibi
 // end chibi/skeleton/proportions.hpp
-// begin chibi/weights/heat.hpp
-/// @file weights/heat.hpp
-/// @brief Bone weights by heat equilibrium (Baran & Popovic 2007, "Automatic Rigging and Animation
-/// of 3D Characters", Sec. 4), the w_j(v_i) of Shen et al. 2012, Sec. 3.3.1 (used by Eq. 4-12).
+// begin chibi/embed/embed.hpp
+/// @file embed/embed.hpp
+/// @brief Automatic skeleton embedding: fits the human or quadruped template of Fig. 3 (Shen et
+///        al. 2012; skeleton/templates.hpp) to a mesh, "extremities first".
 ///
-/// For every bone j, solve (-Delta + H) w_j = H p_j, Delta = M^-1 L the cotangent Laplacian with
-/// mixed Voronoi areas (chibi/mesh/laplacian.hpp). Multiplied by M this is the symmetric system
+/// How it works: the mesh is voxelized (about 96 cells along its longest side) by the
+/// generalized winding number (Jacobson et al. 2013), so holes, several pieces and
+/// self-overlaps are fine: per-axis signed crossing counts give the winding number wherever the
+/// six axis directions agree, and a Barnes-Hut tree evaluates it where they do not (near holes).
+/// A Euclidean distance transform gives each cell its distance to the surface, and a TEASAR-style
+/// curve skeleton (Sato et al. 2000: shortest paths that favour the middle of the solid, from the
+/// farthest uncovered cell to the skeleton, until every cell is covered) gives a tree whose leaves
+/// are the extremities. Every choice of feet, hands and head (human) or four feet, head and tail
+/// (quadruped) among the most important leaves is scored against the template (feet low, limbs
+/// of equal lengths in pairs, symmetric about the body, a neck, proportions in wide bands); the
+/// best one fixes where the limbs meet the body. The other joints are put along the centred paths
+/// from the head at features (the crotch, where an arm's section takes in the torso, the narrowest
+/// point of the neck, the ankle height, a limb's bend) or at anatomical fractions, and centred in
+/// the solid's cross-section. The front is the direction from the hind to the front legs
+/// (quadruped) or is voted from the feet, knees, hands and face (human); left = up x front. On a
+/// mirror-symmetric mesh the pairs are mirrored onto each other. Every joint is then checked to be
+/// inside the mesh (winding number) and the proportions to be sane; otherwise chibi::embed throws.
 ///
-///     (-L + M H) w_j = M H p_j,     H_ii = c / d(v_i)^2,
-///
-/// SPD when every connected component has a vertex with H_ii > 0. d(v_i) is the distance from v_i
-/// to the nearest *visible* bone: the segment from v_i to its closest point on the bone does not
-/// cross the surface (AABB tree, chibi/detail/aabb.hpp; the triangles incident to v_i are ignored
-/// and the segment start is moved slightly toward the bone). p_j(i) = 1 / t if bone j is one of
-/// the t nearest visible bones (ties within a relative tie_tolerance), else 0. A vertex that sees
-/// no bone has H_ii = 0. One factorization (sparse LDL^T), one solve with a #V by #bones
-/// right-hand side; weights below min_weight are set to 0 and every row is normalised to sum 1.
-///
-/// **Decisions:**
-/// - c = 1 against Meyer's area-normalised Laplacian, the paper's rule (a long cylinder of radius
-///   r then gives w = 0.5 exp(-sqrt(c) x / r) across a joint; tested). Pinocchio's code weighs H
-///   by the sum of the incident triangle areas, about 3 times the mixed area, so its balance
-///   corresponds to heat_constant = 3 here (a little more locality).
-/// - The nearest *visible* bone is searched beyond a hidden nearest bone (search_farther, the
-///   default); Pinocchio's code only tests the nearest bone and gives H_ii = 0 when it is hidden.
-///   On elephant.obj and armadillo.obj the two rules differ by at most 0.14 in any weight.
-/// - A connected component none of whose vertices sees a bone would make the system singular (and
-///   Eigen's simplicial Cholesky does not reliably report that). Such a component is detected
-///   before factorizing; its vertices use the nearest bone ignoring visibility, with a warning.
-/// - A vertex whose row is all zero after clamping takes its nearest bone, with a warning.
-/// - Distances are floored at 1e-6 of the bounding-box diagonal (a vertex on a bone).
-/// - Everything is computed in double precision, whatever Scalar is; W is rounded at the end.
-/// Threads: the visibility tests and the solve (columns split) run on HeatWeightsOptions::threads
-/// std::threads; every vertex and column is computed independently, so W does not depend on it.
-/// Measured on armadillo.obj (43k vertices, 16 bones, 2 cores, -O2): about 165 ms with 2 threads
-/// (visibility 75, assemble 12, ordering 30 + factorization 28, solve 20), 245 ms with 1.
-/// Units: heat_constant is dimensionless; distances and areas are in the mesh's units.
+/// Axes: the mesh's own; the result is in mesh coordinates. The templates face +Z with +Y up, so
+/// the character's left is up x front (+X for up +Y and front +Z).
 
-// begin chibi/detail/aabb.hpp
-/// @file detail/aabb.hpp
-/// @brief A bounding-volume hierarchy (axis-aligned boxes) over the triangles of a mesh, with
-/// segment-vs-surface intersection and closest-point queries.
-///
-/// Used for the visibility test of the heat weights [Baran & Popovic 2007, Sec. 4]: "the segment
-/// from a vertex to its closest point on a bone does not cross the surface". Not API.
-///
-/// Build: the triangles are sorted by the Morton (Z-order) code of their centroid; a range is split
-/// where its highest differing code bit flips (an octree-like spatial split, as in Karras 2012's
-/// linear BVH); ranges of equal codes are halved; leaves hold at most 4 triangles. Every node
-/// stores the boxes of its two children (float, rounded outward and padded), so one 64-byte node
-/// fetch tests both children. The tree keeps a copy of V and 16 bytes per triangle: little memory,
-/// since first-touch page faults are a real cost on the machines measured. Queries are iterative
-/// with a fixed stack and never allocate, so several threads can query one tree at once.
+// begin chibi/embed/detail/pipeline.hpp
+/// @file embed/detail/pipeline.hpp
+/// @brief The embedding pipeline in the canonical frame (+Y up), in double: voxelization,
+///        curve skeleton, template choice and fit, front detection, sides, symmetrization and
+///        the checks that refuse an untrustworthy result. Not API (see skeleton/embed.hpp).
 
+// begin chibi/embed/detail/human.hpp
+/// @file embed/detail/human.hpp
+/// @brief Fitting the human template (skeleton/templates.hpp) to the curve-skeleton tree. Not API.
+///
+/// Extremities first: every choice of two feet, two hands and a head among the most important
+/// leaves is scored (feet low, head high, legs and arms of equal lengths, hands and feet
+/// symmetric about the body, the arms meeting the body between the legs and the head, a neck
+/// narrowing between the arms and the head, lengths in wide human bands); the best choice fixes
+/// the pelvis (where the legs meet) and the chest (where the arms meet). The other joints are
+/// put along the tree paths at fixed fractions or at features (the narrowest point of the neck,
+/// the height of the ankle, the bend of a limb) and centred in the solid's cross-section.
+
+// begin chibi/embed/detail/fit.hpp
+/// @file embed/detail/fit.hpp
+/// @brief Fitting the human and quadruped templates to a curve-skeleton tree: extremity
+///        assignment by exhaustive scored search, then joint placement along the tree paths.
+///        Canonical frame (+Y up). Not API.
+
+// begin chibi/embed/detail/space.hpp
+/// @file embed/detail/space.hpp
+/// @brief The voxel solid, its distance field and its curve-skeleton tree in the embedding's
+///        canonical frame (+Y up), with the queries the template fitting needs. Not API.
+
+// begin chibi/embed/detail/curve.hpp
+/// @file embed/detail/curve.hpp
+/// @brief Curve skeleton of a voxel solid as a tree, TEASAR style (Sato et al. 2000). Not API.
+///
+/// 1. The largest 26-connected piece of the solid; the root is the cell farthest (geodesically)
+///    from the deepest cell, so it is the tip of an extremity.
+/// 2. A shortest-path tree from the root where a step into a cell of distance-to-surface r costs
+///    length / r^2: its paths run along the middle of the limbs.
+/// 3. Repeatedly, the cell geodesically farthest from the root that no branch covers yet is a new
+///    tip: its path in that tree up to the skeleton is a branch, and every cell within
+///    scale * r + margin of the branch (geodesically) becomes covered. Branches that stick out
+///    little beyond their attachment's radius are dropped (surface bumps).
+/// The result is compressed into a tree of nodes (tips, junctions, the root) with polylines.
+
+// begin chibi/embed/detail/voxels.hpp
+/// @file embed/detail/voxels.hpp
+/// @brief Solid voxelization by generalized winding number, for skeleton embedding. Not API.
+///
+/// A voxel is solid when |w(centre)| > 1/2, w the generalized winding number (Jacobson et al.
+/// 2013). Evaluating w at every centre is avoided: for each axis and both directions, signed
+/// crossing counts along the grid's columns are accumulated (each triangle is rasterized once per
+/// axis onto the column centres, with a top-left tie rule so that a column through a shared edge
+/// counts it once). A signed crossing count along a ray is the winding number seen in that one
+/// direction; w itself is the average of that count over all directions. Where all six axis
+/// directions agree (everywhere for a closed mesh, away from holes for an open one) that common
+/// value is w; only the voxels where they disagree get the tree evaluation of w. So closed meshes
+/// cost O(#F + #cells) and a hole costs only the cells that see it.
+
+
+#include <Eigen/Core>
+
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace chibi::detail {
+
+/// @brief A regular grid of cubic cells; cell (i, j, k) has centre origin + (i + 1/2, j + 1/2, k + 1/2) h.
+struct VoxelGrid {
+  std::array<int, 3> n{{0, 0, 0}};  ///< cells along x, y, z
+  double h = 1.0;                   ///< cell size
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  std::vector<std::uint8_t> solid;  ///< 1 = inside, x fastest
+  /// bit a set: the surface crosses the segment from this cell's centre to the next cell's along
+  /// axis a (so two solid cells across a gap thinner than a cell are not connected)
+  std::vector<std::uint8_t> blocked;
+  std::size_t ambiguous = 0;        ///< cells that needed the tree evaluation of w
+
+  std::size_t size() const { return std::size_t(n[0]) * std::size_t(n[1]) * std::size_t(n[2]); }
+  std::size_t index(int i, int j, int k) const {
+    return (std::size_t(k) * std::size_t(n[1]) + std::size_t(j)) * std::size_t(n[0]) + std::size_t(i);
+  }
+  std::array<int, 3> coords(std::size_t id) const {
+    const int i = static_cast<int>(id % std::size_t(n[0]));
+    const std::size_t r = id / std::size_t(n[0]);
+    return {{i, static_cast<int>(r % std::size_t(n[1])), static_cast<int>(r / std::size_t(n[1]))}};
+  }
+  Eigen::Vector3d center(std::size_t id) const {
+    const auto c = coords(id);
+    return origin + h * Eigen::Vector3d(c[0] + 0.5, c[1] + 0.5, c[2] + 0.5);
+  }
+  /// @brief Continuous grid coordinates of a point (cell centres at integers).
+  Eigen::Vector3d to_grid(const Eigen::Vector3d& p) const { return (p - origin) / h - Eigen::Vector3d::Constant(0.5); }
+};
+
+/// @brief Voxelizes the solid bounded by (V, F) on a grid of cell size h over its bounding box
+///        (plus one empty cell of margin on each side).
+inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vector<std::array<int, 3>>& F, double h,
+                          const geometry::WindingTree& tree) {
+  VoxelGrid g;
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+  for (const auto& f : F)
+    for (int k = 0; k < 3; ++k) {
+      lo = lo.cwiseMin(V[static_cast<std::size_t>(f[static_cast<std::size_t>(k)])]);
+      hi = hi.cwiseMax(V[static_cast<std::size_t>(f[static_cast<std::size_t>(k)])]);
+    }
+  g.h = h;
+  for (int a = 0; a < 3; ++a) {
+    const int cells = static_cast<int>(std::ceil((hi[a] - lo[a]) / h)) + 1;
+    g.n[static_cast<std::size_t>(a)] = cells + 2;
+    // centre the box in the grid; the odd 1e-4 offset keeps cell centres off grid-aligned vertices
+    g.origin[a] = 0.5 * (lo[a] + hi[a]) - 0.5 * h * (cells + 2) + 1.234e-4 * h * (a + 1);
+  }
+  const std::size_t N = g.size();
+  std::vector<std::int8_t> first(N, 0);
+  std::vector<std::uint8_t> amb(N, 0);
+  std::vector<std::int16_t> dm(N), dp(N);
+  g.blocked.assign(N, 0);
+  const std::array<std::size_t, 3> stride{{1, std::size_t(g.n[0]), std::size_t(g.n[0]) * std::size_t(g.n[1])}};
+
+  for (int a = 0; a < 3; ++a) {
+    const int u = (a + 1) % 3, v = (a + 2) % 3;
+    const int na = g.n[static_cast<std::size_t>(a)], nu = g.n[static_cast<std::size_t>(u)], nv = g.n[static_cast<std::size_t>(v)];
+    std::fill(dm.begin(), dm.end(), std::int16_t(0));
+    std::fill(dp.begin(), dp.end(), std::int16_t(0));
+    for (const auto& f : F) {
+      double U[3], W[3], T[3];
+      for (int k = 0; k < 3; ++k) {
+        const Eigen::Vector3d q = g.to_grid(V[static_cast<std::size_t>(f[static_cast<std::size_t>(k)])]);
+        U[k] = q[u];
+        W[k] = q[v];
+        T[k] = q[a];
+      }
+      const double area = (U[1] - U[0]) * (W[2] - W[0]) - (W[1] - W[0]) * (U[2] - U[0]);
+      if (area == 0.0) continue;
+      const int s = area > 0 ? 1 : -1;  // sign of the normal's a component
+      int o[3] = {0, 1, 2};
+      if (area < 0) std::swap(o[1], o[2]);  // counter-clockwise order for the coverage test
+      const int u0 = std::max(0, static_cast<int>(std::ceil(std::min({U[0], U[1], U[2]}))));
+      const int u1 = std::min(nu - 1, static_cast<int>(std::floor(std::max({U[0], U[1], U[2]}))));
+      const int v0 = std::max(0, static_cast<int>(std::ceil(std::min({W[0], W[1], W[2]}))));
+      const int v1 = std::min(nv - 1, static_cast<int>(std::floor(std::max({W[0], W[1], W[2]}))));
+      const double aa = std::abs(area);
+      for (int jv = v0; jv <= v1; ++jv)
+        for (int iu = u0; iu <= u1; ++iu) {
+          double e[3];
+          bool in = true;
+          for (int k = 0; k < 3 && in; ++k) {
+            const int p0 = o[k], p1 = o[(k + 1) % 3];
+            const double du = U[p1] - U[p0], dw = W[p1] - W[p0];
+            e[k] = du * (jv - W[p0]) - dw * (iu - U[p0]);
+            if (e[k] < 0) in = false;
+            else if (e[k] == 0 && !(dw < 0 || (dw == 0 && du < 0))) in = false;  // top-left rule
+          }
+          if (!in) continue;
+          // barycentric weight of corner o[k+2] is e[k] / area
+          const double t = (e[0] * T[o[2]] + e[1] * T[o[0]] + e[2] * T[o[1]]) / aa;
+          const std::size_t col = std::size_t(iu) * stride[static_cast<std::size_t>(u)] + std::size_t(jv) * stride[static_cast<std::size_t>(v)];
+          const int after = static_cast<int>(std::floor(t)) + 1;  // first cell with centre beyond t
+          if (after >= 1 && after < na) g.blocked[col + std::size_t(after - 1) * stride[static_cast<std::size_t>(a)]] |= static_cast<std::uint8_t>(1u << a);
+          if (after <= 0) {
+            // everything after: contributes to dm everywhere, dp nowhere
+            dm[col] = static_cast<std::int16_t>(dm[col] - s);
+          } else if (after < na) {
+            dm[col + std::size_t(after) * stride[static_cast<std::size_t>(a)]] =
+                static_cast<std::int16_t>(dm[col + std::size_t(after) * stride[static_cast<std::size_t>(a)]] - s);
+          }
+          const int before_end = static_cast<int>(std::ceil(t));  // cells [0, before_end) have centre before t
+          if (before_end > 0) {
+            dp[col] = static_cast<std::int16_t>(dp[col] + s);
+            if (before_end < na)
+              dp[col + std::size_t(before_end) * stride[static_cast<std::size_t>(a)]] =
+                  static_cast<std::int16_t>(dp[col + std::size_t(before_end) * stride[static_cast<std::size_t>(a)]] - s);
+          }
+        }
+    }
+    // prefix sums along a, then compare with the first estimate
+    for (int jv = 0; jv < nv; ++jv)
+      for (int iu = 0; iu < nu; ++iu) {
+        const std::size_t col = std::size_t(iu) * stride[static_cast<std::size_t>(u)] + std::size_t(jv) * stride[static_cast<std::size_t>(v)];
+        int sm = 0, sp = 0;
+        for (int ia = 0; ia < na; ++ia) {
+          const std::size_t id = col + std::size_t(ia) * stride[static_cast<std::size_t>(a)];
+          sm += dm[id];
+          sp += dp[id];
+          const int wm = std::max(-100, std::min(100, sm)), wp = std::max(-100, std::min(100, sp));
+          if (a == 0) {
+            first[id] = static_cast<std::int8_t>(wm);
+            if (wp != wm) amb[id] = 1;
+          } else if (wm != first[id] || wp != first[id]) {
+            amb[id] = 1;
+          }
+        }
+      }
+  }
+  g.solid.assign(N, 0);
+  for (std::size_t id = 0; id < N; ++id) {
+    const auto c = g.coords(id);
+    if (c[0] == 0 || c[1] == 0 || c[2] == 0 || c[0] == g.n[0] - 1 || c[1] == g.n[1] - 1 || c[2] == g.n[2] - 1) continue;  // border: empty
+    if (amb[id]) {
+      ++g.ambiguous;
+      g.solid[id] = std::abs(tree(g.center(id))) > 0.5 ? 1 : 0;
+    } else {
+      g.solid[id] = first[id] != 0 ? 1 : 0;
+    }
+  }
+  return g;
+}
+
+}  // namespace chibi::detail
+// end chibi/embed/detail/voxels.hpp
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <queue>
+#include <utility>
+#include <vector>
+
+namespace chibi::detail {
+
+/// @brief The solid cells of the largest piece as a graph (26-neighbourhood).
+struct SolidGraph {
+  const VoxelGrid* grid = nullptr;
+  std::vector<std::size_t> cell;  ///< compact id -> grid index
+  std::vector<int> id;            ///< grid index -> compact id or -1
+  std::vector<float> r;           ///< distance to the surface in cells, per compact id
+  std::array<long long, 26> offset{};
+  std::array<float, 26> step{};
+  std::size_t solid_total = 0;    ///< solid cells over all pieces
+  int pieces = 0;                 ///< 26-connected pieces of the solid
+
+  int size() const { return static_cast<int>(cell.size()); }
+  std::vector<std::uint32_t> links;  ///< per compact id: bit k set when neighbour k is reachable
+
+  template <class F>
+  void for_neighbors(int v, F&& f) const {
+    const long long c = static_cast<long long>(cell[static_cast<std::size_t>(v)]);
+    const std::uint32_t m = links[static_cast<std::size_t>(v)];
+    for (int k = 0; k < 26; ++k) {
+      if (!(m >> k & 1u)) continue;
+      const int w = id[static_cast<std::size_t>(c + offset[static_cast<std::size_t>(k)])];
+      if (w >= 0) f(w, step[static_cast<std::size_t>(k)]);
+    }
+  }
+  Eigen::Vector3d position(int v) const { return grid->center(cell[static_cast<std::size_t>(v)]); }
+};
+
+/// @brief Bit mask of the 26 neighbours of grid cell c that are reachable from it: solid, and
+///        joined by axis steps (in some order) through solid cells that cross no surface.
+inline std::uint32_t cell_links(const VoxelGrid& g, std::size_t c, const std::array<long long, 26>& offset) {
+  const std::array<long long, 3> st{{1, static_cast<long long>(g.n[0]), static_cast<long long>(g.n[0]) * g.n[1]}};
+  auto free_step = [&](long long from, int a, int dir) {  // one axis step from cell `from`
+    const long long to = from + dir * st[static_cast<std::size_t>(a)];
+    if (!g.solid[static_cast<std::size_t>(to)]) return false;
+    const long long lo = dir > 0 ? from : to;
+    return !(g.blocked[static_cast<std::size_t>(lo)] >> a & 1u);
+  };
+  std::uint32_t m = 0;
+  int k = 0;
+  for (int dz = -1; dz <= 1; ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        if (!dx && !dy && !dz) continue;
+        const int d[3] = {dx, dy, dz};
+        int axes[3], na = 0;
+        for (int a = 0; a < 3; ++a)
+          if (d[a]) axes[na++] = a;
+        // try every order of the axis steps
+        bool ok = false;
+        int perm[3] = {0, 1, 2};
+        do {
+          bool good = true;
+          long long x = static_cast<long long>(c);
+          for (int q = 0; q < na && good; ++q) {
+            const int a = axes[perm[q]];
+            if (!free_step(x, a, d[a])) good = false;
+            else x += d[a] * st[static_cast<std::size_t>(a)];
+          }
+          ok = good;
+        } while (!ok && std::next_permutation(perm, perm + na));
+        if (ok) m |= 1u << k;
+        ++k;
+      }
+  (void)offset;
+  return m;
+}
+
+/// @brief Builds the graph of the largest 26-connected piece (voxelize() leaves the grid border empty).
+inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist) {
+  SolidGraph s;
+  s.grid = &g;
+  int t = 0;
+  for (int dz = -1; dz <= 1; ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        if (!dx && !dy && !dz) continue;
+        s.offset[static_cast<std::size_t>(t)] = dx + static_cast<long long>(g.n[0]) * (dy + static_cast<long long>(g.n[1]) * dz);
+        s.step[static_cast<std::size_t>(t)] = std::sqrt(float(dx * dx + dy * dy + dz * dz));
+        ++t;
+      }
+  const std::size_t N = g.size();
+  std::vector<int> label(N, -1);
+  // cells with a surface crossing towards a solid neighbour (a gap thinner than a cell)
+  std::vector<std::uint8_t> gap(g.size(), 0);
+  {
+    const std::size_t st[3] = {1, std::size_t(g.n[0]), std::size_t(g.n[0]) * std::size_t(g.n[1])};
+    for (std::size_t c = 0; c + st[2] < g.size(); ++c)
+      if (g.solid[c] && g.blocked[c])
+        for (int a = 0; a < 3; ++a)
+          if ((g.blocked[c] >> a & 1u) && g.solid[c + st[a]]) gap[c] = gap[c + st[a]] = 1;
+  }
+  auto links_of = [&](std::size_t c) {
+    bool near_gap = gap[c] != 0;
+    for (int k = 0; k < 26 && !near_gap; ++k) near_gap = gap[static_cast<std::size_t>(static_cast<long long>(c) + s.offset[static_cast<std::size_t>(k)])];
+    if (near_gap) return cell_links(g, c, s.offset);
+    std::uint32_t m = 0;
+    for (int k = 0; k < 26; ++k)
+      if (g.solid[static_cast<std::size_t>(static_cast<long long>(c) + s.offset[static_cast<std::size_t>(k)])]) m |= 1u << k;
+    return m;
+  };
+  std::vector<std::size_t> stack, sizes;
+  for (std::size_t c = 0; c < N; ++c) {
+    if (!g.solid[c] || label[c] >= 0) continue;
+    const int l = static_cast<int>(sizes.size());
+    std::size_t count = 0;
+    label[c] = l;
+    stack.push_back(c);
+    while (!stack.empty()) {
+      const std::size_t x = stack.back();
+      stack.pop_back();
+      ++count;
+      const std::uint32_t lk = links_of(x);
+      for (int k = 0; k < 26; ++k) {
+        if (!(lk >> k & 1u)) continue;
+        const std::size_t y = static_cast<std::size_t>(static_cast<long long>(x) + s.offset[static_cast<std::size_t>(k)]);
+        if (g.solid[y] && label[y] < 0) {
+          label[y] = l;
+          stack.push_back(y);
+        }
+      }
+    }
+    sizes.push_back(count);
+  }
+  s.pieces = static_cast<int>(sizes.size());
+  s.id.assign(N, -1);
+  if (sizes.empty()) return s;
+  const int best = static_cast<int>(std::max_element(sizes.begin(), sizes.end()) - sizes.begin());
+  for (std::size_t x : sizes) s.solid_total += x;
+  for (std::size_t c = 0; c < N; ++c)
+    if (label[c] == best) {
+      s.id[c] = static_cast<int>(s.cell.size());
+      s.cell.push_back(c);
+      s.r.push_back(std::max(dist[c], 0.7f));
+      s.links.push_back(links_of(c));
+    }
+  return s;
+}
+
+/// @brief Single-source Dijkstra; cost(u, v, step) is the price of the step u -> v.
+template <class Cost>
+void dijkstra(const SolidGraph& s, int src, Cost&& cost, std::vector<float>& d, std::vector<int>* parent) {
+  const float inf = std::numeric_limits<float>::infinity();
+  d.assign(static_cast<std::size_t>(s.size()), inf);
+  if (parent) parent->assign(static_cast<std::size_t>(s.size()), -1);
+  using Item = std::pair<float, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> q;
+  d[static_cast<std::size_t>(src)] = 0;
+  q.push({0.0f, src});
+  while (!q.empty()) {
+    const auto [du, u] = q.top();
+    q.pop();
+    if (du > d[static_cast<std::size_t>(u)]) continue;
+    s.for_neighbors(u, [&](int v, float st) {
+      const float nd = du + cost(u, v, st);
+      if (nd < d[static_cast<std::size_t>(v)]) {
+        d[static_cast<std::size_t>(v)] = nd;
+        if (parent) (*parent)[static_cast<std::size_t>(v)] = u;
+        q.push({nd, v});
+      }
+    });
+  }
+}
+
+/// @brief Price of the step into v in the centred shortest-path trees: length / r^2 (plus a
+///        little length, so that thick regions do not make paths wander).
+inline float centred_cost(const SolidGraph& s, int v, float step) {
+  const float r = s.r[static_cast<std::size_t>(v)];
+  return step * (0.002f + 1.0f / (r * r));
+}
+
+/// @brief The centred shortest-path tree from src: parent per voxel (-1 at src and unreachable).
+inline std::vector<int> centred_tree(const SolidGraph& s, int src) {
+  std::vector<float> d;
+  std::vector<int> parent;
+  dijkstra(s, src, [&](int, int v, float st) { return centred_cost(s, v, st); }, d, &parent);
+  return parent;
+}
+
+/// @brief The voxels from v up to the root of a parent array (v first).
+inline std::vector<int> path_to_root(const std::vector<int>& parent, int v) {
+  std::vector<int> p;
+  for (int x = v; x >= 0 && p.size() <= parent.size(); x = parent[static_cast<std::size_t>(x)]) p.push_back(x);
+  return p;
+}
+
+/// @brief Geodesic distance from src in the solid (steps of 1, 1.4, 1.7 cells), by Dial's bucket
+///        queue on integer weights (10, 14, 17): linear time.
+inline void geodesic(const SolidGraph& s, int src, std::vector<float>& d) {
+  const std::size_t n = static_cast<std::size_t>(s.size());
+  constexpr int kB = 18;
+  std::vector<int> dist(n, std::numeric_limits<int>::max());
+  std::array<std::vector<int>, kB> bucket;
+  dist[static_cast<std::size_t>(src)] = 0;
+  bucket[0].push_back(src);
+  std::size_t pending = 1;
+  for (int cur = 0; pending > 0; ++cur) {
+    std::vector<int>& b = bucket[static_cast<std::size_t>(cur % kB)];
+    while (!b.empty()) {
+      const int u = b.back();
+      b.pop_back();
+      --pending;
+      if (dist[static_cast<std::size_t>(u)] != cur) continue;
+      s.for_neighbors(u, [&](int v, float st) {
+        const int nd = cur + (st < 1.2f ? 10 : (st < 1.6f ? 14 : 17));
+        if (nd < dist[static_cast<std::size_t>(v)]) {
+          dist[static_cast<std::size_t>(v)] = nd;
+          bucket[static_cast<std::size_t>(nd % kB)].push_back(v);
+          ++pending;
+        }
+      });
+    }
+  }
+  d.resize(n);
+  for (std::size_t i = 0; i < n; ++i)
+    d[i] = dist[i] == std::numeric_limits<int>::max() ? std::numeric_limits<float>::infinity() : 0.1f * float(dist[i]);
+}
+
+/// @brief A node of the compressed skeleton tree.
+struct SkelNode {
+  int voxel = -1;          ///< compact voxel id
+  int parent = -1;         ///< parent node (towards the root), -1 for the root
+  std::vector<int> up;     ///< voxels from this node (inclusive) to the parent node (exclusive)
+  double length = 0;       ///< length of `up` plus the last step, in cells
+  double depth = 0;        ///< distance from the root along the tree, in cells
+  std::vector<int> children;
+  int degree() const { return static_cast<int>(children.size()) + (parent >= 0 ? 1 : 0); }
+};
+
+/// @brief The curve skeleton: a tree over voxels, compressed into nodes.
+struct CurveSkeleton {
+  std::vector<SkelNode> nodes;  ///< node 0 is the root (a tip)
+  std::vector<int> node_of;     ///< compact voxel -> node id, or -1
+  std::vector<float> geo;       ///< geodesic distance from the root, per voxel (cells)
+  std::vector<int> spt;         ///< the centred shortest-path tree (parent per voxel)
+  std::vector<int> link;        ///< parent of each skeleton voxel in the skeleton tree (-1 at the root)
+
+  /// @brief Lowest common ancestor of two nodes.
+  int lca(int a, int b) const {
+    std::vector<char> mark(nodes.size(), 0);
+    for (int x = a; x >= 0; x = nodes[static_cast<std::size_t>(x)].parent) mark[static_cast<std::size_t>(x)] = 1;
+    for (int x = b; x >= 0; x = nodes[static_cast<std::size_t>(x)].parent)
+      if (mark[static_cast<std::size_t>(x)]) return x;
+    return 0;
+  }
+  /// @brief Tree distance between nodes (cells).
+  double distance(int a, int b) const {
+    const int c = lca(a, b);
+    return nodes[static_cast<std::size_t>(a)].depth + nodes[static_cast<std::size_t>(b)].depth - 2 * nodes[static_cast<std::size_t>(c)].depth;
+  }
+  /// @brief The median of three nodes (where their pairwise paths meet).
+  int median(int a, int b, int c) const {
+    const int x = lca(a, b), y = lca(b, c), z = lca(a, c);
+    int best = x;
+    if (nodes[static_cast<std::size_t>(y)].depth > nodes[static_cast<std::size_t>(best)].depth) best = y;
+    if (nodes[static_cast<std::size_t>(z)].depth > nodes[static_cast<std::size_t>(best)].depth) best = z;
+    return best;
+  }
+  /// @brief The voxel path from node a to node b (both ends included).
+  std::vector<int> path(int a, int b) const {
+    const int c = lca(a, b);
+    std::vector<int> p, q;
+    for (int x = a; x != c; x = nodes[static_cast<std::size_t>(x)].parent)
+      p.insert(p.end(), nodes[static_cast<std::size_t>(x)].up.begin(), nodes[static_cast<std::size_t>(x)].up.end());
+    for (int x = b; x != c; x = nodes[static_cast<std::size_t>(x)].parent)
+      q.insert(q.end(), nodes[static_cast<std::size_t>(x)].up.begin(), nodes[static_cast<std::size_t>(x)].up.end());
+    p.push_back(nodes[static_cast<std::size_t>(c)].voxel);
+    p.insert(p.end(), q.rbegin(), q.rend());
+    return p;
+  }
+  /// @brief Leaves (degree-1 nodes, the root included when it is one).
+  std::vector<int> leaves() const {
+    std::vector<int> l;
+    for (std::size_t i = 0; i < nodes.size(); ++i)
+      if (nodes[i].degree() == 1) l.push_back(static_cast<int>(i));
+    return l;
+  }
+};
+
+/// @brief Parameters of the TEASAR extraction.
+struct CurveParams {
+  double cover_scale = 1.5;    ///< covered: within cover_scale * r + cover_margin of a branch
+  double cover_margin = 1.0;   ///< cells
+  double min_protrusion = 3.0; ///< a leaf branch must reach this many cells beyond its junction's radius,
+  double prune_ratio = 0.6;    ///< and this many times that radius, or it is pruned
+};
+
+/// @brief Compresses the voxel tree (cells flagged `on`, parents in out.link) into nodes.
+inline void compress_tree(const SolidGraph& s, int root, const std::vector<char>& on, CurveSkeleton& out) {
+  const int n = s.size();
+  out.nodes.clear();
+  std::vector<int> nchild(static_cast<std::size_t>(n), 0);
+  for (int v = 0; v < n; ++v)
+    if (on[static_cast<std::size_t>(v)] && v != root) ++nchild[static_cast<std::size_t>(out.link[static_cast<std::size_t>(v)])];
+  out.node_of.assign(static_cast<std::size_t>(n), -1);
+  auto make_node = [&](int v) {
+    out.node_of[static_cast<std::size_t>(v)] = static_cast<int>(out.nodes.size());
+    SkelNode nd;
+    nd.voxel = v;
+    out.nodes.push_back(nd);
+  };
+  make_node(root);
+  for (int v = 0; v < n; ++v)
+    if (on[static_cast<std::size_t>(v)] && v != root && nchild[static_cast<std::size_t>(v)] != 1) make_node(v);
+  for (std::size_t i = 1; i < out.nodes.size(); ++i) {
+    SkelNode& nd = out.nodes[i];
+    int v = nd.voxel;
+    double len = 0;
+    Eigen::Vector3d prev = s.position(v);
+    do {
+      nd.up.push_back(v);
+      v = out.link[static_cast<std::size_t>(v)];
+      const Eigen::Vector3d p = s.position(v);
+      len += (p - prev).norm() / s.grid->h;
+      prev = p;
+    } while (out.node_of[static_cast<std::size_t>(v)] < 0);
+    nd.parent = out.node_of[static_cast<std::size_t>(v)];
+    nd.length = len;
+  }
+  for (std::size_t i = 1; i < out.nodes.size(); ++i) out.nodes[static_cast<std::size_t>(out.nodes[i].parent)].children.push_back(static_cast<int>(i));
+  std::vector<int> stack{0};
+  while (!stack.empty()) {
+    const int x = stack.back();
+    stack.pop_back();
+    for (int c : out.nodes[static_cast<std::size_t>(x)].children) {
+      out.nodes[static_cast<std::size_t>(c)].depth = out.nodes[static_cast<std::size_t>(x)].depth + out.nodes[static_cast<std::size_t>(c)].length;
+      stack.push_back(c);
+    }
+  }
+}
+
+/// @brief Extracts the curve skeleton of the solid graph s.
+/// `forced` voxels always end a branch (kept whatever their protrusion); `suggested` ones end a
+/// branch that is pruned like any other.
+inline CurveSkeleton curve_skeleton(const SolidGraph& s, const CurveParams& prm = {}, const std::vector<int>& forced = {},
+                                    const std::vector<int>& suggested = {}) {
+  CurveSkeleton out;
+  const int n = s.size();
+  if (n == 0) return out;
+  // deepest cell, then the farthest from it: the root
+  int deep = static_cast<int>(std::max_element(s.r.begin(), s.r.end()) - s.r.begin());
+  std::vector<float> d;
+  geodesic(s, deep, d);
+  const int root = static_cast<int>(std::max_element(d.begin(), d.end()) - d.begin());
+  geodesic(s, root, out.geo);
+  std::vector<float> pen;
+  dijkstra(s, root, [&](int, int v, float st) { return centred_cost(s, v, st); }, pen, &out.spt);
+
+  std::vector<int> order(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) order[static_cast<std::size_t>(i)] = i;
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return out.geo[static_cast<std::size_t>(a)] > out.geo[static_cast<std::size_t>(b)]; });
+  std::vector<float> slack(static_cast<std::size_t>(n), -1.0f);
+  std::vector<char> on(static_cast<std::size_t>(n), 0);
+  on[static_cast<std::size_t>(root)] = 1;
+  using Item = std::pair<float, int>;
+  std::priority_queue<Item> q;
+  auto cover = [&](const std::vector<int>& path) {
+    for (int v : path) {
+      const float sl = static_cast<float>(prm.cover_scale * s.r[static_cast<std::size_t>(v)] + prm.cover_margin);
+      if (sl > slack[static_cast<std::size_t>(v)]) {
+        slack[static_cast<std::size_t>(v)] = sl;
+        q.push({sl, v});
+      }
+    }
+    while (!q.empty()) {
+      const auto [su, u] = q.top();
+      q.pop();
+      if (su < slack[static_cast<std::size_t>(u)]) continue;
+      s.for_neighbors(u, [&](int v, float st) {
+        const float sv = su - st;
+        if (sv >= 0 && sv > slack[static_cast<std::size_t>(v)]) {
+          slack[static_cast<std::size_t>(v)] = sv;
+          q.push({sv, v});
+        }
+      });
+    }
+  };
+  cover({root});
+  // a new branch stops as soon as it comes near the skeleton (within max(1.5 cells, r / 2) of a
+  // skeleton cell), so that paths running side by side through a thick part merge
+  out.link.assign(static_cast<std::size_t>(n), -1);
+  std::vector<int> near(static_cast<std::size_t>(n), -1);
+  std::vector<int> ball;
+  auto claim = [&](const std::vector<int>& cells) {
+    for (int p : cells) {
+      const Eigen::Vector3d c = s.position(p);
+      const double rho = std::max(1.5, 0.5 * double(s.r[static_cast<std::size_t>(p)])) * s.grid->h;
+      ball.assign(1, p);
+      near[static_cast<std::size_t>(p)] = p;
+      for (std::size_t k = 0; k < ball.size(); ++k)
+        s.for_neighbors(ball[k], [&](int w, float) {
+          if (near[static_cast<std::size_t>(w)] >= 0 || (s.position(w) - c).norm() > rho) return;
+          near[static_cast<std::size_t>(w)] = p;
+          ball.push_back(w);
+        });
+    }
+  };
+  claim({root});
+  auto trace = [&](int tip, std::vector<int>& path) {  // returns the skeleton cell it attaches to
+    path.clear();
+    int v = tip;
+    while (v >= 0 && near[static_cast<std::size_t>(v)] < 0) {
+      path.push_back(v);
+      v = out.spt[static_cast<std::size_t>(v)];
+    }
+    return v < 0 ? -1 : near[static_cast<std::size_t>(v)];
+  };
+  auto attach = [&](const std::vector<int>& path, int target) {
+    for (std::size_t k = 0; k < path.size(); ++k) {
+      on[static_cast<std::size_t>(path[k])] = 1;
+      out.link[static_cast<std::size_t>(path[k])] = k + 1 < path.size() ? path[k + 1] : target;
+    }
+    claim(path);
+  };
+  std::vector<int> path;
+  for (int tip : order) {
+    if (slack[static_cast<std::size_t>(tip)] >= 0) continue;
+    const int v = trace(tip, path);
+    if (v < 0 || path.empty()) {  // unreachable (cannot happen in one piece) or already near
+      cover(path.empty() ? std::vector<int>{tip} : path);
+      continue;
+    }
+    double len = 0;
+    for (std::size_t k = 0; k < path.size(); ++k)
+      len += (s.position(path[k]) - s.position(k + 1 < path.size() ? path[k + 1] : v)).norm() / s.grid->h;
+    if (len - s.r[static_cast<std::size_t>(v)] >= 1.5) attach(path, v);
+    cover(path);
+  }
+  for (int f : suggested) {
+    const int v = trace(f, path);
+    if (v >= 0 && !path.empty()) attach(path, v);
+  }
+  for (int f : forced) {
+    const int v = trace(f, path);
+    if (v >= 0 && !path.empty()) attach(path, v);
+  }
+  // prune, least significant first: a leaf branch that reaches less than min_protrusion cells
+  // (and prune_ratio times the junction's radius) beyond its junction's radius is a surface bump
+  for (;;) {
+    compress_tree(s, root, on, out);
+    int worst = -1;
+    double worst_p = 0;
+    for (std::size_t i = 1; i < out.nodes.size(); ++i) {
+      const SkelNode& nd = out.nodes[i];
+      if (!nd.children.empty()) continue;
+      if (std::find(forced.begin(), forced.end(), nd.voxel) != forced.end()) continue;
+      const SkelNode& j = out.nodes[static_cast<std::size_t>(nd.parent)];
+      if (j.degree() < 3) continue;  // the last branch hanging from the root is never pruned
+      const double rj = s.r[static_cast<std::size_t>(j.voxel)];
+      const double p = (nd.length - rj) / std::max(prm.min_protrusion, prm.prune_ratio * rj);
+      if (p < 1.0 && (worst < 0 || p < worst_p)) {
+        worst = static_cast<int>(i);
+        worst_p = p;
+      }
+    }
+    if (worst < 0) break;
+    for (int v : out.nodes[static_cast<std::size_t>(worst)].up) on[static_cast<std::size_t>(v)] = 0;
+  }
+  return out;
+}
+
+}  // namespace chibi::detail
+// end chibi/embed/detail/curve.hpp
+// begin chibi/embed/detail/distance.hpp
+/// @file embed/detail/distance.hpp
+/// @brief Exact Euclidean distance transform of a voxel solid (Felzenszwalb and Huttenlocher 2012,
+///        lower envelope of parabolas, separable in x, y, z). Not API.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+namespace chibi::detail {
+
+/// @brief 1D squared distance transform of f (n samples, stride apart) in place.
+inline void edt_1d(float* f, int n, std::size_t stride, std::vector<float>& d, std::vector<int>& v, std::vector<float>& z) {
+  const float inf = std::numeric_limits<float>::infinity();
+  int k = 0;
+  int first = -1;
+  for (int q = 0; q < n; ++q)
+    if (f[std::size_t(q) * stride] < inf) { first = q; break; }
+  if (first < 0) return;  // all infinite: stays infinite
+  v[0] = first;
+  z[0] = -inf;
+  z[1] = inf;
+  for (int q = first + 1; q < n; ++q) {
+    const float fq = f[std::size_t(q) * stride];
+    if (fq == inf) continue;
+    const auto meet = [&](int p) {
+      return ((fq + float(q) * float(q)) - (f[std::size_t(p) * stride] + float(p) * float(p))) / (2.0f * float(q - p));
+    };
+    float s = meet(v[static_cast<std::size_t>(k)]);
+    while (s <= z[static_cast<std::size_t>(k)]) {  // z[0] = -inf stops this at k = 0
+      --k;
+      s = meet(v[static_cast<std::size_t>(k)]);
+    }
+    ++k;
+    v[static_cast<std::size_t>(k)] = q;
+    z[static_cast<std::size_t>(k)] = s;
+    z[static_cast<std::size_t>(k) + 1] = inf;
+  }
+  k = 0;
+  for (int q = 0; q < n; ++q) {
+    while (z[static_cast<std::size_t>(k) + 1] < float(q)) ++k;
+    const int p = v[static_cast<std::size_t>(k)];
+    d[static_cast<std::size_t>(q)] = float(q - p) * float(q - p) + f[std::size_t(p) * stride];
+  }
+  for (int q = 0; q < n; ++q) f[std::size_t(q) * stride] = d[static_cast<std::size_t>(q)];
+}
+
+/// @brief Distance (in cells) from each solid cell centre to the nearest empty cell centre; 0 on
+///        empty cells. Grid of n[0] x n[1] x n[2] cells, x fastest.
+inline std::vector<float> distance_transform(const std::vector<std::uint8_t>& solid, const std::array<int, 3>& n) {
+  const float inf = std::numeric_limits<float>::infinity();
+  std::vector<float> f(solid.size());
+  for (std::size_t i = 0; i < solid.size(); ++i) f[i] = solid[i] ? inf : 0.0f;
+  const int m = std::max(n[0], std::max(n[1], n[2]));
+  std::vector<float> d(static_cast<std::size_t>(m)), z(static_cast<std::size_t>(m) + 1);
+  std::vector<int> v(static_cast<std::size_t>(m));
+  const std::size_t sx = 1, sy = std::size_t(n[0]), sz = std::size_t(n[0]) * std::size_t(n[1]);
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j) edt_1d(&f[std::size_t(k) * sz + std::size_t(j) * sy], n[0], sx, d, v, z);
+  for (int k = 0; k < n[2]; ++k)
+    for (int i = 0; i < n[0]; ++i) edt_1d(&f[std::size_t(k) * sz + std::size_t(i)], n[1], sy, d, v, z);
+  for (int j = 0; j < n[1]; ++j)
+    for (int i = 0; i < n[0]; ++i) edt_1d(&f[std::size_t(j) * sy + std::size_t(i)], n[2], sz, d, v, z);
+  for (auto& x : f) x = std::sqrt(x);
+  return f;
+}
+
+}  // namespace chibi::detail
+// end chibi/embed/detail/distance.hpp
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace chibi::detail {
+
+/// @brief A polyline along voxel centres with arc length.
+struct Polyline {
+  std::vector<Eigen::Vector3d> p;
+  std::vector<double> s;  ///< cumulative arc length, s[0] = 0
+  std::vector<float> r;   ///< distance to the surface at each point (world units)
+
+  double length() const { return s.empty() ? 0.0 : s.back(); }
+  std::size_t size() const { return p.size(); }
+  /// @brief Index of the last point with s <= t.
+  std::size_t index_at(double t) const {
+    if (p.empty()) return 0;
+    const auto it = std::upper_bound(s.begin(), s.end(), t);
+    const std::size_t i = it == s.begin() ? 0 : static_cast<std::size_t>(it - s.begin()) - 1;
+    return std::min(i, p.size() - 1);
+  }
+  /// @brief The point at arc length t (clamped), linearly interpolated.
+  Eigen::Vector3d at(double t) const {
+    if (p.empty()) return Eigen::Vector3d::Zero();
+    if (t <= 0) return p.front();
+    if (t >= length()) return p.back();
+    const std::size_t i = index_at(t);
+    if (i + 1 >= p.size()) return p.back();
+    const double d = s[i + 1] - s[i];
+    const double a = d > 0 ? (t - s[i]) / d : 0.0;
+    return (1 - a) * p[i] + a * p[i + 1];
+  }
+  /// @brief Unit tangent at arc length t, from a window of +- w.
+  Eigen::Vector3d tangent(double t, double w) const {
+    const Eigen::Vector3d d = at(t + w) - at(t - w);
+    const double n = d.norm();
+    return n > 0 ? Eigen::Vector3d(d / n) : Eigen::Vector3d::UnitY();
+  }
+  /// @brief The polyline reversed.
+  Polyline reversed() const {
+    Polyline q;
+    q.p.assign(p.rbegin(), p.rend());
+    q.r.assign(r.rbegin(), r.rend());
+    q.s.resize(p.size());
+    for (std::size_t i = 0; i < p.size(); ++i) q.s[i] = length() - s[p.size() - 1 - i];
+    return q;
+  }
+};
+
+/// @brief Solid, distance field, curve skeleton and node graph (canonical frame, +Y up).
+struct EmbedSpace {
+  VoxelGrid grid;
+  std::vector<float> dist;  ///< per grid cell, in cells
+  SolidGraph sg;
+  CurveSkeleton cs;
+  double ymin = 0, ymax = 0, H = 1;  ///< vertical extent of the mesh
+  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();  ///< mesh bounding box
+  int n = 0;                         ///< tree nodes
+  std::vector<std::vector<std::pair<int, double>>> adj;  ///< node adjacency, world lengths
+  std::vector<double> D;             ///< all-pairs tree distances, world units (n by n)
+  std::vector<int> next;             ///< next[a * n + b]: a's neighbour on the way to b (n by n)
+  std::vector<double> importance;    ///< per node: length of the branch it ends (leaves)
+  std::vector<int> leaves;
+  std::vector<std::pair<std::string, Eigen::Vector3d>> hints;  ///< the user's extremity hints (canonical frame)
+  // scratch of section() (so an EmbedSpace is not to be shared between threads)
+  mutable std::vector<unsigned> stamp_;
+  mutable unsigned stamp_id_ = 0;
+  mutable std::vector<int> scratch_;
+
+  double h() const { return grid.h; }
+  double dist_nodes(int a, int b) const { return D[static_cast<std::size_t>(a) * static_cast<std::size_t>(n) + static_cast<std::size_t>(b)]; }
+  Eigen::Vector3d node_pos(int a) const { return sg.position(cs.nodes[static_cast<std::size_t>(a)].voxel); }
+  double yrel(const Eigen::Vector3d& p) const { return (p.y() - ymin) / H; }
+  /// @brief Compact voxel id of the cell containing p (largest piece), or -1.
+  int voxel_at(const Eigen::Vector3d& p) const {
+    const Eigen::Vector3d g = grid.to_grid(p);
+    int c[3];
+    for (int a = 0; a < 3; ++a) {
+      c[a] = static_cast<int>(std::lround(g[a]));
+      if (c[a] < 0 || c[a] >= grid.n[static_cast<std::size_t>(a)]) return -1;
+    }
+    return sg.id[grid.index(c[0], c[1], c[2])];
+  }
+  /// @brief Distance to the surface (world units) at the cell containing p, 0 outside.
+  double radius_at(const Eigen::Vector3d& p) const {
+    const int v = voxel_at(p);
+    return v < 0 ? 0.0 : double(sg.r[static_cast<std::size_t>(v)]) * grid.h;
+  }
+  /// @brief The median of three nodes of the tree: on the path from a to b, at
+  ///        (D(a, b) + D(a, c) - D(b, c)) / 2 from a.
+  int median(int a, int b, int c) const {
+    const double t = 0.5 * (dist_nodes(a, b) + dist_nodes(a, c) - dist_nodes(b, c));
+    int x = a;
+    while (x != b && dist_nodes(a, x) < t - 1e-9 * (1 + t)) x = next[static_cast<std::size_t>(x) * static_cast<std::size_t>(n) + static_cast<std::size_t>(b)];
+    return x;
+  }
+  /// @brief True when node m is on the tree path from a to b.
+  bool between(int a, int m, int b) const {
+    return std::abs(dist_nodes(a, m) + dist_nodes(m, b) - dist_nodes(a, b)) < 1e-6 * (1 + dist_nodes(a, b));
+  }
+  /// @brief The voxel-centre polyline from node a to node b.
+  Polyline path(int a, int b) const { return line(cs.path(a, b)); }
+  /// @brief The polyline through the centres of the given voxels.
+  Polyline line(const std::vector<int>& voxels) const {
+    Polyline q;
+    for (int v : voxels) {
+      const Eigen::Vector3d x = sg.position(v);
+      q.s.push_back(q.p.empty() ? 0.0 : q.s.back() + (x - q.p.back()).norm());
+      q.p.push_back(x);
+      q.r.push_back(static_cast<float>(sg.r[static_cast<std::size_t>(v)] * grid.h));
+    }
+    return q;
+  }
+
+  /// @brief The solid cross-section through p orthogonal to dir (the cells within half a cell of
+  ///        the plane and `reach` of p) connected to the cell nearest p: its centroid (p itself
+  ///        when empty) and its number of cells. When `target` is given, also whether the section
+  ///        reaches the section's cell nearest it. Flood fill, so it costs the section's size.
+  struct Section {
+    Eigen::Vector3d centroid;
+    int cells = 0;
+    bool reached = false;
+    double extent = -std::numeric_limits<double>::infinity();  ///< max of (cell - p) . along
+  };
+  Section section(const Eigen::Vector3d& p, const Eigen::Vector3d& dir, double reach,
+                  const Eigen::Vector3d* target = nullptr, const Eigen::Vector3d* along = nullptr) const {
+    Section out;
+    out.centroid = p;
+    const double hh = grid.h;
+    auto in_slab = [&](int v) {
+      const Eigen::Vector3d d = sg.position(v) - p;
+      const double along = d.dot(dir);
+      return std::abs(along) <= 0.55 * hh && (d - along * dir).squaredNorm() <= reach * reach;
+    };
+    // the solid cell of the slab nearest to x, among the cells around x
+    auto nearest = [&](const Eigen::Vector3d& x, bool slab) {
+      const Eigen::Vector3d g = grid.to_grid(x);
+      int best = -1;
+      double bd = 1e300;
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int c[3] = {static_cast<int>(std::lround(g.x())) + dx, static_cast<int>(std::lround(g.y())) + dy,
+                              static_cast<int>(std::lround(g.z())) + dz};
+            if (c[0] < 0 || c[1] < 0 || c[2] < 0 || c[0] >= grid.n[0] || c[1] >= grid.n[1] || c[2] >= grid.n[2]) continue;
+            const int v = sg.id[grid.index(c[0], c[1], c[2])];
+            if (v < 0 || (slab && !in_slab(v))) continue;
+            const double d = (sg.position(v) - x).squaredNorm();
+            if (d < bd) { bd = d; best = v; }
+          }
+      return best;
+    };
+    const int seed = nearest(p, true);
+    if (seed < 0) return out;
+    const int goal = target ? nearest(*target, true) : -1;
+    if (stamp_.size() != static_cast<std::size_t>(sg.size())) stamp_.assign(static_cast<std::size_t>(sg.size()), 0);
+    if (++stamp_id_ == 0) {
+      std::fill(stamp_.begin(), stamp_.end(), 0);
+      stamp_id_ = 1;
+    }
+    std::vector<int>& stack = scratch_;
+    stack.assign(1, seed);
+    stamp_[static_cast<std::size_t>(seed)] = stamp_id_;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    while (!stack.empty()) {
+      const int v = stack.back();
+      stack.pop_back();
+      if (v == goal) out.reached = true;
+      if (along) out.extent = std::max(out.extent, (sg.position(v) - p).dot(*along));
+      sum += sg.position(v);
+      ++out.cells;
+      sg.for_neighbors(v, [&](int w, float) {
+        if (stamp_[static_cast<std::size_t>(w)] == stamp_id_ || !in_slab(w)) return;
+        stamp_[static_cast<std::size_t>(w)] = stamp_id_;
+        stack.push_back(w);
+      });
+    }
+    out.centroid = sum / double(out.cells);
+    return out;
+  }
+  /// @brief Centroid of the solid cross-section through p orthogonal to dir (see section()).
+  Eigen::Vector3d section_centroid(const Eigen::Vector3d& p, const Eigen::Vector3d& dir, double reach) const {
+    return section(p, dir, reach).centroid;
+  }
+};
+
+/// @brief Fraction of (every stride-th of) the solid's cells whose mirror image about the plane
+///        through o with unit normal n is solid too (1 for a mirror-symmetric solid).
+inline double mirror_overlap(const EmbedSpace& s, const Eigen::Vector3d& o, const Eigen::Vector3d& n, int stride = 5) {
+  std::size_t hit = 0, all = 0;
+  for (int v = 0; v < s.sg.size(); v += stride) {
+    const Eigen::Vector3d p = s.sg.position(v);
+    const Eigen::Vector3d m = p - 2.0 * (p - o).dot(n) * n;
+    ++all;
+    if (s.voxel_at(m) >= 0) ++hit;
+  }
+  return all ? double(hit) / double(all) : 0.0;
+}
+
+/// @brief The vertical plane of best mirror symmetry of the solid near the point o, with a normal
+///        within 36 degrees of the horizontal unit vector `guess`: its unit normal, a point on it,
+///        and its overlap (see mirror_overlap).
+struct MirrorPlane {
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitX(), point = Eigen::Vector3d::Zero();
+  double overlap = 0;
+};
+inline MirrorPlane mirror_plane(const EmbedSpace& s, const Eigen::Vector3d& o, const Eigen::Vector3d& guess) {
+  MirrorPlane best;
+  best.point = o;
+  const int stride = std::max(5, s.sg.size() / 4000);  // about 4000 cells per trial
+  auto eval = [&](double th, double off) {
+    const Eigen::Vector3d n(std::cos(th), 0.0, std::sin(th));
+    const Eigen::Vector3d p = o + off * n;
+    const double ov = mirror_overlap(s, p, n, stride);
+    if (ov > best.overlap) {
+      best.overlap = ov;
+      best.normal = n;
+      best.point = p;
+    }
+  };
+  const double deg = 3.14159265358979323846 / 180.0, h = s.h();
+  const double g = std::atan2(guess.z(), guess.x());
+  for (int a = -36; a <= 36; a += 6)
+    for (double off = -4 * h; off <= 4 * h + 1e-12; off += 2 * h) eval(g + a * deg, off);
+  // refine angle and offset around the best
+  const double th0 = std::atan2(best.normal.z(), best.normal.x());
+  const double off0 = (best.point - o).dot(best.normal);
+  for (int a = -4; a <= 4; a += 2)
+    for (double off = off0 - h; off <= off0 + h + 1e-12; off += 0.5 * h) eval(th0 + a * deg, off);
+  best.overlap = mirror_overlap(s, best.point, best.normal);
+  return best;
+}
+
+/// @brief Builds the node graph, all-pairs distances and leaf importances of s.cs.
+inline void index_tree(EmbedSpace& s) {
+  const auto& nodes = s.cs.nodes;
+  s.n = static_cast<int>(nodes.size());
+  const std::size_t n = nodes.size();
+  s.adj.assign(n, {});
+  for (std::size_t i = 1; i < n; ++i) {
+    const int p = nodes[i].parent;
+    const double len = nodes[i].length * s.grid.h;
+    s.adj[i].push_back({p, len});
+    s.adj[static_cast<std::size_t>(p)].push_back({static_cast<int>(i), len});
+  }
+  s.D.assign(n * n, 0.0);
+  s.next.assign(n * n, -1);
+  std::vector<int> stack;
+  std::vector<char> seen(n);
+  for (std::size_t a = 0; a < n; ++a) {
+    std::fill(seen.begin(), seen.end(), 0);
+    stack.assign(1, static_cast<int>(a));
+    seen[a] = 1;
+    s.next[a * n + a] = static_cast<int>(a);
+    while (!stack.empty()) {
+      const int x = stack.back();
+      stack.pop_back();
+      for (const auto& [y, l] : s.adj[static_cast<std::size_t>(x)])
+        if (!seen[static_cast<std::size_t>(y)]) {
+          seen[static_cast<std::size_t>(y)] = 1;
+          s.D[a * n + static_cast<std::size_t>(y)] = s.D[a * n + static_cast<std::size_t>(x)] + l;
+          s.next[static_cast<std::size_t>(y) * n + a] = x;  // from y, towards a, go to x
+          stack.push_back(y);
+        }
+    }
+  }
+  s.leaves.clear();
+  for (std::size_t i = 0; i < n; ++i)
+    if (s.adj[i].size() == 1) s.leaves.push_back(static_cast<int>(i));
+  // importance: root the tree at its thickest node; each node continues its parent's branch
+  // through the child reaching farthest, the other children start new branches there
+  int centre = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (s.sg.r[static_cast<std::size_t>(nodes[i].voxel)] > s.sg.r[static_cast<std::size_t>(nodes[static_cast<std::size_t>(centre)].voxel)]) centre = static_cast<int>(i);
+  std::vector<int> order, parent(n, -1);
+  order.push_back(centre);
+  parent[static_cast<std::size_t>(centre)] = centre;
+  for (std::size_t k = 0; k < order.size(); ++k)
+    for (const auto& e : s.adj[static_cast<std::size_t>(order[k])])
+      if (parent[static_cast<std::size_t>(e.first)] < 0) {
+        parent[static_cast<std::size_t>(e.first)] = order[k];
+        order.push_back(e.first);
+      }
+  std::vector<double> reach(n, 0.0);
+  for (std::size_t k = order.size(); k-- > 1;) {
+    const int x = order[k], p = parent[static_cast<std::size_t>(x)];
+    reach[static_cast<std::size_t>(p)] = std::max(reach[static_cast<std::size_t>(p)], reach[static_cast<std::size_t>(x)] + s.dist_nodes(x, p));
+  }
+  std::vector<int> start(n, centre);
+  for (int x : order) {
+    int main_child = -1;
+    double best = -1;
+    for (const auto& [y, l] : s.adj[static_cast<std::size_t>(x)]) {
+      if (parent[static_cast<std::size_t>(y)] != x || y == x) continue;
+      if (reach[static_cast<std::size_t>(y)] + l > best) {
+        best = reach[static_cast<std::size_t>(y)] + l;
+        main_child = y;
+      }
+    }
+    for (const auto& e : s.adj[static_cast<std::size_t>(x)]) {
+      const int y = e.first;
+      if (parent[static_cast<std::size_t>(y)] != x || y == x) continue;
+      start[static_cast<std::size_t>(y)] = (y == main_child && x != centre) ? start[static_cast<std::size_t>(x)] : x;
+    }
+  }
+  s.importance.assign(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) s.importance[i] = s.dist_nodes(static_cast<int>(i), start[i]);
+}
+
+/// @brief Voxelizes (V, F) with `resolution` cells along the longest side of its bounding box and
+///        computes the distance field and the solid graph; V in the canonical frame (+Y up).
+inline void build_space_voxels(EmbedSpace& s, const std::vector<Eigen::Vector3d>& V, const std::vector<std::array<int, 3>>& F,
+                               const geometry::WindingTree& tree, int resolution) {
+  s.lo = Eigen::Vector3d::Constant(1e300);
+  s.hi = -s.lo;
+  for (const auto& f : F)
+    for (int k = 0; k < 3; ++k) {
+      s.lo = s.lo.cwiseMin(V[static_cast<std::size_t>(f[static_cast<std::size_t>(k)])]);
+      s.hi = s.hi.cwiseMax(V[static_cast<std::size_t>(f[static_cast<std::size_t>(k)])]);
+    }
+  s.ymin = s.lo.y();
+  s.ymax = s.hi.y();
+  s.H = s.ymax - s.ymin;
+  // cells along the longest side, fewer for a bulky shape: at most about 70k solid cells (by the
+  // mesh's volume), but never under 64 along the longest side
+  double vol = 0;
+  for (const auto& f : F) {
+    const Eigen::Vector3d& a = V[static_cast<std::size_t>(f[0])];
+    vol += a.dot(V[static_cast<std::size_t>(f[1])].cross(V[static_cast<std::size_t>(f[2])])) / 6.0;
+  }
+  const double ext = (s.hi - s.lo).maxCoeff();
+  double h = ext / resolution;
+  const double h_cap = std::cbrt(std::abs(vol) / 70000.0);
+  if (h_cap > h) h = std::min(h_cap, ext / std::min(64, resolution));
+  s.grid = voxelize(V, F, h, tree);
+  // distances to the surface: solid cells on either side of a surface crossing between two solid
+  // cells (a gap thinner than a cell) count as surface too
+  std::vector<std::uint8_t> core = s.grid.solid;
+  const std::size_t st[3] = {1, std::size_t(s.grid.n[0]), std::size_t(s.grid.n[0]) * std::size_t(s.grid.n[1])};
+  for (std::size_t c = 0; c + st[2] < core.size(); ++c) {
+    if (!s.grid.solid[c] || !s.grid.blocked[c]) continue;
+    for (int a = 0; a < 3; ++a)
+      if ((s.grid.blocked[c] >> a & 1u) && s.grid.solid[c + st[a]]) core[c] = core[c + st[a]] = 0;
+  }
+  s.dist = distance_transform(core, s.grid.n);
+  s.sg = solid_graph(s.grid, s.dist);
+}
+
+/// @brief Extracts the curve skeleton of the solid graph and indexes its tree.
+inline void build_space_skeleton(EmbedSpace& s, const std::vector<Eigen::Vector3d>& tips = {}) {
+  const double h = s.grid.h;
+  // the top of the solid and its four horizontal extremes always end branches (the top of a head
+  // without a protrusion, a snout between two nostrils)
+  std::vector<int> forced, suggested;  // suggested: pruned like other branches (a blunt rump goes)
+  if (s.sg.size() > 0) {
+    // the middle of the solid's extreme layer along d (the top of a head, a snout, a tail end)
+    auto extreme = [&](const Eigen::Vector3d& d) {
+      double top = -1e300;
+      for (int v = 0; v < s.sg.size(); ++v) top = std::max(top, s.sg.position(v).dot(d));
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      int cnt = 0;
+      for (int v = 0; v < s.sg.size(); ++v)
+        if (s.sg.position(v).dot(d) > top - 0.5 * h) { c += s.sg.position(v); ++cnt; }
+      c /= cnt;
+      int best = -1;
+      for (int v = 0; v < s.sg.size(); ++v)
+        if (s.sg.position(v).dot(d) > top - 0.5 * h && (best < 0 || (s.sg.position(v) - c).squaredNorm() < (s.sg.position(best) - c).squaredNorm())) best = v;
+      return best;
+    };
+    const int best = extreme(Eigen::Vector3d::UnitY());
+    forced.push_back(best);
+    for (const Eigen::Vector3d& d : {Eigen::Vector3d(Eigen::Vector3d::UnitX()), Eigen::Vector3d(-Eigen::Vector3d::UnitX()),
+                                     Eigen::Vector3d(Eigen::Vector3d::UnitZ()), Eigen::Vector3d(-Eigen::Vector3d::UnitZ())}) {
+      const int e = extreme(d);
+      if (std::find(suggested.begin(), suggested.end(), e) == suggested.end()) suggested.push_back(e);
+    }
+    // standing on two feet: the top of the solid on the plane half way between them (the top of a
+    // head between raised hands or big ears)
+    std::vector<int> bottom, label(static_cast<std::size_t>(s.sg.size()), -1);
+    for (int v = 0; v < s.sg.size(); ++v)
+      if (s.sg.position(v).y() < s.ymin + 0.03 * s.H + h) bottom.push_back(v);
+    std::vector<std::pair<std::size_t, Eigen::Vector3d>> clusters;  // size, centroid
+    for (int v : bottom) {
+      if (label[static_cast<std::size_t>(v)] >= 0) continue;
+      std::vector<int> st{v};
+      label[static_cast<std::size_t>(v)] = static_cast<int>(clusters.size());
+      Eigen::Vector3d c0 = Eigen::Vector3d::Zero();
+      std::size_t n0 = 0;
+      while (!st.empty()) {
+        const int x = st.back();
+        st.pop_back();
+        c0 += s.sg.position(x);
+        ++n0;
+        s.sg.for_neighbors(x, [&](int y, float) {
+          if (label[static_cast<std::size_t>(y)] < 0 && s.sg.position(y).y() < s.ymin + 0.03 * s.H + h) {
+            label[static_cast<std::size_t>(y)] = label[static_cast<std::size_t>(v)];
+            st.push_back(y);
+          }
+        });
+      }
+      clusters.push_back({n0, c0 / double(n0)});
+    }
+    std::sort(clusters.begin(), clusters.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    if (clusters.size() >= 2 && (clusters.size() == 2 || clusters[2].first < clusters[1].first / 4)) {
+      Eigen::Vector3d lat = clusters[0].second - clusters[1].second;
+      lat.y() = 0;
+      if (lat.norm() > 2 * h) {
+        lat.normalize();
+        const Eigen::Vector3d mid = 0.5 * (clusters[0].second + clusters[1].second);
+        const double band = std::max(1.5 * h, 0.03 * s.H);
+        int top = -1;
+        for (int v = 0; v < s.sg.size(); ++v)
+          if (std::abs((s.sg.position(v) - mid).dot(lat)) < band && (top < 0 || s.sg.position(v).y() > s.sg.position(top).y())) top = v;
+        if (top >= 0 && top != best) forced.push_back(top);
+      }
+    }
+  }
+  // the user's extremity hints end branches too (a hand lying against the body)
+  for (const Eigen::Vector3d& t : tips) {
+    int best = -1;
+    double bd = 1e300;
+    for (int v = 0; v < s.sg.size(); ++v) {
+      const double d = (s.sg.position(v) - t).squaredNorm();
+      if (d < bd) { bd = d; best = v; }
+    }
+    if (best >= 0 && std::find(forced.begin(), forced.end(), best) == forced.end()) forced.push_back(best);
+  }
+  s.cs = curve_skeleton(s.sg, CurveParams{}, forced, suggested);
+  index_tree(s);
+}
+
+/// @brief build_space_voxels then build_space_skeleton.
+inline void build_space(EmbedSpace& s, const std::vector<Eigen::Vector3d>& V, const std::vector<std::array<int, 3>>& F,
+                        const geometry::WindingTree& tree, int resolution) {
+  build_space_voxels(s, V, F, tree, resolution);
+  build_space_skeleton(s);
+}
+
+}  // namespace chibi::detail
+// end chibi/embed/detail/space.hpp
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
 #include <algorithm>
 #include <cmath>
-#include <cstdint>
 #include <limits>
+#include <string>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
 namespace chibi::detail {
 
-/// @brief AABB tree over the triangles of a mesh (see the file comment).
-/// @tparam Scalar float or double; triangle tests are done in this type, boxes are float.
-template <class Scalar>
-class TriangleTree {
- public:
-  using Vec = Vec3<Scalar>;
+/// @brief Named joint positions (canonical frame) and what the fit found out.
+struct FitOutput {
+  std::vector<std::pair<std::string, Eigen::Vector3d>> joints;
+  double cost = std::numeric_limits<double>::infinity();
+  bool ok = false;
+  std::string failure;                 ///< why no fit, when !ok
+  Eigen::Vector3d front = Eigen::Vector3d::UnitZ(), left = Eigen::Vector3d::UnitX();
+  std::string front_source;            ///< how the front was found
+  double front_confidence = 0;         ///< 0 (guess) .. 1 (clear)
+  std::vector<std::string> warnings;
+  std::vector<int> used_leaves;        ///< nodes assigned to extremities (diagnostics)
 
-  /// @brief Result of closest_point.
-  struct Closest {
-    Scalar squared_distance = std::numeric_limits<Scalar>::infinity();  ///< to the surface
-    int face = -1;                                                       ///< closest triangle, -1 if none
-    Vec point = Vec::Zero();                                             ///< the closest surface point
-  };
-
-  TriangleTree() = default;
-
-  /// @brief Builds the tree over all triangles of (V, F).
-  /// @param[in] V #V by 3 positions (finite)
-  /// @param[in] F #F by 3 triangle indices into V (in range: callers validate)
-  TriangleTree(const Positions<Scalar>& V, const Triangles& F) { build(V, F); }
-
-  /// @brief Rebuilds the tree over all triangles of (V, F) (same preconditions as the constructor).
-  void build(const Positions<Scalar>& V, const Triangles& F) {
-    nodes_.clear();
-    prims_.clear();
-    V_.resize(0, 3);
-    const int nf = static_cast<int>(F.rows());
-    if (nf == 0) return;
-    V_ = V;
-    // 1. Morton codes of the centroids, quantised in the vertices' bounding box, sorted.
-    float qlo[3], qext[3];
-    for (int k = 0; k < 3; ++k) {
-      qlo[k] = static_cast<float>(V.col(k).minCoeff());
-      qext[k] = static_cast<float>(V.col(k).maxCoeff()) - qlo[k];
-    }
-    std::vector<std::pair<std::uint64_t, int>> key(static_cast<std::size_t>(nf));
-    for (int f = 0; f < nf; ++f) {
-      std::uint64_t code = 0;
-      for (int k = 0; k < 3; ++k) {
-        const float c = static_cast<float>((V(F(f, 0), k) + V(F(f, 1), k) + V(F(f, 2), k)) / Scalar(3));
-        const float x = qext[k] > 0 ? (c - qlo[k]) / qext[k] : 0.0f;
-        code |= spread_bits(static_cast<std::uint64_t>(std::clamp(x, 0.0f, 1.0f) * 2097151.0f)) << (2 - k);
+  void set(const std::string& name, const Eigen::Vector3d& p) {
+    for (auto& j : joints)
+      if (j.first == name) {
+        j.second = p;
+        return;
       }
-      key[static_cast<std::size_t>(f)] = {code, f};
-    }
-    std::sort(key.begin(), key.end());
-    // 2. The triangles in that order.
-    prims_.resize(static_cast<std::size_t>(nf));
-    for (int i = 0; i < nf; ++i) {
-      const int f = key[static_cast<std::size_t>(i)].second;
-      Prim& p = prims_[static_cast<std::size_t>(i)];
-      p.face = f;
-      for (int k = 0; k < 3; ++k) p.v[k] = F(f, k);
-    }
-    // 3. Top-down over ranges; a child range of at most kLeafSize triangles is a leaf stored in
-    //    its parent node, a larger one gets a node of its own.
-    nodes_.reserve(static_cast<std::size_t>(nf / 2 + 1));
-    nodes_.emplace_back();
-    struct Task { int node, begin, end; };
-    std::vector<Task> work;
-    if (nf <= kLeafSize) {
-      set_leaf(nodes_[0], 0, 0, nf);
-      set_leaf(nodes_[0], 1, nf, nf);  // empty leaf, empty box
-    } else {
-      work.push_back({0, 0, nf});
-    }
-    while (!work.empty()) {
-      const Task task = work.back();
-      work.pop_back();
-      const int count = task.end - task.begin;
-      int mid = task.begin + count / 2;
-      const std::uint64_t ka = key[static_cast<std::size_t>(task.begin)].first;
-      const std::uint64_t kb = key[static_cast<std::size_t>(task.end - 1)].first;
-      if (ka != kb) {
-        std::uint64_t bit = std::uint64_t(1) << 63;
-        while (!((ka ^ kb) & bit)) bit >>= 1;
-        const auto it = std::partition_point(key.begin() + task.begin, key.begin() + task.end,
-                                             [bit](const std::pair<std::uint64_t, int>& x) { return !(x.first & bit); });
-        mid = static_cast<int>(it - key.begin());
-      }
-      const int range[2][2] = {{task.begin, mid}, {mid, task.end}};
-      for (int c = 0; c < 2; ++c) {
-        const int b = range[c][0], e = range[c][1];
-        if (e - b <= kLeafSize) {
-          set_leaf(nodes_[static_cast<std::size_t>(task.node)], c, b, e);
-        } else {
-          const int child = static_cast<int>(nodes_.size());
-          nodes_.emplace_back();  // may reallocate: index, never hold references across this
-          nodes_[static_cast<std::size_t>(task.node)].child[c] = child;
-          nodes_[static_cast<std::size_t>(task.node)].count[c] = 0;
-          work.push_back({child, b, e});
-        }
-      }
-    }
-    // 4. Boxes of inner children bottom-up (a child always has a larger index than its parent).
-    for (std::size_t i = nodes_.size(); i-- > 0;) {
-      Node& n = nodes_[i];
-      for (int c = 0; c < 2; ++c) {
-        if (n.child[c] < 0) continue;
-        const Node& ch = nodes_[static_cast<std::size_t>(n.child[c])];
-        for (int k = 0; k < 3; ++k) {
-          n.lo[c][k] = std::min(ch.lo[0][k], ch.lo[1][k]);
-          n.hi[c][k] = std::max(ch.hi[0][k], ch.hi[1][k]);
-        }
-      }
-    }
+    joints.push_back({name, p});
   }
-
-  /// @brief Number of triangles in the tree.
-  int size() const { return static_cast<int>(prims_.size()); }
-  /// @brief True when the tree holds no triangle.
-  bool empty() const { return prims_.empty(); }
-
-  /// @brief Does the closed segment [s, e] intersect a triangle for which skip(face, v) is false?
-  /// @param[in] s, e segment end points
-  /// @param[in] skip callable `bool(int face, const int* v)` (v: the face's 3 vertex indices);
-  ///            return true to ignore that triangle (e.g. the triangles incident to the query vertex)
-  /// @return true at the first non-skipped hit (traversal stops there).
-  /// Triangles coplanar with the segment are not hits; hits on edges and vertices are (barycentric
-  /// tolerance 1e-9), so a segment cannot slip between two triangles through their common edge.
-  template <class Skip>
-  bool segment_hits(const Vec& s, const Vec& e, Skip&& skip) const {
-    if (nodes_.empty()) return false;
-    const Vec d = e - s;
-    Scalar inv[3];
-    for (int k = 0; k < 3; ++k)
-      inv[k] = std::abs(d[k]) > std::numeric_limits<Scalar>::min() ? Scalar(1) / d[k]
-                                                                   : Scalar(1) / std::numeric_limits<Scalar>::min();
-    int stack[kStackSize];
-    int top = 0;
-    stack[top++] = 0;
-    while (top > 0) {
-      const Node& n = nodes_[static_cast<std::size_t>(stack[--top])];
-      for (int c = 0; c < 2; ++c) {
-        if (!(segment_box(s, inv, n.lo[c], n.hi[c]) <= Scalar(1))) continue;
-        if (n.child[c] >= 0) {
-          stack[top++] = n.child[c];
-          continue;
-        }
-        const int first = -1 - n.child[c];
-        for (int i = first; i < first + n.count[c]; ++i) {
-          const Prim& p = prims_[static_cast<std::size_t>(i)];
-          if (segment_triangle(s, d, p) && !skip(p.face, p.v)) return true;
-        }
-      }
-    }
+  Eigen::Vector3d get(const std::string& name) const {
+    for (const auto& j : joints)
+      if (j.first == name) return j.second;
+    return Eigen::Vector3d::Zero();
+  }
+  bool has(const std::string& name) const {
+    for (const auto& j : joints)
+      if (j.first == name) return true;
     return false;
   }
-
-  /// @brief Does the closed segment [s, e] intersect any triangle?
-  bool segment_hits(const Vec& s, const Vec& e) const {
-    return segment_hits(s, e, [](int, const int*) { return false; });
-  }
-
-  /// @brief Closest point of the surface to p.
-  /// @param[in] p query point
-  /// @param[in] max_squared_distance only look closer than this (infinity: everywhere)
-  /// @return squared distance, face and point; face == -1 if the tree is empty or nothing is
-  ///         closer than max_squared_distance.
-  Closest closest_point(const Vec& p,
-                        Scalar max_squared_distance = std::numeric_limits<Scalar>::infinity()) const {
-    Closest best;
-    best.squared_distance = max_squared_distance;
-    if (nodes_.empty()) return best;
-    // stack of (node, squared distance to its box) so that stale entries are pruned on pop
-    std::pair<int, Scalar> stack[kStackSize];
-    int top = 0;
-    stack[top++] = {0, Scalar(0)};
-    while (top > 0) {
-      const auto [ni, nd] = stack[--top];
-      if (!(nd < best.squared_distance)) continue;
-      const Node& n = nodes_[static_cast<std::size_t>(ni)];
-      Scalar dc[2];
-      for (int c = 0; c < 2; ++c) dc[c] = box_squared_distance(p, n.lo[c], n.hi[c]);
-      const int order[2] = {dc[0] <= dc[1] ? 0 : 1, dc[0] <= dc[1] ? 1 : 0};
-      // leaves now (nearer first); inner children pushed farther first, so the nearer pops first
-      int inner[2];
-      int ni2 = 0;
-      for (int o = 0; o < 2; ++o) {
-        const int c = order[o];
-        if (!(dc[c] < best.squared_distance)) continue;
-        if (n.child[c] >= 0) {
-          inner[ni2++] = c;
-          continue;
-        }
-        const int first = -1 - n.child[c];
-        for (int i = first; i < first + n.count[c]; ++i) {
-          const Prim& t = prims_[static_cast<std::size_t>(i)];
-          const Vec q = closest_on_triangle(p, t);
-          const Scalar d2 = (p - q).squaredNorm();
-          if (d2 < best.squared_distance) {
-            best.squared_distance = d2;
-            best.face = t.face;
-            best.point = q;
-          }
-        }
-      }
-      for (int k = ni2 - 1; k >= 0; --k) stack[top++] = {n.child[inner[k]], dc[inner[k]]};
-    }
-    return best;
-  }
-
- private:
-  static constexpr int kLeafSize = 4;
-  // depth <= 63 code bits + 31 halvings of equal codes; each level pushes at most 2 entries
-  static constexpr int kStackSize = 2 * 96;
-  static constexpr double kBoxPad = 1e-6;
-  static constexpr Scalar kBaryTol = Scalar(1e-9);
-
-  struct alignas(64) Node {
-    float lo[2][3], hi[2][3];  ///< boxes of the two children (conservative)
-    int child[2] = {0, 0};     ///< >= 0: index of an inner child node; < 0: leaf, first = -1 - child
-    int count[2] = {0, 0};     ///< leaf: number of triangles (0: empty)
-  };
-  struct Prim {
-    int v[3];  ///< vertex indices
-    int face;  ///< index in F
-  };
-
-  // 21-bit integer -> every third bit of a 63-bit Morton code
-  static std::uint64_t spread_bits(std::uint64_t x) {
-    x &= 0x1fffffULL;
-    x = (x | (x << 32)) & 0x1f00000000ffffULL;
-    x = (x | (x << 16)) & 0x1f0000ff0000ffULL;
-    x = (x | (x << 8)) & 0x100f00f00f00f00fULL;
-    x = (x | (x << 4)) & 0x10c30c30c30c30c3ULL;
-    x = (x | (x << 2)) & 0x1249249249249249ULL;
-    return x;
-  }
-  static float round_down(Scalar x) {
-    float f = static_cast<float>(x);
-    if (static_cast<Scalar>(f) > x) f = std::nextafter(f, -std::numeric_limits<float>::infinity());
-    return f;
-  }
-  static float round_up(Scalar x) {
-    float f = static_cast<float>(x);
-    if (static_cast<Scalar>(f) < x) f = std::nextafter(f, std::numeric_limits<float>::infinity());
-    return f;
-  }
-
-  // Makes child c of n the leaf of triangles [b, e), with its padded box (empty range: empty box).
-  void set_leaf(Node& n, int c, int b, int e) const {
-    n.child[c] = -1 - b;
-    n.count[c] = e - b;
-    Scalar lo[3], hi[3];
-    for (int k = 0; k < 3; ++k) {
-      lo[k] = std::numeric_limits<Scalar>::infinity();
-      hi[k] = -std::numeric_limits<Scalar>::infinity();
-    }
-    for (int i = b; i < e; ++i) {
-      const Prim& p = prims_[static_cast<std::size_t>(i)];
-      for (int k = 0; k < 3; ++k) {
-        const Scalar x0 = V_(p.v[0], k), x1 = V_(p.v[1], k), x2 = V_(p.v[2], k);
-        lo[k] = std::min({lo[k], x0, x1, x2});
-        hi[k] = std::max({hi[k], x0, x1, x2});
-      }
-    }
-    for (int k = 0; k < 3; ++k) {
-      if (b == e) {
-        n.lo[c][k] = std::numeric_limits<float>::infinity();
-        n.hi[c][k] = -std::numeric_limits<float>::infinity();
-        continue;
-      }
-      // relative pad (also covers the rounding to float) so that the tolerant triangle test is
-      // never pruned by its box
-      const Scalar pad = static_cast<Scalar>(kBoxPad) * (std::abs(lo[k]) + std::abs(hi[k]) + (hi[k] - lo[k]));
-      n.lo[c][k] = round_down(lo[k] - pad);
-      n.hi[c][k] = round_up(hi[k] + pad);
-    }
-  }
-
-  // Slab test of the segment s + t d, t in [0, 1], against a box, branch-free: inv[k] = 1 / d[k],
-  // or a huge finite value for a (near) zero d[k], for which a point outside the slab gives an
-  // empty interval and a point inside gives no constraint.
-  // @return the entry parameter in [0, 1], or infinity if the segment misses the box
-  static Scalar segment_box(const Vec& s, const Scalar* inv, const float* lo, const float* hi) {
-    Scalar t0 = Scalar(0), t1 = Scalar(1);
-    for (int k = 0; k < 3; ++k) {
-      const Scalar a = (static_cast<Scalar>(lo[k]) - s[k]) * inv[k];
-      const Scalar b = (static_cast<Scalar>(hi[k]) - s[k]) * inv[k];
-      t0 = std::max(t0, std::min(a, b));
-      t1 = std::min(t1, std::max(a, b));
-    }
-    return t0 <= t1 ? t0 : std::numeric_limits<Scalar>::infinity();
-  }
-
-  Vec corner(const Prim& p, int k) const { return V_.row(p.v[k]).transpose(); }
-
-  // Moller-Trumbore restricted to t in [0, 1]
-  bool segment_triangle(const Vec& s, const Vec& d, const Prim& p) const {
-    const Vec p0 = corner(p, 0), e1 = corner(p, 1) - p0, e2 = corner(p, 2) - p0;
-    const Vec pvec = d.cross(e2);
-    const Scalar det = e1.dot(pvec);
-    if (det == Scalar(0) || !std::isfinite(det)) return false;  // parallel or degenerate triangle
-    const Scalar inv = Scalar(1) / det;
-    const Vec tvec = s - p0;
-    const Scalar u = tvec.dot(pvec) * inv;
-    if (u < -kBaryTol || u > Scalar(1) + kBaryTol) return false;
-    const Vec qvec = tvec.cross(e1);
-    const Scalar v = d.dot(qvec) * inv;
-    if (v < -kBaryTol || u + v > Scalar(1) + kBaryTol) return false;
-    const Scalar t = e2.dot(qvec) * inv;
-    return t >= Scalar(0) && t <= Scalar(1);
-  }
-
-  static Scalar box_squared_distance(const Vec& p, const float* lo, const float* hi) {
-    Scalar d2 = Scalar(0);
-    for (int k = 0; k < 3; ++k) {
-      const Scalar l = static_cast<Scalar>(lo[k]), h = static_cast<Scalar>(hi[k]);
-      if (!(l <= h)) return std::numeric_limits<Scalar>::infinity();  // empty box
-      const Scalar e = p[k] < l ? l - p[k] : (p[k] > h ? p[k] - h : Scalar(0));
-      d2 += e * e;
-    }
-    return d2;
-  }
-
-  // Closest point on a triangle (Ericson, Real-Time Collision Detection, Sec. 5.1.5).
-  Vec closest_on_triangle(const Vec& p, const Prim& t) const {
-    const Vec a = corner(t, 0);
-    const Vec ab = corner(t, 1) - a;
-    const Vec ac = corner(t, 2) - a;
-    const Vec ap = p - a;
-    const Scalar d1 = ab.dot(ap), d2 = ac.dot(ap);
-    if (d1 <= Scalar(0) && d2 <= Scalar(0)) return a;
-    const Vec bp = ap - ab;
-    const Scalar d3 = ab.dot(bp), d4 = ac.dot(bp);
-    if (d3 >= Scalar(0) && d4 <= d3) return a + ab;
-    const Scalar vc = d1 * d4 - d3 * d2;
-    if (vc <= Scalar(0) && d1 >= Scalar(0) && d3 <= Scalar(0)) {
-      const Scalar den = d1 - d3;
-      return den > Scalar(0) ? Vec(a + (d1 / den) * ab) : a;
-    }
-    const Vec cp = ap - ac;
-    const Scalar d5 = ab.dot(cp), d6 = ac.dot(cp);
-    if (d6 >= Scalar(0) && d5 <= d6) return a + ac;
-    const Scalar vb = d5 * d2 - d1 * d6;
-    if (vb <= Scalar(0) && d2 >= Scalar(0) && d6 <= Scalar(0)) {
-      const Scalar den = d2 - d6;
-      return den > Scalar(0) ? Vec(a + (d2 / den) * ac) : a;
-    }
-    const Scalar va = d3 * d6 - d5 * d4;
-    if (va <= Scalar(0) && (d4 - d3) >= Scalar(0) && (d5 - d6) >= Scalar(0)) {
-      const Scalar den = (d4 - d3) + (d5 - d6);
-      return den > Scalar(0) ? Vec(a + ab + ((d4 - d3) / den) * (ac - ab)) : Vec(a + ab);
-    }
-    const Scalar sum = va + vb + vc;
-    if (!(sum > Scalar(0))) {
-      // degenerate triangle: the best point of its three edges
-      Vec best = a;
-      Scalar bd = ap.squaredNorm();
-      const Vec ends[3][2] = {{a, Vec(a + ab)}, {a, Vec(a + ac)}, {Vec(a + ab), Vec(a + ac)}};
-      for (const auto& e : ends) {
-        const Vec dir = e[1] - e[0];
-        const Scalar l2 = dir.squaredNorm();
-        const Scalar s = l2 > Scalar(0) ? std::clamp((p - e[0]).dot(dir) / l2, Scalar(0), Scalar(1)) : Scalar(0);
-        const Vec q = e[0] + s * dir;
-        const Scalar qd = (p - q).squaredNorm();
-        if (qd < bd) {
-          bd = qd;
-          best = q;
-        }
-      }
-      return best;
-    }
-    const Scalar denom = Scalar(1) / sum;
-    return a + (vb * denom) * ab + (vc * denom) * ac;
-  }
-
-  std::vector<Node> nodes_;   ///< nodes_[0] is the root
-  Positions<Scalar> V_;       ///< copy of the positions
-  std::vector<Prim> prims_;   ///< triangles in leaf order
 };
 
-}  // namespace chibi::detail
-// end chibi/detail/aabb.hpp
-// begin chibi/detail/segment.hpp
-/// @file detail/segment.hpp
-/// @brief Closest point of a line segment to a point: proj_j(v) and t_j(v) of Eq. 3-5 (Shen et
-/// al. 2012), also the bone distance d(v) of the heat weights [Baran & Popovic 2007].
-///
-/// Not API: used by weights/heat.hpp and the skinning code.
+/// @brief Soft penalty for x (> 0) outside [lo, hi]: the log of the ratio to the nearer bound.
+inline double band_penalty(double x, double lo, double hi) {
+  if (!(x > 0)) return 10.0;
+  if (x < lo) return std::log(lo / x);
+  if (x > hi) return std::log(x / hi);
+  return 0.0;
+}
 
+/// @brief Horizontal part of a vector (canonical frame: y is up).
+inline Eigen::Vector3d horizontal(const Eigen::Vector3d& v) { return Eigen::Vector3d(v.x(), 0.0, v.z()); }
 
-#include <algorithm>
+/// @brief Arc length on q of the point of q closest to x.
+inline double closest_arc(const Polyline& q, const Eigen::Vector3d& x) {
+  double best = 1e300, s = 0;
+  for (std::size_t i = 0; i + 1 < q.size(); ++i) {
+    const Eigen::Vector3d d = q.p[i + 1] - q.p[i];
+    const double l2 = d.squaredNorm();
+    const double t = l2 > 0 ? std::clamp((x - q.p[i]).dot(d) / l2, 0.0, 1.0) : 0.0;
+    const double e = (q.p[i] + t * d - x).squaredNorm();
+    if (e < best) {
+      best = e;
+      s = q.s[i] + t * std::sqrt(l2);
+    }
+  }
+  return s;
+}
 
-namespace chibi::detail {
+/// @brief Narrowing along q between arc lengths a and b: with m the widest point of the second
+///        half (a head's centre), the narrowest point between a and m over the smaller of the widest
+///        radius before it and the radius at m (1 = no narrowing). `where` gets its arc length.
+inline double narrowing(const Polyline& q, double a, double b, double* where = nullptr) {
+  const std::size_t i0 = q.index_at(a), i1 = q.index_at(b);
+  if (i1 <= i0 + 3) return 1.0;
+  std::size_t imax = (i0 + i1) / 2;
+  for (std::size_t i = (i0 + i1) / 2; i <= i1; ++i)
+    if (q.r[i] > q.r[imax]) imax = i;
+  if (imax <= i0 + 1) return 1.0;
+  std::size_t im = i0 + 1;
+  for (std::size_t i = i0 + 1; i < imax; ++i)
+    if (q.r[i] < q.r[im]) im = i;
+  float before = 0;
+  for (std::size_t i = i0; i <= im; ++i) before = std::max(before, q.r[i]);
+  if (where) *where = q.s[im];
+  const float m = std::min(before, q.r[imax]);
+  return m > 0 ? std::min(1.0, double(q.r[im]) / double(m)) : 1.0;
+}
 
-/// @brief Result of closest_point_on_segment.
-template <class Scalar>
-struct SegmentPoint {
-  Vec3<Scalar> point;       ///< closest point a + t (b - a) of the segment
-  Scalar t;                 ///< its parameter in [0, 1] (0 at a, 1 at b)
-  Scalar squared_distance;  ///< |p - point|^2
+/// @brief Arc length where q, going from its narrowest point between a and b towards the widest
+///        point of the second half, has risen by `frac` of the difference of their radii.
+inline double rise_after_narrowest(const Polyline& q, double a, double b, double frac) {
+  const std::size_t i0 = q.index_at(a), i1 = q.index_at(b);
+  if (i1 <= i0 + 3) return q.s[i0];
+  std::size_t imax = (i0 + i1) / 2;
+  for (std::size_t i = (i0 + i1) / 2; i <= i1; ++i)
+    if (q.r[i] > q.r[imax]) imax = i;
+  std::size_t im = i0;
+  for (std::size_t i = i0; i < imax; ++i)
+    if (q.r[i] <= q.r[im]) im = i;
+  const float thr = q.r[im] + static_cast<float>(frac) * (q.r[imax] - q.r[im]);
+  for (std::size_t i = im; i <= imax; ++i)
+    if (q.r[i] >= thr) return q.s[i];
+  return q.s[imax];
+}
+
+/// @brief The base of a head at the end of q (q runs towards the head's tip, `a` bounds the search
+///        away from the tip): walking back from the tip, past the widest point of the head
+///        (cranium) to the narrowest point of the neck, the arc length where the radius has risen
+///        `frac` of the way from that narrowest radius back to the cranium's. When the path never
+///        narrows and widens again (a head no wider than its neck), -1.
+inline double head_base(const Polyline& q, double a, double frac) {
+  if (q.size() < 3) return q.length();
+  const std::size_t i0 = q.index_at(a);
+  std::size_t imax = q.size() - 1, imin = q.size() - 1;
+  int state = 0;  // 0: rising into the cranium, 1: falling into the neck, 2: rising again
+  for (std::size_t i = q.size() - 1; i-- > i0;) {
+    const float r = q.r[i];
+    if (state == 0) {
+      if (r >= q.r[imax]) imax = i;
+      else if (r < 0.97f * q.r[imax]) { state = 1; imin = i; }
+    } else if (state == 1) {
+      if (r <= q.r[imin]) imin = i;
+      else if (r > q.r[imin] + 0.03f * q.r[imax]) { state = 2; break; }
+    }
+  }
+  if (state != 2) return -1.0;  // no clear neck
+  const float thr = q.r[imin] + static_cast<float>(frac) * (q.r[imax] - q.r[imin]);
+  for (std::size_t i = imin; i <= imax; ++i)
+    if (q.r[i] >= thr) return q.s[i];
+  return q.s[imax];
+}
+
+/// @brief The point of q between arc lengths a and b farthest from the chord q(a) q(b), or the
+///        point at fraction `frac` of [a, b] when the path is nearly straight there.
+inline Eigen::Vector3d bend_point(const Polyline& q, double a, double b, double frac, double window = 0.2) {
+  const Eigen::Vector3d A = q.at(a), B = q.at(b);
+  const double chord = (B - A).norm();
+  const double lo = a + (0.5 - window) * (b - a), hi = a + (0.5 + window) * (b - a);
+  double best = -1, bs = a + frac * (b - a);
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    if (q.s[i] < lo || q.s[i] > hi) continue;
+    const Eigen::Vector3d x = q.p[i];
+    const Eigen::Vector3d d = B - A;
+    const double t = chord > 0 ? std::clamp((x - A).dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
+    const double e = (A + t * d - x).norm();
+    if (e > best) {
+      best = e;
+      if (e > std::max(0.1 * chord, 2.5 * (q.size() > 1 ? q.s[1] - q.s[0] : 0.0))) bs = q.s[i];
+    }
+  }
+  return q.at(bs);
+}
+
+/// @brief First arc length from the far end of q (going back) where the height reaches y.
+inline double arc_from_end_at_height(const Polyline& q, double y) {
+  for (std::size_t i = q.size(); i-- > 0;)
+    if (q.p[i].y() >= y) return q.s[i];
+  return 0.0;
+}
+
+/// @brief Arc length on q where the height first drops to y (q descending), clamped.
+inline double arc_from_start_at_height(const Polyline& q, double y) {
+  for (std::size_t i = 0; i + 1 < q.size(); ++i)
+    if (q.p[i + 1].y() <= y) {
+      const double dy = q.p[i].y() - q.p[i + 1].y();
+      const double t = dy > 0 ? std::clamp((q.p[i].y() - y) / dy, 0.0, 1.0) : 0.0;
+      return q.s[i] + t * (q.s[i + 1] - q.s[i]);
+    }
+  return q.length();
+}
+
+/// @brief Arc length on q where the height first reaches y (q rising), clamped.
+inline double arc_at_height(const Polyline& q, double y) {
+  for (std::size_t i = 0; i + 1 < q.size(); ++i)
+    if (q.p[i + 1].y() >= y) {
+      const double dy = q.p[i + 1].y() - q.p[i].y();
+      const double t = dy > 0 ? std::clamp((y - q.p[i].y()) / dy, 0.0, 1.0) : 0.0;
+      return q.s[i] + t * (q.s[i + 1] - q.s[i]);
+    }
+  return q.length();
+}
+
+/// @brief Scanning down from y0 to y1 one cell at a time, the first height at which the two
+///        descending paths a and b lie in different pieces of the solid's horizontal section
+///        (within `extra` beyond their distance); -infinity when they never do.
+inline double parting_height(const EmbedSpace& s, const Polyline& a, const Polyline& b, double y0, double y1, double extra) {
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
+  for (double y = y0; y > y1; y -= s.h()) {
+    const Eigen::Vector3d p0 = a.at(arc_from_start_at_height(a, y)), p1 = b.at(arc_from_start_at_height(b, y));
+    if (!s.section(p0, up, (p1 - p0).norm() + extra, &p1).reached) return y;
+  }
+  return -std::numeric_limits<double>::infinity();
+}
+
+/// @brief Where two paths from the same root part: the number of leading voxels of a that stay
+///        within max(1.5 cells, r / 2) of b (so parallel paths through thick parts count as one).
+inline std::size_t common_prefix(const EmbedSpace& s, const std::vector<int>& a, const std::vector<int>& b) {
+  std::size_t k = 0;
+  std::size_t j0 = 0;  // b is searched from about where the last match was
+  for (; k < a.size(); ++k) {
+    const Eigen::Vector3d x = s.sg.position(a[k]);
+    const double tol = std::max(1.5 * s.h(), 0.5 * double(s.sg.r[static_cast<std::size_t>(a[k])]) * s.h());
+    double best = 1e300;
+    std::size_t bj = j0;
+    for (std::size_t j = j0; j < b.size(); ++j) {
+      const double d = (s.sg.position(b[j]) - x).norm();
+      if (d < best) { best = d; bj = j; }
+    }
+    if (best > tol) break;
+    j0 = bj;
+  }
+  return k;
+}
+
+/// @brief Distance from p to leaf l's branch (the path from the leaf to its junction).
+inline double branch_distance(const EmbedSpace& s, int l, const Eigen::Vector3d& p) {
+  double best = (s.node_pos(l) - p).norm();
+  if (s.adj[static_cast<std::size_t>(l)].empty()) return best;
+  const Polyline q = s.path(l, s.adj[static_cast<std::size_t>(l)].front().first);
+  for (const auto& x : q.p) best = std::min(best, (x - p).norm());
+  return best;
+}
+
+/// @brief Cost of the user's hints for extremity roles: 20 * (distance / height) from each hinted
+///        joint to the branch of the leaf given that role; a left/right pair of leaves takes the
+///        better of its two matchings. `roles` maps a joint name without side to the leaf (or pair).
+struct HintCache {
+  std::unordered_map<long long, double> d;  // (leaf, hint index) -> branch distance
+  double get(const EmbedSpace& s, int leaf, std::size_t hint) {
+    const long long key = static_cast<long long>(leaf) * 64 + static_cast<long long>(hint);
+    const auto it = d.find(key);
+    if (it != d.end()) return it->second;
+    return d[key] = branch_distance(s, leaf, s.hints[hint].second);
+  }
 };
+inline double hint_cost(const EmbedSpace& s, HintCache& cache, const std::string& role, int a, int b = -1) {
+  double e = 0;
+  double dl = -1, dr = -1, dl2 = -1, dr2 = -1;
+  for (std::size_t k = 0; k < s.hints.size(); ++k) {
+    const std::string& n = s.hints[k].first;
+    if (b < 0) {
+      if (n == role) e += 20.0 * cache.get(s, a, k) / s.H;
+      continue;
+    }
+    if (n == role + "_l") { dl = cache.get(s, a, k); dl2 = cache.get(s, b, k); }
+    if (n == role + "_r") { dr = cache.get(s, b, k); dr2 = cache.get(s, a, k); }
+  }
+  if (b >= 0) {
+    // matching a -> left, b -> right, or the other way
+    const double m1 = (dl >= 0 ? dl : 0) + (dr >= 0 ? dr : 0), m2 = (dl2 >= 0 ? dl2 : 0) + (dr2 >= 0 ? dr2 : 0);
+    e += 20.0 * std::min(m1, m2) / s.H;
+  }
+  return e;
+}
 
-/// @brief Closest point of the segment [a, b] to p, with its parameter t in [0, 1].
-/// @param[in] p query point
-/// @param[in] a segment start (t = 0)
-/// @param[in] b segment end (t = 1)
-/// @return the closest point, t and the squared distance. A degenerate segment (a == b) gives t = 0.
-///         The end points are returned exactly (t == 0 gives a, t == 1 gives b), so two bones
-///         meeting at a joint give bit-identical distances to points whose closest point is that joint.
-template <class Scalar>
-SegmentPoint<Scalar> closest_point_on_segment(const Vec3<Scalar>& p, const Vec3<Scalar>& a,
-                                              const Vec3<Scalar>& b) {
-  const Vec3<Scalar> ab = b - a;
-  const Scalar len2 = ab.squaredNorm();
-  Scalar t = Scalar(0);
-  if (len2 > Scalar(0)) t = std::clamp((p - a).dot(ab) / len2, Scalar(0), Scalar(1));
-  SegmentPoint<Scalar> r;
-  r.t = t;
-  if (t <= Scalar(0))
-    r.point = a;
-  else if (t >= Scalar(1))
-    r.point = b;
-  else
-    r.point = a + t * ab;
-  r.squared_distance = (p - r.point).squaredNorm();
-  return r;
+/// @brief Candidate leaves: the k most important, plus the extreme leaf in each of 14 directions
+///        (axes and diagonals; a hand hanging by the body is the most lateral leaf even when the
+///        extraction tree splits its arm into short branches).
+inline std::vector<int> top_leaves(const EmbedSpace& s, std::size_t k) {
+  std::vector<int> c = s.leaves;
+  std::sort(c.begin(), c.end(), [&](int a, int b) { return s.importance[static_cast<std::size_t>(a)] > s.importance[static_cast<std::size_t>(b)]; });
+  if (c.size() > k) c.resize(k);
+  for (int dx = -1; dx <= 1; ++dx)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dz = -1; dz <= 1; ++dz) {
+        const int nz = (dx != 0) + (dy != 0) + (dz != 0);
+        if (nz != 1 && nz != 3) continue;
+        const Eigen::Vector3d d(dx, dy, dz);
+        int best = -1;
+        for (int l : s.leaves)
+          if (best < 0 || s.node_pos(l).dot(d) > s.node_pos(best).dot(d)) best = l;
+        if (best >= 0 && std::find(c.begin(), c.end(), best) == c.end()) c.push_back(best);
+      }
+  return c;
 }
 
 }  // namespace chibi::detail
-// end chibi/detail/segment.hpp
+// end chibi/embed/detail/fit.hpp
 
 #include <Eigen/Core>
-#include <Eigen/SparseCholesky>
-#include <Eigen/SparseCore>
 
 #include <algorithm>
-#include <atomic>
+#include <cmath>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+namespace chibi::detail {
+
+/// @brief The extremity assignment of a human.
+struct HumanChoice {
+  int foot[2] = {-1, -1}, hand[2] = {-1, -1}, head = -1, pelvis = -1, chest = -1, neck_base = -1;
+  bool hands_pinned = false;  ///< the hands were fixed by hints (the arm terms are not scored)
+  double cost = std::numeric_limits<double>::infinity();
+};
+
+
+/// @brief Scores one human assignment (lower is better); infinity when it is not a human layout.
+///        `terms`, when given, receives the weighted cost terms (for diagnostics).
+inline double score_human(const EmbedSpace& s, HumanChoice& c, std::vector<std::pair<const char*, double>>* terms = nullptr,
+                          std::unordered_map<long long, double>* cache = nullptr, HintCache* hints = nullptr) {
+  const double H = s.H, inf = std::numeric_limits<double>::infinity();
+  const int f1 = c.foot[0], f2 = c.foot[1], a1 = c.hand[0], a2 = c.hand[1], h = c.head;
+  const int P = s.median(f1, f2, h);
+  if (P == f1 || P == f2 || P == h) return inf;
+  // where each arm joins the central line (pelvis junction -> head)
+  const int m1 = s.median(a1, h, P), m2 = s.median(a2, h, P);
+  if (!c.hands_pinned && (m1 == a1 || m2 == a2 || m1 == h || m2 == h)) return inf;
+  const int C = s.dist_nodes(m1, P) >= s.dist_nodes(m2, P) ? m1 : m2;  // the upper one
+  c.pelvis = P;
+  c.chest = C;
+  c.neck_base = C;
+  const Eigen::Vector3d pf1 = s.node_pos(f1), pf2 = s.node_pos(f2), pa1 = s.node_pos(a1), pa2 = s.node_pos(a2),
+                        ph = s.node_pos(h), pP = s.node_pos(P), pC = 0.5 * (s.node_pos(m1) + s.node_pos(m2));
+  const double Lf1 = s.dist_nodes(f1, P) / H, Lf2 = s.dist_nodes(f2, P) / H;
+  const double La1 = s.dist_nodes(a1, m1) / H, La2 = s.dist_nodes(a2, m2) / H;
+  const double Lt = 0.5 * (s.dist_nodes(P, m1) + s.dist_nodes(P, m2)) / H, Lh = s.dist_nodes(C, h) / H, Lc = s.dist_nodes(m1, m2) / H;
+  // the legs must part below the arms: each foot's path to the head passes the pelvis junction
+  const double knot = s.dist_nodes(s.median(f1, f2, a1), P) / H + s.dist_nodes(s.median(f1, f2, a2), P) / H;
+  const Eigen::Vector3d ha = horizontal(pa1 - pa2), hf = horizontal(pf1 - pf2);
+  const double rise = s.yrel(pC) - s.yrel(pP);
+  double neck = 1.0;
+  {
+    const long long key = static_cast<long long>(C) * s.n + h;
+    const auto it = cache ? cache->find(key) : std::unordered_map<long long, double>::iterator{};
+    if (cache && it != cache->end()) {
+      neck = it->second;
+    } else {
+      const Polyline q = s.path(C, h);
+      neck = narrowing(q, 0.0, q.length());
+      if (cache) (*cache)[key] = neck;
+    }
+  }
+  double weak = 0;
+  for (int l : {f1, f2, a1, a2, h}) weak += std::max(0.0, 1.0 - s.importance[static_cast<std::size_t>(l)] / (0.25 * H));
+  const std::pair<const char*, double> t[] = {
+      {"feet low", 4.0 * (s.yrel(pf1) + s.yrel(pf2))},
+      {"head high", 3.0 * (1.0 - s.yrel(ph))},
+      {"equal lengths", 2.0 * (std::abs(Lf1 - Lf2) / (Lf1 + Lf2) + std::abs(La1 - La2) / (La1 + La2))},
+      {"one chest", 4.0 * Lc + 6.0 * knot},
+      {"hands symmetric", horizontal(0.5 * (pa1 + pa2) - pC).norm() / std::max(ha.norm(), 0.05 * H)},
+      {"feet symmetric", 0.5 * horizontal(0.5 * (pf1 + pf2) - pP).norm() / std::max(hf.norm(), 0.05 * H)},
+      {"proportions", 3.0 * (band_penalty(std::min(Lf1, Lf2), 0.1, 0.75) + band_penalty(std::min(La1, La2), 0.1, 0.8) +
+                             band_penalty(Lt, 0.04, 0.55) + band_penalty(Lh, 0.1, 0.75) + band_penalty(s.yrel(pP), 0.08, 0.7))},
+      {"chest above pelvis", rise < 0.04 ? 4.0 * (0.04 - rise) / 0.04 : 0.0},
+      {"neck", 1.0 * neck},
+      {"arms vs legs", 2.0 * band_penalty((La1 + La2) / (Lf1 + Lf2), 0.5, 2.0)},
+      {"head vs body", 2.0 * band_penalty(Lh / std::max(Lt, 1e-9), 0.5, 15.0)},
+      {"weak extremities", 1.0 * weak},
+      {"hints", hints && !s.hints.empty() ? hint_cost(s, *hints, "head", h) + hint_cost(s, *hints, "wrist", a1, a2) +
+                                                hint_cost(s, *hints, "ankle", f1, f2)
+                                          : 0.0},
+  };
+  double e = 0;
+  for (const auto& x : t) {
+    const std::string n = x.first;
+    const bool arm_term = n == "one chest" || n == "hands symmetric" || n == "proportions" || n == "chest above pelvis" ||
+                          n == "arms vs legs" || n == "head vs body" || n == "equal lengths" || n == "neck";
+    if (c.hands_pinned && arm_term) continue;
+    e += x.second;
+  }
+  if (c.hands_pinned)  // the legs' proportions still count
+    e += 3.0 * (band_penalty(std::min(Lf1, Lf2), 0.1, 0.75) + band_penalty(s.yrel(pP), 0.08, 0.7)) + 2.0 * std::abs(Lf1 - Lf2) / (Lf1 + Lf2);
+  if (terms) terms->assign(std::begin(t), std::end(t));
+  return e;
+}
+
+/// @brief Exhaustive search over the candidate leaves.
+inline HumanChoice choose_human(const EmbedSpace& s) {
+  std::vector<int> cand = top_leaves(s, 12);
+  std::unordered_map<long long, double> neck_cache;  // narrowing of the path chest -> head
+  HintCache hint_cache;
+  // hints for both wrists pin the hands to the leaves nearest them (an arm lying against the body
+  // joins the extraction tree anywhere, so the arm terms would not be fair)
+  int pinned[2] = {-1, -1};
+  {
+    std::size_t hl = s.hints.size(), hr = s.hints.size();
+    for (std::size_t k = 0; k < s.hints.size(); ++k) {
+      if (s.hints[k].first == "wrist_l") hl = k;
+      if (s.hints[k].first == "wrist_r") hr = k;
+    }
+    if (hl < s.hints.size() && hr < s.hints.size()) {
+      for (int side = 0; side < 2; ++side) {
+        const std::size_t k = side == 0 ? hl : hr;
+        double bd = std::numeric_limits<double>::infinity();
+        for (int l : s.leaves) {
+          if (l == pinned[0]) continue;
+          const double d = hint_cache.get(s, l, k);
+          if (d < bd) { bd = d; pinned[side] = l; }
+        }
+      }
+      for (int l : pinned)
+        if (l >= 0 && std::find(cand.begin(), cand.end(), l) == cand.end()) cand.push_back(l);
+    }
+  }
+  const bool pin = pinned[0] >= 0 && pinned[1] >= 0;
+  HumanChoice best;
+  const std::size_t m = cand.size();
+  for (std::size_t i = 0; i < m; ++i)
+    for (std::size_t j = i + 1; j < m; ++j) {
+      const int f1 = cand[i], f2 = cand[j];
+      if (s.yrel(s.node_pos(f1)) > 0.3 || s.yrel(s.node_pos(f2)) > 0.3) continue;
+      for (std::size_t k = 0; k < m; ++k) {
+        const int h = cand[k];
+        if (h == f1 || h == f2) continue;
+        for (std::size_t a = 0; a < m; ++a)
+          for (std::size_t b = a + 1; b < m; ++b) {
+            const int a1 = pin ? pinned[0] : cand[a], a2 = pin ? pinned[1] : cand[b];
+            if (pin && (a > 0 || b > 1)) continue;  // one pass when the hands are pinned
+            if (a1 == f1 || a1 == f2 || a1 == h || a2 == f1 || a2 == f2 || a2 == h) continue;
+            HumanChoice c;
+            c.foot[0] = f1;
+            c.foot[1] = f2;
+            c.hand[0] = a1;
+            c.hand[1] = a2;
+            c.head = h;
+            c.hands_pinned = pin;
+            c.cost = score_human(s, c, nullptr, &neck_cache, &hint_cache);
+            if (c.cost < best.cost) best = c;
+          }
+      }
+    }
+  return best;
+}
+
+/// @brief Joint positions of a human before the sides are named (index 0/1 = the two members of a pair).
+struct HumanPlacement {
+  Eigen::Vector3d pelvis, spine, chest, neck, head;
+  Eigen::Vector3d shoulder[2], elbow[2], wrist[2], hip[2], knee[2], ankle[2];
+  Eigen::Vector3d toe[2], hand_tip[2];  ///< the extremity leaves (for the front detection)
+  Polyline central, leg[2], arm[2];      ///< crotch -> head top, crotch -> toe, chest -> hand tip
+  double crotch_y = 0, r_thigh = 0, s_jump[2] = {0, 0};
+  Eigen::Vector3d lateral = Eigen::Vector3d::UnitX();  ///< unit, horizontal, from member 1 towards member 0 of the pairs
+  MirrorPlane mirror;                                   ///< the solid's best vertical mirror plane
+  bool legs_part = false;  ///< the two legs are separate somewhere above the ground
+  bool arm_on_body[2] = {false, false};  ///< the arm's path ran through the torso (arm lying against it)
+  bool arms_on_body = false;             ///< both arms' paths parted low in the torso: placed by the torso
+};
+
+
+
+
+
+
+/// @brief Places the human joints for a chosen assignment. All paths are taken in the centred
+///        shortest-path tree rooted at the head, so the two arms part at the chest and the two
+///        legs at the crotch whatever the shape of the extraction tree.
+inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
+  HumanPlacement out;
+  const double H = s.H, h = s.h();
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
+  const std::vector<int> par = centred_tree(s.sg, s.cs.nodes[static_cast<std::size_t>(c.head)].voxel);
+  auto from_head = [&](int node) {
+    std::vector<int> p = path_to_root(par, s.cs.nodes[static_cast<std::size_t>(node)].voxel);
+    std::reverse(p.begin(), p.end());
+    return p;
+  };
+  const std::vector<int> F[2] = {from_head(c.foot[0]), from_head(c.foot[1])};
+  const std::vector<int> A[2] = {from_head(c.hand[0]), from_head(c.hand[1])};
+  const std::size_t kf = std::max<std::size_t>(1, common_prefix(s, F[0], F[1]));
+  const std::size_t ka = std::max<std::size_t>(1, common_prefix(s, A[0], A[1]));
+  const Polyline central = s.line(std::vector<int>(F[0].rbegin() + static_cast<long>(F[0].size() - kf), F[0].rend()));  // crotch -> head
+  // legs
+  double r_thigh = 0;
+  Polyline leg[2];
+  for (int i = 0; i < 2; ++i) {
+    leg[i] = s.line(std::vector<int>(F[i].begin() + static_cast<long>(kf - 1), F[i].end()));
+    const Polyline& q = leg[i];
+    for (std::size_t k = 0; k < q.size(); ++k)
+      if (q.s[k] >= 0.25 * q.length() && q.s[k] <= 0.45 * q.length()) r_thigh = std::max(r_thigh, double(q.r[k]));
+    out.toe[i] = q.p.back();
+  }
+  // crotch: going down from where the leg paths part, the first height at which the two legs are
+  // separate in the horizontal section; the hip joints are about a thigh radius higher
+  {
+    const double y0 = std::min(leg[0].p.front().y(), leg[1].p.front().y());
+    const double yp = parting_height(s, leg[0], leg[1], y0, s.ymin + 0.03 * H, 2 * r_thigh + 2 * h);
+    out.legs_part = std::isfinite(yp);
+    out.crotch_y = out.legs_part ? std::max(yp, s.ymin + 0.08 * H) : s.ymin + 0.08 * H;
+  }
+  out.r_thigh = r_thigh;
+  // neck: a little above the narrowest point of the central path in its upper part
+  const double s_top = central.length();
+  double s_narrow = 0.75 * s_top;
+  const double y_div = 0.5 * (s.sg.position(A[0][ka - 1]).y() + s.sg.position(A[1][ka - 1]).y());
+  narrowing(central, arc_at_height(central, y_div - 0.02 * H), s_top - 0.02 * H, &s_narrow);
+  const double y_top = std::max(central.p.back().y() + 0.5 * h, central.at(s_narrow).y() + 2 * h);
+  const double y_narrow = central.at(s_narrow).y();
+  out.neck = central.at(arc_at_height(central, y_narrow + 0.08 * (y_top - y_narrow)));
+  const double y_pelvis = out.crotch_y + 0.08 * (out.neck.y() - s.ymin);
+  for (int i = 0; i < 2; ++i) {
+    const Polyline& q = leg[i];
+    // thigh axis from the upper-middle part of the leg, extended up to the pelvis height
+    const double sc = arc_from_start_at_height(q, out.crotch_y);
+    const double a0 = sc + 0.1 * (q.length() - sc), a1 = sc + 0.35 * (q.length() - sc);
+    Eigen::Vector3d m = Eigen::Vector3d::Zero();
+    int cnt = 0;
+    const Eigen::Vector3d d = (q.at(a1) - q.at(a0)).normalized();
+    for (std::size_t k = 0; k < q.size(); ++k)
+      if (q.s[k] >= a0 && q.s[k] <= a1) { m += q.p[k]; ++cnt; }
+    m /= std::max(cnt, 1);
+    if (std::abs(d.y()) > 0.4) {
+      out.hip[i] = m + d * ((y_pelvis - m.y()) / d.y());
+    } else {  // no thigh to follow (the body sits on its feet): above the crotch point
+      out.hip[i] = q.at(sc);
+      const Eigen::Vector3d up_hip(out.hip[i].x(), y_pelvis, out.hip[i].z());
+      if (s.voxel_at(up_hip) >= 0) out.hip[i] = up_hip;
+    }
+  }
+  // ankles: on the shin's axis (through the centres of two horizontal sections of the lower leg),
+  // at 4% of the height (the foot itself reaches forward of it); knees at the bend or half way
+  // between hip and ankle
+  for (int i = 0; i < 2; ++i) {
+    const Polyline& q = leg[i];
+    const double ya = s.ymin + 0.04 * H, span = out.crotch_y - ya;
+    auto axis_at = [&](double y) {
+      const Eigen::Vector3d p = q.at(arc_from_start_at_height(q, y));
+      return s.section_centroid(p, up, std::max(2.0 * s.radius_at(p), 2.5 * h));
+    };
+    const Eigen::Vector3d c1 = axis_at(ya + 0.2 * span), c2 = axis_at(ya + 0.4 * span);
+    const Eigen::Vector3d d = c2 - c1;
+    if (span < 0.12 * H)  // legs too short for a shin: straight below the hip
+      out.ankle[i] = Eigen::Vector3d(out.hip[i].x(), ya, out.hip[i].z());
+    else
+      out.ankle[i] = d.y() > 0.5 * d.norm() ? Eigen::Vector3d(c1 + d * ((ya - c1.y()) / d.y())) : Eigen::Vector3d(c1.x(), ya, c1.z());
+    if (s.voxel_at(out.ankle[i]) < 0) out.ankle[i] = s.section_centroid(q.at(arc_from_end_at_height(q, ya)), up, 2.5 * h);
+    const double sh = closest_arc(q, out.hip[i]), sa = closest_arc(q, out.ankle[i]);
+    Eigen::Vector3d k = bend_point(q, sh, sa, 0.5);
+    if ((k - q.at(0.5 * (sh + sa))).norm() < 1e-12) {  // no bend: half way between the joints
+      const Eigen::Vector3d m = 0.5 * (out.hip[i] + out.ankle[i]);
+      k = q.at(closest_arc(q, m));
+      k.y() = m.y();
+      if (s.voxel_at(k) < 0) k = q.at(closest_arc(q, m));
+    }
+    out.knee[i] = s.section_centroid(k, q.tangent(closest_arc(q, k), 2 * h), std::max(2.0 * s.radius_at(k), 2.5 * h));
+  }
+  out.pelvis = 0.5 * (out.hip[0] + out.hip[1]);
+  // arms, from where they part; the shoulder is where the section orthogonal to the arm path
+  // stops being the arm's (it takes in the torso), the elbow and wrist at arm proportions
+  for (int i = 0; i < 2; ++i) {
+    const Polyline q = s.line(std::vector<int>(A[i].begin() + static_cast<long>(ka - 1), A[i].end()));
+    out.arm[i] = q;
+    const double L = q.length();
+    out.hand_tip[i] = q.p.back();
+    const double reach = 0.15 * H;
+    std::vector<int> area;
+    for (double t = 0.5 * L; t <= 0.8 * L; t += h) area.push_back(s.section(q.at(t), q.tangent(t, 2 * h), reach).cells);
+    std::sort(area.begin(), area.end());
+    const double typical = area.empty() ? 1.0 : double(area[area.size() / 2]);
+    double s_jump = 0;
+    for (double t = 0.5 * L; t > 0; t -= h)
+      if (s.section(q.at(t), q.tangent(t, 2 * h), reach).cells > 2.5 * typical) { s_jump = t; break; }
+    out.s_jump[i] = s_jump;
+    std::vector<float> ra;
+    for (std::size_t k = 0; k < q.size(); ++k)
+      if (q.s[k] >= s_jump && q.s[k] <= s_jump + 0.3 * (L - s_jump)) ra.push_back(q.r[k]);
+    std::sort(ra.begin(), ra.end());
+    const double r_arm = ra.empty() ? h : double(ra[ra.size() / 2]);
+    double s_sh = std::max(0.0, s_jump - r_arm);
+    // an arm that hangs or rises: the path turns at the shoulder, from going out of the chest to
+    // going along the arm; take that corner when it is clear and nearer the body
+    {
+      const Eigen::Vector3d A0 = q.p.front(), B0 = q.at(0.6 * L);
+      const Eigen::Vector3d d = B0 - A0;
+      double best = 0, bs = -1;
+      for (std::size_t k = 0; k < q.size() && q.s[k] < 0.6 * L; ++k) {
+        const double t = std::clamp((q.p[k] - A0).dot(d) / d.squaredNorm(), 0.0, 1.0);
+        const double e = (A0 + t * d - q.p[k]).norm();
+        if (e > best) { best = e; bs = q.s[k]; }
+      }
+      // (the arm beyond the corner steeper than the way to it: not a T-pose arm's path coming
+      // down from the neck to the shoulder line)
+      const Eigen::Vector3d before = (q.at(bs) - A0).normalized(), after = (B0 - q.at(bs)).normalized();
+      if (bs > 0 && best > 0.1 * d.norm() && bs < s_sh && std::abs(after.y()) > std::abs(before.y()) + 0.2) s_sh = bs;
+    }
+    out.shoulder[i] = q.at(s_sh);
+    const double se = s_sh + 0.42 * (L - s_sh), sw = s_sh + 0.76 * (L - s_sh);
+    const Eigen::Vector3d e = bend_point(q, s_sh, sw, (se - s_sh) / (sw - s_sh));
+    out.elbow[i] = s.section_centroid(e, q.tangent(closest_arc(q, e), 2 * h), std::max(2.0 * s.radius_at(e), 2.5 * h));
+    const Eigen::Vector3d w = q.at(sw);
+    out.wrist[i] = s.section_centroid(w, q.tangent(sw, 2 * h), std::max(2.0 * s.radius_at(w), 2.5 * h));
+    // an arm lying against the body: its path runs through the torso, much thicker than the
+    // forearm; then the shoulder is at the outside of the body's horizontal section at the chest
+    // (one arm's radius in) and the elbow half way to the wrist
+    std::vector<float> rm, rf;
+    for (std::size_t k = 0; k < q.size(); ++k) {
+      const double t = (q.s[k] - s_sh) / std::max(sw - s_sh, 1e-12);
+      if (t >= 0.25 && t <= 0.75) rm.push_back(q.r[k]);
+      if (t >= 0.8 && t <= 1.0) rf.push_back(q.r[k]);
+    }
+    std::sort(rm.begin(), rm.end());
+    std::sort(rf.begin(), rf.end());
+    if (!rm.empty() && !rf.empty() && rm[rm.size() / 2] > 1.8f * rf[rf.size() / 2]) {
+      out.arm_on_body[i] = true;
+      const double r_fore = rf[rf.size() / 2];
+      Eigen::Vector3d c = q.p.front();
+      c.y() -= 0.02 * H;
+      Eigen::Vector3d side = horizontal(out.wrist[i] - c);
+      if (side.norm() > 0) {
+        side.normalize();
+        const auto sec = s.section(c, up, 0.35 * H, nullptr, &side);
+        if (std::isfinite(sec.extent) && sec.extent > 2.0 * r_fore) {
+          const Eigen::Vector3d sh = c + (sec.extent - 1.5 * r_fore) * side;
+          if (s.voxel_at(sh) >= 0) out.shoulder[i] = sh;
+        }
+      }
+      Eigen::Vector3d mid = 0.5 * (out.shoulder[i] + out.wrist[i]);
+      if (s.voxel_at(mid) < 0) mid = s.section_centroid(mid, up, 0.05 * H);
+      if (s.voxel_at(mid) >= 0) out.elbow[i] = mid;
+    }
+  }
+  // the body's lateral axis: the normal of the solid's mirror plane when it has one, else the
+  // line through the hips and the shoulders
+  {
+    Eigen::Vector3d lat = horizontal(out.hip[0] - out.hip[1]);
+    const Eigen::Vector3d lat_arm = horizontal(out.shoulder[0] - out.shoulder[1]);
+    lat += lat.dot(lat_arm) >= 0 ? lat_arm : Eigen::Vector3d(-lat_arm);
+    if (lat.norm() < 1e-12) lat = Eigen::Vector3d::UnitX();
+    lat.normalize();
+    const MirrorPlane mp = mirror_plane(s, 0.25 * (out.hip[0] + out.hip[1] + out.shoulder[0] + out.shoulder[1]), lat);
+    out.mirror = mp;
+    if (mp.overlap > 0.75) lat = mp.normal.dot(lat) >= 0 ? mp.normal : Eigen::Vector3d(-mp.normal);
+    out.lateral = lat;
+  }
+  // arms whose centred paths part only low in the torso lie against the body all along: place
+  // them by the torso instead (shoulders at the outside of the chest's section, elbows half way
+  // to the wrists, wrists a quarter of the arm up from the hand tips)
+  out.arms_on_body = y_div < out.crotch_y + 0.5 * (out.neck.y() - out.crotch_y);
+  if (out.arms_on_body) {
+    const double yc = out.crotch_y + 0.75 * (out.neck.y() - out.crotch_y);
+    const Eigen::Vector3d c = central.at(arc_at_height(central, yc));
+    for (int i = 0; i < 2; ++i) {
+      Eigen::Vector3d side = horizontal(out.hand_tip[i] - c);
+      const double dl = side.dot(out.lateral);
+      side = dl >= 0 ? out.lateral : Eigen::Vector3d(-out.lateral);
+      std::vector<float> rf;
+      const Polyline& q = out.arm[i];
+      for (std::size_t k = 0; k < q.size(); ++k)
+        if (q.s[k] > q.length() - 0.1 * H) rf.push_back(q.r[k]);
+      std::sort(rf.begin(), rf.end());
+      const double r_fore = rf.empty() ? 2 * h : double(rf[rf.size() / 2]);
+      const auto sec = s.section(c, up, 0.4 * H, nullptr, &side);
+      Eigen::Vector3d sh = c + std::max(0.0, sec.extent - 1.5 * r_fore) * side;
+      if (s.voxel_at(sh) < 0) sh = c + 0.5 * std::max(0.0, sec.extent) * side;
+      out.shoulder[i] = sh;
+      Eigen::Vector3d w = out.hand_tip[i] + 0.24 * (sh - out.hand_tip[i]);
+      if (s.voxel_at(w) < 0) w = q.at(q.length() - 0.24 * (sh - out.hand_tip[i]).norm());
+      out.wrist[i] = w;
+      Eigen::Vector3d e = 0.5 * (sh + w);
+      if (s.voxel_at(e) < 0) e = s.section_centroid(e, up, 0.06 * H);
+      out.elbow[i] = e;
+    }
+  }
+  // the shoulders belong to the torso, not to the pose: make them mirror images across the body
+  // (same height, same distance out, same depth), where that keeps them inside
+  {
+    const Eigen::Vector3d lat = out.lateral;
+    {
+      const Eigen::Vector3d fwd = lat.cross(up);
+      Eigen::Vector3d c = 0.5 * (out.hip[0] + out.hip[1]);
+      if (out.mirror.overlap > 0.75) c -= (c - out.mirror.point).dot(lat) * lat;  // on the mirror plane
+      const double u0 = (out.shoulder[0] - c).dot(lat), u1 = (out.shoulder[1] - c).dot(lat);
+      if (u0 * u1 < 0) {
+        const double u = 0.5 * (std::abs(u0) - std::abs(u1)) + std::abs(u1);
+        const double v = 0.5 * ((out.shoulder[0] - c).dot(fwd) + (out.shoulder[1] - c).dot(fwd));
+        const double y = 0.5 * (out.shoulder[0].y() + out.shoulder[1].y());
+        Eigen::Vector3d sh[2];
+        for (int i = 0; i < 2; ++i) {
+          const double ui = (i == 0 ? u0 : u1) > 0 ? u : -u;
+          sh[i] = c + ui * lat + v * fwd;
+          sh[i].y() = y;
+        }
+        if (s.voxel_at(sh[0]) >= 0 && s.voxel_at(sh[1]) >= 0) {
+          out.shoulder[0] = sh[0];
+          out.shoulder[1] = sh[1];
+        }
+      }
+    }
+  }
+  // chest a little below the shoulders, on the central path
+  const double y_sh = 0.5 * (out.shoulder[0].y() + out.shoulder[1].y());
+  const double s_pelvis = arc_at_height(central, out.pelvis.y());
+  const double y_chest = out.arms_on_body ? y_sh - 0.03 * H : 0.5 * (y_sh - 0.03 * H + y_div - 0.035 * H);
+  const double s_chest = std::max(arc_at_height(central, y_chest), s_pelvis + 2 * h);
+  out.chest = central.at(s_chest);
+  out.spine = 0.5 * (out.pelvis + out.chest);
+  out.spine = central.at(arc_at_height(central, out.spine.y()));
+  // head: the top of the solid straight above the neck, centred in the section just below it
+  double y_head_top = out.neck.y();
+  while (y_head_top < s.ymax + h && s.voxel_at(Eigen::Vector3d(out.neck.x(), y_head_top + 0.5 * h, out.neck.z())) >= 0) y_head_top += 0.5 * h;
+  const double y_top2 = std::max(y_head_top + 0.5 * h, std::min(y_top, out.neck.y() + 2 * h));
+  const double lh = y_top2 - out.neck.y();
+  Eigen::Vector3d top(out.neck.x(), y_top2 - 0.08 * lh, out.neck.z());
+  out.head = s.section_centroid(top, up, 0.5 * lh);
+  out.head.y() = y_top2 - 0.05 * lh;
+  out.central = central;
+  out.leg[0] = leg[0];
+  out.leg[1] = leg[1];
+  return out;
+}
+
+}  // namespace chibi::detail
+// end chibi/embed/detail/human.hpp
+// begin chibi/embed/detail/quadruped.hpp
+/// @file embed/detail/quadruped.hpp
+/// @brief Fitting the quadruped template (skeleton/templates.hpp) to the curve-skeleton tree.
+///        Not API.
+///
+/// Extremities first: every choice of four feet (paired into two pairs) and a head among the
+/// candidate leaves is scored (feet low and in pairs of equal legs, symmetric about the body, the
+/// pair nearer the head along the tree is the front pair, the head beyond the front legs, a body
+/// between the pairs of plausible length); then the best tail, if any (a leaf hanging from the
+/// hind end, pointing away from the head). The body's front is the direction from the hind pair to
+/// the front pair. Joints are placed along the paths of the centred shortest-path tree rooted at
+/// the snout, as for the human.
+
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace chibi::detail {
+
+/// @brief The extremity assignment of a quadruped: fore[2] are the front feet, hind[2] the hind feet.
+struct QuadrupedChoice {
+  int fore[2] = {-1, -1}, hind[2] = {-1, -1}, head = -1, tail = -1, pelvis = -1, chest = -1;
+  double cost = std::numeric_limits<double>::infinity();
+  double tail_cost = 0;  ///< part of cost: the tail's, or the price of having none
+};
+
+/// @brief Scores a quadruped assignment without tail (lower is better; infinity if impossible).
+inline double score_quadruped(const EmbedSpace& s, QuadrupedChoice& c,
+                              std::vector<std::pair<const char*, double>>* terms = nullptr, HintCache* hints = nullptr) {
+  const double H = s.H, inf = std::numeric_limits<double>::infinity();
+  const int a1 = c.fore[0], a2 = c.fore[1], b1 = c.hind[0], b2 = c.hind[1], h = c.head;
+  const int C = s.median(a1, a2, h), P = s.median(b1, b2, h);
+  if (C == a1 || C == a2 || C == h || P == b1 || P == b2 || P == h) return inf;
+  if (s.dist_nodes(h, C) > s.dist_nodes(h, P)) return inf;  // the front pair is the one nearer the head
+  c.chest = C;
+  c.pelvis = P;
+  const Eigen::Vector3d pa1 = s.node_pos(a1), pa2 = s.node_pos(a2), pb1 = s.node_pos(b1), pb2 = s.node_pos(b2),
+                        ph = s.node_pos(h), pC = s.node_pos(C), pP = s.node_pos(P);
+  const double La1 = s.dist_nodes(a1, C) / H, La2 = s.dist_nodes(a2, C) / H;
+  const double Lb1 = s.dist_nodes(b1, P) / H, Lb2 = s.dist_nodes(b2, P) / H;
+  const double Lbody = s.dist_nodes(P, C) / H, Lhead = s.dist_nodes(C, h) / H;
+  auto detour = [&](int a, int m, int b) { return (s.dist_nodes(a, m) + s.dist_nodes(m, b) - s.dist_nodes(a, b)) / H; };
+  // the hind legs join behind the front legs, the front legs between the head and the hind legs
+  const double knot = detour(h, C, P) + s.dist_nodes(s.median(b1, b2, a1), P) / H + s.dist_nodes(s.median(b1, b2, a2), P) / H +
+                      s.dist_nodes(s.median(a1, a2, b1), C) / H + s.dist_nodes(s.median(a1, a2, b2), C) / H;
+  // the body's axis from the middle of the hind feet to the middle of the front feet; the pairs
+  // straddle it (left-right pairs), and the head is on its vertical plane, in front
+  const Eigen::Vector3d ma = 0.5 * (pa1 + pa2), mb = 0.5 * (pb1 + pb2);
+  const Eigen::Vector3d axis = horizontal(ma - mb);
+  const double axis_len = axis.norm();
+  const Eigen::Vector3d fwd = axis_len > 0 ? Eigen::Vector3d(axis / axis_len) : Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d nrm = fwd.cross(Eigen::Vector3d::UnitY());
+  const double head_ahead = horizontal(ph - ma).dot(fwd) / H;
+  const Eigen::Vector3d sa = horizontal(pa1 - pa2), sb = horizontal(pb1 - pb2);
+  const double lateral = (sa.norm() > 0 ? std::abs(sa.normalized().dot(fwd)) : 1.0) + (sb.norm() > 0 ? std::abs(sb.normalized().dot(fwd)) : 1.0);
+  const double head_off = std::abs((ph - ma).dot(nrm)) / std::max(0.5 * (sa.norm() + sb.norm()), 0.05 * H);
+  double weak = 0;
+  for (int l : {a1, a2, b1, b2, h}) weak += std::max(0.0, 1.0 - s.importance[static_cast<std::size_t>(l)] / (0.25 * H));
+  // a head has ears, horns or a snout besides: other leaves near it, off the ground
+  int ears = 0;
+  for (int l : s.leaves) {
+    if (l == h || l == a1 || l == a2) continue;
+    if ((s.node_pos(l) - ph).norm() < 0.35 * H && s.yrel(s.node_pos(l)) > 0.3) ++ears;
+  }
+  (void)pC;
+  (void)pP;
+  const std::pair<const char*, double> t[] = {
+      {"feet low", 3.0 * (s.yrel(pa1) + s.yrel(pa2) + s.yrel(pb1) + s.yrel(pb2))},
+      {"equal legs", 2.0 * (std::abs(La1 - La2) / (La1 + La2) + std::abs(Lb1 - Lb2) / (Lb1 + Lb2)) +
+                         0.5 * std::abs(std::log((La1 + La2) / (Lb1 + Lb2)))},
+      {"one junction per pair", 6.0 * knot},
+      {"pairs symmetric", 2.0 * lateral + head_off},
+      {"proportions", 3.0 * (band_penalty(std::min({La1, La2, Lb1, Lb2}), 0.15, 1.2) + band_penalty(Lbody, 0.2, 2.0) +
+                             band_penalty(Lhead, 0.1, 1.5) + band_penalty(axis_len / H, 0.15, 2.0))},
+      {"head in front", head_ahead < 0.05 ? 3.0 * (0.05 - head_ahead) / 0.05 : 0.0},
+      {"head up", 1.0 * std::max(0.0, 0.6 - s.yrel(ph))},
+      {"weak extremities", 1.0 * weak},
+      {"head features", 0.6 * std::max(0, 2 - ears)},
+      {"hints", hints && !s.hints.empty() ? hint_cost(s, *hints, "head", h) + hint_cost(s, *hints, "forefoot", a1, a2) +
+                                                hint_cost(s, *hints, "hindfoot", b1, b2)
+                                          : 0.0},
+  };
+  double e = 0;
+  for (const auto& x : t) e += x.second;
+  if (terms) terms->assign(std::begin(t), std::end(t));
+  return e;
+}
+
+/// @brief The largest radius along leaf l's branch within `reach` (a fraction of the height) of
+///        the leaf (a head's cranium, a tail's end).
+inline double end_radius(const EmbedSpace& s, int l, double reach) {
+  if (s.adj[static_cast<std::size_t>(l)].empty()) return 0.0;
+  const Polyline q = s.path(l, s.adj[static_cast<std::size_t>(l)].front().first);
+  double best = 0;
+  for (std::size_t k = 0; k < q.size() && q.s[k] <= reach * s.H; ++k) best = std::max(best, double(q.r[k]));
+  return best;
+}
+
+/// @brief Cost of leaf t as the tail of assignment c (infinity if it cannot be one).
+inline double score_tail(const EmbedSpace& s, const QuadrupedChoice& c, int t,
+                         std::vector<std::pair<const char*, double>>* terms = nullptr) {
+  const double H = s.H;
+  const int P = c.pelvis, C = c.chest;
+  const int T = s.median(t, c.hind[0], c.head);  // where the tail joins the body
+  if (T == t) return std::numeric_limits<double>::infinity();
+  const Eigen::Vector3d back = horizontal(s.node_pos(P) - s.node_pos(C)).normalized();
+  const double behind = horizontal(s.node_pos(t) - s.node_pos(P)).dot(back) / H;
+  const double L = s.dist_nodes(t, T) / H;
+  const std::pair<const char*, double> x[] = {
+      {"hangs from the hind end", 4.0 * s.dist_nodes(T, P) / H + ((!s.between(c.head, P, T) && T != P) ? 2.0 : 0.0)},
+      {"points backwards", behind < 0.05 ? 3.0 * (0.05 - behind) / 0.05 : 0.0},
+      {"length", 3.0 * band_penalty(L, 0.08, 1.5)},
+      {"weak", 1.5 * std::max(0.0, 1.0 - s.importance[static_cast<std::size_t>(t)] / (0.15 * H))},
+      {"thinner than the head", 3.0 * std::max(0.0, end_radius(s, t, 0.1) / std::max(end_radius(s, c.head, 0.2), 1e-9) - 0.7)},
+      {"off the ground", 3.0 * std::max(0.0, 0.1 - s.yrel(s.node_pos(t))) / 0.1},
+  };
+  double e = 0;
+  for (const auto& y : x) e += y.second;
+  if (terms) terms->assign(std::begin(x), std::end(x));
+  return e;
+}
+
+/// @brief Exhaustive search; `tail` is +1 (must have one), 0 (must not) or -1 (if one fits).
+inline QuadrupedChoice choose_quadruped(const EmbedSpace& s, int tail) {
+  const std::vector<int> cand = top_leaves(s, 14);
+  std::vector<int> low;
+  for (int l : cand)
+    if (s.yrel(s.node_pos(l)) < 0.3) low.push_back(l);
+  HintCache hint_cache;
+  const double no_tail = tail == 1 ? std::numeric_limits<double>::infinity() : (tail == 0 ? 0.0 : 0.5);
+  QuadrupedChoice best;
+  const std::size_t m = low.size();
+  for (std::size_t i = 0; i < m; ++i)
+    for (std::size_t j = i + 1; j < m; ++j)
+      for (std::size_t k = j + 1; k < m; ++k)
+        for (std::size_t l = k + 1; l < m; ++l) {
+          const int f[4] = {low[i], low[j], low[k], low[l]};
+          static const int pairing[3][4] = {{0, 1, 2, 3}, {0, 2, 1, 3}, {0, 3, 1, 2}};
+          for (const auto& pr : pairing)
+            for (int front = 0; front < 2; ++front)
+              for (int h : cand) {
+                if (h == f[0] || h == f[1] || h == f[2] || h == f[3]) continue;
+                QuadrupedChoice c;
+                const int* A = front == 0 ? pr : pr + 2;
+                const int* B = front == 0 ? pr + 2 : pr;
+                c.fore[0] = f[A[0]];
+                c.fore[1] = f[A[1]];
+                c.hind[0] = f[B[0]];
+                c.hind[1] = f[B[1]];
+                c.head = h;
+                const double base = score_quadruped(s, c, nullptr, &hint_cache);
+                if (!(base < best.cost)) continue;
+                // the best tail for this body (or none)
+                double bt = no_tail;
+                int bl = -1;
+                if (tail != 0)
+                  for (int t : cand) {
+                    if (t == h || t == f[0] || t == f[1] || t == f[2] || t == f[3]) continue;
+                    const double e = score_tail(s, c, t) + hint_cost(s, hint_cache, "tail", t);
+                    if (e < bt) {
+                      bt = e;
+                      bl = t;
+                    }
+                  }
+                if (base + bt < best.cost) {
+                  best = c;
+                  best.tail = bl;
+                  best.tail_cost = bt;
+                  best.cost = base + bt;
+                }
+              }
+        }
+  // the head joint is the snout: the leaf of the head's part of the tree furthest forward
+  if (best.head >= 0) {
+    const Eigen::Vector3d pC = s.node_pos(best.chest);
+    const Eigen::Vector3d fwd = horizontal(pC - s.node_pos(best.pelvis)).normalized();
+    double ahead = horizontal(s.node_pos(best.head) - pC).dot(fwd);
+    for (int l : s.leaves) {
+      if (l == best.tail || l == best.fore[0] || l == best.fore[1] || l == best.hind[0] || l == best.hind[1]) continue;
+      // in the head's part of the tree: nearer the head than the body and the legs along the tree
+      const double dh = s.dist_nodes(l, best.head);
+      if (!(dh < s.dist_nodes(l, best.pelvis) && dh < s.dist_nodes(l, best.chest) && dh < s.dist_nodes(l, best.fore[0]) &&
+            dh < s.dist_nodes(l, best.fore[1])))
+        continue;
+      const double a = horizontal(s.node_pos(l) - pC).dot(fwd);
+      if (a > ahead) {
+        ahead = a;
+        best.head = l;
+      }
+    }
+  }
+  return best;
+}
+
+/// @brief Joint positions of a quadruped before the sides are named (pair members 0/1).
+struct QuadrupedPlacement {
+  Eigen::Vector3d pelvis, spine, chest, neck, head, tail;
+  bool has_tail = false;
+  Eigen::Vector3d shoulder[2], elbow[2], forefoot[2], hip[2], knee[2], hindfoot[2];
+  Eigen::Vector3d neck_bend, neck_dip;
+  Polyline central, fore[2], hind[2];  ///< hind divergence -> snout; chest -> fore foot; pelvis -> hind foot
+};
+
+/// @brief Places the joints of a leg hanging from the top of `q` (divergence -> foot tip): the
+///        top joint above the centre of the leg's horizontal section just below the belly, at the
+///        body's height y_top, the foot joint on the axis just above the
+///        paw at 4.5% of the height, the middle joint at the leg's bend or half way.
+inline void place_quadruped_leg(const EmbedSpace& s, const Polyline& q, double y_top, double y_belly, Eigen::Vector3d& top,
+                                Eigen::Vector3d& mid, Eigen::Vector3d& foot) {
+  const double H = s.H, h = s.h();
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
+  auto axis_at = [&](double y) {
+    const Eigen::Vector3d p = q.at(arc_from_start_at_height(q, y));
+    return s.section_centroid(p, up, std::max(2.0 * s.radius_at(p), 2.5 * h));
+  };
+  const Eigen::Vector3d f = axis_at(s.ymin + 0.09 * H);
+  foot = f;
+  foot.y() = s.ymin + 0.045 * H;
+  const double y_leg = std::max(y_belly, s.ymin + 0.2 * H);
+  const Eigen::Vector3d c2 = axis_at(s.ymin + 0.85 * (y_leg - s.ymin));
+  top = Eigen::Vector3d(c2.x(), y_top, c2.z());
+  const double s0 = closest_arc(q, top), sf = closest_arc(q, foot);
+  const Eigen::Vector3d k = bend_point(q, s0, sf, 0.5);
+  mid = s.section_centroid(k, q.tangent(closest_arc(q, k), 2 * h), std::max(2.0 * s.radius_at(k), 2.5 * h));
+}
+
+/// @brief Places the quadruped joints for a chosen assignment (paths from the snout).
+inline QuadrupedPlacement place_quadruped(const EmbedSpace& s, const QuadrupedChoice& c) {
+  QuadrupedPlacement out;
+  const double H = s.H;
+  const std::vector<int> par = centred_tree(s.sg, s.cs.nodes[static_cast<std::size_t>(c.head)].voxel);
+  auto from_head = [&](int node) {
+    std::vector<int> p = path_to_root(par, s.cs.nodes[static_cast<std::size_t>(node)].voxel);
+    std::reverse(p.begin(), p.end());
+    return p;
+  };
+  const std::vector<int> A[2] = {from_head(c.fore[0]), from_head(c.fore[1])};
+  const std::vector<int> B[2] = {from_head(c.hind[0]), from_head(c.hind[1])};
+  const std::size_t ka = std::max<std::size_t>(1, common_prefix(s, A[0], A[1]));
+  const std::size_t kb = std::max<std::size_t>(1, common_prefix(s, B[0], B[1]));
+  out.central = s.line(std::vector<int>(B[0].begin(), B[0].begin() + static_cast<long>(kb)));  // snout -> hind divergence
+  // the body's height at the chest and the pelvis: the middle of the vertical run of solid
+  // through the point where the leg paths part
+  auto body_run = [&](const Eigen::Vector3d& p, double& lo, double& hi) {
+    lo = p.y();
+    hi = p.y();
+    const double hh = s.h();
+    while (lo > s.ymin && s.voxel_at(Eigen::Vector3d(p.x(), lo - hh, p.z())) >= 0) lo -= hh;
+    while (hi < s.ymax && s.voxel_at(Eigen::Vector3d(p.x(), hi + hh, p.z())) >= 0) hi += hh;
+  };
+  const Eigen::Vector3d dC = s.sg.position(A[0][ka - 1]), dP = s.sg.position(B[0][kb - 1]);
+  double loC, hiC, loP, hiP;
+  body_run(dC, loC, hiC);
+  body_run(dP, loP, hiP);
+  const double yC = 0.5 * (loC + hiC), yP = 0.5 * (loP + hiP);
+  for (int i = 0; i < 2; ++i) {
+    out.fore[i] = s.line(std::vector<int>(A[i].begin() + static_cast<long>(ka - 1), A[i].end()));
+    out.hind[i] = s.line(std::vector<int>(B[i].begin() + static_cast<long>(kb - 1), B[i].end()));
+    place_quadruped_leg(s, out.fore[i], yC, loC, out.shoulder[i], out.elbow[i], out.forefoot[i]);
+    place_quadruped_leg(s, out.hind[i], yP, loP, out.hip[i], out.knee[i], out.hindfoot[i]);
+  }
+  out.chest = 0.5 * (out.shoulder[0] + out.shoulder[1]);
+  out.pelvis = 0.5 * (out.hip[0] + out.hip[1]);
+  const double sC = closest_arc(out.central, out.chest), sP = closest_arc(out.central, out.pelvis);
+  out.spine = out.central.at(0.5 * (sC + sP));
+  // neck (the head's base): where the path, past the narrowest point of the neck, widens into the head
+  const Polyline head_path = out.central.reversed();  // hind divergence -> snout
+  const double hC = head_path.length() - sC;
+  out.neck_bend = bend_point(head_path, hC, head_path.length(), 0.5, 0.4);
+  const double s_dip = head_base(head_path, hC + 0.02 * H, 0.3);
+  // (no clear neck: between the bend and 30% of the way from the chest to the snout)
+  const double L = head_path.length();
+  out.neck_dip = s_dip >= 0 ? head_path.at(s_dip) : Eigen::Vector3d(0.5 * (out.neck_bend + head_path.at(hC + 0.3 * (L - hC))));
+  out.neck = (out.neck_dip - out.neck_bend).norm() > 0.12 * H ? out.neck_bend : out.neck_dip;
+  // head: the snout's end, the solid's furthest point forward near the middle plane, off the
+  // ground (a snout between two nostril leaves, a nose beside horns), a cell inside
+  {
+    const Eigen::Vector3d ph = out.central.p.front();
+    Eigen::Vector3d fwd = horizontal(out.chest - out.pelvis);
+    fwd = fwd.norm() > 0 ? Eigen::Vector3d(fwd.normalized()) : Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d lat = fwd.cross(Eigen::Vector3d::UnitY());
+    const Eigen::Vector3d mid = 0.5 * (out.chest + out.pelvis);
+    double best = -1e300;
+    Eigen::Vector3d tip = ph;
+    for (int v = 0; v < s.sg.size(); ++v) {
+      const Eigen::Vector3d x = s.sg.position(v);
+      if (x.y() < s.ymin + 0.25 * H || (x - out.chest).dot(fwd) < 0) continue;
+      const double off = std::abs((x - mid).dot(lat));
+      if (off > 0.08 * H) continue;
+      const double score = (x - out.chest).dot(fwd) - 0.5 * off;
+      if (score > best) {
+        best = score;
+        tip = x;
+      }
+    }
+    const Eigen::Vector3d in = tip - s.h() * fwd;
+    out.head = s.voxel_at(in) >= 0 ? in : tip;
+  }
+  if (c.tail >= 0) {
+    // the tail joint at the centre of the tail's end, about its radius in from the tip
+    std::vector<int> T = from_head(c.tail);
+    std::reverse(T.begin(), T.end());
+    const Polyline q = s.line(T);
+    double r_end = 0;
+    for (std::size_t k = 0; k < q.size() && q.s[k] < 0.05 * H; ++k) r_end = std::max(r_end, double(q.r[k]));
+    out.tail = q.at(std::min(r_end, 0.3 * q.length()));
+    out.has_tail = true;
+  }
+  return out;
+}
+
+}  // namespace chibi::detail
+// end chibi/embed/detail/quadruped.hpp
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <exception>
-#include <limits>
-#include <mutex>
-#include <numeric>
+#include <optional>
+#include <sstream>
 #include <string>
-#include <thread>
+#include <utility>
+#include <vector>
+
+namespace chibi::detail {
+
+/// @brief What the pipeline needs (canonical frame).
+struct EmbedJob {
+  int kind = 0;                                 ///< 0 automatic, 1 human, 2 quadruped
+  int tail = -1;                                ///< -1 automatic, 0 off, 1 on
+  std::optional<Eigen::Vector3d> front;         ///< unit, horizontal; detected when empty
+  std::vector<std::pair<std::string, Eigen::Vector3d>> hints;
+  int resolution = 96;
+  bool symmetrize = true;
+};
+
+/// @brief What the pipeline found (canonical frame).
+struct EmbedOutcome {
+  int kind = 1;                                 ///< 1 human, 2 quadruped
+  bool tail = false;
+  std::vector<std::pair<std::string, Eigen::Vector3d>> joints;
+  std::string why, front_source;
+  Eigen::Vector3d front = Eigen::Vector3d::UnitZ(), left = Eigen::Vector3d::UnitX();
+  double quality = 0, cost = 0, symmetry = 0;
+  bool symmetrized = false;
+  std::vector<std::string> warnings;
+  double t_tree = 0, t_voxels = 0, t_skeleton = 0, t_fit = 0;
+  std::array<int, 3> grid{{0, 0, 0}};
+  std::size_t solid_cells = 0, ambiguous_cells = 0, leaves = 0;
+  int pieces = 0;
+};
+
+inline double embed_seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// @brief Snaps a horizontal unit vector to the nearest of +-X, +-Z when within 15 degrees.
+inline Eigen::Vector3d snap_horizontal(const Eigen::Vector3d& f) {
+  const Eigen::Vector3d axes[4] = {Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ(), -Eigen::Vector3d::UnitZ()};
+  for (const auto& a : axes)
+    if (f.dot(a) > std::cos(15.0 * 3.14159265358979323846 / 180.0)) return a;
+  return f;
+}
+
+/// @brief Votes for the human's front among +-f0 (f0 horizontal, unit): > 0 means f0. Each cue is
+///        a signed offset along f0 relative to the height: the soles reach forward of the ankles,
+///        the knees bend forward, relaxed hands hang in front of the shoulders, the face (nose)
+///        sticks out further than the back of the head.
+inline double human_front_vote(const EmbedSpace& s, const HumanPlacement& p, const Eigen::Vector3d& f0, std::string& cues) {
+  const double H = s.H, h = s.h();
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
+  double feet = 0, knees = 0, hands = 0, face = 0;
+  for (int i = 0; i < 2; ++i) {
+    Eigen::Vector3d a = p.ankle[i];
+    a.y() = s.ymin + 0.6 * h;
+    const Eigen::Vector3d sole = s.section_centroid(a, up, 0.08 * H);
+    feet += (sole - p.ankle[i]).dot(f0) / H;
+    knees += (p.knee[i] - 0.5 * (p.hip[i] + p.ankle[i])).dot(f0) / H;
+    hands += (p.wrist[i] - p.shoulder[i]).dot(f0) / H;
+  }
+  // face: furthest solid along +-f0 from the head's axis, over horizontal sections of the head
+  const Eigen::Vector3d axis = p.head - p.neck;
+  for (double t = 0.25; t <= 0.75; t += 0.125) {
+    const Eigen::Vector3d c = p.neck + t * axis;
+    double fwd = 0, back = 0;
+    for (double d = 0; d < 0.4 * H; d += 0.5 * h) {
+      if (s.voxel_at(c + d * f0) >= 0) fwd = d;
+      else if (d > fwd + 2 * h) break;
+    }
+    for (double d = 0; d < 0.4 * H; d += 0.5 * h) {
+      if (s.voxel_at(c - d * f0) >= 0) back = d;
+      else if (d > back + 2 * h) break;
+    }
+    face += (fwd - back) / H / 5.0;
+  }
+  const double vote = 3.0 * feet + 1.0 * knees + 1.0 * hands + 2.0 * face;
+  std::ostringstream os;
+  os.precision(2);
+  os << "feet " << 3.0 * feet << ", knees " << knees << ", hands " << hands << ", face " << 2.0 * face;
+  cues = os.str();
+  return vote;
+}
+
+/// @brief Places the named joints of a fitted human in the canonical frame, sides by `left`.
+inline std::vector<std::pair<std::string, Eigen::Vector3d>> human_joints(const HumanPlacement& p, const Eigen::Vector3d& left) {
+  std::vector<std::pair<std::string, Eigen::Vector3d>> j = {
+      {"pelvis", p.pelvis}, {"spine", p.spine}, {"chest", p.chest}, {"neck", p.neck}, {"head", p.head}};
+  const int la = (p.shoulder[0] - p.shoulder[1]).dot(left) > 0 ? 0 : 1;
+  const int ll = (p.hip[0] - p.hip[1]).dot(left) > 0 ? 0 : 1;
+  for (int side = 0; side < 2; ++side) {
+    const int a = side == 0 ? la : 1 - la, l = side == 0 ? ll : 1 - ll;
+    const std::string sfx = side == 0 ? "_l" : "_r";
+    j.push_back({"shoulder" + sfx, p.shoulder[a]});
+    j.push_back({"elbow" + sfx, p.elbow[a]});
+    j.push_back({"wrist" + sfx, p.wrist[a]});
+    j.push_back({"hip" + sfx, p.hip[l]});
+    j.push_back({"knee" + sfx, p.knee[l]});
+    j.push_back({"ankle" + sfx, p.ankle[l]});
+  }
+  return j;
+}
+
+/// @brief Places the named joints of a fitted quadruped in the canonical frame, sides by `left`.
+inline std::vector<std::pair<std::string, Eigen::Vector3d>> quadruped_joints(const QuadrupedPlacement& p, const Eigen::Vector3d& left) {
+  std::vector<std::pair<std::string, Eigen::Vector3d>> j = {
+      {"pelvis", p.pelvis}, {"spine", p.spine}, {"chest", p.chest}, {"neck", p.neck}, {"head", p.head}};
+  const int lf = (p.shoulder[0] - p.shoulder[1]).dot(left) > 0 ? 0 : 1;
+  const int lh = (p.hip[0] - p.hip[1]).dot(left) > 0 ? 0 : 1;
+  for (int side = 0; side < 2; ++side) {
+    const int a = side == 0 ? lf : 1 - lf, b = side == 0 ? lh : 1 - lh;
+    const std::string sfx = side == 0 ? "_l" : "_r";
+    j.push_back({"shoulder" + sfx, p.shoulder[a]});
+    j.push_back({"elbow" + sfx, p.elbow[a]});
+    j.push_back({"forefoot" + sfx, p.forefoot[a]});
+    j.push_back({"hip" + sfx, p.hip[b]});
+    j.push_back({"knee" + sfx, p.knee[b]});
+    j.push_back({"hindfoot" + sfx, p.hindfoot[b]});
+  }
+  if (p.has_tail) j.push_back({"tail", p.tail});
+  return j;
+}
+
+inline Eigen::Vector3d& joint_ref(std::vector<std::pair<std::string, Eigen::Vector3d>>& j, const std::string& n) {
+  for (auto& x : j)
+    if (x.first == n) return x.second;
+  return j.front().second;
+}
+
+/// @brief Mirrors the left/right pairs onto each other and the centre joints onto the plane, each
+///        only where it moves the joints by less than `tol` (an asymmetric pose keeps its limbs).
+inline void symmetrize_joints(std::vector<std::pair<std::string, Eigen::Vector3d>>& j, const Eigen::Vector3d& o, const Eigen::Vector3d& n,
+                              double tol) {
+  auto mirror = [&](const Eigen::Vector3d& p) { return Eigen::Vector3d(p - 2.0 * (p - o).dot(n) * n); };
+  for (auto& x : j) {
+    const std::string& name = x.first;
+    if (name.size() > 2 && name.compare(name.size() - 2, 2, "_l") == 0) {
+      Eigen::Vector3d& r = joint_ref(j, name.substr(0, name.size() - 2) + "_r");
+      if ((x.second - mirror(r)).norm() > 2.0 * tol) continue;
+      const Eigen::Vector3d avg = 0.5 * (x.second + mirror(r));
+      x.second = avg;
+      r = mirror(avg);
+    } else if (!(name.size() > 2 && name.compare(name.size() - 2, 2, "_r") == 0)) {
+      if (std::abs((x.second - o).dot(n)) < tol) x.second -= (x.second - o).dot(n) * n;
+    }
+  }
+}
+
+/// @brief What a refused embedding's message suggests.
+inline const char* embed_advice() {
+  return "; try another template (--template / EmbedTemplate), the right up axis (--up / EmbedOptions::up), "
+         "a skeleton file (--skeleton), or joint hints for the parts that were missed (--hint name=x,y,z / EmbedOptions::hints)";
+}
+
+[[noreturn]] inline void embed_fail(const std::string& what, const char* kind) {
+  fail(ErrorCode::embedding_failed, "embed", what, " (", kind, ")", embed_advice());
+}
+
+/// @brief The reason in a refused embedding's message (without the prefix and the advice).
+inline std::string embed_reason(const std::string& msg) {
+  std::string r = msg;
+  const std::size_t a = r.find(": ");
+  if (a != std::string::npos) r = r.substr(a + 2);
+  const std::size_t b = r.find(embed_advice());
+  if (b != std::string::npos) r = r.substr(0, b);
+  return r;
+}
+
+/// @brief Fits template `kind` (1 human, 2 quadruped) to the prepared space and checks the result.
+/// @throws chibi::Error (embedding_failed) when the fit is not trustworthy.
+inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree, const EmbedJob& job, int kind, const HumanChoice& hc,
+                         const QuadrupedChoice& qc, EmbedOutcome& out) {
+  const double H = s.H;
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
+  out.kind = kind;
+  if (kind == 1) {
+    if (hc.head < 0 || !std::isfinite(hc.cost)) embed_fail("no two feet, two hands and a head were found in the shape's extremities", "human template");
+    if (hc.cost > 8.0)
+      embed_fail("the best human layout is implausible (cost " + std::to_string(hc.cost) + ")", "human template");
+    out.cost = hc.cost;
+    const HumanPlacement p = place_human(s, hc);
+    if (!p.legs_part) embed_fail("the two feet found are not on separate legs", "human template");
+    // front: given, or voted among the two horizontal normals of the body's lateral axis (the
+    // normal of the solid's mirror plane, or the line through the hips and shoulders)
+    const Eigen::Vector3d lat = p.lateral;
+    Eigen::Vector3d front;
+    if (job.front) {
+      front = *job.front;
+      out.front_source = "given";
+    } else {
+      const Eigen::Vector3d f0 = lat.cross(up);
+      std::string cues;
+      const double vote = human_front_vote(s, p, f0, cues);
+      if (vote < 0) human_front_vote(s, p, -f0, cues);  // report the cues for the chosen side
+      front = snap_horizontal(vote >= 0 ? f0 : Eigen::Vector3d(-f0));
+      out.front_source = "detected (" + cues + ")";
+      if (std::abs(vote) < 0.01) out.warnings.push_back("the front of the character is uncertain (" + cues + "); pass the front axis if left and right are swapped");
+    }
+    out.front = front;
+    out.left = up.cross(front);
+    out.joints = human_joints(p, out.left);
+  } else {
+    if (qc.head < 0 || !std::isfinite(qc.cost)) embed_fail("no four feet and a head were found in the shape's extremities", "quadruped template");
+    if (qc.cost > 6.0)
+      embed_fail("the best quadruped layout is implausible (cost " + std::to_string(qc.cost) + ")", "quadruped template");
+    out.cost = qc.cost;
+    const QuadrupedPlacement p = place_quadruped(s, qc);
+    // four separate legs: left from right in each pair, and the front legs from the hind legs
+    const double lo = s.ymin + 0.02 * H, extra = 4 * s.h();
+    if (!std::isfinite(parting_height(s, p.fore[0], p.fore[1], p.fore[0].p.front().y(), lo, extra)) ||
+        !std::isfinite(parting_height(s, p.hind[0], p.hind[1], p.hind[0].p.front().y(), lo, extra)) ||
+        !std::isfinite(parting_height(s, p.fore[0], p.hind[0], std::min(p.fore[0].p.front().y(), p.hind[0].p.front().y()), lo, extra)))
+      embed_fail("the four feet found are not on four separate legs", "quadruped template");
+    out.tail = p.has_tail;
+    Eigen::Vector3d front = horizontal(p.chest - p.pelvis);
+    if (job.front) {
+      if (front.dot(*job.front) < 0) out.warnings.push_back("the given front is opposite the head found; the head was kept");
+      front = *job.front;
+      out.front_source = "given";
+    } else {
+      front = snap_horizontal(front.normalized());
+      out.front_source = "detected (from the hind legs to the front legs and the head)";
+    }
+    out.front = front;
+    out.left = up.cross(front);
+    out.joints = quadruped_joints(p, out.left);
+  }
+  if (job.tail == 1 && kind == 2 && !out.tail) embed_fail("no tail was found", "quadruped template with tail");
+
+  // ---- hints: sided hints name the sides (swap left and right if they say so), then the user's
+  // positions win
+  {
+    int agree = 0, disagree = 0;
+    for (const auto& [name, pos] : job.hints) {
+      const Side sd = side_from_name(name);
+      if (sd == Side::center) continue;
+      const std::string other = name.substr(0, name.size() - 2) + (sd == Side::left ? "_r" : "_l");
+      bool has = false;
+      for (const auto& j : out.joints) has = has || j.first == name;
+      if (!has) continue;
+      const double d_same = (joint_ref(out.joints, name) - pos).norm(), d_other = (joint_ref(out.joints, other) - pos).norm();
+      (d_same <= d_other ? agree : disagree) += 1;
+    }
+    if (disagree > agree) {
+      out.front = -out.front;
+      out.left = -out.left;
+      out.front_source += ", sides from the hints";
+      for (auto& j : out.joints) {
+        const Side sd = side_from_name(j.first);
+        if (sd != Side::center) j.first = j.first.substr(0, j.first.size() - 2) + (sd == Side::left ? "_r" : "_l");
+      }
+    }
+  }
+  for (const auto& [name, pos] : job.hints) {
+    bool found = false;
+    for (auto& j : out.joints)
+      if (j.first == name) {
+        if ((j.second - pos).norm() > 0.15 * H)
+          out.warnings.push_back("hint for '" + name + "' is far from where the joint was found; kept the hint");
+        j.second = pos;
+        found = true;
+      }
+    if (!found) out.warnings.push_back("hint for '" + name + "' names no joint of the " + std::string(kind == 1 ? "human" : "quadruped") + " template; ignored");
+  }
+
+  // ---- symmetry: on a mirror-symmetric solid, mirror the pairs onto each other
+  {
+    const Eigen::Vector3d n = out.left;
+    double off = 0;
+    int cnt = 0;
+    for (const auto& j : out.joints)
+      if (side_from_name(j.first) == Side::center) { off += j.second.dot(n); ++cnt; }
+    off /= std::max(cnt, 1);
+    double best = -1, best_off = off;
+    for (double d = -2.0 * s.h(); d <= 2.0 * s.h() + 1e-12; d += 0.25 * s.h()) {
+      const double ov = mirror_overlap(s, (off + d) * n, n);
+      if (ov > best) { best = ov; best_off = off + d; }
+    }
+    out.symmetry = best;
+    if (job.symmetrize && best > 0.85 && job.hints.empty()) {
+      auto sym = out.joints;
+      symmetrize_joints(sym, best_off * n, n, 0.04 * H);
+      // keep a mirrored joint only where it is still inside the solid
+      for (std::size_t k = 0; k < sym.size(); ++k)
+        if (s.voxel_at(sym[k].second) >= 0 || s.voxel_at(out.joints[k].second) < 0) out.joints[k].second = sym[k].second;
+      out.symmetrized = true;
+    }
+  }
+
+  // ---- every joint inside the mesh (winding number), moved to the nearest inside cell if not
+  for (auto& j : out.joints) {
+    if (std::abs(tree(j.second)) > 0.5) continue;
+    const Eigen::Vector3d g = s.grid.to_grid(j.second);
+    double best = 1e300;
+    Eigen::Vector3d bp = j.second;
+    const int R = 3;
+    for (int dz = -R; dz <= R; ++dz)
+      for (int dy = -R; dy <= R; ++dy)
+        for (int dx = -R; dx <= R; ++dx) {
+          const int x = static_cast<int>(std::lround(g.x())) + dx, y = static_cast<int>(std::lround(g.y())) + dy,
+                    z = static_cast<int>(std::lround(g.z())) + dz;
+          if (x < 0 || y < 0 || z < 0 || x >= s.grid.n[0] || y >= s.grid.n[1] || z >= s.grid.n[2]) continue;
+          if (s.sg.id[s.grid.index(x, y, z)] < 0) continue;
+          const Eigen::Vector3d c = s.grid.origin + s.h() * Eigen::Vector3d(x + 0.5, y + 0.5, z + 0.5);
+          const double d = (c - j.second).squaredNorm();
+          if (d < best && std::abs(tree(c)) > 0.5) { best = d; bp = c; }
+        }
+    if (best == 1e300) embed_fail("joint '" + j.first + "' is outside the mesh and no inside point is near", kind == 1 ? "human template" : "quadruped template");
+    if (job.hints.empty() || (bp - j.second).norm() > 0) {
+      bool hinted = false;
+      for (const auto& hnt : job.hints) hinted = hinted || hnt.first == j.first;
+      if (hinted) out.warnings.push_back("hint for '" + j.first + "' is outside the mesh; moved to the nearest inside point");
+    }
+    j.second = bp;
+  }
+
+  // ---- sanity of the proportions
+  auto P = [&](const std::string& n) { return joint_ref(out.joints, n); };
+  const char* kname = kind == 1 ? "human template" : "quadruped template";
+  auto chain = [&](const std::string& a, const std::string& b, const std::string& c) { return (P(a) - P(b)).norm() + (P(b) - P(c)).norm(); };
+  for (const auto& j : out.joints)
+    for (const auto& k : out.joints)
+      if (&j < &k && (j.second - k.second).norm() < 1e-6 * H)
+        embed_fail("joints '" + j.first + "' and '" + k.first + "' coincide", kname);
+  if (kind == 1) {
+    const double ll = chain("hip_l", "knee_l", "ankle_l"), lr = chain("hip_r", "knee_r", "ankle_r");
+    const double al = chain("shoulder_l", "elbow_l", "wrist_l"), ar = chain("shoulder_r", "elbow_r", "wrist_r");
+    if (std::min(ll, lr) < 0.05 * H) embed_fail("a leg is shorter than 5% of the height", kname);
+    if (std::min(al, ar) < 0.04 * H) embed_fail("an arm is shorter than 4% of the height", kname);
+    if (std::max(ll, lr) > 1.7 * std::min(ll, lr)) embed_fail("the legs differ in length by more than 70%", kname);
+    if (std::max(al, ar) > 2.0 * std::min(al, ar)) embed_fail("the arms differ in length by a factor of more than 2", kname);
+    if (!(P("head").y() > P("neck").y() && P("neck").y() > P("pelvis").y()))
+      embed_fail("the head is not above the neck and the pelvis", kname);
+    if (s.yrel(P("ankle_l")) > 0.25 || s.yrel(P("ankle_r")) > 0.25) embed_fail("the feet are not near the ground", kname);
+  } else {
+    const double l[4] = {chain("shoulder_l", "elbow_l", "forefoot_l"), chain("shoulder_r", "elbow_r", "forefoot_r"),
+                         chain("hip_l", "knee_l", "hindfoot_l"), chain("hip_r", "knee_r", "hindfoot_r")};
+    if (*std::min_element(l, l + 4) < 0.08 * H) embed_fail("a leg is shorter than 8% of the height", kname);
+    if (*std::max_element(l, l + 4) > 2.5 * *std::min_element(l, l + 4)) embed_fail("the legs differ in length by a factor of more than 2.5", kname);
+    if ((P("chest") - P("pelvis")).norm() < 0.08 * H) embed_fail("the body (pelvis to chest) is shorter than 8% of the height", kname);
+    for (const char* f : {"forefoot_l", "forefoot_r", "hindfoot_l", "hindfoot_r"})
+      if (s.yrel(P(f)) > 0.25) embed_fail(std::string("foot '") + f + "' is not near the ground", kname);
+  }
+  out.quality = std::exp(-out.cost / 4.0);
+}
+
+/// @brief The extremity hints of a job (positions of joints that end limbs in either template).
+inline std::vector<std::pair<std::string, Eigen::Vector3d>> extremity_hints(const EmbedJob& job) {
+  static const char* names[] = {"head", "wrist_l", "wrist_r", "ankle_l", "ankle_r", "forefoot_l", "forefoot_r", "hindfoot_l", "hindfoot_r", "tail"};
+  std::vector<std::pair<std::string, Eigen::Vector3d>> out;
+  for (const auto& h : job.hints)
+    for (const char* n : names)
+      if (h.first == n) out.push_back(h);
+  return out;
+}
+
+/// @brief Runs the pipeline on the canonical mesh (V: +Y up).
+/// @throws chibi::Error (embedding_failed) when no trustworthy embedding is found.
+inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const std::vector<std::array<int, 3>>& F,
+                                  const EmbedJob& job) {
+  using clock = std::chrono::steady_clock;
+  EmbedOutcome out;
+  auto t0 = clock::now();
+  const geometry::WindingTree tree(V, F);
+  out.t_tree = embed_seconds_since(t0);
+  t0 = clock::now();
+  EmbedSpace s;
+  build_space_voxels(s, V, F, tree, job.resolution);
+  out.t_voxels = embed_seconds_since(t0);
+  t0 = clock::now();
+  const auto ext_hints = extremity_hints(job);
+  std::vector<Eigen::Vector3d> tips;
+  for (const auto& h : ext_hints) tips.push_back(h.second);
+  build_space_skeleton(s, tips);
+  s.hints = ext_hints;
+  out.t_skeleton = embed_seconds_since(t0);
+  out.grid = s.grid.n;
+  out.ambiguous_cells = s.grid.ambiguous;
+  out.solid_cells = s.sg.solid_total;
+  out.pieces = s.sg.pieces;
+  out.leaves = s.leaves.size();
+  if (s.sg.size() < 50 || s.n < 3)
+    embed_fail("the mesh encloses almost no volume at this resolution (" + std::to_string(s.sg.size()) + " solid cells)", "no solid");
+  std::vector<std::string> warnings;
+  if (s.sg.pieces > 1 && double(s.sg.size()) < 0.9 * double(s.sg.solid_total))
+    warnings.push_back("the solid has " + std::to_string(s.sg.pieces) + " separate pieces; the skeleton is in the largest (" +
+                       std::to_string(int(100.0 * s.sg.size() / double(s.sg.solid_total))) + "% of the volume)");
+  t0 = clock::now();
+
+  // ---- template choice: the body's axis decides first (upright for a human, level for a
+  // quadruped), then the fit costs (the quadruped's without the price of a missing tail); in
+  // automatic mode a template whose fit fails its checks gives way to the other
+  HumanChoice hc;
+  QuadrupedChoice qc;
+  if (job.kind != 2) hc = choose_human(s);
+  if (job.kind != 1) qc = choose_quadruped(s, job.tail);
+  auto spine_rise = [&](int a, int b) {  // |vertical| / length of the segment between two nodes
+    if (a < 0 || b < 0) return 0.0;
+    const Eigen::Vector3d d = s.node_pos(b) - s.node_pos(a);
+    return d.norm() > 0 ? std::abs(d.y()) / d.norm() : 0.0;
+  };
+  auto degrees = [&](double rise) { return int(std::round(std::asin(std::min(1.0, rise)) * 57.2958)); };
+  std::vector<int> order;
+  std::string why_h, why_q;
+  if (job.kind == 0) {
+    const bool human_ok = hc.head >= 0 && std::isfinite(hc.cost) &&
+                          spine_rise(hc.pelvis, hc.hands_pinned ? hc.head : hc.chest) > 0.8;
+    const bool quad_ok = qc.head >= 0 && std::isfinite(qc.cost) && spine_rise(qc.pelvis, qc.chest) < 0.7;
+    const double hcost = human_ok ? hc.cost : std::numeric_limits<double>::infinity();
+    const double qbase = qc.tail >= 0 ? qc.cost : qc.cost - qc.tail_cost;
+    const double qcost = quad_ok ? qbase + 0.5 : std::numeric_limits<double>::infinity();
+    if (!human_ok && !quad_ok) embed_fail("neither a standing human nor a quadruped on four feet was found", "automatic template");
+    std::ostringstream wh, wq;
+    wh.precision(3);
+    wq.precision(3);
+    wh << "human: two feet on the ground, an upright body (pelvis to chest " << degrees(spine_rise(hc.pelvis, hc.hands_pinned ? hc.head : hc.chest))
+       << " degrees from horizontal), arms and a head; fit cost " << hc.cost;
+    if (quad_ok) wh << " vs " << qcost << " as a quadruped";
+    else wh << ", no quadruped layout";
+    wq << "quadruped: four feet on the ground, a horizontal body (pelvis to chest " << degrees(spine_rise(qc.pelvis, qc.chest))
+       << " degrees from horizontal), a head in front; fit cost " << qcost;
+    if (human_ok) wq << " vs " << hc.cost << " as a human";
+    else wq << ", no human layout";
+    why_h = wh.str();
+    why_q = wq.str();
+    order.push_back(hcost <= qcost ? 1 : 2);
+    if ((order[0] == 1 && quad_ok) || (order[0] == 2 && human_ok)) order.push_back(3 - order[0]);
+  } else {
+    order.push_back(job.kind);
+    why_h = why_q = "requested";
+  }
+  std::string first_failure;
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    EmbedOutcome attempt = out;
+    attempt.warnings = warnings;
+    try {
+      fit_template(s, tree, job, order[i], hc, qc, attempt);
+    } catch (const Error& e) {
+      if (i + 1 == order.size()) {
+        if (first_failure.empty()) throw;
+        fail(ErrorCode::embedding_failed, "embed", first_failure, "; and ", embed_reason(e.what()), embed_advice());
+      }
+      first_failure = embed_reason(e.what());
+      continue;
+    }
+    attempt.why = order[i] == 1 ? why_h : why_q;
+    if (i > 0) attempt.why += " (the " + std::string(order[0] == 1 ? "human" : "quadruped") + " fit failed its checks: " + first_failure + ")";
+    attempt.t_fit = embed_seconds_since(t0);
+    return attempt;
+  }
+  return out;  // not reached
+}
+
+}  // namespace chibi::detail
+// end chibi/embed/detail/pipeline.hpp
+
+#include <Eigen/Core>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace chibi {
+
+/// @brief A signed coordinate axis.
+enum class Axis { pos_x, neg_x, pos_y, neg_y, pos_z, neg_z };
+
+/// @brief "+x", "-x", "+y", "-y", "+z", "-z".
+inline const char* to_string(Axis a) noexcept {
+  switch (a) {
+    case Axis::pos_x: return "+x";
+    case Axis::neg_x: return "-x";
+    case Axis::pos_y: return "+y";
+    case Axis::neg_y: return "-y";
+    case Axis::pos_z: return "+z";
+    case Axis::neg_z: return "-z";
+  }
+  return "+y";
+}
+
+/// @brief Parses "x", "+x", "-X", "+Y", ... (case-insensitive; no sign means +).
+inline std::optional<Axis> parse_axis(const std::string& s) {
+  if (s.empty() || s.size() > 2) return std::nullopt;
+  bool neg = false;
+  char c = s[0];
+  if (s.size() == 2) {
+    if (s[0] != '+' && s[0] != '-') return std::nullopt;
+    neg = s[0] == '-';
+    c = s[1];
+  }
+  switch (c) {
+    case 'x': case 'X': return neg ? Axis::neg_x : Axis::pos_x;
+    case 'y': case 'Y': return neg ? Axis::neg_y : Axis::pos_y;
+    case 'z': case 'Z': return neg ? Axis::neg_z : Axis::pos_z;
+    default: return std::nullopt;
+  }
+}
+
+/// @brief The unit vector of an axis.
+template <class Scalar = double>
+Vec3<Scalar> axis_vector(Axis a) {
+  const int i = static_cast<int>(a) / 2;
+  Vec3<Scalar> v = Vec3<Scalar>::Zero();
+  v[i] = static_cast<int>(a) % 2 ? Scalar(-1) : Scalar(1);
+  return v;
+}
+
+/// @brief Which template embed() fits: one of the two, or whichever the shape is.
+enum class EmbedTemplate { automatic, human, quadruped };
+
+/// @brief "automatic", "human", "quadruped".
+inline const char* to_string(EmbedTemplate t) noexcept {
+  return t == EmbedTemplate::human ? "human" : (t == EmbedTemplate::quadruped ? "quadruped" : "automatic");
+}
+
+/// @brief Whether a quadruped gets the template's "tail" joint.
+enum class TailMode { automatic, on, off };
+
+/// @brief Options of embed(). Positions are in mesh coordinates.
+template <class Scalar>
+struct EmbedOptions {
+  Axis up = Axis::pos_y;            ///< the character's up
+  std::optional<Axis> front;        ///< the way it faces (perpendicular to up); detected when empty
+  /// joint name (of the template) -> position the user fixes; the other joints are found
+  std::map<std::string, Vec3<Scalar>> hints;
+  TailMode tail = TailMode::automatic;  ///< quadruped only: automatic = a tail when one is found
+  int resolution = 96;              ///< voxel cells along the longest side of the bounding box, [32, 256]
+  bool symmetrize = true;           ///< on a mirror-symmetric mesh, mirror the left/right joints onto each other
+};
+
+/// @brief Wall-clock seconds spent in each stage of embed().
+struct EmbedTimings {
+  double winding_tree = 0;  ///< building the winding-number hierarchy
+  double voxelize = 0;      ///< inside/outside per cell, distance transform, solid graph
+  double skeleton = 0;      ///< curve skeleton and its tree
+  double fit = 0;           ///< template choice, joint placement, checks
+  double total = 0;
+};
+
+/// @brief The result of embed(): the skeleton and how it was found.
+template <class Scalar>
+struct EmbedResult {
+  Skeleton<Scalar> skeleton;         ///< joints, parents and labels of the chosen template, in mesh coordinates
+  TemplateKind chosen = TemplateKind::human;
+  std::string why;                   ///< why this template ("requested" when it was given)
+  Vec3<Scalar> up = Vec3<Scalar>::UnitY(), front = Vec3<Scalar>::UnitZ(), left = Vec3<Scalar>::UnitX();  ///< unit, mesh coordinates
+  std::string front_source;          ///< "given" or "detected (...)" with the cues
+  double quality = 0;                ///< 0..1, exp(-cost / 4) of the template fit
+  double cost = 0;                   ///< the fit's score (lower is better; embed() refuses high ones)
+  double symmetry = 0;               ///< fraction of the solid that mirrors onto itself about the body's plane
+  bool symmetrized = false;          ///< the left/right joints were mirrored onto each other
+  std::vector<std::string> warnings;
+  EmbedTimings timings;
+  std::array<int, 3> grid{{0, 0, 0}};  ///< voxel grid size
+  std::size_t solid_cells = 0;       ///< inside cells
+  std::size_t ambiguous_cells = 0;   ///< cells whose winding number the tree evaluated (holes)
+  int pieces = 0;                    ///< separate pieces of the solid
+  std::size_t leaves = 0;            ///< extremities of the curve skeleton
+};
+
+namespace detail {
+
+/// @brief Rotation (a signed permutation) taking mesh coordinates to the canonical frame
+///        (up -> +Y, front -> +Z when given).
+inline Eigen::Matrix3d embed_frame(Axis up, std::optional<Axis> front) {
+  const Eigen::Vector3d u = axis_vector<double>(up);
+  Eigen::Vector3d f;
+  if (front) {
+    f = axis_vector<double>(*front);
+  } else {
+    // a fixed perpendicular axis (the front is detected later): +Z, or -Y for a Z-up mesh
+    const int i = static_cast<int>(up) / 2;
+    f = i == 2 ? Eigen::Vector3d(-Eigen::Vector3d::UnitY()) : Eigen::Vector3d::UnitZ();
+  }
+  Eigen::Matrix3d R;
+  R.row(0) = u.cross(f).transpose();  // canonical +X (left)
+  R.row(1) = u.transpose();           // canonical +Y (up)
+  R.row(2) = f.transpose();           // canonical +Z
+  return R;
+}
+
+template <class Scalar>
+EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, int kind, const EmbedOptions<Scalar>& opts) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const char* fn = "embed";
+  if (mesh.V.rows() == 0 || mesh.F.rows() == 0)
+    fail(ErrorCode::invalid_mesh, fn, "the mesh is empty (", mesh.V.rows(), " vertices, ", mesh.F.rows(), " faces)");
+  if (opts.resolution < 32 || opts.resolution > 256)
+    fail(ErrorCode::invalid_argument, fn, "EmbedOptions::resolution must be in [32, 256] (got ", opts.resolution, ")");
+  if (opts.front && static_cast<int>(*opts.front) / 2 == static_cast<int>(opts.up) / 2)
+    fail(ErrorCode::invalid_argument, fn, "the front axis (", to_string(*opts.front), ") must be perpendicular to the up axis (",
+         to_string(opts.up), ")");
+  const Eigen::Matrix3d R = embed_frame(opts.up, opts.front);
+  std::vector<Eigen::Vector3d> V(static_cast<std::size_t>(mesh.V.rows()));
+  for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) {
+    const Eigen::Vector3d p = mesh.V.row(i).template cast<double>().transpose();
+    if (!p.allFinite()) fail(ErrorCode::invalid_mesh, fn, "vertex ", i, " has a non-finite coordinate");
+    V[static_cast<std::size_t>(i)] = R * p;
+  }
+  std::vector<std::array<int, 3>> F(static_cast<std::size_t>(mesh.F.rows()));
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int v = mesh.F(f, k);
+      if (v < 0 || v >= mesh.V.rows())
+        fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", v, " but the mesh has ", mesh.V.rows(), " vertices");
+      F[static_cast<std::size_t>(f)][static_cast<std::size_t>(k)] = v;
+    }
+  EmbedJob job;
+  job.kind = kind;
+  job.tail = opts.tail == TailMode::automatic ? -1 : (opts.tail == TailMode::on ? 1 : 0);
+  job.resolution = opts.resolution;
+  job.symmetrize = opts.symmetrize;
+  if (opts.front) job.front = Eigen::Vector3d::UnitZ();
+  const Skeleton<double> tmpl_h = human_template<double>(), tmpl_q = quadruped_template<double>(true);
+  for (const auto& [name, pos] : opts.hints) {
+    if (tmpl_h.find(name) < 0 && tmpl_q.find(name) < 0)
+      fail(ErrorCode::invalid_argument, fn, "hint '", name, "' is not a joint of the human or quadruped template");
+    const Eigen::Vector3d p = pos.template cast<double>();
+    if (!p.allFinite()) fail(ErrorCode::invalid_argument, fn, "hint '", name, "' has a non-finite position");
+    job.hints.push_back({name, R * p});
+  }
+  const EmbedOutcome o = run_embedding(V, F, job);
+
+  EmbedResult<Scalar> r;
+  const Skeleton<double> tmpl = o.kind == 1 ? tmpl_h : quadruped_template<double>(o.tail);
+  Skeleton<Scalar> sk = tmpl.template cast<Scalar>();
+  for (auto& j : sk.joints) {
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    for (const auto& x : o.joints)
+      if (x.first == j.name) p = x.second;
+    j.position = (R.transpose() * p).template cast<Scalar>();
+  }
+  sk.validate();
+  r.skeleton = sk;
+  r.chosen = o.kind == 1 ? TemplateKind::human : TemplateKind::quadruped;
+  r.why = o.why;
+  r.up = axis_vector<Scalar>(opts.up);
+  r.front = (R.transpose() * o.front).template cast<Scalar>();
+  r.left = (R.transpose() * o.left).template cast<Scalar>();
+  r.front_source = o.front_source;
+  r.quality = o.quality;
+  r.cost = o.cost;
+  r.symmetry = o.symmetry;
+  r.symmetrized = o.symmetrized;
+  r.warnings = o.warnings;
+  r.timings.winding_tree = o.t_tree;
+  r.timings.voxelize = o.t_voxels;
+  r.timings.skeleton = o.t_skeleton;
+  r.timings.fit = o.t_fit;
+  r.grid = o.grid;
+  r.solid_cells = o.solid_cells;
+  r.ambiguous_cells = o.ambiguous_cells;
+  r.pieces = o.pieces;
+  r.leaves = o.leaves;
+  r.timings.total = embed_seconds_since(t0);
+  return r;
+}
+
+}  // namespace detail
+
+/// @brief Embeds the human or quadruped template into a mesh (see the file comment).
+/// @tparam Scalar float or double
+/// @param[in] mesh #V by 3 positions, #F by 3 triangles; may be open, have several pieces or
+///            overlap itself (inside is where the generalized winding number exceeds 1/2)
+/// @param[in] kind the template, or automatic to choose from the shape (EmbedResult::why says why)
+/// @param[in] opts up axis, optional front axis, joint hints, tail, resolution, symmetrization
+/// @return the skeleton (exactly the joints, parents and labels of human_template() or
+///         quadruped_template(tail)) in mesh coordinates, with the frame, diagnostics and timings
+/// @throws chibi::InvalidInput (invalid_mesh) for an empty mesh, an index out of range or a
+///         non-finite vertex; (invalid_argument) for a resolution out of [32, 256], a front axis
+///         not perpendicular to up, or a hint naming no template joint.
+/// @throws chibi::Error (embedding_failed) when no trustworthy embedding is found (no plausible
+///         layout, a joint outside the mesh, absurd proportions); the message says what to try.
+template <class Scalar>
+EmbedResult<Scalar> embed(const MeshData<Scalar>& mesh, EmbedTemplate kind = EmbedTemplate::automatic,
+                          const EmbedOptions<Scalar>& opts = {}) {
+  return detail::embed_impl(mesh, kind == EmbedTemplate::automatic ? 0 : (kind == EmbedTemplate::human ? 1 : 2), opts);
+}
+
+/// @brief embed() with a TemplateKind (human or quadruped).
+/// @throws chibi::InvalidInput (invalid_argument) for TemplateKind::custom, plus embed()'s.
+template <class Scalar>
+EmbedResult<Scalar> embed(const MeshData<Scalar>& mesh, TemplateKind kind, const EmbedOptions<Scalar>& opts = {}) {
+  if (kind == TemplateKind::custom)
+    detail::fail(ErrorCode::invalid_argument, "embed", "TemplateKind::custom is not a template to embed (use human or quadruped, or EmbedTemplate::automatic)");
+  return embed(mesh, kind == TemplateKind::human ? EmbedTemplate::human : EmbedTemplate::quadruped, opts);
+}
+
+/// @brief A multi-line text report of an embedding: template and why, frame, warnings, timings,
+///        then one "name x y z" line per joint (for inspection and debugging).
+template <class Scalar>
+std::string embed_report(const EmbedResult<Scalar>& r) {
+  std::ostringstream os;
+  os.precision(6);
+  os << "template " << to_string(r.chosen) << " (" << r.why << ")\n";
+  os << "up " << r.up.transpose() << "  front " << r.front.transpose() << " [" << r.front_source << "]  left " << r.left.transpose() << "\n";
+  os << "quality " << r.quality << "  cost " << r.cost << "  symmetry " << r.symmetry << (r.symmetrized ? " (mirrored)" : "") << "\n";
+  os << "grid " << r.grid[0] << "x" << r.grid[1] << "x" << r.grid[2] << "  solid " << r.solid_cells << "  ambiguous " << r.ambiguous_cells
+     << "  pieces " << r.pieces << "  leaves " << r.leaves << "\n";
+  os << "seconds: tree " << r.timings.winding_tree << "  voxels " << r.timings.voxelize << "  skeleton " << r.timings.skeleton
+     << "  fit " << r.timings.fit << "  total " << r.timings.total << "\n";
+  for (const auto& w : r.warnings) os << "warning: " << w << "\n";
+  for (const auto& j : r.skeleton.joints) os << j.name << " " << j.position.x() << " " << j.position.y() << " " << j.position.z() << "\n";
+  return os.str();
+}
+
+}  // namespace chibi
+// end chibi/embed/embed.hpp
+// begin chibi/weights/bone_weights.hpp
+/// @file weights/bone_weights.hpp
+/// @brief The bone weights type and the options and statistics of heat_weights (weights/heat.hpp).
+
+#include <Eigen/Core>
+
+#include <string>
 #include <vector>
 
 namespace chibi {
@@ -5426,7 +8839,7 @@ struct HeatWeightsOptions {
   Scalar tie_tolerance = Scalar(1e-6);
   /// Weights below this are set to 0 before normalisation, in [0, 1).
   Scalar min_weight = Scalar(1e-8);
-  /// Threads for the visibility tests and the solve (>= 0; 0: the hardware's, at most 8). The
+  /// Threads for the visibility tests and the solve (>= 0; 0: chibi::thread_count()). The
   /// result does not depend on it.
   int threads = 0;
 };
@@ -5455,26 +8868,65 @@ struct BoneWeights {
   HeatWeightsStats stats;
 };
 
-namespace detail {
+}  // namespace chibi
+// end chibi/weights/bone_weights.hpp
+// begin chibi/weights/heat.hpp
+/// @file weights/heat.hpp
+/// @brief Bone weights by heat equilibrium (Baran & Popovic 2007, "Automatic Rigging and Animation
+/// of 3D Characters", Sec. 4), the w_j(v_i) of Shen et al. 2012, Sec. 3.3.1 (used by Eq. 4-12).
+///
+/// For every bone j, solve (-Delta + H) w_j = H p_j, Delta = M^-1 L the cotangent Laplacian with
+/// mixed Voronoi areas (chibi/mesh/laplacian.hpp). Multiplied by M this is the symmetric system
+///
+///     (-L + M H) w_j = M H p_j,     H_ii = c / d(v_i)^2,
+///
+/// SPD when every connected component has a vertex with H_ii > 0. d(v_i) is the distance from v_i
+/// to the nearest *visible* bone: the segment from v_i to its closest point on the bone does not
+/// cross the surface (AABB tree, chibi/geometry/aabb.hpp; the triangles incident to v_i are ignored
+/// and the segment start is moved slightly toward the bone). p_j(i) = 1 / t if bone j is one of
+/// the t nearest visible bones (ties within a relative tie_tolerance), else 0. A vertex that sees
+/// no bone has H_ii = 0. One factorization (sparse LDL^T), one solve with a #V by #bones
+/// right-hand side; weights below min_weight are set to 0 and every row is normalised to sum 1.
+///
+/// **Decisions:**
+/// - c = 1 against Meyer's area-normalised Laplacian, the paper's rule (a long cylinder of radius
+///   r then gives w = 0.5 exp(-sqrt(c) x / r) across a joint; tested). Pinocchio's code weighs H
+///   by the sum of the incident triangle areas, about 3 times the mixed area, so its balance
+///   corresponds to heat_constant = 3 here (a little more locality).
+/// - The nearest *visible* bone is searched beyond a hidden nearest bone (search_farther, the
+///   default); Pinocchio's code only tests the nearest bone and gives H_ii = 0 when it is hidden.
+///   On elephant.obj and armadillo.obj the two rules differ by at most 0.14 in any weight.
+/// - A connected component none of whose vertices sees a bone would make the system singular (and
+///   Eigen's simplicial Cholesky does not reliably report that). Such a component is detected
+///   before factorizing; its vertices use the nearest bone ignoring visibility, with a warning.
+/// - A vertex whose row is all zero after clamping takes its nearest bone, with a warning.
+/// - Distances are floored at 1e-6 of the bounding-box diagonal (a vertex on a bone).
+/// - Everything is computed in double precision, whatever Scalar is; W is rounded at the end.
+/// Threads: the visibility tests and the solve (columns split) run on HeatWeightsOptions::threads
+/// threads (0: chibi::thread_count(), see geometry/parallel.hpp); every vertex and column is computed independently, so W does not depend on it.
+/// Units: heat_constant is dimensionless; distances and areas are in the mesh's units.
 
-/// Union-find with path halving.
-struct DisjointSets {
-  std::vector<int> parent;
-  explicit DisjointSets(int n) : parent(static_cast<std::size_t>(n)) { std::iota(parent.begin(), parent.end(), 0); }
-  int find(int x) {
-    while (parent[static_cast<std::size_t>(x)] != x) {
-      auto& p = parent[static_cast<std::size_t>(x)];
-      p = parent[static_cast<std::size_t>(p)];
-      x = p;
-    }
-    return x;
-  }
-  void unite(int a, int b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
-  }
-};
+// begin chibi/weights/detail/heat.hpp
+/// @file weights/detail/heat.hpp
+/// @brief Not API: the heat-weights core of weights/heat.hpp (Baran and Popovic 2007), in double precision.
+
+#include <Eigen/Core>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <mutex>
+#include <numeric>
+#include <string>
+#include <thread>
+#include <vector>
+
+
+namespace chibi::detail {
 
 inline double elapsed_ms(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -5490,7 +8942,7 @@ struct BoneDistances {
 /// The nearest bones of vertex i, visible ones only if `tree` is given. Fills `ties` with the
 /// nearest bones within the tolerance; returns the squared distance, or -1 if none qualifies.
 inline double nearest_bones(const Positions<double>& V, int i, const std::vector<Vec3<double>>& A,
-                            const std::vector<Vec3<double>>& B, const TriangleTree<double>* tree,
+                            const std::vector<Vec3<double>>& B, const geometry::TriangleTree<double>* tree,
                             double shrink, double tol2, bool search_farther, BoneDistances& work,
                             std::vector<int>& ties) {
   const std::size_t nb = A.size();
@@ -5499,7 +8951,7 @@ inline double nearest_bones(const Positions<double>& V, int i, const std::vector
   work.used.assign(nb, 0);
   const Vec3<double> v = V.row(i).transpose();
   for (std::size_t j = 0; j < nb; ++j) {
-    const auto s = closest_point_on_segment(v, A[j], B[j]);
+    const auto s = geometry::closest_point_on_segment(v, A[j], B[j]);
     work.d2[j] = s.squared_distance;
     work.proj[j] = s.point;
   }
@@ -5524,44 +8976,6 @@ inline double nearest_bones(const Positions<double>& V, int i, const std::vector
     ties.push_back(static_cast<int>(j));
   }
   return best;
-}
-
-/// Runs fn(begin, end) over [0, n) in chunks of `chunk`, on `threads` threads (the calling one
-/// included) taking chunks in turn. Results are deterministic when fn's work per index is
-/// independent. Exceptions thrown by fn are rethrown here (the first one).
-template <class Fn>
-void parallel_chunks(int n, int threads, int chunk, Fn&& fn) {
-  const int nchunks = (n + chunk - 1) / chunk;
-  threads = std::max(1, std::min(threads, nchunks));
-  if (threads == 1) {
-    if (n > 0) fn(0, n);
-    return;
-  }
-  std::atomic<int> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto worker = [&]() {
-    try {
-      for (int c = next++; c < nchunks; c = next++) fn(c * chunk, std::min(n, (c + 1) * chunk));
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(error_mutex);
-      if (!error) error = std::current_exception();
-      next = nchunks;
-    }
-  };
-  std::vector<std::thread> pool;
-  pool.reserve(static_cast<std::size_t>(threads - 1));
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
-}
-
-/// Number of threads to use for an option value (0: the hardware's, at most 8).
-inline int thread_count(int requested) {
-  if (requested > 0) return requested;
-  const unsigned hw = std::thread::hardware_concurrency();
-  return static_cast<int>(std::clamp(hw, 1u, 8u));
 }
 
 /// The core, in double precision, on validated input.
@@ -5598,7 +9012,7 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
   auto t0 = Clock::now();
   Eigen::VectorXd M = Eigen::VectorXd::Zero(n);
   Eigen::SparseMatrix<double> Amat(n, n);
-  DisjointSets ds(n);
+  geometry::UnionFind ds(static_cast<std::size_t>(n));
   std::vector<char> in_face(static_cast<std::size_t>(n), 0);
   {
     Eigen::VectorXd D = Eigen::VectorXd::Zero(n);  // diagonal of -L
@@ -5682,19 +9096,19 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
 
   // --- visibility: nearest visible bone(s) of every vertex -> H (without the mass) and p in R
   t0 = Clock::now();
-  TriangleTree<double> tree;
-  const TriangleTree<double>* tree_ptr = opt.visibility ? &tree : nullptr;
+  geometry::TriangleTree<double> tree;
+  const geometry::TriangleTree<double>* tree_ptr = opt.visibility ? &tree : nullptr;
   if (opt.visibility) tree.build(V, F);
   Eigen::VectorXd H = Eigen::VectorXd::Zero(n);
   Eigen::MatrixXd R = Eigen::MatrixXd::Zero(n, nb);  // p now, M H p later
-  parallel_chunks(n, threads, 128, [&](int begin, int end) {
+  geometry::parallel_chunks(n, (n + 127) / 128, [&](int, std::ptrdiff_t begin, std::ptrdiff_t end) {
     BoneDistances work;
     std::vector<int> ties;
-    for (int i = begin; i < end; ++i) {
+    for (int i = static_cast<int>(begin); i < end; ++i) {
       const double d2 = nearest_bones(V, i, A, B, tree_ptr, opt.visibility_shrink, tol2, opt.search_farther, work, ties);
       if (d2 >= 0) set_source(R, H, i, d2, ties);
     }
-  });
+  }, 0, threads);
   st.vertices_without_visible_bone = static_cast<int>((H.array() == 0).count());
   st.visibility_ms = elapsed_ms(t0);
 
@@ -5781,9 +9195,9 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
   {
     const int groups = std::min(threads, nb);
     const int per = (nb + groups - 1) / groups;
-    parallel_chunks(nb, groups, per, [&](int b0, int b1) {
+    geometry::parallel_chunks(nb, (nb + per - 1) / per, [&](int, std::ptrdiff_t b0, std::ptrdiff_t b1) {
       W.middleCols(b0, b1 - b0) = solver.solve(R.middleCols(b0, b1 - b0));
-    });
+    }, 0, threads);
   }
   if (!W.allFinite())
     fail(ErrorCode::solver_failure, fn, "solving the heat system for ", nb, " bones produced non-finite values");
@@ -5838,7 +9252,26 @@ void require_valid_options(const HeatWeightsOptions<Scalar>& o, const char* fn) 
   if (o.threads < 0) fail(ErrorCode::invalid_argument, fn, "threads must be >= 0 (got ", o.threads, ")");
 }
 
-}  // namespace detail
+}  // namespace chibi::detail
+// end chibi/weights/detail/heat.hpp
+
+#include <Eigen/Core>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <mutex>
+#include <numeric>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace chibi {
 
 /// @brief Bone weights of every vertex by heat equilibrium (see the file comment).
 /// @tparam Scalar float or double (the computation itself is always in double)
@@ -5976,6 +9409,7 @@ void normalize_weights(Eigen::MatrixBase<Derived>& W) {
 }
 
 }  // namespace chibi
+
 // end chibi/weights/heat.hpp
 // begin chibi/weights/joint.hpp
 /// @file weights/joint.hpp
@@ -6008,7 +9442,7 @@ using VertexBoneMatrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
 /// @brief Parameter t in [0, 1] of the closest point of segment [a, b] to p (t_j(v) of Eq. 5).
 template <class Scalar>
 Scalar segment_parameter(const Vec3<Scalar>& p, const Vec3<Scalar>& a, const Vec3<Scalar>& b) {
-  return detail::closest_point_on_segment(p, a, b).t;
+  return geometry::closest_point_on_segment(p, a, b).t;
 }
 
 /// @brief A set of marked vertices with a factor: stretch S along bones (Eq. 10) or enlarging S_E
@@ -6098,7 +9532,7 @@ VertexBoneMatrix<Scalar> emphasis_radii(const Positions<Scalar>& V, const Skelet
     Scalar dmin = std::numeric_limits<Scalar>::max(), dmax = -1;
     for (std::size_t k = 0; k < marked.size(); ++k) {
       const Vec3<Scalar> p = V.row(marked[k]).transpose();
-      d[k] = std::sqrt(detail::closest_point_on_segment(p, a, c).squared_distance);
+      d[k] = std::sqrt(geometry::closest_point_on_segment(p, a, c).squared_distance);
       if (W(marked[k], bj) > Scalar(0)) { dmin = std::min(dmin, d[k]); dmax = std::max(dmax, d[k]); }
     }
     if (!(dmax > dmin)) continue;
@@ -6134,7 +9568,7 @@ Positions<Scalar> skin(const Positions<Scalar>& V, const Skeleton<Scalar>& s, co
       const Scalar w = W(i, bj);
       if (w == Scalar(0)) continue;
       const Vec3<Scalar> p = V.row(i).transpose();
-      const Vec3<Scalar> proj = detail::closest_point_on_segment(p, a, c).point;
+      const Vec3<Scalar> proj = geometry::closest_point_on_segment(p, a, c).point;
       out.row(i) += (w * (a2 + E(i, bj) * (c2 - a2) + R[b] * (p - proj))).transpose();
     }
   }
@@ -6143,21 +9577,8 @@ Positions<Scalar> skin(const Positions<Scalar>& V, const Skeleton<Scalar>& s, co
 
 }  // namespace chibi
 // end chibi/weights/joint.hpp
-// begin chibi/energy/builder.hpp
-/// @file energy/builder.hpp
-/// @brief A small DSL for separable quadratic energies in V' (#V by 3), summed into one SPD system.
-///
-/// Every term is a least-squares energy that writes its own normal equations: the #V by #V matrix
-/// (as Eigen triplets, or a sparse matrix, or as a matrix-free product) depending only on weights,
-/// marks and importance, and rows of the #V by 3 right-hand side depending on targets.
-/// EnergySystem sums weighted terms and keeps the solver state: when only targets change (a
-/// proportion slider), solve() assembles the new right-hand side and re-uses the factorization
-/// (direct) or warm-starts from the last solution (iterative), without rebuilding the matrix.
-/// A user adds a term by deriving from EnergyTerm and implementing add_matrix, add_rhs and
-/// energy; nothing in the library needs to change.
-
-// begin chibi/detail/block_cg.hpp
-/// @file detail/block_cg.hpp
+// begin chibi/solver/block_cg.hpp
+/// @file solver/block_cg.hpp
 /// @brief Jacobi-preconditioned conjugate gradients for k right-hand sides at once (k independent
 /// recurrences sharing one pass over the operator per iteration). Not API: EnergySystem's
 /// iterative solver uses it for systems with user terms; the plain Eq. 13 system goes through the
@@ -6177,7 +9598,7 @@ Positions<Scalar> skin(const Positions<Scalar>& V, const Skeleton<Scalar>& s, co
 #include <limits>
 #include <vector>
 
-namespace chibi::detail {
+namespace chibi::solver {
 
 /// Y += A X for a row-major sparse A (n by n) and dense row-major X, Y (n by k, k <= 4).
 template <class Scalar, class DenseX, class DenseY>
@@ -6317,10 +9738,10 @@ BlockCgInfo block_cg(const Op& op, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1
   return info;
 }
 
-}  // namespace chibi::detail
-// end chibi/detail/block_cg.hpp
-// begin chibi/detail/one_ring_cg.hpp
-/// @file detail/one_ring_cg.hpp
+}  // namespace chibi::solver
+// end chibi/solver/block_cg.hpp
+// begin chibi/solver/one_ring_cg.hpp
+/// @file solver/one_ring_cg.hpp
 /// @brief Conjugate gradients for the systems of Eq. 13 with the iterative solver: A = diag(d) +
 /// w L^T diag(rho) L, L the uniform one-ring Laplacian, three right-hand sides (x, y, z) at once,
 /// Jacobi preconditioner. Not API: EnergySystem uses it when the system has exactly this form
@@ -6350,7 +9771,7 @@ BlockCgInfo block_cg(const Op& op, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1
 #include <thread>
 #include <vector>
 
-namespace chibi::detail {
+namespace chibi::solver {
 
 /// The raw one-ring data of an UmbrellaLaplacian: CSR neighbour lists, 1/deg (0 for a vertex
 /// without neighbours) and importances.
@@ -6691,75 +10112,21 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
   return info;
 }
 
-}  // namespace chibi::detail
-// end chibi/detail/one_ring_cg.hpp
-// begin chibi/detail/parallel.hpp
-/// @file detail/parallel.hpp
-/// @brief A minimal deterministic parallel-for over index ranges (std::thread; no pool). Each
-/// thread gets one contiguous block and writes only its own outputs, so results do not depend on
-/// the number of threads. Small ranges run on the calling thread.
+}  // namespace chibi::solver
+// end chibi/solver/one_ring_cg.hpp
+// begin chibi/energy/builder.hpp
+/// @file energy/builder.hpp
+/// @brief A small DSL for separable quadratic energies in V' (#V by 3), summed into one SPD system.
+///
+/// Every term is a least-squares energy that writes its own normal equations: the #V by #V matrix
+/// (as Eigen triplets, or a sparse matrix, or as a matrix-free product) depending only on weights,
+/// marks and importance, and rows of the #V by 3 right-hand side depending on targets.
+/// EnergySystem sums weighted terms and keeps the solver state: when only targets change (a
+/// proportion slider), solve() assembles the new right-hand side and re-uses the factorization
+/// (direct) or warm-starts from the last solution (iterative), without rebuilding the matrix.
+/// A user adds a term by deriving from EnergyTerm and implementing add_matrix, add_rhs and
+/// energy; nothing in the library needs to change.
 
-#include <algorithm>
-#include <cstddef>
-#include <thread>
-#include <vector>
-
-namespace chibi::detail {
-
-/// Threads used for large loops: 2 by default (the machines chibi is tuned for have 2 cores),
-/// at most std::thread::hardware_concurrency().
-inline unsigned loop_threads() {
-  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
-  return std::min(2u, hw);
-}
-
-/// Calls f(begin, end) on blocks that cover [0, n); in parallel when n >= min_parallel.
-template <class F>
-void parallel_blocks(std::ptrdiff_t n, F&& f, std::ptrdiff_t min_parallel = 20000) {
-  const unsigned t = loop_threads();
-  if (t <= 1 || n < min_parallel) {
-    f(std::ptrdiff_t(0), n);
-    return;
-  }
-  std::vector<std::thread> pool;
-  const std::ptrdiff_t chunk = (n + std::ptrdiff_t(t) - 1) / std::ptrdiff_t(t);
-  for (unsigned k = 1; k < t; ++k) {
-    const std::ptrdiff_t b = std::ptrdiff_t(k) * chunk, e = std::min(n, b + chunk);
-    if (b < e) pool.emplace_back([&f, b, e] { f(b, e); });
-  }
-  f(std::ptrdiff_t(0), std::min(n, chunk));
-  for (auto& th : pool) th.join();
-}
-
-}  // namespace chibi::detail
-
-namespace chibi::detail {
-
-/// Splits [0, n) into `chunks` fixed contiguous chunks (independent of the thread count, so a
-/// reduction over chunk partials in chunk order is deterministic) and calls f(chunk, begin, end)
-/// for each, on up to loop_threads() threads when n >= min_parallel.
-template <class F>
-void parallel_chunks(std::ptrdiff_t n, int chunks, F&& f, std::ptrdiff_t min_parallel = 20000) {
-  const std::ptrdiff_t size = (n + chunks - 1) / std::max(1, chunks);
-  auto run = [&](int c0, int c1) {
-    for (int c = c0; c < c1; ++c) {
-      const std::ptrdiff_t b = std::min(n, std::ptrdiff_t(c) * size), e = std::min(n, b + size);
-      f(c, b, e);
-    }
-  };
-  const unsigned t = loop_threads();
-  if (t <= 1 || n < min_parallel || chunks < 2) {
-    run(0, chunks);
-    return;
-  }
-  const int half = chunks / 2;
-  std::thread th([&] { run(half, chunks); });
-  run(0, half);
-  th.join();
-}
-
-}  // namespace chibi::detail
-// end chibi/detail/parallel.hpp
 
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
@@ -6822,7 +10189,7 @@ class EnergyTerm {
   /// @brief Terms whose matrix is exactly L^T diag(rho) L (L the uniform one-ring Laplacian)
   /// describe themselves here; the iterative solver then runs a fused two-thread solve. Only
   /// called when has_apply().
-  virtual bool one_ring(detail::OneRingView<Scalar>& /*view*/) const { return false; }
+  virtual bool one_ring(solver::OneRingView<Scalar>& /*view*/) const { return false; }
   /// @brief Calls f(i, j) for pairs of unknowns the term couples (enough to connect what its matrix
   /// connects). Only called when has_apply(); used to check that the system is anchored.
   virtual void for_each_coupling(const std::function<void(int, int)>& /*f*/) const {}
@@ -6981,7 +10348,7 @@ class EnergySystem {
       first = false;
     }
     if (first) Y.noalias() = fold_.asDiagonal() * X;
-    if (A_rows_.nonZeros() > 0) detail::spmm_rows_add(A_rows_, X, Y);
+    if (A_rows_.nonZeros() > 0) solver::spmm_rows_add(A_rows_, X, Y);
   }
 
   /// @brief Solves for X (#V by 3); builds/factorizes the matrix first if needed.
@@ -7020,12 +10387,12 @@ class EnergySystem {
           ++free_terms;
           ring = &t;
         }
-      detail::OneRingView<Scalar> view;
+      solver::OneRingView<Scalar> view;
       const bool fused = free_terms == 1 && A_rows_.nonZeros() == 0 && ring->term->one_ring(view) && view.n == n_;
       const auto info =
-          fused ? detail::one_ring_cg<Scalar>(view, ring->weight, fold_, diag_, b, X, iterative.tolerance, iterative.max_iterations, ring_work_,
-                                              n_ >= 20000 ? static_cast<int>(detail::loop_threads()) : 1)
-                : detail::block_cg<Scalar>([this](const Positions<Scalar>& P, Positions<Scalar>& AP) { multiply(P, AP); }, diag_, b, X,
+          fused ? solver::one_ring_cg<Scalar>(view, ring->weight, fold_, diag_, b, X, iterative.tolerance, iterative.max_iterations, ring_work_,
+                                              n_ >= 20000 ? std::min(2, thread_count()) : 1)
+                : solver::block_cg<Scalar>([this](const Positions<Scalar>& P, Positions<Scalar>& AP) { multiply(P, AP); }, diag_, b, X,
                                            iterative.tolerance, iterative.max_iterations, cg_work_);
       iterations_ = info.iterations;
       if (!info.converged)
@@ -7082,17 +10449,9 @@ class EnergySystem {
   // Eigen's simplicial Cholesky does not reliably report that.
   void check_anchored() const {
     const Eigen::Index n = n_;
-    std::vector<int> parent(static_cast<std::size_t>(n));
-    std::iota(parent.begin(), parent.end(), 0);
-    auto find = [&](int x) {
-      while (parent[static_cast<std::size_t>(x)] != x)
-        x = parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
-      return x;
-    };
-    auto unite = [&](int i, int j) {
-      const int a = find(i), b = find(j);
-      if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
-    };
+    geometry::UnionFind sets(static_cast<std::size_t>(n));
+    auto find = [&](int x) { return sets.find(x); };
+    auto unite = [&](int i, int j) { sets.unite(i, j); };
     for (Eigen::Index k = 0; k < A_.outerSize(); ++k)
       for (typename SparseMatrix::InnerIterator it(A_, k); it; ++it)
         if (it.row() != it.col() && it.value() != Scalar(0)) unite(static_cast<int>(it.row()), static_cast<int>(it.col()));
@@ -7126,8 +10485,8 @@ class EnergySystem {
   Vector diag_;
   Vector fold_;     // iterative: the summed diagonal terms
   Positions<Scalar> b_;  // the right-hand side (kept: fresh memory is slow to touch)
-  detail::BlockCgWorkspace<Positions<Scalar>> cg_work_;
-  detail::OneRingCgWorkspace<Scalar> ring_work_;
+  solver::BlockCgWorkspace<Positions<Scalar>> cg_work_;
+  solver::OneRingCgWorkspace<Scalar> ring_work_;
   Eigen::SimplicialLDLT<SparseMatrix> ldlt_;
   double assemble_ms_ = 0, factorize_ms_ = 0, rhs_ms_ = 0, solve_ms_ = 0;
   int iterations_ = 0;
@@ -7267,7 +10626,7 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
   /// @brief As laplacian(), into `out` (resized; no allocation when it has the size already).
   void laplacian_into(const Positions<Scalar>& X, Positions<Scalar>& out) const {
     out.resize(X.rows(), 3);
-    detail::parallel_blocks(X.rows(), [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+    geometry::parallel_blocks(X.rows(), [&](std::ptrdiff_t b, std::ptrdiff_t e) {
       for (Eigen::Index i = b; i < e; ++i) {
         Eigen::Matrix<Scalar, 1, 3> m = Eigen::Matrix<Scalar, 1, 3>::Zero();
         for (int p = offset_[static_cast<std::size_t>(i)]; p < offset_[static_cast<std::size_t>(i) + 1]; ++p) m += X.row(nbr_[static_cast<std::size_t>(p)]);
@@ -7339,7 +10698,7 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
   bool has_apply() const override { return true; }
   /// Y += w L^T diag(rho) L X, in two passes over the one-rings.
   void apply(Scalar w, const Positions<Scalar>& X, Positions<Scalar>& Y) const override { product(w, X, nullptr, Y); }
-  bool one_ring(detail::OneRingView<Scalar>& v) const override {
+  bool one_ring(solver::OneRingView<Scalar>& v) const override {
     v.n = rho_.rows();
     v.offset = offset_.data();
     v.neighbours = nbr_.data();
@@ -7401,9 +10760,9 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
     Scalar* S = scratch_.data();
     Scalar* f = S + 4 * n;
     for (Eigen::Index i = 0; i < n; ++i) f[i] = empty(i) ? Scalar(0) : w * rho_(i);
-    detail::one_ring_scaled_laplacian(offset_.data(), nbr_.data(), f, inv_deg_.data(), X.data(), S, 0, n);
+    solver::one_ring_scaled_laplacian(offset_.data(), nbr_.data(), f, inv_deg_.data(), X.data(), S, 0, n);
     Scalar dot[3];
-    detail::one_ring_gather(offset_.data(), nbr_.data(), S, d ? d->data() : nullptr, X.data(), Y.data(), 0, n, d ? dot : nullptr);
+    solver::one_ring_gather(offset_.data(), nbr_.data(), S, d ? d->data() : nullptr, X.data(), Y.data(), 0, n, d ? dot : nullptr);
   }
 
   static void check_rho(const Vector& rho, const char* fn) {
@@ -7596,7 +10955,7 @@ class Stylizer {
       AD.topRows(nb) = A2;
       AD.bottomRows(nb) = D2;
       const Scalar ss = def.s_shoulder;
-      detail::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+      geometry::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
         for (Eigen::Index i = b; i < e; ++i) {
           const Scalar* w = WWE_.data() + i * 2 * nb;
           const Scalar* ad = AD.data();
@@ -7629,7 +10988,7 @@ class Stylizer {
     }
     Positions<Scalar>& tH = tH_;
     tH.resize(n, 3);
-    detail::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+    geometry::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
       for (Eigen::Index i = b; i < e; ++i) {
         const Vec3<Scalar> d = vstar.row(i).transpose() - o;
         const Scalar len = d.norm();
@@ -7654,7 +11013,7 @@ class Stylizer {
         const Scalar len2 = lab[lb].squaredNorm();
         linv[lb] = len2 > Scalar(0) ? Scalar(1) / len2 : Scalar(0);
       }
-      // the closest point of bone lb to v (as detail::closest_point_on_segment, inlined: the ends exactly)
+      // the closest point of bone lb to v (as geometry::closest_point_on_segment, inlined: the ends exactly)
       auto closest = [&](std::size_t lb, const Vec3<Scalar>& v, Scalar& t) -> Vec3<Scalar> {
         t = std::clamp((v - la[lb]).dot(lab[lb]) * linv[lb], Scalar(0), Scalar(1));
         return t <= Scalar(0) ? la[lb] : (t >= Scalar(1) ? lc[lb] : Vec3<Scalar>(la[lb] + t * lab[lb]));
@@ -7663,7 +11022,7 @@ class Stylizer {
       limb_t_.resize(limb_w_.size());
       limb_d_.resize(limb_w_.size());
       std::vector<Scalar> part(2 * nl * kChunks, Scalar(0));
-      detail::parallel_chunks(n, kChunks, [&](int chunk, std::ptrdiff_t b, std::ptrdiff_t e) {
+      geometry::parallel_chunks(n, kChunks, [&](int chunk, std::ptrdiff_t b, std::ptrdiff_t e) {
         Scalar* pr = &part[2 * nl * static_cast<std::size_t>(chunk)];
         for (Eigen::Index i = b; i < e; ++i) {
           const Vec3<Scalar> v = vstar.row(i).transpose();
@@ -7688,7 +11047,7 @@ class Stylizer {
         }
         radius[lb] = sw > 0 ? r / sw : Scalar(0);
       }
-      detail::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+      geometry::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
         for (Eigen::Index i = b; i < e; ++i) {
           const Vec3<Scalar> v = vstar.row(i).transpose();
           if (!(limb_c_(i) > Scalar(0))) {
@@ -7726,7 +11085,7 @@ class Stylizer {
             const Scalar w = W_(i, b);
             if (w == Scalar(0)) continue;
             const auto& bb = bones[static_cast<std::size_t>(b)];
-            const auto sp = detail::closest_point_on_segment(v, skel_.joints[static_cast<std::size_t>(bb.parent)].position,
+            const auto sp = geometry::closest_point_on_segment(v, skel_.joints[static_cast<std::size_t>(bb.parent)].position,
                                                              skel_.joints[static_cast<std::size_t>(bb.child)].position);
             const Vec3<Scalar> a2 = dj[static_cast<std::size_t>(bb.parent)].position, c2 = dj[static_cast<std::size_t>(bb.child)].position;
             sum += w * (a2 + sp.t * (c2 - a2) + Rj[static_cast<std::size_t>(b)] * (em.factor * R(static_cast<Eigen::Index>(k), b) + Scalar(1)) * (v - sp.point));
@@ -7829,7 +11188,7 @@ class Stylizer {
         const Scalar w = W_(i, b);
         if (w == Scalar(0)) continue;
         const Vec3<Scalar> v = mesh_.V.row(i).transpose();
-        Q.row(i) += (w * (v - detail::closest_point_on_segment(v, a, c).point)).transpose();
+        Q.row(i) += (w * (v - geometry::closest_point_on_segment(v, a, c).point)).transpose();
       }
     }
     // E_fL uses, per limb bone, the vertices with weight >= kActiveWeight: heat weights are nowhere
@@ -7909,1633 +11268,4 @@ StylizeResult<Scalar> stylize(const M& mesh, const Skeleton<Scalar>& skeleton, c
 
 }  // namespace chibi
 // end chibi/stylize.hpp
-// begin chibi/samples/samples.hpp
-/// @file samples/samples.hpp
-/// @brief Built-in sample characters with ground-truth skeletons: a human and a quadruped.
-///
-/// Each sample is a closed, oriented, genus-0 2-manifold triangle mesh (one component, a few
-/// thousand vertices) made deterministically from a smooth implicit solid: the polynomial smooth
-/// union of round cones (limbs, neck, tail) and ellipsoids (torso, head, hands, feet, paws, nose,
-/// ears), sampled on a regular grid, polygonized by marching tetrahedra and remeshed isotropically
-/// onto the implicit surface (detail/implicit_surface.hpp, detail/marching_tetrahedra.hpp,
-/// detail/implicit_remesh.hpp). The skeleton is the one the solid is built around: its joints are
-/// on the axes of the limb primitives, so they are inside the mesh, and it has exactly the joints,
-/// parents, labels and kind of human_template() / quadruped_template(tail), in the same order.
-///
-/// Conventions (those of skeleton/templates.hpp): +Y up, the character faces +Z, its left is +X,
-/// the lowest point of the mesh is at y = 0. "head" is the top of the head (human) or the snout end
-/// (quadruped), a little below the surface; "neck" is the base of the head, so
-/// |head - neck| is the head length L(B_H) of Eq. 1 (Shen et al. 2012).
-///
-/// The same parameters always give the same arrays (no randomness, fixed loop orders, all
-/// computed in double and cast to Scalar at the end), so float and double samples agree.
-
-// begin chibi/detail/implicit_remesh.hpp
-/// @file detail/implicit_remesh.hpp
-/// @brief Not API. Isotropic remeshing of a closed manifold triangle mesh onto an implicit
-/// surface (after Botsch and Kobbelt, "A remeshing approach to multiresolution modeling", 2004):
-/// split long edges, collapse short ones, flip towards valence 6, tangential relaxation, and
-/// projection of every new or moved vertex onto the surface by Newton steps on the field.
-///
-/// Every operation keeps the mesh a closed, oriented 2-manifold of the same genus: splits and flips
-/// are local re-triangulations (a flip is refused when the new edge exists already), a collapse is
-/// done only when the link condition holds. Geometric guards refuse operations that would flip a
-/// triangle. All loops run in a fixed order, so the result is deterministic.
-
-// begin chibi/detail/implicit_surface.hpp
-/// @file detail/implicit_surface.hpp
-/// @brief Not API. A smooth implicit solid: the polynomial smooth union of round cones and
-/// ellipsoids, used to build the sample characters (chibi/samples/samples.hpp).
-///
-/// The field f is negative inside, positive outside and close to a signed distance near the
-/// surface. Primitives are combined in order, f_i = smin(f_{i-1}, d_i, k_i), with the quadratic
-/// polynomial smooth minimum smin(a, b, k) = min(a, b) - k h^2 / 4, h = max(k - |a - b|, 0) / k
-/// (k = 0 is the plain union), starting from f_0 = cap > 0 (the value far from everything).
-/// smin(a, d, k) = a whenever d >= a + k, so a primitive whose distance lower bound (from its
-/// bounding capsule) is >= f_{i-1} + k_i is skipped without changing anything: both the point
-/// query (which only visits the primitives listed in its spatial bin) and the grid sampling
-/// (which visits each primitive's bounding box only) give bit-identical values. The cap blends
-/// with a primitive only where no earlier primitive is near it; with cap >= a few grid cells this
-/// moves the surface by at most (k - cap)^2 / (4k), a smooth, tiny bulge. Primitives should be
-/// added so that each one touches an earlier one.
-/// Everything is in double precision; all loops run in a fixed order (deterministic).
-
-#include <Eigen/Core>
-
-#include <algorithm>
-#include <cmath>
-#include <limits>
-#include <vector>
-
-namespace chibi::detail {
-
-/// @brief One primitive of an ImplicitSolid.
-struct ImplicitPrimitive {
-  enum class Type { round_cone, ellipsoid };
-  Type type = Type::round_cone;
-  // round cone: sphere of radius ra at a swept to radius rb at b (|ra - rb| < |b - a|)
-  Eigen::Vector3d a = Eigen::Vector3d::Zero(), b = Eigen::Vector3d::Zero();
-  double ra = 0, rb = 0;
-  // ellipsoid: centre, orthonormal axes (columns) and semi-axes along them
-  Eigen::Vector3d center = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d radii = Eigen::Vector3d::Ones();
-  double blend = 0;     ///< k of the smooth union with everything before this primitive
-  double feature = 0;   ///< local feature radius (mesh density hint); round cones use ra..rb
-  // bounding capsule (segment ba-bb, radius br): a lower bound of the distance
-  Eigen::Vector3d ba = Eigen::Vector3d::Zero(), bb = Eigen::Vector3d::Zero();
-  double br = 0;
-  double inv_l2 = 0;  ///< 1 / |bb - ba|^2 (0 for a point)
-
-  /// Squared distance from p to the bounding segment.
-  double bound_distance2(const Eigen::Vector3d& p) const {
-    const Eigen::Vector3d d = bb - ba, w = p - ba;
-    double t = w.dot(d) * inv_l2;
-    t = t < 0 ? 0 : (t > 1 ? 1 : t);
-    return (w - t * d).squaredNorm();
-  }
-};
-
-/// @brief Distance from p to the segment a-b.
-inline double segment_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                               double* t_out = nullptr) {
-  const Eigen::Vector3d ab = b - a;
-  const double l2 = ab.squaredNorm();
-  double t = l2 > 0 ? (p - a).dot(ab) / l2 : 0.0;
-  t = std::min(1.0, std::max(0.0, t));
-  if (t_out) *t_out = t;
-  return (p - (a + t * ab)).norm();
-}
-
-/// @brief Exact signed distance to a round cone (after I. Quilez, "sdRoundCone", arbitrary endpoints).
-inline double sd_round_cone(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double r1,
-                            double r2) {
-  const Eigen::Vector3d ba = b - a;
-  const double l2 = ba.squaredNorm();
-  const double rr = r1 - r2;
-  const double a2 = l2 - rr * rr;
-  const double il2 = 1.0 / l2;
-  const Eigen::Vector3d pa = p - a;
-  const double y = pa.dot(ba);
-  const double z = y - l2;
-  const double x2 = (pa * l2 - ba * y).squaredNorm();
-  const double y2 = y * y * l2;
-  const double z2 = z * z * l2;
-  const double sg = rr > 0 ? 1.0 : (rr < 0 ? -1.0 : 0.0);
-  const double k = sg * rr * rr * x2;
-  const double sz = z > 0 ? 1.0 : (z < 0 ? -1.0 : 0.0);
-  const double sy = y > 0 ? 1.0 : (y < 0 ? -1.0 : 0.0);
-  if (sz * a2 * z2 > k) return std::sqrt(x2 + z2) * il2 - r2;
-  if (sy * a2 * y2 < k) return std::sqrt(x2 + y2) * il2 - r1;
-  return (std::sqrt(x2 * a2 * il2) + y * rr) * il2 - r1;
-}
-
-/// @brief Approximate signed distance to an axis-aligned ellipsoid centred at 0 (exact on the
-/// surface, a bound elsewhere; after I. Quilez, "sdEllipsoid").
-inline double sd_ellipsoid(const Eigen::Vector3d& q, const Eigen::Vector3d& r) {
-  const double k0 = q.cwiseQuotient(r).norm();
-  const double k1 = q.cwiseQuotient(r.cwiseProduct(r)).norm();
-  if (!(k1 > 1e-300)) return -r.minCoeff();
-  return k0 * (k0 - 1.0) / k1;
-}
-
-/// @brief Quadratic polynomial smooth minimum (k = 0: min).
-inline double smooth_min(double a, double b, double k) {
-  if (!(k > 0)) return std::min(a, b);
-  const double h = std::max(k - std::abs(a - b), 0.0) / k;
-  return std::min(a, b) - h * h * k * 0.25;
-}
-
-/// @brief An ordered smooth union of primitives.
-class ImplicitSolid {
- public:
-  double cap = 1.0;  ///< the field far from every primitive (see the file comment); > 0
-
-  /// @brief Adds a round cone from (a, ra) to (b, rb), blended with radius k.
-  void add_round_cone(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double ra, double rb, double k) {
-    ImplicitPrimitive p;
-    p.type = ImplicitPrimitive::Type::round_cone;
-    p.a = a;
-    p.b = b;
-    // the SDF needs |ra - rb| < |b - a|: a cone swallowed by its end sphere degenerates to a sphere
-    const double len = (b - a).norm();
-    const double lim = 0.999 * len;
-    if (ra - rb > lim) rb = ra - lim;
-    if (rb - ra > lim) ra = rb - lim;
-    p.ra = ra;
-    p.rb = rb;
-    p.blend = k;
-    p.ba = a;
-    p.bb = b;
-    p.br = std::max(ra, rb);
-    finish_bound(p);
-    prims_.push_back(p);
-  }
-
-  /// @brief Adds an ellipsoid with the given centre, orthonormal axes (columns), semi-axes.
-  void add_ellipsoid(const Eigen::Vector3d& c, const Eigen::Matrix3d& axes, const Eigen::Vector3d& radii, double k,
-                     double feature) {
-    ImplicitPrimitive p;
-    p.type = ImplicitPrimitive::Type::ellipsoid;
-    p.center = c;
-    p.axes = axes;
-    p.radii = radii;
-    p.blend = k;
-    p.feature = feature;
-    // bounding capsule along the longest axis
-    int i = 0;
-    radii.maxCoeff(&i);
-    double others = 0;
-    for (int j = 0; j < 3; ++j)
-      if (j != i) others = std::max(others, radii(j));
-    const double half = std::max(0.0, radii(i) - others);
-    p.ba = c - half * axes.col(i);
-    p.bb = c + half * axes.col(i);
-    p.br = others;
-    if (half == 0.0) p.br = radii.maxCoeff();
-    finish_bound(p);
-    prims_.push_back(p);
-  }
-
-  /// @brief The same solid scaled by s about the origin, every radius at least rmin.
-  ImplicitSolid scaled(double s, double rmin) const {
-    ImplicitSolid out;
-    out.cap = s * cap;
-    for (const auto& q : prims_) {
-      if (q.type == ImplicitPrimitive::Type::round_cone)
-        out.add_round_cone(s * q.a, s * q.b, std::max(rmin, s * q.ra), std::max(rmin, s * q.rb), s * q.blend);
-      else
-        out.add_ellipsoid(s * q.center, q.axes, (s * q.radii).cwiseMax(Eigen::Vector3d::Constant(rmin)), s * q.blend,
-                          std::max(rmin, s * q.feature));
-    }
-    return out;
-  }
-
-  /// @brief Highest point of the primitives (not of the blends).
-  double top() const {
-    double t = -std::numeric_limits<double>::infinity();
-    for (const auto& q : prims_) {
-      if (q.type == ImplicitPrimitive::Type::round_cone) {
-        t = std::max(t, std::max(q.a(1) + q.ra, q.b(1) + q.rb));
-      } else {
-        double e2 = 0;  // support of the ellipsoid along +y
-        for (int k = 0; k < 3; ++k) e2 += (q.axes(1, k) * q.radii(k)) * (q.axes(1, k) * q.radii(k));
-        t = std::max(t, q.center(1) + std::sqrt(e2));
-      }
-    }
-    return t;
-  }
-
-  /// @brief Largest blend radius.
-  double max_blend() const {
-    double k = 0;
-    for (const auto& q : prims_) k = std::max(k, q.blend);
-    return k;
-  }
-
-  const std::vector<ImplicitPrimitive>& primitives() const { return prims_; }
-  std::vector<ImplicitPrimitive>& primitives() { return prims_; }
-
-  /// @brief Signed distance to one primitive.
-  static double primitive_distance(const ImplicitPrimitive& q, const Eigen::Vector3d& p) {
-    if (q.type == ImplicitPrimitive::Type::round_cone) return sd_round_cone(p, q.a, q.b, q.ra, q.rb);
-    return sd_ellipsoid(q.axes.transpose() * (p - q.center), q.radii);
-  }
-
-  /// @brief True when the lower bound of the distance to primitive i (from its bounding capsule)
-  /// is >= v, i.e. |p - segment| >= v + br.
-  bool bound_at_least(std::size_t i, const Eigen::Vector3d& p, double v) const {
-    const auto& q = prims_[i];
-    const double r = v + q.br;
-    return r <= 0 || q.bound_distance2(p) >= r * r;
-  }
-
-  /// @brief Lower bound of the distance to primitive i (from its bounding capsule).
-  double lower_bound(std::size_t i, const Eigen::Vector3d& p) const {
-    const auto& q = prims_[i];
-    return segment_distance(p, q.ba, q.bb) - q.br;
-  }
-
-  /// @brief One step of the chain: accumulates primitive i into the running value acc at p.
-  /// @return the primitive's distance, or +infinity when it was skipped (it cannot change acc)
-  double accumulate(std::size_t i, const Eigen::Vector3d& p, double& acc) const {
-    const auto& q = prims_[i];
-    if (bound_at_least(i, p, acc + q.blend)) return std::numeric_limits<double>::infinity();
-    const double d = primitive_distance(q, p);
-    acc = smooth_min(acc, d, q.blend);
-    return d;
-  }
-
-  /// @brief Builds the spatial bins used by value() (call after the last primitive and the cap).
-  void build_bins(double size) {
-    bin_size_ = size;
-    Eigen::Vector3d lo, hi;
-    reach_bounds(lo, hi);
-    bin_origin_ = lo;
-    for (int k = 0; k < 3; ++k) bin_n_[k] = std::max(1, static_cast<int>(std::ceil((hi(k) - lo(k)) / size)));
-    const std::size_t nb = static_cast<std::size_t>(bin_n_[0]) * static_cast<std::size_t>(bin_n_[1]) *
-                           static_cast<std::size_t>(bin_n_[2]);
-    bin_start_.assign(nb + 1, 0);
-    bin_items_.clear();
-    const double half_diag = 0.5 * std::sqrt(3.0) * size;
-    for (int z = 0; z < bin_n_[2]; ++z)
-      for (int y = 0; y < bin_n_[1]; ++y)
-        for (int x = 0; x < bin_n_[0]; ++x) {
-          const std::size_t b = (static_cast<std::size_t>(z) * static_cast<std::size_t>(bin_n_[1]) + static_cast<std::size_t>(y)) *
-                                    static_cast<std::size_t>(bin_n_[0]) + static_cast<std::size_t>(x);
-          const Eigen::Vector3d c = lo + size * Eigen::Vector3d(x + 0.5, y + 0.5, z + 0.5);
-          for (std::size_t i = 0; i < prims_.size(); ++i)
-            if (lower_bound(i, c) - half_diag < cap + prims_[i].blend) bin_items_.push_back(static_cast<int>(i));
-          bin_start_[b + 1] = bin_items_.size();
-        }
-  }
-
-  /// @brief The field at p; optionally the index of the primitive nearest to p (-1 if none near).
-  double value(const Eigen::Vector3d& p, int* nearest = nullptr) const {
-    double acc = cap, best = std::numeric_limits<double>::infinity();
-    int near = -1;
-    auto visit = [&](std::size_t i) {
-      const double d = accumulate(i, p, acc);
-      if (d < best) {
-        best = d;
-        near = static_cast<int>(i);
-      }
-    };
-    if (bin_size_ > 0) {
-      int c[3];
-      bool inside = true;
-      for (int k = 0; k < 3; ++k) {
-        const double u = (p(k) - bin_origin_(k)) / bin_size_;
-        if (!(u >= 0 && u < bin_n_[k])) { inside = false; break; }
-        c[k] = std::min(bin_n_[k] - 1, static_cast<int>(u));
-      }
-      // outside the bins every primitive is skipped: the value is the cap
-      if (inside) {
-        const std::size_t b = (static_cast<std::size_t>(c[2]) * static_cast<std::size_t>(bin_n_[1]) + static_cast<std::size_t>(c[1])) *
-                                  static_cast<std::size_t>(bin_n_[0]) + static_cast<std::size_t>(c[0]);
-        for (std::size_t k = bin_start_[b]; k < bin_start_[b + 1]; ++k) visit(static_cast<std::size_t>(bin_items_[k]));
-      }
-    } else {
-      for (std::size_t i = 0; i < prims_.size(); ++i) visit(i);
-    }
-    if (nearest) *nearest = near;
-    return acc;
-  }
-
-  /// @brief Forward-difference gradient of the field with step eps, given f = value(p).
-  Eigen::Vector3d gradient(const Eigen::Vector3d& p, double f, double eps) const {
-    Eigen::Vector3d g;
-    for (int k = 0; k < 3; ++k) {
-      Eigen::Vector3d a = p;
-      a(k) += eps;
-      g(k) = (value(a) - f) / eps;
-    }
-    return g;
-  }
-
-  /// @brief Local feature radius at p (radius of the nearest primitive there), or `fallback`.
-  double feature_radius(const Eigen::Vector3d& p, double fallback) const {
-    int near = -1;
-    value(p, &near);
-    if (near < 0) return fallback;
-    const auto& q = prims_[static_cast<std::size_t>(near)];
-    if (q.type == ImplicitPrimitive::Type::ellipsoid) return q.feature;
-    double t = 0;
-    segment_distance(p, q.a, q.b, &t);
-    return q.ra + t * (q.rb - q.ra);
-  }
-
-  /// @brief Moves p onto the zero set by damped Newton steps along the gradient.
-  /// @param normal if not null, receives the unit gradient at (or next to) the result
-  Eigen::Vector3d project(Eigen::Vector3d p, double eps, double max_step, int iterations = 2,
-                          Eigen::Vector3d* normal = nullptr) const {
-    Eigen::Vector3d g = Eigen::Vector3d::Zero();
-    bool have_g = false;
-    for (int it = 0; it < iterations; ++it) {
-      const double f = value(p);
-      if (std::abs(f) < 0.1 * eps) break;
-      g = gradient(p, f, eps);
-      have_g = true;
-      const double g2 = g.squaredNorm();
-      if (!(g2 > 1e-12)) break;
-      Eigen::Vector3d step = (f / g2) * g;
-      const double n = step.norm();
-      if (n > max_step) step *= max_step / n;
-      p -= step;
-    }
-    if (normal) {
-      if (!have_g) g = gradient(p, value(p), eps);
-      const double l = g.norm();
-      *normal = l > 0 ? Eigen::Vector3d(g / l) : Eigen::Vector3d::Zero();
-    }
-    return p;
-  }
-
-  /// @brief Unit gradient of the field at p (zero where it vanishes).
-  Eigen::Vector3d normal(const Eigen::Vector3d& p, double eps) const {
-    const Eigen::Vector3d g = gradient(p, value(p), eps);
-    const double l = g.norm();
-    return l > 0 ? Eigen::Vector3d(g / l) : Eigen::Vector3d::Zero();
-  }
-
-  /// @brief Axis-aligned box containing every primitive (not the blends), expanded by `margin`.
-  void bounds(Eigen::Vector3d& lo, Eigen::Vector3d& hi, double margin) const {
-    lo.setConstant(std::numeric_limits<double>::infinity());
-    hi.setConstant(-std::numeric_limits<double>::infinity());
-    for (const auto& q : prims_) {
-      lo = lo.cwiseMin(q.ba.cwiseMin(q.bb) - Eigen::Vector3d::Constant(q.br));
-      hi = hi.cwiseMax(q.ba.cwiseMax(q.bb) + Eigen::Vector3d::Constant(q.br));
-    }
-    lo -= Eigen::Vector3d::Constant(margin);
-    hi += Eigen::Vector3d::Constant(margin);
-  }
-
-  /// @brief Box outside which every primitive is skipped (lower bound >= cap + blend).
-  void reach_bounds(Eigen::Vector3d& lo, Eigen::Vector3d& hi) const {
-    lo.setConstant(std::numeric_limits<double>::infinity());
-    hi.setConstant(-std::numeric_limits<double>::infinity());
-    for (const auto& q : prims_) {
-      const double r = q.br + cap + q.blend;
-      lo = lo.cwiseMin(q.ba.cwiseMin(q.bb) - Eigen::Vector3d::Constant(r));
-      hi = hi.cwiseMax(q.ba.cwiseMax(q.bb) + Eigen::Vector3d::Constant(r));
-    }
-  }
-
-  /// @brief Samples the field on the grid origin + h (i, j, k), 0 <= i < n[0] ... (i fastest).
-  /// Nodes that no primitive reaches get `cap`. Bit-identical to value() at every node.
-  std::vector<double> sample(const Eigen::Vector3d& origin, double h, const int n[3]) const {
-    const std::size_t total = static_cast<std::size_t>(n[0]) * static_cast<std::size_t>(n[1]) * static_cast<std::size_t>(n[2]);
-    std::vector<double> acc(total, cap);
-    for (std::size_t i = 0; i < prims_.size(); ++i) {
-      const auto& q = prims_[i];
-      const Eigen::Vector3d lo = q.ba.cwiseMin(q.bb) - Eigen::Vector3d::Constant(q.br + cap + q.blend);
-      const Eigen::Vector3d hi = q.ba.cwiseMax(q.bb) + Eigen::Vector3d::Constant(q.br + cap + q.blend);
-      int i0[3], i1[3];
-      for (int k = 0; k < 3; ++k) {
-        i0[k] = std::max(0, static_cast<int>(std::floor((lo(k) - origin(k)) / h)) - 1);
-        i1[k] = std::min(n[k] - 1, static_cast<int>(std::ceil((hi(k) - origin(k)) / h)) + 1);
-      }
-      for (int z = i0[2]; z <= i1[2]; ++z)
-        for (int y = i0[1]; y <= i1[1]; ++y)
-          for (int x = i0[0]; x <= i1[0]; ++x) {
-            const std::size_t id = (static_cast<std::size_t>(z) * static_cast<std::size_t>(n[1]) + static_cast<std::size_t>(y)) *
-                                       static_cast<std::size_t>(n[0]) + static_cast<std::size_t>(x);
-            const Eigen::Vector3d p = node(origin, h, x, y, z);
-            accumulate(i, p, acc[id]);
-          }
-    }
-    return acc;
-  }
-
-  /// @brief Position of grid node (x, y, z).
-  static Eigen::Vector3d node(const Eigen::Vector3d& origin, double h, int x, int y, int z) {
-    return Eigen::Vector3d(origin(0) + h * x, origin(1) + h * y, origin(2) + h * z);
-  }
-
- private:
-  static void finish_bound(ImplicitPrimitive& p) {
-    const double l2 = (p.bb - p.ba).squaredNorm();
-    p.inv_l2 = l2 > 0 ? 1.0 / l2 : 0.0;
-  }
-  std::vector<ImplicitPrimitive> prims_;
-  double bin_size_ = 0;
-  Eigen::Vector3d bin_origin_ = Eigen::Vector3d::Zero();
-  int bin_n_[3] = {0, 0, 0};
-  std::vector<std::size_t> bin_start_;
-  std::vector<int> bin_items_;
-};
-
-}  // namespace chibi::detail
-// end chibi/detail/implicit_surface.hpp
-
-#include <Eigen/Core>
-#include <Eigen/Geometry>
-
-#include <algorithm>
-#include <cmath>
-#include <numeric>
-#include <utility>
-#include <vector>
-
-namespace chibi::detail {
-
-/// @brief A minimal half-edge mesh for closed manifold triangle meshes (explicit opposites).
-struct RemeshHalfEdges {
-  std::vector<Eigen::Vector3d> pos;
-  std::vector<int> vout;  ///< an outgoing half-edge per vertex, -1 if deleted
-  std::vector<int> to, next, opp, face;  ///< per half-edge; face -1 when deleted
-  std::vector<int> fhe;   ///< a half-edge per face, -1 if deleted
-
-  int from(int h) const { return to[static_cast<std::size_t>(opp[static_cast<std::size_t>(h)])]; }
-  int nx(int h) const { return next[static_cast<std::size_t>(h)]; }
-  int op(int h) const { return opp[static_cast<std::size_t>(h)]; }
-  int tv(int h) const { return to[static_cast<std::size_t>(h)]; }
-  /// next outgoing half-edge around the source of h
-  int rotate(int h) const { return op(nx(nx(h))); }
-  bool alive_he(int h) const { return face[static_cast<std::size_t>(h)] >= 0; }
-
-  /// @return false if the input is not a closed, consistently oriented manifold
-  bool build(const MeshData<double>& m) {
-    const std::size_t nv = m.vertex_count(), nf = m.face_count();
-    pos.resize(nv);
-    for (std::size_t v = 0; v < nv; ++v) pos[v] = m.V.row(static_cast<Eigen::Index>(v)).transpose();
-    const std::size_t nh = 3 * nf;
-    to.assign(nh, -1);
-    next.assign(nh, -1);
-    opp.assign(nh, -1);
-    face.assign(nh, -1);
-    fhe.assign(nf, -1);
-    vout.assign(nv, -1);
-    for (std::size_t f = 0; f < nf; ++f) {
-      for (int k = 0; k < 3; ++k) {
-        const std::size_t h = 3 * f + static_cast<std::size_t>(k);
-        const int a = m.F(static_cast<Eigen::Index>(f), k), b = m.F(static_cast<Eigen::Index>(f), (k + 1) % 3);
-        if (a < 0 || b < 0 || static_cast<std::size_t>(a) >= nv || static_cast<std::size_t>(b) >= nv || a == b) return false;
-        to[h] = b;
-        next[h] = static_cast<int>(3 * f + static_cast<std::size_t>((k + 1) % 3));
-        face[h] = static_cast<int>(f);
-        vout[static_cast<std::size_t>(a)] = static_cast<int>(h);
-      }
-      fhe[f] = static_cast<int>(3 * f);
-    }
-    // outgoing half-edges per vertex (CSR), then the opposite of a->b is the b->a among b's
-    std::vector<int> start(nv + 1, 0), items(nh);
-    for (std::size_t h = 0; h < nh; ++h) ++start[static_cast<std::size_t>(to[h - h % 3 + (h % 3 + 2) % 3]) + 1];
-    for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
-    {
-      std::vector<int> fill(start.begin(), start.end() - 1);
-      for (std::size_t h = 0; h < nh; ++h) {
-        const int a = to[h - h % 3 + (h % 3 + 2) % 3];  // source of h = target of its predecessor
-        items[static_cast<std::size_t>(fill[static_cast<std::size_t>(a)]++)] = static_cast<int>(h);
-      }
-    }
-    for (std::size_t h = 0; h < nh; ++h) {
-      const int a = to[h - h % 3 + (h % 3 + 2) % 3], b = to[h];
-      int found = -1, count = 0, same = 0;
-      for (int k = start[static_cast<std::size_t>(b)]; k < start[static_cast<std::size_t>(b) + 1]; ++k)
-        if (to[static_cast<std::size_t>(items[static_cast<std::size_t>(k)])] == a) {
-          found = items[static_cast<std::size_t>(k)];
-          ++count;
-        }
-      for (int k = start[static_cast<std::size_t>(a)]; k < start[static_cast<std::size_t>(a) + 1]; ++k)
-        if (to[static_cast<std::size_t>(items[static_cast<std::size_t>(k)])] == b) ++same;
-      if (count != 1 || same != 1) return false;  // boundary, non-manifold or inconsistent edge
-      opp[h] = found;
-    }
-    for (std::size_t v = 0; v < nv; ++v) {
-      if (vout[v] < 0) return false;  // unused vertex
-      // a single fan: the rotation around v meets all its outgoing half-edges
-      int n = 0;
-      for_each_neighbour(static_cast<int>(v), [&](int) { ++n; });
-      if (n != start[v + 1] - start[v]) return false;
-    }
-    return true;
-  }
-  int valence(int v) const {
-    int n = 0;
-    for_each_neighbour(v, [&](int) { ++n; });
-    return n;
-  }
-
-  Eigen::Vector3d face_normal_raw(int f) const {
-    const int h = fhe[static_cast<std::size_t>(f)];
-    const Eigen::Vector3d& a = pos[static_cast<std::size_t>(tv(nx(nx(h))))];
-    const Eigen::Vector3d& b = pos[static_cast<std::size_t>(tv(h))];
-    const Eigen::Vector3d& c = pos[static_cast<std::size_t>(tv(nx(h)))];
-    return (b - a).cross(c - a);
-  }
-
-  Eigen::Vector3d vertex_normal(int v) const {
-    Eigen::Vector3d n = Eigen::Vector3d::Zero();
-    const int h0 = vout[static_cast<std::size_t>(v)];
-    int h = h0;
-    int guard = 0;
-    do {
-      n += face_normal_raw(face[static_cast<std::size_t>(h)]);
-      h = rotate(h);
-    } while (h != h0 && ++guard < 1000);
-    const double l = n.norm();
-    return l > 0 ? Eigen::Vector3d(n / l) : Eigen::Vector3d::Zero();
-  }
-
-  /// @brief Splits the edge of h at p (new vertex index returned).
-  int split(int h, const Eigen::Vector3d& p) {
-    const int h1 = nx(h), h2 = nx(h1);
-    const int o = op(h), o1 = nx(o), o2 = nx(o1);
-    const int a = tv(h2), b = tv(h), c = tv(h1), d = tv(o1);
-    (void)a;
-    const int f0 = face[static_cast<std::size_t>(h)], f1 = face[static_cast<std::size_t>(o)];
-    const int m = static_cast<int>(pos.size());
-    pos.push_back(p);
-    vout.push_back(-1);
-    const int f2 = static_cast<int>(fhe.size()), f3 = f2 + 1;
-    fhe.push_back(-1);
-    fhe.push_back(-1);
-    const int base = static_cast<int>(to.size());
-    const int x0 = base, x1 = base + 1, y0 = base + 2, z0 = base + 3, z1 = base + 4, w0 = base + 5;
-    for (int i = 0; i < 6; ++i) {
-      to.push_back(-1);
-      next.push_back(-1);
-      opp.push_back(-1);
-      face.push_back(-1);
-    }
-    auto set = [&](int e, int t, int nxt, int f) {
-      to[static_cast<std::size_t>(e)] = t;
-      next[static_cast<std::size_t>(e)] = nxt;
-      face[static_cast<std::size_t>(e)] = f;
-    };
-    auto pair = [&](int e1, int e2) {
-      opp[static_cast<std::size_t>(e1)] = e2;
-      opp[static_cast<std::size_t>(e2)] = e1;
-    };
-    // f0: a->m (h), m->c (x0), c->a (h2)
-    set(h, m, x0, f0);
-    set(x0, c, h2, f0);
-    next[static_cast<std::size_t>(h2)] = h;
-    // f2: m->b (y0), b->c (h1), c->m (x1)
-    set(y0, b, h1, f2);
-    next[static_cast<std::size_t>(h1)] = x1;
-    face[static_cast<std::size_t>(h1)] = f2;
-    set(x1, m, y0, f2);
-    // f1: b->m (o), m->d (z0), d->b (o2)
-    set(o, m, z0, f1);
-    set(z0, d, o2, f1);
-    next[static_cast<std::size_t>(o2)] = o;
-    // f3: m->a (w0), a->d (o1), d->m (z1)
-    set(w0, tv(h2), o1, f3);
-    next[static_cast<std::size_t>(o1)] = z1;
-    face[static_cast<std::size_t>(o1)] = f3;
-    set(z1, m, w0, f3);
-    pair(h, w0);
-    pair(o, y0);
-    pair(x0, x1);
-    pair(z0, z1);
-    fhe[static_cast<std::size_t>(f0)] = h;
-    fhe[static_cast<std::size_t>(f1)] = o;
-    fhe[static_cast<std::size_t>(f2)] = y0;
-    fhe[static_cast<std::size_t>(f3)] = w0;
-    vout[static_cast<std::size_t>(m)] = y0;
-    // b's outgoing o (b->a) is now b->m: still outgoing from b; a's h (a->m) too
-    return m;
-  }
-
-  /// @brief Link condition for collapsing the edge of h: the one-rings of its ends share exactly
-  /// the two opposite vertices, and no vertex drops below valence 3.
-  bool can_collapse_topologically(int h) {
-    const int v0 = from(h), v1 = tv(h);
-    const int c = tv(nx(h)), d = tv(nx(op(h)));
-    if (c == d) return false;
-    if (mark_.size() < pos.size()) mark_.resize(pos.size(), 0);
-    ++stamp_;
-    int n0 = 0, n1 = 0, common = 0;
-    for_each_neighbour(v0, [&](int x) { mark_[static_cast<std::size_t>(x)] = stamp_; ++n0; });
-    bool others = false;
-    for_each_neighbour(v1, [&](int x) {
-      ++n1;
-      if (mark_[static_cast<std::size_t>(x)] == stamp_) {
-        ++common;
-        if (x != c && x != d) others = true;
-      }
-    });
-    if (others || common != 2) return false;
-    // (c and d keep valence >= 3: a valence-3 c would give a third common neighbour, except on a
-    // tetrahedron, which is never collapsed)
-    if (n0 + n1 - 4 < 3 || n0 + n1 == 6) return false;
-    return true;
-  }
-
-  template <class Fn>
-  void for_each_neighbour(int v, Fn&& fn) const {
-    const int h0 = vout[static_cast<std::size_t>(v)];
-    int h = h0;
-    int guard = 0;
-    do {
-      fn(tv(h));
-      h = rotate(h);
-    } while (h != h0 && ++guard < 1000);
-  }
-
-  std::vector<int> mark_;
-  int stamp_ = 0;
-
-  /// @brief Collapses h: removes from(h), moves to(h) to p.
-  void collapse(int h, const Eigen::Vector3d& p) {
-    const int v0 = from(h), v1 = tv(h);
-    const int hn = nx(h), hp = nx(hn);
-    const int o = op(h), on = nx(o), opv = nx(on);
-    const int c = tv(hn), d = tv(on);
-    // redirect half-edges pointing at v0
-    {
-      const int g0 = vout[static_cast<std::size_t>(v0)];
-      int g = g0;
-      int guard = 0;
-      do {
-        to[static_cast<std::size_t>(op(g))] = v1;
-        g = rotate(g);
-      } while (g != g0 && ++guard < 1000);
-    }
-    const int a = op(hn), b = op(hp);
-    opp[static_cast<std::size_t>(a)] = b;
-    opp[static_cast<std::size_t>(b)] = a;
-    const int a2 = op(on), b2 = op(opv);
-    opp[static_cast<std::size_t>(a2)] = b2;
-    opp[static_cast<std::size_t>(b2)] = a2;
-    vout[static_cast<std::size_t>(v1)] = b;
-    vout[static_cast<std::size_t>(c)] = a;
-    vout[static_cast<std::size_t>(d)] = a2;
-    fhe[static_cast<std::size_t>(face[static_cast<std::size_t>(h)])] = -1;
-    fhe[static_cast<std::size_t>(face[static_cast<std::size_t>(o)])] = -1;
-    for (int e : {h, hn, hp, o, on, opv}) {
-      face[static_cast<std::size_t>(e)] = -1;
-      to[static_cast<std::size_t>(e)] = -1;
-    }
-    vout[static_cast<std::size_t>(v0)] = -1;
-    pos[static_cast<std::size_t>(v1)] = p;
-  }
-
-  /// @brief Flips the edge of h (caller checks conditions).
-  void flip(int h) {
-    const int h1 = nx(h), h2 = nx(h1);
-    const int o = op(h), o1 = nx(o), o2 = nx(o1);
-    const int a = tv(h2), b = tv(h), c = tv(h1), d = tv(o1);
-    const int f0 = face[static_cast<std::size_t>(h)], f1 = face[static_cast<std::size_t>(o)];
-    // f0 = (c, a, d): h2 (c->a), o1 (a->d), h (d->c); f1 = (d, b, c): o2 (d->b), h1 (b->c), o (c->d)
-    to[static_cast<std::size_t>(h)] = c;
-    to[static_cast<std::size_t>(o)] = d;
-    next[static_cast<std::size_t>(h2)] = o1;
-    next[static_cast<std::size_t>(o1)] = h;
-    next[static_cast<std::size_t>(h)] = h2;
-    next[static_cast<std::size_t>(o2)] = h1;
-    next[static_cast<std::size_t>(h1)] = o;
-    next[static_cast<std::size_t>(o)] = o2;
-    face[static_cast<std::size_t>(h2)] = face[static_cast<std::size_t>(o1)] = face[static_cast<std::size_t>(h)] = f0;
-    face[static_cast<std::size_t>(o2)] = face[static_cast<std::size_t>(h1)] = face[static_cast<std::size_t>(o)] = f1;
-    fhe[static_cast<std::size_t>(f0)] = h;
-    fhe[static_cast<std::size_t>(f1)] = o;
-    if (vout[static_cast<std::size_t>(a)] == h) vout[static_cast<std::size_t>(a)] = o1;
-    if (vout[static_cast<std::size_t>(b)] == o) vout[static_cast<std::size_t>(b)] = h1;
-  }
-
-  /// @brief Compacts into a MeshData (deleted elements removed, order kept).
-  /// @param remap_out if not null, receives old vertex index -> new index (-1 if deleted)
-  MeshData<double> extract(std::vector<int>* remap_out = nullptr) const {
-    std::vector<int> remap(pos.size(), -1);
-    int nv = 0;
-    for (std::size_t v = 0; v < pos.size(); ++v)
-      if (vout[v] >= 0) remap[v] = nv++;
-    int nf = 0;
-    for (int f : fhe) nf += f >= 0 ? 1 : 0;
-    MeshData<double> m;
-    m.V.resize(nv, 3);
-    m.F.resize(nf, 3);
-    for (std::size_t v = 0; v < pos.size(); ++v)
-      if (remap[v] >= 0) m.V.row(remap[v]) = pos[v].transpose();
-    int k = 0;
-    for (std::size_t f = 0; f < fhe.size(); ++f) {
-      const int h = fhe[f];
-      if (h < 0) continue;
-      m.F(k, 0) = remap[static_cast<std::size_t>(tv(nx(nx(h))))];
-      m.F(k, 1) = remap[static_cast<std::size_t>(tv(h))];
-      m.F(k, 2) = remap[static_cast<std::size_t>(tv(nx(h)))];
-      ++k;
-    }
-    if (remap_out) *remap_out = remap;
-    return m;
-  }
-};
-
-/// @brief Options of remesh_onto_implicit.
-struct ImplicitRemeshOptions {
-  double max_length = 1;    ///< target edge length on flat, thick parts
-  double min_length = 0.5;  ///< lower limit of the target length on thin parts
-  double feature_factor = 0.6;  ///< target length <= feature_factor * local feature radius
-  double flat_radius = 3;   ///< curvature radius from which on max_length is used (chord rule)
-  int iterations = 6;
-  double relax = 0.5;       ///< tangential relaxation step (0..1)
-};
-
-/// @brief Remeshes the closed manifold mesh m (roughly on the zero set of `solid`) into an
-/// isotropic mesh on that surface, with edge lengths following the local feature size and
-/// curvature.
-///
-/// Every vertex carries the unit field gradient at its position, and no operation may create a
-/// triangle whose normal is more than acos(0.4) away from the mean of its corners' gradients, so
-/// the result has no fold-overs. The first iteration only decimates the (dense) input with midpoint
-/// collapses (projected by the relaxation that follows).
-/// @param normals optional unit field gradients at m's vertices (computed from the solid if empty)
-/// @return false if m is not a closed oriented manifold (then `out` is untouched)
-inline bool remesh_onto_implicit(const MeshData<double>& m, const ImplicitSolid& solid,
-                                 const ImplicitRemeshOptions& opt, MeshData<double>& out,
-                                 const std::vector<Eigen::Vector3d>& normals = {}) {
-  using V3 = Eigen::Vector3d;
-  auto sz = [](int v) { return static_cast<std::size_t>(v); };
-  RemeshHalfEdges M;
-  if (!M.build(m)) return false;
-  const double eps = 1e-3 * opt.min_length;
-  const double max_step = opt.max_length;
-  const double tiny = 1e-10 * opt.min_length * opt.min_length;
-  const double cos_limit = 0.4;
-
-  std::vector<V3> nrm = normals;  // unit field gradient per vertex
-  if (nrm.size() != M.pos.size()) {
-    nrm.resize(M.pos.size());
-    for (std::size_t v = 0; v < M.pos.size(); ++v) nrm[v] = solid.normal(M.pos[v], eps);
-  }
-  auto face_ok = [&](const V3& x, const V3& y, const V3& z, const V3& nx, const V3& ny, const V3& nz) {
-    const V3 f = (y - x).cross(z - x);
-    const double lf = f.norm();
-    if (!(lf > tiny)) return false;
-    const V3 s = nx + ny + nz;
-    const double ls = s.norm();
-    return ls > 0 && f.dot(s) > cos_limit * lf * ls;
-  };
-
-  auto target_at = [&](const V3& p) {
-    const double r = solid.feature_radius(p, opt.max_length / opt.feature_factor);
-    return std::min(opt.max_length, std::max(opt.min_length, opt.feature_factor * r));
-  };
-  std::vector<double> target(M.pos.size());
-  // per-vertex target: the feature rule, and the chord rule L = sqrt(8 r tol) on the largest
-  // normal curvature 1/r estimated from the one-ring (kappa_ij = 2 |n_i . (p_j - p_i)| / |p_j - p_i|^2)
-  const double tol = opt.max_length * opt.max_length / (8 * opt.flat_radius);
-  auto refresh_targets = [&]() {
-    target.resize(M.pos.size());
-    for (std::size_t v = 0; v < M.pos.size(); ++v) {
-      if (M.vout[v] < 0) continue;
-      double t = target_at(M.pos[v]);
-      const V3& n = nrm[v];
-      double kappa = 0;
-      M.for_each_neighbour(static_cast<int>(v), [&](int x) {
-        const V3 e = M.pos[sz(x)] - M.pos[v];
-        const double l2 = e.squaredNorm();
-        if (l2 > 0) kappa = std::max(kappa, 2 * std::abs(n.dot(e)) / l2);
-      });
-      if (kappa > 0) t = std::min(t, std::max(opt.min_length, std::sqrt(8 * tol / kappa)));
-      target[v] = t;
-    }
-  };
-  auto edge_target = [&](int a, int b) { return 0.5 * (target[sz(a)] + target[sz(b)]); };
-  auto len = [&](int h) { return (M.pos[sz(M.tv(h))] - M.pos[sz(M.from(h))]).norm(); };
-
-  refresh_targets();
-  for (int iter = 0; iter < opt.iterations; ++iter) {
-    // 1. split edges longer than 4/3 of the target (longest first)
-    if (iter > 0) {
-      std::vector<std::pair<double, int>> cand;
-      for (std::size_t hh = 0; hh < M.to.size(); ++hh) {
-        const int h = static_cast<int>(hh);
-        if (!M.alive_he(h) || M.op(h) < h) continue;
-        const double r = len(h) / edge_target(M.from(h), M.tv(h));
-        if (r > 4.0 / 3.0) cand.push_back({-r, h});
-      }
-      std::sort(cand.begin(), cand.end());
-      for (const auto& c : cand) {
-        const int h = c.second;
-        const int a = M.from(h), b = M.tv(h), cc = M.tv(M.nx(h)), d = M.tv(M.nx(M.op(h)));
-        const V3 &pa = M.pos[sz(a)], &pb = M.pos[sz(b)], &pc = M.pos[sz(cc)], &pd = M.pos[sz(d)];
-        const V3 &na = nrm[sz(a)], &nb = nrm[sz(b)], &nc = nrm[sz(cc)], &nd = nrm[sz(d)];
-        const V3 mid = 0.5 * (pa + pb);
-        V3 n;
-        V3 p = solid.project(mid, eps, 0.5 * len(h), 2, &n);
-        auto all_ok = [&](const V3& q, const V3& nq) {
-          return face_ok(pa, q, pc, na, nq, nc) && face_ok(q, pb, pc, nq, nb, nc) && face_ok(pb, q, pd, nb, nq, nd) &&
-                 face_ok(q, pa, pd, nq, na, nd);
-        };
-        if (!all_ok(p, n)) {
-          p = mid;  // the planar split changes nothing geometrically
-          n = (na + nb).normalized();
-          if (!all_ok(p, n)) continue;
-        }
-        M.split(h, p);
-        nrm.push_back(n);
-        target.push_back(std::min(target_at(p), std::min(target[sz(a)], target[sz(b)])));
-      }
-    }
-    // 2. collapse edges shorter than 4/5 of the target, shortest first (sorted passes; the first
-    //    iteration repeats them while they still remove many vertices)
-    for (int pass = 0; pass < (iter == 0 ? 6 : 1); ++pass) {
-      std::vector<std::pair<double, int>> cand;
-      for (std::size_t hh = 0; hh < M.to.size(); ++hh) {
-        const int h = static_cast<int>(hh);
-        if (!M.alive_he(h) || M.op(h) < h) continue;
-        const double r = len(h) / edge_target(M.from(h), M.tv(h));
-        if (r < 0.8) cand.push_back({r, h});
-      }
-      std::sort(cand.begin(), cand.end());
-      std::size_t done = 0;
-      for (const auto& c : cand) {
-        const int h = c.second;
-        if (!M.alive_he(h)) continue;
-        const int a = M.from(h), b = M.tv(h);
-        const double t = edge_target(a, b);
-        if (!(len(h) < 0.8 * t)) continue;
-        if (!M.can_collapse_topologically(h)) continue;
-        const V3 mid = 0.5 * (M.pos[sz(a)] + M.pos[sz(b)]);
-        // (the first iteration only decimates the dense input: its midpoints are projected later)
-        V3 n = (nrm[sz(a)] + nrm[sz(b)]).normalized();
-        const V3 p = iter > 0 ? solid.project(mid, eps, len(h), 2, &n) : mid;
-        // every face around a and b except the two that vanish, with its corner a or b moved to p
-        const int fa = M.face[sz(h)], fb = M.face[sz(M.op(h))];
-        bool ok = true;
-        for (int v : {a, b}) {
-          const int g0 = M.vout[sz(v)];
-          int g = g0;
-          int guard = 0;
-          do {
-            const int f = M.face[sz(g)];
-            if (f != fa && f != fb) {
-              const int x = M.tv(g), y = M.tv(M.nx(g));
-              const V3 &px = M.pos[sz(x)], &py = M.pos[sz(y)];
-              if ((px - p).norm() > 4.0 / 3.0 * t) ok = false;
-              else ok = face_ok(p, px, py, n, nrm[sz(x)], nrm[sz(y)]);
-            }
-            if (!ok) break;
-            g = M.rotate(g);
-          } while (g != g0 && ++guard < 1000);
-          if (!ok) break;
-        }
-        if (!ok) continue;
-        M.collapse(h, p);
-        nrm[sz(b)] = n;
-        target[sz(b)] = std::min(target_at(p), std::min(target[sz(a)], target[sz(b)]));
-        ++done;
-      }
-      if (done < cand.size() / 8) break;
-    }
-    if (iter == 0) {
-      // drop the many deleted elements of the decimation (compact arrays, same order)
-      std::vector<int> remap;
-      const MeshData<double> tmp = M.extract(&remap);
-      std::vector<V3> n2(tmp.vertex_count());
-      std::vector<double> t2(tmp.vertex_count());
-      for (std::size_t v = 0; v < remap.size(); ++v)
-        if (remap[v] >= 0) {
-          n2[sz(remap[v])] = nrm[v];
-          t2[sz(remap[v])] = target[v];
-        }
-      if (!M.build(tmp)) return false;
-      nrm = std::move(n2);
-      target = std::move(t2);
-    }
-    // 3. flips towards valence 6
-    {
-      std::vector<int> val(M.pos.size(), 0);
-      for (std::size_t h = 0; h < M.to.size(); ++h)
-        if (M.alive_he(static_cast<int>(h))) ++val[sz(M.tv(static_cast<int>(h)))];
-      for (std::size_t hh = 0; hh < M.to.size(); ++hh) {
-        const int h = static_cast<int>(hh);
-        if (!M.alive_he(h) || M.op(h) < h) continue;
-        const int a = M.from(h), b = M.tv(h), c = M.tv(M.nx(h)), d = M.tv(M.nx(M.op(h)));
-        if (c == d) continue;
-        const int va = val[sz(a)], vb = val[sz(b)], vc = val[sz(c)], vd = val[sz(d)];
-        if (va <= 3 || vb <= 3) continue;
-        const int before = (va - 6) * (va - 6) + (vb - 6) * (vb - 6) + (vc - 6) * (vc - 6) + (vd - 6) * (vd - 6);
-        const int after = (va - 7) * (va - 7) + (vb - 7) * (vb - 7) + (vc - 5) * (vc - 5) + (vd - 5) * (vd - 5);
-        if (after >= before) continue;
-        bool exists = false;  // the new edge c-d must not exist
-        M.for_each_neighbour(c, [&](int nb) { exists = exists || nb == d; });
-        if (exists) continue;
-        const V3 &pa = M.pos[sz(a)], &pb = M.pos[sz(b)], &pc = M.pos[sz(c)], &pd = M.pos[sz(d)];
-        // nearly planar pair only (keeps the shape), and valid new triangles (c, a, d), (d, b, c)
-        const V3 n_old0 = (pb - pa).cross(pc - pa), n_old1 = (pa - pb).cross(pd - pb);
-        if (n_old0.dot(n_old1) < 0.7 * n_old0.norm() * n_old1.norm()) continue;
-        if (!face_ok(pc, pa, pd, nrm[sz(c)], nrm[sz(a)], nrm[sz(d)]) ||
-            !face_ok(pd, pb, pc, nrm[sz(d)], nrm[sz(b)], nrm[sz(c)]))
-          continue;
-        M.flip(h);
-        --val[sz(a)];
-        --val[sz(b)];
-        ++val[sz(c)];
-        ++val[sz(d)];
-      }
-    }
-    // 3b. flip the edge opposite a very obtuse angle (caps), whatever the valences
-    for (std::size_t hh = 0; hh < M.to.size(); ++hh) {
-      const int h = static_cast<int>(hh);
-      if (!M.alive_he(h) || M.op(h) < h) continue;
-      const int a = M.from(h), b = M.tv(h), c = M.tv(M.nx(h)), d = M.tv(M.nx(M.op(h)));
-      if (c == d) continue;
-      const V3 &pa = M.pos[sz(a)], &pb = M.pos[sz(b)], &pc = M.pos[sz(c)], &pd = M.pos[sz(d)];
-      auto angle_cos = [](const V3& apex, const V3& x, const V3& y) {
-        const V3 u = x - apex, w = y - apex;
-        const double l = u.norm() * w.norm();
-        return l > 0 ? u.dot(w) / l : 1.0;
-      };
-      const double cos_obtuse = -0.77;  // 140 degrees
-      if (!(angle_cos(pc, pa, pb) < cos_obtuse || angle_cos(pd, pa, pb) < cos_obtuse)) continue;
-      if (M.valence(a) <= 3 || M.valence(b) <= 3) continue;
-      bool exists = false;
-      M.for_each_neighbour(c, [&](int nb) { exists = exists || nb == d; });
-      if (exists) continue;
-      if (!face_ok(pc, pa, pd, nrm[sz(c)], nrm[sz(a)], nrm[sz(d)]) || !face_ok(pd, pb, pc, nrm[sz(d)], nrm[sz(b)], nrm[sz(c)]))
-        continue;
-      M.flip(h);
-    }
-    // 4. tangential relaxation towards the one-ring centroid, then projection (a move is kept
-    //    only if every face around the vertex stays valid)
-    {
-      std::vector<V3> np(M.pos.size());
-      for (std::size_t v = 0; v < M.pos.size(); ++v) {
-        if (M.vout[v] < 0) continue;
-        V3 c = V3::Zero();
-        double k = 0;
-        M.for_each_neighbour(static_cast<int>(v), [&](int x) {
-          c += M.pos[sz(x)];
-          k += 1;
-        });
-        c /= k;
-        const V3& n = nrm[v];
-        V3 u = c - M.pos[v];
-        u -= n * n.dot(u);
-        np[v] = M.pos[v] + opt.relax * u;
-      }
-      for (std::size_t v = 0; v < M.pos.size(); ++v) {
-        if (M.vout[v] < 0) continue;
-        V3 n;
-        const V3 q = solid.project(np[v], eps, max_step, 2, &n);
-        bool ok = true;
-        const int g0 = M.vout[v];
-        int g = g0;
-        int guard = 0;
-        do {
-          const int x = M.tv(g), y = M.tv(M.nx(g));
-          ok = face_ok(q, M.pos[sz(x)], M.pos[sz(y)], n, nrm[sz(x)], nrm[sz(y)]);
-          g = M.rotate(g);
-        } while (ok && g != g0 && ++guard < 1000);
-        if (ok) {
-          M.pos[v] = q;
-          nrm[v] = n;
-        }
-      }
-      refresh_targets();
-    }
-  }
-  out = M.extract();
-  return true;
-}
-
-}  // namespace chibi::detail
-// end chibi/detail/implicit_remesh.hpp
-// begin chibi/detail/marching_tetrahedra.hpp
-/// @file detail/marching_tetrahedra.hpp
-/// @brief Not API. Marching tetrahedra on a regular grid: a closed, consistently oriented
-/// 2-manifold iso-surface (used by the sample characters).
-///
-/// Each cube is split into the 6 Kuhn tetrahedra around its main diagonal; the split is the same in
-/// every cube, so the tetrahedra form a conforming mesh and every surface vertex (one per grid edge
-/// whose end values have opposite signs) is shared by all tetrahedra around that edge. A node is
-/// inside when its value is < 0 and outside otherwise (a value of exactly 0 counts as outside, and
-/// crossings are clamped away from the nodes), so there are no ambiguous cases: the result is a
-/// closed 2-manifold whenever every node on the grid boundary is outside. Triangles are
-/// counter-clockwise seen from outside (from the positive side); the orientation is decided from
-/// the edge midpoints, which never degenerate, not from the interpolated crossings.
-
-
-#include <Eigen/Core>
-
-#include <algorithm>
-#include <array>
-#include <cstdint>
-#include <vector>
-
-namespace chibi::detail {
-
-/// @brief Extracts the zero set of a sampled field.
-/// @param values n[0]*n[1]*n[2] node values, x fastest: values[(z*n1 + y)*n0 + x]
-/// @param origin position of node (0, 0, 0); @param h grid spacing
-/// @param normals if not null, receives per vertex the unit gradient of the field, from central
-///        differences at the grid nodes interpolated along the edge (one-sided at the border)
-/// @return the triangle mesh (#V by 3, #F by 3); empty when nothing is inside
-inline MeshData<double> marching_tetrahedra(const std::vector<double>& values, const int n[3],
-                                            const Eigen::Vector3d& origin, double h,
-                                            std::vector<Eigen::Vector3d>* normals = nullptr) {
-  const std::size_t n0 = static_cast<std::size_t>(n[0]), n1 = static_cast<std::size_t>(n[1]);
-  auto node_id = [&](int x, int y, int z) {
-    return (static_cast<std::size_t>(z) * n1 + static_cast<std::size_t>(y)) * n0 + static_cast<std::size_t>(x);
-  };
-  // The 6 Kuhn tetrahedra 0 -> e_i -> e_i + e_j -> (1,1,1) as cube corner indices (bit 0 = x,
-  // bit 1 = y, bit 2 = z); a tet edge always goes from a corner to one with more bits set.
-  static const int tets[6][4] = {{0, 1, 3, 7}, {0, 1, 5, 7}, {0, 2, 3, 7}, {0, 2, 6, 7}, {0, 4, 5, 7}, {0, 4, 6, 7}};
-  // Vertex ids of the grid edges leaving the nodes of two z-levels (slab z & 1), 7 directions
-  // each: direction code = (dx + 2 dy + 4 dz) - 1.
-  const std::size_t slab = n0 * n1 * 7;
-  std::vector<int> cache(2 * slab, -1);
-  std::vector<Eigen::Vector3d> verts;
-  std::vector<int> tris;
-  if (normals) normals->clear();
-  verts.reserve(1 << 15);
-  tris.reserve(1 << 16);
-
-  auto grad = [&](int x, int y, int z) {
-    const int c[3] = {x, y, z};
-    Eigen::Vector3d g;
-    for (int k = 0; k < 3; ++k) {
-      int lo[3] = {x, y, z}, hi[3] = {x, y, z};
-      lo[k] = std::max(0, c[k] - 1);
-      hi[k] = std::min(n[k] - 1, c[k] + 1);
-      g(k) = (values[node_id(hi[0], hi[1], hi[2])] - values[node_id(lo[0], lo[1], lo[2])]) / (h * std::max(1, hi[k] - lo[k]));
-    }
-    return g;
-  };
-  auto vertex = [&](int x, int y, int z, int ca, int cb) {
-    // grid edge from corner ca to corner cb (cb has all bits of ca) of the cube at (x, y, z)
-    const int ax = x + (ca & 1), ay = y + ((ca >> 1) & 1), az = z + ((ca >> 2) & 1);
-    const int d = (cb & ~ca);
-    const int dx = d & 1, dy = (d >> 1) & 1, dz = (d >> 2) & 1;
-    const std::size_t slot = static_cast<std::size_t>(az & 1) * slab +
-                             ((static_cast<std::size_t>(ay) * n0 + static_cast<std::size_t>(ax)) * 7) +
-                             static_cast<std::size_t>(dx + 2 * dy + 4 * dz - 1);
-    int& id = cache[slot];
-    if (id < 0) {
-      const double f0 = values[node_id(ax, ay, az)];
-      const double f1 = values[node_id(ax + dx, ay + dy, az + dz)];
-      double t = f0 / (f0 - f1);
-      t = std::min(0.99, std::max(0.01, t));
-      const Eigen::Vector3d p0(origin(0) + h * ax, origin(1) + h * ay, origin(2) + h * az);
-      const Eigen::Vector3d p1(origin(0) + h * (ax + dx), origin(1) + h * (ay + dy), origin(2) + h * (az + dz));
-      id = static_cast<int>(verts.size());
-      verts.push_back(p0 + t * (p1 - p0));
-      if (normals) {
-        const Eigen::Vector3d g = (1 - t) * grad(ax, ay, az) + t * grad(ax + dx, ay + dy, az + dz);
-        const double l = g.norm();
-        normals->push_back(l > 0 ? Eigen::Vector3d(g / l) : Eigen::Vector3d::Zero());
-      }
-    }
-    return id;
-  };
-  auto corner_pos = [](int c) { return Eigen::Vector3d(c & 1, (c >> 1) & 1, (c >> 2) & 1); };
-
-  for (int z = 0; z + 1 < n[2]; ++z) {
-    // level z + 1 reuses the slab of level z - 1
-    std::fill(cache.begin() + static_cast<std::ptrdiff_t>(((z + 1) & 1) * slab),
-              cache.begin() + static_cast<std::ptrdiff_t>((((z + 1) & 1) + 1) * slab), -1);
-    for (int y = 0; y + 1 < n[1]; ++y)
-      for (int x = 0; x + 1 < n[0]; ++x) {
-        double cv[8];
-        int inside = 0;
-        for (int c = 0; c < 8; ++c) {
-          cv[c] = values[node_id(x + (c & 1), y + ((c >> 1) & 1), z + ((c >> 2) & 1))];
-          inside += cv[c] < 0 ? 1 : 0;
-        }
-        if (inside == 0 || inside == 8) continue;
-        for (const auto& tet : tets) {
-          bool in[4];
-          int nin = 0;
-          for (int t = 0; t < 4; ++t) {
-            in[t] = cv[tet[t]] < 0;
-            nin += in[t] ? 1 : 0;
-          }
-          if (nin == 0 || nin == 4) continue;
-          Eigen::Vector3d cin = Eigen::Vector3d::Zero(), cout = Eigen::Vector3d::Zero();
-          for (int t = 0; t < 4; ++t) (in[t] ? cin : cout) += corner_pos(tet[t]) / (in[t] ? nin : 4 - nin);
-          const Eigen::Vector3d outward = cout - cin;
-          // emits the triangle through the edges (s_k, t_k) of the tet, oriented by edge midpoints
-          auto emit = [&](int s0, int t0, int s1, int t1, int s2, int t2) {
-            const int c[6] = {tet[s0], tet[t0], tet[s1], tet[t1], tet[s2], tet[t2]};
-            const Eigen::Vector3d m0 = corner_pos(c[0]) + corner_pos(c[1]);
-            const Eigen::Vector3d m1 = corner_pos(c[2]) + corner_pos(c[3]);
-            const Eigen::Vector3d m2 = corner_pos(c[4]) + corner_pos(c[5]);
-            const bool flip = (m1 - m0).cross(m2 - m0).dot(outward) < 0;
-            int id[3];
-            for (int k = 0; k < 3; ++k) {
-              const int a = std::min(c[2 * k], c[2 * k + 1]), b = std::max(c[2 * k], c[2 * k + 1]);
-              id[k] = vertex(x, y, z, a, b);
-            }
-            tris.push_back(id[0]);
-            tris.push_back(flip ? id[2] : id[1]);
-            tris.push_back(flip ? id[1] : id[2]);
-          };
-          if (nin == 1 || nin == 3) {
-            int lone = 0;
-            for (int t = 0; t < 4; ++t)
-              if (in[t] == (nin == 1)) lone = t;
-            int o[3], k = 0;
-            for (int t = 0; t < 4; ++t)
-              if (t != lone) o[k++] = t;
-            emit(lone, o[0], lone, o[1], lone, o[2]);
-          } else {
-            int a[2], b[2], ka = 0, kb = 0;
-            for (int t = 0; t < 4; ++t) {
-              if (in[t]) a[ka++] = t;
-              else b[kb++] = t;
-            }
-            // quad (a0 b0) (a0 b1) (a1 b1) (a1 b0): a cycle; split along a diagonal
-            emit(a[0], b[0], a[0], b[1], a[1], b[1]);
-            emit(a[0], b[0], a[1], b[1], a[1], b[0]);
-          }
-        }
-      }
-  }
-  MeshData<double> out;
-  out.V.resize(static_cast<Eigen::Index>(verts.size()), 3);
-  for (std::size_t i = 0; i < verts.size(); ++i) out.V.row(static_cast<Eigen::Index>(i)) = verts[i].transpose();
-  out.F.resize(static_cast<Eigen::Index>(tris.size() / 3), 3);
-  for (std::size_t i = 0; i < tris.size(); ++i) out.F(static_cast<Eigen::Index>(i / 3), static_cast<int>(i % 3)) = tris[i];
-  return out;
-}
-
-}  // namespace chibi::detail
-// end chibi/detail/marching_tetrahedra.hpp
-
-#include <Eigen/Core>
-#include <Eigen/Geometry>
-
-#include <algorithm>
-#include <cmath>
-#include <string>
-#include <vector>
-
-namespace chibi::samples {
-
-/// @brief Parameters of the human sample. Lengths are in the mesh's units; ranges are checked.
-///
-/// `resolution` sets the density: the implicit solid is sampled with at least `resolution` grid
-/// cells along the height (up to twice as many when the thinnest limbs need it; radii are never
-/// below 1.3 cells), and the final mesh has edges of about 1.25 height / resolution, shorter on
-/// thin or strongly curved parts. The vertex count grows like resolution^2 (defaults: ~4,700 for
-/// the human, ~5,500 for the quadruped).
-struct HumanParams {
-  double height = 1.8;          ///< total height (feet at y = 0, top of the head at y = height); > 0
-  double head_ratio = 6.5;      ///< height / head length |head - neck| (the character's rho_H); [1.5, 10]
-  double arm_angle_deg = 0;     ///< arms below the horizontal: 0 T-pose, 45 A-pose, 75 arms down; [0, 75]
-  double leg_spread_deg = 0;    ///< each leg away from the vertical, in the frontal plane; [0, 30]
-  double shoulder_width = 0.22; ///< distance between the shoulder joints / height; [0.12, 0.4]
-  double limb_thickness = 1;    ///< scale of the arm and leg radii; [0.5, 2]
-  double body_leg_ratio = 0.55; ///< body bones (pelvis-spine-chest) / leg bones (hip-knee-ankle), rho_BF; [0.3, 2]
-  int resolution = 96;          ///< grid cells along the height (see above); [48, 256]
-};
-
-/// @brief Parameters of the quadruped sample. The four proportions are relative lengths: the
-/// animal is laid out with them and then scaled uniformly so that its total height is `height`
-/// (with the defaults the scale is close to 1, so they are then close to fractions of the height).
-struct QuadrupedParams {
-  double height = 1.0;        ///< total height (paws at y = 0, top of the head or ears at y = height); > 0
-  double body_length = 0.76;  ///< pelvis (hind hips) to chest (shoulders), along z; [0.3, 1.5]
-  double leg_length = 0.56;   ///< vertical drop from the hip / shoulder joints to the foot joints; [0.25, 1]
-  double neck_length = 0.30;  ///< chest to neck (base of the head); [0.1, 0.6]
-  double head_size = 0.28;    ///< head length, neck to snout end; [0.12, 0.5]
-  bool tail = true;           ///< add a tail (and the template's "tail" joint)
-  double limb_thickness = 1;  ///< scale of the leg and tail radii; [0.5, 2]
-  int resolution = 64;        ///< grid cells along the height (see HumanParams); [48, 256]
-};
-
-/// @brief A sample character: a closed manifold mesh and its ground-truth skeleton.
-template <class Scalar = double>
-struct Sample {
-  MeshData<Scalar> mesh;       ///< #V by 3 positions, #F by 3 triangles (counter-clockwise from outside)
-  Skeleton<Scalar> skeleton;   ///< same joints, parents, labels and kind as the matching template
-};
-
-}  // namespace chibi::samples
-
-/// Not API: helpers of the sample characters.
-namespace chibi::detail::sample_impl {
-
-using chibi::samples::Sample;
-
-using Vec = Eigen::Vector3d;
-
-inline void check_range(const char* fn, const char* name, double v, double lo, double hi) {
-  if (!std::isfinite(v) || v < lo || v > hi)
-    chibi::detail::fail(ErrorCode::invalid_argument, fn, name, " must be in [", lo, ", ", hi, "] (got ", v, ")");
-}
-
-inline void check_positive(const char* fn, const char* name, double v) {
-  if (!std::isfinite(v) || !(v > 0))
-    chibi::detail::fail(ErrorCode::invalid_argument, fn, name, " must be a finite number > 0 (got ", v, ")");
-}
-
-inline void check_resolution(const char* fn, const char* name, int v) {
-  if (v < 48 || v > 256)
-    chibi::detail::fail(ErrorCode::invalid_argument, fn, name, " must be in [48, 256] (got ", v, ")");
-}
-
-/// Orthonormal frame whose first column is `u` and second is as close as possible to `v`.
-inline Eigen::Matrix3d frame(const Vec& u, const Vec& v) {
-  const Vec a = u.normalized();
-  Vec b = v - a * a.dot(v);
-  b.normalize();
-  Eigen::Matrix3d m;
-  m.col(0) = a;
-  m.col(1) = b;
-  m.col(2) = a.cross(b);
-  return m;
-}
-
-/// Joint positions of a sample, keyed by the template's names.
-struct Layout {
-  std::vector<std::pair<std::string, Vec>> joints;
-  void set(const std::string& n, const Vec& p) { joints.push_back({n, p}); }
-  Vec get(const std::string& n) const {
-    for (const auto& j : joints)
-      if (j.first == n) return j.second;
-    return Vec::Zero();
-  }
-};
-
-/// Builds the ground-truth skeleton from the template (names, parents, labels, kind, order).
-template <class Scalar>
-Skeleton<Scalar> skeleton_from(Skeleton<double> s, const Layout& L, const char* fn) {
-  for (auto& j : s.joints) {
-    bool found = false;
-    for (const auto& p : L.joints)
-      if (p.first == j.name) {
-        j.position = p.second;
-        found = true;
-      }
-    if (!found) chibi::detail::fail(ErrorCode::invalid_argument, fn, "internal: no position for joint '", j.name, "'");
-  }
-  return s.template cast<Scalar>();
-}
-
-/// Sampling, polygonization and remeshing of a solid with grid spacing h.
-inline MeshData<double> polygonize(chibi::detail::ImplicitSolid& solid, double h, double max_edge,
-                                   const char* fn) {
-  // at most ~12 million grid nodes (~100 MB of samples): coarser beyond that
-  {
-    solid.cap = 4 * h;
-    Vec lo, hi;
-    solid.reach_bounds(lo, hi);
-    const Vec ext = hi - lo;
-    const double nodes = (ext(0) / h + 3) * (ext(1) / h + 3) * (ext(2) / h + 3);
-    if (nodes > 12e6) h *= std::cbrt(nodes / 12e6);
-    max_edge = std::max(max_edge, 1.25 * h);
-  }
-  solid.cap = 4 * h;
-  solid.build_bins(3 * h);
-  Vec lo, hi;
-  solid.reach_bounds(lo, hi);
-  // grid symmetric about x = 0 (node on the mid-plane), other axes on multiples of h
-  const double xm = std::max(std::abs(lo(0)), std::abs(hi(0)));
-  const int mx = static_cast<int>(std::ceil(xm / h)) + 1;
-  int n[3];
-  Vec origin;
-  origin(0) = -h * mx;
-  n[0] = 2 * mx + 1;
-  for (int k = 1; k < 3; ++k) {
-    const int i0 = static_cast<int>(std::floor(lo(k) / h)) - 1;
-    const int i1 = static_cast<int>(std::ceil(hi(k) / h)) + 1;
-    origin(k) = h * i0;
-    n[k] = i1 - i0 + 1;
-  }
-  const std::vector<double> values = solid.sample(origin, h, n);
-  std::vector<Vec> normals;
-  const MeshData<double> raw = chibi::detail::marching_tetrahedra(values, n, origin, h, &normals);
-  chibi::detail::ImplicitRemeshOptions opt;
-  opt.max_length = max_edge;
-  opt.min_length = 0.75 * h;
-  opt.feature_factor = 0.65;
-  opt.flat_radius = 2.5 * max_edge;
-  opt.iterations = 6;
-  opt.relax = 0.6;
-  MeshData<double> out;
-  if (raw.face_count() == 0 || !chibi::detail::remesh_onto_implicit(raw, solid, opt, out, normals))
-    chibi::detail::fail(ErrorCode::invalid_argument, fn, "internal: the iso-surface is not a closed manifold");
-  return out;
-}
-
-/// Euler characteristic and component count of a closed mesh (every edge in two faces).
-inline void topology(const MeshData<double>& m, long long& euler, int& components) {
-  const std::size_t nv = m.vertex_count();
-  std::vector<int> parent(nv);
-  for (std::size_t i = 0; i < nv; ++i) parent[i] = static_cast<int>(i);
-  auto find = [&](int x) {
-    while (parent[static_cast<std::size_t>(x)] != x) {
-      parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
-      x = parent[static_cast<std::size_t>(x)];
-    }
-    return x;
-  };
-  for (Eigen::Index f = 0; f < m.F.rows(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int a = find(m.F(f, k)), b = find(m.F(f, (k + 1) % 3));
-      if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
-    }
-  components = 0;
-  for (std::size_t i = 0; i < nv; ++i) components += find(static_cast<int>(i)) == static_cast<int>(i) ? 1 : 0;
-  euler = static_cast<long long>(nv) - static_cast<long long>(m.face_count()) / 2;  // V - E + F, E = 3F/2
-}
-
-/// Shifts the mesh and joints so that the lowest vertex is at y = 0, checks the topology, casts.
-template <class Scalar>
-Sample<Scalar> finish(MeshData<double> mesh, Layout L, const Skeleton<double>& tmpl, const char* fn,
-                      const char* what) {
-  long long euler = 0;
-  int comps = 0;
-  topology(mesh, euler, comps);
-  if (euler != 2 || comps != 1)
-    chibi::detail::fail(ErrorCode::invalid_argument, fn, "these parameters make parts of the ", what,
-                        " touch or pinch at this grid size (", comps, " component(s), Euler characteristic ", euler,
-                        ", expected 1 and 2); raise the resolution or move the parts apart");
-  const double ymin = mesh.V.col(1).minCoeff();
-  mesh.V.col(1).array() -= ymin;
-  for (auto& j : L.joints) j.second(1) -= ymin;
-  Sample<Scalar> s;
-  s.mesh.V = mesh.V.cast<Scalar>();
-  s.mesh.F = mesh.F;
-  s.skeleton = skeleton_from<Scalar>(tmpl, L, fn);
-  return s;
-}
-
-inline double deg(double d) { return d * 3.14159265358979323846 / 180.0; }
-
-}  // namespace chibi::detail::sample_impl
-
-namespace chibi::samples {
-
-/// @brief The human sample: head, neck, torso, two arms with hands, two legs with feet; standing.
-///
-/// Layout (H = height, L_H = H / head_ratio): the head joint is 0.05 L_H below the top of the
-/// head, the neck joint L_H below it at the chin; the rest of the body (R = neck joint height /
-/// 1.05) gives the neck bone 0.12 R, the ankles 0.05 R above the floor, and splits the remainder
-/// between the body bones and the leg bones by body_leg_ratio. Arms (upper arm 0.2 R, forearm
-/// 0.165 R, hand 0.115 R) hang from shoulder joints shoulder_width * H apart, rotated by
-/// arm_angle_deg below the horizontal in the frontal plane. Limb radii scale with R and
-/// limb_thickness. The face (nose) points to +Z.
-/// @tparam Scalar float or double
-/// @param[in] p parameters (see HumanParams for meanings and ranges)
-/// @return mesh (#V by 3, #F by 3; a few thousand vertices at the default resolution) and skeleton
-/// @throws chibi::InvalidInput (invalid_argument) naming the parameter when one is NaN or out of
-///         range, or when the parameters make parts touch at this resolution (message says so).
-template <class Scalar = double>
-Sample<Scalar> human(const HumanParams& p = {}) {
-  namespace si = chibi::detail::sample_impl;
-  using si::Vec;
-  const char* fn = "samples::human";
-  si::check_positive(fn, "HumanParams::height", p.height);
-  si::check_range(fn, "HumanParams::head_ratio", p.head_ratio, 1.5, 10);
-  si::check_range(fn, "HumanParams::arm_angle_deg", p.arm_angle_deg, 0, 75);
-  si::check_range(fn, "HumanParams::leg_spread_deg", p.leg_spread_deg, 0, 30);
-  si::check_range(fn, "HumanParams::shoulder_width", p.shoulder_width, 0.12, 0.4);
-  si::check_range(fn, "HumanParams::limb_thickness", p.limb_thickness, 0.5, 2);
-  si::check_range(fn, "HumanParams::body_leg_ratio", p.body_leg_ratio, 0.3, 2);
-  si::check_resolution(fn, "HumanParams::resolution", p.resolution);
-
-  const double H = p.height, t = p.limb_thickness;
-  const double Lh = H / p.head_ratio, e = 0.05 * Lh;
-  const double y_head = H - e, y_neck = y_head - Lh;
-  const double R = y_neck / 1.05, ankle_y = 0.05 * R;
-  const double L_N = 0.12 * R, y_chest = y_neck - L_N;
-  const double T = y_chest - ankle_y;  // body bones + vertical extent of the legs
-  const double s = si::deg(p.leg_spread_deg), cs = std::cos(s), ts = std::tan(s);
-  const double knee_fwd = 0.012 * R;
-  auto leg_len = [&](double V) { return 2 * std::sqrt((V / (2 * cs)) * (V / (2 * cs)) + knee_fwd * knee_fwd); };
-  double v_lo = 0, v_hi = T;  // V + rho_BF * leg_len(V) = T, increasing in V
-  for (int it = 0; it < 200; ++it) {
-    const double mid = 0.5 * (v_lo + v_hi);
-    if (mid + p.body_leg_ratio * leg_len(mid) < T) v_lo = mid;
-    else v_hi = mid;
-  }
-  const double V = 0.5 * (v_lo + v_hi);
-  const double y_pelvis = ankle_y + V, L_B = y_chest - y_pelvis;
-  // grid: at least `resolution` cells along the height, finer when the thinnest limb needs it;
-  // radii are never thinner than the grid resolves
-  const double edge = 1.25 * H / p.resolution;
-  const double r_thin = std::min({0.022 * R * t, 0.019 * R * (0.6 + 0.4 * t), 0.024 * R * t});
-  const double h = std::max(0.5 * H / p.resolution, std::min(H / p.resolution, 0.8 * r_thin));
-  const double rmin = 1.3 * h;
-  auto rad = [&](double r) { return std::max(r, rmin); };
-  const double hip_x = R * (0.06 + 0.035 * t);
-  const double r_thigh = rad(0.062 * R * t), r_knee = rad(0.040 * R * t), r_ankle = rad(0.024 * R * t);
-  const double r_shoulder = rad(0.043 * R * t), r_elbow = rad(0.031 * R * t), r_wrist = rad(0.022 * R * t);
-  const double sw = p.shoulder_width * H;
-  const double y_sh = y_chest + 0.3 * L_N;
-  const double th = si::deg(p.arm_angle_deg);
-
-  si::Layout L;
-  L.set("pelvis", Vec(0, y_pelvis, 0));
-  L.set("spine", Vec(0, y_pelvis + 0.5 * L_B, 0));
-  L.set("chest", Vec(0, y_chest, 0));
-  L.set("neck", Vec(0, y_neck, 0));
-  L.set("head", Vec(0, y_head, 0));
-  const double L_ua = 0.2 * R, L_fa = 0.165 * R, L_hand = 0.115 * R;
-  for (int side = 0; side < 2; ++side) {
-    const double sx = side == 0 ? 1.0 : -1.0;
-    const std::string sfx = side == 0 ? "_l" : "_r";
-    const Vec sh(sx * 0.5 * sw, y_sh, 0);
-    const Vec d(sx * std::cos(th), -std::sin(th), 0);
-    L.set("shoulder" + sfx, sh);
-    L.set("elbow" + sfx, sh + L_ua * d + Vec(0, 0, -0.008 * R));
-    L.set("wrist" + sfx, sh + (L_ua + L_fa) * d);
-  }
-  for (int side = 0; side < 2; ++side) {
-    const double sx = side == 0 ? 1.0 : -1.0;
-    const std::string sfx = side == 0 ? "_l" : "_r";
-    const Vec hip(sx * hip_x, y_pelvis, 0);
-    L.set("hip" + sfx, hip);
-    L.set("knee" + sfx, hip + Vec(sx * 0.5 * V * ts, -0.5 * V, knee_fwd));
-    L.set("ankle" + sfx, hip + Vec(sx * V * ts, -V, 0));
-  }
-
-  chibi::detail::ImplicitSolid S;
-  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
-  // torso: hips, waist, chest, shoulder line
-  S.add_ellipsoid(Vec(0, y_pelvis + 0.02 * R, -0.006 * R), I, Vec(hip_x + 0.3 * r_thigh, 0.11 * R, 0.078 * R), 0,
-                  0.075 * R);
-  S.add_ellipsoid(Vec(0, y_pelvis + 0.55 * L_B, 0.004 * R), I, Vec(0.1 * R, 0.6 * L_B, 0.072 * R), 0.08 * R, 0.072 * R);
-  // the chest leaves room for arms hanging at 75 degrees (upper arm inside x = sw / 2 - 0.055 R)
-  const double chest_x = std::max(0.085 * R, 0.5 * sw - 0.055 * R);
-  S.add_ellipsoid(Vec(0, y_chest - 0.075 * R, 0.01 * R), I, Vec(chest_x, 0.135 * R, 0.082 * R), 0.06 * R, 0.08 * R);
-  const double r_bar = std::max(0.8 * r_shoulder, rad(0.035 * R));
-  S.add_round_cone(Vec(-0.5 * sw, y_sh, -0.006 * R), Vec(0.5 * sw, y_sh, -0.006 * R), r_bar, r_bar, 0.04 * R);
-  // neck and head
-  const double r_neck = rad(std::min(0.045 * R, 0.22 * Lh));
-  S.add_round_cone(Vec(0, y_chest - 0.02 * R, 0), Vec(0, y_neck + 0.35 * Lh, -0.02 * Lh), r_neck * 1.1, r_neck,
-                   0.04 * R);
-  S.add_ellipsoid(Vec(0, H - 0.42 * Lh, 0.02 * Lh), I, Vec(0.38, 0.42, 0.45) * Lh, std::min(0.05 * R, 0.15 * Lh),
-                  0.38 * Lh);
-  S.add_ellipsoid(Vec(0, y_neck + 0.32 * Lh, 0.07 * Lh), I, Vec(0.30, 0.32, 0.36) * Lh, 0.1 * Lh, 0.3 * Lh);
-  S.add_ellipsoid(Vec(0, y_neck + 0.42 * Lh, 0.44 * Lh), I, Vec(0.055, 0.085, 0.07) * Lh, 0.04 * Lh, 0.07 * Lh);
-  for (int side = 0; side < 2; ++side) {
-    const double sx = side == 0 ? 1.0 : -1.0;
-    S.add_ellipsoid(Vec(sx * 0.37 * Lh, y_neck + 0.55 * Lh, -0.02 * Lh), I, Vec(0.05, 0.11, 0.07) * Lh, 0.03 * Lh,
-                    0.07 * Lh);
-  }
-  // arms
-  for (int side = 0; side < 2; ++side) {
-    const std::string sfx = side == 0 ? "_l" : "_r";
-    const Vec sh = L.get("shoulder" + sfx), el = L.get("elbow" + sfx), wr = L.get("wrist" + sfx);
-    const Vec d = (wr - sh).normalized();
-    S.add_ellipsoid(sh, I, Vec::Constant(r_shoulder), 0.045 * R, r_shoulder);
-    S.add_round_cone(sh, el, r_shoulder, r_elbow, 0.055 * R);
-    S.add_round_cone(el, wr, 1.05 * r_elbow, r_wrist, 0.015 * R);
-    const Eigen::Matrix3d fr = si::frame(d, Vec(0, 0, 1));
-    const double hand_w = rad(0.045 * R * (0.75 + 0.25 * t)), hand_t = rad(0.019 * R * (0.6 + 0.4 * t));
-    S.add_ellipsoid(wr + 0.5 * L_hand * d, fr, Vec(0.5 * L_hand, hand_w, hand_t), 0.015 * R, hand_t);
-  }
-  // legs
-  for (int side = 0; side < 2; ++side) {
-    const std::string sfx = side == 0 ? "_l" : "_r";
-    const Vec hip = L.get("hip" + sfx), kn = L.get("knee" + sfx), an = L.get("ankle" + sfx);
-    S.add_round_cone(hip, kn, r_thigh, r_knee, 0.05 * R);
-    S.add_round_cone(kn, an, r_knee, r_ankle, 0.015 * R);
-    const Vec shin = (an - kn).normalized();
-    S.add_ellipsoid(kn + 0.3 * (an - kn) + Vec(0, 0, -0.012 * R * t), si::frame(shin, Vec(1, 0, 0)),
-                    Vec(0.12 * R, 0.036 * R * t, 0.04 * R * t).cwiseMax(Vec::Constant(rmin)), 0.02 * R, r_knee);
-    const double fs = 0.7 + 0.3 * t;
-    const double hf = std::max(0.028 * R * fs, rmin);
-    S.add_ellipsoid(Vec(an(0), hf, an(2) + 0.045 * R), I, Vec(rad(0.036 * R * fs), hf, 0.09 * R), 0.02 * R, hf);
-  }
-  const MeshData<double> mesh = si::polygonize(S, h, edge, fn);
-  return si::finish<Scalar>(mesh, L, human_template<double>(), fn, "human");
-}
-
-/// @brief The quadruped sample: body, neck, head with snout and ears, four legs with paws, and an
-/// optional tail; standing, facing +Z.
-///
-/// Layout (design units, then scaled uniformly to `height`): foot joints 0.045 above the floor,
-/// hip and shoulder joints leg_length above them, pelvis at the hind hips (z = -body_length / 2),
-/// chest at the shoulders (z = +body_length / 2), the neck rising 48 degrees forward to the base of
-/// the head, the head bone nearly horizontal to the snout end, the tail rising backwards.
-/// @tparam Scalar float or double
-/// @param[in] p parameters (see QuadrupedParams for meanings and ranges)
-/// @return mesh (#V by 3, #F by 3) and skeleton (quadruped_template(p.tail)'s joints)
-/// @throws chibi::InvalidInput (invalid_argument) naming the parameter when one is NaN or out of
-///         range, or when the parameters make parts touch at this resolution (message says so).
-template <class Scalar = double>
-Sample<Scalar> quadruped(const QuadrupedParams& p = {}) {
-  namespace si = chibi::detail::sample_impl;
-  using si::Vec;
-  const char* fn = "samples::quadruped";
-  si::check_positive(fn, "QuadrupedParams::height", p.height);
-  si::check_range(fn, "QuadrupedParams::body_length", p.body_length, 0.3, 1.5);
-  si::check_range(fn, "QuadrupedParams::leg_length", p.leg_length, 0.25, 1);
-  si::check_range(fn, "QuadrupedParams::neck_length", p.neck_length, 0.1, 0.6);
-  si::check_range(fn, "QuadrupedParams::head_size", p.head_size, 0.12, 0.5);
-  si::check_range(fn, "QuadrupedParams::limb_thickness", p.limb_thickness, 0.5, 2);
-  si::check_resolution(fn, "QuadrupedParams::resolution", p.resolution);
-
-  // ---- design units
-  const double t = p.limb_thickness, hs = p.head_size;
-  const double foot_y = 0.045;
-  const double y_hip = foot_y + p.leg_length;
-  const double zp = -0.5 * p.body_length, zc = 0.5 * p.body_length;
-  const double leg_x = 0.1 + 0.02 * t;
-  const double na = si::deg(48), ha = si::deg(4), ta = si::deg(35);
-  si::Layout L;
-  const Vec pelvis(0, y_hip + 0.02, zp), chest(0, y_hip + 0.04, zc);
-  const Vec neck = chest + p.neck_length * Vec(0, std::sin(na), std::cos(na));
-  const Vec hdir(0, std::sin(ha), std::cos(ha));
-  const Vec head = neck + hs * hdir;
-  L.set("pelvis", pelvis);
-  L.set("spine", Vec(0, y_hip + 0.05, 0.5 * (zp + zc)));
-  L.set("chest", chest);
-  L.set("neck", neck);
-  L.set("head", head);
-  for (int side = 0; side < 2; ++side) {
-    const double sx = side == 0 ? 1.0 : -1.0;
-    const std::string sfx = side == 0 ? "_l" : "_r";
-    L.set("shoulder" + sfx, Vec(sx * leg_x, y_hip, zc));
-    L.set("elbow" + sfx, Vec(sx * leg_x, y_hip - 0.5 * p.leg_length, zc + 0.015));
-    L.set("forefoot" + sfx, Vec(sx * leg_x, foot_y, zc));
-  }
-  for (int side = 0; side < 2; ++side) {
-    const double sx = side == 0 ? 1.0 : -1.0;
-    const std::string sfx = side == 0 ? "_l" : "_r";
-    L.set("hip" + sfx, Vec(sx * leg_x, y_hip, zp));
-    L.set("knee" + sfx, Vec(sx * leg_x, y_hip - 0.5 * p.leg_length, zp - 0.03));
-    L.set("hindfoot" + sfx, Vec(sx * leg_x, foot_y, zp));
-  }
-  const Vec tail_base(0, y_hip + 0.07, zp - 0.08);
-  const Vec tail_dir = Vec(0, std::sin(ta), -std::cos(ta));
-  const double tail_len = 0.32;
-  if (p.tail) L.set("tail", tail_base + tail_len * tail_dir);
-
-  // primitives in design units, scaled below
-  chibi::detail::ImplicitSolid D;
-  auto cone = [&](const Vec& a, const Vec& b, double ra, double rb, double k) { D.add_round_cone(a, b, ra, rb, k); };
-  auto ell = [&](const Vec& c, const Eigen::Matrix3d& ax, const Vec& r, double k, double feature) {
-    D.add_ellipsoid(c, ax, r, k, feature);
-  };
-  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
-  // body: rump, barrel, deep chest
-  ell(Vec(0, y_hip + 0.03, zp + 0.01), I, Vec(leg_x + 0.02, 0.12, 0.14), 0, 0.12);
-  cone(Vec(0, y_hip + 0.04, zp + 0.05), Vec(0, y_hip + 0.03, zc - 0.02), 0.12, 0.135, 0.08);
-  ell(Vec(0, y_hip + 0.01, zc), I, Vec(leg_x + 0.025, 0.15, 0.15), 0.08, 0.13);
-  // neck, cranium, snout, nose, ears
-  const double r_neck_top = 0.25 * hs;
-  cone(chest + Vec(0, -0.02, -0.02), neck + 0.12 * hs * hdir, 0.1, r_neck_top, 0.06);
-  const Vec cran = neck + 0.25 * hs * hdir + Vec(0, 0.09 * hs, 0);
-  ell(cran, I, Vec(0.34, 0.32, 0.36) * hs, 0.25 * hs, 0.32 * hs);
-  const double r_tip = 0.13 * hs;
-  const Vec snout_end = head - 0.5 * r_tip * hdir;
-  cone(cran + Vec(0, -0.06 * hs, 0.05 * hs), snout_end, 0.23 * hs, r_tip, 0.12 * hs);
-  ell(snout_end + 0.75 * r_tip * hdir + Vec(0, 0.45 * r_tip, 0), I, Vec::Constant(0.45 * r_tip), 0.3 * r_tip, r_tip);
-  for (int side = 0; side < 2; ++side) {
-    const double sx = side == 0 ? 1.0 : -1.0;
-    const Vec up = Vec(sx * 0.35, 1, -0.15).normalized();
-    const Eigen::Matrix3d fr = si::frame(up, Vec(0, 0, 1));
-    ell(cran + Vec(sx * 0.19 * hs, 0.3 * hs, -0.1 * hs), fr, Vec(0.2, 0.12, 0.05) * hs, 0.06 * hs, 0.07 * hs);
-  }
-  // legs and paws
-  for (int side = 0; side < 2; ++side) {
-    const std::string sfx = side == 0 ? "_l" : "_r";
-    const Vec sh = L.get("shoulder" + sfx), el = L.get("elbow" + sfx), ff = L.get("forefoot" + sfx);
-    cone(sh + Vec(0, 0.03, 0), el, 0.065 * t, 0.038 * t, 0.05);
-    cone(el, ff, 0.038 * t, 0.03 * t, 0.02);
-    const double ps = 0.7 + 0.3 * t;
-    ell(Vec(ff(0), 0.04, ff(2) + 0.025), I, Vec(0.042 * ps, 0.04, 0.06 * ps), 0.02, 0.04);
-  }
-  for (int side = 0; side < 2; ++side) {
-    const std::string sfx = side == 0 ? "_l" : "_r";
-    const Vec hp = L.get("hip" + sfx), kn = L.get("knee" + sfx), hf = L.get("hindfoot" + sfx);
-    cone(hp + Vec(0, 0.03, 0), kn, 0.08 * t, 0.042 * t, 0.05);
-    cone(kn, hf, 0.042 * t, 0.03 * t, 0.02);
-    const double ps = 0.7 + 0.3 * t;
-    ell(Vec(hf(0), 0.04, hf(2) + 0.025), I, Vec(0.042 * ps, 0.04, 0.06 * ps), 0.02, 0.04);
-  }
-  if (p.tail) cone(tail_base, L.get("tail") + 0.02 * tail_dir, 0.045 * t, 0.025 * t, 0.04);
-
-  // ---- scale to the requested height (top of the primitives; paws rest on y = 0)
-  const double sc = p.height / D.top();
-  const double edge = 1.25 * p.height / p.resolution;
-  const double h = std::max(0.5 * p.height / p.resolution, std::min(p.height / p.resolution, 0.8 * sc * 0.025 * t));
-  chibi::detail::ImplicitSolid S = D.scaled(sc, 1.3 * h);
-  for (auto& j : L.joints) j.second *= sc;
-  const MeshData<double> mesh = si::polygonize(S, h, edge, fn);
-  return si::finish<Scalar>(mesh, L, quadruped_template<double>(p.tail), fn, "quadruped");
-}
-
-}  // namespace chibi::samples
-// end chibi/samples/samples.hpp
 // end chibi/chibi.hpp

@@ -1,4 +1,4 @@
-// Automatic skeleton embedding (chibi/skeleton/embed.hpp) and its parts: winding numbers,
+// Automatic skeleton embedding (chibi/embed/embed.hpp) and its parts: winding numbers,
 // voxelization of open meshes, the distance transform, accuracy on the built-in samples against
 // their ground truth, and the real test characters (inside, sides, symmetry, head, feet, front).
 // Facts are computed here independently: brute-force winding numbers over all triangles,
@@ -6,12 +6,12 @@
 #include "support/fixtures.hpp"
 #include "support/geometry.hpp"
 
-#include <chibi/detail/embed_distance.hpp>
-#include <chibi/detail/embed_voxels.hpp>
-#include <chibi/detail/embed_winding.hpp>
+#include <chibi/embed/detail/distance.hpp>
+#include <chibi/embed/detail/voxels.hpp>
+#include <chibi/geometry/winding.hpp>
 #include <chibi/io/io.hpp>
 #include <chibi/samples/samples.hpp>
-#include <chibi/skeleton/embed.hpp>
+#include <chibi/embed/embed.hpp>
 #include <chibi/skeleton/templates.hpp>
 
 #include <Eigen/Geometry>
@@ -196,7 +196,7 @@ TEST_CASE("embed: winding number is 1 inside a closed mesh, 0 outside; the tree 
   const auto m = sphere(V3(0.1, -0.2, 0.3), 1.0, 12);
   const auto V = verts(m);
   const auto F = faces(m);
-  const chibi::detail::WindingTree tree(V, F);
+  const chibi::geometry::WindingTree tree(V, F);
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-2.0, 2.0);
   for (int i = 0; i < 200; ++i) {
@@ -205,7 +205,7 @@ TEST_CASE("embed: winding number is 1 inside a closed mesh, 0 outside; the tree 
     if (std::abs(d - 1.0) < 0.05) continue;  // too near the (faceted) surface
     const double exact = winding(m, q);
     CHECK(exact == doctest::Approx(d < 1.0 ? 1.0 : 0.0).epsilon(0.01));
-    CHECK(chibi::detail::winding_number_exact(V, F, q) == doctest::Approx(exact).epsilon(1e-9));
+    CHECK(chibi::geometry::winding_number_exact(V, F, q) == doctest::Approx(exact).epsilon(1e-9));
     CHECK(std::abs(tree(q) - exact) < 0.02);
   }
 }
@@ -224,7 +224,7 @@ TEST_CASE("embed: voxelization of an open mesh and of two pieces matches the exa
   for (int f = 0; f < 12; ++f) m.F.row(r++) = b.F.row(f).array() + 8;
   const auto V = verts(m);
   const auto F = faces(m);
-  const chibi::detail::WindingTree tree(V, F);
+  const chibi::geometry::WindingTree tree(V, F);
   const auto g = chibi::detail::voxelize(V, F, 0.05, tree);
   CHECK(g.ambiguous > 0);  // the hole is seen along some axes
   std::size_t solid = 0, mismatch = 0;

@@ -218,16 +218,16 @@ TEST_CASE("the fused one-ring solver: same answer on one or two threads, as the 
   Positions<double> tgt = m.V * 1.3;
   tgt.col(1).array() += 0.2;
   auto umb = std::make_shared<UmbrellaLaplacian<double>>(adj, rho);
-  detail::OneRingView<double> view;
+  solver::OneRingView<double> view;
   REQUIRE(umb->one_ring(view));
   // the operator's diagonal, as EnergySystem builds it
   Eigen::VectorXd diag = c;
   umb->add_diagonal(10.0, diag);
   const Positions<double> B = c.asDiagonal() * tgt;
-  detail::OneRingCgWorkspace<double> ws;
+  solver::OneRingCgWorkspace<double> ws;
   Positions<double> X1 = Positions<double>::Zero(n, 3), X2 = X1;
-  const auto i1 = detail::one_ring_cg<double>(view, 10.0, c, diag, B, X1, 1e-10, 1000, ws, 1);
-  const auto i2 = detail::one_ring_cg<double>(view, 10.0, c, diag, B, X2, 1e-10, 1000, ws, 2);
+  const auto i1 = solver::one_ring_cg<double>(view, 10.0, c, diag, B, X1, 1e-10, 1000, ws, 1);
+  const auto i2 = solver::one_ring_cg<double>(view, 10.0, c, diag, B, X2, 1e-10, 1000, ws, 2);
   CHECK(i1.converged);
   CHECK(i1.iterations == i2.iterations);
   CHECK((X1 - X2).cwiseAbs().maxCoeff() == 0.0);  // bit for bit: fixed halves, fixed summation order

@@ -219,7 +219,7 @@ TEST_CASE("emphasis: stretching a marked region lengthens it; enlarging pushes i
   auto radius = [&](const Positions<double>& V, const Skeleton<double>& d) {
     const auto a = d.joints[std::size_t(d.at("elbow_l"))].position, b = d.joints[std::size_t(d.at("wrist_l"))].position;
     double s = 0;
-    for (int i : marked) s += std::sqrt(detail::closest_point_on_segment<double>(V.row(i).transpose(), a, b).squared_distance);
+    for (int i : marked) s += std::sqrt(geometry::closest_point_on_segment<double>(V.row(i).transpose(), a, b).squared_distance);
     return s / double(marked.size());
   };
   CHECK(radius(en.V, en.deformed_skeleton) > 1.2 * radius(base.V, base.deformed_skeleton));

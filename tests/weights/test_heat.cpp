@@ -1,13 +1,13 @@
 // Tests of the heat bone weights (chibi/weights/heat.hpp, Baran & Popovic 2007) and of the
-// geometry they use (chibi/detail/aabb.hpp, chibi/detail/segment.hpp).
+// geometry they use (chibi/geometry/aabb.hpp, chibi/geometry/segment.hpp).
 // Checked against independent facts: the 1D heat solution 0.5 exp(-sqrt(c) |x| / r) on a long
 // cylinder (it fixes the balance of H against the area-normalised Laplacian), partition of unity
 // and non-negativity on procedural and real meshes (closed, open, several components), mirror
 // symmetry, brute-force segment and closest-point queries, and every error message.
 #include "support/fixtures.hpp"
 
-#include <chibi/detail/aabb.hpp>
-#include <chibi/detail/segment.hpp>
+#include <chibi/geometry/aabb.hpp>
+#include <chibi/geometry/segment.hpp>
 #include <chibi/weights/heat.hpp>
 
 #include <Eigen/Dense>
@@ -236,17 +236,17 @@ std::string message_of(const std::function<void()>& f) {
 TEST_CASE_TEMPLATE("closest_point_on_segment: parameter, clamping and exact end points", T, float, double) {
   using V3 = chibi::Vec3<T>;
   const V3 a(T(1), T(2), T(3)), b(T(3), T(2), T(3));
-  auto r = chibi::detail::closest_point_on_segment(V3(T(1.5), T(5), T(3)), a, b);
+  auto r = chibi::geometry::closest_point_on_segment(V3(T(1.5), T(5), T(3)), a, b);
   CHECK(double(r.t) == doctest::Approx(0.25));
   CHECK(double(r.squared_distance) == doctest::Approx(9.0));
   CHECK((r.point - V3(T(1.5), T(2), T(3))).norm() <= T(1e-6));
-  r = chibi::detail::closest_point_on_segment(V3(T(-4), T(0), T(0)), a, b);
+  r = chibi::geometry::closest_point_on_segment(V3(T(-4), T(0), T(0)), a, b);
   CHECK(r.t == T(0));
   CHECK(r.point == a);
-  r = chibi::detail::closest_point_on_segment(V3(T(9), T(1), T(1)), a, b);
+  r = chibi::geometry::closest_point_on_segment(V3(T(9), T(1), T(1)), a, b);
   CHECK(r.t == T(1));
   CHECK(r.point == b);
-  r = chibi::detail::closest_point_on_segment(V3(T(0), T(0), T(0)), a, a);  // degenerate segment
+  r = chibi::geometry::closest_point_on_segment(V3(T(0), T(0), T(0)), a, a);  // degenerate segment
   CHECK(r.t == T(0));
   CHECK(double(r.squared_distance) == doctest::Approx(14.0));
   // the residual is perpendicular to the segment for interior parameters
@@ -254,7 +254,7 @@ TEST_CASE_TEMPLATE("closest_point_on_segment: parameter, clamping and exact end 
   std::uniform_real_distribution<double> u(-3, 3);
   for (int k = 0; k < 100; ++k) {
     const V3 p(T(u(rng)), T(u(rng)), T(u(rng))), c(T(u(rng)), T(u(rng)), T(u(rng))), d(T(u(rng)), T(u(rng)), T(u(rng)));
-    const auto q = chibi::detail::closest_point_on_segment(p, c, d);
+    const auto q = chibi::geometry::closest_point_on_segment(p, c, d);
     if (q.t > T(0) && q.t < T(1)) CHECK(std::abs(double((p - q.point).dot(d - c))) <= tol_for<T>(1e-9, 1e-3));
     for (double s : {0.0, 0.3, 0.7, 1.0}) CHECK(double(q.squared_distance) <= double((p - (c + T(s) * (d - c))).squaredNorm()) * (1 + tol_for<T>(1e-12, 1e-5)) + 1e-9);
   }
@@ -262,7 +262,7 @@ TEST_CASE_TEMPLATE("closest_point_on_segment: parameter, clamping and exact end 
 
 TEST_CASE("TriangleTree: segment queries agree with a brute-force loop and with inside/outside") {
   const auto m = icosphere(3);
-  const chibi::detail::TriangleTree<double> tree(m.V, m.F);
+  const chibi::geometry::TriangleTree<double> tree(m.V, m.F);
   CHECK(tree.size() == int(m.F.rows()));
   auto brute = [&](const Eigen::Vector3d& s, const Eigen::Vector3d& e) {
     for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
@@ -302,7 +302,7 @@ TEST_CASE("TriangleTree: segment queries agree with a brute-force loop and with 
   CHECK(tree.segment_hits(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 0, 3)));
   CHECK_FALSE(tree.segment_hits(Eigen::Vector3d(0, 0, 1.2), Eigen::Vector3d(0, 0, 3)));
   // an empty tree never hits
-  const chibi::detail::TriangleTree<double> empty(m.V, chibi::Triangles(0, 3));
+  const chibi::geometry::TriangleTree<double> empty(m.V, chibi::Triangles(0, 3));
   CHECK(empty.empty());
   CHECK_FALSE(empty.segment_hits(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 0, 3)));
   CHECK(empty.closest_point(Eigen::Vector3d(0, 0, 0)).face == -1);
@@ -311,7 +311,7 @@ TEST_CASE("TriangleTree: segment queries agree with a brute-force loop and with 
 TEST_CASE_TEMPLATE("TriangleTree: closest points agree with a brute-force loop", T, float, double) {
   const auto m0 = icosphere(2);
   const auto m = cast<T>(m0);
-  const chibi::detail::TriangleTree<T> tree(m.V, m.F);
+  const chibi::geometry::TriangleTree<T> tree(m.V, m.F);
   // brute force: the minimum over triangles of the distance to a dense sampling refined by
   // the tree's own answer cannot beat the exact minimum, so compare against an independent
   // exact point-triangle distance (projection + edges) computed in double
@@ -327,7 +327,7 @@ TEST_CASE_TEMPLATE("TriangleTree: closest points agree with a brute-force loop",
       if (uv(0) >= 0 && uv(1) >= 0 && uv(0) + uv(1) <= 1) best = std::min(best, (p - q).squaredNorm());
       const Eigen::Vector3d ends[3][2] = {{a, b}, {b, c}, {c, a}};
       for (const auto& e : ends) {
-        const auto s = chibi::detail::closest_point_on_segment<double>(p, e[0], e[1]);
+        const auto s = chibi::geometry::closest_point_on_segment<double>(p, e[0], e[1]);
         best = std::min(best, s.squared_distance);
       }
     }

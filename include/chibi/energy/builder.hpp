@@ -11,10 +11,11 @@
 /// A user adds a term by deriving from EnergyTerm and implementing add_matrix, add_rhs and
 /// energy; nothing in the library needs to change.
 
-#include "chibi/detail/block_cg.hpp"
-#include "chibi/detail/one_ring_cg.hpp"
-#include "chibi/detail/parallel.hpp"
+#include "chibi/solver/block_cg.hpp"
+#include "chibi/solver/one_ring_cg.hpp"
+#include "chibi/geometry/parallel.hpp"
 #include "chibi/error.hpp"
+#include "chibi/geometry/union_find.hpp"
 #include "chibi/mesh/traits.hpp"
 
 #include <Eigen/SparseCholesky>
@@ -78,7 +79,7 @@ class EnergyTerm {
   /// @brief Terms whose matrix is exactly L^T diag(rho) L (L the uniform one-ring Laplacian)
   /// describe themselves here; the iterative solver then runs a fused two-thread solve. Only
   /// called when has_apply().
-  virtual bool one_ring(detail::OneRingView<Scalar>& /*view*/) const { return false; }
+  virtual bool one_ring(solver::OneRingView<Scalar>& /*view*/) const { return false; }
   /// @brief Calls f(i, j) for pairs of unknowns the term couples (enough to connect what its matrix
   /// connects). Only called when has_apply(); used to check that the system is anchored.
   virtual void for_each_coupling(const std::function<void(int, int)>& /*f*/) const {}
@@ -237,7 +238,7 @@ class EnergySystem {
       first = false;
     }
     if (first) Y.noalias() = fold_.asDiagonal() * X;
-    if (A_rows_.nonZeros() > 0) detail::spmm_rows_add(A_rows_, X, Y);
+    if (A_rows_.nonZeros() > 0) solver::spmm_rows_add(A_rows_, X, Y);
   }
 
   /// @brief Solves for X (#V by 3); builds/factorizes the matrix first if needed.
@@ -276,12 +277,12 @@ class EnergySystem {
           ++free_terms;
           ring = &t;
         }
-      detail::OneRingView<Scalar> view;
+      solver::OneRingView<Scalar> view;
       const bool fused = free_terms == 1 && A_rows_.nonZeros() == 0 && ring->term->one_ring(view) && view.n == n_;
       const auto info =
-          fused ? detail::one_ring_cg<Scalar>(view, ring->weight, fold_, diag_, b, X, iterative.tolerance, iterative.max_iterations, ring_work_,
-                                              n_ >= 20000 ? static_cast<int>(detail::loop_threads()) : 1)
-                : detail::block_cg<Scalar>([this](const Positions<Scalar>& P, Positions<Scalar>& AP) { multiply(P, AP); }, diag_, b, X,
+          fused ? solver::one_ring_cg<Scalar>(view, ring->weight, fold_, diag_, b, X, iterative.tolerance, iterative.max_iterations, ring_work_,
+                                              n_ >= 20000 ? std::min(2, thread_count()) : 1)
+                : solver::block_cg<Scalar>([this](const Positions<Scalar>& P, Positions<Scalar>& AP) { multiply(P, AP); }, diag_, b, X,
                                            iterative.tolerance, iterative.max_iterations, cg_work_);
       iterations_ = info.iterations;
       if (!info.converged)
@@ -338,17 +339,9 @@ class EnergySystem {
   // Eigen's simplicial Cholesky does not reliably report that.
   void check_anchored() const {
     const Eigen::Index n = n_;
-    std::vector<int> parent(static_cast<std::size_t>(n));
-    std::iota(parent.begin(), parent.end(), 0);
-    auto find = [&](int x) {
-      while (parent[static_cast<std::size_t>(x)] != x)
-        x = parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
-      return x;
-    };
-    auto unite = [&](int i, int j) {
-      const int a = find(i), b = find(j);
-      if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
-    };
+    geometry::UnionFind sets(static_cast<std::size_t>(n));
+    auto find = [&](int x) { return sets.find(x); };
+    auto unite = [&](int i, int j) { sets.unite(i, j); };
     for (Eigen::Index k = 0; k < A_.outerSize(); ++k)
       for (typename SparseMatrix::InnerIterator it(A_, k); it; ++it)
         if (it.row() != it.col() && it.value() != Scalar(0)) unite(static_cast<int>(it.row()), static_cast<int>(it.col()));
@@ -382,8 +375,8 @@ class EnergySystem {
   Vector diag_;
   Vector fold_;     // iterative: the summed diagonal terms
   Positions<Scalar> b_;  // the right-hand side (kept: fresh memory is slow to touch)
-  detail::BlockCgWorkspace<Positions<Scalar>> cg_work_;
-  detail::OneRingCgWorkspace<Scalar> ring_work_;
+  solver::BlockCgWorkspace<Positions<Scalar>> cg_work_;
+  solver::OneRingCgWorkspace<Scalar> ring_work_;
   Eigen::SimplicialLDLT<SparseMatrix> ldlt_;
   double assemble_ms_ = 0, factorize_ms_ = 0, rhs_ms_ = 0, solve_ms_ = 0;
   int iterations_ = 0;

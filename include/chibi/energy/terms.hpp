@@ -9,8 +9,8 @@
 /// - UmbrellaLaplacian: E = sum_i rho_i |x_i - mean_{j in N(i)} x_j - delta_i|^2 (Eq. 9 with
 ///   delta = 0), assembled straight into L^T diag(rho) L from the one-rings.
 
-#include "chibi/detail/one_ring_cg.hpp"
-#include "chibi/detail/parallel.hpp"
+#include "chibi/solver/one_ring_cg.hpp"
+#include "chibi/geometry/parallel.hpp"
 #include "chibi/energy/builder.hpp"
 
 #include <Eigen/SparseCore>
@@ -133,7 +133,7 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
   /// @brief As laplacian(), into `out` (resized; no allocation when it has the size already).
   void laplacian_into(const Positions<Scalar>& X, Positions<Scalar>& out) const {
     out.resize(X.rows(), 3);
-    detail::parallel_blocks(X.rows(), [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+    geometry::parallel_blocks(X.rows(), [&](std::ptrdiff_t b, std::ptrdiff_t e) {
       for (Eigen::Index i = b; i < e; ++i) {
         Eigen::Matrix<Scalar, 1, 3> m = Eigen::Matrix<Scalar, 1, 3>::Zero();
         for (int p = offset_[static_cast<std::size_t>(i)]; p < offset_[static_cast<std::size_t>(i) + 1]; ++p) m += X.row(nbr_[static_cast<std::size_t>(p)]);
@@ -205,7 +205,7 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
   bool has_apply() const override { return true; }
   /// Y += w L^T diag(rho) L X, in two passes over the one-rings.
   void apply(Scalar w, const Positions<Scalar>& X, Positions<Scalar>& Y) const override { product(w, X, nullptr, Y); }
-  bool one_ring(detail::OneRingView<Scalar>& v) const override {
+  bool one_ring(solver::OneRingView<Scalar>& v) const override {
     v.n = rho_.rows();
     v.offset = offset_.data();
     v.neighbours = nbr_.data();
@@ -267,9 +267,9 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
     Scalar* S = scratch_.data();
     Scalar* f = S + 4 * n;
     for (Eigen::Index i = 0; i < n; ++i) f[i] = empty(i) ? Scalar(0) : w * rho_(i);
-    detail::one_ring_scaled_laplacian(offset_.data(), nbr_.data(), f, inv_deg_.data(), X.data(), S, 0, n);
+    solver::one_ring_scaled_laplacian(offset_.data(), nbr_.data(), f, inv_deg_.data(), X.data(), S, 0, n);
     Scalar dot[3];
-    detail::one_ring_gather(offset_.data(), nbr_.data(), S, d ? d->data() : nullptr, X.data(), Y.data(), 0, n, d ? dot : nullptr);
+    solver::one_ring_gather(offset_.data(), nbr_.data(), S, d ? d->data() : nullptr, X.data(), Y.data(), 0, n, d ? dot : nullptr);
   }
 
   static void check_rho(const Vector& rho, const char* fn) {

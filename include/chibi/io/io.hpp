@@ -85,10 +85,10 @@ void write_mesh(const std::filesystem::path& path, const MeshFile& m, const Eige
   dio::update_normals(m, P, N, FN);
   const dio::Geometry g{P, N, FN};
   switch (f) {
-    case Format::obj: return dio::write_file_atomic(path, dio::obj_to_string(m, g), "write_obj");
-    case Format::off: return dio::write_file_atomic(path, dio::off_to_string(m, g), "write_off");
-    case Format::ply: return dio::write_file_atomic(path, dio::ply_to_string(m, g, std::nullopt), "write_ply");
-    case Format::stl: return dio::write_file_atomic(path, dio::stl_to_string(m, g, std::nullopt), "write_stl");
+    case Format::obj: return chibi::io::write_file_atomic(path, dio::obj_to_string(m, g), "write_obj");
+    case Format::off: return chibi::io::write_file_atomic(path, dio::off_to_string(m, g), "write_off");
+    case Format::ply: return chibi::io::write_file_atomic(path, dio::ply_to_string(m, g, std::nullopt), "write_ply");
+    case Format::stl: return chibi::io::write_file_atomic(path, dio::stl_to_string(m, g, std::nullopt), "write_stl");
   }
 }
 

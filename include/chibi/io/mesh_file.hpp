@@ -17,7 +17,7 @@
 ///
 /// Units: whatever the file uses. Indices are 0-based in memory.
 
-#include "chibi/detail/io_common.hpp"
+#include "chibi/io/detail/common.hpp"
 #include "chibi/error.hpp"
 #include "chibi/mesh/traits.hpp"
 

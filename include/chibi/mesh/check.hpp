@@ -116,14 +116,12 @@ MeshReport<Scalar> check(const MeshData<Scalar>& m) {
     std::vector<std::vector<int>> vf(n);
     for (Eigen::Index f = 0; f < m.F.rows(); ++f)
       for (int k = 0; k < 3; ++k) vf[static_cast<std::size_t>(m.F(f, k))].push_back(static_cast<int>(f));
-    std::vector<int> lab;
+    geometry::UnionFind fans_of_v;
     for (std::size_t v = 0; v < n; ++v) {
       const auto& fs = vf[v];
       if (fs.size() < 2) continue;
       // union faces sharing another vertex besides v (they share an edge through v)
-      lab.assign(fs.size(), 0);
-      std::iota(lab.begin(), lab.end(), 0);
-      auto find = [&](int x) { while (lab[static_cast<std::size_t>(x)] != x) x = lab[static_cast<std::size_t>(x)]; return x; };
+      fans_of_v.reset(fs.size());
       for (std::size_t i = 0; i < fs.size(); ++i)
         for (std::size_t j = i + 1; j < fs.size(); ++j) {
           bool share = false;
@@ -132,13 +130,10 @@ MeshReport<Scalar> check(const MeshData<Scalar>& m) {
             if (x == static_cast<int>(v)) continue;
             for (int b = 0; b < 3; ++b) if (m.F(fs[j], b) == x) { share = true; break; }
           }
-          if (share) {
-            const int ri = find(static_cast<int>(i)), rj = find(static_cast<int>(j));
-            if (ri != rj) lab[static_cast<std::size_t>(std::max(ri, rj))] = std::min(ri, rj);
-          }
+          if (share) fans_of_v.unite(static_cast<int>(i), static_cast<int>(j));
         }
       int fans = 0;
-      for (std::size_t i = 0; i < fs.size(); ++i) fans += find(static_cast<int>(i)) == static_cast<int>(i) ? 1 : 0;
+      for (std::size_t i = 0; i < fs.size(); ++i) fans += fans_of_v.find(static_cast<int>(i)) == static_cast<int>(i) ? 1 : 0;
       if (fans > 1) ++r.non_manifold_vertices;
     }
   }

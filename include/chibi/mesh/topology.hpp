@@ -5,6 +5,7 @@
 /// All functions take the canonical triangle matrix F (#F by 3, 0-based) and the vertex count,
 /// and assume indices are in range (to_mesh_data validates them).
 
+#include "chibi/geometry/union_find.hpp"
 #include "chibi/mesh/traits.hpp"
 
 #include <algorithm>
@@ -69,24 +70,13 @@ inline std::vector<std::vector<int>> vertex_adjacency(const Triangles& F, std::s
 /// @brief Connected components of the vertices through the triangles' edges.
 /// @return per vertex its component id in [0, count); isolated (unused) vertices get their own id
 inline std::vector<int> connected_components(const Triangles& F, std::size_t n, int* count = nullptr) {
-  std::vector<int> parent(n);
-  std::iota(parent.begin(), parent.end(), 0);
-  auto find = [&](int x) {
-    while (parent[static_cast<std::size_t>(x)] != x) {
-      parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
-      x = parent[static_cast<std::size_t>(x)];
-    }
-    return x;
-  };
+  geometry::UnionFind sets(n);
   for (Eigen::Index f = 0; f < F.rows(); ++f)
-    for (int k = 1; k < 3; ++k) {
-      const int a = find(F(f, 0)), b = find(F(f, k));
-      if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
-    }
+    for (int k = 1; k < 3; ++k) sets.unite(F(f, 0), F(f, k));
   std::vector<int> id(n, -1), comp(n);
   int c = 0;
   for (std::size_t v = 0; v < n; ++v) {
-    const int r = find(static_cast<int>(v));
+    const int r = sets.find(static_cast<int>(v));
     if (id[static_cast<std::size_t>(r)] < 0) id[static_cast<std::size_t>(r)] = c++;
     comp[v] = id[static_cast<std::size_t>(r)];
   }

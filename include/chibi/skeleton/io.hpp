@@ -13,6 +13,8 @@
 /// TGF carries no names or labels, so read_tgf maps its joints onto the human or quadruped
 /// template by topology and geometry (see map_to_template).
 
+#include "chibi/io/file.hpp"
+#include "chibi/io/number.hpp"
 #include "chibi/skeleton/skeleton.hpp"
 
 #include <algorithm>
@@ -31,13 +33,9 @@ namespace detail {
 inline std::string read_text_file(const std::filesystem::path& path, const char* fn, std::size_t max_bytes = 64u << 20) {
   std::error_code ec;
   const auto size = std::filesystem::file_size(path, ec);
-  if (ec) detail::fail(ErrorCode::io_error, fn, "cannot open '", path.string(), "' (", ec.message(), ")");
-  if (size > max_bytes) detail::fail(ErrorCode::parse_error, fn, "'", path.string(), "' is ", size, " bytes, too large for a skeleton file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) detail::fail(ErrorCode::io_error, fn, "cannot open '", path.string(), "'");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  if (!ec && size > max_bytes)
+    detail::fail(ErrorCode::parse_error, fn, "'", path.string(), "' is ", size, " bytes, too large for a skeleton file");
+  return chibi::io::read_file(path, fn);
 }
 
 inline std::vector<std::string> split_ws(const std::string& line) {
@@ -46,18 +44,6 @@ inline std::vector<std::string> split_ws(const std::string& line) {
   std::string w;
   while (is >> w) t.push_back(w);
   return t;
-}
-
-template <class Scalar>
-bool parse_number(const std::string& s, Scalar& out) {
-  double v = 0;
-  const char* b = s.data();
-  const char* e = s.data() + s.size();
-  if (b != e && *b == '+') ++b;
-  auto r = std::from_chars(b, e, v);
-  if (r.ec != std::errc() || r.ptr != e || !std::isfinite(v)) return false;
-  out = static_cast<Scalar>(v);
-  return true;
 }
 
 }  // namespace detail
@@ -89,7 +75,7 @@ Skeleton<Scalar> parse_skeleton(const std::string& text, const std::string& sour
         detail::fail(ErrorCode::parse_error, fn, "expected 'joint NAME X Y Z PARENT LABEL' with 7 fields, got ", t.size(), " (", source, " line ", ln, ")");
       Vec3<Scalar> p;
       for (int k = 0; k < 3; ++k)
-        if (!detail::parse_number(t[static_cast<std::size_t>(2 + k)], p(k)))
+        if (!chibi::io::parse_number(t[static_cast<std::size_t>(2 + k)], p(k)))
           detail::fail(ErrorCode::parse_error, fn, "bad coordinate '", t[static_cast<std::size_t>(2 + k)], "' (", source, " line ", ln, ")");
       if (s.find(t[1]) >= 0) detail::fail(ErrorCode::parse_error, fn, "joint '", t[1], "' defined twice (", source, " line ", ln, ")");
       int parent = -1;
@@ -131,37 +117,12 @@ std::string format_skeleton(const Skeleton<Scalar>& s0) {
   return os.str();
 }
 
-namespace detail {
-/// Writes text to `path` atomically (temporary file beside it, then rename).
-inline void write_text_atomic(const std::filesystem::path& path, const std::string& text, const char* fn) {
-  auto tmp = path;
-  tmp += ".chibi-tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) detail::fail(ErrorCode::io_error, fn, "cannot write '", tmp.string(), "'");
-    out << text;
-    out.flush();
-    if (!out) {
-      out.close();
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      detail::fail(ErrorCode::io_error, fn, "writing '", tmp.string(), "' failed");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    detail::fail(ErrorCode::io_error, fn, "cannot rename the temporary file onto '", path.string(), "'");
-  }
-}
-}  // namespace detail
 
 /// @brief Writes a skeleton file in chibi's format, atomically.
 /// @throws chibi::Error (io_error) if the file cannot be written.
 template <class Scalar>
 void write_skeleton(const std::filesystem::path& path, const Skeleton<Scalar>& s) {
-  detail::write_text_atomic(path, format_skeleton(s), "write_skeleton");
+  chibi::io::write_file_atomic(path, format_skeleton(s), "write_skeleton");
 }
 
 /// @brief Maps an unnamed, unlabelled joint tree onto the human or quadruped template.
@@ -400,7 +361,7 @@ Skeleton<Scalar> parse_tgf(const std::string& text, TemplateKind kind = Template
   // a joint index: an integer of at most 15 digits (exact in a double, fits a long)
   auto index = [](const std::string& tok, long& out) {
     double v = 0;
-    if (!detail::parse_number(tok, v) || !(std::abs(v) <= 1e15) || v != std::floor(v)) return false;
+    if (!chibi::io::parse_number(tok, v) || !(std::abs(v) <= 1e15) || v != std::floor(v)) return false;
     out = static_cast<long>(v);
     return true;
   };
@@ -415,7 +376,7 @@ Skeleton<Scalar> parse_tgf(const std::string& text, TemplateKind kind = Template
         detail::fail(ErrorCode::parse_error, fn, "expected 'index x y z' with an integer index (", source, " line ", ln, ")");
       Vec3<Scalar> p;
       for (int k = 0; k < 3; ++k)
-        if (!detail::parse_number(t[static_cast<std::size_t>(1 + k)], p(k)))
+        if (!chibi::io::parse_number(t[static_cast<std::size_t>(1 + k)], p(k)))
           detail::fail(ErrorCode::parse_error, fn, "bad coordinate '", t[static_cast<std::size_t>(1 + k)], "' (", source, " line ", ln, ")");
       if (index_of.count(id)) detail::fail(ErrorCode::parse_error, fn, "joint index ", id, " defined twice (", source, " line ", ln, ")");
       index_of[id] = static_cast<int>(pos.size());

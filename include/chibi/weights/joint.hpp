@@ -11,7 +11,7 @@
 /// which equals the printed form when e_j = t_j and is the only one that reproduces Fig. 7 with
 /// the emphasized joint weights of Eq. 10.
 
-#include "chibi/detail/segment.hpp"
+#include "chibi/geometry/segment.hpp"
 #include "chibi/skeleton/skeleton.hpp"
 
 #include <Eigen/Core>
@@ -31,7 +31,7 @@ using VertexBoneMatrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
 /// @brief Parameter t in [0, 1] of the closest point of segment [a, b] to p (t_j(v) of Eq. 5).
 template <class Scalar>
 Scalar segment_parameter(const Vec3<Scalar>& p, const Vec3<Scalar>& a, const Vec3<Scalar>& b) {
-  return detail::closest_point_on_segment(p, a, b).t;
+  return geometry::closest_point_on_segment(p, a, b).t;
 }
 
 /// @brief A set of marked vertices with a factor: stretch S along bones (Eq. 10) or enlarging S_E
@@ -121,7 +121,7 @@ VertexBoneMatrix<Scalar> emphasis_radii(const Positions<Scalar>& V, const Skelet
     Scalar dmin = std::numeric_limits<Scalar>::max(), dmax = -1;
     for (std::size_t k = 0; k < marked.size(); ++k) {
       const Vec3<Scalar> p = V.row(marked[k]).transpose();
-      d[k] = std::sqrt(detail::closest_point_on_segment(p, a, c).squared_distance);
+      d[k] = std::sqrt(geometry::closest_point_on_segment(p, a, c).squared_distance);
       if (W(marked[k], bj) > Scalar(0)) { dmin = std::min(dmin, d[k]); dmax = std::max(dmax, d[k]); }
     }
     if (!(dmax > dmin)) continue;
@@ -157,7 +157,7 @@ Positions<Scalar> skin(const Positions<Scalar>& V, const Skeleton<Scalar>& s, co
       const Scalar w = W(i, bj);
       if (w == Scalar(0)) continue;
       const Vec3<Scalar> p = V.row(i).transpose();
-      const Vec3<Scalar> proj = detail::closest_point_on_segment(p, a, c).point;
+      const Vec3<Scalar> proj = geometry::closest_point_on_segment(p, a, c).point;
       out.row(i) += (w * (a2 + E(i, bj) * (c2 - a2) + R[b] * (p - proj))).transpose();
     }
   }

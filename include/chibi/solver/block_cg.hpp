@@ -1,5 +1,5 @@
 #pragma once
-/// @file detail/block_cg.hpp
+/// @file solver/block_cg.hpp
 /// @brief Jacobi-preconditioned conjugate gradients for k right-hand sides at once (k independent
 /// recurrences sharing one pass over the operator per iteration). Not API: EnergySystem's
 /// iterative solver uses it for systems with user terms; the plain Eq. 13 system goes through the
@@ -20,7 +20,7 @@
 #include <limits>
 #include <vector>
 
-namespace chibi::detail {
+namespace chibi::solver {
 
 /// Y += A X for a row-major sparse A (n by n) and dense row-major X, Y (n by k, k <= 4).
 template <class Scalar, class DenseX, class DenseY>
@@ -160,4 +160,4 @@ BlockCgInfo block_cg(const Op& op, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1
   return info;
 }
 
-}  // namespace chibi::detail
+}  // namespace chibi::solver

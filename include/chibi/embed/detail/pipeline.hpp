@@ -1,12 +1,12 @@
 #pragma once
-/// @file detail/embed_pipeline.hpp
+/// @file embed/detail/pipeline.hpp
 /// @brief The embedding pipeline in the canonical frame (+Y up), in double: voxelization,
 ///        curve skeleton, template choice and fit, front detection, sides, symmetrization and
 ///        the checks that refuse an untrustworthy result. Not API (see skeleton/embed.hpp).
 
-#include "chibi/detail/embed_human.hpp"
-#include "chibi/detail/embed_quadruped.hpp"
-#include "chibi/detail/embed_space.hpp"
+#include "chibi/embed/detail/human.hpp"
+#include "chibi/embed/detail/quadruped.hpp"
+#include "chibi/embed/detail/space.hpp"
 #include "chibi/error.hpp"
 #include "chibi/skeleton/skeleton.hpp"
 
@@ -187,7 +187,7 @@ inline std::string embed_reason(const std::string& msg) {
 
 /// @brief Fits template `kind` (1 human, 2 quadruped) to the prepared space and checks the result.
 /// @throws chibi::Error (embedding_failed) when the fit is not trustworthy.
-inline void fit_template(const EmbedSpace& s, const WindingTree& tree, const EmbedJob& job, int kind, const HumanChoice& hc,
+inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree, const EmbedJob& job, int kind, const HumanChoice& hc,
                          const QuadrupedChoice& qc, EmbedOutcome& out) {
   const double H = s.H;
   const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
@@ -380,7 +380,7 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
   using clock = std::chrono::steady_clock;
   EmbedOutcome out;
   auto t0 = clock::now();
-  const WindingTree tree(V, F);
+  const geometry::WindingTree tree(V, F);
   out.t_tree = embed_seconds_since(t0);
   t0 = clock::now();
   EmbedSpace s;

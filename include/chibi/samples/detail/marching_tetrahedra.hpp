@@ -1,5 +1,5 @@
 #pragma once
-/// @file detail/marching_tetrahedra.hpp
+/// @file samples/detail/marching_tetrahedra.hpp
 /// @brief Not API. Marching tetrahedra on a regular grid: a closed, consistently oriented
 /// 2-manifold iso-surface (used by the sample characters).
 ///

@@ -1,5 +1,5 @@
 #pragma once
-/// @file detail/implicit_remesh.hpp
+/// @file samples/detail/implicit_remesh.hpp
 /// @brief Not API. Isotropic remeshing of a closed manifold triangle mesh onto an implicit
 /// surface (after Botsch and Kobbelt, "A remeshing approach to multiresolution modeling", 2004):
 /// split long edges, collapse short ones, flip towards valence 6, tangential relaxation, and
@@ -10,7 +10,7 @@
 /// done only when the link condition holds. Geometric guards refuse operations that would flip a
 /// triangle. All loops run in a fixed order, so the result is deterministic.
 
-#include "chibi/detail/implicit_surface.hpp"
+#include "chibi/samples/detail/implicit_surface.hpp"
 #include "chibi/mesh/traits.hpp"
 
 #include <Eigen/Core>

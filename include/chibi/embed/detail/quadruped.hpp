@@ -1,5 +1,5 @@
 #pragma once
-/// @file detail/embed_quadruped.hpp
+/// @file embed/detail/quadruped.hpp
 /// @brief Fitting the quadruped template (skeleton/templates.hpp) to the curve-skeleton tree.
 ///        Not API.
 ///
@@ -11,7 +11,7 @@
 /// the front pair. Joints are placed along the paths of the centred shortest-path tree rooted at
 /// the snout, as for the human.
 
-#include "chibi/detail/embed_fit.hpp"
+#include "chibi/embed/detail/fit.hpp"
 
 #include <Eigen/Core>
 

@@ -1,10 +1,10 @@
 #pragma once
-/// @file detail/embed_fit.hpp
+/// @file embed/detail/fit.hpp
 /// @brief Fitting the human and quadruped templates to a curve-skeleton tree: extremity
 ///        assignment by exhaustive scored search, then joint placement along the tree paths.
 ///        Canonical frame (+Y up). Not API.
 
-#include "chibi/detail/embed_space.hpp"
+#include "chibi/embed/detail/space.hpp"
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>

@@ -1,5 +1,5 @@
 #pragma once
-/// @file detail/implicit_surface.hpp
+/// @file samples/detail/implicit_surface.hpp
 /// @brief Not API. A smooth implicit solid: the polynomial smooth union of round cones and
 /// ellipsoids, used to build the sample characters (chibi/samples/samples.hpp).
 ///

@@ -1,5 +1,5 @@
 #pragma once
-/// @file detail/embed_human.hpp
+/// @file embed/detail/human.hpp
 /// @brief Fitting the human template (skeleton/templates.hpp) to the curve-skeleton tree. Not API.
 ///
 /// Extremities first: every choice of two feet, two hands and a head among the most important
@@ -10,7 +10,7 @@
 /// put along the tree paths at fixed fractions or at features (the narrowest point of the neck,
 /// the height of the ankle, the bend of a limb) and centred in the solid's cross-section.
 
-#include "chibi/detail/embed_fit.hpp"
+#include "chibi/embed/detail/fit.hpp"
 
 #include <Eigen/Core>
 

@@ -1,5 +1,5 @@
 #pragma once
-/// @file detail/aabb.hpp
+/// @file geometry/aabb.hpp
 /// @brief A bounding-volume hierarchy (axis-aligned boxes) over the triangles of a mesh, with
 /// segment-vs-surface intersection and closest-point queries.
 ///
@@ -26,7 +26,7 @@
 #include <utility>
 #include <vector>
 
-namespace chibi::detail {
+namespace chibi::geometry {
 
 /// @brief AABB tree over the triangles of a mesh (see the file comment).
 /// @tparam Scalar float or double; triangle tests are done in this type, boxes are float.
@@ -401,4 +401,4 @@ class TriangleTree {
   std::vector<Prim> prims_;   ///< triangles in leaf order
 };
 
-}  // namespace chibi::detail
+}  // namespace chibi::geometry

@@ -1,5 +1,5 @@
 #pragma once
-/// @file detail/embed_curve.hpp
+/// @file embed/detail/curve.hpp
 /// @brief Curve skeleton of a voxel solid as a tree, TEASAR style (Sato et al. 2000). Not API.
 ///
 /// 1. The largest 26-connected piece of the solid; the root is the cell farthest (geodesically)
@@ -12,7 +12,7 @@
 ///    little beyond their attachment's radius are dropped (surface bumps).
 /// The result is compressed into a tree of nodes (tips, junctions, the root) with polylines.
 
-#include "chibi/detail/embed_voxels.hpp"
+#include "chibi/embed/detail/voxels.hpp"
 
 #include <algorithm>
 #include <array>

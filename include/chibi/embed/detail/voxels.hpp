@@ -1,5 +1,5 @@
 #pragma once
-/// @file detail/embed_voxels.hpp
+/// @file embed/detail/voxels.hpp
 /// @brief Solid voxelization by generalized winding number, for skeleton embedding. Not API.
 ///
 /// A voxel is solid when |w(centre)| > 1/2, w the generalized winding number (Jacobson et al.
@@ -12,7 +12,7 @@
 /// value is w; only the voxels where they disagree get the tree evaluation of w. So closed meshes
 /// cost O(#F + #cells) and a hole costs only the cells that see it.
 
-#include "chibi/detail/embed_winding.hpp"
+#include "chibi/geometry/winding.hpp"
 
 #include <Eigen/Core>
 
@@ -55,7 +55,7 @@ struct VoxelGrid {
 /// @brief Voxelizes the solid bounded by (V, F) on a grid of cell size h over its bounding box
 ///        (plus one empty cell of margin on each side).
 inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vector<std::array<int, 3>>& F, double h,
-                          const WindingTree& tree) {
+                          const geometry::WindingTree& tree) {
   VoxelGrid g;
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
   for (const auto& f : F)

@@ -1,5 +1,5 @@
 #pragma once
-/// @file detail/segment.hpp
+/// @file geometry/segment.hpp
 /// @brief Closest point of a line segment to a point: proj_j(v) and t_j(v) of Eq. 3-5 (Shen et
 /// al. 2012), also the bone distance d(v) of the heat weights [Baran & Popovic 2007].
 ///
@@ -9,7 +9,7 @@
 
 #include <algorithm>
 
-namespace chibi::detail {
+namespace chibi::geometry {
 
 /// @brief Result of closest_point_on_segment.
 template <class Scalar>
@@ -45,4 +45,4 @@ SegmentPoint<Scalar> closest_point_on_segment(const Vec3<Scalar>& p, const Vec3<
   return r;
 }
 
-}  // namespace chibi::detail
+}  // namespace chibi::geometry

@@ -1,5 +1,5 @@
 #pragma once
-/// @file detail/embed_distance.hpp
+/// @file embed/detail/distance.hpp
 /// @brief Exact Euclidean distance transform of a voxel solid (Felzenszwalb and Huttenlocher 2012,
 ///        lower envelope of parabolas, separable in x, y, z). Not API.
 

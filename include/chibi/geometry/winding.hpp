@@ -1,5 +1,5 @@
 #pragma once
-/// @file detail/embed_winding.hpp
+/// @file geometry/winding.hpp
 /// @brief Generalized winding number of a triangle soup (Jacobson et al. 2013), exact and fast.
 ///
 /// w(q) = 1/(4 pi) sum_t Omega_t(q), Omega_t the signed solid angle of triangle t seen from q
@@ -19,7 +19,7 @@
 #include <cstddef>
 #include <vector>
 
-namespace chibi::detail {
+namespace chibi::geometry {
 
 /// @brief Signed solid angle of triangle (a, b, c) seen from q, divided by 4 pi.
 inline double triangle_winding(const Eigen::Vector3d& q, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
@@ -150,4 +150,4 @@ class WindingTree {
   std::vector<Node> nodes_;
 };
 
-}  // namespace chibi::detail
+}  // namespace chibi::geometry

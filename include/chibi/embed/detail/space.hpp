@@ -1,12 +1,12 @@
 #pragma once
-/// @file detail/embed_space.hpp
+/// @file embed/detail/space.hpp
 /// @brief The voxel solid, its distance field and its curve-skeleton tree in the embedding's
 ///        canonical frame (+Y up), with the queries the template fitting needs. Not API.
 
-#include "chibi/detail/embed_curve.hpp"
-#include "chibi/detail/embed_distance.hpp"
-#include "chibi/detail/embed_voxels.hpp"
-#include "chibi/detail/embed_winding.hpp"
+#include "chibi/embed/detail/curve.hpp"
+#include "chibi/embed/detail/distance.hpp"
+#include "chibi/embed/detail/voxels.hpp"
+#include "chibi/geometry/winding.hpp"
 
 #include <Eigen/Core>
 
@@ -327,7 +327,7 @@ inline void index_tree(EmbedSpace& s) {
 /// @brief Voxelizes (V, F) with `resolution` cells along the longest side of its bounding box and
 ///        computes the distance field and the solid graph; V in the canonical frame (+Y up).
 inline void build_space_voxels(EmbedSpace& s, const std::vector<Eigen::Vector3d>& V, const std::vector<std::array<int, 3>>& F,
-                               const WindingTree& tree, int resolution) {
+                               const geometry::WindingTree& tree, int resolution) {
   s.lo = Eigen::Vector3d::Constant(1e300);
   s.hi = -s.lo;
   for (const auto& f : F)
@@ -448,7 +448,7 @@ inline void build_space_skeleton(EmbedSpace& s, const std::vector<Eigen::Vector3
 
 /// @brief build_space_voxels then build_space_skeleton.
 inline void build_space(EmbedSpace& s, const std::vector<Eigen::Vector3d>& V, const std::vector<std::array<int, 3>>& F,
-                        const WindingTree& tree, int resolution) {
+                        const geometry::WindingTree& tree, int resolution) {
   build_space_voxels(s, V, F, tree, resolution);
   build_space_skeleton(s);
 }

@@ -1,13 +1,14 @@
 #pragma once
-/// @file detail/io_common.hpp
+/// @file io/detail/common.hpp
 /// @brief Shared machinery of chibi's mesh file readers and writers (not API).
 ///
-/// Whole-file reads, atomic writes (temporary file in the target's folder, then rename),
-/// locale-independent number parsing (std::from_chars) and shortest round-trip formatting
+/// Locale-independent number parsing (std::from_chars) and shortest round-trip formatting
 /// (std::to_chars), text/binary sniffing, error messages that name the file and line, polygon
 /// triangulation (ear clipping on the polygon's plane, fan fallback) and area-weighted normals.
 
 #include "chibi/error.hpp"
+#include "chibi/io/file.hpp"
+#include "chibi/io/number.hpp"
 #include "chibi/mesh/traits.hpp"
 
 #include <Eigen/Core>
@@ -33,104 +34,6 @@
 #include <vector>
 
 namespace chibi::detail::io {
-
-// ------------------------------------------------------------------------------------------------
-// Files
-
-/// Reads a whole file into memory. Throws io_error naming the path when it cannot be read.
-inline std::string read_file_bytes(const std::filesystem::path& path, const char* where) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    fail(ErrorCode::io_error, where, "cannot read '", path.string(), "': it is a directory");
-  errno = 0;
-  std::ifstream is(path, std::ios::binary);
-  if (!is) {
-    const int err = errno;
-    fail(ErrorCode::io_error, where, "cannot open '", path.string(), "' for reading",
-         err ? std::string(" (") + std::strerror(err) + ")" : std::string());
-  }
-  std::string bytes;
-  is.seekg(0, std::ios::end);
-  const std::streamoff size = is.tellg();
-  if (size >= 0) {
-    is.seekg(0, std::ios::beg);
-    bytes.resize(static_cast<std::size_t>(size));
-    if (size > 0) is.read(bytes.data(), static_cast<std::streamsize>(size));
-    if (is.bad() || is.gcount() != static_cast<std::streamsize>(size))
-      fail(ErrorCode::io_error, where, "cannot read '", path.string(), "' (read ", is.gcount(), " of ",
-           size, " bytes)");
-  } else {  // not seekable: read in chunks
-    is.clear();
-    char buf[1 << 16];
-    while (is.read(buf, sizeof buf) || is.gcount() > 0) bytes.append(buf, static_cast<std::size_t>(is.gcount()));
-    if (is.bad()) fail(ErrorCode::io_error, where, "cannot read '", path.string(), "'");
-  }
-  return bytes;
-}
-
-/// Writes bytes to path atomically: a temporary file in the same folder, then a rename onto the
-/// target. On any failure the temporary file is removed and io_error is thrown naming the path;
-/// the target is then either untouched or (after the rename) complete, never partial.
-inline void write_file_atomic(const std::filesystem::path& path, const std::string& bytes, const char* where) {
-  namespace fs = std::filesystem;
-  const fs::path name = path.filename();
-  if (name.empty() || name == "." || name == "..")
-    fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': not a file name");
-  // write through a symbolic link (replace the file it points to, not the link)
-  fs::path target = path;
-  {
-    std::error_code ec;
-    if (fs::is_symlink(path, ec)) {
-      const fs::path real = fs::canonical(path, ec);
-      if (!ec) target = real;
-    }
-  }
-  const fs::path dir = target.parent_path();
-  static std::atomic<unsigned long long> counter{0};
-  fs::path tmp;
-  std::ofstream os;
-  for (int attempt = 0; attempt < 16 && !os.is_open(); ++attempt) {
-    const unsigned long long tag =
-        static_cast<unsigned long long>(std::chrono::steady_clock::now().time_since_epoch().count()) ^
-        (counter.fetch_add(1) * 0x9E3779B97F4A7C15ull) ^ reinterpret_cast<std::uintptr_t>(&bytes);
-    char hex[17];
-    const auto r = std::to_chars(hex, hex + 16, tag & 0xFFFFFFFFFFFFull, 16);
-    tmp = dir / ("." + target.filename().string() + ".chibi-tmp-" + std::string(hex, r.ptr));
-    std::error_code ec;
-    if (fs::exists(tmp, ec)) continue;
-    errno = 0;
-    os.open(tmp, std::ios::binary | std::ios::trunc);
-  }
-  if (!os.is_open()) {
-    const int err = errno;
-    fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': cannot create a temporary file in '",
-         dir.empty() ? std::string(".") : dir.string(), "'",
-         err ? std::string(" (") + std::strerror(err) + ")" : std::string());
-  }
-  auto remove_tmp = [&]() {
-    std::error_code ec2;
-    fs::remove(tmp, ec2);
-  };
-  try {
-    os.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    os.flush();
-    const bool ok = static_cast<bool>(os);
-    os.close();
-    if (!ok || os.fail())
-      fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': writing ", bytes.size(),
-           " bytes to the temporary file failed (disk full?)");
-    std::error_code ec;
-    const fs::file_status st = fs::status(target, ec);  // a replaced file keeps its permissions
-    if (!ec && fs::is_regular_file(st)) fs::permissions(tmp, st.permissions(), ec);
-    ec.clear();
-    fs::rename(tmp, target, ec);
-    if (ec) fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': ", ec.message());
-  } catch (...) {
-    if (os.is_open()) os.close();
-    remove_tmp();
-    throw;
-  }
-}
 
 // ------------------------------------------------------------------------------------------------
 // Characters, numbers
@@ -194,7 +97,7 @@ inline NumberStatus parse_real(const char*& p, const char* e, Real& x) {
   const char* end = skip_token(p, e);
   const char* q = p;
   if (*q == '+' && q + 1 < end && *(q + 1) != '-' && *(q + 1) != '+') ++q;
-  const auto r = std::from_chars(q, end, x, std::chars_format::general);
+  const auto r = chibi::io::from_chars_real(q, end, x);
   if (r.ec == std::errc::result_out_of_range && r.ptr == end) {
     // underflow when the exponent is negative, else overflow
     const char* ex = q;
@@ -225,22 +128,10 @@ inline NumberStatus parse_integer(const char*& p, const char* e, long long& x, b
   return NumberStatus::ok;
 }
 
-/// Appends the shortest decimal text that reads back as exactly x (std::to_chars).
-inline void append_real(std::string& out, double x) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, x);
-  out.append(buf, r.ptr);
-}
-inline void append_real(std::string& out, float x) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, x);
-  out.append(buf, r.ptr);
-}
-inline void append_int(std::string& out, long long x) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, x);
-  out.append(buf, r.ptr);
-}
+/// Appends the shortest decimal text that reads back as exactly x.
+inline void append_real(std::string& out, double x) { chibi::io::append_number(out, x); }
+inline void append_real(std::string& out, float x) { chibi::io::append_number(out, x); }
+inline void append_int(std::string& out, long long x) { chibi::io::append_number(out, x); }
 
 /// True when the two doubles have identical bits (so NaN equals itself, -0 differs from +0).
 inline bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }

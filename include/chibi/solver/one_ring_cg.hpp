@@ -1,5 +1,5 @@
 #pragma once
-/// @file detail/one_ring_cg.hpp
+/// @file solver/one_ring_cg.hpp
 /// @brief Conjugate gradients for the systems of Eq. 13 with the iterative solver: A = diag(d) +
 /// w L^T diag(rho) L, L the uniform one-ring Laplacian, three right-hand sides (x, y, z) at once,
 /// Jacobi preconditioner. Not API: EnergySystem uses it when the system has exactly this form
@@ -17,7 +17,7 @@
 /// Per iteration: (1) S_i = w rho_i (L p)_i and 1/deg_i; (2) q = A p = d o p + S - sum S_j/deg_j,
 /// fused with p.q; (3) x += alpha p, r -= alpha q with r.r and r.M r; (4) p = M r + beta p.
 
-#include "chibi/detail/block_cg.hpp"
+#include "chibi/solver/block_cg.hpp"
 
 #include <Eigen/Core>
 
@@ -30,7 +30,7 @@
 #include <thread>
 #include <vector>
 
-namespace chibi::detail {
+namespace chibi::solver {
 
 /// The raw one-ring data of an UmbrellaLaplacian: CSR neighbour lists, 1/deg (0 for a vertex
 /// without neighbours) and importances.
@@ -371,4 +371,4 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
   return info;
 }
 
-}  // namespace chibi::detail
+}  // namespace chibi::solver
