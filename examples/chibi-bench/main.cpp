@@ -96,7 +96,7 @@ Result measure(const Input& in, int runs) {
   mesh.F = file.F;
   r.vertices = static_cast<long>(mesh.V.rows());
   for (int k = 0; k < runs; ++k) {
-    t_embed.push_back(time_ms([&] { skel = chibi::embed(mesh, chibi::EmbedTemplate::automatic).skeleton; }));
+    t_embed.push_back(time_ms([&] { skel = chibi::embed(mesh, chibi::TemplateKind::automatic).skeleton; }));
   }
   const auto tmp = fs::temp_directory_path() / ("chibi-bench-" + std::to_string(::getpid()) + file_extension(in));
   for (int k = 0; k < runs; ++k) {
@@ -320,7 +320,7 @@ void scaling(const fs::path& armadillo, int runs) {
   }
   const auto file = chibi::io::read_mesh(armadillo);
   chibi::MeshData<double> m{file.V, file.F};
-  const auto skel = chibi::embed(m, chibi::EmbedTemplate::human).skeleton;
+  const auto skel = chibi::embed(m, chibi::TemplateKind::human).skeleton;
   std::printf("\nscaling on the armadillo (midpoint subdivision; medians of %d runs, ms)\n", runs);
   std::printf("%10s %10s %10s %10s %12s %12s\n", "vertices", "weights", "assemble", "solve", "re-rhoH", "peak MB");
   std::vector<double> ns, tw, ta, ts, tr;

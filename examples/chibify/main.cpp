@@ -342,7 +342,7 @@ int run(const Options& o) {
   if (!o.skeleton.empty()) {
     progress("reading the skeleton " + o.skeleton);
     const auto kind = o.templ.empty() || o.templ == "auto" ? chibi::TemplateKind::human : parse_template(o.templ);
-    skel = frame.skel_to_work(chibi::read_skeleton<double>(o.skeleton, kind, frame.R.transpose() * Eigen::Vector3d::UnitY()));
+    skel = frame.skel_to_work(chibi::io::read_skeleton<double>(o.skeleton, kind, frame.R.transpose() * Eigen::Vector3d::UnitY()));
   } else if (!skel) {
     progress("embedding a skeleton");
     t = clock::now();
@@ -359,16 +359,16 @@ int run(const Options& o) {
     }
     for (const auto& [name, pos] : o.hints) eo.hints[name] = frame.R * pos;
     const bool automatic = o.templ.empty() || o.templ == "auto";
-    auto er = chibi::embed(mesh, automatic ? chibi::EmbedTemplate::automatic : (parse_template(o.templ) == chibi::TemplateKind::human
-                                                                                     ? chibi::EmbedTemplate::human
-                                                                                     : chibi::EmbedTemplate::quadruped),
+    auto er = chibi::embed(mesh, automatic ? chibi::TemplateKind::automatic : (parse_template(o.templ) == chibi::TemplateKind::human
+                                                                                     ? chibi::TemplateKind::human
+                                                                                     : chibi::TemplateKind::quadruped),
                            eo);
     embed_ms = ms_since(t);
     skel = er.skeleton;
     progress(std::string("embedded the ") + chibi::to_string(er.skeleton.kind) + " template" + (er.why.empty() ? "" : " (" + er.why + ")"));
     for (const auto& w : er.warnings) extra_warnings.push_back(w);
   }
-  if (!o.save_skeleton.empty()) chibi::write_skeleton(o.save_skeleton, frame.skel_to_input(*skel));
+  if (!o.save_skeleton.empty()) chibi::io::write_skeleton(o.save_skeleton, frame.skel_to_input(*skel));
 
   // parameters
   chibi::StylizeParams<double> p;
@@ -400,7 +400,7 @@ int run(const Options& o) {
   progress("writing " + o.output);
   const Eigen::MatrixXd Vout = frame.to_input(chibi::Positions<double>(res.V));
   chibi::io::write_mesh(out_path, file, chibi::Positions<double>(Vout));
-  if (!o.save_deformed.empty()) chibi::write_skeleton(o.save_deformed, frame.skel_to_input(res.deformed_skeleton));
+  if (!o.save_deformed.empty()) chibi::io::write_skeleton(o.save_deformed, frame.skel_to_input(res.deformed_skeleton));
   const double write_ms = ms_since(t);
 
   if (!o.preview.empty()) {

@@ -55,7 +55,7 @@ struct StylizeParams {
 template <class Scalar>
 struct StylizeReport {
   std::size_t vertices = 0, faces = 0;
-  std::map<std::string, double> timings_ms;  ///< weights, deform, skin, assemble, factorize, rhs, solve
+  Timings timings_ms;  ///< weights, deform, skin, targets, assemble, factorize, solve
   Proportions<Scalar> input, requested, achieved;
   std::vector<std::string> warnings;
   bool refactorized = false;  ///< false when the kept factorization was re-used
@@ -352,9 +352,10 @@ class Stylizer {
     rep.timings_ms["deform"] = ms(t0, t1);
     rep.timings_ms["skin"] = ms(t1, t2);
     rep.timings_ms["targets"] = ms(t2, t3);
-    rep.timings_ms["assemble"] = rep.refactorized ? sys_->assemble_ms() : 0.0;
-    rep.timings_ms["factorize"] = rep.refactorized ? sys_->factorize_ms() : 0.0;
-    rep.timings_ms["solve"] = sys_->rhs_ms() + sys_->solve_ms();
+    const Timings& sys_ms = sys_->timings_ms();
+    rep.timings_ms["assemble"] = rep.refactorized ? sys_ms.at("assemble") : 0.0;
+    rep.timings_ms["factorize"] = rep.refactorized ? sys_ms.at("factorize") : 0.0;
+    rep.timings_ms["solve"] = sys_ms.at("rhs") + sys_ms.at("solve");
     out.skinned = vstar;
     out.deformed_skeleton = def.deformed;
     out.bone_scale = def.bone_scale;

@@ -4805,7 +4805,12 @@ enum class BoneLabel { head, neck, body, shoulder, hand, feet, other };
 enum class Side { center, left, right };
 
 /// @brief The skeleton templates of Fig. 3.
-enum class TemplateKind { human, quadruped, custom };
+enum class TemplateKind {
+  human,      ///< Fig. 3a
+  quadruped,  ///< Fig. 3b
+  custom,     ///< a user's own skeleton (labels only)
+  automatic   ///< a request to embed(): human or quadruped, whichever fits the shape
+};
 
 /// @brief "head", "neck", "body", "shoulder", "hand", "feet", "other".
 inline const char* to_string(BoneLabel l) noexcept {
@@ -4838,6 +4843,7 @@ inline const char* to_string(TemplateKind t) noexcept {
     case TemplateKind::human: return "human";
     case TemplateKind::quadruped: return "quadruped";
     case TemplateKind::custom: return "custom";
+    case TemplateKind::automatic: return "automatic";
   }
   return "custom";
 }
@@ -5190,83 +5196,6 @@ inline std::vector<std::string> split_ws(const std::string& line) {
 
 }  // namespace detail
 
-/// @brief Parses chibi's skeleton format from text. `source` names the file in messages.
-/// @throws chibi::Error (parse_error) naming the line for unknown keywords, bad numbers, unknown
-///         parents or labels; (invalid_skeleton) if the result is not a valid skeleton.
-template <class Scalar = double>
-Skeleton<Scalar> parse_skeleton(const std::string& text, const std::string& source = "<string>") {
-  const char* fn = "read_skeleton";
-  Skeleton<Scalar> s;
-  std::istringstream in(text);
-  std::string line;
-  int ln = 0;
-  while (std::getline(in, line)) {
-    ++ln;
-    const auto hash = line.find('#');
-    if (hash != std::string::npos) line.erase(hash);
-    const auto t = detail::split_ws(line);
-    if (t.empty()) continue;
-    if (t[0] == "template") {
-      if (t.size() != 2) detail::fail(ErrorCode::parse_error, fn, "expected 'template human|quadruped|custom' (", source, " line ", ln, ")");
-      if (t[1] == "human") s.kind = TemplateKind::human;
-      else if (t[1] == "quadruped") s.kind = TemplateKind::quadruped;
-      else if (t[1] == "custom") s.kind = TemplateKind::custom;
-      else detail::fail(ErrorCode::parse_error, fn, "unknown template '", t[1], "' (", source, " line ", ln, ")");
-    } else if (t[0] == "joint") {
-      if (t.size() != 7)
-        detail::fail(ErrorCode::parse_error, fn, "expected 'joint NAME X Y Z PARENT LABEL' with 7 fields, got ", t.size(), " (", source, " line ", ln, ")");
-      Vec3<Scalar> p;
-      for (int k = 0; k < 3; ++k)
-        if (!chibi::io::parse_number(t[static_cast<std::size_t>(2 + k)], p(k)))
-          detail::fail(ErrorCode::parse_error, fn, "bad coordinate '", t[static_cast<std::size_t>(2 + k)], "' (", source, " line ", ln, ")");
-      if (s.find(t[1]) >= 0) detail::fail(ErrorCode::parse_error, fn, "joint '", t[1], "' defined twice (", source, " line ", ln, ")");
-      int parent = -1;
-      BoneLabel label = BoneLabel::other;
-      if (t[5] != "-") {
-        parent = s.find(t[5]);
-        if (parent < 0)
-          detail::fail(ErrorCode::parse_error, fn, "parent '", t[5], "' of joint '", t[1], "' is not defined before it (", source, " line ", ln, ")");
-        const auto l = parse_label(t[6]);
-        if (!l) detail::fail(ErrorCode::parse_error, fn, "unknown label '", t[6], "' (", source, " line ", ln, "; expected head, neck, body, shoulder, hand, feet or other)");
-        label = *l;
-      }
-      s.add(t[1], p, parent, label);
-    } else {
-      detail::fail(ErrorCode::parse_error, fn, "unknown keyword '", t[0], "' (", source, " line ", ln, ")");
-    }
-  }
-  if (s.joints.empty()) detail::fail(ErrorCode::parse_error, fn, source, " defines no joints");
-  s.validate();
-  return s;
-}
-
-/// @brief Writes a skeleton in chibi's format (parents are written before children).
-template <class Scalar>
-std::string format_skeleton(const Skeleton<Scalar>& s0) {
-  Skeleton<Scalar> s = s0;
-  bool ordered = true;
-  for (std::size_t i = 0; i < s.joints.size(); ++i) ordered = ordered && s.joints[i].parent < static_cast<int>(i);
-  if (!ordered) sort_topologically(s);  // keep the caller's order when it already lists parents first
-  std::ostringstream os;
-  os.precision(9);
-  os << "# chibi skeleton: joint NAME X Y Z PARENT LABEL (LABEL is that of the bone PARENT -> NAME)\n";
-  os << "template " << to_string(s.kind) << "\n";
-  for (const auto& j : s.joints) {
-    os << "joint " << j.name << ' ' << j.position(0) << ' ' << j.position(1) << ' ' << j.position(2) << ' ';
-    if (j.parent < 0) os << "- -\n";
-    else os << s.joints[static_cast<std::size_t>(j.parent)].name << ' ' << to_string(j.label) << "\n";
-  }
-  return os.str();
-}
-
-
-/// @brief Writes a skeleton file in chibi's format, atomically.
-/// @throws chibi::Error (io_error) if the file cannot be written.
-template <class Scalar>
-void write_skeleton(const std::filesystem::path& path, const Skeleton<Scalar>& s) {
-  chibi::io::write_file_atomic(path, format_skeleton(s), "write_skeleton");
-}
-
 /// @brief Maps an unnamed, unlabelled joint tree onto the human or quadruped template.
 ///
 /// Rules (up = +Y unless given): leaves are found; human: the highest leaf is the head, the two
@@ -5487,10 +5416,90 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
   return s;
 }
 
+
+namespace io {
+
+/// @brief Parses chibi's skeleton format from text. `source` names the file in messages.
+/// @throws chibi::Error (parse_error) naming the line for unknown keywords, bad numbers, unknown
+///         parents or labels; (invalid_skeleton) if the result is not a valid skeleton.
+template <class Scalar = double>
+Skeleton<Scalar> read_skeleton_string(const std::string& text, const std::string& source = "<string>") {
+  const char* fn = "read_skeleton";
+  Skeleton<Scalar> s;
+  std::istringstream in(text);
+  std::string line;
+  int ln = 0;
+  while (std::getline(in, line)) {
+    ++ln;
+    const auto hash = line.find('#');
+    if (hash != std::string::npos) line.erase(hash);
+    const auto t = detail::split_ws(line);
+    if (t.empty()) continue;
+    if (t[0] == "template") {
+      if (t.size() != 2) detail::fail(ErrorCode::parse_error, fn, "expected 'template human|quadruped|custom' (", source, " line ", ln, ")");
+      if (t[1] == "human") s.kind = TemplateKind::human;
+      else if (t[1] == "quadruped") s.kind = TemplateKind::quadruped;
+      else if (t[1] == "custom") s.kind = TemplateKind::custom;
+      else detail::fail(ErrorCode::parse_error, fn, "unknown template '", t[1], "' (", source, " line ", ln, ")");
+    } else if (t[0] == "joint") {
+      if (t.size() != 7)
+        detail::fail(ErrorCode::parse_error, fn, "expected 'joint NAME X Y Z PARENT LABEL' with 7 fields, got ", t.size(), " (", source, " line ", ln, ")");
+      Vec3<Scalar> p;
+      for (int k = 0; k < 3; ++k)
+        if (!chibi::io::parse_number(t[static_cast<std::size_t>(2 + k)], p(k)))
+          detail::fail(ErrorCode::parse_error, fn, "bad coordinate '", t[static_cast<std::size_t>(2 + k)], "' (", source, " line ", ln, ")");
+      if (s.find(t[1]) >= 0) detail::fail(ErrorCode::parse_error, fn, "joint '", t[1], "' defined twice (", source, " line ", ln, ")");
+      int parent = -1;
+      BoneLabel label = BoneLabel::other;
+      if (t[5] != "-") {
+        parent = s.find(t[5]);
+        if (parent < 0)
+          detail::fail(ErrorCode::parse_error, fn, "parent '", t[5], "' of joint '", t[1], "' is not defined before it (", source, " line ", ln, ")");
+        const auto l = parse_label(t[6]);
+        if (!l) detail::fail(ErrorCode::parse_error, fn, "unknown label '", t[6], "' (", source, " line ", ln, "; expected head, neck, body, shoulder, hand, feet or other)");
+        label = *l;
+      }
+      s.add(t[1], p, parent, label);
+    } else {
+      detail::fail(ErrorCode::parse_error, fn, "unknown keyword '", t[0], "' (", source, " line ", ln, ")");
+    }
+  }
+  if (s.joints.empty()) detail::fail(ErrorCode::parse_error, fn, source, " defines no joints");
+  s.validate();
+  return s;
+}
+
+/// @brief Writes a skeleton in chibi's format (parents are written before children).
+template <class Scalar>
+std::string write_skeleton_string(const Skeleton<Scalar>& s0) {
+  Skeleton<Scalar> s = s0;
+  bool ordered = true;
+  for (std::size_t i = 0; i < s.joints.size(); ++i) ordered = ordered && s.joints[i].parent < static_cast<int>(i);
+  if (!ordered) sort_topologically(s);  // keep the caller's order when it already lists parents first
+  std::ostringstream os;
+  os.precision(9);
+  os << "# chibi skeleton: joint NAME X Y Z PARENT LABEL (LABEL is that of the bone PARENT -> NAME)\n";
+  os << "template " << to_string(s.kind) << "\n";
+  for (const auto& j : s.joints) {
+    os << "joint " << j.name << ' ' << j.position(0) << ' ' << j.position(1) << ' ' << j.position(2) << ' ';
+    if (j.parent < 0) os << "- -\n";
+    else os << s.joints[static_cast<std::size_t>(j.parent)].name << ' ' << to_string(j.label) << "\n";
+  }
+  return os.str();
+}
+
+
+/// @brief Writes a skeleton file in chibi's format, atomically.
+/// @throws chibi::Error (io_error) if the file cannot be written.
+template <class Scalar>
+void write_skeleton(const std::filesystem::path& path, const Skeleton<Scalar>& s) {
+  chibi::io::write_file_atomic(path, write_skeleton_string(s), "write_skeleton");
+}
+
 /// @brief Parses TGF text and maps it onto a template (see map_to_template).
 /// @throws chibi::Error (parse_error) naming the line; (invalid_skeleton) if it cannot be mapped.
 template <class Scalar = double>
-Skeleton<Scalar> parse_tgf(const std::string& text, TemplateKind kind = TemplateKind::human,
+Skeleton<Scalar> read_tgf_string(const std::string& text, TemplateKind kind = TemplateKind::human,
                            const std::string& source = "<string>", const Vec3<Scalar>& up = Vec3<Scalar>::UnitY()) {
   const char* fn = "read_tgf";
   std::istringstream in(text);
@@ -5552,10 +5561,11 @@ Skeleton<Scalar> read_skeleton(const std::filesystem::path& path, TemplateKind k
   const std::string text = detail::read_text_file(path, "read_skeleton");
   auto ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (ext == ".tgf") return parse_tgf<Scalar>(text, kind, path.string(), up);
-  return parse_skeleton<Scalar>(text, path.string());
+  if (ext == ".tgf") return read_tgf_string<Scalar>(text, kind, path.string(), up);
+  return read_skeleton_string<Scalar>(text, path.string());
 }
 
+}  // namespace io
 }  // namespace chibi
 // end chibi/skeleton/io.hpp
 // begin chibi/skeleton/proportions.hpp
@@ -5581,6 +5591,63 @@ Skeleton<Scalar> read_skeleton(const std::filesystem::path& path, TemplateKind k
 ///  - Bones keep their directions; joints are placed by walking the tree from the root; then the
 ///    skeleton is translated along the up axis so the lowest foot joint keeps its height.
 
+// begin chibi/geometry/axis.hpp
+/// @file geometry/axis.hpp
+/// @brief chibi's one axis type: a signed coordinate axis, parsed from and formatted as "+y",
+/// "-z", ... It names the up axis of the proportions (feet on the ground) and of the embedding,
+/// the embedding's front, and chibify's --up and --front.
+
+
+#include <optional>
+#include <string>
+
+namespace chibi {
+
+/// @brief A signed coordinate axis.
+enum class Axis { pos_x, neg_x, pos_y, neg_y, pos_z, neg_z };
+
+/// @brief "+x", "-x", "+y", "-y", "+z", "-z".
+inline const char* to_string(Axis a) noexcept {
+  switch (a) {
+    case Axis::pos_x: return "+x";
+    case Axis::neg_x: return "-x";
+    case Axis::pos_y: return "+y";
+    case Axis::neg_y: return "-y";
+    case Axis::pos_z: return "+z";
+    case Axis::neg_z: return "-z";
+  }
+  return "+y";
+}
+
+/// @brief Parses "x", "+x", "-X", "+Y", ... (case-insensitive; no sign means +).
+inline std::optional<Axis> parse_axis(const std::string& s) {
+  if (s.empty() || s.size() > 2) return std::nullopt;
+  bool neg = false;
+  char c = s[0];
+  if (s.size() == 2) {
+    if (s[0] != '+' && s[0] != '-') return std::nullopt;
+    neg = s[0] == '-';
+    c = s[1];
+  }
+  switch (c) {
+    case 'x': case 'X': return neg ? Axis::neg_x : Axis::pos_x;
+    case 'y': case 'Y': return neg ? Axis::neg_y : Axis::pos_y;
+    case 'z': case 'Z': return neg ? Axis::neg_z : Axis::pos_z;
+    default: return std::nullopt;
+  }
+}
+
+/// @brief The unit vector of an axis.
+template <class Scalar = double>
+Vec3<Scalar> axis_vector(Axis a) {
+  const int i = static_cast<int>(a) / 2;
+  Vec3<Scalar> v = Vec3<Scalar>::Zero();
+  v[i] = static_cast<int>(a) % 2 ? Scalar(-1) : Scalar(1);
+  return v;
+}
+
+}  // namespace chibi
+// end chibi/geometry/axis.hpp
 
 #include <array>
 #include <cmath>
@@ -5611,7 +5678,7 @@ struct ProportionParams {
        std::numeric_limits<Scalar>::quiet_NaN(), std::numeric_limits<Scalar>::quiet_NaN(),
        std::numeric_limits<Scalar>::quiet_NaN(), std::numeric_limits<Scalar>::quiet_NaN(),
        std::numeric_limits<Scalar>::quiet_NaN()}};
-  Vec3<Scalar> up = Vec3<Scalar>::UnitY();   ///< for keeping the feet on the ground
+  Axis up = Axis::pos_y;                     ///< for keeping the feet on the ground
 };
 
 /// @brief The deformed skeleton and everything the skinning needs about it.
@@ -5736,8 +5803,6 @@ SkeletonDeformation<Scalar> deform_skeleton(const Skeleton<Scalar>& s, const Pro
     detail::fail(ErrorCode::invalid_argument, fn, "body-to-leg ratio rho_BF must be a number > 0 (got ", rho_bf, ")");
   if (params.shoulder_head_ratio && (!std::isfinite(delta) || !(delta > Scalar(0))))
     detail::fail(ErrorCode::invalid_argument, fn, "shoulder-to-head ratio delta_BH must be a number > 0 (got ", delta, ")");
-  if (!params.up.allFinite() || !(params.up.norm() > Scalar(0)))
-    detail::fail(ErrorCode::invalid_argument, fn, "the up axis must be a finite non-zero vector");
   if (rho_h < Scalar(1.5) || rho_h > Scalar(5))
     out.warnings.push_back(detail::cat("head ratio ", rho_h, " is outside the usual range [1.5, 5]"));
   if (params.body_leg_ratio && (rho_bf < Scalar(0.5) || rho_bf > Scalar(1.5)))
@@ -5803,7 +5868,7 @@ SkeletonDeformation<Scalar> deform_skeleton(const Skeleton<Scalar>& s, const Pro
         d.joints[static_cast<std::size_t>(jt.parent)].position + dir * (f[static_cast<std::size_t>(j)] * L[static_cast<std::size_t>(j)]);
   }
   // keep the lowest foot joint's height
-  const Vec3<Scalar> up = params.up.normalized();
+  const Vec3<Scalar> up = axis_vector<Scalar>(params.up);
   Scalar low_in = std::numeric_limits<Scalar>::max(), low_out = std::numeric_limits<Scalar>::max();
   for (std::size_t j = 0; j < n; ++j)
     if (s.joints[j].parent >= 0 && s.joints[j].label == BoneLabel::feet) {
@@ -8088,6 +8153,26 @@ inline QuadrupedPlacement place_quadruped(const EmbedSpace& s, const QuadrupedCh
 
 }  // namespace chibi::detail
 // end chibi/embed/detail/quadruped.hpp
+// begin chibi/timings.hpp
+/// @file timings.hpp
+/// @brief chibi's one shape for timings: stage name -> wall-clock milliseconds.
+
+#include <chrono>
+#include <map>
+#include <string>
+
+namespace chibi {
+
+/// @brief Wall-clock milliseconds per named stage (every report of chibi uses this shape).
+using Timings = std::map<std::string, double>;
+
+/// @brief Milliseconds since t0.
+inline double elapsed_ms(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace chibi
+// end chibi/timings.hpp
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -8105,7 +8190,7 @@ namespace chibi::detail {
 
 /// @brief What the pipeline needs (canonical frame).
 struct EmbedJob {
-  int kind = 0;                                 ///< 0 automatic, 1 human, 2 quadruped
+  TemplateKind kind = TemplateKind::automatic;  ///< automatic, human or quadruped
   int tail = -1;                                ///< -1 automatic, 0 off, 1 on
   std::optional<Eigen::Vector3d> front;         ///< unit, horizontal; detected when empty
   std::vector<std::pair<std::string, Eigen::Vector3d>> hints;
@@ -8115,7 +8200,7 @@ struct EmbedJob {
 
 /// @brief What the pipeline found (canonical frame).
 struct EmbedOutcome {
-  int kind = 1;                                 ///< 1 human, 2 quadruped
+  TemplateKind kind = TemplateKind::human;      ///< human or quadruped
   bool tail = false;
   std::vector<std::pair<std::string, Eigen::Vector3d>> joints;
   std::string why, front_source;
@@ -8123,15 +8208,12 @@ struct EmbedOutcome {
   double quality = 0, cost = 0, symmetry = 0;
   bool symmetrized = false;
   std::vector<std::string> warnings;
-  double t_tree = 0, t_voxels = 0, t_skeleton = 0, t_fit = 0;
+  double t_tree = 0, t_voxels = 0, t_skeleton = 0, t_fit = 0;  // ms
   std::array<int, 3> grid{{0, 0, 0}};
   std::size_t solid_cells = 0, ambiguous_cells = 0, leaves = 0;
   int pieces = 0;
 };
 
-inline double embed_seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 /// @brief Snaps a horizontal unit vector to the nearest of +-X, +-Z when within 15 degrees.
 inline Eigen::Vector3d snap_horizontal(const Eigen::Vector3d& f) {
@@ -8246,7 +8328,7 @@ inline void symmetrize_joints(std::vector<std::pair<std::string, Eigen::Vector3d
 
 /// @brief What a refused embedding's message suggests.
 inline const char* embed_advice() {
-  return "; try another template (--template / EmbedTemplate), the right up axis (--up / EmbedOptions::up), "
+  return "; try another template (--template / TemplateKind), the right up axis (--up / EmbedOptions::up), "
          "a skeleton file (--skeleton), or joint hints for the parts that were missed (--hint name=x,y,z / EmbedOptions::hints)";
 }
 
@@ -8266,12 +8348,12 @@ inline std::string embed_reason(const std::string& msg) {
 
 /// @brief Fits template `kind` (1 human, 2 quadruped) to the prepared space and checks the result.
 /// @throws chibi::Error (embedding_failed) when the fit is not trustworthy.
-inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree, const EmbedJob& job, int kind, const HumanChoice& hc,
+inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree, const EmbedJob& job, TemplateKind kind, const HumanChoice& hc,
                          const QuadrupedChoice& qc, EmbedOutcome& out) {
   const double H = s.H;
   const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
   out.kind = kind;
-  if (kind == 1) {
+  if (kind == TemplateKind::human) {
     if (hc.head < 0 || !std::isfinite(hc.cost)) embed_fail("no two feet, two hands and a head were found in the shape's extremities", "human template");
     if (hc.cost > 8.0)
       embed_fail("the best human layout is implausible (cost " + std::to_string(hc.cost) + ")", "human template");
@@ -8323,7 +8405,7 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
     out.left = up.cross(front);
     out.joints = quadruped_joints(p, out.left);
   }
-  if (job.tail == 1 && kind == 2 && !out.tail) embed_fail("no tail was found", "quadruped template with tail");
+  if (job.tail == 1 && kind == TemplateKind::quadruped && !out.tail) embed_fail("no tail was found", "quadruped template with tail");
 
   // ---- hints: sided hints name the sides (swap left and right if they say so), then the user's
   // positions win
@@ -8358,7 +8440,7 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
         j.second = pos;
         found = true;
       }
-    if (!found) out.warnings.push_back("hint for '" + name + "' names no joint of the " + std::string(kind == 1 ? "human" : "quadruped") + " template; ignored");
+    if (!found) out.warnings.push_back("hint for '" + name + "' names no joint of the " + std::string(kind == TemplateKind::human ? "human" : "quadruped") + " template; ignored");
   }
 
   // ---- symmetry: on a mirror-symmetric solid, mirror the pairs onto each other
@@ -8403,7 +8485,7 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
           const double d = (c - j.second).squaredNorm();
           if (d < best && std::abs(tree(c)) > 0.5) { best = d; bp = c; }
         }
-    if (best == 1e300) embed_fail("joint '" + j.first + "' is outside the mesh and no inside point is near", kind == 1 ? "human template" : "quadruped template");
+    if (best == 1e300) embed_fail("joint '" + j.first + "' is outside the mesh and no inside point is near", kind == TemplateKind::human ? "human template" : "quadruped template");
     if (job.hints.empty() || (bp - j.second).norm() > 0) {
       bool hinted = false;
       for (const auto& hnt : job.hints) hinted = hinted || hnt.first == j.first;
@@ -8414,13 +8496,13 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
 
   // ---- sanity of the proportions
   auto P = [&](const std::string& n) { return joint_ref(out.joints, n); };
-  const char* kname = kind == 1 ? "human template" : "quadruped template";
+  const char* kname = kind == TemplateKind::human ? "human template" : "quadruped template";
   auto chain = [&](const std::string& a, const std::string& b, const std::string& c) { return (P(a) - P(b)).norm() + (P(b) - P(c)).norm(); };
   for (const auto& j : out.joints)
     for (const auto& k : out.joints)
       if (&j < &k && (j.second - k.second).norm() < 1e-6 * H)
         embed_fail("joints '" + j.first + "' and '" + k.first + "' coincide", kname);
-  if (kind == 1) {
+  if (kind == TemplateKind::human) {
     const double ll = chain("hip_l", "knee_l", "ankle_l"), lr = chain("hip_r", "knee_r", "ankle_r");
     const double al = chain("shoulder_l", "elbow_l", "wrist_l"), ar = chain("shoulder_r", "elbow_r", "wrist_r");
     if (std::min(ll, lr) < 0.05 * H) embed_fail("a leg is shorter than 5% of the height", kname);
@@ -8460,18 +8542,18 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
   EmbedOutcome out;
   auto t0 = clock::now();
   const geometry::WindingTree tree(V, F);
-  out.t_tree = embed_seconds_since(t0);
+  out.t_tree = elapsed_ms(t0);
   t0 = clock::now();
   EmbedSpace s;
   build_space_voxels(s, V, F, tree, job.resolution);
-  out.t_voxels = embed_seconds_since(t0);
+  out.t_voxels = elapsed_ms(t0);
   t0 = clock::now();
   const auto ext_hints = extremity_hints(job);
   std::vector<Eigen::Vector3d> tips;
   for (const auto& h : ext_hints) tips.push_back(h.second);
   build_space_skeleton(s, tips);
   s.hints = ext_hints;
-  out.t_skeleton = embed_seconds_since(t0);
+  out.t_skeleton = elapsed_ms(t0);
   out.grid = s.grid.n;
   out.ambiguous_cells = s.grid.ambiguous;
   out.solid_cells = s.sg.solid_total;
@@ -8490,17 +8572,17 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
   // automatic mode a template whose fit fails its checks gives way to the other
   HumanChoice hc;
   QuadrupedChoice qc;
-  if (job.kind != 2) hc = choose_human(s);
-  if (job.kind != 1) qc = choose_quadruped(s, job.tail);
+  if (job.kind != TemplateKind::quadruped) hc = choose_human(s);
+  if (job.kind != TemplateKind::human) qc = choose_quadruped(s, job.tail);
   auto spine_rise = [&](int a, int b) {  // |vertical| / length of the segment between two nodes
     if (a < 0 || b < 0) return 0.0;
     const Eigen::Vector3d d = s.node_pos(b) - s.node_pos(a);
     return d.norm() > 0 ? std::abs(d.y()) / d.norm() : 0.0;
   };
   auto degrees = [&](double rise) { return int(std::round(std::asin(std::min(1.0, rise)) * 57.2958)); };
-  std::vector<int> order;
+  std::vector<TemplateKind> order;
   std::string why_h, why_q;
-  if (job.kind == 0) {
+  if (job.kind == TemplateKind::automatic) {
     const bool human_ok = hc.head >= 0 && std::isfinite(hc.cost) &&
                           spine_rise(hc.pelvis, hc.hands_pinned ? hc.head : hc.chest) > 0.8;
     const bool quad_ok = qc.head >= 0 && std::isfinite(qc.cost) && spine_rise(qc.pelvis, qc.chest) < 0.7;
@@ -8521,8 +8603,9 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
     else wq << ", no human layout";
     why_h = wh.str();
     why_q = wq.str();
-    order.push_back(hcost <= qcost ? 1 : 2);
-    if ((order[0] == 1 && quad_ok) || (order[0] == 2 && human_ok)) order.push_back(3 - order[0]);
+    order.push_back(hcost <= qcost ? TemplateKind::human : TemplateKind::quadruped);
+    if (order[0] == TemplateKind::human && quad_ok) order.push_back(TemplateKind::quadruped);
+    if (order[0] == TemplateKind::quadruped && human_ok) order.push_back(TemplateKind::human);
   } else {
     order.push_back(job.kind);
     why_h = why_q = "requested";
@@ -8541,9 +8624,9 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
       first_failure = embed_reason(e.what());
       continue;
     }
-    attempt.why = order[i] == 1 ? why_h : why_q;
-    if (i > 0) attempt.why += " (the " + std::string(order[0] == 1 ? "human" : "quadruped") + " fit failed its checks: " + first_failure + ")";
-    attempt.t_fit = embed_seconds_since(t0);
+    attempt.why = order[i] == TemplateKind::human ? why_h : why_q;
+    if (i > 0) attempt.why += " (the " + std::string(to_string(order[0])) + " fit failed its checks: " + first_failure + ")";
+    attempt.t_fit = elapsed_ms(t0);
     return attempt;
   }
   return out;  // not reached
@@ -8565,57 +8648,6 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
 
 namespace chibi {
 
-/// @brief A signed coordinate axis.
-enum class Axis { pos_x, neg_x, pos_y, neg_y, pos_z, neg_z };
-
-/// @brief "+x", "-x", "+y", "-y", "+z", "-z".
-inline const char* to_string(Axis a) noexcept {
-  switch (a) {
-    case Axis::pos_x: return "+x";
-    case Axis::neg_x: return "-x";
-    case Axis::pos_y: return "+y";
-    case Axis::neg_y: return "-y";
-    case Axis::pos_z: return "+z";
-    case Axis::neg_z: return "-z";
-  }
-  return "+y";
-}
-
-/// @brief Parses "x", "+x", "-X", "+Y", ... (case-insensitive; no sign means +).
-inline std::optional<Axis> parse_axis(const std::string& s) {
-  if (s.empty() || s.size() > 2) return std::nullopt;
-  bool neg = false;
-  char c = s[0];
-  if (s.size() == 2) {
-    if (s[0] != '+' && s[0] != '-') return std::nullopt;
-    neg = s[0] == '-';
-    c = s[1];
-  }
-  switch (c) {
-    case 'x': case 'X': return neg ? Axis::neg_x : Axis::pos_x;
-    case 'y': case 'Y': return neg ? Axis::neg_y : Axis::pos_y;
-    case 'z': case 'Z': return neg ? Axis::neg_z : Axis::pos_z;
-    default: return std::nullopt;
-  }
-}
-
-/// @brief The unit vector of an axis.
-template <class Scalar = double>
-Vec3<Scalar> axis_vector(Axis a) {
-  const int i = static_cast<int>(a) / 2;
-  Vec3<Scalar> v = Vec3<Scalar>::Zero();
-  v[i] = static_cast<int>(a) % 2 ? Scalar(-1) : Scalar(1);
-  return v;
-}
-
-/// @brief Which template embed() fits: one of the two, or whichever the shape is.
-enum class EmbedTemplate { automatic, human, quadruped };
-
-/// @brief "automatic", "human", "quadruped".
-inline const char* to_string(EmbedTemplate t) noexcept {
-  return t == EmbedTemplate::human ? "human" : (t == EmbedTemplate::quadruped ? "quadruped" : "automatic");
-}
-
 /// @brief Whether a quadruped gets the template's "tail" joint.
 enum class TailMode { automatic, on, off };
 
@@ -8631,15 +8663,6 @@ struct EmbedOptions {
   bool symmetrize = true;           ///< on a mirror-symmetric mesh, mirror the left/right joints onto each other
 };
 
-/// @brief Wall-clock seconds spent in each stage of embed().
-struct EmbedTimings {
-  double winding_tree = 0;  ///< building the winding-number hierarchy
-  double voxelize = 0;      ///< inside/outside per cell, distance transform, solid graph
-  double skeleton = 0;      ///< curve skeleton and its tree
-  double fit = 0;           ///< template choice, joint placement, checks
-  double total = 0;
-};
-
 /// @brief The result of embed(): the skeleton and how it was found.
 template <class Scalar>
 struct EmbedResult {
@@ -8653,7 +8676,9 @@ struct EmbedResult {
   double symmetry = 0;               ///< fraction of the solid that mirrors onto itself about the body's plane
   bool symmetrized = false;          ///< the left/right joints were mirrored onto each other
   std::vector<std::string> warnings;
-  EmbedTimings timings;
+  /// ms: winding_tree (the winding-number hierarchy), voxelize (inside/outside, distance
+  /// transform, solid graph), skeleton (curve skeleton), fit (template choice, joints, checks), total
+  Timings timings_ms;
   std::array<int, 3> grid{{0, 0, 0}};  ///< voxel grid size
   std::size_t solid_cells = 0;       ///< inside cells
   std::size_t ambiguous_cells = 0;   ///< cells whose winding number the tree evaluated (holes)
@@ -8683,7 +8708,7 @@ inline Eigen::Matrix3d embed_frame(Axis up, std::optional<Axis> front) {
 }
 
 template <class Scalar>
-EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, int kind, const EmbedOptions<Scalar>& opts) {
+EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, TemplateKind kind, const EmbedOptions<Scalar>& opts) {
   const auto t0 = std::chrono::steady_clock::now();
   const char* fn = "embed";
   if (mesh.V.rows() == 0 || mesh.F.rows() == 0)
@@ -8725,7 +8750,7 @@ EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, int kind, const Emb
   const EmbedOutcome o = run_embedding(V, F, job);
 
   EmbedResult<Scalar> r;
-  const Skeleton<double> tmpl = o.kind == 1 ? tmpl_h : quadruped_template<double>(o.tail);
+  const Skeleton<double> tmpl = o.kind == TemplateKind::human ? tmpl_h : quadruped_template<double>(o.tail);
   Skeleton<Scalar> sk = tmpl.template cast<Scalar>();
   for (auto& j : sk.joints) {
     Eigen::Vector3d p = Eigen::Vector3d::Zero();
@@ -8735,7 +8760,7 @@ EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, int kind, const Emb
   }
   sk.validate();
   r.skeleton = sk;
-  r.chosen = o.kind == 1 ? TemplateKind::human : TemplateKind::quadruped;
+  r.chosen = o.kind;
   r.why = o.why;
   r.up = axis_vector<Scalar>(opts.up);
   r.front = (R.transpose() * o.front).template cast<Scalar>();
@@ -8746,47 +8771,41 @@ EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, int kind, const Emb
   r.symmetry = o.symmetry;
   r.symmetrized = o.symmetrized;
   r.warnings = o.warnings;
-  r.timings.winding_tree = o.t_tree;
-  r.timings.voxelize = o.t_voxels;
-  r.timings.skeleton = o.t_skeleton;
-  r.timings.fit = o.t_fit;
+  r.timings_ms["winding_tree"] = o.t_tree;
+  r.timings_ms["voxelize"] = o.t_voxels;
+  r.timings_ms["skeleton"] = o.t_skeleton;
+  r.timings_ms["fit"] = o.t_fit;
   r.grid = o.grid;
   r.solid_cells = o.solid_cells;
   r.ambiguous_cells = o.ambiguous_cells;
   r.pieces = o.pieces;
   r.leaves = o.leaves;
-  r.timings.total = embed_seconds_since(t0);
+  r.timings_ms["total"] = elapsed_ms(t0);
   return r;
 }
 
 }  // namespace detail
 
 /// @brief Embeds the human or quadruped template into a mesh (see the file comment).
-/// @tparam Scalar float or double
+/// @tparam M any adapted mesh (see mesh/traits.hpp); Scalar its scalar type
 /// @param[in] mesh #V by 3 positions, #F by 3 triangles; may be open, have several pieces or
 ///            overlap itself (inside is where the generalized winding number exceeds 1/2)
-/// @param[in] kind the template, or automatic to choose from the shape (EmbedResult::why says why)
+/// @param[in] kind human, quadruped, or automatic to choose from the shape (EmbedResult::why says why)
 /// @param[in] opts up axis, optional front axis, joint hints, tail, resolution, symmetrization
 /// @return the skeleton (exactly the joints, parents and labels of human_template() or
 ///         quadruped_template(tail)) in mesh coordinates, with the frame, diagnostics and timings
 /// @throws chibi::InvalidInput (invalid_mesh) for an empty mesh, an index out of range or a
-///         non-finite vertex; (invalid_argument) for a resolution out of [32, 256], a front axis
-///         not perpendicular to up, or a hint naming no template joint.
+///         non-finite vertex; (invalid_argument) for TemplateKind::custom, a resolution out of
+///         [32, 256], a front axis not perpendicular to up, or a hint naming no template joint.
 /// @throws chibi::Error (embedding_failed) when no trustworthy embedding is found (no plausible
 ///         layout, a joint outside the mesh, absurd proportions); the message says what to try.
-template <class Scalar>
-EmbedResult<Scalar> embed(const MeshData<Scalar>& mesh, EmbedTemplate kind = EmbedTemplate::automatic,
-                          const EmbedOptions<Scalar>& opts = {}) {
-  return detail::embed_impl(mesh, kind == EmbedTemplate::automatic ? 0 : (kind == EmbedTemplate::human ? 1 : 2), opts);
-}
-
-/// @brief embed() with a TemplateKind (human or quadruped).
-/// @throws chibi::InvalidInput (invalid_argument) for TemplateKind::custom, plus embed()'s.
-template <class Scalar>
-EmbedResult<Scalar> embed(const MeshData<Scalar>& mesh, TemplateKind kind, const EmbedOptions<Scalar>& opts = {}) {
+template <class M, class Scalar = mesh_scalar_t<M>>
+EmbedResult<Scalar> embed(const M& mesh, TemplateKind kind = TemplateKind::automatic, const EmbedOptions<Scalar>& opts = {}) {
   if (kind == TemplateKind::custom)
-    detail::fail(ErrorCode::invalid_argument, "embed", "TemplateKind::custom is not a template to embed (use human or quadruped, or EmbedTemplate::automatic)");
-  return embed(mesh, kind == TemplateKind::human ? EmbedTemplate::human : EmbedTemplate::quadruped, opts);
+    fail(ErrorCode::invalid_argument, "embed",
+         "TemplateKind::custom is not a template to embed (use human, quadruped or automatic)");
+  if constexpr (std::is_same_v<M, MeshData<Scalar>>) return detail::embed_impl(mesh, kind, opts);
+  else return detail::embed_impl(to_mesh_data<Scalar>(mesh), kind, opts);
 }
 
 /// @brief A multi-line text report of an embedding: template and why, frame, warnings, timings,
@@ -8800,8 +8819,9 @@ std::string embed_report(const EmbedResult<Scalar>& r) {
   os << "quality " << r.quality << "  cost " << r.cost << "  symmetry " << r.symmetry << (r.symmetrized ? " (mirrored)" : "") << "\n";
   os << "grid " << r.grid[0] << "x" << r.grid[1] << "x" << r.grid[2] << "  solid " << r.solid_cells << "  ambiguous " << r.ambiguous_cells
      << "  pieces " << r.pieces << "  leaves " << r.leaves << "\n";
-  os << "seconds: tree " << r.timings.winding_tree << "  voxels " << r.timings.voxelize << "  skeleton " << r.timings.skeleton
-     << "  fit " << r.timings.fit << "  total " << r.timings.total << "\n";
+  os << "ms:";
+  for (const auto& [stage, ms] : r.timings_ms) os << " " << stage << " " << ms;
+  os << "\n";
   for (const auto& w : r.warnings) os << "warning: " << w << "\n";
   for (const auto& j : r.skeleton.joints) os << j.name << " " << j.position.x() << " " << j.position.y() << " " << j.position.z() << "\n";
   return os.str();
@@ -8812,6 +8832,7 @@ std::string embed_report(const EmbedResult<Scalar>& r) {
 // begin chibi/weights/bone_weights.hpp
 /// @file weights/bone_weights.hpp
 /// @brief The bone weights type and the options and statistics of heat_weights (weights/heat.hpp).
+
 
 #include <Eigen/Core>
 
@@ -8850,13 +8871,11 @@ struct HeatWeightsStats {
   int components = 0;                     ///< connected components (vertices in no face count as one each)
   int fallback_components = 0;            ///< components that saw no bone (nearest bone used)
   int fallback_rows = 0;                  ///< rows all zero after clamping (nearest bone used)
-  double assemble_ms = 0;    ///< cotangents, areas, sparse matrix, components, right-hand sides
-  double visibility_ms = 0;  ///< AABB build + nearest visible bone of every vertex
-  double analyze_ms = 0;     ///< fill-reducing ordering (AMD) + symbolic factorization
-  double factorize_ms = 0;   ///< numeric sparse LDL^T
-  double solve_ms = 0;       ///< all #bones right-hand sides at once
-  double finish_ms = 0;      ///< clamping, normalisation, fallbacks
-  double total_ms = 0;       ///< the whole call (wall clock)
+  /// ms: assemble (cotangents, areas, sparse matrix, components, right-hand sides), visibility
+  /// (AABB build + nearest visible bone of every vertex), analyze (AMD ordering + symbolic
+  /// factorization), factorize (numeric sparse LDL^T), solve (all bones at once), finish
+  /// (clamping, normalisation, fallbacks), total (the whole call)
+  Timings timings_ms;
 };
 
 /// @brief Bone weights: row i holds the weights of vertex i.
@@ -8928,9 +8947,6 @@ struct BoneWeights {
 
 namespace chibi::detail {
 
-inline double elapsed_ms(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 /// Distances of one vertex to every bone, and the extraction of bones in increasing distance.
 struct BoneDistances {
@@ -9085,14 +9101,14 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
     const double floor = 1e-8 * (mean > 0 ? mean : (diag > 0 ? diag * diag : 1.0));
     for (int i = 0; i < n; ++i) M(i) = std::max(M(i), floor);
   }
-  st.assemble_ms = elapsed_ms(t0);
+  st.timings_ms["assemble"] = elapsed_ms(t0);
 
   // --- fill-reducing ordering and symbolic factorization (the pattern only). (Running it on a
   //     thread of its own during the visibility tests was measured: no gain on 2 cores.)
   t0 = Clock::now();
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> solver;
   solver.analyzePattern(Amat);
-  st.analyze_ms = elapsed_ms(t0);
+  st.timings_ms["analyze"] = elapsed_ms(t0);
 
   // --- visibility: nearest visible bone(s) of every vertex -> H (without the mass) and p in R
   t0 = Clock::now();
@@ -9110,7 +9126,7 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
     }
   }, 0, threads);
   st.vertices_without_visible_bone = static_cast<int>((H.array() == 0).count());
-  st.visibility_ms = elapsed_ms(t0);
+  st.timings_ms["visibility"] = elapsed_ms(t0);
 
   // --- components that see no bone, then the heat terms M H on the diagonal and in R
   t0 = Clock::now();
@@ -9179,7 +9195,7 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
       if (mh != 0) R.row(i) *= mh;
     }
   }
-  st.assemble_ms += elapsed_ms(t0);
+  st.timings_ms["assemble"] += elapsed_ms(t0);
 
   // --- numeric factorization
   t0 = Clock::now();
@@ -9187,7 +9203,7 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
   if (solver.info() != Eigen::Success)
     fail(ErrorCode::solver_failure, fn, "factorization of the ", n, " by ", n, " heat matrix failed (",
          solver.info() == Eigen::NumericalIssue ? "numerical issue" : "invalid input", ")");
-  st.factorize_ms = elapsed_ms(t0);
+  st.timings_ms["factorize"] = elapsed_ms(t0);
 
   // --- solve all bones at once (columns split between threads: each column is independent)
   t0 = Clock::now();
@@ -9201,7 +9217,7 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
   }
   if (!W.allFinite())
     fail(ErrorCode::solver_failure, fn, "solving the heat system for ", nb, " bones produced non-finite values");
-  st.solve_ms = elapsed_ms(t0);
+  st.timings_ms["solve"] = elapsed_ms(t0);
   Eigen::MatrixXd().swap(R);
 
   // --- clamp, fall back, normalise
@@ -9233,9 +9249,9 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
       out.warnings.push_back(cat(fn, ": ", bad, " vertices (first ", first,
                                  ") had no weight left after clamping; each takes its nearest bone"));
   }
-  st.finish_ms = elapsed_ms(t0);
+  st.timings_ms["finish"] = elapsed_ms(t0);
   out.W = std::move(W);
-  st.total_ms = elapsed_ms(t_begin);
+  st.timings_ms["total"] = elapsed_ms(t_begin);
   return out;
 }
 
@@ -10315,8 +10331,8 @@ class EnergySystem {
     dirty_ = false;
     for (auto& t : terms_) t.term->clear_matrix_changed();
     const auto t2 = std::chrono::steady_clock::now();
-    assemble_ms_ = std::chrono::duration<double, std::milli>(t1 - t0).count();
-    factorize_ms_ = std::chrono::duration<double, std::milli>(t2 - t1).count();
+    timings_ms_["assemble"] = std::chrono::duration<double, std::milli>(t1 - t0).count();
+    timings_ms_["factorize"] = std::chrono::duration<double, std::milli>(t2 - t1).count();
   }
 
   /// @brief The right-hand side (#V by 3) of the current targets.
@@ -10401,8 +10417,8 @@ class EnergySystem {
     }
     if (!X.allFinite()) detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "the solution has non-finite values");
     const auto t2 = std::chrono::steady_clock::now();
-    rhs_ms_ = std::chrono::duration<double, std::milli>(t1 - t0).count();
-    solve_ms_ = std::chrono::duration<double, std::milli>(t2 - t1).count();
+    timings_ms_["rhs"] = std::chrono::duration<double, std::milli>(t1 - t0).count();
+    timings_ms_["solve"] = std::chrono::duration<double, std::milli>(t2 - t1).count();
   }
 
   /// @brief The total weighted energy at X.
@@ -10414,10 +10430,8 @@ class EnergySystem {
 
   /// @brief The assembled matrix (after factorize; iterative: only the terms without apply).
   const SparseMatrix& matrix() const { return A_; }
-  double assemble_ms() const { return assemble_ms_; }
-  double factorize_ms() const { return factorize_ms_; }
-  double rhs_ms() const { return rhs_ms_; }
-  double solve_ms() const { return solve_ms_; }
+  /// @brief ms of the last factorize() (assemble, factorize) and solve (rhs, solve).
+  const Timings& timings_ms() const { return timings_ms_; }
   int iterations() const { return iterations_; }
 
  private:
@@ -10488,7 +10502,7 @@ class EnergySystem {
   solver::BlockCgWorkspace<Positions<Scalar>> cg_work_;
   solver::OneRingCgWorkspace<Scalar> ring_work_;
   Eigen::SimplicialLDLT<SparseMatrix> ldlt_;
-  double assemble_ms_ = 0, factorize_ms_ = 0, rhs_ms_ = 0, solve_ms_ = 0;
+  Timings timings_ms_{{"assemble", 0.0}, {"factorize", 0.0}, {"rhs", 0.0}, {"solve", 0.0}};
   int iterations_ = 0;
 };
 
@@ -10829,7 +10843,7 @@ struct StylizeParams {
 template <class Scalar>
 struct StylizeReport {
   std::size_t vertices = 0, faces = 0;
-  std::map<std::string, double> timings_ms;  ///< weights, deform, skin, assemble, factorize, rhs, solve
+  Timings timings_ms;  ///< weights, deform, skin, targets, assemble, factorize, solve
   Proportions<Scalar> input, requested, achieved;
   std::vector<std::string> warnings;
   bool refactorized = false;  ///< false when the kept factorization was re-used
@@ -11126,9 +11140,10 @@ class Stylizer {
     rep.timings_ms["deform"] = ms(t0, t1);
     rep.timings_ms["skin"] = ms(t1, t2);
     rep.timings_ms["targets"] = ms(t2, t3);
-    rep.timings_ms["assemble"] = rep.refactorized ? sys_->assemble_ms() : 0.0;
-    rep.timings_ms["factorize"] = rep.refactorized ? sys_->factorize_ms() : 0.0;
-    rep.timings_ms["solve"] = sys_->rhs_ms() + sys_->solve_ms();
+    const Timings& sys_ms = sys_->timings_ms();
+    rep.timings_ms["assemble"] = rep.refactorized ? sys_ms.at("assemble") : 0.0;
+    rep.timings_ms["factorize"] = rep.refactorized ? sys_ms.at("factorize") : 0.0;
+    rep.timings_ms["solve"] = sys_ms.at("rhs") + sys_ms.at("solve");
     out.skinned = vstar;
     out.deformed_skeleton = def.deformed;
     out.bone_scale = def.bone_scale;

@@ -285,13 +285,13 @@ TEST_CASE("embed: invalid input is rejected with a message that names it") {
   const auto m = box(V3(0, 0, 0), V3(1, 2, 1));
   chibi::EmbedOptions<double> o;
   o.resolution = 8;
-  CHECK_THROWS_WITH_AS(chibi::embed(m, chibi::EmbedTemplate::human, o), doctest::Contains("resolution"), chibi::InvalidInput);
+  CHECK_THROWS_WITH_AS(chibi::embed(m, chibi::TemplateKind::human, o), doctest::Contains("resolution"), chibi::InvalidInput);
   o = {};
   o.front = chibi::Axis::neg_y;
-  CHECK_THROWS_WITH_AS(chibi::embed(m, chibi::EmbedTemplate::human, o), doctest::Contains("perpendicular"), chibi::InvalidInput);
+  CHECK_THROWS_WITH_AS(chibi::embed(m, chibi::TemplateKind::human, o), doctest::Contains("perpendicular"), chibi::InvalidInput);
   o = {};
   o.hints["toe_l"] = Eigen::Vector3d(0, 0, 0);
-  CHECK_THROWS_WITH_AS(chibi::embed(m, chibi::EmbedTemplate::human, o), doctest::Contains("toe_l"), chibi::InvalidInput);
+  CHECK_THROWS_WITH_AS(chibi::embed(m, chibi::TemplateKind::human, o), doctest::Contains("toe_l"), chibi::InvalidInput);
   CHECK_THROWS_WITH_AS(chibi::embed(m, chibi::TemplateKind::custom), doctest::Contains("custom"), chibi::InvalidInput);
   auto bad = m;
   bad.F(3, 1) = 99;
@@ -303,7 +303,7 @@ TEST_CASE("embed: invalid input is rejected with a message that names it") {
 
 TEST_CASE("embed: shapes that are no character are refused with embedding_failed and advice") {
   for (const auto& m : {box(V3(0, 0, 0), V3(1, 2, 1)), sphere(V3(0, 0, 0), 1.0)}) {
-    for (auto kind : {chibi::EmbedTemplate::human, chibi::EmbedTemplate::quadruped, chibi::EmbedTemplate::automatic}) {
+    for (auto kind : {chibi::TemplateKind::human, chibi::TemplateKind::quadruped, chibi::TemplateKind::automatic}) {
       try {
         chibi::embed(m, kind);
         FAIL("a " << m.V.rows() << "-vertex blob was embedded as " << chibi::to_string(kind));
@@ -333,7 +333,7 @@ TEST_CASE("embed: human samples, 20+ variants: mean joint error < 3% of the heig
       ++v;
       continue;
     }
-    const auto r = chibi::embed(s.mesh, chibi::EmbedTemplate::automatic);
+    const auto r = chibi::embed(s.mesh, chibi::TemplateKind::automatic);
     INFO("variant " << v << " arm " << p.arm_angle_deg << " head ratio " << p.head_ratio);
     CHECK(r.chosen == chibi::TemplateKind::human);
     check_structure(r.skeleton, chibi::human_template<double>());
@@ -360,7 +360,7 @@ TEST_CASE("embed: quadruped samples, 20+ variants: mean joint error < 3% of the 
       ++v;
       continue;
     }
-    const auto r = chibi::embed(s.mesh, chibi::EmbedTemplate::automatic);
+    const auto r = chibi::embed(s.mesh, chibi::TemplateKind::automatic);
     INFO("variant " << v << " tail " << p.tail);
     CHECK(r.chosen == chibi::TemplateKind::quadruped);
     check_structure(r.skeleton, chibi::quadruped_template<double>(p.tail));
@@ -392,7 +392,7 @@ TEST_CASE("embed: any up axis; a given front; hints are kept; the tail can be tu
   chibi::samples::QuadrupedParams qp;
   qp.resolution = 48;
   const auto q = chibi::samples::quadruped<double>(qp);
-  const auto ref = chibi::embed(q.mesh, chibi::EmbedTemplate::quadruped);
+  const auto ref = chibi::embed(q.mesh, chibi::TemplateKind::quadruped);
   // the same animal with its up along -x, facing +y (a rotation R: up +Y -> -X, front +Z -> +Y)
   Eigen::Matrix3d R;
   R << 0, -1, 0, 0, 0, 1, -1, 0, 0;
@@ -403,7 +403,7 @@ TEST_CASE("embed: any up axis; a given front; hints are kept; the tail can be tu
   for (Eigen::Index i = 0; i < rot.V.rows(); ++i) rot.V.row(i) = (R * q.mesh.V.row(i).transpose()).transpose();
   chibi::EmbedOptions<double> o;
   o.up = chibi::Axis::neg_x;
-  const auto r = chibi::embed(rot, chibi::EmbedTemplate::quadruped, o);
+  const auto r = chibi::embed(rot, chibi::TemplateKind::quadruped, o);
   CHECK(r.front.isApprox(V3(0, 1, 0)));
   CHECK(r.left.isApprox(R * V3(1, 0, 0)));
   for (const auto& j : ref.skeleton.joints) CHECK((jpos(r.skeleton, j.name) - R * j.position).norm() < 0.03 * qp.height);
@@ -412,7 +412,7 @@ TEST_CASE("embed: any up axis; a given front; hints are kept; the tail can be tu
   o.tail = chibi::TailMode::off;
   const V3 hint = R * jpos(ref.skeleton, "knee_l") + V3(0.01, 0, 0);
   o.hints["knee_l"] = hint;
-  const auto r2 = chibi::embed(rot, chibi::EmbedTemplate::quadruped, o);
+  const auto r2 = chibi::embed(rot, chibi::TemplateKind::quadruped, o);
   check_structure(r2.skeleton, chibi::quadruped_template<double>(false));
   CHECK(r2.front_source == "given");
   CHECK(jpos(r2.skeleton, "knee_l").isApprox(hint));
@@ -435,7 +435,7 @@ TEST_CASE("embed: hints find hands lying against the body and decide left and ri
   chibi::EmbedOptions<double> o;
   o.hints["wrist_l"] = jpos(s.skeleton, "wrist_l");
   o.hints["wrist_r"] = jpos(s.skeleton, "wrist_r");
-  const auto r = chibi::embed(s.mesh, chibi::EmbedTemplate::human, o);
+  const auto r = chibi::embed(s.mesh, chibi::TemplateKind::human, o);
   check_structure(r.skeleton, chibi::human_template<double>());
   CHECK(r.front.isApprox(V3(0, 0, 1)));
   CHECK(jpos(r.skeleton, "wrist_l").isApprox(o.hints["wrist_l"]));
@@ -460,7 +460,7 @@ TEST_CASE("embed: hints find hands lying against the body and decide left and ri
   chibi::EmbedOptions<double> sw;
   sw.hints["wrist_l"] = jpos(s.skeleton, "wrist_r");
   sw.hints["wrist_r"] = jpos(s.skeleton, "wrist_l");
-  const auto r2 = chibi::embed(s.mesh, chibi::EmbedTemplate::human, sw);
+  const auto r2 = chibi::embed(s.mesh, chibi::TemplateKind::human, sw);
   CHECK(r2.front.isApprox(V3(0, 0, -1)));
   CHECK(r2.left.isApprox(V3(-1, 0, 0)));
   CHECK(jpos(r2.skeleton, "ankle_l").x() < 0);
@@ -502,7 +502,7 @@ void check_real(const RealCase& c) {
   m.V = file.V;
   m.F = file.F;
   const double ymin = m.V.col(1).minCoeff(), ymax = m.V.col(1).maxCoeff(), H = ymax - ymin;
-  const auto r = chibi::embed(m, chibi::EmbedTemplate::automatic);
+  const auto r = chibi::embed(m, chibi::TemplateKind::automatic);
   INFO(c.file << "\n" << chibi::embed_report(r));
   const auto& s = r.skeleton;
   CHECK(r.chosen == c.kind);
@@ -622,7 +622,7 @@ TEST_CASE("embed: the elephant's skeleton agrees with its reference skeleton (el
   m.V = file.V;
   m.F = file.F;
   const double H = m.V.col(1).maxCoeff() - m.V.col(1).minCoeff();
-  const auto r = chibi::embed(m, chibi::EmbedTemplate::human);
+  const auto r = chibi::embed(m, chibi::TemplateKind::human);
   // every embedded joint is near the reference skeleton (its joints and bones)
   std::ifstream in(tpath);
   std::vector<V3> J;

@@ -190,8 +190,8 @@ TEST_CASE("proportion parameters: meaningless values throw, unusual ones warn") 
 
 TEST_CASE_TEMPLATE("chibi skeleton format round-trips", T, float, double) {
   const auto s = quadruped_template<T>(true);
-  const auto text = format_skeleton(s);
-  const auto r = parse_skeleton<T>(text, "mem");
+  const auto text = chibi::io::write_skeleton_string(s);
+  const auto r = chibi::io::read_skeleton_string<T>(text, "mem");
   REQUIRE(r.joint_count() == s.joint_count());
   CHECK(r.kind == TemplateKind::quadruped);
   for (std::size_t j = 0; j < s.joints.size(); ++j) {
@@ -202,29 +202,29 @@ TEST_CASE_TEMPLATE("chibi skeleton format round-trips", T, float, double) {
     CHECK((r.joints[j].position - s.joints[j].position).norm() < T(1e-6));
   }
   const auto dir = chibi_test::temp_dir("skel");
-  write_skeleton(dir / "q.skel", s);
-  CHECK(read_skeleton<T>(dir / "q.skel").joint_count() == 18);
+  chibi::io::write_skeleton(dir / "q.skel", s);
+  CHECK(chibi::io::read_skeleton<T>(dir / "q.skel").joint_count() == 18);
 }
 
 TEST_CASE("chibi skeleton format: every error names the line") {
-  CHECK_THROWS_WITH(parse_skeleton<double>("joint a 0 0 0 - -\njoint b 0 1 0 a hed\n", "f.skel"),
+  CHECK_THROWS_WITH(chibi::io::read_skeleton_string<double>("joint a 0 0 0 - -\njoint b 0 1 0 a hed\n", "f.skel"),
                     doctest::Contains("unknown label 'hed' (f.skel line 2"));
-  CHECK_THROWS_WITH(parse_skeleton<double>("joint a 0 0 0 - -\njoint b 0 x 0 a head\n", "f.skel"),
+  CHECK_THROWS_WITH(chibi::io::read_skeleton_string<double>("joint a 0 0 0 - -\njoint b 0 x 0 a head\n", "f.skel"),
                     doctest::Contains("bad coordinate 'x' (f.skel line 2)"));
-  CHECK_THROWS_WITH(parse_skeleton<double>("joint a 0 0 0 - -\njoint b 0 1 0 c head\n", "f.skel"),
+  CHECK_THROWS_WITH(chibi::io::read_skeleton_string<double>("joint a 0 0 0 - -\njoint b 0 1 0 c head\n", "f.skel"),
                     doctest::Contains("parent 'c' of joint 'b' is not defined before it (f.skel line 2)"));
-  CHECK_THROWS_WITH(parse_skeleton<double>("# x\n\njoint a 0 0 0 -\n", "f.skel"), doctest::Contains("7 fields, got 6 (f.skel line 3)"));
-  CHECK_THROWS_WITH(parse_skeleton<double>("bone a b\n", "f.skel"), doctest::Contains("unknown keyword 'bone' (f.skel line 1)"));
-  CHECK_THROWS_WITH(parse_skeleton<double>("template robot\n", "f.skel"), doctest::Contains("unknown template 'robot'"));
-  CHECK_THROWS_WITH(parse_skeleton<double>("joint a 0 0 0 - -\njoint a 0 1 0 a head\n", "f.skel"), doctest::Contains("defined twice"));
-  CHECK_THROWS_WITH(parse_skeleton<double>("", "f.skel"), doctest::Contains("defines no joints"));
-  CHECK_THROWS_WITH(parse_skeleton<double>("joint a 0 0 0 - -\njoint b 0 0 0 a head\n", "f.skel"), doctest::Contains("zero length"));
-  CHECK_THROWS_AS(read_skeleton<double>("/nonexistent/dir/x.skel"), Error);
+  CHECK_THROWS_WITH(chibi::io::read_skeleton_string<double>("# x\n\njoint a 0 0 0 -\n", "f.skel"), doctest::Contains("7 fields, got 6 (f.skel line 3)"));
+  CHECK_THROWS_WITH(chibi::io::read_skeleton_string<double>("bone a b\n", "f.skel"), doctest::Contains("unknown keyword 'bone' (f.skel line 1)"));
+  CHECK_THROWS_WITH(chibi::io::read_skeleton_string<double>("template robot\n", "f.skel"), doctest::Contains("unknown template 'robot'"));
+  CHECK_THROWS_WITH(chibi::io::read_skeleton_string<double>("joint a 0 0 0 - -\njoint a 0 1 0 a head\n", "f.skel"), doctest::Contains("defined twice"));
+  CHECK_THROWS_WITH(chibi::io::read_skeleton_string<double>("", "f.skel"), doctest::Contains("defines no joints"));
+  CHECK_THROWS_WITH(chibi::io::read_skeleton_string<double>("joint a 0 0 0 - -\njoint b 0 0 0 a head\n", "f.skel"), doctest::Contains("zero length"));
+  CHECK_THROWS_AS(chibi::io::read_skeleton<double>("/nonexistent/dir/x.skel"), Error);
 }
 
 TEST_CASE("TGF: elephant.tgf maps onto the human template") {
   CHIBI_REQUIRE_MESH(path, "elephant.tgf");
-  const auto s = read_skeleton<double>(path);
+  const auto s = chibi::io::read_skeleton<double>(path);
   CHECK(s.joint_count() == 25);
   // Independent facts from the file: joint 1 is the root, 7 the highest (head top), 4 the arms' branch.
   CHECK(s.joints[std::size_t(s.at("pelvis"))].position(1) == doctest::Approx(28.650100708));
@@ -245,21 +245,21 @@ TEST_CASE("TGF: elephant.tgf maps onto the human template") {
 
 TEST_CASE("TGF: ambiguous or broken files say which joints could not be mapped") {
   // a chain with a single end: no feet, no arms
-  CHECK_THROWS_WITH(parse_tgf<double>("1 0 0 0\n2 0 1 0\n3 0 2 0\n#\n1 2\n2 3\n#\n", TemplateKind::human, "c.tgf"),
+  CHECK_THROWS_WITH(chibi::io::read_tgf_string<double>("1 0 0 0\n2 0 1 0\n3 0 2 0\n#\n1 2\n2 3\n#\n", TemplateKind::human, "c.tgf"),
                     doctest::Contains("end joints but the file has 1 (joints 3)"));
-  CHECK_THROWS_WITH(parse_tgf<double>("1 0 0 0\n2 0 1 x\n#\n", TemplateKind::human, "c.tgf"), doctest::Contains("c.tgf line 2"));
-  CHECK_THROWS_WITH(parse_tgf<double>("1 0 0 0\n2 0 1 0\n#\n1 9\n#\n", TemplateKind::human, "c.tgf"),
+  CHECK_THROWS_WITH(chibi::io::read_tgf_string<double>("1 0 0 0\n2 0 1 x\n#\n", TemplateKind::human, "c.tgf"), doctest::Contains("c.tgf line 2"));
+  CHECK_THROWS_WITH(chibi::io::read_tgf_string<double>("1 0 0 0\n2 0 1 0\n#\n1 9\n#\n", TemplateKind::human, "c.tgf"),
                     doctest::Contains("names an undefined joint (c.tgf line 4)"));
   // indices that are not integers a long holds (found by tools/fuzz.sh: 1e39 was cast to long)
-  CHECK_THROWS_WITH(parse_tgf<double>("1111111111111111111111111111111111111111 0 1 0\n#\n", TemplateKind::human, "c.tgf"),
+  CHECK_THROWS_WITH(chibi::io::read_tgf_string<double>("1111111111111111111111111111111111111111 0 1 0\n#\n", TemplateKind::human, "c.tgf"),
                     doctest::Contains("integer index (c.tgf line 1)"));
-  CHECK_THROWS_WITH(parse_tgf<double>("1 0 0 0\n2 0 1 0\n#\n1 2.5\n", TemplateKind::human, "c.tgf"),
+  CHECK_THROWS_WITH(chibi::io::read_tgf_string<double>("1 0 0 0\n2 0 1 0\n#\n1 2.5\n", TemplateKind::human, "c.tgf"),
                     doctest::Contains("joint indices (c.tgf line 4)"));
-  CHECK_THROWS_WITH(parse_tgf<double>("1 0 0 0\n2 0 1 0\n#\n1 1e300\n", TemplateKind::human, "c.tgf"),
+  CHECK_THROWS_WITH(chibi::io::read_tgf_string<double>("1 0 0 0\n2 0 1 0\n#\n1 1e300\n", TemplateKind::human, "c.tgf"),
                     doctest::Contains("joint indices (c.tgf line 4)"));
   // a human whose two arms sit on the same side
   const std::string same_side =
       "1 0 1 0\n2 0 2 0\n3 0 2.5 0\n4 0 3 0\n5 1 2 0\n6 2 2 0\n7 1 2.1 0\n8 2 2.1 0\n9 0.5 0.5 0\n10 0.5 0 0\n11 -0.5 0.5 0\n12 -0.5 0 0\n"
       "#\n1 2\n2 3\n3 4\n2 5\n5 6\n2 7\n7 8\n1 9\n9 10\n1 11\n11 12\n#\n";
-  CHECK_THROWS_WITH(parse_tgf<double>(same_side, TemplateKind::human, "s.tgf"), doctest::Contains("same side"));
+  CHECK_THROWS_WITH(chibi::io::read_tgf_string<double>(same_side, TemplateKind::human, "s.tgf"), doctest::Contains("same side"));
 }

@@ -32,7 +32,7 @@ TEST_CASE("elephant + elephant.tgf: the head keeps its size, the rest follows rh
   CHIBI_REQUIRE_MESH(tgf, "elephant.tgf");
   const auto file = io::read_mesh(obj);
   const MeshData<double> mesh{file.V, file.F};
-  const auto skel = read_skeleton<double>(tgf, TemplateKind::human);
+  const auto skel = chibi::io::read_skeleton<double>(tgf, TemplateKind::human);
   Stylizer<double> st(mesh, skel);
   CHECK((st.weights().rowwise().sum().array() - 1.0).abs().maxCoeff() < 1e-6);
   CHECK(st.weights().minCoeff() >= 0.0);

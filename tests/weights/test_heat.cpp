@@ -754,7 +754,7 @@ TEST_CASE("heat_weights: armadillo timing (43k vertices, human skeleton)") {
   check_partition_of_unity(res.W, 1e-12);
   CHECK(res.warnings.empty());
   const auto& st = res.stats;
-  MESSAGE("armadillo heat weights (ms): assemble " << st.assemble_ms << ", analyze " << st.analyze_ms
-          << ", visibility " << st.visibility_ms << ", factorize " << st.factorize_ms << ", solve " << st.solve_ms
-          << ", finish " << st.finish_ms << ", total " << st.total_ms);
+  MESSAGE("armadillo heat weights (ms): assemble " << st.timings_ms.at("assemble") << ", analyze " << st.timings_ms.at("analyze")
+          << ", visibility " << st.timings_ms.at("visibility") << ", factorize " << st.timings_ms.at("factorize") << ", solve " << st.timings_ms.at("solve")
+          << ", finish " << st.timings_ms.at("finish") << ", total " << st.timings_ms.at("total"));
 }

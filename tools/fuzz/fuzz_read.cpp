@@ -11,7 +11,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::string s(reinterpret_cast<const char*>(data + 1), size - 1);
   try {
     if (which >= 4) {
-      const auto sk = which == 4 ? chibi::parse_skeleton<double>(s, "f.skel") : chibi::parse_tgf<double>(s, chibi::TemplateKind::human);
+      const auto sk = which == 4 ? chibi::io::read_skeleton_string<double>(s, "f.skel") : chibi::io::read_tgf_string<double>(s, chibi::TemplateKind::human);
       sk.validate();
       return 0;
     }

@@ -26,9 +26,11 @@
 
 #include "chibi/embed/detail/pipeline.hpp"
 #include "chibi/error.hpp"
+#include "chibi/geometry/axis.hpp"
 #include "chibi/mesh/traits.hpp"
 #include "chibi/skeleton/skeleton.hpp"
 #include "chibi/skeleton/templates.hpp"
+#include "chibi/timings.hpp"
 
 #include <Eigen/Core>
 
@@ -42,57 +44,6 @@
 #include <vector>
 
 namespace chibi {
-
-/// @brief A signed coordinate axis.
-enum class Axis { pos_x, neg_x, pos_y, neg_y, pos_z, neg_z };
-
-/// @brief "+x", "-x", "+y", "-y", "+z", "-z".
-inline const char* to_string(Axis a) noexcept {
-  switch (a) {
-    case Axis::pos_x: return "+x";
-    case Axis::neg_x: return "-x";
-    case Axis::pos_y: return "+y";
-    case Axis::neg_y: return "-y";
-    case Axis::pos_z: return "+z";
-    case Axis::neg_z: return "-z";
-  }
-  return "+y";
-}
-
-/// @brief Parses "x", "+x", "-X", "+Y", ... (case-insensitive; no sign means +).
-inline std::optional<Axis> parse_axis(const std::string& s) {
-  if (s.empty() || s.size() > 2) return std::nullopt;
-  bool neg = false;
-  char c = s[0];
-  if (s.size() == 2) {
-    if (s[0] != '+' && s[0] != '-') return std::nullopt;
-    neg = s[0] == '-';
-    c = s[1];
-  }
-  switch (c) {
-    case 'x': case 'X': return neg ? Axis::neg_x : Axis::pos_x;
-    case 'y': case 'Y': return neg ? Axis::neg_y : Axis::pos_y;
-    case 'z': case 'Z': return neg ? Axis::neg_z : Axis::pos_z;
-    default: return std::nullopt;
-  }
-}
-
-/// @brief The unit vector of an axis.
-template <class Scalar = double>
-Vec3<Scalar> axis_vector(Axis a) {
-  const int i = static_cast<int>(a) / 2;
-  Vec3<Scalar> v = Vec3<Scalar>::Zero();
-  v[i] = static_cast<int>(a) % 2 ? Scalar(-1) : Scalar(1);
-  return v;
-}
-
-/// @brief Which template embed() fits: one of the two, or whichever the shape is.
-enum class EmbedTemplate { automatic, human, quadruped };
-
-/// @brief "automatic", "human", "quadruped".
-inline const char* to_string(EmbedTemplate t) noexcept {
-  return t == EmbedTemplate::human ? "human" : (t == EmbedTemplate::quadruped ? "quadruped" : "automatic");
-}
 
 /// @brief Whether a quadruped gets the template's "tail" joint.
 enum class TailMode { automatic, on, off };
@@ -109,15 +60,6 @@ struct EmbedOptions {
   bool symmetrize = true;           ///< on a mirror-symmetric mesh, mirror the left/right joints onto each other
 };
 
-/// @brief Wall-clock seconds spent in each stage of embed().
-struct EmbedTimings {
-  double winding_tree = 0;  ///< building the winding-number hierarchy
-  double voxelize = 0;      ///< inside/outside per cell, distance transform, solid graph
-  double skeleton = 0;      ///< curve skeleton and its tree
-  double fit = 0;           ///< template choice, joint placement, checks
-  double total = 0;
-};
-
 /// @brief The result of embed(): the skeleton and how it was found.
 template <class Scalar>
 struct EmbedResult {
@@ -131,7 +73,9 @@ struct EmbedResult {
   double symmetry = 0;               ///< fraction of the solid that mirrors onto itself about the body's plane
   bool symmetrized = false;          ///< the left/right joints were mirrored onto each other
   std::vector<std::string> warnings;
-  EmbedTimings timings;
+  /// ms: winding_tree (the winding-number hierarchy), voxelize (inside/outside, distance
+  /// transform, solid graph), skeleton (curve skeleton), fit (template choice, joints, checks), total
+  Timings timings_ms;
   std::array<int, 3> grid{{0, 0, 0}};  ///< voxel grid size
   std::size_t solid_cells = 0;       ///< inside cells
   std::size_t ambiguous_cells = 0;   ///< cells whose winding number the tree evaluated (holes)
@@ -161,7 +105,7 @@ inline Eigen::Matrix3d embed_frame(Axis up, std::optional<Axis> front) {
 }
 
 template <class Scalar>
-EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, int kind, const EmbedOptions<Scalar>& opts) {
+EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, TemplateKind kind, const EmbedOptions<Scalar>& opts) {
   const auto t0 = std::chrono::steady_clock::now();
   const char* fn = "embed";
   if (mesh.V.rows() == 0 || mesh.F.rows() == 0)
@@ -203,7 +147,7 @@ EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, int kind, const Emb
   const EmbedOutcome o = run_embedding(V, F, job);
 
   EmbedResult<Scalar> r;
-  const Skeleton<double> tmpl = o.kind == 1 ? tmpl_h : quadruped_template<double>(o.tail);
+  const Skeleton<double> tmpl = o.kind == TemplateKind::human ? tmpl_h : quadruped_template<double>(o.tail);
   Skeleton<Scalar> sk = tmpl.template cast<Scalar>();
   for (auto& j : sk.joints) {
     Eigen::Vector3d p = Eigen::Vector3d::Zero();
@@ -213,7 +157,7 @@ EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, int kind, const Emb
   }
   sk.validate();
   r.skeleton = sk;
-  r.chosen = o.kind == 1 ? TemplateKind::human : TemplateKind::quadruped;
+  r.chosen = o.kind;
   r.why = o.why;
   r.up = axis_vector<Scalar>(opts.up);
   r.front = (R.transpose() * o.front).template cast<Scalar>();
@@ -224,47 +168,41 @@ EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, int kind, const Emb
   r.symmetry = o.symmetry;
   r.symmetrized = o.symmetrized;
   r.warnings = o.warnings;
-  r.timings.winding_tree = o.t_tree;
-  r.timings.voxelize = o.t_voxels;
-  r.timings.skeleton = o.t_skeleton;
-  r.timings.fit = o.t_fit;
+  r.timings_ms["winding_tree"] = o.t_tree;
+  r.timings_ms["voxelize"] = o.t_voxels;
+  r.timings_ms["skeleton"] = o.t_skeleton;
+  r.timings_ms["fit"] = o.t_fit;
   r.grid = o.grid;
   r.solid_cells = o.solid_cells;
   r.ambiguous_cells = o.ambiguous_cells;
   r.pieces = o.pieces;
   r.leaves = o.leaves;
-  r.timings.total = embed_seconds_since(t0);
+  r.timings_ms["total"] = elapsed_ms(t0);
   return r;
 }
 
 }  // namespace detail
 
 /// @brief Embeds the human or quadruped template into a mesh (see the file comment).
-/// @tparam Scalar float or double
+/// @tparam M any adapted mesh (see mesh/traits.hpp); Scalar its scalar type
 /// @param[in] mesh #V by 3 positions, #F by 3 triangles; may be open, have several pieces or
 ///            overlap itself (inside is where the generalized winding number exceeds 1/2)
-/// @param[in] kind the template, or automatic to choose from the shape (EmbedResult::why says why)
+/// @param[in] kind human, quadruped, or automatic to choose from the shape (EmbedResult::why says why)
 /// @param[in] opts up axis, optional front axis, joint hints, tail, resolution, symmetrization
 /// @return the skeleton (exactly the joints, parents and labels of human_template() or
 ///         quadruped_template(tail)) in mesh coordinates, with the frame, diagnostics and timings
 /// @throws chibi::InvalidInput (invalid_mesh) for an empty mesh, an index out of range or a
-///         non-finite vertex; (invalid_argument) for a resolution out of [32, 256], a front axis
-///         not perpendicular to up, or a hint naming no template joint.
+///         non-finite vertex; (invalid_argument) for TemplateKind::custom, a resolution out of
+///         [32, 256], a front axis not perpendicular to up, or a hint naming no template joint.
 /// @throws chibi::Error (embedding_failed) when no trustworthy embedding is found (no plausible
 ///         layout, a joint outside the mesh, absurd proportions); the message says what to try.
-template <class Scalar>
-EmbedResult<Scalar> embed(const MeshData<Scalar>& mesh, EmbedTemplate kind = EmbedTemplate::automatic,
-                          const EmbedOptions<Scalar>& opts = {}) {
-  return detail::embed_impl(mesh, kind == EmbedTemplate::automatic ? 0 : (kind == EmbedTemplate::human ? 1 : 2), opts);
-}
-
-/// @brief embed() with a TemplateKind (human or quadruped).
-/// @throws chibi::InvalidInput (invalid_argument) for TemplateKind::custom, plus embed()'s.
-template <class Scalar>
-EmbedResult<Scalar> embed(const MeshData<Scalar>& mesh, TemplateKind kind, const EmbedOptions<Scalar>& opts = {}) {
+template <class M, class Scalar = mesh_scalar_t<M>>
+EmbedResult<Scalar> embed(const M& mesh, TemplateKind kind = TemplateKind::automatic, const EmbedOptions<Scalar>& opts = {}) {
   if (kind == TemplateKind::custom)
-    detail::fail(ErrorCode::invalid_argument, "embed", "TemplateKind::custom is not a template to embed (use human or quadruped, or EmbedTemplate::automatic)");
-  return embed(mesh, kind == TemplateKind::human ? EmbedTemplate::human : EmbedTemplate::quadruped, opts);
+    fail(ErrorCode::invalid_argument, "embed",
+         "TemplateKind::custom is not a template to embed (use human, quadruped or automatic)");
+  if constexpr (std::is_same_v<M, MeshData<Scalar>>) return detail::embed_impl(mesh, kind, opts);
+  else return detail::embed_impl(to_mesh_data<Scalar>(mesh), kind, opts);
 }
 
 /// @brief A multi-line text report of an embedding: template and why, frame, warnings, timings,
@@ -278,8 +216,9 @@ std::string embed_report(const EmbedResult<Scalar>& r) {
   os << "quality " << r.quality << "  cost " << r.cost << "  symmetry " << r.symmetry << (r.symmetrized ? " (mirrored)" : "") << "\n";
   os << "grid " << r.grid[0] << "x" << r.grid[1] << "x" << r.grid[2] << "  solid " << r.solid_cells << "  ambiguous " << r.ambiguous_cells
      << "  pieces " << r.pieces << "  leaves " << r.leaves << "\n";
-  os << "seconds: tree " << r.timings.winding_tree << "  voxels " << r.timings.voxelize << "  skeleton " << r.timings.skeleton
-     << "  fit " << r.timings.fit << "  total " << r.timings.total << "\n";
+  os << "ms:";
+  for (const auto& [stage, ms] : r.timings_ms) os << " " << stage << " " << ms;
+  os << "\n";
   for (const auto& w : r.warnings) os << "warning: " << w << "\n";
   for (const auto& j : r.skeleton.joints) os << j.name << " " << j.position.x() << " " << j.position.y() << " " << j.position.z() << "\n";
   return os.str();

@@ -17,6 +17,7 @@
 #include "chibi/error.hpp"
 #include "chibi/geometry/union_find.hpp"
 #include "chibi/mesh/traits.hpp"
+#include "chibi/timings.hpp"
 
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
@@ -205,8 +206,8 @@ class EnergySystem {
     dirty_ = false;
     for (auto& t : terms_) t.term->clear_matrix_changed();
     const auto t2 = std::chrono::steady_clock::now();
-    assemble_ms_ = std::chrono::duration<double, std::milli>(t1 - t0).count();
-    factorize_ms_ = std::chrono::duration<double, std::milli>(t2 - t1).count();
+    timings_ms_["assemble"] = std::chrono::duration<double, std::milli>(t1 - t0).count();
+    timings_ms_["factorize"] = std::chrono::duration<double, std::milli>(t2 - t1).count();
   }
 
   /// @brief The right-hand side (#V by 3) of the current targets.
@@ -291,8 +292,8 @@ class EnergySystem {
     }
     if (!X.allFinite()) detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "the solution has non-finite values");
     const auto t2 = std::chrono::steady_clock::now();
-    rhs_ms_ = std::chrono::duration<double, std::milli>(t1 - t0).count();
-    solve_ms_ = std::chrono::duration<double, std::milli>(t2 - t1).count();
+    timings_ms_["rhs"] = std::chrono::duration<double, std::milli>(t1 - t0).count();
+    timings_ms_["solve"] = std::chrono::duration<double, std::milli>(t2 - t1).count();
   }
 
   /// @brief The total weighted energy at X.
@@ -304,10 +305,8 @@ class EnergySystem {
 
   /// @brief The assembled matrix (after factorize; iterative: only the terms without apply).
   const SparseMatrix& matrix() const { return A_; }
-  double assemble_ms() const { return assemble_ms_; }
-  double factorize_ms() const { return factorize_ms_; }
-  double rhs_ms() const { return rhs_ms_; }
-  double solve_ms() const { return solve_ms_; }
+  /// @brief ms of the last factorize() (assemble, factorize) and solve (rhs, solve).
+  const Timings& timings_ms() const { return timings_ms_; }
   int iterations() const { return iterations_; }
 
  private:
@@ -378,7 +377,7 @@ class EnergySystem {
   solver::BlockCgWorkspace<Positions<Scalar>> cg_work_;
   solver::OneRingCgWorkspace<Scalar> ring_work_;
   Eigen::SimplicialLDLT<SparseMatrix> ldlt_;
-  double assemble_ms_ = 0, factorize_ms_ = 0, rhs_ms_ = 0, solve_ms_ = 0;
+  Timings timings_ms_{{"assemble", 0.0}, {"factorize", 0.0}, {"rhs", 0.0}, {"solve", 0.0}};
   int iterations_ = 0;
 };
 

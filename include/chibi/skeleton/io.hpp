@@ -48,83 +48,6 @@ inline std::vector<std::string> split_ws(const std::string& line) {
 
 }  // namespace detail
 
-/// @brief Parses chibi's skeleton format from text. `source` names the file in messages.
-/// @throws chibi::Error (parse_error) naming the line for unknown keywords, bad numbers, unknown
-///         parents or labels; (invalid_skeleton) if the result is not a valid skeleton.
-template <class Scalar = double>
-Skeleton<Scalar> parse_skeleton(const std::string& text, const std::string& source = "<string>") {
-  const char* fn = "read_skeleton";
-  Skeleton<Scalar> s;
-  std::istringstream in(text);
-  std::string line;
-  int ln = 0;
-  while (std::getline(in, line)) {
-    ++ln;
-    const auto hash = line.find('#');
-    if (hash != std::string::npos) line.erase(hash);
-    const auto t = detail::split_ws(line);
-    if (t.empty()) continue;
-    if (t[0] == "template") {
-      if (t.size() != 2) detail::fail(ErrorCode::parse_error, fn, "expected 'template human|quadruped|custom' (", source, " line ", ln, ")");
-      if (t[1] == "human") s.kind = TemplateKind::human;
-      else if (t[1] == "quadruped") s.kind = TemplateKind::quadruped;
-      else if (t[1] == "custom") s.kind = TemplateKind::custom;
-      else detail::fail(ErrorCode::parse_error, fn, "unknown template '", t[1], "' (", source, " line ", ln, ")");
-    } else if (t[0] == "joint") {
-      if (t.size() != 7)
-        detail::fail(ErrorCode::parse_error, fn, "expected 'joint NAME X Y Z PARENT LABEL' with 7 fields, got ", t.size(), " (", source, " line ", ln, ")");
-      Vec3<Scalar> p;
-      for (int k = 0; k < 3; ++k)
-        if (!chibi::io::parse_number(t[static_cast<std::size_t>(2 + k)], p(k)))
-          detail::fail(ErrorCode::parse_error, fn, "bad coordinate '", t[static_cast<std::size_t>(2 + k)], "' (", source, " line ", ln, ")");
-      if (s.find(t[1]) >= 0) detail::fail(ErrorCode::parse_error, fn, "joint '", t[1], "' defined twice (", source, " line ", ln, ")");
-      int parent = -1;
-      BoneLabel label = BoneLabel::other;
-      if (t[5] != "-") {
-        parent = s.find(t[5]);
-        if (parent < 0)
-          detail::fail(ErrorCode::parse_error, fn, "parent '", t[5], "' of joint '", t[1], "' is not defined before it (", source, " line ", ln, ")");
-        const auto l = parse_label(t[6]);
-        if (!l) detail::fail(ErrorCode::parse_error, fn, "unknown label '", t[6], "' (", source, " line ", ln, "; expected head, neck, body, shoulder, hand, feet or other)");
-        label = *l;
-      }
-      s.add(t[1], p, parent, label);
-    } else {
-      detail::fail(ErrorCode::parse_error, fn, "unknown keyword '", t[0], "' (", source, " line ", ln, ")");
-    }
-  }
-  if (s.joints.empty()) detail::fail(ErrorCode::parse_error, fn, source, " defines no joints");
-  s.validate();
-  return s;
-}
-
-/// @brief Writes a skeleton in chibi's format (parents are written before children).
-template <class Scalar>
-std::string format_skeleton(const Skeleton<Scalar>& s0) {
-  Skeleton<Scalar> s = s0;
-  bool ordered = true;
-  for (std::size_t i = 0; i < s.joints.size(); ++i) ordered = ordered && s.joints[i].parent < static_cast<int>(i);
-  if (!ordered) sort_topologically(s);  // keep the caller's order when it already lists parents first
-  std::ostringstream os;
-  os.precision(9);
-  os << "# chibi skeleton: joint NAME X Y Z PARENT LABEL (LABEL is that of the bone PARENT -> NAME)\n";
-  os << "template " << to_string(s.kind) << "\n";
-  for (const auto& j : s.joints) {
-    os << "joint " << j.name << ' ' << j.position(0) << ' ' << j.position(1) << ' ' << j.position(2) << ' ';
-    if (j.parent < 0) os << "- -\n";
-    else os << s.joints[static_cast<std::size_t>(j.parent)].name << ' ' << to_string(j.label) << "\n";
-  }
-  return os.str();
-}
-
-
-/// @brief Writes a skeleton file in chibi's format, atomically.
-/// @throws chibi::Error (io_error) if the file cannot be written.
-template <class Scalar>
-void write_skeleton(const std::filesystem::path& path, const Skeleton<Scalar>& s) {
-  chibi::io::write_file_atomic(path, format_skeleton(s), "write_skeleton");
-}
-
 /// @brief Maps an unnamed, unlabelled joint tree onto the human or quadruped template.
 ///
 /// Rules (up = +Y unless given): leaves are found; human: the highest leaf is the head, the two
@@ -345,10 +268,90 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
   return s;
 }
 
+
+namespace io {
+
+/// @brief Parses chibi's skeleton format from text. `source` names the file in messages.
+/// @throws chibi::Error (parse_error) naming the line for unknown keywords, bad numbers, unknown
+///         parents or labels; (invalid_skeleton) if the result is not a valid skeleton.
+template <class Scalar = double>
+Skeleton<Scalar> read_skeleton_string(const std::string& text, const std::string& source = "<string>") {
+  const char* fn = "read_skeleton";
+  Skeleton<Scalar> s;
+  std::istringstream in(text);
+  std::string line;
+  int ln = 0;
+  while (std::getline(in, line)) {
+    ++ln;
+    const auto hash = line.find('#');
+    if (hash != std::string::npos) line.erase(hash);
+    const auto t = detail::split_ws(line);
+    if (t.empty()) continue;
+    if (t[0] == "template") {
+      if (t.size() != 2) detail::fail(ErrorCode::parse_error, fn, "expected 'template human|quadruped|custom' (", source, " line ", ln, ")");
+      if (t[1] == "human") s.kind = TemplateKind::human;
+      else if (t[1] == "quadruped") s.kind = TemplateKind::quadruped;
+      else if (t[1] == "custom") s.kind = TemplateKind::custom;
+      else detail::fail(ErrorCode::parse_error, fn, "unknown template '", t[1], "' (", source, " line ", ln, ")");
+    } else if (t[0] == "joint") {
+      if (t.size() != 7)
+        detail::fail(ErrorCode::parse_error, fn, "expected 'joint NAME X Y Z PARENT LABEL' with 7 fields, got ", t.size(), " (", source, " line ", ln, ")");
+      Vec3<Scalar> p;
+      for (int k = 0; k < 3; ++k)
+        if (!chibi::io::parse_number(t[static_cast<std::size_t>(2 + k)], p(k)))
+          detail::fail(ErrorCode::parse_error, fn, "bad coordinate '", t[static_cast<std::size_t>(2 + k)], "' (", source, " line ", ln, ")");
+      if (s.find(t[1]) >= 0) detail::fail(ErrorCode::parse_error, fn, "joint '", t[1], "' defined twice (", source, " line ", ln, ")");
+      int parent = -1;
+      BoneLabel label = BoneLabel::other;
+      if (t[5] != "-") {
+        parent = s.find(t[5]);
+        if (parent < 0)
+          detail::fail(ErrorCode::parse_error, fn, "parent '", t[5], "' of joint '", t[1], "' is not defined before it (", source, " line ", ln, ")");
+        const auto l = parse_label(t[6]);
+        if (!l) detail::fail(ErrorCode::parse_error, fn, "unknown label '", t[6], "' (", source, " line ", ln, "; expected head, neck, body, shoulder, hand, feet or other)");
+        label = *l;
+      }
+      s.add(t[1], p, parent, label);
+    } else {
+      detail::fail(ErrorCode::parse_error, fn, "unknown keyword '", t[0], "' (", source, " line ", ln, ")");
+    }
+  }
+  if (s.joints.empty()) detail::fail(ErrorCode::parse_error, fn, source, " defines no joints");
+  s.validate();
+  return s;
+}
+
+/// @brief Writes a skeleton in chibi's format (parents are written before children).
+template <class Scalar>
+std::string write_skeleton_string(const Skeleton<Scalar>& s0) {
+  Skeleton<Scalar> s = s0;
+  bool ordered = true;
+  for (std::size_t i = 0; i < s.joints.size(); ++i) ordered = ordered && s.joints[i].parent < static_cast<int>(i);
+  if (!ordered) sort_topologically(s);  // keep the caller's order when it already lists parents first
+  std::ostringstream os;
+  os.precision(9);
+  os << "# chibi skeleton: joint NAME X Y Z PARENT LABEL (LABEL is that of the bone PARENT -> NAME)\n";
+  os << "template " << to_string(s.kind) << "\n";
+  for (const auto& j : s.joints) {
+    os << "joint " << j.name << ' ' << j.position(0) << ' ' << j.position(1) << ' ' << j.position(2) << ' ';
+    if (j.parent < 0) os << "- -\n";
+    else os << s.joints[static_cast<std::size_t>(j.parent)].name << ' ' << to_string(j.label) << "\n";
+  }
+  return os.str();
+}
+
+
+/// @brief Writes a skeleton file in chibi's format, atomically.
+/// @throws chibi::Error (io_error) if the file cannot be written.
+template <class Scalar>
+void write_skeleton(const std::filesystem::path& path, const Skeleton<Scalar>& s) {
+  chibi::io::write_file_atomic(path, write_skeleton_string(s), "write_skeleton");
+}
+
 /// @brief Parses TGF text and maps it onto a template (see map_to_template).
 /// @throws chibi::Error (parse_error) naming the line; (invalid_skeleton) if it cannot be mapped.
 template <class Scalar = double>
-Skeleton<Scalar> parse_tgf(const std::string& text, TemplateKind kind = TemplateKind::human,
+Skeleton<Scalar> read_tgf_string(const std::string& text, TemplateKind kind = TemplateKind::human,
                            const std::string& source = "<string>", const Vec3<Scalar>& up = Vec3<Scalar>::UnitY()) {
   const char* fn = "read_tgf";
   std::istringstream in(text);
@@ -410,8 +413,9 @@ Skeleton<Scalar> read_skeleton(const std::filesystem::path& path, TemplateKind k
   const std::string text = detail::read_text_file(path, "read_skeleton");
   auto ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (ext == ".tgf") return parse_tgf<Scalar>(text, kind, path.string(), up);
-  return parse_skeleton<Scalar>(text, path.string());
+  if (ext == ".tgf") return read_tgf_string<Scalar>(text, kind, path.string(), up);
+  return read_skeleton_string<Scalar>(text, path.string());
 }
 
+}  // namespace io
 }  // namespace chibi

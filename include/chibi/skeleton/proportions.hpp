@@ -21,6 +21,7 @@
 ///  - Bones keep their directions; joints are placed by walking the tree from the root; then the
 ///    skeleton is translated along the up axis so the lowest foot joint keeps its height.
 
+#include "chibi/geometry/axis.hpp"
 #include "chibi/skeleton/skeleton.hpp"
 
 #include <array>
@@ -52,7 +53,7 @@ struct ProportionParams {
        std::numeric_limits<Scalar>::quiet_NaN(), std::numeric_limits<Scalar>::quiet_NaN(),
        std::numeric_limits<Scalar>::quiet_NaN(), std::numeric_limits<Scalar>::quiet_NaN(),
        std::numeric_limits<Scalar>::quiet_NaN()}};
-  Vec3<Scalar> up = Vec3<Scalar>::UnitY();   ///< for keeping the feet on the ground
+  Axis up = Axis::pos_y;                     ///< for keeping the feet on the ground
 };
 
 /// @brief The deformed skeleton and everything the skinning needs about it.
@@ -177,8 +178,6 @@ SkeletonDeformation<Scalar> deform_skeleton(const Skeleton<Scalar>& s, const Pro
     detail::fail(ErrorCode::invalid_argument, fn, "body-to-leg ratio rho_BF must be a number > 0 (got ", rho_bf, ")");
   if (params.shoulder_head_ratio && (!std::isfinite(delta) || !(delta > Scalar(0))))
     detail::fail(ErrorCode::invalid_argument, fn, "shoulder-to-head ratio delta_BH must be a number > 0 (got ", delta, ")");
-  if (!params.up.allFinite() || !(params.up.norm() > Scalar(0)))
-    detail::fail(ErrorCode::invalid_argument, fn, "the up axis must be a finite non-zero vector");
   if (rho_h < Scalar(1.5) || rho_h > Scalar(5))
     out.warnings.push_back(detail::cat("head ratio ", rho_h, " is outside the usual range [1.5, 5]"));
   if (params.body_leg_ratio && (rho_bf < Scalar(0.5) || rho_bf > Scalar(1.5)))
@@ -244,7 +243,7 @@ SkeletonDeformation<Scalar> deform_skeleton(const Skeleton<Scalar>& s, const Pro
         d.joints[static_cast<std::size_t>(jt.parent)].position + dir * (f[static_cast<std::size_t>(j)] * L[static_cast<std::size_t>(j)]);
   }
   // keep the lowest foot joint's height
-  const Vec3<Scalar> up = params.up.normalized();
+  const Vec3<Scalar> up = axis_vector<Scalar>(params.up);
   Scalar low_in = std::numeric_limits<Scalar>::max(), low_out = std::numeric_limits<Scalar>::max();
   for (std::size_t j = 0; j < n; ++j)
     if (s.joints[j].parent >= 0 && s.joints[j].label == BoneLabel::feet) {

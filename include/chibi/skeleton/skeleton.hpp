@@ -26,7 +26,12 @@ enum class BoneLabel { head, neck, body, shoulder, hand, feet, other };
 enum class Side { center, left, right };
 
 /// @brief The skeleton templates of Fig. 3.
-enum class TemplateKind { human, quadruped, custom };
+enum class TemplateKind {
+  human,      ///< Fig. 3a
+  quadruped,  ///< Fig. 3b
+  custom,     ///< a user's own skeleton (labels only)
+  automatic   ///< a request to embed(): human or quadruped, whichever fits the shape
+};
 
 /// @brief "head", "neck", "body", "shoulder", "hand", "feet", "other".
 inline const char* to_string(BoneLabel l) noexcept {
@@ -59,6 +64,7 @@ inline const char* to_string(TemplateKind t) noexcept {
     case TemplateKind::human: return "human";
     case TemplateKind::quadruped: return "quadruped";
     case TemplateKind::custom: return "custom";
+    case TemplateKind::automatic: return "automatic";
   }
   return "custom";
 }

@@ -2,6 +2,8 @@
 /// @file weights/bone_weights.hpp
 /// @brief The bone weights type and the options and statistics of heat_weights (weights/heat.hpp).
 
+#include "chibi/timings.hpp"
+
 #include <Eigen/Core>
 
 #include <string>
@@ -39,13 +41,11 @@ struct HeatWeightsStats {
   int components = 0;                     ///< connected components (vertices in no face count as one each)
   int fallback_components = 0;            ///< components that saw no bone (nearest bone used)
   int fallback_rows = 0;                  ///< rows all zero after clamping (nearest bone used)
-  double assemble_ms = 0;    ///< cotangents, areas, sparse matrix, components, right-hand sides
-  double visibility_ms = 0;  ///< AABB build + nearest visible bone of every vertex
-  double analyze_ms = 0;     ///< fill-reducing ordering (AMD) + symbolic factorization
-  double factorize_ms = 0;   ///< numeric sparse LDL^T
-  double solve_ms = 0;       ///< all #bones right-hand sides at once
-  double finish_ms = 0;      ///< clamping, normalisation, fallbacks
-  double total_ms = 0;       ///< the whole call (wall clock)
+  /// ms: assemble (cotangents, areas, sparse matrix, components, right-hand sides), visibility
+  /// (AABB build + nearest visible bone of every vertex), analyze (AMD ordering + symbolic
+  /// factorization), factorize (numeric sparse LDL^T), solve (all bones at once), finish
+  /// (clamping, normalisation, fallbacks), total (the whole call)
+  Timings timings_ms;
 };
 
 /// @brief Bone weights: row i holds the weights of vertex i.

@@ -9,6 +9,7 @@
 #include "chibi/embed/detail/space.hpp"
 #include "chibi/error.hpp"
 #include "chibi/skeleton/skeleton.hpp"
+#include "chibi/timings.hpp"
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -26,7 +27,7 @@ namespace chibi::detail {
 
 /// @brief What the pipeline needs (canonical frame).
 struct EmbedJob {
-  int kind = 0;                                 ///< 0 automatic, 1 human, 2 quadruped
+  TemplateKind kind = TemplateKind::automatic;  ///< automatic, human or quadruped
   int tail = -1;                                ///< -1 automatic, 0 off, 1 on
   std::optional<Eigen::Vector3d> front;         ///< unit, horizontal; detected when empty
   std::vector<std::pair<std::string, Eigen::Vector3d>> hints;
@@ -36,7 +37,7 @@ struct EmbedJob {
 
 /// @brief What the pipeline found (canonical frame).
 struct EmbedOutcome {
-  int kind = 1;                                 ///< 1 human, 2 quadruped
+  TemplateKind kind = TemplateKind::human;      ///< human or quadruped
   bool tail = false;
   std::vector<std::pair<std::string, Eigen::Vector3d>> joints;
   std::string why, front_source;
@@ -44,15 +45,12 @@ struct EmbedOutcome {
   double quality = 0, cost = 0, symmetry = 0;
   bool symmetrized = false;
   std::vector<std::string> warnings;
-  double t_tree = 0, t_voxels = 0, t_skeleton = 0, t_fit = 0;
+  double t_tree = 0, t_voxels = 0, t_skeleton = 0, t_fit = 0;  // ms
   std::array<int, 3> grid{{0, 0, 0}};
   std::size_t solid_cells = 0, ambiguous_cells = 0, leaves = 0;
   int pieces = 0;
 };
 
-inline double embed_seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 /// @brief Snaps a horizontal unit vector to the nearest of +-X, +-Z when within 15 degrees.
 inline Eigen::Vector3d snap_horizontal(const Eigen::Vector3d& f) {
@@ -167,7 +165,7 @@ inline void symmetrize_joints(std::vector<std::pair<std::string, Eigen::Vector3d
 
 /// @brief What a refused embedding's message suggests.
 inline const char* embed_advice() {
-  return "; try another template (--template / EmbedTemplate), the right up axis (--up / EmbedOptions::up), "
+  return "; try another template (--template / TemplateKind), the right up axis (--up / EmbedOptions::up), "
          "a skeleton file (--skeleton), or joint hints for the parts that were missed (--hint name=x,y,z / EmbedOptions::hints)";
 }
 
@@ -187,12 +185,12 @@ inline std::string embed_reason(const std::string& msg) {
 
 /// @brief Fits template `kind` (1 human, 2 quadruped) to the prepared space and checks the result.
 /// @throws chibi::Error (embedding_failed) when the fit is not trustworthy.
-inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree, const EmbedJob& job, int kind, const HumanChoice& hc,
+inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree, const EmbedJob& job, TemplateKind kind, const HumanChoice& hc,
                          const QuadrupedChoice& qc, EmbedOutcome& out) {
   const double H = s.H;
   const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
   out.kind = kind;
-  if (kind == 1) {
+  if (kind == TemplateKind::human) {
     if (hc.head < 0 || !std::isfinite(hc.cost)) embed_fail("no two feet, two hands and a head were found in the shape's extremities", "human template");
     if (hc.cost > 8.0)
       embed_fail("the best human layout is implausible (cost " + std::to_string(hc.cost) + ")", "human template");
@@ -244,7 +242,7 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
     out.left = up.cross(front);
     out.joints = quadruped_joints(p, out.left);
   }
-  if (job.tail == 1 && kind == 2 && !out.tail) embed_fail("no tail was found", "quadruped template with tail");
+  if (job.tail == 1 && kind == TemplateKind::quadruped && !out.tail) embed_fail("no tail was found", "quadruped template with tail");
 
   // ---- hints: sided hints name the sides (swap left and right if they say so), then the user's
   // positions win
@@ -279,7 +277,7 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
         j.second = pos;
         found = true;
       }
-    if (!found) out.warnings.push_back("hint for '" + name + "' names no joint of the " + std::string(kind == 1 ? "human" : "quadruped") + " template; ignored");
+    if (!found) out.warnings.push_back("hint for '" + name + "' names no joint of the " + std::string(kind == TemplateKind::human ? "human" : "quadruped") + " template; ignored");
   }
 
   // ---- symmetry: on a mirror-symmetric solid, mirror the pairs onto each other
@@ -324,7 +322,7 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
           const double d = (c - j.second).squaredNorm();
           if (d < best && std::abs(tree(c)) > 0.5) { best = d; bp = c; }
         }
-    if (best == 1e300) embed_fail("joint '" + j.first + "' is outside the mesh and no inside point is near", kind == 1 ? "human template" : "quadruped template");
+    if (best == 1e300) embed_fail("joint '" + j.first + "' is outside the mesh and no inside point is near", kind == TemplateKind::human ? "human template" : "quadruped template");
     if (job.hints.empty() || (bp - j.second).norm() > 0) {
       bool hinted = false;
       for (const auto& hnt : job.hints) hinted = hinted || hnt.first == j.first;
@@ -335,13 +333,13 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
 
   // ---- sanity of the proportions
   auto P = [&](const std::string& n) { return joint_ref(out.joints, n); };
-  const char* kname = kind == 1 ? "human template" : "quadruped template";
+  const char* kname = kind == TemplateKind::human ? "human template" : "quadruped template";
   auto chain = [&](const std::string& a, const std::string& b, const std::string& c) { return (P(a) - P(b)).norm() + (P(b) - P(c)).norm(); };
   for (const auto& j : out.joints)
     for (const auto& k : out.joints)
       if (&j < &k && (j.second - k.second).norm() < 1e-6 * H)
         embed_fail("joints '" + j.first + "' and '" + k.first + "' coincide", kname);
-  if (kind == 1) {
+  if (kind == TemplateKind::human) {
     const double ll = chain("hip_l", "knee_l", "ankle_l"), lr = chain("hip_r", "knee_r", "ankle_r");
     const double al = chain("shoulder_l", "elbow_l", "wrist_l"), ar = chain("shoulder_r", "elbow_r", "wrist_r");
     if (std::min(ll, lr) < 0.05 * H) embed_fail("a leg is shorter than 5% of the height", kname);
@@ -381,18 +379,18 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
   EmbedOutcome out;
   auto t0 = clock::now();
   const geometry::WindingTree tree(V, F);
-  out.t_tree = embed_seconds_since(t0);
+  out.t_tree = elapsed_ms(t0);
   t0 = clock::now();
   EmbedSpace s;
   build_space_voxels(s, V, F, tree, job.resolution);
-  out.t_voxels = embed_seconds_since(t0);
+  out.t_voxels = elapsed_ms(t0);
   t0 = clock::now();
   const auto ext_hints = extremity_hints(job);
   std::vector<Eigen::Vector3d> tips;
   for (const auto& h : ext_hints) tips.push_back(h.second);
   build_space_skeleton(s, tips);
   s.hints = ext_hints;
-  out.t_skeleton = embed_seconds_since(t0);
+  out.t_skeleton = elapsed_ms(t0);
   out.grid = s.grid.n;
   out.ambiguous_cells = s.grid.ambiguous;
   out.solid_cells = s.sg.solid_total;
@@ -411,17 +409,17 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
   // automatic mode a template whose fit fails its checks gives way to the other
   HumanChoice hc;
   QuadrupedChoice qc;
-  if (job.kind != 2) hc = choose_human(s);
-  if (job.kind != 1) qc = choose_quadruped(s, job.tail);
+  if (job.kind != TemplateKind::quadruped) hc = choose_human(s);
+  if (job.kind != TemplateKind::human) qc = choose_quadruped(s, job.tail);
   auto spine_rise = [&](int a, int b) {  // |vertical| / length of the segment between two nodes
     if (a < 0 || b < 0) return 0.0;
     const Eigen::Vector3d d = s.node_pos(b) - s.node_pos(a);
     return d.norm() > 0 ? std::abs(d.y()) / d.norm() : 0.0;
   };
   auto degrees = [&](double rise) { return int(std::round(std::asin(std::min(1.0, rise)) * 57.2958)); };
-  std::vector<int> order;
+  std::vector<TemplateKind> order;
   std::string why_h, why_q;
-  if (job.kind == 0) {
+  if (job.kind == TemplateKind::automatic) {
     const bool human_ok = hc.head >= 0 && std::isfinite(hc.cost) &&
                           spine_rise(hc.pelvis, hc.hands_pinned ? hc.head : hc.chest) > 0.8;
     const bool quad_ok = qc.head >= 0 && std::isfinite(qc.cost) && spine_rise(qc.pelvis, qc.chest) < 0.7;
@@ -442,8 +440,9 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
     else wq << ", no human layout";
     why_h = wh.str();
     why_q = wq.str();
-    order.push_back(hcost <= qcost ? 1 : 2);
-    if ((order[0] == 1 && quad_ok) || (order[0] == 2 && human_ok)) order.push_back(3 - order[0]);
+    order.push_back(hcost <= qcost ? TemplateKind::human : TemplateKind::quadruped);
+    if (order[0] == TemplateKind::human && quad_ok) order.push_back(TemplateKind::quadruped);
+    if (order[0] == TemplateKind::quadruped && human_ok) order.push_back(TemplateKind::human);
   } else {
     order.push_back(job.kind);
     why_h = why_q = "requested";
@@ -462,9 +461,9 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
       first_failure = embed_reason(e.what());
       continue;
     }
-    attempt.why = order[i] == 1 ? why_h : why_q;
-    if (i > 0) attempt.why += " (the " + std::string(order[0] == 1 ? "human" : "quadruped") + " fit failed its checks: " + first_failure + ")";
-    attempt.t_fit = embed_seconds_since(t0);
+    attempt.why = order[i] == TemplateKind::human ? why_h : why_q;
+    if (i > 0) attempt.why += " (the " + std::string(to_string(order[0])) + " fit failed its checks: " + first_failure + ")";
+    attempt.t_fit = elapsed_ms(t0);
     return attempt;
   }
   return out;  // not reached

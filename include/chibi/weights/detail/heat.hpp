@@ -29,9 +29,6 @@
 
 namespace chibi::detail {
 
-inline double elapsed_ms(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 /// Distances of one vertex to every bone, and the extraction of bones in increasing distance.
 struct BoneDistances {
@@ -186,14 +183,14 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
     const double floor = 1e-8 * (mean > 0 ? mean : (diag > 0 ? diag * diag : 1.0));
     for (int i = 0; i < n; ++i) M(i) = std::max(M(i), floor);
   }
-  st.assemble_ms = elapsed_ms(t0);
+  st.timings_ms["assemble"] = elapsed_ms(t0);
 
   // --- fill-reducing ordering and symbolic factorization (the pattern only). (Running it on a
   //     thread of its own during the visibility tests was measured: no gain on 2 cores.)
   t0 = Clock::now();
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> solver;
   solver.analyzePattern(Amat);
-  st.analyze_ms = elapsed_ms(t0);
+  st.timings_ms["analyze"] = elapsed_ms(t0);
 
   // --- visibility: nearest visible bone(s) of every vertex -> H (without the mass) and p in R
   t0 = Clock::now();
@@ -211,7 +208,7 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
     }
   }, 0, threads);
   st.vertices_without_visible_bone = static_cast<int>((H.array() == 0).count());
-  st.visibility_ms = elapsed_ms(t0);
+  st.timings_ms["visibility"] = elapsed_ms(t0);
 
   // --- components that see no bone, then the heat terms M H on the diagonal and in R
   t0 = Clock::now();
@@ -280,7 +277,7 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
       if (mh != 0) R.row(i) *= mh;
     }
   }
-  st.assemble_ms += elapsed_ms(t0);
+  st.timings_ms["assemble"] += elapsed_ms(t0);
 
   // --- numeric factorization
   t0 = Clock::now();
@@ -288,7 +285,7 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
   if (solver.info() != Eigen::Success)
     fail(ErrorCode::solver_failure, fn, "factorization of the ", n, " by ", n, " heat matrix failed (",
          solver.info() == Eigen::NumericalIssue ? "numerical issue" : "invalid input", ")");
-  st.factorize_ms = elapsed_ms(t0);
+  st.timings_ms["factorize"] = elapsed_ms(t0);
 
   // --- solve all bones at once (columns split between threads: each column is independent)
   t0 = Clock::now();
@@ -302,7 +299,7 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
   }
   if (!W.allFinite())
     fail(ErrorCode::solver_failure, fn, "solving the heat system for ", nb, " bones produced non-finite values");
-  st.solve_ms = elapsed_ms(t0);
+  st.timings_ms["solve"] = elapsed_ms(t0);
   Eigen::MatrixXd().swap(R);
 
   // --- clamp, fall back, normalise
@@ -334,9 +331,9 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
       out.warnings.push_back(cat(fn, ": ", bad, " vertices (first ", first,
                                  ") had no weight left after clamping; each takes its nearest bone"));
   }
-  st.finish_ms = elapsed_ms(t0);
+  st.timings_ms["finish"] = elapsed_ms(t0);
   out.W = std::move(W);
-  st.total_ms = elapsed_ms(t_begin);
+  st.timings_ms["total"] = elapsed_ms(t_begin);
   return out;
 }
 
