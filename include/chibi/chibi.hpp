@@ -4,6 +4,7 @@
 /// weights -> energy -> solver -> stylize). Opt-in, not included here: chibi/samples/samples.hpp
 /// (built-in characters), chibi/render/ (pictures), chibi/mesh/glm.hpp (GLM adapter).
 #include "chibi/error.hpp"
+#include "chibi/timings.hpp"
 #include "chibi/geometry/aabb.hpp"
 #include "chibi/geometry/parallel.hpp"
 #include "chibi/geometry/segment.hpp"
@@ -26,8 +27,10 @@
 #include "chibi/weights/bone_weights.hpp"
 #include "chibi/weights/heat.hpp"
 #include "chibi/weights/joint.hpp"
+#include "chibi/weights/skin.hpp"
 #include "chibi/solver/block_cg.hpp"
 #include "chibi/solver/one_ring_cg.hpp"
 #include "chibi/energy/builder.hpp"
 #include "chibi/energy/terms.hpp"
+#include "chibi/energy/sd_energy.hpp"
 #include "chibi/stylize.hpp"

@@ -103,6 +103,26 @@ using chibi::fail;
 
 }  // namespace chibi
 // end chibi/error.hpp
+// begin chibi/timings.hpp
+/// @file timings.hpp
+/// @brief chibi's one shape for timings: stage name -> wall-clock milliseconds.
+
+#include <chrono>
+#include <map>
+#include <string>
+
+namespace chibi {
+
+/// @brief Wall-clock milliseconds per named stage (every report of chibi uses this shape).
+using Timings = std::map<std::string, double>;
+
+/// @brief Milliseconds since t0.
+inline double elapsed_ms(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace chibi
+// end chibi/timings.hpp
 // begin chibi/geometry/aabb.hpp
 /// @file geometry/aabb.hpp
 /// @brief A bounding-volume hierarchy (axis-aligned boxes) over the triangles of a mesh, with
@@ -8153,26 +8173,6 @@ inline QuadrupedPlacement place_quadruped(const EmbedSpace& s, const QuadrupedCh
 
 }  // namespace chibi::detail
 // end chibi/embed/detail/quadruped.hpp
-// begin chibi/timings.hpp
-/// @file timings.hpp
-/// @brief chibi's one shape for timings: stage name -> wall-clock milliseconds.
-
-#include <chrono>
-#include <map>
-#include <string>
-
-namespace chibi {
-
-/// @brief Wall-clock milliseconds per named stage (every report of chibi uses this shape).
-using Timings = std::map<std::string, double>;
-
-/// @brief Milliseconds since t0.
-inline double elapsed_ms(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
-
-}  // namespace chibi
-// end chibi/timings.hpp
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -9429,17 +9429,169 @@ void normalize_weights(Eigen::MatrixBase<Derived>& W) {
 // end chibi/weights/heat.hpp
 // begin chibi/weights/joint.hpp
 /// @file weights/joint.hpp
-/// @brief Joint weights (Eq. 5), emphasis along bones (Eq. 10), emphasis radii (Eq. 11) and the
-/// modified linear blend skinning of Eq. 4 (Shen et al. 2012, Sec. 3.3.1 and 3.3.4).
+/// @brief Joint weights (Eq. 5), emphasis along bones (Eq. 10) and emphasis radii (Eq. 11) of
+/// Shen et al. 2012, Sec. 3.3.1 and 3.3.4. The skinning of Eq. 4 that uses them: weights/skin.hpp.
 ///
 /// Conventions: bone b is skeleton.bones()[b], from joint a_b (parent) to b_b (child).
 /// W is #V by #bones (bone weights, rows sum to 1); E (joint weights) is #V by #bones in [0, 1].
+
+// begin chibi/weights/skin.hpp
+/// @file weights/skin.hpp
+/// @brief The modified linear blend skinning of Eq. 4 (Shen et al. 2012, Sec. 3.3.1), its one
+/// home: the kernel behind skin() and behind Stylizer's skinned positions v*.
 ///
 /// Decision (README): Eq. 4 is used in the form
 ///     v*_i = sum_j w_j(v_i) { a'_j + e_j(v_i) (b'_j - a'_j) + R_j (v_i - proj_j(v_i)) },
 /// which equals the printed form when e_j = t_j and is the only one that reproduces Fig. 7 with
-/// the emphasized joint weights of Eq. 10.
+/// the emphasized joint weights of Eq. 10. R_j is the radial scale of bone j (the paper: s_S for
+/// every bone but the head, 1 for the head).
+///
+/// Everything that does not depend on the deformed skeleton is computed once (Skinning's
+/// constructor): the rows [W, W o E] and, per group of bones sharing a radial scale, the offsets
+/// Q_g(i) = sum_{j in g} w_j(v_i) (v_i - proj_j(v_i)). A new deformed skeleton then costs one pass:
+///     v*_i = [W, W o E]_i [A'; D'] + sum_g R_g Q_g(i),   A' = joint a'_j per bone, D' = b'_j - a'_j.
 
+
+#include <Eigen/Core>
+
+#include <vector>
+
+namespace chibi {
+
+/// @brief Dense per-vertex, per-bone values (#V by #bones).
+template <class Scalar>
+using VertexBoneMatrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
+
+/// @brief One bone's term of Eq. 4 (and of Eq. 11 with radial = R_j (S_E r_j + 1)): the point at
+/// parameter e on the deformed bone [a2, b2] plus the scaled offset of the vertex from the bone.
+template <class Scalar>
+Vec3<Scalar> skinned_bone_point(const Vec3<Scalar>& a2, const Vec3<Scalar>& b2, Scalar e, Scalar radial, const Vec3<Scalar>& offset) {
+  return a2 + e * (b2 - a2) + radial * offset;
+}
+
+/// @brief Eq. 4 for one rest skeleton and its weights; apply() skins for any deformed skeleton.
+template <class Scalar>
+class Skinning {
+ public:
+  Skinning() = default;
+
+  /// @param[in] V #V by 3 rest positions; @param[in] rest the rest skeleton
+  /// @param[in] W #V by #bones bone weights; @param[in] E #V by #bones joint weights (Eq. 5 or 10)
+  /// @param[in] group per bone, the index of its radial-scale group (0 .. groups-1)
+  /// @throws chibi::InvalidInput on a shape mismatch or a group index out of range.
+  Skinning(const Positions<Scalar>& V, const Skeleton<Scalar>& rest, const VertexBoneMatrix<Scalar>& W,
+           const VertexBoneMatrix<Scalar>& E, const std::vector<int>& group)
+      : bones_(rest.bones()) {
+    const Eigen::Index nb = static_cast<Eigen::Index>(bones_.size());
+    if (W.rows() != V.rows() || W.cols() != nb || group.size() != bones_.size())
+      detail::fail(ErrorCode::invalid_argument, "skin", "shape mismatch: V ", V.rows(), ", W ", W.rows(), "x", W.cols(), ", groups ", group.size(),
+                   ", bones ", nb);
+    int groups = 0;
+    for (int g : group) {
+      if (g < 0 || g >= static_cast<int>(group.size()))
+        detail::fail(ErrorCode::invalid_argument, "skin", "radial group ", g, " out of range");
+      groups = std::max(groups, g + 1);
+    }
+    Q_.assign(static_cast<std::size_t>(groups), Positions<Scalar>::Zero(V.rows(), 3));
+    for (Eigen::Index b = 0; b < nb; ++b) {
+      const auto& bb = bones_[static_cast<std::size_t>(b)];
+      const Vec3<Scalar> a = rest.joints[static_cast<std::size_t>(bb.parent)].position;
+      const Vec3<Scalar> c = rest.joints[static_cast<std::size_t>(bb.child)].position;
+      auto& Q = Q_[static_cast<std::size_t>(group[static_cast<std::size_t>(b)])];
+      for (Eigen::Index i = 0; i < V.rows(); ++i) {
+        const Scalar w = W(i, b);
+        if (w == Scalar(0)) continue;
+        const Vec3<Scalar> v = V.row(i).transpose();
+        Q.row(i) += (w * (v - geometry::closest_point_on_segment(v, a, c).point)).transpose();
+      }
+    }
+    set_joint_weights(W, E);
+  }
+
+  /// @brief New joint weights (a changed stretch set, Eq. 10); the bone weights stay.
+  /// @throws chibi::InvalidInput on a shape mismatch.
+  void set_joint_weights(const VertexBoneMatrix<Scalar>& W, const VertexBoneMatrix<Scalar>& E) {
+    const Eigen::Index nb = static_cast<Eigen::Index>(bones_.size());
+    if (E.rows() != W.rows() || E.cols() != nb || W.cols() != nb)
+      detail::fail(ErrorCode::invalid_argument, "skin", "shape mismatch: W ", W.rows(), "x", W.cols(), ", E ", E.rows(), "x", E.cols(), ", bones ", nb);
+    WWE_.resize(W.rows(), 2 * nb);
+    WWE_.leftCols(nb) = W;
+    WWE_.rightCols(nb) = W.cwiseProduct(E);
+  }
+
+  /// @brief v* of Eq. 4 for the deformed skeleton (same joints as the rest one) and the radial
+  /// scale of every group, into `out` (#V by 3; its storage is re-used).
+  void apply(const Skeleton<Scalar>& deformed, const std::vector<Scalar>& group_scale, Positions<Scalar>& out) const {
+    const Eigen::Index nb = static_cast<Eigen::Index>(bones_.size()), n = WWE_.rows();
+    if (group_scale.size() != Q_.size())
+      detail::fail(ErrorCode::invalid_argument, "skin", "expected ", Q_.size(), " radial scales, got ", group_scale.size());
+    Eigen::Matrix<Scalar, Eigen::Dynamic, 3, Eigen::RowMajor> AD(2 * nb, 3);  // [A'; D']
+    for (Eigen::Index b = 0; b < nb; ++b) {
+      const auto& bb = bones_[static_cast<std::size_t>(b)];
+      const Vec3<Scalar> a = deformed.joints.at(static_cast<std::size_t>(bb.parent)).position;
+      const Vec3<Scalar> c = deformed.joints.at(static_cast<std::size_t>(bb.child)).position;
+      AD.row(b) = a.transpose();
+      AD.row(nb + b) = (c - a).transpose();
+    }
+    out.resize(n, 3);
+    geometry::parallel_blocks(n, [&](std::ptrdiff_t begin, std::ptrdiff_t end) {
+      for (Eigen::Index i = begin; i < end; ++i) {
+        const Scalar* w = WWE_.data() + i * 2 * nb;
+        const Scalar* ad = AD.data();
+        Scalar v0 = 0, v1 = 0, v2 = 0;
+        for (Eigen::Index k = 0; k < 2 * nb; ++k, ad += 3) {
+          v0 += w[k] * ad[0];
+          v1 += w[k] * ad[1];
+          v2 += w[k] * ad[2];
+        }
+        for (std::size_t g = 0; g < Q_.size(); ++g) {
+          v0 += group_scale[g] * Q_[g](i, 0);
+          v1 += group_scale[g] * Q_[g](i, 1);
+          v2 += group_scale[g] * Q_[g](i, 2);
+        }
+        out(i, 0) = v0;
+        out(i, 1) = v1;
+        out(i, 2) = v2;
+      }
+    });
+  }
+
+ private:
+  std::vector<Bone> bones_;
+  std::vector<Positions<Scalar>> Q_;                                             // per radial group
+  Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> WWE_;  // [W, W o E], #V by 2 #bones
+};
+
+/// @brief Skeleton-driven positions v* of Eq. 4 (second form, see the file comment).
+/// @param[in] V  #V by 3 original positions
+/// @param[in] s  original skeleton; @param[in] d deformed skeleton (same joints)
+/// @param[in] W  #V by #bones bone weights; @param[in] E #V by #bones joint weights
+/// @param[in] R  per-bone radial scale R_j (the paper: s_S for every bone but the head, 1 there)
+/// @return #V by 3 positions v*
+/// @throws chibi::InvalidInput on a shape mismatch.
+template <class Scalar>
+Positions<Scalar> skin(const Positions<Scalar>& V, const Skeleton<Scalar>& s, const Skeleton<Scalar>& d,
+                       const VertexBoneMatrix<Scalar>& W, const VertexBoneMatrix<Scalar>& E, const std::vector<Scalar>& R) {
+  const std::size_t nb = s.bones().size();
+  if (R.size() != nb || d.joints.size() != s.joints.size() || E.rows() != V.rows())
+    detail::fail(ErrorCode::invalid_argument, "skin", "shape mismatch: V ", V.rows(), ", W ", W.rows(), "x", W.cols(), ", E ", E.rows(), "x",
+                 E.cols(), ", R ", R.size(), ", bones ", nb);
+  // one radial group per distinct R value
+  std::vector<int> group(nb);
+  std::vector<Scalar> scale;
+  for (std::size_t b = 0; b < nb; ++b) {
+    std::size_t g = 0;
+    while (g < scale.size() && scale[g] != R[b]) ++g;
+    if (g == scale.size()) scale.push_back(R[b]);
+    group[b] = static_cast<int>(g);
+  }
+  Positions<Scalar> out;
+  Skinning<Scalar>(V, s, W, E, group).apply(d, scale, out);
+  return out;
+}
+
+}  // namespace chibi
+// end chibi/weights/skin.hpp
 
 #include <Eigen/Core>
 
@@ -9450,10 +9602,6 @@ void normalize_weights(Eigen::MatrixBase<Derived>& W) {
 #include <vector>
 
 namespace chibi {
-
-/// @brief Dense per-vertex, per-bone values (#V by #bones).
-template <class Scalar>
-using VertexBoneMatrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
 
 /// @brief Parameter t in [0, 1] of the closest point of segment [a, b] to p (t_j(v) of Eq. 5).
 template <class Scalar>
@@ -9556,39 +9704,6 @@ VertexBoneMatrix<Scalar> emphasis_radii(const Positions<Scalar>& V, const Skelet
       R(static_cast<Eigen::Index>(k), bj) = std::clamp((d[k] - dmin) / (dmax - dmin), Scalar(0), Scalar(1));
   }
   return R;
-}
-
-/// @brief Skeleton-driven positions v* of Eq. 4 (second form, see the file comment).
-/// @param[in] V  #V by 3 original positions
-/// @param[in] s  original skeleton; @param[in] d deformed skeleton (same joints)
-/// @param[in] W  #V by #bones bone weights; @param[in] E #V by #bones joint weights
-/// @param[in] R  per-bone radial scale R_j (the paper: s_S for every bone but the head, 1 there)
-/// @return #V by 3 positions v*
-template <class Scalar>
-Positions<Scalar> skin(const Positions<Scalar>& V, const Skeleton<Scalar>& s, const Skeleton<Scalar>& d,
-                       const VertexBoneMatrix<Scalar>& W, const VertexBoneMatrix<Scalar>& E, const std::vector<Scalar>& R) {
-  const auto bones = s.bones();
-  const Eigen::Index nb = static_cast<Eigen::Index>(bones.size());
-  if (W.rows() != V.rows() || W.cols() != nb || E.rows() != V.rows() || E.cols() != nb || R.size() != bones.size() ||
-      d.joints.size() != s.joints.size())
-    detail::fail(ErrorCode::invalid_argument, "skin", "shape mismatch: V ", V.rows(), ", W ", W.rows(), "x", W.cols(), ", E ", E.rows(), "x",
-                 E.cols(), ", R ", R.size(), ", bones ", nb);
-  Positions<Scalar> out = Positions<Scalar>::Zero(V.rows(), 3);
-  for (std::size_t b = 0; b < bones.size(); ++b) {
-    const Eigen::Index bj = static_cast<Eigen::Index>(b);
-    const Vec3<Scalar> a = s.joints[static_cast<std::size_t>(bones[b].parent)].position;
-    const Vec3<Scalar> c = s.joints[static_cast<std::size_t>(bones[b].child)].position;
-    const Vec3<Scalar> a2 = d.joints[static_cast<std::size_t>(bones[b].parent)].position;
-    const Vec3<Scalar> c2 = d.joints[static_cast<std::size_t>(bones[b].child)].position;
-    for (Eigen::Index i = 0; i < V.rows(); ++i) {
-      const Scalar w = W(i, bj);
-      if (w == Scalar(0)) continue;
-      const Vec3<Scalar> p = V.row(i).transpose();
-      const Vec3<Scalar> proj = geometry::closest_point_on_segment(p, a, c).point;
-      out.row(i) += (w * (a2 + E(i, bj) * (c2 - a2) + R[b] * (p - proj))).transpose();
-    }
-  }
-  return out;
 }
 
 }  // namespace chibi
@@ -10135,8 +10250,11 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
 /// @brief A small DSL for separable quadratic energies in V' (#V by 3), summed into one SPD system.
 ///
 /// Every term is a least-squares energy that writes its own normal equations: the #V by #V matrix
-/// (as Eigen triplets, or a sparse matrix, or as a matrix-free product) depending only on weights,
-/// marks and importance, and rows of the #V by 3 right-hand side depending on targets.
+/// as Eigen triplets (depending only on weights, marks and importance) and rows of the #V by 3
+/// right-hand side (depending on targets). EnergySystem gathers every term's triplets into one
+/// sparse matrix. As an optimization behind that interface, the iterative solver folds diagonal
+/// terms into one diagonal and applies terms that offer a matrix-free product (apply) instead of
+/// assembling them; the one-ring Laplacian plus diagonals gets a fused two-thread solver.
 /// EnergySystem sums weighted terms and keeps the solver state: when only targets change (a
 /// proportion slider), solve() assembles the new right-hand side and re-uses the factorization
 /// (direct) or warm-starts from the last solution (iterative), without rebuilding the matrix.
@@ -10172,20 +10290,6 @@ class EnergyTerm {
   /// @brief The energy at X (for reports and tests).
   virtual Scalar energy(const Positions<Scalar>& X) const = 0;
 
-  /// @brief This term's normal matrix (n by n) times `weight`. The default assembles add_matrix's
-  /// triplets (validating their indices); terms with many entries override it to assemble faster.
-  /// @throws chibi::SolverError if a triplet lies outside the system or is not finite.
-  virtual SparseMatrix matrix(Scalar weight, Eigen::Index n) const {
-    std::vector<Eigen::Triplet<Scalar>> trip;
-    add_matrix(weight, trip);
-    for (const auto& tr : trip)
-      if (tr.row() < 0 || tr.row() >= n || tr.col() < 0 || tr.col() >= n || !std::isfinite(tr.value()))
-        detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "a term wrote entry (", tr.row(), ", ", tr.col(), ") = ", tr.value(),
-                     " outside the ", n, " by ", n, " system or non-finite");
-    SparseMatrix M(n, n);
-    M.setFromTriplets(trip.begin(), trip.end());
-    return M;
-  }
 
   /// @brief True when the term implements the matrix-free product below (used by the iterative solver).
   virtual bool has_apply() const { return false; }
@@ -10221,6 +10325,32 @@ class EnergyTerm {
   bool matrix_changed_ = true;
 };
 
+template <class Scalar>
+class EnergySystem;
+
+/// @brief A term in an EnergySystem: its name, its weight (settable like a built-in's) and the
+/// term itself. Valid while the system lives; an empty handle (default) refers to nothing.
+template <class Scalar>
+class TermHandle {
+ public:
+  TermHandle() = default;
+  bool valid() const { return sys_ != nullptr; }
+  explicit operator bool() const { return valid(); }
+  std::size_t index() const { return index_; }
+  const std::string& name() const { return sys_->name(index_); }
+  Scalar weight() const { return sys_->weight(index_); }
+  /// @brief Changes the weight (the matrix is rebuilt at the next solve).
+  /// @throws chibi::InvalidInput if the weight is negative or not finite.
+  void set_weight(Scalar w) const { sys_->set_weight(index_, w); }
+  EnergyTerm<Scalar>& term() const { return sys_->term(index_); }
+
+ private:
+  friend class EnergySystem<Scalar>;
+  TermHandle(EnergySystem<Scalar>* sys, std::size_t index) : sys_(sys), index_(index) {}
+  EnergySystem<Scalar>* sys_ = nullptr;
+  std::size_t index_ = 0;
+};
+
 /// @brief Which linear solver EnergySystem uses.
 enum class SolverKind {
   direct,    ///< sparse LDL^T (Eigen SimplicialLDLT, AMD ordering), factorization kept
@@ -10245,14 +10375,22 @@ class EnergySystem {
 
   explicit EnergySystem(Eigen::Index n = 0, SolverKind kind = SolverKind::direct) : n_(n), kind_(kind) {}
 
-  /// @brief Adds a term with a weight; returns its index. The system keeps a shared reference.
-  /// @throws chibi::InvalidInput if the weight is negative or not finite, or the term is null.
-  std::size_t add(const std::string& name, Scalar weight, std::shared_ptr<EnergyTerm<Scalar>> term) {
+  /// @brief Adds a term with a weight; returns its handle. The system keeps a shared reference.
+  /// @throws chibi::InvalidInput if the weight is negative or not finite, the term is null, or
+  ///         the name is taken.
+  TermHandle<Scalar> add(const std::string& name, Scalar weight, std::shared_ptr<EnergyTerm<Scalar>> term) {
     check_weight(name, weight);
     if (!term) detail::fail(ErrorCode::invalid_argument, "EnergySystem::add", "term '", name, "' is null");
+    if (find(name)) detail::fail(ErrorCode::invalid_argument, "EnergySystem::add", "a term named '", name, "' is already in the system");
     terms_.push_back({name, weight, std::move(term)});
     dirty_ = true;
-    return terms_.size() - 1;
+    return TermHandle<Scalar>(this, terms_.size() - 1);
+  }
+  /// @brief The handle of the term named `name`, or an empty handle.
+  TermHandle<Scalar> find(const std::string& name) {
+    for (std::size_t i = 0; i < terms_.size(); ++i)
+      if (terms_[i].name == name) return TermHandle<Scalar>(this, i);
+    return {};
   }
   /// @brief Changes a term's weight (the matrix is rebuilt at the next solve).
   void set_weight(std::size_t i, Scalar weight) {
@@ -10289,16 +10427,22 @@ class EnergySystem {
     const auto t0 = std::chrono::steady_clock::now();
     if (n_ <= 0) detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "the system has no unknowns");
     const bool free = kind_ == SolverKind::iterative;
-    SparseMatrix A(n_, n_);
+    // every term's normal equations as triplets into one sparse matrix (the iterative solver
+    // leaves out the diagonal and matrix-free terms: it folds or applies them)
+    std::vector<Eigen::Triplet<Scalar>> triplets;
     for (const auto& t : terms_) {
       if (t.weight == Scalar(0) || (free && (t.term->has_apply() || t.term->is_diagonal()))) continue;
-      SparseMatrix M = t.term->matrix(t.weight, n_);
-      if (M.rows() != n_ || M.cols() != n_)
-        detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "term '", t.name, "' returned a ", M.rows(), " by ", M.cols(),
-                     " matrix for a system of ", n_, " unknowns");
-      if (A.nonZeros() == 0) A = std::move(M);
-      else A += M;
+      const std::size_t first = triplets.size();
+      t.term->add_matrix(t.weight, triplets);
+      for (std::size_t k = first; k < triplets.size(); ++k) {
+        const auto& tr = triplets[k];
+        if (tr.row() < 0 || tr.row() >= n_ || tr.col() < 0 || tr.col() >= n_ || !std::isfinite(tr.value()))
+          detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "term '", t.name, "' wrote entry (", tr.row(), ", ", tr.col(),
+                       ") = ", tr.value(), " outside the ", n_, " by ", n_, " system or non-finite");
+      }
     }
+    SparseMatrix A(n_, n_);
+    A.setFromTriplets(triplets.begin(), triplets.end());
     A.makeCompressed();
     for (Eigen::Index k = 0; k < A.nonZeros(); ++k)
       if (!std::isfinite(A.valuePtr()[k]))
@@ -10556,16 +10700,6 @@ class WeightedTargets : public EnergyTerm<Scalar> {
     for (Eigen::Index i = 0; i < c_.rows(); ++i)
       if (c_(i) != Scalar(0)) trip.emplace_back(static_cast<int>(i), static_cast<int>(i), w * c_(i));
   }
-  Eigen::SparseMatrix<Scalar> matrix(Scalar w, Eigen::Index n) const override {
-    if (n != c_.rows())
-      detail::fail(ErrorCode::solver_failure, "WeightedTargets::matrix", "term has ", c_.rows(), " vertices, the system ", n);
-    Eigen::SparseMatrix<Scalar> M(n, n);
-    M.reserve(Eigen::VectorXi::Ones(n));
-    for (Eigen::Index i = 0; i < n; ++i)
-      if (c_(i) != Scalar(0)) M.insert(i, i) = w * c_(i);
-    M.makeCompressed();
-    return M;
-  }
   bool is_diagonal() const override { return true; }
   void add_diagonal(Scalar w, Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& d) const override { d += w * c_; }
   void add_rhs(Scalar w, Positions<Scalar>& b) const override {
@@ -10591,8 +10725,8 @@ class WeightedTargets : public EnergyTerm<Scalar> {
 
 /// @brief Uniform one-ring Laplacian energy with importance: sum_i rho_i |(L x)_i - delta_i|^2,
 /// (L x)_i = x_i - mean of the neighbours. delta defaults to 0 (Eq. 9: smooth details away).
-/// Matrix-free for the iterative solver (two passes over the one-rings per product); assembled
-/// straight into compressed storage for the direct one.
+/// Triplets of L^T diag(rho) L from the one-rings for the direct solver; matrix-free for the
+/// iterative one (two passes over the one-rings per product).
 template <class Scalar>
 class UmbrellaLaplacian : public EnergyTerm<Scalar> {
  public:
@@ -10660,53 +10794,6 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
       for (int a = b - 1; a < e; ++a)
         for (int c = b - 1; c < e; ++c) trip.emplace_back(idx(a < b ? -1 : a), idx(c < b ? -1 : c), r * val(a < b ? -1 : a) * val(c < b ? -1 : c));
     }
-  }
-
-  /// Row a of L^T diag(rho) L is the sum over i in {a} u N(a) of rho_i L_ia L_i,: (Gustavson's
-  /// row-by-row product, straight into compressed storage; the matrix is symmetric).
-  Eigen::SparseMatrix<Scalar> matrix(Scalar w, Eigen::Index n) const override {
-    if (n != rho_.rows())
-      detail::fail(ErrorCode::solver_failure, "UmbrellaLaplacian::matrix", "term has ", rho_.rows(), " vertices, the system ", n);
-    const std::size_t N = static_cast<std::size_t>(n);
-    std::vector<Scalar> acc(N, Scalar(0));
-    std::vector<int> mark(N, -1), cols, outer(N + 1, 0), inner;
-    std::vector<Scalar> vals;
-    inner.reserve(N * 20);
-    vals.reserve(N * 20);
-    for (std::size_t a = 0; a < N; ++a) {
-      cols.clear();
-      const int ia = static_cast<int>(a);
-      auto add = [&](int c, Scalar v) {
-        const auto sc = static_cast<std::size_t>(c);
-        if (mark[sc] != ia) {
-          mark[sc] = ia;
-          acc[sc] = v;
-          cols.push_back(c);
-        } else {
-          acc[sc] += v;
-        }
-      };
-      auto visit = [&](std::size_t i, Scalar l_ia) {  // row i of L, whose entry at column a is l_ia
-        const Scalar f = w * rho_(static_cast<Eigen::Index>(i)) * l_ia;
-        if (f == Scalar(0) || empty(static_cast<Eigen::Index>(i))) return;
-        add(static_cast<int>(i), f);
-        const Scalar g = -f * inv_deg_(static_cast<Eigen::Index>(i));
-        for (int p = offset_[i]; p < offset_[i + 1]; ++p) add(nbr_[static_cast<std::size_t>(p)], g);
-      };
-      visit(a, Scalar(1));
-      for (int p = offset_[a]; p < offset_[a + 1]; ++p) {
-        const auto i = static_cast<std::size_t>(nbr_[static_cast<std::size_t>(p)]);
-        visit(i, -inv_deg_(static_cast<Eigen::Index>(i)));
-      }
-      std::sort(cols.begin(), cols.end());
-      for (int c : cols) {
-        inner.push_back(c);
-        vals.push_back(acc[static_cast<std::size_t>(c)]);
-      }
-      outer[a + 1] = static_cast<int>(inner.size());
-    }
-    Eigen::Map<const Eigen::SparseMatrix<Scalar>> M(n, n, static_cast<Eigen::Index>(inner.size()), outer.data(), inner.data(), vals.data());
-    return Eigen::SparseMatrix<Scalar>(M);
   }
 
   bool has_apply() const override { return true; }
@@ -10793,6 +10880,122 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
 
 }  // namespace chibi
 // end chibi/energy/terms.hpp
+// begin chibi/energy/sd_energy.hpp
+/// @file energy/sd_energy.hpp
+/// @brief Eq. 13 of Shen et al. 2012 in one type: the five SD terms and their weights,
+///     E = w_p E_p + w_fH E_fH + w_fL sum_limbs E_fL + w_s E_s + w_a E_a,
+/// in one EnergySystem, plus any terms a user adds (with weights set like the built-ins').
+///
+/// The terms (energy/terms.hpp): E_p (Eq. 6) pulls every vertex to its skinned position v*;
+/// E_fH (Eq. 7) pulls the head's vertices, weighted by the head bone's weight w_H, onto a sphere;
+/// E_fL (Eq. 8) pulls each limb's vertices onto a cylinder, the limb bones combined into one
+/// WeightedTargets with c = sum_j w_j and t = sum_j w_j p^j / c (the same normal equations);
+/// E_s (Eq. 9) is the uniform one-ring Laplacian with importance rho; E_a (Eq. 12) pulls the
+/// enlarged vertices to their Eq. 11 targets. The matrix depends only on the bone weights, the
+/// energy weights, rho and the set of enlarged vertices, so new targets (a proportion slider)
+/// re-use the factorization (direct) or warm-start the solve (iterative).
+
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace chibi {
+
+/// @brief The weights of Eq. 13 (defaults are the paper's).
+template <class Scalar>
+struct EnergyWeights {
+  Scalar position = Scalar(1);       ///< w_p, E_p (Eq. 6)
+  Scalar head_sphere = Scalar(0.3);  ///< w_fH, E_fH (Eq. 7)
+  Scalar limb = Scalar(0.2);         ///< w_fL, E_fL (Eq. 8), summed over hand and feet bones
+  Scalar smoothing = Scalar(10);     ///< w_s, E_s (Eq. 9)
+  Scalar emphasis = Scalar(1);       ///< w_a, E_a (Eq. 12)
+};
+
+/// @brief The energy of Eq. 13 over #V unknown positions.
+template <class Scalar>
+class SdEnergy {
+ public:
+  using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+
+  /// @param[in] adjacency one-ring neighbour lists (#V) for E_s
+  /// @param[in] head_weight #V bone weights of the head bone (E_fH's coefficients)
+  /// @param[in] limb_weight #V sums of the limb bones' weights (E_fL's coefficients)
+  /// @throws chibi::InvalidInput if the sizes differ or a coefficient is negative or not finite.
+  SdEnergy(const std::vector<std::vector<int>>& adjacency, const Vector& head_weight, const Vector& limb_weight)
+      : sys_(static_cast<Eigen::Index>(adjacency.size())) {
+    const Eigen::Index n = static_cast<Eigen::Index>(adjacency.size());
+    const Positions<Scalar> zero = Positions<Scalar>::Zero(n, 3);
+    position_ = std::make_shared<WeightedTargets<Scalar>>(Vector::Ones(n), zero);
+    head_ = std::make_shared<WeightedTargets<Scalar>>(head_weight, zero);
+    limb_ = std::make_shared<WeightedTargets<Scalar>>(limb_weight, zero);
+    smoothing_ = std::make_shared<UmbrellaLaplacian<Scalar>>(adjacency, Vector::Ones(n));
+    emphasis_ = std::make_shared<WeightedTargets<Scalar>>(Vector::Zero(n), zero);
+    const EnergyWeights<Scalar> w;
+    handles_[0] = sys_.add("E_p", w.position, position_);
+    handles_[1] = sys_.add("E_fH", w.head_sphere, head_);
+    handles_[2] = sys_.add("E_fL", w.limb, limb_);
+    handles_[3] = sys_.add("E_s", w.smoothing, smoothing_);
+    handles_[4] = sys_.add("E_a", w.emphasis, emphasis_);
+  }
+  SdEnergy(const SdEnergy&) = delete;  // the handles point into this object's system
+  SdEnergy& operator=(const SdEnergy&) = delete;
+
+  /// @brief The targets of E_p (v*, Eq. 6), E_fH (Eq. 7) and E_fL (Eq. 8), each #V by 3.
+  void set_targets(const Positions<Scalar>& skinned, const Positions<Scalar>& head, const Positions<Scalar>& limb) {
+    position_->set_targets(skinned);
+    head_->set_targets(head);
+    limb_->set_targets(limb);
+  }
+  /// @brief E_a (Eq. 12): per vertex the number of enlarged sets it is in (0: not enlarged) and
+  /// the mean of its Eq. 11 targets. A change of the coefficients changes the matrix.
+  void set_enlarge(const Vector& coefficients, const Positions<Scalar>& targets) {
+    if (!(coefficients == emphasis_->coefficients())) emphasis_->set_coefficients(coefficients);
+    emphasis_->set_targets(targets);
+  }
+  /// @brief No enlarged vertices: E_a's coefficients all zero (the matrix changes if they were not).
+  void clear_enlarge() {
+    if (!emphasis_->coefficients().isZero(0)) emphasis_->set_coefficients(Vector::Zero(emphasis_->coefficients().rows()));
+  }
+  /// @brief E_s's per-vertex importance rho (Eq. 9, #V values >= 0); the matrix changes with it.
+  void set_importance(const Vector& rho) {
+    if (!(rho == smoothing_->importance())) smoothing_->set_importance(rho);
+  }
+  /// @brief The weights of Eq. 13.
+  void set_weights(const EnergyWeights<Scalar>& w) {
+    handles_[0].set_weight(w.position);
+    handles_[1].set_weight(w.head_sphere);
+    handles_[2].set_weight(w.limb);
+    handles_[3].set_weight(w.smoothing);
+    handles_[4].set_weight(w.emphasis);
+  }
+  /// @brief Adds a user's term; its weight is set through the handle (or by name, see term()).
+  /// @throws as EnergySystem::add.
+  TermHandle<Scalar> add_term(const std::string& name, Scalar weight, std::shared_ptr<EnergyTerm<Scalar>> term) {
+    return sys_.add(name, weight, std::move(term));
+  }
+  /// @brief The handle of a term by name: "E_p", "E_fH", "E_fL", "E_s", "E_a" or a user's.
+  TermHandle<Scalar> term(const std::string& name) { return sys_.find(name); }
+
+  const WeightedTargets<Scalar>& position_term() const { return *position_; }
+  const WeightedTargets<Scalar>& head_term() const { return *head_; }
+  const WeightedTargets<Scalar>& limb_term() const { return *limb_; }
+  const UmbrellaLaplacian<Scalar>& smoothing_term() const { return *smoothing_; }
+  const WeightedTargets<Scalar>& emphasis_term() const { return *emphasis_; }
+
+  /// @brief The system behind it (solver choice and options, timings, energy).
+  EnergySystem<Scalar>& system() { return sys_; }
+  const EnergySystem<Scalar>& system() const { return sys_; }
+
+ private:
+  EnergySystem<Scalar> sys_;
+  std::shared_ptr<WeightedTargets<Scalar>> position_, head_, limb_, emphasis_;
+  std::shared_ptr<UmbrellaLaplacian<Scalar>> smoothing_;
+  TermHandle<Scalar> handles_[5];
+};
+
+}  // namespace chibi
+// end chibi/energy/sd_energy.hpp
 // begin chibi/stylize.hpp
 /// @file stylize.hpp
 /// @brief The SD stylization of Shen et al. 2012, end to end: the one-call API and the stages.
@@ -10817,16 +11020,6 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
 
 namespace chibi {
 
-/// @brief The weights of Eq. 13 (defaults are the paper's).
-template <class Scalar>
-struct EnergyWeights {
-  Scalar position = Scalar(1);       ///< w_p, E_p (Eq. 6)
-  Scalar head_sphere = Scalar(0.3);  ///< w_fH, E_fH (Eq. 7)
-  Scalar limb = Scalar(0.2);         ///< w_fL, E_fL (Eq. 8), summed over hand and feet bones
-  Scalar smoothing = Scalar(10);     ///< w_s, E_s (Eq. 9)
-  Scalar emphasis = Scalar(1);       ///< w_a, E_a (Eq. 12)
-};
-
 /// @brief Everything a user sets for one stylization.
 template <class Scalar>
 struct StylizeParams {
@@ -10837,6 +11030,8 @@ struct StylizeParams {
   std::vector<Emphasis<Scalar>> stretch;  ///< marked sets with stretch factor S (Eq. 10)
   std::vector<Emphasis<Scalar>> enlarge;  ///< marked sets with enlarging factor S_E (Eq. 11-12)
   SolverKind solver = SolverKind::iterative;  ///< default by measurement, see README "Speed"
+  /// weights of the user's terms (Stylizer::add_term) by name; a term not named keeps its weight
+  std::map<std::string, Scalar> term_weights;
 };
 
 /// @brief Timings (ms), proportions and warnings of one run.
@@ -10859,21 +11054,25 @@ struct StylizeResult {
   StylizeReport<Scalar> report;
 };
 
-/// @brief The staged stylizer: holds the mesh, skeleton, weights and the kept factorization.
+/// @brief The staged stylizer: holds the mesh, skeleton, weights and the kept solver state.
+/// run() follows Sec. 3 of the paper: deform the skeleton (Eq. 1-2), joint weights (Eq. 5 / 10),
+/// skin (Eq. 4), the head, limb and enlarge targets (Eq. 7, 8, 11-12), the weights of Eq. 13,
+/// one solve for x, y and z.
 template <class Scalar>
 class Stylizer {
  public:
   using Matrix = VertexBoneMatrix<Scalar>;
+  using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
 
   /// @brief Computes heat bone weights for the mesh and skeleton.
   /// @throws chibi::InvalidInput for an invalid mesh (empty, non-finite) or skeleton.
   Stylizer(MeshData<Scalar> mesh, Skeleton<Scalar> skeleton, const HeatWeightsOptions<Scalar>& heat = {})
-      : mesh_(std::move(mesh)), skel_(std::move(skeleton)) {
+      : mesh_(std::move(mesh)), skeleton_(std::move(skeleton)) {
     validate_inputs();
     const auto t0 = std::chrono::steady_clock::now();
-    auto bw = heat_weights(mesh_, skel_, heat);
-    weights_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    W_ = std::move(bw.W);
+    auto bw = heat_weights(mesh_, skeleton_, heat);
+    weights_ms_ = elapsed_ms(t0);
+    bone_weights_ = std::move(bw.W);
     weight_warnings_ = std::move(bw.warnings);
     precompute();
   }
@@ -10882,26 +11081,28 @@ class Stylizer {
   /// @throws chibi::InvalidInput if W has the wrong shape, negative/non-finite entries or rows
   ///         that do not sum to 1.
   Stylizer(MeshData<Scalar> mesh, Skeleton<Scalar> skeleton, Matrix W)
-      : mesh_(std::move(mesh)), skel_(std::move(skeleton)), W_(std::move(W)) {
+      : mesh_(std::move(mesh)), skeleton_(std::move(skeleton)), bone_weights_(std::move(W)) {
     validate_inputs();
-    validate_weights(W_, mesh_.V.rows(), static_cast<Eigen::Index>(skel_.bone_count()));
+    validate_weights(bone_weights_, mesh_.V.rows(), static_cast<Eigen::Index>(skeleton_.bone_count()));
     precompute();
   }
 
   const MeshData<Scalar>& mesh() const { return mesh_; }
-  const Skeleton<Scalar>& skeleton() const { return skel_; }
+  const Skeleton<Scalar>& skeleton() const { return skeleton_; }
   /// @brief The bone weights (#V by #bones).
-  const Matrix& weights() const { return W_; }
+  const Matrix& weights() const { return bone_weights_; }
   /// @brief Warnings of the weight computation (fallbacks).
   const std::vector<std::string>& weight_warnings() const { return weight_warnings_; }
-  /// @brief Time the heat weights took (ms; 0 for user weights).
-  double weights_ms() const { return weights_ms_; }
-  /// @brief The energy system (terms, solver state); for inspection and extension.
-  EnergySystem<Scalar>& system() { return *sys_; }
+  /// @brief The energy of Eq. 13 (terms, weights, solver state); for inspection and extension.
+  SdEnergy<Scalar>& energy() { return *energy_; }
+  /// @brief The system behind energy().
+  EnergySystem<Scalar>& system() { return energy_->system(); }
 
-  /// @brief Adds a user-defined energy term (kept across runs). @return its index in system().
-  std::size_t add_term(const std::string& name, Scalar weight, std::shared_ptr<EnergyTerm<Scalar>> term) {
-    return sys_->add(name, weight, std::move(term));
+  /// @brief Adds a user-defined energy term, kept across runs. Its weight is changed through the
+  /// handle or by name in StylizeParams::term_weights, like a built-in's.
+  /// @throws as EnergySystem::add.
+  TermHandle<Scalar> add_term(const std::string& name, Scalar weight, std::shared_ptr<EnergyTerm<Scalar>> term) {
+    return energy_->add_term(name, weight, std::move(term));
   }
 
   /// @brief Stylizes with the given parameters, re-using the factorization when possible.
@@ -10913,243 +11114,38 @@ class Stylizer {
   }
 
   /// @brief As run(p), into `out`. A slider that passes the same result every time re-uses its
-  /// storage: fresh memory is slow to touch (page faults cost about 2.5 ms per MB on the machines
-  /// measured, about 2.5 ms per result of the 43k-vertex armadillo).
+  /// storage (fresh memory is slow to touch).
   /// @throws as run(p); `out` is then unspecified.
   void run(const StylizeParams<Scalar>& p, StylizeResult<Scalar>& out) {
-    using clock = std::chrono::steady_clock;
-    auto ms = [](clock::time_point a, clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
-    const char* fn = "stylize";
-    const Eigen::Index n = mesh_.V.rows();
     auto& rep = out.report;
-    rep = StylizeReport<Scalar>{};
-    rep.vertices = mesh_.vertex_count();
-    rep.faces = mesh_.face_count();
-    rep.warnings = weight_warnings_;
+    begin_report(rep);
     check_params(p);
-
-    auto t0 = clock::now();
-    const auto def = deform_skeleton(skel_, p.proportions);
-    for (const auto& w : def.warnings) rep.warnings.push_back(w);
-    rep.input = def.input;
-    rep.requested = def.requested;
-    rep.achieved = def.achieved;
-    auto t1 = clock::now();
-
-    // joint weights (Eq. 5 / Eq. 10), cached while the stretch sets are unchanged
-    if (!wwe_ready_ || !same_sets(p.stretch, stretch_cache_)) {
-      // [W, W o E] per vertex, row-major: v* is then one pass over it (below)
-      const Eigen::Index nbw = W_.cols();
-      WWE_.resize(W_.rows(), 2 * nbw);
-      WWE_.leftCols(nbw) = W_;
-      if (p.stretch.empty()) {
-        WWE_.rightCols(nbw) = W_.cwiseProduct(E0_);
-      } else {
-        Matrix E = E0_;
-        for (const auto& em : p.stretch) apply_stretch_emphasis(E, mesh_.V, skel_, W_, em);
-        WWE_.rightCols(nbw) = W_.cwiseProduct(E);
-      }
-      wwe_ready_ = true;
-      stretch_cache_ = p.stretch;
-    }
-    // v* of Eq. 4 in matrix form: W A' + (W o E) D' + s_S Q_body + Q_head (rows split over threads)
-    const auto bones = skel_.bones();
-    const Eigen::Index nb = static_cast<Eigen::Index>(bones.size());
-    Eigen::Matrix<Scalar, Eigen::Dynamic, 3> A2(nb, 3), D2(nb, 3);
-    for (Eigen::Index b = 0; b < nb; ++b) {
-      const auto& a = def.deformed.joints[static_cast<std::size_t>(bones[static_cast<std::size_t>(b)].parent)].position;
-      const auto& c = def.deformed.joints[static_cast<std::size_t>(bones[static_cast<std::size_t>(b)].child)].position;
-      A2.row(b) = a.transpose();
-      D2.row(b) = (c - a).transpose();
-    }
-    Positions<Scalar>& vstar = vstar_;
-    vstar.resize(n, 3);
-    {
-      Eigen::Matrix<Scalar, Eigen::Dynamic, 3, Eigen::RowMajor> AD(2 * nb, 3);
-      AD.topRows(nb) = A2;
-      AD.bottomRows(nb) = D2;
-      const Scalar ss = def.s_shoulder;
-      geometry::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
-        for (Eigen::Index i = b; i < e; ++i) {
-          const Scalar* w = WWE_.data() + i * 2 * nb;
-          const Scalar* ad = AD.data();
-          Scalar v0 = 0, v1 = 0, v2 = 0;
-          for (Eigen::Index k = 0; k < 2 * nb; ++k, ad += 3) {
-            v0 += w[k] * ad[0];
-            v1 += w[k] * ad[1];
-            v2 += w[k] * ad[2];
-          }
-          vstar(i, 0) = v0 + ss * Q_body_(i, 0) + Q_head_(i, 0);
-          vstar(i, 1) = v1 + ss * Q_body_(i, 1) + Q_head_(i, 1);
-          vstar(i, 2) = v2 + ss * Q_body_(i, 2) + Q_head_(i, 2);
-        }
-      });
-    }
-    auto t2 = clock::now();
-
-    // targets of E_fH (Eq. 7)
-    const auto& dj = def.deformed.joints;
-    const Vec3<Scalar> o = (dj[static_cast<std::size_t>(bones[static_cast<std::size_t>(head_bone_)].parent)].position +
-                            dj[static_cast<std::size_t>(bones[static_cast<std::size_t>(head_bone_)].child)].position) / Scalar(2);
-    const auto wH = W_.col(head_bone_);
-    Scalar rH = 0;
-    if (p.head_radius) {
-      rH = *p.head_radius;
-    } else {
-      Scalar sw = 0;
-      for (Eigen::Index i = 0; i < n; ++i) { rH += wH(i) * (vstar.row(i).transpose() - o).norm(); sw += wH(i); }
-      rH = sw > 0 ? rH / sw : Scalar(0);
-    }
-    Positions<Scalar>& tH = tH_;
-    tH.resize(n, 3);
-    geometry::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
-      for (Eigen::Index i = b; i < e; ++i) {
-        const Vec3<Scalar> d = vstar.row(i).transpose() - o;
-        const Scalar len = d.norm();
-        tH.row(i) = wH(i) != Scalar(0) && len > Scalar(0) ? Eigen::Matrix<Scalar, 1, 3>((o + d * (rH / len)).transpose()) : vstar.row(i);
-      }
-    });
-    // targets of E_fL (Eq. 8), combined over limb bones: c = sum w_j, t = sum w_j p^j / c. Each
-    // bone uses the vertices where its weight is at least kActiveWeight (the lists of precompute).
-    // Pass 1 finds the closest points on the deformed bones and the weighted mean radii r_j
-    // (partial sums per fixed chunk, added in chunk order: deterministic), pass 2 the targets.
-    const std::size_t nl = limb_bones_.size();
-    Positions<Scalar>& tL = tL_;
-    tL.resize(n, 3);
-    if (nl > 0) {
-      std::vector<Vec3<Scalar>> la(nl), lc(nl), lab(nl);
-      std::vector<Scalar> linv(nl);
-      for (std::size_t lb = 0; lb < nl; ++lb) {
-        const auto& bb = bones[static_cast<std::size_t>(limb_bones_[lb])];
-        la[lb] = dj[static_cast<std::size_t>(bb.parent)].position;
-        lc[lb] = dj[static_cast<std::size_t>(bb.child)].position;
-        lab[lb] = lc[lb] - la[lb];
-        const Scalar len2 = lab[lb].squaredNorm();
-        linv[lb] = len2 > Scalar(0) ? Scalar(1) / len2 : Scalar(0);
-      }
-      // the closest point of bone lb to v (as geometry::closest_point_on_segment, inlined: the ends exactly)
-      auto closest = [&](std::size_t lb, const Vec3<Scalar>& v, Scalar& t) -> Vec3<Scalar> {
-        t = std::clamp((v - la[lb]).dot(lab[lb]) * linv[lb], Scalar(0), Scalar(1));
-        return t <= Scalar(0) ? la[lb] : (t >= Scalar(1) ? lc[lb] : Vec3<Scalar>(la[lb] + t * lab[lb]));
-      };
-      constexpr int kChunks = 8;
-      limb_t_.resize(limb_w_.size());
-      limb_d_.resize(limb_w_.size());
-      std::vector<Scalar> part(2 * nl * kChunks, Scalar(0));
-      geometry::parallel_chunks(n, kChunks, [&](int chunk, std::ptrdiff_t b, std::ptrdiff_t e) {
-        Scalar* pr = &part[2 * nl * static_cast<std::size_t>(chunk)];
-        for (Eigen::Index i = b; i < e; ++i) {
-          const Vec3<Scalar> v = vstar.row(i).transpose();
-          for (int q = limb_off_[static_cast<std::size_t>(i)]; q < limb_off_[static_cast<std::size_t>(i) + 1]; ++q) {
-            const auto uq = static_cast<std::size_t>(q);
-            const std::size_t lb = static_cast<std::size_t>(limb_lb_[uq]);
-            Scalar t;
-            const Scalar d = (v - closest(lb, v, t)).norm();
-            limb_t_[uq] = t;
-            limb_d_[uq] = d;
-            pr[2 * lb] += limb_w_[uq] * d;
-            pr[2 * lb + 1] += limb_w_[uq];
-          }
-        }
-      });
-      std::vector<Scalar> radius(nl, Scalar(0));
-      for (std::size_t lb = 0; lb < nl; ++lb) {
-        Scalar r = 0, sw = 0;
-        for (int c = 0; c < kChunks; ++c) {
-          r += part[2 * nl * static_cast<std::size_t>(c) + 2 * lb];
-          sw += part[2 * nl * static_cast<std::size_t>(c) + 2 * lb + 1];
-        }
-        radius[lb] = sw > 0 ? r / sw : Scalar(0);
-      }
-      geometry::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
-        for (Eigen::Index i = b; i < e; ++i) {
-          const Vec3<Scalar> v = vstar.row(i).transpose();
-          if (!(limb_c_(i) > Scalar(0))) {
-            tL.row(i) = v.transpose();
-            continue;
-          }
-          Vec3<Scalar> acc = Vec3<Scalar>::Zero();
-          for (int q = limb_off_[static_cast<std::size_t>(i)]; q < limb_off_[static_cast<std::size_t>(i) + 1]; ++q) {
-            const auto uq = static_cast<std::size_t>(q);
-            const std::size_t lb = static_cast<std::size_t>(limb_lb_[uq]);
-            const Scalar t = limb_t_[uq], d = limb_d_[uq];
-            const Vec3<Scalar> c = t <= Scalar(0) ? la[lb] : (t >= Scalar(1) ? lc[lb] : Vec3<Scalar>(la[lb] + t * lab[lb]));
-            acc += limb_w_[uq] * (d > Scalar(0) ? Vec3<Scalar>(c + (v - c) * (radius[lb] / d)) : v);
-          }
-          tL.row(i) = (acc / limb_c_(i)).transpose();
-        }
-      });
-    } else {
-      tL = vstar;
-    }
-    // targets of E_a (Eq. 11-12) for the enlarged sets
-    cA_.resize(n);
-    cA_.setZero();
-    std::vector<Scalar> Rj(bones.size(), def.s_shoulder);
-    Rj[static_cast<std::size_t>(head_bone_)] = Scalar(1);
-    if (!p.enlarge.empty()) {
-      Positions<Scalar> acc = Positions<Scalar>::Zero(n, 3);
-      for (const auto& em : p.enlarge) {
-        const auto R = emphasis_radii(mesh_.V, skel_, W_, em.vertices);
-        for (std::size_t k = 0; k < em.vertices.size(); ++k) {
-          const int i = em.vertices[k];
-          const Vec3<Scalar> v = mesh_.V.row(i).transpose();
-          Vec3<Scalar> sum = Vec3<Scalar>::Zero();
-          for (Eigen::Index b = 0; b < nb; ++b) {
-            const Scalar w = W_(i, b);
-            if (w == Scalar(0)) continue;
-            const auto& bb = bones[static_cast<std::size_t>(b)];
-            const auto sp = geometry::closest_point_on_segment(v, skel_.joints[static_cast<std::size_t>(bb.parent)].position,
-                                                             skel_.joints[static_cast<std::size_t>(bb.child)].position);
-            const Vec3<Scalar> a2 = dj[static_cast<std::size_t>(bb.parent)].position, c2 = dj[static_cast<std::size_t>(bb.child)].position;
-            sum += w * (a2 + sp.t * (c2 - a2) + Rj[static_cast<std::size_t>(b)] * (em.factor * R(static_cast<Eigen::Index>(k), b) + Scalar(1)) * (v - sp.point));
-          }
-          acc.row(i) += sum.transpose();
-          cA_(i) += Scalar(1);
-        }
-      }
-      Positions<Scalar> tA = vstar;
-      for (Eigen::Index i = 0; i < n; ++i) if (cA_(i) > 0) tA.row(i) = acc.row(i) / cA_(i);
-      emph_->set_targets(tA);
-    }
-    // the system: matrix parts change only with weights, importance and marks
-    const auto& rho = p.importance.size() ? p.importance : ones_;
-    if (!(rho == smooth_->importance())) smooth_->set_importance(rho);
-    pos_->set_targets(vstar);
-    head_->set_targets(tH);
-    limb_->set_targets(tL);
-    if (!(cA_ == emph_->coefficients())) emph_->set_coefficients(cA_);
-    sys_->set_weight(t_pos_, p.weights.position);
-    sys_->set_weight(t_head_, p.weights.head_sphere);
-    sys_->set_weight(t_limb_, p.weights.limb);
-    sys_->set_weight(t_smooth_, p.weights.smoothing);
-    sys_->set_weight(t_emph_, p.weights.emphasis);
-    sys_->set_solver(p.solver);
-    auto t3 = clock::now();
-    rep.refactorized = sys_->needs_factorization();
-    if (rep.refactorized) sys_->factorize();
-    // warm start (iterative): the last solution moved by the change of v*, else v* itself
-    if (last_.rows() == n) out.V = last_ + (vstar - last_skinned_);
-    else out.V = vstar;
-    sys_->solve_into(out.V);
-    if (!out.V.allFinite()) detail::fail(ErrorCode::solver_failure, fn, "the result has non-finite coordinates");
-    last_skinned_ = vstar;
-    last_ = out.V;
-
-    rep.timings_ms["weights"] = weights_ms_;
-    rep.timings_ms["deform"] = ms(t0, t1);
-    rep.timings_ms["skin"] = ms(t1, t2);
-    rep.timings_ms["targets"] = ms(t2, t3);
-    const Timings& sys_ms = sys_->timings_ms();
-    rep.timings_ms["assemble"] = rep.refactorized ? sys_ms.at("assemble") : 0.0;
-    rep.timings_ms["factorize"] = rep.refactorized ? sys_ms.at("factorize") : 0.0;
-    rep.timings_ms["solve"] = sys_ms.at("rhs") + sys_ms.at("solve");
-    out.skinned = vstar;
-    out.deformed_skeleton = def.deformed;
-    out.bone_scale = def.bone_scale;
+    auto t = std::chrono::steady_clock::now();
+    // === Sec. 3.2: the proportions (Eq. 1-2)
+    const SkeletonDeformation<Scalar> def = deform(p.proportions, rep);
+    rep.timings_ms["deform"] = elapsed_ms(t);
+    t = std::chrono::steady_clock::now();
+    // === Sec. 3.3.1: joint weights (Eq. 5 / 10), then skin (Eq. 4)
+    update_joint_weights(p.stretch);
+    skinning_.apply(def.deformed, {def.s_shoulder, Scalar(1)}, skinned_);
+    rep.timings_ms["skin"] = elapsed_ms(t);
+    t = std::chrono::steady_clock::now();
+    // === Sec. 3.3.2-3.3.4: targets of E_fH (Eq. 7), E_fL (Eq. 8), E_a (Eq. 11-12)
+    head_targets(def.deformed, p.head_radius);
+    limb_radii(def.deformed);
+    limb_targets();
+    enlarge_targets(def, p.enlarge);
+    // === Eq. 13: targets, importance and weights into the one system
+    set_energy(p);
+    rep.timings_ms["targets"] = elapsed_ms(t);
+    // === one solve for x, y and z
+    solve(out);
+    end_report(def, out);
   }
 
  private:
+  // ---- checks
+
   void validate_inputs() {
     const char* fn = "stylize";
     if (mesh_.V.rows() == 0 || mesh_.F.rows() == 0)
@@ -11161,10 +11157,10 @@ class Stylizer {
         if (mesh_.F(f, k) < 0 || mesh_.F(f, k) >= mesh_.V.rows())
           detail::fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", mesh_.F(f, k), " but the mesh has ",
                        mesh_.V.rows(), " vertices");
-    skel_.validate();
+    skeleton_.validate();
   }
 
-  void check_params(const StylizeParams<Scalar>& p) const {
+  void check_params(const StylizeParams<Scalar>& p) {
     const char* fn = "stylize";
     const Eigen::Index n = mesh_.V.rows();
     if (p.importance.size() && p.importance.size() != n)
@@ -11179,65 +11175,260 @@ class Stylizer {
     };
     for (const auto& e : p.stretch) check_set(e, "stretch");
     for (const auto& e : p.enlarge) check_set(e, "enlarge");
+    for (const auto& [name, w] : p.term_weights)
+      if (!energy_->term(name)) detail::fail(ErrorCode::invalid_argument, fn, "term_weights names '", name, "', which is no term of the system");
   }
 
+  // ---- the stages of run()
+
+  void begin_report(StylizeReport<Scalar>& rep) const {
+    rep = StylizeReport<Scalar>{};
+    rep.vertices = mesh_.vertex_count();
+    rep.faces = mesh_.face_count();
+    rep.warnings = weight_warnings_;
+  }
+
+  /// Eq. 1-2: the deformed skeleton and its proportions.
+  SkeletonDeformation<Scalar> deform(const ProportionParams<Scalar>& proportions, StylizeReport<Scalar>& rep) const {
+    SkeletonDeformation<Scalar> def = deform_skeleton(skeleton_, proportions);
+    for (const auto& w : def.warnings) rep.warnings.push_back(w);
+    rep.input = def.input;
+    rep.requested = def.requested;
+    rep.achieved = def.achieved;
+    return def;
+  }
+
+  /// Eq. 5, or Eq. 10 for the stretched sets: re-computed only when the sets change.
+  void update_joint_weights(const std::vector<Emphasis<Scalar>>& stretch) {
+    if (same_sets(stretch, stretch_cache_)) return;
+    Matrix E = rest_joint_weights_;
+    for (const auto& em : stretch) apply_stretch_emphasis(E, mesh_.V, skeleton_, bone_weights_, em);
+    skinning_.set_joint_weights(bone_weights_, E);
+    stretch_cache_ = stretch;
+  }
+
+  /// Eq. 7: the head's vertices onto the sphere of radius r_H about the deformed head bone's middle.
+  void head_targets(const Skeleton<Scalar>& deformed, const std::optional<Scalar>& head_radius) {
+    const Eigen::Index n = mesh_.V.rows();
+    const auto& hb = bones_[static_cast<std::size_t>(head_bone_)];
+    const Vec3<Scalar> o = (deformed.joints[static_cast<std::size_t>(hb.parent)].position +
+                            deformed.joints[static_cast<std::size_t>(hb.child)].position) / Scalar(2);
+    const auto wH = bone_weights_.col(head_bone_);
+    Scalar rH = 0;
+    if (head_radius) {
+      rH = *head_radius;
+    } else {
+      Scalar sw = 0;
+      for (Eigen::Index i = 0; i < n; ++i) {
+        rH += wH(i) * (skinned_.row(i).transpose() - o).norm();
+        sw += wH(i);
+      }
+      rH = sw > 0 ? rH / sw : Scalar(0);
+    }
+    head_targets_.resize(n, 3);
+    geometry::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+      for (Eigen::Index i = b; i < e; ++i) {
+        const Vec3<Scalar> d = skinned_.row(i).transpose() - o;
+        const Scalar len = d.norm();
+        if (wH(i) != Scalar(0) && len > Scalar(0)) head_targets_.row(i) = (o + d * (rH / len)).transpose();
+        else head_targets_.row(i) = skinned_.row(i);
+      }
+    });
+  }
+
+  /// Eq. 8, pass 1: the deformed limb bones, each limb vertex's closest point on them, and the
+  /// weighted mean radius r_j of every limb bone (partial sums per fixed chunk, added in chunk
+  /// order: deterministic). Each bone uses the vertices where its weight is >= kActiveWeight.
+  void limb_radii(const Skeleton<Scalar>& deformed) {
+    const std::size_t nl = limb_bones_.size();
+    limb_start_.resize(nl);
+    limb_end_.resize(nl);
+    limb_dir_.resize(nl);
+    limb_inv_length2_.resize(nl);
+    for (std::size_t lb = 0; lb < nl; ++lb) {
+      const auto& bb = bones_[static_cast<std::size_t>(limb_bones_[lb])];
+      limb_start_[lb] = deformed.joints[static_cast<std::size_t>(bb.parent)].position;
+      limb_end_[lb] = deformed.joints[static_cast<std::size_t>(bb.child)].position;
+      limb_dir_[lb] = limb_end_[lb] - limb_start_[lb];
+      const Scalar len2 = limb_dir_[lb].squaredNorm();
+      limb_inv_length2_[lb] = len2 > Scalar(0) ? Scalar(1) / len2 : Scalar(0);
+    }
+    constexpr int kChunks = 8;
+    limb_entry_t_.resize(limb_entry_weight_.size());
+    limb_entry_distance_.resize(limb_entry_weight_.size());
+    std::vector<Scalar> part(2 * nl * kChunks, Scalar(0));
+    geometry::parallel_chunks(mesh_.V.rows(), kChunks, [&](int chunk, std::ptrdiff_t b, std::ptrdiff_t e) {
+      Scalar* pr = &part[2 * nl * static_cast<std::size_t>(chunk)];
+      for (Eigen::Index i = b; i < e; ++i) {
+        const Vec3<Scalar> v = skinned_.row(i).transpose();
+        for (int q = limb_entry_offset_[static_cast<std::size_t>(i)]; q < limb_entry_offset_[static_cast<std::size_t>(i) + 1]; ++q) {
+          const auto uq = static_cast<std::size_t>(q);
+          const std::size_t lb = static_cast<std::size_t>(limb_entry_bone_[uq]);
+          Scalar t;
+          const Scalar d = (v - limb_closest(lb, v, t)).norm();
+          limb_entry_t_[uq] = t;
+          limb_entry_distance_[uq] = d;
+          pr[2 * lb] += limb_entry_weight_[uq] * d;
+          pr[2 * lb + 1] += limb_entry_weight_[uq];
+        }
+      }
+    });
+    limb_radius_.assign(nl, Scalar(0));
+    for (std::size_t lb = 0; lb < nl; ++lb) {
+      Scalar r = 0, sw = 0;
+      for (int c = 0; c < kChunks; ++c) {
+        r += part[2 * nl * static_cast<std::size_t>(c) + 2 * lb];
+        sw += part[2 * nl * static_cast<std::size_t>(c) + 2 * lb + 1];
+      }
+      limb_radius_[lb] = sw > 0 ? r / sw : Scalar(0);
+    }
+  }
+
+  /// Eq. 8, pass 2: the targets of E_fL combined over limb bones, t = sum_j w_j p^j / sum_j w_j.
+  void limb_targets() {
+    const Eigen::Index n = mesh_.V.rows();
+    limb_targets_.resize(n, 3);
+    geometry::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+      for (Eigen::Index i = b; i < e; ++i) {
+        const Vec3<Scalar> v = skinned_.row(i).transpose();
+        if (!(limb_coefficient_(i) > Scalar(0))) {
+          limb_targets_.row(i) = v.transpose();
+          continue;
+        }
+        Vec3<Scalar> acc = Vec3<Scalar>::Zero();
+        for (int q = limb_entry_offset_[static_cast<std::size_t>(i)]; q < limb_entry_offset_[static_cast<std::size_t>(i) + 1]; ++q) {
+          const auto uq = static_cast<std::size_t>(q);
+          const std::size_t lb = static_cast<std::size_t>(limb_entry_bone_[uq]);
+          const Vec3<Scalar> c = limb_point(lb, limb_entry_t_[uq]);
+          const Scalar d = limb_entry_distance_[uq];
+          acc += limb_entry_weight_[uq] * (d > Scalar(0) ? Vec3<Scalar>(c + (v - c) * (limb_radius_[lb] / d)) : v);
+        }
+        limb_targets_.row(i) = (acc / limb_coefficient_(i)).transpose();
+      }
+    });
+  }
+
+  /// Eq. 11-12: per enlarged vertex the mean over its sets of sum_j w_j v^j_i.
+  void enlarge_targets(const SkeletonDeformation<Scalar>& def, const std::vector<Emphasis<Scalar>>& enlarge) {
+    enlarge_count_.setZero(mesh_.V.rows());
+    if (enlarge.empty()) return;
+    const Eigen::Index n = mesh_.V.rows(), nb = static_cast<Eigen::Index>(bones_.size());
+    enlarge_targets_ = Positions<Scalar>::Zero(n, 3);
+    for (const auto& em : enlarge) {
+      const auto R = emphasis_radii(mesh_.V, skeleton_, bone_weights_, em.vertices);
+      for (std::size_t k = 0; k < em.vertices.size(); ++k) {
+        const int i = em.vertices[k];
+        const Vec3<Scalar> v = mesh_.V.row(i).transpose();
+        for (Eigen::Index b = 0; b < nb; ++b) {
+          const Scalar w = bone_weights_(i, b);
+          if (w == Scalar(0)) continue;
+          const auto& bb = bones_[static_cast<std::size_t>(b)];
+          const auto sp = geometry::closest_point_on_segment(v, skeleton_.joints[static_cast<std::size_t>(bb.parent)].position,
+                                                             skeleton_.joints[static_cast<std::size_t>(bb.child)].position);
+          const Scalar radial_scale = b == head_bone_ ? Scalar(1) : def.s_shoulder;  // R_j of Eq. 4
+          const Scalar radial = radial_scale * (em.factor * R(static_cast<Eigen::Index>(k), b) + Scalar(1));
+          enlarge_targets_.row(i) += (w * skinned_bone_point<Scalar>(def.deformed.joints[static_cast<std::size_t>(bb.parent)].position,
+                                                                     def.deformed.joints[static_cast<std::size_t>(bb.child)].position, sp.t,
+                                                                     radial, v - sp.point))
+                                         .transpose();
+        }
+        enlarge_count_(i) += Scalar(1);
+      }
+    }
+    for (Eigen::Index i = 0; i < n; ++i)
+      enlarge_targets_.row(i) = enlarge_count_(i) > 0 ? Eigen::Matrix<Scalar, 1, 3>(enlarge_targets_.row(i) / enlarge_count_(i))
+                                                      : Eigen::Matrix<Scalar, 1, 3>(skinned_.row(i));
+  }
+
+  /// Eq. 13: the targets, rho_v, the enlarged set and the weights (built-in and user terms).
+  void set_energy(const StylizeParams<Scalar>& p) {
+    energy_->set_importance(p.importance.size() ? p.importance : ones_);
+    energy_->set_targets(skinned_, head_targets_, limb_targets_);
+    if (p.enlarge.empty()) energy_->clear_enlarge();
+    else energy_->set_enlarge(enlarge_count_, enlarge_targets_);
+    energy_->set_weights(p.weights);
+    for (const auto& [name, w] : p.term_weights) energy_->term(name).set_weight(w);
+    energy_->system().set_solver(p.solver);
+  }
+
+  /// One solve for x, y and z, warm-started (iterative) from the last solution moved by the change of v*.
+  void solve(StylizeResult<Scalar>& out) {
+    auto& sys = energy_->system();
+    auto& rep = out.report;
+    rep.refactorized = sys.needs_factorization();
+    if (rep.refactorized) sys.factorize();
+    if (last_solution_.rows() == mesh_.V.rows()) out.V = last_solution_ + (skinned_ - last_skinned_);
+    else out.V = skinned_;
+    sys.solve_into(out.V);
+    if (!out.V.allFinite()) detail::fail(ErrorCode::solver_failure, "stylize", "the result has non-finite coordinates");
+    last_skinned_ = skinned_;
+    last_solution_ = out.V;
+    const Timings& sys_ms = sys.timings_ms();
+    rep.timings_ms["assemble"] = rep.refactorized ? sys_ms.at("assemble") : 0.0;
+    rep.timings_ms["factorize"] = rep.refactorized ? sys_ms.at("factorize") : 0.0;
+    rep.timings_ms["solve"] = sys_ms.at("rhs") + sys_ms.at("solve");
+  }
+
+  void end_report(const SkeletonDeformation<Scalar>& def, StylizeResult<Scalar>& out) const {
+    out.report.timings_ms["weights"] = weights_ms_;
+    out.skinned = skinned_;
+    out.deformed_skeleton = def.deformed;
+    out.bone_scale = def.bone_scale;
+  }
+
+  // ---- set-up (once per Stylizer)
+
   void precompute() {
-    const auto bones = skel_.bones();
-    const Eigen::Index n = mesh_.V.rows(), nb = static_cast<Eigen::Index>(bones.size());
+    bones_ = skeleton_.bones();
+    const Eigen::Index n = mesh_.V.rows(), nb = static_cast<Eigen::Index>(bones_.size());
     head_bone_ = -1;
     limb_bones_.clear();
+    std::vector<int> radial_group(bones_.size(), 0);  // 0: R_j = s_S, 1: the head, R_j = 1
     for (Eigen::Index b = 0; b < nb; ++b) {
-      const auto l = skel_.joints[static_cast<std::size_t>(bones[static_cast<std::size_t>(b)].child)].label;
+      const auto l = skeleton_.joints[static_cast<std::size_t>(bones_[static_cast<std::size_t>(b)].child)].label;
       if (l == BoneLabel::head) head_bone_ = b;
       if (l == BoneLabel::hand || l == BoneLabel::feet) limb_bones_.push_back(b);
     }
-    E0_ = joint_weights(mesh_.V, skel_);
-    Q_body_ = Positions<Scalar>::Zero(n, 3);
-    Q_head_ = Positions<Scalar>::Zero(n, 3);
-    for (Eigen::Index b = 0; b < nb; ++b) {
-      const auto& bb = bones[static_cast<std::size_t>(b)];
-      const Vec3<Scalar> a = skel_.joints[static_cast<std::size_t>(bb.parent)].position;
-      const Vec3<Scalar> c = skel_.joints[static_cast<std::size_t>(bb.child)].position;
-      auto& Q = b == head_bone_ ? Q_head_ : Q_body_;
-      for (Eigen::Index i = 0; i < n; ++i) {
-        const Scalar w = W_(i, b);
-        if (w == Scalar(0)) continue;
-        const Vec3<Scalar> v = mesh_.V.row(i).transpose();
-        Q.row(i) += (w * (v - geometry::closest_point_on_segment(v, a, c).point)).transpose();
-      }
-    }
-    // E_fL uses, per limb bone, the vertices with weight >= kActiveWeight: heat weights are nowhere
-    // exactly 0, and the rest changes the targets by less than 1e-6 of the bone's radius
-    limb_c_ = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>::Zero(n);
-    limb_off_.assign(static_cast<std::size_t>(n) + 1, 0);
-    limb_lb_.clear();
-    limb_w_.clear();
+    if (head_bone_ < 0)
+      detail::fail(ErrorCode::invalid_skeleton, "stylize", "the skeleton has no head bone (no joint labelled head); Eq. 1 measures every proportion in head lengths");
+    radial_group[static_cast<std::size_t>(head_bone_)] = 1;
+    rest_joint_weights_ = joint_weights(mesh_.V, skeleton_);
+    skinning_ = Skinning<Scalar>(mesh_.V, skeleton_, bone_weights_, rest_joint_weights_, radial_group);
+    stretch_cache_.clear();
+    precompute_limb_entries();
+    ones_ = Vector::Ones(n);
+    enlarge_count_ = Vector::Zero(n);
+    energy_ = std::make_unique<SdEnergy<Scalar>>(vertex_adjacency(mesh_.F, mesh_.vertex_count()), Vector(bone_weights_.col(head_bone_)),
+                                                 limb_coefficient_);
+  }
+
+  /// E_fL uses, per limb bone, the vertices with weight >= kActiveWeight: heat weights are nowhere
+  /// exactly 0, and the rest changes the targets by less than 1e-6 of the bone's radius.
+  void precompute_limb_entries() {
+    const Eigen::Index n = mesh_.V.rows();
+    limb_coefficient_ = Vector::Zero(n);
+    limb_entry_offset_.assign(static_cast<std::size_t>(n) + 1, 0);
+    limb_entry_bone_.clear();
+    limb_entry_weight_.clear();
     for (Eigen::Index i = 0; i < n; ++i) {
       for (std::size_t lb = 0; lb < limb_bones_.size(); ++lb) {
-        const Scalar w = W_(i, limb_bones_[lb]);
+        const Scalar w = bone_weights_(i, limb_bones_[lb]);
         if (w < kActiveWeight) continue;
-        limb_c_(i) += w;
-        limb_lb_.push_back(static_cast<int>(lb));
-        limb_w_.push_back(w);
+        limb_coefficient_(i) += w;
+        limb_entry_bone_.push_back(static_cast<int>(lb));
+        limb_entry_weight_.push_back(w);
       }
-      limb_off_[static_cast<std::size_t>(i) + 1] = static_cast<int>(limb_w_.size());
+      limb_entry_offset_[static_cast<std::size_t>(i) + 1] = static_cast<int>(limb_entry_weight_.size());
     }
-    ones_ = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>::Ones(n);
-    // the five terms of Eq. 13, at fixed indices 0-4; user terms come after them
-    using Vec = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
-    const Positions<Scalar> zero = Positions<Scalar>::Zero(n, 3);
-    const EnergyWeights<Scalar> w;
-    sys_ = std::make_unique<EnergySystem<Scalar>>(n);
-    pos_ = std::make_shared<WeightedTargets<Scalar>>(Vec::Ones(n), zero);
-    head_ = std::make_shared<WeightedTargets<Scalar>>(W_.col(head_bone_), zero);
-    limb_ = std::make_shared<WeightedTargets<Scalar>>(limb_c_, zero);
-    smooth_ = std::make_shared<UmbrellaLaplacian<Scalar>>(vertex_adjacency(mesh_.F, mesh_.vertex_count()), Vec::Ones(n));
-    emph_ = std::make_shared<WeightedTargets<Scalar>>(Vec::Zero(n), zero);
-    t_pos_ = sys_->add("E_p", w.position, pos_);
-    t_head_ = sys_->add("E_fH", w.head_sphere, head_);
-    t_limb_ = sys_->add("E_fL", w.limb, limb_);
-    t_smooth_ = sys_->add("E_s", w.smoothing, smooth_);
-    t_emph_ = sys_->add("E_a", w.emphasis, emph_);
+  }
+
+  // the closest point of deformed limb bone lb to v, with its parameter t (the ends exactly)
+  Vec3<Scalar> limb_closest(std::size_t lb, const Vec3<Scalar>& v, Scalar& t) const {
+    t = std::clamp((v - limb_start_[lb]).dot(limb_dir_[lb]) * limb_inv_length2_[lb], Scalar(0), Scalar(1));
+    return limb_point(lb, t);
+  }
+  Vec3<Scalar> limb_point(std::size_t lb, Scalar t) const {
+    return t <= Scalar(0) ? limb_start_[lb] : (t >= Scalar(1) ? limb_end_[lb] : Vec3<Scalar>(limb_start_[lb] + t * limb_dir_[lb]));
   }
 
   static bool same_sets(const std::vector<Emphasis<Scalar>>& a, const std::vector<Emphasis<Scalar>>& b) {
@@ -11247,29 +11438,33 @@ class Stylizer {
     return true;
   }
 
+  static constexpr Scalar kActiveWeight = Scalar(1e-6);
+
+  // inputs and what is computed once
   MeshData<Scalar> mesh_;
-  Skeleton<Scalar> skel_;
-  Matrix W_;
+  Skeleton<Scalar> skeleton_;
+  std::vector<Bone> bones_;
+  Matrix bone_weights_;                  // W, #V by #bones
+  Matrix rest_joint_weights_;            // E of Eq. 5, #V by #bones
   std::vector<std::string> weight_warnings_;
   double weights_ms_ = 0;
   Eigen::Index head_bone_ = -1;
-  static constexpr Scalar kActiveWeight = Scalar(1e-6);
-  std::vector<Eigen::Index> limb_bones_;
-  std::vector<int> limb_off_, limb_lb_;   // per vertex (CSR): the limb bones with weight >= kActiveWeight
-  std::vector<Scalar> limb_w_;            // ... and those weights
-  std::vector<Scalar> limb_t_, limb_d_;   // per entry: closest point parameter, distance (kept buffers)
-  Positions<Scalar> vstar_, tH_, tL_;     // per-run buffers, kept (fresh memory is slow to touch)
-  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> cA_, ones_;
-  Matrix E0_;
-  Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> WWE_;  // [W, W o E] (#V by 2 #bones)
-  bool wwe_ready_ = false;
+  std::vector<Eigen::Index> limb_bones_;  // hand and feet bones
+  Skinning<Scalar> skinning_;            // Eq. 4
   std::vector<Emphasis<Scalar>> stretch_cache_;
-  Positions<Scalar> Q_body_, Q_head_, last_, last_skinned_;
-  Eigen::Matrix<Scalar, Eigen::Dynamic, 1> limb_c_;
-  std::unique_ptr<EnergySystem<Scalar>> sys_;
-  std::size_t t_pos_ = 0, t_head_ = 1, t_limb_ = 2, t_smooth_ = 3, t_emph_ = 4;
-  std::shared_ptr<WeightedTargets<Scalar>> pos_, head_, limb_, emph_;
-  std::shared_ptr<UmbrellaLaplacian<Scalar>> smooth_;
+  std::unique_ptr<SdEnergy<Scalar>> energy_;  // Eq. 13
+  Vector ones_;
+  // E_fL's limb entries (CSR per vertex): the limb bones with weight >= kActiveWeight, their weights
+  std::vector<int> limb_entry_offset_, limb_entry_bone_;
+  std::vector<Scalar> limb_entry_weight_;
+  Vector limb_coefficient_;              // per vertex, the sum of its limb entries' weights
+  // per run (kept: fresh memory is slow to touch)
+  std::vector<Vec3<Scalar>> limb_start_, limb_end_, limb_dir_;
+  std::vector<Scalar> limb_inv_length2_, limb_radius_;
+  std::vector<Scalar> limb_entry_t_, limb_entry_distance_;  // closest-point parameter and distance per entry
+  Positions<Scalar> skinned_, head_targets_, limb_targets_, enlarge_targets_;
+  Vector enlarge_count_;
+  Positions<Scalar> last_solution_, last_skinned_;
 };
 
 /// @brief One call for the common case: heat weights, proportions, energies, one solve.

@@ -63,7 +63,7 @@ TEST_CASE_TEMPLATE("targets + umbrella Laplacian: solve equals the dense normal 
   }
 }
 
-TEST_CASE_TEMPLATE("the three forms of a term agree: triplets, compressed matrix, matrix-free product", T, float, double) {
+TEST_CASE_TEMPLATE("the three forms of a term agree: triplets, dense reference L^T R L, matrix-free product", T, float, double) {
   // an irregular mesh: the octahedron with one face split, so degrees differ
   auto m = octahedron();
   m.V.conservativeResize(7, 3);
@@ -80,7 +80,11 @@ TEST_CASE_TEMPLATE("the three forms of a term agree: triplets, compressed matrix
   u.add_matrix(T(2), trip);
   Eigen::SparseMatrix<T> A1(7, 7);
   A1.setFromTriplets(trip.begin(), trip.end());
-  const Eigen::SparseMatrix<T> A2 = u.matrix(T(2), 7);
+  // the dense reference 2 L^T diag(rho) L
+  Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic> L = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>::Identity(7, 7);
+  for (int i = 0; i < 7; ++i)
+    for (int j : adj[std::size_t(i)]) L(i, j) = T(-1) / T(adj[std::size_t(i)].size());
+  const Eigen::SparseMatrix<T> A2 = (T(2) * L.transpose() * rho.asDiagonal() * L).sparseView();
   const T tol = std::is_same_v<T, float> ? T(1e-5) : T(1e-12);
   CHECK(Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>(A1 - A2).cwiseAbs().maxCoeff() < tol);
   Positions<T> X = m.V.cast<T>();
@@ -99,9 +103,6 @@ TEST_CASE_TEMPLATE("the three forms of a term agree: triplets, compressed matrix
   u.set_delta(delta);
   Positions<T> b = Positions<T>::Zero(7, 3);
   u.add_rhs(T(2), b);
-  Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic> L = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>::Identity(7, 7);
-  for (int i = 0; i < 7; ++i)
-    for (int j : adj[std::size_t(i)]) L(i, j) = T(-1) / T(adj[std::size_t(i)].size());
   CHECK((b - T(2) * L.transpose() * rho.asDiagonal() * delta).cwiseAbs().maxCoeff() < tol * 10);
 }
 
@@ -119,7 +120,7 @@ TEST_CASE("changing targets re-uses the factorization; changing coefficients or 
   CHECK(!sys.needs_factorization());
   const auto X2 = sys.solve();
   CHECK(X2.isApprox(2.0 * X1, 1e-12));  // linear in the targets
-  sys.set_weight(is, 5);
+  is.set_weight(5);
   CHECK(sys.needs_factorization());
   sys.solve();
   targets->set_coefficients(Eigen::VectorXd::Constant(6, 2.0));

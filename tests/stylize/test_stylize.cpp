@@ -224,3 +224,44 @@ TEST_CASE("emphasis: stretching a marked region lengthens it; enlarging pushes i
   };
   CHECK(radius(en.V, en.deformed_skeleton) > 1.2 * radius(base.V, base.deformed_skeleton));
 }
+
+namespace {
+// A user's term: pulls one vertex toward a point.
+struct PullVertex : EnergyTerm<double> {
+  int v;
+  Vec3<double> target;
+  PullVertex(int v_, Vec3<double> t) : v(v_), target(t) {}
+  void add_matrix(double w, std::vector<Eigen::Triplet<double>>& t) const override { t.emplace_back(v, v, w); }
+  void add_rhs(double w, Positions<double>& b) const override { b.row(v) += w * target.transpose(); }
+  double energy(const Positions<double>& X) const override { return (X.row(v).transpose() - target).squaredNorm(); }
+};
+}  // namespace
+
+TEST_CASE("a user's term: its handle and StylizeParams::term_weights set its weight like a built-in's") {
+  const auto skel = human_template<double>();
+  const auto mesh = tube_figure(skel);
+  Stylizer<double> st(mesh, skel);
+  StylizeParams<double> p;
+  const auto base = st.run(p);
+  const Vec3<double> far = base.V.row(0).transpose() + Vec3<double>(0, 0, 1.0);
+  const auto h = st.add_term("pull", 0.0, std::make_shared<PullVertex>(0, far));
+  CHECK(h.name() == "pull");
+  CHECK(st.energy().term("pull").weight() == 0.0);
+  CHECK(st.energy().term("E_s").weight() == 10.0);  // the built-ins are terms like any other
+  const auto off = st.run(p);
+  CHECK((off.V - base.V).cwiseAbs().maxCoeff() < 1e-5 * extent_y(mesh.V));  // weight 0: no effect (within CG tolerance)
+  h.set_weight(1e4);
+  const auto on = st.run(p);
+  CHECK((on.V.row(0).transpose() - far).norm() < 0.05);  // pulled to its target
+  CHECK(on.report.refactorized);
+  p.term_weights["pull"] = 0.0;
+  const auto again = st.run(p);
+  CHECK(h.weight() == 0.0);
+  CHECK((again.V - base.V).cwiseAbs().maxCoeff() < 1e-5 * extent_y(mesh.V));
+  p.term_weights["E_p"] = 2.0;  // a built-in by name works too, and wins over p.weights
+  st.run(p);
+  CHECK(st.energy().term("E_p").weight() == 2.0);
+  p.term_weights = {{"no_such_term", 1.0}};
+  CHECK_THROWS_WITH_AS(st.run(p), doctest::Contains("no_such_term"), InvalidInput);
+  CHECK_THROWS_AS(st.add_term("pull", 1.0, std::make_shared<PullVertex>(1, far)), InvalidInput);  // name taken
+}

@@ -3,8 +3,11 @@
 /// @brief A small DSL for separable quadratic energies in V' (#V by 3), summed into one SPD system.
 ///
 /// Every term is a least-squares energy that writes its own normal equations: the #V by #V matrix
-/// (as Eigen triplets, or a sparse matrix, or as a matrix-free product) depending only on weights,
-/// marks and importance, and rows of the #V by 3 right-hand side depending on targets.
+/// as Eigen triplets (depending only on weights, marks and importance) and rows of the #V by 3
+/// right-hand side (depending on targets). EnergySystem gathers every term's triplets into one
+/// sparse matrix. As an optimization behind that interface, the iterative solver folds diagonal
+/// terms into one diagonal and applies terms that offer a matrix-free product (apply) instead of
+/// assembling them; the one-ring Laplacian plus diagonals gets a fused two-thread solver.
 /// EnergySystem sums weighted terms and keeps the solver state: when only targets change (a
 /// proportion slider), solve() assembles the new right-hand side and re-uses the factorization
 /// (direct) or warm-starts from the last solution (iterative), without rebuilding the matrix.
@@ -47,20 +50,6 @@ class EnergyTerm {
   /// @brief The energy at X (for reports and tests).
   virtual Scalar energy(const Positions<Scalar>& X) const = 0;
 
-  /// @brief This term's normal matrix (n by n) times `weight`. The default assembles add_matrix's
-  /// triplets (validating their indices); terms with many entries override it to assemble faster.
-  /// @throws chibi::SolverError if a triplet lies outside the system or is not finite.
-  virtual SparseMatrix matrix(Scalar weight, Eigen::Index n) const {
-    std::vector<Eigen::Triplet<Scalar>> trip;
-    add_matrix(weight, trip);
-    for (const auto& tr : trip)
-      if (tr.row() < 0 || tr.row() >= n || tr.col() < 0 || tr.col() >= n || !std::isfinite(tr.value()))
-        detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "a term wrote entry (", tr.row(), ", ", tr.col(), ") = ", tr.value(),
-                     " outside the ", n, " by ", n, " system or non-finite");
-    SparseMatrix M(n, n);
-    M.setFromTriplets(trip.begin(), trip.end());
-    return M;
-  }
 
   /// @brief True when the term implements the matrix-free product below (used by the iterative solver).
   virtual bool has_apply() const { return false; }
@@ -96,6 +85,32 @@ class EnergyTerm {
   bool matrix_changed_ = true;
 };
 
+template <class Scalar>
+class EnergySystem;
+
+/// @brief A term in an EnergySystem: its name, its weight (settable like a built-in's) and the
+/// term itself. Valid while the system lives; an empty handle (default) refers to nothing.
+template <class Scalar>
+class TermHandle {
+ public:
+  TermHandle() = default;
+  bool valid() const { return sys_ != nullptr; }
+  explicit operator bool() const { return valid(); }
+  std::size_t index() const { return index_; }
+  const std::string& name() const { return sys_->name(index_); }
+  Scalar weight() const { return sys_->weight(index_); }
+  /// @brief Changes the weight (the matrix is rebuilt at the next solve).
+  /// @throws chibi::InvalidInput if the weight is negative or not finite.
+  void set_weight(Scalar w) const { sys_->set_weight(index_, w); }
+  EnergyTerm<Scalar>& term() const { return sys_->term(index_); }
+
+ private:
+  friend class EnergySystem<Scalar>;
+  TermHandle(EnergySystem<Scalar>* sys, std::size_t index) : sys_(sys), index_(index) {}
+  EnergySystem<Scalar>* sys_ = nullptr;
+  std::size_t index_ = 0;
+};
+
 /// @brief Which linear solver EnergySystem uses.
 enum class SolverKind {
   direct,    ///< sparse LDL^T (Eigen SimplicialLDLT, AMD ordering), factorization kept
@@ -120,14 +135,22 @@ class EnergySystem {
 
   explicit EnergySystem(Eigen::Index n = 0, SolverKind kind = SolverKind::direct) : n_(n), kind_(kind) {}
 
-  /// @brief Adds a term with a weight; returns its index. The system keeps a shared reference.
-  /// @throws chibi::InvalidInput if the weight is negative or not finite, or the term is null.
-  std::size_t add(const std::string& name, Scalar weight, std::shared_ptr<EnergyTerm<Scalar>> term) {
+  /// @brief Adds a term with a weight; returns its handle. The system keeps a shared reference.
+  /// @throws chibi::InvalidInput if the weight is negative or not finite, the term is null, or
+  ///         the name is taken.
+  TermHandle<Scalar> add(const std::string& name, Scalar weight, std::shared_ptr<EnergyTerm<Scalar>> term) {
     check_weight(name, weight);
     if (!term) detail::fail(ErrorCode::invalid_argument, "EnergySystem::add", "term '", name, "' is null");
+    if (find(name)) detail::fail(ErrorCode::invalid_argument, "EnergySystem::add", "a term named '", name, "' is already in the system");
     terms_.push_back({name, weight, std::move(term)});
     dirty_ = true;
-    return terms_.size() - 1;
+    return TermHandle<Scalar>(this, terms_.size() - 1);
+  }
+  /// @brief The handle of the term named `name`, or an empty handle.
+  TermHandle<Scalar> find(const std::string& name) {
+    for (std::size_t i = 0; i < terms_.size(); ++i)
+      if (terms_[i].name == name) return TermHandle<Scalar>(this, i);
+    return {};
   }
   /// @brief Changes a term's weight (the matrix is rebuilt at the next solve).
   void set_weight(std::size_t i, Scalar weight) {
@@ -164,16 +187,22 @@ class EnergySystem {
     const auto t0 = std::chrono::steady_clock::now();
     if (n_ <= 0) detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "the system has no unknowns");
     const bool free = kind_ == SolverKind::iterative;
-    SparseMatrix A(n_, n_);
+    // every term's normal equations as triplets into one sparse matrix (the iterative solver
+    // leaves out the diagonal and matrix-free terms: it folds or applies them)
+    std::vector<Eigen::Triplet<Scalar>> triplets;
     for (const auto& t : terms_) {
       if (t.weight == Scalar(0) || (free && (t.term->has_apply() || t.term->is_diagonal()))) continue;
-      SparseMatrix M = t.term->matrix(t.weight, n_);
-      if (M.rows() != n_ || M.cols() != n_)
-        detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "term '", t.name, "' returned a ", M.rows(), " by ", M.cols(),
-                     " matrix for a system of ", n_, " unknowns");
-      if (A.nonZeros() == 0) A = std::move(M);
-      else A += M;
+      const std::size_t first = triplets.size();
+      t.term->add_matrix(t.weight, triplets);
+      for (std::size_t k = first; k < triplets.size(); ++k) {
+        const auto& tr = triplets[k];
+        if (tr.row() < 0 || tr.row() >= n_ || tr.col() < 0 || tr.col() >= n_ || !std::isfinite(tr.value()))
+          detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "term '", t.name, "' wrote entry (", tr.row(), ", ", tr.col(),
+                       ") = ", tr.value(), " outside the ", n_, " by ", n_, " system or non-finite");
+      }
     }
+    SparseMatrix A(n_, n_);
+    A.setFromTriplets(triplets.begin(), triplets.end());
     A.makeCompressed();
     for (Eigen::Index k = 0; k < A.nonZeros(); ++k)
       if (!std::isfinite(A.valuePtr()[k]))

@@ -49,16 +49,6 @@ class WeightedTargets : public EnergyTerm<Scalar> {
     for (Eigen::Index i = 0; i < c_.rows(); ++i)
       if (c_(i) != Scalar(0)) trip.emplace_back(static_cast<int>(i), static_cast<int>(i), w * c_(i));
   }
-  Eigen::SparseMatrix<Scalar> matrix(Scalar w, Eigen::Index n) const override {
-    if (n != c_.rows())
-      detail::fail(ErrorCode::solver_failure, "WeightedTargets::matrix", "term has ", c_.rows(), " vertices, the system ", n);
-    Eigen::SparseMatrix<Scalar> M(n, n);
-    M.reserve(Eigen::VectorXi::Ones(n));
-    for (Eigen::Index i = 0; i < n; ++i)
-      if (c_(i) != Scalar(0)) M.insert(i, i) = w * c_(i);
-    M.makeCompressed();
-    return M;
-  }
   bool is_diagonal() const override { return true; }
   void add_diagonal(Scalar w, Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& d) const override { d += w * c_; }
   void add_rhs(Scalar w, Positions<Scalar>& b) const override {
@@ -84,8 +74,8 @@ class WeightedTargets : public EnergyTerm<Scalar> {
 
 /// @brief Uniform one-ring Laplacian energy with importance: sum_i rho_i |(L x)_i - delta_i|^2,
 /// (L x)_i = x_i - mean of the neighbours. delta defaults to 0 (Eq. 9: smooth details away).
-/// Matrix-free for the iterative solver (two passes over the one-rings per product); assembled
-/// straight into compressed storage for the direct one.
+/// Triplets of L^T diag(rho) L from the one-rings for the direct solver; matrix-free for the
+/// iterative one (two passes over the one-rings per product).
 template <class Scalar>
 class UmbrellaLaplacian : public EnergyTerm<Scalar> {
  public:
@@ -153,53 +143,6 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
       for (int a = b - 1; a < e; ++a)
         for (int c = b - 1; c < e; ++c) trip.emplace_back(idx(a < b ? -1 : a), idx(c < b ? -1 : c), r * val(a < b ? -1 : a) * val(c < b ? -1 : c));
     }
-  }
-
-  /// Row a of L^T diag(rho) L is the sum over i in {a} u N(a) of rho_i L_ia L_i,: (Gustavson's
-  /// row-by-row product, straight into compressed storage; the matrix is symmetric).
-  Eigen::SparseMatrix<Scalar> matrix(Scalar w, Eigen::Index n) const override {
-    if (n != rho_.rows())
-      detail::fail(ErrorCode::solver_failure, "UmbrellaLaplacian::matrix", "term has ", rho_.rows(), " vertices, the system ", n);
-    const std::size_t N = static_cast<std::size_t>(n);
-    std::vector<Scalar> acc(N, Scalar(0));
-    std::vector<int> mark(N, -1), cols, outer(N + 1, 0), inner;
-    std::vector<Scalar> vals;
-    inner.reserve(N * 20);
-    vals.reserve(N * 20);
-    for (std::size_t a = 0; a < N; ++a) {
-      cols.clear();
-      const int ia = static_cast<int>(a);
-      auto add = [&](int c, Scalar v) {
-        const auto sc = static_cast<std::size_t>(c);
-        if (mark[sc] != ia) {
-          mark[sc] = ia;
-          acc[sc] = v;
-          cols.push_back(c);
-        } else {
-          acc[sc] += v;
-        }
-      };
-      auto visit = [&](std::size_t i, Scalar l_ia) {  // row i of L, whose entry at column a is l_ia
-        const Scalar f = w * rho_(static_cast<Eigen::Index>(i)) * l_ia;
-        if (f == Scalar(0) || empty(static_cast<Eigen::Index>(i))) return;
-        add(static_cast<int>(i), f);
-        const Scalar g = -f * inv_deg_(static_cast<Eigen::Index>(i));
-        for (int p = offset_[i]; p < offset_[i + 1]; ++p) add(nbr_[static_cast<std::size_t>(p)], g);
-      };
-      visit(a, Scalar(1));
-      for (int p = offset_[a]; p < offset_[a + 1]; ++p) {
-        const auto i = static_cast<std::size_t>(nbr_[static_cast<std::size_t>(p)]);
-        visit(i, -inv_deg_(static_cast<Eigen::Index>(i)));
-      }
-      std::sort(cols.begin(), cols.end());
-      for (int c : cols) {
-        inner.push_back(c);
-        vals.push_back(acc[static_cast<std::size_t>(c)]);
-      }
-      outer[a + 1] = static_cast<int>(inner.size());
-    }
-    Eigen::Map<const Eigen::SparseMatrix<Scalar>> M(n, n, static_cast<Eigen::Index>(inner.size()), outer.data(), inner.data(), vals.data());
-    return Eigen::SparseMatrix<Scalar>(M);
   }
 
   bool has_apply() const override { return true; }

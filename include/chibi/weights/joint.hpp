@@ -1,18 +1,14 @@
 #pragma once
 /// @file weights/joint.hpp
-/// @brief Joint weights (Eq. 5), emphasis along bones (Eq. 10), emphasis radii (Eq. 11) and the
-/// modified linear blend skinning of Eq. 4 (Shen et al. 2012, Sec. 3.3.1 and 3.3.4).
+/// @brief Joint weights (Eq. 5), emphasis along bones (Eq. 10) and emphasis radii (Eq. 11) of
+/// Shen et al. 2012, Sec. 3.3.1 and 3.3.4. The skinning of Eq. 4 that uses them: weights/skin.hpp.
 ///
 /// Conventions: bone b is skeleton.bones()[b], from joint a_b (parent) to b_b (child).
 /// W is #V by #bones (bone weights, rows sum to 1); E (joint weights) is #V by #bones in [0, 1].
-///
-/// Decision (README): Eq. 4 is used in the form
-///     v*_i = sum_j w_j(v_i) { a'_j + e_j(v_i) (b'_j - a'_j) + R_j (v_i - proj_j(v_i)) },
-/// which equals the printed form when e_j = t_j and is the only one that reproduces Fig. 7 with
-/// the emphasized joint weights of Eq. 10.
 
 #include "chibi/geometry/segment.hpp"
 #include "chibi/skeleton/skeleton.hpp"
+#include "chibi/weights/skin.hpp"
 
 #include <Eigen/Core>
 
@@ -23,10 +19,6 @@
 #include <vector>
 
 namespace chibi {
-
-/// @brief Dense per-vertex, per-bone values (#V by #bones).
-template <class Scalar>
-using VertexBoneMatrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
 
 /// @brief Parameter t in [0, 1] of the closest point of segment [a, b] to p (t_j(v) of Eq. 5).
 template <class Scalar>
@@ -129,39 +121,6 @@ VertexBoneMatrix<Scalar> emphasis_radii(const Positions<Scalar>& V, const Skelet
       R(static_cast<Eigen::Index>(k), bj) = std::clamp((d[k] - dmin) / (dmax - dmin), Scalar(0), Scalar(1));
   }
   return R;
-}
-
-/// @brief Skeleton-driven positions v* of Eq. 4 (second form, see the file comment).
-/// @param[in] V  #V by 3 original positions
-/// @param[in] s  original skeleton; @param[in] d deformed skeleton (same joints)
-/// @param[in] W  #V by #bones bone weights; @param[in] E #V by #bones joint weights
-/// @param[in] R  per-bone radial scale R_j (the paper: s_S for every bone but the head, 1 there)
-/// @return #V by 3 positions v*
-template <class Scalar>
-Positions<Scalar> skin(const Positions<Scalar>& V, const Skeleton<Scalar>& s, const Skeleton<Scalar>& d,
-                       const VertexBoneMatrix<Scalar>& W, const VertexBoneMatrix<Scalar>& E, const std::vector<Scalar>& R) {
-  const auto bones = s.bones();
-  const Eigen::Index nb = static_cast<Eigen::Index>(bones.size());
-  if (W.rows() != V.rows() || W.cols() != nb || E.rows() != V.rows() || E.cols() != nb || R.size() != bones.size() ||
-      d.joints.size() != s.joints.size())
-    detail::fail(ErrorCode::invalid_argument, "skin", "shape mismatch: V ", V.rows(), ", W ", W.rows(), "x", W.cols(), ", E ", E.rows(), "x",
-                 E.cols(), ", R ", R.size(), ", bones ", nb);
-  Positions<Scalar> out = Positions<Scalar>::Zero(V.rows(), 3);
-  for (std::size_t b = 0; b < bones.size(); ++b) {
-    const Eigen::Index bj = static_cast<Eigen::Index>(b);
-    const Vec3<Scalar> a = s.joints[static_cast<std::size_t>(bones[b].parent)].position;
-    const Vec3<Scalar> c = s.joints[static_cast<std::size_t>(bones[b].child)].position;
-    const Vec3<Scalar> a2 = d.joints[static_cast<std::size_t>(bones[b].parent)].position;
-    const Vec3<Scalar> c2 = d.joints[static_cast<std::size_t>(bones[b].child)].position;
-    for (Eigen::Index i = 0; i < V.rows(); ++i) {
-      const Scalar w = W(i, bj);
-      if (w == Scalar(0)) continue;
-      const Vec3<Scalar> p = V.row(i).transpose();
-      const Vec3<Scalar> proj = geometry::closest_point_on_segment(p, a, c).point;
-      out.row(i) += (w * (a2 + E(i, bj) * (c2 - a2) + R[b] * (p - proj))).transpose();
-    }
-  }
-  return out;
 }
 
 }  // namespace chibi
