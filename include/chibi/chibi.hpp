@@ -30,6 +30,7 @@
 #include "chibi/weights/skin.hpp"
 #include "chibi/solver/block_cg.hpp"
 #include "chibi/solver/one_ring_cg.hpp"
+#include "chibi/solver/solver.hpp"
 #include "chibi/energy/builder.hpp"
 #include "chibi/energy/terms.hpp"
 #include "chibi/energy/sd_energy.hpp"

@@ -9711,9 +9711,9 @@ VertexBoneMatrix<Scalar> emphasis_radii(const Positions<Scalar>& V, const Skelet
 // begin chibi/solver/block_cg.hpp
 /// @file solver/block_cg.hpp
 /// @brief Jacobi-preconditioned conjugate gradients for k right-hand sides at once (k independent
-/// recurrences sharing one pass over the operator per iteration). Not API: EnergySystem's
+/// recurrences sharing one pass over the operator per iteration). EnergySystem's
 /// iterative solver uses it for systems with user terms; the plain Eq. 13 system goes through the
-/// fused two-thread solver of detail/one_ring_cg.hpp.
+/// fused two-thread solver of solver/one_ring_cg.hpp.
 ///
 /// The normal matrix of Eq. 13 is diag(>= w_p) + w_s L^T diag(rho) L with L the umbrella
 /// operator, whose spectrum lies in [w_p, w_p + 4 w_s max(rho)]: it is well conditioned, so Jacobi
@@ -9754,7 +9754,7 @@ struct BlockCgInfo {
 };
 
 /// Scratch blocks of block_cg, kept by the caller between solves: fresh memory is slow to touch
-/// (page faults cost about 2.5 ms per MB on the machines measured), so a slider re-uses them.
+/// (page faults; README "Speed"), so a slider re-uses them.
 template <class Block>
 struct BlockCgWorkspace {
   Block R, P, AP;
@@ -10245,6 +10245,31 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
 
 }  // namespace chibi::solver
 // end chibi/solver/one_ring_cg.hpp
+// begin chibi/solver/solver.hpp
+/// @file solver/solver.hpp
+/// @brief The two solvers of the one SPD system of Eq. 13, chosen by EnergySystem::set_solver:
+/// direct (sparse LDL^T, factorization kept for a slider) and iterative (matrix-free block CG,
+/// solver/block_cg.hpp, and its fused one-ring form, solver/one_ring_cg.hpp, warm-started).
+
+namespace chibi {
+
+/// @brief Which linear solver EnergySystem uses.
+enum class SolverKind {
+  direct,    ///< sparse LDL^T (Eigen SimplicialLDLT, AMD ordering), factorization kept
+  iterative  ///< matrix-free conjugate gradients, Jacobi preconditioner, 3 columns per pass, warm-started
+};
+
+/// @brief Options of the iterative solver.
+template <class Scalar>
+struct IterativeOptions {
+  /// relative residual |b - A x| / |b| per column; 1e-5 keeps the result within about 1e-5 of
+  /// the model's size of the direct solve (README "Speed"); the bound asked is 1e-4
+  Scalar tolerance = Scalar(1e-5);
+  int max_iterations = 2000;
+};
+
+}  // namespace chibi
+// end chibi/solver/solver.hpp
 // begin chibi/energy/builder.hpp
 /// @file energy/builder.hpp
 /// @brief A small DSL for separable quadratic energies in V' (#V by 3), summed into one SPD system.
@@ -10349,21 +10374,6 @@ class TermHandle {
   TermHandle(EnergySystem<Scalar>* sys, std::size_t index) : sys_(sys), index_(index) {}
   EnergySystem<Scalar>* sys_ = nullptr;
   std::size_t index_ = 0;
-};
-
-/// @brief Which linear solver EnergySystem uses.
-enum class SolverKind {
-  direct,    ///< sparse LDL^T (Eigen SimplicialLDLT, AMD ordering), factorization kept
-  iterative  ///< matrix-free conjugate gradients, Jacobi preconditioner, 3 columns per pass, warm-started
-};
-
-/// @brief Options of the iterative solver.
-template <class Scalar>
-struct IterativeOptions {
-  /// relative residual |b - A x| / |b| per column; 1e-5 keeps the result within about 1e-5 of
-  /// the model's size of the direct solve (measured on the armadillo), the bound asked is 1e-4
-  Scalar tolerance = Scalar(1e-5);
-  int max_iterations = 2000;
 };
 
 /// @brief The weighted sum of energy terms over #V unknown positions, and its solver state.
@@ -10851,7 +10861,7 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
   bool empty(Eigen::Index i) const { return offset_[static_cast<std::size_t>(i)] == offset_[static_cast<std::size_t>(i) + 1]; }
 
   // Y = diag(d) X + w L^T R L X (d given) or Y += w L^T R L X (d null), with the kernels of the
-  // fused solver (detail/one_ring_cg.hpp). The scratch is kept between calls (fresh memory is
+  // fused solver (solver/one_ring_cg.hpp). The scratch is kept between calls (fresh memory is
   // slow to touch), so this is not thread-safe.
   void product(Scalar w, const Positions<Scalar>& X, const Vector* d, Positions<Scalar>& Y) const {
     const Eigen::Index n = rho_.rows();

@@ -15,6 +15,7 @@
 /// energy; nothing in the library needs to change.
 
 #include "chibi/solver/block_cg.hpp"
+#include "chibi/solver/solver.hpp"
 #include "chibi/solver/one_ring_cg.hpp"
 #include "chibi/geometry/parallel.hpp"
 #include "chibi/error.hpp"
@@ -109,21 +110,6 @@ class TermHandle {
   TermHandle(EnergySystem<Scalar>* sys, std::size_t index) : sys_(sys), index_(index) {}
   EnergySystem<Scalar>* sys_ = nullptr;
   std::size_t index_ = 0;
-};
-
-/// @brief Which linear solver EnergySystem uses.
-enum class SolverKind {
-  direct,    ///< sparse LDL^T (Eigen SimplicialLDLT, AMD ordering), factorization kept
-  iterative  ///< matrix-free conjugate gradients, Jacobi preconditioner, 3 columns per pass, warm-started
-};
-
-/// @brief Options of the iterative solver.
-template <class Scalar>
-struct IterativeOptions {
-  /// relative residual |b - A x| / |b| per column; 1e-5 keeps the result within about 1e-5 of
-  /// the model's size of the direct solve (measured on the armadillo), the bound asked is 1e-4
-  Scalar tolerance = Scalar(1e-5);
-  int max_iterations = 2000;
 };
 
 /// @brief The weighted sum of energy terms over #V unknown positions, and its solver state.

@@ -200,7 +200,7 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
   bool empty(Eigen::Index i) const { return offset_[static_cast<std::size_t>(i)] == offset_[static_cast<std::size_t>(i) + 1]; }
 
   // Y = diag(d) X + w L^T R L X (d given) or Y += w L^T R L X (d null), with the kernels of the
-  // fused solver (detail/one_ring_cg.hpp). The scratch is kept between calls (fresh memory is
+  // fused solver (solver/one_ring_cg.hpp). The scratch is kept between calls (fresh memory is
   // slow to touch), so this is not thread-safe.
   void product(Scalar w, const Positions<Scalar>& X, const Vector* d, Positions<Scalar>& Y) const {
     const Eigen::Index n = rho_.rows();

@@ -16,8 +16,7 @@
 /// per-vertex colours if given, marked vertices in marked_color), outlines, the skeleton on top
 /// (bones in label_color of their label, joints as white dots; legend in render/image.hpp), and a
 /// small dot on every visible marked vertex. Panels are rendered at `supersample` times the size
-/// and box-filtered down (anti-aliasing). About 75 ms for the 43k-vertex armadillo at 1024 by 512
-/// (supersample 2, one 2-core VM), 40 ms with supersample 1.
+/// and box-filtered down (anti-aliasing).
 ///
 /// Degenerate input: an empty item list or an item without vertices or triangles throws; a
 /// non-finite vertex or joint, an index out of range, or a colour array of the wrong size throws

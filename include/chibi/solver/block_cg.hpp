@@ -1,9 +1,9 @@
 #pragma once
 /// @file solver/block_cg.hpp
 /// @brief Jacobi-preconditioned conjugate gradients for k right-hand sides at once (k independent
-/// recurrences sharing one pass over the operator per iteration). Not API: EnergySystem's
+/// recurrences sharing one pass over the operator per iteration). EnergySystem's
 /// iterative solver uses it for systems with user terms; the plain Eq. 13 system goes through the
-/// fused two-thread solver of detail/one_ring_cg.hpp.
+/// fused two-thread solver of solver/one_ring_cg.hpp.
 ///
 /// The normal matrix of Eq. 13 is diag(>= w_p) + w_s L^T diag(rho) L with L the umbrella
 /// operator, whose spectrum lies in [w_p, w_p + 4 w_s max(rho)]: it is well conditioned, so Jacobi
@@ -45,7 +45,7 @@ struct BlockCgInfo {
 };
 
 /// Scratch blocks of block_cg, kept by the caller between solves: fresh memory is slow to touch
-/// (page faults cost about 2.5 ms per MB on the machines measured), so a slider re-uses them.
+/// (page faults; README "Speed"), so a slider re-uses them.
 template <class Block>
 struct BlockCgWorkspace {
   Block R, P, AP;

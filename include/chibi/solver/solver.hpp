@@ -1,0 +1,24 @@
+#pragma once
+/// @file solver/solver.hpp
+/// @brief The two solvers of the one SPD system of Eq. 13, chosen by EnergySystem::set_solver:
+/// direct (sparse LDL^T, factorization kept for a slider) and iterative (matrix-free block CG,
+/// solver/block_cg.hpp, and its fused one-ring form, solver/one_ring_cg.hpp, warm-started).
+
+namespace chibi {
+
+/// @brief Which linear solver EnergySystem uses.
+enum class SolverKind {
+  direct,    ///< sparse LDL^T (Eigen SimplicialLDLT, AMD ordering), factorization kept
+  iterative  ///< matrix-free conjugate gradients, Jacobi preconditioner, 3 columns per pass, warm-started
+};
+
+/// @brief Options of the iterative solver.
+template <class Scalar>
+struct IterativeOptions {
+  /// relative residual |b - A x| / |b| per column; 1e-5 keeps the result within about 1e-5 of
+  /// the model's size of the direct solve (README "Speed"); the bound asked is 1e-4
+  Scalar tolerance = Scalar(1e-5);
+  int max_iterations = 2000;
+};
+
+}  // namespace chibi
