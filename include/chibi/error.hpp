@@ -15,27 +15,35 @@ namespace chibi {
 
 /// @brief Stable category of a chibi::Error.
 enum class ErrorCode {
-  invalid_argument,   ///< a parameter that makes no sense (rho_H <= 1, NaN, wrong shape, ...)
-  invalid_mesh,       ///< the mesh violates a precondition (empty, index out of range, non-finite)
-  invalid_skeleton,   ///< the skeleton is not usable (cycle, zero-length bone, missing label)
-  parse_error,        ///< a file could not be parsed (names file and line/element)
-  io_error,           ///< a file could not be opened, read or written
-  solver_failure,     ///< a linear system could not be factorized/solved or produced non-finite values
-  embedding_failed,   ///< no trustworthy skeleton embedding was found
-  unsupported         ///< a valid input that this version does not handle
+  invalid_argument,  ///< a parameter that makes no sense (rho_H <= 1, NaN, wrong shape, ...)
+  invalid_mesh,      ///< the mesh violates a precondition (empty, index out of range, non-finite)
+  invalid_skeleton,  ///< the skeleton is not usable (cycle, zero-length bone, missing label)
+  parse_error,       ///< a file could not be parsed (names file and line/element)
+  io_error,          ///< a file could not be opened, read or written
+  solver_failure,    ///< a linear system could not be factorized/solved or produced non-finite values
+  embedding_failed,  ///< no trustworthy skeleton embedding was found
+  unsupported        ///< a valid input that this version does not handle
 };
 
 /// @brief Human-readable name of an error code ("parse_error", ...).
 inline const char* to_string(ErrorCode c) noexcept {
   switch (c) {
-    case ErrorCode::invalid_argument: return "invalid_argument";
-    case ErrorCode::invalid_mesh: return "invalid_mesh";
-    case ErrorCode::invalid_skeleton: return "invalid_skeleton";
-    case ErrorCode::parse_error: return "parse_error";
-    case ErrorCode::io_error: return "io_error";
-    case ErrorCode::solver_failure: return "solver_failure";
-    case ErrorCode::embedding_failed: return "embedding_failed";
-    case ErrorCode::unsupported: return "unsupported";
+    case ErrorCode::invalid_argument:
+      return "invalid_argument";
+    case ErrorCode::invalid_mesh:
+      return "invalid_mesh";
+    case ErrorCode::invalid_skeleton:
+      return "invalid_skeleton";
+    case ErrorCode::parse_error:
+      return "parse_error";
+    case ErrorCode::io_error:
+      return "io_error";
+    case ErrorCode::solver_failure:
+      return "solver_failure";
+    case ErrorCode::embedding_failed:
+      return "embedding_failed";
+    case ErrorCode::unsupported:
+      return "unsupported";
   }
   return "unknown";
 }
@@ -82,13 +90,11 @@ std::string cat(Args&&... args) {
 template <class... Args>
 [[noreturn]] void fail(ErrorCode code, const char* where, Args&&... args) {
   std::string msg = detail::cat("chibi::", where, ": ", std::forward<Args>(args)...);
-  if (code == ErrorCode::invalid_argument || code == ErrorCode::invalid_mesh ||
-      code == ErrorCode::invalid_skeleton)
+  if (code == ErrorCode::invalid_argument || code == ErrorCode::invalid_mesh || code == ErrorCode::invalid_skeleton)
     throw InvalidInput(code, msg);
   if (code == ErrorCode::solver_failure) throw SolverError(msg);
   throw Error(code, msg);
 }
-
 
 namespace detail {
 using chibi::fail;

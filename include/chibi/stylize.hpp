@@ -33,13 +33,13 @@ namespace chibi {
 /// @brief Everything a user sets for one stylization.
 template <class Scalar>
 struct StylizeParams {
-  ProportionParams<Scalar> proportions;   ///< rho_H, rho_BF, delta_BH, up axis
-  std::optional<Scalar> head_radius;      ///< r_H of Eq. 7; default: the weighted mean distance
-  EnergyWeights<Scalar> weights;          ///< Eq. 13
+  ProportionParams<Scalar> proportions;                 ///< rho_H, rho_BF, delta_BH, up axis
+  std::optional<Scalar> head_radius;                    ///< r_H of Eq. 7; default: the weighted mean distance
+  EnergyWeights<Scalar> weights;                        ///< Eq. 13
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> importance;  ///< rho_v of Eq. 9 (#V, default all 1)
-  std::vector<Emphasis<Scalar>> stretch;  ///< marked sets with stretch factor S (Eq. 10)
-  std::vector<Emphasis<Scalar>> enlarge;  ///< marked sets with enlarging factor S_E (Eq. 11-12)
-  SolverKind solver = SolverKind::iterative;  ///< default by measurement, see README "Speed"
+  std::vector<Emphasis<Scalar>> stretch;                ///< marked sets with stretch factor S (Eq. 10)
+  std::vector<Emphasis<Scalar>> enlarge;                ///< marked sets with enlarging factor S_E (Eq. 11-12)
+  SolverKind solver = SolverKind::iterative;            ///< default by measurement, see README "Speed"
   /// weights of the user's terms (Stylizer::add_term) by name; a term not named keeps its weight
   std::map<std::string, Scalar> term_weights;
 };
@@ -57,10 +57,10 @@ struct StylizeReport {
 /// @brief The result of a stylization.
 template <class Scalar>
 struct StylizeResult {
-  Positions<Scalar> V;                  ///< #V by 3 new positions (same connectivity)
-  Positions<Scalar> skinned;            ///< #V by 3 skeleton-driven positions v* (Eq. 4)
-  Skeleton<Scalar> deformed_skeleton;   ///< after Eq. 1-2
-  std::vector<Scalar> bone_scale;       ///< per bone |B'|/|B|
+  Positions<Scalar> V;                 ///< #V by 3 new positions (same connectivity)
+  Positions<Scalar> skinned;           ///< #V by 3 skeleton-driven positions v* (Eq. 4)
+  Skeleton<Scalar> deformed_skeleton;  ///< after Eq. 1-2
+  std::vector<Scalar> bone_scale;      ///< per bone |B'|/|B|
   StylizeReport<Scalar> report;
 };
 
@@ -159,14 +159,16 @@ class Stylizer {
   void validate_inputs() {
     const char* fn = "stylize";
     if (mesh_.V.rows() == 0 || mesh_.F.rows() == 0)
-      detail::fail(ErrorCode::invalid_mesh, fn, "the mesh is empty (", mesh_.V.rows(), " vertices, ", mesh_.F.rows(), " faces)");
+      detail::fail(ErrorCode::invalid_mesh, fn, "the mesh is empty (", mesh_.V.rows(), " vertices, ", mesh_.F.rows(),
+                   " faces)");
     for (Eigen::Index i = 0; i < mesh_.V.rows(); ++i)
-      if (!mesh_.V.row(i).allFinite()) detail::fail(ErrorCode::invalid_mesh, fn, "vertex ", i, " has a non-finite coordinate");
+      if (!mesh_.V.row(i).allFinite())
+        detail::fail(ErrorCode::invalid_mesh, fn, "vertex ", i, " has a non-finite coordinate");
     for (Eigen::Index f = 0; f < mesh_.F.rows(); ++f)
       for (int k = 0; k < 3; ++k)
         if (mesh_.F(f, k) < 0 || mesh_.F(f, k) >= mesh_.V.rows())
-          detail::fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", mesh_.F(f, k), " but the mesh has ",
-                       mesh_.V.rows(), " vertices");
+          detail::fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", mesh_.F(f, k),
+                       " but the mesh has ", mesh_.V.rows(), " vertices");
     skeleton_.validate();
   }
 
@@ -174,19 +176,24 @@ class Stylizer {
     const char* fn = "stylize";
     const Eigen::Index n = mesh_.V.rows();
     if (p.importance.size() && p.importance.size() != n)
-      detail::fail(ErrorCode::invalid_argument, fn, "importance has ", p.importance.size(), " values but the mesh has ", n, " vertices");
+      detail::fail(ErrorCode::invalid_argument, fn, "importance has ", p.importance.size(), " values but the mesh has ",
+                   n, " vertices");
     if (p.head_radius && (!std::isfinite(*p.head_radius) || !(*p.head_radius > 0)))
       detail::fail(ErrorCode::invalid_argument, fn, "head radius r_H must be a number > 0 (got ", *p.head_radius, ")");
     auto check_set = [&](const Emphasis<Scalar>& e, const char* what) {
       if (!std::isfinite(e.factor) || e.factor < 0)
         detail::fail(ErrorCode::invalid_argument, fn, what, " factor must be a number >= 0 (got ", e.factor, ")");
       for (int v : e.vertices)
-        if (v < 0 || v >= n) detail::fail(ErrorCode::invalid_argument, fn, what, " set marks vertex ", v, " but the mesh has ", n, " vertices");
+        if (v < 0 || v >= n)
+          detail::fail(ErrorCode::invalid_argument, fn, what, " set marks vertex ", v, " but the mesh has ", n,
+                       " vertices");
     };
     for (const auto& e : p.stretch) check_set(e, "stretch");
     for (const auto& e : p.enlarge) check_set(e, "enlarge");
     for (const auto& [name, w] : p.term_weights)
-      if (!energy_->term(name)) detail::fail(ErrorCode::invalid_argument, fn, "term_weights names '", name, "', which is no term of the system");
+      if (!energy_->term(name))
+        detail::fail(ErrorCode::invalid_argument, fn, "term_weights names '", name,
+                     "', which is no term of the system");
   }
 
   // ---- the stages of run()
@@ -222,7 +229,8 @@ class Stylizer {
     const Eigen::Index n = mesh_.V.rows();
     const auto& hb = bones_[static_cast<std::size_t>(head_bone_)];
     const Vec3<Scalar> o = (deformed.joints[static_cast<std::size_t>(hb.parent)].position +
-                            deformed.joints[static_cast<std::size_t>(hb.child)].position) / Scalar(2);
+                            deformed.joints[static_cast<std::size_t>(hb.child)].position) /
+                           Scalar(2);
     const auto wH = bone_weights_.col(head_bone_);
     Scalar rH = 0;
     if (head_radius) {
@@ -240,8 +248,10 @@ class Stylizer {
       for (Eigen::Index i = b; i < e; ++i) {
         const Vec3<Scalar> d = skinned_.row(i).transpose() - o;
         const Scalar len = d.norm();
-        if (wH(i) != Scalar(0) && len > Scalar(0)) head_targets_.row(i) = (o + d * (rH / len)).transpose();
-        else head_targets_.row(i) = skinned_.row(i);
+        if (wH(i) != Scalar(0) && len > Scalar(0))
+          head_targets_.row(i) = (o + d * (rH / len)).transpose();
+        else
+          head_targets_.row(i) = skinned_.row(i);
       }
     });
   }
@@ -271,7 +281,8 @@ class Stylizer {
       Scalar* pr = &part[2 * nl * static_cast<std::size_t>(chunk)];
       for (Eigen::Index i = b; i < e; ++i) {
         const Vec3<Scalar> v = skinned_.row(i).transpose();
-        for (int q = limb_entry_offset_[static_cast<std::size_t>(i)]; q < limb_entry_offset_[static_cast<std::size_t>(i) + 1]; ++q) {
+        for (int q = limb_entry_offset_[static_cast<std::size_t>(i)];
+             q < limb_entry_offset_[static_cast<std::size_t>(i) + 1]; ++q) {
           const auto uq = static_cast<std::size_t>(q);
           const std::size_t lb = static_cast<std::size_t>(limb_entry_bone_[uq]);
           Scalar t;
@@ -306,7 +317,8 @@ class Stylizer {
           continue;
         }
         Vec3<Scalar> acc = Vec3<Scalar>::Zero();
-        for (int q = limb_entry_offset_[static_cast<std::size_t>(i)]; q < limb_entry_offset_[static_cast<std::size_t>(i) + 1]; ++q) {
+        for (int q = limb_entry_offset_[static_cast<std::size_t>(i)];
+             q < limb_entry_offset_[static_cast<std::size_t>(i) + 1]; ++q) {
           const auto uq = static_cast<std::size_t>(q);
           const std::size_t lb = static_cast<std::size_t>(limb_entry_bone_[uq]);
           const Vec3<Scalar> c = limb_point(lb, limb_entry_t_[uq]);
@@ -333,29 +345,34 @@ class Stylizer {
           const Scalar w = bone_weights_(i, b);
           if (w == Scalar(0)) continue;
           const auto& bb = bones_[static_cast<std::size_t>(b)];
-          const auto sp = geometry::closest_point_on_segment(v, skeleton_.joints[static_cast<std::size_t>(bb.parent)].position,
-                                                             skeleton_.joints[static_cast<std::size_t>(bb.child)].position);
+          const auto sp =
+              geometry::closest_point_on_segment(v, skeleton_.joints[static_cast<std::size_t>(bb.parent)].position,
+                                                 skeleton_.joints[static_cast<std::size_t>(bb.child)].position);
           const Scalar radial_scale = b == head_bone_ ? Scalar(1) : def.s_shoulder;  // R_j of Eq. 4
           const Scalar radial = radial_scale * (em.factor * R(static_cast<Eigen::Index>(k), b) + Scalar(1));
-          enlarge_targets_.row(i) += (w * skinned_bone_point<Scalar>(def.deformed.joints[static_cast<std::size_t>(bb.parent)].position,
-                                                                     def.deformed.joints[static_cast<std::size_t>(bb.child)].position, sp.t,
-                                                                     radial, v - sp.point))
-                                         .transpose();
+          enlarge_targets_.row(i) +=
+              (w * skinned_bone_point<Scalar>(def.deformed.joints[static_cast<std::size_t>(bb.parent)].position,
+                                              def.deformed.joints[static_cast<std::size_t>(bb.child)].position, sp.t,
+                                              radial, v - sp.point))
+                  .transpose();
         }
         enlarge_count_(i) += Scalar(1);
       }
     }
     for (Eigen::Index i = 0; i < n; ++i)
-      enlarge_targets_.row(i) = enlarge_count_(i) > 0 ? Eigen::Matrix<Scalar, 1, 3>(enlarge_targets_.row(i) / enlarge_count_(i))
-                                                      : Eigen::Matrix<Scalar, 1, 3>(skinned_.row(i));
+      enlarge_targets_.row(i) = enlarge_count_(i) > 0
+                                    ? Eigen::Matrix<Scalar, 1, 3>(enlarge_targets_.row(i) / enlarge_count_(i))
+                                    : Eigen::Matrix<Scalar, 1, 3>(skinned_.row(i));
   }
 
   /// Eq. 13: the targets, rho_v, the enlarged set and the weights (built-in and user terms).
   void set_energy(const StylizeParams<Scalar>& p) {
     energy_->set_importance(p.importance.size() ? p.importance : ones_);
     energy_->set_targets(skinned_, head_targets_, limb_targets_);
-    if (p.enlarge.empty()) energy_->clear_enlarge();
-    else energy_->set_enlarge(enlarge_count_, enlarge_targets_);
+    if (p.enlarge.empty())
+      energy_->clear_enlarge();
+    else
+      energy_->set_enlarge(enlarge_count_, enlarge_targets_);
     energy_->set_weights(p.weights);
     for (const auto& [name, w] : p.term_weights) energy_->term(name).set_weight(w);
     energy_->system().set_solver(p.solver);
@@ -367,8 +384,10 @@ class Stylizer {
     auto& rep = out.report;
     rep.refactorized = sys.needs_factorization();
     if (rep.refactorized) sys.factorize();
-    if (last_solution_.rows() == mesh_.V.rows()) out.V = last_solution_ + (skinned_ - last_skinned_);
-    else out.V = skinned_;
+    if (last_solution_.rows() == mesh_.V.rows())
+      out.V = last_solution_ + (skinned_ - last_skinned_);
+    else
+      out.V = skinned_;
     sys.solve_into(out.V);
     if (!out.V.allFinite()) detail::fail(ErrorCode::solver_failure, "stylize", "the result has non-finite coordinates");
     last_skinned_ = skinned_;
@@ -400,7 +419,9 @@ class Stylizer {
       if (l == BoneLabel::hand || l == BoneLabel::feet) limb_bones_.push_back(b);
     }
     if (head_bone_ < 0)
-      detail::fail(ErrorCode::invalid_skeleton, "stylize", "the skeleton has no head bone (no joint labelled head); Eq. 1 measures every proportion in head lengths");
+      detail::fail(
+          ErrorCode::invalid_skeleton, "stylize",
+          "the skeleton has no head bone (no joint labelled head); Eq. 1 measures every proportion in head lengths");
     radial_group[static_cast<std::size_t>(head_bone_)] = 1;
     rest_joint_weights_ = joint_weights(mesh_.V, skeleton_);
     skinning_ = Skinning<Scalar>(mesh_.V, skeleton_, bone_weights_, rest_joint_weights_, radial_group);
@@ -408,8 +429,8 @@ class Stylizer {
     precompute_limb_entries();
     ones_ = Vector::Ones(n);
     enlarge_count_ = Vector::Zero(n);
-    energy_ = std::make_unique<SdEnergy<Scalar>>(vertex_adjacency(mesh_.F, mesh_.vertex_count()), Vector(bone_weights_.col(head_bone_)),
-                                                 limb_coefficient_);
+    energy_ = std::make_unique<SdEnergy<Scalar>>(vertex_adjacency(mesh_.F, mesh_.vertex_count()),
+                                                 Vector(bone_weights_.col(head_bone_)), limb_coefficient_);
   }
 
   /// E_fL uses, per limb bone, the vertices with weight >= kActiveWeight: heat weights are nowhere
@@ -438,7 +459,8 @@ class Stylizer {
     return limb_point(lb, t);
   }
   Vec3<Scalar> limb_point(std::size_t lb, Scalar t) const {
-    return t <= Scalar(0) ? limb_start_[lb] : (t >= Scalar(1) ? limb_end_[lb] : Vec3<Scalar>(limb_start_[lb] + t * limb_dir_[lb]));
+    return t <= Scalar(0) ? limb_start_[lb]
+                          : (t >= Scalar(1) ? limb_end_[lb] : Vec3<Scalar>(limb_start_[lb] + t * limb_dir_[lb]));
   }
 
   static bool same_sets(const std::vector<Emphasis<Scalar>>& a, const std::vector<Emphasis<Scalar>>& b) {
@@ -454,20 +476,20 @@ class Stylizer {
   MeshData<Scalar> mesh_;
   Skeleton<Scalar> skeleton_;
   std::vector<Bone> bones_;
-  Matrix bone_weights_;                  // W, #V by #bones
-  Matrix rest_joint_weights_;            // E of Eq. 5, #V by #bones
+  Matrix bone_weights_;        // W, #V by #bones
+  Matrix rest_joint_weights_;  // E of Eq. 5, #V by #bones
   std::vector<std::string> weight_warnings_;
   double weights_ms_ = 0;
   Eigen::Index head_bone_ = -1;
   std::vector<Eigen::Index> limb_bones_;  // hand and feet bones
-  Skinning<Scalar> skinning_;            // Eq. 4
+  Skinning<Scalar> skinning_;             // Eq. 4
   std::vector<Emphasis<Scalar>> stretch_cache_;
   std::unique_ptr<SdEnergy<Scalar>> energy_;  // Eq. 13
   Vector ones_;
   // E_fL's limb entries (CSR per vertex): the limb bones with weight >= kActiveWeight, their weights
   std::vector<int> limb_entry_offset_, limb_entry_bone_;
   std::vector<Scalar> limb_entry_weight_;
-  Vector limb_coefficient_;              // per vertex, the sum of its limb entries' weights
+  Vector limb_coefficient_;  // per vertex, the sum of its limb entries' weights
   // per run (kept: fresh memory is slow to touch)
   std::vector<Vec3<Scalar>> limb_start_, limb_end_, limb_dir_;
   std::vector<Scalar> limb_inv_length2_, limb_radius_;
@@ -481,7 +503,8 @@ class Stylizer {
 /// @tparam M any adapted mesh type (see mesh/traits.hpp)
 /// @throws chibi::InvalidInput for invalid mesh, skeleton or parameters; chibi::SolverError.
 template <class M, class Scalar>
-StylizeResult<Scalar> stylize(const M& mesh, const Skeleton<Scalar>& skeleton, const StylizeParams<Scalar>& params = {}) {
+StylizeResult<Scalar> stylize(const M& mesh, const Skeleton<Scalar>& skeleton,
+                              const StylizeParams<Scalar>& params = {}) {
   Stylizer<Scalar> s(to_mesh_data<Scalar>(mesh), skeleton);
   return s.run(params);
 }

@@ -22,27 +22,35 @@ namespace chibi {
 
 /// @brief Stable category of a chibi::Error.
 enum class ErrorCode {
-  invalid_argument,   ///< a parameter that makes no sense (rho_H <= 1, NaN, wrong shape, ...)
-  invalid_mesh,       ///< the mesh violates a precondition (empty, index out of range, non-finite)
-  invalid_skeleton,   ///< the skeleton is not usable (cycle, zero-length bone, missing label)
-  parse_error,        ///< a file could not be parsed (names file and line/element)
-  io_error,           ///< a file could not be opened, read or written
-  solver_failure,     ///< a linear system could not be factorized/solved or produced non-finite values
-  embedding_failed,   ///< no trustworthy skeleton embedding was found
-  unsupported         ///< a valid input that this version does not handle
+  invalid_argument,  ///< a parameter that makes no sense (rho_H <= 1, NaN, wrong shape, ...)
+  invalid_mesh,      ///< the mesh violates a precondition (empty, index out of range, non-finite)
+  invalid_skeleton,  ///< the skeleton is not usable (cycle, zero-length bone, missing label)
+  parse_error,       ///< a file could not be parsed (names file and line/element)
+  io_error,          ///< a file could not be opened, read or written
+  solver_failure,    ///< a linear system could not be factorized/solved or produced non-finite values
+  embedding_failed,  ///< no trustworthy skeleton embedding was found
+  unsupported        ///< a valid input that this version does not handle
 };
 
 /// @brief Human-readable name of an error code ("parse_error", ...).
 inline const char* to_string(ErrorCode c) noexcept {
   switch (c) {
-    case ErrorCode::invalid_argument: return "invalid_argument";
-    case ErrorCode::invalid_mesh: return "invalid_mesh";
-    case ErrorCode::invalid_skeleton: return "invalid_skeleton";
-    case ErrorCode::parse_error: return "parse_error";
-    case ErrorCode::io_error: return "io_error";
-    case ErrorCode::solver_failure: return "solver_failure";
-    case ErrorCode::embedding_failed: return "embedding_failed";
-    case ErrorCode::unsupported: return "unsupported";
+    case ErrorCode::invalid_argument:
+      return "invalid_argument";
+    case ErrorCode::invalid_mesh:
+      return "invalid_mesh";
+    case ErrorCode::invalid_skeleton:
+      return "invalid_skeleton";
+    case ErrorCode::parse_error:
+      return "parse_error";
+    case ErrorCode::io_error:
+      return "io_error";
+    case ErrorCode::solver_failure:
+      return "solver_failure";
+    case ErrorCode::embedding_failed:
+      return "embedding_failed";
+    case ErrorCode::unsupported:
+      return "unsupported";
   }
   return "unknown";
 }
@@ -89,13 +97,11 @@ std::string cat(Args&&... args) {
 template <class... Args>
 [[noreturn]] void fail(ErrorCode code, const char* where, Args&&... args) {
   std::string msg = detail::cat("chibi::", where, ": ", std::forward<Args>(args)...);
-  if (code == ErrorCode::invalid_argument || code == ErrorCode::invalid_mesh ||
-      code == ErrorCode::invalid_skeleton)
+  if (code == ErrorCode::invalid_argument || code == ErrorCode::invalid_mesh || code == ErrorCode::invalid_skeleton)
     throw InvalidInput(code, msg);
   if (code == ErrorCode::solver_failure) throw SolverError(msg);
   throw Error(code, msg);
 }
-
 
 namespace detail {
 using chibi::fail;
@@ -196,22 +202,20 @@ struct mesh_traits {};
 template <class M, class = void>
 struct is_adapted_mesh : std::false_type {};
 template <class M>
-struct is_adapted_mesh<
-    M, std::void_t<typename mesh_traits<M>::scalar_type,
-                   decltype(mesh_traits<M>::vertex_count(std::declval<const M&>())),
-                   decltype(mesh_traits<M>::face_count(std::declval<const M&>())),
-                   decltype(mesh_traits<M>::position(std::declval<const M&>(), std::size_t{})),
-                   decltype(mesh_traits<M>::triangle(std::declval<const M&>(), std::size_t{}))>>
+struct is_adapted_mesh<M, std::void_t<typename mesh_traits<M>::scalar_type,
+                                      decltype(mesh_traits<M>::vertex_count(std::declval<const M&>())),
+                                      decltype(mesh_traits<M>::face_count(std::declval<const M&>())),
+                                      decltype(mesh_traits<M>::position(std::declval<const M&>(), std::size_t{})),
+                                      decltype(mesh_traits<M>::triangle(std::declval<const M&>(), std::size_t{}))>>
     : std::true_type {};
 
 /// @brief True when mesh_traits<M> also supports set_position.
 template <class M, class = void>
 struct is_writable_mesh : std::false_type {};
 template <class M>
-struct is_writable_mesh<
-    M, std::void_t<decltype(mesh_traits<M>::set_position(
-           std::declval<M&>(), std::size_t{},
-           std::declval<const std::array<typename mesh_traits<M>::scalar_type, 3>&>()))>>
+struct is_writable_mesh<M, std::void_t<decltype(mesh_traits<M>::set_position(
+                               std::declval<M&>(), std::size_t{},
+                               std::declval<const std::array<typename mesh_traits<M>::scalar_type, 3>&>()))>>
     : std::true_type {};
 
 #if defined(__cpp_concepts) && __cpp_concepts >= 201907L
@@ -249,8 +253,8 @@ auto to_mesh_data(const M& mesh) {
     const std::size_t nv = T::vertex_count(mesh), nf = T::face_count(mesh);
     const std::size_t imax = static_cast<std::size_t>(std::numeric_limits<int>::max());
     if (nv > imax || nf > imax)
-      detail::fail(ErrorCode::invalid_mesh, "to_mesh_data", "mesh too large for int indices (", nv,
-                   " vertices, ", nf, " faces)");
+      detail::fail(ErrorCode::invalid_mesh, "to_mesh_data", "mesh too large for int indices (", nv, " vertices, ", nf,
+                   " faces)");
     MeshData<S> out;
     out.V.resize(static_cast<Eigen::Index>(nv), 3);
     out.F.resize(static_cast<Eigen::Index>(nf), 3);
@@ -263,8 +267,8 @@ auto to_mesh_data(const M& mesh) {
       for (int k = 0; k < 3; ++k) {
         const auto idx = static_cast<std::size_t>(t[k]);
         if (idx >= nv)
-          detail::fail(ErrorCode::invalid_mesh, "to_mesh_data", "face ", f, " corner ", k,
-                       " references vertex ", idx, " but the mesh has ", nv, " vertices");
+          detail::fail(ErrorCode::invalid_mesh, "to_mesh_data", "face ", f, " corner ", k, " references vertex ", idx,
+                       " but the mesh has ", nv, " vertices");
         out.F(static_cast<Eigen::Index>(f), k) = static_cast<int>(idx);
       }
     }
@@ -281,8 +285,8 @@ void set_positions(M& mesh, const Eigen::MatrixBase<Derived>& V) {
   using T = mesh_traits<M>;
   using S = typename T::scalar_type;
   if (static_cast<std::size_t>(V.rows()) != T::vertex_count(mesh) || V.cols() != 3)
-    detail::fail(ErrorCode::invalid_argument, "set_positions", "positions are ", V.rows(), " by ",
-                 V.cols(), " but the mesh has ", T::vertex_count(mesh), " vertices (expected #V by 3)");
+    detail::fail(ErrorCode::invalid_argument, "set_positions", "positions are ", V.rows(), " by ", V.cols(),
+                 " but the mesh has ", T::vertex_count(mesh), " vertices (expected #V by 3)");
   for (Eigen::Index i = 0; i < V.rows(); ++i)
     T::set_position(mesh, static_cast<std::size_t>(i),
                     {static_cast<S>(V(i, 0)), static_cast<S>(V(i, 1)), static_cast<S>(V(i, 2))});
@@ -313,8 +317,8 @@ class TriangleTree {
   /// @brief Result of closest_point.
   struct Closest {
     Scalar squared_distance = std::numeric_limits<Scalar>::infinity();  ///< to the surface
-    int face = -1;                                                       ///< closest triangle, -1 if none
-    Vec point = Vec::Zero();                                             ///< the closest surface point
+    int face = -1;                                                      ///< closest triangle, -1 if none
+    Vec point = Vec::Zero();                                            ///< the closest surface point
   };
 
   TriangleTree() = default;
@@ -361,7 +365,9 @@ class TriangleTree {
     //    its parent node, a larger one gets a node of its own.
     nodes_.reserve(static_cast<std::size_t>(nf / 2 + 1));
     nodes_.emplace_back();
-    struct Task { int node, begin, end; };
+    struct Task {
+      int node, begin, end;
+    };
     std::vector<Task> work;
     if (nf <= kLeafSize) {
       set_leaf(nodes_[0], 0, 0, nf);
@@ -379,8 +385,9 @@ class TriangleTree {
       if (ka != kb) {
         std::uint64_t bit = std::uint64_t(1) << 63;
         while (!((ka ^ kb) & bit)) bit >>= 1;
-        const auto it = std::partition_point(key.begin() + task.begin, key.begin() + task.end,
-                                             [bit](const std::pair<std::uint64_t, int>& x) { return !(x.first & bit); });
+        const auto it =
+            std::partition_point(key.begin() + task.begin, key.begin() + task.end,
+                                 [bit](const std::pair<std::uint64_t, int>& x) { return !(x.first & bit); });
         mid = static_cast<int>(it - key.begin());
       }
       const int range[2][2] = {{task.begin, mid}, {mid, task.end}};
@@ -462,8 +469,7 @@ class TriangleTree {
   /// @param[in] max_squared_distance only look closer than this (infinity: everywhere)
   /// @return squared distance, face and point; face == -1 if the tree is empty or nothing is
   ///         closer than max_squared_distance.
-  Closest closest_point(const Vec& p,
-                        Scalar max_squared_distance = std::numeric_limits<Scalar>::infinity()) const {
+  Closest closest_point(const Vec& p, Scalar max_squared_distance = std::numeric_limits<Scalar>::infinity()) const {
     Closest best;
     best.squared_distance = max_squared_distance;
     if (nodes_.empty()) return best;
@@ -671,9 +677,9 @@ class TriangleTree {
     return a + (vb * denom) * ab + (vc * denom) * ac;
   }
 
-  std::vector<Node> nodes_;   ///< nodes_[0] is the root
-  Positions<Scalar> V_;       ///< copy of the positions
-  std::vector<Prim> prims_;   ///< triangles in leaf order
+  std::vector<Node> nodes_;  ///< nodes_[0] is the root
+  Positions<Scalar> V_;      ///< copy of the positions
+  std::vector<Prim> prims_;  ///< triangles in leaf order
 };
 
 }  // namespace chibi::geometry
@@ -727,7 +733,8 @@ namespace chibi::geometry {
 /// on the thread count, so a reduction over per-chunk partials in chunk order is deterministic.
 /// The first exception thrown by f is rethrown here once every thread has stopped.
 template <class F>
-void parallel_chunks(std::ptrdiff_t n, std::ptrdiff_t chunks, F&& f, std::ptrdiff_t min_parallel = 20000, int threads = 0) {
+void parallel_chunks(std::ptrdiff_t n, std::ptrdiff_t chunks, F&& f, std::ptrdiff_t min_parallel = 20000,
+                     int threads = 0) {
   chunks = std::max<std::ptrdiff_t>(1, chunks);
   const std::ptrdiff_t size = (n + chunks - 1) / chunks;
   auto run_chunk = [&](std::ptrdiff_t c) {
@@ -802,8 +809,7 @@ struct SegmentPoint {
 ///         The end points are returned exactly (t == 0 gives a, t == 1 gives b), so two bones
 ///         meeting at a joint give bit-identical distances to points whose closest point is that joint.
 template <class Scalar>
-SegmentPoint<Scalar> closest_point_on_segment(const Vec3<Scalar>& p, const Vec3<Scalar>& a,
-                                              const Vec3<Scalar>& b) {
+SegmentPoint<Scalar> closest_point_on_segment(const Vec3<Scalar>& p, const Vec3<Scalar>& a, const Vec3<Scalar>& b) {
   const Vec3<Scalar> ab = b - a;
   const Scalar len2 = ab.squaredNorm();
   Scalar t = Scalar(0);
@@ -909,7 +915,9 @@ inline double triangle_winding(const Eigen::Vector3d& q, const Eigen::Vector3d& 
 inline double winding_number_exact(const std::vector<Eigen::Vector3d>& V, const std::vector<std::array<int, 3>>& F,
                                    const Eigen::Vector3d& q) {
   double w = 0.0;
-  for (const auto& f : F) w += triangle_winding(q, V[static_cast<std::size_t>(f[0])], V[static_cast<std::size_t>(f[1])], V[static_cast<std::size_t>(f[2])]);
+  for (const auto& f : F)
+    w += triangle_winding(q, V[static_cast<std::size_t>(f[0])], V[static_cast<std::size_t>(f[1])],
+                          V[static_cast<std::size_t>(f[2])]);
   return w;
 }
 
@@ -972,7 +980,8 @@ class WindingTree {
   int build(int begin, int end) {
     const int id = static_cast<int>(nodes_.size());
     nodes_.emplace_back();
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo, N = Eigen::Vector3d::Zero(), c = Eigen::Vector3d::Zero();
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo, N = Eigen::Vector3d::Zero(),
+                    c = Eigen::Vector3d::Zero();
     double area = 0.0;
     for (int k = begin; k < end; ++k) {
       const std::size_t t = static_cast<std::size_t>(order_[static_cast<std::size_t>(k)]);
@@ -993,7 +1002,8 @@ class WindingTree {
     }
     double r2 = 0.0;
     for (int k = begin; k < end; ++k)
-      for (int j = 0; j < 3; ++j) r2 = std::max(r2, (p(static_cast<std::size_t>(order_[static_cast<std::size_t>(k)]), j) - c).squaredNorm());
+      for (int j = 0; j < 3; ++j)
+        r2 = std::max(r2, (p(static_cast<std::size_t>(order_[static_cast<std::size_t>(k)]), j) - c).squaredNorm());
     Node& n = nodes_[static_cast<std::size_t>(id)];
     n.c = c;
     n.N = N;
@@ -1047,10 +1057,8 @@ struct EigenMeshRef {
 template <class DerivedV, class DerivedF>
 EigenMeshRef<DerivedV, DerivedF> eigen_mesh(const Eigen::MatrixBase<DerivedV>& V,
                                             const Eigen::MatrixBase<DerivedF>& F) {
-  static_assert(std::is_floating_point_v<typename DerivedV::Scalar>,
-                "chibi::eigen_mesh: V must hold float or double");
-  static_assert(std::is_integral_v<typename DerivedF::Scalar>,
-                "chibi::eigen_mesh: F must hold integer indices");
+  static_assert(std::is_floating_point_v<typename DerivedV::Scalar>, "chibi::eigen_mesh: V must hold float or double");
+  static_assert(std::is_integral_v<typename DerivedF::Scalar>, "chibi::eigen_mesh: F must hold integer indices");
   if (V.cols() != 3)
     detail::fail(ErrorCode::invalid_mesh, "eigen_mesh", "V has ", V.cols(), " columns (expected #V by 3)");
   if (F.cols() != 3)
@@ -1092,7 +1100,8 @@ struct vf_writable_mesh_traits : vf_mesh_traits<M, Scalar> {
 
 /// @brief An Eigen V/F view is a (read-only) mesh.
 template <class DerivedV, class DerivedF>
-struct mesh_traits<EigenMeshRef<DerivedV, DerivedF>> : detail::vf_mesh_traits<EigenMeshRef<DerivedV, DerivedF>, typename DerivedV::Scalar> {};
+struct mesh_traits<EigenMeshRef<DerivedV, DerivedF>>
+    : detail::vf_mesh_traits<EigenMeshRef<DerivedV, DerivedF>, typename DerivedV::Scalar> {};
 
 /// @brief MeshData is itself a mesh (and writable).
 template <class Scalar>
@@ -1150,7 +1159,7 @@ constexpr bool is_point_like_v = has_xyz<T>::value || has_index_op<T>::value;
 /// @brief A non-owning view of points and indices as a mesh. Built by chibi::triangle_soup.
 template <class Point, class Index>
 struct TriangleSoup {
-  std::vector<Point>* points_mut;      ///< non-null when built from a mutable vector
+  std::vector<Point>* points_mut;  ///< non-null when built from a mutable vector
   const std::vector<Point>* points;
   const std::vector<Index>* indices;
 };
@@ -1159,8 +1168,7 @@ struct TriangleSoup {
 /// @throws chibi::InvalidInput if a flat index buffer's size is not a multiple of 3.
 template <class Point, class Index>
 TriangleSoup<Point, Index> triangle_soup(const std::vector<Point>& P, const std::vector<Index>& I) {
-  static_assert(detail::is_point_like_v<Point>,
-                "chibi::triangle_soup: points need .x .y .z members or operator[]");
+  static_assert(detail::is_point_like_v<Point>, "chibi::triangle_soup: points need .x .y .z members or operator[]");
   if constexpr (std::is_integral_v<Index>) {
     if (I.size() % 3 != 0)
       detail::fail(ErrorCode::invalid_mesh, "triangle_soup", "flat index buffer has ", I.size(),
@@ -1234,8 +1242,8 @@ namespace chibi {
 /// @brief An undirected edge (v0 < v1) with the faces that use it.
 struct EdgeUse {
   int v0, v1;
-  int faces;              ///< number of faces using this edge
-  int forward;            ///< how many of them traverse it as v0 -> v1
+  int faces;    ///< number of faces using this edge
+  int forward;  ///< how many of them traverse it as v0 -> v1
 };
 
 /// @brief All undirected edges of F, sorted by (v0, v1), with their use counts.
@@ -1255,8 +1263,8 @@ inline std::vector<EdgeUse> edge_uses(const Triangles& F) {
     std::size_t j = i;
     int fwd = 0;
     while (j < e.size() && e[j].first == e[i].first) fwd += e[j++].second;
-    out.push_back({static_cast<int>(e[i].first >> 32), static_cast<int>(e[i].first & 0xffffffffu),
-                   static_cast<int>(j - i), fwd});
+    out.push_back(
+        {static_cast<int>(e[i].first >> 32), static_cast<int>(e[i].first & 0xffffffffu), static_cast<int>(j - i), fwd});
     i = j;
   }
   return out;
@@ -1321,16 +1329,16 @@ namespace chibi {
 template <class Scalar>
 struct MeshReport {
   std::size_t vertices = 0, faces = 0, edges = 0;
-  std::size_t boundary_edges = 0;        ///< edges used by one face
-  std::size_t non_manifold_edges = 0;    ///< edges used by three or more faces
-  std::size_t non_manifold_vertices = 0; ///< vertices whose faces form more than one fan
-  std::size_t inconsistent_edges = 0;    ///< interior edges traversed twice in the same direction
-  std::size_t degenerate_faces = 0;      ///< zero area (repeated index or collinear corners)
-  std::size_t duplicate_vertices = 0;    ///< vertices at exactly the position of an earlier one
-  std::size_t unused_vertices = 0;       ///< referenced by no face
-  std::size_t non_finite_vertices = 0;   ///< NaN or inf coordinate
-  int components = 0;                    ///< connected components of the used vertices
-  long long euler_characteristic = 0;    ///< V - E + F over used vertices
+  std::size_t boundary_edges = 0;         ///< edges used by one face
+  std::size_t non_manifold_edges = 0;     ///< edges used by three or more faces
+  std::size_t non_manifold_vertices = 0;  ///< vertices whose faces form more than one fan
+  std::size_t inconsistent_edges = 0;     ///< interior edges traversed twice in the same direction
+  std::size_t degenerate_faces = 0;       ///< zero area (repeated index or collinear corners)
+  std::size_t duplicate_vertices = 0;     ///< vertices at exactly the position of an earlier one
+  std::size_t unused_vertices = 0;        ///< referenced by no face
+  std::size_t non_finite_vertices = 0;    ///< NaN or inf coordinate
+  int components = 0;                     ///< connected components of the used vertices
+  long long euler_characteristic = 0;     ///< V - E + F over used vertices
   Vec3<Scalar> bbox_min = Vec3<Scalar>::Zero(), bbox_max = Vec3<Scalar>::Zero();  ///< of finite vertices
 
   /// @brief No boundary and no non-manifold edges or vertices.
@@ -1345,7 +1353,9 @@ struct MeshReport {
     os << vertices << " vertices, " << faces << " faces, " << components << " component(s)\n"
        << (closed() ? "closed" : "open") << ", " << (manifold() ? "manifold" : "NOT manifold") << ", "
        << (oriented() ? "consistently oriented" : "inconsistently oriented") << "\n";
-    auto line = [&](std::size_t n, const char* what) { if (n) os << "  " << n << " " << what << "\n"; };
+    auto line = [&](std::size_t n, const char* what) {
+      if (n) os << "  " << n << " " << what << "\n";
+    };
     line(boundary_edges, "boundary edges");
     line(non_manifold_edges, "non-manifold edges");
     line(non_manifold_vertices, "non-manifold vertices");
@@ -1376,8 +1386,14 @@ MeshReport<Scalar> check(const MeshData<Scalar>& m) {
   bool any = false;
   for (std::size_t v = 0; v < n; ++v) {
     const auto p = m.V.row(static_cast<Eigen::Index>(v)).transpose();
-    if (!p.allFinite()) { ++r.non_finite_vertices; continue; }
-    if (!any) { r.bbox_min = r.bbox_max = p; any = true; }
+    if (!p.allFinite()) {
+      ++r.non_finite_vertices;
+      continue;
+    }
+    if (!any) {
+      r.bbox_min = r.bbox_max = p;
+      any = true;
+    }
     r.bbox_min = r.bbox_min.cwiseMin(p);
     r.bbox_max = r.bbox_max.cwiseMax(p);
   }
@@ -1430,12 +1446,17 @@ MeshReport<Scalar> check(const MeshData<Scalar>& m) {
           for (int a = 0; a < 3 && !share; ++a) {
             const int x = m.F(fs[i], a);
             if (x == static_cast<int>(v)) continue;
-            for (int b = 0; b < 3; ++b) if (m.F(fs[j], b) == x) { share = true; break; }
+            for (int b = 0; b < 3; ++b)
+              if (m.F(fs[j], b) == x) {
+                share = true;
+                break;
+              }
           }
           if (share) fans_of_v.unite(static_cast<int>(i), static_cast<int>(j));
         }
       int fans = 0;
-      for (std::size_t i = 0; i < fs.size(); ++i) fans += fans_of_v.find(static_cast<int>(i)) == static_cast<int>(i) ? 1 : 0;
+      for (std::size_t i = 0; i < fs.size(); ++i)
+        fans += fans_of_v.find(static_cast<int>(i)) == static_cast<int>(i) ? 1 : 0;
       if (fans > 1) ++r.non_manifold_vertices;
     }
   }
@@ -1444,9 +1465,13 @@ MeshReport<Scalar> check(const MeshData<Scalar>& m) {
   std::vector<char> seen(static_cast<std::size_t>(comps), 0);
   int used_comps = 0;
   for (std::size_t v = 0; v < n; ++v)
-    if (used[v] && !seen[static_cast<std::size_t>(comp[v])]) { seen[static_cast<std::size_t>(comp[v])] = 1; ++used_comps; }
+    if (used[v] && !seen[static_cast<std::size_t>(comp[v])]) {
+      seen[static_cast<std::size_t>(comp[v])] = 1;
+      ++used_comps;
+    }
   r.components = used_comps;
-  r.euler_characteristic = static_cast<long long>(n_used) - static_cast<long long>(r.edges) + static_cast<long long>(r.faces);
+  r.euler_characteristic =
+      static_cast<long long>(n_used) - static_cast<long long>(r.edges) + static_cast<long long>(r.faces);
   return r;
 }
 
@@ -1496,8 +1521,7 @@ constexpr double kCotAreaFloor = 2.5e-6;
 /// @brief Throws InvalidInput naming the first bad element unless (V, F) is a usable mesh:
 /// 3 columns each, finite positions, indices in [0, #V).
 template <class DerivedV, class DerivedF>
-void require_valid_mesh(const Eigen::MatrixBase<DerivedV>& V, const Eigen::MatrixBase<DerivedF>& F,
-                        const char* fn) {
+void require_valid_mesh(const Eigen::MatrixBase<DerivedV>& V, const Eigen::MatrixBase<DerivedF>& F, const char* fn) {
   if (V.cols() != 3) fail(ErrorCode::invalid_mesh, fn, "V has ", V.cols(), " columns (expected #V by 3)");
   if (F.cols() != 3) fail(ErrorCode::invalid_mesh, fn, "F has ", F.cols(), " columns (expected #F by 3)");
   for (Eigen::Index i = 0; i < V.rows(); ++i)
@@ -1508,8 +1532,8 @@ void require_valid_mesh(const Eigen::MatrixBase<DerivedV>& V, const Eigen::Matri
     for (int k = 0; k < 3; ++k) {
       const auto x = F(f, k);
       if (x < 0 || static_cast<Eigen::Index>(x) >= V.rows())
-        fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", x,
-             " but the mesh has ", V.rows(), " vertices");
+        fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", x, " but the mesh has ",
+             V.rows(), " vertices");
     }
 }
 
@@ -1653,8 +1677,8 @@ Eigen::SparseMatrix<Scalar> cotangent_laplacian(const MeshData<Scalar>& mesh) {
 ///         split their area in thirds; vertices in no triangle get 0.
 /// @throws chibi::InvalidInput (invalid_mesh) as cotangent_laplacian.
 template <class DerivedV, class DerivedF>
-Eigen::Matrix<typename DerivedV::Scalar, Eigen::Dynamic, 1> mixed_voronoi_areas(
-    const Eigen::MatrixBase<DerivedV>& V, const Eigen::MatrixBase<DerivedF>& F) {
+Eigen::Matrix<typename DerivedV::Scalar, Eigen::Dynamic, 1> mixed_voronoi_areas(const Eigen::MatrixBase<DerivedV>& V,
+                                                                                const Eigen::MatrixBase<DerivedF>& F) {
   using Scalar = typename DerivedV::Scalar;
   static_assert(std::is_floating_point_v<Scalar>, "chibi::mixed_voronoi_areas: V must hold float or double");
   detail::require_valid_mesh(V, F, "mixed_voronoi_areas");
@@ -1778,7 +1802,7 @@ inline std::string read_file(const std::filesystem::path& path, const char* wher
   if (!is) {
     const int err = errno;
     fail(ErrorCode::io_error, where, "cannot open '", path.string(), "' for reading",
-                 err ? std::string(" (") + std::strerror(err) + ")" : std::string());
+         err ? std::string(" (") + std::strerror(err) + ")" : std::string());
   }
   std::string bytes;
   is.seekg(0, std::ios::end);
@@ -1789,7 +1813,7 @@ inline std::string read_file(const std::filesystem::path& path, const char* wher
     if (size > 0) is.read(bytes.data(), static_cast<std::streamsize>(size));
     if (is.bad() || is.gcount() != static_cast<std::streamsize>(size))
       fail(ErrorCode::io_error, where, "cannot read '", path.string(), "' (read ", is.gcount(), " of ", size,
-                   " bytes)");
+           " bytes)");
   } else {  // not seekable: read in chunks
     is.clear();
     char buf[1 << 16];
@@ -1799,12 +1823,12 @@ inline std::string read_file(const std::filesystem::path& path, const char* wher
   return bytes;
 }
 
-
 /// @brief Writes bytes to `path` atomically (see the file comment for the rules).
 /// @param[in] where the function named in error messages
 /// @throws chibi::Error (io_error) naming the path when the file cannot be written; the target is
 ///         then untouched and no temporary file is left.
-inline void write_file_atomic(const std::filesystem::path& path, std::string_view bytes, const char* where = "write_file") {
+inline void write_file_atomic(const std::filesystem::path& path, std::string_view bytes,
+                              const char* where = "write_file") {
   namespace fs = std::filesystem;
   using chibi::detail::fail;
   const fs::path name = path.filename();
@@ -1818,14 +1842,16 @@ inline void write_file_atomic(const std::filesystem::path& path, std::string_vie
   }
   const fs::file_status st = fs::status(target, ec);
   const bool exists = !ec && fs::exists(st);
-  if (exists && fs::is_directory(st)) fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': it is a directory");
+  if (exists && fs::is_directory(st))
+    fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': it is a directory");
 #ifdef CHIBI_POSIX_FILES
   if (exists && !fs::is_regular_file(st)) {  // a device or a FIFO: written in place, never replaced
     const int fd = ::open(target.c_str(), O_WRONLY | O_NONBLOCK | O_CLOEXEC);
     if (fd < 0) {
       const int err = errno;
-      fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': it is not a regular file and cannot be opened",
-           chibi::detail::errno_text(err), err == ENXIO ? "; a FIFO needs a reader" : "");
+      fail(ErrorCode::io_error, where, "cannot write '", path.string(),
+           "': it is not a regular file and cannot be opened", chibi::detail::errno_text(err),
+           err == ENXIO ? "; a FIFO needs a reader" : "");
     }
     const int flags = ::fcntl(fd, F_GETFL);
     if (flags >= 0) ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
@@ -1846,7 +1872,8 @@ inline void write_file_atomic(const std::filesystem::path& path, std::string_vie
   }
   if (fd < 0)
     fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': cannot create a temporary file in '",
-         target.parent_path().empty() ? std::string(".") : target.parent_path().string(), "'", chibi::detail::errno_text(open_err));
+         target.parent_path().empty() ? std::string(".") : target.parent_path().string(), "'",
+         chibi::detail::errno_text(open_err));
   int err = chibi::detail::write_all(fd, bytes);
   if (!err && ::fsync(fd) != 0 && errno != EINVAL) err = errno;
   if (exists) ::fchmod(fd, static_cast<mode_t>(st.permissions()) & 07777);
@@ -1854,8 +1881,8 @@ inline void write_file_atomic(const std::filesystem::path& path, std::string_vie
   if (!err && ::rename(tmp.c_str(), target.c_str()) != 0) err = errno;
   if (err) {
     ::unlink(tmp.c_str());
-    fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': ", err == ENOSPC ? "disk full" : "write failed",
-         chibi::detail::errno_text(err));
+    fail(ErrorCode::io_error, where, "cannot write '", path.string(),
+         "': ", err == ENOSPC ? "disk full" : "write failed", chibi::detail::errno_text(err));
   }
 #else
   const fs::path tmp = chibi::detail::temporary_name(target, &bytes);
@@ -1865,7 +1892,8 @@ inline void write_file_atomic(const std::filesystem::path& path, std::string_vie
     os.close();
     if (!os) {
       fs::remove(tmp, ec);
-      fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': writing the temporary file failed (disk full?)");
+      fail(ErrorCode::io_error, where, "cannot write '", path.string(),
+           "': writing the temporary file failed (disk full?)");
     }
   }
   fs::rename(tmp, target, ec);
@@ -1938,7 +1966,7 @@ std::from_chars_result from_chars_real(const char* first, const char* last, Real
   char* end = nullptr;
   errno = 0;
   const Real v = std::is_same_v<Real, float> ? static_cast<Real>(strtof_l(token.c_str(), &end, c_locale))
-                                              : static_cast<Real>(strtod_l(token.c_str(), &end, c_locale));
+                                             : static_cast<Real>(strtod_l(token.c_str(), &end, c_locale));
   if (end == token.c_str()) return {first, std::errc::invalid_argument};
   const char* ptr = first + (end - token.c_str());
   if (errno == ERANGE && (std::isinf(v) || v == Real(0))) return {ptr, std::errc::result_out_of_range};
@@ -2373,8 +2401,7 @@ inline void triangulate_polygon(const Positions<double>& V, const int* poly, int
   Vec3<double> nrm = Vec3<double>::Zero();
   {
     const Vec3<double> o = V.row(poly[0]).transpose();
-    for (int k = 1; k + 1 < n; ++k)
-      nrm += cross3(V.row(poly[k]).transpose() - o, V.row(poly[k + 1]).transpose() - o);
+    for (int k = 1; k + 1 < n; ++k) nrm += cross3(V.row(poly[k]).transpose() - o, V.row(poly[k + 1]).transpose() - o);
   }
   int axis = 0;
   for (int k = 1; k < 3; ++k)
@@ -2472,7 +2499,8 @@ inline void recompute_normals(const Positions<double>& Vold, const Positions<dou
   std::vector<char> dirty(static_cast<std::size_t>(nn), 0);
   for (std::size_t p = 0; p < np; ++p) {
     bool m = false;
-    for (int c = start[p]; c < start[p + 1] && !m; ++c) m = moved[static_cast<std::size_t>(corner_vertex[static_cast<std::size_t>(c)])];
+    for (int c = start[p]; c < start[p + 1] && !m; ++c)
+      m = moved[static_cast<std::size_t>(corner_vertex[static_cast<std::size_t>(c)])];
     if (!m) continue;
     for (int c = start[p]; c < start[p + 1]; ++c) {
       const int k = corner_normal[static_cast<std::size_t>(c)];
@@ -2520,10 +2548,14 @@ enum class Format { obj, off, ply, stl };
 /// @brief Name of a format ("obj", "off", "ply", "stl").
 inline const char* to_string(Format f) noexcept {
   switch (f) {
-    case Format::obj: return "obj";
-    case Format::off: return "off";
-    case Format::ply: return "ply";
-    case Format::stl: return "stl";
+    case Format::obj:
+      return "obj";
+    case Format::off:
+      return "off";
+    case Format::ply:
+      return "ply";
+    case Format::stl:
+      return "stl";
   }
   return "unknown";
 }
@@ -2538,9 +2570,9 @@ struct ObjLayout {
   std::vector<std::string> materials;           ///< `usemtl` names, in order of first use
   std::vector<std::string> groups;              ///< `g` arguments, in order of first use
   std::vector<std::string> objects;             ///< `o` names, in order of first use
-  std::vector<int> polygon_material;  ///< #P: index into materials (-1 before any usemtl); empty if none
-  std::vector<int> polygon_group;     ///< #P: index into groups (-1 before any g); empty if none
-  std::vector<int> polygon_object;    ///< #P: index into objects (-1 before any o); empty if none
+  std::vector<int> polygon_material;            ///< #P: index into materials (-1 before any usemtl); empty if none
+  std::vector<int> polygon_group;               ///< #P: index into groups (-1 before any g); empty if none
+  std::vector<int> polygon_object;              ///< #P: index into objects (-1 before any o); empty if none
   /// The file's bytes as read (shared, immutable); null when the MeshFile was not read from an OBJ.
   std::shared_ptr<const std::string> original;
   /// @brief True when this MeshFile was read from an OBJ file.
@@ -2567,16 +2599,16 @@ enum class PlyType { int8, uint8, int16, uint16, int32, uint32, float32, float64
 /// @brief One PLY property, with its values. All PLY types are exactly representable in double.
 struct PlyProperty {
   std::string name;
-  PlyType type = PlyType::float32;       ///< type of the value (of each item, for a list)
+  PlyType type = PlyType::float32;  ///< type of the value (of each item, for a list)
   bool is_list = false;
-  PlyType count_type = PlyType::uint8;   ///< type of a list's length
-  std::string type_name;                 ///< spelling in the header ("float" or "float32"), kept on write
-  std::string count_type_name;           ///< spelling of the count type (lists)
+  PlyType count_type = PlyType::uint8;  ///< type of a list's length
+  std::string type_name;                ///< spelling in the header ("float" or "float32"), kept on write
+  std::string count_type_name;          ///< spelling of the count type (lists)
   /// Values: one per record (scalar) or all items of all records concatenated (list).
   /// Empty for `bound` properties, which are written from MeshFile::V, N or the polygons.
   std::vector<double> values;
-  std::vector<std::size_t> list_start;   ///< list: #records+1 offsets into values
-  bool bound = false;                    ///< vertex x y z / nx ny nz, face vertex_indices
+  std::vector<std::size_t> list_start;  ///< list: #records+1 offsets into values
+  bool bound = false;                   ///< vertex x y z / nx ny nz, face vertex_indices
 };
 
 /// @brief One PLY element (vertex, face, or any other) with its properties.
@@ -2602,12 +2634,12 @@ struct PlyHeaderLine {
 
 /// @brief What a PLY file needs to be written back: header lines, elements, properties, values.
 struct PlyLayout {
-  bool read = false;                                    ///< this MeshFile was read from a PLY file
+  bool read = false;  ///< this MeshFile was read from a PLY file
   PlyEncoding encoding = PlyEncoding::binary_little_endian;
   std::string version = "1.0";
   std::vector<PlyHeaderLine> header_lines;
   std::vector<PlyElement> elements;
-  int vertex_element = -1, face_element = -1;          ///< indices into elements, -1 if absent
+  int vertex_element = -1, face_element = -1;  ///< indices into elements, -1 if absent
   /// @brief True when this MeshFile was read from a PLY file.
   bool present() const { return read; }
   /// @brief The element with this name, or nullptr.
@@ -2623,20 +2655,20 @@ enum class StlEncoding { ascii, binary };
 
 /// @brief One `solid ... endsolid` block of an ASCII STL file.
 struct StlSolid {
-  std::string name;            ///< text after `solid` on its line (trimmed)
-  std::string end_name;        ///< text after `endsolid` on its line (trimmed)
+  std::string name;      ///< text after `solid` on its line (trimmed)
+  std::string end_name;  ///< text after `endsolid` on its line (trimmed)
   std::size_t first_triangle = 0, triangle_count = 0;
 };
 
 /// @brief What an STL file needs to be written back: it has no shared vertices, so F keeps one
 /// triangle per facet in file order (exact-duplicate positions welded into shared vertices).
 struct StlLayout {
-  bool read = false;                          ///< this MeshFile was read from an STL file
+  bool read = false;  ///< this MeshFile was read from an STL file
   StlEncoding encoding = StlEncoding::binary;
-  std::string header;                         ///< binary: the 80 header bytes
-  std::vector<std::uint16_t> attributes;      ///< binary: #F attribute byte counts (often colours)
-  Positions<double> facet_normals;            ///< #F by 3 facet normals as read
-  std::vector<StlSolid> solids;               ///< ascii: the solids, covering F in order
+  std::string header;                     ///< binary: the 80 header bytes
+  std::vector<std::uint16_t> attributes;  ///< binary: #F attribute byte counts (often colours)
+  Positions<double> facet_normals;        ///< #F by 3 facet normals as read
+  std::vector<StlSolid> solids;           ///< ascii: the solids, covering F in order
   /// Corners (3 * triangle + k) whose own position differs from their welded vertex only in the
   /// sign of a zero (-0 vs +0), with that position: written back while the vertex is unmoved.
   std::vector<std::pair<std::size_t, std::array<double, 3>>> signed_zero_corners;
@@ -2687,7 +2719,8 @@ inline void fill_polygons_from_triangles(chibi::io::MeshFile& m) {
   for (std::size_t f = 0; f < nf; ++f) {
     m.polygon_start[f] = static_cast<int>(3 * f);
     m.polygon_of_triangle[f] = static_cast<int>(f);
-    for (int k = 0; k < 3; ++k) m.corner_vertex[3 * f + static_cast<std::size_t>(k)] = m.F(static_cast<Eigen::Index>(f), k);
+    for (int k = 0; k < 3; ++k)
+      m.corner_vertex[3 * f + static_cast<std::size_t>(k)] = m.F(static_cast<Eigen::Index>(f), k);
   }
   m.polygon_start[nf] = static_cast<int>(3 * nf);
 }
@@ -2705,8 +2738,7 @@ inline Geometry geometry_of(const chibi::io::MeshFile& m) { return {m.V, m.N, m.
 /// written safely.
 inline void validate_for_write(const chibi::io::MeshFile& m, const Geometry& g, const char* where) {
   const Eigen::Index nv = g.V.rows();
-  if (nv > std::numeric_limits<int>::max())
-    fail(ErrorCode::invalid_argument, where, "too many vertices (", nv, ")");
+  if (nv > std::numeric_limits<int>::max()) fail(ErrorCode::invalid_argument, where, "too many vertices (", nv, ")");
   for (Eigen::Index i = 0; i < nv; ++i)
     for (int k = 0; k < 3; ++k)
       if (!std::isfinite(g.V(i, k)))
@@ -2729,8 +2761,8 @@ inline void validate_for_write(const chibi::io::MeshFile& m, const Geometry& g, 
   }
   for (std::size_t c = 0; c < nc; ++c)
     if (m.corner_vertex[c] < 0 || m.corner_vertex[c] >= nv)
-      fail(ErrorCode::invalid_argument, where, "corner ", c, " references vertex ", m.corner_vertex[c], " but there are ",
-           nv, " vertices");
+      fail(ErrorCode::invalid_argument, where, "corner ", c, " references vertex ", m.corner_vertex[c],
+           " but there are ", nv, " vertices");
   auto check_attr = [&](const std::vector<int>& idx, Eigen::Index rows, const char* what) {
     if (idx.empty()) return;
     if (idx.size() != nc)
@@ -2769,7 +2801,8 @@ inline void update_normals(const chibi::io::MeshFile& m, const Positions<double>
 
 /// New positions as double, checked to be #V by 3 and finite (invalid_argument otherwise).
 template <class Derived>
-Positions<double> checked_positions(const chibi::io::MeshFile& m, const Eigen::MatrixBase<Derived>& P, const char* where) {
+Positions<double> checked_positions(const chibi::io::MeshFile& m, const Eigen::MatrixBase<Derived>& P,
+                                    const char* where) {
   if (P.rows() != m.V.rows() || P.cols() != 3)
     fail(ErrorCode::invalid_argument, where, "new positions are ", P.rows(), " by ", P.cols(), " but the mesh has ",
          m.V.rows(), " vertices (expected #V by 3)");
@@ -2893,8 +2926,8 @@ int parse_obj_corners(const char* q, const char* le, const long long counts[3], 
     const char* tok = q;
     auto corner_fail = [&](const char* msg) {
       const std::string_view t(tok, static_cast<std::size_t>(skip_token(tok, le) - tok));
-      fail(ErrorCode::parse_error, fn, "face ", face, " corner ", corners, " ", quote(t), ": ", msg, " (", name, " line ",
-           line_no, ")");
+      fail(ErrorCode::parse_error, fn, "face ", face, " corner ", corners, " ", quote(t), ": ", msg, " (", name,
+           " line ", line_no, ")");
     };
     long long idx[3] = {0, 0, 0};
     bool has[3] = {false, false, false};
@@ -2929,8 +2962,7 @@ int parse_obj_corners(const char* q, const char* le, const long long counts[3], 
       if (i < 0) {
         if (-i > counts[slot])
           fail(ErrorCode::parse_error, fn, "face ", face, " corner ", corners, " references ", what[slot], " ", i,
-               " (relative) but only ", counts[slot], " ", plural[slot], " precede it (", name, " line ",
-               line_no, ")");
+               " (relative) but only ", counts[slot], " ", plural[slot], " precede it (", name, " line ", line_no, ")");
         res[slot] = static_cast<int>(counts[slot] + i);
       } else {
         if (i > std::numeric_limits<int>::max())
@@ -2959,8 +2991,8 @@ inline int parse_obj_numbers(const char* q, const char* le, double* x, int want,
     if (st != NumberStatus::ok) {
       const std::string_view tok(q, static_cast<std::size_t>(skip_token(q, le) - q));
       fail(ErrorCode::parse_error, fn, what, " ", index, " component ", k + 1, ": ",
-           st == NumberStatus::out_of_range ? "number out of range " : "expected a number, got ", quote(tok), " (", name,
-           " line ", line_no, ")");
+           st == NumberStatus::out_of_range ? "number out of range " : "expected a number, got ", quote(tok), " (",
+           name, " line ", line_no, ")");
     }
   }
   if (k < need)
@@ -3000,8 +3032,10 @@ inline chibi::io::MeshFile parse_obj(std::string text, const std::string& name) 
     const char* t = c;
     while (t < e && (*t == ' ' || *t == '\t')) ++t;
     if (t + 1 < e && (t[1] == ' ' || t[1] == '\t')) {
-      if (*t == 'v') ++n_v;
-      else if (*t == 'f') ++n_f;
+      if (*t == 'v')
+        ++n_v;
+      else if (*t == 'f')
+        ++n_f;
     }
     const void* nl = std::memchr(t, '\n', static_cast<std::size_t>(e - t));
     c = nl ? static_cast<const char*>(nl) + 1 : e;
@@ -3082,10 +3116,14 @@ inline chibi::io::MeshFile parse_obj(std::string text, const std::string& name) 
       const char* z = le;
       while (z > a && is_space(z[-1])) --z;
       std::string arg(a, z);
-      if (key == "usemtl") cur_mat = intern(mat_id, lay.materials, std::move(arg));
-      else if (key == "g") cur_group = intern(group_id, lay.groups, std::move(arg));
-      else if (key == "o") cur_object = intern(object_id, lay.objects, std::move(arg));
-      else lay.material_libraries.push_back(std::move(arg));
+      if (key == "usemtl")
+        cur_mat = intern(mat_id, lay.materials, std::move(arg));
+      else if (key == "g")
+        cur_group = intern(group_id, lay.groups, std::move(arg));
+      else if (key == "o")
+        cur_object = intern(object_id, lay.objects, std::move(arg));
+      else
+        lay.material_libraries.push_back(std::move(arg));
     }
   }
 
@@ -3104,8 +3142,8 @@ inline chibi::io::MeshFile parse_obj(std::string text, const std::string& name) 
       const int idx[3] = {cv[cc], any_uv ? cuv[cc] : -1, any_normal ? cn[cc] : -1};
       for (int slot = 0; slot < 3; ++slot)
         if (idx[slot] >= 0 && static_cast<std::size_t>(idx[slot]) >= cnt[slot])
-          fail(ErrorCode::parse_error, fn, "face ", f + 1, " corner ", c - pstart[f] + 1, " references ", what[slot], " ",
-               idx[slot] + 1, " but the file has ", cnt[slot], " ", plural[slot], " (", name, " line ",
+          fail(ErrorCode::parse_error, fn, "face ", f + 1, " corner ", c - pstart[f] + 1, " references ", what[slot],
+               " ", idx[slot] + 1, " but the file has ", cnt[slot], " ", plural[slot], " (", name, " line ",
                obj_face_line(s, f + 1), ")");
     }
   }
@@ -3169,7 +3207,7 @@ inline std::string obj_to_string(const chibi::io::MeshFile& m, const Geometry& g
       const char* raw_e = t.data() + L.content_end;
       auto keep = [&]() { o.append(t, L.begin, L.next - L.begin); };
       auto start = [&]() { o.append(t.data() + L.begin, raw_b); };  // a BOM, if any
-      auto finish = [&](std::size_t tokens) {  // the rest of the original line and its terminator
+      auto finish = [&](std::size_t tokens) {                       // the rest of the original line and its terminator
         const char* rest = after_tokens(raw_b, raw_e, tokens);
         o.append(rest, raw_e);
         o.append(t, L.content_end, L.next - L.content_end);
@@ -3349,7 +3387,7 @@ struct OffWalker {
   std::string keyword;
   bool normals = false, colors = false;
   long long nv = 0, nf = 0;
-  long long iv = 0, jf = 0;   // vertex / face lines seen
+  long long iv = 0, jf = 0;  // vertex / face lines seen
 
   static constexpr const char* fn = "read_off";
 
@@ -3392,9 +3430,10 @@ struct OffWalker {
     const std::size_t rest_begin = L.next, n = text.size();
     std::size_t rest_lines = static_cast<std::size_t>(std::count(b + rest_begin, b + n, '\n'));
     if (n > rest_begin && b[n - 1] != '\n') ++rest_lines;
-    if (static_cast<unsigned long long>(nv) > rest_lines || static_cast<unsigned long long>(nf) > rest_lines - static_cast<std::size_t>(nv))
-      error(L.line_no, cat("the header declares ", nv, " vertices and ", nf, " faces but only ", rest_lines,
-                           " lines follow"));
+    if (static_cast<unsigned long long>(nv) > rest_lines ||
+        static_cast<unsigned long long>(nf) > rest_lines - static_cast<std::size_t>(nv))
+      error(L.line_no,
+            cat("the header declares ", nv, " vertices and ", nf, " faces but only ", rest_lines, " lines follow"));
     if (nv > std::numeric_limits<int>::max() || nf > std::numeric_limits<int>::max())
       error(L.line_no, "too many vertices or faces for int indices");
     state = nv > 0 ? vertices : nf > 0 ? faces : done;
@@ -3461,7 +3500,8 @@ struct OffWalker {
       double& y = k < 3 ? x[k] : nrm[k - 3];
       const NumberStatus st = parse_real(q, le, y);
       if (st == NumberStatus::none)
-        error(L.line_no, cat("vertex ", iv - 1, " has ", k, " numbers (expected ", want, normals ? ": x y z nx ny nz)" : ": x y z)"));
+        error(L.line_no, cat("vertex ", iv - 1, " has ", k, " numbers (expected ", want,
+                             normals ? ": x y z nx ny nz)" : ": x y z)"));
       if (st != NumberStatus::ok)
         error(L.line_no, cat("vertex ", iv - 1, ": expected a number, got ",
                              quote(std::string_view(q, static_cast<std::size_t>(skip_token(q, le) - q)))));
@@ -3486,13 +3526,13 @@ struct OffWalker {
       long long i = 0;
       tok = q;
       const NumberStatus st = (q == le || *q == '#') ? NumberStatus::none : parse_integer(q, le, i);
-      if (st == NumberStatus::none)
-        error(L.line_no, cat("face ", f, " declares ", n, " vertices but lists ", k));
+      if (st == NumberStatus::none) error(L.line_no, cat("face ", f, " declares ", n, " vertices but lists ", k));
       if (st != NumberStatus::ok)
         error(L.line_no, cat("face ", f, " corner ", k, ": expected a vertex index, got ",
                              quote(std::string_view(tok, static_cast<std::size_t>(skip_token(tok, le) - tok)))));
       if (i < 0 || i >= nv)
-        error(L.line_no, cat("face ", f, " corner ", k, " references vertex ", i, " but the file has ", nv, " vertices"));
+        error(L.line_no,
+              cat("face ", f, " corner ", k, " references vertex ", i, " but the file has ", nv, " vertices"));
       sink(static_cast<int>(i));
     }
     return static_cast<int>(n);
@@ -3552,7 +3592,8 @@ inline std::string off_to_string(const chibi::io::MeshFile& m, const Geometry& g
     const bool normals = m.off.has_normals;
     auto mismatch = [&]() {
       fail(ErrorCode::invalid_argument, fn, "the mesh no longer matches the OFF it was read from (", m.source,
-           "): it has ", V.rows(), " vertices and ", np, " faces; to write a different mesh, start from make_mesh_file(V, F)");
+           "): it has ", V.rows(), " vertices and ", np,
+           " faces; to write a different mesh, start from make_mesh_file(V, F)");
     };
     if (normals && N.rows() != V.rows()) mismatch();
     TextLines lines(t, false);
@@ -3596,7 +3637,8 @@ inline std::string off_to_string(const chibi::io::MeshFile& m, const Geometry& g
         } else {
           o.append(t.data() + L.begin, raw_b);
           append_int(o, m.polygon_start[p + 1] - c0);
-          for (int c = c0; c < m.polygon_start[p + 1]; ++c) o += ' ', append_int(o, m.corner_vertex[static_cast<std::size_t>(c)]);
+          for (int c = c0; c < m.polygon_start[p + 1]; ++c)
+            o += ' ', append_int(o, m.corner_vertex[static_cast<std::size_t>(c)]);
           finish(q);
         }
       } else {
@@ -3620,7 +3662,8 @@ inline std::string off_to_string(const chibi::io::MeshFile& m, const Geometry& g
   if (np > 0) {
     for (std::size_t p = 0; p < np; ++p) {
       append_int(o, m.polygon_start[p + 1] - m.polygon_start[p]);
-      for (int c = m.polygon_start[p]; c < m.polygon_start[p + 1]; ++c) o += ' ', append_int(o, m.corner_vertex[static_cast<std::size_t>(c)]);
+      for (int c = m.polygon_start[p]; c < m.polygon_start[p + 1]; ++c)
+        o += ' ', append_int(o, m.corner_vertex[static_cast<std::size_t>(c)]);
       o += '\n';
     }
   } else {
@@ -3710,13 +3753,17 @@ using chibi::io::PlyType;
 inline std::size_t ply_size(PlyType t) {
   switch (t) {
     case PlyType::int8:
-    case PlyType::uint8: return 1;
+    case PlyType::uint8:
+      return 1;
     case PlyType::int16:
-    case PlyType::uint16: return 2;
+    case PlyType::uint16:
+      return 2;
     case PlyType::int32:
     case PlyType::uint32:
-    case PlyType::float32: return 4;
-    case PlyType::float64: return 8;
+    case PlyType::float32:
+      return 4;
+    case PlyType::float64:
+      return 8;
   }
   return 1;
 }
@@ -3735,26 +3782,47 @@ inline bool ply_type_from_name(std::string_view s, PlyType& t) {
 }
 inline const char* ply_type_name(PlyType t) {
   switch (t) {
-    case PlyType::int8: return "char";
-    case PlyType::uint8: return "uchar";
-    case PlyType::int16: return "short";
-    case PlyType::uint16: return "ushort";
-    case PlyType::int32: return "int";
-    case PlyType::uint32: return "uint";
-    case PlyType::float32: return "float";
-    case PlyType::float64: return "double";
+    case PlyType::int8:
+      return "char";
+    case PlyType::uint8:
+      return "uchar";
+    case PlyType::int16:
+      return "short";
+    case PlyType::uint16:
+      return "ushort";
+    case PlyType::int32:
+      return "int";
+    case PlyType::uint32:
+      return "uint";
+    case PlyType::float32:
+      return "float";
+    case PlyType::float64:
+      return "double";
   }
   return "?";
 }
 inline void ply_int_range(PlyType t, long long& lo, long long& hi) {
   switch (t) {
-    case PlyType::int8: lo = -128, hi = 127; return;
-    case PlyType::uint8: lo = 0, hi = 255; return;
-    case PlyType::int16: lo = -32768, hi = 32767; return;
-    case PlyType::uint16: lo = 0, hi = 65535; return;
-    case PlyType::int32: lo = -2147483648LL, hi = 2147483647LL; return;
-    case PlyType::uint32: lo = 0, hi = 4294967295LL; return;
-    default: lo = hi = 0;
+    case PlyType::int8:
+      lo = -128, hi = 127;
+      return;
+    case PlyType::uint8:
+      lo = 0, hi = 255;
+      return;
+    case PlyType::int16:
+      lo = -32768, hi = 32767;
+      return;
+    case PlyType::uint16:
+      lo = 0, hi = 65535;
+      return;
+    case PlyType::int32:
+      lo = -2147483648LL, hi = 2147483647LL;
+      return;
+    case PlyType::uint32:
+      lo = 0, hi = 4294967295LL;
+      return;
+    default:
+      lo = hi = 0;
   }
 }
 
@@ -3764,12 +3832,18 @@ inline double ply_get(const unsigned char* p, PlyType t, bool big) {
   std::uint64_t u = 0;
   for (std::size_t i = 0; i < n; ++i) u |= static_cast<std::uint64_t>(p[big ? n - 1 - i : i]) << (8 * i);
   switch (t) {
-    case PlyType::int8: return static_cast<std::int8_t>(static_cast<std::uint8_t>(u));
-    case PlyType::uint8: return static_cast<std::uint8_t>(u);
-    case PlyType::int16: return static_cast<std::int16_t>(static_cast<std::uint16_t>(u));
-    case PlyType::uint16: return static_cast<std::uint16_t>(u);
-    case PlyType::int32: return static_cast<std::int32_t>(static_cast<std::uint32_t>(u));
-    case PlyType::uint32: return static_cast<std::uint32_t>(u);
+    case PlyType::int8:
+      return static_cast<std::int8_t>(static_cast<std::uint8_t>(u));
+    case PlyType::uint8:
+      return static_cast<std::uint8_t>(u);
+    case PlyType::int16:
+      return static_cast<std::int16_t>(static_cast<std::uint16_t>(u));
+    case PlyType::uint16:
+      return static_cast<std::uint16_t>(u);
+    case PlyType::int32:
+      return static_cast<std::int32_t>(static_cast<std::uint32_t>(u));
+    case PlyType::uint32:
+      return static_cast<std::uint32_t>(u);
     case PlyType::float32: {
       const auto w = static_cast<std::uint32_t>(u);
       float f;
@@ -3791,10 +3865,14 @@ inline void ply_put(std::string& out, double v, PlyType t, bool big) {
   switch (t) {
     case PlyType::int8:
     case PlyType::int16:
-    case PlyType::int32: u = static_cast<std::uint64_t>(static_cast<long long>(v)); break;
+    case PlyType::int32:
+      u = static_cast<std::uint64_t>(static_cast<long long>(v));
+      break;
     case PlyType::uint8:
     case PlyType::uint16:
-    case PlyType::uint32: u = static_cast<std::uint64_t>(v); break;
+    case PlyType::uint32:
+      u = static_cast<std::uint64_t>(v);
+      break;
     case PlyType::float32: {
       const float f = static_cast<float>(v);
       std::uint32_t w;
@@ -3802,7 +3880,9 @@ inline void ply_put(std::string& out, double v, PlyType t, bool big) {
       u = w;
       break;
     }
-    case PlyType::float64: std::memcpy(&u, &v, 8); break;
+    case PlyType::float64:
+      std::memcpy(&u, &v, 8);
+      break;
   }
   const std::size_t n = ply_size(t);
   char b[8];
@@ -3877,10 +3957,14 @@ inline chibi::io::MeshFile parse_ply(std::string data, const std::string& name) 
     } else if (key == "format") {
       if (have_format) header_fail("a second 'format' line");
       const std::string_view enc = token(), ver = token();
-      if (enc == "ascii") lay.encoding = PlyEncoding::ascii;
-      else if (enc == "binary_little_endian") lay.encoding = PlyEncoding::binary_little_endian;
-      else if (enc == "binary_big_endian") lay.encoding = PlyEncoding::binary_big_endian;
-      else header_fail(cat("unknown format ", quote(enc), " (expected ascii, binary_little_endian or binary_big_endian)"));
+      if (enc == "ascii")
+        lay.encoding = PlyEncoding::ascii;
+      else if (enc == "binary_little_endian")
+        lay.encoding = PlyEncoding::binary_little_endian;
+      else if (enc == "binary_big_endian")
+        lay.encoding = PlyEncoding::binary_big_endian;
+      else
+        header_fail(cat("unknown format ", quote(enc), " (expected ascii, binary_little_endian or binary_big_endian)"));
       if (ver.empty()) header_fail("the format line has no version");
       lay.version = std::string(ver);
       have_format = true;
@@ -3902,7 +3986,8 @@ inline chibi::io::MeshFile parse_ply(std::string data, const std::string& name) 
         pr.is_list = true;
         const std::string_view ct = token();
         if (!ply_type_from_name(ct, pr.count_type)) header_fail(cat("unknown property type ", quote(ct)));
-        if (!ply_is_integer(pr.count_type)) header_fail(cat("the count type of a list must be an integer type, got ", quote(ct)));
+        if (!ply_is_integer(pr.count_type))
+          header_fail(cat("the count type of a list must be an integer type, got ", quote(ct)));
         pr.count_type_name = std::string(ct);
         t = token();
       }
@@ -3968,8 +4053,8 @@ inline chibi::io::MeshFile parse_ply(std::string data, const std::string& name) 
       budget -= el.count * rec;
     }
     if (nv > static_cast<std::size_t>(std::numeric_limits<int>::max()) ||
-        (lay.face_element >= 0 &&
-         lay.elements[static_cast<std::size_t>(lay.face_element)].count > static_cast<std::size_t>(std::numeric_limits<int>::max())))
+        (lay.face_element >= 0 && lay.elements[static_cast<std::size_t>(lay.face_element)].count >
+                                      static_cast<std::size_t>(std::numeric_limits<int>::max())))
       fail(ErrorCode::parse_error, fn, "too many vertices or faces for int indices (", name, ")");
   }
 
@@ -3983,7 +4068,7 @@ inline chibi::io::MeshFile parse_ply(std::string data, const std::string& name) 
     out.polygon_start.push_back(0);
   }
   const unsigned char* const ub = reinterpret_cast<const unsigned char*>(b);
-  std::size_t at = data_start;  // binary: byte offset; ascii: cursor
+  std::size_t at = data_start;      // binary: byte offset; ascii: cursor
   std::size_t aline = line_no + 1;  // ascii: current line
   const char* const de = b + n;
 
@@ -4008,18 +4093,17 @@ inline chibi::io::MeshFile parse_ply(std::string data, const std::string& name) 
     for (std::size_t r = 0; r < el.count; ++r) {
       for (std::size_t k = 0; k < np; ++k) {
         PlyProperty& p = el.properties[k];
-        auto where = [&]() {
-          return ascii ? cat(name, " line ", aline) : cat(name, " byte offset ", at);
-        };
+        auto where = [&]() { return ascii ? cat(name, " line ", aline) : cat(name, " byte offset ", at); };
         auto value_fail = [&](const std::string& what) {
-          fail(ErrorCode::parse_error, fn, "element '", el.name, "' record ", r, " property '", p.name, "': ", what, " (",
-               where(), ")");
+          fail(ErrorCode::parse_error, fn, "element '", el.name, "' record ", r, " property '", p.name, "': ", what,
+               " (", where(), ")");
         };
         // reads one value of type t
         auto read = [&](PlyType t) -> double {
           if (!ascii) {
             const std::size_t sz = ply_size(t);
-            if (n - at < sz) value_fail(cat("the file ends here (truncated: ", n - at, " bytes left, ", sz, " needed)"));
+            if (n - at < sz)
+              value_fail(cat("the file ends here (truncated: ", n - at, " bytes left, ", sz, " needed)"));
             const double v = ply_get(ub + at, t, big);
             at += sz;
             return v;
@@ -4075,8 +4159,8 @@ inline chibi::io::MeshFile parse_ply(std::string data, const std::string& name) 
         if (cnt_d < 0) value_fail(cat("negative list length ", cnt_d));
         const auto cnt = static_cast<std::size_t>(cnt_d);
         if (!ascii && cnt > (n - at) / ply_size(p.type))
-          value_fail(cat("a list of ", cnt, " ", ply_type_name(p.type), " needs ", cnt * ply_size(p.type), " bytes but only ",
-                         n - at, " are left (truncated)"));
+          value_fail(cat("a list of ", cnt, " ", ply_type_name(p.type), " needs ", cnt * ply_size(p.type),
+                         " bytes but only ", n - at, " are left (truncated)"));
         if (bind[k] == 7) {
           if (cnt < 3) value_fail(cat("face ", r, " has ", cnt, " vertices (at least 3 needed)"));
           for (std::size_t c = 0; c < cnt; ++c) {
@@ -4084,7 +4168,8 @@ inline chibi::io::MeshFile parse_ply(std::string data, const std::string& name) 
             const double v = read(p.type);
             if (v < 0 || v >= static_cast<double>(nv)) {
               at = start, aline = start_line;
-              value_fail(cat("face ", r, " corner ", c, " references vertex ", v, " but the file has ", nv, " vertices"));
+              value_fail(
+                  cat("face ", r, " corner ", c, " references vertex ", v, " but the file has ", nv, " vertices"));
             }
             out.corner_vertex.push_back(static_cast<int>(v));
           }
@@ -4102,7 +4187,8 @@ inline chibi::io::MeshFile parse_ply(std::string data, const std::string& name) 
   for (std::size_t i = at; i < n; ++i) {
     if (!is_space_or_nl(b[i]))
       fail(ErrorCode::parse_error, fn, n - at, " bytes of unexpected data after the last element (", name,
-           ascii ? cat(" line ", line_of_offset(data, i)) : cat(" byte offset ", i), "); do the header's counts match the data?");
+           ascii ? cat(" line ", line_of_offset(data, i)) : cat(" byte offset ", i),
+           "); do the header's counts match the data?");
   }
   if (out.polygon_start.size() <= 1) out.polygon_start.clear();
   triangulate(out.V, out.polygon_start, out.corner_vertex, out.F, out.polygon_of_triangle);
@@ -4169,9 +4255,10 @@ inline std::string ply_to_string(const chibi::io::MeshFile& m, const Geometry& g
       const bool ok = p.is_list ? p.list_start.size() == count[e] + 1 && p.list_start.back() == p.values.size()
                                 : p.values.size() == count[e];
       if (!ok)
-        fail(ErrorCode::invalid_argument, fn, "element '", el.name, "' has ", count[e], " records but property '", p.name,
-             "' holds values for ", p.is_list ? (p.list_start.empty() ? 0 : p.list_start.size() - 1) : p.values.size(),
-             " (", m.source, "); to write a different mesh, start from make_mesh_file(V, F)");
+        fail(ErrorCode::invalid_argument, fn, "element '", el.name, "' has ", count[e], " records but property '",
+             p.name, "' holds values for ",
+             p.is_list ? (p.list_start.empty() ? 0 : p.list_start.size() - 1) : p.values.size(), " (", m.source,
+             "); to write a different mesh, start from make_mesh_file(V, F)");
     }
   }
 
@@ -4214,7 +4301,8 @@ inline std::string ply_to_string(const chibi::io::MeshFile& m, const Geometry& g
 
   // data
   std::size_t est = 0;
-  for (std::size_t e = 0; e < lay.elements.size(); ++e) est += count[e] * lay.elements[e].properties.size() * (ascii ? 10 : 4);
+  for (std::size_t e = 0; e < lay.elements.size(); ++e)
+    est += count[e] * lay.elements[e].properties.size() * (ascii ? 10 : 4);
   o.reserve(o.size() + est + 3 * m.corner_vertex.size() * (ascii ? 8 : 4));
   auto put = [&](double v, PlyType t, const PlyElement& el, const PlyProperty& p) {
     if (ply_is_integer(t)) {
@@ -4224,11 +4312,15 @@ inline std::string ply_to_string(const chibi::io::MeshFile& m, const Geometry& g
       if (!(r >= static_cast<double>(lo) && r <= static_cast<double>(hi)))
         fail(ErrorCode::invalid_argument, fn, "element '", el.name, "' property '", p.name, "': value ", v,
              " does not fit in ", ply_type_name(t), " (", m.source, ")");
-      if (ascii) append_int(o, static_cast<long long>(r));
-      else ply_put(o, r, t, big);
+      if (ascii)
+        append_int(o, static_cast<long long>(r));
+      else
+        ply_put(o, r, t, big);
     } else if (ascii) {
-      if (t == PlyType::float32) append_real(o, static_cast<float>(v));
-      else append_real(o, v);
+      if (t == PlyType::float32)
+        append_real(o, static_cast<float>(v));
+      else
+        append_real(o, v);
     } else {
       ply_put(o, v, t, big);
     }
@@ -4367,7 +4459,8 @@ class Welder {
   }
   /// Adds a corner's position; returns its vertex. A position equal to its vertex's but for the
   /// sign of a zero is noted in `signed_zero` (corner, position).
-  int add(const double* p, std::size_t corner, std::vector<std::pair<std::size_t, std::array<double, 3>>>& signed_zero) {
+  int add(const double* p, std::size_t corner,
+          std::vector<std::pair<std::size_t, std::array<double, 3>>>& signed_zero) {
     const int v = add(p);
     const double* q = pos_.data() + 3 * static_cast<std::size_t>(v);
     if (!same_bits(p[0], q[0]) || !same_bits(p[1], q[1]) || !same_bits(p[2], q[2]))
@@ -4476,10 +4569,11 @@ inline chibi::io::MeshFile parse_stl(std::string data, const std::string& name) 
         for (int k = 0; k < 3; ++k) {
           p[k] = stl_f32(r + 12 + 12 * c + 4 * k);
           if (!std::isfinite(p[k]))
-            fail(ErrorCode::parse_error, fn, "triangle ", t, " vertex ", c, " has a non-finite coordinate (", p[k], ") (",
-                 name, " byte offset ", 84 + 50 * t + 12 + 12 * c + 4 * k, ")");
+            fail(ErrorCode::parse_error, fn, "triangle ", t, " vertex ", c, " has a non-finite coordinate (", p[k],
+                 ") (", name, " byte offset ", 84 + 50 * t + 12 + 12 * c + 4 * k, ")");
         }
-        tri[3 * t + static_cast<std::size_t>(c)] = weld.add(p, 3 * t + static_cast<std::size_t>(c), lay.signed_zero_corners);
+        tri[3 * t + static_cast<std::size_t>(c)] =
+            weld.add(p, 3 * t + static_cast<std::size_t>(c), lay.signed_zero_corners);
       }
       lay.attributes[t] = static_cast<std::uint16_t>(r[48] | (r[49] << 8));
     }
@@ -4536,7 +4630,8 @@ inline chibi::io::MeshFile parse_stl(std::string data, const std::string& name) 
         if (st != NumberStatus::ok)
           error(cat("triangle ", t, " ", what, ": expected a number, got ",
                     quote(std::string_view(tok, static_cast<std::size_t>(skip_token(tok, e) - tok)))));
-        if (finite && !std::isfinite(x[k])) error(cat("triangle ", t, " ", what, " has a non-finite coordinate (", x[k], ")"));
+        if (finite && !std::isfinite(x[k]))
+          error(cat("triangle ", t, " ", what, " has a non-finite coordinate (", x[k], ")"));
       }
     };
     for (;;) {
@@ -4591,8 +4686,9 @@ inline std::string stl_to_string(const chibi::io::MeshFile& m, const Geometry& g
   constexpr const char* fn = "write_stl";
   validate_for_write(m, g, fn);
   const auto& lay = m.stl;
-  const bool binary =
-      (encoding ? *encoding : lay.present() ? lay.encoding : chibi::io::StlEncoding::binary) == chibi::io::StlEncoding::binary;
+  const bool binary = (encoding        ? *encoding
+                       : lay.present() ? lay.encoding
+                                       : chibi::io::StlEncoding::binary) == chibi::io::StlEncoding::binary;
   const Eigen::Index nt = m.F.rows();
   const bool keep_normals = lay.present() && g.facet_normals.rows() == nt;
   auto normal = [&](Eigen::Index t, int k) -> double {
@@ -4652,7 +4748,8 @@ inline std::string stl_to_string(const chibi::io::MeshFile& m, const Geometry& g
   std::vector<chibi::io::StlSolid> solids;
   if (lay.present()) {  // keep the solids if they still cover the triangles
     std::size_t next = 0;
-    for (const auto& s : lay.solids) next = s.first_triangle == next ? next + s.triangle_count : static_cast<std::size_t>(-1);
+    for (const auto& s : lay.solids)
+      next = s.first_triangle == next ? next + s.triangle_count : static_cast<std::size_t>(-1);
     if (next == static_cast<std::size_t>(nt)) solids = lay.solids;
   }
   if (solids.empty()) {
@@ -4743,10 +4840,14 @@ inline Format format_from_path(const std::filesystem::path& path) {
 ///         naming the line or element).
 inline MeshFile read_mesh(const std::filesystem::path& path) {
   switch (format_from_path(path)) {
-    case Format::obj: return read_obj(path);
-    case Format::off: return read_off(path);
-    case Format::ply: return read_ply(path);
-    case Format::stl: return read_stl(path);
+    case Format::obj:
+      return read_obj(path);
+    case Format::off:
+      return read_off(path);
+    case Format::ply:
+      return read_ply(path);
+    case Format::stl:
+      return read_stl(path);
   }
   chibi::detail::fail(ErrorCode::unsupported, "read_mesh", "unknown format");
 }
@@ -4760,10 +4861,14 @@ inline MeshFile read_mesh(const std::filesystem::path& path) {
 ///         chibi::InvalidInput (invalid_argument) if the MeshFile is inconsistent.
 inline void write_mesh(const std::filesystem::path& path, const MeshFile& m) {
   switch (format_from_path(path)) {
-    case Format::obj: return write_obj(path, m);
-    case Format::off: return write_off(path, m);
-    case Format::ply: return write_ply(path, m);
-    case Format::stl: return write_stl(path, m);
+    case Format::obj:
+      return write_obj(path, m);
+    case Format::off:
+      return write_off(path, m);
+    case Format::ply:
+      return write_ply(path, m);
+    case Format::stl:
+      return write_stl(path, m);
   }
 }
 
@@ -4782,10 +4887,14 @@ void write_mesh(const std::filesystem::path& path, const MeshFile& m, const Eige
   dio::update_normals(m, P, N, FN);
   const dio::Geometry g{P, N, FN};
   switch (f) {
-    case Format::obj: return chibi::io::write_file_atomic(path, dio::obj_to_string(m, g), "write_obj");
-    case Format::off: return chibi::io::write_file_atomic(path, dio::off_to_string(m, g), "write_off");
-    case Format::ply: return chibi::io::write_file_atomic(path, dio::ply_to_string(m, g, std::nullopt), "write_ply");
-    case Format::stl: return chibi::io::write_file_atomic(path, dio::stl_to_string(m, g, std::nullopt), "write_stl");
+    case Format::obj:
+      return chibi::io::write_file_atomic(path, dio::obj_to_string(m, g), "write_obj");
+    case Format::off:
+      return chibi::io::write_file_atomic(path, dio::off_to_string(m, g), "write_off");
+    case Format::ply:
+      return chibi::io::write_file_atomic(path, dio::ply_to_string(m, g, std::nullopt), "write_ply");
+    case Format::stl:
+      return chibi::io::write_file_atomic(path, dio::stl_to_string(m, g, std::nullopt), "write_stl");
   }
 }
 
@@ -4835,13 +4944,20 @@ enum class TemplateKind {
 /// @brief "head", "neck", "body", "shoulder", "hand", "feet", "other".
 inline const char* to_string(BoneLabel l) noexcept {
   switch (l) {
-    case BoneLabel::head: return "head";
-    case BoneLabel::neck: return "neck";
-    case BoneLabel::body: return "body";
-    case BoneLabel::shoulder: return "shoulder";
-    case BoneLabel::hand: return "hand";
-    case BoneLabel::feet: return "feet";
-    case BoneLabel::other: return "other";
+    case BoneLabel::head:
+      return "head";
+    case BoneLabel::neck:
+      return "neck";
+    case BoneLabel::body:
+      return "body";
+    case BoneLabel::shoulder:
+      return "shoulder";
+    case BoneLabel::hand:
+      return "hand";
+    case BoneLabel::feet:
+      return "feet";
+    case BoneLabel::other:
+      return "other";
   }
   return "other";
 }
@@ -4860,10 +4976,14 @@ inline std::optional<BoneLabel> parse_label(const std::string& s) {
 
 inline const char* to_string(TemplateKind t) noexcept {
   switch (t) {
-    case TemplateKind::human: return "human";
-    case TemplateKind::quadruped: return "quadruped";
-    case TemplateKind::custom: return "custom";
-    case TemplateKind::automatic: return "automatic";
+    case TemplateKind::human:
+      return "human";
+    case TemplateKind::quadruped:
+      return "quadruped";
+    case TemplateKind::custom:
+      return "custom";
+    case TemplateKind::automatic:
+      return "automatic";
   }
   return "custom";
 }
@@ -4887,9 +5007,9 @@ inline bool is_height_relevant(BoneLabel l) noexcept {
 /// @brief A joint, and the bone from its parent to it.
 template <class Scalar>
 struct Joint {
-  std::string name;                ///< unique; `_l` / `_r` suffix for sided joints
+  std::string name;  ///< unique; `_l` / `_r` suffix for sided joints
   Vec3<Scalar> position = Vec3<Scalar>::Zero();
-  int parent = -1;                 ///< index of the parent joint, -1 for the root
+  int parent = -1;                     ///< index of the parent joint, -1 for the root
   BoneLabel label = BoneLabel::other;  ///< label of the bone parent -> this (ignored for the root)
   Side side = Side::center;
 };
@@ -4994,7 +5114,8 @@ class Skeleton {
   ///         zero length, no head bone, or (human/quadruped) no leg.
   void validate() const {
     const char* fn = "Skeleton::validate";
-    if (joints.size() < 2) detail::fail(ErrorCode::invalid_skeleton, fn, "a skeleton needs at least 2 joints (got ", joints.size(), ")");
+    if (joints.size() < 2)
+      detail::fail(ErrorCode::invalid_skeleton, fn, "a skeleton needs at least 2 joints (got ", joints.size(), ")");
     int roots = 0;
     for (std::size_t i = 0; i < joints.size(); ++i) {
       const auto& j = joints[i];
@@ -5006,21 +5127,27 @@ class Skeleton {
                      " out of range (", joints.size(), " joints)");
       for (std::size_t k = 0; k < i; ++k)
         if (joints[k].name == j.name)
-          detail::fail(ErrorCode::invalid_skeleton, fn, "joint name '", j.name, "' is used twice (joints ", k, " and ", i, ")");
+          detail::fail(ErrorCode::invalid_skeleton, fn, "joint name '", j.name, "' is used twice (joints ", k, " and ",
+                       i, ")");
     }
     if (roots != 1) detail::fail(ErrorCode::invalid_skeleton, fn, "expected exactly one root joint, found ", roots);
     for (std::size_t i = 0; i < joints.size(); ++i) {
       // walk up at most n steps: more means a cycle
       int p = static_cast<int>(i);
       std::size_t steps = 0;
-      while (p >= 0 && steps <= joints.size()) { p = joints[static_cast<std::size_t>(p)].parent; ++steps; }
+      while (p >= 0 && steps <= joints.size()) {
+        p = joints[static_cast<std::size_t>(p)].parent;
+        ++steps;
+      }
       if (p >= 0) detail::fail(ErrorCode::invalid_skeleton, fn, "joint ", i, " '", joints[i].name, "' is on a cycle");
       if (joints[i].parent >= 0 && !(bone_length(static_cast<int>(i)) > Scalar(0)))
         detail::fail(ErrorCode::invalid_skeleton, fn, "bone to joint ", i, " '", joints[i].name, "' has zero length");
     }
     int heads = 0;
-    for (const auto& j : joints) if (j.parent >= 0 && j.label == BoneLabel::head) ++heads;
-    if (heads != 1) detail::fail(ErrorCode::invalid_skeleton, fn, "expected exactly one bone labelled head, found ", heads);
+    for (const auto& j : joints)
+      if (j.parent >= 0 && j.label == BoneLabel::head) ++heads;
+    if (heads != 1)
+      detail::fail(ErrorCode::invalid_skeleton, fn, "expected exactly one bone labelled head, found ", heads);
   }
 };
 
@@ -5164,7 +5291,8 @@ template <class Scalar = double>
 Skeleton<Scalar> make_template(TemplateKind kind) {
   if (kind == TemplateKind::human) return human_template<Scalar>();
   if (kind == TemplateKind::quadruped) return quadruped_template<Scalar>();
-  detail::fail(ErrorCode::invalid_argument, "make_template", "'custom' is not a template (expected human or quadruped)");
+  detail::fail(ErrorCode::invalid_argument, "make_template",
+               "'custom' is not a template (expected human or quadruped)");
 }
 
 }  // namespace chibi
@@ -5198,11 +5326,13 @@ Skeleton<Scalar> make_template(TemplateKind kind) {
 namespace chibi {
 namespace detail {
 
-inline std::string read_text_file(const std::filesystem::path& path, const char* fn, std::size_t max_bytes = 64u << 20) {
+inline std::string read_text_file(const std::filesystem::path& path, const char* fn,
+                                  std::size_t max_bytes = 64u << 20) {
   std::error_code ec;
   const auto size = std::filesystem::file_size(path, ec);
   if (!ec && size > max_bytes)
-    detail::fail(ErrorCode::parse_error, fn, "'", path.string(), "' is ", size, " bytes, too large for a skeleton file");
+    detail::fail(ErrorCode::parse_error, fn, "'", path.string(), "' is ", size,
+                 " bytes, too large for a skeleton file");
   return chibi::io::read_file(path, fn);
 }
 
@@ -5243,7 +5373,8 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
   int root = -1;
   for (int i = 0; i < n; ++i) {
     if (parent[static_cast<std::size_t>(i)] < 0) {
-      if (root >= 0) detail::fail(ErrorCode::invalid_skeleton, fn, "joints ", root + 1, " and ", i + 1, " both have no parent");
+      if (root >= 0)
+        detail::fail(ErrorCode::invalid_skeleton, fn, "joints ", root + 1, " and ", i + 1, " both have no parent");
       root = i;
     } else {
       ch[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])].push_back(i);
@@ -5252,7 +5383,8 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
   if (root < 0) detail::fail(ErrorCode::invalid_skeleton, fn, "no root joint (every joint has a parent)");
   auto h = [&](int j) { return positions[static_cast<std::size_t>(j)].dot(up); };
   std::vector<int> leaves;
-  for (int i = 0; i < n; ++i) if (ch[static_cast<std::size_t>(i)].empty() && i != root) leaves.push_back(i);
+  for (int i = 0; i < n; ++i)
+    if (ch[static_cast<std::size_t>(i)].empty() && i != root) leaves.push_back(i);
   auto path_to_root = [&](int j) {
     std::vector<int> p;
     for (int k = j, steps = 0; k >= 0 && steps <= n; k = parent[static_cast<std::size_t>(k)], ++steps) p.push_back(k);
@@ -5268,10 +5400,12 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
   std::sort(by_height.begin(), by_height.end(), [&](int a, int b) { return h(a) < h(b); });
   const std::size_t want_feet = kind == TemplateKind::quadruped ? 4u : 2u;
   const std::size_t max_leaves = kind == TemplateKind::quadruped ? 6u : 5u;
-  if (kind == TemplateKind::custom) detail::fail(ErrorCode::invalid_argument, fn, "the template must be human or quadruped");
+  if (kind == TemplateKind::custom)
+    detail::fail(ErrorCode::invalid_argument, fn, "the template must be human or quadruped");
   if (leaves.size() < want_feet + 1 || leaves.size() > max_leaves)
-    detail::fail(ErrorCode::invalid_skeleton, fn, "the ", to_string(kind), " template needs ", want_feet + 1, " to ", max_leaves,
-                 " end joints but the file has ", leaves.size(), " (joints ", list(leaves), "); could not map them");
+    detail::fail(ErrorCode::invalid_skeleton, fn, "the ", to_string(kind), " template needs ", want_feet + 1, " to ",
+                 max_leaves, " end joints but the file has ", leaves.size(), " (joints ", list(leaves),
+                 "); could not map them");
   std::vector<int> feet(by_height.begin(), by_height.begin() + static_cast<long>(want_feet));
   std::vector<int> rest(by_height.begin() + static_cast<long>(want_feet), by_height.end());
   const int head_leaf = rest.back();
@@ -5280,7 +5414,8 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
   if (kind == TemplateKind::human) {
     arms = rest;
     if (arms.size() != 2)
-      detail::fail(ErrorCode::invalid_skeleton, fn, "expected two hand end joints besides head and feet, found ", arms.size(), " (joints ", list(arms), ")");
+      detail::fail(ErrorCode::invalid_skeleton, fn, "expected two hand end joints besides head and feet, found ",
+                   arms.size(), " (joints ", list(arms), ")");
   } else {
     tail = rest;
   }
@@ -5290,7 +5425,8 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
   auto branch_of = [&](int leaf) {  // index on the spine where the leaf's path leaves it
     const auto p = path_to_root(leaf);
     int b = 0;
-    for (int j : p) if (on_spine[static_cast<std::size_t>(j)] >= 0) b = on_spine[static_cast<std::size_t>(j)];
+    for (int j : p)
+      if (on_spine[static_cast<std::size_t>(j)] >= 0) b = on_spine[static_cast<std::size_t>(j)];
     return b;
   };
   // chest: where the arms (human) or the front pair of feet (quadruped: the two leaving highest up the spine) branch
@@ -5301,16 +5437,20 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
     front = {upper[0], upper[1]};
     hind = {upper[2], upper[3]};
     if (branch_of(front[0]) == branch_of(hind[0]))
-      detail::fail(ErrorCode::invalid_skeleton, fn, "all four legs (joints ", list(feet), ") branch from the same joint: cannot tell front from hind");
+      detail::fail(ErrorCode::invalid_skeleton, fn, "all four legs (joints ", list(feet),
+                   ") branch from the same joint: cannot tell front from hind");
     upper = front;
   }
   const int chest_idx = std::max(branch_of(upper[0]), branch_of(upper[1]));
   if (branch_of(upper[0]) != branch_of(upper[1]))
-    detail::fail(ErrorCode::invalid_skeleton, fn, "the two ", kind == TemplateKind::human ? "arms" : "front legs", " (joints ", list(upper),
-                 ") branch from different spine joints ", spine[static_cast<std::size_t>(branch_of(upper[0]))] + 1, " and ",
+    detail::fail(ErrorCode::invalid_skeleton, fn, "the two ", kind == TemplateKind::human ? "arms" : "front legs",
+                 " (joints ", list(upper), ") branch from different spine joints ",
+                 spine[static_cast<std::size_t>(branch_of(upper[0]))] + 1, " and ",
                  spine[static_cast<std::size_t>(branch_of(upper[1]))] + 1);
   const int above = static_cast<int>(spine.size()) - 1 - chest_idx;
-  if (above < 1) detail::fail(ErrorCode::invalid_skeleton, fn, "no bone between the chest (joint ", spine[static_cast<std::size_t>(chest_idx)] + 1, ") and the head end");
+  if (above < 1)
+    detail::fail(ErrorCode::invalid_skeleton, fn, "no bone between the chest (joint ",
+                 spine[static_cast<std::size_t>(chest_idx)] + 1, ") and the head end");
 
   Skeleton<Scalar> s;
   s.kind = kind;
@@ -5322,15 +5462,28 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
   for (std::size_t k = 0; k < spine.size(); ++k) {
     const int j = spine[k];
     const int kk = static_cast<int>(k);
-    if (kk == 0) names[static_cast<std::size_t>(j)] = "pelvis";
-    else if (kk == static_cast<int>(spine.size()) - 1) { names[static_cast<std::size_t>(j)] = "head"; labels[static_cast<std::size_t>(j)] = BoneLabel::head; }
-    else if (kk == static_cast<int>(spine.size()) - 2 && above >= 2) { names[static_cast<std::size_t>(j)] = "neck"; labels[static_cast<std::size_t>(j)] = BoneLabel::neck; }
-    else if (kk == chest_idx) { names[static_cast<std::size_t>(j)] = "chest"; labels[static_cast<std::size_t>(j)] = BoneLabel::body; }
-    else { ++spine_count; names[static_cast<std::size_t>(j)] = spine_count == 1 ? "spine" : "spine" + std::to_string(spine_count); labels[static_cast<std::size_t>(j)] = BoneLabel::body; }
+    if (kk == 0)
+      names[static_cast<std::size_t>(j)] = "pelvis";
+    else if (kk == static_cast<int>(spine.size()) - 1) {
+      names[static_cast<std::size_t>(j)] = "head";
+      labels[static_cast<std::size_t>(j)] = BoneLabel::head;
+    } else if (kk == static_cast<int>(spine.size()) - 2 && above >= 2) {
+      names[static_cast<std::size_t>(j)] = "neck";
+      labels[static_cast<std::size_t>(j)] = BoneLabel::neck;
+    } else if (kk == chest_idx) {
+      names[static_cast<std::size_t>(j)] = "chest";
+      labels[static_cast<std::size_t>(j)] = BoneLabel::body;
+    } else {
+      ++spine_count;
+      names[static_cast<std::size_t>(j)] = spine_count == 1 ? "spine" : "spine" + std::to_string(spine_count);
+      labels[static_cast<std::size_t>(j)] = BoneLabel::body;
+    }
   }
   if (above == 1) labels[static_cast<std::size_t>(spine.back())] = BoneLabel::head;
   const Vec3<Scalar> origin = positions[static_cast<std::size_t>(root)];
-  auto side_sfx = [&](int leaf) { return (positions[static_cast<std::size_t>(leaf)] - origin)(0) >= 0 ? std::string("_l") : std::string("_r"); };
+  auto side_sfx = [&](int leaf) {
+    return (positions[static_cast<std::size_t>(leaf)] - origin)(0) >= 0 ? std::string("_l") : std::string("_r");
+  };
   auto map_limb = [&](int leaf, bool is_arm, bool front_leg) {
     const auto p = path_to_root(leaf);
     std::size_t start = 0;  // first joint after the spine
@@ -5338,10 +5491,12 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
     const std::string sfx = side_sfx(leaf);
     std::vector<int> chain(p.begin() + static_cast<long>(start), p.end());
     if (chain.size() < 2)
-      detail::fail(ErrorCode::invalid_skeleton, fn, "the limb ending at joint ", leaf + 1, " has ", chain.size(), " bone(s); at least 2 are needed");
+      detail::fail(ErrorCode::invalid_skeleton, fn, "the limb ending at joint ", leaf + 1, " has ", chain.size(),
+                   " bone(s); at least 2 are needed");
     std::size_t first = 0;
     auto horizontal = [&](int j) {
-      const Vec3<Scalar> d = positions[static_cast<std::size_t>(j)] - positions[static_cast<std::size_t>(parent[static_cast<std::size_t>(j)])];
+      const Vec3<Scalar> d = positions[static_cast<std::size_t>(j)] -
+                             positions[static_cast<std::size_t>(parent[static_cast<std::size_t>(j)])];
       return std::abs(d.dot(up)) < Scalar(0.5) * d.norm();
     };
     if (is_arm || front_leg) {
@@ -5356,14 +5511,18 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
     const BoneLabel lab = is_arm ? BoneLabel::hand : BoneLabel::feet;
     std::vector<int> rest_chain(chain.begin() + static_cast<long>(first), chain.end());
     if (rest_chain.size() < (is_arm ? 1u : 2u))
-      detail::fail(ErrorCode::invalid_skeleton, fn, "the limb ending at joint ", leaf + 1, " is too short after its first bone");
+      detail::fail(ErrorCode::invalid_skeleton, fn, "the limb ending at joint ", leaf + 1,
+                   " is too short after its first bone");
     for (int j : rest_chain) labels[static_cast<std::size_t>(j)] = lab;
     // end name; legs: the "ankle" is the first joint near the ground, later joints foot/toe
     std::size_t end = rest_chain.size() - 1;
     if (!is_arm) {
       const Scalar lo = h(leaf), top = h(chain.front());
       for (std::size_t k = 0; k < rest_chain.size(); ++k)
-        if (h(rest_chain[k]) - lo <= Scalar(0.12) * std::abs(top - lo)) { end = k; break; }
+        if (h(rest_chain[k]) - lo <= Scalar(0.12) * std::abs(top - lo)) {
+          end = k;
+          break;
+        }
       end = std::max<std::size_t>(end, 1);
     }
     // middle joint (elbow/knee): nearest to half the chain length before `end`
@@ -5379,18 +5538,26 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
       }
       Scalar best = std::numeric_limits<Scalar>::max();
       for (std::size_t k = 0; k < end; ++k)
-        if (std::abs(acc[k] - sum / 2) < best) { best = std::abs(acc[k] - sum / 2); mid = k; }
+        if (std::abs(acc[k] - sum / 2) < best) {
+          best = std::abs(acc[k] - sum / 2);
+          mid = k;
+        }
     }
     const std::string mid_name = is_arm ? "elbow" : "knee";
     const std::string mid_q = kind == TemplateKind::quadruped && front_leg ? "elbow" : mid_name;
-    const std::string end_name = is_arm ? "wrist" : (kind == TemplateKind::human ? "ankle" : (front_leg ? "forefoot" : "hindfoot"));
+    const std::string end_name =
+        is_arm ? "wrist" : (kind == TemplateKind::human ? "ankle" : (front_leg ? "forefoot" : "hindfoot"));
     int extra = 0, after = 0;
     for (std::size_t k = 0; k < rest_chain.size(); ++k) {
       std::string nm;
-      if (k == mid && end >= 1) nm = mid_q;
-      else if (k == end) nm = end_name;
-      else if (k > end) nm = ++after == 1 ? "foot" : (after == 2 ? "toe" : "toe" + std::to_string(after - 1));
-      else nm = (is_arm ? "arm" : "leg") + std::to_string(++extra);
+      if (k == mid && end >= 1)
+        nm = mid_q;
+      else if (k == end)
+        nm = end_name;
+      else if (k > end)
+        nm = ++after == 1 ? "foot" : (after == 2 ? "toe" : "toe" + std::to_string(after - 1));
+      else
+        nm = (is_arm ? "arm" : "leg") + std::to_string(++extra);
       names[static_cast<std::size_t>(rest_chain[k])] = nm + sfx;
     }
   };
@@ -5412,15 +5579,18 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
   }
   // anything unnamed could not be placed
   std::vector<int> unmapped;
-  for (int i = 0; i < n; ++i) if (names[static_cast<std::size_t>(i)].empty()) unmapped.push_back(i);
+  for (int i = 0; i < n; ++i)
+    if (names[static_cast<std::size_t>(i)].empty()) unmapped.push_back(i);
   if (!unmapped.empty())
-    detail::fail(ErrorCode::invalid_skeleton, fn, "could not map joints ", list(unmapped), " onto the ", to_string(kind), " template");
+    detail::fail(ErrorCode::invalid_skeleton, fn, "could not map joints ", list(unmapped), " onto the ",
+                 to_string(kind), " template");
   // check sides: the two limbs of a pair must be on opposite sides
   std::map<std::string, int> seen;
   for (int i = 0; i < n; ++i) {
     if (seen.count(names[static_cast<std::size_t>(i)]))
-      detail::fail(ErrorCode::invalid_skeleton, fn, "joints ", seen[names[static_cast<std::size_t>(i)]] + 1, " and ", i + 1, " both map to '",
-                   names[static_cast<std::size_t>(i)], "' (left and right limbs are on the same side; is the character facing +Z with +Y up?)");
+      detail::fail(ErrorCode::invalid_skeleton, fn, "joints ", seen[names[static_cast<std::size_t>(i)]] + 1, " and ",
+                   i + 1, " both map to '", names[static_cast<std::size_t>(i)],
+                   "' (left and right limbs are on the same side; is the character facing +Z with +Y up?)");
     seen[names[static_cast<std::size_t>(i)]] = i;
   }
   // emit parents first
@@ -5429,13 +5599,13 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
     for (int c : ch[static_cast<std::size_t>(order[k])]) order.push_back(c);
   for (int j : order) {
     const int p = parent[static_cast<std::size_t>(j)];
-    newidx[static_cast<std::size_t>(j)] = s.add(names[static_cast<std::size_t>(j)], positions[static_cast<std::size_t>(j)],
-                                                p < 0 ? -1 : newidx[static_cast<std::size_t>(p)], labels[static_cast<std::size_t>(j)]);
+    newidx[static_cast<std::size_t>(j)] =
+        s.add(names[static_cast<std::size_t>(j)], positions[static_cast<std::size_t>(j)],
+              p < 0 ? -1 : newidx[static_cast<std::size_t>(p)], labels[static_cast<std::size_t>(j)]);
   }
   s.validate();
   return s;
 }
-
 
 namespace io {
 
@@ -5456,27 +5626,39 @@ Skeleton<Scalar> read_skeleton_string(const std::string& text, const std::string
     const auto t = detail::split_ws(line);
     if (t.empty()) continue;
     if (t[0] == "template") {
-      if (t.size() != 2) detail::fail(ErrorCode::parse_error, fn, "expected 'template human|quadruped|custom' (", source, " line ", ln, ")");
-      if (t[1] == "human") s.kind = TemplateKind::human;
-      else if (t[1] == "quadruped") s.kind = TemplateKind::quadruped;
-      else if (t[1] == "custom") s.kind = TemplateKind::custom;
-      else detail::fail(ErrorCode::parse_error, fn, "unknown template '", t[1], "' (", source, " line ", ln, ")");
+      if (t.size() != 2)
+        detail::fail(ErrorCode::parse_error, fn, "expected 'template human|quadruped|custom' (", source, " line ", ln,
+                     ")");
+      if (t[1] == "human")
+        s.kind = TemplateKind::human;
+      else if (t[1] == "quadruped")
+        s.kind = TemplateKind::quadruped;
+      else if (t[1] == "custom")
+        s.kind = TemplateKind::custom;
+      else
+        detail::fail(ErrorCode::parse_error, fn, "unknown template '", t[1], "' (", source, " line ", ln, ")");
     } else if (t[0] == "joint") {
       if (t.size() != 7)
-        detail::fail(ErrorCode::parse_error, fn, "expected 'joint NAME X Y Z PARENT LABEL' with 7 fields, got ", t.size(), " (", source, " line ", ln, ")");
+        detail::fail(ErrorCode::parse_error, fn, "expected 'joint NAME X Y Z PARENT LABEL' with 7 fields, got ",
+                     t.size(), " (", source, " line ", ln, ")");
       Vec3<Scalar> p;
       for (int k = 0; k < 3; ++k)
         if (!chibi::io::parse_number(t[static_cast<std::size_t>(2 + k)], p(k)))
-          detail::fail(ErrorCode::parse_error, fn, "bad coordinate '", t[static_cast<std::size_t>(2 + k)], "' (", source, " line ", ln, ")");
-      if (s.find(t[1]) >= 0) detail::fail(ErrorCode::parse_error, fn, "joint '", t[1], "' defined twice (", source, " line ", ln, ")");
+          detail::fail(ErrorCode::parse_error, fn, "bad coordinate '", t[static_cast<std::size_t>(2 + k)], "' (",
+                       source, " line ", ln, ")");
+      if (s.find(t[1]) >= 0)
+        detail::fail(ErrorCode::parse_error, fn, "joint '", t[1], "' defined twice (", source, " line ", ln, ")");
       int parent = -1;
       BoneLabel label = BoneLabel::other;
       if (t[5] != "-") {
         parent = s.find(t[5]);
         if (parent < 0)
-          detail::fail(ErrorCode::parse_error, fn, "parent '", t[5], "' of joint '", t[1], "' is not defined before it (", source, " line ", ln, ")");
+          detail::fail(ErrorCode::parse_error, fn, "parent '", t[5], "' of joint '", t[1],
+                       "' is not defined before it (", source, " line ", ln, ")");
         const auto l = parse_label(t[6]);
-        if (!l) detail::fail(ErrorCode::parse_error, fn, "unknown label '", t[6], "' (", source, " line ", ln, "; expected head, neck, body, shoulder, hand, feet or other)");
+        if (!l)
+          detail::fail(ErrorCode::parse_error, fn, "unknown label '", t[6], "' (", source, " line ", ln,
+                       "; expected head, neck, body, shoulder, hand, feet or other)");
         label = *l;
       }
       s.add(t[1], p, parent, label);
@@ -5502,12 +5684,13 @@ std::string write_skeleton_string(const Skeleton<Scalar>& s0) {
   os << "template " << to_string(s.kind) << "\n";
   for (const auto& j : s.joints) {
     os << "joint " << j.name << ' ' << j.position(0) << ' ' << j.position(1) << ' ' << j.position(2) << ' ';
-    if (j.parent < 0) os << "- -\n";
-    else os << s.joints[static_cast<std::size_t>(j.parent)].name << ' ' << to_string(j.label) << "\n";
+    if (j.parent < 0)
+      os << "- -\n";
+    else
+      os << s.joints[static_cast<std::size_t>(j.parent)].name << ' ' << to_string(j.label) << "\n";
   }
   return os.str();
 }
-
 
 /// @brief Writes a skeleton file in chibi's format, atomically.
 /// @throws chibi::Error (io_error) if the file cannot be written.
@@ -5520,7 +5703,8 @@ void write_skeleton(const std::filesystem::path& path, const Skeleton<Scalar>& s
 /// @throws chibi::Error (parse_error) naming the line; (invalid_skeleton) if it cannot be mapped.
 template <class Scalar = double>
 Skeleton<Scalar> read_tgf_string(const std::string& text, TemplateKind kind = TemplateKind::human,
-                           const std::string& source = "<string>", const Vec3<Scalar>& up = Vec3<Scalar>::UnitY()) {
+                                 const std::string& source = "<string>",
+                                 const Vec3<Scalar>& up = Vec3<Scalar>::UnitY()) {
   const char* fn = "read_tgf";
   std::istringstream in(text);
   std::string line;
@@ -5540,16 +5724,22 @@ Skeleton<Scalar> read_tgf_string(const std::string& text, TemplateKind kind = Te
     ++ln;
     const auto t = detail::split_ws(line);
     if (t.empty()) continue;
-    if (t[0] == "#") { ++section; continue; }
+    if (t[0] == "#") {
+      ++section;
+      continue;
+    }
     if (section == 0) {
       long id = 0;
       if (t.size() < 4 || !index(t[0], id))
-        detail::fail(ErrorCode::parse_error, fn, "expected 'index x y z' with an integer index (", source, " line ", ln, ")");
+        detail::fail(ErrorCode::parse_error, fn, "expected 'index x y z' with an integer index (", source, " line ", ln,
+                     ")");
       Vec3<Scalar> p;
       for (int k = 0; k < 3; ++k)
         if (!chibi::io::parse_number(t[static_cast<std::size_t>(1 + k)], p(k)))
-          detail::fail(ErrorCode::parse_error, fn, "bad coordinate '", t[static_cast<std::size_t>(1 + k)], "' (", source, " line ", ln, ")");
-      if (index_of.count(id)) detail::fail(ErrorCode::parse_error, fn, "joint index ", id, " defined twice (", source, " line ", ln, ")");
+          detail::fail(ErrorCode::parse_error, fn, "bad coordinate '", t[static_cast<std::size_t>(1 + k)], "' (",
+                       source, " line ", ln, ")");
+      if (index_of.count(id))
+        detail::fail(ErrorCode::parse_error, fn, "joint index ", id, " defined twice (", source, " line ", ln, ")");
       index_of[id] = static_cast<int>(pos.size());
       pos.push_back(p);
     } else if (section == 1) {
@@ -5565,9 +5755,11 @@ Skeleton<Scalar> read_tgf_string(const std::string& text, TemplateKind kind = Te
   for (std::size_t e = 0; e < edges.size(); ++e) {
     const auto a = index_of.find(edges[e].first), b = index_of.find(edges[e].second);
     if (a == index_of.end() || b == index_of.end())
-      detail::fail(ErrorCode::parse_error, fn, "bone ", edges[e].first, " -> ", edges[e].second, " names an undefined joint (", source, " line ", edge_line[e], ")");
+      detail::fail(ErrorCode::parse_error, fn, "bone ", edges[e].first, " -> ", edges[e].second,
+                   " names an undefined joint (", source, " line ", edge_line[e], ")");
     if (parent[static_cast<std::size_t>(b->second)] >= 0)
-      detail::fail(ErrorCode::parse_error, fn, "joint ", edges[e].second, " has two parents (", source, " line ", edge_line[e], ")");
+      detail::fail(ErrorCode::parse_error, fn, "joint ", edges[e].second, " has two parents (", source, " line ",
+                   edge_line[e], ")");
     parent[static_cast<std::size_t>(b->second)] = a->second;
   }
   return map_to_template<Scalar>(pos, parent, kind, up);
@@ -5580,7 +5772,8 @@ Skeleton<Scalar> read_skeleton(const std::filesystem::path& path, TemplateKind k
                                const Vec3<Scalar>& up = Vec3<Scalar>::UnitY()) {
   const std::string text = detail::read_text_file(path, "read_skeleton");
   auto ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   if (ext == ".tgf") return read_tgf_string<Scalar>(text, kind, path.string(), up);
   return read_skeleton_string<Scalar>(text, path.string());
 }
@@ -5629,12 +5822,18 @@ enum class Axis { pos_x, neg_x, pos_y, neg_y, pos_z, neg_z };
 /// @brief "+x", "-x", "+y", "-y", "+z", "-z".
 inline const char* to_string(Axis a) noexcept {
   switch (a) {
-    case Axis::pos_x: return "+x";
-    case Axis::neg_x: return "-x";
-    case Axis::pos_y: return "+y";
-    case Axis::neg_y: return "-y";
-    case Axis::pos_z: return "+z";
-    case Axis::neg_z: return "-z";
+    case Axis::pos_x:
+      return "+x";
+    case Axis::neg_x:
+      return "-x";
+    case Axis::pos_y:
+      return "+y";
+    case Axis::neg_y:
+      return "-y";
+    case Axis::pos_z:
+      return "+z";
+    case Axis::neg_z:
+      return "-z";
   }
   return "+y";
 }
@@ -5650,10 +5849,17 @@ inline std::optional<Axis> parse_axis(const std::string& s) {
     c = s[1];
   }
   switch (c) {
-    case 'x': case 'X': return neg ? Axis::neg_x : Axis::pos_x;
-    case 'y': case 'Y': return neg ? Axis::neg_y : Axis::pos_y;
-    case 'z': case 'Z': return neg ? Axis::neg_z : Axis::pos_z;
-    default: return std::nullopt;
+    case 'x':
+    case 'X':
+      return neg ? Axis::neg_x : Axis::pos_x;
+    case 'y':
+    case 'Y':
+      return neg ? Axis::neg_y : Axis::pos_y;
+    case 'z':
+    case 'Z':
+      return neg ? Axis::neg_z : Axis::pos_z;
+    default:
+      return std::nullopt;
   }
 }
 
@@ -5689,23 +5895,23 @@ struct Proportions {
 /// @brief Requested proportions. Unset optional values keep the input skeleton's.
 template <class Scalar>
 struct ProportionParams {
-  Scalar head_ratio = Scalar(2.5);           ///< rho_H, usual range [1.5, 5]; must be > 1
-  std::optional<Scalar> body_leg_ratio;      ///< rho_BF, usual range [0.5, 1.5]; default: keep
-  std::optional<Scalar> shoulder_head_ratio; ///< delta_BH, usual range [0.3, 1]; default: keep
+  Scalar head_ratio = Scalar(2.5);            ///< rho_H, usual range [1.5, 5]; must be > 1
+  std::optional<Scalar> body_leg_ratio;       ///< rho_BF, usual range [0.5, 1.5]; default: keep
+  std::optional<Scalar> shoulder_head_ratio;  ///< delta_BH, usual range [0.3, 1]; default: keep
   /// Optional per-label override of the scale factor (index = BoneLabel); NaN = use the rule.
   std::array<Scalar, 7> label_scale_override{
       {std::numeric_limits<Scalar>::quiet_NaN(), std::numeric_limits<Scalar>::quiet_NaN(),
        std::numeric_limits<Scalar>::quiet_NaN(), std::numeric_limits<Scalar>::quiet_NaN(),
        std::numeric_limits<Scalar>::quiet_NaN(), std::numeric_limits<Scalar>::quiet_NaN(),
        std::numeric_limits<Scalar>::quiet_NaN()}};
-  Axis up = Axis::pos_y;                     ///< for keeping the feet on the ground
+  Axis up = Axis::pos_y;  ///< for keeping the feet on the ground
 };
 
 /// @brief The deformed skeleton and everything the skinning needs about it.
 template <class Scalar>
 struct SkeletonDeformation {
-  Skeleton<Scalar> deformed;          ///< same joints, names and labels; new positions
-  std::vector<Scalar> bone_scale;     ///< per bone (skeleton.bones() order): |B'| / |B|
+  Skeleton<Scalar> deformed;       ///< same joints, names and labels; new positions
+  std::vector<Scalar> bone_scale;  ///< per bone (skeleton.bones() order): |B'| / |B|
   Scalar s_head = 1, s_neck = 1, s_body = 1, s_shoulder = 1, s_feet = 1;  ///< the set factors
   Proportions<Scalar> input, requested, achieved;
   std::vector<std::string> warnings;
@@ -5752,12 +5958,23 @@ SetLengths<Scalar> set_lengths(const Skeleton<Scalar>& s, const std::vector<Scal
   for (std::size_t i = 0; i < s.joints.size(); ++i) {
     if (s.joints[i].parent < 0) continue;
     switch (s.joints[i].label) {
-      case BoneLabel::head: r.head += L[i]; break;
-      case BoneLabel::neck: r.neck += L[i]; break;
-      case BoneLabel::body: r.body += L[i]; break;
-      case BoneLabel::shoulder: r.shoulder += L[i]; break;
-      case BoneLabel::feet: r.feet += L[i]; break;
-      default: break;
+      case BoneLabel::head:
+        r.head += L[i];
+        break;
+      case BoneLabel::neck:
+        r.neck += L[i];
+        break;
+      case BoneLabel::body:
+        r.body += L[i];
+        break;
+      case BoneLabel::shoulder:
+        r.shoulder += L[i];
+        break;
+      case BoneLabel::feet:
+        r.feet += L[i];
+        break;
+      default:
+        break;
     }
   }
   r.legs = leg_count(s);
@@ -5822,7 +6039,8 @@ SkeletonDeformation<Scalar> deform_skeleton(const Skeleton<Scalar>& s, const Pro
   if (!std::isfinite(rho_bf) || !(rho_bf > Scalar(0)))
     detail::fail(ErrorCode::invalid_argument, fn, "body-to-leg ratio rho_BF must be a number > 0 (got ", rho_bf, ")");
   if (params.shoulder_head_ratio && (!std::isfinite(delta) || !(delta > Scalar(0))))
-    detail::fail(ErrorCode::invalid_argument, fn, "shoulder-to-head ratio delta_BH must be a number > 0 (got ", delta, ")");
+    detail::fail(ErrorCode::invalid_argument, fn, "shoulder-to-head ratio delta_BH must be a number > 0 (got ", delta,
+                 ")");
   if (rho_h < Scalar(1.5) || rho_h > Scalar(5))
     out.warnings.push_back(detail::cat("head ratio ", rho_h, " is outside the usual range [1.5, 5]"));
   if (params.body_leg_ratio && (rho_bf < Scalar(0.5) || rho_bf > Scalar(1.5)))
@@ -5856,24 +6074,40 @@ SkeletonDeformation<Scalar> deform_skeleton(const Skeleton<Scalar>& s, const Pro
     if (jt.parent < 0) continue;
     Scalar fac = Scalar(1);
     switch (jt.label) {
-      case BoneLabel::head: fac = out.s_head; break;
-      case BoneLabel::neck: fac = out.s_neck; break;
-      case BoneLabel::body: fac = out.s_body; break;
-      case BoneLabel::shoulder: fac = out.s_shoulder; break;
-      case BoneLabel::feet: fac = out.s_feet; break;
-      case BoneLabel::hand: fac = out.s_feet; break;
+      case BoneLabel::head:
+        fac = out.s_head;
+        break;
+      case BoneLabel::neck:
+        fac = out.s_neck;
+        break;
+      case BoneLabel::body:
+        fac = out.s_body;
+        break;
+      case BoneLabel::shoulder:
+        fac = out.s_shoulder;
+        break;
+      case BoneLabel::feet:
+        fac = out.s_feet;
+        break;
+      case BoneLabel::hand:
+        fac = out.s_feet;
+        break;
       case BoneLabel::other: {
         const auto& p = s.joints[static_cast<std::size_t>(jt.parent)];
-        if (detail::leads_to_leg(s, j)) fac = out.s_shoulder;
-        else if (p.parent < 0) fac = out.s_body;
-        else fac = f[static_cast<std::size_t>(jt.parent)];
+        if (detail::leads_to_leg(s, j))
+          fac = out.s_shoulder;
+        else if (p.parent < 0)
+          fac = out.s_body;
+        else
+          fac = f[static_cast<std::size_t>(jt.parent)];
         break;
       }
     }
     const Scalar o = params.label_scale_override[static_cast<std::size_t>(jt.label)];
     if (!std::isnan(o)) {
       if (!std::isfinite(o) || !(o > 0))
-        detail::fail(ErrorCode::invalid_argument, fn, "scale override for label ", to_string(jt.label), " must be > 0 (got ", o, ")");
+        detail::fail(ErrorCode::invalid_argument, fn, "scale override for label ", to_string(jt.label),
+                     " must be > 0 (got ", o, ")");
       fac = o;
     }
     f[static_cast<std::size_t>(j)] = fac;
@@ -5885,7 +6119,8 @@ SkeletonDeformation<Scalar> deform_skeleton(const Skeleton<Scalar>& s, const Pro
     if (jt.parent < 0) continue;
     const Vec3<Scalar> dir = (jt.position - s.joints[static_cast<std::size_t>(jt.parent)].position).normalized();
     d.joints[static_cast<std::size_t>(j)].position =
-        d.joints[static_cast<std::size_t>(jt.parent)].position + dir * (f[static_cast<std::size_t>(j)] * L[static_cast<std::size_t>(j)]);
+        d.joints[static_cast<std::size_t>(jt.parent)].position +
+        dir * (f[static_cast<std::size_t>(j)] * L[static_cast<std::size_t>(j)]);
   }
   // keep the lowest foot joint's height
   const Vec3<Scalar> up = axis_vector<Scalar>(params.up);
@@ -5899,7 +6134,8 @@ SkeletonDeformation<Scalar> deform_skeleton(const Skeleton<Scalar>& s, const Pro
 
   out.bone_scale.clear();
   for (std::size_t j = 0; j < n; ++j)
-    if (s.joints[j].parent >= 0) out.bone_scale.push_back(d.bone_length(static_cast<int>(j)) / s.bone_length(static_cast<int>(j)));
+    if (s.joints[j].parent >= 0)
+      out.bone_scale.push_back(d.bone_length(static_cast<int>(j)) / s.bone_length(static_cast<int>(j)));
   out.requested = {rho_h, rho_bf, delta};
   if (!(sets.shoulder > 0)) out.requested.shoulder_head_ratio = out.input.shoulder_head_ratio;
   out.achieved = detail::proportions_from(detail::set_lengths(d, detail::symmetric_lengths(d)));
@@ -6015,7 +6251,7 @@ struct VoxelGrid {
   /// bit a set: the surface crosses the segment from this cell's centre to the next cell's along
   /// axis a (so two solid cells across a gap thinner than a cell are not connected)
   std::vector<std::uint8_t> blocked;
-  std::size_t ambiguous = 0;        ///< cells that needed the tree evaluation of w
+  std::size_t ambiguous = 0;  ///< cells that needed the tree evaluation of w
 
   std::size_t size() const { return std::size_t(n[0]) * std::size_t(n[1]) * std::size_t(n[2]); }
   std::size_t index(int i, int j, int k) const {
@@ -6061,7 +6297,8 @@ inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vect
 
   for (int a = 0; a < 3; ++a) {
     const int u = (a + 1) % 3, v = (a + 2) % 3;
-    const int na = g.n[static_cast<std::size_t>(a)], nu = g.n[static_cast<std::size_t>(u)], nv = g.n[static_cast<std::size_t>(v)];
+    const int na = g.n[static_cast<std::size_t>(a)], nu = g.n[static_cast<std::size_t>(u)],
+              nv = g.n[static_cast<std::size_t>(v)];
     std::fill(dm.begin(), dm.end(), std::int16_t(0));
     std::fill(dp.begin(), dp.end(), std::int16_t(0));
     for (const auto& f : F) {
@@ -6090,15 +6327,20 @@ inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vect
             const int p0 = o[k], p1 = o[(k + 1) % 3];
             const double du = U[p1] - U[p0], dw = W[p1] - W[p0];
             e[k] = du * (jv - W[p0]) - dw * (iu - U[p0]);
-            if (e[k] < 0) in = false;
-            else if (e[k] == 0 && !(dw < 0 || (dw == 0 && du < 0))) in = false;  // top-left rule
+            if (e[k] < 0)
+              in = false;
+            else if (e[k] == 0 && !(dw < 0 || (dw == 0 && du < 0)))
+              in = false;  // top-left rule
           }
           if (!in) continue;
           // barycentric weight of corner o[k+2] is e[k] / area
           const double t = (e[0] * T[o[2]] + e[1] * T[o[0]] + e[2] * T[o[1]]) / aa;
-          const std::size_t col = std::size_t(iu) * stride[static_cast<std::size_t>(u)] + std::size_t(jv) * stride[static_cast<std::size_t>(v)];
+          const std::size_t col = std::size_t(iu) * stride[static_cast<std::size_t>(u)] +
+                                  std::size_t(jv) * stride[static_cast<std::size_t>(v)];
           const int after = static_cast<int>(std::floor(t)) + 1;  // first cell with centre beyond t
-          if (after >= 1 && after < na) g.blocked[col + std::size_t(after - 1) * stride[static_cast<std::size_t>(a)]] |= static_cast<std::uint8_t>(1u << a);
+          if (after >= 1 && after < na)
+            g.blocked[col + std::size_t(after - 1) * stride[static_cast<std::size_t>(a)]] |=
+                static_cast<std::uint8_t>(1u << a);
           if (after <= 0) {
             // everything after: contributes to dm everywhere, dp nowhere
             dm[col] = static_cast<std::int16_t>(dm[col] - s);
@@ -6110,15 +6352,16 @@ inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vect
           if (before_end > 0) {
             dp[col] = static_cast<std::int16_t>(dp[col] + s);
             if (before_end < na)
-              dp[col + std::size_t(before_end) * stride[static_cast<std::size_t>(a)]] =
-                  static_cast<std::int16_t>(dp[col + std::size_t(before_end) * stride[static_cast<std::size_t>(a)]] - s);
+              dp[col + std::size_t(before_end) * stride[static_cast<std::size_t>(a)]] = static_cast<std::int16_t>(
+                  dp[col + std::size_t(before_end) * stride[static_cast<std::size_t>(a)]] - s);
           }
         }
     }
     // prefix sums along a, then compare with the first estimate
     for (int jv = 0; jv < nv; ++jv)
       for (int iu = 0; iu < nu; ++iu) {
-        const std::size_t col = std::size_t(iu) * stride[static_cast<std::size_t>(u)] + std::size_t(jv) * stride[static_cast<std::size_t>(v)];
+        const std::size_t col = std::size_t(iu) * stride[static_cast<std::size_t>(u)] +
+                                std::size_t(jv) * stride[static_cast<std::size_t>(v)];
         int sm = 0, sp = 0;
         for (int ia = 0; ia < na; ++ia) {
           const std::size_t id = col + std::size_t(ia) * stride[static_cast<std::size_t>(a)];
@@ -6137,7 +6380,8 @@ inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vect
   g.solid.assign(N, 0);
   for (std::size_t id = 0; id < N; ++id) {
     const auto c = g.coords(id);
-    if (c[0] == 0 || c[1] == 0 || c[2] == 0 || c[0] == g.n[0] - 1 || c[1] == g.n[1] - 1 || c[2] == g.n[2] - 1) continue;  // border: empty
+    if (c[0] == 0 || c[1] == 0 || c[2] == 0 || c[0] == g.n[0] - 1 || c[1] == g.n[1] - 1 || c[2] == g.n[2] - 1)
+      continue;  // border: empty
     if (amb[id]) {
       ++g.ambiguous;
       g.solid[id] = std::abs(tree(g.center(id))) > 0.5 ? 1 : 0;
@@ -6172,8 +6416,8 @@ struct SolidGraph {
   std::vector<float> r;           ///< distance to the surface in cells, per compact id
   std::array<long long, 26> offset{};
   std::array<float, 26> step{};
-  std::size_t solid_total = 0;    ///< solid cells over all pieces
-  int pieces = 0;                 ///< 26-connected pieces of the solid
+  std::size_t solid_total = 0;  ///< solid cells over all pieces
+  int pieces = 0;               ///< 26-connected pieces of the solid
 
   int size() const { return static_cast<int>(cell.size()); }
   std::vector<std::uint32_t> links;  ///< per compact id: bit k set when neighbour k is reachable
@@ -6219,8 +6463,10 @@ inline std::uint32_t cell_links(const VoxelGrid& g, std::size_t c, const std::ar
           long long x = static_cast<long long>(c);
           for (int q = 0; q < na && good; ++q) {
             const int a = axes[perm[q]];
-            if (!free_step(x, a, d[a])) good = false;
-            else x += d[a] * st[static_cast<std::size_t>(a)];
+            if (!free_step(x, a, d[a]))
+              good = false;
+            else
+              x += d[a] * st[static_cast<std::size_t>(a)];
           }
           ok = good;
         } while (!ok && std::next_permutation(perm, perm + na));
@@ -6240,7 +6486,8 @@ inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist
     for (int dy = -1; dy <= 1; ++dy)
       for (int dx = -1; dx <= 1; ++dx) {
         if (!dx && !dy && !dz) continue;
-        s.offset[static_cast<std::size_t>(t)] = dx + static_cast<long long>(g.n[0]) * (dy + static_cast<long long>(g.n[1]) * dz);
+        s.offset[static_cast<std::size_t>(t)] =
+            dx + static_cast<long long>(g.n[0]) * (dy + static_cast<long long>(g.n[1]) * dz);
         s.step[static_cast<std::size_t>(t)] = std::sqrt(float(dx * dx + dy * dy + dz * dz));
         ++t;
       }
@@ -6257,11 +6504,13 @@ inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist
   }
   auto links_of = [&](std::size_t c) {
     bool near_gap = gap[c] != 0;
-    for (int k = 0; k < 26 && !near_gap; ++k) near_gap = gap[static_cast<std::size_t>(static_cast<long long>(c) + s.offset[static_cast<std::size_t>(k)])];
+    for (int k = 0; k < 26 && !near_gap; ++k)
+      near_gap = gap[static_cast<std::size_t>(static_cast<long long>(c) + s.offset[static_cast<std::size_t>(k)])];
     if (near_gap) return cell_links(g, c, s.offset);
     std::uint32_t m = 0;
     for (int k = 0; k < 26; ++k)
-      if (g.solid[static_cast<std::size_t>(static_cast<long long>(c) + s.offset[static_cast<std::size_t>(k)])]) m |= 1u << k;
+      if (g.solid[static_cast<std::size_t>(static_cast<long long>(c) + s.offset[static_cast<std::size_t>(k)])])
+        m |= 1u << k;
     return m;
   };
   std::vector<std::size_t> stack, sizes;
@@ -6278,7 +6527,8 @@ inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist
       const std::uint32_t lk = links_of(x);
       for (int k = 0; k < 26; ++k) {
         if (!(lk >> k & 1u)) continue;
-        const std::size_t y = static_cast<std::size_t>(static_cast<long long>(x) + s.offset[static_cast<std::size_t>(k)]);
+        const std::size_t y =
+            static_cast<std::size_t>(static_cast<long long>(x) + s.offset[static_cast<std::size_t>(k)]);
         if (g.solid[y] && label[y] < 0) {
           label[y] = l;
           stack.push_back(y);
@@ -6338,7 +6588,8 @@ inline float centred_cost(const SolidGraph& s, int v, float step) {
 inline std::vector<int> centred_tree(const SolidGraph& s, int src) {
   std::vector<float> d;
   std::vector<int> parent;
-  dijkstra(s, src, [&](int, int v, float st) { return centred_cost(s, v, st); }, d, &parent);
+  dijkstra(
+      s, src, [&](int, int v, float st) { return centred_cost(s, v, st); }, d, &parent);
   return parent;
 }
 
@@ -6383,11 +6634,11 @@ inline void geodesic(const SolidGraph& s, int src, std::vector<float>& d) {
 
 /// @brief A node of the compressed skeleton tree.
 struct SkelNode {
-  int voxel = -1;          ///< compact voxel id
-  int parent = -1;         ///< parent node (towards the root), -1 for the root
-  std::vector<int> up;     ///< voxels from this node (inclusive) to the parent node (exclusive)
-  double length = 0;       ///< length of `up` plus the last step, in cells
-  double depth = 0;        ///< distance from the root along the tree, in cells
+  int voxel = -1;       ///< compact voxel id
+  int parent = -1;      ///< parent node (towards the root), -1 for the root
+  std::vector<int> up;  ///< voxels from this node (inclusive) to the parent node (exclusive)
+  double length = 0;    ///< length of `up` plus the last step, in cells
+  double depth = 0;     ///< distance from the root along the tree, in cells
   std::vector<int> children;
   int degree() const { return static_cast<int>(children.size()) + (parent >= 0 ? 1 : 0); }
 };
@@ -6411,7 +6662,8 @@ struct CurveSkeleton {
   /// @brief Tree distance between nodes (cells).
   double distance(int a, int b) const {
     const int c = lca(a, b);
-    return nodes[static_cast<std::size_t>(a)].depth + nodes[static_cast<std::size_t>(b)].depth - 2 * nodes[static_cast<std::size_t>(c)].depth;
+    return nodes[static_cast<std::size_t>(a)].depth + nodes[static_cast<std::size_t>(b)].depth -
+           2 * nodes[static_cast<std::size_t>(c)].depth;
   }
   /// @brief The median of three nodes (where their pairwise paths meet).
   int median(int a, int b, int c) const {
@@ -6444,10 +6696,10 @@ struct CurveSkeleton {
 
 /// @brief Parameters of the TEASAR extraction.
 struct CurveParams {
-  double cover_scale = 1.5;    ///< covered: within cover_scale * r + cover_margin of a branch
-  double cover_margin = 1.0;   ///< cells
-  double min_protrusion = 3.0; ///< a leaf branch must reach this many cells beyond its junction's radius,
-  double prune_ratio = 0.6;    ///< and this many times that radius, or it is pruned
+  double cover_scale = 1.5;     ///< covered: within cover_scale * r + cover_margin of a branch
+  double cover_margin = 1.0;    ///< cells
+  double min_protrusion = 3.0;  ///< a leaf branch must reach this many cells beyond its junction's radius,
+  double prune_ratio = 0.6;     ///< and this many times that radius, or it is pruned
 };
 
 /// @brief Compresses the voxel tree (cells flagged `on`, parents in out.link) into nodes.
@@ -6456,7 +6708,8 @@ inline void compress_tree(const SolidGraph& s, int root, const std::vector<char>
   out.nodes.clear();
   std::vector<int> nchild(static_cast<std::size_t>(n), 0);
   for (int v = 0; v < n; ++v)
-    if (on[static_cast<std::size_t>(v)] && v != root) ++nchild[static_cast<std::size_t>(out.link[static_cast<std::size_t>(v)])];
+    if (on[static_cast<std::size_t>(v)] && v != root)
+      ++nchild[static_cast<std::size_t>(out.link[static_cast<std::size_t>(v)])];
   out.node_of.assign(static_cast<std::size_t>(n), -1);
   auto make_node = [&](int v) {
     out.node_of[static_cast<std::size_t>(v)] = static_cast<int>(out.nodes.size());
@@ -6482,13 +6735,15 @@ inline void compress_tree(const SolidGraph& s, int root, const std::vector<char>
     nd.parent = out.node_of[static_cast<std::size_t>(v)];
     nd.length = len;
   }
-  for (std::size_t i = 1; i < out.nodes.size(); ++i) out.nodes[static_cast<std::size_t>(out.nodes[i].parent)].children.push_back(static_cast<int>(i));
+  for (std::size_t i = 1; i < out.nodes.size(); ++i)
+    out.nodes[static_cast<std::size_t>(out.nodes[i].parent)].children.push_back(static_cast<int>(i));
   std::vector<int> stack{0};
   while (!stack.empty()) {
     const int x = stack.back();
     stack.pop_back();
     for (int c : out.nodes[static_cast<std::size_t>(x)].children) {
-      out.nodes[static_cast<std::size_t>(c)].depth = out.nodes[static_cast<std::size_t>(x)].depth + out.nodes[static_cast<std::size_t>(c)].length;
+      out.nodes[static_cast<std::size_t>(c)].depth =
+          out.nodes[static_cast<std::size_t>(x)].depth + out.nodes[static_cast<std::size_t>(c)].length;
       stack.push_back(c);
     }
   }
@@ -6497,8 +6752,8 @@ inline void compress_tree(const SolidGraph& s, int root, const std::vector<char>
 /// @brief Extracts the curve skeleton of the solid graph s.
 /// `forced` voxels always end a branch (kept whatever their protrusion); `suggested` ones end a
 /// branch that is pruned like any other.
-inline CurveSkeleton curve_skeleton(const SolidGraph& s, const CurveParams& prm = {}, const std::vector<int>& forced = {},
-                                    const std::vector<int>& suggested = {}) {
+inline CurveSkeleton curve_skeleton(const SolidGraph& s, const CurveParams& prm = {},
+                                    const std::vector<int>& forced = {}, const std::vector<int>& suggested = {}) {
   CurveSkeleton out;
   const int n = s.size();
   if (n == 0) return out;
@@ -6509,11 +6764,13 @@ inline CurveSkeleton curve_skeleton(const SolidGraph& s, const CurveParams& prm 
   const int root = static_cast<int>(std::max_element(d.begin(), d.end()) - d.begin());
   geodesic(s, root, out.geo);
   std::vector<float> pen;
-  dijkstra(s, root, [&](int, int v, float st) { return centred_cost(s, v, st); }, pen, &out.spt);
+  dijkstra(
+      s, root, [&](int, int v, float st) { return centred_cost(s, v, st); }, pen, &out.spt);
 
   std::vector<int> order(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) order[static_cast<std::size_t>(i)] = i;
-  std::sort(order.begin(), order.end(), [&](int a, int b) { return out.geo[static_cast<std::size_t>(a)] > out.geo[static_cast<std::size_t>(b)]; });
+  std::sort(order.begin(), order.end(),
+            [&](int a, int b) { return out.geo[static_cast<std::size_t>(a)] > out.geo[static_cast<std::size_t>(b)]; });
   std::vector<float> slack(static_cast<std::size_t>(n), -1.0f);
   std::vector<char> on(static_cast<std::size_t>(n), 0);
   on[static_cast<std::size_t>(root)] = 1;
@@ -6642,12 +6899,16 @@ inline CurveSkeleton curve_skeleton(const SolidGraph& s, const CurveParams& prm 
 namespace chibi::detail {
 
 /// @brief 1D squared distance transform of f (n samples, stride apart) in place.
-inline void edt_1d(float* f, int n, std::size_t stride, std::vector<float>& d, std::vector<int>& v, std::vector<float>& z) {
+inline void edt_1d(float* f, int n, std::size_t stride, std::vector<float>& d, std::vector<int>& v,
+                   std::vector<float>& z) {
   const float inf = std::numeric_limits<float>::infinity();
   int k = 0;
   int first = -1;
   for (int q = 0; q < n; ++q)
-    if (f[std::size_t(q) * stride] < inf) { first = q; break; }
+    if (f[std::size_t(q) * stride] < inf) {
+      first = q;
+      break;
+    }
   if (first < 0) return;  // all infinite: stays infinite
   v[0] = first;
   z[0] = -inf;
@@ -6762,13 +7023,13 @@ struct EmbedSpace {
   std::vector<float> dist;  ///< per grid cell, in cells
   SolidGraph sg;
   CurveSkeleton cs;
-  double ymin = 0, ymax = 0, H = 1;  ///< vertical extent of the mesh
+  double ymin = 0, ymax = 0, H = 1;                                            ///< vertical extent of the mesh
   Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();  ///< mesh bounding box
-  int n = 0;                         ///< tree nodes
-  std::vector<std::vector<std::pair<int, double>>> adj;  ///< node adjacency, world lengths
-  std::vector<double> D;             ///< all-pairs tree distances, world units (n by n)
-  std::vector<int> next;             ///< next[a * n + b]: a's neighbour on the way to b (n by n)
-  std::vector<double> importance;    ///< per node: length of the branch it ends (leaves)
+  int n = 0;                                                                   ///< tree nodes
+  std::vector<std::vector<std::pair<int, double>>> adj;                        ///< node adjacency, world lengths
+  std::vector<double> D;           ///< all-pairs tree distances, world units (n by n)
+  std::vector<int> next;           ///< next[a * n + b]: a's neighbour on the way to b (n by n)
+  std::vector<double> importance;  ///< per node: length of the branch it ends (leaves)
   std::vector<int> leaves;
   std::vector<std::pair<std::string, Eigen::Vector3d>> hints;  ///< the user's extremity hints (canonical frame)
   // scratch of section() (so an EmbedSpace is not to be shared between threads)
@@ -6777,7 +7038,9 @@ struct EmbedSpace {
   mutable std::vector<int> scratch_;
 
   double h() const { return grid.h; }
-  double dist_nodes(int a, int b) const { return D[static_cast<std::size_t>(a) * static_cast<std::size_t>(n) + static_cast<std::size_t>(b)]; }
+  double dist_nodes(int a, int b) const {
+    return D[static_cast<std::size_t>(a) * static_cast<std::size_t>(n) + static_cast<std::size_t>(b)];
+  }
   Eigen::Vector3d node_pos(int a) const { return sg.position(cs.nodes[static_cast<std::size_t>(a)].voxel); }
   double yrel(const Eigen::Vector3d& p) const { return (p.y() - ymin) / H; }
   /// @brief Compact voxel id of the cell containing p (largest piece), or -1.
@@ -6800,7 +7063,8 @@ struct EmbedSpace {
   int median(int a, int b, int c) const {
     const double t = 0.5 * (dist_nodes(a, b) + dist_nodes(a, c) - dist_nodes(b, c));
     int x = a;
-    while (x != b && dist_nodes(a, x) < t - 1e-9 * (1 + t)) x = next[static_cast<std::size_t>(x) * static_cast<std::size_t>(n) + static_cast<std::size_t>(b)];
+    while (x != b && dist_nodes(a, x) < t - 1e-9 * (1 + t))
+      x = next[static_cast<std::size_t>(x) * static_cast<std::size_t>(n) + static_cast<std::size_t>(b)];
     return x;
   }
   /// @brief True when node m is on the tree path from a to b.
@@ -6851,11 +7115,15 @@ struct EmbedSpace {
           for (int dx = -1; dx <= 1; ++dx) {
             const int c[3] = {static_cast<int>(std::lround(g.x())) + dx, static_cast<int>(std::lround(g.y())) + dy,
                               static_cast<int>(std::lround(g.z())) + dz};
-            if (c[0] < 0 || c[1] < 0 || c[2] < 0 || c[0] >= grid.n[0] || c[1] >= grid.n[1] || c[2] >= grid.n[2]) continue;
+            if (c[0] < 0 || c[1] < 0 || c[2] < 0 || c[0] >= grid.n[0] || c[1] >= grid.n[1] || c[2] >= grid.n[2])
+              continue;
             const int v = sg.id[grid.index(c[0], c[1], c[2])];
             if (v < 0 || (slab && !in_slab(v))) continue;
             const double d = (sg.position(v) - x).squaredNorm();
-            if (d < bd) { bd = d; best = v; }
+            if (d < bd) {
+              bd = d;
+              best = v;
+            }
           }
       return best;
     };
@@ -6980,7 +7248,9 @@ inline void index_tree(EmbedSpace& s) {
   // through the child reaching farthest, the other children start new branches there
   int centre = 0;
   for (std::size_t i = 0; i < n; ++i)
-    if (s.sg.r[static_cast<std::size_t>(nodes[i].voxel)] > s.sg.r[static_cast<std::size_t>(nodes[static_cast<std::size_t>(centre)].voxel)]) centre = static_cast<int>(i);
+    if (s.sg.r[static_cast<std::size_t>(nodes[i].voxel)] >
+        s.sg.r[static_cast<std::size_t>(nodes[static_cast<std::size_t>(centre)].voxel)])
+      centre = static_cast<int>(i);
   std::vector<int> order, parent(n, -1);
   order.push_back(centre);
   parent[static_cast<std::size_t>(centre)] = centre;
@@ -6993,7 +7263,8 @@ inline void index_tree(EmbedSpace& s) {
   std::vector<double> reach(n, 0.0);
   for (std::size_t k = order.size(); k-- > 1;) {
     const int x = order[k], p = parent[static_cast<std::size_t>(x)];
-    reach[static_cast<std::size_t>(p)] = std::max(reach[static_cast<std::size_t>(p)], reach[static_cast<std::size_t>(x)] + s.dist_nodes(x, p));
+    reach[static_cast<std::size_t>(p)] =
+        std::max(reach[static_cast<std::size_t>(p)], reach[static_cast<std::size_t>(x)] + s.dist_nodes(x, p));
   }
   std::vector<int> start(n, centre);
   for (int x : order) {
@@ -7018,8 +7289,9 @@ inline void index_tree(EmbedSpace& s) {
 
 /// @brief Voxelizes (V, F) with `resolution` cells along the longest side of its bounding box and
 ///        computes the distance field and the solid graph; V in the canonical frame (+Y up).
-inline void build_space_voxels(EmbedSpace& s, const std::vector<Eigen::Vector3d>& V, const std::vector<std::array<int, 3>>& F,
-                               const geometry::WindingTree& tree, int resolution) {
+inline void build_space_voxels(EmbedSpace& s, const std::vector<Eigen::Vector3d>& V,
+                               const std::vector<std::array<int, 3>>& F, const geometry::WindingTree& tree,
+                               int resolution) {
   s.lo = Eigen::Vector3d::Constant(1e300);
   s.hi = -s.lo;
   for (const auto& f : F)
@@ -7069,17 +7341,23 @@ inline void build_space_skeleton(EmbedSpace& s, const std::vector<Eigen::Vector3
       Eigen::Vector3d c = Eigen::Vector3d::Zero();
       int cnt = 0;
       for (int v = 0; v < s.sg.size(); ++v)
-        if (s.sg.position(v).dot(d) > top - 0.5 * h) { c += s.sg.position(v); ++cnt; }
+        if (s.sg.position(v).dot(d) > top - 0.5 * h) {
+          c += s.sg.position(v);
+          ++cnt;
+        }
       c /= cnt;
       int best = -1;
       for (int v = 0; v < s.sg.size(); ++v)
-        if (s.sg.position(v).dot(d) > top - 0.5 * h && (best < 0 || (s.sg.position(v) - c).squaredNorm() < (s.sg.position(best) - c).squaredNorm())) best = v;
+        if (s.sg.position(v).dot(d) > top - 0.5 * h &&
+            (best < 0 || (s.sg.position(v) - c).squaredNorm() < (s.sg.position(best) - c).squaredNorm()))
+          best = v;
       return best;
     };
     const int best = extreme(Eigen::Vector3d::UnitY());
     forced.push_back(best);
-    for (const Eigen::Vector3d& d : {Eigen::Vector3d(Eigen::Vector3d::UnitX()), Eigen::Vector3d(-Eigen::Vector3d::UnitX()),
-                                     Eigen::Vector3d(Eigen::Vector3d::UnitZ()), Eigen::Vector3d(-Eigen::Vector3d::UnitZ())}) {
+    for (const Eigen::Vector3d& d :
+         {Eigen::Vector3d(Eigen::Vector3d::UnitX()), Eigen::Vector3d(-Eigen::Vector3d::UnitX()),
+          Eigen::Vector3d(Eigen::Vector3d::UnitZ()), Eigen::Vector3d(-Eigen::Vector3d::UnitZ())}) {
       const int e = extreme(d);
       if (std::find(suggested.begin(), suggested.end(), e) == suggested.end()) suggested.push_back(e);
     }
@@ -7119,7 +7397,9 @@ inline void build_space_skeleton(EmbedSpace& s, const std::vector<Eigen::Vector3
         const double band = std::max(1.5 * h, 0.03 * s.H);
         int top = -1;
         for (int v = 0; v < s.sg.size(); ++v)
-          if (std::abs((s.sg.position(v) - mid).dot(lat)) < band && (top < 0 || s.sg.position(v).y() > s.sg.position(top).y())) top = v;
+          if (std::abs((s.sg.position(v) - mid).dot(lat)) < band &&
+              (top < 0 || s.sg.position(v).y() > s.sg.position(top).y()))
+            top = v;
         if (top >= 0 && top != best) forced.push_back(top);
       }
     }
@@ -7130,7 +7410,10 @@ inline void build_space_skeleton(EmbedSpace& s, const std::vector<Eigen::Vector3
     double bd = 1e300;
     for (int v = 0; v < s.sg.size(); ++v) {
       const double d = (s.sg.position(v) - t).squaredNorm();
-      if (d < bd) { bd = d; best = v; }
+      if (d < bd) {
+        bd = d;
+        best = v;
+      }
     }
     if (best >= 0 && std::find(forced.begin(), forced.end(), best) == forced.end()) forced.push_back(best);
   }
@@ -7166,12 +7449,12 @@ struct FitOutput {
   std::vector<std::pair<std::string, Eigen::Vector3d>> joints;
   double cost = std::numeric_limits<double>::infinity();
   bool ok = false;
-  std::string failure;                 ///< why no fit, when !ok
+  std::string failure;  ///< why no fit, when !ok
   Eigen::Vector3d front = Eigen::Vector3d::UnitZ(), left = Eigen::Vector3d::UnitX();
-  std::string front_source;            ///< how the front was found
-  double front_confidence = 0;         ///< 0 (guess) .. 1 (clear)
+  std::string front_source;     ///< how the front was found
+  double front_confidence = 0;  ///< 0 (guess) .. 1 (clear)
   std::vector<std::string> warnings;
-  std::vector<int> used_leaves;        ///< nodes assigned to extremities (diagnostics)
+  std::vector<int> used_leaves;  ///< nodes assigned to extremities (diagnostics)
 
   void set(const std::string& name, const Eigen::Vector3d& p) {
     for (auto& j : joints)
@@ -7270,11 +7553,19 @@ inline double head_base(const Polyline& q, double a, double frac) {
   for (std::size_t i = q.size() - 1; i-- > i0;) {
     const float r = q.r[i];
     if (state == 0) {
-      if (r >= q.r[imax]) imax = i;
-      else if (r < 0.97f * q.r[imax]) { state = 1; imin = i; }
+      if (r >= q.r[imax])
+        imax = i;
+      else if (r < 0.97f * q.r[imax]) {
+        state = 1;
+        imin = i;
+      }
     } else if (state == 1) {
-      if (r <= q.r[imin]) imin = i;
-      else if (r > q.r[imin] + 0.03f * q.r[imax]) { state = 2; break; }
+      if (r <= q.r[imin])
+        imin = i;
+      else if (r > q.r[imin] + 0.03f * q.r[imax]) {
+        state = 2;
+        break;
+      }
     }
   }
   if (state != 2) return -1.0;  // no clear neck
@@ -7337,7 +7628,8 @@ inline double arc_at_height(const Polyline& q, double y) {
 /// @brief Scanning down from y0 to y1 one cell at a time, the first height at which the two
 ///        descending paths a and b lie in different pieces of the solid's horizontal section
 ///        (within `extra` beyond their distance); -infinity when they never do.
-inline double parting_height(const EmbedSpace& s, const Polyline& a, const Polyline& b, double y0, double y1, double extra) {
+inline double parting_height(const EmbedSpace& s, const Polyline& a, const Polyline& b, double y0, double y1,
+                             double extra) {
   const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
   for (double y = y0; y > y1; y -= s.h()) {
     const Eigen::Vector3d p0 = a.at(arc_from_start_at_height(a, y)), p1 = b.at(arc_from_start_at_height(b, y));
@@ -7358,7 +7650,10 @@ inline std::size_t common_prefix(const EmbedSpace& s, const std::vector<int>& a,
     std::size_t bj = j0;
     for (std::size_t j = j0; j < b.size(); ++j) {
       const double d = (s.sg.position(b[j]) - x).norm();
-      if (d < best) { best = d; bj = j; }
+      if (d < best) {
+        best = d;
+        bj = j;
+      }
     }
     if (best > tol) break;
     j0 = bj;
@@ -7396,8 +7691,14 @@ inline double hint_cost(const EmbedSpace& s, HintCache& cache, const std::string
       if (n == role) e += 20.0 * cache.get(s, a, k) / s.H;
       continue;
     }
-    if (n == role + "_l") { dl = cache.get(s, a, k); dl2 = cache.get(s, b, k); }
-    if (n == role + "_r") { dr = cache.get(s, b, k); dr2 = cache.get(s, a, k); }
+    if (n == role + "_l") {
+      dl = cache.get(s, a, k);
+      dl2 = cache.get(s, b, k);
+    }
+    if (n == role + "_r") {
+      dr = cache.get(s, b, k);
+      dr2 = cache.get(s, a, k);
+    }
   }
   if (b >= 0) {
     // matching a -> left, b -> right, or the other way
@@ -7412,7 +7713,9 @@ inline double hint_cost(const EmbedSpace& s, HintCache& cache, const std::string
 ///        extraction tree splits its arm into short branches).
 inline std::vector<int> top_leaves(const EmbedSpace& s, std::size_t k) {
   std::vector<int> c = s.leaves;
-  std::sort(c.begin(), c.end(), [&](int a, int b) { return s.importance[static_cast<std::size_t>(a)] > s.importance[static_cast<std::size_t>(b)]; });
+  std::sort(c.begin(), c.end(), [&](int a, int b) {
+    return s.importance[static_cast<std::size_t>(a)] > s.importance[static_cast<std::size_t>(b)];
+  });
   if (c.size() > k) c.resize(k);
   for (int dx = -1; dx <= 1; ++dx)
     for (int dy = -1; dy <= 1; ++dy)
@@ -7448,10 +7751,10 @@ struct HumanChoice {
   double cost = std::numeric_limits<double>::infinity();
 };
 
-
 /// @brief Scores one human assignment (lower is better); infinity when it is not a human layout.
 ///        `terms`, when given, receives the weighted cost terms (for diagnostics).
-inline double score_human(const EmbedSpace& s, HumanChoice& c, std::vector<std::pair<const char*, double>>* terms = nullptr,
+inline double score_human(const EmbedSpace& s, HumanChoice& c,
+                          std::vector<std::pair<const char*, double>>* terms = nullptr,
                           std::unordered_map<long long, double>* cache = nullptr, HintCache* hints = nullptr) {
   const double H = s.H, inf = std::numeric_limits<double>::infinity();
   const int f1 = c.foot[0], f2 = c.foot[1], a1 = c.hand[0], a2 = c.hand[1], h = c.head;
@@ -7468,7 +7771,8 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c, std::vector<std::
                         ph = s.node_pos(h), pP = s.node_pos(P), pC = 0.5 * (s.node_pos(m1) + s.node_pos(m2));
   const double Lf1 = s.dist_nodes(f1, P) / H, Lf2 = s.dist_nodes(f2, P) / H;
   const double La1 = s.dist_nodes(a1, m1) / H, La2 = s.dist_nodes(a2, m2) / H;
-  const double Lt = 0.5 * (s.dist_nodes(P, m1) + s.dist_nodes(P, m2)) / H, Lh = s.dist_nodes(C, h) / H, Lc = s.dist_nodes(m1, m2) / H;
+  const double Lt = 0.5 * (s.dist_nodes(P, m1) + s.dist_nodes(P, m2)) / H, Lh = s.dist_nodes(C, h) / H,
+               Lc = s.dist_nodes(m1, m2) / H;
   // the legs must part below the arms: each foot's path to the head passes the pelvis junction
   const double knot = s.dist_nodes(s.median(f1, f2, a1), P) / H + s.dist_nodes(s.median(f1, f2, a2), P) / H;
   const Eigen::Vector3d ha = horizontal(pa1 - pa2), hf = horizontal(pf1 - pf2);
@@ -7494,8 +7798,9 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c, std::vector<std::
       {"one chest", 4.0 * Lc + 6.0 * knot},
       {"hands symmetric", horizontal(0.5 * (pa1 + pa2) - pC).norm() / std::max(ha.norm(), 0.05 * H)},
       {"feet symmetric", 0.5 * horizontal(0.5 * (pf1 + pf2) - pP).norm() / std::max(hf.norm(), 0.05 * H)},
-      {"proportions", 3.0 * (band_penalty(std::min(Lf1, Lf2), 0.1, 0.75) + band_penalty(std::min(La1, La2), 0.1, 0.8) +
-                             band_penalty(Lt, 0.04, 0.55) + band_penalty(Lh, 0.1, 0.75) + band_penalty(s.yrel(pP), 0.08, 0.7))},
+      {"proportions",
+       3.0 * (band_penalty(std::min(Lf1, Lf2), 0.1, 0.75) + band_penalty(std::min(La1, La2), 0.1, 0.8) +
+              band_penalty(Lt, 0.04, 0.55) + band_penalty(Lh, 0.1, 0.75) + band_penalty(s.yrel(pP), 0.08, 0.7))},
       {"chest above pelvis", rise < 0.04 ? 4.0 * (0.04 - rise) / 0.04 : 0.0},
       {"neck", 1.0 * neck},
       {"arms vs legs", 2.0 * band_penalty((La1 + La2) / (Lf1 + Lf2), 0.5, 2.0)},
@@ -7508,13 +7813,15 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c, std::vector<std::
   double e = 0;
   for (const auto& x : t) {
     const std::string n = x.first;
-    const bool arm_term = n == "one chest" || n == "hands symmetric" || n == "proportions" || n == "chest above pelvis" ||
-                          n == "arms vs legs" || n == "head vs body" || n == "equal lengths" || n == "neck";
+    const bool arm_term = n == "one chest" || n == "hands symmetric" || n == "proportions" ||
+                          n == "chest above pelvis" || n == "arms vs legs" || n == "head vs body" ||
+                          n == "equal lengths" || n == "neck";
     if (c.hands_pinned && arm_term) continue;
     e += x.second;
   }
   if (c.hands_pinned)  // the legs' proportions still count
-    e += 3.0 * (band_penalty(std::min(Lf1, Lf2), 0.1, 0.75) + band_penalty(s.yrel(pP), 0.08, 0.7)) + 2.0 * std::abs(Lf1 - Lf2) / (Lf1 + Lf2);
+    e += 3.0 * (band_penalty(std::min(Lf1, Lf2), 0.1, 0.75) + band_penalty(s.yrel(pP), 0.08, 0.7)) +
+         2.0 * std::abs(Lf1 - Lf2) / (Lf1 + Lf2);
   if (terms) terms->assign(std::begin(t), std::end(t));
   return e;
 }
@@ -7540,7 +7847,10 @@ inline HumanChoice choose_human(const EmbedSpace& s) {
         for (int l : s.leaves) {
           if (l == pinned[0]) continue;
           const double d = hint_cache.get(s, l, k);
-          if (d < bd) { bd = d; pinned[side] = l; }
+          if (d < bd) {
+            bd = d;
+            pinned[side] = l;
+          }
         }
       }
       for (int l : pinned)
@@ -7582,19 +7892,15 @@ struct HumanPlacement {
   Eigen::Vector3d pelvis, spine, chest, neck, head;
   Eigen::Vector3d shoulder[2], elbow[2], wrist[2], hip[2], knee[2], ankle[2];
   Eigen::Vector3d toe[2], hand_tip[2];  ///< the extremity leaves (for the front detection)
-  Polyline central, leg[2], arm[2];      ///< crotch -> head top, crotch -> toe, chest -> hand tip
+  Polyline central, leg[2], arm[2];     ///< crotch -> head top, crotch -> toe, chest -> hand tip
   double crotch_y = 0, r_thigh = 0, s_jump[2] = {0, 0};
-  Eigen::Vector3d lateral = Eigen::Vector3d::UnitX();  ///< unit, horizontal, from member 1 towards member 0 of the pairs
-  MirrorPlane mirror;                                   ///< the solid's best vertical mirror plane
-  bool legs_part = false;  ///< the two legs are separate somewhere above the ground
+  Eigen::Vector3d lateral =
+      Eigen::Vector3d::UnitX();          ///< unit, horizontal, from member 1 towards member 0 of the pairs
+  MirrorPlane mirror;                    ///< the solid's best vertical mirror plane
+  bool legs_part = false;                ///< the two legs are separate somewhere above the ground
   bool arm_on_body[2] = {false, false};  ///< the arm's path ran through the torso (arm lying against it)
   bool arms_on_body = false;             ///< both arms' paths parted low in the torso: placed by the torso
 };
-
-
-
-
-
 
 /// @brief Places the human joints for a chosen assignment. All paths are taken in the centred
 ///        shortest-path tree rooted at the head, so the two arms part at the chest and the two
@@ -7613,7 +7919,8 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
   const std::vector<int> A[2] = {from_head(c.hand[0]), from_head(c.hand[1])};
   const std::size_t kf = std::max<std::size_t>(1, common_prefix(s, F[0], F[1]));
   const std::size_t ka = std::max<std::size_t>(1, common_prefix(s, A[0], A[1]));
-  const Polyline central = s.line(std::vector<int>(F[0].rbegin() + static_cast<long>(F[0].size() - kf), F[0].rend()));  // crotch -> head
+  const Polyline central =
+      s.line(std::vector<int>(F[0].rbegin() + static_cast<long>(F[0].size() - kf), F[0].rend()));  // crotch -> head
   // legs
   double r_thigh = 0;
   Polyline leg[2];
@@ -7651,7 +7958,10 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
     int cnt = 0;
     const Eigen::Vector3d d = (q.at(a1) - q.at(a0)).normalized();
     for (std::size_t k = 0; k < q.size(); ++k)
-      if (q.s[k] >= a0 && q.s[k] <= a1) { m += q.p[k]; ++cnt; }
+      if (q.s[k] >= a0 && q.s[k] <= a1) {
+        m += q.p[k];
+        ++cnt;
+      }
     m /= std::max(cnt, 1);
     if (std::abs(d.y()) > 0.4) {
       out.hip[i] = m + d * ((y_pelvis - m.y()) / d.y());
@@ -7676,8 +7986,10 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
     if (span < 0.12 * H)  // legs too short for a shin: straight below the hip
       out.ankle[i] = Eigen::Vector3d(out.hip[i].x(), ya, out.hip[i].z());
     else
-      out.ankle[i] = d.y() > 0.5 * d.norm() ? Eigen::Vector3d(c1 + d * ((ya - c1.y()) / d.y())) : Eigen::Vector3d(c1.x(), ya, c1.z());
-    if (s.voxel_at(out.ankle[i]) < 0) out.ankle[i] = s.section_centroid(q.at(arc_from_end_at_height(q, ya)), up, 2.5 * h);
+      out.ankle[i] = d.y() > 0.5 * d.norm() ? Eigen::Vector3d(c1 + d * ((ya - c1.y()) / d.y()))
+                                            : Eigen::Vector3d(c1.x(), ya, c1.z());
+    if (s.voxel_at(out.ankle[i]) < 0)
+      out.ankle[i] = s.section_centroid(q.at(arc_from_end_at_height(q, ya)), up, 2.5 * h);
     const double sh = closest_arc(q, out.hip[i]), sa = closest_arc(q, out.ankle[i]);
     Eigen::Vector3d k = bend_point(q, sh, sa, 0.5);
     if ((k - q.at(0.5 * (sh + sa))).norm() < 1e-12) {  // no bend: half way between the joints
@@ -7703,7 +8015,10 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
     const double typical = area.empty() ? 1.0 : double(area[area.size() / 2]);
     double s_jump = 0;
     for (double t = 0.5 * L; t > 0; t -= h)
-      if (s.section(q.at(t), q.tangent(t, 2 * h), reach).cells > 2.5 * typical) { s_jump = t; break; }
+      if (s.section(q.at(t), q.tangent(t, 2 * h), reach).cells > 2.5 * typical) {
+        s_jump = t;
+        break;
+      }
     out.s_jump[i] = s_jump;
     std::vector<float> ra;
     for (std::size_t k = 0; k < q.size(); ++k)
@@ -7720,7 +8035,10 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
       for (std::size_t k = 0; k < q.size() && q.s[k] < 0.6 * L; ++k) {
         const double t = std::clamp((q.p[k] - A0).dot(d) / d.squaredNorm(), 0.0, 1.0);
         const double e = (A0 + t * d - q.p[k]).norm();
-        if (e > best) { best = e; bs = q.s[k]; }
+        if (e > best) {
+          best = e;
+          bs = q.s[k];
+        }
       }
       // (the arm beyond the corner steeper than the way to it: not a T-pose arm's path coming
       // down from the neck to the shoulder line)
@@ -7841,7 +8159,8 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
   out.spine = central.at(arc_at_height(central, out.spine.y()));
   // head: the top of the solid straight above the neck, centred in the section just below it
   double y_head_top = out.neck.y();
-  while (y_head_top < s.ymax + h && s.voxel_at(Eigen::Vector3d(out.neck.x(), y_head_top + 0.5 * h, out.neck.z())) >= 0) y_head_top += 0.5 * h;
+  while (y_head_top < s.ymax + h && s.voxel_at(Eigen::Vector3d(out.neck.x(), y_head_top + 0.5 * h, out.neck.z())) >= 0)
+    y_head_top += 0.5 * h;
   const double y_top2 = std::max(y_head_top + 0.5 * h, std::min(y_top, out.neck.y() + 2 * h));
   const double lh = y_top2 - out.neck.y();
   Eigen::Vector3d top(out.neck.x(), y_top2 - 0.08 * lh, out.neck.z());
@@ -7888,7 +8207,8 @@ struct QuadrupedChoice {
 
 /// @brief Scores a quadruped assignment without tail (lower is better; infinity if impossible).
 inline double score_quadruped(const EmbedSpace& s, QuadrupedChoice& c,
-                              std::vector<std::pair<const char*, double>>* terms = nullptr, HintCache* hints = nullptr) {
+                              std::vector<std::pair<const char*, double>>* terms = nullptr,
+                              HintCache* hints = nullptr) {
   const double H = s.H, inf = std::numeric_limits<double>::infinity();
   const int a1 = c.fore[0], a2 = c.fore[1], b1 = c.hind[0], b2 = c.hind[1], h = c.head;
   const int C = s.median(a1, a2, h), P = s.median(b1, b2, h);
@@ -7903,8 +8223,9 @@ inline double score_quadruped(const EmbedSpace& s, QuadrupedChoice& c,
   const double Lbody = s.dist_nodes(P, C) / H, Lhead = s.dist_nodes(C, h) / H;
   auto detour = [&](int a, int m, int b) { return (s.dist_nodes(a, m) + s.dist_nodes(m, b) - s.dist_nodes(a, b)) / H; };
   // the hind legs join behind the front legs, the front legs between the head and the hind legs
-  const double knot = detour(h, C, P) + s.dist_nodes(s.median(b1, b2, a1), P) / H + s.dist_nodes(s.median(b1, b2, a2), P) / H +
-                      s.dist_nodes(s.median(a1, a2, b1), C) / H + s.dist_nodes(s.median(a1, a2, b2), C) / H;
+  const double knot = detour(h, C, P) + s.dist_nodes(s.median(b1, b2, a1), P) / H +
+                      s.dist_nodes(s.median(b1, b2, a2), P) / H + s.dist_nodes(s.median(a1, a2, b1), C) / H +
+                      s.dist_nodes(s.median(a1, a2, b2), C) / H;
   // the body's axis from the middle of the hind feet to the middle of the front feet; the pairs
   // straddle it (left-right pairs), and the head is on its vertical plane, in front
   const Eigen::Vector3d ma = 0.5 * (pa1 + pa2), mb = 0.5 * (pb1 + pb2);
@@ -7914,7 +8235,8 @@ inline double score_quadruped(const EmbedSpace& s, QuadrupedChoice& c,
   const Eigen::Vector3d nrm = fwd.cross(Eigen::Vector3d::UnitY());
   const double head_ahead = horizontal(ph - ma).dot(fwd) / H;
   const Eigen::Vector3d sa = horizontal(pa1 - pa2), sb = horizontal(pb1 - pb2);
-  const double lateral = (sa.norm() > 0 ? std::abs(sa.normalized().dot(fwd)) : 1.0) + (sb.norm() > 0 ? std::abs(sb.normalized().dot(fwd)) : 1.0);
+  const double lateral = (sa.norm() > 0 ? std::abs(sa.normalized().dot(fwd)) : 1.0) +
+                         (sb.norm() > 0 ? std::abs(sb.normalized().dot(fwd)) : 1.0);
   const double head_off = std::abs((ph - ma).dot(nrm)) / std::max(0.5 * (sa.norm() + sb.norm()), 0.05 * H);
   double weak = 0;
   for (int l : {a1, a2, b1, b2, h}) weak += std::max(0.0, 1.0 - s.importance[static_cast<std::size_t>(l)] / (0.25 * H));
@@ -7973,7 +8295,8 @@ inline double score_tail(const EmbedSpace& s, const QuadrupedChoice& c, int t,
       {"points backwards", behind < 0.05 ? 3.0 * (0.05 - behind) / 0.05 : 0.0},
       {"length", 3.0 * band_penalty(L, 0.08, 1.5)},
       {"weak", 1.5 * std::max(0.0, 1.0 - s.importance[static_cast<std::size_t>(t)] / (0.15 * H))},
-      {"thinner than the head", 3.0 * std::max(0.0, end_radius(s, t, 0.1) / std::max(end_radius(s, c.head, 0.2), 1e-9) - 0.7)},
+      {"thinner than the head",
+       3.0 * std::max(0.0, end_radius(s, t, 0.1) / std::max(end_radius(s, c.head, 0.2), 1e-9) - 0.7)},
       {"off the ground", 3.0 * std::max(0.0, 0.1 - s.yrel(s.node_pos(t))) / 0.1},
   };
   double e = 0;
@@ -8041,8 +8364,8 @@ inline QuadrupedChoice choose_quadruped(const EmbedSpace& s, int tail) {
       if (l == best.tail || l == best.fore[0] || l == best.fore[1] || l == best.hind[0] || l == best.hind[1]) continue;
       // in the head's part of the tree: nearer the head than the body and the legs along the tree
       const double dh = s.dist_nodes(l, best.head);
-      if (!(dh < s.dist_nodes(l, best.pelvis) && dh < s.dist_nodes(l, best.chest) && dh < s.dist_nodes(l, best.fore[0]) &&
-            dh < s.dist_nodes(l, best.fore[1])))
+      if (!(dh < s.dist_nodes(l, best.pelvis) && dh < s.dist_nodes(l, best.chest) &&
+            dh < s.dist_nodes(l, best.fore[0]) && dh < s.dist_nodes(l, best.fore[1])))
         continue;
       const double a = horizontal(s.node_pos(l) - pC).dot(fwd);
       if (a > ahead) {
@@ -8067,8 +8390,8 @@ struct QuadrupedPlacement {
 ///        top joint above the centre of the leg's horizontal section just below the belly, at the
 ///        body's height y_top, the foot joint on the axis just above the
 ///        paw at 4.5% of the height, the middle joint at the leg's bend or half way.
-inline void place_quadruped_leg(const EmbedSpace& s, const Polyline& q, double y_top, double y_belly, Eigen::Vector3d& top,
-                                Eigen::Vector3d& mid, Eigen::Vector3d& foot) {
+inline void place_quadruped_leg(const EmbedSpace& s, const Polyline& q, double y_top, double y_belly,
+                                Eigen::Vector3d& top, Eigen::Vector3d& mid, Eigen::Vector3d& foot) {
   const double H = s.H, h = s.h();
   const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
   auto axis_at = [&](double y) {
@@ -8100,7 +8423,8 @@ inline QuadrupedPlacement place_quadruped(const EmbedSpace& s, const QuadrupedCh
   const std::vector<int> B[2] = {from_head(c.hind[0]), from_head(c.hind[1])};
   const std::size_t ka = std::max<std::size_t>(1, common_prefix(s, A[0], A[1]));
   const std::size_t kb = std::max<std::size_t>(1, common_prefix(s, B[0], B[1]));
-  out.central = s.line(std::vector<int>(B[0].begin(), B[0].begin() + static_cast<long>(kb)));  // snout -> hind divergence
+  out.central =
+      s.line(std::vector<int>(B[0].begin(), B[0].begin() + static_cast<long>(kb)));  // snout -> hind divergence
   // the body's height at the chest and the pelvis: the middle of the vertical run of solid
   // through the point where the leg paths part
   auto body_run = [&](const Eigen::Vector3d& p, double& lo, double& hi) {
@@ -8132,7 +8456,8 @@ inline QuadrupedPlacement place_quadruped(const EmbedSpace& s, const QuadrupedCh
   const double s_dip = head_base(head_path, hC + 0.02 * H, 0.3);
   // (no clear neck: between the bend and 30% of the way from the chest to the snout)
   const double L = head_path.length();
-  out.neck_dip = s_dip >= 0 ? head_path.at(s_dip) : Eigen::Vector3d(0.5 * (out.neck_bend + head_path.at(hC + 0.3 * (L - hC))));
+  out.neck_dip =
+      s_dip >= 0 ? head_path.at(s_dip) : Eigen::Vector3d(0.5 * (out.neck_bend + head_path.at(hC + 0.3 * (L - hC))));
   out.neck = (out.neck_dip - out.neck_bend).norm() > 0.12 * H ? out.neck_bend : out.neck_dip;
   // head: the snout's end, the solid's furthest point forward near the middle plane, off the
   // ground (a snout between two nostril leaves, a nose beside horns), a cell inside
@@ -8200,7 +8525,7 @@ struct EmbedJob {
 
 /// @brief What the pipeline found (canonical frame).
 struct EmbedOutcome {
-  TemplateKind kind = TemplateKind::human;      ///< human or quadruped
+  TemplateKind kind = TemplateKind::human;  ///< human or quadruped
   bool tail = false;
   std::vector<std::pair<std::string, Eigen::Vector3d>> joints;
   std::string why, front_source;
@@ -8214,10 +8539,10 @@ struct EmbedOutcome {
   int pieces = 0;
 };
 
-
 /// @brief Snaps a horizontal unit vector to the nearest of +-X, +-Z when within 15 degrees.
 inline Eigen::Vector3d snap_horizontal(const Eigen::Vector3d& f) {
-  const Eigen::Vector3d axes[4] = {Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ(), -Eigen::Vector3d::UnitZ()};
+  const Eigen::Vector3d axes[4] = {Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ(),
+                                   -Eigen::Vector3d::UnitZ()};
   for (const auto& a : axes)
     if (f.dot(a) > std::cos(15.0 * 3.14159265358979323846 / 180.0)) return a;
   return f;
@@ -8227,7 +8552,8 @@ inline Eigen::Vector3d snap_horizontal(const Eigen::Vector3d& f) {
 ///        a signed offset along f0 relative to the height: the soles reach forward of the ankles,
 ///        the knees bend forward, relaxed hands hang in front of the shoulders, the face (nose)
 ///        sticks out further than the back of the head.
-inline double human_front_vote(const EmbedSpace& s, const HumanPlacement& p, const Eigen::Vector3d& f0, std::string& cues) {
+inline double human_front_vote(const EmbedSpace& s, const HumanPlacement& p, const Eigen::Vector3d& f0,
+                               std::string& cues) {
   const double H = s.H, h = s.h();
   const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
   double feet = 0, knees = 0, hands = 0, face = 0;
@@ -8245,12 +8571,16 @@ inline double human_front_vote(const EmbedSpace& s, const HumanPlacement& p, con
     const Eigen::Vector3d c = p.neck + t * axis;
     double fwd = 0, back = 0;
     for (double d = 0; d < 0.4 * H; d += 0.5 * h) {
-      if (s.voxel_at(c + d * f0) >= 0) fwd = d;
-      else if (d > fwd + 2 * h) break;
+      if (s.voxel_at(c + d * f0) >= 0)
+        fwd = d;
+      else if (d > fwd + 2 * h)
+        break;
     }
     for (double d = 0; d < 0.4 * H; d += 0.5 * h) {
-      if (s.voxel_at(c - d * f0) >= 0) back = d;
-      else if (d > back + 2 * h) break;
+      if (s.voxel_at(c - d * f0) >= 0)
+        back = d;
+      else if (d > back + 2 * h)
+        break;
     }
     face += (fwd - back) / H / 5.0;
   }
@@ -8263,7 +8593,8 @@ inline double human_front_vote(const EmbedSpace& s, const HumanPlacement& p, con
 }
 
 /// @brief Places the named joints of a fitted human in the canonical frame, sides by `left`.
-inline std::vector<std::pair<std::string, Eigen::Vector3d>> human_joints(const HumanPlacement& p, const Eigen::Vector3d& left) {
+inline std::vector<std::pair<std::string, Eigen::Vector3d>> human_joints(const HumanPlacement& p,
+                                                                         const Eigen::Vector3d& left) {
   std::vector<std::pair<std::string, Eigen::Vector3d>> j = {
       {"pelvis", p.pelvis}, {"spine", p.spine}, {"chest", p.chest}, {"neck", p.neck}, {"head", p.head}};
   const int la = (p.shoulder[0] - p.shoulder[1]).dot(left) > 0 ? 0 : 1;
@@ -8282,7 +8613,8 @@ inline std::vector<std::pair<std::string, Eigen::Vector3d>> human_joints(const H
 }
 
 /// @brief Places the named joints of a fitted quadruped in the canonical frame, sides by `left`.
-inline std::vector<std::pair<std::string, Eigen::Vector3d>> quadruped_joints(const QuadrupedPlacement& p, const Eigen::Vector3d& left) {
+inline std::vector<std::pair<std::string, Eigen::Vector3d>> quadruped_joints(const QuadrupedPlacement& p,
+                                                                             const Eigen::Vector3d& left) {
   std::vector<std::pair<std::string, Eigen::Vector3d>> j = {
       {"pelvis", p.pelvis}, {"spine", p.spine}, {"chest", p.chest}, {"neck", p.neck}, {"head", p.head}};
   const int lf = (p.shoulder[0] - p.shoulder[1]).dot(left) > 0 ? 0 : 1;
@@ -8309,8 +8641,8 @@ inline Eigen::Vector3d& joint_ref(std::vector<std::pair<std::string, Eigen::Vect
 
 /// @brief Mirrors the left/right pairs onto each other and the centre joints onto the plane, each
 ///        only where it moves the joints by less than `tol` (an asymmetric pose keeps its limbs).
-inline void symmetrize_joints(std::vector<std::pair<std::string, Eigen::Vector3d>>& j, const Eigen::Vector3d& o, const Eigen::Vector3d& n,
-                              double tol) {
+inline void symmetrize_joints(std::vector<std::pair<std::string, Eigen::Vector3d>>& j, const Eigen::Vector3d& o,
+                              const Eigen::Vector3d& n, double tol) {
   auto mirror = [&](const Eigen::Vector3d& p) { return Eigen::Vector3d(p - 2.0 * (p - o).dot(n) * n); };
   for (auto& x : j) {
     const std::string& name = x.first;
@@ -8329,7 +8661,8 @@ inline void symmetrize_joints(std::vector<std::pair<std::string, Eigen::Vector3d
 /// @brief What a refused embedding's message suggests.
 inline const char* embed_advice() {
   return "; try another template (--template / TemplateKind), the right up axis (--up / EmbedOptions::up), "
-         "a skeleton file (--skeleton), or joint hints for the parts that were missed (--hint name=x,y,z / EmbedOptions::hints)";
+         "a skeleton file (--skeleton), or joint hints for the parts that were missed (--hint name=x,y,z / "
+         "EmbedOptions::hints)";
 }
 
 [[noreturn]] inline void embed_fail(const std::string& what, const char* kind) {
@@ -8348,13 +8681,14 @@ inline std::string embed_reason(const std::string& msg) {
 
 /// @brief Fits template `kind` (1 human, 2 quadruped) to the prepared space and checks the result.
 /// @throws chibi::Error (embedding_failed) when the fit is not trustworthy.
-inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree, const EmbedJob& job, TemplateKind kind, const HumanChoice& hc,
-                         const QuadrupedChoice& qc, EmbedOutcome& out) {
+inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree, const EmbedJob& job, TemplateKind kind,
+                         const HumanChoice& hc, const QuadrupedChoice& qc, EmbedOutcome& out) {
   const double H = s.H;
   const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
   out.kind = kind;
   if (kind == TemplateKind::human) {
-    if (hc.head < 0 || !std::isfinite(hc.cost)) embed_fail("no two feet, two hands and a head were found in the shape's extremities", "human template");
+    if (hc.head < 0 || !std::isfinite(hc.cost))
+      embed_fail("no two feet, two hands and a head were found in the shape's extremities", "human template");
     if (hc.cost > 8.0)
       embed_fail("the best human layout is implausible (cost " + std::to_string(hc.cost) + ")", "human template");
     out.cost = hc.cost;
@@ -8374,27 +8708,33 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
       if (vote < 0) human_front_vote(s, p, -f0, cues);  // report the cues for the chosen side
       front = snap_horizontal(vote >= 0 ? f0 : Eigen::Vector3d(-f0));
       out.front_source = "detected (" + cues + ")";
-      if (std::abs(vote) < 0.01) out.warnings.push_back("the front of the character is uncertain (" + cues + "); pass the front axis if left and right are swapped");
+      if (std::abs(vote) < 0.01)
+        out.warnings.push_back("the front of the character is uncertain (" + cues +
+                               "); pass the front axis if left and right are swapped");
     }
     out.front = front;
     out.left = up.cross(front);
     out.joints = human_joints(p, out.left);
   } else {
-    if (qc.head < 0 || !std::isfinite(qc.cost)) embed_fail("no four feet and a head were found in the shape's extremities", "quadruped template");
+    if (qc.head < 0 || !std::isfinite(qc.cost))
+      embed_fail("no four feet and a head were found in the shape's extremities", "quadruped template");
     if (qc.cost > 6.0)
-      embed_fail("the best quadruped layout is implausible (cost " + std::to_string(qc.cost) + ")", "quadruped template");
+      embed_fail("the best quadruped layout is implausible (cost " + std::to_string(qc.cost) + ")",
+                 "quadruped template");
     out.cost = qc.cost;
     const QuadrupedPlacement p = place_quadruped(s, qc);
     // four separate legs: left from right in each pair, and the front legs from the hind legs
     const double lo = s.ymin + 0.02 * H, extra = 4 * s.h();
     if (!std::isfinite(parting_height(s, p.fore[0], p.fore[1], p.fore[0].p.front().y(), lo, extra)) ||
         !std::isfinite(parting_height(s, p.hind[0], p.hind[1], p.hind[0].p.front().y(), lo, extra)) ||
-        !std::isfinite(parting_height(s, p.fore[0], p.hind[0], std::min(p.fore[0].p.front().y(), p.hind[0].p.front().y()), lo, extra)))
+        !std::isfinite(parting_height(s, p.fore[0], p.hind[0],
+                                      std::min(p.fore[0].p.front().y(), p.hind[0].p.front().y()), lo, extra)))
       embed_fail("the four feet found are not on four separate legs", "quadruped template");
     out.tail = p.has_tail;
     Eigen::Vector3d front = horizontal(p.chest - p.pelvis);
     if (job.front) {
-      if (front.dot(*job.front) < 0) out.warnings.push_back("the given front is opposite the head found; the head was kept");
+      if (front.dot(*job.front) < 0)
+        out.warnings.push_back("the given front is opposite the head found; the head was kept");
       front = *job.front;
       out.front_source = "given";
     } else {
@@ -8405,7 +8745,8 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
     out.left = up.cross(front);
     out.joints = quadruped_joints(p, out.left);
   }
-  if (job.tail == 1 && kind == TemplateKind::quadruped && !out.tail) embed_fail("no tail was found", "quadruped template with tail");
+  if (job.tail == 1 && kind == TemplateKind::quadruped && !out.tail)
+    embed_fail("no tail was found", "quadruped template with tail");
 
   // ---- hints: sided hints name the sides (swap left and right if they say so), then the user's
   // positions win
@@ -8418,7 +8759,8 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
       bool has = false;
       for (const auto& j : out.joints) has = has || j.first == name;
       if (!has) continue;
-      const double d_same = (joint_ref(out.joints, name) - pos).norm(), d_other = (joint_ref(out.joints, other) - pos).norm();
+      const double d_same = (joint_ref(out.joints, name) - pos).norm(),
+                   d_other = (joint_ref(out.joints, other) - pos).norm();
       (d_same <= d_other ? agree : disagree) += 1;
     }
     if (disagree > agree) {
@@ -8440,7 +8782,9 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
         j.second = pos;
         found = true;
       }
-    if (!found) out.warnings.push_back("hint for '" + name + "' names no joint of the " + std::string(kind == TemplateKind::human ? "human" : "quadruped") + " template; ignored");
+    if (!found)
+      out.warnings.push_back("hint for '" + name + "' names no joint of the " +
+                             std::string(kind == TemplateKind::human ? "human" : "quadruped") + " template; ignored");
   }
 
   // ---- symmetry: on a mirror-symmetric solid, mirror the pairs onto each other
@@ -8449,12 +8793,18 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
     double off = 0;
     int cnt = 0;
     for (const auto& j : out.joints)
-      if (side_from_name(j.first) == Side::center) { off += j.second.dot(n); ++cnt; }
+      if (side_from_name(j.first) == Side::center) {
+        off += j.second.dot(n);
+        ++cnt;
+      }
     off /= std::max(cnt, 1);
     double best = -1, best_off = off;
     for (double d = -2.0 * s.h(); d <= 2.0 * s.h() + 1e-12; d += 0.25 * s.h()) {
       const double ov = mirror_overlap(s, (off + d) * n, n);
-      if (ov > best) { best = ov; best_off = off + d; }
+      if (ov > best) {
+        best = ov;
+        best_off = off + d;
+      }
     }
     out.symmetry = best;
     if (job.symmetrize && best > 0.85 && job.hints.empty()) {
@@ -8462,7 +8812,8 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
       symmetrize_joints(sym, best_off * n, n, 0.04 * H);
       // keep a mirrored joint only where it is still inside the solid
       for (std::size_t k = 0; k < sym.size(); ++k)
-        if (s.voxel_at(sym[k].second) >= 0 || s.voxel_at(out.joints[k].second) < 0) out.joints[k].second = sym[k].second;
+        if (s.voxel_at(sym[k].second) >= 0 || s.voxel_at(out.joints[k].second) < 0)
+          out.joints[k].second = sym[k].second;
       out.symmetrized = true;
     }
   }
@@ -8483,13 +8834,19 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
           if (s.sg.id[s.grid.index(x, y, z)] < 0) continue;
           const Eigen::Vector3d c = s.grid.origin + s.h() * Eigen::Vector3d(x + 0.5, y + 0.5, z + 0.5);
           const double d = (c - j.second).squaredNorm();
-          if (d < best && std::abs(tree(c)) > 0.5) { best = d; bp = c; }
+          if (d < best && std::abs(tree(c)) > 0.5) {
+            best = d;
+            bp = c;
+          }
         }
-    if (best == 1e300) embed_fail("joint '" + j.first + "' is outside the mesh and no inside point is near", kind == TemplateKind::human ? "human template" : "quadruped template");
+    if (best == 1e300)
+      embed_fail("joint '" + j.first + "' is outside the mesh and no inside point is near",
+                 kind == TemplateKind::human ? "human template" : "quadruped template");
     if (job.hints.empty() || (bp - j.second).norm() > 0) {
       bool hinted = false;
       for (const auto& hnt : job.hints) hinted = hinted || hnt.first == j.first;
-      if (hinted) out.warnings.push_back("hint for '" + j.first + "' is outside the mesh; moved to the nearest inside point");
+      if (hinted)
+        out.warnings.push_back("hint for '" + j.first + "' is outside the mesh; moved to the nearest inside point");
     }
     j.second = bp;
   }
@@ -8497,7 +8854,9 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
   // ---- sanity of the proportions
   auto P = [&](const std::string& n) { return joint_ref(out.joints, n); };
   const char* kname = kind == TemplateKind::human ? "human template" : "quadruped template";
-  auto chain = [&](const std::string& a, const std::string& b, const std::string& c) { return (P(a) - P(b)).norm() + (P(b) - P(c)).norm(); };
+  auto chain = [&](const std::string& a, const std::string& b, const std::string& c) {
+    return (P(a) - P(b)).norm() + (P(b) - P(c)).norm();
+  };
   for (const auto& j : out.joints)
     for (const auto& k : out.joints)
       if (&j < &k && (j.second - k.second).norm() < 1e-6 * H)
@@ -8508,16 +8867,20 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
     if (std::min(ll, lr) < 0.05 * H) embed_fail("a leg is shorter than 5% of the height", kname);
     if (std::min(al, ar) < 0.04 * H) embed_fail("an arm is shorter than 4% of the height", kname);
     if (std::max(ll, lr) > 1.7 * std::min(ll, lr)) embed_fail("the legs differ in length by more than 70%", kname);
-    if (std::max(al, ar) > 2.0 * std::min(al, ar)) embed_fail("the arms differ in length by a factor of more than 2", kname);
+    if (std::max(al, ar) > 2.0 * std::min(al, ar))
+      embed_fail("the arms differ in length by a factor of more than 2", kname);
     if (!(P("head").y() > P("neck").y() && P("neck").y() > P("pelvis").y()))
       embed_fail("the head is not above the neck and the pelvis", kname);
-    if (s.yrel(P("ankle_l")) > 0.25 || s.yrel(P("ankle_r")) > 0.25) embed_fail("the feet are not near the ground", kname);
+    if (s.yrel(P("ankle_l")) > 0.25 || s.yrel(P("ankle_r")) > 0.25)
+      embed_fail("the feet are not near the ground", kname);
   } else {
     const double l[4] = {chain("shoulder_l", "elbow_l", "forefoot_l"), chain("shoulder_r", "elbow_r", "forefoot_r"),
                          chain("hip_l", "knee_l", "hindfoot_l"), chain("hip_r", "knee_r", "hindfoot_r")};
     if (*std::min_element(l, l + 4) < 0.08 * H) embed_fail("a leg is shorter than 8% of the height", kname);
-    if (*std::max_element(l, l + 4) > 2.5 * *std::min_element(l, l + 4)) embed_fail("the legs differ in length by a factor of more than 2.5", kname);
-    if ((P("chest") - P("pelvis")).norm() < 0.08 * H) embed_fail("the body (pelvis to chest) is shorter than 8% of the height", kname);
+    if (*std::max_element(l, l + 4) > 2.5 * *std::min_element(l, l + 4))
+      embed_fail("the legs differ in length by a factor of more than 2.5", kname);
+    if ((P("chest") - P("pelvis")).norm() < 0.08 * H)
+      embed_fail("the body (pelvis to chest) is shorter than 8% of the height", kname);
     for (const char* f : {"forefoot_l", "forefoot_r", "hindfoot_l", "hindfoot_r"})
       if (s.yrel(P(f)) > 0.25) embed_fail(std::string("foot '") + f + "' is not near the ground", kname);
   }
@@ -8526,7 +8889,8 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
 
 /// @brief The extremity hints of a job (positions of joints that end limbs in either template).
 inline std::vector<std::pair<std::string, Eigen::Vector3d>> extremity_hints(const EmbedJob& job) {
-  static const char* names[] = {"head", "wrist_l", "wrist_r", "ankle_l", "ankle_r", "forefoot_l", "forefoot_r", "hindfoot_l", "hindfoot_r", "tail"};
+  static const char* names[] = {"head",       "wrist_l",    "wrist_r",    "ankle_l",    "ankle_r",
+                                "forefoot_l", "forefoot_r", "hindfoot_l", "hindfoot_r", "tail"};
   std::vector<std::pair<std::string, Eigen::Vector3d>> out;
   for (const auto& h : job.hints)
     for (const char* n : names)
@@ -8560,10 +8924,13 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
   out.pieces = s.sg.pieces;
   out.leaves = s.leaves.size();
   if (s.sg.size() < 50 || s.n < 3)
-    embed_fail("the mesh encloses almost no volume at this resolution (" + std::to_string(s.sg.size()) + " solid cells)", "no solid");
+    embed_fail(
+        "the mesh encloses almost no volume at this resolution (" + std::to_string(s.sg.size()) + " solid cells)",
+        "no solid");
   std::vector<std::string> warnings;
   if (s.sg.pieces > 1 && double(s.sg.size()) < 0.9 * double(s.sg.solid_total))
-    warnings.push_back("the solid has " + std::to_string(s.sg.pieces) + " separate pieces; the skeleton is in the largest (" +
+    warnings.push_back("the solid has " + std::to_string(s.sg.pieces) +
+                       " separate pieces; the skeleton is in the largest (" +
                        std::to_string(int(100.0 * s.sg.size() / double(s.sg.solid_total))) + "% of the volume)");
   t0 = clock::now();
 
@@ -8583,24 +8950,30 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
   std::vector<TemplateKind> order;
   std::string why_h, why_q;
   if (job.kind == TemplateKind::automatic) {
-    const bool human_ok = hc.head >= 0 && std::isfinite(hc.cost) &&
-                          spine_rise(hc.pelvis, hc.hands_pinned ? hc.head : hc.chest) > 0.8;
+    const bool human_ok =
+        hc.head >= 0 && std::isfinite(hc.cost) && spine_rise(hc.pelvis, hc.hands_pinned ? hc.head : hc.chest) > 0.8;
     const bool quad_ok = qc.head >= 0 && std::isfinite(qc.cost) && spine_rise(qc.pelvis, qc.chest) < 0.7;
     const double hcost = human_ok ? hc.cost : std::numeric_limits<double>::infinity();
     const double qbase = qc.tail >= 0 ? qc.cost : qc.cost - qc.tail_cost;
     const double qcost = quad_ok ? qbase + 0.5 : std::numeric_limits<double>::infinity();
-    if (!human_ok && !quad_ok) embed_fail("neither a standing human nor a quadruped on four feet was found", "automatic template");
+    if (!human_ok && !quad_ok)
+      embed_fail("neither a standing human nor a quadruped on four feet was found", "automatic template");
     std::ostringstream wh, wq;
     wh.precision(3);
     wq.precision(3);
-    wh << "human: two feet on the ground, an upright body (pelvis to chest " << degrees(spine_rise(hc.pelvis, hc.hands_pinned ? hc.head : hc.chest))
+    wh << "human: two feet on the ground, an upright body (pelvis to chest "
+       << degrees(spine_rise(hc.pelvis, hc.hands_pinned ? hc.head : hc.chest))
        << " degrees from horizontal), arms and a head; fit cost " << hc.cost;
-    if (quad_ok) wh << " vs " << qcost << " as a quadruped";
-    else wh << ", no quadruped layout";
-    wq << "quadruped: four feet on the ground, a horizontal body (pelvis to chest " << degrees(spine_rise(qc.pelvis, qc.chest))
-       << " degrees from horizontal), a head in front; fit cost " << qcost;
-    if (human_ok) wq << " vs " << hc.cost << " as a human";
-    else wq << ", no human layout";
+    if (quad_ok)
+      wh << " vs " << qcost << " as a quadruped";
+    else
+      wh << ", no quadruped layout";
+    wq << "quadruped: four feet on the ground, a horizontal body (pelvis to chest "
+       << degrees(spine_rise(qc.pelvis, qc.chest)) << " degrees from horizontal), a head in front; fit cost " << qcost;
+    if (human_ok)
+      wq << " vs " << hc.cost << " as a human";
+    else
+      wq << ", no human layout";
     why_h = wh.str();
     why_q = wq.str();
     order.push_back(hcost <= qcost ? TemplateKind::human : TemplateKind::quadruped);
@@ -8625,7 +8998,8 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
       continue;
     }
     attempt.why = order[i] == TemplateKind::human ? why_h : why_q;
-    if (i > 0) attempt.why += " (the " + std::string(to_string(order[0])) + " fit failed its checks: " + first_failure + ")";
+    if (i > 0)
+      attempt.why += " (the " + std::string(to_string(order[0])) + " fit failed its checks: " + first_failure + ")";
     attempt.t_fit = elapsed_ms(t0);
     return attempt;
   }
@@ -8654,36 +9028,37 @@ enum class TailMode { automatic, on, off };
 /// @brief Options of embed(). Positions are in mesh coordinates.
 template <class Scalar>
 struct EmbedOptions {
-  Axis up = Axis::pos_y;            ///< the character's up
-  std::optional<Axis> front;        ///< the way it faces (perpendicular to up); detected when empty
+  Axis up = Axis::pos_y;      ///< the character's up
+  std::optional<Axis> front;  ///< the way it faces (perpendicular to up); detected when empty
   /// joint name (of the template) -> position the user fixes; the other joints are found
   std::map<std::string, Vec3<Scalar>> hints;
   TailMode tail = TailMode::automatic;  ///< quadruped only: automatic = a tail when one is found
-  int resolution = 96;              ///< voxel cells along the longest side of the bounding box, [32, 256]
-  bool symmetrize = true;           ///< on a mirror-symmetric mesh, mirror the left/right joints onto each other
+  int resolution = 96;                  ///< voxel cells along the longest side of the bounding box, [32, 256]
+  bool symmetrize = true;               ///< on a mirror-symmetric mesh, mirror the left/right joints onto each other
 };
 
 /// @brief The result of embed(): the skeleton and how it was found.
 template <class Scalar>
 struct EmbedResult {
-  Skeleton<Scalar> skeleton;         ///< joints, parents and labels of the chosen template, in mesh coordinates
+  Skeleton<Scalar> skeleton;  ///< joints, parents and labels of the chosen template, in mesh coordinates
   TemplateKind chosen = TemplateKind::human;
-  std::string why;                   ///< why this template ("requested" when it was given)
-  Vec3<Scalar> up = Vec3<Scalar>::UnitY(), front = Vec3<Scalar>::UnitZ(), left = Vec3<Scalar>::UnitX();  ///< unit, mesh coordinates
-  std::string front_source;          ///< "given" or "detected (...)" with the cues
-  double quality = 0;                ///< 0..1, exp(-cost / 4) of the template fit
-  double cost = 0;                   ///< the fit's score (lower is better; embed() refuses high ones)
-  double symmetry = 0;               ///< fraction of the solid that mirrors onto itself about the body's plane
-  bool symmetrized = false;          ///< the left/right joints were mirrored onto each other
+  std::string why;  ///< why this template ("requested" when it was given)
+  Vec3<Scalar> up = Vec3<Scalar>::UnitY(), front = Vec3<Scalar>::UnitZ(),
+               left = Vec3<Scalar>::UnitX();  ///< unit, mesh coordinates
+  std::string front_source;                   ///< "given" or "detected (...)" with the cues
+  double quality = 0;                         ///< 0..1, exp(-cost / 4) of the template fit
+  double cost = 0;                            ///< the fit's score (lower is better; embed() refuses high ones)
+  double symmetry = 0;                        ///< fraction of the solid that mirrors onto itself about the body's plane
+  bool symmetrized = false;                   ///< the left/right joints were mirrored onto each other
   std::vector<std::string> warnings;
   /// ms: winding_tree (the winding-number hierarchy), voxelize (inside/outside, distance
   /// transform, solid graph), skeleton (curve skeleton), fit (template choice, joints, checks), total
   Timings timings_ms;
   std::array<int, 3> grid{{0, 0, 0}};  ///< voxel grid size
-  std::size_t solid_cells = 0;       ///< inside cells
-  std::size_t ambiguous_cells = 0;   ///< cells whose winding number the tree evaluated (holes)
-  int pieces = 0;                    ///< separate pieces of the solid
-  std::size_t leaves = 0;            ///< extremities of the curve skeleton
+  std::size_t solid_cells = 0;         ///< inside cells
+  std::size_t ambiguous_cells = 0;     ///< cells whose winding number the tree evaluated (holes)
+  int pieces = 0;                      ///< separate pieces of the solid
+  std::size_t leaves = 0;              ///< extremities of the curve skeleton
 };
 
 namespace detail {
@@ -8716,8 +9091,8 @@ EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, TemplateKind kind, 
   if (opts.resolution < 32 || opts.resolution > 256)
     fail(ErrorCode::invalid_argument, fn, "EmbedOptions::resolution must be in [32, 256] (got ", opts.resolution, ")");
   if (opts.front && static_cast<int>(*opts.front) / 2 == static_cast<int>(opts.up) / 2)
-    fail(ErrorCode::invalid_argument, fn, "the front axis (", to_string(*opts.front), ") must be perpendicular to the up axis (",
-         to_string(opts.up), ")");
+    fail(ErrorCode::invalid_argument, fn, "the front axis (", to_string(*opts.front),
+         ") must be perpendicular to the up axis (", to_string(opts.up), ")");
   const Eigen::Matrix3d R = embed_frame(opts.up, opts.front);
   std::vector<Eigen::Vector3d> V(static_cast<std::size_t>(mesh.V.rows()));
   for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) {
@@ -8730,7 +9105,8 @@ EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, TemplateKind kind, 
     for (int k = 0; k < 3; ++k) {
       const int v = mesh.F(f, k);
       if (v < 0 || v >= mesh.V.rows())
-        fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", v, " but the mesh has ", mesh.V.rows(), " vertices");
+        fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", v, " but the mesh has ",
+             mesh.V.rows(), " vertices");
       F[static_cast<std::size_t>(f)][static_cast<std::size_t>(k)] = v;
     }
   EmbedJob job;
@@ -8800,12 +9176,15 @@ EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, TemplateKind kind, 
 /// @throws chibi::Error (embedding_failed) when no trustworthy embedding is found (no plausible
 ///         layout, a joint outside the mesh, absurd proportions); the message says what to try.
 template <class M, class Scalar = mesh_scalar_t<M>>
-EmbedResult<Scalar> embed(const M& mesh, TemplateKind kind = TemplateKind::automatic, const EmbedOptions<Scalar>& opts = {}) {
+EmbedResult<Scalar> embed(const M& mesh, TemplateKind kind = TemplateKind::automatic,
+                          const EmbedOptions<Scalar>& opts = {}) {
   if (kind == TemplateKind::custom)
     fail(ErrorCode::invalid_argument, "embed",
          "TemplateKind::custom is not a template to embed (use human, quadruped or automatic)");
-  if constexpr (std::is_same_v<M, MeshData<Scalar>>) return detail::embed_impl(mesh, kind, opts);
-  else return detail::embed_impl(to_mesh_data<Scalar>(mesh), kind, opts);
+  if constexpr (std::is_same_v<M, MeshData<Scalar>>)
+    return detail::embed_impl(mesh, kind, opts);
+  else
+    return detail::embed_impl(to_mesh_data<Scalar>(mesh), kind, opts);
 }
 
 /// @brief A multi-line text report of an embedding: template and why, frame, warnings, timings,
@@ -8815,15 +9194,18 @@ std::string embed_report(const EmbedResult<Scalar>& r) {
   std::ostringstream os;
   os.precision(6);
   os << "template " << to_string(r.chosen) << " (" << r.why << ")\n";
-  os << "up " << r.up.transpose() << "  front " << r.front.transpose() << " [" << r.front_source << "]  left " << r.left.transpose() << "\n";
-  os << "quality " << r.quality << "  cost " << r.cost << "  symmetry " << r.symmetry << (r.symmetrized ? " (mirrored)" : "") << "\n";
-  os << "grid " << r.grid[0] << "x" << r.grid[1] << "x" << r.grid[2] << "  solid " << r.solid_cells << "  ambiguous " << r.ambiguous_cells
-     << "  pieces " << r.pieces << "  leaves " << r.leaves << "\n";
+  os << "up " << r.up.transpose() << "  front " << r.front.transpose() << " [" << r.front_source << "]  left "
+     << r.left.transpose() << "\n";
+  os << "quality " << r.quality << "  cost " << r.cost << "  symmetry " << r.symmetry
+     << (r.symmetrized ? " (mirrored)" : "") << "\n";
+  os << "grid " << r.grid[0] << "x" << r.grid[1] << "x" << r.grid[2] << "  solid " << r.solid_cells << "  ambiguous "
+     << r.ambiguous_cells << "  pieces " << r.pieces << "  leaves " << r.leaves << "\n";
   os << "ms:";
   for (const auto& [stage, ms] : r.timings_ms) os << " " << stage << " " << ms;
   os << "\n";
   for (const auto& w : r.warnings) os << "warning: " << w << "\n";
-  for (const auto& j : r.skeleton.joints) os << j.name << " " << j.position.x() << " " << j.position.y() << " " << j.position.z() << "\n";
+  for (const auto& j : r.skeleton.joints)
+    os << j.name << " " << j.position.x() << " " << j.position.y() << " " << j.position.z() << "\n";
   return os.str();
 }
 
@@ -8922,8 +9304,8 @@ struct BoneWeights {
 /// - Distances are floored at 1e-6 of the bounding-box diagonal (a vertex on a bone).
 /// - Everything is computed in double precision, whatever Scalar is; W is rounded at the end.
 /// Threads: the visibility tests and the solve (columns split) run on HeatWeightsOptions::threads
-/// threads (0: chibi::thread_count(), see geometry/parallel.hpp); every vertex and column is computed independently, so W does not depend on it.
-/// Units: heat_constant is dimensionless; distances and areas are in the mesh's units.
+/// threads (0: chibi::thread_count(), see geometry/parallel.hpp); every vertex and column is computed independently, so
+/// W does not depend on it. Units: heat_constant is dimensionless; distances and areas are in the mesh's units.
 
 // begin chibi/weights/detail/heat.hpp
 /// @file weights/detail/heat.hpp
@@ -8946,7 +9328,6 @@ struct BoneWeights {
 
 
 namespace chibi::detail {
-
 
 /// Distances of one vertex to every bone, and the extraction of bones in increasing distance.
 struct BoneDistances {
@@ -8996,8 +9377,7 @@ inline double nearest_bones(const Positions<double>& V, int i, const std::vector
 
 /// The core, in double precision, on validated input.
 inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const Triangles& F,
-                                             const std::vector<Vec3<double>>& A,
-                                             const std::vector<Vec3<double>>& B,
+                                             const std::vector<Vec3<double>>& A, const std::vector<Vec3<double>>& B,
                                              const HeatWeightsOptions<double>& opt) {
   using Clock = std::chrono::steady_clock;
   const auto t_begin = Clock::now();
@@ -9082,7 +9462,8 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
       ++nz;
       const auto b0 = bucket.begin() + start[static_cast<std::size_t>(j)];
       const auto b1 = bucket.begin() + start[static_cast<std::size_t>(j) + 1];
-      std::sort(b0, b1, [](const std::pair<int, double>& x, const std::pair<int, double>& y) { return x.first < y.first; });
+      std::sort(b0, b1,
+                [](const std::pair<int, double>& x, const std::pair<int, double>& y) { return x.first < y.first; });
       for (auto it = b0; it != b1; ++it) {
         if (inner[nz - 1] == it->first) {
           value[nz - 1] += it->second;
@@ -9117,14 +9498,18 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
   if (opt.visibility) tree.build(V, F);
   Eigen::VectorXd H = Eigen::VectorXd::Zero(n);
   Eigen::MatrixXd R = Eigen::MatrixXd::Zero(n, nb);  // p now, M H p later
-  geometry::parallel_chunks(n, (n + 127) / 128, [&](int, std::ptrdiff_t begin, std::ptrdiff_t end) {
-    BoneDistances work;
-    std::vector<int> ties;
-    for (int i = static_cast<int>(begin); i < end; ++i) {
-      const double d2 = nearest_bones(V, i, A, B, tree_ptr, opt.visibility_shrink, tol2, opt.search_farther, work, ties);
-      if (d2 >= 0) set_source(R, H, i, d2, ties);
-    }
-  }, 0, threads);
+  geometry::parallel_chunks(
+      n, (n + 127) / 128,
+      [&](int, std::ptrdiff_t begin, std::ptrdiff_t end) {
+        BoneDistances work;
+        std::vector<int> ties;
+        for (int i = static_cast<int>(begin); i < end; ++i) {
+          const double d2 =
+              nearest_bones(V, i, A, B, tree_ptr, opt.visibility_shrink, tol2, opt.search_farther, work, ties);
+          if (d2 >= 0) set_source(R, H, i, d2, ties);
+        }
+      },
+      0, threads);
   st.vertices_without_visible_bone = static_cast<int>((H.array() == 0).count());
   st.timings_ms["visibility"] = elapsed_ms(t0);
 
@@ -9155,8 +9540,8 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
     if (isolated > 0) {
       int first = 0;
       while (in_face[static_cast<std::size_t>(first)]) ++first;
-      out.warnings.push_back(cat(fn, ": ", isolated, " vertices (first ", first,
-                                 ") are in no triangle; each takes its nearest bone"));
+      out.warnings.push_back(
+          cat(fn, ": ", isolated, " vertices (first ", first, ") are in no triangle; each takes its nearest bone"));
     }
   }
   // A component that sees no bone would leave the system singular (and Eigen's simplicial
@@ -9211,9 +9596,12 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
   {
     const int groups = std::min(threads, nb);
     const int per = (nb + groups - 1) / groups;
-    geometry::parallel_chunks(nb, (nb + per - 1) / per, [&](int, std::ptrdiff_t b0, std::ptrdiff_t b1) {
-      W.middleCols(b0, b1 - b0) = solver.solve(R.middleCols(b0, b1 - b0));
-    }, 0, threads);
+    geometry::parallel_chunks(
+        nb, (nb + per - 1) / per,
+        [&](int, std::ptrdiff_t b0, std::ptrdiff_t b1) {
+          W.middleCols(b0, b1 - b0) = solver.solve(R.middleCols(b0, b1 - b0));
+        },
+        0, threads);
   }
   if (!W.allFinite())
     fail(ErrorCode::solver_failure, fn, "solving the heat system for ", nb, " bones produced non-finite values");
@@ -9353,14 +9741,16 @@ BoneWeights<Scalar> heat_weights(const MeshData<Scalar>& mesh, const Skeleton<Sc
 /// @brief heat_weights of Eigen matrices V (#V by 3) and F (#F by 3), any layout.
 /// @throws as heat_weights(mesh, skeleton, options), plus invalid_mesh if V or F is not #. by 3.
 template <class DerivedV, class DerivedF>
-BoneWeights<typename DerivedV::Scalar> heat_weights(
-    const Eigen::MatrixBase<DerivedV>& V, const Eigen::MatrixBase<DerivedF>& F,
-    const Skeleton<typename DerivedV::Scalar>& skeleton,
-    const HeatWeightsOptions<typename DerivedV::Scalar>& options = {}) {
+BoneWeights<typename DerivedV::Scalar> heat_weights(const Eigen::MatrixBase<DerivedV>& V,
+                                                    const Eigen::MatrixBase<DerivedF>& F,
+                                                    const Skeleton<typename DerivedV::Scalar>& skeleton,
+                                                    const HeatWeightsOptions<typename DerivedV::Scalar>& options = {}) {
   using Scalar = typename DerivedV::Scalar;
   static_assert(std::is_floating_point_v<Scalar>, "chibi::heat_weights: V must hold float or double");
-  if (V.cols() != 3) detail::fail(ErrorCode::invalid_mesh, "heat_weights", "V has ", V.cols(), " columns (expected #V by 3)");
-  if (F.cols() != 3) detail::fail(ErrorCode::invalid_mesh, "heat_weights", "F has ", F.cols(), " columns (expected #F by 3)");
+  if (V.cols() != 3)
+    detail::fail(ErrorCode::invalid_mesh, "heat_weights", "V has ", V.cols(), " columns (expected #V by 3)");
+  if (F.cols() != 3)
+    detail::fail(ErrorCode::invalid_mesh, "heat_weights", "F has ", F.cols(), " columns (expected #F by 3)");
   return heat_weights(detail::to_canonical<Scalar>(V, F), skeleton, options);
 }
 
@@ -9377,16 +9767,18 @@ void validate_weights(const Eigen::MatrixBase<Derived>& W, Eigen::Index vertex_c
                       double tolerance = 1e-4) {
   const char* fn = "validate_weights";
   if (W.rows() != vertex_count || W.cols() != bone_count)
-    detail::fail(ErrorCode::invalid_argument, fn, "weights are ", W.rows(), " by ", W.cols(), " (expected #V by #bones = ",
-                 vertex_count, " by ", bone_count, ")");
+    detail::fail(ErrorCode::invalid_argument, fn, "weights are ", W.rows(), " by ", W.cols(),
+                 " (expected #V by #bones = ", vertex_count, " by ", bone_count, ")");
   for (Eigen::Index i = 0; i < W.rows(); ++i) {
     double sum = 0;
     for (Eigen::Index j = 0; j < W.cols(); ++j) {
       const double w = static_cast<double>(W(i, j));
       if (!std::isfinite(w))
-        detail::fail(ErrorCode::invalid_argument, fn, "weight of vertex ", i, " for bone ", j, " is not finite (", w, ")");
+        detail::fail(ErrorCode::invalid_argument, fn, "weight of vertex ", i, " for bone ", j, " is not finite (", w,
+                     ")");
       if (w < 0)
-        detail::fail(ErrorCode::invalid_argument, fn, "weight of vertex ", i, " for bone ", j, " is negative (", w, ")");
+        detail::fail(ErrorCode::invalid_argument, fn, "weight of vertex ", i, " for bone ", j, " is negative (", w,
+                     ")");
       sum += w;
     }
     if (!(std::abs(sum - 1) <= tolerance))
@@ -9409,10 +9801,12 @@ void normalize_weights(Eigen::MatrixBase<Derived>& W) {
     for (Eigen::Index j = 0; j < W.cols(); ++j) {
       const S w = W(i, j);
       if (!std::isfinite(static_cast<double>(w)))
-        detail::fail(ErrorCode::invalid_argument, fn, "weight of vertex ", i, " for bone ", j, " is not finite (", w, ")");
+        detail::fail(ErrorCode::invalid_argument, fn, "weight of vertex ", i, " for bone ", j, " is not finite (", w,
+                     ")");
       positive = positive || w > S(0);
     }
-    if (!positive) detail::fail(ErrorCode::invalid_argument, fn, "vertex ", i, " has no positive weight (cannot normalise)");
+    if (!positive)
+      detail::fail(ErrorCode::invalid_argument, fn, "vertex ", i, " has no positive weight (cannot normalise)");
   }
   for (Eigen::Index i = 0; i < W.rows(); ++i) {
     S sum = S(0);
@@ -9425,7 +9819,6 @@ void normalize_weights(Eigen::MatrixBase<Derived>& W) {
 }
 
 }  // namespace chibi
-
 // end chibi/weights/heat.hpp
 // begin chibi/weights/joint.hpp
 /// @file weights/joint.hpp
@@ -9465,7 +9858,8 @@ using VertexBoneMatrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
 /// @brief One bone's term of Eq. 4 (and of Eq. 11 with radial = R_j (S_E r_j + 1)): the point at
 /// parameter e on the deformed bone [a2, b2] plus the scaled offset of the vertex from the bone.
 template <class Scalar>
-Vec3<Scalar> skinned_bone_point(const Vec3<Scalar>& a2, const Vec3<Scalar>& b2, Scalar e, Scalar radial, const Vec3<Scalar>& offset) {
+Vec3<Scalar> skinned_bone_point(const Vec3<Scalar>& a2, const Vec3<Scalar>& b2, Scalar e, Scalar radial,
+                                const Vec3<Scalar>& offset) {
   return a2 + e * (b2 - a2) + radial * offset;
 }
 
@@ -9484,8 +9878,8 @@ class Skinning {
       : bones_(rest.bones()) {
     const Eigen::Index nb = static_cast<Eigen::Index>(bones_.size());
     if (W.rows() != V.rows() || W.cols() != nb || group.size() != bones_.size())
-      detail::fail(ErrorCode::invalid_argument, "skin", "shape mismatch: V ", V.rows(), ", W ", W.rows(), "x", W.cols(), ", groups ", group.size(),
-                   ", bones ", nb);
+      detail::fail(ErrorCode::invalid_argument, "skin", "shape mismatch: V ", V.rows(), ", W ", W.rows(), "x", W.cols(),
+                   ", groups ", group.size(), ", bones ", nb);
     int groups = 0;
     for (int g : group) {
       if (g < 0 || g >= static_cast<int>(group.size()))
@@ -9513,7 +9907,8 @@ class Skinning {
   void set_joint_weights(const VertexBoneMatrix<Scalar>& W, const VertexBoneMatrix<Scalar>& E) {
     const Eigen::Index nb = static_cast<Eigen::Index>(bones_.size());
     if (E.rows() != W.rows() || E.cols() != nb || W.cols() != nb)
-      detail::fail(ErrorCode::invalid_argument, "skin", "shape mismatch: W ", W.rows(), "x", W.cols(), ", E ", E.rows(), "x", E.cols(), ", bones ", nb);
+      detail::fail(ErrorCode::invalid_argument, "skin", "shape mismatch: W ", W.rows(), "x", W.cols(), ", E ", E.rows(),
+                   "x", E.cols(), ", bones ", nb);
     WWE_.resize(W.rows(), 2 * nb);
     WWE_.leftCols(nb) = W;
     WWE_.rightCols(nb) = W.cwiseProduct(E);
@@ -9524,7 +9919,8 @@ class Skinning {
   void apply(const Skeleton<Scalar>& deformed, const std::vector<Scalar>& group_scale, Positions<Scalar>& out) const {
     const Eigen::Index nb = static_cast<Eigen::Index>(bones_.size()), n = WWE_.rows();
     if (group_scale.size() != Q_.size())
-      detail::fail(ErrorCode::invalid_argument, "skin", "expected ", Q_.size(), " radial scales, got ", group_scale.size());
+      detail::fail(ErrorCode::invalid_argument, "skin", "expected ", Q_.size(), " radial scales, got ",
+                   group_scale.size());
     Eigen::Matrix<Scalar, Eigen::Dynamic, 3, Eigen::RowMajor> AD(2 * nb, 3);  // [A'; D']
     for (Eigen::Index b = 0; b < nb; ++b) {
       const auto& bb = bones_[static_cast<std::size_t>(b)];
@@ -9558,7 +9954,7 @@ class Skinning {
 
  private:
   std::vector<Bone> bones_;
-  std::vector<Positions<Scalar>> Q_;                                             // per radial group
+  std::vector<Positions<Scalar>> Q_;                                            // per radial group
   Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> WWE_;  // [W, W o E], #V by 2 #bones
 };
 
@@ -9571,11 +9967,12 @@ class Skinning {
 /// @throws chibi::InvalidInput on a shape mismatch.
 template <class Scalar>
 Positions<Scalar> skin(const Positions<Scalar>& V, const Skeleton<Scalar>& s, const Skeleton<Scalar>& d,
-                       const VertexBoneMatrix<Scalar>& W, const VertexBoneMatrix<Scalar>& E, const std::vector<Scalar>& R) {
+                       const VertexBoneMatrix<Scalar>& W, const VertexBoneMatrix<Scalar>& E,
+                       const std::vector<Scalar>& R) {
   const std::size_t nb = s.bones().size();
   if (R.size() != nb || d.joints.size() != s.joints.size() || E.rows() != V.rows())
-    detail::fail(ErrorCode::invalid_argument, "skin", "shape mismatch: V ", V.rows(), ", W ", W.rows(), "x", W.cols(), ", E ", E.rows(), "x",
-                 E.cols(), ", R ", R.size(), ", bones ", nb);
+    detail::fail(ErrorCode::invalid_argument, "skin", "shape mismatch: V ", V.rows(), ", W ", W.rows(), "x", W.cols(),
+                 ", E ", E.rows(), "x", E.cols(), ", R ", R.size(), ", bones ", nb);
   // one radial group per distinct R value
   std::vector<int> group(nb);
   std::vector<Scalar> scale;
@@ -9628,7 +10025,8 @@ VertexBoneMatrix<Scalar> joint_weights(const Positions<Scalar>& V, const Skeleto
   for (std::size_t b = 0; b < bones.size(); ++b) {
     const Vec3<Scalar> a = s.joints[static_cast<std::size_t>(bones[b].parent)].position;
     const Vec3<Scalar> c = s.joints[static_cast<std::size_t>(bones[b].child)].position;
-    for (Eigen::Index i = 0; i < V.rows(); ++i) E(i, static_cast<Eigen::Index>(b)) = segment_parameter<Scalar>(V.row(i).transpose(), a, c);
+    for (Eigen::Index i = 0; i < V.rows(); ++i)
+      E(i, static_cast<Eigen::Index>(b)) = segment_parameter<Scalar>(V.row(i).transpose(), a, c);
   }
   return E;
 }
@@ -9675,8 +10073,7 @@ void apply_stretch_emphasis(VertexBoneMatrix<Scalar>& E, const Positions<Scalar>
       D2 = std::max(D2, D);
     }
     if (D2 < Scalar(0) || !(l > Scalar(0))) continue;
-    for (Eigen::Index i = 0; i < V.rows(); ++i)
-      E(i, bj) = emphasized_joint_weight(E(i, bj) * l, l, D1, D2, em.factor);
+    for (Eigen::Index i = 0; i < V.rows(); ++i) E(i, bj) = emphasized_joint_weight(E(i, bj) * l, l, D1, D2, em.factor);
   }
 }
 
@@ -9687,7 +10084,8 @@ template <class Scalar>
 VertexBoneMatrix<Scalar> emphasis_radii(const Positions<Scalar>& V, const Skeleton<Scalar>& s,
                                         const VertexBoneMatrix<Scalar>& W, const std::vector<int>& marked) {
   const auto bones = s.bones();
-  VertexBoneMatrix<Scalar> R = VertexBoneMatrix<Scalar>::Zero(static_cast<Eigen::Index>(marked.size()), static_cast<Eigen::Index>(bones.size()));
+  VertexBoneMatrix<Scalar> R =
+      VertexBoneMatrix<Scalar>::Zero(static_cast<Eigen::Index>(marked.size()), static_cast<Eigen::Index>(bones.size()));
   for (std::size_t b = 0; b < bones.size(); ++b) {
     const Eigen::Index bj = static_cast<Eigen::Index>(b);
     const Vec3<Scalar> a = s.joints[static_cast<std::size_t>(bones[b].parent)].position;
@@ -9697,7 +10095,10 @@ VertexBoneMatrix<Scalar> emphasis_radii(const Positions<Scalar>& V, const Skelet
     for (std::size_t k = 0; k < marked.size(); ++k) {
       const Vec3<Scalar> p = V.row(marked[k]).transpose();
       d[k] = std::sqrt(geometry::closest_point_on_segment(p, a, c).squared_distance);
-      if (W(marked[k], bj) > Scalar(0)) { dmin = std::min(dmin, d[k]); dmax = std::max(dmax, d[k]); }
+      if (W(marked[k], bj) > Scalar(0)) {
+        dmin = std::min(dmin, d[k]);
+        dmax = std::max(dmax, d[k]);
+      }
     }
     if (!(dmax > dmin)) continue;
     for (std::size_t k = 0; k < marked.size(); ++k)
@@ -9768,14 +10169,15 @@ struct BlockCgWorkspace {
 /// two fused passes per iteration.
 /// @param diag the diagonal of A (for the preconditioner)
 template <class Scalar, class Op, class Block>
-BlockCgInfo block_cg(const Op& op, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& diag, const Block& B, Block& X, Scalar tol,
-                     int max_iter, BlockCgWorkspace<Block>& ws) {
+BlockCgInfo block_cg(const Op& op, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& diag, const Block& B, Block& X,
+                     Scalar tol, int max_iter, BlockCgWorkspace<Block>& ws) {
   static_assert(Block::IsRowMajor && Block::ColsAtCompileTime != Eigen::Dynamic && Block::ColsAtCompileTime <= 4,
                 "block_cg works on row-major blocks with a fixed number (<= 4) of columns, such as chibi::Positions");
   constexpr int k = Block::ColsAtCompileTime;
   const Eigen::Index n = B.rows();
   if (X.rows() != n || diag.rows() != n)
-    detail::fail(ErrorCode::invalid_argument, "block_cg", "expected n by ", k, " blocks and a diagonal of n (got ", X.rows(), " and ", diag.rows(), ")");
+    detail::fail(ErrorCode::invalid_argument, "block_cg", "expected n by ", k, " blocks and a diagonal of n (got ",
+                 X.rows(), " and ", diag.rows(), ")");
   auto& inv_diag = ws.inv_diag;
   inv_diag.resize(n);
   for (Eigen::Index i = 0; i < n; ++i) inv_diag(i) = diag(i) > Scalar(0) ? Scalar(1) / diag(i) : Scalar(1);
@@ -9824,7 +10226,10 @@ BlockCgInfo block_cg(const Op& op, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1
     for (int j = 0; j < k; ++j) {
       alpha[j] = Scalar(0);
       if (done[j]) continue;
-      if (!(pap[j] > Scalar(0))) { done[j] = true; continue; }  // breakdown: not SPD here
+      if (!(pap[j] > Scalar(0))) {
+        done[j] = true;
+        continue;
+      }  // breakdown: not SPD here
       alpha[j] = rz[j] / pap[j];
     }
     Scalar rr[k], rz_new[k];
@@ -9842,7 +10247,10 @@ BlockCgInfo block_cg(const Op& op, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1
     for (int j = 0; j < k; ++j) {
       beta[j] = Scalar(0);
       if (done[j]) continue;
-      if (!(std::sqrt(rr[j]) > thr[j])) { done[j] = true; continue; }
+      if (!(std::sqrt(rr[j]) > thr[j])) {
+        done[j] = true;
+        continue;
+      }
       beta[j] = rz_new[j] / rz[j];
       rz[j] = rz_new[j];
     }
@@ -9863,7 +10271,8 @@ BlockCgInfo block_cg(const Op& op, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1
       const Scalar d = b[i * k + j] - ap[i * k + j];
       e += d * d;
     }
-    info.max_residual = std::max(info.max_residual, static_cast<double>(std::sqrt(e) / std::max(bnorm[j], std::numeric_limits<Scalar>::min())));
+    info.max_residual = std::max(
+        info.max_residual, static_cast<double>(std::sqrt(e) / std::max(bnorm[j], std::numeric_limits<Scalar>::min())));
   }
   info.converged = info.max_residual <= static_cast<double>(tol) * 10;
   return info;
@@ -9943,8 +10352,8 @@ class SpinBarrier2 {
 /// v_j over the neighbours), S_i[3] = inv_i, with f_i = w rho_i (0 without neighbours) and
 /// inv_i = 1/deg_i. v: 3 values per row, S: 4.
 template <class Scalar>
-void one_ring_scaled_laplacian(const int* off, const int* nb, const Scalar* f, const Scalar* inv, const Scalar* v, Scalar* S, Eigen::Index i0,
-                               Eigen::Index i1) {
+void one_ring_scaled_laplacian(const int* off, const int* nb, const Scalar* f, const Scalar* inv, const Scalar* v,
+                               Scalar* S, Eigen::Index i0, Eigen::Index i1) {
   for (Eigen::Index i = i0; i < i1; ++i) {
     Scalar s0 = 0, s1 = 0, s2 = 0;
     for (int k = off[i]; k < off[i + 1]; ++k) {
@@ -9966,8 +10375,8 @@ void one_ring_scaled_laplacian(const int* off, const int* nb, const Scalar* f, c
 /// With a diagonal d: out_a = d_a v_a + (L^T T)_a and dot = v . out per column; without (d and
 /// dot null): out_a += (L^T T)_a.
 template <class Scalar>
-void one_ring_gather(const int* off, const int* nb, const Scalar* S, const Scalar* d, const Scalar* v, Scalar* out, Eigen::Index i0,
-                     Eigen::Index i1, Scalar* dot) {
+void one_ring_gather(const int* off, const int* nb, const Scalar* S, const Scalar* d, const Scalar* v, Scalar* out,
+                     Eigen::Index i0, Eigen::Index i1, Scalar* dot) {
   Scalar d0 = 0, d1 = 0, d2 = 0;
   for (Eigen::Index a = i0; a < i1; ++a) {
     const Scalar* sa = S + 4 * a;
@@ -10032,7 +10441,10 @@ void one_ring_renumber(const OneRingView<Scalar>& L, OneRingCgWorkspace<Scalar>&
         const int a = ws.perm[head++];
         for (int e = L.offset[a]; e < L.offset[a + 1]; ++e) {
           const int b = L.neighbours[e];
-          if (!seen[static_cast<std::size_t>(b)]) { seen[static_cast<std::size_t>(b)] = 1; ws.perm.push_back(b); }
+          if (!seen[static_cast<std::size_t>(b)]) {
+            seen[static_cast<std::size_t>(b)] = 1;
+            ws.perm.push_back(b);
+          }
         }
       }
     }
@@ -10042,7 +10454,10 @@ void one_ring_renumber(const OneRingView<Scalar>& L, OneRingCgWorkspace<Scalar>&
     const long total = L.offset[n];
     long acc = 0;
     std::size_t h = 0;
-    while (h < N && acc * 2 < total) { acc += L.offset[ws.perm[h] + 1] - L.offset[ws.perm[h]]; ++h; }
+    while (h < N && acc * 2 < total) {
+      acc += L.offset[ws.perm[h] + 1] - L.offset[ws.perm[h]];
+      ++h;
+    }
     ws.half = static_cast<Eigen::Index>(h);
     auto deg = [&](int a, int b) { return L.offset[a + 1] - L.offset[a] < L.offset[b + 1] - L.offset[b]; };
     std::stable_sort(ws.perm.begin(), ws.perm.begin() + static_cast<std::ptrdiff_t>(h), deg);
@@ -10057,7 +10472,8 @@ void one_ring_renumber(const OneRingView<Scalar>& L, OneRingCgWorkspace<Scalar>&
   for (std::size_t k = 0; k < N; ++k) {
     const int o = ws.perm[k];
     int at = ws.off[k];
-    for (int e = L.offset[o]; e < L.offset[o + 1]; ++e) ws.nbr[static_cast<std::size_t>(at++)] = inv[static_cast<std::size_t>(L.neighbours[e])];
+    for (int e = L.offset[o]; e < L.offset[o + 1]; ++e)
+      ws.nbr[static_cast<std::size_t>(at++)] = inv[static_cast<std::size_t>(L.neighbours[e])];
     ws.off[k + 1] = at;
   }
   ws.key_offset = L.offset;
@@ -10069,12 +10485,14 @@ void one_ring_renumber(const OneRingView<Scalar>& L, OneRingCgWorkspace<Scalar>&
 /// @param diag the diagonal of A (preconditioner)
 template <class Scalar, class Block>
 BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& d,
-                        const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& diag, const Block& B, Block& X, Scalar tol, int max_iter,
-                        OneRingCgWorkspace<Scalar>& ws, int threads) {
-  static_assert(Block::IsRowMajor && Block::ColsAtCompileTime == 3, "one_ring_cg works on n by 3 row-major blocks (chibi::Positions)");
+                        const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& diag, const Block& B, Block& X, Scalar tol,
+                        int max_iter, OneRingCgWorkspace<Scalar>& ws, int threads) {
+  static_assert(Block::IsRowMajor && Block::ColsAtCompileTime == 3,
+                "one_ring_cg works on n by 3 row-major blocks (chibi::Positions)");
   const Eigen::Index n = L.n;
   if (B.rows() != n || X.rows() != n || d.rows() != n || diag.rows() != n)
-    detail::fail(ErrorCode::invalid_argument, "one_ring_cg", "blocks of ", B.rows(), " and ", X.rows(), " rows for ", n, " unknowns");
+    detail::fail(ErrorCode::invalid_argument, "one_ring_cg", "blocks of ", B.rows(), " and ", X.rows(), " rows for ", n,
+                 " unknowns");
   const std::size_t N = static_cast<std::size_t>(n);
   one_ring_renumber(L, ws);
   for (auto* v : {&ws.x, &ws.b, &ws.r, &ws.p, &ws.q}) v->resize(3 * N);
@@ -10109,7 +10527,9 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
   int nt = threads >= 2 ? 2 : 1;
   SpinBarrier2 barrier(nt);
 
-  auto laplace = [&](const Scalar* v, Eigen::Index i0, Eigen::Index i1) { one_ring_scaled_laplacian(off, nb, f, inv, v, S, i0, i1); };
+  auto laplace = [&](const Scalar* v, Eigen::Index i0, Eigen::Index i1) {
+    one_ring_scaled_laplacian(off, nb, f, inv, v, S, i0, i1);
+  };
   auto gather = [&](const Scalar* v, Scalar* out, Eigen::Index i0, Eigen::Index i1, Scalar* dot) {
     one_ring_gather(off, nb, S, dd, v, out, i0, i1, dot);
   };
@@ -10171,7 +10591,10 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
         const Scalar pq = sum(j);
         alpha[j] = Scalar(0);
         if (done[j]) continue;
-        if (!(pq > Scalar(0))) { done[j] = true; continue; }  // breakdown: not SPD here
+        if (!(pq > Scalar(0))) {
+          done[j] = true;
+          continue;
+        }  // breakdown: not SPD here
         alpha[j] = rz[j] / pq;
       }
       barrier.wait();  // everyone has read part
@@ -10197,7 +10620,8 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
         beta[j] = Scalar(0);
         res2[j] = sum(j);
         if (!done[j]) {
-          if (!(std::sqrt(sum(j)) > thr[j])) done[j] = true;
+          if (!(std::sqrt(sum(j)) > thr[j]))
+            done[j] = true;
           else {
             const Scalar rzn = sum(3 + j);
             beta[j] = rzn / rz[j];
@@ -10237,8 +10661,9 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
   for (Eigen::Index k = 0; k < n; ++k)
     for (int j = 0; j < 3; ++j) X(perm[k], j) = x[3 * k + j];
   for (int j = 0; j < 3; ++j)
-    info.max_residual = std::max(info.max_residual, static_cast<double>(std::sqrt(final_rr[j]) /
-                                                                        std::max(bnorm[j], std::numeric_limits<Scalar>::min())));
+    info.max_residual =
+        std::max(info.max_residual,
+                 static_cast<double>(std::sqrt(final_rr[j]) / std::max(bnorm[j], std::numeric_limits<Scalar>::min())));
   info.converged = info.max_residual <= static_cast<double>(tol) * 10;
   return info;
 }
@@ -10315,7 +10740,6 @@ class EnergyTerm {
   /// @brief The energy at X (for reports and tests).
   virtual Scalar energy(const Positions<Scalar>& X) const = 0;
 
-
   /// @brief True when the term implements the matrix-free product below (used by the iterative solver).
   virtual bool has_apply() const { return false; }
   /// @brief True when the term's matrix is diagonal: the iterative solver then adds add_diagonal()
@@ -10325,7 +10749,8 @@ class EnergyTerm {
   virtual void apply(Scalar /*weight*/, const Positions<Scalar>& /*X*/, Positions<Scalar>& /*Y*/) const {}
   /// @brief Y = diag(d) X + weight * A_t X (Y is sized by the caller). Terms override it to fuse
   /// the diagonal into their own pass; the default is one extra pass. Only called when has_apply().
-  virtual void apply_plus_diagonal(Scalar weight, const Positions<Scalar>& X, const Vector& d, Positions<Scalar>& Y) const {
+  virtual void apply_plus_diagonal(Scalar weight, const Positions<Scalar>& X, const Vector& d,
+                                   Positions<Scalar>& Y) const {
     Y.noalias() = d.asDiagonal() * X;
     apply(weight, X, Y);
   }
@@ -10391,7 +10816,9 @@ class EnergySystem {
   TermHandle<Scalar> add(const std::string& name, Scalar weight, std::shared_ptr<EnergyTerm<Scalar>> term) {
     check_weight(name, weight);
     if (!term) detail::fail(ErrorCode::invalid_argument, "EnergySystem::add", "term '", name, "' is null");
-    if (find(name)) detail::fail(ErrorCode::invalid_argument, "EnergySystem::add", "a term named '", name, "' is already in the system");
+    if (find(name))
+      detail::fail(ErrorCode::invalid_argument, "EnergySystem::add", "a term named '", name,
+                   "' is already in the system");
     terms_.push_back({name, weight, std::move(term)});
     dirty_ = true;
     return TermHandle<Scalar>(this, terms_.size() - 1);
@@ -10447,8 +10874,9 @@ class EnergySystem {
       for (std::size_t k = first; k < triplets.size(); ++k) {
         const auto& tr = triplets[k];
         if (tr.row() < 0 || tr.row() >= n_ || tr.col() < 0 || tr.col() >= n_ || !std::isfinite(tr.value()))
-          detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "term '", t.name, "' wrote entry (", tr.row(), ", ", tr.col(),
-                       ") = ", tr.value(), " outside the ", n_, " by ", n_, " system or non-finite");
+          detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "term '", t.name, "' wrote entry (",
+                       tr.row(), ", ", tr.col(), ") = ", tr.value(), " outside the ", n_, " by ", n_,
+                       " system or non-finite");
       }
     }
     SparseMatrix A(n_, n_);
@@ -10456,7 +10884,8 @@ class EnergySystem {
     A.makeCompressed();
     for (Eigen::Index k = 0; k < A.nonZeros(); ++k)
       if (!std::isfinite(A.valuePtr()[k]))
-        detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "the assembled matrix has a non-finite entry");
+        detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize",
+                     "the assembled matrix has a non-finite entry");
     A_ = std::move(A);
     if (free) {
       // the operator: diag(fold_) X (all diagonal terms) + matrix-free terms + A_rows_ (the rest)
@@ -10467,8 +10896,9 @@ class EnergySystem {
       if (A_.nonZeros() > 0) diag_ += A_.diagonal();
       for (const auto& t : terms_)
         if (matrix_free(t)) t.term->add_diagonal(t.weight, diag_);
-      A_rows_ = Eigen::Map<const Eigen::SparseMatrix<Scalar, Eigen::RowMajor>>(n_, n_, A_.nonZeros(), A_.outerIndexPtr(), A_.innerIndexPtr(),
-                                                                              A_.valuePtr());  // A_ is symmetric: its CSC is A's CSR
+      A_rows_ = Eigen::Map<const Eigen::SparseMatrix<Scalar, Eigen::RowMajor>>(
+          n_, n_, A_.nonZeros(), A_.outerIndexPtr(), A_.innerIndexPtr(),
+          A_.valuePtr());  // A_ is symmetric: its CSC is A's CSR
     }
     check_anchored();
     const auto t1 = std::chrono::steady_clock::now();
@@ -10480,7 +10910,8 @@ class EnergySystem {
       }
       ldlt_.factorize(A_);
       if (ldlt_.info() != Eigen::Success)
-        detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "sparse LDL^T factorization failed (matrix not positive definite?)");
+        detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize",
+                     "sparse LDL^T factorization failed (matrix not positive definite?)");
     }
     dirty_ = false;
     for (auto& t : terms_) t.term->clear_matrix_changed();
@@ -10513,8 +10944,10 @@ class EnergySystem {
     bool first = true;
     for (const auto& t : terms_) {
       if (!matrix_free(t)) continue;
-      if (first) t.term->apply_plus_diagonal(t.weight, X, fold_, Y);
-      else t.term->apply(t.weight, X, Y);
+      if (first)
+        t.term->apply_plus_diagonal(t.weight, X, fold_, Y);
+      else
+        t.term->apply(t.weight, X, Y);
       first = false;
     }
     if (first) Y.noalias() = fold_.asDiagonal() * X;
@@ -10526,8 +10959,10 @@ class EnergySystem {
   /// @throws chibi::SolverError if the solve fails or gives non-finite values.
   Positions<Scalar> solve(const Positions<Scalar>* guess = nullptr) {
     Positions<Scalar> X;
-    if (guess && guess->rows() == n_ && guess->allFinite()) X = *guess;
-    else X = Positions<Scalar>::Zero(n_, 3);
+    if (guess && guess->rows() == n_ && guess->allFinite())
+      X = *guess;
+    else
+      X = Positions<Scalar>::Zero(n_, 3);
     solve_into(X);
     return X;
   }
@@ -10541,12 +10976,14 @@ class EnergySystem {
     const auto t0 = std::chrono::steady_clock::now();
     rhs_into(b_);
     const Positions<Scalar>& b = b_;
-    if (!b.allFinite()) detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "the right-hand side has non-finite values");
+    if (!b.allFinite())
+      detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "the right-hand side has non-finite values");
     const auto t1 = std::chrono::steady_clock::now();
     iterations_ = 0;
     if (kind_ == SolverKind::direct) {
       X = ldlt_.solve(Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>(b));
-      if (ldlt_.info() != Eigen::Success) detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "back-substitution failed");
+      if (ldlt_.info() != Eigen::Success)
+        detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "back-substitution failed");
     } else {
       if (X.rows() != n_ || !X.allFinite()) X = Positions<Scalar>::Zero(n_, 3);
       // the fused path when the system is the diagonal terms plus one one-ring Laplacian
@@ -10559,17 +10996,20 @@ class EnergySystem {
         }
       solver::OneRingView<Scalar> view;
       const bool fused = free_terms == 1 && A_rows_.nonZeros() == 0 && ring->term->one_ring(view) && view.n == n_;
-      const auto info =
-          fused ? solver::one_ring_cg<Scalar>(view, ring->weight, fold_, diag_, b, X, iterative.tolerance, iterative.max_iterations, ring_work_,
-                                              n_ >= 20000 ? std::min(2, thread_count()) : 1)
-                : solver::block_cg<Scalar>([this](const Positions<Scalar>& P, Positions<Scalar>& AP) { multiply(P, AP); }, diag_, b, X,
-                                           iterative.tolerance, iterative.max_iterations, cg_work_);
+      const auto info = fused ? solver::one_ring_cg<Scalar>(view, ring->weight, fold_, diag_, b, X, iterative.tolerance,
+                                                            iterative.max_iterations, ring_work_,
+                                                            n_ >= 20000 ? std::min(2, thread_count()) : 1)
+                              : solver::block_cg<Scalar>(
+                                    [this](const Positions<Scalar>& P, Positions<Scalar>& AP) { multiply(P, AP); },
+                                    diag_, b, X, iterative.tolerance, iterative.max_iterations, cg_work_);
       iterations_ = info.iterations;
       if (!info.converged)
-        detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "conjugate gradients did not converge in ", info.iterations,
-                     " iterations (relative residual ", info.max_residual, ", tolerance ", iterative.tolerance, ")");
+        detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "conjugate gradients did not converge in ",
+                     info.iterations, " iterations (relative residual ", info.max_residual, ", tolerance ",
+                     iterative.tolerance, ")");
     }
-    if (!X.allFinite()) detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "the solution has non-finite values");
+    if (!X.allFinite())
+      detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "the solution has non-finite values");
     const auto t2 = std::chrono::steady_clock::now();
     timings_ms_["rhs"] = std::chrono::duration<double, std::milli>(t1 - t0).count();
     timings_ms_["solve"] = std::chrono::duration<double, std::milli>(t2 - t1).count();
@@ -10596,11 +11036,14 @@ class EnergySystem {
   };
 
   // a term the iterative solver applies through its own product (not folded, not assembled)
-  static bool matrix_free(const Entry& t) { return t.weight != Scalar(0) && t.term->has_apply() && !t.term->is_diagonal(); }
+  static bool matrix_free(const Entry& t) {
+    return t.weight != Scalar(0) && t.term->has_apply() && !t.term->is_diagonal();
+  }
 
   static void check_weight(const std::string& name, Scalar w) {
     if (!std::isfinite(w) || w < Scalar(0))
-      detail::fail(ErrorCode::invalid_argument, "EnergySystem", "weight of term '", name, "' must be a finite number >= 0 (got ", w, ")");
+      detail::fail(ErrorCode::invalid_argument, "EnergySystem", "weight of term '", name,
+                   "' must be a finite number >= 0 (got ", w, ")");
   }
 
   static bool pattern_equal(const SparseMatrix& a, const SparseMatrix& b) {
@@ -10622,15 +11065,18 @@ class EnergySystem {
     auto unite = [&](int i, int j) { sets.unite(i, j); };
     for (Eigen::Index k = 0; k < A_.outerSize(); ++k)
       for (typename SparseMatrix::InnerIterator it(A_, k); it; ++it)
-        if (it.row() != it.col() && it.value() != Scalar(0)) unite(static_cast<int>(it.row()), static_cast<int>(it.col()));
+        if (it.row() != it.col() && it.value() != Scalar(0))
+          unite(static_cast<int>(it.row()), static_cast<int>(it.col()));
     const bool free = kind_ == SolverKind::iterative;
     if (free)
       for (const auto& t : terms_)
         if (matrix_free(t)) t.term->for_each_coupling(unite);
     // row sums = A * 1
     Positions<Scalar> ones = Positions<Scalar>::Ones(n, 3), rows(n, 3);
-    if (free) multiply(ones, rows);
-    else rows = A_ * ones;
+    if (free)
+      multiply(ones, rows);
+    else
+      rows = A_ * ones;
     Vector diag = free ? diag_ : Vector(A_.diagonal());
     const Scalar maxdiag = n > 0 ? diag.maxCoeff() : Scalar(0);
     const Scalar eps = std::sqrt(std::numeric_limits<Scalar>::epsilon()) * maxdiag;
@@ -10651,7 +11097,7 @@ class EnergySystem {
   SparseMatrix A_, pattern_;
   Eigen::SparseMatrix<Scalar, Eigen::RowMajor> A_rows_;
   Vector diag_;
-  Vector fold_;     // iterative: the summed diagonal terms
+  Vector fold_;          // iterative: the summed diagonal terms
   Positions<Scalar> b_;  // the right-hand side (kept: fresh memory is slow to touch)
   solver::BlockCgWorkspace<Positions<Scalar>> cg_work_;
   solver::OneRingCgWorkspace<Scalar> ring_work_;
@@ -10693,7 +11139,9 @@ class WeightedTargets : public EnergyTerm<Scalar> {
   }
   /// @brief New targets; the matrix is unchanged (no re-factorization).
   void set_targets(const Positions<Scalar>& t) {
-    if (t.rows() != c_.rows()) detail::fail(ErrorCode::invalid_argument, "WeightedTargets::set_targets", "targets have ", t.rows(), " rows, expected ", c_.rows());
+    if (t.rows() != c_.rows())
+      detail::fail(ErrorCode::invalid_argument, "WeightedTargets::set_targets", "targets have ", t.rows(),
+                   " rows, expected ", c_.rows());
     t_ = t;  // into the kept storage
     if (!t_.allFinite()) detail::fail(ErrorCode::invalid_argument, "WeightedTargets::set_targets", "non-finite target");
   }
@@ -10723,10 +11171,12 @@ class WeightedTargets : public EnergyTerm<Scalar> {
  private:
   void check() const {
     if (t_.rows() != c_.rows())
-      detail::fail(ErrorCode::invalid_argument, "WeightedTargets", "coefficients (", c_.rows(), ") and targets (", t_.rows(), ") differ in size");
+      detail::fail(ErrorCode::invalid_argument, "WeightedTargets", "coefficients (", c_.rows(), ") and targets (",
+                   t_.rows(), ") differ in size");
     for (Eigen::Index i = 0; i < c_.rows(); ++i)
       if (!std::isfinite(c_(i)) || c_(i) < Scalar(0))
-        detail::fail(ErrorCode::invalid_argument, "WeightedTargets", "coefficient ", i, " is ", c_(i), " (expected a finite number >= 0)");
+        detail::fail(ErrorCode::invalid_argument, "WeightedTargets", "coefficient ", i, " is ", c_(i),
+                     " (expected a finite number >= 0)");
     if (!t_.allFinite()) detail::fail(ErrorCode::invalid_argument, "WeightedTargets", "non-finite target");
   }
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> c_;
@@ -10746,7 +11196,8 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
   UmbrellaLaplacian(const std::vector<std::vector<int>>& adjacency, Vector rho) : rho_(std::move(rho)) {
     const std::size_t n = adjacency.size();
     if (static_cast<std::size_t>(rho_.rows()) != n)
-      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian", "importance has ", rho_.rows(), " values for ", n, " vertices");
+      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian", "importance has ", rho_.rows(), " values for ", n,
+                   " vertices");
     check_rho(rho_, "UmbrellaLaplacian");
     offset_.assign(n + 1, 0);
     for (std::size_t i = 0; i < n; ++i) offset_[i + 1] = offset_[i] + static_cast<int>(adjacency[i].size());
@@ -10755,18 +11206,20 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
     for (std::size_t i = 0; i < n; ++i) {
       for (int j : adjacency[i]) {
         if (j < 0 || static_cast<std::size_t>(j) >= n)
-          detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian", "vertex ", i, " has neighbour ", j, " out of range (", n, " vertices)");
+          detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian", "vertex ", i, " has neighbour ", j,
+                       " out of range (", n, " vertices)");
         nbr_.push_back(j);
       }
-      inv_deg_(static_cast<Eigen::Index>(i)) = adjacency[i].empty() ? Scalar(0) : Scalar(1) / Scalar(adjacency[i].size());
+      inv_deg_(static_cast<Eigen::Index>(i)) =
+          adjacency[i].empty() ? Scalar(0) : Scalar(1) / Scalar(adjacency[i].size());
     }
     delta_ = Positions<Scalar>::Zero(static_cast<Eigen::Index>(n), 3);
   }
   /// @brief New importances rho (#V, >= 0): the matrix changes.
   void set_importance(Vector rho) {
     if (rho.rows() != rho_.rows())
-      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian::set_importance", "importance has ", rho.rows(), " values for ", rho_.rows(),
-                   " vertices");
+      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian::set_importance", "importance has ", rho.rows(),
+                   " values for ", rho_.rows(), " vertices");
     check_rho(rho, "UmbrellaLaplacian::set_importance");
     rho_ = std::move(rho);
     this->touch_matrix();
@@ -10787,8 +11240,10 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
     geometry::parallel_blocks(X.rows(), [&](std::ptrdiff_t b, std::ptrdiff_t e) {
       for (Eigen::Index i = b; i < e; ++i) {
         Eigen::Matrix<Scalar, 1, 3> m = Eigen::Matrix<Scalar, 1, 3>::Zero();
-        for (int p = offset_[static_cast<std::size_t>(i)]; p < offset_[static_cast<std::size_t>(i) + 1]; ++p) m += X.row(nbr_[static_cast<std::size_t>(p)]);
-        out.row(i) = empty(i) ? Eigen::Matrix<Scalar, 1, 3>::Zero() : Eigen::Matrix<Scalar, 1, 3>(X.row(i) - inv_deg_(i) * m);
+        for (int p = offset_[static_cast<std::size_t>(i)]; p < offset_[static_cast<std::size_t>(i) + 1]; ++p)
+          m += X.row(nbr_[static_cast<std::size_t>(p)]);
+        out.row(i) =
+            empty(i) ? Eigen::Matrix<Scalar, 1, 3>::Zero() : Eigen::Matrix<Scalar, 1, 3>(X.row(i) - inv_deg_(i) * m);
       }
     });
   }
@@ -10802,7 +11257,8 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
       auto idx = [&](int k) { return k < 0 ? static_cast<int>(i) : nbr_[static_cast<std::size_t>(k)]; };
       auto val = [&](int k) { return k < 0 ? Scalar(1) : -inv_deg_(i); };
       for (int a = b - 1; a < e; ++a)
-        for (int c = b - 1; c < e; ++c) trip.emplace_back(idx(a < b ? -1 : a), idx(c < b ? -1 : c), r * val(a < b ? -1 : a) * val(c < b ? -1 : c));
+        for (int c = b - 1; c < e; ++c)
+          trip.emplace_back(idx(a < b ? -1 : a), idx(c < b ? -1 : c), r * val(a < b ? -1 : a) * val(c < b ? -1 : c));
     }
   }
 
@@ -10820,7 +11276,8 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
   /// Y = diag(d) X + w L^T diag(rho) L X, the diagonal fused into the second pass.
   void apply_plus_diagonal(Scalar w, const Positions<Scalar>& X, const Vector& d, Positions<Scalar>& Y) const override {
     if (d.rows() != X.rows())
-      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian::apply_plus_diagonal", "diagonal has ", d.rows(), " values for ", X.rows(), " rows");
+      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian::apply_plus_diagonal", "diagonal has ", d.rows(),
+                   " values for ", X.rows(), " rows");
     product(w, X, &d, Y);
   }
   void add_diagonal(Scalar w, Vector& d) const override {
@@ -10837,7 +11294,8 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
   void for_each_coupling(const std::function<void(int, int)>& f) const override {
     for (Eigen::Index i = 0; i < rho_.rows(); ++i)
       if (rho_(i) != Scalar(0))
-        for (int p = offset_[static_cast<std::size_t>(i)]; p < offset_[static_cast<std::size_t>(i) + 1]; ++p) f(static_cast<int>(i), nbr_[static_cast<std::size_t>(p)]);
+        for (int p = offset_[static_cast<std::size_t>(i)]; p < offset_[static_cast<std::size_t>(i) + 1]; ++p)
+          f(static_cast<int>(i), nbr_[static_cast<std::size_t>(p)]);
   }
 
   void add_rhs(Scalar w, Positions<Scalar>& b) const override {
@@ -10858,7 +11316,9 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
   }
 
  private:
-  bool empty(Eigen::Index i) const { return offset_[static_cast<std::size_t>(i)] == offset_[static_cast<std::size_t>(i) + 1]; }
+  bool empty(Eigen::Index i) const {
+    return offset_[static_cast<std::size_t>(i)] == offset_[static_cast<std::size_t>(i) + 1];
+  }
 
   // Y = diag(d) X + w L^T R L X (d given) or Y += w L^T R L X (d null), with the kernels of the
   // fused solver (solver/one_ring_cg.hpp). The scratch is kept between calls (fresh memory is
@@ -10866,20 +11326,23 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
   void product(Scalar w, const Positions<Scalar>& X, const Vector* d, Positions<Scalar>& Y) const {
     const Eigen::Index n = rho_.rows();
     if (X.rows() != n || Y.rows() != n)
-      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian::apply", "blocks have ", X.rows(), " and ", Y.rows(), " rows for ", n, " vertices");
+      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian::apply", "blocks have ", X.rows(), " and ", Y.rows(),
+                   " rows for ", n, " vertices");
     scratch_.resize(static_cast<std::size_t>(5 * n));
     Scalar* S = scratch_.data();
     Scalar* f = S + 4 * n;
     for (Eigen::Index i = 0; i < n; ++i) f[i] = empty(i) ? Scalar(0) : w * rho_(i);
     solver::one_ring_scaled_laplacian(offset_.data(), nbr_.data(), f, inv_deg_.data(), X.data(), S, 0, n);
     Scalar dot[3];
-    solver::one_ring_gather(offset_.data(), nbr_.data(), S, d ? d->data() : nullptr, X.data(), Y.data(), 0, n, d ? dot : nullptr);
+    solver::one_ring_gather(offset_.data(), nbr_.data(), S, d ? d->data() : nullptr, X.data(), Y.data(), 0, n,
+                            d ? dot : nullptr);
   }
 
   static void check_rho(const Vector& rho, const char* fn) {
     for (Eigen::Index i = 0; i < rho.rows(); ++i)
       if (!std::isfinite(rho(i)) || rho(i) < Scalar(0))
-        detail::fail(ErrorCode::invalid_argument, fn, "importance of vertex ", i, " is ", rho(i), " (expected a finite number >= 0)");
+        detail::fail(ErrorCode::invalid_argument, fn, "importance of vertex ", i, " is ", rho(i),
+                     " (expected a finite number >= 0)");
   }
   std::vector<int> offset_, nbr_;
   Vector inv_deg_;
@@ -10965,7 +11428,8 @@ class SdEnergy {
   }
   /// @brief No enlarged vertices: E_a's coefficients all zero (the matrix changes if they were not).
   void clear_enlarge() {
-    if (!emphasis_->coefficients().isZero(0)) emphasis_->set_coefficients(Vector::Zero(emphasis_->coefficients().rows()));
+    if (!emphasis_->coefficients().isZero(0))
+      emphasis_->set_coefficients(Vector::Zero(emphasis_->coefficients().rows()));
   }
   /// @brief E_s's per-vertex importance rho (Eq. 9, #V values >= 0); the matrix changes with it.
   void set_importance(const Vector& rho) {
@@ -11033,13 +11497,13 @@ namespace chibi {
 /// @brief Everything a user sets for one stylization.
 template <class Scalar>
 struct StylizeParams {
-  ProportionParams<Scalar> proportions;   ///< rho_H, rho_BF, delta_BH, up axis
-  std::optional<Scalar> head_radius;      ///< r_H of Eq. 7; default: the weighted mean distance
-  EnergyWeights<Scalar> weights;          ///< Eq. 13
+  ProportionParams<Scalar> proportions;                 ///< rho_H, rho_BF, delta_BH, up axis
+  std::optional<Scalar> head_radius;                    ///< r_H of Eq. 7; default: the weighted mean distance
+  EnergyWeights<Scalar> weights;                        ///< Eq. 13
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> importance;  ///< rho_v of Eq. 9 (#V, default all 1)
-  std::vector<Emphasis<Scalar>> stretch;  ///< marked sets with stretch factor S (Eq. 10)
-  std::vector<Emphasis<Scalar>> enlarge;  ///< marked sets with enlarging factor S_E (Eq. 11-12)
-  SolverKind solver = SolverKind::iterative;  ///< default by measurement, see README "Speed"
+  std::vector<Emphasis<Scalar>> stretch;                ///< marked sets with stretch factor S (Eq. 10)
+  std::vector<Emphasis<Scalar>> enlarge;                ///< marked sets with enlarging factor S_E (Eq. 11-12)
+  SolverKind solver = SolverKind::iterative;            ///< default by measurement, see README "Speed"
   /// weights of the user's terms (Stylizer::add_term) by name; a term not named keeps its weight
   std::map<std::string, Scalar> term_weights;
 };
@@ -11057,10 +11521,10 @@ struct StylizeReport {
 /// @brief The result of a stylization.
 template <class Scalar>
 struct StylizeResult {
-  Positions<Scalar> V;                  ///< #V by 3 new positions (same connectivity)
-  Positions<Scalar> skinned;            ///< #V by 3 skeleton-driven positions v* (Eq. 4)
-  Skeleton<Scalar> deformed_skeleton;   ///< after Eq. 1-2
-  std::vector<Scalar> bone_scale;       ///< per bone |B'|/|B|
+  Positions<Scalar> V;                 ///< #V by 3 new positions (same connectivity)
+  Positions<Scalar> skinned;           ///< #V by 3 skeleton-driven positions v* (Eq. 4)
+  Skeleton<Scalar> deformed_skeleton;  ///< after Eq. 1-2
+  std::vector<Scalar> bone_scale;      ///< per bone |B'|/|B|
   StylizeReport<Scalar> report;
 };
 
@@ -11159,14 +11623,16 @@ class Stylizer {
   void validate_inputs() {
     const char* fn = "stylize";
     if (mesh_.V.rows() == 0 || mesh_.F.rows() == 0)
-      detail::fail(ErrorCode::invalid_mesh, fn, "the mesh is empty (", mesh_.V.rows(), " vertices, ", mesh_.F.rows(), " faces)");
+      detail::fail(ErrorCode::invalid_mesh, fn, "the mesh is empty (", mesh_.V.rows(), " vertices, ", mesh_.F.rows(),
+                   " faces)");
     for (Eigen::Index i = 0; i < mesh_.V.rows(); ++i)
-      if (!mesh_.V.row(i).allFinite()) detail::fail(ErrorCode::invalid_mesh, fn, "vertex ", i, " has a non-finite coordinate");
+      if (!mesh_.V.row(i).allFinite())
+        detail::fail(ErrorCode::invalid_mesh, fn, "vertex ", i, " has a non-finite coordinate");
     for (Eigen::Index f = 0; f < mesh_.F.rows(); ++f)
       for (int k = 0; k < 3; ++k)
         if (mesh_.F(f, k) < 0 || mesh_.F(f, k) >= mesh_.V.rows())
-          detail::fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", mesh_.F(f, k), " but the mesh has ",
-                       mesh_.V.rows(), " vertices");
+          detail::fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", mesh_.F(f, k),
+                       " but the mesh has ", mesh_.V.rows(), " vertices");
     skeleton_.validate();
   }
 
@@ -11174,19 +11640,24 @@ class Stylizer {
     const char* fn = "stylize";
     const Eigen::Index n = mesh_.V.rows();
     if (p.importance.size() && p.importance.size() != n)
-      detail::fail(ErrorCode::invalid_argument, fn, "importance has ", p.importance.size(), " values but the mesh has ", n, " vertices");
+      detail::fail(ErrorCode::invalid_argument, fn, "importance has ", p.importance.size(), " values but the mesh has ",
+                   n, " vertices");
     if (p.head_radius && (!std::isfinite(*p.head_radius) || !(*p.head_radius > 0)))
       detail::fail(ErrorCode::invalid_argument, fn, "head radius r_H must be a number > 0 (got ", *p.head_radius, ")");
     auto check_set = [&](const Emphasis<Scalar>& e, const char* what) {
       if (!std::isfinite(e.factor) || e.factor < 0)
         detail::fail(ErrorCode::invalid_argument, fn, what, " factor must be a number >= 0 (got ", e.factor, ")");
       for (int v : e.vertices)
-        if (v < 0 || v >= n) detail::fail(ErrorCode::invalid_argument, fn, what, " set marks vertex ", v, " but the mesh has ", n, " vertices");
+        if (v < 0 || v >= n)
+          detail::fail(ErrorCode::invalid_argument, fn, what, " set marks vertex ", v, " but the mesh has ", n,
+                       " vertices");
     };
     for (const auto& e : p.stretch) check_set(e, "stretch");
     for (const auto& e : p.enlarge) check_set(e, "enlarge");
     for (const auto& [name, w] : p.term_weights)
-      if (!energy_->term(name)) detail::fail(ErrorCode::invalid_argument, fn, "term_weights names '", name, "', which is no term of the system");
+      if (!energy_->term(name))
+        detail::fail(ErrorCode::invalid_argument, fn, "term_weights names '", name,
+                     "', which is no term of the system");
   }
 
   // ---- the stages of run()
@@ -11222,7 +11693,8 @@ class Stylizer {
     const Eigen::Index n = mesh_.V.rows();
     const auto& hb = bones_[static_cast<std::size_t>(head_bone_)];
     const Vec3<Scalar> o = (deformed.joints[static_cast<std::size_t>(hb.parent)].position +
-                            deformed.joints[static_cast<std::size_t>(hb.child)].position) / Scalar(2);
+                            deformed.joints[static_cast<std::size_t>(hb.child)].position) /
+                           Scalar(2);
     const auto wH = bone_weights_.col(head_bone_);
     Scalar rH = 0;
     if (head_radius) {
@@ -11240,8 +11712,10 @@ class Stylizer {
       for (Eigen::Index i = b; i < e; ++i) {
         const Vec3<Scalar> d = skinned_.row(i).transpose() - o;
         const Scalar len = d.norm();
-        if (wH(i) != Scalar(0) && len > Scalar(0)) head_targets_.row(i) = (o + d * (rH / len)).transpose();
-        else head_targets_.row(i) = skinned_.row(i);
+        if (wH(i) != Scalar(0) && len > Scalar(0))
+          head_targets_.row(i) = (o + d * (rH / len)).transpose();
+        else
+          head_targets_.row(i) = skinned_.row(i);
       }
     });
   }
@@ -11271,7 +11745,8 @@ class Stylizer {
       Scalar* pr = &part[2 * nl * static_cast<std::size_t>(chunk)];
       for (Eigen::Index i = b; i < e; ++i) {
         const Vec3<Scalar> v = skinned_.row(i).transpose();
-        for (int q = limb_entry_offset_[static_cast<std::size_t>(i)]; q < limb_entry_offset_[static_cast<std::size_t>(i) + 1]; ++q) {
+        for (int q = limb_entry_offset_[static_cast<std::size_t>(i)];
+             q < limb_entry_offset_[static_cast<std::size_t>(i) + 1]; ++q) {
           const auto uq = static_cast<std::size_t>(q);
           const std::size_t lb = static_cast<std::size_t>(limb_entry_bone_[uq]);
           Scalar t;
@@ -11306,7 +11781,8 @@ class Stylizer {
           continue;
         }
         Vec3<Scalar> acc = Vec3<Scalar>::Zero();
-        for (int q = limb_entry_offset_[static_cast<std::size_t>(i)]; q < limb_entry_offset_[static_cast<std::size_t>(i) + 1]; ++q) {
+        for (int q = limb_entry_offset_[static_cast<std::size_t>(i)];
+             q < limb_entry_offset_[static_cast<std::size_t>(i) + 1]; ++q) {
           const auto uq = static_cast<std::size_t>(q);
           const std::size_t lb = static_cast<std::size_t>(limb_entry_bone_[uq]);
           const Vec3<Scalar> c = limb_point(lb, limb_entry_t_[uq]);
@@ -11333,29 +11809,34 @@ class Stylizer {
           const Scalar w = bone_weights_(i, b);
           if (w == Scalar(0)) continue;
           const auto& bb = bones_[static_cast<std::size_t>(b)];
-          const auto sp = geometry::closest_point_on_segment(v, skeleton_.joints[static_cast<std::size_t>(bb.parent)].position,
-                                                             skeleton_.joints[static_cast<std::size_t>(bb.child)].position);
+          const auto sp =
+              geometry::closest_point_on_segment(v, skeleton_.joints[static_cast<std::size_t>(bb.parent)].position,
+                                                 skeleton_.joints[static_cast<std::size_t>(bb.child)].position);
           const Scalar radial_scale = b == head_bone_ ? Scalar(1) : def.s_shoulder;  // R_j of Eq. 4
           const Scalar radial = radial_scale * (em.factor * R(static_cast<Eigen::Index>(k), b) + Scalar(1));
-          enlarge_targets_.row(i) += (w * skinned_bone_point<Scalar>(def.deformed.joints[static_cast<std::size_t>(bb.parent)].position,
-                                                                     def.deformed.joints[static_cast<std::size_t>(bb.child)].position, sp.t,
-                                                                     radial, v - sp.point))
-                                         .transpose();
+          enlarge_targets_.row(i) +=
+              (w * skinned_bone_point<Scalar>(def.deformed.joints[static_cast<std::size_t>(bb.parent)].position,
+                                              def.deformed.joints[static_cast<std::size_t>(bb.child)].position, sp.t,
+                                              radial, v - sp.point))
+                  .transpose();
         }
         enlarge_count_(i) += Scalar(1);
       }
     }
     for (Eigen::Index i = 0; i < n; ++i)
-      enlarge_targets_.row(i) = enlarge_count_(i) > 0 ? Eigen::Matrix<Scalar, 1, 3>(enlarge_targets_.row(i) / enlarge_count_(i))
-                                                      : Eigen::Matrix<Scalar, 1, 3>(skinned_.row(i));
+      enlarge_targets_.row(i) = enlarge_count_(i) > 0
+                                    ? Eigen::Matrix<Scalar, 1, 3>(enlarge_targets_.row(i) / enlarge_count_(i))
+                                    : Eigen::Matrix<Scalar, 1, 3>(skinned_.row(i));
   }
 
   /// Eq. 13: the targets, rho_v, the enlarged set and the weights (built-in and user terms).
   void set_energy(const StylizeParams<Scalar>& p) {
     energy_->set_importance(p.importance.size() ? p.importance : ones_);
     energy_->set_targets(skinned_, head_targets_, limb_targets_);
-    if (p.enlarge.empty()) energy_->clear_enlarge();
-    else energy_->set_enlarge(enlarge_count_, enlarge_targets_);
+    if (p.enlarge.empty())
+      energy_->clear_enlarge();
+    else
+      energy_->set_enlarge(enlarge_count_, enlarge_targets_);
     energy_->set_weights(p.weights);
     for (const auto& [name, w] : p.term_weights) energy_->term(name).set_weight(w);
     energy_->system().set_solver(p.solver);
@@ -11367,8 +11848,10 @@ class Stylizer {
     auto& rep = out.report;
     rep.refactorized = sys.needs_factorization();
     if (rep.refactorized) sys.factorize();
-    if (last_solution_.rows() == mesh_.V.rows()) out.V = last_solution_ + (skinned_ - last_skinned_);
-    else out.V = skinned_;
+    if (last_solution_.rows() == mesh_.V.rows())
+      out.V = last_solution_ + (skinned_ - last_skinned_);
+    else
+      out.V = skinned_;
     sys.solve_into(out.V);
     if (!out.V.allFinite()) detail::fail(ErrorCode::solver_failure, "stylize", "the result has non-finite coordinates");
     last_skinned_ = skinned_;
@@ -11400,7 +11883,9 @@ class Stylizer {
       if (l == BoneLabel::hand || l == BoneLabel::feet) limb_bones_.push_back(b);
     }
     if (head_bone_ < 0)
-      detail::fail(ErrorCode::invalid_skeleton, "stylize", "the skeleton has no head bone (no joint labelled head); Eq. 1 measures every proportion in head lengths");
+      detail::fail(
+          ErrorCode::invalid_skeleton, "stylize",
+          "the skeleton has no head bone (no joint labelled head); Eq. 1 measures every proportion in head lengths");
     radial_group[static_cast<std::size_t>(head_bone_)] = 1;
     rest_joint_weights_ = joint_weights(mesh_.V, skeleton_);
     skinning_ = Skinning<Scalar>(mesh_.V, skeleton_, bone_weights_, rest_joint_weights_, radial_group);
@@ -11408,8 +11893,8 @@ class Stylizer {
     precompute_limb_entries();
     ones_ = Vector::Ones(n);
     enlarge_count_ = Vector::Zero(n);
-    energy_ = std::make_unique<SdEnergy<Scalar>>(vertex_adjacency(mesh_.F, mesh_.vertex_count()), Vector(bone_weights_.col(head_bone_)),
-                                                 limb_coefficient_);
+    energy_ = std::make_unique<SdEnergy<Scalar>>(vertex_adjacency(mesh_.F, mesh_.vertex_count()),
+                                                 Vector(bone_weights_.col(head_bone_)), limb_coefficient_);
   }
 
   /// E_fL uses, per limb bone, the vertices with weight >= kActiveWeight: heat weights are nowhere
@@ -11438,7 +11923,8 @@ class Stylizer {
     return limb_point(lb, t);
   }
   Vec3<Scalar> limb_point(std::size_t lb, Scalar t) const {
-    return t <= Scalar(0) ? limb_start_[lb] : (t >= Scalar(1) ? limb_end_[lb] : Vec3<Scalar>(limb_start_[lb] + t * limb_dir_[lb]));
+    return t <= Scalar(0) ? limb_start_[lb]
+                          : (t >= Scalar(1) ? limb_end_[lb] : Vec3<Scalar>(limb_start_[lb] + t * limb_dir_[lb]));
   }
 
   static bool same_sets(const std::vector<Emphasis<Scalar>>& a, const std::vector<Emphasis<Scalar>>& b) {
@@ -11454,20 +11940,20 @@ class Stylizer {
   MeshData<Scalar> mesh_;
   Skeleton<Scalar> skeleton_;
   std::vector<Bone> bones_;
-  Matrix bone_weights_;                  // W, #V by #bones
-  Matrix rest_joint_weights_;            // E of Eq. 5, #V by #bones
+  Matrix bone_weights_;        // W, #V by #bones
+  Matrix rest_joint_weights_;  // E of Eq. 5, #V by #bones
   std::vector<std::string> weight_warnings_;
   double weights_ms_ = 0;
   Eigen::Index head_bone_ = -1;
   std::vector<Eigen::Index> limb_bones_;  // hand and feet bones
-  Skinning<Scalar> skinning_;            // Eq. 4
+  Skinning<Scalar> skinning_;             // Eq. 4
   std::vector<Emphasis<Scalar>> stretch_cache_;
   std::unique_ptr<SdEnergy<Scalar>> energy_;  // Eq. 13
   Vector ones_;
   // E_fL's limb entries (CSR per vertex): the limb bones with weight >= kActiveWeight, their weights
   std::vector<int> limb_entry_offset_, limb_entry_bone_;
   std::vector<Scalar> limb_entry_weight_;
-  Vector limb_coefficient_;              // per vertex, the sum of its limb entries' weights
+  Vector limb_coefficient_;  // per vertex, the sum of its limb entries' weights
   // per run (kept: fresh memory is slow to touch)
   std::vector<Vec3<Scalar>> limb_start_, limb_end_, limb_dir_;
   std::vector<Scalar> limb_inv_length2_, limb_radius_;
@@ -11481,7 +11967,8 @@ class Stylizer {
 /// @tparam M any adapted mesh type (see mesh/traits.hpp)
 /// @throws chibi::InvalidInput for invalid mesh, skeleton or parameters; chibi::SolverError.
 template <class M, class Scalar>
-StylizeResult<Scalar> stylize(const M& mesh, const Skeleton<Scalar>& skeleton, const StylizeParams<Scalar>& params = {}) {
+StylizeResult<Scalar> stylize(const M& mesh, const Skeleton<Scalar>& skeleton,
+                              const StylizeParams<Scalar>& params = {}) {
   Stylizer<Scalar> s(to_mesh_data<Scalar>(mesh), skeleton);
   return s.run(params);
 }

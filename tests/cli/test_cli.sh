@@ -114,7 +114,27 @@ expect_error "bad stretch file" "not a vertex index" y.obj sh -c "printf '3\n-1\
 expect_error "bad skeleton" "skeleton" y.obj sh -c "printf 'joint a 0 0 0 - -\n' >one.skel; \"$chibify\" --sample human -o y.obj --skeleton one.skel"
 expect_error "unknown extension" "extension" y.xyz "$chibify" --sample human -o y.xyz
 expect_error "bad up axis" "--up" y.obj "$chibify" --sample human -o y.obj --up w
-"$chibify" --help >help.txt; check "help: exit 0 and lists the flags" "[ \$? -eq 0 ] && grep -q -- --head-ratio help.txt"
+expect_error "bad threads" "--threads" y.obj "$chibify" --sample human -o y.obj --threads -1
+expect_error "bad preview size" "--preview-size" y.obj "$chibify" --sample human -o y.obj --preview-size 10x10
+# errors found after the work is done still leave no output at all
+expect_error "unknown preview bone" "--preview-weights" y.obj "$chibify" --sample human -o y.obj --preview y.png \
+  --save-skeleton y.skel --report y.json --preview-weights no_such_joint
+check "unknown preview bone: no file written" "[ ! -e y.png ] && [ ! -e y.skel ] && [ ! -e y.json ]"
+expect_error "report folder missing" "no_such_dir" y.obj "$chibify" --sample human -o y.obj --report no_such_dir/y.json
+expect_error "two outputs, one file" "-o and --save-input" y.obj "$chibify" --sample human -o y.obj --save-input y.obj
+
+# 5. usage: --help on stdout with exit 0; no arguments at all: the usage on stderr, exit 2
+"$chibify" --help >help.txt 2>err.txt; rc=$?
+check "help: exit 0 and lists the flags" "[ $rc -eq 0 ] && grep -q -- --head-ratio help.txt && grep -q -- --threads help.txt"
+check "help: nothing on stderr" "[ ! -s err.txt ]"
+"$chibify" >out.txt 2>err.txt; rc=$?
+check "no arguments: exit 2 (got $rc)" "[ $rc -eq 2 ]"
+check "no arguments: the usage on stderr, nothing on stdout" "cmp -s err.txt help.txt && [ ! -s out.txt ]"
+
+# 6. --threads: the result does not depend on it
+"$chibify" --sample quadruped -o q1.obj --threads 1 --quiet && "$chibify" --sample quadruped -o q2.obj --threads 2 --quiet
+rc=$?
+check "threads: exit 0 and the same mesh on 1 and 2 threads" "[ $rc -eq 0 ] && cmp -s q1.obj q2.obj && cmp -s q1.obj quadruped.obj"
 
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -53,7 +53,8 @@ double winding(const chibi::MeshData<T>& m, const V3& q) {
 chibi::MeshData<double> box(const V3& lo, const V3& hi) {
   chibi::MeshData<double> m;
   m.V.resize(8, 3);
-  for (int i = 0; i < 8; ++i) m.V.row(i) << (i & 1 ? hi.x() : lo.x()), (i & 2 ? hi.y() : lo.y()), (i & 4 ? hi.z() : lo.z());
+  for (int i = 0; i < 8; ++i)
+    m.V.row(i) << (i & 1 ? hi.x() : lo.x()), (i & 2 ? hi.y() : lo.y()), (i & 4 ? hi.z() : lo.z());
   const int f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
                         {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
   m.F.resize(12, 3);
@@ -70,7 +71,8 @@ chibi::MeshData<double> sphere(const V3& c, double r, int n = 16) {
   for (int i = 1; i < rings; ++i)
     for (int j = 0; j < segs; ++j) {
       const double th = kPi * i / rings, ph = 2 * kPi * j / segs;
-      m.V.row(1 + (i - 1) * segs + j) = (c + r * V3(std::sin(th) * std::cos(ph), std::cos(th), std::sin(th) * std::sin(ph))).transpose();
+      m.V.row(1 + (i - 1) * segs + j) =
+          (c + r * V3(std::sin(th) * std::cos(ph), std::cos(th), std::sin(th) * std::sin(ph))).transpose();
     }
   const int south = 1 + (rings - 1) * segs;
   m.V.row(south) = (c - V3(0, r, 0)).transpose();
@@ -82,7 +84,8 @@ chibi::MeshData<double> sphere(const V3& c, double r, int n = 16) {
       F.push_back({a, b, d});
       F.push_back({a, d, cc});
     }
-  for (int j = 0; j < segs; ++j) F.push_back({south, 1 + (rings - 2) * segs + j, 1 + (rings - 2) * segs + (j + 1) % segs});
+  for (int j = 0; j < segs; ++j)
+    F.push_back({south, 1 + (rings - 2) * segs + j, 1 + (rings - 2) * segs + (j + 1) % segs});
   m.F.resize(static_cast<Eigen::Index>(F.size()), 3);
   for (std::size_t i = 0; i < F.size(); ++i) m.F.row(static_cast<Eigen::Index>(i)) << F[i][0], F[i][1], F[i][2];
   return m;
@@ -285,10 +288,12 @@ TEST_CASE("embed: invalid input is rejected with a message that names it") {
   const auto m = box(V3(0, 0, 0), V3(1, 2, 1));
   chibi::EmbedOptions<double> o;
   o.resolution = 8;
-  CHECK_THROWS_WITH_AS(chibi::embed(m, chibi::TemplateKind::human, o), doctest::Contains("resolution"), chibi::InvalidInput);
+  CHECK_THROWS_WITH_AS(chibi::embed(m, chibi::TemplateKind::human, o), doctest::Contains("resolution"),
+                       chibi::InvalidInput);
   o = {};
   o.front = chibi::Axis::neg_y;
-  CHECK_THROWS_WITH_AS(chibi::embed(m, chibi::TemplateKind::human, o), doctest::Contains("perpendicular"), chibi::InvalidInput);
+  CHECK_THROWS_WITH_AS(chibi::embed(m, chibi::TemplateKind::human, o), doctest::Contains("perpendicular"),
+                       chibi::InvalidInput);
   o = {};
   o.hints["toe_l"] = Eigen::Vector3d(0, 0, 0);
   CHECK_THROWS_WITH_AS(chibi::embed(m, chibi::TemplateKind::human, o), doctest::Contains("toe_l"), chibi::InvalidInput);
@@ -342,8 +347,8 @@ TEST_CASE("embed: human samples, 20+ variants: mean joint error < 3% of the heig
     accumulate(acc, r.skeleton, s.skeleton, p.height, v);
     ++v;
   }
-  MESSAGE("human samples: " << acc.variants << " variants, mean error " << 100 * acc.sum / acc.count << "% of the height, worst "
-                            << 100 * acc.worst << "% (" << acc.worst_name << ")");
+  MESSAGE("human samples: " << acc.variants << " variants, mean error " << 100 * acc.sum / acc.count
+                            << "% of the height, worst " << 100 * acc.worst << "% (" << acc.worst_name << ")");
   CHECK(acc.variants >= 20);
   CHECK(acc.sum / acc.count < 0.03);
   CHECK(acc.worst < 0.08);
@@ -368,8 +373,8 @@ TEST_CASE("embed: quadruped samples, 20+ variants: mean joint error < 3% of the 
     if (r.skeleton.joint_count() == s.skeleton.joint_count()) accumulate(acc, r.skeleton, s.skeleton, p.height, v);
     ++v;
   }
-  MESSAGE("quadruped samples: " << acc.variants << " variants, mean error " << 100 * acc.sum / acc.count << "% of the height, worst "
-                                << 100 * acc.worst << "% (" << acc.worst_name << ")");
+  MESSAGE("quadruped samples: " << acc.variants << " variants, mean error " << 100 * acc.sum / acc.count
+                                << "% of the height, worst " << 100 * acc.worst << "% (" << acc.worst_name << ")");
   CHECK(acc.variants >= 20);
   CHECK(acc.sum / acc.count < 0.03);
   CHECK(acc.worst < 0.08);
@@ -385,7 +390,8 @@ TEST_CASE_TEMPLATE("embed: float and double give the same skeleton", T, float, d
   const auto rd = chibi::embed(sd.mesh);
   check_structure(r.skeleton, chibi::human_template<double>());
   for (std::size_t j = 0; j < r.skeleton.joints.size(); ++j)
-    CHECK((r.skeleton.joints[j].position.template cast<double>() - rd.skeleton.joints[j].position).norm() < 0.02 * p.height);
+    CHECK((r.skeleton.joints[j].position.template cast<double>() - rd.skeleton.joints[j].position).norm() <
+          0.02 * p.height);
 }
 
 TEST_CASE("embed: any up axis; a given front; hints are kept; the tail can be turned off") {
@@ -406,7 +412,8 @@ TEST_CASE("embed: any up axis; a given front; hints are kept; the tail can be tu
   const auto r = chibi::embed(rot, chibi::TemplateKind::quadruped, o);
   CHECK(r.front.isApprox(V3(0, 1, 0)));
   CHECK(r.left.isApprox(R * V3(1, 0, 0)));
-  for (const auto& j : ref.skeleton.joints) CHECK((jpos(r.skeleton, j.name) - R * j.position).norm() < 0.03 * qp.height);
+  for (const auto& j : ref.skeleton.joints)
+    CHECK((jpos(r.skeleton, j.name) - R * j.position).norm() < 0.03 * qp.height);
   // given front, hints, no tail
   o.front = chibi::Axis::pos_y;
   o.tail = chibi::TailMode::off;
@@ -453,8 +460,9 @@ TEST_CASE("embed: hints find hands lying against the body and decide left and ri
   }
   Accuracy acc;
   accumulate(acc, r.skeleton, s.skeleton, p.height, 0);
-  MESSAGE("arms against the body, with wrist hints: mean error " << 100 * acc.sum / acc.count << "% of the height, worst "
-                                                                  << 100 * acc.worst << "% (" << acc.worst_name << ")");
+  MESSAGE("arms against the body, with wrist hints: mean error "
+          << 100 * acc.sum / acc.count << "% of the height, worst " << 100 * acc.worst << "% (" << acc.worst_name
+          << ")");
   CHECK(acc.sum / acc.count < 0.05);
   // hints with the sides the other way round: the character is taken to face -z
   chibi::EmbedOptions<double> sw;
@@ -473,8 +481,8 @@ namespace {
 struct RealCase {
   const char* file;
   chibi::TemplateKind kind;
-  V3 front;         // the way the character faces (known)
-  bool symmetric;   // modelled mirror-symmetric (the test checks this itself, see mirror_fraction)
+  V3 front;        // the way the character faces (known)
+  bool symmetric;  // modelled mirror-symmetric (the test checks this itself, see mirror_fraction)
 };
 
 /// Fraction of (sampled) vertices whose mirror image about the plane x . n = d lies within 1.5%
@@ -487,7 +495,9 @@ double mirror_fraction(const chibi::MeshData<double>& m, const V3& n, double d, 
     const V3 q = p - 2.0 * (p.dot(n) - d) * n;
     double best = 1e300;
     for (Eigen::Index f = 0; f < m.F.rows() && best > 0.015 * H; ++f)
-      best = std::min(best, chibi_test::point_triangle_distance(q, m.V.row(m.F(f, 0)).transpose(), m.V.row(m.F(f, 1)).transpose(), m.V.row(m.F(f, 2)).transpose()));
+      best = std::min(
+          best, chibi_test::point_triangle_distance(q, m.V.row(m.F(f, 0)).transpose(), m.V.row(m.F(f, 1)).transpose(),
+                                                    m.V.row(m.F(f, 2)).transpose()));
     hit += best <= 0.015 * H ? 1 : 0;
     ++all;
   }
@@ -507,7 +517,7 @@ void check_real(const RealCase& c) {
   const auto& s = r.skeleton;
   CHECK(r.chosen == c.kind);
   check_structure(s, c.kind == chibi::TemplateKind::human ? chibi::human_template<double>()
-                                                         : chibi::quadruped_template<double>(s.find("tail") >= 0));
+                                                          : chibi::quadruped_template<double>(s.find("tail") >= 0));
   // the front is found, left = up x front
   CHECK(r.front.isApprox(c.front, 1e-9));
   const V3 left = V3(0, 1, 0).cross(c.front);
@@ -552,8 +562,10 @@ void check_real(const RealCase& c) {
     // the head in front of the body; all four feet reach the ground
     CHECK((head - jpos(s, "chest")).dot(c.front) > 0);
     CHECK((jpos(s, "chest") - jpos(s, "pelvis")).dot(c.front) > 0);
-    for (const char* f : {"forefoot_l", "forefoot_r", "hindfoot_l", "hindfoot_r"}) CHECK(jpos(s, f).y() - ymin < 0.1 * H);
-    const double low = std::min({jpos(s, "forefoot_l").y(), jpos(s, "forefoot_r").y(), jpos(s, "hindfoot_l").y(), jpos(s, "hindfoot_r").y()});
+    for (const char* f : {"forefoot_l", "forefoot_r", "hindfoot_l", "hindfoot_r"})
+      CHECK(jpos(s, f).y() - ymin < 0.1 * H);
+    const double low = std::min(
+        {jpos(s, "forefoot_l").y(), jpos(s, "forefoot_r").y(), jpos(s, "hindfoot_l").y(), jpos(s, "hindfoot_r").y()});
     CHECK(low - ymin < 0.06 * H);
   }
 }
@@ -597,7 +609,8 @@ TEST_CASE("embed: holes and extra pieces do not matter (homer with the scalp and
   m.V << closed.V, extra.V;
   m.F.resize(static_cast<Eigen::Index>(keep.size()) + 12, 3);
   for (std::size_t i = 0; i < keep.size(); ++i) m.F.row(static_cast<Eigen::Index>(i)) = closed.F.row(keep[i]);
-  for (int f = 0; f < 12; ++f) m.F.row(static_cast<Eigen::Index>(keep.size()) + f) = extra.F.row(f).array() + static_cast<int>(closed.V.rows());
+  for (int f = 0; f < 12; ++f)
+    m.F.row(static_cast<Eigen::Index>(keep.size()) + f) = extra.F.row(f).array() + static_cast<int>(closed.V.rows());
   REQUIRE(m.F.rows() < closed.F.rows());
   const auto r = chibi::embed(m);
   INFO(chibi::embed_report(r));
@@ -630,7 +643,10 @@ TEST_CASE("embed: the elephant's skeleton agrees with its reference skeleton (el
   std::string line;
   int part = 0;
   while (std::getline(in, line)) {
-    if (line.rfind("#", 0) == 0) { ++part; continue; }
+    if (line.rfind("#", 0) == 0) {
+      ++part;
+      continue;
+    }
     std::istringstream ss(line);
     if (part == 0) {
       int i;

@@ -51,7 +51,8 @@ TEST_CASE_TEMPLATE("targets + umbrella Laplacian: solve equals the dense normal 
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic> L = Eigen::MatrixXd::Identity(n, n);
     for (Eigen::Index i = 0; i < n; ++i)
       for (int j : adj[std::size_t(i)]) L(i, j) = -1.0 / double(adj[std::size_t(i)].size());
-    Eigen::MatrixXd A = Eigen::MatrixXd(c.template cast<double>().asDiagonal()) + 10 * L.transpose() * rho.template cast<double>().asDiagonal() * L;
+    Eigen::MatrixXd A = Eigen::MatrixXd(c.template cast<double>().asDiagonal()) +
+                        10 * L.transpose() * rho.template cast<double>().asDiagonal() * L;
     Eigen::MatrixXd b = c.template cast<double>().asDiagonal() * tgt.template cast<double>();
     Eigen::MatrixXd ref = A.ldlt().solve(b);
     CHECK((X.template cast<double>() - ref).norm() < (std::is_same_v<T, double> ? 1e-8 : 1e-3));
@@ -63,7 +64,8 @@ TEST_CASE_TEMPLATE("targets + umbrella Laplacian: solve equals the dense normal 
   }
 }
 
-TEST_CASE_TEMPLATE("the three forms of a term agree: triplets, dense reference L^T R L, matrix-free product", T, float, double) {
+TEST_CASE_TEMPLATE("the three forms of a term agree: triplets, dense reference L^T R L, matrix-free product", T, float,
+                   double) {
   // an irregular mesh: the octahedron with one face split, so degrees differ
   auto m = octahedron();
   m.V.conservativeResize(7, 3);
@@ -161,7 +163,8 @@ TEST_CASE("an unanchored system is refused, not silently solved") {
   sys2.add("s", 1, std::make_shared<UmbrellaLaplacian<double>>(vertex_adjacency(two.F, 12), Eigen::VectorXd::Ones(12)));
   CHECK_THROWS_WITH(sys2.solve(), doctest::Contains("unknown 6 belongs to a group with no target term"));
   CHECK_THROWS_AS(sys2.add("bad", -1, std::make_shared<PullOne>(0, Vec3<double>(0, 0, 0))), InvalidInput);
-  CHECK_THROWS_AS(WeightedTargets<double>(Eigen::VectorXd::Constant(2, -1), Positions<double>::Zero(2, 3)), InvalidInput);
+  CHECK_THROWS_AS(WeightedTargets<double>(Eigen::VectorXd::Constant(2, -1), Positions<double>::Zero(2, 3)),
+                  InvalidInput);
 }
 
 namespace {
@@ -200,7 +203,8 @@ MeshData<double> strip_and_pieces(int len) {
     m.F.row(f++) << 2 * i, 2 * i + 2, 2 * i + 1;
     m.F.row(f++) << 2 * i + 1, 2 * i + 2, 2 * i + 3;
   }
-  for (int i = 0; i + 2 < len && f < m.F.rows() - 1; i += 3) m.F.row(f++) << 2 * i, 2 * i + 4, 2 * i + 3;  // extra fan edges
+  for (int i = 0; i + 2 < len && f < m.F.rows() - 1; i += 3)
+    m.F.row(f++) << 2 * i, 2 * i + 4, 2 * i + 3;  // extra fan edges
   m.F.conservativeResize(f + 1, 3);
   m.F.row(f) << t0, t0 + 1, t0 + 2;
   return m;
@@ -248,8 +252,10 @@ TEST_CASE("the fused one-ring solver: same answer on one or two threads, as the 
     EnergySystem<double> sys(n, k == 2 ? SolverKind::direct : SolverKind::iterative);
     sys.iterative.tolerance = 1e-10;
     sys.add("t", 1, targets);
-    if (k == 1) sys.add("s", 10, std::make_shared<OpaqueUmbrella>(umb));
-    else sys.add("s", 10, umb);
+    if (k == 1)
+      sys.add("s", 10, std::make_shared<OpaqueUmbrella>(umb));
+    else
+      sys.add("s", 10, umb);
     sol[k] = sys.solve();
     // warm start in place from the answer: no iteration needed
     if (k == 0) {

@@ -25,7 +25,8 @@ TEST_CASE("union-find: sets match a brute-force labelling, roots are the smalles
     const int a = int(rng() % n), b = int(rng() % n);
     const bool fresh = label[std::size_t(a)] != label[std::size_t(b)];
     CHECK(sets.unite(a, b) == fresh);
-    const int from = std::max(label[std::size_t(a)], label[std::size_t(b)]), to = std::min(label[std::size_t(a)], label[std::size_t(b)]);
+    const int from = std::max(label[std::size_t(a)], label[std::size_t(b)]),
+              to = std::min(label[std::size_t(a)], label[std::size_t(b)]);
     for (auto& l : label)
       if (l == from) l = to;
   }
@@ -53,14 +54,20 @@ TEST_CASE("parallel_chunks: fixed chunks, the same sums on 1 to 4 threads, every
         },
         0, threads);
     for (const auto& s : seen) REQUIRE(s == 1);
-    if (first.empty()) first = part;
-    else CHECK(part == first);  // bit for bit
+    if (first.empty())
+      first = part;
+    else
+      CHECK(part == first);  // bit for bit
   }
 }
 
 TEST_CASE("parallel_chunks rethrows the first exception; the thread policy follows set_thread_count") {
   CHECK_THROWS_AS(geometry::parallel_chunks(
-                      1000, 8, [](int c, std::ptrdiff_t, std::ptrdiff_t) { if (c == 5) throw std::runtime_error("chunk 5"); }, 0, 2),
+                      1000, 8,
+                      [](int c, std::ptrdiff_t, std::ptrdiff_t) {
+                        if (c == 5) throw std::runtime_error("chunk 5");
+                      },
+                      0, 2),
                   std::runtime_error);
   CHECK(thread_count(3) == 3);
   set_thread_count(1);

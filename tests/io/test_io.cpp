@@ -176,7 +176,8 @@ TEST_CASE("OBJ with groups, materials, comments and polygons round-trips in orde
     for (int k = 0; k < 3; ++k) CHECK(poly.count(m.F(t, k)) == 1);
   }
   // the pentagon: negative indices resolved against the 6 vertices before it
-  const std::vector<int> pent(m.corner_vertex.begin() + m.polygon_start[2], m.corner_vertex.begin() + m.polygon_start[3]);
+  const std::vector<int> pent(m.corner_vertex.begin() + m.polygon_start[2],
+                              m.corner_vertex.begin() + m.polygon_start[3]);
   CHECK(pent == std::vector<int>{0, 1, 2, 4, 3});
   // corners without vt / vn are -1
   REQUIRE(m.corner_uv.size() == m.corner_vertex.size());
@@ -295,7 +296,8 @@ TEST_CASE("OBJ: changing positions changes only the moved v lines and the vn lin
                           p3 = P.row(id(i, j + 1) - 1);
     const Eigen::Vector3d d1 = p2 - p0, d2 = p3 - p1;
     return Eigen::Vector3d(d1.y() * d2.z() - d1.z() * d2.y(), d1.z() * d2.x() - d1.x() * d2.z(),
-                           d1.x() * d2.y() - d1.y() * d2.x()) * 0.5;
+                           d1.x() * d2.y() - d1.y() * d2.x()) *
+           0.5;
   };
   for (int v = 0; v < 9; ++v) {
     Eigen::Vector3d s = Eigen::Vector3d::Zero();
@@ -349,13 +351,14 @@ TEST_CASE_TEMPLATE("write_mesh with new positions takes float and double", T, fl
 }
 
 TEST_CASE("the real characters round-trip losslessly (same bytes, same parsed content)") {
-  const std::vector<std::string> names = {"armadillo.obj", "camel_b.obj", "cheburashka.obj", "cow.obj",
-                                          "decimated-knight.off", "elephant.obj", "homer.obj", "spot.obj"};
+  const std::vector<std::string> names = {"armadillo.obj",        "camel_b.obj",  "cheburashka.obj", "cow.obj",
+                                          "decimated-knight.off", "elephant.obj", "homer.obj",       "spot.obj"};
   // vertex and face counts from SOURCES.md
   const std::map<std::string, std::pair<int, int>> counts = {
-      {"armadillo.obj", {43243, 86482}}, {"camel_b.obj", {2032, 3576}},  {"cheburashka.obj", {6669, 13334}},
-      {"cow.obj", {2903, 5804}},         {"decimated-knight.off", {502, 1000}}, {"elephant.obj", {6034, 12064}},
-      {"homer.obj", {6002, 12000}},      {"spot.obj", {2930, 5856}}};
+      {"armadillo.obj", {43243, 86482}},     {"camel_b.obj", {2032, 3576}},
+      {"cheburashka.obj", {6669, 13334}},    {"cow.obj", {2903, 5804}},
+      {"decimated-knight.off", {502, 1000}}, {"elephant.obj", {6034, 12064}},
+      {"homer.obj", {6002, 12000}},          {"spot.obj", {2930, 5856}}};
   const auto dir = chibi_test::temp_dir("io_real");
   for (const auto& name : names) {
     CAPTURE(name);
@@ -420,8 +423,10 @@ TEST_CASE("spot.obj has UV seams and camel_b.obj has UVs; both survive a positio
     std::size_t v_changed = 0;
     for (std::size_t i = 0; i < a.size(); ++i) {
       const std::string k = keyword(a[i]);
-      if (k == "v") v_changed += a[i] != b[i];
-      else CHECK(a[i] == b[i]);
+      if (k == "v")
+        v_changed += a[i] != b[i];
+      else
+        CHECK(a[i] == b[i]);
     }
     const MeshFile r = chibi::io::read_mesh(dir / "out.obj");
     CHECK(same_bits(r.V, P));
@@ -615,9 +620,10 @@ TEST_CASE("PLY ascii, binary little and big endian round-trip with extra propert
 }
 
 TEST_CASE("PLY: double positions, normals and new positions") {
-  std::string s = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty double x\nproperty double y\n"
-                  "property double z\nproperty float nx\nproperty float ny\nproperty float nz\n"
-                  "element face 1\nproperty list uchar uint vertex_index\nend_header\n";
+  std::string s =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty double x\nproperty double y\n"
+      "property double z\nproperty float nx\nproperty float ny\nproperty float nz\n"
+      "element face 1\nproperty list uchar uint vertex_index\nend_header\n";
   const double V[3][3] = {{0.1, 0.2, 0.3}, {1.0 / 3.0, 0, 0}, {0, 2.0 / 3.0, 1e-300}};
   for (const auto& v : V) {
     for (double x : v) put(s, x, false);
@@ -723,11 +729,12 @@ TEST_CASE("STL binary and ascii round-trip; duplicate positions are welded") {
   // new positions: facet normals of moved triangles are recomputed
   chibi::Positions<double> P = b.V;
   P.col(0) *= 2.0;
-  const MeshFile moved = chibi::io::read_stl_string(chibi::io::write_stl_string(chibi::io::with_positions(b, P)), "m.stl");
+  const MeshFile moved =
+      chibi::io::read_stl_string(chibi::io::write_stl_string(chibi::io::with_positions(b, P)), "m.stl");
   CHECK(moved.V.rows() == 4);
-  CHECK(moved.stl.facet_normals.row(0).isZero(0));                                    // zero: "none", stays
-  CHECK(moved.stl.facet_normals(1, 1) == doctest::Approx(-1.0));                      // moved: recomputed
-  CHECK(moved.stl.facet_normals(2, 2) == 2.0);                                        // not moved: kept
+  CHECK(moved.stl.facet_normals.row(0).isZero(0));                                   // zero: "none", stays
+  CHECK(moved.stl.facet_normals(1, 1) == doctest::Approx(-1.0));                     // moved: recomputed
+  CHECK(moved.stl.facet_normals(2, 2) == 2.0);                                       // not moved: kept
   CHECK(moved.stl.facet_normals(3, 0) == doctest::Approx(1.0 / 3.0).epsilon(1e-6));  // (1,2,2)/3
   CHECK(moved.stl.facet_normals(3, 1) == doctest::Approx(2.0 / 3.0).epsilon(1e-6));
 }
@@ -757,7 +764,8 @@ TEST_CASE("cross-format: OBJ -> PLY -> OBJ keeps the geometry; every format hold
   REQUIRE(s.F.rows() == m.F.rows());
   for (Eigen::Index t = 0; t < m.F.rows(); ++t)
     for (int c = 0; c < 3; ++c)
-      for (int k = 0; k < 3; ++k) CHECK(s.V(s.F(t, c), k) == static_cast<double>(static_cast<float>(m.V(m.F(t, c), k))));
+      for (int k = 0; k < 3; ++k)
+        CHECK(s.V(s.F(t, c), k) == static_cast<double>(static_cast<float>(m.V(m.F(t, c), k))));
   CHECK(s.V.rows() == 6);
 
   CHIBI_REQUIRE_MESH(spot, "spot.obj");
@@ -856,8 +864,10 @@ TEST_CASE("write_mesh with new positions writes what with_positions gives, in ev
   const auto dir = chibi_test::temp_dir("io_newpos");
   std::vector<std::pair<std::string, MeshFile>> files;
   files.emplace_back(".obj", chibi::io::read_obj_string(kRichObj, "rich.obj"));
-  files.emplace_back(".off", chibi::io::read_off_string("NOFF\n4 2 0\n0 0 0 0 0 1\n1 0 0 0 0 1\n1 1 0 0 0 1\n0 1 0 0 0 1\n"
-                                                        "3 0 1 2\n3 0 2 3\n", "n.off"));
+  files.emplace_back(".off",
+                     chibi::io::read_off_string("NOFF\n4 2 0\n0 0 0 0 0 1\n1 0 0 0 0 1\n1 1 0 0 0 1\n0 1 0 0 0 1\n"
+                                                "3 0 1 2\n3 0 2 3\n",
+                                                "n.off"));
   files.emplace_back(".ply", chibi::io::read_ply_string(ply_file("binary_big_endian"), "c.ply"));
   files.emplace_back(".stl", chibi::io::read_stl_string(stl_binary(), "t.stl"));
   for (const auto& [ext, m] : files) {

@@ -77,8 +77,8 @@ TEST_CASE("OBJ: face indices out of range") {
                {"face 2 corner 3 references vertex 7 but the file has 4 vertices (bad.obj line 7)"});
   expect_error(obj, kTriObj + "f 1 0 3\n", {"face 1 corner 2 references vertex 0", "indices start at 1", "line 5"});
   expect_error(obj, kTriObj + "f 1 2 -5\n", {"face 1 corner 3 references vertex -5 (relative)", "only 4", "line 5"});
-  expect_error(obj, kTriObj + "vt 0 0\nf 1/1 2/2 3/3\n", {"face 1 corner 2 references texture coordinate 2",
-                                                          "the file has 1 texture coordinates", "line 6"});
+  expect_error(obj, kTriObj + "vt 0 0\nf 1/1 2/2 3/3\n",
+               {"face 1 corner 2 references texture coordinate 2", "the file has 1 texture coordinates", "line 6"});
   expect_error(obj, kTriObj + "vn 0 0 1\nf 1//1 2//1 3//-2\n", {"normal -2 (relative)", "line 6"});
   expect_error(obj, kTriObj + "f 1 2 99999999999999999999\n", {"face 1 corner 3", "out of range", "line 5"});
   // forward references are fine when the vertex exists by the end of the file
@@ -179,9 +179,11 @@ TEST_CASE("PLY: header errors") {
   expect_error(ply, "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\n", {"missing 'end_header'"});
   expect_error(ply, "ply\nformat ascii 1.0\nelement vertex 1\nproperty float128 x\nend_header\n",
                {"unknown property type 'float128'", "header line 4"});
-  expect_error(ply, "ply\nformat ascii 1.0\nelement face 1\nproperty list float int vertex_indices\nend_header\n3 0 1 2\n",
+  expect_error(ply,
+               "ply\nformat ascii 1.0\nelement face 1\nproperty list float int vertex_indices\nend_header\n3 0 1 2\n",
                {"count type of a list must be an integer", "header line 4"});
-  expect_error(ply, "ply\nformat ascii 2.0\nwhatever\nend_header\n", {"unknown header keyword 'whatever'", "header line 3"});
+  expect_error(ply, "ply\nformat ascii 2.0\nwhatever\nend_header\n",
+               {"unknown header keyword 'whatever'", "header line 3"});
   expect_error(ply, "ply\nformat utf8 1.0\nend_header\n", {"unknown format 'utf8'", "header line 2"});
   expect_error(ply, "ply\nproperty float x\nend_header\n", {"a property before any element", "header line 2"});
   expect_error(ply, "ply\nelement vertex 0\nend_header\n", {"missing 'format'"});
@@ -189,7 +191,8 @@ TEST_CASE("PLY: header errors") {
   expect_error(ply, "", {"not a PLY file"});
   expect_error(ply, "ply\nformat ascii 1.0\nelement vertex 1\nproperty float y\nproperty float z\nend_header\n0 0\n",
                {"no scalar property 'x'"});
-  expect_error(ply, "ply\nformat ascii 1.0\nelement face 1\nproperty list uchar float vertex_indices\nend_header\n3 0 1 2\n",
+  expect_error(ply,
+               "ply\nformat ascii 1.0\nelement face 1\nproperty list uchar float vertex_indices\nend_header\n3 0 1 2\n",
                {"must hold integers"});
   std::string garbage = "ply\nformat binary_little_endian 1.0\nelement vertex 3\n";
   garbage += std::string("\x01\x02\x03\x00\xff", 5);
@@ -199,8 +202,7 @@ TEST_CASE("PLY: header errors") {
 TEST_CASE("PLY: absurd counts are refused before allocating") {
   expect_error(ply, ply_header("binary_little_endian", 2000000000, 0) + std::string(100, '\0'),
                {"element 'vertex' declares 2000000000 records", "100 bytes"});
-  expect_error(ply, ply_header("ascii", 1000000000, 1) + "0 0 0\n",
-               {"element 'vertex' declares 1000000000 records"});
+  expect_error(ply, ply_header("ascii", 1000000000, 1) + "0 0 0\n", {"element 'vertex' declares 1000000000 records"});
   expect_error(ply, ply_header("binary_big_endian", 3, 2000000000) + std::string(36, '\0'),
                {"element 'face' declares 2000000000 records"});
   expect_error(ply, "ply\nformat ascii 1.0\nelement vertex 99999999999999999999\nend_header\n", {"expected 'element"});
@@ -211,14 +213,16 @@ TEST_CASE("PLY: truncated and wrong data") {
   CHECK(ply(good).F.rows() == 1);
   expect_error(ply, good.substr(0, good.size() - 3),
                {"element 'face' record 0 property 'vertex_indices'", "a list of 3 int needs 12 bytes"});
-  expect_error(ply, ply_tri_binary(3), {"element 'face' record 0 property 'vertex_indices'",
-                                        "face 0 corner 2 references vertex 3 but the file has 3 vertices", "byte offset"});
+  expect_error(ply, ply_tri_binary(3),
+               {"element 'face' record 0 property 'vertex_indices'",
+                "face 0 corner 2 references vertex 3 but the file has 3 vertices", "byte offset"});
   expect_error(ply, ply_tri_binary(-1), {"face 0 corner 2 references vertex -1"});
   expect_error(ply, ply_tri_binary(2, std::numeric_limits<float>::quiet_NaN()),
                {"element 'vertex' record 0 property 'x'", "non-finite", "byte offset"});
   expect_error(ply, good + "xyz", {"3 bytes of unexpected data after the last element", "byte offset"});
   const std::string ascii = ply_header("ascii", 3, 1);
-  expect_error(ply, ascii + "0 0 0\n1 0 0\n0 1 0\n3 0 1\n", {"record 0 property 'vertex_indices'", "the file ends", "line"});
+  expect_error(ply, ascii + "0 0 0\n1 0 0\n0 1 0\n3 0 1\n",
+               {"record 0 property 'vertex_indices'", "the file ends", "line"});
   expect_error(ply, ascii + "0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n",
                {"face 0 corner 2 references vertex 7 but the file has 3 vertices", "bad.ply line 13"});
   expect_error(ply, ascii + "0 0 0\n1 0 0\n0 1 0\n2 0 1\n", {"face 0 has 2 vertices (at least 3 needed)", "line 13"});
@@ -240,7 +244,8 @@ TEST_CASE("STL: truncated, trailing and malformed") {
     put(bin, std::uint16_t{0});
   }
   CHECK(stl(bin).F.rows() == 2);
-  expect_error(stl, bin.substr(0, bin.size() - 1), {"declares 2 triangles (184 bytes) but the file has 183", "truncated"});
+  expect_error(stl, bin.substr(0, bin.size() - 1),
+               {"declares 2 triangles (184 bytes) but the file has 183", "truncated"});
   expect_error(stl, bin + "x", {"trailing data"});
   expect_error(stl, std::string(50, 'x'), {"too short for a binary STL"});
   std::string bad_count = bin;
@@ -261,26 +266,31 @@ TEST_CASE("STL: truncated, trailing and malformed") {
   expect_error(stl, "solid s\n" + facet, {"without 'endsolid'", "truncated", "bad.stl line 9"});
   expect_error(stl, "solid s\nfacet normal 0 0 1\n outer loop\n  vertex 0 0 0\n  vertex 1 0 0\n",
                {"the file ends inside a facet's loop", "expected 'vertex'"});
-  expect_error(stl, "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nvertex 1 1 0\nendloop\n",
-               {"expected 'endloop'", "got 'vertex'", "line 7"});
-  expect_error(stl, "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 nan 0\n", {"triangle 0 vertex 0 has a non-finite", "line 4"});
-  expect_error(stl, "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 zero 0\n", {"expected a number, got 'zero'", "line 4"});
+  expect_error(
+      stl, "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nvertex 1 1 0\nendloop\n",
+      {"expected 'endloop'", "got 'vertex'", "line 7"});
+  expect_error(stl, "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 nan 0\n",
+               {"triangle 0 vertex 0 has a non-finite", "line 4"});
+  expect_error(stl, "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 zero 0\n",
+               {"expected a number, got 'zero'", "line 4"});
   expect_error(stl, "solid s\nfacets\n", {"expected 'facet' or 'endsolid'", "line 2"});
   expect_error(stl, "solid s\n" + facet + "endsolid s\ngarbage\n", {"expected 'solid', got 'garbage'", "line 10"});
 }
 
 TEST_CASE("fuzz: truncated and corrupted files only ever throw chibi::Error") {
   // every prefix and many random corruptions of small valid files: parse or chibi::Error, nothing else
-  const std::string obj_text = "# c\nmtllib m\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\ng a\nusemtl x\n"
-                               "f 1/1/1 2/1/1 3/1/1 4/1/1\nf -4 -3 -2\nl 1 2\n";
-  const std::string off_text = "NOFF\n4 2 0\n0 0 0 0 0 1\n1 0 0 0 0 1\n1 1 0 0 0 1\n0 1 0 0 0 1\n4 0 1 2 3\n3 0 1 2 9 9\n";
+  const std::string obj_text =
+      "# c\nmtllib m\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\ng a\nusemtl x\n"
+      "f 1/1/1 2/1/1 3/1/1 4/1/1\nf -4 -3 -2\nl 1 2\n";
+  const std::string off_text =
+      "NOFF\n4 2 0\n0 0 0 0 0 1\n1 0 0 0 0 1\n1 1 0 0 0 1\n0 1 0 0 0 1\n4 0 1 2 3\n3 0 1 2 9 9\n";
   chibi::io::MeshFile base = chibi::io::read_obj_string(obj_text, "f.obj");
   const std::string ply_ascii = chibi::io::write_ply_string(base, chibi::io::PlyEncoding::ascii);
   const std::string ply_bin = chibi::io::write_ply_string(base, chibi::io::PlyEncoding::binary_big_endian);
   const std::string stl_ascii = chibi::io::write_stl_string(base, chibi::io::StlEncoding::ascii);
   const std::string stl_bin = chibi::io::write_stl_string(base, chibi::io::StlEncoding::binary);
-  const std::vector<std::pair<Reader, std::string>> cases = {{obj, obj_text},   {off, off_text}, {ply, ply_ascii},
-                                                             {ply, ply_bin},    {stl, stl_ascii}, {stl, stl_bin}};
+  const std::vector<std::pair<Reader, std::string>> cases = {{obj, obj_text}, {off, off_text},  {ply, ply_ascii},
+                                                             {ply, ply_bin},  {stl, stl_ascii}, {stl, stl_bin}};
   std::mt19937 rng(12345);
   int parsed = 0, thrown = 0;
   auto attempt = [&](const Reader& read, const std::string& data) {
@@ -307,10 +317,18 @@ TEST_CASE("fuzz: truncated and corrupted files only ever throw chibi::Error") {
       for (int k = 0; k < edits; ++k) {
         const std::size_t at = rng() % d.size();
         switch (rng() % 4) {
-          case 0: d[at] = static_cast<char>(rng()); break;                       // any byte
-          case 1: d[at] = "0123456789-+.e /\n"[rng() % 17]; break;                // a plausible one
-          case 2: d.erase(at, 1 + rng() % 4); break;
-          default: d.insert(at, std::string(1 + rng() % 3, "9-/ \n"[rng() % 5])); break;
+          case 0:
+            d[at] = static_cast<char>(rng());
+            break;  // any byte
+          case 1:
+            d[at] = "0123456789-+.e /\n"[rng() % 17];
+            break;  // a plausible one
+          case 2:
+            d.erase(at, 1 + rng() % 4);
+            break;
+          default:
+            d.insert(at, std::string(1 + rng() % 3, "9-/ \n"[rng() % 5]));
+            break;
         }
         if (d.empty()) d = " ";
       }

@@ -24,7 +24,7 @@ using chibi::MeshData;
 // Icosphere of radius 1 (every subdivision projects midpoints back to the sphere).
 MeshData<double> icosphere(int levels) {
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Eigen::Vector3d> v = {{-1, t, 0}, {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+  std::vector<Eigen::Vector3d> v = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
                                     {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
   for (auto& p : v) p.normalize();
   std::vector<std::array<int, 3>> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
@@ -129,8 +129,10 @@ MeshData<double> load_obj(const std::string& path) {
   MeshData<double> m;
   m.V.resize(static_cast<Eigen::Index>(v.size() / 3), 3);
   m.F.resize(static_cast<Eigen::Index>(f.size() / 3), 3);
-  for (std::size_t i = 0; i < v.size(); ++i) m.V(static_cast<Eigen::Index>(i / 3), static_cast<Eigen::Index>(i % 3)) = v[i];
-  for (std::size_t i = 0; i < f.size(); ++i) m.F(static_cast<Eigen::Index>(i / 3), static_cast<Eigen::Index>(i % 3)) = f[i];
+  for (std::size_t i = 0; i < v.size(); ++i)
+    m.V(static_cast<Eigen::Index>(i / 3), static_cast<Eigen::Index>(i % 3)) = v[i];
+  for (std::size_t i = 0; i < f.size(); ++i)
+    m.F(static_cast<Eigen::Index>(i / 3), static_cast<Eigen::Index>(i % 3)) = f[i];
   return m;
 }
 
@@ -185,7 +187,8 @@ TEST_CASE_TEMPLATE("cotangent_laplacian: symmetric, rows sum to zero, negative s
     for (Eigen::Index i = 0; i < D.rows(); ++i)
       for (Eigen::Index j = 0; j < D.cols(); ++j)
         if (i != j && D(i, j) != T(0))
-          CHECK(std::binary_search(adj[static_cast<std::size_t>(i)].begin(), adj[static_cast<std::size_t>(i)].end(), int(j)));
+          CHECK(std::binary_search(adj[static_cast<std::size_t>(i)].begin(), adj[static_cast<std::size_t>(i)].end(),
+                                   int(j)));
     // x^T L x <= 0 for random x
     std::mt19937 rng(3);
     std::normal_distribution<double> g;
@@ -197,12 +200,14 @@ TEST_CASE_TEMPLATE("cotangent_laplacian: symmetric, rows sum to zero, negative s
   }
 }
 
-TEST_CASE_TEMPLATE("cotangent_laplacian: a linear function is harmonic at interior vertices of a planar mesh", T, float, double) {
+TEST_CASE_TEMPLATE("cotangent_laplacian: a linear function is harmonic at interior vertices of a planar mesh", T, float,
+                   double) {
   const int n = 10;
   for (double jitter : {0.0, 0.35}) {
     const auto m = cast<T>(planar_grid(n, jitter));
     const Eigen::SparseMatrix<T> L = chibi::cotangent_laplacian(m);
-    Eigen::Matrix<T, Eigen::Dynamic, 1> f = T(2) * m.V.col(0) - T(3) * m.V.col(1) + Eigen::Matrix<T, Eigen::Dynamic, 1>::Constant(m.V.rows(), T(0.5));
+    Eigen::Matrix<T, Eigen::Dynamic, 1> f =
+        T(2) * m.V.col(0) - T(3) * m.V.col(1) + Eigen::Matrix<T, Eigen::Dynamic, 1>::Constant(m.V.rows(), T(0.5));
     const Eigen::Matrix<T, Eigen::Dynamic, 1> Lf = L * f;
     for (Eigen::Index i = 0; i < Lf.size(); ++i)
       if (!is_boundary_vertex(int(i), n)) CHECK(std::abs(Lf(i)) <= tol_for<T>(1e-12, 1e-4));
@@ -234,8 +239,7 @@ TEST_CASE("cotangent_laplacian and mixed areas: mean curvature normal of the uni
   const Eigen::VectorXd A = chibi::mixed_voronoi_areas(m);
   const Eigen::MatrixXd LV = -(L * m.V);
   double worst = 0;
-  for (Eigen::Index i = 0; i < m.V.rows(); ++i)
-    worst = std::max(worst, (LV.row(i) / A(i) - 2 * m.V.row(i)).norm());
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i) worst = std::max(worst, (LV.row(i) / A(i) - 2 * m.V.row(i)).norm());
   CHECK(worst < 0.02);
 }
 
@@ -338,7 +342,8 @@ TEST_CASE("uniform_adjacency: sorted unique one-rings") {
     CHECK(std::adjacent_find(adj[i].begin(), adj[i].end()) == adj[i].end());
     for (int j : adj[i]) {
       CHECK(j != int(i));
-      CHECK(std::binary_search(adj[static_cast<std::size_t>(j)].begin(), adj[static_cast<std::size_t>(j)].end(), int(i)));
+      CHECK(
+          std::binary_search(adj[static_cast<std::size_t>(j)].begin(), adj[static_cast<std::size_t>(j)].end(), int(i)));
     }
   }
   // a face with a repeated index adds no self loop
@@ -372,14 +377,18 @@ TEST_CASE("laplacian: invalid input is reported with the element at fault") {
         "chibi::cotangent_laplacian: face 1 corner 2 references vertex -1 but the mesh has 4 vertices");
   m = planar_grid(1, 0);
   m.V(2, 1) = std::numeric_limits<double>::quiet_NaN();
-  CHECK(msg([&] { chibi::cotangent_laplacian(m); }) == "chibi::cotangent_laplacian: vertex 2 has a non-finite coordinate (nan)");
+  CHECK(msg([&] { chibi::cotangent_laplacian(m); }) ==
+        "chibi::cotangent_laplacian: vertex 2 has a non-finite coordinate (nan)");
   const Eigen::MatrixXd V2 = Eigen::MatrixXd::Zero(3, 2);
   const Eigen::MatrixXi F2 = Eigen::MatrixXi::Zero(1, 3);
-  CHECK(msg([&] { chibi::cotangent_laplacian(V2, F2); }) == "chibi::cotangent_laplacian: V has 2 columns (expected #V by 3)");
+  CHECK(msg([&] { chibi::cotangent_laplacian(V2, F2); }) ==
+        "chibi::cotangent_laplacian: V has 2 columns (expected #V by 3)");
   const Eigen::MatrixXd V3 = Eigen::MatrixXd::Zero(3, 3);
   const Eigen::MatrixXi F3 = Eigen::MatrixXi::Zero(1, 4);
-  CHECK(msg([&] { chibi::mixed_voronoi_areas(V3, F3); }) == "chibi::mixed_voronoi_areas: F has 4 columns (expected #F by 3)");
-  CHECK(msg([&] { chibi::uniform_adjacency(F3, 3); }) == "chibi::uniform_adjacency: F has 4 columns (expected #F by 3)");
+  CHECK(msg([&] { chibi::mixed_voronoi_areas(V3, F3); }) ==
+        "chibi::mixed_voronoi_areas: F has 4 columns (expected #F by 3)");
+  CHECK(msg([&] { chibi::uniform_adjacency(F3, 3); }) ==
+        "chibi::uniform_adjacency: F has 4 columns (expected #F by 3)");
   try {
     chibi::cotangent_laplacian(V2, F2);
   } catch (const chibi::Error& e) {

@@ -22,12 +22,16 @@ chibi::MeshData<T> cube() {
   chibi::MeshData<T> m;
   m.V.resize(8, 3);
   m.F.resize(12, 3);
-  for (int i = 0; i < 8; ++i) for (int k = 0; k < 3; ++k) m.V(i, k) = T(kCubeV[i][k]);
-  for (int i = 0; i < 12; ++i) for (int k = 0; k < 3; ++k) m.F(i, k) = kCubeF[i][k];
+  for (int i = 0; i < 8; ++i)
+    for (int k = 0; k < 3; ++k) m.V(i, k) = T(kCubeV[i][k]);
+  for (int i = 0; i < 12; ++i)
+    for (int k = 0; k < 3; ++k) m.F(i, k) = kCubeF[i][k];
   return m;
 }
 
-struct MyPoint { float x, y, z; };
+struct MyPoint {
+  float x, y, z;
+};
 }  // namespace
 
 // A user's own struct, adapted by specializing mesh_traits (the pattern of examples/custom_adapter).
@@ -40,7 +44,9 @@ struct chibi::mesh_traits<UserMesh> {
   using scalar_type = float;
   static std::size_t vertex_count(const UserMesh& m) { return m.pts.size(); }
   static std::size_t face_count(const UserMesh& m) { return m.tris.size(); }
-  static std::array<float, 3> position(const UserMesh& m, std::size_t v) { return {m.pts[v].x, m.pts[v].y, m.pts[v].z}; }
+  static std::array<float, 3> position(const UserMesh& m, std::size_t v) {
+    return {m.pts[v].x, m.pts[v].y, m.pts[v].z};
+  }
   static std::array<std::size_t, 3> triangle(const UserMesh& m, std::size_t f) {
     return {std::size_t(m.tris[f][0]), std::size_t(m.tris[f][1]), std::size_t(m.tris[f][2])};
   }
@@ -78,8 +84,10 @@ TEST_CASE_TEMPLATE("every adapter reads the same cube", T, float, double) {
   // Eigen::Map over raw buffers
   std::vector<T> raw(24);
   std::vector<int> rawf(36);
-  for (int i = 0; i < 8; ++i) for (int k = 0; k < 3; ++k) raw[std::size_t(3 * i + k)] = T(kCubeV[i][k]);
-  for (int i = 0; i < 12; ++i) for (int k = 0; k < 3; ++k) rawf[std::size_t(3 * i + k)] = kCubeF[i][k];
+  for (int i = 0; i < 8; ++i)
+    for (int k = 0; k < 3; ++k) raw[std::size_t(3 * i + k)] = T(kCubeV[i][k]);
+  for (int i = 0; i < 12; ++i)
+    for (int k = 0; k < 3; ++k) rawf[std::size_t(3 * i + k)] = kCubeF[i][k];
   Eigen::Map<const Eigen::Matrix<T, Eigen::Dynamic, 3, Eigen::RowMajor>> Vm(raw.data(), 8, 3);
   Eigen::Map<const Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>> Fm(rawf.data(), 12, 3);
   expect_cube(chibi::eigen_mesh(Vm, Fm));
@@ -100,10 +108,16 @@ TEST_CASE_TEMPLATE("every adapter reads the same cube", T, float, double) {
 TEST_CASE("GLM adapter: vec3 with uvec3 triples, dvec3 with a flat buffer, write back") {
   std::vector<glm::vec3> P;
   std::vector<glm::dvec3> Pd;
-  for (auto& v : kCubeV) { P.emplace_back(v[0], v[1], v[2]); Pd.emplace_back(v[0], v[1], v[2]); }
+  for (auto& v : kCubeV) {
+    P.emplace_back(v[0], v[1], v[2]);
+    Pd.emplace_back(v[0], v[1], v[2]);
+  }
   std::vector<glm::uvec3> I;
   std::vector<unsigned> flat;
-  for (auto& f : kCubeF) { I.emplace_back(f[0], f[1], f[2]); flat.insert(flat.end(), {unsigned(f[0]), unsigned(f[1]), unsigned(f[2])}); }
+  for (auto& f : kCubeF) {
+    I.emplace_back(f[0], f[1], f[2]);
+    flat.insert(flat.end(), {unsigned(f[0]), unsigned(f[1]), unsigned(f[2])});
+  }
   auto m = chibi::glm_mesh(P, I);
   expect_cube(m);
   expect_cube(chibi::glm_mesh(Pd, flat));
@@ -137,7 +151,8 @@ TEST_CASE("adapters validate shapes and index ranges") {
     FAIL("expected a throw");
   } catch (const chibi::Error& e) {
     CHECK(e.code() == chibi::ErrorCode::invalid_mesh);
-    CHECK(std::string(e.what()) == "chibi::to_mesh_data: face 0 corner 2 references vertex 3 but the mesh has 3 vertices");
+    CHECK(std::string(e.what()) ==
+          "chibi::to_mesh_data: face 0 corner 2 references vertex 3 but the mesh has 3 vertices");
   }
   F << 0, -1, 2;
   CHECK_THROWS_AS(chibi::to_mesh_data(chibi::eigen_mesh(V3, F)), chibi::InvalidInput);
@@ -172,7 +187,10 @@ TEST_CASE("check finds boundary, non-manifold, degenerate, duplicate, unused and
   bow.F.resize(24, 3);
   bow.F.topRows(12) = m.F;
   for (int f = 0; f < 12; ++f)
-    for (int k = 0; k < 3; ++k) { const int v = m.F(f, k); bow.F(12 + f, k) = v == 0 ? 6 : 7 + v; }
+    for (int k = 0; k < 3; ++k) {
+      const int v = m.F(f, k);
+      bow.F(12 + f, k) = v == 0 ? 6 : 7 + v;
+    }
   r = chibi::check(bow);
   CHECK(r.non_manifold_vertices == 1);
   CHECK(r.non_manifold_edges == 0);
@@ -180,11 +198,11 @@ TEST_CASE("check finds boundary, non-manifold, degenerate, duplicate, unused and
   // degenerate, duplicate, unused, non-finite
   chibi::MeshData<double> bad = m;
   bad.V.conservativeResize(11, 3);
-  bad.V.row(8) = m.V.row(0);                       // duplicate of vertex 0
-  bad.V.row(9) << std::nan(""), 0, 0;              // non-finite, unused
-  bad.V.row(10) << 5, 5, 5;                        // unused
+  bad.V.row(8) = m.V.row(0);           // duplicate of vertex 0
+  bad.V.row(9) << std::nan(""), 0, 0;  // non-finite, unused
+  bad.V.row(10) << 5, 5, 5;            // unused
   bad.F.conservativeResize(13, 3);
-  bad.F.row(12) << 8, 1, 1;                        // degenerate (repeated index)
+  bad.F.row(12) << 8, 1, 1;  // degenerate (repeated index)
   r = chibi::check(bad);
   CHECK(r.duplicate_vertices == 1);
   CHECK(r.non_finite_vertices == 1);
@@ -207,7 +225,8 @@ TEST_CASE("topology: adjacency and components") {
   for (auto& a : adj) deg += a.size();
   CHECK(deg == 2 * 18);  // a triangulated cube has 18 edges
   for (std::size_t v = 0; v < 8; ++v)
-    for (int u : adj[v]) CHECK(std::find(adj[std::size_t(u)].begin(), adj[std::size_t(u)].end(), int(v)) != adj[std::size_t(u)].end());
+    for (int u : adj[v])
+      CHECK(std::find(adj[std::size_t(u)].begin(), adj[std::size_t(u)].end(), int(v)) != adj[std::size_t(u)].end());
   chibi::Triangles two(2, 3);
   two << 0, 1, 2, 3, 4, 5;
   int c = 0;

@@ -10,7 +10,8 @@ namespace {
 MeshData<double> box(double sx, double sy, double sz, double x0 = 0) {
   MeshData<double> m;
   m.V.resize(8, 3);
-  for (int i = 0; i < 8; ++i) m.V.row(i) << x0 + sx * ((i & 1) ? 0.5 : -0.5), sy * ((i & 2) ? 1 : 0), sz * ((i & 4) ? 0.5 : -0.5);
+  for (int i = 0; i < 8; ++i)
+    m.V.row(i) << x0 + sx * ((i & 1) ? 0.5 : -0.5), sy * ((i & 2) ? 1 : 0), sz * ((i & 4) ? 0.5 : -0.5);
   m.F.resize(12, 3);
   m.F << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5;
   return m;
@@ -20,7 +21,10 @@ int covered_width(const render::Image& img, const render::Rect& r) {
   for (int y = r.y; y < r.y + r.height; ++y)
     for (int x = r.x + 3; x < r.x + r.width - 3; ++x) {  // off the separators
       const auto c = img.at(x, y);
-      if (c.r < 200 || c.g < 200) { lo = std::min(lo, x); hi = std::max(hi, x); }  // shaded mesh pixels are darker
+      if (c.r < 200 || c.g < 200) {
+        lo = std::min(lo, x);
+        hi = std::max(hi, x);
+      }  // shaded mesh pixels are darker
     }
   return hi >= lo ? hi - lo + 1 : 0;
 }

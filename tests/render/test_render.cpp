@@ -29,12 +29,12 @@ namespace {
 template <class T>
 chibi::MeshData<T> icosphere(T radius, int level, const chibi::Vec3<T>& center = chibi::Vec3<T>::Zero()) {
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Eigen::Vector3d> P = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                                    {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  std::vector<std::array<int, 3>> F = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11},
-                                       {1, 5, 9}, {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                                       {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8}, {3, 8, 9},
-                                       {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  std::vector<Eigen::Vector3d> P = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+                                    {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<std::array<int, 3>> F = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                                       {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                                       {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                                       {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
   for (auto& p : P) p.normalize();
   for (int l = 0; l < level; ++l) {
     std::map<std::pair<int, int>, int> mid;
@@ -117,7 +117,8 @@ TEST_CASE("render: an empty canvas and an empty mesh leave the background") {
   CHECK_FALSE(c.covered(3, 3));
 }
 
-TEST_CASE_TEMPLATE("render: a sphere of radius r covers pi r^2 pixels with the expected bounding box", T, float, double) {
+TEST_CASE_TEMPLATE("render: a sphere of radius r covers pi r^2 pixels with the expected bounding box", T, float,
+                   double) {
   // radius 1 at 100 pixels per unit, centred at pixel coordinates (200, 150): the silhouette is the
   // disc of radius 100 px; pixel x is inside when its centre x + 0.5 is, so columns 100..299.
   const auto mesh = icosphere<T>(T(1), 4);
@@ -163,8 +164,10 @@ TEST_CASE("render: the fill rule covers each pixel of a split square exactly onc
     // world (x, y) -> pixel (x, -y) with scale 1 and centre 0
     m.V << 10.5, -10.5, 0, 20.5, -10.5, 0, 20.5, -20.5, 0, 10.5, -20.5, 0;
     m.F.resize(2, 3);
-    if (diag == 0) m.F << 0, 3, 2, 0, 2, 1;
-    else m.F << 0, 3, 1, 1, 3, 2;
+    if (diag == 0)
+      m.F << 0, 3, 2, 0, 2, 1;
+    else
+      m.F << 0, 3, 1, 1, 3, 2;
     Canvas c(32, 32);
     chibi::render::Camera cam = chibi::render::view_camera(chibi::render::View::front);
     c.draw_mesh(cam, chibi::render::prepare_mesh(m), {}, c.bounds());
@@ -230,8 +233,10 @@ TEST_CASE("render: camera conventions of the front and side views") {
     // the character's left (+X) is nearer in the side view: a sphere at +X hides one at -X
     Canvas lr(200, 200);
     const auto l = icosphere<double>(0.5, 3, {0.8, 0, 0.2}), r = icosphere<double>(0.5, 3, {-0.8, 0, 0});
-    lr.draw_mesh(camera(View::side, 100, 100, 100), chibi::render::prepare_mesh(r, solid(r.V.rows(), blue)), {}, lr.bounds());
-    lr.draw_mesh(camera(View::side, 100, 100, 100), chibi::render::prepare_mesh(l, solid(l.V.rows(), red)), {}, lr.bounds());
+    lr.draw_mesh(camera(View::side, 100, 100, 100), chibi::render::prepare_mesh(r, solid(r.V.rows(), blue)), {},
+                 lr.bounds());
+    lr.draw_mesh(camera(View::side, 100, 100, 100), chibi::render::prepare_mesh(l, solid(l.V.rows(), red)), {},
+                 lr.bounds());
     CHECK(blob(lr.image(), whole(lr.image()), is_red).count > 0.95 * M_PI * 50 * 50);
     CHECK(lr.image().at(100, 100).b == 0);
   }
@@ -247,7 +252,10 @@ TEST_CASE("render: the key light comes from the upper left, both sides of open m
   const auto rm = chibi::render::prepare_mesh(icosphere<double>(1.0, 4));
   Canvas c(200, 200);
   c.draw_mesh(camera(chibi::render::View::front, 80, 100, 100), rm, {}, c.bounds());
-  auto lum = [&](int x, int y) { const Rgb p = c.image().at(x, y); return p.r + p.g + p.b; };
+  auto lum = [&](int x, int y) {
+    const Rgb p = c.image().at(x, y);
+    return p.r + p.g + p.b;
+  };
   CHECK(lum(60, 60) > lum(140, 140) + 60);  // upper left brighter than lower right
   // a single triangle seen from behind is shaded like its front (two-sided lighting)
   chibi::MeshData<double> t;
@@ -274,10 +282,12 @@ TEST_CASE("render: outline marks the silhouette inside the shape and depth jumps
   const auto rm = chibi::render::prepare_mesh(icosphere<double>(1.0, 4));
   Canvas c(240, 240);
   c.draw_mesh(camera(chibi::render::View::front, 100, 120, 120), rm, {}, c.bounds());
-  const long before = blob(c.image(), whole(c.image()), [](Rgb p) { return p != chibi::render::background_color; }).count;
+  const long before =
+      blob(c.image(), whole(c.image()), [](Rgb p) { return p != chibi::render::background_color; }).count;
   c.draw_outline(chibi::render::outline_color, 10.0, 1, c.bounds());  // a large threshold: silhouettes only
   const Blob o = blob(c.image(), whole(c.image()), [](Rgb p) { return p == chibi::render::outline_color; });
-  const long after = blob(c.image(), whole(c.image()), [](Rgb p) { return p != chibi::render::background_color; }).count;
+  const long after =
+      blob(c.image(), whole(c.image()), [](Rgb p) { return p != chibi::render::background_color; }).count;
   CHECK(after == before);  // drawn inside the silhouette
   // the pixels of a digital disc with an empty 4-neighbour form an 8-connected ring, one pixel
   // per step of the larger coordinate: 8 octants of r / sqrt(2) steps, 4 sqrt(2) r in all
@@ -427,9 +437,8 @@ TEST_CASE("render: invalid meshes throw with the element named") {
 TEST_CASE("preview: layout, one scale for every panel, feet on one ground line") {
   using chibi::render::View;
   // spheres of radius 1 and 2 resting on y = 0
-  std::vector<chibi::render::PreviewItem> items = {
-      chibi::render::preview_item(icosphere<double>(1.0, 4, {0, 1, 0})),
-      chibi::render::preview_item(icosphere<float>(2.0f, 4, {0, 2, 0}))};
+  std::vector<chibi::render::PreviewItem> items = {chibi::render::preview_item(icosphere<double>(1.0, 4, {0, 1, 0})),
+                                                   chibi::render::preview_item(icosphere<float>(2.0f, 4, {0, 2, 0}))};
   chibi::render::PreviewOptions opt;
   const auto L = chibi::render::preview_layout(items, opt);
   CHECK(L.width == 1024);
@@ -440,7 +449,8 @@ TEST_CASE("preview: layout, one scale for every panel, feet on one ground line")
   const Image img = chibi::render::preview(items, opt);
   CHECK(img.width == 1024);
   CHECK(img.height == 512);
-  for (const auto& c : {std::make_pair(0, 0), std::make_pair(1023, 0), std::make_pair(0, 511), std::make_pair(1023, 511)})
+  for (const auto& c :
+       {std::make_pair(0, 0), std::make_pair(1023, 0), std::make_pair(0, 511), std::make_pair(1023, 511)})
     CHECK(img.at(c.first, c.second) == chibi::render::background_color);
   for (const auto& p : L.panels) {
     CHECK(p.rect.width == 256);
@@ -518,7 +528,9 @@ TEST_CASE("preview: skeletons, weights and marked vertices show; output is deter
   CHECK(cold.count > 50);
   // marked vertices get their colour (vertices 0..3 lie on the pelvis-spine tube, seen in front)
   const Rgb mk = chibi::render::marked_color;
-  auto near_marked = [&](Rgb p) { return std::abs(p.r - mk.r) < 40 && std::abs(p.g - mk.g) < 40 && std::abs(p.b - mk.b) < 40; };
+  auto near_marked = [&](Rgb p) {
+    return std::abs(p.r - mk.r) < 40 && std::abs(p.g - mk.g) < 40 && std::abs(p.b - mk.b) < 40;
+  };
   CHECK(blob(img, L.panels[2].rect, near_marked).count > 0);
   CHECK(blob(img, L.panels[0].rect, near_marked).count == 0);
   // without the overlay the same mesh differs only where overlays were
@@ -530,8 +542,8 @@ TEST_CASE("preview: degenerate input throws chibi::Error naming the item") {
   chibi::render::PreviewOptions opt;
   CHECK_THROWS_AS(chibi::render::preview({}, opt), chibi::InvalidInput);
   auto good = chibi::render::preview_item(icosphere<double>(1.0, 1));
-  auto expect = [&](const std::vector<chibi::render::PreviewItem>& items, chibi::ErrorCode code, const std::string& part,
-                    const chibi::render::PreviewOptions& o) {
+  auto expect = [&](const std::vector<chibi::render::PreviewItem>& items, chibi::ErrorCode code,
+                    const std::string& part, const chibi::render::PreviewOptions& o) {
     try {
       chibi::render::preview(items, o);
       FAIL("no throw for " << part);

@@ -39,7 +39,7 @@ struct Topology {
   bool vertex_fans = true;         // the link of every vertex is one cycle
   int components = 0;
   long long euler = 0;
-  double volume = 0;               // signed
+  double volume = 0;  // signed
   std::size_t duplicates = 0, tiny_faces = 0;
 };
 
@@ -70,7 +70,10 @@ Topology topology(const chibi::MeshData<T>& m, double height) {
       link[static_cast<std::size_t>(m.F(f, k))].push_back({m.F(f, (k + 1) % 3), m.F(f, (k + 2) % 3)});
   for (int v = 0; v < nv && t.vertex_fans; ++v) {
     auto l = link[static_cast<std::size_t>(v)];
-    if (l.size() < 3) { t.vertex_fans = false; break; }
+    if (l.size() < 3) {
+      t.vertex_fans = false;
+      break;
+    }
     std::sort(l.begin(), l.end());
     for (std::size_t i = 1; i < l.size(); ++i)
       if (l[i].first == l[i - 1].first) t.vertex_fans = false;
@@ -91,7 +94,8 @@ Topology topology(const chibi::MeshData<T>& m, double height) {
   std::vector<int> parent(static_cast<std::size_t>(nv));
   std::iota(parent.begin(), parent.end(), 0);
   auto find = [&](int x) {
-    while (parent[static_cast<std::size_t>(x)] != x) x = parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
+    while (parent[static_cast<std::size_t>(x)] != x)
+      x = parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
     return x;
   };
   for (int f = 0; f < nf; ++f)
@@ -107,7 +111,8 @@ Topology topology(const chibi::MeshData<T>& m, double height) {
     if (!((b - a).cross(c - a).norm() > 1e-12 * height * height)) ++t.tiny_faces;
   }
   std::vector<std::array<double, 3>> pts(static_cast<std::size_t>(nv));
-  for (int i = 0; i < nv; ++i) pts[static_cast<std::size_t>(i)] = {double(m.V(i, 0)), double(m.V(i, 1)), double(m.V(i, 2))};
+  for (int i = 0; i < nv; ++i)
+    pts[static_cast<std::size_t>(i)] = {double(m.V(i, 0)), double(m.V(i, 1)), double(m.V(i, 2))};
   std::sort(pts.begin(), pts.end());
   for (std::size_t i = 1; i < pts.size(); ++i) t.duplicates += pts[i] == pts[i - 1] ? 1 : 0;
   return t;
@@ -207,7 +212,8 @@ void check_sample(const chibi::samples::Sample<T>& s, double height, const chibi
   CHECK(max_dihedral(m) < 100.0);  // smooth: no creases, fold-overs or spikes
   CHECK(min_angle(m) > 10.0);      // no slivers
   // -- bounding box: on the floor, requested height
-  const double ymin = m.V.col(1).template cast<double>().minCoeff(), ymax = m.V.col(1).template cast<double>().maxCoeff();
+  const double ymin = m.V.col(1).template cast<double>().minCoeff(),
+               ymax = m.V.col(1).template cast<double>().maxCoeff();
   CHECK(std::abs(ymin) <= 1e-6 * height);
   CHECK(std::abs((ymax - ymin) - height) <= 0.02 * height);
   // -- skeleton: the template's joints, parents, labels, sides and kind, in order
@@ -268,8 +274,14 @@ void check_human(const chibi::samples::Sample<double>& s, const HumanParams& p) 
   const double neck_y = joint(sk, "neck").y(), ankle_y = joint(sk, "ankle_l").y();
   double hz_max = -1e9, hz_min = 1e9, fz_max = -1e9, fz_min = 1e9;
   for (int i = 0; i < m.V.rows(); ++i) {
-    if (m.V(i, 1) > neck_y) { hz_max = std::max(hz_max, m.V(i, 2)); hz_min = std::min(hz_min, m.V(i, 2)); }
-    if (m.V(i, 1) < ankle_y) { fz_max = std::max(fz_max, m.V(i, 2)); fz_min = std::min(fz_min, m.V(i, 2)); }
+    if (m.V(i, 1) > neck_y) {
+      hz_max = std::max(hz_max, m.V(i, 2));
+      hz_min = std::min(hz_min, m.V(i, 2));
+    }
+    if (m.V(i, 1) < ankle_y) {
+      fz_max = std::max(fz_max, m.V(i, 2));
+      fz_min = std::min(fz_min, m.V(i, 2));
+    }
   }
   CHECK(hz_max > 1.05 * -hz_min);
   CHECK(fz_max > 1.5 * -fz_min);
@@ -284,9 +296,11 @@ void check_human(const chibi::samples::Sample<double>& s, const HumanParams& p) 
   CHECK(pmax.x() > joint(sk, "wrist_l").x());
   // pose and proportions
   const V3 sh = joint(sk, "shoulder_l"), wr = joint(sk, "wrist_l");
-  CHECK(std::atan2(sh.y() - wr.y(), wr.x() - sh.x()) * 180 / kPi == doctest::Approx(p.arm_angle_deg).epsilon(1e-9).scale(1));
+  CHECK(std::atan2(sh.y() - wr.y(), wr.x() - sh.x()) * 180 / kPi ==
+        doctest::Approx(p.arm_angle_deg).epsilon(1e-9).scale(1));
   const V3 hip = joint(sk, "hip_l"), an = joint(sk, "ankle_l");
-  CHECK(std::atan2(an.x() - hip.x(), hip.y() - an.y()) * 180 / kPi == doctest::Approx(p.leg_spread_deg).epsilon(1e-9).scale(1));
+  CHECK(std::atan2(an.x() - hip.x(), hip.y() - an.y()) * 180 / kPi ==
+        doctest::Approx(p.leg_spread_deg).epsilon(1e-9).scale(1));
   CHECK((sh - joint(sk, "shoulder_r")).norm() == doctest::Approx(p.shoulder_width * H).epsilon(1e-9));
   const double legs = bone_sum(sk, chibi::BoneLabel::feet) / chibi::leg_count(sk);
   CHECK(bone_sum(sk, chibi::BoneLabel::body) / legs == doctest::Approx(p.body_leg_ratio).epsilon(1e-6));
@@ -360,29 +374,44 @@ TEST_CASE("sample human: poses (A-pose, arms down, legs spread)") {
   check_human_variants({
       {"A-pose", human_with([](HumanParams& p) { p.arm_angle_deg = 45; })},
       {"arms down 70", human_with([](HumanParams& p) { p.arm_angle_deg = 70; })},
-      {"legs spread", human_with([](HumanParams& p) { p.leg_spread_deg = 20; p.arm_angle_deg = 60; })},
+      {"legs spread", human_with([](HumanParams& p) {
+         p.leg_spread_deg = 20;
+         p.arm_angle_deg = 60;
+       })},
   });
 }
 
 TEST_CASE("sample human: head ratios") {
   check_human_variants({
       {"head ratio 3 (chibi)", human_with([](HumanParams& p) { p.head_ratio = 3; })},
-      {"head ratio 8", human_with([](HumanParams& p) { p.head_ratio = 8; p.arm_angle_deg = 30; })},
+      {"head ratio 8", human_with([](HumanParams& p) {
+         p.head_ratio = 8;
+         p.arm_angle_deg = 30;
+       })},
   });
 }
 
 TEST_CASE("sample human: limb thickness") {
   check_human_variants({
       {"thin limbs", human_with([](HumanParams& p) { p.limb_thickness = 0.6; })},
-      {"thick limbs", human_with([](HumanParams& p) { p.limb_thickness = 1.6; p.arm_angle_deg = 20; })},
+      {"thick limbs", human_with([](HumanParams& p) {
+         p.limb_thickness = 1.6;
+         p.arm_angle_deg = 20;
+       })},
   });
 }
 
 TEST_CASE("sample human: body and leg proportions, shoulders, scale") {
   check_human_variants({
-      {"long body, short legs", human_with([](HumanParams& p) { p.body_leg_ratio = 1.2; p.shoulder_width = 0.3; })},
-      {"short body, long legs, small",
-       human_with([](HumanParams& p) { p.body_leg_ratio = 0.35; p.height = 0.02; p.shoulder_width = 0.15; })},
+      {"long body, short legs", human_with([](HumanParams& p) {
+         p.body_leg_ratio = 1.2;
+         p.shoulder_width = 0.3;
+       })},
+      {"short body, long legs, small", human_with([](HumanParams& p) {
+         p.body_leg_ratio = 0.35;
+         p.height = 0.02;
+         p.shoulder_width = 0.15;
+       })},
   });
 }
 
@@ -404,16 +433,28 @@ TEST_CASE("sample quadruped: default, with and without tail") {
 TEST_CASE("sample quadruped: long and short legs") {
   check_quadruped_variants({
       {"long legs", quadruped_with([](QuadrupedParams& p) { p.leg_length = 0.9; })},
-      {"short legs", quadruped_with([](QuadrupedParams& p) { p.leg_length = 0.35; p.tail = false; })},
+      {"short legs", quadruped_with([](QuadrupedParams& p) {
+         p.leg_length = 0.35;
+         p.tail = false;
+       })},
   });
 }
 
 TEST_CASE("sample quadruped: neck, head, body and limb proportions") {
   check_quadruped_variants({
-      {"long neck, big head", quadruped_with([](QuadrupedParams& p) { p.neck_length = 0.5; p.head_size = 0.45; })},
-      {"long body, thin limbs", quadruped_with([](QuadrupedParams& p) { p.body_length = 1.2; p.limb_thickness = 0.6; })},
-      {"short body, thick limbs, tall",
-       quadruped_with([](QuadrupedParams& p) { p.body_length = 0.45; p.limb_thickness = 1.6; p.height = 3; })},
+      {"long neck, big head", quadruped_with([](QuadrupedParams& p) {
+         p.neck_length = 0.5;
+         p.head_size = 0.45;
+       })},
+      {"long body, thin limbs", quadruped_with([](QuadrupedParams& p) {
+         p.body_length = 1.2;
+         p.limb_thickness = 0.6;
+       })},
+      {"short body, thick limbs, tall", quadruped_with([](QuadrupedParams& p) {
+         p.body_length = 0.45;
+         p.limb_thickness = 1.6;
+         p.height = 3;
+       })},
   });
 }
 
@@ -421,7 +462,8 @@ TEST_CASE("samples are deterministic, and float samples are the double ones roun
   const auto a = chibi::samples::human<double>(), b = chibi::samples::human<double>();
   CHECK(a.mesh.V == b.mesh.V);
   CHECK(a.mesh.F == b.mesh.F);
-  for (std::size_t j = 0; j < a.skeleton.joint_count(); ++j) CHECK(a.skeleton.joints[j].position == b.skeleton.joints[j].position);
+  for (std::size_t j = 0; j < a.skeleton.joint_count(); ++j)
+    CHECK(a.skeleton.joints[j].position == b.skeleton.joints[j].position);
   const auto hf = chibi::samples::human<float>();
   CHECK(hf.mesh.V == a.mesh.V.cast<float>());
   CHECK(hf.mesh.F == a.mesh.F);
@@ -433,7 +475,8 @@ TEST_CASE("samples are deterministic, and float samples are the double ones roun
   const auto c = chibi::samples::quadruped<double>(), d = chibi::samples::quadruped<double>();
   CHECK(c.mesh.V == d.mesh.V);
   CHECK(c.mesh.F == d.mesh.F);
-  for (std::size_t j = 0; j < c.skeleton.joint_count(); ++j) CHECK(c.skeleton.joints[j].position == d.skeleton.joints[j].position);
+  for (std::size_t j = 0; j < c.skeleton.joint_count(); ++j)
+    CHECK(c.skeleton.joints[j].position == d.skeleton.joints[j].position);
   const auto qf = chibi::samples::quadruped<float>();
   CHECK(qf.mesh.V == c.mesh.V.cast<float>());
   CHECK(qf.mesh.F == c.mesh.F);

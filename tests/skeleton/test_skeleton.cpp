@@ -12,7 +12,9 @@ using namespace chibi;
 namespace {
 // Independent measurement of Eq. 1 straight from the bone lengths, without the library's helpers.
 template <class T>
-struct Measured { double rho_h, rho_bf, delta; };
+struct Measured {
+  double rho_h, rho_bf, delta;
+};
 
 template <class T>
 Measured<T> measure(const Skeleton<T>& s) {
@@ -23,17 +25,26 @@ Measured<T> measure(const Skeleton<T>& s) {
     if (jt.parent < 0) continue;
     const double L = double((jt.position - s.joints[std::size_t(jt.parent)].position).norm());
     switch (jt.label) {
-      case BoneLabel::head: head += L; break;
-      case BoneLabel::neck: neck += L; break;
-      case BoneLabel::body: body += L; break;
-      case BoneLabel::shoulder: shoulder += L; break;
+      case BoneLabel::head:
+        head += L;
+        break;
+      case BoneLabel::neck:
+        neck += L;
+        break;
+      case BoneLabel::body:
+        body += L;
+        break;
+      case BoneLabel::shoulder:
+        shoulder += L;
+        break;
       case BoneLabel::feet: {
         feet += L;
         const auto& p = s.joints[std::size_t(jt.parent)];
         if (p.parent < 0 || p.label != BoneLabel::feet) ++legs;
         break;
       }
-      default: break;
+      default:
+        break;
     }
   }
   const double lf = feet / legs;
@@ -126,13 +137,15 @@ TEST_CASE_TEMPLATE("Eq. 1-2: random skeletons reach the requested proportions", 
       if (s.joints[j].side == Side::left) {
         const auto& n = s.joints[j].name;
         const int r = s.find(n.substr(0, n.size() - 2) + "_r");
-        CHECK(double(d.deformed.bone_length(int(j))) == doctest::Approx(double(d.deformed.bone_length(r))).epsilon(tol));
+        CHECK(double(d.deformed.bone_length(int(j))) ==
+              doctest::Approx(double(d.deformed.bone_length(r))).epsilon(tol));
       }
     }
     // the lowest foot joint keeps its height
     auto lowest = [](const Skeleton<T>& k) {
       double lo = 1e30;
-      for (const auto& j : k.joints) if (j.parent >= 0 && j.label == BoneLabel::feet) lo = std::min(lo, double(j.position(1)));
+      for (const auto& j : k.joints)
+        if (j.parent >= 0 && j.label == BoneLabel::feet) lo = std::min(lo, double(j.position(1)));
       return lo;
     };
     CHECK(lowest(d.deformed) == doctest::Approx(lowest(s)).epsilon(tol));
@@ -184,7 +197,8 @@ TEST_CASE("proportion parameters: meaningless values throw, unusual ones warn") 
   CHECK(d.warnings[0].find("head ratio 7") != std::string::npos);
   CHECK(d.warnings[1].find("shoulder-to-head ratio 0.2") != std::string::npos);
   auto nolegs = s;
-  for (auto& j : nolegs.joints) if (j.label == BoneLabel::feet) j.label = BoneLabel::other;
+  for (auto& j : nolegs.joints)
+    if (j.label == BoneLabel::feet) j.label = BoneLabel::other;
   CHECK_THROWS_WITH(deform_skeleton(nolegs, ProportionParams<double>{}), doctest::Contains("no bone labelled feet"));
 }
 
@@ -213,12 +227,17 @@ TEST_CASE("chibi skeleton format: every error names the line") {
                     doctest::Contains("bad coordinate 'x' (f.skel line 2)"));
   CHECK_THROWS_WITH(chibi::io::read_skeleton_string<double>("joint a 0 0 0 - -\njoint b 0 1 0 c head\n", "f.skel"),
                     doctest::Contains("parent 'c' of joint 'b' is not defined before it (f.skel line 2)"));
-  CHECK_THROWS_WITH(chibi::io::read_skeleton_string<double>("# x\n\njoint a 0 0 0 -\n", "f.skel"), doctest::Contains("7 fields, got 6 (f.skel line 3)"));
-  CHECK_THROWS_WITH(chibi::io::read_skeleton_string<double>("bone a b\n", "f.skel"), doctest::Contains("unknown keyword 'bone' (f.skel line 1)"));
-  CHECK_THROWS_WITH(chibi::io::read_skeleton_string<double>("template robot\n", "f.skel"), doctest::Contains("unknown template 'robot'"));
-  CHECK_THROWS_WITH(chibi::io::read_skeleton_string<double>("joint a 0 0 0 - -\njoint a 0 1 0 a head\n", "f.skel"), doctest::Contains("defined twice"));
+  CHECK_THROWS_WITH(chibi::io::read_skeleton_string<double>("# x\n\njoint a 0 0 0 -\n", "f.skel"),
+                    doctest::Contains("7 fields, got 6 (f.skel line 3)"));
+  CHECK_THROWS_WITH(chibi::io::read_skeleton_string<double>("bone a b\n", "f.skel"),
+                    doctest::Contains("unknown keyword 'bone' (f.skel line 1)"));
+  CHECK_THROWS_WITH(chibi::io::read_skeleton_string<double>("template robot\n", "f.skel"),
+                    doctest::Contains("unknown template 'robot'"));
+  CHECK_THROWS_WITH(chibi::io::read_skeleton_string<double>("joint a 0 0 0 - -\njoint a 0 1 0 a head\n", "f.skel"),
+                    doctest::Contains("defined twice"));
   CHECK_THROWS_WITH(chibi::io::read_skeleton_string<double>("", "f.skel"), doctest::Contains("defines no joints"));
-  CHECK_THROWS_WITH(chibi::io::read_skeleton_string<double>("joint a 0 0 0 - -\njoint b 0 0 0 a head\n", "f.skel"), doctest::Contains("zero length"));
+  CHECK_THROWS_WITH(chibi::io::read_skeleton_string<double>("joint a 0 0 0 - -\njoint b 0 0 0 a head\n", "f.skel"),
+                    doctest::Contains("zero length"));
   CHECK_THROWS_AS(chibi::io::read_skeleton<double>("/nonexistent/dir/x.skel"), Error);
 }
 
@@ -245,13 +264,16 @@ TEST_CASE("TGF: elephant.tgf maps onto the human template") {
 
 TEST_CASE("TGF: ambiguous or broken files say which joints could not be mapped") {
   // a chain with a single end: no feet, no arms
-  CHECK_THROWS_WITH(chibi::io::read_tgf_string<double>("1 0 0 0\n2 0 1 0\n3 0 2 0\n#\n1 2\n2 3\n#\n", TemplateKind::human, "c.tgf"),
-                    doctest::Contains("end joints but the file has 1 (joints 3)"));
-  CHECK_THROWS_WITH(chibi::io::read_tgf_string<double>("1 0 0 0\n2 0 1 x\n#\n", TemplateKind::human, "c.tgf"), doctest::Contains("c.tgf line 2"));
+  CHECK_THROWS_WITH(
+      chibi::io::read_tgf_string<double>("1 0 0 0\n2 0 1 0\n3 0 2 0\n#\n1 2\n2 3\n#\n", TemplateKind::human, "c.tgf"),
+      doctest::Contains("end joints but the file has 1 (joints 3)"));
+  CHECK_THROWS_WITH(chibi::io::read_tgf_string<double>("1 0 0 0\n2 0 1 x\n#\n", TemplateKind::human, "c.tgf"),
+                    doctest::Contains("c.tgf line 2"));
   CHECK_THROWS_WITH(chibi::io::read_tgf_string<double>("1 0 0 0\n2 0 1 0\n#\n1 9\n#\n", TemplateKind::human, "c.tgf"),
                     doctest::Contains("names an undefined joint (c.tgf line 4)"));
   // indices that are not integers a long holds (found by tools/fuzz.sh: 1e39 was cast to long)
-  CHECK_THROWS_WITH(chibi::io::read_tgf_string<double>("1111111111111111111111111111111111111111 0 1 0\n#\n", TemplateKind::human, "c.tgf"),
+  CHECK_THROWS_WITH(chibi::io::read_tgf_string<double>("1111111111111111111111111111111111111111 0 1 0\n#\n",
+                                                       TemplateKind::human, "c.tgf"),
                     doctest::Contains("integer index (c.tgf line 1)"));
   CHECK_THROWS_WITH(chibi::io::read_tgf_string<double>("1 0 0 0\n2 0 1 0\n#\n1 2.5\n", TemplateKind::human, "c.tgf"),
                     doctest::Contains("joint indices (c.tgf line 4)"));
@@ -259,7 +281,9 @@ TEST_CASE("TGF: ambiguous or broken files say which joints could not be mapped")
                     doctest::Contains("joint indices (c.tgf line 4)"));
   // a human whose two arms sit on the same side
   const std::string same_side =
-      "1 0 1 0\n2 0 2 0\n3 0 2.5 0\n4 0 3 0\n5 1 2 0\n6 2 2 0\n7 1 2.1 0\n8 2 2.1 0\n9 0.5 0.5 0\n10 0.5 0 0\n11 -0.5 0.5 0\n12 -0.5 0 0\n"
+      "1 0 1 0\n2 0 2 0\n3 0 2.5 0\n4 0 3 0\n5 1 2 0\n6 2 2 0\n7 1 2.1 0\n8 2 2.1 0\n9 0.5 0.5 0\n10 0.5 0 0\n11 -0.5 "
+      "0.5 0\n12 -0.5 0 0\n"
       "#\n1 2\n2 3\n3 4\n2 5\n5 6\n2 7\n7 8\n1 9\n9 10\n1 11\n11 12\n#\n";
-  CHECK_THROWS_WITH(chibi::io::read_tgf_string<double>(same_side, TemplateKind::human, "s.tgf"), doctest::Contains("same side"));
+  CHECK_THROWS_WITH(chibi::io::read_tgf_string<double>(same_side, TemplateKind::human, "s.tgf"),
+                    doctest::Contains("same side"));
 }

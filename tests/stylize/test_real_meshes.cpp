@@ -19,10 +19,17 @@ double flipped(const MeshData<double>& m, const Positions<double>& V) {
   }
   return double(n) / double(m.F.rows());
 }
-struct Box { Eigen::Vector3d lo, hi; double diag() const { return (hi - lo).norm(); } double height() const { return hi.y() - lo.y(); } };
+struct Box {
+  Eigen::Vector3d lo, hi;
+  double diag() const { return (hi - lo).norm(); }
+  double height() const { return hi.y() - lo.y(); }
+};
 Box box(const Positions<double>& V, const std::vector<int>& idx) {
   Box b{V.row(idx[0]).transpose(), V.row(idx[0]).transpose()};
-  for (int i : idx) { b.lo = b.lo.cwiseMin(V.row(i).transpose()); b.hi = b.hi.cwiseMax(V.row(i).transpose()); }
+  for (int i : idx) {
+    b.lo = b.lo.cwiseMin(V.row(i).transpose());
+    b.hi = b.hi.cwiseMax(V.row(i).transpose());
+  }
   return b;
 }
 }  // namespace
@@ -39,7 +46,8 @@ TEST_CASE("elephant + elephant.tgf: the head keeps its size, the rest follows rh
   // the head part: vertices dominated by the head bone; the body part: vertices the head bone barely touches
   const auto bones = skel.bones();
   Eigen::Index hb = 0;
-  for (std::size_t b = 0; b < bones.size(); ++b) if (skel.joints[std::size_t(bones[b].child)].label == BoneLabel::head) hb = Eigen::Index(b);
+  for (std::size_t b = 0; b < bones.size(); ++b)
+    if (skel.joints[std::size_t(bones[b].child)].label == BoneLabel::head) hb = Eigen::Index(b);
   std::vector<int> head, body;
   for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) {
     if (st.weights()(i, hb) > 0.9) head.push_back(int(i));

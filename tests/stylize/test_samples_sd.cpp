@@ -12,7 +12,8 @@ double flipped_fraction(const MeshData<T>& m, const Positions<T>& V) {
   int n = 0;
   for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
     auto nrm = [&](const Positions<T>& P) {
-      const Vec3<T> a = P.row(m.F(f, 0)).transpose(), b = P.row(m.F(f, 1)).transpose(), c = P.row(m.F(f, 2)).transpose();
+      const Vec3<T> a = P.row(m.F(f, 0)).transpose(), b = P.row(m.F(f, 1)).transpose(),
+                    c = P.row(m.F(f, 2)).transpose();
       return Vec3<T>((b - a).cross(c - a));
     };
     n += nrm(m.V).dot(nrm(V)) < 0 ? 1 : 0;
@@ -38,8 +39,11 @@ TEST_CASE_TEMPLATE("samples at rho_H 2.5 and 4: valid SD meshes", T, float, doub
       // the height shrinks with rho_H, the head part does not: the top of the head stays one head
       // length above the neck joint of the deformed skeleton (within 15%)
       const auto& d = r.deformed_skeleton;
-      const T head_len = (d.joints[std::size_t(d.at("head"))].position - d.joints[std::size_t(d.at("neck"))].position).norm();
-      const T in_len = (s.skeleton.joints[std::size_t(s.skeleton.at("head"))].position - s.skeleton.joints[std::size_t(s.skeleton.at("neck"))].position).norm();
+      const T head_len =
+          (d.joints[std::size_t(d.at("head"))].position - d.joints[std::size_t(d.at("neck"))].position).norm();
+      const T in_len = (s.skeleton.joints[std::size_t(s.skeleton.at("head"))].position -
+                        s.skeleton.joints[std::size_t(s.skeleton.at("neck"))].position)
+                           .norm();
       CHECK(double(head_len / in_len) == doctest::Approx(1.0).epsilon(1e-4));
     }
   }

@@ -15,7 +15,8 @@ double flipped_fraction(const MeshData<T>& before, const Positions<T>& after) {
   int flipped = 0;
   for (Eigen::Index f = 0; f < before.F.rows(); ++f) {
     auto n = [&](const auto& V) {
-      const Vec3<T> a = V.row(before.F(f, 0)).transpose(), b = V.row(before.F(f, 1)).transpose(), c = V.row(before.F(f, 2)).transpose();
+      const Vec3<T> a = V.row(before.F(f, 0)).transpose(), b = V.row(before.F(f, 1)).transpose(),
+                    c = V.row(before.F(f, 2)).transpose();
       return Vec3<T>((b - a).cross(c - a));
     };
     if (n(before.V).dot(n(after)) < 0) ++flipped;
@@ -23,7 +24,9 @@ double flipped_fraction(const MeshData<T>& before, const Positions<T>& after) {
   return double(flipped) / double(before.F.rows());
 }
 template <class T>
-T extent_y(const Positions<T>& V) { return V.col(1).maxCoeff() - V.col(1).minCoeff(); }
+T extent_y(const Positions<T>& V) {
+  return V.col(1).maxCoeff() - V.col(1).minCoeff();
+}
 }  // namespace
 
 TEST_CASE_TEMPLATE("identity parameters with only E_p give back the mesh", T, float, double) {
@@ -54,13 +57,18 @@ TEST_CASE_TEMPLATE("head ratio 2.5: the head keeps its size, the body shrinks, t
   // vertices dominated by the head bone: their extent stays (within 10%)
   const auto bones = skel.bones();
   Eigen::Index hb = 0;
-  for (std::size_t b = 0; b < bones.size(); ++b) if (skel.joints[std::size_t(bones[b].child)].label == BoneLabel::head) hb = Eigen::Index(b);
+  for (std::size_t b = 0; b < bones.size(); ++b)
+    if (skel.joints[std::size_t(bones[b].child)].label == BoneLabel::head) hb = Eigen::Index(b);
   std::vector<int> head;
-  for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) if (st.weights()(i, hb) > T(0.5) && mesh.V(i, 1) > T(0.9)) head.push_back(int(i));
+  for (Eigen::Index i = 0; i < mesh.V.rows(); ++i)
+    if (st.weights()(i, hb) > T(0.5) && mesh.V(i, 1) > T(0.9)) head.push_back(int(i));
   REQUIRE(head.size() > 20);
   auto ext = [&](const Positions<T>& V) {
     Vec3<T> lo = V.row(head[0]).transpose(), hi = lo;
-    for (int i : head) { lo = lo.cwiseMin(V.row(i).transpose()); hi = hi.cwiseMax(V.row(i).transpose()); }
+    for (int i : head) {
+      lo = lo.cwiseMin(V.row(i).transpose());
+      hi = hi.cwiseMax(V.row(i).transpose());
+    }
     return (hi - lo).norm();
   };
   CHECK(double(ext(r.V) / ext(mesh.V)) == doctest::Approx(1.0).epsilon(0.1));
@@ -196,7 +204,8 @@ TEST_CASE("emphasis: stretching a marked region lengthens it; enlarging pushes i
   p.proportions.head_ratio = 2.5;
   const auto base = st.run(p);
   // mark the vertices of the left forearm tube (between elbow_l and wrist_l)
-  const auto e = skel.joints[std::size_t(skel.at("elbow_l"))].position, w = skel.joints[std::size_t(skel.at("wrist_l"))].position;
+  const auto e = skel.joints[std::size_t(skel.at("elbow_l"))].position,
+             w = skel.joints[std::size_t(skel.at("wrist_l"))].position;
   std::vector<int> marked;
   for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) {
     const Eigen::Vector3d v = mesh.V.row(i).transpose();
@@ -205,7 +214,10 @@ TEST_CASE("emphasis: stretching a marked region lengthens it; enlarging pushes i
   REQUIRE(marked.size() > 10);
   auto span_x = [&](const Positions<double>& V) {
     double lo = 1e9, hi = -1e9;
-    for (int i : marked) { lo = std::min(lo, V(i, 0)); hi = std::max(hi, V(i, 0)); }
+    for (int i : marked) {
+      lo = std::min(lo, V(i, 0));
+      hi = std::max(hi, V(i, 0));
+    }
     return hi - lo;
   };
   p.stretch.push_back(Emphasis<double>{marked, 2.0});
@@ -219,7 +231,8 @@ TEST_CASE("emphasis: stretching a marked region lengthens it; enlarging pushes i
   auto radius = [&](const Positions<double>& V, const Skeleton<double>& d) {
     const auto a = d.joints[std::size_t(d.at("elbow_l"))].position, b = d.joints[std::size_t(d.at("wrist_l"))].position;
     double s = 0;
-    for (int i : marked) s += std::sqrt(geometry::closest_point_on_segment<double>(V.row(i).transpose(), a, b).squared_distance);
+    for (int i : marked)
+      s += std::sqrt(geometry::closest_point_on_segment<double>(V.row(i).transpose(), a, b).squared_distance);
     return s / double(marked.size());
   };
   CHECK(radius(en.V, en.deformed_skeleton) > 1.2 * radius(base.V, base.deformed_skeleton));

@@ -12,7 +12,8 @@ namespace chibi_test {
 
 /// Appends a closed tube from a to b with the given radius (rings x segments quads, capped).
 template <class T>
-void add_tube(chibi::MeshData<T>& m, const chibi::Vec3<T>& a, const chibi::Vec3<T>& b, T radius, int rings = 8, int seg = 12) {
+void add_tube(chibi::MeshData<T>& m, const chibi::Vec3<T>& a, const chibi::Vec3<T>& b, T radius, int rings = 8,
+              int seg = 12) {
   using V3 = chibi::Vec3<T>;
   const V3 axis = (b - a).normalized();
   V3 u = axis.unitOrthogonal(), w = axis.cross(u);

@@ -32,6 +32,6 @@ inline std::filesystem::path temp_dir(const std::string& tag) {
 
 /// Use at the top of a test case: returns from it (doctest counts it as passing, with a message)
 /// when the real mesh is absent.
-#define CHIBI_REQUIRE_MESH(var, name)                 \
-  const auto var = ::chibi_test::real_mesh(name);     \
+#define CHIBI_REQUIRE_MESH(var, name)             \
+  const auto var = ::chibi_test::real_mesh(name); \
   if (var.empty()) return

@@ -96,7 +96,7 @@ MeshData<double> concat(const MeshData<double>& a, const MeshData<double>& b) {
 // Unit icosphere (exactly mirror-symmetric in x: the construction commutes with x -> -x).
 MeshData<double> icosphere(int levels) {
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Eigen::Vector3d> v = {{-1, t, 0}, {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+  std::vector<Eigen::Vector3d> v = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
                                     {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
   for (auto& p : v) p.normalize();
   std::vector<std::array<int, 3>> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
@@ -154,8 +154,10 @@ MeshData<double> load_obj(const std::string& path) {
   MeshData<double> m;
   m.V.resize(static_cast<Eigen::Index>(v.size() / 3), 3);
   m.F.resize(static_cast<Eigen::Index>(f.size() / 3), 3);
-  for (std::size_t i = 0; i < v.size(); ++i) m.V(static_cast<Eigen::Index>(i / 3), static_cast<Eigen::Index>(i % 3)) = v[i];
-  for (std::size_t i = 0; i < f.size(); ++i) m.F(static_cast<Eigen::Index>(i / 3), static_cast<Eigen::Index>(i % 3)) = f[i];
+  for (std::size_t i = 0; i < v.size(); ++i)
+    m.V(static_cast<Eigen::Index>(i / 3), static_cast<Eigen::Index>(i % 3)) = v[i];
+  for (std::size_t i = 0; i < f.size(); ++i)
+    m.F(static_cast<Eigen::Index>(i / 3), static_cast<Eigen::Index>(i % 3)) = f[i];
   return m;
 }
 
@@ -256,7 +258,9 @@ TEST_CASE_TEMPLATE("closest_point_on_segment: parameter, clamping and exact end 
     const V3 p(T(u(rng)), T(u(rng)), T(u(rng))), c(T(u(rng)), T(u(rng)), T(u(rng))), d(T(u(rng)), T(u(rng)), T(u(rng)));
     const auto q = chibi::geometry::closest_point_on_segment(p, c, d);
     if (q.t > T(0) && q.t < T(1)) CHECK(std::abs(double((p - q.point).dot(d - c))) <= tol_for<T>(1e-9, 1e-3));
-    for (double s : {0.0, 0.3, 0.7, 1.0}) CHECK(double(q.squared_distance) <= double((p - (c + T(s) * (d - c))).squaredNorm()) * (1 + tol_for<T>(1e-12, 1e-5)) + 1e-9);
+    for (double s : {0.0, 0.3, 0.7, 1.0})
+      CHECK(double(q.squared_distance) <=
+            double((p - (c + T(s) * (d - c))).squaredNorm()) * (1 + tol_for<T>(1e-12, 1e-5)) + 1e-9);
   }
 }
 
@@ -295,7 +299,8 @@ TEST_CASE("TriangleTree: segment queries agree with a brute-force loop and with 
   CHECK(hits > 50);
   CHECK(checked > 50);
   // skip: ignoring every triangle gives no hit; segments through a vertex hit (edge tolerance)
-  CHECK_FALSE(tree.segment_hits(Eigen::Vector3d::Zero(), Eigen::Vector3d(2, 0.1, 0.2), [](int, const int*) { return true; }));
+  CHECK_FALSE(
+      tree.segment_hits(Eigen::Vector3d::Zero(), Eigen::Vector3d(2, 0.1, 0.2), [](int, const int*) { return true; }));
   const Eigen::Vector3d v0 = m.V.row(0);
   CHECK(tree.segment_hits(Eigen::Vector3d::Zero(), 1.5 * v0));
   // axis-parallel segments (zero direction components)
@@ -340,7 +345,8 @@ TEST_CASE_TEMPLATE("TriangleTree: closest points agree with a brute-force loop",
     const auto c = tree.closest_point(p.cast<T>());
     REQUIRE(c.face >= 0);
     CHECK(double(c.squared_distance) == doctest::Approx(exact(p)).epsilon(tol_for<T>(1e-9, 1e-4)).scale(1e-6));
-    CHECK(double((c.point - p.cast<T>()).squaredNorm()) == doctest::Approx(double(c.squared_distance)).epsilon(1e-4).scale(1e-6));
+    CHECK(double((c.point - p.cast<T>()).squaredNorm()) ==
+          doctest::Approx(double(c.squared_distance)).epsilon(1e-4).scale(1e-6));
   }
   // limited search radius
   const auto far = tree.closest_point(chibi::Vec3<T>(T(3), T(0), T(0)), T(1));
@@ -350,7 +356,8 @@ TEST_CASE_TEMPLATE("TriangleTree: closest points agree with a brute-force loop",
 // ------------------------------------------------------------------------------------------------
 // heat weights
 
-TEST_CASE_TEMPLATE("heat_weights: a long cylinder reproduces the 1D heat solution 0.5 exp(-sqrt(c) |y| / r)", T, float, double) {
+TEST_CASE_TEMPLATE("heat_weights: a long cylinder reproduces the 1D heat solution 0.5 exp(-sqrt(c) |y| / r)", T, float,
+                   double) {
   // Two bones meet at y = 0 inside a cylinder of radius r: H = c / r^2 on the whole surface and
   // -w'' + (c / r^2)(w - p) = 0 (the surface is flat) gives w_other = 0.5 exp(-sqrt(c) |y| / r).
   // A wrong balance of H against the area-normalised Laplacian (e.g. barycentric areas summed
@@ -397,8 +404,7 @@ TEST_CASE_TEMPLATE("heat_weights: capsule with a 3-bone chain", T, float, double
     CHECK(double(res.W(best, b)) > 0.75);
   }
   // weights fall off monotonically along the axis away from the bone (one column of vertices)
-  for (int ring = 1; ring <= 60; ++ring)
-    CHECK(double(res.W(ring * 20, 0)) <= double(res.W((ring - 1) * 20, 0)) + 1e-6);
+  for (int ring = 1; ring <= 60; ++ring) CHECK(double(res.W(ring * 20, 0)) <= double(res.W((ring - 1) * 20, 0)) + 1e-6);
 }
 
 TEST_CASE_TEMPLATE("heat_weights: a mirror-symmetric mesh and skeleton give mirrored weights", T, float, double) {
@@ -463,7 +469,10 @@ TEST_CASE("heat_weights: elephant with its TGF skeleton") {
       if (bones[k].child == tip) b = int(k);
     REQUIRE(b >= 0);
     Eigen::Index near = 0;
-    (m.V.rowwise() - s.joints[static_cast<std::size_t>(tip)].position.transpose()).rowwise().squaredNorm().minCoeff(&near);
+    (m.V.rowwise() - s.joints[static_cast<std::size_t>(tip)].position.transpose())
+        .rowwise()
+        .squaredNorm()
+        .minCoeff(&near);
     Eigen::Index arg = 0;
     res.W.row(near).maxCoeff(&arg);
     CHECK(arg == b);
@@ -533,7 +542,8 @@ TEST_CASE("heat_weights: camel_b.obj is open (486 boundary edges) and still gets
   }
 }
 
-TEST_CASE_TEMPLATE("heat_weights: a component that sees no bone gets its nearest bone and a warning", T, float, double) {
+TEST_CASE_TEMPLATE("heat_weights: a component that sees no bone gets its nearest bone and a warning", T, float,
+                   double) {
   const auto capsule = closed_cylinder(0.25, -1.5, 1.5, 30, 12);
   const auto far_box = box({4, -0.5, -0.5}, {5, 0.5, 0.5});
   const auto m = cast<T>(concat(capsule, far_box));
@@ -577,8 +587,8 @@ TEST_CASE("heat_weights: vertices in no triangle, degenerate triangles, clamping
   const auto res = chibi::heat_weights(m, skel);
   check_partition_of_unity(res.W, 1e-12);
   REQUIRE(res.warnings.size() == 1);
-  CHECK(res.warnings[0] == "heat_weights: 1 vertices (first " + std::to_string(nv) +
-                               ") are in no triangle; each takes its nearest bone");
+  CHECK(res.warnings[0] ==
+        "heat_weights: 1 vertices (first " + std::to_string(nv) + ") are in no triangle; each takes its nearest bone");
   CHECK(res.W(nv, 1) == doctest::Approx(1.0));
   // min_weight near 1: rows without a dominant bone end all zero and fall back to their bone
   chibi::HeatWeightsOptions<double> opt;
@@ -619,7 +629,8 @@ TEST_CASE("heat_weights: the result does not depend on the thread count or the i
     for (int k = 0; k < 3; ++k) p.F(f, k) = perm[static_cast<std::size_t>(m.F(f, k))];
   const auto r4 = chibi::heat_weights(p, skel, o1);
   double worst = 0;
-  for (Eigen::Index i = 0; i < m.V.rows(); ++i) worst = std::max(worst, (r4.W.row(perm[static_cast<std::size_t>(i)]) - r1.W.row(i)).cwiseAbs().maxCoeff());
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i)
+    worst = std::max(worst, (r4.W.row(perm[static_cast<std::size_t>(i)]) - r1.W.row(i)).cwiseAbs().maxCoeff());
   CHECK(worst < 1e-9);
 }
 
@@ -638,35 +649,46 @@ TEST_CASE("heat_weights: Pinocchio's rule (search_farther = false) still gives a
 TEST_CASE("heat_weights: invalid input is reported") {
   const auto m = closed_cylinder(0.25, -1.5, 1.5, 4, 6);
   const auto skel = chain({-1.3, 0.2, 1.3});
-  CHECK(message_of([&] { chibi::heat_weights(MeshData<double>{}, skel); }) == "chibi::heat_weights: the mesh has no vertices");
+  CHECK(message_of([&] { chibi::heat_weights(MeshData<double>{}, skel); }) ==
+        "chibi::heat_weights: the mesh has no vertices");
   auto bad = m;
   bad.F(3, 1) = 999;
   CHECK(message_of([&] { chibi::heat_weights(bad, skel); }) ==
-        "chibi::heat_weights: face 3 corner 1 references vertex 999 but the mesh has " + std::to_string(m.V.rows()) + " vertices");
+        "chibi::heat_weights: face 3 corner 1 references vertex 999 but the mesh has " + std::to_string(m.V.rows()) +
+            " vertices");
   bad = m;
   bad.V(2, 0) = std::numeric_limits<double>::infinity();
-  CHECK(message_of([&] { chibi::heat_weights(bad, skel); }) == "chibi::heat_weights: vertex 2 has a non-finite coordinate (inf)");
-  CHECK(message_of([&] { chibi::heat_weights(m, chain({0.0})); }) == "chibi::heat_weights: the skeleton has no bone (1 joints)");
+  CHECK(message_of([&] { chibi::heat_weights(bad, skel); }) ==
+        "chibi::heat_weights: vertex 2 has a non-finite coordinate (inf)");
+  CHECK(message_of([&] { chibi::heat_weights(m, chain({0.0})); }) ==
+        "chibi::heat_weights: the skeleton has no bone (1 joints)");
   auto s2 = skel;
   s2.joints[1].parent = 7;
-  CHECK(message_of([&] { chibi::heat_weights(m, s2); }) == "chibi::heat_weights: joint 1 'j1' has parent 7 out of range (3 joints)");
+  CHECK(message_of([&] { chibi::heat_weights(m, s2); }) ==
+        "chibi::heat_weights: joint 1 'j1' has parent 7 out of range (3 joints)");
   s2 = skel;
   s2.joints[2].position.y() = std::nan("");
-  CHECK(message_of([&] { chibi::heat_weights(m, s2); }) == "chibi::heat_weights: joint 2 'j2' has a non-finite position");
+  CHECK(message_of([&] { chibi::heat_weights(m, s2); }) ==
+        "chibi::heat_weights: joint 2 'j2' has a non-finite position");
   auto opt_msg = [&](auto set) {
     chibi::HeatWeightsOptions<double> o;
     set(o);
     return message_of([&] { chibi::heat_weights(m, skel, o); });
   };
-  CHECK(opt_msg([](auto& o) { o.heat_constant = 0; }) == "chibi::heat_weights: heat_constant must be finite and > 0 (got 0)");
-  CHECK(opt_msg([](auto& o) { o.heat_constant = std::nan(""); }) == "chibi::heat_weights: heat_constant must be finite and > 0 (got nan)");
-  CHECK(opt_msg([](auto& o) { o.visibility_shrink = 1; }) == "chibi::heat_weights: visibility_shrink must be in [0, 1) (got 1)");
-  CHECK(opt_msg([](auto& o) { o.tie_tolerance = -1; }) == "chibi::heat_weights: tie_tolerance must be finite and >= 0 (got -1)");
+  CHECK(opt_msg([](auto& o) { o.heat_constant = 0; }) ==
+        "chibi::heat_weights: heat_constant must be finite and > 0 (got 0)");
+  CHECK(opt_msg([](auto& o) { o.heat_constant = std::nan(""); }) ==
+        "chibi::heat_weights: heat_constant must be finite and > 0 (got nan)");
+  CHECK(opt_msg([](auto& o) { o.visibility_shrink = 1; }) ==
+        "chibi::heat_weights: visibility_shrink must be in [0, 1) (got 1)");
+  CHECK(opt_msg([](auto& o) { o.tie_tolerance = -1; }) ==
+        "chibi::heat_weights: tie_tolerance must be finite and >= 0 (got -1)");
   CHECK(opt_msg([](auto& o) { o.min_weight = 1; }) == "chibi::heat_weights: min_weight must be in [0, 1) (got 1)");
   CHECK(opt_msg([](auto& o) { o.threads = -2; }) == "chibi::heat_weights: threads must be >= 0 (got -2)");
   const Eigen::MatrixXd V2 = Eigen::MatrixXd::Zero(3, 2);
   const Eigen::MatrixXi F2 = Eigen::MatrixXi::Zero(1, 3);
-  CHECK(message_of([&] { chibi::heat_weights(V2, F2, skel); }) == "chibi::heat_weights: V has 2 columns (expected #V by 3)");
+  CHECK(message_of([&] { chibi::heat_weights(V2, F2, skel); }) ==
+        "chibi::heat_weights: V has 2 columns (expected #V by 3)");
   try {
     chibi::heat_weights(m, chain({0.0}));
   } catch (const chibi::Error& e) {
@@ -715,10 +737,12 @@ TEST_CASE_TEMPLATE("validate_weights and normalize_weights", T, float, double) {
   M Z(2, 2);
   Z << T(1), T(1), T(0), T(-1);
   const M Z0 = Z;
-  CHECK(message_of([&] { chibi::normalize_weights(Z); }) == "chibi::normalize_weights: vertex 1 has no positive weight (cannot normalise)");
+  CHECK(message_of([&] { chibi::normalize_weights(Z); }) ==
+        "chibi::normalize_weights: vertex 1 has no positive weight (cannot normalise)");
   CHECK(Z == Z0);  // unchanged
   Z(0, 0) = std::numeric_limits<T>::infinity();
-  CHECK(message_of([&] { chibi::normalize_weights(Z); }) == "chibi::normalize_weights: weight of vertex 0 for bone 0 is not finite (inf)");
+  CHECK(message_of([&] { chibi::normalize_weights(Z); }) ==
+        "chibi::normalize_weights: weight of vertex 0 for bone 0 is not finite (inf)");
   // the heat weights pass validation
   const auto m = cast<T>(closed_cylinder(0.25, -1.5, 1.5, 10, 8));
   const auto res = chibi::heat_weights(m, chain({-1.3, 0.2, 1.3}).cast<T>());
@@ -754,7 +778,9 @@ TEST_CASE("heat_weights: armadillo timing (43k vertices, human skeleton)") {
   check_partition_of_unity(res.W, 1e-12);
   CHECK(res.warnings.empty());
   const auto& st = res.stats;
-  MESSAGE("armadillo heat weights (ms): assemble " << st.timings_ms.at("assemble") << ", analyze " << st.timings_ms.at("analyze")
-          << ", visibility " << st.timings_ms.at("visibility") << ", factorize " << st.timings_ms.at("factorize") << ", solve " << st.timings_ms.at("solve")
-          << ", finish " << st.timings_ms.at("finish") << ", total " << st.timings_ms.at("total"));
+  MESSAGE("armadillo heat weights (ms): assemble "
+          << st.timings_ms.at("assemble") << ", analyze " << st.timings_ms.at("analyze") << ", visibility "
+          << st.timings_ms.at("visibility") << ", factorize " << st.timings_ms.at("factorize") << ", solve "
+          << st.timings_ms.at("solve") << ", finish " << st.timings_ms.at("finish") << ", total "
+          << st.timings_ms.at("total"));
 }

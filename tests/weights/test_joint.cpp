@@ -58,8 +58,10 @@ TEST_CASE("Eq. 10 is continuous and monotone") {
     prev = e;
   }
   CHECK(emphasized_joint_weight(l, l, D1, D2, S) == doctest::Approx(1.0));
-  CHECK(emphasized_joint_weight(D1 - 1e-12, l, D1, D2, S) == doctest::Approx(emphasized_joint_weight(D1, l, D1, D2, S)));
-  CHECK(emphasized_joint_weight(D2, l, D1, D2, S) == doctest::Approx(emphasized_joint_weight(D2 + 1e-12, l, D1, D2, S)));
+  CHECK(emphasized_joint_weight(D1 - 1e-12, l, D1, D2, S) ==
+        doctest::Approx(emphasized_joint_weight(D1, l, D1, D2, S)));
+  CHECK(emphasized_joint_weight(D2, l, D1, D2, S) ==
+        doctest::Approx(emphasized_joint_weight(D2 + 1e-12, l, D1, D2, S)));
 }
 
 TEST_CASE("Eq. 4: identity deformation gives back the mesh; radial scale R moves points off the bone") {

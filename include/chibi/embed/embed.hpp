@@ -51,36 +51,37 @@ enum class TailMode { automatic, on, off };
 /// @brief Options of embed(). Positions are in mesh coordinates.
 template <class Scalar>
 struct EmbedOptions {
-  Axis up = Axis::pos_y;            ///< the character's up
-  std::optional<Axis> front;        ///< the way it faces (perpendicular to up); detected when empty
+  Axis up = Axis::pos_y;      ///< the character's up
+  std::optional<Axis> front;  ///< the way it faces (perpendicular to up); detected when empty
   /// joint name (of the template) -> position the user fixes; the other joints are found
   std::map<std::string, Vec3<Scalar>> hints;
   TailMode tail = TailMode::automatic;  ///< quadruped only: automatic = a tail when one is found
-  int resolution = 96;              ///< voxel cells along the longest side of the bounding box, [32, 256]
-  bool symmetrize = true;           ///< on a mirror-symmetric mesh, mirror the left/right joints onto each other
+  int resolution = 96;                  ///< voxel cells along the longest side of the bounding box, [32, 256]
+  bool symmetrize = true;               ///< on a mirror-symmetric mesh, mirror the left/right joints onto each other
 };
 
 /// @brief The result of embed(): the skeleton and how it was found.
 template <class Scalar>
 struct EmbedResult {
-  Skeleton<Scalar> skeleton;         ///< joints, parents and labels of the chosen template, in mesh coordinates
+  Skeleton<Scalar> skeleton;  ///< joints, parents and labels of the chosen template, in mesh coordinates
   TemplateKind chosen = TemplateKind::human;
-  std::string why;                   ///< why this template ("requested" when it was given)
-  Vec3<Scalar> up = Vec3<Scalar>::UnitY(), front = Vec3<Scalar>::UnitZ(), left = Vec3<Scalar>::UnitX();  ///< unit, mesh coordinates
-  std::string front_source;          ///< "given" or "detected (...)" with the cues
-  double quality = 0;                ///< 0..1, exp(-cost / 4) of the template fit
-  double cost = 0;                   ///< the fit's score (lower is better; embed() refuses high ones)
-  double symmetry = 0;               ///< fraction of the solid that mirrors onto itself about the body's plane
-  bool symmetrized = false;          ///< the left/right joints were mirrored onto each other
+  std::string why;  ///< why this template ("requested" when it was given)
+  Vec3<Scalar> up = Vec3<Scalar>::UnitY(), front = Vec3<Scalar>::UnitZ(),
+               left = Vec3<Scalar>::UnitX();  ///< unit, mesh coordinates
+  std::string front_source;                   ///< "given" or "detected (...)" with the cues
+  double quality = 0;                         ///< 0..1, exp(-cost / 4) of the template fit
+  double cost = 0;                            ///< the fit's score (lower is better; embed() refuses high ones)
+  double symmetry = 0;                        ///< fraction of the solid that mirrors onto itself about the body's plane
+  bool symmetrized = false;                   ///< the left/right joints were mirrored onto each other
   std::vector<std::string> warnings;
   /// ms: winding_tree (the winding-number hierarchy), voxelize (inside/outside, distance
   /// transform, solid graph), skeleton (curve skeleton), fit (template choice, joints, checks), total
   Timings timings_ms;
   std::array<int, 3> grid{{0, 0, 0}};  ///< voxel grid size
-  std::size_t solid_cells = 0;       ///< inside cells
-  std::size_t ambiguous_cells = 0;   ///< cells whose winding number the tree evaluated (holes)
-  int pieces = 0;                    ///< separate pieces of the solid
-  std::size_t leaves = 0;            ///< extremities of the curve skeleton
+  std::size_t solid_cells = 0;         ///< inside cells
+  std::size_t ambiguous_cells = 0;     ///< cells whose winding number the tree evaluated (holes)
+  int pieces = 0;                      ///< separate pieces of the solid
+  std::size_t leaves = 0;              ///< extremities of the curve skeleton
 };
 
 namespace detail {
@@ -113,8 +114,8 @@ EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, TemplateKind kind, 
   if (opts.resolution < 32 || opts.resolution > 256)
     fail(ErrorCode::invalid_argument, fn, "EmbedOptions::resolution must be in [32, 256] (got ", opts.resolution, ")");
   if (opts.front && static_cast<int>(*opts.front) / 2 == static_cast<int>(opts.up) / 2)
-    fail(ErrorCode::invalid_argument, fn, "the front axis (", to_string(*opts.front), ") must be perpendicular to the up axis (",
-         to_string(opts.up), ")");
+    fail(ErrorCode::invalid_argument, fn, "the front axis (", to_string(*opts.front),
+         ") must be perpendicular to the up axis (", to_string(opts.up), ")");
   const Eigen::Matrix3d R = embed_frame(opts.up, opts.front);
   std::vector<Eigen::Vector3d> V(static_cast<std::size_t>(mesh.V.rows()));
   for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) {
@@ -127,7 +128,8 @@ EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, TemplateKind kind, 
     for (int k = 0; k < 3; ++k) {
       const int v = mesh.F(f, k);
       if (v < 0 || v >= mesh.V.rows())
-        fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", v, " but the mesh has ", mesh.V.rows(), " vertices");
+        fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", v, " but the mesh has ",
+             mesh.V.rows(), " vertices");
       F[static_cast<std::size_t>(f)][static_cast<std::size_t>(k)] = v;
     }
   EmbedJob job;
@@ -197,12 +199,15 @@ EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, TemplateKind kind, 
 /// @throws chibi::Error (embedding_failed) when no trustworthy embedding is found (no plausible
 ///         layout, a joint outside the mesh, absurd proportions); the message says what to try.
 template <class M, class Scalar = mesh_scalar_t<M>>
-EmbedResult<Scalar> embed(const M& mesh, TemplateKind kind = TemplateKind::automatic, const EmbedOptions<Scalar>& opts = {}) {
+EmbedResult<Scalar> embed(const M& mesh, TemplateKind kind = TemplateKind::automatic,
+                          const EmbedOptions<Scalar>& opts = {}) {
   if (kind == TemplateKind::custom)
     fail(ErrorCode::invalid_argument, "embed",
          "TemplateKind::custom is not a template to embed (use human, quadruped or automatic)");
-  if constexpr (std::is_same_v<M, MeshData<Scalar>>) return detail::embed_impl(mesh, kind, opts);
-  else return detail::embed_impl(to_mesh_data<Scalar>(mesh), kind, opts);
+  if constexpr (std::is_same_v<M, MeshData<Scalar>>)
+    return detail::embed_impl(mesh, kind, opts);
+  else
+    return detail::embed_impl(to_mesh_data<Scalar>(mesh), kind, opts);
 }
 
 /// @brief A multi-line text report of an embedding: template and why, frame, warnings, timings,
@@ -212,15 +217,18 @@ std::string embed_report(const EmbedResult<Scalar>& r) {
   std::ostringstream os;
   os.precision(6);
   os << "template " << to_string(r.chosen) << " (" << r.why << ")\n";
-  os << "up " << r.up.transpose() << "  front " << r.front.transpose() << " [" << r.front_source << "]  left " << r.left.transpose() << "\n";
-  os << "quality " << r.quality << "  cost " << r.cost << "  symmetry " << r.symmetry << (r.symmetrized ? " (mirrored)" : "") << "\n";
-  os << "grid " << r.grid[0] << "x" << r.grid[1] << "x" << r.grid[2] << "  solid " << r.solid_cells << "  ambiguous " << r.ambiguous_cells
-     << "  pieces " << r.pieces << "  leaves " << r.leaves << "\n";
+  os << "up " << r.up.transpose() << "  front " << r.front.transpose() << " [" << r.front_source << "]  left "
+     << r.left.transpose() << "\n";
+  os << "quality " << r.quality << "  cost " << r.cost << "  symmetry " << r.symmetry
+     << (r.symmetrized ? " (mirrored)" : "") << "\n";
+  os << "grid " << r.grid[0] << "x" << r.grid[1] << "x" << r.grid[2] << "  solid " << r.solid_cells << "  ambiguous "
+     << r.ambiguous_cells << "  pieces " << r.pieces << "  leaves " << r.leaves << "\n";
   os << "ms:";
   for (const auto& [stage, ms] : r.timings_ms) os << " " << stage << " " << ms;
   os << "\n";
   for (const auto& w : r.warnings) os << "warning: " << w << "\n";
-  for (const auto& j : r.skeleton.joints) os << j.name << " " << j.position.x() << " " << j.position.y() << " " << j.position.z() << "\n";
+  for (const auto& j : r.skeleton.joints)
+    os << j.name << " " << j.position.x() << " " << j.position.y() << " " << j.position.z() << "\n";
   return os.str();
 }
 

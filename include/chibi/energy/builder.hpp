@@ -51,7 +51,6 @@ class EnergyTerm {
   /// @brief The energy at X (for reports and tests).
   virtual Scalar energy(const Positions<Scalar>& X) const = 0;
 
-
   /// @brief True when the term implements the matrix-free product below (used by the iterative solver).
   virtual bool has_apply() const { return false; }
   /// @brief True when the term's matrix is diagonal: the iterative solver then adds add_diagonal()
@@ -61,7 +60,8 @@ class EnergyTerm {
   virtual void apply(Scalar /*weight*/, const Positions<Scalar>& /*X*/, Positions<Scalar>& /*Y*/) const {}
   /// @brief Y = diag(d) X + weight * A_t X (Y is sized by the caller). Terms override it to fuse
   /// the diagonal into their own pass; the default is one extra pass. Only called when has_apply().
-  virtual void apply_plus_diagonal(Scalar weight, const Positions<Scalar>& X, const Vector& d, Positions<Scalar>& Y) const {
+  virtual void apply_plus_diagonal(Scalar weight, const Positions<Scalar>& X, const Vector& d,
+                                   Positions<Scalar>& Y) const {
     Y.noalias() = d.asDiagonal() * X;
     apply(weight, X, Y);
   }
@@ -127,7 +127,9 @@ class EnergySystem {
   TermHandle<Scalar> add(const std::string& name, Scalar weight, std::shared_ptr<EnergyTerm<Scalar>> term) {
     check_weight(name, weight);
     if (!term) detail::fail(ErrorCode::invalid_argument, "EnergySystem::add", "term '", name, "' is null");
-    if (find(name)) detail::fail(ErrorCode::invalid_argument, "EnergySystem::add", "a term named '", name, "' is already in the system");
+    if (find(name))
+      detail::fail(ErrorCode::invalid_argument, "EnergySystem::add", "a term named '", name,
+                   "' is already in the system");
     terms_.push_back({name, weight, std::move(term)});
     dirty_ = true;
     return TermHandle<Scalar>(this, terms_.size() - 1);
@@ -183,8 +185,9 @@ class EnergySystem {
       for (std::size_t k = first; k < triplets.size(); ++k) {
         const auto& tr = triplets[k];
         if (tr.row() < 0 || tr.row() >= n_ || tr.col() < 0 || tr.col() >= n_ || !std::isfinite(tr.value()))
-          detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "term '", t.name, "' wrote entry (", tr.row(), ", ", tr.col(),
-                       ") = ", tr.value(), " outside the ", n_, " by ", n_, " system or non-finite");
+          detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "term '", t.name, "' wrote entry (",
+                       tr.row(), ", ", tr.col(), ") = ", tr.value(), " outside the ", n_, " by ", n_,
+                       " system or non-finite");
       }
     }
     SparseMatrix A(n_, n_);
@@ -192,7 +195,8 @@ class EnergySystem {
     A.makeCompressed();
     for (Eigen::Index k = 0; k < A.nonZeros(); ++k)
       if (!std::isfinite(A.valuePtr()[k]))
-        detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "the assembled matrix has a non-finite entry");
+        detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize",
+                     "the assembled matrix has a non-finite entry");
     A_ = std::move(A);
     if (free) {
       // the operator: diag(fold_) X (all diagonal terms) + matrix-free terms + A_rows_ (the rest)
@@ -203,8 +207,9 @@ class EnergySystem {
       if (A_.nonZeros() > 0) diag_ += A_.diagonal();
       for (const auto& t : terms_)
         if (matrix_free(t)) t.term->add_diagonal(t.weight, diag_);
-      A_rows_ = Eigen::Map<const Eigen::SparseMatrix<Scalar, Eigen::RowMajor>>(n_, n_, A_.nonZeros(), A_.outerIndexPtr(), A_.innerIndexPtr(),
-                                                                              A_.valuePtr());  // A_ is symmetric: its CSC is A's CSR
+      A_rows_ = Eigen::Map<const Eigen::SparseMatrix<Scalar, Eigen::RowMajor>>(
+          n_, n_, A_.nonZeros(), A_.outerIndexPtr(), A_.innerIndexPtr(),
+          A_.valuePtr());  // A_ is symmetric: its CSC is A's CSR
     }
     check_anchored();
     const auto t1 = std::chrono::steady_clock::now();
@@ -216,7 +221,8 @@ class EnergySystem {
       }
       ldlt_.factorize(A_);
       if (ldlt_.info() != Eigen::Success)
-        detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize", "sparse LDL^T factorization failed (matrix not positive definite?)");
+        detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize",
+                     "sparse LDL^T factorization failed (matrix not positive definite?)");
     }
     dirty_ = false;
     for (auto& t : terms_) t.term->clear_matrix_changed();
@@ -249,8 +255,10 @@ class EnergySystem {
     bool first = true;
     for (const auto& t : terms_) {
       if (!matrix_free(t)) continue;
-      if (first) t.term->apply_plus_diagonal(t.weight, X, fold_, Y);
-      else t.term->apply(t.weight, X, Y);
+      if (first)
+        t.term->apply_plus_diagonal(t.weight, X, fold_, Y);
+      else
+        t.term->apply(t.weight, X, Y);
       first = false;
     }
     if (first) Y.noalias() = fold_.asDiagonal() * X;
@@ -262,8 +270,10 @@ class EnergySystem {
   /// @throws chibi::SolverError if the solve fails or gives non-finite values.
   Positions<Scalar> solve(const Positions<Scalar>* guess = nullptr) {
     Positions<Scalar> X;
-    if (guess && guess->rows() == n_ && guess->allFinite()) X = *guess;
-    else X = Positions<Scalar>::Zero(n_, 3);
+    if (guess && guess->rows() == n_ && guess->allFinite())
+      X = *guess;
+    else
+      X = Positions<Scalar>::Zero(n_, 3);
     solve_into(X);
     return X;
   }
@@ -277,12 +287,14 @@ class EnergySystem {
     const auto t0 = std::chrono::steady_clock::now();
     rhs_into(b_);
     const Positions<Scalar>& b = b_;
-    if (!b.allFinite()) detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "the right-hand side has non-finite values");
+    if (!b.allFinite())
+      detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "the right-hand side has non-finite values");
     const auto t1 = std::chrono::steady_clock::now();
     iterations_ = 0;
     if (kind_ == SolverKind::direct) {
       X = ldlt_.solve(Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>(b));
-      if (ldlt_.info() != Eigen::Success) detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "back-substitution failed");
+      if (ldlt_.info() != Eigen::Success)
+        detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "back-substitution failed");
     } else {
       if (X.rows() != n_ || !X.allFinite()) X = Positions<Scalar>::Zero(n_, 3);
       // the fused path when the system is the diagonal terms plus one one-ring Laplacian
@@ -295,17 +307,20 @@ class EnergySystem {
         }
       solver::OneRingView<Scalar> view;
       const bool fused = free_terms == 1 && A_rows_.nonZeros() == 0 && ring->term->one_ring(view) && view.n == n_;
-      const auto info =
-          fused ? solver::one_ring_cg<Scalar>(view, ring->weight, fold_, diag_, b, X, iterative.tolerance, iterative.max_iterations, ring_work_,
-                                              n_ >= 20000 ? std::min(2, thread_count()) : 1)
-                : solver::block_cg<Scalar>([this](const Positions<Scalar>& P, Positions<Scalar>& AP) { multiply(P, AP); }, diag_, b, X,
-                                           iterative.tolerance, iterative.max_iterations, cg_work_);
+      const auto info = fused ? solver::one_ring_cg<Scalar>(view, ring->weight, fold_, diag_, b, X, iterative.tolerance,
+                                                            iterative.max_iterations, ring_work_,
+                                                            n_ >= 20000 ? std::min(2, thread_count()) : 1)
+                              : solver::block_cg<Scalar>(
+                                    [this](const Positions<Scalar>& P, Positions<Scalar>& AP) { multiply(P, AP); },
+                                    diag_, b, X, iterative.tolerance, iterative.max_iterations, cg_work_);
       iterations_ = info.iterations;
       if (!info.converged)
-        detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "conjugate gradients did not converge in ", info.iterations,
-                     " iterations (relative residual ", info.max_residual, ", tolerance ", iterative.tolerance, ")");
+        detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "conjugate gradients did not converge in ",
+                     info.iterations, " iterations (relative residual ", info.max_residual, ", tolerance ",
+                     iterative.tolerance, ")");
     }
-    if (!X.allFinite()) detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "the solution has non-finite values");
+    if (!X.allFinite())
+      detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "the solution has non-finite values");
     const auto t2 = std::chrono::steady_clock::now();
     timings_ms_["rhs"] = std::chrono::duration<double, std::milli>(t1 - t0).count();
     timings_ms_["solve"] = std::chrono::duration<double, std::milli>(t2 - t1).count();
@@ -332,11 +347,14 @@ class EnergySystem {
   };
 
   // a term the iterative solver applies through its own product (not folded, not assembled)
-  static bool matrix_free(const Entry& t) { return t.weight != Scalar(0) && t.term->has_apply() && !t.term->is_diagonal(); }
+  static bool matrix_free(const Entry& t) {
+    return t.weight != Scalar(0) && t.term->has_apply() && !t.term->is_diagonal();
+  }
 
   static void check_weight(const std::string& name, Scalar w) {
     if (!std::isfinite(w) || w < Scalar(0))
-      detail::fail(ErrorCode::invalid_argument, "EnergySystem", "weight of term '", name, "' must be a finite number >= 0 (got ", w, ")");
+      detail::fail(ErrorCode::invalid_argument, "EnergySystem", "weight of term '", name,
+                   "' must be a finite number >= 0 (got ", w, ")");
   }
 
   static bool pattern_equal(const SparseMatrix& a, const SparseMatrix& b) {
@@ -358,15 +376,18 @@ class EnergySystem {
     auto unite = [&](int i, int j) { sets.unite(i, j); };
     for (Eigen::Index k = 0; k < A_.outerSize(); ++k)
       for (typename SparseMatrix::InnerIterator it(A_, k); it; ++it)
-        if (it.row() != it.col() && it.value() != Scalar(0)) unite(static_cast<int>(it.row()), static_cast<int>(it.col()));
+        if (it.row() != it.col() && it.value() != Scalar(0))
+          unite(static_cast<int>(it.row()), static_cast<int>(it.col()));
     const bool free = kind_ == SolverKind::iterative;
     if (free)
       for (const auto& t : terms_)
         if (matrix_free(t)) t.term->for_each_coupling(unite);
     // row sums = A * 1
     Positions<Scalar> ones = Positions<Scalar>::Ones(n, 3), rows(n, 3);
-    if (free) multiply(ones, rows);
-    else rows = A_ * ones;
+    if (free)
+      multiply(ones, rows);
+    else
+      rows = A_ * ones;
     Vector diag = free ? diag_ : Vector(A_.diagonal());
     const Scalar maxdiag = n > 0 ? diag.maxCoeff() : Scalar(0);
     const Scalar eps = std::sqrt(std::numeric_limits<Scalar>::epsilon()) * maxdiag;
@@ -387,7 +408,7 @@ class EnergySystem {
   SparseMatrix A_, pattern_;
   Eigen::SparseMatrix<Scalar, Eigen::RowMajor> A_rows_;
   Vector diag_;
-  Vector fold_;     // iterative: the summed diagonal terms
+  Vector fold_;          // iterative: the summed diagonal terms
   Positions<Scalar> b_;  // the right-hand side (kept: fresh memory is slow to touch)
   solver::BlockCgWorkspace<Positions<Scalar>> cg_work_;
   solver::OneRingCgWorkspace<Scalar> ring_work_;

@@ -75,7 +75,8 @@ class SdEnergy {
   }
   /// @brief No enlarged vertices: E_a's coefficients all zero (the matrix changes if they were not).
   void clear_enlarge() {
-    if (!emphasis_->coefficients().isZero(0)) emphasis_->set_coefficients(Vector::Zero(emphasis_->coefficients().rows()));
+    if (!emphasis_->coefficients().isZero(0))
+      emphasis_->set_coefficients(Vector::Zero(emphasis_->coefficients().rows()));
   }
   /// @brief E_s's per-vertex importance rho (Eq. 9, #V values >= 0); the matrix changes with it.
   void set_importance(const Vector& rho) {

@@ -32,7 +32,9 @@ class WeightedTargets : public EnergyTerm<Scalar> {
   }
   /// @brief New targets; the matrix is unchanged (no re-factorization).
   void set_targets(const Positions<Scalar>& t) {
-    if (t.rows() != c_.rows()) detail::fail(ErrorCode::invalid_argument, "WeightedTargets::set_targets", "targets have ", t.rows(), " rows, expected ", c_.rows());
+    if (t.rows() != c_.rows())
+      detail::fail(ErrorCode::invalid_argument, "WeightedTargets::set_targets", "targets have ", t.rows(),
+                   " rows, expected ", c_.rows());
     t_ = t;  // into the kept storage
     if (!t_.allFinite()) detail::fail(ErrorCode::invalid_argument, "WeightedTargets::set_targets", "non-finite target");
   }
@@ -62,10 +64,12 @@ class WeightedTargets : public EnergyTerm<Scalar> {
  private:
   void check() const {
     if (t_.rows() != c_.rows())
-      detail::fail(ErrorCode::invalid_argument, "WeightedTargets", "coefficients (", c_.rows(), ") and targets (", t_.rows(), ") differ in size");
+      detail::fail(ErrorCode::invalid_argument, "WeightedTargets", "coefficients (", c_.rows(), ") and targets (",
+                   t_.rows(), ") differ in size");
     for (Eigen::Index i = 0; i < c_.rows(); ++i)
       if (!std::isfinite(c_(i)) || c_(i) < Scalar(0))
-        detail::fail(ErrorCode::invalid_argument, "WeightedTargets", "coefficient ", i, " is ", c_(i), " (expected a finite number >= 0)");
+        detail::fail(ErrorCode::invalid_argument, "WeightedTargets", "coefficient ", i, " is ", c_(i),
+                     " (expected a finite number >= 0)");
     if (!t_.allFinite()) detail::fail(ErrorCode::invalid_argument, "WeightedTargets", "non-finite target");
   }
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> c_;
@@ -85,7 +89,8 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
   UmbrellaLaplacian(const std::vector<std::vector<int>>& adjacency, Vector rho) : rho_(std::move(rho)) {
     const std::size_t n = adjacency.size();
     if (static_cast<std::size_t>(rho_.rows()) != n)
-      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian", "importance has ", rho_.rows(), " values for ", n, " vertices");
+      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian", "importance has ", rho_.rows(), " values for ", n,
+                   " vertices");
     check_rho(rho_, "UmbrellaLaplacian");
     offset_.assign(n + 1, 0);
     for (std::size_t i = 0; i < n; ++i) offset_[i + 1] = offset_[i] + static_cast<int>(adjacency[i].size());
@@ -94,18 +99,20 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
     for (std::size_t i = 0; i < n; ++i) {
       for (int j : adjacency[i]) {
         if (j < 0 || static_cast<std::size_t>(j) >= n)
-          detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian", "vertex ", i, " has neighbour ", j, " out of range (", n, " vertices)");
+          detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian", "vertex ", i, " has neighbour ", j,
+                       " out of range (", n, " vertices)");
         nbr_.push_back(j);
       }
-      inv_deg_(static_cast<Eigen::Index>(i)) = adjacency[i].empty() ? Scalar(0) : Scalar(1) / Scalar(adjacency[i].size());
+      inv_deg_(static_cast<Eigen::Index>(i)) =
+          adjacency[i].empty() ? Scalar(0) : Scalar(1) / Scalar(adjacency[i].size());
     }
     delta_ = Positions<Scalar>::Zero(static_cast<Eigen::Index>(n), 3);
   }
   /// @brief New importances rho (#V, >= 0): the matrix changes.
   void set_importance(Vector rho) {
     if (rho.rows() != rho_.rows())
-      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian::set_importance", "importance has ", rho.rows(), " values for ", rho_.rows(),
-                   " vertices");
+      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian::set_importance", "importance has ", rho.rows(),
+                   " values for ", rho_.rows(), " vertices");
     check_rho(rho, "UmbrellaLaplacian::set_importance");
     rho_ = std::move(rho);
     this->touch_matrix();
@@ -126,8 +133,10 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
     geometry::parallel_blocks(X.rows(), [&](std::ptrdiff_t b, std::ptrdiff_t e) {
       for (Eigen::Index i = b; i < e; ++i) {
         Eigen::Matrix<Scalar, 1, 3> m = Eigen::Matrix<Scalar, 1, 3>::Zero();
-        for (int p = offset_[static_cast<std::size_t>(i)]; p < offset_[static_cast<std::size_t>(i) + 1]; ++p) m += X.row(nbr_[static_cast<std::size_t>(p)]);
-        out.row(i) = empty(i) ? Eigen::Matrix<Scalar, 1, 3>::Zero() : Eigen::Matrix<Scalar, 1, 3>(X.row(i) - inv_deg_(i) * m);
+        for (int p = offset_[static_cast<std::size_t>(i)]; p < offset_[static_cast<std::size_t>(i) + 1]; ++p)
+          m += X.row(nbr_[static_cast<std::size_t>(p)]);
+        out.row(i) =
+            empty(i) ? Eigen::Matrix<Scalar, 1, 3>::Zero() : Eigen::Matrix<Scalar, 1, 3>(X.row(i) - inv_deg_(i) * m);
       }
     });
   }
@@ -141,7 +150,8 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
       auto idx = [&](int k) { return k < 0 ? static_cast<int>(i) : nbr_[static_cast<std::size_t>(k)]; };
       auto val = [&](int k) { return k < 0 ? Scalar(1) : -inv_deg_(i); };
       for (int a = b - 1; a < e; ++a)
-        for (int c = b - 1; c < e; ++c) trip.emplace_back(idx(a < b ? -1 : a), idx(c < b ? -1 : c), r * val(a < b ? -1 : a) * val(c < b ? -1 : c));
+        for (int c = b - 1; c < e; ++c)
+          trip.emplace_back(idx(a < b ? -1 : a), idx(c < b ? -1 : c), r * val(a < b ? -1 : a) * val(c < b ? -1 : c));
     }
   }
 
@@ -159,7 +169,8 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
   /// Y = diag(d) X + w L^T diag(rho) L X, the diagonal fused into the second pass.
   void apply_plus_diagonal(Scalar w, const Positions<Scalar>& X, const Vector& d, Positions<Scalar>& Y) const override {
     if (d.rows() != X.rows())
-      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian::apply_plus_diagonal", "diagonal has ", d.rows(), " values for ", X.rows(), " rows");
+      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian::apply_plus_diagonal", "diagonal has ", d.rows(),
+                   " values for ", X.rows(), " rows");
     product(w, X, &d, Y);
   }
   void add_diagonal(Scalar w, Vector& d) const override {
@@ -176,7 +187,8 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
   void for_each_coupling(const std::function<void(int, int)>& f) const override {
     for (Eigen::Index i = 0; i < rho_.rows(); ++i)
       if (rho_(i) != Scalar(0))
-        for (int p = offset_[static_cast<std::size_t>(i)]; p < offset_[static_cast<std::size_t>(i) + 1]; ++p) f(static_cast<int>(i), nbr_[static_cast<std::size_t>(p)]);
+        for (int p = offset_[static_cast<std::size_t>(i)]; p < offset_[static_cast<std::size_t>(i) + 1]; ++p)
+          f(static_cast<int>(i), nbr_[static_cast<std::size_t>(p)]);
   }
 
   void add_rhs(Scalar w, Positions<Scalar>& b) const override {
@@ -197,7 +209,9 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
   }
 
  private:
-  bool empty(Eigen::Index i) const { return offset_[static_cast<std::size_t>(i)] == offset_[static_cast<std::size_t>(i) + 1]; }
+  bool empty(Eigen::Index i) const {
+    return offset_[static_cast<std::size_t>(i)] == offset_[static_cast<std::size_t>(i) + 1];
+  }
 
   // Y = diag(d) X + w L^T R L X (d given) or Y += w L^T R L X (d null), with the kernels of the
   // fused solver (solver/one_ring_cg.hpp). The scratch is kept between calls (fresh memory is
@@ -205,20 +219,23 @@ class UmbrellaLaplacian : public EnergyTerm<Scalar> {
   void product(Scalar w, const Positions<Scalar>& X, const Vector* d, Positions<Scalar>& Y) const {
     const Eigen::Index n = rho_.rows();
     if (X.rows() != n || Y.rows() != n)
-      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian::apply", "blocks have ", X.rows(), " and ", Y.rows(), " rows for ", n, " vertices");
+      detail::fail(ErrorCode::invalid_argument, "UmbrellaLaplacian::apply", "blocks have ", X.rows(), " and ", Y.rows(),
+                   " rows for ", n, " vertices");
     scratch_.resize(static_cast<std::size_t>(5 * n));
     Scalar* S = scratch_.data();
     Scalar* f = S + 4 * n;
     for (Eigen::Index i = 0; i < n; ++i) f[i] = empty(i) ? Scalar(0) : w * rho_(i);
     solver::one_ring_scaled_laplacian(offset_.data(), nbr_.data(), f, inv_deg_.data(), X.data(), S, 0, n);
     Scalar dot[3];
-    solver::one_ring_gather(offset_.data(), nbr_.data(), S, d ? d->data() : nullptr, X.data(), Y.data(), 0, n, d ? dot : nullptr);
+    solver::one_ring_gather(offset_.data(), nbr_.data(), S, d ? d->data() : nullptr, X.data(), Y.data(), 0, n,
+                            d ? dot : nullptr);
   }
 
   static void check_rho(const Vector& rho, const char* fn) {
     for (Eigen::Index i = 0; i < rho.rows(); ++i)
       if (!std::isfinite(rho(i)) || rho(i) < Scalar(0))
-        detail::fail(ErrorCode::invalid_argument, fn, "importance of vertex ", i, " is ", rho(i), " (expected a finite number >= 0)");
+        detail::fail(ErrorCode::invalid_argument, fn, "importance of vertex ", i, " is ", rho(i),
+                     " (expected a finite number >= 0)");
   }
   std::vector<int> offset_, nbr_;
   Vector inv_deg_;

@@ -38,8 +38,8 @@ class TriangleTree {
   /// @brief Result of closest_point.
   struct Closest {
     Scalar squared_distance = std::numeric_limits<Scalar>::infinity();  ///< to the surface
-    int face = -1;                                                       ///< closest triangle, -1 if none
-    Vec point = Vec::Zero();                                             ///< the closest surface point
+    int face = -1;                                                      ///< closest triangle, -1 if none
+    Vec point = Vec::Zero();                                            ///< the closest surface point
   };
 
   TriangleTree() = default;
@@ -86,7 +86,9 @@ class TriangleTree {
     //    its parent node, a larger one gets a node of its own.
     nodes_.reserve(static_cast<std::size_t>(nf / 2 + 1));
     nodes_.emplace_back();
-    struct Task { int node, begin, end; };
+    struct Task {
+      int node, begin, end;
+    };
     std::vector<Task> work;
     if (nf <= kLeafSize) {
       set_leaf(nodes_[0], 0, 0, nf);
@@ -104,8 +106,9 @@ class TriangleTree {
       if (ka != kb) {
         std::uint64_t bit = std::uint64_t(1) << 63;
         while (!((ka ^ kb) & bit)) bit >>= 1;
-        const auto it = std::partition_point(key.begin() + task.begin, key.begin() + task.end,
-                                             [bit](const std::pair<std::uint64_t, int>& x) { return !(x.first & bit); });
+        const auto it =
+            std::partition_point(key.begin() + task.begin, key.begin() + task.end,
+                                 [bit](const std::pair<std::uint64_t, int>& x) { return !(x.first & bit); });
         mid = static_cast<int>(it - key.begin());
       }
       const int range[2][2] = {{task.begin, mid}, {mid, task.end}};
@@ -187,8 +190,7 @@ class TriangleTree {
   /// @param[in] max_squared_distance only look closer than this (infinity: everywhere)
   /// @return squared distance, face and point; face == -1 if the tree is empty or nothing is
   ///         closer than max_squared_distance.
-  Closest closest_point(const Vec& p,
-                        Scalar max_squared_distance = std::numeric_limits<Scalar>::infinity()) const {
+  Closest closest_point(const Vec& p, Scalar max_squared_distance = std::numeric_limits<Scalar>::infinity()) const {
     Closest best;
     best.squared_distance = max_squared_distance;
     if (nodes_.empty()) return best;
@@ -396,9 +398,9 @@ class TriangleTree {
     return a + (vb * denom) * ab + (vc * denom) * ac;
   }
 
-  std::vector<Node> nodes_;   ///< nodes_[0] is the root
-  Positions<Scalar> V_;       ///< copy of the positions
-  std::vector<Prim> prims_;   ///< triangles in leaf order
+  std::vector<Node> nodes_;  ///< nodes_[0] is the root
+  Positions<Scalar> V_;      ///< copy of the positions
+  std::vector<Prim> prims_;  ///< triangles in leaf order
 };
 
 }  // namespace chibi::geometry

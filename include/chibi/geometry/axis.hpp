@@ -17,12 +17,18 @@ enum class Axis { pos_x, neg_x, pos_y, neg_y, pos_z, neg_z };
 /// @brief "+x", "-x", "+y", "-y", "+z", "-z".
 inline const char* to_string(Axis a) noexcept {
   switch (a) {
-    case Axis::pos_x: return "+x";
-    case Axis::neg_x: return "-x";
-    case Axis::pos_y: return "+y";
-    case Axis::neg_y: return "-y";
-    case Axis::pos_z: return "+z";
-    case Axis::neg_z: return "-z";
+    case Axis::pos_x:
+      return "+x";
+    case Axis::neg_x:
+      return "-x";
+    case Axis::pos_y:
+      return "+y";
+    case Axis::neg_y:
+      return "-y";
+    case Axis::pos_z:
+      return "+z";
+    case Axis::neg_z:
+      return "-z";
   }
   return "+y";
 }
@@ -38,10 +44,17 @@ inline std::optional<Axis> parse_axis(const std::string& s) {
     c = s[1];
   }
   switch (c) {
-    case 'x': case 'X': return neg ? Axis::neg_x : Axis::pos_x;
-    case 'y': case 'Y': return neg ? Axis::neg_y : Axis::pos_y;
-    case 'z': case 'Z': return neg ? Axis::neg_z : Axis::pos_z;
-    default: return std::nullopt;
+    case 'x':
+    case 'X':
+      return neg ? Axis::neg_x : Axis::pos_x;
+    case 'y':
+    case 'Y':
+      return neg ? Axis::neg_y : Axis::pos_y;
+    case 'z':
+    case 'Z':
+      return neg ? Axis::neg_z : Axis::pos_z;
+    default:
+      return std::nullopt;
   }
 }
 

@@ -47,7 +47,8 @@ namespace chibi::geometry {
 /// on the thread count, so a reduction over per-chunk partials in chunk order is deterministic.
 /// The first exception thrown by f is rethrown here once every thread has stopped.
 template <class F>
-void parallel_chunks(std::ptrdiff_t n, std::ptrdiff_t chunks, F&& f, std::ptrdiff_t min_parallel = 20000, int threads = 0) {
+void parallel_chunks(std::ptrdiff_t n, std::ptrdiff_t chunks, F&& f, std::ptrdiff_t min_parallel = 20000,
+                     int threads = 0) {
   chunks = std::max<std::ptrdiff_t>(1, chunks);
   const std::ptrdiff_t size = (n + chunks - 1) / chunks;
   auto run_chunk = [&](std::ptrdiff_t c) {

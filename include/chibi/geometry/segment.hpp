@@ -27,8 +27,7 @@ struct SegmentPoint {
 ///         The end points are returned exactly (t == 0 gives a, t == 1 gives b), so two bones
 ///         meeting at a joint give bit-identical distances to points whose closest point is that joint.
 template <class Scalar>
-SegmentPoint<Scalar> closest_point_on_segment(const Vec3<Scalar>& p, const Vec3<Scalar>& a,
-                                              const Vec3<Scalar>& b) {
+SegmentPoint<Scalar> closest_point_on_segment(const Vec3<Scalar>& p, const Vec3<Scalar>& a, const Vec3<Scalar>& b) {
   const Vec3<Scalar> ab = b - a;
   const Scalar len2 = ab.squaredNorm();
   Scalar t = Scalar(0);

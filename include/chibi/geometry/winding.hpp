@@ -36,7 +36,9 @@ inline double triangle_winding(const Eigen::Vector3d& q, const Eigen::Vector3d& 
 inline double winding_number_exact(const std::vector<Eigen::Vector3d>& V, const std::vector<std::array<int, 3>>& F,
                                    const Eigen::Vector3d& q) {
   double w = 0.0;
-  for (const auto& f : F) w += triangle_winding(q, V[static_cast<std::size_t>(f[0])], V[static_cast<std::size_t>(f[1])], V[static_cast<std::size_t>(f[2])]);
+  for (const auto& f : F)
+    w += triangle_winding(q, V[static_cast<std::size_t>(f[0])], V[static_cast<std::size_t>(f[1])],
+                          V[static_cast<std::size_t>(f[2])]);
   return w;
 }
 
@@ -99,7 +101,8 @@ class WindingTree {
   int build(int begin, int end) {
     const int id = static_cast<int>(nodes_.size());
     nodes_.emplace_back();
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo, N = Eigen::Vector3d::Zero(), c = Eigen::Vector3d::Zero();
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo, N = Eigen::Vector3d::Zero(),
+                    c = Eigen::Vector3d::Zero();
     double area = 0.0;
     for (int k = begin; k < end; ++k) {
       const std::size_t t = static_cast<std::size_t>(order_[static_cast<std::size_t>(k)]);
@@ -120,7 +123,8 @@ class WindingTree {
     }
     double r2 = 0.0;
     for (int k = begin; k < end; ++k)
-      for (int j = 0; j < 3; ++j) r2 = std::max(r2, (p(static_cast<std::size_t>(order_[static_cast<std::size_t>(k)]), j) - c).squaredNorm());
+      for (int j = 0; j < 3; ++j)
+        r2 = std::max(r2, (p(static_cast<std::size_t>(order_[static_cast<std::size_t>(k)]), j) - c).squaredNorm());
     Node& n = nodes_[static_cast<std::size_t>(id)];
     n.c = c;
     n.N = N;

@@ -85,7 +85,7 @@ inline std::string read_file(const std::filesystem::path& path, const char* wher
   if (!is) {
     const int err = errno;
     fail(ErrorCode::io_error, where, "cannot open '", path.string(), "' for reading",
-                 err ? std::string(" (") + std::strerror(err) + ")" : std::string());
+         err ? std::string(" (") + std::strerror(err) + ")" : std::string());
   }
   std::string bytes;
   is.seekg(0, std::ios::end);
@@ -96,7 +96,7 @@ inline std::string read_file(const std::filesystem::path& path, const char* wher
     if (size > 0) is.read(bytes.data(), static_cast<std::streamsize>(size));
     if (is.bad() || is.gcount() != static_cast<std::streamsize>(size))
       fail(ErrorCode::io_error, where, "cannot read '", path.string(), "' (read ", is.gcount(), " of ", size,
-                   " bytes)");
+           " bytes)");
   } else {  // not seekable: read in chunks
     is.clear();
     char buf[1 << 16];
@@ -106,12 +106,12 @@ inline std::string read_file(const std::filesystem::path& path, const char* wher
   return bytes;
 }
 
-
 /// @brief Writes bytes to `path` atomically (see the file comment for the rules).
 /// @param[in] where the function named in error messages
 /// @throws chibi::Error (io_error) naming the path when the file cannot be written; the target is
 ///         then untouched and no temporary file is left.
-inline void write_file_atomic(const std::filesystem::path& path, std::string_view bytes, const char* where = "write_file") {
+inline void write_file_atomic(const std::filesystem::path& path, std::string_view bytes,
+                              const char* where = "write_file") {
   namespace fs = std::filesystem;
   using chibi::detail::fail;
   const fs::path name = path.filename();
@@ -125,14 +125,16 @@ inline void write_file_atomic(const std::filesystem::path& path, std::string_vie
   }
   const fs::file_status st = fs::status(target, ec);
   const bool exists = !ec && fs::exists(st);
-  if (exists && fs::is_directory(st)) fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': it is a directory");
+  if (exists && fs::is_directory(st))
+    fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': it is a directory");
 #ifdef CHIBI_POSIX_FILES
   if (exists && !fs::is_regular_file(st)) {  // a device or a FIFO: written in place, never replaced
     const int fd = ::open(target.c_str(), O_WRONLY | O_NONBLOCK | O_CLOEXEC);
     if (fd < 0) {
       const int err = errno;
-      fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': it is not a regular file and cannot be opened",
-           chibi::detail::errno_text(err), err == ENXIO ? "; a FIFO needs a reader" : "");
+      fail(ErrorCode::io_error, where, "cannot write '", path.string(),
+           "': it is not a regular file and cannot be opened", chibi::detail::errno_text(err),
+           err == ENXIO ? "; a FIFO needs a reader" : "");
     }
     const int flags = ::fcntl(fd, F_GETFL);
     if (flags >= 0) ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
@@ -153,7 +155,8 @@ inline void write_file_atomic(const std::filesystem::path& path, std::string_vie
   }
   if (fd < 0)
     fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': cannot create a temporary file in '",
-         target.parent_path().empty() ? std::string(".") : target.parent_path().string(), "'", chibi::detail::errno_text(open_err));
+         target.parent_path().empty() ? std::string(".") : target.parent_path().string(), "'",
+         chibi::detail::errno_text(open_err));
   int err = chibi::detail::write_all(fd, bytes);
   if (!err && ::fsync(fd) != 0 && errno != EINVAL) err = errno;
   if (exists) ::fchmod(fd, static_cast<mode_t>(st.permissions()) & 07777);
@@ -161,8 +164,8 @@ inline void write_file_atomic(const std::filesystem::path& path, std::string_vie
   if (!err && ::rename(tmp.c_str(), target.c_str()) != 0) err = errno;
   if (err) {
     ::unlink(tmp.c_str());
-    fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': ", err == ENOSPC ? "disk full" : "write failed",
-         chibi::detail::errno_text(err));
+    fail(ErrorCode::io_error, where, "cannot write '", path.string(),
+         "': ", err == ENOSPC ? "disk full" : "write failed", chibi::detail::errno_text(err));
   }
 #else
   const fs::path tmp = chibi::detail::temporary_name(target, &bytes);
@@ -172,7 +175,8 @@ inline void write_file_atomic(const std::filesystem::path& path, std::string_vie
     os.close();
     if (!os) {
       fs::remove(tmp, ec);
-      fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': writing the temporary file failed (disk full?)");
+      fail(ErrorCode::io_error, where, "cannot write '", path.string(),
+           "': writing the temporary file failed (disk full?)");
     }
   }
   fs::rename(tmp, target, ec);

@@ -46,10 +46,14 @@ inline Format format_from_path(const std::filesystem::path& path) {
 ///         naming the line or element).
 inline MeshFile read_mesh(const std::filesystem::path& path) {
   switch (format_from_path(path)) {
-    case Format::obj: return read_obj(path);
-    case Format::off: return read_off(path);
-    case Format::ply: return read_ply(path);
-    case Format::stl: return read_stl(path);
+    case Format::obj:
+      return read_obj(path);
+    case Format::off:
+      return read_off(path);
+    case Format::ply:
+      return read_ply(path);
+    case Format::stl:
+      return read_stl(path);
   }
   chibi::detail::fail(ErrorCode::unsupported, "read_mesh", "unknown format");
 }
@@ -63,10 +67,14 @@ inline MeshFile read_mesh(const std::filesystem::path& path) {
 ///         chibi::InvalidInput (invalid_argument) if the MeshFile is inconsistent.
 inline void write_mesh(const std::filesystem::path& path, const MeshFile& m) {
   switch (format_from_path(path)) {
-    case Format::obj: return write_obj(path, m);
-    case Format::off: return write_off(path, m);
-    case Format::ply: return write_ply(path, m);
-    case Format::stl: return write_stl(path, m);
+    case Format::obj:
+      return write_obj(path, m);
+    case Format::off:
+      return write_off(path, m);
+    case Format::ply:
+      return write_ply(path, m);
+    case Format::stl:
+      return write_stl(path, m);
   }
 }
 
@@ -85,10 +93,14 @@ void write_mesh(const std::filesystem::path& path, const MeshFile& m, const Eige
   dio::update_normals(m, P, N, FN);
   const dio::Geometry g{P, N, FN};
   switch (f) {
-    case Format::obj: return chibi::io::write_file_atomic(path, dio::obj_to_string(m, g), "write_obj");
-    case Format::off: return chibi::io::write_file_atomic(path, dio::off_to_string(m, g), "write_off");
-    case Format::ply: return chibi::io::write_file_atomic(path, dio::ply_to_string(m, g, std::nullopt), "write_ply");
-    case Format::stl: return chibi::io::write_file_atomic(path, dio::stl_to_string(m, g, std::nullopt), "write_stl");
+    case Format::obj:
+      return chibi::io::write_file_atomic(path, dio::obj_to_string(m, g), "write_obj");
+    case Format::off:
+      return chibi::io::write_file_atomic(path, dio::off_to_string(m, g), "write_off");
+    case Format::ply:
+      return chibi::io::write_file_atomic(path, dio::ply_to_string(m, g, std::nullopt), "write_ply");
+    case Format::stl:
+      return chibi::io::write_file_atomic(path, dio::stl_to_string(m, g, std::nullopt), "write_stl");
   }
 }
 

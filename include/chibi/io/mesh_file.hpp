@@ -38,10 +38,14 @@ enum class Format { obj, off, ply, stl };
 /// @brief Name of a format ("obj", "off", "ply", "stl").
 inline const char* to_string(Format f) noexcept {
   switch (f) {
-    case Format::obj: return "obj";
-    case Format::off: return "off";
-    case Format::ply: return "ply";
-    case Format::stl: return "stl";
+    case Format::obj:
+      return "obj";
+    case Format::off:
+      return "off";
+    case Format::ply:
+      return "ply";
+    case Format::stl:
+      return "stl";
   }
   return "unknown";
 }
@@ -56,9 +60,9 @@ struct ObjLayout {
   std::vector<std::string> materials;           ///< `usemtl` names, in order of first use
   std::vector<std::string> groups;              ///< `g` arguments, in order of first use
   std::vector<std::string> objects;             ///< `o` names, in order of first use
-  std::vector<int> polygon_material;  ///< #P: index into materials (-1 before any usemtl); empty if none
-  std::vector<int> polygon_group;     ///< #P: index into groups (-1 before any g); empty if none
-  std::vector<int> polygon_object;    ///< #P: index into objects (-1 before any o); empty if none
+  std::vector<int> polygon_material;            ///< #P: index into materials (-1 before any usemtl); empty if none
+  std::vector<int> polygon_group;               ///< #P: index into groups (-1 before any g); empty if none
+  std::vector<int> polygon_object;              ///< #P: index into objects (-1 before any o); empty if none
   /// The file's bytes as read (shared, immutable); null when the MeshFile was not read from an OBJ.
   std::shared_ptr<const std::string> original;
   /// @brief True when this MeshFile was read from an OBJ file.
@@ -85,16 +89,16 @@ enum class PlyType { int8, uint8, int16, uint16, int32, uint32, float32, float64
 /// @brief One PLY property, with its values. All PLY types are exactly representable in double.
 struct PlyProperty {
   std::string name;
-  PlyType type = PlyType::float32;       ///< type of the value (of each item, for a list)
+  PlyType type = PlyType::float32;  ///< type of the value (of each item, for a list)
   bool is_list = false;
-  PlyType count_type = PlyType::uint8;   ///< type of a list's length
-  std::string type_name;                 ///< spelling in the header ("float" or "float32"), kept on write
-  std::string count_type_name;           ///< spelling of the count type (lists)
+  PlyType count_type = PlyType::uint8;  ///< type of a list's length
+  std::string type_name;                ///< spelling in the header ("float" or "float32"), kept on write
+  std::string count_type_name;          ///< spelling of the count type (lists)
   /// Values: one per record (scalar) or all items of all records concatenated (list).
   /// Empty for `bound` properties, which are written from MeshFile::V, N or the polygons.
   std::vector<double> values;
-  std::vector<std::size_t> list_start;   ///< list: #records+1 offsets into values
-  bool bound = false;                    ///< vertex x y z / nx ny nz, face vertex_indices
+  std::vector<std::size_t> list_start;  ///< list: #records+1 offsets into values
+  bool bound = false;                   ///< vertex x y z / nx ny nz, face vertex_indices
 };
 
 /// @brief One PLY element (vertex, face, or any other) with its properties.
@@ -120,12 +124,12 @@ struct PlyHeaderLine {
 
 /// @brief What a PLY file needs to be written back: header lines, elements, properties, values.
 struct PlyLayout {
-  bool read = false;                                    ///< this MeshFile was read from a PLY file
+  bool read = false;  ///< this MeshFile was read from a PLY file
   PlyEncoding encoding = PlyEncoding::binary_little_endian;
   std::string version = "1.0";
   std::vector<PlyHeaderLine> header_lines;
   std::vector<PlyElement> elements;
-  int vertex_element = -1, face_element = -1;          ///< indices into elements, -1 if absent
+  int vertex_element = -1, face_element = -1;  ///< indices into elements, -1 if absent
   /// @brief True when this MeshFile was read from a PLY file.
   bool present() const { return read; }
   /// @brief The element with this name, or nullptr.
@@ -141,20 +145,20 @@ enum class StlEncoding { ascii, binary };
 
 /// @brief One `solid ... endsolid` block of an ASCII STL file.
 struct StlSolid {
-  std::string name;            ///< text after `solid` on its line (trimmed)
-  std::string end_name;        ///< text after `endsolid` on its line (trimmed)
+  std::string name;      ///< text after `solid` on its line (trimmed)
+  std::string end_name;  ///< text after `endsolid` on its line (trimmed)
   std::size_t first_triangle = 0, triangle_count = 0;
 };
 
 /// @brief What an STL file needs to be written back: it has no shared vertices, so F keeps one
 /// triangle per facet in file order (exact-duplicate positions welded into shared vertices).
 struct StlLayout {
-  bool read = false;                          ///< this MeshFile was read from an STL file
+  bool read = false;  ///< this MeshFile was read from an STL file
   StlEncoding encoding = StlEncoding::binary;
-  std::string header;                         ///< binary: the 80 header bytes
-  std::vector<std::uint16_t> attributes;      ///< binary: #F attribute byte counts (often colours)
-  Positions<double> facet_normals;            ///< #F by 3 facet normals as read
-  std::vector<StlSolid> solids;               ///< ascii: the solids, covering F in order
+  std::string header;                     ///< binary: the 80 header bytes
+  std::vector<std::uint16_t> attributes;  ///< binary: #F attribute byte counts (often colours)
+  Positions<double> facet_normals;        ///< #F by 3 facet normals as read
+  std::vector<StlSolid> solids;           ///< ascii: the solids, covering F in order
   /// Corners (3 * triangle + k) whose own position differs from their welded vertex only in the
   /// sign of a zero (-0 vs +0), with that position: written back while the vertex is unmoved.
   std::vector<std::pair<std::size_t, std::array<double, 3>>> signed_zero_corners;
@@ -205,7 +209,8 @@ inline void fill_polygons_from_triangles(chibi::io::MeshFile& m) {
   for (std::size_t f = 0; f < nf; ++f) {
     m.polygon_start[f] = static_cast<int>(3 * f);
     m.polygon_of_triangle[f] = static_cast<int>(f);
-    for (int k = 0; k < 3; ++k) m.corner_vertex[3 * f + static_cast<std::size_t>(k)] = m.F(static_cast<Eigen::Index>(f), k);
+    for (int k = 0; k < 3; ++k)
+      m.corner_vertex[3 * f + static_cast<std::size_t>(k)] = m.F(static_cast<Eigen::Index>(f), k);
   }
   m.polygon_start[nf] = static_cast<int>(3 * nf);
 }
@@ -223,8 +228,7 @@ inline Geometry geometry_of(const chibi::io::MeshFile& m) { return {m.V, m.N, m.
 /// written safely.
 inline void validate_for_write(const chibi::io::MeshFile& m, const Geometry& g, const char* where) {
   const Eigen::Index nv = g.V.rows();
-  if (nv > std::numeric_limits<int>::max())
-    fail(ErrorCode::invalid_argument, where, "too many vertices (", nv, ")");
+  if (nv > std::numeric_limits<int>::max()) fail(ErrorCode::invalid_argument, where, "too many vertices (", nv, ")");
   for (Eigen::Index i = 0; i < nv; ++i)
     for (int k = 0; k < 3; ++k)
       if (!std::isfinite(g.V(i, k)))
@@ -247,8 +251,8 @@ inline void validate_for_write(const chibi::io::MeshFile& m, const Geometry& g, 
   }
   for (std::size_t c = 0; c < nc; ++c)
     if (m.corner_vertex[c] < 0 || m.corner_vertex[c] >= nv)
-      fail(ErrorCode::invalid_argument, where, "corner ", c, " references vertex ", m.corner_vertex[c], " but there are ",
-           nv, " vertices");
+      fail(ErrorCode::invalid_argument, where, "corner ", c, " references vertex ", m.corner_vertex[c],
+           " but there are ", nv, " vertices");
   auto check_attr = [&](const std::vector<int>& idx, Eigen::Index rows, const char* what) {
     if (idx.empty()) return;
     if (idx.size() != nc)
@@ -287,7 +291,8 @@ inline void update_normals(const chibi::io::MeshFile& m, const Positions<double>
 
 /// New positions as double, checked to be #V by 3 and finite (invalid_argument otherwise).
 template <class Derived>
-Positions<double> checked_positions(const chibi::io::MeshFile& m, const Eigen::MatrixBase<Derived>& P, const char* where) {
+Positions<double> checked_positions(const chibi::io::MeshFile& m, const Eigen::MatrixBase<Derived>& P,
+                                    const char* where) {
   if (P.rows() != m.V.rows() || P.cols() != 3)
     fail(ErrorCode::invalid_argument, where, "new positions are ", P.rows(), " by ", P.cols(), " but the mesh has ",
          m.V.rows(), " vertices (expected #V by 3)");

@@ -57,7 +57,7 @@ std::from_chars_result from_chars_real(const char* first, const char* last, Real
   char* end = nullptr;
   errno = 0;
   const Real v = std::is_same_v<Real, float> ? static_cast<Real>(strtof_l(token.c_str(), &end, c_locale))
-                                              : static_cast<Real>(strtod_l(token.c_str(), &end, c_locale));
+                                             : static_cast<Real>(strtod_l(token.c_str(), &end, c_locale));
   if (end == token.c_str()) return {first, std::errc::invalid_argument};
   const char* ptr = first + (end - token.c_str());
   if (errno == ERANGE && (std::isinf(v) || v == Real(0))) return {ptr, std::errc::result_out_of_range};

@@ -19,16 +19,16 @@ namespace chibi {
 template <class Scalar>
 struct MeshReport {
   std::size_t vertices = 0, faces = 0, edges = 0;
-  std::size_t boundary_edges = 0;        ///< edges used by one face
-  std::size_t non_manifold_edges = 0;    ///< edges used by three or more faces
-  std::size_t non_manifold_vertices = 0; ///< vertices whose faces form more than one fan
-  std::size_t inconsistent_edges = 0;    ///< interior edges traversed twice in the same direction
-  std::size_t degenerate_faces = 0;      ///< zero area (repeated index or collinear corners)
-  std::size_t duplicate_vertices = 0;    ///< vertices at exactly the position of an earlier one
-  std::size_t unused_vertices = 0;       ///< referenced by no face
-  std::size_t non_finite_vertices = 0;   ///< NaN or inf coordinate
-  int components = 0;                    ///< connected components of the used vertices
-  long long euler_characteristic = 0;    ///< V - E + F over used vertices
+  std::size_t boundary_edges = 0;         ///< edges used by one face
+  std::size_t non_manifold_edges = 0;     ///< edges used by three or more faces
+  std::size_t non_manifold_vertices = 0;  ///< vertices whose faces form more than one fan
+  std::size_t inconsistent_edges = 0;     ///< interior edges traversed twice in the same direction
+  std::size_t degenerate_faces = 0;       ///< zero area (repeated index or collinear corners)
+  std::size_t duplicate_vertices = 0;     ///< vertices at exactly the position of an earlier one
+  std::size_t unused_vertices = 0;        ///< referenced by no face
+  std::size_t non_finite_vertices = 0;    ///< NaN or inf coordinate
+  int components = 0;                     ///< connected components of the used vertices
+  long long euler_characteristic = 0;     ///< V - E + F over used vertices
   Vec3<Scalar> bbox_min = Vec3<Scalar>::Zero(), bbox_max = Vec3<Scalar>::Zero();  ///< of finite vertices
 
   /// @brief No boundary and no non-manifold edges or vertices.
@@ -43,7 +43,9 @@ struct MeshReport {
     os << vertices << " vertices, " << faces << " faces, " << components << " component(s)\n"
        << (closed() ? "closed" : "open") << ", " << (manifold() ? "manifold" : "NOT manifold") << ", "
        << (oriented() ? "consistently oriented" : "inconsistently oriented") << "\n";
-    auto line = [&](std::size_t n, const char* what) { if (n) os << "  " << n << " " << what << "\n"; };
+    auto line = [&](std::size_t n, const char* what) {
+      if (n) os << "  " << n << " " << what << "\n";
+    };
     line(boundary_edges, "boundary edges");
     line(non_manifold_edges, "non-manifold edges");
     line(non_manifold_vertices, "non-manifold vertices");
@@ -74,8 +76,14 @@ MeshReport<Scalar> check(const MeshData<Scalar>& m) {
   bool any = false;
   for (std::size_t v = 0; v < n; ++v) {
     const auto p = m.V.row(static_cast<Eigen::Index>(v)).transpose();
-    if (!p.allFinite()) { ++r.non_finite_vertices; continue; }
-    if (!any) { r.bbox_min = r.bbox_max = p; any = true; }
+    if (!p.allFinite()) {
+      ++r.non_finite_vertices;
+      continue;
+    }
+    if (!any) {
+      r.bbox_min = r.bbox_max = p;
+      any = true;
+    }
     r.bbox_min = r.bbox_min.cwiseMin(p);
     r.bbox_max = r.bbox_max.cwiseMax(p);
   }
@@ -128,12 +136,17 @@ MeshReport<Scalar> check(const MeshData<Scalar>& m) {
           for (int a = 0; a < 3 && !share; ++a) {
             const int x = m.F(fs[i], a);
             if (x == static_cast<int>(v)) continue;
-            for (int b = 0; b < 3; ++b) if (m.F(fs[j], b) == x) { share = true; break; }
+            for (int b = 0; b < 3; ++b)
+              if (m.F(fs[j], b) == x) {
+                share = true;
+                break;
+              }
           }
           if (share) fans_of_v.unite(static_cast<int>(i), static_cast<int>(j));
         }
       int fans = 0;
-      for (std::size_t i = 0; i < fs.size(); ++i) fans += fans_of_v.find(static_cast<int>(i)) == static_cast<int>(i) ? 1 : 0;
+      for (std::size_t i = 0; i < fs.size(); ++i)
+        fans += fans_of_v.find(static_cast<int>(i)) == static_cast<int>(i) ? 1 : 0;
       if (fans > 1) ++r.non_manifold_vertices;
     }
   }
@@ -142,9 +155,13 @@ MeshReport<Scalar> check(const MeshData<Scalar>& m) {
   std::vector<char> seen(static_cast<std::size_t>(comps), 0);
   int used_comps = 0;
   for (std::size_t v = 0; v < n; ++v)
-    if (used[v] && !seen[static_cast<std::size_t>(comp[v])]) { seen[static_cast<std::size_t>(comp[v])] = 1; ++used_comps; }
+    if (used[v] && !seen[static_cast<std::size_t>(comp[v])]) {
+      seen[static_cast<std::size_t>(comp[v])] = 1;
+      ++used_comps;
+    }
   r.components = used_comps;
-  r.euler_characteristic = static_cast<long long>(n_used) - static_cast<long long>(r.edges) + static_cast<long long>(r.faces);
+  r.euler_characteristic =
+      static_cast<long long>(n_used) - static_cast<long long>(r.edges) + static_cast<long long>(r.faces);
   return r;
 }
 

@@ -21,10 +21,8 @@ struct EigenMeshRef {
 template <class DerivedV, class DerivedF>
 EigenMeshRef<DerivedV, DerivedF> eigen_mesh(const Eigen::MatrixBase<DerivedV>& V,
                                             const Eigen::MatrixBase<DerivedF>& F) {
-  static_assert(std::is_floating_point_v<typename DerivedV::Scalar>,
-                "chibi::eigen_mesh: V must hold float or double");
-  static_assert(std::is_integral_v<typename DerivedF::Scalar>,
-                "chibi::eigen_mesh: F must hold integer indices");
+  static_assert(std::is_floating_point_v<typename DerivedV::Scalar>, "chibi::eigen_mesh: V must hold float or double");
+  static_assert(std::is_integral_v<typename DerivedF::Scalar>, "chibi::eigen_mesh: F must hold integer indices");
   if (V.cols() != 3)
     detail::fail(ErrorCode::invalid_mesh, "eigen_mesh", "V has ", V.cols(), " columns (expected #V by 3)");
   if (F.cols() != 3)
@@ -66,7 +64,8 @@ struct vf_writable_mesh_traits : vf_mesh_traits<M, Scalar> {
 
 /// @brief An Eigen V/F view is a (read-only) mesh.
 template <class DerivedV, class DerivedF>
-struct mesh_traits<EigenMeshRef<DerivedV, DerivedF>> : detail::vf_mesh_traits<EigenMeshRef<DerivedV, DerivedF>, typename DerivedV::Scalar> {};
+struct mesh_traits<EigenMeshRef<DerivedV, DerivedF>>
+    : detail::vf_mesh_traits<EigenMeshRef<DerivedV, DerivedF>, typename DerivedV::Scalar> {};
 
 /// @brief MeshData is itself a mesh (and writable).
 template <class Scalar>

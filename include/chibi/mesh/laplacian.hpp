@@ -39,8 +39,7 @@ constexpr double kCotAreaFloor = 2.5e-6;
 /// @brief Throws InvalidInput naming the first bad element unless (V, F) is a usable mesh:
 /// 3 columns each, finite positions, indices in [0, #V).
 template <class DerivedV, class DerivedF>
-void require_valid_mesh(const Eigen::MatrixBase<DerivedV>& V, const Eigen::MatrixBase<DerivedF>& F,
-                        const char* fn) {
+void require_valid_mesh(const Eigen::MatrixBase<DerivedV>& V, const Eigen::MatrixBase<DerivedF>& F, const char* fn) {
   if (V.cols() != 3) fail(ErrorCode::invalid_mesh, fn, "V has ", V.cols(), " columns (expected #V by 3)");
   if (F.cols() != 3) fail(ErrorCode::invalid_mesh, fn, "F has ", F.cols(), " columns (expected #F by 3)");
   for (Eigen::Index i = 0; i < V.rows(); ++i)
@@ -51,8 +50,8 @@ void require_valid_mesh(const Eigen::MatrixBase<DerivedV>& V, const Eigen::Matri
     for (int k = 0; k < 3; ++k) {
       const auto x = F(f, k);
       if (x < 0 || static_cast<Eigen::Index>(x) >= V.rows())
-        fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", x,
-             " but the mesh has ", V.rows(), " vertices");
+        fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", x, " but the mesh has ",
+             V.rows(), " vertices");
     }
 }
 
@@ -196,8 +195,8 @@ Eigen::SparseMatrix<Scalar> cotangent_laplacian(const MeshData<Scalar>& mesh) {
 ///         split their area in thirds; vertices in no triangle get 0.
 /// @throws chibi::InvalidInput (invalid_mesh) as cotangent_laplacian.
 template <class DerivedV, class DerivedF>
-Eigen::Matrix<typename DerivedV::Scalar, Eigen::Dynamic, 1> mixed_voronoi_areas(
-    const Eigen::MatrixBase<DerivedV>& V, const Eigen::MatrixBase<DerivedF>& F) {
+Eigen::Matrix<typename DerivedV::Scalar, Eigen::Dynamic, 1> mixed_voronoi_areas(const Eigen::MatrixBase<DerivedV>& V,
+                                                                                const Eigen::MatrixBase<DerivedF>& F) {
   using Scalar = typename DerivedV::Scalar;
   static_assert(std::is_floating_point_v<Scalar>, "chibi::mixed_voronoi_areas: V must hold float or double");
   detail::require_valid_mesh(V, F, "mixed_voronoi_areas");

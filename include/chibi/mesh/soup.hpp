@@ -49,7 +49,7 @@ constexpr bool is_point_like_v = has_xyz<T>::value || has_index_op<T>::value;
 /// @brief A non-owning view of points and indices as a mesh. Built by chibi::triangle_soup.
 template <class Point, class Index>
 struct TriangleSoup {
-  std::vector<Point>* points_mut;      ///< non-null when built from a mutable vector
+  std::vector<Point>* points_mut;  ///< non-null when built from a mutable vector
   const std::vector<Point>* points;
   const std::vector<Index>* indices;
 };
@@ -58,8 +58,7 @@ struct TriangleSoup {
 /// @throws chibi::InvalidInput if a flat index buffer's size is not a multiple of 3.
 template <class Point, class Index>
 TriangleSoup<Point, Index> triangle_soup(const std::vector<Point>& P, const std::vector<Index>& I) {
-  static_assert(detail::is_point_like_v<Point>,
-                "chibi::triangle_soup: points need .x .y .z members or operator[]");
+  static_assert(detail::is_point_like_v<Point>, "chibi::triangle_soup: points need .x .y .z members or operator[]");
   if constexpr (std::is_integral_v<Index>) {
     if (I.size() % 3 != 0)
       detail::fail(ErrorCode::invalid_mesh, "triangle_soup", "flat index buffer has ", I.size(),

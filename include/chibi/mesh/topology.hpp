@@ -19,8 +19,8 @@ namespace chibi {
 /// @brief An undirected edge (v0 < v1) with the faces that use it.
 struct EdgeUse {
   int v0, v1;
-  int faces;              ///< number of faces using this edge
-  int forward;            ///< how many of them traverse it as v0 -> v1
+  int faces;    ///< number of faces using this edge
+  int forward;  ///< how many of them traverse it as v0 -> v1
 };
 
 /// @brief All undirected edges of F, sorted by (v0, v1), with their use counts.
@@ -40,8 +40,8 @@ inline std::vector<EdgeUse> edge_uses(const Triangles& F) {
     std::size_t j = i;
     int fwd = 0;
     while (j < e.size() && e[j].first == e[i].first) fwd += e[j++].second;
-    out.push_back({static_cast<int>(e[i].first >> 32), static_cast<int>(e[i].first & 0xffffffffu),
-                   static_cast<int>(j - i), fwd});
+    out.push_back(
+        {static_cast<int>(e[i].first >> 32), static_cast<int>(e[i].first & 0xffffffffu), static_cast<int>(j - i), fwd});
     i = j;
   }
   return out;

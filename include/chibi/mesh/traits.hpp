@@ -56,22 +56,20 @@ struct mesh_traits {};
 template <class M, class = void>
 struct is_adapted_mesh : std::false_type {};
 template <class M>
-struct is_adapted_mesh<
-    M, std::void_t<typename mesh_traits<M>::scalar_type,
-                   decltype(mesh_traits<M>::vertex_count(std::declval<const M&>())),
-                   decltype(mesh_traits<M>::face_count(std::declval<const M&>())),
-                   decltype(mesh_traits<M>::position(std::declval<const M&>(), std::size_t{})),
-                   decltype(mesh_traits<M>::triangle(std::declval<const M&>(), std::size_t{}))>>
+struct is_adapted_mesh<M, std::void_t<typename mesh_traits<M>::scalar_type,
+                                      decltype(mesh_traits<M>::vertex_count(std::declval<const M&>())),
+                                      decltype(mesh_traits<M>::face_count(std::declval<const M&>())),
+                                      decltype(mesh_traits<M>::position(std::declval<const M&>(), std::size_t{})),
+                                      decltype(mesh_traits<M>::triangle(std::declval<const M&>(), std::size_t{}))>>
     : std::true_type {};
 
 /// @brief True when mesh_traits<M> also supports set_position.
 template <class M, class = void>
 struct is_writable_mesh : std::false_type {};
 template <class M>
-struct is_writable_mesh<
-    M, std::void_t<decltype(mesh_traits<M>::set_position(
-           std::declval<M&>(), std::size_t{},
-           std::declval<const std::array<typename mesh_traits<M>::scalar_type, 3>&>()))>>
+struct is_writable_mesh<M, std::void_t<decltype(mesh_traits<M>::set_position(
+                               std::declval<M&>(), std::size_t{},
+                               std::declval<const std::array<typename mesh_traits<M>::scalar_type, 3>&>()))>>
     : std::true_type {};
 
 #if defined(__cpp_concepts) && __cpp_concepts >= 201907L
@@ -109,8 +107,8 @@ auto to_mesh_data(const M& mesh) {
     const std::size_t nv = T::vertex_count(mesh), nf = T::face_count(mesh);
     const std::size_t imax = static_cast<std::size_t>(std::numeric_limits<int>::max());
     if (nv > imax || nf > imax)
-      detail::fail(ErrorCode::invalid_mesh, "to_mesh_data", "mesh too large for int indices (", nv,
-                   " vertices, ", nf, " faces)");
+      detail::fail(ErrorCode::invalid_mesh, "to_mesh_data", "mesh too large for int indices (", nv, " vertices, ", nf,
+                   " faces)");
     MeshData<S> out;
     out.V.resize(static_cast<Eigen::Index>(nv), 3);
     out.F.resize(static_cast<Eigen::Index>(nf), 3);
@@ -123,8 +121,8 @@ auto to_mesh_data(const M& mesh) {
       for (int k = 0; k < 3; ++k) {
         const auto idx = static_cast<std::size_t>(t[k]);
         if (idx >= nv)
-          detail::fail(ErrorCode::invalid_mesh, "to_mesh_data", "face ", f, " corner ", k,
-                       " references vertex ", idx, " but the mesh has ", nv, " vertices");
+          detail::fail(ErrorCode::invalid_mesh, "to_mesh_data", "face ", f, " corner ", k, " references vertex ", idx,
+                       " but the mesh has ", nv, " vertices");
         out.F(static_cast<Eigen::Index>(f), k) = static_cast<int>(idx);
       }
     }
@@ -141,8 +139,8 @@ void set_positions(M& mesh, const Eigen::MatrixBase<Derived>& V) {
   using T = mesh_traits<M>;
   using S = typename T::scalar_type;
   if (static_cast<std::size_t>(V.rows()) != T::vertex_count(mesh) || V.cols() != 3)
-    detail::fail(ErrorCode::invalid_argument, "set_positions", "positions are ", V.rows(), " by ",
-                 V.cols(), " but the mesh has ", T::vertex_count(mesh), " vertices (expected #V by 3)");
+    detail::fail(ErrorCode::invalid_argument, "set_positions", "positions are ", V.rows(), " by ", V.cols(),
+                 " but the mesh has ", T::vertex_count(mesh), " vertices (expected #V by 3)");
   for (Eigen::Index i = 0; i < V.rows(); ++i)
     T::set_position(mesh, static_cast<std::size_t>(i),
                     {static_cast<S>(V(i, 0)), static_cast<S>(V(i, 1)), static_cast<S>(V(i, 2))});

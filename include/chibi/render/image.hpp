@@ -58,13 +58,20 @@ inline constexpr Rgb separator_color{170, 170, 175};
 /// @brief Colour of a skeleton bone by its label (the legend in the file comment).
 inline Rgb label_color(BoneLabel label) noexcept {
   switch (label) {
-    case BoneLabel::head: return {220, 40, 40};       // red
-    case BoneLabel::neck: return {245, 140, 20};      // orange
-    case BoneLabel::body: return {215, 175, 0};       // gold
-    case BoneLabel::shoulder: return {40, 165, 60};   // green
-    case BoneLabel::hand: return {30, 105, 230};      // blue
-    case BoneLabel::feet: return {145, 55, 200};      // purple
-    case BoneLabel::other: return {0, 160, 165};      // teal
+    case BoneLabel::head:
+      return {220, 40, 40};  // red
+    case BoneLabel::neck:
+      return {245, 140, 20};  // orange
+    case BoneLabel::body:
+      return {215, 175, 0};  // gold
+    case BoneLabel::shoulder:
+      return {40, 165, 60};  // green
+    case BoneLabel::hand:
+      return {30, 105, 230};  // blue
+    case BoneLabel::feet:
+      return {145, 55, 200};  // purple
+    case BoneLabel::other:
+      return {0, 160, 165};  // teal
   }
   return {0, 160, 165};
 }
@@ -73,8 +80,7 @@ inline Rgb label_color(BoneLabel label) noexcept {
 /// green (0.5), yellow (0.75) and red (1). Values outside [0, 1] are clamped; NaN maps to black.
 inline Rgb weight_color(double w) noexcept {
   if (std::isnan(w)) return {0, 0, 0};
-  static constexpr double stops[5][3] = {
-      {45, 35, 140}, {30, 130, 220}, {50, 185, 110}, {245, 200, 40}, {215, 40, 35}};
+  static constexpr double stops[5][3] = {{45, 35, 140}, {30, 130, 220}, {50, 185, 110}, {245, 200, 40}, {215, 40, 35}};
   const double t = std::clamp(w, 0.0, 1.0) * 4.0;
   const int i = std::min(3, static_cast<int>(t));
   const double f = t - i;
@@ -161,7 +167,7 @@ inline void downsample_into(const Image& src, int factor, Image& dst, int x0, in
   const unsigned n = static_cast<unsigned>(factor * factor);
   const std::size_t f3 = 3 * static_cast<std::size_t>(factor);
   const std::size_t src_bytes = 3 * static_cast<std::size_t>(xb - xa) * static_cast<std::size_t>(factor);
-  std::vector<unsigned> col(src_bytes);  // per source byte: the sum over the block's rows
+  std::vector<unsigned> col(src_bytes);         // per source byte: the sum over the block's rows
   std::vector<std::uint8_t> mean(255 * n + 1);  // block sum -> rounded mean, without a division per byte
   for (unsigned sum = 0; sum < mean.size(); ++sum) mean[sum] = static_cast<std::uint8_t>((sum + n / 2) / n);
   for (int y = std::max(0, -y0); y < h && y0 + y < dst.height; ++y) {

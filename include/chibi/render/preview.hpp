@@ -42,10 +42,10 @@ namespace chibi::render {
 
 /// @brief One thing to show: a mesh, optionally coloured per vertex, with marked vertices and a skeleton.
 struct PreviewItem {
-  MeshData<double> mesh;                    ///< #V by 3 positions, #F by 3 triangles
-  std::vector<Rgb> colors;                  ///< empty (material colour) or #V vertex colours
-  std::vector<int> marked;                  ///< vertices shown in PreviewOptions::marked_color
-  std::optional<Skeleton<double>> skeleton; ///< drawn on top when present
+  MeshData<double> mesh;                     ///< #V by 3 positions, #F by 3 triangles
+  std::vector<Rgb> colors;                   ///< empty (material colour) or #V vertex colours
+  std::vector<int> marked;                   ///< vertices shown in PreviewOptions::marked_color
+  std::optional<Skeleton<double>> skeleton;  ///< drawn on top when present
 };
 
 /// @brief A PreviewItem holding a copy of a mesh (float or double).
@@ -71,7 +71,7 @@ template <class DV, class DF>
 PreviewItem preview_item(const Eigen::MatrixBase<DV>& V, const Eigen::MatrixBase<DF>& F) {
   if (V.cols() != 3 || F.cols() != 3)
     chibi::detail::fail(ErrorCode::invalid_mesh, "render::preview_item", "V is ", V.rows(), " by ", V.cols(),
-                 " and F is ", F.rows(), " by ", F.cols(), " (expected #V by 3 and #F by 3)");
+                        " and F is ", F.rows(), " by ", F.cols(), " (expected #V by 3 and #F by 3)");
   PreviewItem it;
   it.mesh.V = V.template cast<double>();
   it.mesh.F = F.template cast<int>();
@@ -80,9 +80,9 @@ PreviewItem preview_item(const Eigen::MatrixBase<DV>& V, const Eigen::MatrixBase
 
 /// @brief Options of preview(); sizes are in pixels of the final picture.
 struct PreviewOptions {
-  int width = 0;    ///< picture width; 0: 512 per item column
-  int height = 0;   ///< picture height; 0: 512 per row of items
-  int columns = 0;  ///< items per row; 0: all items in one row
+  int width = 0;                   ///< picture width; 0: 512 per item column
+  int height = 0;                  ///< picture height; 0: 512 per row of items
+  int columns = 0;                 ///< items per row; 0: all items in one row
   Eigen::Vector3d up{0, 1, 0};     ///< the characters' up axis
   Eigen::Vector3d front{0, 0, 1};  ///< the direction the characters face
   int margin = 16;                 ///< free border inside every panel; the ground line is this far above the bottom
@@ -90,12 +90,12 @@ struct PreviewOptions {
   MeshStyle style;                 ///< material colour, shading (smooth or flat), lights
   bool outline = true;             ///< darken silhouettes and depth discontinuities
   Rgb outline_color = render::outline_color;
-  double outline_depth = 6.0;      ///< a depth jump larger than this many pixel sizes is an edge
-  bool ground_line = true;         ///< a thin line under the feet in every panel
-  bool separators = true;          ///< a line between items
-  SkeletonStyle skeleton;          ///< bone and joint sizes and colours
+  double outline_depth = 6.0;  ///< a depth jump larger than this many pixel sizes is an edge
+  bool ground_line = true;     ///< a thin line under the feet in every panel
+  bool separators = true;      ///< a line between items
+  SkeletonStyle skeleton;      ///< bone and joint sizes and colours
   Rgb marked_color = render::marked_color;
-  double marked_radius = 2.0;      ///< dots on visible marked vertices (0: colour only)
+  double marked_radius = 2.0;  ///< dots on visible marked vertices (0: colour only)
   Rgb background = background_color;
   /// false: every panel has the same width (1/(2 columns) of the picture); true: panel widths follow
   /// what they show at the common scale (a T-pose's front view gets more room than its side
@@ -105,17 +105,17 @@ struct PreviewOptions {
 
 /// @brief One panel of a preview: where it is, what it shows and its camera (final resolution).
 struct PreviewPanel {
-  Rect rect;           ///< the panel's pixels
-  std::size_t item;    ///< index into the items
-  View view;           ///< front or side
-  Camera camera;       ///< maps the item's world coordinates to the picture's pixels
+  Rect rect;         ///< the panel's pixels
+  std::size_t item;  ///< index into the items
+  View view;         ///< front or side
+  Camera camera;     ///< maps the item's world coordinates to the picture's pixels
 };
 
 /// @brief The layout computed by preview_layout.
 struct PreviewLayout {
-  int width = 0, height = 0;     ///< picture size
-  int columns = 1, rows = 1;     ///< items per row, rows of items
-  double pixels_per_unit = 1;    ///< the one scale of every panel
+  int width = 0, height = 0;         ///< picture size
+  int columns = 1, rows = 1;         ///< items per row, rows of items
+  double pixels_per_unit = 1;        ///< the one scale of every panel
   std::vector<PreviewPanel> panels;  ///< 2 per item: front then side, in item order
 };
 
@@ -130,8 +130,8 @@ inline void check_preview_item(const render::PreviewItem& it, std::size_t i) {
   const auto& F = it.mesh.F;
   const Eigen::Index nv = V.rows();
   if (nv == 0 || F.rows() == 0)
-    chibi::detail::fail(ErrorCode::invalid_mesh, fn, "item ", i, " has an empty mesh (", nv, " vertices, ",
-                        F.rows(), " triangles)");
+    chibi::detail::fail(ErrorCode::invalid_mesh, fn, "item ", i, " has an empty mesh (", nv, " vertices, ", F.rows(),
+                        " triangles)");
   for (Eigen::Index v = 0; v < nv; ++v)
     if (!V.row(v).allFinite())
       chibi::detail::fail(ErrorCode::invalid_mesh, fn, "item ", i, ": vertex ", v, " has a non-finite coordinate (",
@@ -139,15 +139,15 @@ inline void check_preview_item(const render::PreviewItem& it, std::size_t i) {
   for (Eigen::Index f = 0; f < F.rows(); ++f)
     for (int k = 0; k < 3; ++k)
       if (F(f, k) < 0 || F(f, k) >= nv)
-        chibi::detail::fail(ErrorCode::invalid_mesh, fn, "item ", i, ": face ", f, " corner ", k,
-                            " references vertex ", F(f, k), " but the mesh has ", nv, " vertices");
+        chibi::detail::fail(ErrorCode::invalid_mesh, fn, "item ", i, ": face ", f, " corner ", k, " references vertex ",
+                            F(f, k), " but the mesh has ", nv, " vertices");
   if (!it.colors.empty() && static_cast<Eigen::Index>(it.colors.size()) != nv)
-    chibi::detail::fail(ErrorCode::invalid_argument, fn, "item ", i, " has ", it.colors.size(),
-                        " vertex colours for ", nv, " vertices (expected 0 or #V)");
+    chibi::detail::fail(ErrorCode::invalid_argument, fn, "item ", i, " has ", it.colors.size(), " vertex colours for ",
+                        nv, " vertices (expected 0 or #V)");
   for (std::size_t k = 0; k < it.marked.size(); ++k)
     if (it.marked[k] < 0 || it.marked[k] >= nv)
-      chibi::detail::fail(ErrorCode::invalid_argument, fn, "item ", i, ": marked vertex ", it.marked[k],
-                          " (entry ", k, ") is out of range (", nv, " vertices)");
+      chibi::detail::fail(ErrorCode::invalid_argument, fn, "item ", i, ": marked vertex ", it.marked[k], " (entry ", k,
+                          ") is out of range (", nv, " vertices)");
   if (it.skeleton) render::Canvas::check_skeleton(*it.skeleton, fn);
 }
 
@@ -179,13 +179,15 @@ inline PreviewLayout preview_layout(const std::vector<PreviewItem>& items, const
   const int pw = L.width / (2 * cols), ph = L.height / rows;
   const double aw = pw - 2.0 * options.margin, ah = ph - 2.0 * options.margin;
   if (!(aw >= 1 && ah >= 1))
-    chibi::detail::fail(ErrorCode::invalid_argument, fn, "panels of ", pw, " by ", ph, " pixels leave no room inside a margin of ",
-                        options.margin);
+    chibi::detail::fail(ErrorCode::invalid_argument, fn, "panels of ", pw, " by ", ph,
+                        " pixels leave no room inside a margin of ", options.margin);
   const View views[2] = {View::front, View::side};
   Camera base[2] = {view_camera(View::front, options.up, options.front),
                     view_camera(View::side, options.up, options.front)};
   // extents along right and up of every item in every view (mesh and skeleton)
-  struct Ext { double h0, h1, v0, v1; };
+  struct Ext {
+    double h0, h1, v0, v1;
+  };
   std::vector<std::array<Ext, 2>> ext(items.size());
   double scale = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < items.size(); ++i)
@@ -194,8 +196,10 @@ inline PreviewLayout preview_layout(const std::vector<PreviewItem>& items, const
       Ext e{inf, -inf, inf, -inf};
       auto add = [&](const Eigen::Vector3d& p) {
         const double h = p.dot(base[k].right), v = p.dot(base[k].up);
-        e.h0 = std::min(e.h0, h); e.h1 = std::max(e.h1, h);
-        e.v0 = std::min(e.v0, v); e.v1 = std::max(e.v1, v);
+        e.h0 = std::min(e.h0, h);
+        e.h1 = std::max(e.h1, h);
+        e.v0 = std::min(e.v0, v);
+        e.v1 = std::max(e.v1, v);
       };
       for (Eigen::Index v = 0; v < items[i].mesh.V.rows(); ++v) add(items[i].mesh.V.row(v).transpose());
       if (items[i].skeleton)
@@ -233,7 +237,9 @@ inline PreviewLayout preview_layout(const std::vector<PreviewItem>& items, const
         used += px[c];
       }
       const int extra = std::max(0, L.width - used);  // leftover, shared equally
-      for (std::size_t c = 0; c < px.size(); ++c) px[c] += extra / static_cast<int>(px.size()) + (static_cast<int>(c) < extra % static_cast<int>(px.size()) ? 1 : 0);
+      for (std::size_t c = 0; c < px.size(); ++c)
+        px[c] +=
+            extra / static_cast<int>(px.size()) + (static_cast<int>(c) < extra % static_cast<int>(px.size()) ? 1 : 0);
     }
   }
   std::vector<int> x0(px.size() + 1, 0);

@@ -75,8 +75,8 @@ inline Camera view_camera(View view, const Eigen::Vector3d& up = Eigen::Vector3d
   const Eigen::Vector3d u = up.normalized();
   Eigen::Vector3d f = front - front.dot(u) * u;
   if (!(f.norm() > 1e-9 * front.norm()))
-    detail::fail(ErrorCode::invalid_argument, fn, "front (", front.transpose(), ") is parallel to up (",
-                 up.transpose(), ")");
+    detail::fail(ErrorCode::invalid_argument, fn, "front (", front.transpose(), ") is parallel to up (", up.transpose(),
+                 ")");
   f.normalize();
   Camera c;
   c.up = u;
@@ -114,12 +114,11 @@ struct RenderMesh {
 ///         columns or colors has neither 0 nor #V entries.
 /// An empty mesh (no vertices or no faces) is valid and draws nothing.
 template <class DV, class DF>
-RenderMesh prepare_mesh(const Eigen::MatrixBase<DV>& V, const Eigen::MatrixBase<DF>& F,
-                        std::vector<Rgb> colors = {}) {
+RenderMesh prepare_mesh(const Eigen::MatrixBase<DV>& V, const Eigen::MatrixBase<DF>& F, std::vector<Rgb> colors = {}) {
   const char* fn = "render::prepare_mesh";
   if (V.cols() != 3 || F.cols() != 3)
-    detail::fail(ErrorCode::invalid_argument, fn, "V is ", V.rows(), " by ", V.cols(), " and F is ", F.rows(),
-                 " by ", F.cols(), " (expected #V by 3 and #F by 3)");
+    detail::fail(ErrorCode::invalid_argument, fn, "V is ", V.rows(), " by ", V.cols(), " and F is ", F.rows(), " by ",
+                 F.cols(), " (expected #V by 3 and #F by 3)");
   const Eigen::Index nv = V.rows(), nf = F.rows();
   if (!colors.empty() && static_cast<Eigen::Index>(colors.size()) != nv)
     detail::fail(ErrorCode::invalid_argument, fn, "got ", colors.size(), " vertex colours for ", nv,
@@ -128,8 +127,7 @@ RenderMesh prepare_mesh(const Eigen::MatrixBase<DV>& V, const Eigen::MatrixBase<
   m.V = V.template cast<double>();
   for (Eigen::Index i = 0; i < nv; ++i)
     if (!m.V.row(i).allFinite())
-      detail::fail(ErrorCode::invalid_mesh, fn, "vertex ", i, " has a non-finite coordinate (",
-                   m.V.row(i), ")");
+      detail::fail(ErrorCode::invalid_mesh, fn, "vertex ", i, " has a non-finite coordinate (", m.V.row(i), ")");
   m.F.resize(nf, 3);
   for (Eigen::Index f = 0; f < nf; ++f)
     for (int k = 0; k < 3; ++k) {
@@ -161,11 +159,11 @@ RenderMesh prepare_mesh(const MeshData<Scalar>& mesh, std::vector<Rgb> colors = 
 
 /// @brief Light setup; directions are in camera space (right, up, toward) and need not be unit.
 struct Lighting {
-  double ambient = 0.20;                     ///< constant term
-  double key = 0.70;                         ///< key light intensity
-  double fill = 0.30;                        ///< fill light intensity
-  Eigen::Vector3d key_dir{-0.45, 0.60, 0.66};  ///< towards the key light: upper left, in front
-  Eigen::Vector3d fill_dir{0.70, -0.10, 0.70}; ///< towards the fill light: right, slightly below
+  double ambient = 0.20;                        ///< constant term
+  double key = 0.70;                            ///< key light intensity
+  double fill = 0.30;                           ///< fill light intensity
+  Eigen::Vector3d key_dir{-0.45, 0.60, 0.66};   ///< towards the key light: upper left, in front
+  Eigen::Vector3d fill_dir{0.70, -0.10, 0.70};  ///< towards the fill light: right, slightly below
 };
 
 /// @brief Smooth (Gouraud, vertex normals) or flat (face normals) shading.
@@ -173,16 +171,16 @@ enum class Shading { smooth, flat };
 
 /// @brief How a mesh is drawn.
 struct MeshStyle {
-  Rgb color = default_mesh_color;    ///< material colour when the mesh has no per-vertex colours
+  Rgb color = default_mesh_color;  ///< material colour when the mesh has no per-vertex colours
   Shading shading = Shading::smooth;
   Lighting light;
 };
 
 /// @brief How a skeleton overlay is drawn (sizes in pixels).
 struct SkeletonStyle {
-  double bone_width = 3.0;       ///< line thickness of bones; their colour is label_color(label)
-  double joint_radius = 3.5;     ///< radius of joint dots (0: no dots)
-  double joint_rim = 1.2;        ///< width of the dark rim of joint dots
+  double bone_width = 3.0;    ///< line thickness of bones; their colour is label_color(label)
+  double joint_radius = 3.5;  ///< radius of joint dots (0: no dots)
+  double joint_rim = 1.2;     ///< width of the dark rim of joint dots
   Rgb joint_fill = joint_color;
   Rgb joint_rim_fill = joint_rim_color;
 };
@@ -206,7 +204,10 @@ class Canvas {
   const Image& image() const { return image_; }
   Image& image() { return image_; }
   /// @brief Moves the image out (the canvas is left empty).
-  Image take_image() { depth_.clear(); return std::move(image_); }
+  Image take_image() {
+    depth_.clear();
+    return std::move(image_);
+  }
   /// @brief Depth of pixel (x, y): -infinity where no surface was drawn; @pre inside the canvas.
   float depth(int x, int y) const { return depth_[index(x, y)]; }
   /// @brief True when a mesh surface covers pixel (x, y).
@@ -309,8 +310,9 @@ class Canvas {
       // pixel i has its centre at i * 256 + 128 in snapped units
       // floor(n / 256) for |n| < 2^40 without a division: shift a positive offset copy
       auto floor_div = [](std::int64_t n) {
-        return static_cast<int>(static_cast<std::int64_t>(static_cast<std::uint64_t>(n + (std::int64_t{1} << 40)) >> 8) -
-                                (std::int64_t{1} << 32));
+        return static_cast<int>(
+            static_cast<std::int64_t>(static_cast<std::uint64_t>(n + (std::int64_t{1} << 40)) >> 8) -
+            (std::int64_t{1} << 32));
       };
       auto first_pixel = [&](std::int64_t lo) { return floor_div(lo - half + step - 1); };
       auto last_pixel = [&](std::int64_t hi) { return floor_div(hi - half); };
@@ -326,7 +328,8 @@ class Canvas {
       const std::int64_t b0 = top_left(x2 - x1, y2 - y1) ? 0 : -1;  // edge opposite vertex 0
       const std::int64_t b1 = top_left(x0 - x2, y0 - y2) ? 0 : -1;
       const std::int64_t b2 = top_left(x1 - x0, y1 - y0) ? 0 : -1;
-      const std::int64_t sx = static_cast<std::int64_t>(px0) * step + half, sy = static_cast<std::int64_t>(py0) * step + half;
+      const std::int64_t sx = static_cast<std::int64_t>(px0) * step + half,
+                         sy = static_cast<std::int64_t>(py0) * step + half;
       std::int64_t r0 = (x2 - x1) * (sy - y1) - (y2 - y1) * (sx - x1);
       std::int64_t r1 = (x0 - x2) * (sy - y2) - (y0 - y2) * (sx - x2);
       std::int64_t r2 = (x1 - x0) * (sy - y0) - (y1 - y0) * (sx - x0);
@@ -341,11 +344,12 @@ class Canvas {
           const double l0 = static_cast<double>(w0) * inv, l1 = static_cast<double>(w1) * inv;
           const double l2 = 1.0 - l0 - l1;
           const float z = static_cast<float>(l0 * z0 + l1 * z1 + l2 * z2);
-          const std::size_t i = static_cast<std::size_t>(py) * static_cast<std::size_t>(W) + static_cast<std::size_t>(px);
+          const std::size_t i =
+              static_cast<std::size_t>(py) * static_cast<std::size_t>(W) + static_cast<std::size_t>(px);
           if (!(z > depth_[i])) continue;
           depth_[i] = z;
-          const Eigen::Vector3f c = static_cast<float>(l0) * col[0] + static_cast<float>(l1) * col[1] +
-                                    static_cast<float>(l2) * col[2];
+          const Eigen::Vector3f c =
+              static_cast<float>(l0) * col[0] + static_cast<float>(l1) * col[1] + static_cast<float>(l2) * col[2];
           std::uint8_t* o = image_.rgb.data() + 3 * i;
           for (int k = 0; k < 3; ++k) o[k] = to_byte(c[k]);
         }
@@ -396,8 +400,8 @@ class Canvas {
   /// @param[in] a, b  (x, y, depth) as returned by Camera::project
   /// @param[in] depth_bias  +infinity (default): drawn on top of everything; finite: drawn only
   ///            where the segment's depth + depth_bias >= the z-buffer (world units)
-  void draw_segment_px(const Eigen::Vector3d& a, const Eigen::Vector3d& b, Rgb color, double width,
-                       const Rect& clip, double depth_bias = std::numeric_limits<double>::infinity()) {
+  void draw_segment_px(const Eigen::Vector3d& a, const Eigen::Vector3d& b, Rgb color, double width, const Rect& clip,
+                       double depth_bias = std::numeric_limits<double>::infinity()) {
     if (!a.allFinite() || !b.allFinite() || !(width > 0)) return;
     const double r = 0.5 * width;
     const Rect box = clip.clip(bounds());
@@ -421,8 +425,8 @@ class Canvas {
   }
 
   /// @brief Draws a world-space segment (e.g. a bone) through a camera; see draw_segment_px.
-  void draw_segment(const Camera& cam, const Eigen::Vector3d& a, const Eigen::Vector3d& b, Rgb color,
-                    double width, const Rect& clip, double depth_bias = std::numeric_limits<double>::infinity()) {
+  void draw_segment(const Camera& cam, const Eigen::Vector3d& a, const Eigen::Vector3d& b, Rgb color, double width,
+                    const Rect& clip, double depth_bias = std::numeric_limits<double>::infinity()) {
     draw_segment_px(cam.project(a), cam.project(b), color, width, clip, depth_bias);
   }
 
@@ -518,7 +522,7 @@ class Canvas {
     bool ok = false;              // inside the guard band
   };
   std::vector<ScreenVertex> scratch_;  // kept, so drawing many meshes or views reuses the memory
-  Rect drawn_;  // bounding box of the pixels draw_mesh may have covered since the last clear
+  Rect drawn_;                         // bounding box of the pixels draw_mesh may have covered since the last clear
 };
 
 }  // namespace chibi::render

@@ -45,14 +45,14 @@ namespace chibi::samples {
 /// thin or strongly curved parts. The vertex count grows like resolution^2 (defaults: ~4,700 for
 /// the human, ~5,500 for the quadruped).
 struct HumanParams {
-  double height = 1.8;          ///< total height (feet at y = 0, top of the head at y = height); > 0
-  double head_ratio = 6.5;      ///< height / head length |head - neck| (the character's rho_H); [1.5, 10]
-  double arm_angle_deg = 0;     ///< arms below the horizontal: 0 T-pose, 45 A-pose, 75 arms down; [0, 75]
-  double leg_spread_deg = 0;    ///< each leg away from the vertical, in the frontal plane; [0, 30]
-  double shoulder_width = 0.22; ///< distance between the shoulder joints / height; [0.12, 0.4]
-  double limb_thickness = 1;    ///< scale of the arm and leg radii; [0.5, 2]
-  double body_leg_ratio = 0.55; ///< body bones (pelvis-spine-chest) / leg bones (hip-knee-ankle), rho_BF; [0.3, 2]
-  int resolution = 96;          ///< grid cells along the height (see above); [48, 256]
+  double height = 1.8;           ///< total height (feet at y = 0, top of the head at y = height); > 0
+  double head_ratio = 6.5;       ///< height / head length |head - neck| (the character's rho_H); [1.5, 10]
+  double arm_angle_deg = 0;      ///< arms below the horizontal: 0 T-pose, 45 A-pose, 75 arms down; [0, 75]
+  double leg_spread_deg = 0;     ///< each leg away from the vertical, in the frontal plane; [0, 30]
+  double shoulder_width = 0.22;  ///< distance between the shoulder joints / height; [0.12, 0.4]
+  double limb_thickness = 1;     ///< scale of the arm and leg radii; [0.5, 2]
+  double body_leg_ratio = 0.55;  ///< body bones (pelvis-spine-chest) / leg bones (hip-knee-ankle), rho_BF; [0.3, 2]
+  int resolution = 96;           ///< grid cells along the height (see above); [48, 256]
 };
 
 /// @brief Parameters of the quadruped sample. The four proportions are relative lengths: the
@@ -72,8 +72,8 @@ struct QuadrupedParams {
 /// @brief A sample character: a closed manifold mesh and its ground-truth skeleton.
 template <class Scalar = double>
 struct Sample {
-  MeshData<Scalar> mesh;       ///< #V by 3 positions, #F by 3 triangles (counter-clockwise from outside)
-  Skeleton<Scalar> skeleton;   ///< same joints, parents, labels and kind as the matching template
+  MeshData<Scalar> mesh;      ///< #V by 3 positions, #F by 3 triangles (counter-clockwise from outside)
+  Skeleton<Scalar> skeleton;  ///< same joints, parents, labels and kind as the matching template
 };
 
 }  // namespace chibi::samples
@@ -122,8 +122,10 @@ Sample<Scalar> human(const HumanParams& p = {}) {
   double v_lo = 0, v_hi = T;  // V + rho_BF * leg_len(V) = T, increasing in V
   for (int it = 0; it < 200; ++it) {
     const double mid = 0.5 * (v_lo + v_hi);
-    if (mid + p.body_leg_ratio * leg_len(mid) < T) v_lo = mid;
-    else v_hi = mid;
+    if (mid + p.body_leg_ratio * leg_len(mid) < T)
+      v_lo = mid;
+    else
+      v_hi = mid;
   }
   const double V = 0.5 * (v_lo + v_hi);
   const double y_pelvis = ankle_y + V, L_B = y_chest - y_pelvis;

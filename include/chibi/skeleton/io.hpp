@@ -30,11 +30,13 @@
 namespace chibi {
 namespace detail {
 
-inline std::string read_text_file(const std::filesystem::path& path, const char* fn, std::size_t max_bytes = 64u << 20) {
+inline std::string read_text_file(const std::filesystem::path& path, const char* fn,
+                                  std::size_t max_bytes = 64u << 20) {
   std::error_code ec;
   const auto size = std::filesystem::file_size(path, ec);
   if (!ec && size > max_bytes)
-    detail::fail(ErrorCode::parse_error, fn, "'", path.string(), "' is ", size, " bytes, too large for a skeleton file");
+    detail::fail(ErrorCode::parse_error, fn, "'", path.string(), "' is ", size,
+                 " bytes, too large for a skeleton file");
   return chibi::io::read_file(path, fn);
 }
 
@@ -75,7 +77,8 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
   int root = -1;
   for (int i = 0; i < n; ++i) {
     if (parent[static_cast<std::size_t>(i)] < 0) {
-      if (root >= 0) detail::fail(ErrorCode::invalid_skeleton, fn, "joints ", root + 1, " and ", i + 1, " both have no parent");
+      if (root >= 0)
+        detail::fail(ErrorCode::invalid_skeleton, fn, "joints ", root + 1, " and ", i + 1, " both have no parent");
       root = i;
     } else {
       ch[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])].push_back(i);
@@ -84,7 +87,8 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
   if (root < 0) detail::fail(ErrorCode::invalid_skeleton, fn, "no root joint (every joint has a parent)");
   auto h = [&](int j) { return positions[static_cast<std::size_t>(j)].dot(up); };
   std::vector<int> leaves;
-  for (int i = 0; i < n; ++i) if (ch[static_cast<std::size_t>(i)].empty() && i != root) leaves.push_back(i);
+  for (int i = 0; i < n; ++i)
+    if (ch[static_cast<std::size_t>(i)].empty() && i != root) leaves.push_back(i);
   auto path_to_root = [&](int j) {
     std::vector<int> p;
     for (int k = j, steps = 0; k >= 0 && steps <= n; k = parent[static_cast<std::size_t>(k)], ++steps) p.push_back(k);
@@ -100,10 +104,12 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
   std::sort(by_height.begin(), by_height.end(), [&](int a, int b) { return h(a) < h(b); });
   const std::size_t want_feet = kind == TemplateKind::quadruped ? 4u : 2u;
   const std::size_t max_leaves = kind == TemplateKind::quadruped ? 6u : 5u;
-  if (kind == TemplateKind::custom) detail::fail(ErrorCode::invalid_argument, fn, "the template must be human or quadruped");
+  if (kind == TemplateKind::custom)
+    detail::fail(ErrorCode::invalid_argument, fn, "the template must be human or quadruped");
   if (leaves.size() < want_feet + 1 || leaves.size() > max_leaves)
-    detail::fail(ErrorCode::invalid_skeleton, fn, "the ", to_string(kind), " template needs ", want_feet + 1, " to ", max_leaves,
-                 " end joints but the file has ", leaves.size(), " (joints ", list(leaves), "); could not map them");
+    detail::fail(ErrorCode::invalid_skeleton, fn, "the ", to_string(kind), " template needs ", want_feet + 1, " to ",
+                 max_leaves, " end joints but the file has ", leaves.size(), " (joints ", list(leaves),
+                 "); could not map them");
   std::vector<int> feet(by_height.begin(), by_height.begin() + static_cast<long>(want_feet));
   std::vector<int> rest(by_height.begin() + static_cast<long>(want_feet), by_height.end());
   const int head_leaf = rest.back();
@@ -112,7 +118,8 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
   if (kind == TemplateKind::human) {
     arms = rest;
     if (arms.size() != 2)
-      detail::fail(ErrorCode::invalid_skeleton, fn, "expected two hand end joints besides head and feet, found ", arms.size(), " (joints ", list(arms), ")");
+      detail::fail(ErrorCode::invalid_skeleton, fn, "expected two hand end joints besides head and feet, found ",
+                   arms.size(), " (joints ", list(arms), ")");
   } else {
     tail = rest;
   }
@@ -122,7 +129,8 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
   auto branch_of = [&](int leaf) {  // index on the spine where the leaf's path leaves it
     const auto p = path_to_root(leaf);
     int b = 0;
-    for (int j : p) if (on_spine[static_cast<std::size_t>(j)] >= 0) b = on_spine[static_cast<std::size_t>(j)];
+    for (int j : p)
+      if (on_spine[static_cast<std::size_t>(j)] >= 0) b = on_spine[static_cast<std::size_t>(j)];
     return b;
   };
   // chest: where the arms (human) or the front pair of feet (quadruped: the two leaving highest up the spine) branch
@@ -133,16 +141,20 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
     front = {upper[0], upper[1]};
     hind = {upper[2], upper[3]};
     if (branch_of(front[0]) == branch_of(hind[0]))
-      detail::fail(ErrorCode::invalid_skeleton, fn, "all four legs (joints ", list(feet), ") branch from the same joint: cannot tell front from hind");
+      detail::fail(ErrorCode::invalid_skeleton, fn, "all four legs (joints ", list(feet),
+                   ") branch from the same joint: cannot tell front from hind");
     upper = front;
   }
   const int chest_idx = std::max(branch_of(upper[0]), branch_of(upper[1]));
   if (branch_of(upper[0]) != branch_of(upper[1]))
-    detail::fail(ErrorCode::invalid_skeleton, fn, "the two ", kind == TemplateKind::human ? "arms" : "front legs", " (joints ", list(upper),
-                 ") branch from different spine joints ", spine[static_cast<std::size_t>(branch_of(upper[0]))] + 1, " and ",
+    detail::fail(ErrorCode::invalid_skeleton, fn, "the two ", kind == TemplateKind::human ? "arms" : "front legs",
+                 " (joints ", list(upper), ") branch from different spine joints ",
+                 spine[static_cast<std::size_t>(branch_of(upper[0]))] + 1, " and ",
                  spine[static_cast<std::size_t>(branch_of(upper[1]))] + 1);
   const int above = static_cast<int>(spine.size()) - 1 - chest_idx;
-  if (above < 1) detail::fail(ErrorCode::invalid_skeleton, fn, "no bone between the chest (joint ", spine[static_cast<std::size_t>(chest_idx)] + 1, ") and the head end");
+  if (above < 1)
+    detail::fail(ErrorCode::invalid_skeleton, fn, "no bone between the chest (joint ",
+                 spine[static_cast<std::size_t>(chest_idx)] + 1, ") and the head end");
 
   Skeleton<Scalar> s;
   s.kind = kind;
@@ -154,15 +166,28 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
   for (std::size_t k = 0; k < spine.size(); ++k) {
     const int j = spine[k];
     const int kk = static_cast<int>(k);
-    if (kk == 0) names[static_cast<std::size_t>(j)] = "pelvis";
-    else if (kk == static_cast<int>(spine.size()) - 1) { names[static_cast<std::size_t>(j)] = "head"; labels[static_cast<std::size_t>(j)] = BoneLabel::head; }
-    else if (kk == static_cast<int>(spine.size()) - 2 && above >= 2) { names[static_cast<std::size_t>(j)] = "neck"; labels[static_cast<std::size_t>(j)] = BoneLabel::neck; }
-    else if (kk == chest_idx) { names[static_cast<std::size_t>(j)] = "chest"; labels[static_cast<std::size_t>(j)] = BoneLabel::body; }
-    else { ++spine_count; names[static_cast<std::size_t>(j)] = spine_count == 1 ? "spine" : "spine" + std::to_string(spine_count); labels[static_cast<std::size_t>(j)] = BoneLabel::body; }
+    if (kk == 0)
+      names[static_cast<std::size_t>(j)] = "pelvis";
+    else if (kk == static_cast<int>(spine.size()) - 1) {
+      names[static_cast<std::size_t>(j)] = "head";
+      labels[static_cast<std::size_t>(j)] = BoneLabel::head;
+    } else if (kk == static_cast<int>(spine.size()) - 2 && above >= 2) {
+      names[static_cast<std::size_t>(j)] = "neck";
+      labels[static_cast<std::size_t>(j)] = BoneLabel::neck;
+    } else if (kk == chest_idx) {
+      names[static_cast<std::size_t>(j)] = "chest";
+      labels[static_cast<std::size_t>(j)] = BoneLabel::body;
+    } else {
+      ++spine_count;
+      names[static_cast<std::size_t>(j)] = spine_count == 1 ? "spine" : "spine" + std::to_string(spine_count);
+      labels[static_cast<std::size_t>(j)] = BoneLabel::body;
+    }
   }
   if (above == 1) labels[static_cast<std::size_t>(spine.back())] = BoneLabel::head;
   const Vec3<Scalar> origin = positions[static_cast<std::size_t>(root)];
-  auto side_sfx = [&](int leaf) { return (positions[static_cast<std::size_t>(leaf)] - origin)(0) >= 0 ? std::string("_l") : std::string("_r"); };
+  auto side_sfx = [&](int leaf) {
+    return (positions[static_cast<std::size_t>(leaf)] - origin)(0) >= 0 ? std::string("_l") : std::string("_r");
+  };
   auto map_limb = [&](int leaf, bool is_arm, bool front_leg) {
     const auto p = path_to_root(leaf);
     std::size_t start = 0;  // first joint after the spine
@@ -170,10 +195,12 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
     const std::string sfx = side_sfx(leaf);
     std::vector<int> chain(p.begin() + static_cast<long>(start), p.end());
     if (chain.size() < 2)
-      detail::fail(ErrorCode::invalid_skeleton, fn, "the limb ending at joint ", leaf + 1, " has ", chain.size(), " bone(s); at least 2 are needed");
+      detail::fail(ErrorCode::invalid_skeleton, fn, "the limb ending at joint ", leaf + 1, " has ", chain.size(),
+                   " bone(s); at least 2 are needed");
     std::size_t first = 0;
     auto horizontal = [&](int j) {
-      const Vec3<Scalar> d = positions[static_cast<std::size_t>(j)] - positions[static_cast<std::size_t>(parent[static_cast<std::size_t>(j)])];
+      const Vec3<Scalar> d = positions[static_cast<std::size_t>(j)] -
+                             positions[static_cast<std::size_t>(parent[static_cast<std::size_t>(j)])];
       return std::abs(d.dot(up)) < Scalar(0.5) * d.norm();
     };
     if (is_arm || front_leg) {
@@ -188,14 +215,18 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
     const BoneLabel lab = is_arm ? BoneLabel::hand : BoneLabel::feet;
     std::vector<int> rest_chain(chain.begin() + static_cast<long>(first), chain.end());
     if (rest_chain.size() < (is_arm ? 1u : 2u))
-      detail::fail(ErrorCode::invalid_skeleton, fn, "the limb ending at joint ", leaf + 1, " is too short after its first bone");
+      detail::fail(ErrorCode::invalid_skeleton, fn, "the limb ending at joint ", leaf + 1,
+                   " is too short after its first bone");
     for (int j : rest_chain) labels[static_cast<std::size_t>(j)] = lab;
     // end name; legs: the "ankle" is the first joint near the ground, later joints foot/toe
     std::size_t end = rest_chain.size() - 1;
     if (!is_arm) {
       const Scalar lo = h(leaf), top = h(chain.front());
       for (std::size_t k = 0; k < rest_chain.size(); ++k)
-        if (h(rest_chain[k]) - lo <= Scalar(0.12) * std::abs(top - lo)) { end = k; break; }
+        if (h(rest_chain[k]) - lo <= Scalar(0.12) * std::abs(top - lo)) {
+          end = k;
+          break;
+        }
       end = std::max<std::size_t>(end, 1);
     }
     // middle joint (elbow/knee): nearest to half the chain length before `end`
@@ -211,18 +242,26 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
       }
       Scalar best = std::numeric_limits<Scalar>::max();
       for (std::size_t k = 0; k < end; ++k)
-        if (std::abs(acc[k] - sum / 2) < best) { best = std::abs(acc[k] - sum / 2); mid = k; }
+        if (std::abs(acc[k] - sum / 2) < best) {
+          best = std::abs(acc[k] - sum / 2);
+          mid = k;
+        }
     }
     const std::string mid_name = is_arm ? "elbow" : "knee";
     const std::string mid_q = kind == TemplateKind::quadruped && front_leg ? "elbow" : mid_name;
-    const std::string end_name = is_arm ? "wrist" : (kind == TemplateKind::human ? "ankle" : (front_leg ? "forefoot" : "hindfoot"));
+    const std::string end_name =
+        is_arm ? "wrist" : (kind == TemplateKind::human ? "ankle" : (front_leg ? "forefoot" : "hindfoot"));
     int extra = 0, after = 0;
     for (std::size_t k = 0; k < rest_chain.size(); ++k) {
       std::string nm;
-      if (k == mid && end >= 1) nm = mid_q;
-      else if (k == end) nm = end_name;
-      else if (k > end) nm = ++after == 1 ? "foot" : (after == 2 ? "toe" : "toe" + std::to_string(after - 1));
-      else nm = (is_arm ? "arm" : "leg") + std::to_string(++extra);
+      if (k == mid && end >= 1)
+        nm = mid_q;
+      else if (k == end)
+        nm = end_name;
+      else if (k > end)
+        nm = ++after == 1 ? "foot" : (after == 2 ? "toe" : "toe" + std::to_string(after - 1));
+      else
+        nm = (is_arm ? "arm" : "leg") + std::to_string(++extra);
       names[static_cast<std::size_t>(rest_chain[k])] = nm + sfx;
     }
   };
@@ -244,15 +283,18 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
   }
   // anything unnamed could not be placed
   std::vector<int> unmapped;
-  for (int i = 0; i < n; ++i) if (names[static_cast<std::size_t>(i)].empty()) unmapped.push_back(i);
+  for (int i = 0; i < n; ++i)
+    if (names[static_cast<std::size_t>(i)].empty()) unmapped.push_back(i);
   if (!unmapped.empty())
-    detail::fail(ErrorCode::invalid_skeleton, fn, "could not map joints ", list(unmapped), " onto the ", to_string(kind), " template");
+    detail::fail(ErrorCode::invalid_skeleton, fn, "could not map joints ", list(unmapped), " onto the ",
+                 to_string(kind), " template");
   // check sides: the two limbs of a pair must be on opposite sides
   std::map<std::string, int> seen;
   for (int i = 0; i < n; ++i) {
     if (seen.count(names[static_cast<std::size_t>(i)]))
-      detail::fail(ErrorCode::invalid_skeleton, fn, "joints ", seen[names[static_cast<std::size_t>(i)]] + 1, " and ", i + 1, " both map to '",
-                   names[static_cast<std::size_t>(i)], "' (left and right limbs are on the same side; is the character facing +Z with +Y up?)");
+      detail::fail(ErrorCode::invalid_skeleton, fn, "joints ", seen[names[static_cast<std::size_t>(i)]] + 1, " and ",
+                   i + 1, " both map to '", names[static_cast<std::size_t>(i)],
+                   "' (left and right limbs are on the same side; is the character facing +Z with +Y up?)");
     seen[names[static_cast<std::size_t>(i)]] = i;
   }
   // emit parents first
@@ -261,13 +303,13 @@ Skeleton<Scalar> map_to_template(const std::vector<Vec3<Scalar>>& positions, con
     for (int c : ch[static_cast<std::size_t>(order[k])]) order.push_back(c);
   for (int j : order) {
     const int p = parent[static_cast<std::size_t>(j)];
-    newidx[static_cast<std::size_t>(j)] = s.add(names[static_cast<std::size_t>(j)], positions[static_cast<std::size_t>(j)],
-                                                p < 0 ? -1 : newidx[static_cast<std::size_t>(p)], labels[static_cast<std::size_t>(j)]);
+    newidx[static_cast<std::size_t>(j)] =
+        s.add(names[static_cast<std::size_t>(j)], positions[static_cast<std::size_t>(j)],
+              p < 0 ? -1 : newidx[static_cast<std::size_t>(p)], labels[static_cast<std::size_t>(j)]);
   }
   s.validate();
   return s;
 }
-
 
 namespace io {
 
@@ -288,27 +330,39 @@ Skeleton<Scalar> read_skeleton_string(const std::string& text, const std::string
     const auto t = detail::split_ws(line);
     if (t.empty()) continue;
     if (t[0] == "template") {
-      if (t.size() != 2) detail::fail(ErrorCode::parse_error, fn, "expected 'template human|quadruped|custom' (", source, " line ", ln, ")");
-      if (t[1] == "human") s.kind = TemplateKind::human;
-      else if (t[1] == "quadruped") s.kind = TemplateKind::quadruped;
-      else if (t[1] == "custom") s.kind = TemplateKind::custom;
-      else detail::fail(ErrorCode::parse_error, fn, "unknown template '", t[1], "' (", source, " line ", ln, ")");
+      if (t.size() != 2)
+        detail::fail(ErrorCode::parse_error, fn, "expected 'template human|quadruped|custom' (", source, " line ", ln,
+                     ")");
+      if (t[1] == "human")
+        s.kind = TemplateKind::human;
+      else if (t[1] == "quadruped")
+        s.kind = TemplateKind::quadruped;
+      else if (t[1] == "custom")
+        s.kind = TemplateKind::custom;
+      else
+        detail::fail(ErrorCode::parse_error, fn, "unknown template '", t[1], "' (", source, " line ", ln, ")");
     } else if (t[0] == "joint") {
       if (t.size() != 7)
-        detail::fail(ErrorCode::parse_error, fn, "expected 'joint NAME X Y Z PARENT LABEL' with 7 fields, got ", t.size(), " (", source, " line ", ln, ")");
+        detail::fail(ErrorCode::parse_error, fn, "expected 'joint NAME X Y Z PARENT LABEL' with 7 fields, got ",
+                     t.size(), " (", source, " line ", ln, ")");
       Vec3<Scalar> p;
       for (int k = 0; k < 3; ++k)
         if (!chibi::io::parse_number(t[static_cast<std::size_t>(2 + k)], p(k)))
-          detail::fail(ErrorCode::parse_error, fn, "bad coordinate '", t[static_cast<std::size_t>(2 + k)], "' (", source, " line ", ln, ")");
-      if (s.find(t[1]) >= 0) detail::fail(ErrorCode::parse_error, fn, "joint '", t[1], "' defined twice (", source, " line ", ln, ")");
+          detail::fail(ErrorCode::parse_error, fn, "bad coordinate '", t[static_cast<std::size_t>(2 + k)], "' (",
+                       source, " line ", ln, ")");
+      if (s.find(t[1]) >= 0)
+        detail::fail(ErrorCode::parse_error, fn, "joint '", t[1], "' defined twice (", source, " line ", ln, ")");
       int parent = -1;
       BoneLabel label = BoneLabel::other;
       if (t[5] != "-") {
         parent = s.find(t[5]);
         if (parent < 0)
-          detail::fail(ErrorCode::parse_error, fn, "parent '", t[5], "' of joint '", t[1], "' is not defined before it (", source, " line ", ln, ")");
+          detail::fail(ErrorCode::parse_error, fn, "parent '", t[5], "' of joint '", t[1],
+                       "' is not defined before it (", source, " line ", ln, ")");
         const auto l = parse_label(t[6]);
-        if (!l) detail::fail(ErrorCode::parse_error, fn, "unknown label '", t[6], "' (", source, " line ", ln, "; expected head, neck, body, shoulder, hand, feet or other)");
+        if (!l)
+          detail::fail(ErrorCode::parse_error, fn, "unknown label '", t[6], "' (", source, " line ", ln,
+                       "; expected head, neck, body, shoulder, hand, feet or other)");
         label = *l;
       }
       s.add(t[1], p, parent, label);
@@ -334,12 +388,13 @@ std::string write_skeleton_string(const Skeleton<Scalar>& s0) {
   os << "template " << to_string(s.kind) << "\n";
   for (const auto& j : s.joints) {
     os << "joint " << j.name << ' ' << j.position(0) << ' ' << j.position(1) << ' ' << j.position(2) << ' ';
-    if (j.parent < 0) os << "- -\n";
-    else os << s.joints[static_cast<std::size_t>(j.parent)].name << ' ' << to_string(j.label) << "\n";
+    if (j.parent < 0)
+      os << "- -\n";
+    else
+      os << s.joints[static_cast<std::size_t>(j.parent)].name << ' ' << to_string(j.label) << "\n";
   }
   return os.str();
 }
-
 
 /// @brief Writes a skeleton file in chibi's format, atomically.
 /// @throws chibi::Error (io_error) if the file cannot be written.
@@ -352,7 +407,8 @@ void write_skeleton(const std::filesystem::path& path, const Skeleton<Scalar>& s
 /// @throws chibi::Error (parse_error) naming the line; (invalid_skeleton) if it cannot be mapped.
 template <class Scalar = double>
 Skeleton<Scalar> read_tgf_string(const std::string& text, TemplateKind kind = TemplateKind::human,
-                           const std::string& source = "<string>", const Vec3<Scalar>& up = Vec3<Scalar>::UnitY()) {
+                                 const std::string& source = "<string>",
+                                 const Vec3<Scalar>& up = Vec3<Scalar>::UnitY()) {
   const char* fn = "read_tgf";
   std::istringstream in(text);
   std::string line;
@@ -372,16 +428,22 @@ Skeleton<Scalar> read_tgf_string(const std::string& text, TemplateKind kind = Te
     ++ln;
     const auto t = detail::split_ws(line);
     if (t.empty()) continue;
-    if (t[0] == "#") { ++section; continue; }
+    if (t[0] == "#") {
+      ++section;
+      continue;
+    }
     if (section == 0) {
       long id = 0;
       if (t.size() < 4 || !index(t[0], id))
-        detail::fail(ErrorCode::parse_error, fn, "expected 'index x y z' with an integer index (", source, " line ", ln, ")");
+        detail::fail(ErrorCode::parse_error, fn, "expected 'index x y z' with an integer index (", source, " line ", ln,
+                     ")");
       Vec3<Scalar> p;
       for (int k = 0; k < 3; ++k)
         if (!chibi::io::parse_number(t[static_cast<std::size_t>(1 + k)], p(k)))
-          detail::fail(ErrorCode::parse_error, fn, "bad coordinate '", t[static_cast<std::size_t>(1 + k)], "' (", source, " line ", ln, ")");
-      if (index_of.count(id)) detail::fail(ErrorCode::parse_error, fn, "joint index ", id, " defined twice (", source, " line ", ln, ")");
+          detail::fail(ErrorCode::parse_error, fn, "bad coordinate '", t[static_cast<std::size_t>(1 + k)], "' (",
+                       source, " line ", ln, ")");
+      if (index_of.count(id))
+        detail::fail(ErrorCode::parse_error, fn, "joint index ", id, " defined twice (", source, " line ", ln, ")");
       index_of[id] = static_cast<int>(pos.size());
       pos.push_back(p);
     } else if (section == 1) {
@@ -397,9 +459,11 @@ Skeleton<Scalar> read_tgf_string(const std::string& text, TemplateKind kind = Te
   for (std::size_t e = 0; e < edges.size(); ++e) {
     const auto a = index_of.find(edges[e].first), b = index_of.find(edges[e].second);
     if (a == index_of.end() || b == index_of.end())
-      detail::fail(ErrorCode::parse_error, fn, "bone ", edges[e].first, " -> ", edges[e].second, " names an undefined joint (", source, " line ", edge_line[e], ")");
+      detail::fail(ErrorCode::parse_error, fn, "bone ", edges[e].first, " -> ", edges[e].second,
+                   " names an undefined joint (", source, " line ", edge_line[e], ")");
     if (parent[static_cast<std::size_t>(b->second)] >= 0)
-      detail::fail(ErrorCode::parse_error, fn, "joint ", edges[e].second, " has two parents (", source, " line ", edge_line[e], ")");
+      detail::fail(ErrorCode::parse_error, fn, "joint ", edges[e].second, " has two parents (", source, " line ",
+                   edge_line[e], ")");
     parent[static_cast<std::size_t>(b->second)] = a->second;
   }
   return map_to_template<Scalar>(pos, parent, kind, up);
@@ -412,7 +476,8 @@ Skeleton<Scalar> read_skeleton(const std::filesystem::path& path, TemplateKind k
                                const Vec3<Scalar>& up = Vec3<Scalar>::UnitY()) {
   const std::string text = detail::read_text_file(path, "read_skeleton");
   auto ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   if (ext == ".tgf") return read_tgf_string<Scalar>(text, kind, path.string(), up);
   return read_skeleton_string<Scalar>(text, path.string());
 }

@@ -44,23 +44,23 @@ struct Proportions {
 /// @brief Requested proportions. Unset optional values keep the input skeleton's.
 template <class Scalar>
 struct ProportionParams {
-  Scalar head_ratio = Scalar(2.5);           ///< rho_H, usual range [1.5, 5]; must be > 1
-  std::optional<Scalar> body_leg_ratio;      ///< rho_BF, usual range [0.5, 1.5]; default: keep
-  std::optional<Scalar> shoulder_head_ratio; ///< delta_BH, usual range [0.3, 1]; default: keep
+  Scalar head_ratio = Scalar(2.5);            ///< rho_H, usual range [1.5, 5]; must be > 1
+  std::optional<Scalar> body_leg_ratio;       ///< rho_BF, usual range [0.5, 1.5]; default: keep
+  std::optional<Scalar> shoulder_head_ratio;  ///< delta_BH, usual range [0.3, 1]; default: keep
   /// Optional per-label override of the scale factor (index = BoneLabel); NaN = use the rule.
   std::array<Scalar, 7> label_scale_override{
       {std::numeric_limits<Scalar>::quiet_NaN(), std::numeric_limits<Scalar>::quiet_NaN(),
        std::numeric_limits<Scalar>::quiet_NaN(), std::numeric_limits<Scalar>::quiet_NaN(),
        std::numeric_limits<Scalar>::quiet_NaN(), std::numeric_limits<Scalar>::quiet_NaN(),
        std::numeric_limits<Scalar>::quiet_NaN()}};
-  Axis up = Axis::pos_y;                     ///< for keeping the feet on the ground
+  Axis up = Axis::pos_y;  ///< for keeping the feet on the ground
 };
 
 /// @brief The deformed skeleton and everything the skinning needs about it.
 template <class Scalar>
 struct SkeletonDeformation {
-  Skeleton<Scalar> deformed;          ///< same joints, names and labels; new positions
-  std::vector<Scalar> bone_scale;     ///< per bone (skeleton.bones() order): |B'| / |B|
+  Skeleton<Scalar> deformed;       ///< same joints, names and labels; new positions
+  std::vector<Scalar> bone_scale;  ///< per bone (skeleton.bones() order): |B'| / |B|
   Scalar s_head = 1, s_neck = 1, s_body = 1, s_shoulder = 1, s_feet = 1;  ///< the set factors
   Proportions<Scalar> input, requested, achieved;
   std::vector<std::string> warnings;
@@ -107,12 +107,23 @@ SetLengths<Scalar> set_lengths(const Skeleton<Scalar>& s, const std::vector<Scal
   for (std::size_t i = 0; i < s.joints.size(); ++i) {
     if (s.joints[i].parent < 0) continue;
     switch (s.joints[i].label) {
-      case BoneLabel::head: r.head += L[i]; break;
-      case BoneLabel::neck: r.neck += L[i]; break;
-      case BoneLabel::body: r.body += L[i]; break;
-      case BoneLabel::shoulder: r.shoulder += L[i]; break;
-      case BoneLabel::feet: r.feet += L[i]; break;
-      default: break;
+      case BoneLabel::head:
+        r.head += L[i];
+        break;
+      case BoneLabel::neck:
+        r.neck += L[i];
+        break;
+      case BoneLabel::body:
+        r.body += L[i];
+        break;
+      case BoneLabel::shoulder:
+        r.shoulder += L[i];
+        break;
+      case BoneLabel::feet:
+        r.feet += L[i];
+        break;
+      default:
+        break;
     }
   }
   r.legs = leg_count(s);
@@ -177,7 +188,8 @@ SkeletonDeformation<Scalar> deform_skeleton(const Skeleton<Scalar>& s, const Pro
   if (!std::isfinite(rho_bf) || !(rho_bf > Scalar(0)))
     detail::fail(ErrorCode::invalid_argument, fn, "body-to-leg ratio rho_BF must be a number > 0 (got ", rho_bf, ")");
   if (params.shoulder_head_ratio && (!std::isfinite(delta) || !(delta > Scalar(0))))
-    detail::fail(ErrorCode::invalid_argument, fn, "shoulder-to-head ratio delta_BH must be a number > 0 (got ", delta, ")");
+    detail::fail(ErrorCode::invalid_argument, fn, "shoulder-to-head ratio delta_BH must be a number > 0 (got ", delta,
+                 ")");
   if (rho_h < Scalar(1.5) || rho_h > Scalar(5))
     out.warnings.push_back(detail::cat("head ratio ", rho_h, " is outside the usual range [1.5, 5]"));
   if (params.body_leg_ratio && (rho_bf < Scalar(0.5) || rho_bf > Scalar(1.5)))
@@ -211,24 +223,40 @@ SkeletonDeformation<Scalar> deform_skeleton(const Skeleton<Scalar>& s, const Pro
     if (jt.parent < 0) continue;
     Scalar fac = Scalar(1);
     switch (jt.label) {
-      case BoneLabel::head: fac = out.s_head; break;
-      case BoneLabel::neck: fac = out.s_neck; break;
-      case BoneLabel::body: fac = out.s_body; break;
-      case BoneLabel::shoulder: fac = out.s_shoulder; break;
-      case BoneLabel::feet: fac = out.s_feet; break;
-      case BoneLabel::hand: fac = out.s_feet; break;
+      case BoneLabel::head:
+        fac = out.s_head;
+        break;
+      case BoneLabel::neck:
+        fac = out.s_neck;
+        break;
+      case BoneLabel::body:
+        fac = out.s_body;
+        break;
+      case BoneLabel::shoulder:
+        fac = out.s_shoulder;
+        break;
+      case BoneLabel::feet:
+        fac = out.s_feet;
+        break;
+      case BoneLabel::hand:
+        fac = out.s_feet;
+        break;
       case BoneLabel::other: {
         const auto& p = s.joints[static_cast<std::size_t>(jt.parent)];
-        if (detail::leads_to_leg(s, j)) fac = out.s_shoulder;
-        else if (p.parent < 0) fac = out.s_body;
-        else fac = f[static_cast<std::size_t>(jt.parent)];
+        if (detail::leads_to_leg(s, j))
+          fac = out.s_shoulder;
+        else if (p.parent < 0)
+          fac = out.s_body;
+        else
+          fac = f[static_cast<std::size_t>(jt.parent)];
         break;
       }
     }
     const Scalar o = params.label_scale_override[static_cast<std::size_t>(jt.label)];
     if (!std::isnan(o)) {
       if (!std::isfinite(o) || !(o > 0))
-        detail::fail(ErrorCode::invalid_argument, fn, "scale override for label ", to_string(jt.label), " must be > 0 (got ", o, ")");
+        detail::fail(ErrorCode::invalid_argument, fn, "scale override for label ", to_string(jt.label),
+                     " must be > 0 (got ", o, ")");
       fac = o;
     }
     f[static_cast<std::size_t>(j)] = fac;
@@ -240,7 +268,8 @@ SkeletonDeformation<Scalar> deform_skeleton(const Skeleton<Scalar>& s, const Pro
     if (jt.parent < 0) continue;
     const Vec3<Scalar> dir = (jt.position - s.joints[static_cast<std::size_t>(jt.parent)].position).normalized();
     d.joints[static_cast<std::size_t>(j)].position =
-        d.joints[static_cast<std::size_t>(jt.parent)].position + dir * (f[static_cast<std::size_t>(j)] * L[static_cast<std::size_t>(j)]);
+        d.joints[static_cast<std::size_t>(jt.parent)].position +
+        dir * (f[static_cast<std::size_t>(j)] * L[static_cast<std::size_t>(j)]);
   }
   // keep the lowest foot joint's height
   const Vec3<Scalar> up = axis_vector<Scalar>(params.up);
@@ -254,7 +283,8 @@ SkeletonDeformation<Scalar> deform_skeleton(const Skeleton<Scalar>& s, const Pro
 
   out.bone_scale.clear();
   for (std::size_t j = 0; j < n; ++j)
-    if (s.joints[j].parent >= 0) out.bone_scale.push_back(d.bone_length(static_cast<int>(j)) / s.bone_length(static_cast<int>(j)));
+    if (s.joints[j].parent >= 0)
+      out.bone_scale.push_back(d.bone_length(static_cast<int>(j)) / s.bone_length(static_cast<int>(j)));
   out.requested = {rho_h, rho_bf, delta};
   if (!(sets.shoulder > 0)) out.requested.shoulder_head_ratio = out.input.shoulder_head_ratio;
   out.achieved = detail::proportions_from(detail::set_lengths(d, detail::symmetric_lengths(d)));

@@ -36,13 +36,20 @@ enum class TemplateKind {
 /// @brief "head", "neck", "body", "shoulder", "hand", "feet", "other".
 inline const char* to_string(BoneLabel l) noexcept {
   switch (l) {
-    case BoneLabel::head: return "head";
-    case BoneLabel::neck: return "neck";
-    case BoneLabel::body: return "body";
-    case BoneLabel::shoulder: return "shoulder";
-    case BoneLabel::hand: return "hand";
-    case BoneLabel::feet: return "feet";
-    case BoneLabel::other: return "other";
+    case BoneLabel::head:
+      return "head";
+    case BoneLabel::neck:
+      return "neck";
+    case BoneLabel::body:
+      return "body";
+    case BoneLabel::shoulder:
+      return "shoulder";
+    case BoneLabel::hand:
+      return "hand";
+    case BoneLabel::feet:
+      return "feet";
+    case BoneLabel::other:
+      return "other";
   }
   return "other";
 }
@@ -61,10 +68,14 @@ inline std::optional<BoneLabel> parse_label(const std::string& s) {
 
 inline const char* to_string(TemplateKind t) noexcept {
   switch (t) {
-    case TemplateKind::human: return "human";
-    case TemplateKind::quadruped: return "quadruped";
-    case TemplateKind::custom: return "custom";
-    case TemplateKind::automatic: return "automatic";
+    case TemplateKind::human:
+      return "human";
+    case TemplateKind::quadruped:
+      return "quadruped";
+    case TemplateKind::custom:
+      return "custom";
+    case TemplateKind::automatic:
+      return "automatic";
   }
   return "custom";
 }
@@ -88,9 +99,9 @@ inline bool is_height_relevant(BoneLabel l) noexcept {
 /// @brief A joint, and the bone from its parent to it.
 template <class Scalar>
 struct Joint {
-  std::string name;                ///< unique; `_l` / `_r` suffix for sided joints
+  std::string name;  ///< unique; `_l` / `_r` suffix for sided joints
   Vec3<Scalar> position = Vec3<Scalar>::Zero();
-  int parent = -1;                 ///< index of the parent joint, -1 for the root
+  int parent = -1;                     ///< index of the parent joint, -1 for the root
   BoneLabel label = BoneLabel::other;  ///< label of the bone parent -> this (ignored for the root)
   Side side = Side::center;
 };
@@ -195,7 +206,8 @@ class Skeleton {
   ///         zero length, no head bone, or (human/quadruped) no leg.
   void validate() const {
     const char* fn = "Skeleton::validate";
-    if (joints.size() < 2) detail::fail(ErrorCode::invalid_skeleton, fn, "a skeleton needs at least 2 joints (got ", joints.size(), ")");
+    if (joints.size() < 2)
+      detail::fail(ErrorCode::invalid_skeleton, fn, "a skeleton needs at least 2 joints (got ", joints.size(), ")");
     int roots = 0;
     for (std::size_t i = 0; i < joints.size(); ++i) {
       const auto& j = joints[i];
@@ -207,21 +219,27 @@ class Skeleton {
                      " out of range (", joints.size(), " joints)");
       for (std::size_t k = 0; k < i; ++k)
         if (joints[k].name == j.name)
-          detail::fail(ErrorCode::invalid_skeleton, fn, "joint name '", j.name, "' is used twice (joints ", k, " and ", i, ")");
+          detail::fail(ErrorCode::invalid_skeleton, fn, "joint name '", j.name, "' is used twice (joints ", k, " and ",
+                       i, ")");
     }
     if (roots != 1) detail::fail(ErrorCode::invalid_skeleton, fn, "expected exactly one root joint, found ", roots);
     for (std::size_t i = 0; i < joints.size(); ++i) {
       // walk up at most n steps: more means a cycle
       int p = static_cast<int>(i);
       std::size_t steps = 0;
-      while (p >= 0 && steps <= joints.size()) { p = joints[static_cast<std::size_t>(p)].parent; ++steps; }
+      while (p >= 0 && steps <= joints.size()) {
+        p = joints[static_cast<std::size_t>(p)].parent;
+        ++steps;
+      }
       if (p >= 0) detail::fail(ErrorCode::invalid_skeleton, fn, "joint ", i, " '", joints[i].name, "' is on a cycle");
       if (joints[i].parent >= 0 && !(bone_length(static_cast<int>(i)) > Scalar(0)))
         detail::fail(ErrorCode::invalid_skeleton, fn, "bone to joint ", i, " '", joints[i].name, "' has zero length");
     }
     int heads = 0;
-    for (const auto& j : joints) if (j.parent >= 0 && j.label == BoneLabel::head) ++heads;
-    if (heads != 1) detail::fail(ErrorCode::invalid_skeleton, fn, "expected exactly one bone labelled head, found ", heads);
+    for (const auto& j : joints)
+      if (j.parent >= 0 && j.label == BoneLabel::head) ++heads;
+    if (heads != 1)
+      detail::fail(ErrorCode::invalid_skeleton, fn, "expected exactly one bone labelled head, found ", heads);
   }
 };
 

@@ -90,7 +90,8 @@ template <class Scalar = double>
 Skeleton<Scalar> make_template(TemplateKind kind) {
   if (kind == TemplateKind::human) return human_template<Scalar>();
   if (kind == TemplateKind::quadruped) return quadruped_template<Scalar>();
-  detail::fail(ErrorCode::invalid_argument, "make_template", "'custom' is not a template (expected human or quadruped)");
+  detail::fail(ErrorCode::invalid_argument, "make_template",
+               "'custom' is not a template (expected human or quadruped)");
 }
 
 }  // namespace chibi

@@ -59,14 +59,15 @@ struct BlockCgWorkspace {
 /// two fused passes per iteration.
 /// @param diag the diagonal of A (for the preconditioner)
 template <class Scalar, class Op, class Block>
-BlockCgInfo block_cg(const Op& op, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& diag, const Block& B, Block& X, Scalar tol,
-                     int max_iter, BlockCgWorkspace<Block>& ws) {
+BlockCgInfo block_cg(const Op& op, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& diag, const Block& B, Block& X,
+                     Scalar tol, int max_iter, BlockCgWorkspace<Block>& ws) {
   static_assert(Block::IsRowMajor && Block::ColsAtCompileTime != Eigen::Dynamic && Block::ColsAtCompileTime <= 4,
                 "block_cg works on row-major blocks with a fixed number (<= 4) of columns, such as chibi::Positions");
   constexpr int k = Block::ColsAtCompileTime;
   const Eigen::Index n = B.rows();
   if (X.rows() != n || diag.rows() != n)
-    detail::fail(ErrorCode::invalid_argument, "block_cg", "expected n by ", k, " blocks and a diagonal of n (got ", X.rows(), " and ", diag.rows(), ")");
+    detail::fail(ErrorCode::invalid_argument, "block_cg", "expected n by ", k, " blocks and a diagonal of n (got ",
+                 X.rows(), " and ", diag.rows(), ")");
   auto& inv_diag = ws.inv_diag;
   inv_diag.resize(n);
   for (Eigen::Index i = 0; i < n; ++i) inv_diag(i) = diag(i) > Scalar(0) ? Scalar(1) / diag(i) : Scalar(1);
@@ -115,7 +116,10 @@ BlockCgInfo block_cg(const Op& op, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1
     for (int j = 0; j < k; ++j) {
       alpha[j] = Scalar(0);
       if (done[j]) continue;
-      if (!(pap[j] > Scalar(0))) { done[j] = true; continue; }  // breakdown: not SPD here
+      if (!(pap[j] > Scalar(0))) {
+        done[j] = true;
+        continue;
+      }  // breakdown: not SPD here
       alpha[j] = rz[j] / pap[j];
     }
     Scalar rr[k], rz_new[k];
@@ -133,7 +137,10 @@ BlockCgInfo block_cg(const Op& op, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1
     for (int j = 0; j < k; ++j) {
       beta[j] = Scalar(0);
       if (done[j]) continue;
-      if (!(std::sqrt(rr[j]) > thr[j])) { done[j] = true; continue; }
+      if (!(std::sqrt(rr[j]) > thr[j])) {
+        done[j] = true;
+        continue;
+      }
       beta[j] = rz_new[j] / rz[j];
       rz[j] = rz_new[j];
     }
@@ -154,7 +161,8 @@ BlockCgInfo block_cg(const Op& op, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1
       const Scalar d = b[i * k + j] - ap[i * k + j];
       e += d * d;
     }
-    info.max_residual = std::max(info.max_residual, static_cast<double>(std::sqrt(e) / std::max(bnorm[j], std::numeric_limits<Scalar>::min())));
+    info.max_residual = std::max(
+        info.max_residual, static_cast<double>(std::sqrt(e) / std::max(bnorm[j], std::numeric_limits<Scalar>::min())));
   }
   info.converged = info.max_residual <= static_cast<double>(tol) * 10;
   return info;

@@ -71,8 +71,8 @@ class SpinBarrier2 {
 /// v_j over the neighbours), S_i[3] = inv_i, with f_i = w rho_i (0 without neighbours) and
 /// inv_i = 1/deg_i. v: 3 values per row, S: 4.
 template <class Scalar>
-void one_ring_scaled_laplacian(const int* off, const int* nb, const Scalar* f, const Scalar* inv, const Scalar* v, Scalar* S, Eigen::Index i0,
-                               Eigen::Index i1) {
+void one_ring_scaled_laplacian(const int* off, const int* nb, const Scalar* f, const Scalar* inv, const Scalar* v,
+                               Scalar* S, Eigen::Index i0, Eigen::Index i1) {
   for (Eigen::Index i = i0; i < i1; ++i) {
     Scalar s0 = 0, s1 = 0, s2 = 0;
     for (int k = off[i]; k < off[i + 1]; ++k) {
@@ -94,8 +94,8 @@ void one_ring_scaled_laplacian(const int* off, const int* nb, const Scalar* f, c
 /// With a diagonal d: out_a = d_a v_a + (L^T T)_a and dot = v . out per column; without (d and
 /// dot null): out_a += (L^T T)_a.
 template <class Scalar>
-void one_ring_gather(const int* off, const int* nb, const Scalar* S, const Scalar* d, const Scalar* v, Scalar* out, Eigen::Index i0,
-                     Eigen::Index i1, Scalar* dot) {
+void one_ring_gather(const int* off, const int* nb, const Scalar* S, const Scalar* d, const Scalar* v, Scalar* out,
+                     Eigen::Index i0, Eigen::Index i1, Scalar* dot) {
   Scalar d0 = 0, d1 = 0, d2 = 0;
   for (Eigen::Index a = i0; a < i1; ++a) {
     const Scalar* sa = S + 4 * a;
@@ -160,7 +160,10 @@ void one_ring_renumber(const OneRingView<Scalar>& L, OneRingCgWorkspace<Scalar>&
         const int a = ws.perm[head++];
         for (int e = L.offset[a]; e < L.offset[a + 1]; ++e) {
           const int b = L.neighbours[e];
-          if (!seen[static_cast<std::size_t>(b)]) { seen[static_cast<std::size_t>(b)] = 1; ws.perm.push_back(b); }
+          if (!seen[static_cast<std::size_t>(b)]) {
+            seen[static_cast<std::size_t>(b)] = 1;
+            ws.perm.push_back(b);
+          }
         }
       }
     }
@@ -170,7 +173,10 @@ void one_ring_renumber(const OneRingView<Scalar>& L, OneRingCgWorkspace<Scalar>&
     const long total = L.offset[n];
     long acc = 0;
     std::size_t h = 0;
-    while (h < N && acc * 2 < total) { acc += L.offset[ws.perm[h] + 1] - L.offset[ws.perm[h]]; ++h; }
+    while (h < N && acc * 2 < total) {
+      acc += L.offset[ws.perm[h] + 1] - L.offset[ws.perm[h]];
+      ++h;
+    }
     ws.half = static_cast<Eigen::Index>(h);
     auto deg = [&](int a, int b) { return L.offset[a + 1] - L.offset[a] < L.offset[b + 1] - L.offset[b]; };
     std::stable_sort(ws.perm.begin(), ws.perm.begin() + static_cast<std::ptrdiff_t>(h), deg);
@@ -185,7 +191,8 @@ void one_ring_renumber(const OneRingView<Scalar>& L, OneRingCgWorkspace<Scalar>&
   for (std::size_t k = 0; k < N; ++k) {
     const int o = ws.perm[k];
     int at = ws.off[k];
-    for (int e = L.offset[o]; e < L.offset[o + 1]; ++e) ws.nbr[static_cast<std::size_t>(at++)] = inv[static_cast<std::size_t>(L.neighbours[e])];
+    for (int e = L.offset[o]; e < L.offset[o + 1]; ++e)
+      ws.nbr[static_cast<std::size_t>(at++)] = inv[static_cast<std::size_t>(L.neighbours[e])];
     ws.off[k + 1] = at;
   }
   ws.key_offset = L.offset;
@@ -197,12 +204,14 @@ void one_ring_renumber(const OneRingView<Scalar>& L, OneRingCgWorkspace<Scalar>&
 /// @param diag the diagonal of A (preconditioner)
 template <class Scalar, class Block>
 BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& d,
-                        const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& diag, const Block& B, Block& X, Scalar tol, int max_iter,
-                        OneRingCgWorkspace<Scalar>& ws, int threads) {
-  static_assert(Block::IsRowMajor && Block::ColsAtCompileTime == 3, "one_ring_cg works on n by 3 row-major blocks (chibi::Positions)");
+                        const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& diag, const Block& B, Block& X, Scalar tol,
+                        int max_iter, OneRingCgWorkspace<Scalar>& ws, int threads) {
+  static_assert(Block::IsRowMajor && Block::ColsAtCompileTime == 3,
+                "one_ring_cg works on n by 3 row-major blocks (chibi::Positions)");
   const Eigen::Index n = L.n;
   if (B.rows() != n || X.rows() != n || d.rows() != n || diag.rows() != n)
-    detail::fail(ErrorCode::invalid_argument, "one_ring_cg", "blocks of ", B.rows(), " and ", X.rows(), " rows for ", n, " unknowns");
+    detail::fail(ErrorCode::invalid_argument, "one_ring_cg", "blocks of ", B.rows(), " and ", X.rows(), " rows for ", n,
+                 " unknowns");
   const std::size_t N = static_cast<std::size_t>(n);
   one_ring_renumber(L, ws);
   for (auto* v : {&ws.x, &ws.b, &ws.r, &ws.p, &ws.q}) v->resize(3 * N);
@@ -237,7 +246,9 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
   int nt = threads >= 2 ? 2 : 1;
   SpinBarrier2 barrier(nt);
 
-  auto laplace = [&](const Scalar* v, Eigen::Index i0, Eigen::Index i1) { one_ring_scaled_laplacian(off, nb, f, inv, v, S, i0, i1); };
+  auto laplace = [&](const Scalar* v, Eigen::Index i0, Eigen::Index i1) {
+    one_ring_scaled_laplacian(off, nb, f, inv, v, S, i0, i1);
+  };
   auto gather = [&](const Scalar* v, Scalar* out, Eigen::Index i0, Eigen::Index i1, Scalar* dot) {
     one_ring_gather(off, nb, S, dd, v, out, i0, i1, dot);
   };
@@ -299,7 +310,10 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
         const Scalar pq = sum(j);
         alpha[j] = Scalar(0);
         if (done[j]) continue;
-        if (!(pq > Scalar(0))) { done[j] = true; continue; }  // breakdown: not SPD here
+        if (!(pq > Scalar(0))) {
+          done[j] = true;
+          continue;
+        }  // breakdown: not SPD here
         alpha[j] = rz[j] / pq;
       }
       barrier.wait();  // everyone has read part
@@ -325,7 +339,8 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
         beta[j] = Scalar(0);
         res2[j] = sum(j);
         if (!done[j]) {
-          if (!(std::sqrt(sum(j)) > thr[j])) done[j] = true;
+          if (!(std::sqrt(sum(j)) > thr[j]))
+            done[j] = true;
           else {
             const Scalar rzn = sum(3 + j);
             beta[j] = rzn / rz[j];
@@ -365,8 +380,9 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
   for (Eigen::Index k = 0; k < n; ++k)
     for (int j = 0; j < 3; ++j) X(perm[k], j) = x[3 * k + j];
   for (int j = 0; j < 3; ++j)
-    info.max_residual = std::max(info.max_residual, static_cast<double>(std::sqrt(final_rr[j]) /
-                                                                        std::max(bnorm[j], std::numeric_limits<Scalar>::min())));
+    info.max_residual =
+        std::max(info.max_residual,
+                 static_cast<double>(std::sqrt(final_rr[j]) / std::max(bnorm[j], std::numeric_limits<Scalar>::min())));
   info.converged = info.max_residual <= static_cast<double>(tol) * 10;
   return info;
 }

@@ -31,8 +31,8 @@
 /// - Distances are floored at 1e-6 of the bounding-box diagonal (a vertex on a bone).
 /// - Everything is computed in double precision, whatever Scalar is; W is rounded at the end.
 /// Threads: the visibility tests and the solve (columns split) run on HeatWeightsOptions::threads
-/// threads (0: chibi::thread_count(), see geometry/parallel.hpp); every vertex and column is computed independently, so W does not depend on it.
-/// Units: heat_constant is dimensionless; distances and areas are in the mesh's units.
+/// threads (0: chibi::thread_count(), see geometry/parallel.hpp); every vertex and column is computed independently, so
+/// W does not depend on it. Units: heat_constant is dimensionless; distances and areas are in the mesh's units.
 
 #include "chibi/geometry/aabb.hpp"
 #include "chibi/geometry/parallel.hpp"
@@ -127,14 +127,16 @@ BoneWeights<Scalar> heat_weights(const MeshData<Scalar>& mesh, const Skeleton<Sc
 /// @brief heat_weights of Eigen matrices V (#V by 3) and F (#F by 3), any layout.
 /// @throws as heat_weights(mesh, skeleton, options), plus invalid_mesh if V or F is not #. by 3.
 template <class DerivedV, class DerivedF>
-BoneWeights<typename DerivedV::Scalar> heat_weights(
-    const Eigen::MatrixBase<DerivedV>& V, const Eigen::MatrixBase<DerivedF>& F,
-    const Skeleton<typename DerivedV::Scalar>& skeleton,
-    const HeatWeightsOptions<typename DerivedV::Scalar>& options = {}) {
+BoneWeights<typename DerivedV::Scalar> heat_weights(const Eigen::MatrixBase<DerivedV>& V,
+                                                    const Eigen::MatrixBase<DerivedF>& F,
+                                                    const Skeleton<typename DerivedV::Scalar>& skeleton,
+                                                    const HeatWeightsOptions<typename DerivedV::Scalar>& options = {}) {
   using Scalar = typename DerivedV::Scalar;
   static_assert(std::is_floating_point_v<Scalar>, "chibi::heat_weights: V must hold float or double");
-  if (V.cols() != 3) detail::fail(ErrorCode::invalid_mesh, "heat_weights", "V has ", V.cols(), " columns (expected #V by 3)");
-  if (F.cols() != 3) detail::fail(ErrorCode::invalid_mesh, "heat_weights", "F has ", F.cols(), " columns (expected #F by 3)");
+  if (V.cols() != 3)
+    detail::fail(ErrorCode::invalid_mesh, "heat_weights", "V has ", V.cols(), " columns (expected #V by 3)");
+  if (F.cols() != 3)
+    detail::fail(ErrorCode::invalid_mesh, "heat_weights", "F has ", F.cols(), " columns (expected #F by 3)");
   return heat_weights(detail::to_canonical<Scalar>(V, F), skeleton, options);
 }
 
@@ -151,16 +153,18 @@ void validate_weights(const Eigen::MatrixBase<Derived>& W, Eigen::Index vertex_c
                       double tolerance = 1e-4) {
   const char* fn = "validate_weights";
   if (W.rows() != vertex_count || W.cols() != bone_count)
-    detail::fail(ErrorCode::invalid_argument, fn, "weights are ", W.rows(), " by ", W.cols(), " (expected #V by #bones = ",
-                 vertex_count, " by ", bone_count, ")");
+    detail::fail(ErrorCode::invalid_argument, fn, "weights are ", W.rows(), " by ", W.cols(),
+                 " (expected #V by #bones = ", vertex_count, " by ", bone_count, ")");
   for (Eigen::Index i = 0; i < W.rows(); ++i) {
     double sum = 0;
     for (Eigen::Index j = 0; j < W.cols(); ++j) {
       const double w = static_cast<double>(W(i, j));
       if (!std::isfinite(w))
-        detail::fail(ErrorCode::invalid_argument, fn, "weight of vertex ", i, " for bone ", j, " is not finite (", w, ")");
+        detail::fail(ErrorCode::invalid_argument, fn, "weight of vertex ", i, " for bone ", j, " is not finite (", w,
+                     ")");
       if (w < 0)
-        detail::fail(ErrorCode::invalid_argument, fn, "weight of vertex ", i, " for bone ", j, " is negative (", w, ")");
+        detail::fail(ErrorCode::invalid_argument, fn, "weight of vertex ", i, " for bone ", j, " is negative (", w,
+                     ")");
       sum += w;
     }
     if (!(std::abs(sum - 1) <= tolerance))
@@ -183,10 +187,12 @@ void normalize_weights(Eigen::MatrixBase<Derived>& W) {
     for (Eigen::Index j = 0; j < W.cols(); ++j) {
       const S w = W(i, j);
       if (!std::isfinite(static_cast<double>(w)))
-        detail::fail(ErrorCode::invalid_argument, fn, "weight of vertex ", i, " for bone ", j, " is not finite (", w, ")");
+        detail::fail(ErrorCode::invalid_argument, fn, "weight of vertex ", i, " for bone ", j, " is not finite (", w,
+                     ")");
       positive = positive || w > S(0);
     }
-    if (!positive) detail::fail(ErrorCode::invalid_argument, fn, "vertex ", i, " has no positive weight (cannot normalise)");
+    if (!positive)
+      detail::fail(ErrorCode::invalid_argument, fn, "vertex ", i, " has no positive weight (cannot normalise)");
   }
   for (Eigen::Index i = 0; i < W.rows(); ++i) {
     S sum = S(0);
@@ -199,4 +205,3 @@ void normalize_weights(Eigen::MatrixBase<Derived>& W) {
 }
 
 }  // namespace chibi
-

@@ -45,7 +45,8 @@ VertexBoneMatrix<Scalar> joint_weights(const Positions<Scalar>& V, const Skeleto
   for (std::size_t b = 0; b < bones.size(); ++b) {
     const Vec3<Scalar> a = s.joints[static_cast<std::size_t>(bones[b].parent)].position;
     const Vec3<Scalar> c = s.joints[static_cast<std::size_t>(bones[b].child)].position;
-    for (Eigen::Index i = 0; i < V.rows(); ++i) E(i, static_cast<Eigen::Index>(b)) = segment_parameter<Scalar>(V.row(i).transpose(), a, c);
+    for (Eigen::Index i = 0; i < V.rows(); ++i)
+      E(i, static_cast<Eigen::Index>(b)) = segment_parameter<Scalar>(V.row(i).transpose(), a, c);
   }
   return E;
 }
@@ -92,8 +93,7 @@ void apply_stretch_emphasis(VertexBoneMatrix<Scalar>& E, const Positions<Scalar>
       D2 = std::max(D2, D);
     }
     if (D2 < Scalar(0) || !(l > Scalar(0))) continue;
-    for (Eigen::Index i = 0; i < V.rows(); ++i)
-      E(i, bj) = emphasized_joint_weight(E(i, bj) * l, l, D1, D2, em.factor);
+    for (Eigen::Index i = 0; i < V.rows(); ++i) E(i, bj) = emphasized_joint_weight(E(i, bj) * l, l, D1, D2, em.factor);
   }
 }
 
@@ -104,7 +104,8 @@ template <class Scalar>
 VertexBoneMatrix<Scalar> emphasis_radii(const Positions<Scalar>& V, const Skeleton<Scalar>& s,
                                         const VertexBoneMatrix<Scalar>& W, const std::vector<int>& marked) {
   const auto bones = s.bones();
-  VertexBoneMatrix<Scalar> R = VertexBoneMatrix<Scalar>::Zero(static_cast<Eigen::Index>(marked.size()), static_cast<Eigen::Index>(bones.size()));
+  VertexBoneMatrix<Scalar> R =
+      VertexBoneMatrix<Scalar>::Zero(static_cast<Eigen::Index>(marked.size()), static_cast<Eigen::Index>(bones.size()));
   for (std::size_t b = 0; b < bones.size(); ++b) {
     const Eigen::Index bj = static_cast<Eigen::Index>(b);
     const Vec3<Scalar> a = s.joints[static_cast<std::size_t>(bones[b].parent)].position;
@@ -114,7 +115,10 @@ VertexBoneMatrix<Scalar> emphasis_radii(const Positions<Scalar>& V, const Skelet
     for (std::size_t k = 0; k < marked.size(); ++k) {
       const Vec3<Scalar> p = V.row(marked[k]).transpose();
       d[k] = std::sqrt(geometry::closest_point_on_segment(p, a, c).squared_distance);
-      if (W(marked[k], bj) > Scalar(0)) { dmin = std::min(dmin, d[k]); dmax = std::max(dmax, d[k]); }
+      if (W(marked[k], bj) > Scalar(0)) {
+        dmin = std::min(dmin, d[k]);
+        dmax = std::max(dmax, d[k]);
+      }
     }
     if (!(dmax > dmin)) continue;
     for (std::size_t k = 0; k < marked.size(); ++k)

@@ -31,7 +31,8 @@ using VertexBoneMatrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
 /// @brief One bone's term of Eq. 4 (and of Eq. 11 with radial = R_j (S_E r_j + 1)): the point at
 /// parameter e on the deformed bone [a2, b2] plus the scaled offset of the vertex from the bone.
 template <class Scalar>
-Vec3<Scalar> skinned_bone_point(const Vec3<Scalar>& a2, const Vec3<Scalar>& b2, Scalar e, Scalar radial, const Vec3<Scalar>& offset) {
+Vec3<Scalar> skinned_bone_point(const Vec3<Scalar>& a2, const Vec3<Scalar>& b2, Scalar e, Scalar radial,
+                                const Vec3<Scalar>& offset) {
   return a2 + e * (b2 - a2) + radial * offset;
 }
 
@@ -50,8 +51,8 @@ class Skinning {
       : bones_(rest.bones()) {
     const Eigen::Index nb = static_cast<Eigen::Index>(bones_.size());
     if (W.rows() != V.rows() || W.cols() != nb || group.size() != bones_.size())
-      detail::fail(ErrorCode::invalid_argument, "skin", "shape mismatch: V ", V.rows(), ", W ", W.rows(), "x", W.cols(), ", groups ", group.size(),
-                   ", bones ", nb);
+      detail::fail(ErrorCode::invalid_argument, "skin", "shape mismatch: V ", V.rows(), ", W ", W.rows(), "x", W.cols(),
+                   ", groups ", group.size(), ", bones ", nb);
     int groups = 0;
     for (int g : group) {
       if (g < 0 || g >= static_cast<int>(group.size()))
@@ -79,7 +80,8 @@ class Skinning {
   void set_joint_weights(const VertexBoneMatrix<Scalar>& W, const VertexBoneMatrix<Scalar>& E) {
     const Eigen::Index nb = static_cast<Eigen::Index>(bones_.size());
     if (E.rows() != W.rows() || E.cols() != nb || W.cols() != nb)
-      detail::fail(ErrorCode::invalid_argument, "skin", "shape mismatch: W ", W.rows(), "x", W.cols(), ", E ", E.rows(), "x", E.cols(), ", bones ", nb);
+      detail::fail(ErrorCode::invalid_argument, "skin", "shape mismatch: W ", W.rows(), "x", W.cols(), ", E ", E.rows(),
+                   "x", E.cols(), ", bones ", nb);
     WWE_.resize(W.rows(), 2 * nb);
     WWE_.leftCols(nb) = W;
     WWE_.rightCols(nb) = W.cwiseProduct(E);
@@ -90,7 +92,8 @@ class Skinning {
   void apply(const Skeleton<Scalar>& deformed, const std::vector<Scalar>& group_scale, Positions<Scalar>& out) const {
     const Eigen::Index nb = static_cast<Eigen::Index>(bones_.size()), n = WWE_.rows();
     if (group_scale.size() != Q_.size())
-      detail::fail(ErrorCode::invalid_argument, "skin", "expected ", Q_.size(), " radial scales, got ", group_scale.size());
+      detail::fail(ErrorCode::invalid_argument, "skin", "expected ", Q_.size(), " radial scales, got ",
+                   group_scale.size());
     Eigen::Matrix<Scalar, Eigen::Dynamic, 3, Eigen::RowMajor> AD(2 * nb, 3);  // [A'; D']
     for (Eigen::Index b = 0; b < nb; ++b) {
       const auto& bb = bones_[static_cast<std::size_t>(b)];
@@ -124,7 +127,7 @@ class Skinning {
 
  private:
   std::vector<Bone> bones_;
-  std::vector<Positions<Scalar>> Q_;                                             // per radial group
+  std::vector<Positions<Scalar>> Q_;                                            // per radial group
   Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> WWE_;  // [W, W o E], #V by 2 #bones
 };
 
@@ -137,11 +140,12 @@ class Skinning {
 /// @throws chibi::InvalidInput on a shape mismatch.
 template <class Scalar>
 Positions<Scalar> skin(const Positions<Scalar>& V, const Skeleton<Scalar>& s, const Skeleton<Scalar>& d,
-                       const VertexBoneMatrix<Scalar>& W, const VertexBoneMatrix<Scalar>& E, const std::vector<Scalar>& R) {
+                       const VertexBoneMatrix<Scalar>& W, const VertexBoneMatrix<Scalar>& E,
+                       const std::vector<Scalar>& R) {
   const std::size_t nb = s.bones().size();
   if (R.size() != nb || d.joints.size() != s.joints.size() || E.rows() != V.rows())
-    detail::fail(ErrorCode::invalid_argument, "skin", "shape mismatch: V ", V.rows(), ", W ", W.rows(), "x", W.cols(), ", E ", E.rows(), "x",
-                 E.cols(), ", R ", R.size(), ", bones ", nb);
+    detail::fail(ErrorCode::invalid_argument, "skin", "shape mismatch: V ", V.rows(), ", W ", W.rows(), "x", W.cols(),
+                 ", E ", E.rows(), "x", E.cols(), ", R ", R.size(), ", bones ", nb);
   // one radial group per distinct R value
   std::vector<int> group(nb);
   std::vector<Scalar> scale;

@@ -35,8 +35,8 @@ struct SolidGraph {
   std::vector<float> r;           ///< distance to the surface in cells, per compact id
   std::array<long long, 26> offset{};
   std::array<float, 26> step{};
-  std::size_t solid_total = 0;    ///< solid cells over all pieces
-  int pieces = 0;                 ///< 26-connected pieces of the solid
+  std::size_t solid_total = 0;  ///< solid cells over all pieces
+  int pieces = 0;               ///< 26-connected pieces of the solid
 
   int size() const { return static_cast<int>(cell.size()); }
   std::vector<std::uint32_t> links;  ///< per compact id: bit k set when neighbour k is reachable
@@ -82,8 +82,10 @@ inline std::uint32_t cell_links(const VoxelGrid& g, std::size_t c, const std::ar
           long long x = static_cast<long long>(c);
           for (int q = 0; q < na && good; ++q) {
             const int a = axes[perm[q]];
-            if (!free_step(x, a, d[a])) good = false;
-            else x += d[a] * st[static_cast<std::size_t>(a)];
+            if (!free_step(x, a, d[a]))
+              good = false;
+            else
+              x += d[a] * st[static_cast<std::size_t>(a)];
           }
           ok = good;
         } while (!ok && std::next_permutation(perm, perm + na));
@@ -103,7 +105,8 @@ inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist
     for (int dy = -1; dy <= 1; ++dy)
       for (int dx = -1; dx <= 1; ++dx) {
         if (!dx && !dy && !dz) continue;
-        s.offset[static_cast<std::size_t>(t)] = dx + static_cast<long long>(g.n[0]) * (dy + static_cast<long long>(g.n[1]) * dz);
+        s.offset[static_cast<std::size_t>(t)] =
+            dx + static_cast<long long>(g.n[0]) * (dy + static_cast<long long>(g.n[1]) * dz);
         s.step[static_cast<std::size_t>(t)] = std::sqrt(float(dx * dx + dy * dy + dz * dz));
         ++t;
       }
@@ -120,11 +123,13 @@ inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist
   }
   auto links_of = [&](std::size_t c) {
     bool near_gap = gap[c] != 0;
-    for (int k = 0; k < 26 && !near_gap; ++k) near_gap = gap[static_cast<std::size_t>(static_cast<long long>(c) + s.offset[static_cast<std::size_t>(k)])];
+    for (int k = 0; k < 26 && !near_gap; ++k)
+      near_gap = gap[static_cast<std::size_t>(static_cast<long long>(c) + s.offset[static_cast<std::size_t>(k)])];
     if (near_gap) return cell_links(g, c, s.offset);
     std::uint32_t m = 0;
     for (int k = 0; k < 26; ++k)
-      if (g.solid[static_cast<std::size_t>(static_cast<long long>(c) + s.offset[static_cast<std::size_t>(k)])]) m |= 1u << k;
+      if (g.solid[static_cast<std::size_t>(static_cast<long long>(c) + s.offset[static_cast<std::size_t>(k)])])
+        m |= 1u << k;
     return m;
   };
   std::vector<std::size_t> stack, sizes;
@@ -141,7 +146,8 @@ inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist
       const std::uint32_t lk = links_of(x);
       for (int k = 0; k < 26; ++k) {
         if (!(lk >> k & 1u)) continue;
-        const std::size_t y = static_cast<std::size_t>(static_cast<long long>(x) + s.offset[static_cast<std::size_t>(k)]);
+        const std::size_t y =
+            static_cast<std::size_t>(static_cast<long long>(x) + s.offset[static_cast<std::size_t>(k)]);
         if (g.solid[y] && label[y] < 0) {
           label[y] = l;
           stack.push_back(y);
@@ -201,7 +207,8 @@ inline float centred_cost(const SolidGraph& s, int v, float step) {
 inline std::vector<int> centred_tree(const SolidGraph& s, int src) {
   std::vector<float> d;
   std::vector<int> parent;
-  dijkstra(s, src, [&](int, int v, float st) { return centred_cost(s, v, st); }, d, &parent);
+  dijkstra(
+      s, src, [&](int, int v, float st) { return centred_cost(s, v, st); }, d, &parent);
   return parent;
 }
 
@@ -246,11 +253,11 @@ inline void geodesic(const SolidGraph& s, int src, std::vector<float>& d) {
 
 /// @brief A node of the compressed skeleton tree.
 struct SkelNode {
-  int voxel = -1;          ///< compact voxel id
-  int parent = -1;         ///< parent node (towards the root), -1 for the root
-  std::vector<int> up;     ///< voxels from this node (inclusive) to the parent node (exclusive)
-  double length = 0;       ///< length of `up` plus the last step, in cells
-  double depth = 0;        ///< distance from the root along the tree, in cells
+  int voxel = -1;       ///< compact voxel id
+  int parent = -1;      ///< parent node (towards the root), -1 for the root
+  std::vector<int> up;  ///< voxels from this node (inclusive) to the parent node (exclusive)
+  double length = 0;    ///< length of `up` plus the last step, in cells
+  double depth = 0;     ///< distance from the root along the tree, in cells
   std::vector<int> children;
   int degree() const { return static_cast<int>(children.size()) + (parent >= 0 ? 1 : 0); }
 };
@@ -274,7 +281,8 @@ struct CurveSkeleton {
   /// @brief Tree distance between nodes (cells).
   double distance(int a, int b) const {
     const int c = lca(a, b);
-    return nodes[static_cast<std::size_t>(a)].depth + nodes[static_cast<std::size_t>(b)].depth - 2 * nodes[static_cast<std::size_t>(c)].depth;
+    return nodes[static_cast<std::size_t>(a)].depth + nodes[static_cast<std::size_t>(b)].depth -
+           2 * nodes[static_cast<std::size_t>(c)].depth;
   }
   /// @brief The median of three nodes (where their pairwise paths meet).
   int median(int a, int b, int c) const {
@@ -307,10 +315,10 @@ struct CurveSkeleton {
 
 /// @brief Parameters of the TEASAR extraction.
 struct CurveParams {
-  double cover_scale = 1.5;    ///< covered: within cover_scale * r + cover_margin of a branch
-  double cover_margin = 1.0;   ///< cells
-  double min_protrusion = 3.0; ///< a leaf branch must reach this many cells beyond its junction's radius,
-  double prune_ratio = 0.6;    ///< and this many times that radius, or it is pruned
+  double cover_scale = 1.5;     ///< covered: within cover_scale * r + cover_margin of a branch
+  double cover_margin = 1.0;    ///< cells
+  double min_protrusion = 3.0;  ///< a leaf branch must reach this many cells beyond its junction's radius,
+  double prune_ratio = 0.6;     ///< and this many times that radius, or it is pruned
 };
 
 /// @brief Compresses the voxel tree (cells flagged `on`, parents in out.link) into nodes.
@@ -319,7 +327,8 @@ inline void compress_tree(const SolidGraph& s, int root, const std::vector<char>
   out.nodes.clear();
   std::vector<int> nchild(static_cast<std::size_t>(n), 0);
   for (int v = 0; v < n; ++v)
-    if (on[static_cast<std::size_t>(v)] && v != root) ++nchild[static_cast<std::size_t>(out.link[static_cast<std::size_t>(v)])];
+    if (on[static_cast<std::size_t>(v)] && v != root)
+      ++nchild[static_cast<std::size_t>(out.link[static_cast<std::size_t>(v)])];
   out.node_of.assign(static_cast<std::size_t>(n), -1);
   auto make_node = [&](int v) {
     out.node_of[static_cast<std::size_t>(v)] = static_cast<int>(out.nodes.size());
@@ -345,13 +354,15 @@ inline void compress_tree(const SolidGraph& s, int root, const std::vector<char>
     nd.parent = out.node_of[static_cast<std::size_t>(v)];
     nd.length = len;
   }
-  for (std::size_t i = 1; i < out.nodes.size(); ++i) out.nodes[static_cast<std::size_t>(out.nodes[i].parent)].children.push_back(static_cast<int>(i));
+  for (std::size_t i = 1; i < out.nodes.size(); ++i)
+    out.nodes[static_cast<std::size_t>(out.nodes[i].parent)].children.push_back(static_cast<int>(i));
   std::vector<int> stack{0};
   while (!stack.empty()) {
     const int x = stack.back();
     stack.pop_back();
     for (int c : out.nodes[static_cast<std::size_t>(x)].children) {
-      out.nodes[static_cast<std::size_t>(c)].depth = out.nodes[static_cast<std::size_t>(x)].depth + out.nodes[static_cast<std::size_t>(c)].length;
+      out.nodes[static_cast<std::size_t>(c)].depth =
+          out.nodes[static_cast<std::size_t>(x)].depth + out.nodes[static_cast<std::size_t>(c)].length;
       stack.push_back(c);
     }
   }
@@ -360,8 +371,8 @@ inline void compress_tree(const SolidGraph& s, int root, const std::vector<char>
 /// @brief Extracts the curve skeleton of the solid graph s.
 /// `forced` voxels always end a branch (kept whatever their protrusion); `suggested` ones end a
 /// branch that is pruned like any other.
-inline CurveSkeleton curve_skeleton(const SolidGraph& s, const CurveParams& prm = {}, const std::vector<int>& forced = {},
-                                    const std::vector<int>& suggested = {}) {
+inline CurveSkeleton curve_skeleton(const SolidGraph& s, const CurveParams& prm = {},
+                                    const std::vector<int>& forced = {}, const std::vector<int>& suggested = {}) {
   CurveSkeleton out;
   const int n = s.size();
   if (n == 0) return out;
@@ -372,11 +383,13 @@ inline CurveSkeleton curve_skeleton(const SolidGraph& s, const CurveParams& prm 
   const int root = static_cast<int>(std::max_element(d.begin(), d.end()) - d.begin());
   geodesic(s, root, out.geo);
   std::vector<float> pen;
-  dijkstra(s, root, [&](int, int v, float st) { return centred_cost(s, v, st); }, pen, &out.spt);
+  dijkstra(
+      s, root, [&](int, int v, float st) { return centred_cost(s, v, st); }, pen, &out.spt);
 
   std::vector<int> order(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) order[static_cast<std::size_t>(i)] = i;
-  std::sort(order.begin(), order.end(), [&](int a, int b) { return out.geo[static_cast<std::size_t>(a)] > out.geo[static_cast<std::size_t>(b)]; });
+  std::sort(order.begin(), order.end(),
+            [&](int a, int b) { return out.geo[static_cast<std::size_t>(a)] > out.geo[static_cast<std::size_t>(b)]; });
   std::vector<float> slack(static_cast<std::size_t>(n), -1.0f);
   std::vector<char> on(static_cast<std::size_t>(n), 0);
   on[static_cast<std::size_t>(root)] = 1;

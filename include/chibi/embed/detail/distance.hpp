@@ -14,12 +14,16 @@
 namespace chibi::detail {
 
 /// @brief 1D squared distance transform of f (n samples, stride apart) in place.
-inline void edt_1d(float* f, int n, std::size_t stride, std::vector<float>& d, std::vector<int>& v, std::vector<float>& z) {
+inline void edt_1d(float* f, int n, std::size_t stride, std::vector<float>& d, std::vector<int>& v,
+                   std::vector<float>& z) {
   const float inf = std::numeric_limits<float>::infinity();
   int k = 0;
   int first = -1;
   for (int q = 0; q < n; ++q)
-    if (f[std::size_t(q) * stride] < inf) { first = q; break; }
+    if (f[std::size_t(q) * stride] < inf) {
+      first = q;
+      break;
+    }
   if (first < 0) return;  // all infinite: stays infinite
   v[0] = first;
   z[0] = -inf;

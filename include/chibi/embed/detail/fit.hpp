@@ -24,12 +24,12 @@ struct FitOutput {
   std::vector<std::pair<std::string, Eigen::Vector3d>> joints;
   double cost = std::numeric_limits<double>::infinity();
   bool ok = false;
-  std::string failure;                 ///< why no fit, when !ok
+  std::string failure;  ///< why no fit, when !ok
   Eigen::Vector3d front = Eigen::Vector3d::UnitZ(), left = Eigen::Vector3d::UnitX();
-  std::string front_source;            ///< how the front was found
-  double front_confidence = 0;         ///< 0 (guess) .. 1 (clear)
+  std::string front_source;     ///< how the front was found
+  double front_confidence = 0;  ///< 0 (guess) .. 1 (clear)
   std::vector<std::string> warnings;
-  std::vector<int> used_leaves;        ///< nodes assigned to extremities (diagnostics)
+  std::vector<int> used_leaves;  ///< nodes assigned to extremities (diagnostics)
 
   void set(const std::string& name, const Eigen::Vector3d& p) {
     for (auto& j : joints)
@@ -128,11 +128,19 @@ inline double head_base(const Polyline& q, double a, double frac) {
   for (std::size_t i = q.size() - 1; i-- > i0;) {
     const float r = q.r[i];
     if (state == 0) {
-      if (r >= q.r[imax]) imax = i;
-      else if (r < 0.97f * q.r[imax]) { state = 1; imin = i; }
+      if (r >= q.r[imax])
+        imax = i;
+      else if (r < 0.97f * q.r[imax]) {
+        state = 1;
+        imin = i;
+      }
     } else if (state == 1) {
-      if (r <= q.r[imin]) imin = i;
-      else if (r > q.r[imin] + 0.03f * q.r[imax]) { state = 2; break; }
+      if (r <= q.r[imin])
+        imin = i;
+      else if (r > q.r[imin] + 0.03f * q.r[imax]) {
+        state = 2;
+        break;
+      }
     }
   }
   if (state != 2) return -1.0;  // no clear neck
@@ -195,7 +203,8 @@ inline double arc_at_height(const Polyline& q, double y) {
 /// @brief Scanning down from y0 to y1 one cell at a time, the first height at which the two
 ///        descending paths a and b lie in different pieces of the solid's horizontal section
 ///        (within `extra` beyond their distance); -infinity when they never do.
-inline double parting_height(const EmbedSpace& s, const Polyline& a, const Polyline& b, double y0, double y1, double extra) {
+inline double parting_height(const EmbedSpace& s, const Polyline& a, const Polyline& b, double y0, double y1,
+                             double extra) {
   const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
   for (double y = y0; y > y1; y -= s.h()) {
     const Eigen::Vector3d p0 = a.at(arc_from_start_at_height(a, y)), p1 = b.at(arc_from_start_at_height(b, y));
@@ -216,7 +225,10 @@ inline std::size_t common_prefix(const EmbedSpace& s, const std::vector<int>& a,
     std::size_t bj = j0;
     for (std::size_t j = j0; j < b.size(); ++j) {
       const double d = (s.sg.position(b[j]) - x).norm();
-      if (d < best) { best = d; bj = j; }
+      if (d < best) {
+        best = d;
+        bj = j;
+      }
     }
     if (best > tol) break;
     j0 = bj;
@@ -254,8 +266,14 @@ inline double hint_cost(const EmbedSpace& s, HintCache& cache, const std::string
       if (n == role) e += 20.0 * cache.get(s, a, k) / s.H;
       continue;
     }
-    if (n == role + "_l") { dl = cache.get(s, a, k); dl2 = cache.get(s, b, k); }
-    if (n == role + "_r") { dr = cache.get(s, b, k); dr2 = cache.get(s, a, k); }
+    if (n == role + "_l") {
+      dl = cache.get(s, a, k);
+      dl2 = cache.get(s, b, k);
+    }
+    if (n == role + "_r") {
+      dr = cache.get(s, b, k);
+      dr2 = cache.get(s, a, k);
+    }
   }
   if (b >= 0) {
     // matching a -> left, b -> right, or the other way
@@ -270,7 +288,9 @@ inline double hint_cost(const EmbedSpace& s, HintCache& cache, const std::string
 ///        extraction tree splits its arm into short branches).
 inline std::vector<int> top_leaves(const EmbedSpace& s, std::size_t k) {
   std::vector<int> c = s.leaves;
-  std::sort(c.begin(), c.end(), [&](int a, int b) { return s.importance[static_cast<std::size_t>(a)] > s.importance[static_cast<std::size_t>(b)]; });
+  std::sort(c.begin(), c.end(), [&](int a, int b) {
+    return s.importance[static_cast<std::size_t>(a)] > s.importance[static_cast<std::size_t>(b)];
+  });
   if (c.size() > k) c.resize(k);
   for (int dx = -1; dx <= 1; ++dx)
     for (int dy = -1; dy <= 1; ++dy)

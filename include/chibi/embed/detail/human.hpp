@@ -29,10 +29,10 @@ struct HumanChoice {
   double cost = std::numeric_limits<double>::infinity();
 };
 
-
 /// @brief Scores one human assignment (lower is better); infinity when it is not a human layout.
 ///        `terms`, when given, receives the weighted cost terms (for diagnostics).
-inline double score_human(const EmbedSpace& s, HumanChoice& c, std::vector<std::pair<const char*, double>>* terms = nullptr,
+inline double score_human(const EmbedSpace& s, HumanChoice& c,
+                          std::vector<std::pair<const char*, double>>* terms = nullptr,
                           std::unordered_map<long long, double>* cache = nullptr, HintCache* hints = nullptr) {
   const double H = s.H, inf = std::numeric_limits<double>::infinity();
   const int f1 = c.foot[0], f2 = c.foot[1], a1 = c.hand[0], a2 = c.hand[1], h = c.head;
@@ -49,7 +49,8 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c, std::vector<std::
                         ph = s.node_pos(h), pP = s.node_pos(P), pC = 0.5 * (s.node_pos(m1) + s.node_pos(m2));
   const double Lf1 = s.dist_nodes(f1, P) / H, Lf2 = s.dist_nodes(f2, P) / H;
   const double La1 = s.dist_nodes(a1, m1) / H, La2 = s.dist_nodes(a2, m2) / H;
-  const double Lt = 0.5 * (s.dist_nodes(P, m1) + s.dist_nodes(P, m2)) / H, Lh = s.dist_nodes(C, h) / H, Lc = s.dist_nodes(m1, m2) / H;
+  const double Lt = 0.5 * (s.dist_nodes(P, m1) + s.dist_nodes(P, m2)) / H, Lh = s.dist_nodes(C, h) / H,
+               Lc = s.dist_nodes(m1, m2) / H;
   // the legs must part below the arms: each foot's path to the head passes the pelvis junction
   const double knot = s.dist_nodes(s.median(f1, f2, a1), P) / H + s.dist_nodes(s.median(f1, f2, a2), P) / H;
   const Eigen::Vector3d ha = horizontal(pa1 - pa2), hf = horizontal(pf1 - pf2);
@@ -75,8 +76,9 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c, std::vector<std::
       {"one chest", 4.0 * Lc + 6.0 * knot},
       {"hands symmetric", horizontal(0.5 * (pa1 + pa2) - pC).norm() / std::max(ha.norm(), 0.05 * H)},
       {"feet symmetric", 0.5 * horizontal(0.5 * (pf1 + pf2) - pP).norm() / std::max(hf.norm(), 0.05 * H)},
-      {"proportions", 3.0 * (band_penalty(std::min(Lf1, Lf2), 0.1, 0.75) + band_penalty(std::min(La1, La2), 0.1, 0.8) +
-                             band_penalty(Lt, 0.04, 0.55) + band_penalty(Lh, 0.1, 0.75) + band_penalty(s.yrel(pP), 0.08, 0.7))},
+      {"proportions",
+       3.0 * (band_penalty(std::min(Lf1, Lf2), 0.1, 0.75) + band_penalty(std::min(La1, La2), 0.1, 0.8) +
+              band_penalty(Lt, 0.04, 0.55) + band_penalty(Lh, 0.1, 0.75) + band_penalty(s.yrel(pP), 0.08, 0.7))},
       {"chest above pelvis", rise < 0.04 ? 4.0 * (0.04 - rise) / 0.04 : 0.0},
       {"neck", 1.0 * neck},
       {"arms vs legs", 2.0 * band_penalty((La1 + La2) / (Lf1 + Lf2), 0.5, 2.0)},
@@ -89,13 +91,15 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c, std::vector<std::
   double e = 0;
   for (const auto& x : t) {
     const std::string n = x.first;
-    const bool arm_term = n == "one chest" || n == "hands symmetric" || n == "proportions" || n == "chest above pelvis" ||
-                          n == "arms vs legs" || n == "head vs body" || n == "equal lengths" || n == "neck";
+    const bool arm_term = n == "one chest" || n == "hands symmetric" || n == "proportions" ||
+                          n == "chest above pelvis" || n == "arms vs legs" || n == "head vs body" ||
+                          n == "equal lengths" || n == "neck";
     if (c.hands_pinned && arm_term) continue;
     e += x.second;
   }
   if (c.hands_pinned)  // the legs' proportions still count
-    e += 3.0 * (band_penalty(std::min(Lf1, Lf2), 0.1, 0.75) + band_penalty(s.yrel(pP), 0.08, 0.7)) + 2.0 * std::abs(Lf1 - Lf2) / (Lf1 + Lf2);
+    e += 3.0 * (band_penalty(std::min(Lf1, Lf2), 0.1, 0.75) + band_penalty(s.yrel(pP), 0.08, 0.7)) +
+         2.0 * std::abs(Lf1 - Lf2) / (Lf1 + Lf2);
   if (terms) terms->assign(std::begin(t), std::end(t));
   return e;
 }
@@ -121,7 +125,10 @@ inline HumanChoice choose_human(const EmbedSpace& s) {
         for (int l : s.leaves) {
           if (l == pinned[0]) continue;
           const double d = hint_cache.get(s, l, k);
-          if (d < bd) { bd = d; pinned[side] = l; }
+          if (d < bd) {
+            bd = d;
+            pinned[side] = l;
+          }
         }
       }
       for (int l : pinned)
@@ -163,19 +170,15 @@ struct HumanPlacement {
   Eigen::Vector3d pelvis, spine, chest, neck, head;
   Eigen::Vector3d shoulder[2], elbow[2], wrist[2], hip[2], knee[2], ankle[2];
   Eigen::Vector3d toe[2], hand_tip[2];  ///< the extremity leaves (for the front detection)
-  Polyline central, leg[2], arm[2];      ///< crotch -> head top, crotch -> toe, chest -> hand tip
+  Polyline central, leg[2], arm[2];     ///< crotch -> head top, crotch -> toe, chest -> hand tip
   double crotch_y = 0, r_thigh = 0, s_jump[2] = {0, 0};
-  Eigen::Vector3d lateral = Eigen::Vector3d::UnitX();  ///< unit, horizontal, from member 1 towards member 0 of the pairs
-  MirrorPlane mirror;                                   ///< the solid's best vertical mirror plane
-  bool legs_part = false;  ///< the two legs are separate somewhere above the ground
+  Eigen::Vector3d lateral =
+      Eigen::Vector3d::UnitX();          ///< unit, horizontal, from member 1 towards member 0 of the pairs
+  MirrorPlane mirror;                    ///< the solid's best vertical mirror plane
+  bool legs_part = false;                ///< the two legs are separate somewhere above the ground
   bool arm_on_body[2] = {false, false};  ///< the arm's path ran through the torso (arm lying against it)
   bool arms_on_body = false;             ///< both arms' paths parted low in the torso: placed by the torso
 };
-
-
-
-
-
 
 /// @brief Places the human joints for a chosen assignment. All paths are taken in the centred
 ///        shortest-path tree rooted at the head, so the two arms part at the chest and the two
@@ -194,7 +197,8 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
   const std::vector<int> A[2] = {from_head(c.hand[0]), from_head(c.hand[1])};
   const std::size_t kf = std::max<std::size_t>(1, common_prefix(s, F[0], F[1]));
   const std::size_t ka = std::max<std::size_t>(1, common_prefix(s, A[0], A[1]));
-  const Polyline central = s.line(std::vector<int>(F[0].rbegin() + static_cast<long>(F[0].size() - kf), F[0].rend()));  // crotch -> head
+  const Polyline central =
+      s.line(std::vector<int>(F[0].rbegin() + static_cast<long>(F[0].size() - kf), F[0].rend()));  // crotch -> head
   // legs
   double r_thigh = 0;
   Polyline leg[2];
@@ -232,7 +236,10 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
     int cnt = 0;
     const Eigen::Vector3d d = (q.at(a1) - q.at(a0)).normalized();
     for (std::size_t k = 0; k < q.size(); ++k)
-      if (q.s[k] >= a0 && q.s[k] <= a1) { m += q.p[k]; ++cnt; }
+      if (q.s[k] >= a0 && q.s[k] <= a1) {
+        m += q.p[k];
+        ++cnt;
+      }
     m /= std::max(cnt, 1);
     if (std::abs(d.y()) > 0.4) {
       out.hip[i] = m + d * ((y_pelvis - m.y()) / d.y());
@@ -257,8 +264,10 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
     if (span < 0.12 * H)  // legs too short for a shin: straight below the hip
       out.ankle[i] = Eigen::Vector3d(out.hip[i].x(), ya, out.hip[i].z());
     else
-      out.ankle[i] = d.y() > 0.5 * d.norm() ? Eigen::Vector3d(c1 + d * ((ya - c1.y()) / d.y())) : Eigen::Vector3d(c1.x(), ya, c1.z());
-    if (s.voxel_at(out.ankle[i]) < 0) out.ankle[i] = s.section_centroid(q.at(arc_from_end_at_height(q, ya)), up, 2.5 * h);
+      out.ankle[i] = d.y() > 0.5 * d.norm() ? Eigen::Vector3d(c1 + d * ((ya - c1.y()) / d.y()))
+                                            : Eigen::Vector3d(c1.x(), ya, c1.z());
+    if (s.voxel_at(out.ankle[i]) < 0)
+      out.ankle[i] = s.section_centroid(q.at(arc_from_end_at_height(q, ya)), up, 2.5 * h);
     const double sh = closest_arc(q, out.hip[i]), sa = closest_arc(q, out.ankle[i]);
     Eigen::Vector3d k = bend_point(q, sh, sa, 0.5);
     if ((k - q.at(0.5 * (sh + sa))).norm() < 1e-12) {  // no bend: half way between the joints
@@ -284,7 +293,10 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
     const double typical = area.empty() ? 1.0 : double(area[area.size() / 2]);
     double s_jump = 0;
     for (double t = 0.5 * L; t > 0; t -= h)
-      if (s.section(q.at(t), q.tangent(t, 2 * h), reach).cells > 2.5 * typical) { s_jump = t; break; }
+      if (s.section(q.at(t), q.tangent(t, 2 * h), reach).cells > 2.5 * typical) {
+        s_jump = t;
+        break;
+      }
     out.s_jump[i] = s_jump;
     std::vector<float> ra;
     for (std::size_t k = 0; k < q.size(); ++k)
@@ -301,7 +313,10 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
       for (std::size_t k = 0; k < q.size() && q.s[k] < 0.6 * L; ++k) {
         const double t = std::clamp((q.p[k] - A0).dot(d) / d.squaredNorm(), 0.0, 1.0);
         const double e = (A0 + t * d - q.p[k]).norm();
-        if (e > best) { best = e; bs = q.s[k]; }
+        if (e > best) {
+          best = e;
+          bs = q.s[k];
+        }
       }
       // (the arm beyond the corner steeper than the way to it: not a T-pose arm's path coming
       // down from the neck to the shoulder line)
@@ -422,7 +437,8 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
   out.spine = central.at(arc_at_height(central, out.spine.y()));
   // head: the top of the solid straight above the neck, centred in the section just below it
   double y_head_top = out.neck.y();
-  while (y_head_top < s.ymax + h && s.voxel_at(Eigen::Vector3d(out.neck.x(), y_head_top + 0.5 * h, out.neck.z())) >= 0) y_head_top += 0.5 * h;
+  while (y_head_top < s.ymax + h && s.voxel_at(Eigen::Vector3d(out.neck.x(), y_head_top + 0.5 * h, out.neck.z())) >= 0)
+    y_head_top += 0.5 * h;
   const double y_top2 = std::max(y_head_top + 0.5 * h, std::min(y_top, out.neck.y() + 2 * h));
   const double lh = y_top2 - out.neck.y();
   Eigen::Vector3d top(out.neck.x(), y_top2 - 0.08 * lh, out.neck.z());

@@ -37,7 +37,7 @@ struct EmbedJob {
 
 /// @brief What the pipeline found (canonical frame).
 struct EmbedOutcome {
-  TemplateKind kind = TemplateKind::human;      ///< human or quadruped
+  TemplateKind kind = TemplateKind::human;  ///< human or quadruped
   bool tail = false;
   std::vector<std::pair<std::string, Eigen::Vector3d>> joints;
   std::string why, front_source;
@@ -51,10 +51,10 @@ struct EmbedOutcome {
   int pieces = 0;
 };
 
-
 /// @brief Snaps a horizontal unit vector to the nearest of +-X, +-Z when within 15 degrees.
 inline Eigen::Vector3d snap_horizontal(const Eigen::Vector3d& f) {
-  const Eigen::Vector3d axes[4] = {Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ(), -Eigen::Vector3d::UnitZ()};
+  const Eigen::Vector3d axes[4] = {Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ(),
+                                   -Eigen::Vector3d::UnitZ()};
   for (const auto& a : axes)
     if (f.dot(a) > std::cos(15.0 * 3.14159265358979323846 / 180.0)) return a;
   return f;
@@ -64,7 +64,8 @@ inline Eigen::Vector3d snap_horizontal(const Eigen::Vector3d& f) {
 ///        a signed offset along f0 relative to the height: the soles reach forward of the ankles,
 ///        the knees bend forward, relaxed hands hang in front of the shoulders, the face (nose)
 ///        sticks out further than the back of the head.
-inline double human_front_vote(const EmbedSpace& s, const HumanPlacement& p, const Eigen::Vector3d& f0, std::string& cues) {
+inline double human_front_vote(const EmbedSpace& s, const HumanPlacement& p, const Eigen::Vector3d& f0,
+                               std::string& cues) {
   const double H = s.H, h = s.h();
   const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
   double feet = 0, knees = 0, hands = 0, face = 0;
@@ -82,12 +83,16 @@ inline double human_front_vote(const EmbedSpace& s, const HumanPlacement& p, con
     const Eigen::Vector3d c = p.neck + t * axis;
     double fwd = 0, back = 0;
     for (double d = 0; d < 0.4 * H; d += 0.5 * h) {
-      if (s.voxel_at(c + d * f0) >= 0) fwd = d;
-      else if (d > fwd + 2 * h) break;
+      if (s.voxel_at(c + d * f0) >= 0)
+        fwd = d;
+      else if (d > fwd + 2 * h)
+        break;
     }
     for (double d = 0; d < 0.4 * H; d += 0.5 * h) {
-      if (s.voxel_at(c - d * f0) >= 0) back = d;
-      else if (d > back + 2 * h) break;
+      if (s.voxel_at(c - d * f0) >= 0)
+        back = d;
+      else if (d > back + 2 * h)
+        break;
     }
     face += (fwd - back) / H / 5.0;
   }
@@ -100,7 +105,8 @@ inline double human_front_vote(const EmbedSpace& s, const HumanPlacement& p, con
 }
 
 /// @brief Places the named joints of a fitted human in the canonical frame, sides by `left`.
-inline std::vector<std::pair<std::string, Eigen::Vector3d>> human_joints(const HumanPlacement& p, const Eigen::Vector3d& left) {
+inline std::vector<std::pair<std::string, Eigen::Vector3d>> human_joints(const HumanPlacement& p,
+                                                                         const Eigen::Vector3d& left) {
   std::vector<std::pair<std::string, Eigen::Vector3d>> j = {
       {"pelvis", p.pelvis}, {"spine", p.spine}, {"chest", p.chest}, {"neck", p.neck}, {"head", p.head}};
   const int la = (p.shoulder[0] - p.shoulder[1]).dot(left) > 0 ? 0 : 1;
@@ -119,7 +125,8 @@ inline std::vector<std::pair<std::string, Eigen::Vector3d>> human_joints(const H
 }
 
 /// @brief Places the named joints of a fitted quadruped in the canonical frame, sides by `left`.
-inline std::vector<std::pair<std::string, Eigen::Vector3d>> quadruped_joints(const QuadrupedPlacement& p, const Eigen::Vector3d& left) {
+inline std::vector<std::pair<std::string, Eigen::Vector3d>> quadruped_joints(const QuadrupedPlacement& p,
+                                                                             const Eigen::Vector3d& left) {
   std::vector<std::pair<std::string, Eigen::Vector3d>> j = {
       {"pelvis", p.pelvis}, {"spine", p.spine}, {"chest", p.chest}, {"neck", p.neck}, {"head", p.head}};
   const int lf = (p.shoulder[0] - p.shoulder[1]).dot(left) > 0 ? 0 : 1;
@@ -146,8 +153,8 @@ inline Eigen::Vector3d& joint_ref(std::vector<std::pair<std::string, Eigen::Vect
 
 /// @brief Mirrors the left/right pairs onto each other and the centre joints onto the plane, each
 ///        only where it moves the joints by less than `tol` (an asymmetric pose keeps its limbs).
-inline void symmetrize_joints(std::vector<std::pair<std::string, Eigen::Vector3d>>& j, const Eigen::Vector3d& o, const Eigen::Vector3d& n,
-                              double tol) {
+inline void symmetrize_joints(std::vector<std::pair<std::string, Eigen::Vector3d>>& j, const Eigen::Vector3d& o,
+                              const Eigen::Vector3d& n, double tol) {
   auto mirror = [&](const Eigen::Vector3d& p) { return Eigen::Vector3d(p - 2.0 * (p - o).dot(n) * n); };
   for (auto& x : j) {
     const std::string& name = x.first;
@@ -166,7 +173,8 @@ inline void symmetrize_joints(std::vector<std::pair<std::string, Eigen::Vector3d
 /// @brief What a refused embedding's message suggests.
 inline const char* embed_advice() {
   return "; try another template (--template / TemplateKind), the right up axis (--up / EmbedOptions::up), "
-         "a skeleton file (--skeleton), or joint hints for the parts that were missed (--hint name=x,y,z / EmbedOptions::hints)";
+         "a skeleton file (--skeleton), or joint hints for the parts that were missed (--hint name=x,y,z / "
+         "EmbedOptions::hints)";
 }
 
 [[noreturn]] inline void embed_fail(const std::string& what, const char* kind) {
@@ -185,13 +193,14 @@ inline std::string embed_reason(const std::string& msg) {
 
 /// @brief Fits template `kind` (1 human, 2 quadruped) to the prepared space and checks the result.
 /// @throws chibi::Error (embedding_failed) when the fit is not trustworthy.
-inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree, const EmbedJob& job, TemplateKind kind, const HumanChoice& hc,
-                         const QuadrupedChoice& qc, EmbedOutcome& out) {
+inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree, const EmbedJob& job, TemplateKind kind,
+                         const HumanChoice& hc, const QuadrupedChoice& qc, EmbedOutcome& out) {
   const double H = s.H;
   const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
   out.kind = kind;
   if (kind == TemplateKind::human) {
-    if (hc.head < 0 || !std::isfinite(hc.cost)) embed_fail("no two feet, two hands and a head were found in the shape's extremities", "human template");
+    if (hc.head < 0 || !std::isfinite(hc.cost))
+      embed_fail("no two feet, two hands and a head were found in the shape's extremities", "human template");
     if (hc.cost > 8.0)
       embed_fail("the best human layout is implausible (cost " + std::to_string(hc.cost) + ")", "human template");
     out.cost = hc.cost;
@@ -211,27 +220,33 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
       if (vote < 0) human_front_vote(s, p, -f0, cues);  // report the cues for the chosen side
       front = snap_horizontal(vote >= 0 ? f0 : Eigen::Vector3d(-f0));
       out.front_source = "detected (" + cues + ")";
-      if (std::abs(vote) < 0.01) out.warnings.push_back("the front of the character is uncertain (" + cues + "); pass the front axis if left and right are swapped");
+      if (std::abs(vote) < 0.01)
+        out.warnings.push_back("the front of the character is uncertain (" + cues +
+                               "); pass the front axis if left and right are swapped");
     }
     out.front = front;
     out.left = up.cross(front);
     out.joints = human_joints(p, out.left);
   } else {
-    if (qc.head < 0 || !std::isfinite(qc.cost)) embed_fail("no four feet and a head were found in the shape's extremities", "quadruped template");
+    if (qc.head < 0 || !std::isfinite(qc.cost))
+      embed_fail("no four feet and a head were found in the shape's extremities", "quadruped template");
     if (qc.cost > 6.0)
-      embed_fail("the best quadruped layout is implausible (cost " + std::to_string(qc.cost) + ")", "quadruped template");
+      embed_fail("the best quadruped layout is implausible (cost " + std::to_string(qc.cost) + ")",
+                 "quadruped template");
     out.cost = qc.cost;
     const QuadrupedPlacement p = place_quadruped(s, qc);
     // four separate legs: left from right in each pair, and the front legs from the hind legs
     const double lo = s.ymin + 0.02 * H, extra = 4 * s.h();
     if (!std::isfinite(parting_height(s, p.fore[0], p.fore[1], p.fore[0].p.front().y(), lo, extra)) ||
         !std::isfinite(parting_height(s, p.hind[0], p.hind[1], p.hind[0].p.front().y(), lo, extra)) ||
-        !std::isfinite(parting_height(s, p.fore[0], p.hind[0], std::min(p.fore[0].p.front().y(), p.hind[0].p.front().y()), lo, extra)))
+        !std::isfinite(parting_height(s, p.fore[0], p.hind[0],
+                                      std::min(p.fore[0].p.front().y(), p.hind[0].p.front().y()), lo, extra)))
       embed_fail("the four feet found are not on four separate legs", "quadruped template");
     out.tail = p.has_tail;
     Eigen::Vector3d front = horizontal(p.chest - p.pelvis);
     if (job.front) {
-      if (front.dot(*job.front) < 0) out.warnings.push_back("the given front is opposite the head found; the head was kept");
+      if (front.dot(*job.front) < 0)
+        out.warnings.push_back("the given front is opposite the head found; the head was kept");
       front = *job.front;
       out.front_source = "given";
     } else {
@@ -242,7 +257,8 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
     out.left = up.cross(front);
     out.joints = quadruped_joints(p, out.left);
   }
-  if (job.tail == 1 && kind == TemplateKind::quadruped && !out.tail) embed_fail("no tail was found", "quadruped template with tail");
+  if (job.tail == 1 && kind == TemplateKind::quadruped && !out.tail)
+    embed_fail("no tail was found", "quadruped template with tail");
 
   // ---- hints: sided hints name the sides (swap left and right if they say so), then the user's
   // positions win
@@ -255,7 +271,8 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
       bool has = false;
       for (const auto& j : out.joints) has = has || j.first == name;
       if (!has) continue;
-      const double d_same = (joint_ref(out.joints, name) - pos).norm(), d_other = (joint_ref(out.joints, other) - pos).norm();
+      const double d_same = (joint_ref(out.joints, name) - pos).norm(),
+                   d_other = (joint_ref(out.joints, other) - pos).norm();
       (d_same <= d_other ? agree : disagree) += 1;
     }
     if (disagree > agree) {
@@ -277,7 +294,9 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
         j.second = pos;
         found = true;
       }
-    if (!found) out.warnings.push_back("hint for '" + name + "' names no joint of the " + std::string(kind == TemplateKind::human ? "human" : "quadruped") + " template; ignored");
+    if (!found)
+      out.warnings.push_back("hint for '" + name + "' names no joint of the " +
+                             std::string(kind == TemplateKind::human ? "human" : "quadruped") + " template; ignored");
   }
 
   // ---- symmetry: on a mirror-symmetric solid, mirror the pairs onto each other
@@ -286,12 +305,18 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
     double off = 0;
     int cnt = 0;
     for (const auto& j : out.joints)
-      if (side_from_name(j.first) == Side::center) { off += j.second.dot(n); ++cnt; }
+      if (side_from_name(j.first) == Side::center) {
+        off += j.second.dot(n);
+        ++cnt;
+      }
     off /= std::max(cnt, 1);
     double best = -1, best_off = off;
     for (double d = -2.0 * s.h(); d <= 2.0 * s.h() + 1e-12; d += 0.25 * s.h()) {
       const double ov = mirror_overlap(s, (off + d) * n, n);
-      if (ov > best) { best = ov; best_off = off + d; }
+      if (ov > best) {
+        best = ov;
+        best_off = off + d;
+      }
     }
     out.symmetry = best;
     if (job.symmetrize && best > 0.85 && job.hints.empty()) {
@@ -299,7 +324,8 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
       symmetrize_joints(sym, best_off * n, n, 0.04 * H);
       // keep a mirrored joint only where it is still inside the solid
       for (std::size_t k = 0; k < sym.size(); ++k)
-        if (s.voxel_at(sym[k].second) >= 0 || s.voxel_at(out.joints[k].second) < 0) out.joints[k].second = sym[k].second;
+        if (s.voxel_at(sym[k].second) >= 0 || s.voxel_at(out.joints[k].second) < 0)
+          out.joints[k].second = sym[k].second;
       out.symmetrized = true;
     }
   }
@@ -320,13 +346,19 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
           if (s.sg.id[s.grid.index(x, y, z)] < 0) continue;
           const Eigen::Vector3d c = s.grid.origin + s.h() * Eigen::Vector3d(x + 0.5, y + 0.5, z + 0.5);
           const double d = (c - j.second).squaredNorm();
-          if (d < best && std::abs(tree(c)) > 0.5) { best = d; bp = c; }
+          if (d < best && std::abs(tree(c)) > 0.5) {
+            best = d;
+            bp = c;
+          }
         }
-    if (best == 1e300) embed_fail("joint '" + j.first + "' is outside the mesh and no inside point is near", kind == TemplateKind::human ? "human template" : "quadruped template");
+    if (best == 1e300)
+      embed_fail("joint '" + j.first + "' is outside the mesh and no inside point is near",
+                 kind == TemplateKind::human ? "human template" : "quadruped template");
     if (job.hints.empty() || (bp - j.second).norm() > 0) {
       bool hinted = false;
       for (const auto& hnt : job.hints) hinted = hinted || hnt.first == j.first;
-      if (hinted) out.warnings.push_back("hint for '" + j.first + "' is outside the mesh; moved to the nearest inside point");
+      if (hinted)
+        out.warnings.push_back("hint for '" + j.first + "' is outside the mesh; moved to the nearest inside point");
     }
     j.second = bp;
   }
@@ -334,7 +366,9 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
   // ---- sanity of the proportions
   auto P = [&](const std::string& n) { return joint_ref(out.joints, n); };
   const char* kname = kind == TemplateKind::human ? "human template" : "quadruped template";
-  auto chain = [&](const std::string& a, const std::string& b, const std::string& c) { return (P(a) - P(b)).norm() + (P(b) - P(c)).norm(); };
+  auto chain = [&](const std::string& a, const std::string& b, const std::string& c) {
+    return (P(a) - P(b)).norm() + (P(b) - P(c)).norm();
+  };
   for (const auto& j : out.joints)
     for (const auto& k : out.joints)
       if (&j < &k && (j.second - k.second).norm() < 1e-6 * H)
@@ -345,16 +379,20 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
     if (std::min(ll, lr) < 0.05 * H) embed_fail("a leg is shorter than 5% of the height", kname);
     if (std::min(al, ar) < 0.04 * H) embed_fail("an arm is shorter than 4% of the height", kname);
     if (std::max(ll, lr) > 1.7 * std::min(ll, lr)) embed_fail("the legs differ in length by more than 70%", kname);
-    if (std::max(al, ar) > 2.0 * std::min(al, ar)) embed_fail("the arms differ in length by a factor of more than 2", kname);
+    if (std::max(al, ar) > 2.0 * std::min(al, ar))
+      embed_fail("the arms differ in length by a factor of more than 2", kname);
     if (!(P("head").y() > P("neck").y() && P("neck").y() > P("pelvis").y()))
       embed_fail("the head is not above the neck and the pelvis", kname);
-    if (s.yrel(P("ankle_l")) > 0.25 || s.yrel(P("ankle_r")) > 0.25) embed_fail("the feet are not near the ground", kname);
+    if (s.yrel(P("ankle_l")) > 0.25 || s.yrel(P("ankle_r")) > 0.25)
+      embed_fail("the feet are not near the ground", kname);
   } else {
     const double l[4] = {chain("shoulder_l", "elbow_l", "forefoot_l"), chain("shoulder_r", "elbow_r", "forefoot_r"),
                          chain("hip_l", "knee_l", "hindfoot_l"), chain("hip_r", "knee_r", "hindfoot_r")};
     if (*std::min_element(l, l + 4) < 0.08 * H) embed_fail("a leg is shorter than 8% of the height", kname);
-    if (*std::max_element(l, l + 4) > 2.5 * *std::min_element(l, l + 4)) embed_fail("the legs differ in length by a factor of more than 2.5", kname);
-    if ((P("chest") - P("pelvis")).norm() < 0.08 * H) embed_fail("the body (pelvis to chest) is shorter than 8% of the height", kname);
+    if (*std::max_element(l, l + 4) > 2.5 * *std::min_element(l, l + 4))
+      embed_fail("the legs differ in length by a factor of more than 2.5", kname);
+    if ((P("chest") - P("pelvis")).norm() < 0.08 * H)
+      embed_fail("the body (pelvis to chest) is shorter than 8% of the height", kname);
     for (const char* f : {"forefoot_l", "forefoot_r", "hindfoot_l", "hindfoot_r"})
       if (s.yrel(P(f)) > 0.25) embed_fail(std::string("foot '") + f + "' is not near the ground", kname);
   }
@@ -363,7 +401,8 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
 
 /// @brief The extremity hints of a job (positions of joints that end limbs in either template).
 inline std::vector<std::pair<std::string, Eigen::Vector3d>> extremity_hints(const EmbedJob& job) {
-  static const char* names[] = {"head", "wrist_l", "wrist_r", "ankle_l", "ankle_r", "forefoot_l", "forefoot_r", "hindfoot_l", "hindfoot_r", "tail"};
+  static const char* names[] = {"head",       "wrist_l",    "wrist_r",    "ankle_l",    "ankle_r",
+                                "forefoot_l", "forefoot_r", "hindfoot_l", "hindfoot_r", "tail"};
   std::vector<std::pair<std::string, Eigen::Vector3d>> out;
   for (const auto& h : job.hints)
     for (const char* n : names)
@@ -397,10 +436,13 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
   out.pieces = s.sg.pieces;
   out.leaves = s.leaves.size();
   if (s.sg.size() < 50 || s.n < 3)
-    embed_fail("the mesh encloses almost no volume at this resolution (" + std::to_string(s.sg.size()) + " solid cells)", "no solid");
+    embed_fail(
+        "the mesh encloses almost no volume at this resolution (" + std::to_string(s.sg.size()) + " solid cells)",
+        "no solid");
   std::vector<std::string> warnings;
   if (s.sg.pieces > 1 && double(s.sg.size()) < 0.9 * double(s.sg.solid_total))
-    warnings.push_back("the solid has " + std::to_string(s.sg.pieces) + " separate pieces; the skeleton is in the largest (" +
+    warnings.push_back("the solid has " + std::to_string(s.sg.pieces) +
+                       " separate pieces; the skeleton is in the largest (" +
                        std::to_string(int(100.0 * s.sg.size() / double(s.sg.solid_total))) + "% of the volume)");
   t0 = clock::now();
 
@@ -420,24 +462,30 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
   std::vector<TemplateKind> order;
   std::string why_h, why_q;
   if (job.kind == TemplateKind::automatic) {
-    const bool human_ok = hc.head >= 0 && std::isfinite(hc.cost) &&
-                          spine_rise(hc.pelvis, hc.hands_pinned ? hc.head : hc.chest) > 0.8;
+    const bool human_ok =
+        hc.head >= 0 && std::isfinite(hc.cost) && spine_rise(hc.pelvis, hc.hands_pinned ? hc.head : hc.chest) > 0.8;
     const bool quad_ok = qc.head >= 0 && std::isfinite(qc.cost) && spine_rise(qc.pelvis, qc.chest) < 0.7;
     const double hcost = human_ok ? hc.cost : std::numeric_limits<double>::infinity();
     const double qbase = qc.tail >= 0 ? qc.cost : qc.cost - qc.tail_cost;
     const double qcost = quad_ok ? qbase + 0.5 : std::numeric_limits<double>::infinity();
-    if (!human_ok && !quad_ok) embed_fail("neither a standing human nor a quadruped on four feet was found", "automatic template");
+    if (!human_ok && !quad_ok)
+      embed_fail("neither a standing human nor a quadruped on four feet was found", "automatic template");
     std::ostringstream wh, wq;
     wh.precision(3);
     wq.precision(3);
-    wh << "human: two feet on the ground, an upright body (pelvis to chest " << degrees(spine_rise(hc.pelvis, hc.hands_pinned ? hc.head : hc.chest))
+    wh << "human: two feet on the ground, an upright body (pelvis to chest "
+       << degrees(spine_rise(hc.pelvis, hc.hands_pinned ? hc.head : hc.chest))
        << " degrees from horizontal), arms and a head; fit cost " << hc.cost;
-    if (quad_ok) wh << " vs " << qcost << " as a quadruped";
-    else wh << ", no quadruped layout";
-    wq << "quadruped: four feet on the ground, a horizontal body (pelvis to chest " << degrees(spine_rise(qc.pelvis, qc.chest))
-       << " degrees from horizontal), a head in front; fit cost " << qcost;
-    if (human_ok) wq << " vs " << hc.cost << " as a human";
-    else wq << ", no human layout";
+    if (quad_ok)
+      wh << " vs " << qcost << " as a quadruped";
+    else
+      wh << ", no quadruped layout";
+    wq << "quadruped: four feet on the ground, a horizontal body (pelvis to chest "
+       << degrees(spine_rise(qc.pelvis, qc.chest)) << " degrees from horizontal), a head in front; fit cost " << qcost;
+    if (human_ok)
+      wq << " vs " << hc.cost << " as a human";
+    else
+      wq << ", no human layout";
     why_h = wh.str();
     why_q = wq.str();
     order.push_back(hcost <= qcost ? TemplateKind::human : TemplateKind::quadruped);
@@ -462,7 +510,8 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
       continue;
     }
     attempt.why = order[i] == TemplateKind::human ? why_h : why_q;
-    if (i > 0) attempt.why += " (the " + std::string(to_string(order[0])) + " fit failed its checks: " + first_failure + ")";
+    if (i > 0)
+      attempt.why += " (the " + std::string(to_string(order[0])) + " fit failed its checks: " + first_failure + ")";
     attempt.t_fit = elapsed_ms(t0);
     return attempt;
   }

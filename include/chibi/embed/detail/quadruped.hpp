@@ -32,7 +32,8 @@ struct QuadrupedChoice {
 
 /// @brief Scores a quadruped assignment without tail (lower is better; infinity if impossible).
 inline double score_quadruped(const EmbedSpace& s, QuadrupedChoice& c,
-                              std::vector<std::pair<const char*, double>>* terms = nullptr, HintCache* hints = nullptr) {
+                              std::vector<std::pair<const char*, double>>* terms = nullptr,
+                              HintCache* hints = nullptr) {
   const double H = s.H, inf = std::numeric_limits<double>::infinity();
   const int a1 = c.fore[0], a2 = c.fore[1], b1 = c.hind[0], b2 = c.hind[1], h = c.head;
   const int C = s.median(a1, a2, h), P = s.median(b1, b2, h);
@@ -47,8 +48,9 @@ inline double score_quadruped(const EmbedSpace& s, QuadrupedChoice& c,
   const double Lbody = s.dist_nodes(P, C) / H, Lhead = s.dist_nodes(C, h) / H;
   auto detour = [&](int a, int m, int b) { return (s.dist_nodes(a, m) + s.dist_nodes(m, b) - s.dist_nodes(a, b)) / H; };
   // the hind legs join behind the front legs, the front legs between the head and the hind legs
-  const double knot = detour(h, C, P) + s.dist_nodes(s.median(b1, b2, a1), P) / H + s.dist_nodes(s.median(b1, b2, a2), P) / H +
-                      s.dist_nodes(s.median(a1, a2, b1), C) / H + s.dist_nodes(s.median(a1, a2, b2), C) / H;
+  const double knot = detour(h, C, P) + s.dist_nodes(s.median(b1, b2, a1), P) / H +
+                      s.dist_nodes(s.median(b1, b2, a2), P) / H + s.dist_nodes(s.median(a1, a2, b1), C) / H +
+                      s.dist_nodes(s.median(a1, a2, b2), C) / H;
   // the body's axis from the middle of the hind feet to the middle of the front feet; the pairs
   // straddle it (left-right pairs), and the head is on its vertical plane, in front
   const Eigen::Vector3d ma = 0.5 * (pa1 + pa2), mb = 0.5 * (pb1 + pb2);
@@ -58,7 +60,8 @@ inline double score_quadruped(const EmbedSpace& s, QuadrupedChoice& c,
   const Eigen::Vector3d nrm = fwd.cross(Eigen::Vector3d::UnitY());
   const double head_ahead = horizontal(ph - ma).dot(fwd) / H;
   const Eigen::Vector3d sa = horizontal(pa1 - pa2), sb = horizontal(pb1 - pb2);
-  const double lateral = (sa.norm() > 0 ? std::abs(sa.normalized().dot(fwd)) : 1.0) + (sb.norm() > 0 ? std::abs(sb.normalized().dot(fwd)) : 1.0);
+  const double lateral = (sa.norm() > 0 ? std::abs(sa.normalized().dot(fwd)) : 1.0) +
+                         (sb.norm() > 0 ? std::abs(sb.normalized().dot(fwd)) : 1.0);
   const double head_off = std::abs((ph - ma).dot(nrm)) / std::max(0.5 * (sa.norm() + sb.norm()), 0.05 * H);
   double weak = 0;
   for (int l : {a1, a2, b1, b2, h}) weak += std::max(0.0, 1.0 - s.importance[static_cast<std::size_t>(l)] / (0.25 * H));
@@ -117,7 +120,8 @@ inline double score_tail(const EmbedSpace& s, const QuadrupedChoice& c, int t,
       {"points backwards", behind < 0.05 ? 3.0 * (0.05 - behind) / 0.05 : 0.0},
       {"length", 3.0 * band_penalty(L, 0.08, 1.5)},
       {"weak", 1.5 * std::max(0.0, 1.0 - s.importance[static_cast<std::size_t>(t)] / (0.15 * H))},
-      {"thinner than the head", 3.0 * std::max(0.0, end_radius(s, t, 0.1) / std::max(end_radius(s, c.head, 0.2), 1e-9) - 0.7)},
+      {"thinner than the head",
+       3.0 * std::max(0.0, end_radius(s, t, 0.1) / std::max(end_radius(s, c.head, 0.2), 1e-9) - 0.7)},
       {"off the ground", 3.0 * std::max(0.0, 0.1 - s.yrel(s.node_pos(t))) / 0.1},
   };
   double e = 0;
@@ -185,8 +189,8 @@ inline QuadrupedChoice choose_quadruped(const EmbedSpace& s, int tail) {
       if (l == best.tail || l == best.fore[0] || l == best.fore[1] || l == best.hind[0] || l == best.hind[1]) continue;
       // in the head's part of the tree: nearer the head than the body and the legs along the tree
       const double dh = s.dist_nodes(l, best.head);
-      if (!(dh < s.dist_nodes(l, best.pelvis) && dh < s.dist_nodes(l, best.chest) && dh < s.dist_nodes(l, best.fore[0]) &&
-            dh < s.dist_nodes(l, best.fore[1])))
+      if (!(dh < s.dist_nodes(l, best.pelvis) && dh < s.dist_nodes(l, best.chest) &&
+            dh < s.dist_nodes(l, best.fore[0]) && dh < s.dist_nodes(l, best.fore[1])))
         continue;
       const double a = horizontal(s.node_pos(l) - pC).dot(fwd);
       if (a > ahead) {
@@ -211,8 +215,8 @@ struct QuadrupedPlacement {
 ///        top joint above the centre of the leg's horizontal section just below the belly, at the
 ///        body's height y_top, the foot joint on the axis just above the
 ///        paw at 4.5% of the height, the middle joint at the leg's bend or half way.
-inline void place_quadruped_leg(const EmbedSpace& s, const Polyline& q, double y_top, double y_belly, Eigen::Vector3d& top,
-                                Eigen::Vector3d& mid, Eigen::Vector3d& foot) {
+inline void place_quadruped_leg(const EmbedSpace& s, const Polyline& q, double y_top, double y_belly,
+                                Eigen::Vector3d& top, Eigen::Vector3d& mid, Eigen::Vector3d& foot) {
   const double H = s.H, h = s.h();
   const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
   auto axis_at = [&](double y) {
@@ -244,7 +248,8 @@ inline QuadrupedPlacement place_quadruped(const EmbedSpace& s, const QuadrupedCh
   const std::vector<int> B[2] = {from_head(c.hind[0]), from_head(c.hind[1])};
   const std::size_t ka = std::max<std::size_t>(1, common_prefix(s, A[0], A[1]));
   const std::size_t kb = std::max<std::size_t>(1, common_prefix(s, B[0], B[1]));
-  out.central = s.line(std::vector<int>(B[0].begin(), B[0].begin() + static_cast<long>(kb)));  // snout -> hind divergence
+  out.central =
+      s.line(std::vector<int>(B[0].begin(), B[0].begin() + static_cast<long>(kb)));  // snout -> hind divergence
   // the body's height at the chest and the pelvis: the middle of the vertical run of solid
   // through the point where the leg paths part
   auto body_run = [&](const Eigen::Vector3d& p, double& lo, double& hi) {
@@ -276,7 +281,8 @@ inline QuadrupedPlacement place_quadruped(const EmbedSpace& s, const QuadrupedCh
   const double s_dip = head_base(head_path, hC + 0.02 * H, 0.3);
   // (no clear neck: between the bend and 30% of the way from the chest to the snout)
   const double L = head_path.length();
-  out.neck_dip = s_dip >= 0 ? head_path.at(s_dip) : Eigen::Vector3d(0.5 * (out.neck_bend + head_path.at(hC + 0.3 * (L - hC))));
+  out.neck_dip =
+      s_dip >= 0 ? head_path.at(s_dip) : Eigen::Vector3d(0.5 * (out.neck_bend + head_path.at(hC + 0.3 * (L - hC))));
   out.neck = (out.neck_dip - out.neck_bend).norm() > 0.12 * H ? out.neck_bend : out.neck_dip;
   // head: the snout's end, the solid's furthest point forward near the middle plane, off the
   // ground (a snout between two nostril leaves, a nose beside horns), a cell inside

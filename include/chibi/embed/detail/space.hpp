@@ -70,13 +70,13 @@ struct EmbedSpace {
   std::vector<float> dist;  ///< per grid cell, in cells
   SolidGraph sg;
   CurveSkeleton cs;
-  double ymin = 0, ymax = 0, H = 1;  ///< vertical extent of the mesh
+  double ymin = 0, ymax = 0, H = 1;                                            ///< vertical extent of the mesh
   Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();  ///< mesh bounding box
-  int n = 0;                         ///< tree nodes
-  std::vector<std::vector<std::pair<int, double>>> adj;  ///< node adjacency, world lengths
-  std::vector<double> D;             ///< all-pairs tree distances, world units (n by n)
-  std::vector<int> next;             ///< next[a * n + b]: a's neighbour on the way to b (n by n)
-  std::vector<double> importance;    ///< per node: length of the branch it ends (leaves)
+  int n = 0;                                                                   ///< tree nodes
+  std::vector<std::vector<std::pair<int, double>>> adj;                        ///< node adjacency, world lengths
+  std::vector<double> D;           ///< all-pairs tree distances, world units (n by n)
+  std::vector<int> next;           ///< next[a * n + b]: a's neighbour on the way to b (n by n)
+  std::vector<double> importance;  ///< per node: length of the branch it ends (leaves)
   std::vector<int> leaves;
   std::vector<std::pair<std::string, Eigen::Vector3d>> hints;  ///< the user's extremity hints (canonical frame)
   // scratch of section() (so an EmbedSpace is not to be shared between threads)
@@ -85,7 +85,9 @@ struct EmbedSpace {
   mutable std::vector<int> scratch_;
 
   double h() const { return grid.h; }
-  double dist_nodes(int a, int b) const { return D[static_cast<std::size_t>(a) * static_cast<std::size_t>(n) + static_cast<std::size_t>(b)]; }
+  double dist_nodes(int a, int b) const {
+    return D[static_cast<std::size_t>(a) * static_cast<std::size_t>(n) + static_cast<std::size_t>(b)];
+  }
   Eigen::Vector3d node_pos(int a) const { return sg.position(cs.nodes[static_cast<std::size_t>(a)].voxel); }
   double yrel(const Eigen::Vector3d& p) const { return (p.y() - ymin) / H; }
   /// @brief Compact voxel id of the cell containing p (largest piece), or -1.
@@ -108,7 +110,8 @@ struct EmbedSpace {
   int median(int a, int b, int c) const {
     const double t = 0.5 * (dist_nodes(a, b) + dist_nodes(a, c) - dist_nodes(b, c));
     int x = a;
-    while (x != b && dist_nodes(a, x) < t - 1e-9 * (1 + t)) x = next[static_cast<std::size_t>(x) * static_cast<std::size_t>(n) + static_cast<std::size_t>(b)];
+    while (x != b && dist_nodes(a, x) < t - 1e-9 * (1 + t))
+      x = next[static_cast<std::size_t>(x) * static_cast<std::size_t>(n) + static_cast<std::size_t>(b)];
     return x;
   }
   /// @brief True when node m is on the tree path from a to b.
@@ -159,11 +162,15 @@ struct EmbedSpace {
           for (int dx = -1; dx <= 1; ++dx) {
             const int c[3] = {static_cast<int>(std::lround(g.x())) + dx, static_cast<int>(std::lround(g.y())) + dy,
                               static_cast<int>(std::lround(g.z())) + dz};
-            if (c[0] < 0 || c[1] < 0 || c[2] < 0 || c[0] >= grid.n[0] || c[1] >= grid.n[1] || c[2] >= grid.n[2]) continue;
+            if (c[0] < 0 || c[1] < 0 || c[2] < 0 || c[0] >= grid.n[0] || c[1] >= grid.n[1] || c[2] >= grid.n[2])
+              continue;
             const int v = sg.id[grid.index(c[0], c[1], c[2])];
             if (v < 0 || (slab && !in_slab(v))) continue;
             const double d = (sg.position(v) - x).squaredNorm();
-            if (d < bd) { bd = d; best = v; }
+            if (d < bd) {
+              bd = d;
+              best = v;
+            }
           }
       return best;
     };
@@ -288,7 +295,9 @@ inline void index_tree(EmbedSpace& s) {
   // through the child reaching farthest, the other children start new branches there
   int centre = 0;
   for (std::size_t i = 0; i < n; ++i)
-    if (s.sg.r[static_cast<std::size_t>(nodes[i].voxel)] > s.sg.r[static_cast<std::size_t>(nodes[static_cast<std::size_t>(centre)].voxel)]) centre = static_cast<int>(i);
+    if (s.sg.r[static_cast<std::size_t>(nodes[i].voxel)] >
+        s.sg.r[static_cast<std::size_t>(nodes[static_cast<std::size_t>(centre)].voxel)])
+      centre = static_cast<int>(i);
   std::vector<int> order, parent(n, -1);
   order.push_back(centre);
   parent[static_cast<std::size_t>(centre)] = centre;
@@ -301,7 +310,8 @@ inline void index_tree(EmbedSpace& s) {
   std::vector<double> reach(n, 0.0);
   for (std::size_t k = order.size(); k-- > 1;) {
     const int x = order[k], p = parent[static_cast<std::size_t>(x)];
-    reach[static_cast<std::size_t>(p)] = std::max(reach[static_cast<std::size_t>(p)], reach[static_cast<std::size_t>(x)] + s.dist_nodes(x, p));
+    reach[static_cast<std::size_t>(p)] =
+        std::max(reach[static_cast<std::size_t>(p)], reach[static_cast<std::size_t>(x)] + s.dist_nodes(x, p));
   }
   std::vector<int> start(n, centre);
   for (int x : order) {
@@ -326,8 +336,9 @@ inline void index_tree(EmbedSpace& s) {
 
 /// @brief Voxelizes (V, F) with `resolution` cells along the longest side of its bounding box and
 ///        computes the distance field and the solid graph; V in the canonical frame (+Y up).
-inline void build_space_voxels(EmbedSpace& s, const std::vector<Eigen::Vector3d>& V, const std::vector<std::array<int, 3>>& F,
-                               const geometry::WindingTree& tree, int resolution) {
+inline void build_space_voxels(EmbedSpace& s, const std::vector<Eigen::Vector3d>& V,
+                               const std::vector<std::array<int, 3>>& F, const geometry::WindingTree& tree,
+                               int resolution) {
   s.lo = Eigen::Vector3d::Constant(1e300);
   s.hi = -s.lo;
   for (const auto& f : F)
@@ -377,17 +388,23 @@ inline void build_space_skeleton(EmbedSpace& s, const std::vector<Eigen::Vector3
       Eigen::Vector3d c = Eigen::Vector3d::Zero();
       int cnt = 0;
       for (int v = 0; v < s.sg.size(); ++v)
-        if (s.sg.position(v).dot(d) > top - 0.5 * h) { c += s.sg.position(v); ++cnt; }
+        if (s.sg.position(v).dot(d) > top - 0.5 * h) {
+          c += s.sg.position(v);
+          ++cnt;
+        }
       c /= cnt;
       int best = -1;
       for (int v = 0; v < s.sg.size(); ++v)
-        if (s.sg.position(v).dot(d) > top - 0.5 * h && (best < 0 || (s.sg.position(v) - c).squaredNorm() < (s.sg.position(best) - c).squaredNorm())) best = v;
+        if (s.sg.position(v).dot(d) > top - 0.5 * h &&
+            (best < 0 || (s.sg.position(v) - c).squaredNorm() < (s.sg.position(best) - c).squaredNorm()))
+          best = v;
       return best;
     };
     const int best = extreme(Eigen::Vector3d::UnitY());
     forced.push_back(best);
-    for (const Eigen::Vector3d& d : {Eigen::Vector3d(Eigen::Vector3d::UnitX()), Eigen::Vector3d(-Eigen::Vector3d::UnitX()),
-                                     Eigen::Vector3d(Eigen::Vector3d::UnitZ()), Eigen::Vector3d(-Eigen::Vector3d::UnitZ())}) {
+    for (const Eigen::Vector3d& d :
+         {Eigen::Vector3d(Eigen::Vector3d::UnitX()), Eigen::Vector3d(-Eigen::Vector3d::UnitX()),
+          Eigen::Vector3d(Eigen::Vector3d::UnitZ()), Eigen::Vector3d(-Eigen::Vector3d::UnitZ())}) {
       const int e = extreme(d);
       if (std::find(suggested.begin(), suggested.end(), e) == suggested.end()) suggested.push_back(e);
     }
@@ -427,7 +444,9 @@ inline void build_space_skeleton(EmbedSpace& s, const std::vector<Eigen::Vector3
         const double band = std::max(1.5 * h, 0.03 * s.H);
         int top = -1;
         for (int v = 0; v < s.sg.size(); ++v)
-          if (std::abs((s.sg.position(v) - mid).dot(lat)) < band && (top < 0 || s.sg.position(v).y() > s.sg.position(top).y())) top = v;
+          if (std::abs((s.sg.position(v) - mid).dot(lat)) < band &&
+              (top < 0 || s.sg.position(v).y() > s.sg.position(top).y()))
+            top = v;
         if (top >= 0 && top != best) forced.push_back(top);
       }
     }
@@ -438,7 +457,10 @@ inline void build_space_skeleton(EmbedSpace& s, const std::vector<Eigen::Vector3
     double bd = 1e300;
     for (int v = 0; v < s.sg.size(); ++v) {
       const double d = (s.sg.position(v) - t).squaredNorm();
-      if (d < bd) { bd = d; best = v; }
+      if (d < bd) {
+        bd = d;
+        best = v;
+      }
     }
     if (best >= 0 && std::find(forced.begin(), forced.end(), best) == forced.end()) forced.push_back(best);
   }

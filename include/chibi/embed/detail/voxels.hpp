@@ -33,7 +33,7 @@ struct VoxelGrid {
   /// bit a set: the surface crosses the segment from this cell's centre to the next cell's along
   /// axis a (so two solid cells across a gap thinner than a cell are not connected)
   std::vector<std::uint8_t> blocked;
-  std::size_t ambiguous = 0;        ///< cells that needed the tree evaluation of w
+  std::size_t ambiguous = 0;  ///< cells that needed the tree evaluation of w
 
   std::size_t size() const { return std::size_t(n[0]) * std::size_t(n[1]) * std::size_t(n[2]); }
   std::size_t index(int i, int j, int k) const {
@@ -79,7 +79,8 @@ inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vect
 
   for (int a = 0; a < 3; ++a) {
     const int u = (a + 1) % 3, v = (a + 2) % 3;
-    const int na = g.n[static_cast<std::size_t>(a)], nu = g.n[static_cast<std::size_t>(u)], nv = g.n[static_cast<std::size_t>(v)];
+    const int na = g.n[static_cast<std::size_t>(a)], nu = g.n[static_cast<std::size_t>(u)],
+              nv = g.n[static_cast<std::size_t>(v)];
     std::fill(dm.begin(), dm.end(), std::int16_t(0));
     std::fill(dp.begin(), dp.end(), std::int16_t(0));
     for (const auto& f : F) {
@@ -108,15 +109,20 @@ inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vect
             const int p0 = o[k], p1 = o[(k + 1) % 3];
             const double du = U[p1] - U[p0], dw = W[p1] - W[p0];
             e[k] = du * (jv - W[p0]) - dw * (iu - U[p0]);
-            if (e[k] < 0) in = false;
-            else if (e[k] == 0 && !(dw < 0 || (dw == 0 && du < 0))) in = false;  // top-left rule
+            if (e[k] < 0)
+              in = false;
+            else if (e[k] == 0 && !(dw < 0 || (dw == 0 && du < 0)))
+              in = false;  // top-left rule
           }
           if (!in) continue;
           // barycentric weight of corner o[k+2] is e[k] / area
           const double t = (e[0] * T[o[2]] + e[1] * T[o[0]] + e[2] * T[o[1]]) / aa;
-          const std::size_t col = std::size_t(iu) * stride[static_cast<std::size_t>(u)] + std::size_t(jv) * stride[static_cast<std::size_t>(v)];
+          const std::size_t col = std::size_t(iu) * stride[static_cast<std::size_t>(u)] +
+                                  std::size_t(jv) * stride[static_cast<std::size_t>(v)];
           const int after = static_cast<int>(std::floor(t)) + 1;  // first cell with centre beyond t
-          if (after >= 1 && after < na) g.blocked[col + std::size_t(after - 1) * stride[static_cast<std::size_t>(a)]] |= static_cast<std::uint8_t>(1u << a);
+          if (after >= 1 && after < na)
+            g.blocked[col + std::size_t(after - 1) * stride[static_cast<std::size_t>(a)]] |=
+                static_cast<std::uint8_t>(1u << a);
           if (after <= 0) {
             // everything after: contributes to dm everywhere, dp nowhere
             dm[col] = static_cast<std::int16_t>(dm[col] - s);
@@ -128,15 +134,16 @@ inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vect
           if (before_end > 0) {
             dp[col] = static_cast<std::int16_t>(dp[col] + s);
             if (before_end < na)
-              dp[col + std::size_t(before_end) * stride[static_cast<std::size_t>(a)]] =
-                  static_cast<std::int16_t>(dp[col + std::size_t(before_end) * stride[static_cast<std::size_t>(a)]] - s);
+              dp[col + std::size_t(before_end) * stride[static_cast<std::size_t>(a)]] = static_cast<std::int16_t>(
+                  dp[col + std::size_t(before_end) * stride[static_cast<std::size_t>(a)]] - s);
           }
         }
     }
     // prefix sums along a, then compare with the first estimate
     for (int jv = 0; jv < nv; ++jv)
       for (int iu = 0; iu < nu; ++iu) {
-        const std::size_t col = std::size_t(iu) * stride[static_cast<std::size_t>(u)] + std::size_t(jv) * stride[static_cast<std::size_t>(v)];
+        const std::size_t col = std::size_t(iu) * stride[static_cast<std::size_t>(u)] +
+                                std::size_t(jv) * stride[static_cast<std::size_t>(v)];
         int sm = 0, sp = 0;
         for (int ia = 0; ia < na; ++ia) {
           const std::size_t id = col + std::size_t(ia) * stride[static_cast<std::size_t>(a)];
@@ -155,7 +162,8 @@ inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vect
   g.solid.assign(N, 0);
   for (std::size_t id = 0; id < N; ++id) {
     const auto c = g.coords(id);
-    if (c[0] == 0 || c[1] == 0 || c[2] == 0 || c[0] == g.n[0] - 1 || c[1] == g.n[1] - 1 || c[2] == g.n[2] - 1) continue;  // border: empty
+    if (c[0] == 0 || c[1] == 0 || c[2] == 0 || c[0] == g.n[0] - 1 || c[1] == g.n[1] - 1 || c[2] == g.n[2] - 1)
+      continue;  // border: empty
     if (amb[id]) {
       ++g.ambiguous;
       g.solid[id] = std::abs(tree(g.center(id))) > 0.5 ? 1 : 0;

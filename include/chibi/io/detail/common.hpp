@@ -348,8 +348,7 @@ inline void triangulate_polygon(const Positions<double>& V, const int* poly, int
   Vec3<double> nrm = Vec3<double>::Zero();
   {
     const Vec3<double> o = V.row(poly[0]).transpose();
-    for (int k = 1; k + 1 < n; ++k)
-      nrm += cross3(V.row(poly[k]).transpose() - o, V.row(poly[k + 1]).transpose() - o);
+    for (int k = 1; k + 1 < n; ++k) nrm += cross3(V.row(poly[k]).transpose() - o, V.row(poly[k + 1]).transpose() - o);
   }
   int axis = 0;
   for (int k = 1; k < 3; ++k)
@@ -447,7 +446,8 @@ inline void recompute_normals(const Positions<double>& Vold, const Positions<dou
   std::vector<char> dirty(static_cast<std::size_t>(nn), 0);
   for (std::size_t p = 0; p < np; ++p) {
     bool m = false;
-    for (int c = start[p]; c < start[p + 1] && !m; ++c) m = moved[static_cast<std::size_t>(corner_vertex[static_cast<std::size_t>(c)])];
+    for (int c = start[p]; c < start[p + 1] && !m; ++c)
+      m = moved[static_cast<std::size_t>(corner_vertex[static_cast<std::size_t>(c)])];
     if (!m) continue;
     for (int c = start[p]; c < start[p + 1]; ++c) {
       const int k = corner_normal[static_cast<std::size_t>(c)];

@@ -32,8 +32,8 @@ int parse_obj_corners(const char* q, const char* le, const long long counts[3], 
     const char* tok = q;
     auto corner_fail = [&](const char* msg) {
       const std::string_view t(tok, static_cast<std::size_t>(skip_token(tok, le) - tok));
-      fail(ErrorCode::parse_error, fn, "face ", face, " corner ", corners, " ", quote(t), ": ", msg, " (", name, " line ",
-           line_no, ")");
+      fail(ErrorCode::parse_error, fn, "face ", face, " corner ", corners, " ", quote(t), ": ", msg, " (", name,
+           " line ", line_no, ")");
     };
     long long idx[3] = {0, 0, 0};
     bool has[3] = {false, false, false};
@@ -68,8 +68,7 @@ int parse_obj_corners(const char* q, const char* le, const long long counts[3], 
       if (i < 0) {
         if (-i > counts[slot])
           fail(ErrorCode::parse_error, fn, "face ", face, " corner ", corners, " references ", what[slot], " ", i,
-               " (relative) but only ", counts[slot], " ", plural[slot], " precede it (", name, " line ",
-               line_no, ")");
+               " (relative) but only ", counts[slot], " ", plural[slot], " precede it (", name, " line ", line_no, ")");
         res[slot] = static_cast<int>(counts[slot] + i);
       } else {
         if (i > std::numeric_limits<int>::max())
@@ -98,8 +97,8 @@ inline int parse_obj_numbers(const char* q, const char* le, double* x, int want,
     if (st != NumberStatus::ok) {
       const std::string_view tok(q, static_cast<std::size_t>(skip_token(q, le) - q));
       fail(ErrorCode::parse_error, fn, what, " ", index, " component ", k + 1, ": ",
-           st == NumberStatus::out_of_range ? "number out of range " : "expected a number, got ", quote(tok), " (", name,
-           " line ", line_no, ")");
+           st == NumberStatus::out_of_range ? "number out of range " : "expected a number, got ", quote(tok), " (",
+           name, " line ", line_no, ")");
     }
   }
   if (k < need)
@@ -139,8 +138,10 @@ inline chibi::io::MeshFile parse_obj(std::string text, const std::string& name) 
     const char* t = c;
     while (t < e && (*t == ' ' || *t == '\t')) ++t;
     if (t + 1 < e && (t[1] == ' ' || t[1] == '\t')) {
-      if (*t == 'v') ++n_v;
-      else if (*t == 'f') ++n_f;
+      if (*t == 'v')
+        ++n_v;
+      else if (*t == 'f')
+        ++n_f;
     }
     const void* nl = std::memchr(t, '\n', static_cast<std::size_t>(e - t));
     c = nl ? static_cast<const char*>(nl) + 1 : e;
@@ -221,10 +222,14 @@ inline chibi::io::MeshFile parse_obj(std::string text, const std::string& name) 
       const char* z = le;
       while (z > a && is_space(z[-1])) --z;
       std::string arg(a, z);
-      if (key == "usemtl") cur_mat = intern(mat_id, lay.materials, std::move(arg));
-      else if (key == "g") cur_group = intern(group_id, lay.groups, std::move(arg));
-      else if (key == "o") cur_object = intern(object_id, lay.objects, std::move(arg));
-      else lay.material_libraries.push_back(std::move(arg));
+      if (key == "usemtl")
+        cur_mat = intern(mat_id, lay.materials, std::move(arg));
+      else if (key == "g")
+        cur_group = intern(group_id, lay.groups, std::move(arg));
+      else if (key == "o")
+        cur_object = intern(object_id, lay.objects, std::move(arg));
+      else
+        lay.material_libraries.push_back(std::move(arg));
     }
   }
 
@@ -243,8 +248,8 @@ inline chibi::io::MeshFile parse_obj(std::string text, const std::string& name) 
       const int idx[3] = {cv[cc], any_uv ? cuv[cc] : -1, any_normal ? cn[cc] : -1};
       for (int slot = 0; slot < 3; ++slot)
         if (idx[slot] >= 0 && static_cast<std::size_t>(idx[slot]) >= cnt[slot])
-          fail(ErrorCode::parse_error, fn, "face ", f + 1, " corner ", c - pstart[f] + 1, " references ", what[slot], " ",
-               idx[slot] + 1, " but the file has ", cnt[slot], " ", plural[slot], " (", name, " line ",
+          fail(ErrorCode::parse_error, fn, "face ", f + 1, " corner ", c - pstart[f] + 1, " references ", what[slot],
+               " ", idx[slot] + 1, " but the file has ", cnt[slot], " ", plural[slot], " (", name, " line ",
                obj_face_line(s, f + 1), ")");
     }
   }
@@ -308,7 +313,7 @@ inline std::string obj_to_string(const chibi::io::MeshFile& m, const Geometry& g
       const char* raw_e = t.data() + L.content_end;
       auto keep = [&]() { o.append(t, L.begin, L.next - L.begin); };
       auto start = [&]() { o.append(t.data() + L.begin, raw_b); };  // a BOM, if any
-      auto finish = [&](std::size_t tokens) {  // the rest of the original line and its terminator
+      auto finish = [&](std::size_t tokens) {                       // the rest of the original line and its terminator
         const char* rest = after_tokens(raw_b, raw_e, tokens);
         o.append(rest, raw_e);
         o.append(t, L.content_end, L.next - L.content_end);

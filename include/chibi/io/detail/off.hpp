@@ -22,7 +22,7 @@ struct OffWalker {
   std::string keyword;
   bool normals = false, colors = false;
   long long nv = 0, nf = 0;
-  long long iv = 0, jf = 0;   // vertex / face lines seen
+  long long iv = 0, jf = 0;  // vertex / face lines seen
 
   static constexpr const char* fn = "read_off";
 
@@ -65,9 +65,10 @@ struct OffWalker {
     const std::size_t rest_begin = L.next, n = text.size();
     std::size_t rest_lines = static_cast<std::size_t>(std::count(b + rest_begin, b + n, '\n'));
     if (n > rest_begin && b[n - 1] != '\n') ++rest_lines;
-    if (static_cast<unsigned long long>(nv) > rest_lines || static_cast<unsigned long long>(nf) > rest_lines - static_cast<std::size_t>(nv))
-      error(L.line_no, cat("the header declares ", nv, " vertices and ", nf, " faces but only ", rest_lines,
-                           " lines follow"));
+    if (static_cast<unsigned long long>(nv) > rest_lines ||
+        static_cast<unsigned long long>(nf) > rest_lines - static_cast<std::size_t>(nv))
+      error(L.line_no,
+            cat("the header declares ", nv, " vertices and ", nf, " faces but only ", rest_lines, " lines follow"));
     if (nv > std::numeric_limits<int>::max() || nf > std::numeric_limits<int>::max())
       error(L.line_no, "too many vertices or faces for int indices");
     state = nv > 0 ? vertices : nf > 0 ? faces : done;
@@ -134,7 +135,8 @@ struct OffWalker {
       double& y = k < 3 ? x[k] : nrm[k - 3];
       const NumberStatus st = parse_real(q, le, y);
       if (st == NumberStatus::none)
-        error(L.line_no, cat("vertex ", iv - 1, " has ", k, " numbers (expected ", want, normals ? ": x y z nx ny nz)" : ": x y z)"));
+        error(L.line_no, cat("vertex ", iv - 1, " has ", k, " numbers (expected ", want,
+                             normals ? ": x y z nx ny nz)" : ": x y z)"));
       if (st != NumberStatus::ok)
         error(L.line_no, cat("vertex ", iv - 1, ": expected a number, got ",
                              quote(std::string_view(q, static_cast<std::size_t>(skip_token(q, le) - q)))));
@@ -159,13 +161,13 @@ struct OffWalker {
       long long i = 0;
       tok = q;
       const NumberStatus st = (q == le || *q == '#') ? NumberStatus::none : parse_integer(q, le, i);
-      if (st == NumberStatus::none)
-        error(L.line_no, cat("face ", f, " declares ", n, " vertices but lists ", k));
+      if (st == NumberStatus::none) error(L.line_no, cat("face ", f, " declares ", n, " vertices but lists ", k));
       if (st != NumberStatus::ok)
         error(L.line_no, cat("face ", f, " corner ", k, ": expected a vertex index, got ",
                              quote(std::string_view(tok, static_cast<std::size_t>(skip_token(tok, le) - tok)))));
       if (i < 0 || i >= nv)
-        error(L.line_no, cat("face ", f, " corner ", k, " references vertex ", i, " but the file has ", nv, " vertices"));
+        error(L.line_no,
+              cat("face ", f, " corner ", k, " references vertex ", i, " but the file has ", nv, " vertices"));
       sink(static_cast<int>(i));
     }
     return static_cast<int>(n);
@@ -225,7 +227,8 @@ inline std::string off_to_string(const chibi::io::MeshFile& m, const Geometry& g
     const bool normals = m.off.has_normals;
     auto mismatch = [&]() {
       fail(ErrorCode::invalid_argument, fn, "the mesh no longer matches the OFF it was read from (", m.source,
-           "): it has ", V.rows(), " vertices and ", np, " faces; to write a different mesh, start from make_mesh_file(V, F)");
+           "): it has ", V.rows(), " vertices and ", np,
+           " faces; to write a different mesh, start from make_mesh_file(V, F)");
     };
     if (normals && N.rows() != V.rows()) mismatch();
     TextLines lines(t, false);
@@ -269,7 +272,8 @@ inline std::string off_to_string(const chibi::io::MeshFile& m, const Geometry& g
         } else {
           o.append(t.data() + L.begin, raw_b);
           append_int(o, m.polygon_start[p + 1] - c0);
-          for (int c = c0; c < m.polygon_start[p + 1]; ++c) o += ' ', append_int(o, m.corner_vertex[static_cast<std::size_t>(c)]);
+          for (int c = c0; c < m.polygon_start[p + 1]; ++c)
+            o += ' ', append_int(o, m.corner_vertex[static_cast<std::size_t>(c)]);
           finish(q);
         }
       } else {
@@ -293,7 +297,8 @@ inline std::string off_to_string(const chibi::io::MeshFile& m, const Geometry& g
   if (np > 0) {
     for (std::size_t p = 0; p < np; ++p) {
       append_int(o, m.polygon_start[p + 1] - m.polygon_start[p]);
-      for (int c = m.polygon_start[p]; c < m.polygon_start[p + 1]; ++c) o += ' ', append_int(o, m.corner_vertex[static_cast<std::size_t>(c)]);
+      for (int c = m.polygon_start[p]; c < m.polygon_start[p + 1]; ++c)
+        o += ' ', append_int(o, m.corner_vertex[static_cast<std::size_t>(c)]);
       o += '\n';
     }
   } else {

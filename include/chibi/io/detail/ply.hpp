@@ -19,13 +19,17 @@ using chibi::io::PlyType;
 inline std::size_t ply_size(PlyType t) {
   switch (t) {
     case PlyType::int8:
-    case PlyType::uint8: return 1;
+    case PlyType::uint8:
+      return 1;
     case PlyType::int16:
-    case PlyType::uint16: return 2;
+    case PlyType::uint16:
+      return 2;
     case PlyType::int32:
     case PlyType::uint32:
-    case PlyType::float32: return 4;
-    case PlyType::float64: return 8;
+    case PlyType::float32:
+      return 4;
+    case PlyType::float64:
+      return 8;
   }
   return 1;
 }
@@ -44,26 +48,47 @@ inline bool ply_type_from_name(std::string_view s, PlyType& t) {
 }
 inline const char* ply_type_name(PlyType t) {
   switch (t) {
-    case PlyType::int8: return "char";
-    case PlyType::uint8: return "uchar";
-    case PlyType::int16: return "short";
-    case PlyType::uint16: return "ushort";
-    case PlyType::int32: return "int";
-    case PlyType::uint32: return "uint";
-    case PlyType::float32: return "float";
-    case PlyType::float64: return "double";
+    case PlyType::int8:
+      return "char";
+    case PlyType::uint8:
+      return "uchar";
+    case PlyType::int16:
+      return "short";
+    case PlyType::uint16:
+      return "ushort";
+    case PlyType::int32:
+      return "int";
+    case PlyType::uint32:
+      return "uint";
+    case PlyType::float32:
+      return "float";
+    case PlyType::float64:
+      return "double";
   }
   return "?";
 }
 inline void ply_int_range(PlyType t, long long& lo, long long& hi) {
   switch (t) {
-    case PlyType::int8: lo = -128, hi = 127; return;
-    case PlyType::uint8: lo = 0, hi = 255; return;
-    case PlyType::int16: lo = -32768, hi = 32767; return;
-    case PlyType::uint16: lo = 0, hi = 65535; return;
-    case PlyType::int32: lo = -2147483648LL, hi = 2147483647LL; return;
-    case PlyType::uint32: lo = 0, hi = 4294967295LL; return;
-    default: lo = hi = 0;
+    case PlyType::int8:
+      lo = -128, hi = 127;
+      return;
+    case PlyType::uint8:
+      lo = 0, hi = 255;
+      return;
+    case PlyType::int16:
+      lo = -32768, hi = 32767;
+      return;
+    case PlyType::uint16:
+      lo = 0, hi = 65535;
+      return;
+    case PlyType::int32:
+      lo = -2147483648LL, hi = 2147483647LL;
+      return;
+    case PlyType::uint32:
+      lo = 0, hi = 4294967295LL;
+      return;
+    default:
+      lo = hi = 0;
   }
 }
 
@@ -73,12 +98,18 @@ inline double ply_get(const unsigned char* p, PlyType t, bool big) {
   std::uint64_t u = 0;
   for (std::size_t i = 0; i < n; ++i) u |= static_cast<std::uint64_t>(p[big ? n - 1 - i : i]) << (8 * i);
   switch (t) {
-    case PlyType::int8: return static_cast<std::int8_t>(static_cast<std::uint8_t>(u));
-    case PlyType::uint8: return static_cast<std::uint8_t>(u);
-    case PlyType::int16: return static_cast<std::int16_t>(static_cast<std::uint16_t>(u));
-    case PlyType::uint16: return static_cast<std::uint16_t>(u);
-    case PlyType::int32: return static_cast<std::int32_t>(static_cast<std::uint32_t>(u));
-    case PlyType::uint32: return static_cast<std::uint32_t>(u);
+    case PlyType::int8:
+      return static_cast<std::int8_t>(static_cast<std::uint8_t>(u));
+    case PlyType::uint8:
+      return static_cast<std::uint8_t>(u);
+    case PlyType::int16:
+      return static_cast<std::int16_t>(static_cast<std::uint16_t>(u));
+    case PlyType::uint16:
+      return static_cast<std::uint16_t>(u);
+    case PlyType::int32:
+      return static_cast<std::int32_t>(static_cast<std::uint32_t>(u));
+    case PlyType::uint32:
+      return static_cast<std::uint32_t>(u);
     case PlyType::float32: {
       const auto w = static_cast<std::uint32_t>(u);
       float f;
@@ -100,10 +131,14 @@ inline void ply_put(std::string& out, double v, PlyType t, bool big) {
   switch (t) {
     case PlyType::int8:
     case PlyType::int16:
-    case PlyType::int32: u = static_cast<std::uint64_t>(static_cast<long long>(v)); break;
+    case PlyType::int32:
+      u = static_cast<std::uint64_t>(static_cast<long long>(v));
+      break;
     case PlyType::uint8:
     case PlyType::uint16:
-    case PlyType::uint32: u = static_cast<std::uint64_t>(v); break;
+    case PlyType::uint32:
+      u = static_cast<std::uint64_t>(v);
+      break;
     case PlyType::float32: {
       const float f = static_cast<float>(v);
       std::uint32_t w;
@@ -111,7 +146,9 @@ inline void ply_put(std::string& out, double v, PlyType t, bool big) {
       u = w;
       break;
     }
-    case PlyType::float64: std::memcpy(&u, &v, 8); break;
+    case PlyType::float64:
+      std::memcpy(&u, &v, 8);
+      break;
   }
   const std::size_t n = ply_size(t);
   char b[8];
@@ -186,10 +223,14 @@ inline chibi::io::MeshFile parse_ply(std::string data, const std::string& name) 
     } else if (key == "format") {
       if (have_format) header_fail("a second 'format' line");
       const std::string_view enc = token(), ver = token();
-      if (enc == "ascii") lay.encoding = PlyEncoding::ascii;
-      else if (enc == "binary_little_endian") lay.encoding = PlyEncoding::binary_little_endian;
-      else if (enc == "binary_big_endian") lay.encoding = PlyEncoding::binary_big_endian;
-      else header_fail(cat("unknown format ", quote(enc), " (expected ascii, binary_little_endian or binary_big_endian)"));
+      if (enc == "ascii")
+        lay.encoding = PlyEncoding::ascii;
+      else if (enc == "binary_little_endian")
+        lay.encoding = PlyEncoding::binary_little_endian;
+      else if (enc == "binary_big_endian")
+        lay.encoding = PlyEncoding::binary_big_endian;
+      else
+        header_fail(cat("unknown format ", quote(enc), " (expected ascii, binary_little_endian or binary_big_endian)"));
       if (ver.empty()) header_fail("the format line has no version");
       lay.version = std::string(ver);
       have_format = true;
@@ -211,7 +252,8 @@ inline chibi::io::MeshFile parse_ply(std::string data, const std::string& name) 
         pr.is_list = true;
         const std::string_view ct = token();
         if (!ply_type_from_name(ct, pr.count_type)) header_fail(cat("unknown property type ", quote(ct)));
-        if (!ply_is_integer(pr.count_type)) header_fail(cat("the count type of a list must be an integer type, got ", quote(ct)));
+        if (!ply_is_integer(pr.count_type))
+          header_fail(cat("the count type of a list must be an integer type, got ", quote(ct)));
         pr.count_type_name = std::string(ct);
         t = token();
       }
@@ -277,8 +319,8 @@ inline chibi::io::MeshFile parse_ply(std::string data, const std::string& name) 
       budget -= el.count * rec;
     }
     if (nv > static_cast<std::size_t>(std::numeric_limits<int>::max()) ||
-        (lay.face_element >= 0 &&
-         lay.elements[static_cast<std::size_t>(lay.face_element)].count > static_cast<std::size_t>(std::numeric_limits<int>::max())))
+        (lay.face_element >= 0 && lay.elements[static_cast<std::size_t>(lay.face_element)].count >
+                                      static_cast<std::size_t>(std::numeric_limits<int>::max())))
       fail(ErrorCode::parse_error, fn, "too many vertices or faces for int indices (", name, ")");
   }
 
@@ -292,7 +334,7 @@ inline chibi::io::MeshFile parse_ply(std::string data, const std::string& name) 
     out.polygon_start.push_back(0);
   }
   const unsigned char* const ub = reinterpret_cast<const unsigned char*>(b);
-  std::size_t at = data_start;  // binary: byte offset; ascii: cursor
+  std::size_t at = data_start;      // binary: byte offset; ascii: cursor
   std::size_t aline = line_no + 1;  // ascii: current line
   const char* const de = b + n;
 
@@ -317,18 +359,17 @@ inline chibi::io::MeshFile parse_ply(std::string data, const std::string& name) 
     for (std::size_t r = 0; r < el.count; ++r) {
       for (std::size_t k = 0; k < np; ++k) {
         PlyProperty& p = el.properties[k];
-        auto where = [&]() {
-          return ascii ? cat(name, " line ", aline) : cat(name, " byte offset ", at);
-        };
+        auto where = [&]() { return ascii ? cat(name, " line ", aline) : cat(name, " byte offset ", at); };
         auto value_fail = [&](const std::string& what) {
-          fail(ErrorCode::parse_error, fn, "element '", el.name, "' record ", r, " property '", p.name, "': ", what, " (",
-               where(), ")");
+          fail(ErrorCode::parse_error, fn, "element '", el.name, "' record ", r, " property '", p.name, "': ", what,
+               " (", where(), ")");
         };
         // reads one value of type t
         auto read = [&](PlyType t) -> double {
           if (!ascii) {
             const std::size_t sz = ply_size(t);
-            if (n - at < sz) value_fail(cat("the file ends here (truncated: ", n - at, " bytes left, ", sz, " needed)"));
+            if (n - at < sz)
+              value_fail(cat("the file ends here (truncated: ", n - at, " bytes left, ", sz, " needed)"));
             const double v = ply_get(ub + at, t, big);
             at += sz;
             return v;
@@ -384,8 +425,8 @@ inline chibi::io::MeshFile parse_ply(std::string data, const std::string& name) 
         if (cnt_d < 0) value_fail(cat("negative list length ", cnt_d));
         const auto cnt = static_cast<std::size_t>(cnt_d);
         if (!ascii && cnt > (n - at) / ply_size(p.type))
-          value_fail(cat("a list of ", cnt, " ", ply_type_name(p.type), " needs ", cnt * ply_size(p.type), " bytes but only ",
-                         n - at, " are left (truncated)"));
+          value_fail(cat("a list of ", cnt, " ", ply_type_name(p.type), " needs ", cnt * ply_size(p.type),
+                         " bytes but only ", n - at, " are left (truncated)"));
         if (bind[k] == 7) {
           if (cnt < 3) value_fail(cat("face ", r, " has ", cnt, " vertices (at least 3 needed)"));
           for (std::size_t c = 0; c < cnt; ++c) {
@@ -393,7 +434,8 @@ inline chibi::io::MeshFile parse_ply(std::string data, const std::string& name) 
             const double v = read(p.type);
             if (v < 0 || v >= static_cast<double>(nv)) {
               at = start, aline = start_line;
-              value_fail(cat("face ", r, " corner ", c, " references vertex ", v, " but the file has ", nv, " vertices"));
+              value_fail(
+                  cat("face ", r, " corner ", c, " references vertex ", v, " but the file has ", nv, " vertices"));
             }
             out.corner_vertex.push_back(static_cast<int>(v));
           }
@@ -411,7 +453,8 @@ inline chibi::io::MeshFile parse_ply(std::string data, const std::string& name) 
   for (std::size_t i = at; i < n; ++i) {
     if (!is_space_or_nl(b[i]))
       fail(ErrorCode::parse_error, fn, n - at, " bytes of unexpected data after the last element (", name,
-           ascii ? cat(" line ", line_of_offset(data, i)) : cat(" byte offset ", i), "); do the header's counts match the data?");
+           ascii ? cat(" line ", line_of_offset(data, i)) : cat(" byte offset ", i),
+           "); do the header's counts match the data?");
   }
   if (out.polygon_start.size() <= 1) out.polygon_start.clear();
   triangulate(out.V, out.polygon_start, out.corner_vertex, out.F, out.polygon_of_triangle);
@@ -478,9 +521,10 @@ inline std::string ply_to_string(const chibi::io::MeshFile& m, const Geometry& g
       const bool ok = p.is_list ? p.list_start.size() == count[e] + 1 && p.list_start.back() == p.values.size()
                                 : p.values.size() == count[e];
       if (!ok)
-        fail(ErrorCode::invalid_argument, fn, "element '", el.name, "' has ", count[e], " records but property '", p.name,
-             "' holds values for ", p.is_list ? (p.list_start.empty() ? 0 : p.list_start.size() - 1) : p.values.size(),
-             " (", m.source, "); to write a different mesh, start from make_mesh_file(V, F)");
+        fail(ErrorCode::invalid_argument, fn, "element '", el.name, "' has ", count[e], " records but property '",
+             p.name, "' holds values for ",
+             p.is_list ? (p.list_start.empty() ? 0 : p.list_start.size() - 1) : p.values.size(), " (", m.source,
+             "); to write a different mesh, start from make_mesh_file(V, F)");
     }
   }
 
@@ -523,7 +567,8 @@ inline std::string ply_to_string(const chibi::io::MeshFile& m, const Geometry& g
 
   // data
   std::size_t est = 0;
-  for (std::size_t e = 0; e < lay.elements.size(); ++e) est += count[e] * lay.elements[e].properties.size() * (ascii ? 10 : 4);
+  for (std::size_t e = 0; e < lay.elements.size(); ++e)
+    est += count[e] * lay.elements[e].properties.size() * (ascii ? 10 : 4);
   o.reserve(o.size() + est + 3 * m.corner_vertex.size() * (ascii ? 8 : 4));
   auto put = [&](double v, PlyType t, const PlyElement& el, const PlyProperty& p) {
     if (ply_is_integer(t)) {
@@ -533,11 +578,15 @@ inline std::string ply_to_string(const chibi::io::MeshFile& m, const Geometry& g
       if (!(r >= static_cast<double>(lo) && r <= static_cast<double>(hi)))
         fail(ErrorCode::invalid_argument, fn, "element '", el.name, "' property '", p.name, "': value ", v,
              " does not fit in ", ply_type_name(t), " (", m.source, ")");
-      if (ascii) append_int(o, static_cast<long long>(r));
-      else ply_put(o, r, t, big);
+      if (ascii)
+        append_int(o, static_cast<long long>(r));
+      else
+        ply_put(o, r, t, big);
     } else if (ascii) {
-      if (t == PlyType::float32) append_real(o, static_cast<float>(v));
-      else append_real(o, v);
+      if (t == PlyType::float32)
+        append_real(o, static_cast<float>(v));
+      else
+        append_real(o, v);
     } else {
       ply_put(o, v, t, big);
     }

@@ -22,7 +22,8 @@ class Welder {
   }
   /// Adds a corner's position; returns its vertex. A position equal to its vertex's but for the
   /// sign of a zero is noted in `signed_zero` (corner, position).
-  int add(const double* p, std::size_t corner, std::vector<std::pair<std::size_t, std::array<double, 3>>>& signed_zero) {
+  int add(const double* p, std::size_t corner,
+          std::vector<std::pair<std::size_t, std::array<double, 3>>>& signed_zero) {
     const int v = add(p);
     const double* q = pos_.data() + 3 * static_cast<std::size_t>(v);
     if (!same_bits(p[0], q[0]) || !same_bits(p[1], q[1]) || !same_bits(p[2], q[2]))
@@ -131,10 +132,11 @@ inline chibi::io::MeshFile parse_stl(std::string data, const std::string& name) 
         for (int k = 0; k < 3; ++k) {
           p[k] = stl_f32(r + 12 + 12 * c + 4 * k);
           if (!std::isfinite(p[k]))
-            fail(ErrorCode::parse_error, fn, "triangle ", t, " vertex ", c, " has a non-finite coordinate (", p[k], ") (",
-                 name, " byte offset ", 84 + 50 * t + 12 + 12 * c + 4 * k, ")");
+            fail(ErrorCode::parse_error, fn, "triangle ", t, " vertex ", c, " has a non-finite coordinate (", p[k],
+                 ") (", name, " byte offset ", 84 + 50 * t + 12 + 12 * c + 4 * k, ")");
         }
-        tri[3 * t + static_cast<std::size_t>(c)] = weld.add(p, 3 * t + static_cast<std::size_t>(c), lay.signed_zero_corners);
+        tri[3 * t + static_cast<std::size_t>(c)] =
+            weld.add(p, 3 * t + static_cast<std::size_t>(c), lay.signed_zero_corners);
       }
       lay.attributes[t] = static_cast<std::uint16_t>(r[48] | (r[49] << 8));
     }
@@ -191,7 +193,8 @@ inline chibi::io::MeshFile parse_stl(std::string data, const std::string& name) 
         if (st != NumberStatus::ok)
           error(cat("triangle ", t, " ", what, ": expected a number, got ",
                     quote(std::string_view(tok, static_cast<std::size_t>(skip_token(tok, e) - tok)))));
-        if (finite && !std::isfinite(x[k])) error(cat("triangle ", t, " ", what, " has a non-finite coordinate (", x[k], ")"));
+        if (finite && !std::isfinite(x[k]))
+          error(cat("triangle ", t, " ", what, " has a non-finite coordinate (", x[k], ")"));
       }
     };
     for (;;) {
@@ -246,8 +249,9 @@ inline std::string stl_to_string(const chibi::io::MeshFile& m, const Geometry& g
   constexpr const char* fn = "write_stl";
   validate_for_write(m, g, fn);
   const auto& lay = m.stl;
-  const bool binary =
-      (encoding ? *encoding : lay.present() ? lay.encoding : chibi::io::StlEncoding::binary) == chibi::io::StlEncoding::binary;
+  const bool binary = (encoding        ? *encoding
+                       : lay.present() ? lay.encoding
+                                       : chibi::io::StlEncoding::binary) == chibi::io::StlEncoding::binary;
   const Eigen::Index nt = m.F.rows();
   const bool keep_normals = lay.present() && g.facet_normals.rows() == nt;
   auto normal = [&](Eigen::Index t, int k) -> double {
@@ -307,7 +311,8 @@ inline std::string stl_to_string(const chibi::io::MeshFile& m, const Geometry& g
   std::vector<chibi::io::StlSolid> solids;
   if (lay.present()) {  // keep the solids if they still cover the triangles
     std::size_t next = 0;
-    for (const auto& s : lay.solids) next = s.first_triangle == next ? next + s.triangle_count : static_cast<std::size_t>(-1);
+    for (const auto& s : lay.solids)
+      next = s.first_triangle == next ? next + s.triangle_count : static_cast<std::size_t>(-1);
     if (next == static_cast<std::size_t>(nt)) solids = lay.solids;
   }
   if (solids.empty()) {

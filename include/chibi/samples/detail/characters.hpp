@@ -76,8 +76,7 @@ Skeleton<Scalar> skeleton_from(Skeleton<double> s, const Layout& L, const char* 
 }
 
 /// Sampling, polygonization and remeshing of a solid with grid spacing h.
-inline MeshData<double> polygonize(chibi::detail::ImplicitSolid& solid, double h, double max_edge,
-                                   const char* fn) {
+inline MeshData<double> polygonize(chibi::detail::ImplicitSolid& solid, double h, double max_edge, const char* fn) {
   // at most ~12 million grid nodes (~100 MB of samples): coarser beyond that
   {
     solid.cap = 4 * h;
@@ -145,8 +144,7 @@ inline void topology(const MeshData<double>& m, long long& euler, int& component
 
 /// Shifts the mesh and joints so that the lowest vertex is at y = 0, checks the topology, casts.
 template <class Scalar>
-Sample<Scalar> finish(MeshData<double> mesh, Layout L, const Skeleton<double>& tmpl, const char* fn,
-                      const char* what) {
+Sample<Scalar> finish(MeshData<double> mesh, Layout L, const Skeleton<double>& tmpl, const char* fn, const char* what) {
   long long euler = 0;
   int comps = 0;
   topology(mesh, euler, comps);

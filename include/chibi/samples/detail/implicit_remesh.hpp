@@ -27,9 +27,9 @@ namespace chibi::detail {
 /// @brief A minimal half-edge mesh for closed manifold triangle meshes (explicit opposites).
 struct RemeshHalfEdges {
   std::vector<Eigen::Vector3d> pos;
-  std::vector<int> vout;  ///< an outgoing half-edge per vertex, -1 if deleted
+  std::vector<int> vout;                 ///< an outgoing half-edge per vertex, -1 if deleted
   std::vector<int> to, next, opp, face;  ///< per half-edge; face -1 when deleted
-  std::vector<int> fhe;   ///< a half-edge per face, -1 if deleted
+  std::vector<int> fhe;                  ///< a half-edge per face, -1 if deleted
 
   int from(int h) const { return to[static_cast<std::size_t>(opp[static_cast<std::size_t>(h)])]; }
   int nx(int h) const { return next[static_cast<std::size_t>(h)]; }
@@ -55,7 +55,8 @@ struct RemeshHalfEdges {
       for (int k = 0; k < 3; ++k) {
         const std::size_t h = 3 * f + static_cast<std::size_t>(k);
         const int a = m.F(static_cast<Eigen::Index>(f), k), b = m.F(static_cast<Eigen::Index>(f), (k + 1) % 3);
-        if (a < 0 || b < 0 || static_cast<std::size_t>(a) >= nv || static_cast<std::size_t>(b) >= nv || a == b) return false;
+        if (a < 0 || b < 0 || static_cast<std::size_t>(a) >= nv || static_cast<std::size_t>(b) >= nv || a == b)
+          return false;
         to[h] = b;
         next[h] = static_cast<int>(3 * f + static_cast<std::size_t>((k + 1) % 3));
         face[h] = static_cast<int>(f);
@@ -193,7 +194,10 @@ struct RemeshHalfEdges {
     if (mark_.size() < pos.size()) mark_.resize(pos.size(), 0);
     ++stamp_;
     int n0 = 0, n1 = 0, common = 0;
-    for_each_neighbour(v0, [&](int x) { mark_[static_cast<std::size_t>(x)] = stamp_; ++n0; });
+    for_each_neighbour(v0, [&](int x) {
+      mark_[static_cast<std::size_t>(x)] = stamp_;
+      ++n0;
+    });
     bool others = false;
     for_each_neighbour(v1, [&](int x) {
       ++n1;
@@ -311,12 +315,12 @@ struct RemeshHalfEdges {
 
 /// @brief Options of remesh_onto_implicit.
 struct ImplicitRemeshOptions {
-  double max_length = 1;    ///< target edge length on flat, thick parts
-  double min_length = 0.5;  ///< lower limit of the target length on thin parts
+  double max_length = 1;        ///< target edge length on flat, thick parts
+  double min_length = 0.5;      ///< lower limit of the target length on thin parts
   double feature_factor = 0.6;  ///< target length <= feature_factor * local feature radius
-  double flat_radius = 3;   ///< curvature radius from which on max_length is used (chord rule)
+  double flat_radius = 3;       ///< curvature radius from which on max_length is used (chord rule)
   int iterations = 6;
-  double relax = 0.5;       ///< tangential relaxation step (0..1)
+  double relax = 0.5;  ///< tangential relaxation step (0..1)
 };
 
 /// @brief Remeshes the closed manifold mesh m (roughly on the zero set of `solid`) into an
@@ -451,8 +455,10 @@ inline bool remesh_onto_implicit(const MeshData<double>& m, const ImplicitSolid&
             if (f != fa && f != fb) {
               const int x = M.tv(g), y = M.tv(M.nx(g));
               const V3 &px = M.pos[sz(x)], &py = M.pos[sz(y)];
-              if ((px - p).norm() > 4.0 / 3.0 * t) ok = false;
-              else ok = face_ok(p, px, py, n, nrm[sz(x)], nrm[sz(y)]);
+              if ((px - p).norm() > 4.0 / 3.0 * t)
+                ok = false;
+              else
+                ok = face_ok(p, px, py, n, nrm[sz(x)], nrm[sz(y)]);
             }
             if (!ok) break;
             g = M.rotate(g);
@@ -532,7 +538,8 @@ inline bool remesh_onto_implicit(const MeshData<double>& m, const ImplicitSolid&
       bool exists = false;
       M.for_each_neighbour(c, [&](int nb) { exists = exists || nb == d; });
       if (exists) continue;
-      if (!face_ok(pc, pa, pd, nrm[sz(c)], nrm[sz(a)], nrm[sz(d)]) || !face_ok(pd, pb, pc, nrm[sz(d)], nrm[sz(b)], nrm[sz(c)]))
+      if (!face_ok(pc, pa, pd, nrm[sz(c)], nrm[sz(a)], nrm[sz(d)]) ||
+          !face_ok(pd, pb, pc, nrm[sz(d)], nrm[sz(b)], nrm[sz(c)]))
         continue;
       M.flip(h);
     }

@@ -36,8 +36,8 @@ struct ImplicitPrimitive {
   Eigen::Vector3d center = Eigen::Vector3d::Zero();
   Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();
   Eigen::Vector3d radii = Eigen::Vector3d::Ones();
-  double blend = 0;     ///< k of the smooth union with everything before this primitive
-  double feature = 0;   ///< local feature radius (mesh density hint); round cones use ra..rb
+  double blend = 0;    ///< k of the smooth union with everything before this primitive
+  double feature = 0;  ///< local feature radius (mesh density hint); round cones use ra..rb
   // bounding capsule (segment ba-bb, radius br): a lower bound of the distance
   Eigen::Vector3d ba = Eigen::Vector3d::Zero(), bb = Eigen::Vector3d::Zero();
   double br = 0;
@@ -229,16 +229,18 @@ class ImplicitSolid {
     reach_bounds(lo, hi);
     bin_origin_ = lo;
     for (int k = 0; k < 3; ++k) bin_n_[k] = std::max(1, static_cast<int>(std::ceil((hi(k) - lo(k)) / size)));
-    const std::size_t nb = static_cast<std::size_t>(bin_n_[0]) * static_cast<std::size_t>(bin_n_[1]) *
-                           static_cast<std::size_t>(bin_n_[2]);
+    const std::size_t nb =
+        static_cast<std::size_t>(bin_n_[0]) * static_cast<std::size_t>(bin_n_[1]) * static_cast<std::size_t>(bin_n_[2]);
     bin_start_.assign(nb + 1, 0);
     bin_items_.clear();
     const double half_diag = 0.5 * std::sqrt(3.0) * size;
     for (int z = 0; z < bin_n_[2]; ++z)
       for (int y = 0; y < bin_n_[1]; ++y)
         for (int x = 0; x < bin_n_[0]; ++x) {
-          const std::size_t b = (static_cast<std::size_t>(z) * static_cast<std::size_t>(bin_n_[1]) + static_cast<std::size_t>(y)) *
-                                    static_cast<std::size_t>(bin_n_[0]) + static_cast<std::size_t>(x);
+          const std::size_t b =
+              (static_cast<std::size_t>(z) * static_cast<std::size_t>(bin_n_[1]) + static_cast<std::size_t>(y)) *
+                  static_cast<std::size_t>(bin_n_[0]) +
+              static_cast<std::size_t>(x);
           const Eigen::Vector3d c = lo + size * Eigen::Vector3d(x + 0.5, y + 0.5, z + 0.5);
           for (std::size_t i = 0; i < prims_.size(); ++i)
             if (lower_bound(i, c) - half_diag < cap + prims_[i].blend) bin_items_.push_back(static_cast<int>(i));
@@ -262,13 +264,18 @@ class ImplicitSolid {
       bool inside = true;
       for (int k = 0; k < 3; ++k) {
         const double u = (p(k) - bin_origin_(k)) / bin_size_;
-        if (!(u >= 0 && u < bin_n_[k])) { inside = false; break; }
+        if (!(u >= 0 && u < bin_n_[k])) {
+          inside = false;
+          break;
+        }
         c[k] = std::min(bin_n_[k] - 1, static_cast<int>(u));
       }
       // outside the bins every primitive is skipped: the value is the cap
       if (inside) {
-        const std::size_t b = (static_cast<std::size_t>(c[2]) * static_cast<std::size_t>(bin_n_[1]) + static_cast<std::size_t>(c[1])) *
-                                  static_cast<std::size_t>(bin_n_[0]) + static_cast<std::size_t>(c[0]);
+        const std::size_t b =
+            (static_cast<std::size_t>(c[2]) * static_cast<std::size_t>(bin_n_[1]) + static_cast<std::size_t>(c[1])) *
+                static_cast<std::size_t>(bin_n_[0]) +
+            static_cast<std::size_t>(c[0]);
         for (std::size_t k = bin_start_[b]; k < bin_start_[b + 1]; ++k) visit(static_cast<std::size_t>(bin_items_[k]));
       }
     } else {
@@ -360,7 +367,8 @@ class ImplicitSolid {
   /// @brief Samples the field on the grid origin + h (i, j, k), 0 <= i < n[0] ... (i fastest).
   /// Nodes that no primitive reaches get `cap`. Bit-identical to value() at every node.
   std::vector<double> sample(const Eigen::Vector3d& origin, double h, const int n[3]) const {
-    const std::size_t total = static_cast<std::size_t>(n[0]) * static_cast<std::size_t>(n[1]) * static_cast<std::size_t>(n[2]);
+    const std::size_t total =
+        static_cast<std::size_t>(n[0]) * static_cast<std::size_t>(n[1]) * static_cast<std::size_t>(n[2]);
     std::vector<double> acc(total, cap);
     for (std::size_t i = 0; i < prims_.size(); ++i) {
       const auto& q = prims_[i];
@@ -374,8 +382,10 @@ class ImplicitSolid {
       for (int z = i0[2]; z <= i1[2]; ++z)
         for (int y = i0[1]; y <= i1[1]; ++y)
           for (int x = i0[0]; x <= i1[0]; ++x) {
-            const std::size_t id = (static_cast<std::size_t>(z) * static_cast<std::size_t>(n[1]) + static_cast<std::size_t>(y)) *
-                                       static_cast<std::size_t>(n[0]) + static_cast<std::size_t>(x);
+            const std::size_t id =
+                (static_cast<std::size_t>(z) * static_cast<std::size_t>(n[1]) + static_cast<std::size_t>(y)) *
+                    static_cast<std::size_t>(n[0]) +
+                static_cast<std::size_t>(x);
             const Eigen::Vector3d p = node(origin, h, x, y, z);
             accumulate(i, p, acc[id]);
           }

@@ -56,7 +56,8 @@ inline MeshData<double> marching_tetrahedra(const std::vector<double>& values, c
       int lo[3] = {x, y, z}, hi[3] = {x, y, z};
       lo[k] = std::max(0, c[k] - 1);
       hi[k] = std::min(n[k] - 1, c[k] + 1);
-      g(k) = (values[node_id(hi[0], hi[1], hi[2])] - values[node_id(lo[0], lo[1], lo[2])]) / (h * std::max(1, hi[k] - lo[k]));
+      g(k) = (values[node_id(hi[0], hi[1], hi[2])] - values[node_id(lo[0], lo[1], lo[2])]) /
+             (h * std::max(1, hi[k] - lo[k]));
     }
     return g;
   };
@@ -139,8 +140,10 @@ inline MeshData<double> marching_tetrahedra(const std::vector<double>& values, c
           } else {
             int a[2], b[2], ka = 0, kb = 0;
             for (int t = 0; t < 4; ++t) {
-              if (in[t]) a[ka++] = t;
-              else b[kb++] = t;
+              if (in[t])
+                a[ka++] = t;
+              else
+                b[kb++] = t;
             }
             // quad (a0 b0) (a0 b1) (a1 b1) (a1 b0): a cycle; split along a diagonal
             emit(a[0], b[0], a[0], b[1], a[1], b[1]);
@@ -153,7 +156,8 @@ inline MeshData<double> marching_tetrahedra(const std::vector<double>& values, c
   out.V.resize(static_cast<Eigen::Index>(verts.size()), 3);
   for (std::size_t i = 0; i < verts.size(); ++i) out.V.row(static_cast<Eigen::Index>(i)) = verts[i].transpose();
   out.F.resize(static_cast<Eigen::Index>(tris.size() / 3), 3);
-  for (std::size_t i = 0; i < tris.size(); ++i) out.F(static_cast<Eigen::Index>(i / 3), static_cast<int>(i % 3)) = tris[i];
+  for (std::size_t i = 0; i < tris.size(); ++i)
+    out.F(static_cast<Eigen::Index>(i / 3), static_cast<int>(i % 3)) = tris[i];
   return out;
 }
 

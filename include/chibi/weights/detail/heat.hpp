@@ -29,7 +29,6 @@
 
 namespace chibi::detail {
 
-
 /// Distances of one vertex to every bone, and the extraction of bones in increasing distance.
 struct BoneDistances {
   std::vector<double> d2;
@@ -78,8 +77,7 @@ inline double nearest_bones(const Positions<double>& V, int i, const std::vector
 
 /// The core, in double precision, on validated input.
 inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const Triangles& F,
-                                             const std::vector<Vec3<double>>& A,
-                                             const std::vector<Vec3<double>>& B,
+                                             const std::vector<Vec3<double>>& A, const std::vector<Vec3<double>>& B,
                                              const HeatWeightsOptions<double>& opt) {
   using Clock = std::chrono::steady_clock;
   const auto t_begin = Clock::now();
@@ -164,7 +162,8 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
       ++nz;
       const auto b0 = bucket.begin() + start[static_cast<std::size_t>(j)];
       const auto b1 = bucket.begin() + start[static_cast<std::size_t>(j) + 1];
-      std::sort(b0, b1, [](const std::pair<int, double>& x, const std::pair<int, double>& y) { return x.first < y.first; });
+      std::sort(b0, b1,
+                [](const std::pair<int, double>& x, const std::pair<int, double>& y) { return x.first < y.first; });
       for (auto it = b0; it != b1; ++it) {
         if (inner[nz - 1] == it->first) {
           value[nz - 1] += it->second;
@@ -199,14 +198,18 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
   if (opt.visibility) tree.build(V, F);
   Eigen::VectorXd H = Eigen::VectorXd::Zero(n);
   Eigen::MatrixXd R = Eigen::MatrixXd::Zero(n, nb);  // p now, M H p later
-  geometry::parallel_chunks(n, (n + 127) / 128, [&](int, std::ptrdiff_t begin, std::ptrdiff_t end) {
-    BoneDistances work;
-    std::vector<int> ties;
-    for (int i = static_cast<int>(begin); i < end; ++i) {
-      const double d2 = nearest_bones(V, i, A, B, tree_ptr, opt.visibility_shrink, tol2, opt.search_farther, work, ties);
-      if (d2 >= 0) set_source(R, H, i, d2, ties);
-    }
-  }, 0, threads);
+  geometry::parallel_chunks(
+      n, (n + 127) / 128,
+      [&](int, std::ptrdiff_t begin, std::ptrdiff_t end) {
+        BoneDistances work;
+        std::vector<int> ties;
+        for (int i = static_cast<int>(begin); i < end; ++i) {
+          const double d2 =
+              nearest_bones(V, i, A, B, tree_ptr, opt.visibility_shrink, tol2, opt.search_farther, work, ties);
+          if (d2 >= 0) set_source(R, H, i, d2, ties);
+        }
+      },
+      0, threads);
   st.vertices_without_visible_bone = static_cast<int>((H.array() == 0).count());
   st.timings_ms["visibility"] = elapsed_ms(t0);
 
@@ -237,8 +240,8 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
     if (isolated > 0) {
       int first = 0;
       while (in_face[static_cast<std::size_t>(first)]) ++first;
-      out.warnings.push_back(cat(fn, ": ", isolated, " vertices (first ", first,
-                                 ") are in no triangle; each takes its nearest bone"));
+      out.warnings.push_back(
+          cat(fn, ": ", isolated, " vertices (first ", first, ") are in no triangle; each takes its nearest bone"));
     }
   }
   // A component that sees no bone would leave the system singular (and Eigen's simplicial
@@ -293,9 +296,12 @@ inline BoneWeights<double> heat_weights_core(const Positions<double>& V, const T
   {
     const int groups = std::min(threads, nb);
     const int per = (nb + groups - 1) / groups;
-    geometry::parallel_chunks(nb, (nb + per - 1) / per, [&](int, std::ptrdiff_t b0, std::ptrdiff_t b1) {
-      W.middleCols(b0, b1 - b0) = solver.solve(R.middleCols(b0, b1 - b0));
-    }, 0, threads);
+    geometry::parallel_chunks(
+        nb, (nb + per - 1) / per,
+        [&](int, std::ptrdiff_t b0, std::ptrdiff_t b1) {
+          W.middleCols(b0, b1 - b0) = solver.solve(R.middleCols(b0, b1 - b0));
+        },
+        0, threads);
   }
   if (!W.allFinite())
     fail(ErrorCode::solver_failure, fn, "solving the heat system for ", nb, " bones produced non-finite values");
