@@ -6,6 +6,7 @@
 #include "chibi/samples/detail/implicit_surface.hpp"
 #include "chibi/samples/detail/marching_tetrahedra.hpp"
 #include "chibi/error.hpp"
+#include "chibi/geometry/union_find.hpp"
 #include "chibi/mesh/traits.hpp"
 #include "chibi/skeleton/skeleton.hpp"
 #include "chibi/skeleton/templates.hpp"
@@ -123,22 +124,11 @@ inline MeshData<double> polygonize(chibi::detail::ImplicitSolid& solid, double h
 /// Euler characteristic and component count of a closed mesh (every edge in two faces).
 inline void topology(const MeshData<double>& m, long long& euler, int& components) {
   const std::size_t nv = m.vertex_count();
-  std::vector<int> parent(nv);
-  for (std::size_t i = 0; i < nv; ++i) parent[i] = static_cast<int>(i);
-  auto find = [&](int x) {
-    while (parent[static_cast<std::size_t>(x)] != x) {
-      parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
-      x = parent[static_cast<std::size_t>(x)];
-    }
-    return x;
-  };
+  geometry::UnionFind sets(nv);
   for (Eigen::Index f = 0; f < m.F.rows(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int a = find(m.F(f, k)), b = find(m.F(f, (k + 1) % 3));
-      if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
-    }
+    for (int k = 0; k < 3; ++k) sets.unite(m.F(f, k), m.F(f, (k + 1) % 3));
   components = 0;
-  for (std::size_t i = 0; i < nv; ++i) components += find(static_cast<int>(i)) == static_cast<int>(i) ? 1 : 0;
+  for (std::size_t i = 0; i < nv; ++i) components += sets.find(static_cast<int>(i)) == static_cast<int>(i) ? 1 : 0;
   euler = static_cast<long long>(nv) - static_cast<long long>(m.face_count()) / 2;  // V - E + F, E = 3F/2
 }
 
