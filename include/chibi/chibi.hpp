@@ -16,6 +16,7 @@
 #include "chibi/mesh/topology.hpp"
 #include "chibi/mesh/check.hpp"
 #include "chibi/mesh/laplacian.hpp"
+#include "chibi/mesh/subdivide.hpp"
 #include "chibi/io/file.hpp"
 #include "chibi/io/number.hpp"
 #include "chibi/io/io.hpp"

@@ -1716,6 +1716,55 @@ std::vector<std::vector<int>> uniform_adjacency(const Eigen::MatrixBase<DerivedF
 
 }  // namespace chibi
 // end chibi/mesh/laplacian.hpp
+// begin chibi/mesh/subdivide.hpp
+/// @file mesh/subdivide.hpp
+/// @brief Midpoint subdivision: every triangle into four through its edge midpoints (shared by
+/// neighbouring triangles). The surface does not move, so a mesh and its subdivision are the same
+/// shape at four times the face count: chibi's resolution checks (chibi-bench --scaling, the
+/// quality harness) compare the two. The first #V vertices of the result are the input's.
+
+
+#include <algorithm>
+#include <unordered_map>
+#include <vector>
+
+namespace chibi {
+
+/// @brief One level of midpoint subdivision (see the file comment).
+/// @pre the triangles' indices are in range (as to_mesh_data checks)
+template <class Scalar>
+MeshData<Scalar> subdivide_midpoint(const MeshData<Scalar>& m) {
+  const Eigen::Index n = m.V.rows();
+  std::unordered_map<long long, int> mid;
+  mid.reserve(static_cast<std::size_t>(m.F.rows()) * 2);
+  std::vector<Eigen::Matrix<Scalar, 1, 3>> extra;
+  auto get = [&](int a, int b) {
+    const long long key = static_cast<long long>(std::min(a, b)) * n + std::max(a, b);
+    const auto it = mid.find(key);
+    if (it != mid.end()) return it->second;
+    extra.push_back(Scalar(0.5) * (m.V.row(a) + m.V.row(b)));
+    const int id = static_cast<int>(n + static_cast<Eigen::Index>(extra.size()) - 1);
+    mid.emplace(key, id);
+    return id;
+  };
+  MeshData<Scalar> out;
+  out.F.resize(m.F.rows() * 4, 3);
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    const int a = m.F(f, 0), b = m.F(f, 1), c = m.F(f, 2);
+    const int ab = get(a, b), bc = get(b, c), ca = get(c, a);
+    out.F.row(4 * f) << a, ab, ca;
+    out.F.row(4 * f + 1) << ab, b, bc;
+    out.F.row(4 * f + 2) << ca, bc, c;
+    out.F.row(4 * f + 3) << ab, bc, ca;
+  }
+  out.V.resize(n + static_cast<Eigen::Index>(extra.size()), 3);
+  out.V.topRows(n) = m.V;
+  for (std::size_t k = 0; k < extra.size(); ++k) out.V.row(n + static_cast<Eigen::Index>(k)) = extra[k];
+  return out;
+}
+
+}  // namespace chibi
+// end chibi/mesh/subdivide.hpp
 // begin chibi/io/file.hpp
 /// @file io/file.hpp
 /// @brief chibi's one whole-file reader and its one atomic file writer, used by the mesh and
@@ -9014,6 +9063,7 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -9099,6 +9149,20 @@ EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, TemplateKind kind, 
     const Eigen::Vector3d p = mesh.V.row(i).template cast<double>().transpose();
     if (!p.allFinite()) fail(ErrorCode::invalid_mesh, fn, "vertex ", i, " has a non-finite coordinate");
     V[static_cast<std::size_t>(i)] = R * p;
+  }
+  // a flat (or degenerate) mesh encloses no volume: nothing to voxelize, no inside for the joints
+  {
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+    for (const auto& p : V) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    const Eigen::Vector3d ext = hi - lo;
+    if (!(ext.maxCoeff() > 0) || !(ext.minCoeff() > 1e-3 * ext.maxCoeff()))
+      fail(ErrorCode::embedding_failed, "embed", "the mesh is flat or degenerate (bounding box ", ext.x(), " by ",
+           ext.y(), " by ", ext.z(),
+           "): it encloses no volume, so no skeleton can be placed inside it; give one with --skeleton (chibify) or "
+           "build the Stylizer with your own skeleton");
   }
   std::vector<std::array<int, 3>> F(static_cast<std::size_t>(mesh.F.rows()));
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)

@@ -673,3 +673,41 @@ TEST_CASE("embed: the elephant's skeleton agrees with its reference skeleton (el
     CHECK(dist_to_reference(j.position) < 0.1 * H);
   }
 }
+
+TEST_CASE("a flat or degenerate mesh is refused with advice, never a crash") {
+  chibi::MeshData<double> m;
+  SUBCASE("one triangle") {
+    m.V.resize(3, 3);
+    m.V << 0, 0, 0, 1, 0, 0, 0, 1, 0;
+    m.F.resize(1, 3);
+    m.F << 0, 1, 2;
+  }
+  SUBCASE("a flat grid in z = 0") {
+    const int k = 6;
+    m.V.resize(k * k, 3);
+    for (int i = 0; i < k; ++i)
+      for (int j = 0; j < k; ++j) m.V.row(i * k + j) << i, j, 0;
+    m.F.resize(2 * (k - 1) * (k - 1), 3);
+    int f = 0;
+    for (int i = 0; i + 1 < k; ++i)
+      for (int j = 0; j + 1 < k; ++j) {
+        m.F.row(f++) << i * k + j, (i + 1) * k + j, i * k + j + 1;
+        m.F.row(f++) << (i + 1) * k + j, (i + 1) * k + j + 1, i * k + j + 1;
+      }
+  }
+  SUBCASE("all vertices equal") {
+    m.V = Eigen::MatrixXd::Ones(4, 3);
+    m.F.resize(2, 3);
+    m.F << 0, 1, 2, 0, 2, 3;
+  }
+  for (auto kind : {chibi::TemplateKind::automatic, chibi::TemplateKind::human, chibi::TemplateKind::quadruped}) {
+    try {
+      chibi::embed(m, kind);
+      FAIL("a flat mesh was embedded");
+    } catch (const chibi::Error& e) {
+      CHECK(e.code() == chibi::ErrorCode::embedding_failed);
+      CHECK(std::string(e.what()).find("flat") != std::string::npos);
+      CHECK(std::string(e.what()).find("--skeleton") != std::string::npos);
+    }
+  }
+}

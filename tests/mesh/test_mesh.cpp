@@ -4,6 +4,8 @@
 #include <chibi/mesh/check.hpp>
 #include <chibi/mesh/eigen.hpp>
 #include <chibi/mesh/soup.hpp>
+#include <chibi/mesh/subdivide.hpp>
+#include <Eigen/Geometry>
 #ifdef CHIBI_HAVE_GLM
 #include <chibi/mesh/glm.hpp>
 #endif
@@ -234,4 +236,27 @@ TEST_CASE("topology: adjacency and components") {
   CHECK(c == 3);  // two triangles and an isolated vertex
   CHECK(comp[0] == comp[2]);
   CHECK(comp[0] != comp[3]);
+}
+
+TEST_CASE("midpoint subdivision: four faces per face, the input's vertices first, the surface unchanged") {
+  chibi::MeshData<double> m;
+  m.V.resize(4, 3);
+  m.V << 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1;
+  m.F.resize(4, 3);
+  m.F << 0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3;
+  const auto s = chibi::subdivide_midpoint(m);
+  CHECK(s.F.rows() == 16);
+  CHECK(s.V.rows() == 4 + 6);  // one new vertex per edge
+  CHECK((s.V.topRows(4) - m.V).cwiseAbs().maxCoeff() == 0.0);
+  // every new vertex is the midpoint of an edge of the input, and the area is kept
+  auto area = [](const chibi::MeshData<double>& x) {
+    double a = 0;
+    for (Eigen::Index f = 0; f < x.F.rows(); ++f)
+      a += 0.5 * (x.V.row(x.F(f, 1)) - x.V.row(x.F(f, 0))).cross(x.V.row(x.F(f, 2)) - x.V.row(x.F(f, 0))).norm();
+    return a;
+  };
+  CHECK(area(s) == doctest::Approx(area(m)));
+  const auto r = chibi::check(s);
+  CHECK(r.boundary_edges == 0);
+  CHECK(r.non_manifold_edges == 0);
 }

@@ -37,6 +37,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -122,6 +123,20 @@ EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, TemplateKind kind, 
     const Eigen::Vector3d p = mesh.V.row(i).template cast<double>().transpose();
     if (!p.allFinite()) fail(ErrorCode::invalid_mesh, fn, "vertex ", i, " has a non-finite coordinate");
     V[static_cast<std::size_t>(i)] = R * p;
+  }
+  // a flat (or degenerate) mesh encloses no volume: nothing to voxelize, no inside for the joints
+  {
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+    for (const auto& p : V) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    const Eigen::Vector3d ext = hi - lo;
+    if (!(ext.maxCoeff() > 0) || !(ext.minCoeff() > 1e-3 * ext.maxCoeff()))
+      fail(ErrorCode::embedding_failed, "embed", "the mesh is flat or degenerate (bounding box ", ext.x(), " by ",
+           ext.y(), " by ", ext.z(),
+           "): it encloses no volume, so no skeleton can be placed inside it; give one with --skeleton (chibify) or "
+           "build the Stylizer with your own skeleton");
   }
   std::vector<std::array<int, 3>> F(static_cast<std::size_t>(mesh.F.rows()));
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
