@@ -1,0 +1,351 @@
+// chibi-quality: the quality harness. Runs every character of ../shared/data/meshes (with the
+// hand-made head ground truth of heads.json) and both built-in samples at rho_H 2, 2.5 and 3.5 and
+// measures the OUTPUT MESH, not the skeleton:
+//   head    the head region's size (RMS distance of its vertices from their centroid), output / input
+//   ratio   the mesh head ratio: extent along up / the head region's extent along up (bipeds);
+//           extent along the front axis / the head region's extent along it (quadrupeds)
+//   flip    the fraction of faces whose normal turned around
+//   str3    the fraction of edges stretched more than 3x
+//   loose   pieces (connected components but the largest) whose gap to the rest grew by more
+//           than 2% of the height, or doubled
+//   res     the same character subdivided once (midpoint), same skeleton: mean / max distance of
+//           the original vertices, in % of the height (at rho_H 2.5)
+// It prints a table (and --json FILE writes it) and --sheet FILE writes one contact sheet PNG of
+// every character, before and after (rho_H 2.5), front and side.
+#include <chibi/chibi.hpp>
+#include <chibi/render/preview.hpp>
+#include <chibi/samples/samples.hpp>
+
+#include "common/png.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+using chibi::MeshData;
+using chibi::Positions;
+using Vec3 = Eigen::Vector3d;
+
+namespace {
+
+struct HeadTruth {
+  Vec3 plane_p, plane_n;
+  std::optional<Vec3> sphere_c;
+  double sphere_r = 0;
+  Vec3 up{0, 1, 0}, front{0, 0, 1};
+  bool quadruped = false;
+};
+
+struct Character {
+  std::string name;
+  MeshData<double> mesh;
+  HeadTruth head;
+  std::optional<chibi::Skeleton<double>> skeleton;  // the samples' own; else embedded
+};
+
+struct Measure {
+  double head = 0, ratio = 0, flip = 0, stretch3 = 0;
+  int loose = 0, pieces = 0;
+};
+
+Vec3 axis_of(const std::string& s) {
+  const auto a = chibi::parse_axis(s);
+  if (!a) chibi::fail(chibi::ErrorCode::parse_error, "chibi-quality", "heads.json: bad axis '", s, "'");
+  return chibi::axis_vector<double>(*a);
+}
+
+std::vector<char> head_region(const Positions<double>& V, const HeadTruth& h) {
+  std::vector<char> in(static_cast<std::size_t>(V.rows()), 0);
+  for (Eigen::Index i = 0; i < V.rows(); ++i) {
+    const Vec3 v = V.row(i).transpose();
+    bool inside = (v - h.plane_p).dot(h.plane_n) > 0;
+    if (inside && h.sphere_c) inside = (v - *h.sphere_c).norm() < h.sphere_r;
+    in[static_cast<std::size_t>(i)] = inside ? 1 : 0;
+  }
+  return in;
+}
+
+double extent(const Positions<double>& V, const Vec3& axis, const std::vector<char>* only = nullptr) {
+  double lo = 1e300, hi = -1e300;
+  for (Eigen::Index i = 0; i < V.rows(); ++i) {
+    if (only && !(*only)[static_cast<std::size_t>(i)]) continue;
+    const double t = V.row(i).dot(axis.transpose());
+    lo = std::min(lo, t);
+    hi = std::max(hi, t);
+  }
+  return hi > lo ? hi - lo : 0.0;
+}
+
+double rms_size(const Positions<double>& V, const std::vector<char>& only) {
+  Vec3 c = Vec3::Zero();
+  int k = 0;
+  for (Eigen::Index i = 0; i < V.rows(); ++i)
+    if (only[static_cast<std::size_t>(i)]) {
+      c += V.row(i).transpose();
+      ++k;
+    }
+  if (k == 0) return 0;
+  c /= k;
+  double s = 0;
+  for (Eigen::Index i = 0; i < V.rows(); ++i)
+    if (only[static_cast<std::size_t>(i)]) s += (V.row(i).transpose() - c).squaredNorm();
+  return std::sqrt(s / k);
+}
+
+double mesh_head_ratio(const Positions<double>& V, const std::vector<char>& head, const HeadTruth& h) {
+  const Vec3 axis = h.quadruped ? h.front : h.up;
+  const double hh = extent(V, axis, &head);
+  return hh > 0 ? extent(V, axis) / hh : 0;
+}
+
+// the smallest distance from the vertices of piece c to those of the other pieces (subsampled)
+double gap(const Positions<double>& V, const std::vector<int>& comp, int c) {
+  std::vector<Eigen::Index> mine, other;
+  for (Eigen::Index i = 0; i < V.rows(); ++i) (comp[static_cast<std::size_t>(i)] == c ? mine : other).push_back(i);
+  const std::size_t step_o = std::max<std::size_t>(1, other.size() / 4000),
+                    step_m = std::max<std::size_t>(1, mine.size() / 500);
+  double best = 1e300;
+  for (std::size_t a = 0; a < mine.size(); a += step_m)
+    for (std::size_t b = 0; b < other.size(); b += step_o)
+      best = std::min(best, (V.row(mine[a]) - V.row(other[b])).squaredNorm());
+  return std::sqrt(best);
+}
+
+Measure measure(const MeshData<double>& in, const Positions<double>& out, const HeadTruth& h) {
+  Measure m;
+  const auto head = head_region(in.V, h);
+  const double size_in = rms_size(in.V, head);
+  m.head = size_in > 0 ? rms_size(out, head) / size_in : 0;
+  m.ratio = mesh_head_ratio(out, head, h);
+  int flipped = 0, faces = 0, edges = 0, long_edges = 0;
+  for (Eigen::Index f = 0; f < in.F.rows(); ++f) {
+    const int a = in.F(f, 0), b = in.F(f, 1), c = in.F(f, 2);
+    const Vec3 n0 = (in.V.row(b) - in.V.row(a)).cross(in.V.row(c) - in.V.row(a)).transpose();
+    const Vec3 n1 = (out.row(b) - out.row(a)).cross(out.row(c) - out.row(a)).transpose();
+    if (n0.norm() > 0) {
+      ++faces;
+      if (n0.dot(n1) < 0) ++flipped;
+    }
+    for (int k = 0; k < 3; ++k) {
+      const int p = in.F(f, k), q = in.F(f, (k + 1) % 3);
+      const double l0 = (in.V.row(p) - in.V.row(q)).norm(), l1 = (out.row(p) - out.row(q)).norm();
+      ++edges;
+      if (l0 > 0 && l1 > 3 * l0) ++long_edges;
+    }
+  }
+  m.flip = faces ? double(flipped) / faces : 0;
+  m.stretch3 = edges ? double(long_edges) / edges : 0;
+  int count = 0;
+  const auto comp = chibi::connected_components(in.F, in.vertex_count(), &count);
+  std::vector<int> size(static_cast<std::size_t>(count), 0);
+  for (int c : comp) ++size[static_cast<std::size_t>(c)];
+  const int largest = static_cast<int>(std::max_element(size.begin(), size.end()) - size.begin());
+  const double height_out = extent(out, h.up);
+  for (int c = 0; c < count; ++c) {
+    if (c == largest || size[static_cast<std::size_t>(c)] < 3) continue;
+    ++m.pieces;
+    const double g0 = gap(in.V, comp, c), g1 = gap(out, comp, c);
+    if (g1 > g0 + 0.02 * height_out && g1 > 2 * g0) ++m.loose;
+  }
+  return m;
+}
+
+std::vector<Character> load_characters(const fs::path& dir, const std::vector<std::string>& only) {
+  std::vector<Character> cs;
+  auto wanted = [&](const std::string& n) {
+    return only.empty() || std::find(only.begin(), only.end(), n) != only.end();
+  };
+  const fs::path truth = dir / "heads.json";
+  if (fs::exists(truth)) {
+    const auto js = nlohmann::json::parse(chibi::io::read_file(truth, "chibi-quality"));
+    for (const auto& [name, e] : js.items()) {
+      if (name[0] == '_' || !wanted(name)) continue;
+      Character c;
+      c.name = name;
+      const auto file = chibi::io::read_mesh(dir / e.at("file").get<std::string>());
+      c.mesh.V = file.V;
+      c.mesh.F = file.F;
+      auto vec = [](const nlohmann::json& a) {
+        return Vec3(a.at(0).get<double>(), a.at(1).get<double>(), a.at(2).get<double>());
+      };
+      c.head.plane_p = vec(e.at("plane").at("p"));
+      c.head.plane_n = vec(e.at("plane").at("n"));
+      if (!e.at("sphere").is_null()) {
+        c.head.sphere_c = vec(e.at("sphere").at("c"));
+        c.head.sphere_r = e.at("sphere").at("r").get<double>();
+      }
+      c.head.up = axis_of(e.at("up").get<std::string>());
+      c.head.front = axis_of(e.at("front").get<std::string>());
+      c.head.quadruped = e.at("template").get<std::string>() == "quadruped";
+      cs.push_back(std::move(c));
+    }
+  } else {
+    std::fprintf(stderr, "chibi-quality: %s not found; only the built-in samples are measured\n",
+                 truth.string().c_str());
+  }
+  for (const bool quad : {false, true}) {
+    const std::string name = quad ? "sample-quadruped" : "sample-human";
+    if (!wanted(name)) continue;
+    const auto s = quad ? chibi::samples::quadruped<double>() : chibi::samples::human<double>();
+    Character c;
+    c.name = name;
+    c.mesh = s.mesh;
+    c.skeleton = s.skeleton;
+    // head ground truth from the sample's own layout: the plane through the neck joint, across the neck bone
+    const auto& j = s.skeleton.joints;
+    const int head = s.skeleton.find("head"), neck = s.skeleton.find("neck");
+    c.head.plane_p = j[static_cast<std::size_t>(neck)].position;
+    c.head.plane_n =
+        (j[static_cast<std::size_t>(head)].position - j[static_cast<std::size_t>(neck)].position).normalized();
+    c.head.quadruped = quad;
+    cs.push_back(std::move(c));
+  }
+  return cs;
+}
+
+std::string format(double x, int digits = 2) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, x);
+  return buf;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+  fs::path dir = CHIBI_QUALITY_MESHES, sheet, json_out;
+  std::vector<std::string> only;
+  bool resolution = true;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) chibi::fail(chibi::ErrorCode::invalid_argument, "chibi-quality", a, " needs a value");
+      return argv[++i];
+    };
+    if (a == "--meshes")
+      dir = next();
+    else if (a == "--sheet")
+      sheet = next();
+    else if (a == "--json")
+      json_out = next();
+    else if (a == "--only")
+      only.push_back(next());
+    else if (a == "--no-resolution")
+      resolution = false;
+    else if (a == "--help") {
+      std::printf(
+          "usage: chibi-quality [--meshes DIR] [--only NAME]... [--sheet OUT.png] [--json OUT.json] "
+          "[--no-resolution]\n");
+      return 0;
+    } else
+      chibi::fail(chibi::ErrorCode::invalid_argument, "chibi-quality", "unknown argument '", a, "' (see --help)");
+  }
+  const std::vector<double> ratios = {2.0, 2.5, 3.5};
+  auto cs = load_characters(dir, only);
+  nlohmann::json report = nlohmann::json::array();
+  std::vector<chibi::render::Image> rows;
+  std::printf("%-17s %5s %5s | %-22s | %-22s | %-22s | %6s | %11s\n", "character", "in", "rhoIn",
+              "rho_H 2: head ratio flip", "rho_H 2.5: head ratio flip", "rho_H 3.5: head ratio flip", "loose",
+              "res mean/max");
+  for (auto& c : cs) {
+    nlohmann::json row;
+    row["character"] = c.name;
+    try {
+      chibi::Skeleton<double> skel;
+      if (c.skeleton)
+        skel = *c.skeleton;
+      else {
+        chibi::EmbedOptions<double> eo;
+        const Vec3 u = c.head.up;
+        for (int k = 0; k < 3; ++k)
+          if (std::abs(u(k)) > 0.5) eo.up = static_cast<chibi::Axis>(2 * k + (u(k) < 0 ? 1 : 0));
+        skel = chibi::embed(c.mesh, c.head.quadruped ? chibi::TemplateKind::quadruped : chibi::TemplateKind::human, eo)
+                   .skeleton;
+      }
+      chibi::Stylizer<double> st(c.mesh, skel);
+      const auto head = head_region(c.mesh.V, c.head);
+      const double rho_in = mesh_head_ratio(c.mesh.V, head, c.head);
+      row["vertices"] = c.mesh.vertex_count();
+      row["input_ratio"] = rho_in;
+      std::string cells[3];
+      Positions<double> at25;
+      Measure m25;
+      for (std::size_t k = 0; k < ratios.size(); ++k) {
+        chibi::StylizeParams<double> p;
+        p.proportions.head_ratio = ratios[k];
+        const auto r = st.run(p);
+        const Measure m = measure(c.mesh, r.V, c.head);
+        if (ratios[k] == 2.5) {
+          at25 = r.V;
+          m25 = m;
+        }
+        cells[k] = format(m.head) + " " + format(m.ratio) + " " + format(100 * m.flip, 1) + "%";
+        row["runs"].push_back({{"head_ratio", ratios[k]},
+                               {"head_size", m.head},
+                               {"mesh_ratio", m.ratio},
+                               {"flipped", m.flip},
+                               {"stretched3", m.stretch3},
+                               {"loose", m.loose},
+                               {"pieces", m.pieces}});
+      }
+      std::string res = "-";
+      if (resolution) {
+        const auto fine = chibi::subdivide_midpoint(c.mesh);
+        chibi::Stylizer<double> sf(fine, skel);
+        chibi::StylizeParams<double> p;
+        p.proportions.head_ratio = 2.5;
+        const auto rf = sf.run(p);
+        const double h = extent(at25, c.head.up);
+        double mean = 0, mx = 0;
+        for (Eigen::Index i = 0; i < c.mesh.V.rows(); ++i) {
+          const double d = (rf.V.row(i) - at25.row(i)).norm() / h;
+          mean += d;
+          mx = std::max(mx, d);
+        }
+        mean /= double(c.mesh.V.rows());
+        row["resolution_mean"] = mean;
+        row["resolution_max"] = mx;
+        res = format(100 * mean, 2) + "/" + format(100 * mx, 1) + "%";
+      }
+      std::printf("%-17s %5zu %5.2f | %-22s | %-22s | %-22s | %2d of %-2d | %11s\n", c.name.c_str(),
+                  c.mesh.vertex_count(), rho_in, cells[0].c_str(), cells[1].c_str(), cells[2].c_str(), m25.loose,
+                  m25.pieces, res.c_str());
+      if (!sheet.empty()) {
+        chibi::render::PreviewOptions po;
+        po.width = 1024;
+        po.height = 256;
+        po.up = c.head.up;
+        po.front = c.head.front;
+        MeshData<double> after{at25, c.mesh.F};
+        rows.push_back(
+            chibi::render::preview({chibi::render::preview_item(c.mesh), chibi::render::preview_item(after)}, po));
+      }
+    } catch (const chibi::Error& e) {
+      row["error"] = e.what();
+      std::printf("%-17s %5zu failed: %s\n", c.name.c_str(), c.mesh.vertex_count(), e.what());
+    }
+    report.push_back(row);
+  }
+  if (!json_out.empty()) chibi::io::write_file_atomic(json_out, report.dump(1) + "\n", "chibi-quality");
+  if (!sheet.empty() && !rows.empty()) {
+    chibi::render::Image all(1024, 256 * static_cast<int>(rows.size()));
+    for (std::size_t r = 0; r < rows.size(); ++r)
+      for (int y = 0; y < rows[r].height && y < 256; ++y)
+        std::copy_n(rows[r].rgb.begin() + 3 * y * rows[r].width, 3 * std::min(1024, rows[r].width),
+                    all.rgb.begin() + 3 * (static_cast<int>(r) * 256 + y) * 1024);
+    chibi::render::write_png(sheet, all);
+    std::printf("wrote %s\n", sheet.string().c_str());
+  }
+  return 0;
+} catch (const std::exception& e) {
+  std::fprintf(stderr, "chibi-quality: %s\n", e.what());
+  return 2;
+}
