@@ -1,14 +1,20 @@
 // chibi-bench: runs every stage several times on the test characters and the built-in samples
 // and prints a table of medians (and minima) in milliseconds.
 //
-//   chibi-bench [--runs N] [--mesh FILE] [--json FILE] [--scaling] [--no-samples]
+//   chibi-bench [--runs N] [--mesh FILE] [--json FILE] [--scaling] [--no-samples] [--threads N]
 //
 // Each mesh is measured in a child process (fork), so its peak resident memory is its own.
 #include <chibi/chibi.hpp>
+#include <chibi/embed/embed.hpp>
+#include <chibi/error.hpp>
+#include <chibi/geometry/parallel.hpp>
+#include <chibi/io/file.hpp>
 #include <chibi/io/io.hpp>
+#include <chibi/io/number.hpp>
 #include <chibi/render/preview.hpp>
 #include <chibi/samples/samples.hpp>
-#include <chibi/embed/embed.hpp>
+
+#include "common/json.hpp"
 
 #include <sys/resource.h>
 #include <sys/utsname.h>
@@ -21,12 +27,11 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <functional>
 #include <iostream>
 #include <map>
-#include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace fs = std::filesystem;
@@ -38,8 +43,16 @@ namespace {
 // (armadillo 25,273 vertices in 16.287 s).
 constexpr double kPaperMsPerVertex = 16287.0 / 25273.0;
 
-const std::vector<std::string> kStages = {"load", "embed", "weights", "assemble", "solve", "write", "total",
-                                          "resolve_head_ratio", "resolve_shoulder_head_ratio", "render"};
+const std::vector<std::string> kStages = {"load",
+                                          "embed",
+                                          "weights",
+                                          "assemble",
+                                          "solve",
+                                          "write",
+                                          "total",
+                                          "resolve_head_ratio",
+                                          "resolve_shoulder_head_ratio",
+                                          "render"};
 
 struct Stat {
   double median = 0, min = 0;
@@ -60,8 +73,8 @@ double time_ms(const std::function<void()>& f) {
 
 struct Input {
   std::string name;
-  fs::path path;                 // empty for samples
-  std::string sample;            // "human" / "quadruped" for samples
+  fs::path path;       // empty for samples
+  std::string sample;  // "human" / "quadruped" for samples
 };
 
 struct Result {
@@ -72,7 +85,9 @@ struct Result {
   std::string error;
 };
 
-std::string file_extension(const Input& in) { return in.path.empty() ? std::string(".obj") : in.path.extension().string(); }
+std::string file_extension(const Input& in) {
+  return in.path.empty() ? std::string(".obj") : in.path.extension().string();
+}
 
 // Runs the measurements of one mesh (in the child process).
 Result measure(const Input& in, int runs) {
@@ -106,7 +121,8 @@ Result measure(const Input& in, int runs) {
     p.proportions.head_ratio = 2.5;
     auto res = st->run(p);
     t_assemble.push_back(res.report.timings_ms["assemble"] + res.report.timings_ms["factorize"]);
-    t_solve.push_back(res.report.timings_ms["skin"] + res.report.timings_ms["targets"] + res.report.timings_ms["solve"]);
+    t_solve.push_back(res.report.timings_ms["skin"] + res.report.timings_ms["targets"] +
+                      res.report.timings_ms["solve"]);
     // a slider: the result is passed back in, so its storage is re-used (Stylizer::run(p, out))
     p.proportions.head_ratio = 3.0;
     t_rh.push_back(time_ms([&] { st->run(p, res); }));
@@ -141,35 +157,71 @@ Result measure(const Input& in, int runs) {
   return r;
 }
 
-// Serializes a Result through a pipe from the child.
+// Serializes a Result through a pipe from the child: "vertices N", "peak_rss_mb X",
+// "stage NAME MEDIAN MIN" lines, then "error" and the error text to the end.
 std::string encode(const Result& r) {
-  std::ostringstream os;
-  os.precision(17);
-  os << r.vertices << ' ' << r.peak_rss_mb << ' ' << (r.error.empty() ? "-" : "E") << '\n';
-  for (const auto& s : kStages) os << s << ' ' << r.stages.at(s).median << ' ' << r.stages.at(s).min << '\n';
-  os << r.error;
-  return os.str();
+  std::string s = "vertices ";
+  chibi::io::append_number(s, r.vertices);
+  s += "\npeak_rss_mb ";
+  chibi::io::append_number(s, r.peak_rss_mb);
+  s += '\n';
+  for (const auto& [name, st] : r.stages) {
+    s += "stage " + name + ' ';
+    chibi::io::append_number(s, st.median);
+    s += ' ';
+    chibi::io::append_number(s, st.min);
+    s += '\n';
+  }
+  if (!r.error.empty()) s += "error\n" + r.error;
+  return s;
+}
+
+// The words of one line of the encoded text.
+std::vector<std::string_view> words(std::string_view line) {
+  std::vector<std::string_view> w;
+  for (std::size_t b = 0; b <= line.size();) {
+    const std::size_t e = std::min(line.find(' ', b), line.size());
+    w.push_back(line.substr(b, e - b));
+    b = e + 1;
+  }
+  return w;
+}
+
+// Reads one line of the encoded text into r; false if it is not one encode() writes.
+bool decode_line(std::string_view line, Result& r) {
+  const auto w = words(line);
+  long long n = 0;
+  Stat st;
+  if (w.size() == 2 && w[0] == "vertices" && chibi::io::parse_integer(w[1], n)) {
+    r.vertices = static_cast<long>(n);
+    return true;
+  }
+  if (w.size() == 2 && w[0] == "peak_rss_mb") return chibi::io::parse_number(w[1], r.peak_rss_mb);
+  if (w.size() != 4 || w[0] != "stage" || !chibi::io::parse_number(w[2], st.median) ||
+      !chibi::io::parse_number(w[3], st.min))
+    return false;
+  r.stages[std::string(w[1])] = st;
+  return true;
 }
 
 Result decode(const std::string& name, const std::string& text) {
   Result r;
   r.name = name;
-  std::istringstream is(text);
-  std::string flag;
-  is >> r.vertices >> r.peak_rss_mb >> flag;
-  if (flag == "E") {
-    std::string line;
-    std::getline(is, line);
-    for (std::size_t k = 0; k < kStages.size(); ++k) std::getline(is, line);
-    std::getline(is, r.error, '\0');
-    return r;
+  for (std::size_t pos = 0; pos < text.size();) {
+    const std::size_t end = std::min(text.find('\n', pos), text.size());
+    const std::string_view line(text.data() + pos, end - pos);
+    pos = end + 1;
+    if (line == "error") {
+      r.error = pos < text.size() ? text.substr(pos) : std::string("unknown error");
+      return r;
+    }
+    if (!decode_line(line, r)) {
+      r.error = "the measuring process sent '" + std::string(line) + "'";
+      return r;
+    }
   }
-  for (std::size_t k = 0; k < kStages.size(); ++k) {
-    std::string s;
-    Stat st;
-    is >> s >> st.median >> st.min;
-    r.stages[s] = st;
-  }
+  if (r.stages.size() != kStages.size())
+    r.error = "the measuring process sent " + std::to_string(r.stages.size()) + " stages";
   return r;
 }
 
@@ -222,13 +274,15 @@ Result measure_isolated(const Input& in, int runs) {
 
 std::string machine() {
   std::string cpu = "unknown CPU";
-  std::ifstream ci("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(ci, line))
-    if (line.rfind("model name", 0) == 0) {
-      cpu = line.substr(line.find(':') + 2);
-      break;
-    }
+  try {
+    const std::string info = chibi::io::read_file("/proc/cpuinfo", "chibi-bench");
+    const auto at = info.find("model name");
+    const auto colon = info.find(':', at);
+    if (at != std::string::npos && colon != std::string::npos)
+      cpu = info.substr(colon + 2, info.find('\n', colon) - colon - 2);
+  } catch (const chibi::Error&) {
+    // not Linux: the CPU stays unknown
+  }
   const long cores = ::sysconf(_SC_NPROCESSORS_ONLN);
   utsname u{};
   ::uname(&u);
@@ -251,36 +305,33 @@ void print_table(const std::vector<Result>& results) {
       std::printf(" %15s", cell);
     }
     std::printf(" %9.4f %9.3f %8.1f %8.1f %8.1f\n", r.stages.at("total").median / double(r.vertices), kPaperMsPerVertex,
-                r.stages.at("resolve_head_ratio").median, r.stages.at("resolve_shoulder_head_ratio").median, r.stages.at("render").median);
+                r.stages.at("resolve_head_ratio").median, r.stages.at("resolve_shoulder_head_ratio").median,
+                r.stages.at("render").median);
   }
-  std::printf("cells: median (min) in ms over the runs; total = load + embed + weights + assemble + solve + write;\n"
-              "paper: Table 1 of Shen et al. 2012, optimization only, their i7 3.5 GHz with TAUCS (armadillo, 25,273 vertices);\n"
-              "re-rhoH / re-dBH: a whole run(p, result) after changing only rho_H / delta_BH (kept matrix, warm start, result storage re-used).\n");
+  std::printf(
+      "cells: median (min) in ms over the runs; total = load + embed + weights + assemble + solve + write;\n"
+      "paper: Table 1 of Shen et al. 2012, optimization only, their i7 3.5 GHz with TAUCS (armadillo, 25,273 "
+      "vertices);\n"
+      "re-rhoH / re-dBH: a whole run(p, result) after changing only rho_H / delta_BH (kept matrix, warm start, result "
+      "storage re-used).\n");
 }
 
-void write_json(const fs::path& path, const std::vector<Result>& results) {
-  std::ostringstream js;
-  js.precision(6);
-  js << "{\"machine\": \"" << machine() << "\", \"meshes\": [";
-  bool first = true;
+void write_json(const fs::path& path, const std::vector<Result>& results, int runs) {
+  examples::JsonWriter js(2);  // one line per mesh
+  js.begin_object().field("machine", machine()).field("threads", chibi::thread_count()).field("runs", runs);
+  js.key("meshes").begin_array();
   for (const auto& r : results) {
-    js << (first ? "\n" : ",\n") << "  {\"name\": \"" << r.name << "\", \"vertices\": " << r.vertices << ", \"peak_rss_mb\": " << r.peak_rss_mb;
+    js.begin_object().field("name", r.name).field("vertices", r.vertices).field("peak_rss_mb", r.peak_rss_mb);
     if (!r.error.empty()) {
-      std::string e = r.error;
-      std::replace(e.begin(), e.end(), '"', '\'');
-      js << ", \"error\": \"" << e << "\"}";
+      js.field("error", r.error);
     } else {
-      js << ", \"stages_ms\": {";
-      bool f2 = true;
-      for (const auto& s : kStages) {
-        js << (f2 ? "" : ", ") << "\"" << s << "\": " << r.stages.at(s).median;
-        f2 = false;
-      }
-      js << "}}";
+      js.key("stages_ms").begin_object();
+      for (const auto& s : kStages) js.field(s, r.stages.at(s).median);
+      js.end_object();
     }
-    first = false;
+    js.end_object();
   }
-  js << "\n]}\n";
+  js.end_array().end_object();
   chibi::io::write_file_atomic(path, js.str(), "chibi-bench");
 }
 
@@ -345,8 +396,8 @@ void scaling(const fs::path& armadillo, int runs) {
     ta.push_back(stat(a).median);
     ts.push_back(stat(s).median);
     tr.push_back(stat(r).median);
-    std::printf("%10ld %10.1f %10.1f %10.1f %12.1f %12.1f\n", long(m.V.rows()), tw.back(), ta.back(), ts.back(), tr.back(),
-                double(ru.ru_maxrss) / 1024.0);
+    std::printf("%10ld %10.1f %10.1f %10.1f %12.1f %12.1f\n", long(m.V.rows()), tw.back(), ta.back(), ts.back(),
+                tr.back(), double(ru.ru_maxrss) / 1024.0);
     std::fflush(stdout);
   }
   auto expo = [&](const std::vector<double>& t) {
@@ -355,67 +406,129 @@ void scaling(const fs::path& armadillo, int runs) {
     const double n = double(ns.size());
     for (std::size_t k = 0; k < ns.size(); ++k) {
       const double x = std::log(ns[k]), y = std::log(std::max(t[k], 1e-6));
-      sx += x; sy += y; sxx += x * x; sxy += x * y;
+      sx += x;
+      sy += y;
+      sxx += x * x;
+      sxy += x * y;
     }
     return (n * sxy - sx * sy) / (n * sxx - sx * sx);
   };
-  std::printf("fitted exponent t ~ n^k: weights %.2f, assemble %.2f, solve %.2f, re-solve %.2f\n", expo(tw), expo(ta), expo(ts), expo(tr));
+  std::printf("fitted exponent t ~ n^k: weights %.2f, assemble %.2f, solve %.2f, re-solve %.2f\n", expo(tw), expo(ta),
+              expo(ts), expo(tr));
+}
+
+const char* kUsage =
+    "usage: chibi-bench [--runs N] [--mesh FILE] [--json FILE] [--scaling] [--no-samples] [--threads N]\n"
+    "  --runs N       runs per stage, N >= 1 (default 5); medians and minima are reported\n"
+    "  --mesh FILE    measure only this mesh (default: the built-in samples and every mesh in\n"
+    "                 " CHIBI_BENCH_MESHES
+    ")\n"
+    "  --json FILE    also write the medians as JSON\n"
+    "  --scaling      also measure the growth with the mesh size (the armadillo, subdivided)\n"
+    "  --no-samples   leave out the built-in samples\n"
+    "  --threads N    threads of chibi's parallel loops, N >= 0 (default 0: the hardware's)\n"
+    "  -h, --help     this text\n";
+
+[[noreturn]] void usage_error(const std::string& msg) {
+  chibi::fail(chibi::ErrorCode::invalid_argument, "chibi-bench", msg, " (see chibi-bench --help)");
+}
+
+int to_count(const std::string& flag, const std::string& v, long long lo) {
+  long long n = 0;
+  if (!chibi::io::parse_integer(v, n) || n < lo || n > 100000)
+    usage_error(flag + " expects a whole number from " + std::to_string(lo) + " to 100000, got '" + v + "'");
+  return static_cast<int>(n);
+}
+
+struct Options {
+  int runs = 5, threads = 0;
+  std::string only, json;
+  bool scaling = false, samples = true, help = false;
+};
+
+Options parse_args(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) usage_error(a + " needs a value");
+      return argv[++i];
+    };
+    if (a == "--runs")
+      o.runs = to_count(a, next(), 1);
+    else if (a == "--threads")
+      o.threads = to_count(a, next(), 0);
+    else if (a == "--mesh")
+      o.only = next();
+    else if (a == "--json")
+      o.json = next();
+    else if (a == "--scaling")
+      o.scaling = true;
+    else if (a == "--no-samples")
+      o.samples = false;
+    else if (a == "--help" || a == "-h")
+      o.help = true;
+    else
+      usage_error("unknown option '" + a + "'");
+  }
+  const fs::path folder = fs::path(o.json).parent_path();
+  std::error_code ec;
+  if (!folder.empty() && !fs::is_directory(folder, ec))  // found before the measurements, not after
+    usage_error("--json: the folder '" + folder.string() + "' of '" + o.json + "' does not exist");
+  return o;
+}
+
+// The built-in samples (unless --no-samples) and the meshes of CHIBI_BENCH_MESHES, smallest first; or --mesh.
+std::vector<Input> inputs(const Options& o, const fs::path& dir) {
+  std::vector<Input> in;
+  if (!o.only.empty()) return {Input{fs::path(o.only).filename().string(), o.only, ""}};
+  if (o.samples) {
+    in.push_back({"sample human", {}, "human"});
+    in.push_back({"sample quadruped", {}, "quadruped"});
+  }
+  if (!fs::exists(dir)) {
+    std::printf("(%s not found: only the built-in samples are measured)\n", dir.string().c_str());
+    return in;
+  }
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const auto ext = e.path().extension().string();
+    if (ext == ".obj" || ext == ".off" || ext == ".ply" || ext == ".stl") files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end(),
+            [](const fs::path& a, const fs::path& b) { return fs::file_size(a) < fs::file_size(b); });
+  for (const auto& f : files) in.push_back({f.filename().string(), f, ""});
+  return in;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  int runs = 5;
-  std::string only, json;
-  bool do_scaling = false, samples = true;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc) { std::cerr << "chibi-bench: " << a << " needs a value\n"; std::exit(2); }
-      return argv[++i];
-    };
-    if (a == "--runs") runs = std::max(1, std::atoi(next().c_str()));
-    else if (a == "--mesh") only = next();
-    else if (a == "--json") json = next();
-    else if (a == "--scaling") do_scaling = true;
-    else if (a == "--no-samples") samples = false;
-    else if (a == "--help" || a == "-h") {
-      std::cout << "usage: chibi-bench [--runs N] [--mesh FILE] [--json FILE] [--scaling] [--no-samples]\n";
+  try {
+    const Options o = parse_args(argc, argv);
+    if (o.help) {
+      std::cout << kUsage;
       return 0;
-    } else {
-      std::cerr << "chibi-bench: unknown option '" << a << "'\n";
-      return 2;
     }
-  }
-  std::vector<Input> inputs;
-  const fs::path dir = CHIBI_BENCH_MESHES;
-  if (!only.empty()) {
-    inputs.push_back({fs::path(only).filename().string(), only, ""});
-  } else {
-    if (samples) {
-      inputs.push_back({"sample human", {}, "human"});
-      inputs.push_back({"sample quadruped", {}, "quadruped"});
+    chibi::set_thread_count(o.threads);
+    const fs::path dir = CHIBI_BENCH_MESHES;
+    const std::vector<Input> meshes = inputs(o, dir);
+    std::printf("chibi-bench on %s, %d runs per stage, %d threads\n\n", machine().c_str(), o.runs,
+                chibi::thread_count());
+    std::vector<Result> results;
+    for (const auto& in : meshes) {
+      std::fprintf(stderr, "chibi-bench: %s...\n", in.name.c_str());
+      results.push_back(measure_isolated(in, o.runs));
     }
-    if (fs::exists(dir)) {
-      std::vector<fs::path> files;
-      for (const auto& e : fs::directory_iterator(dir)) {
-        const auto ext = e.path().extension().string();
-        if (ext == ".obj" || ext == ".off" || ext == ".ply" || ext == ".stl") files.push_back(e.path());
-      }
-      std::sort(files.begin(), files.end(), [](const fs::path& a, const fs::path& b) { return fs::file_size(a) < fs::file_size(b); });
-      for (const auto& f : files) inputs.push_back({f.filename().string(), f, ""});
-    } else {
-      std::printf("(%s not found: only the built-in samples are measured)\n", dir.string().c_str());
-    }
+    print_table(results);
+    if (!o.json.empty()) write_json(o.json, results, o.runs);
+    if (o.scaling) scaling(dir / "armadillo.obj", std::min(o.runs, 3));
+    return 0;
+  } catch (const std::exception& e) {
+    std::string msg = e.what();
+    if (msg.rfind("chibi::chibi-bench", 0) == 0) msg.erase(0, 7);  // its own errors, thrown with chibi::fail
+    if (msg.rfind("chibi-bench", 0) != 0) msg = "chibi-bench: " + msg;
+    std::cerr << msg << "\n";
+    return 2;
   }
-  std::printf("chibi-bench on %s, %d runs per stage\n\n", machine().c_str(), runs);
-  std::vector<Result> results;
-  for (const auto& in : inputs) {
-    std::fprintf(stderr, "chibi-bench: %s...\n", in.name.c_str());
-    results.push_back(measure_isolated(in, runs));
-  }
-  print_table(results);
-  if (!json.empty()) write_json(json, results);
-  if (do_scaling) scaling(dir / "armadillo.obj", std::min(runs, 3));
-  return 0;
 }

@@ -2,180 +2,346 @@
 //
 //   chibify INPUT -o OUTPUT [options]        (chibify --help lists them)
 //
-// Errors: one line on stderr, exit code 2, no output written, the input never touched.
-// Every output file is written atomically (temporary file beside it, then rename).
+// One table, kFlags, drives both the argument parsing and the --help text.
+// Errors: one line on stderr, exit code 2, no output written, the input never touched: the
+// options are checked, the input read, the result computed and every output file encoded in
+// memory before the first file is written. Every file is written atomically (a temporary file
+// beside it, then rename); the JSON report is written last.
 #include <chibi/chibi.hpp>
+#include <chibi/embed/embed.hpp>
+#include <chibi/error.hpp>
+#include <chibi/geometry/axis.hpp>
+#include <chibi/geometry/parallel.hpp>
+#include <chibi/io/file.hpp>
 #include <chibi/io/io.hpp>
+#include <chibi/io/number.hpp>
 #include <chibi/render/preview.hpp>
 #include <chibi/samples/samples.hpp>
-#include <chibi/embed/embed.hpp>
+#include <chibi/timings.hpp>
 
+#include "common/json.hpp"
 #include "common/png.hpp"
 
 #include <unistd.h>
 
+#include <array>
 #include <chrono>
-#include <cstdio>
 #include <filesystem>
-#include <fstream>
+#include <initializer_list>
 #include <iostream>
-#include <map>
 #include <optional>
-#include <sstream>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 namespace fs = std::filesystem;
+using clock_type = std::chrono::steady_clock;
 
 namespace {
 
-const char* kUsage = R"(usage: chibify INPUT -o OUTPUT [options]
-       chibify --sample human|quadruped -o OUTPUT [options]
-
-Turns a character mesh (OBJ, OFF, PLY, STL) into its super-deformed version. OUTPUT gets the
-format of its extension; UVs, normals, groups and materials are kept.
-
-Skeleton (default: embedded automatically):
-  --skeleton FILE            skeleton file: chibi format, or .tgf (mapped onto --template)
-  --template T               human | quadruped | auto (default: auto for embedding, human for .tgf)
-  --up x|y|z                 the character's up axis (default y)
-  --front AXIS               the way the character faces: +x, -x, +y, -y, +z or -z (default: detected)
-  --hint NAME=X,Y,Z          fix a template joint (e.g. head, wrist_l) at a position; repeatable
-  --save-skeleton FILE       write the skeleton used (before deformation), chibi format
-  --save-deformed-skeleton FILE  write the deformed skeleton, chibi format
-Proportions (Sec. 3 of Shen et al. 2012):
-  --head-ratio R             rho_H: height / head length, usually 1.5-5 (default 2.5)
-  --body-leg-ratio R         rho_BF: body / leg length, usually 0.5-1.5 (default: keep)
-  --shoulder-head-ratio R    delta_BH: shoulder width / head length, usually 0.3-1 (default: keep)
-  --head-radius R            radius of the head sphere r_H (default: fitted)
-Emphasis and detail:
-  --stretch FILE:S           stretch the vertices listed in FILE along their bones by S (Eq. 10)
-  --enlarge FILE:SE          enlarge the vertices listed in FILE across their bones by SE (Eq. 12)
-                             (FILE: vertex indices, 0-based, one per line; both repeatable)
-  --importance FILE          one value per vertex line: smoothing importance rho_v (Eq. 9)
-  --weights wp,wfH,wfL,ws,wa energy weights of Eq. 13 (default 1,0.3,0.2,10,1)
-  --solver direct|iterative  linear solver (default iterative)
-Output:
-  -o, --output FILE          the SD mesh (required; must not be the input)
-  --sample human|quadruped   use a built-in character instead of INPUT
-  --report FILE.json         timings, proportions and warnings as JSON
-  --preview FILE.png         input and result side by side, front and side views
-  --preview-skeleton         draw the skeletons in the preview
-  --preview-weights BONE     colour the input by the weight of BONE (a joint name, e.g. elbow_l)
-  --preview-size WxH         size of the preview picture (default 1024x512)
-  --save-input FILE          also write the input mesh as read (e.g. the built-in sample)
-  --quiet                    no progress or warnings on stderr
-  --verbose                  progress on stderr even when it is not a terminal
-  --help                     this text
-)";
+using Weights = decltype(chibi::StylizeParams<double>::weights);
 
 struct Options {
-  std::string input, output, skeleton, save_skeleton, save_deformed, report, sample, preview, preview_weights, save_input;
-  int preview_w = 1024, preview_h = 512;
-  std::string templ, up = "y", solver = "iterative";
-  std::optional<double> head_ratio, body_leg, shoulder_head, head_radius;
-  std::vector<std::pair<std::string, double>> stretch, enlarge;
-  std::string front;
+  std::string input, output, skeleton, save_skeleton, save_deformed, report, preview, preview_weights, save_input;
+  std::string sample;                        // "", "human" or "quadruped"
+  std::optional<chibi::TemplateKind> templ;  // TemplateKind::automatic for "auto"
+  chibi::Axis up = chibi::Axis::pos_y;
+  std::optional<chibi::Axis> front;
   std::vector<std::pair<std::string, Eigen::Vector3d>> hints;
-  std::string importance, weights;
+  std::optional<double> head_ratio, body_leg, shoulder_head, head_radius;
+  std::vector<std::pair<std::string, double>> stretch, enlarge;  // vertex list file, factor
+  std::string importance;
+  std::optional<Weights> weights;
+  chibi::SolverKind solver = chibi::SolverKind::iterative;
+  int preview_w = 1024, preview_h = 512;
+  int threads = 0;
   bool quiet = false, verbose = false, preview_skeleton = false, help = false;
 };
 
+// ---- values ----------------------------------------------------------------------------------
+
 [[noreturn]] void usage_error(const std::string& msg) {
-  throw chibi::Error(chibi::ErrorCode::invalid_argument, "chibify: " + msg + " (see chibify --help)");
+  chibi::fail(chibi::ErrorCode::invalid_argument, "chibify", msg, " (see chibify --help)");
 }
 
-double parse_double(const std::string& flag, const std::string& s) {
-  double v = 0;
-  std::size_t used = 0;
-  try {
-    v = std::stod(s, &used);
-  } catch (...) {
-    used = 0;
+std::string_view trim(std::string_view s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string_view::npos) return {};
+  return s.substr(b, s.find_last_not_of(" \t\r") - b + 1);
+}
+
+std::vector<std::string_view> split(std::string_view s, char sep) {
+  std::vector<std::string_view> parts;
+  for (std::size_t b = 0;;) {
+    const auto e = s.find(sep, b);
+    parts.push_back(trim(s.substr(b, e == std::string_view::npos ? std::string_view::npos : e - b)));
+    if (e == std::string_view::npos) return parts;
+    b = e + 1;
   }
-  if (used == 0 || used != s.size() || !std::isfinite(v)) usage_error(flag + " expects a number, got '" + s + "'");
+}
+
+double to_number(const std::string& flag, std::string_view text) {
+  double v = 0;
+  if (!chibi::io::parse_number(text, v)) usage_error(flag + " expects a number, got '" + std::string(text) + "'");
   return v;
+}
+
+// `count` comma-separated numbers, or the usage error `what`.
+std::vector<double> to_numbers(const std::string& flag, std::string_view text, std::size_t count,
+                               const std::string& what) {
+  std::vector<double> v;
+  for (const auto part : split(text, ',')) v.push_back(to_number(flag, part));
+  if (v.size() != count) usage_error(flag + " expects " + what + ", got '" + std::string(text) + "'");
+  return v;
+}
+
+std::pair<std::string, double> file_factor(const std::string& flag, const std::string& v) {
+  const auto c = v.rfind(':');
+  if (c == std::string::npos || c == 0 || c + 1 == v.size())
+    usage_error(flag + " expects FILE:FACTOR, got '" + v + "'");
+  return {v.substr(0, c), to_number(flag, std::string_view(v).substr(c + 1))};
+}
+
+chibi::Axis to_axis(const std::string& flag, const std::string& v, bool signed_axes) {
+  const auto a = chibi::parse_axis(v);
+  if (signed_axes && a) return *a;
+  if (!signed_axes && a && chibi::to_string(*a)[0] == '+') return *a;
+  usage_error(flag + (signed_axes ? " expects +x, -x, +y, -y, +z or -z" : " expects x, y or z") + ", got '" + v + "'");
+}
+
+// ---- the flags: parsing and --help -----------------------------------------------------------
+
+using Setter = void (*)(Options&, const std::string& flag, const std::string& value);
+
+struct Flag {
+  const char* group;       // the heading --help lists it under
+  const char* short_name;  // "-o", or nullptr
+  const char* name;        // "--output"
+  const char* value;       // the placeholder of its value ("FILE"), nullptr for a switch
+  const char* help;        // its lines in --help ('\n' between lines)
+  Setter set;
+};
+
+constexpr const char* kSkeleton = "Skeleton (default: embedded automatically):";
+constexpr const char* kProportions = "Proportions (Sec. 3 of Shen et al. 2012):";
+constexpr const char* kEmphasis = "Emphasis and detail:";
+constexpr const char* kOutput = "Output:";
+
+const Flag kFlags[] = {
+    {kSkeleton, nullptr, "--skeleton", "FILE", "skeleton file: chibi format, or .tgf (mapped onto --template)",
+     [](Options& o, const std::string&, const std::string& v) { o.skeleton = v; }},
+    {kSkeleton, nullptr, "--template", "T", "human | quadruped | auto (default: auto for embedding, human for .tgf)",
+     [](Options& o, const std::string& f, const std::string& v) {
+       if (v == "human")
+         o.templ = chibi::TemplateKind::human;
+       else if (v == "quadruped")
+         o.templ = chibi::TemplateKind::quadruped;
+       else if (v == "auto")
+         o.templ = chibi::TemplateKind::automatic;
+       else
+         usage_error(f + " expects human, quadruped or auto, got '" + v + "'");
+     }},
+    {kSkeleton, nullptr, "--up", "x|y|z", "the character's up axis (default y)",
+     [](Options& o, const std::string& f, const std::string& v) { o.up = to_axis(f, v, false); }},
+    {kSkeleton, nullptr, "--front", "AXIS", "the way the character faces: +x, -x, +y, -y, +z or -z (default: detected)",
+     [](Options& o, const std::string& f, const std::string& v) { o.front = to_axis(f, v, true); }},
+    {kSkeleton, nullptr, "--hint", "NAME=X,Y,Z", "fix a template joint (e.g. head, wrist_l) at a position; repeatable",
+     [](Options& o, const std::string& f, const std::string& v) {
+       const auto eq = v.find('=');
+       if (eq == std::string::npos || eq == 0) usage_error(f + " expects NAME=X,Y,Z, got '" + v + "'");
+       const auto c = to_numbers(f, std::string_view(v).substr(eq + 1), 3, "NAME=X,Y,Z");
+       o.hints.emplace_back(v.substr(0, eq), Eigen::Vector3d(c[0], c[1], c[2]));
+     }},
+    {kSkeleton, nullptr, "--save-skeleton", "FILE", "write the skeleton used (before deformation), chibi format",
+     [](Options& o, const std::string&, const std::string& v) { o.save_skeleton = v; }},
+    {kSkeleton, nullptr, "--save-deformed-skeleton", "FILE", "write the deformed skeleton, chibi format",
+     [](Options& o, const std::string&, const std::string& v) { o.save_deformed = v; }},
+    {kProportions, nullptr, "--head-ratio", "R", "rho_H: height / head length, usually 1.5-5 (default 2.5)",
+     [](Options& o, const std::string& f, const std::string& v) { o.head_ratio = to_number(f, v); }},
+    {kProportions, nullptr, "--body-leg-ratio", "R", "rho_BF: body / leg length, usually 0.5-1.5 (default: keep)",
+     [](Options& o, const std::string& f, const std::string& v) { o.body_leg = to_number(f, v); }},
+    {kProportions, nullptr, "--shoulder-head-ratio", "R",
+     "delta_BH: shoulder width / head length, usually 0.3-1 (default: keep)",
+     [](Options& o, const std::string& f, const std::string& v) { o.shoulder_head = to_number(f, v); }},
+    {kProportions, nullptr, "--head-radius", "R", "radius of the head sphere r_H (default: fitted)",
+     [](Options& o, const std::string& f, const std::string& v) { o.head_radius = to_number(f, v); }},
+    {kEmphasis, nullptr, "--stretch", "FILE:S", "stretch the vertices listed in FILE along their bones by S (Eq. 10)",
+     [](Options& o, const std::string& f, const std::string& v) { o.stretch.push_back(file_factor(f, v)); }},
+    {kEmphasis, nullptr, "--enlarge", "FILE:SE",
+     "enlarge the vertices listed in FILE across their bones by SE (Eq. 12)\n"
+     "(FILE: vertex indices, 0-based, one per line; both repeatable)",
+     [](Options& o, const std::string& f, const std::string& v) { o.enlarge.push_back(file_factor(f, v)); }},
+    {kEmphasis, nullptr, "--importance", "FILE", "one value per vertex line: smoothing importance rho_v (Eq. 9)",
+     [](Options& o, const std::string&, const std::string& v) { o.importance = v; }},
+    {kEmphasis, nullptr, "--weights", "wp,wfH,wfL,ws,wa", "energy weights of Eq. 13 (default 1,0.3,0.2,10,1)",
+     [](Options& o, const std::string& f, const std::string& v) {
+       const auto w = to_numbers(f, v, 5, "5 comma-separated numbers wp,wfH,wfL,ws,wa");
+       o.weights = Weights{};
+       o.weights->position = w[0];
+       o.weights->head_sphere = w[1];
+       o.weights->limb = w[2];
+       o.weights->smoothing = w[3];
+       o.weights->emphasis = w[4];
+     }},
+    {kEmphasis, nullptr, "--solver", "direct|iterative", "linear solver (default iterative)",
+     [](Options& o, const std::string& f, const std::string& v) {
+       if (v == "direct")
+         o.solver = chibi::SolverKind::direct;
+       else if (v == "iterative")
+         o.solver = chibi::SolverKind::iterative;
+       else
+         usage_error(f + " expects direct or iterative, got '" + v + "'");
+     }},
+    {kOutput, "-o", "--output", "FILE", "the SD mesh (required; must not be the input)",
+     [](Options& o, const std::string&, const std::string& v) { o.output = v; }},
+    {kOutput, nullptr, "--sample", "human|quadruped", "use a built-in character instead of INPUT",
+     [](Options& o, const std::string& f, const std::string& v) {
+       if (v != "human" && v != "quadruped") usage_error(f + " expects human or quadruped, got '" + v + "'");
+       o.sample = v;
+     }},
+    {kOutput, nullptr, "--report", "FILE.json", "timings, proportions and warnings as JSON",
+     [](Options& o, const std::string&, const std::string& v) { o.report = v; }},
+    {kOutput, nullptr, "--preview", "FILE.png", "input and result side by side, front and side views",
+     [](Options& o, const std::string&, const std::string& v) { o.preview = v; }},
+    {kOutput, nullptr, "--preview-skeleton", nullptr, "draw the skeletons in the preview",
+     [](Options& o, const std::string&, const std::string&) { o.preview_skeleton = true; }},
+    {kOutput, nullptr, "--preview-weights", "BONE",
+     "colour the input by the weight of BONE (a joint name, e.g. elbow_l)",
+     [](Options& o, const std::string&, const std::string& v) { o.preview_weights = v; }},
+    {kOutput, nullptr, "--preview-size", "WxH", "size of the preview picture (default 1024x512)",
+     [](Options& o, const std::string& f, const std::string& v) {
+       const auto x = v.find('x');
+       long long w = 0, h = 0;
+       if (x == std::string::npos || !chibi::io::parse_integer(std::string_view(v).substr(0, x), w) ||
+           !chibi::io::parse_integer(std::string_view(v).substr(x + 1), h) || w < 64 || h < 64 || w > 8192 || h > 8192)
+         usage_error(f + " expects WxH between 64 and 8192, got '" + v + "'");
+       o.preview_w = static_cast<int>(w);
+       o.preview_h = static_cast<int>(h);
+     }},
+    {kOutput, nullptr, "--save-input", "FILE", "also write the input mesh as read (e.g. the built-in sample)",
+     [](Options& o, const std::string&, const std::string& v) { o.save_input = v; }},
+    {kOutput, nullptr, "--threads", "N", "threads of the parallel loops (default 0: the hardware's)",
+     [](Options& o, const std::string& f, const std::string& v) {
+       long long n = -1;
+       if (!chibi::io::parse_integer(v, n) || n < 0 || n > 4096)
+         usage_error(f + " expects a whole number of threads from 0 (the hardware's) to 4096, got '" + v + "'");
+       o.threads = static_cast<int>(n);
+     }},
+    {kOutput, "-q", "--quiet", nullptr, "no progress or warnings on stderr",
+     [](Options& o, const std::string&, const std::string&) { o.quiet = true; }},
+    {kOutput, "-v", "--verbose", nullptr, "progress on stderr even when it is not a terminal",
+     [](Options& o, const std::string&, const std::string&) { o.verbose = true; }},
+    {kOutput, "-h", "--help", nullptr, "this text",
+     [](Options& o, const std::string&, const std::string&) { o.help = true; }},
+};
+
+std::string usage_text() {
+  std::string s =
+      "usage: chibify INPUT -o OUTPUT [options]\n"
+      "       chibify --sample human|quadruped -o OUTPUT [options]\n\n"
+      "Turns a character mesh (OBJ, OFF, PLY, STL) into its super-deformed version. OUTPUT gets the\n"
+      "format of its extension; UVs, normals, groups and materials are kept.\n\n";
+  constexpr std::size_t column = 29;  // where the help text starts
+  const char* group = nullptr;
+  for (const Flag& f : kFlags) {
+    if (group != f.group) s.append(f.group).append("\n");
+    group = f.group;
+    std::string label = std::string("  ") + (f.short_name ? std::string(f.short_name) + ", " : "") + f.name;
+    if (f.value) label.append(" ").append(f.value);
+    label.append(label.size() < column ? column - label.size() : 2, ' ');
+    for (const std::string_view line : split(f.help, '\n')) {
+      s.append(label).append(line).append("\n");
+      label.assign(column, ' ');
+    }
+  }
+  return s;
 }
 
 Options parse_args(int argc, char** argv) {
   Options o;
-  auto need = [&](int& i, const std::string& flag) -> std::string {
-    if (i + 1 >= argc) usage_error(flag + " needs a value");
-    return argv[++i];
-  };
-  auto file_factor = [&](const std::string& flag, const std::string& v) {
-    const auto c = v.rfind(':');
-    if (c == std::string::npos || c == 0 || c + 1 == v.size()) usage_error(flag + " expects FILE:FACTOR, got '" + v + "'");
-    return std::make_pair(v.substr(0, c), parse_double(flag, v.substr(c + 1)));
-  };
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "-h" || a == "--help") o.help = true;
-    else if (a == "-o" || a == "--output") o.output = need(i, a);
-    else if (a == "--skeleton") o.skeleton = need(i, a);
-    else if (a == "--template") o.templ = need(i, a);
-    else if (a == "--head-ratio") o.head_ratio = parse_double(a, need(i, a));
-    else if (a == "--body-leg-ratio") o.body_leg = parse_double(a, need(i, a));
-    else if (a == "--shoulder-head-ratio") o.shoulder_head = parse_double(a, need(i, a));
-    else if (a == "--head-radius") o.head_radius = parse_double(a, need(i, a));
-    else if (a == "--stretch") o.stretch.push_back(file_factor(a, need(i, a)));
-    else if (a == "--enlarge") o.enlarge.push_back(file_factor(a, need(i, a)));
-    else if (a == "--importance") o.importance = need(i, a);
-    else if (a == "--weights") o.weights = need(i, a);
-    else if (a == "--save-skeleton") o.save_skeleton = need(i, a);
-    else if (a == "--save-deformed-skeleton") o.save_deformed = need(i, a);
-    else if (a == "--report") o.report = need(i, a);
-    else if (a == "--sample") o.sample = need(i, a);
-    else if (a == "--up") o.up = need(i, a);
-    else if (a == "--front") o.front = need(i, a);
-    else if (a == "--hint") {
-      const std::string v = need(i, a);
-      const auto eq = v.find('=');
-      if (eq == std::string::npos || eq == 0) usage_error("--hint expects NAME=X,Y,Z, got '" + v + "'");
-      std::vector<double> c;
-      std::stringstream ss(v.substr(eq + 1));
-      std::string item;
-      while (std::getline(ss, item, ',')) c.push_back(parse_double("--hint", item));
-      if (c.size() != 3) usage_error("--hint expects NAME=X,Y,Z, got '" + v + "'");
-      o.hints.emplace_back(v.substr(0, eq), Eigen::Vector3d(c[0], c[1], c[2]));
+    const Flag* flag = nullptr;
+    for (const Flag& f : kFlags)
+      if (a == f.name || (f.short_name && a == f.short_name)) flag = &f;
+    if (flag) {
+      if (flag->value && i + 1 >= argc) usage_error(a + " needs a value");
+      flag->set(o, a, flag->value ? argv[++i] : "");
+    } else if (!a.empty() && a[0] == '-') {
+      usage_error("unknown option '" + a + "'");
+    } else if (o.input.empty()) {
+      o.input = a;
+    } else {
+      usage_error("more than one input file ('" + o.input + "' and '" + a + "')");
     }
-    else if (a == "--solver") o.solver = need(i, a);
-    else if (a == "--preview") o.preview = need(i, a);
-    else if (a == "--preview-skeleton") o.preview_skeleton = true;
-    else if (a == "--preview-weights") o.preview_weights = need(i, a);
-    else if (a == "--preview-size") {
-      const std::string v = need(i, a);
-      const auto x = v.find('x');
-      int w = 0, h = 0;
-      try {
-        std::size_t u1 = 0, u2 = 0;
-        w = std::stoi(v.substr(0, x), &u1);
-        h = std::stoi(v.substr(x + 1), &u2);
-        if (x == std::string::npos || u1 != x || u2 != v.size() - x - 1) w = 0;
-      } catch (...) {
-        w = 0;
-      }
-      if (w < 64 || h < 64 || w > 8192 || h > 8192) usage_error("--preview-size expects WxH between 64 and 8192, got '" + v + "'");
-      o.preview_w = w;
-      o.preview_h = h;
-    }
-    else if (a == "--save-input") o.save_input = need(i, a);
-    else if (a == "--quiet" || a == "-q") o.quiet = true;
-    else if (a == "--verbose" || a == "-v") o.verbose = true;
-    else if (!a.empty() && a[0] == '-') usage_error("unknown option '" + a + "'");
-    else if (o.input.empty()) o.input = a;
-    else usage_error("more than one input file ('" + o.input + "' and '" + a + "')");
   }
   return o;
 }
 
-// Rotation taking the user's up axis to +Y (and its inverse): chibi works Y-up.
+// ---- checks before any work ------------------------------------------------------------------
+
+bool same_file(const fs::path& a, const fs::path& b) {
+  std::error_code ec;
+  if (fs::exists(a, ec) && fs::exists(b, ec)) return fs::equivalent(a, b, ec);
+  return fs::weakly_canonical(a, ec) == fs::weakly_canonical(b, ec);
+}
+
+// Everything that can be checked on the options alone; throws the usage error.
+void check(const Options& o) {
+  if (o.output.empty()) usage_error("no output file (-o OUTPUT)");
+  if (o.input.empty() && o.sample.empty()) usage_error("no input file (or --sample human|quadruped)");
+  if (!o.input.empty() && !o.sample.empty()) usage_error("give either INPUT or --sample, not both");
+  std::vector<std::pair<std::string, std::string>> read = {
+      {o.input, "the input"}, {o.skeleton, "the skeleton file"}, {o.importance, "the importance file"}};
+  for (const auto& l : o.stretch) read.emplace_back(l.first, "a vertex list (--stretch)");
+  for (const auto& l : o.enlarge) read.emplace_back(l.first, "a vertex list (--enlarge)");
+  const std::pair<const char*, std::string> written[] = {{"-o", o.output},
+                                                         {"--preview", o.preview},
+                                                         {"--report", o.report},
+                                                         {"--save-skeleton", o.save_skeleton},
+                                                         {"--save-deformed-skeleton", o.save_deformed},
+                                                         {"--save-input", o.save_input}};
+  for (std::size_t k = 0; k < std::size(written); ++k) {
+    const auto& [flag, path] = written[k];
+    if (path.empty()) continue;
+    for (const auto& [in, what] : read)
+      if (!in.empty() && same_file(in, path))
+        usage_error("'" + path + "' is " + what + "; an output must not overwrite it");
+    for (std::size_t j = 0; j < k; ++j)
+      if (!written[j].second.empty() && same_file(written[j].second, path))
+        usage_error("'" + path + "' is given to both " + written[j].first + " and " + flag);
+    const fs::path folder = fs::path(path).parent_path();
+    std::error_code ec;
+    if (!folder.empty() && !fs::is_directory(folder, ec))
+      chibi::fail(chibi::ErrorCode::io_error, "chibify", flag, ": cannot write '", path, "': the folder '",
+                  folder.string(), "' does not exist");
+  }
+  (void)chibi::io::format_from_path(o.output);  // an unknown mesh extension fails here
+  if (!o.save_input.empty()) (void)chibi::io::format_from_path(o.save_input);
+}
+
+// ---- the working frame -----------------------------------------------------------------------
+
+// chibi works Y-up: R is the rotation taking the user's up axis to +Y (rows: a, up, a x up).
 struct Frame {
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();  // input -> working
+
+  explicit Frame(chibi::Axis up) {
+    const Eigen::Vector3d u = chibi::axis_vector<double>(up);
+    const Eigen::Vector3d a = std::abs(u.x()) > 0.5 ? u.cross(Eigen::Vector3d::UnitZ()) : Eigen::Vector3d::UnitX();
+    R.row(0) = a.transpose();
+    R.row(1) = u.transpose();
+    R.row(2) = a.cross(u).transpose();
+  }
   template <class M>
-  M to_work(const M& V) const { return (V * R.transpose()).eval(); }
+  M to_work(const M& V) const {
+    return (V * R.transpose()).eval();
+  }
   template <class M>
-  M to_input(const M& V) const { return (V * R).eval(); }
+  M to_input(const M& V) const {
+    return (V * R).eval();
+  }
   chibi::Skeleton<double> skel_to_input(chibi::Skeleton<double> s) const {
     for (auto& j : s.joints) j.position = R.transpose() * j.position;
     return s;
@@ -184,285 +350,318 @@ struct Frame {
     for (auto& j : s.joints) j.position = R * j.position;
     return s;
   }
+  // The input's axis `a` in the working frame.
+  chibi::Axis axis_to_work(chibi::Axis a) const {
+    const Eigen::Vector3d w = R * chibi::axis_vector<double>(a);
+    for (const chibi::Axis b : {chibi::Axis::pos_x, chibi::Axis::neg_x, chibi::Axis::pos_y, chibi::Axis::neg_y,
+                                chibi::Axis::pos_z, chibi::Axis::neg_z})
+      if (chibi::axis_vector<double>(b).dot(w) > 0.5) return b;
+    return a;  // not reached: R permutes the axes
+  }
 };
 
-Frame make_frame(const std::string& up) {
-  Frame f;
-  if (up == "y" || up == "Y" || up == "+y") return f;
-  if (up == "z" || up == "Z" || up == "+z") f.R << 1, 0, 0, 0, 0, 1, 0, -1, 0;  // +Z -> +Y
-  else if (up == "x" || up == "X" || up == "+x") f.R << 0, -1, 0, 1, 0, 0, 0, 0, 1;  // +X -> +Y
-  else usage_error("--up expects x, y or z, got '" + up + "'");
-  return f;
+// Progress goes to a terminal (or with --verbose); a script sees only warnings, the summary and errors.
+struct Log {
+  bool show = false;
+  void operator()(const std::string& s) const {
+    if (show) std::cerr << "chibify: " << s << "\n";
+  }
+};
+
+// ---- load ------------------------------------------------------------------------------------
+
+struct Input {
+  chibi::io::MeshFile file;                                // as read, in the input's frame
+  chibi::MeshData<double> mesh;                            // working frame
+  std::optional<chibi::Skeleton<double>> sample_skeleton;  // working frame
+  double ms = 0;
+};
+
+Input load(const Options& o, const Frame& frame, const Log& log) {
+  const auto t = clock_type::now();
+  Input in;
+  if (!o.sample.empty()) {
+    log("generating the sample " + o.sample);
+    auto s = o.sample == "human" ? chibi::samples::human<double>() : chibi::samples::quadruped<double>();
+    in.file = chibi::io::make_mesh_file(frame.to_input(s.mesh.V), s.mesh.F);
+    in.sample_skeleton = std::move(s.skeleton);
+  } else {
+    log("reading " + o.input);
+    in.file = chibi::io::read_mesh(o.input);
+  }
+  in.mesh.V = frame.to_work(in.file.V);
+  in.mesh.F = in.file.F;
+  if (in.mesh.V.rows() == 0 || in.mesh.F.rows() == 0)
+    chibi::fail(chibi::ErrorCode::invalid_mesh, "chibify", o.input.empty() ? o.sample : o.input, " has no triangles");
+  in.ms = chibi::elapsed_ms(t);
+  return in;
 }
 
-std::vector<std::string> read_lines(const std::string& path, const char* what) {
-  std::ifstream in(path);
-  if (!in) throw chibi::Error(chibi::ErrorCode::io_error, std::string("chibify: cannot open ") + what + " file '" + path + "'");
-  std::vector<std::string> lines;
-  std::string line;
-  while (std::getline(in, line)) lines.push_back(line);
-  return lines;
-}
+// ---- parameters ------------------------------------------------------------------------------
 
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return {};
-  const auto e = s.find_last_not_of(" \t\r");
-  return s.substr(b, e - b + 1);
-}
-
-// The non-comment, non-blank lines of a list file, each parsed by `parse` (false: bad line).
+// The non-comment, non-blank lines of a list file given to `flag`, each parsed by `parse`
+// (false: a bad line, reported as not being `expected`).
 template <class T, class Parse>
-std::vector<T> read_list(const std::string& path, const char* what, const std::string& expected, Parse parse) {
+std::vector<T> read_list(const std::string& path, const char* flag, const std::string& expected, Parse parse) {
+  const std::string where = std::string("chibify ") + flag;
+  const std::string text = chibi::io::read_file(path, where.c_str());
   std::vector<T> out;
-  const auto lines = read_lines(path, what);
-  for (std::size_t k = 0; k < lines.size(); ++k) {
-    const std::string t = trim(lines[k].substr(0, lines[k].find('#')));
+  std::size_t line_no = 0;
+  for (const std::string_view line : split(text, '\n')) {
+    ++line_no;
+    const std::string_view t = trim(line.substr(0, line.find('#')));
     if (t.empty()) continue;
     T x{};
     if (!parse(t, x))
-      throw chibi::Error(chibi::ErrorCode::parse_error, "chibify: " + path + " line " + std::to_string(k + 1) + ": '" + t + "' is not " + expected);
+      chibi::fail(chibi::ErrorCode::parse_error, where.c_str(), path, " line ", line_no, ": '", t, "' is not ",
+                  expected);
     out.push_back(x);
   }
   return out;
 }
 
-std::vector<int> read_vertex_list(const std::string& path, Eigen::Index n) {
-  const auto v = read_list<int>(path, "vertex list", "a vertex index in [0, " + std::to_string(n) + ")", [n](const std::string& t, int& x) {
-    std::size_t used = 0;
-    long y = -1;
-    try { y = std::stol(t, &used); } catch (...) { return false; }
-    x = static_cast<int>(y);
-    return used == t.size() && y >= 0 && y < n;
-  });
-  if (v.empty()) throw chibi::Error(chibi::ErrorCode::parse_error, "chibify: " + path + " lists no vertices");
+std::vector<int> read_vertex_list(const std::string& path, const char* flag, Eigen::Index n) {
+  const auto v =
+      read_list<int>(path, flag, "a vertex index in [0, " + std::to_string(n) + ")", [n](std::string_view t, int& x) {
+        long long y = -1;
+        if (!chibi::io::parse_integer(t, y) || y < 0 || y >= n) return false;
+        x = static_cast<int>(y);
+        return true;
+      });
+  if (v.empty()) chibi::fail(chibi::ErrorCode::parse_error, "chibify", flag, ": ", path, " lists no vertices");
   return v;
 }
 
 Eigen::VectorXd read_importance(const std::string& path, Eigen::Index n) {
-  auto vals = read_list<double>(path, "importance", "a number >= 0", [](const std::string& t, double& x) {
-    std::size_t used = 0;
-    try { x = std::stod(t, &used); } catch (...) { return false; }
-    return used == t.size() && std::isfinite(x) && x >= 0;
-  });
+  auto vals = read_list<double>(path, "--importance", "a number >= 0",
+                                [](std::string_view t, double& x) { return chibi::io::parse_number(t, x) && x >= 0; });
   if (static_cast<Eigen::Index>(vals.size()) != n)
-    throw chibi::Error(chibi::ErrorCode::parse_error, "chibify: " + path + " has " + std::to_string(vals.size()) +
-                                                          " values but the mesh has " + std::to_string(n) + " vertices");
+    chibi::fail(chibi::ErrorCode::parse_error, "chibify --importance", path, " has ", vals.size(),
+                " values but the mesh has ", n, " vertices");
   return Eigen::Map<Eigen::VectorXd>(vals.data(), n);
 }
 
-std::string json_escape(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    switch (c) {
-      case '"': o += "\\\""; break;
-      case '\\': o += "\\\\"; break;
-      case '\n': o += "\\n"; break;
-      case '\t': o += "\\t"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", c);
-          o += buf;
-        } else {
-          o += c;
-        }
-    }
-  }
-  return o;
-}
-
-void write_text_atomic(const fs::path& path, const std::string& text) { chibi::io::write_file_atomic(path, text, "chibify"); }
-
-bool same_file(const fs::path& a, const fs::path& b) {
-  std::error_code ec;
-  if (fs::exists(a, ec) && fs::exists(b, ec)) return fs::equivalent(a, b, ec);
-  return fs::weakly_canonical(a, ec) == fs::weakly_canonical(b, ec);
-}
-
-chibi::TemplateKind parse_template(const std::string& t) {
-  if (t == "human") return chibi::TemplateKind::human;
-  if (t == "quadruped") return chibi::TemplateKind::quadruped;
-  usage_error("--template expects human, quadruped or auto, got '" + t + "'");
-}
-
-int run(const Options& o) {
-  using clock = std::chrono::steady_clock;
-  const auto t_start = clock::now();
-  auto ms_since = [](clock::time_point t) { return std::chrono::duration<double, std::milli>(clock::now() - t).count(); };
-  // progress goes to a terminal (or with --verbose); a script sees only warnings, the summary and errors
-  const bool show_progress = !o.quiet && (o.verbose || ::isatty(2));
-  auto progress = [&](const std::string& s) {
-    if (show_progress) std::cerr << "chibify: " << s << "\n";
-  };
-  if (o.output.empty()) usage_error("no output file (-o OUTPUT)");
-  if (o.input.empty() && o.sample.empty()) usage_error("no input file (or --sample human|quadruped)");
-  if (!o.input.empty() && !o.sample.empty()) usage_error("give either INPUT or --sample, not both");
-  const fs::path out_path = o.output;
-  for (const auto& [path, what] : {std::pair{o.input, "the input"}, std::pair{o.skeleton, "the skeleton file"}})
-    for (const auto& written : {o.output, o.preview, o.report, o.save_skeleton, o.save_deformed, o.save_input})
-      if (!path.empty() && !written.empty() && same_file(path, written))
-        usage_error("'" + written + "' is " + what + "; an output must not overwrite it");
-  (void)chibi::io::format_from_path(out_path);  // fail early on an unknown output extension
-  const Frame frame = make_frame(o.up);
-  if (o.solver != "direct" && o.solver != "iterative") usage_error("--solver expects direct or iterative, got '" + o.solver + "'");
-
-  // load
-  auto t = clock::now();
-  chibi::io::MeshFile file;
-  std::optional<chibi::Skeleton<double>> skel;  // working frame
-  if (!o.sample.empty()) {
-    progress("generating the sample " + o.sample);
-    if (o.sample == "human") {
-      auto s = chibi::samples::human<double>();
-      file = chibi::io::make_mesh_file(frame.to_input(s.mesh.V), s.mesh.F);
-      if (o.skeleton.empty()) skel = s.skeleton;
-    } else if (o.sample == "quadruped") {
-      auto s = chibi::samples::quadruped<double>();
-      file = chibi::io::make_mesh_file(frame.to_input(s.mesh.V), s.mesh.F);
-      if (o.skeleton.empty()) skel = s.skeleton;
-    } else {
-      usage_error("--sample expects human or quadruped, got '" + o.sample + "'");
-    }
-  } else {
-    progress("reading " + o.input);
-    file = chibi::io::read_mesh(o.input);
-  }
-  chibi::MeshData<double> mesh;
-  mesh.V = frame.to_work(file.V);
-  mesh.F = file.F;
-  const double load_ms = ms_since(t);
-  if (!o.save_input.empty()) chibi::io::write_mesh(o.save_input, file);
-  if (mesh.V.rows() == 0 || mesh.F.rows() == 0)
-    throw chibi::Error(chibi::ErrorCode::invalid_mesh, "chibify: " + (o.input.empty() ? o.sample : o.input) + " has no triangles");
-
-  // skeleton
-  double embed_ms = -1;
-  std::vector<std::string> extra_warnings;
-  if (!o.skeleton.empty()) {
-    progress("reading the skeleton " + o.skeleton);
-    const auto kind = o.templ.empty() || o.templ == "auto" ? chibi::TemplateKind::human : parse_template(o.templ);
-    skel = frame.skel_to_work(chibi::io::read_skeleton<double>(o.skeleton, kind, frame.R.transpose() * Eigen::Vector3d::UnitY()));
-  } else if (!skel) {
-    progress("embedding a skeleton");
-    t = clock::now();
-    chibi::EmbedOptions<double> eo;
-    if (!o.front.empty()) {
-      const auto ax = chibi::parse_axis(o.front);
-      if (!ax) usage_error("--front expects +x, -x, +y, -y, +z or -z, got '" + o.front + "'");
-      Eigen::Vector3d d = Eigen::Vector3d::Zero();
-      const int k = static_cast<int>(*ax) / 2;
-      d(k) = static_cast<int>(*ax) % 2 ? -1.0 : 1.0;
-      const Eigen::Vector3d w = frame.R * d;  // into chibi's Y-up working frame
-      for (int c = 0; c < 3; ++c)
-        if (std::abs(w(c)) > 0.5) eo.front = static_cast<chibi::Axis>(2 * c + (w(c) < 0 ? 1 : 0));
-    }
-    for (const auto& [name, pos] : o.hints) eo.hints[name] = frame.R * pos;
-    const bool automatic = o.templ.empty() || o.templ == "auto";
-    auto er = chibi::embed(mesh, automatic ? chibi::TemplateKind::automatic : (parse_template(o.templ) == chibi::TemplateKind::human
-                                                                                     ? chibi::TemplateKind::human
-                                                                                     : chibi::TemplateKind::quadruped),
-                           eo);
-    embed_ms = ms_since(t);
-    skel = er.skeleton;
-    progress(std::string("embedded the ") + chibi::to_string(er.skeleton.kind) + " template" + (er.why.empty() ? "" : " (" + er.why + ")"));
-    for (const auto& w : er.warnings) extra_warnings.push_back(w);
-  }
-  if (!o.save_skeleton.empty()) chibi::io::write_skeleton(o.save_skeleton, frame.skel_to_input(*skel));
-
-  // parameters
+chibi::StylizeParams<double> parameters(const Options& o, Eigen::Index vertices) {
   chibi::StylizeParams<double> p;
   p.proportions.head_ratio = o.head_ratio.value_or(2.5);
   p.proportions.body_leg_ratio = o.body_leg;
   p.proportions.shoulder_head_ratio = o.shoulder_head;
+  p.proportions.up = chibi::Axis::pos_y;  // the working frame
   p.head_radius = o.head_radius;
-  p.solver = o.solver == "iterative" ? chibi::SolverKind::iterative : chibi::SolverKind::direct;
-  if (!o.weights.empty()) {
-    std::vector<double> w;
-    std::stringstream ss(o.weights);
-    std::string item;
-    while (std::getline(ss, item, ',')) w.push_back(parse_double("--weights", trim(item)));
-    if (w.size() != 5) usage_error("--weights expects 5 comma-separated numbers wp,wfH,wfL,ws,wa, got '" + o.weights + "'");
-    p.weights = {w[0], w[1], w[2], w[3], w[4]};
-  }
-  for (const auto& [f, s] : o.stretch) p.stretch.push_back({read_vertex_list(f, mesh.V.rows()), s});
-  for (const auto& [f, s] : o.enlarge) p.enlarge.push_back({read_vertex_list(f, mesh.V.rows()), s});
-  if (!o.importance.empty()) p.importance = read_importance(o.importance, mesh.V.rows());
+  p.solver = o.solver;
+  if (o.weights) p.weights = *o.weights;
+  for (const auto& [f, s] : o.stretch) p.stretch.push_back({read_vertex_list(f, "--stretch", vertices), s});
+  for (const auto& [f, s] : o.enlarge) p.enlarge.push_back({read_vertex_list(f, "--enlarge", vertices), s});
+  if (!o.importance.empty()) p.importance = read_importance(o.importance, vertices);
+  return p;
+}
 
-  // weights and solve
-  progress("computing bone weights (" + std::to_string(mesh.V.rows()) + " vertices, " + std::to_string(skel->bone_count()) + " bones)");
-  chibi::Stylizer<double> st(mesh, *skel);
-  progress("solving");
+// ---- skeleton --------------------------------------------------------------------------------
+
+struct Rig {
+  chibi::Skeleton<double> skeleton;  // working frame
+  std::optional<double> embed_ms;    // when it was embedded
+  std::vector<std::string> warnings;
+};
+
+Rig skeleton(const Options& o, const Frame& frame, const Input& in, const Log& log) {
+  Rig rig;
+  const bool automatic = !o.templ || *o.templ == chibi::TemplateKind::automatic;
+  if (!o.skeleton.empty()) {
+    log("reading the skeleton " + o.skeleton);
+    const Eigen::Vector3d up = frame.R.transpose() * Eigen::Vector3d::UnitY();  // in the input's frame
+    rig.skeleton = frame.skel_to_work(
+        chibi::io::read_skeleton<double>(o.skeleton, automatic ? chibi::TemplateKind::human : *o.templ, up));
+  } else if (in.sample_skeleton) {
+    rig.skeleton = *in.sample_skeleton;
+  } else {
+    log("embedding a skeleton");
+    const auto t = clock_type::now();
+    chibi::EmbedOptions<double> eo;
+    if (o.front) eo.front = frame.axis_to_work(*o.front);
+    for (const auto& [name, pos] : o.hints) eo.hints[name] = frame.R * pos;
+    auto er = chibi::embed(in.mesh, automatic ? chibi::TemplateKind::automatic : *o.templ, eo);
+    rig.embed_ms = chibi::elapsed_ms(t);
+    rig.skeleton = std::move(er.skeleton);
+    log(std::string("embedded the ") + chibi::to_string(rig.skeleton.kind) + " template" +
+        (er.why.empty() ? "" : " (" + er.why + ")"));
+    rig.warnings = std::move(er.warnings);
+  }
+  return rig;
+}
+
+// The column of the weight matrix of the bone --preview-weights names, or -1 without it.
+int preview_bone(const Options& o, const chibi::Skeleton<double>& s) {
+  if (o.preview.empty() || o.preview_weights.empty()) return -1;
+  const auto bones = s.bones();
+  std::string names;
+  for (std::size_t b = 0; b < bones.size(); ++b) {
+    const auto& joint = s.joints[static_cast<std::size_t>(bones[b].child)];
+    if (joint.name == o.preview_weights) return static_cast<int>(b);
+    names += (names.empty() ? "" : " ") + joint.name;
+  }
+  usage_error("--preview-weights: no bone ends at a joint named '" + o.preview_weights + "' (bones: " + names + ")");
+}
+
+// ---- outputs ---------------------------------------------------------------------------------
+
+struct OutputFile {
+  std::string path, bytes;
+  const char* where;
+};
+
+std::string mesh_bytes(const std::string& path, const chibi::io::MeshFile& m) {
+  switch (chibi::io::format_from_path(path)) {
+    case chibi::io::Format::obj:
+      return chibi::io::write_obj_string(m);
+    case chibi::io::Format::off:
+      return chibi::io::write_off_string(m);
+    case chibi::io::Format::ply:
+      return chibi::io::write_ply_string(m);
+    case chibi::io::Format::stl:
+      return chibi::io::write_stl_string(m);
+  }
+  return {};
+}
+
+// The preview picture as PNG bytes: input and result, front and side views.
+std::string preview_png(const Options& o, const Input& in, const Rig& rig, const chibi::Stylizer<double>& st,
+                        const chibi::StylizeResult<double>& res, const chibi::StylizeParams<double>& p, int bone) {
+  const chibi::MeshData<double> after{res.V, in.mesh.F};
+  auto before_item =
+      o.preview_skeleton ? chibi::render::preview_item(in.mesh, rig.skeleton) : chibi::render::preview_item(in.mesh);
+  auto after_item = o.preview_skeleton ? chibi::render::preview_item(after, res.deformed_skeleton)
+                                       : chibi::render::preview_item(after);
+  if (bone >= 0)
+    for (Eigen::Index i = 0; i < in.mesh.V.rows(); ++i)
+      before_item.colors.push_back(chibi::render::weight_color(st.weights()(i, bone)));
+  for (const auto* marks : {&p.stretch, &p.enlarge})
+    for (const auto& e : *marks)
+      for (auto* item : {&before_item, &after_item})
+        item->marked.insert(item->marked.end(), e.vertices.begin(), e.vertices.end());
+  chibi::render::PreviewOptions po;
+  po.width = o.preview_w;
+  po.height = o.preview_h;
+  po.fit_content = true;
+  const auto png = chibi::render::encode_png(chibi::render::preview({before_item, after_item}, po));
+  return std::string(png.begin(), png.end());
+}
+
+// Every output but the report, encoded: the SD mesh first.
+std::vector<OutputFile> outputs(const Options& o, const Frame& frame, const Input& in, const Rig& rig,
+                                const chibi::StylizeResult<double>& res) {
+  std::vector<OutputFile> files;
+  const Eigen::MatrixXd V = frame.to_input(chibi::Positions<double>(res.V));
+  files.push_back({o.output, mesh_bytes(o.output, chibi::io::with_positions(in.file, V)), "write_mesh"});
+  if (!o.save_input.empty()) files.push_back({o.save_input, mesh_bytes(o.save_input, in.file), "write_mesh"});
+  if (!o.save_skeleton.empty())
+    files.push_back(
+        {o.save_skeleton, chibi::io::write_skeleton_string(frame.skel_to_input(rig.skeleton)), "write_skeleton"});
+  if (!o.save_deformed.empty())
+    files.push_back({o.save_deformed, chibi::io::write_skeleton_string(frame.skel_to_input(res.deformed_skeleton)),
+                     "write_skeleton"});
+  return files;
+}
+
+// ---- report ----------------------------------------------------------------------------------
+
+void proportions(examples::JsonWriter& js, const char* key, const chibi::Proportions<double>& q) {
+  js.key(key).begin_object();
+  js.field("head_ratio", q.head_ratio)
+      .field("body_leg_ratio", q.body_leg_ratio)
+      .field("shoulder_head_ratio", q.shoulder_head_ratio);
+  js.end_object();
+}
+
+// timings: the CLI's stages in order (load, embed, weights, assemble, solve, preview, write, total).
+std::string report_json(const chibi::StylizeReport<double>& r,
+                        const std::vector<std::pair<const char*, double>>& timings, const Rig& rig) {
+  examples::JsonWriter js(2);  // the top level and the groups one member a line
+  js.begin_object().field("vertices", r.vertices).field("faces", r.faces).field("threads", chibi::thread_count());
+  js.key("timings_ms").begin_object();
+  for (const auto& [stage, ms] : timings) js.field(stage, ms);
+  js.end_object();
+  js.key("proportions").begin_object();
+  proportions(js, "input", r.input);
+  proportions(js, "requested", r.requested);
+  proportions(js, "achieved", r.achieved);
+  js.end_object();
+  js.field("template", chibi::to_string(rig.skeleton.kind));
+  js.key("warnings").begin_array();
+  for (const auto* list : {&rig.warnings, &r.warnings})
+    for (const auto& w : *list) js.value(w);
+  js.end_array().end_object();
+  return js.str();
+}
+
+// ---- run -------------------------------------------------------------------------------------
+
+// The CLI's stages from the library's timings: weights, assemble (+ factorize), solve (+ skin, targets).
+void add_stylize_timings(std::vector<std::pair<const char*, double>>& timings, const chibi::Timings& t) {
+  auto sum = [&t](std::initializer_list<const char*> names) {
+    double ms = 0;
+    for (const char* n : names)
+      if (const auto it = t.find(n); it != t.end()) ms += it->second;
+    return ms;
+  };
+  timings.emplace_back("weights", sum({"weights"}));
+  timings.emplace_back("assemble", sum({"assemble", "factorize"}));
+  timings.emplace_back("solve", sum({"skin", "targets", "solve"}));
+}
+
+// Writes the files in order; returns the milliseconds taken.
+double write_files(const std::vector<OutputFile>& files, const Log& log) {
+  const auto t = clock_type::now();
+  for (const auto& f : files) {
+    log("writing " + f.path);
+    chibi::io::write_file_atomic(f.path, f.bytes, f.where);
+  }
+  return chibi::elapsed_ms(t);
+}
+
+void summary(const Options& o, const Log& log, const Rig& rig, const chibi::StylizeReport<double>& r, double total_ms) {
+  if (o.quiet) return;
+  for (const auto* list : {&rig.warnings, &r.warnings})
+    for (const auto& w : *list) std::cerr << "chibify: warning: " << w << "\n";
+  if (log.show)
+    std::cerr << "chibify: wrote " << o.output << " (" << r.vertices << " vertices; head ratio " << r.input.head_ratio
+              << " -> " << r.achieved.head_ratio << ") in " << static_cast<long>(total_ms) << " ms\n";
+}
+
+int run(const Options& o) {
+  const auto t_start = clock_type::now();
+  const Log log{!o.quiet && (o.verbose || ::isatty(2))};
+  check(o);
+  const Frame frame(o.up);
+  const Input in = load(o, frame, log);
+  const auto p = parameters(o, in.mesh.V.rows());
+  const Rig rig = skeleton(o, frame, in, log);
+  const int bone = preview_bone(o, rig.skeleton);
+
+  log("computing bone weights (" + std::to_string(in.mesh.V.rows()) + " vertices, " +
+      std::to_string(rig.skeleton.bone_count()) + " bones)");
+  chibi::Stylizer<double> st(in.mesh, rig.skeleton);
+  log("solving");
   const auto res = st.run(p);
+  std::vector<std::pair<const char*, double>> timings = {{"load", in.ms}};
+  if (rig.embed_ms) timings.emplace_back("embed", *rig.embed_ms);
+  add_stylize_timings(timings, res.report.timings_ms);
 
-  // write
-  t = clock::now();
-  progress("writing " + o.output);
-  const Eigen::MatrixXd Vout = frame.to_input(chibi::Positions<double>(res.V));
-  chibi::io::write_mesh(out_path, file, chibi::Positions<double>(Vout));
-  if (!o.save_deformed.empty()) chibi::io::write_skeleton(o.save_deformed, frame.skel_to_input(res.deformed_skeleton));
-  const double write_ms = ms_since(t);
-
+  auto t = clock_type::now();
+  std::vector<OutputFile> files = outputs(o, frame, in, rig, res);
+  const double encode_ms = chibi::elapsed_ms(t);
   if (!o.preview.empty()) {
-    progress("rendering " + o.preview);
-    chibi::MeshData<double> after{res.V, mesh.F};
-    auto before_item = o.preview_skeleton ? chibi::render::preview_item(mesh, *skel) : chibi::render::preview_item(mesh);
-    auto after_item = o.preview_skeleton ? chibi::render::preview_item(after, res.deformed_skeleton) : chibi::render::preview_item(after);
-    if (!o.preview_weights.empty()) {
-      const int j = skel->find(o.preview_weights);
-      if (j < 0 || skel->joints[static_cast<std::size_t>(j)].parent < 0) {
-        std::string names;
-        for (const auto& jt : skel->joints) if (jt.parent >= 0) names += (names.empty() ? "" : " ") + jt.name;
-        usage_error("--preview-weights: no bone ends at a joint named '" + o.preview_weights + "' (bones: " + names + ")");
-      }
-      int b = 0;
-      for (int k = 0; k < j; ++k) b += skel->joints[static_cast<std::size_t>(k)].parent >= 0 ? 1 : 0;
-      for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) before_item.colors.push_back(chibi::render::weight_color(st.weights()(i, b)));
-    }
-    for (const auto& e : p.stretch) { before_item.marked.insert(before_item.marked.end(), e.vertices.begin(), e.vertices.end()); after_item.marked.insert(after_item.marked.end(), e.vertices.begin(), e.vertices.end()); }
-    for (const auto& e : p.enlarge) { before_item.marked.insert(before_item.marked.end(), e.vertices.begin(), e.vertices.end()); after_item.marked.insert(after_item.marked.end(), e.vertices.begin(), e.vertices.end()); }
-    chibi::render::PreviewOptions po;
-    po.width = o.preview_w;
-    po.height = o.preview_h;
-    po.fit_content = true;
-    chibi::render::write_png(o.preview, chibi::render::preview({before_item, after_item}, po));
+    log("rendering " + o.preview);
+    t = clock_type::now();
+    files.push_back({o.preview, preview_png(o, in, rig, st, res, p, bone), "write_png"});
+    timings.emplace_back("preview", chibi::elapsed_ms(t));
   }
-
-  auto timings = res.report.timings_ms;
-  const double total_ms = ms_since(t_start);
-  if (!o.report.empty()) {
-    std::ostringstream js;
-    js.precision(10);
-    const auto& r = res.report;
-    js << "{\n  \"vertices\": " << r.vertices << ",\n  \"faces\": " << r.faces << ",\n";
-    js << "  \"timings_ms\": {\"load\": " << load_ms;
-    if (embed_ms >= 0) js << ", \"embed\": " << embed_ms;
-    js << ", \"weights\": " << timings["weights"] << ", \"assemble\": " << timings["assemble"] + timings["factorize"]
-       << ", \"solve\": " << timings["skin"] + timings["targets"] + timings["solve"] << ", \"write\": " << write_ms << ", \"total\": " << total_ms
-       << "},\n";
-    auto prop = [&](const chibi::Proportions<double>& q) {
-      std::ostringstream s;
-      s.precision(10);
-      s << "{\"head_ratio\": " << q.head_ratio << ", \"body_leg_ratio\": " << q.body_leg_ratio << ", \"shoulder_head_ratio\": " << q.shoulder_head_ratio << "}";
-      return s.str();
-    };
-    js << "  \"proportions\": {\"input\": " << prop(r.input) << ",\n                  \"requested\": " << prop(r.requested)
-       << ",\n                  \"achieved\": " << prop(r.achieved) << "},\n";
-    js << "  \"template\": \"" << chibi::to_string(skel->kind) << "\",\n";
-    js << "  \"warnings\": [";
-    std::vector<std::string> warnings = extra_warnings;
-    warnings.insert(warnings.end(), r.warnings.begin(), r.warnings.end());
-    for (std::size_t k = 0; k < warnings.size(); ++k) js << (k ? ", " : "") << "\"" << json_escape(warnings[k]) << "\"";
-    js << "]\n}\n";
-    write_text_atomic(o.report, js.str());
-  }
-  if (!o.quiet) {
-    for (const auto& w : extra_warnings) std::cerr << "chibify: warning: " << w << "\n";
-    for (const auto& w : res.report.warnings) std::cerr << "chibify: warning: " << w << "\n";
-    if (show_progress)
-      std::cerr << "chibify: wrote " << o.output << " (" << res.report.vertices << " vertices; head ratio " << res.report.input.head_ratio
-              << " -> " << res.report.achieved.head_ratio << ") in " << static_cast<long>(total_ms) << " ms\n";
-  }
+  // nothing has been written so far
+  timings.emplace_back("write", encode_ms + write_files(files, log));
+  const double total_ms = chibi::elapsed_ms(t_start);
+  timings.emplace_back("total", total_ms);
+  if (!o.report.empty()) chibi::io::write_file_atomic(o.report, report_json(res.report, timings, rig), "chibify");
+  summary(o, log, rig, res.report, total_ms);
   return 0;
 }
 
@@ -470,16 +669,23 @@ int run(const Options& o) {
 
 int main(int argc, char** argv) {
   try {
-    const Options o = parse_args(argc, argv);
-    if (o.help || argc == 1) {
-      std::cout << kUsage;
-      return argc == 1 ? 2 : 0;
+    if (argc <= 1) {
+      std::cerr << usage_text();
+      return 2;
     }
+    const Options o = parse_args(argc, argv);
+    if (o.help) {
+      std::cout << usage_text();
+      return 0;
+    }
+    chibi::set_thread_count(o.threads);
     return run(o);
   } catch (const std::exception& e) {
     std::string msg = e.what();
-    for (char& c : msg) if (c == '\n') c = ' ';
-    if (msg.rfind("chibify: ", 0) != 0) msg = "chibify: " + msg;
+    for (char& c : msg)
+      if (c == '\n') c = ' ';
+    if (msg.rfind("chibi::chibify", 0) == 0) msg.erase(0, 7);  // chibify's own errors, thrown with chibi::fail
+    if (msg.rfind("chibify", 0) != 0) msg = "chibify: " + msg;
     std::cerr << msg << "\n";
     return 2;
   }
