@@ -224,8 +224,15 @@ int main(int argc, char** argv) try {
   fs::path dir = CHIBI_QUALITY_MESHES, sheet, json_out;
   std::vector<std::string> only;
   bool resolution = true;
+  std::optional<double> detail_size, delta;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
+    auto number = [&](const std::string& t) {
+      double x = 0;
+      if (!chibi::io::parse_number(t, x))
+        chibi::fail(chibi::ErrorCode::invalid_argument, "chibi-quality", a, ": not a number: '", t, "'");
+      return x;
+    };
     auto next = [&]() -> std::string {
       if (i + 1 >= argc) chibi::fail(chibi::ErrorCode::invalid_argument, "chibi-quality", a, " needs a value");
       return argv[++i];
@@ -240,10 +247,15 @@ int main(int argc, char** argv) try {
       only.push_back(next());
     else if (a == "--no-resolution")
       resolution = false;
+    else if (a == "--detail-size")
+      detail_size = number(next());
+    else if (a == "--shoulder-head-ratio")
+      delta = number(next());
     else if (a == "--help") {
       std::printf(
           "usage: chibi-quality [--meshes DIR] [--only NAME]... [--sheet OUT.png] [--json OUT.json] "
-          "[--no-resolution]\n");
+          "[--no-resolution]\n"
+          "       [--detail-size X] [--shoulder-head-ratio X]   (override the defaults, for experiments)\n");
       return 0;
     } else
       chibi::fail(chibi::ErrorCode::invalid_argument, "chibi-quality", "unknown argument '", a, "' (see --help)");
@@ -280,6 +292,8 @@ int main(int argc, char** argv) try {
       Measure m25;
       for (std::size_t k = 0; k < ratios.size(); ++k) {
         chibi::StylizeParams<double> p;
+        if (detail_size) p.detail_size = *detail_size;
+        if (delta) p.proportions.shoulder_head_ratio = *delta;
         p.proportions.head_ratio = ratios[k];
         const auto r = st.run(p);
         const Measure m = measure(c.mesh, r.V, c.head);
@@ -301,6 +315,8 @@ int main(int argc, char** argv) try {
         const auto fine = chibi::subdivide_midpoint(c.mesh);
         chibi::Stylizer<double> sf(fine, skel);
         chibi::StylizeParams<double> p;
+        if (detail_size) p.detail_size = *detail_size;
+        if (delta) p.proportions.shoulder_head_ratio = *delta;
         p.proportions.head_ratio = 2.5;
         const auto rf = sf.run(p);
         const double h = extent(at25, c.head.up);

@@ -22,6 +22,7 @@
 #include "chibi/timings.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <map>
 #include <memory>
 #include <optional>
@@ -37,9 +38,14 @@ struct StylizeParams {
   std::optional<Scalar> head_radius;                    ///< r_H of Eq. 7; default: the weighted mean distance
   EnergyWeights<Scalar> weights;                        ///< Eq. 13
   Eigen::Matrix<Scalar, Eigen::Dynamic, 1> importance;  ///< rho_v of Eq. 9 (#V, default all 1)
-  std::vector<Emphasis<Scalar>> stretch;                ///< marked sets with stretch factor S (Eq. 10)
-  std::vector<Emphasis<Scalar>> enlarge;                ///< marked sets with enlarging factor S_E (Eq. 11-12)
-  SolverKind solver = SolverKind::iterative;            ///< default by measurement, see README "Speed"
+  /// The size of the details E_s smooths away, as a fraction of the bounding-box diagonal: E_s's
+  /// weight is scaled by (detail_size * diagonal / h)^4, h the mesh's mean edge length, so the
+  /// smoothing is the same on a mesh and on its subdivision (README "Decisions").
+  /// 0: the paper's plain Eq. 9 (the same weight at every vertex, whatever the resolution).
+  Scalar detail_size = Scalar(0.005);
+  std::vector<Emphasis<Scalar>> stretch;      ///< marked sets with stretch factor S (Eq. 10)
+  std::vector<Emphasis<Scalar>> enlarge;      ///< marked sets with enlarging factor S_E (Eq. 11-12)
+  SolverKind solver = SolverKind::iterative;  ///< default by measurement, see README "Speed"
   /// weights of the user's terms (Stylizer::add_term) by name; a term not named keeps its weight
   std::map<std::string, Scalar> term_weights;
 };
@@ -178,6 +184,8 @@ class Stylizer {
     if (p.importance.size() && p.importance.size() != n)
       detail::fail(ErrorCode::invalid_argument, fn, "importance has ", p.importance.size(), " values but the mesh has ",
                    n, " vertices");
+    if (!std::isfinite(p.detail_size) || p.detail_size < 0 || p.detail_size > Scalar(0.5))
+      detail::fail(ErrorCode::invalid_argument, fn, "detail_size must be in [0, 0.5] (got ", p.detail_size, ")");
     if (p.head_radius && (!std::isfinite(*p.head_radius) || !(*p.head_radius > 0)))
       detail::fail(ErrorCode::invalid_argument, fn, "head radius r_H must be a number > 0 (got ", *p.head_radius, ")");
     auto check_set = [&](const Emphasis<Scalar>& e, const char* what) {
@@ -367,7 +375,10 @@ class Stylizer {
 
   /// Eq. 13: the targets, rho_v, the enlarged set and the weights (built-in and user terms).
   void set_energy(const StylizeParams<Scalar>& p) {
-    energy_->set_importance(p.importance.size() ? p.importance : ones_);
+    smoothing_rho_ = p.importance.size() ? p.importance : ones_;
+    if (p.detail_size > Scalar(0) && mean_edge_ > Scalar(0))
+      smoothing_rho_ *= std::pow(p.detail_size * diagonal_ / mean_edge_, Scalar(4));
+    energy_->set_importance(smoothing_rho_);
     energy_->set_targets(skinned_, head_targets_, limb_targets_);
     if (p.enlarge.empty())
       energy_->clear_enlarge();
@@ -428,6 +439,7 @@ class Stylizer {
     stretch_cache_.clear();
     precompute_limb_entries();
     ones_ = Vector::Ones(n);
+    precompute_edge_lengths();
     enlarge_count_ = Vector::Zero(n);
     energy_ = std::make_unique<SdEnergy<Scalar>>(vertex_adjacency(mesh_.F, mesh_.vertex_count()),
                                                  Vector(bone_weights_.col(head_bone_)), limb_coefficient_);
@@ -451,6 +463,15 @@ class Stylizer {
       }
       limb_entry_offset_[static_cast<std::size_t>(i) + 1] = static_cast<int>(limb_entry_weight_.size());
     }
+  }
+
+  /// The mean edge length and the bounding-box diagonal, for the resolution-independent E_s.
+  void precompute_edge_lengths() {
+    diagonal_ = (mesh_.V.colwise().maxCoeff() - mesh_.V.colwise().minCoeff()).norm();
+    Scalar sum = 0;
+    for (Eigen::Index f = 0; f < mesh_.F.rows(); ++f)
+      for (int k = 0; k < 3; ++k) sum += (mesh_.V.row(mesh_.F(f, k)) - mesh_.V.row(mesh_.F(f, (k + 1) % 3))).norm();
+    mean_edge_ = mesh_.F.rows() > 0 ? sum / Scalar(3 * mesh_.F.rows()) : Scalar(0);
   }
 
   // the closest point of deformed limb bone lb to v, with its parameter t (the ends exactly)
@@ -485,7 +506,8 @@ class Stylizer {
   Skinning<Scalar> skinning_;             // Eq. 4
   std::vector<Emphasis<Scalar>> stretch_cache_;
   std::unique_ptr<SdEnergy<Scalar>> energy_;  // Eq. 13
-  Vector ones_;
+  Vector ones_, smoothing_rho_;
+  Scalar diagonal_ = 0, mean_edge_ = 0;  // of the input: bounding-box diagonal, mean edge length
   // E_fL's limb entries (CSR per vertex): the limb bones with weight >= kActiveWeight, their weights
   std::vector<int> limb_entry_offset_, limb_entry_bone_;
   std::vector<Scalar> limb_entry_weight_;

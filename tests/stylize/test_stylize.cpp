@@ -3,6 +3,7 @@
 #include "support/fixtures.hpp"
 
 #include <chibi/mesh/eigen.hpp>
+#include <chibi/mesh/subdivide.hpp>
 #include <chibi/skeleton/templates.hpp>
 #include <chibi/stylize.hpp>
 
@@ -277,4 +278,25 @@ TEST_CASE("a user's term: its handle and StylizeParams::term_weights set its wei
   p.term_weights = {{"no_such_term", 1.0}};
   CHECK_THROWS_WITH_AS(st.run(p), doctest::Contains("no_such_term"), InvalidInput);
   CHECK_THROWS_AS(st.add_term("pull", 1.0, std::make_shared<PullVertex>(1, far)), InvalidInput);  // name taken
+}
+
+TEST_CASE("E_s does not depend on the resolution: a mesh and its subdivision give the same shape") {
+  const auto skel = human_template<double>();
+  const auto mesh = tube_figure(skel);
+  const auto fine = subdivide_midpoint(mesh);
+  auto deviation = [&](double detail_size) {
+    StylizeParams<double> p;
+    p.proportions.head_ratio = 2.5;
+    p.detail_size = detail_size;
+    p.solver = SolverKind::direct;
+    const auto a = Stylizer<double>(mesh, skel).run(p).V;
+    const auto b = Stylizer<double>(fine, skel).run(p).V;
+    double mean = 0;
+    for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) mean += (a.row(i) - b.row(i)).norm();
+    return mean / double(mesh.V.rows()) / extent_y(a);
+  };
+  const double scaled = deviation(0.005), plain = deviation(0.0);  // 0: the paper's Eq. 9 as printed
+  MESSAGE("1x vs 4x faces, mean deviation / height: detail_size 0.005 " << scaled << ", plain Eq. 9 " << plain);
+  CHECK(scaled < 0.005);
+  CHECK(scaled < 0.5 * plain);
 }
