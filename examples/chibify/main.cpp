@@ -586,6 +586,8 @@ std::string report_json(const chibi::StylizeReport<double>& r,
   proportions(js, "requested", r.requested);
   proportions(js, "achieved", r.achieved);
   js.end_object();
+  // measured on the meshes themselves (the proportions above are the skeleton's)
+  js.key("mesh").begin_object().field("input_head_ratio", r.mesh_input_head_ratio).field("head_ratio", r.mesh_head_ratio).end_object();
   js.field("template", chibi::to_string(rig.skeleton.kind));
   js.key("warnings").begin_array();
   for (const auto* list : {&rig.warnings, &r.warnings})
@@ -625,7 +627,7 @@ void summary(const Options& o, const Log& log, const Rig& rig, const chibi::Styl
     for (const auto& w : *list) std::cerr << "chibify: warning: " << w << "\n";
   if (log.show)
     std::cerr << "chibify: wrote " << o.output << " (" << r.vertices << " vertices; head ratio " << r.input.head_ratio
-              << " -> " << r.achieved.head_ratio << ") in " << static_cast<long>(total_ms) << " ms\n";
+              << " -> " << r.achieved.head_ratio << ", on the mesh " << r.mesh_input_head_ratio << " -> " << r.mesh_head_ratio << ") in " << static_cast<long>(total_ms) << " ms\n";
 }
 
 int run(const Options& o) {

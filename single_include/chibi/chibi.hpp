@@ -11551,6 +11551,7 @@ class SdEnergy {
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -11582,8 +11583,11 @@ struct StylizeParams {
 template <class Scalar>
 struct StylizeReport {
   std::size_t vertices = 0, faces = 0;
-  Timings timings_ms;  ///< weights, deform, skin, targets, assemble, factorize, solve
-  Proportions<Scalar> input, requested, achieved;
+  Timings timings_ms;                              ///< weights, deform, skin, targets, assemble, factorize, solve
+  Proportions<Scalar> input, requested, achieved;  ///< of the skeleton (Eq. 1-2)
+  /// The head ratio measured on the meshes: extent / the head region's extent, along up (the
+  /// length axis for a quadruped); the head region is the vertices the head bone dominates.
+  Scalar mesh_input_head_ratio = 0, mesh_head_ratio = 0;
   std::vector<std::string> warnings;
   bool refactorized = false;  ///< false when the kept factorization was re-used
 };
@@ -11684,6 +11688,7 @@ class Stylizer {
     rep.timings_ms["targets"] = elapsed_ms(t);
     // === one solve for x, y and z
     solve(out);
+    if (ratio_up_ != p.proportions.up) precompute_head_region(p.proportions.up);
     end_report(def, out);
   }
 
@@ -11938,10 +11943,60 @@ class Stylizer {
   }
 
   void end_report(const SkeletonDeformation<Scalar>& def, StylizeResult<Scalar>& out) const {
-    out.report.timings_ms["weights"] = weights_ms_;
+    auto& rep = out.report;
+    rep.timings_ms["weights"] = weights_ms_;
+    rep.mesh_input_head_ratio = mesh_head_ratio(mesh_.V);
+    rep.mesh_head_ratio = mesh_head_ratio(out.V);
+    // a biped's mesh ratio is compared with the skeleton's directly; a quadruped's (along its
+    // length, not along the bone chain of Eq. 1) by the change from the input
+    const bool biped = skeleton_.kind != TemplateKind::quadruped;
+    const Scalar skel = biped ? rep.achieved.head_ratio : rep.achieved.head_ratio / rep.input.head_ratio;
+    const Scalar mesh = biped ? rep.mesh_head_ratio : rep.mesh_head_ratio / rep.mesh_input_head_ratio;
+    if (std::isfinite(mesh) && mesh > 0 && std::abs(mesh - skel) > Scalar(0.1) * skel)
+      rep.warnings.push_back(
+          detail::cat("the output mesh's head ratio is ", rep.mesh_head_ratio, " (extent over the extent of the ",
+                      "vertices the head bone dominates) but the skeleton's is ", rep.achieved.head_ratio,
+                      ": the mesh did not follow the skeleton; check the head and neck joints (--hint, --skeleton)"));
     out.skinned = skinned_;
     out.deformed_skeleton = def.deformed;
     out.bone_scale = def.bone_scale;
+  }
+
+  /// extent / the head region's extent along the ratio axis (see StylizeReport).
+  Scalar mesh_head_ratio(const Positions<Scalar>& V) const {
+    Scalar lo = std::numeric_limits<Scalar>::max(), hi = -lo, hlo = lo, hhi = -lo;
+    for (Eigen::Index i = 0; i < V.rows(); ++i) {
+      const Scalar t = V.row(i).dot(ratio_axis_.transpose());
+      lo = std::min(lo, t);
+      hi = std::max(hi, t);
+      if (!head_region_[static_cast<std::size_t>(i)]) continue;
+      hlo = std::min(hlo, t);
+      hhi = std::max(hhi, t);
+    }
+    return hhi > hlo ? (hi - lo) / (hhi - hlo) : Scalar(0);
+  }
+
+  /// The head region (vertices whose largest bone weight is the head bone's) and the ratio axis:
+  /// up, or for a quadruped the horizontal direction from the root joint to the head joint.
+  void precompute_head_region(Axis up) {
+    head_region_.assign(static_cast<std::size_t>(mesh_.V.rows()), 0);
+    for (Eigen::Index i = 0; i < mesh_.V.rows(); ++i) {
+      Eigen::Index best = 0;
+      bone_weights_.row(i).maxCoeff(&best);
+      head_region_[static_cast<std::size_t>(i)] = best == head_bone_ ? 1 : 0;
+    }
+    ratio_axis_ = axis_vector<Scalar>(up);
+    if (skeleton_.kind == TemplateKind::quadruped) {
+      const auto& head =
+          skeleton_.joints[static_cast<std::size_t>(bones_[static_cast<std::size_t>(head_bone_)].child)].position;
+      Vec3<Scalar> root = skeleton_.joints[0].position;
+      for (const auto& j : skeleton_.joints)
+        if (j.parent < 0) root = j.position;
+      Vec3<Scalar> d = head - root;
+      d -= d.dot(ratio_axis_) * ratio_axis_;
+      if (d.norm() > Scalar(0)) ratio_axis_ = d.normalized();
+    }
+    ratio_up_ = up;
   }
 
   // ---- set-up (once per Stylizer)
@@ -12035,7 +12090,11 @@ class Stylizer {
   std::vector<Emphasis<Scalar>> stretch_cache_;
   std::unique_ptr<SdEnergy<Scalar>> energy_;  // Eq. 13
   Vector ones_, smoothing_rho_;
-  Scalar diagonal_ = 0, mean_edge_ = 0;  // of the input: bounding-box diagonal, mean edge length
+  Scalar diagonal_ = 0, mean_edge_ = 0;
+  std::vector<char> head_region_;  // per vertex: the head bone dominates it
+  Vec3<Scalar> ratio_axis_ = Vec3<Scalar>::UnitY();
+  std::optional<Axis> ratio_up_;  // the up axis head_region_ and ratio_axis_ were made for  // of the input:
+                                  // bounding-box diagonal, mean edge length
   // E_fL's limb entries (CSR per vertex): the limb bones with weight >= kActiveWeight, their weights
   std::vector<int> limb_entry_offset_, limb_entry_bone_;
   std::vector<Scalar> limb_entry_weight_;

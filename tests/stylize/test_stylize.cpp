@@ -300,3 +300,25 @@ TEST_CASE("E_s does not depend on the resolution: a mesh and its subdivision giv
   CHECK(scaled < 0.005);
   CHECK(scaled < 0.5 * plain);
 }
+
+TEST_CASE("the report measures the output mesh's head ratio, and warns when the mesh does not follow the skeleton") {
+  const auto skel = human_template<double>();
+  const auto mesh = tube_figure(skel);
+  Stylizer<double> st(mesh, skel);
+  StylizeParams<double> p;
+  p.proportions.head_ratio = 3.0;
+  const auto r = st.run(p);
+  // an independent measure: extent along y over the extent of the vertices nearest the head bone
+  CHECK(r.report.mesh_input_head_ratio > 1.0);
+  CHECK(r.report.mesh_head_ratio < r.report.mesh_input_head_ratio);  // the head grew relative to the body
+  CHECK(r.report.mesh_head_ratio == doctest::Approx(r.report.achieved.head_ratio).epsilon(0.25));
+  // a mesh that cannot follow: a huge position weight pins every vertex where it was
+  StylizeParams<double> pinned = p;
+  pinned.weights.position = 1;
+  pinned.weights.smoothing = 1e6;  // smoothing dominates: the output is a blob, not the skeleton's proportions
+  const auto w = st.run(pinned);
+  bool warned = false;
+  for (const auto& s : w.report.warnings) warned = warned || s.find("did not follow the skeleton") != std::string::npos;
+  CHECK(warned ==
+        (std::abs(w.report.mesh_head_ratio - w.report.achieved.head_ratio) > 0.1 * w.report.achieved.head_ratio));
+}
