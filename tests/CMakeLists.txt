@@ -65,3 +65,21 @@ if(CHIBI_CLANG_FORMAT)
   file(GLOB_RECURSE CHIBI_HEADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/*.hpp)
   add_test(NAME format COMMAND ${CHIBI_CLANG_FORMAT} --dry-run --Werror ${CHIBI_HEADERS})
 endif()
+
+# portability: the same program from g++/libstdc++ and from clang++/libc++ (C++17, C++20)
+add_executable(test_portability portability/main.cpp)
+target_link_libraries(test_portability PRIVATE chibi::chibi)
+target_compile_features(test_portability PRIVATE cxx_std_17)
+chibi_target_warnings(test_portability)
+find_program(CHIBI_CLANGXX NAMES clang++ clang++-14)
+if(CHIBI_CLANGXX)  # with libc++ (Debian: libc++-dev libc++abi-dev, which the test command installs)
+  get_target_property(CHIBI_EIGEN_DIR Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+  list(GET CHIBI_EIGEN_DIR 0 CHIBI_EIGEN_DIR)
+  add_test(NAME portability
+           COMMAND ${CMAKE_COMMAND} -DCLANGXX=${CHIBI_CLANGXX} -DSOURCE=${PROJECT_SOURCE_DIR} -DEIGEN=${CHIBI_EIGEN_DIR}
+                   -DREFERENCE=$<TARGET_FILE:test_portability> -DWORK=${CMAKE_CURRENT_BINARY_DIR}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/portability/run.cmake)
+  set_tests_properties(portability PROPERTIES TIMEOUT 600)
+else()
+  add_test(NAME portability COMMAND test_portability)
+endif()

@@ -7,7 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 mode=${1:-demo}
 pkgs="cmake g++ make python3 libeigen3-dev libglm-dev doctest-dev libstb-dev nlohmann-json3-dev"
-[ "${1:-demo}" = test ] && pkgs="$pkgs clang-format"
+[ "${1:-demo}" = test ] && pkgs="$pkgs clang-format clang libc++-dev libc++abi-dev"
 missing=""
 for p in $pkgs; do dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"; done
 if [ -n "$missing" ]; then

@@ -182,7 +182,9 @@ void dijkstra(const SolidGraph& s, int src, Cost&& cost, std::vector<float>& d, 
   d[static_cast<std::size_t>(src)] = 0;
   q.push({0.0f, src});
   while (!q.empty()) {
-    const auto [du, u] = q.top();
+    // plain variables, not a structured binding: C++17 forbids a lambda to capture one (clang says so)
+    const float du = q.top().first;
+    const int u = q.top().second;
     q.pop();
     if (du > d[static_cast<std::size_t>(u)]) continue;
     s.for_neighbors(u, [&](int v, float st) {
@@ -404,7 +406,8 @@ inline CurveSkeleton curve_skeleton(const SolidGraph& s, const CurveParams& prm 
       }
     }
     while (!q.empty()) {
-      const auto [su, u] = q.top();
+      const float su = q.top().first;
+      const int u = q.top().second;
       q.pop();
       if (su < slack[static_cast<std::size_t>(u)]) continue;
       s.for_neighbors(u, [&](int v, float st) {
