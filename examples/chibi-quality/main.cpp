@@ -10,6 +10,9 @@
 //           than 2% of the height, or doubled
 //   res     the same character subdivided once (midpoint), same skeleton: mean / max distance of
 //           the original vertices, in % of the height (at rho_H 2.5)
+//   embedding  the embedded skeleton against heads.json: the neck joint's distance to the plane
+//           (% of the height), the head joint's miss of head_end and the head bone's length, both
+//           over the true head length (targets: 5%, 0.15 biped / 0.25 quadruped, 0.75..1.25)
 // It prints a table (and --json FILE writes it) and --sheet FILE writes one contact sheet PNG of
 // every character, before and after (rho_H 2.5), front and side.
 #include <chibi/chibi.hpp>
@@ -43,7 +46,29 @@ struct HeadTruth {
   double sphere_r = 0;
   Vec3 up{0, 1, 0}, front{0, 0, 1};
   bool quadruped = false;
+  std::optional<Vec3> head_end;  // top of the head (bipeds) or snout tip (quadrupeds)
+  double head_length = 0, height = 0;
 };
+
+// The embedded skeleton against the ground truth (issue 14): the neck joint's distance to the
+// plane in % of the height, the head joint's miss of head_end (along up for bipeds) and the head
+// bone's length, both over the head length.
+struct EmbedCheck {
+  double neck = 0, head = 0, length = 0;
+};
+
+EmbedCheck check_embedding(const chibi::Skeleton<double>& s, const HeadTruth& h) {
+  EmbedCheck c;
+  const int head = s.find("head"), neck = s.find("neck");
+  if (head < 0 || neck < 0 || !h.head_end || h.head_length <= 0 || h.height <= 0) return c;
+  const Vec3 pn = s.joints[static_cast<std::size_t>(neck)].position,
+             ph = s.joints[static_cast<std::size_t>(head)].position;
+  c.neck = std::abs((pn - h.plane_p).dot(h.plane_n.normalized())) / h.height;
+  c.head =
+      h.quadruped ? (ph - *h.head_end).norm() / h.head_length : std::abs((ph - *h.head_end).dot(h.up)) / h.head_length;
+  c.length = (ph - pn).norm() / h.head_length;
+  return c;
+}
 
 struct Character {
   std::string name;
@@ -186,6 +211,9 @@ std::vector<Character> load_characters(const fs::path& dir, const std::vector<st
       c.head.up = axis_of(e.at("up").get<std::string>());
       c.head.front = axis_of(e.at("front").get<std::string>());
       c.head.quadruped = e.at("template").get<std::string>() == "quadruped";
+      if (e.contains("head_end")) c.head.head_end = vec(e.at("head_end"));
+      c.head.head_length = e.value("head_length", 0.0);
+      c.head.height = e.value("height", 0.0);
       cs.push_back(std::move(c));
     }
   } else {
@@ -264,9 +292,9 @@ int main(int argc, char** argv) try {
   auto cs = load_characters(dir, only);
   nlohmann::json report = nlohmann::json::array();
   std::vector<chibi::render::Image> rows;
-  std::printf("%-17s %5s %5s | %-22s | %-22s | %-22s | %6s | %11s\n", "character", "in", "rhoIn",
+  std::printf("%-17s %5s %5s | %-22s | %-22s | %-22s | %6s | %11s | %s\n", "character", "in", "rhoIn",
               "rho_H 2: head ratio flip", "rho_H 2.5: head ratio flip", "rho_H 3.5: head ratio flip", "loose",
-              "res mean/max");
+              "res mean/max", "neck  head  len");
   for (auto& c : cs) {
     nlohmann::json row;
     row["character"] = c.name;
@@ -282,6 +310,9 @@ int main(int argc, char** argv) try {
         skel = chibi::embed(c.mesh, c.head.quadruped ? chibi::TemplateKind::quadruped : chibi::TemplateKind::human, eo)
                    .skeleton;
       }
+      const EmbedCheck ec = check_embedding(skel, c.head);
+      row["embedding"] = {
+          {"neck_to_plane", ec.neck}, {"head_to_head_end", ec.head}, {"head_bone_over_head_length", ec.length}};
       chibi::Stylizer<double> st(c.mesh, skel);
       const auto head = head_region(c.mesh.V, c.head);
       const double rho_in = mesh_head_ratio(c.mesh.V, head, c.head);
@@ -331,9 +362,9 @@ int main(int argc, char** argv) try {
         row["resolution_max"] = mx;
         res = format(100 * mean, 2) + "/" + format(100 * mx, 1) + "%";
       }
-      std::printf("%-17s %5zu %5.2f | %-22s | %-22s | %-22s | %2d of %-2d | %11s\n", c.name.c_str(),
-                  c.mesh.vertex_count(), rho_in, cells[0].c_str(), cells[1].c_str(), cells[2].c_str(), m25.loose,
-                  m25.pieces, res.c_str());
+      std::printf("%-17s %5zu %5.2f | %-22s | %-22s | %-22s | %2d of %-2d | %11s | %5.1f%% %5.2f %5.2f\n",
+                  c.name.c_str(), c.mesh.vertex_count(), rho_in, cells[0].c_str(), cells[1].c_str(), cells[2].c_str(),
+                  m25.loose, m25.pieces, res.c_str(), 100 * ec.neck, ec.head, ec.length);
       if (!sheet.empty()) {
         chibi::render::PreviewOptions po;
         po.width = 1024;
