@@ -335,34 +335,6 @@ void write_json(const fs::path& path, const std::vector<Result>& results, int ru
   chibi::io::write_file_atomic(path, js.str(), "chibi-bench");
 }
 
-// Midpoint subdivision: every triangle into four (shared edge midpoints).
-chibi::MeshData<double> subdivide(const chibi::MeshData<double>& m) {
-  std::map<std::pair<int, int>, int> mid;
-  std::vector<Eigen::RowVector3d> V;
-  for (Eigen::Index i = 0; i < m.V.rows(); ++i) V.push_back(m.V.row(i));
-  auto get = [&](int a, int b) {
-    const auto key = std::minmax(a, b);
-    auto it = mid.find(key);
-    if (it != mid.end()) return it->second;
-    V.push_back(0.5 * (m.V.row(a) + m.V.row(b)));
-    const int id = static_cast<int>(V.size()) - 1;
-    mid.emplace(key, id);
-    return id;
-  };
-  chibi::MeshData<double> out;
-  out.F.resize(m.F.rows() * 4, 3);
-  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
-    const int a = m.F(f, 0), b = m.F(f, 1), c = m.F(f, 2);
-    const int ab = get(a, b), bc = get(b, c), ca = get(c, a);
-    out.F.row(4 * f) << a, ab, ca;
-    out.F.row(4 * f + 1) << ab, b, bc;
-    out.F.row(4 * f + 2) << ca, bc, c;
-    out.F.row(4 * f + 3) << ab, bc, ca;
-  }
-  out.V.resize(static_cast<Eigen::Index>(V.size()), 3);
-  for (std::size_t i = 0; i < V.size(); ++i) out.V.row(static_cast<Eigen::Index>(i)) = V[i];
-  return out;
-}
 
 void scaling(const fs::path& armadillo, int runs) {
   if (!fs::exists(armadillo)) {
@@ -376,7 +348,7 @@ void scaling(const fs::path& armadillo, int runs) {
   std::printf("%10s %10s %10s %10s %12s %12s\n", "vertices", "weights", "assemble", "solve", "re-rhoH", "peak MB");
   std::vector<double> ns, tw, ta, ts, tr;
   for (int level = 0; level < 3; ++level) {
-    if (level > 0) m = subdivide(m);
+    if (level > 0) m = chibi::subdivide_midpoint(m);
     std::vector<double> w, a, s, r;
     for (int k = 0; k < runs; ++k) {
       std::unique_ptr<chibi::Stylizer<double>> st;
