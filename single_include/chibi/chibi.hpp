@@ -1780,12 +1780,16 @@ MeshData<Scalar> subdivide_midpoint(const MeshData<Scalar>& m) {
 /// - A target that exists and is not a regular file (a device such as /dev/null, a FIFO) is
 ///   written in place, never replaced by a regular file. A directory is refused.
 /// - A replaced file keeps its permission bits.
+/// - The temporary files in flight are registered (a fixed table, no allocation) so that a
+///   signal handler can remove them: remove_temporaries().
+/// - read_file reads regular files only and never blocks on a FIFO or a device.
 
 
 #include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -1816,7 +1820,28 @@ inline std::filesystem::path temporary_name(const std::filesystem::path& target,
   return target.parent_path() / ("." + target.filename().string() + ".chibi-tmp-" + hex);
 }
 
+/// "2 GiB", "64 MiB", "1 KiB" or "1000 bytes".
+inline std::string size_text(std::uint64_t n) {
+  const char* units[] = {"GiB", "MiB", "KiB"};
+  const int shifts[] = {30, 20, 10};
+  for (int k = 0; k < 3; ++k)
+    if (n >= (std::uint64_t{1} << shifts[k]) && n % (std::uint64_t{1} << shifts[k]) == 0)
+      return std::to_string(n >> shifts[k]) + " " + units[k] + " (" + std::to_string(n) + " bytes)";
+  return std::to_string(n) + (n == 1 ? " byte" : " bytes");
+}
+
 #ifdef CHIBI_POSIX_FILES
+/// What a file that is not a regular one is ("a FIFO (named pipe)", ...), nullptr for a regular file.
+inline const char* file_kind(mode_t mode) {
+  if (S_ISREG(mode)) return nullptr;
+  if (S_ISDIR(mode)) return "a directory";
+  if (S_ISFIFO(mode)) return "a FIFO (named pipe), not a regular file";
+  if (S_ISCHR(mode)) return "a character device, not a regular file";
+  if (S_ISBLK(mode)) return "a block device, not a regular file";
+  if (S_ISSOCK(mode)) return "a socket, not a regular file";
+  return "not a regular file";
+}
+
 /// Writes all bytes to an open descriptor. @return 0 or the errno of the failure.
 inline int write_all(int fd, std::string_view bytes) {
   std::size_t done = 0;
@@ -1837,39 +1862,161 @@ inline int write_all(int fd, std::string_view bytes) {
 
 namespace chibi::io {
 
-/// @brief Reads a whole file into memory.
+/// The largest file read_file reads by default: 2 GiB.
+inline constexpr std::uint64_t kMaxReadBytes = std::uint64_t{2} << 30;
+
+/// @brief Reads a whole regular file into memory.
+///
+/// Only regular files are read: a directory, a FIFO, a character or block device (e.g. /dev/zero)
+/// or a socket is refused with a message naming the path and what it is, without blocking (the
+/// path is checked with stat, then opened with O_NONBLOCK and checked again with fstat, so a file
+/// swapped in between is caught too). A file larger than `max_bytes` is refused naming the limit.
 /// @param[in] where the function named in error messages
-/// @throws chibi::Error (io_error) naming the path when it cannot be opened or read, or is a
-///         directory.
-inline std::string read_file(const std::filesystem::path& path, const char* where = "read_file") {
+/// @param[in] max_bytes the largest size accepted (default kMaxReadBytes, 2 GiB)
+/// @throws chibi::Error (io_error) naming the path when it cannot be opened or read, is not a
+///         regular file or is larger than `max_bytes`.
+inline std::string read_file(const std::filesystem::path& path, const char* where = "read_file",
+                             std::uint64_t max_bytes = kMaxReadBytes) {
   using chibi::detail::fail;
+  const auto too_large = [&](std::uint64_t size) {
+    fail(ErrorCode::io_error, where, "cannot read '", path.string(), "': it is ", size,
+         " bytes, more than the limit of ", chibi::detail::size_text(max_bytes));
+  };
+#ifdef CHIBI_POSIX_FILES
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    const int err = errno;
+    fail(ErrorCode::io_error, where, "cannot open '", path.string(), "' for reading", chibi::detail::errno_text(err));
+  }
+  const auto refuse_kind = [&](mode_t mode) {
+    if (const char* kind = chibi::detail::file_kind(mode))
+      fail(ErrorCode::io_error, where, "cannot read '", path.string(), "': it is ", kind);
+  };
+  refuse_kind(st.st_mode);
+  if (static_cast<std::uint64_t>(st.st_size) > max_bytes) too_large(static_cast<std::uint64_t>(st.st_size));
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
+  if (fd < 0) {
+    const int err = errno;
+    fail(ErrorCode::io_error, where, "cannot open '", path.string(), "' for reading", chibi::detail::errno_text(err));
+  }
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  if (::fstat(fd, &st) != 0) {
+    const int err = errno;
+    fail(ErrorCode::io_error, where, "cannot read '", path.string(), "'", chibi::detail::errno_text(err));
+  }
+  refuse_kind(st.st_mode);  // replaced between stat and open
+  if (static_cast<std::uint64_t>(st.st_size) > max_bytes) too_large(static_cast<std::uint64_t>(st.st_size));
+  std::string bytes;
+  bytes.reserve(static_cast<std::size_t>(st.st_size));
+  char buf[1 << 16];
+  for (;;) {
+    const ssize_t r = ::read(fd, buf, sizeof buf);
+    if (r < 0) {
+      if (errno == EINTR) continue;
+      const int err = errno;
+      fail(ErrorCode::io_error, where, "cannot read '", path.string(), "' (read ", bytes.size(), " of ", st.st_size,
+           " bytes)", chibi::detail::errno_text(err));
+    }
+    if (r == 0) break;
+    bytes.append(buf, static_cast<std::size_t>(r));
+    if (bytes.size() > max_bytes) too_large(bytes.size());  // it grew while being read
+  }
+  return bytes;
+#else
+  namespace fs = std::filesystem;
   std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
+  const fs::file_status fst = fs::status(path, ec);
+  if (!ec && fs::is_directory(fst))
     fail(ErrorCode::io_error, where, "cannot read '", path.string(), "': it is a directory");
+  if (!ec && fs::exists(fst) && !fs::is_regular_file(fst))
+    fail(ErrorCode::io_error, where, "cannot read '", path.string(), "': it is not a regular file");
   errno = 0;
   std::ifstream is(path, std::ios::binary);
   if (!is) {
     const int err = errno;
-    fail(ErrorCode::io_error, where, "cannot open '", path.string(), "' for reading",
-         err ? std::string(" (") + std::strerror(err) + ")" : std::string());
+    fail(ErrorCode::io_error, where, "cannot open '", path.string(), "' for reading", chibi::detail::errno_text(err));
   }
   std::string bytes;
   is.seekg(0, std::ios::end);
   const std::streamoff size = is.tellg();
-  if (size >= 0) {
-    is.seekg(0, std::ios::beg);
-    bytes.resize(static_cast<std::size_t>(size));
-    if (size > 0) is.read(bytes.data(), static_cast<std::streamsize>(size));
-    if (is.bad() || is.gcount() != static_cast<std::streamsize>(size))
-      fail(ErrorCode::io_error, where, "cannot read '", path.string(), "' (read ", is.gcount(), " of ", size,
-           " bytes)");
-  } else {  // not seekable: read in chunks
-    is.clear();
-    char buf[1 << 16];
-    while (is.read(buf, sizeof buf) || is.gcount() > 0) bytes.append(buf, static_cast<std::size_t>(is.gcount()));
-    if (is.bad()) fail(ErrorCode::io_error, where, "cannot read '", path.string(), "'");
-  }
+  if (size < 0) fail(ErrorCode::io_error, where, "cannot read '", path.string(), "': it is not seekable");
+  if (static_cast<std::uint64_t>(size) > max_bytes) too_large(static_cast<std::uint64_t>(size));
+  is.seekg(0, std::ios::beg);
+  bytes.resize(static_cast<std::size_t>(size));
+  if (size > 0) is.read(bytes.data(), static_cast<std::streamsize>(size));
+  if (is.bad() || is.gcount() != static_cast<std::streamsize>(size))
+    fail(ErrorCode::io_error, where, "cannot read '", path.string(), "' (read ", is.gcount(), " of ", size, " bytes)");
   return bytes;
+#endif
+}
+
+/// @brief The temporary files of write_file_atomic in flight, for a signal handler to remove.
+///
+/// A fixed table of kMaxTemporaries absolute paths: a write registers its temporary file's name
+/// before creating the file and clears the entry after the rename or the unlink. A write that finds
+/// the table full or a path longer than kTemporaryPathBytes - 1 still happens, unregistered.
+inline constexpr std::size_t kMaxTemporaries = 32;
+inline constexpr std::size_t kTemporaryPathBytes = 4096;
+
+}  // namespace chibi::io
+
+namespace chibi::detail {
+
+struct TemporarySlot {
+  std::atomic<int> state{0};  // 0 free, 1 being written, 2 holds a path
+  char path[chibi::io::kTemporaryPathBytes];
+};
+static_assert(std::atomic<int>::is_always_lock_free, "the signal handler needs lock-free atomics");
+
+inline TemporarySlot temporary_slots[chibi::io::kMaxTemporaries];
+
+/// Registers `path` (made absolute); @return its slot, or -1 when it could not be registered.
+inline int register_temporary(const std::filesystem::path& path) noexcept {
+  std::string abs;
+  try {
+    std::error_code ec;
+    const std::filesystem::path a = std::filesystem::absolute(path, ec);
+    abs = ec ? path.string() : a.string();
+  } catch (...) {
+    return -1;
+  }
+  if (abs.size() + 1 > chibi::io::kTemporaryPathBytes) return -1;
+  for (std::size_t k = 0; k < chibi::io::kMaxTemporaries; ++k) {
+    int expected = 0;
+    TemporarySlot& s = temporary_slots[k];
+    if (!s.state.compare_exchange_strong(expected, 1, std::memory_order_acquire)) continue;
+    std::memcpy(s.path, abs.c_str(), abs.size() + 1);
+    s.state.store(2, std::memory_order_release);
+    return static_cast<int>(k);
+  }
+  return -1;
+}
+
+/// Clears a slot register_temporary gave (-1: nothing).
+inline void release_temporary(int slot) noexcept {
+  if (slot >= 0) temporary_slots[slot].state.store(0, std::memory_order_release);
+}
+
+}  // namespace chibi::detail
+
+namespace chibi::io {
+
+/// @brief Removes the temporary files of the writes in flight (only unlink() calls:
+/// async-signal-safe, for a SIGINT / SIGTERM / SIGHUP handler that then re-raises the signal).
+/// The writes themselves then fail; call it only when the process is about to end.
+inline void remove_temporaries() noexcept {
+#ifdef CHIBI_POSIX_FILES
+  const int saved = errno;
+  for (auto& s : chibi::detail::temporary_slots)
+    if (s.state.load(std::memory_order_acquire) == 2) ::unlink(s.path);
+  errno = saved;
+#else
+  for (auto& s : chibi::detail::temporary_slots)
+    if (s.state.load(std::memory_order_acquire) == 2) std::remove(s.path);
+#endif
 }
 
 /// @brief Writes bytes to `path` atomically (see the file comment for the rules).
@@ -1912,13 +2059,16 @@ inline void write_file_atomic(const std::filesystem::path& path, std::string_vie
     return;
   }
   fs::path tmp;
-  int fd = -1, open_err = 0;
+  int fd = -1, open_err = 0, slot = -1;
   for (int attempt = 0; attempt < 32 && fd < 0; ++attempt) {
     tmp = chibi::detail::temporary_name(target, &bytes);
+    chibi::detail::release_temporary(slot);
+    slot = chibi::detail::register_temporary(tmp);  // before the file exists
     fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0666);
     open_err = errno;
     if (fd < 0 && open_err != EEXIST) break;
   }
+  if (fd < 0) chibi::detail::release_temporary(slot);
   if (fd < 0)
     fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': cannot create a temporary file in '",
          target.parent_path().empty() ? std::string(".") : target.parent_path().string(), "'",
@@ -1928,19 +2078,22 @@ inline void write_file_atomic(const std::filesystem::path& path, std::string_vie
   if (exists) ::fchmod(fd, static_cast<mode_t>(st.permissions()) & 07777);
   if (::close(fd) != 0 && !err) err = errno;
   if (!err && ::rename(tmp.c_str(), target.c_str()) != 0) err = errno;
+  if (err) ::unlink(tmp.c_str());
+  chibi::detail::release_temporary(slot);
   if (err) {
-    ::unlink(tmp.c_str());
     fail(ErrorCode::io_error, where, "cannot write '", path.string(),
          "': ", err == ENOSPC ? "disk full" : "write failed", chibi::detail::errno_text(err));
   }
 #else
   const fs::path tmp = chibi::detail::temporary_name(target, &bytes);
+  const int slot = chibi::detail::register_temporary(tmp);
   {
     std::ofstream os(tmp, std::ios::binary | std::ios::trunc);
     os.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
     os.close();
     if (!os) {
       fs::remove(tmp, ec);
+      chibi::detail::release_temporary(slot);
       fail(ErrorCode::io_error, where, "cannot write '", path.string(),
            "': writing the temporary file failed (disk full?)");
     }
@@ -1949,6 +2102,9 @@ inline void write_file_atomic(const std::filesystem::path& path, std::string_vie
   if (ec) {
     std::error_code ignore;
     fs::remove(tmp, ignore);
+  }
+  chibi::detail::release_temporary(slot);
+  if (ec) {
     fail(ErrorCode::io_error, where, "cannot write '", path.string(), "': ", ec.message());
   }
 #endif
@@ -7575,6 +7731,33 @@ inline double narrowing(const Polyline& q, double a, double b, double* where = n
   return m > 0 ? std::min(1.0, double(q.r[im]) / double(m)) : 1.0;
 }
 
+/// @brief The neck by area: along q between arc lengths a and b, the arc length where the
+///        solid's cross-section across q (the connected cells within `reach` of q) is smallest
+///        between the start and the largest cross-section of the second half (the skull), or -1
+///        when the sections never narrow and widen again by at least a tenth. Areas, unlike the
+///        inscribed radius, see a jaw, a snout or a flat skull as the head's mass.
+inline double narrowest_section(const EmbedSpace& s, const Polyline& q, double a, double b, double reach) {
+  const double step = 2 * s.h();
+  if (!(b > a + 4 * step)) return -1.0;
+  std::vector<double> arc, area;
+  for (double t = a; t <= b; t += step) {
+    arc.push_back(t);
+    area.push_back(double(s.section(q.at(t), q.tangent(t, step), reach).cells));
+  }
+  const std::size_t n = arc.size();
+  std::size_t imax = n / 2;
+  for (std::size_t i = n / 2; i < n; ++i)
+    if (area[i] > area[imax]) imax = i;
+  if (imax < 2) return -1.0;
+  std::size_t imin = 0;
+  for (std::size_t i = 1; i < imax; ++i)
+    if (area[i] < area[imin]) imin = i;
+  double before = 0;
+  for (std::size_t i = 0; i <= imin; ++i) before = std::max(before, area[i]);
+  if (!(area[imin] < 0.9 * std::min(before, area[imax]))) return -1.0;
+  return arc[imin];
+}
+
 /// @brief Arc length where q, going from its narrowest point between a and b towards the widest
 ///        point of the second half, has risen by `frac` of the difference of their radii.
 inline double rise_after_narrowest(const Polyline& q, double a, double b, double frac) {
@@ -7997,6 +8180,11 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
   double s_narrow = 0.75 * s_top;
   const double y_div = 0.5 * (s.sg.position(A[0][ka - 1]).y() + s.sg.position(A[1][ka - 1]).y());
   narrowing(central, arc_at_height(central, y_div - 0.02 * H), s_top - 0.02 * H, &s_narrow);
+  // ... and where the cross-section's area is smallest, when the sections show one (a jaw or a
+  // skull wider than the neck, which the inscribed radius can miss)
+  const double s_area =
+      narrowest_section(s, central, arc_at_height(central, y_div - 0.02 * H), s_top - 0.02 * H, 0.15 * H);
+  if (s_area >= 0) s_narrow = s_area;
   const double y_top = std::max(central.p.back().y() + 0.5 * h, central.at(s_narrow).y() + 2 * h);
   const double y_narrow = central.at(s_narrow).y();
   out.neck = central.at(arc_at_height(central, y_narrow + 0.08 * (y_top - y_narrow)));

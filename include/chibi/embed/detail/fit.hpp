@@ -98,6 +98,33 @@ inline double narrowing(const Polyline& q, double a, double b, double* where = n
   return m > 0 ? std::min(1.0, double(q.r[im]) / double(m)) : 1.0;
 }
 
+/// @brief The neck by area: along q between arc lengths a and b, the arc length where the
+///        solid's cross-section across q (the connected cells within `reach` of q) is smallest
+///        between the start and the largest cross-section of the second half (the skull), or -1
+///        when the sections never narrow and widen again by at least a tenth. Areas, unlike the
+///        inscribed radius, see a jaw, a snout or a flat skull as the head's mass.
+inline double narrowest_section(const EmbedSpace& s, const Polyline& q, double a, double b, double reach) {
+  const double step = 2 * s.h();
+  if (!(b > a + 4 * step)) return -1.0;
+  std::vector<double> arc, area;
+  for (double t = a; t <= b; t += step) {
+    arc.push_back(t);
+    area.push_back(double(s.section(q.at(t), q.tangent(t, step), reach).cells));
+  }
+  const std::size_t n = arc.size();
+  std::size_t imax = n / 2;
+  for (std::size_t i = n / 2; i < n; ++i)
+    if (area[i] > area[imax]) imax = i;
+  if (imax < 2) return -1.0;
+  std::size_t imin = 0;
+  for (std::size_t i = 1; i < imax; ++i)
+    if (area[i] < area[imin]) imin = i;
+  double before = 0;
+  for (std::size_t i = 0; i <= imin; ++i) before = std::max(before, area[i]);
+  if (!(area[imin] < 0.9 * std::min(before, area[imax]))) return -1.0;
+  return arc[imin];
+}
+
 /// @brief Arc length where q, going from its narrowest point between a and b towards the widest
 ///        point of the second half, has risen by `frac` of the difference of their radii.
 inline double rise_after_narrowest(const Polyline& q, double a, double b, double frac) {

@@ -223,6 +223,11 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
   double s_narrow = 0.75 * s_top;
   const double y_div = 0.5 * (s.sg.position(A[0][ka - 1]).y() + s.sg.position(A[1][ka - 1]).y());
   narrowing(central, arc_at_height(central, y_div - 0.02 * H), s_top - 0.02 * H, &s_narrow);
+  // ... and where the cross-section's area is smallest, when the sections show one (a jaw or a
+  // skull wider than the neck, which the inscribed radius can miss)
+  const double s_area =
+      narrowest_section(s, central, arc_at_height(central, y_div - 0.02 * H), s_top - 0.02 * H, 0.15 * H);
+  if (s_area >= 0) s_narrow = s_area;
   const double y_top = std::max(central.p.back().y() + 0.5 * h, central.at(s_narrow).y() + 2 * h);
   const double y_narrow = central.at(s_narrow).y();
   out.neck = central.at(arc_at_height(central, y_narrow + 0.08 * (y_top - y_narrow)));
