@@ -3,10 +3,11 @@
 //   chibify INPUT -o OUTPUT [options]        (chibify --help lists them)
 //
 // One table, kFlags, drives both the argument parsing and the --help text.
-// Errors: one line on stderr, exit code 2, no output written, the input never touched: the
+// Errors: one line on stderr, exit code 2, no output written, the inputs never touched: the
 // options are checked, the input read, the result computed and every output file encoded in
 // memory before the first file is written. Every file is written atomically (a temporary file
-// beside it, then rename); the JSON report is written last.
+// beside it, then rename); the JSON report is written last. SIGINT, SIGTERM and SIGHUP remove the
+// temporary files in flight (chibi::io::remove_temporaries) before ending the process.
 #include <chibi/chibi.hpp>
 #include <chibi/embed/embed.hpp>
 #include <chibi/error.hpp>
@@ -22,6 +23,7 @@
 #include "common/json.hpp"
 #include "common/png.hpp"
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <array>
@@ -128,6 +130,13 @@ constexpr const char* kProportions = "Proportions (Sec. 3 of Shen et al. 2012):"
 constexpr const char* kEmphasis = "Emphasis and detail:";
 constexpr const char* kOutput = "Output:";
 
+// The largest importance and energy weight accepted: far beyond any useful value, and far below
+// those (1e300) whose products overflow or swamp the other terms, leaving the system singular.
+constexpr double kMaxWeight = 1e6;
+// The largest proportion ratio accepted (--head-ratio, --body-leg-ratio, --shoulder-head-ratio):
+// 1e300 gives non-finite targets.
+constexpr double kMaxRatio = 1e6;
+
 const Flag kFlags[] = {
     {kSkeleton, nullptr, "--skeleton", "FILE", "skeleton file: chibi format, or .tgf (mapped onto --template)",
      [](Options& o, const std::string&, const std::string& v) { o.skeleton = v; }},
@@ -172,9 +181,13 @@ const Flag kFlags[] = {
      "enlarge the vertices listed in FILE across their bones by SE (Eq. 12)\n"
      "(FILE: vertex indices, 0-based, one per line; both repeatable)",
      [](Options& o, const std::string& f, const std::string& v) { o.enlarge.push_back(file_factor(f, v)); }},
-    {kEmphasis, nullptr, "--importance", "FILE", "one value per vertex line: smoothing importance rho_v (Eq. 9)",
+    {kEmphasis, nullptr, "--importance", "FILE",
+     "one value per vertex line: smoothing importance rho_v (Eq. 9),\n"
+     "each in [0, 1e6]",
      [](Options& o, const std::string&, const std::string& v) { o.importance = v; }},
-    {kEmphasis, nullptr, "--weights", "wp,wfH,wfL,ws,wa", "energy weights of Eq. 13 (default 1,0.3,0.2,10,1)",
+    {kEmphasis, nullptr, "--weights", "wp,wfH,wfL,ws,wa",
+     "energy weights of Eq. 13 (default 1,0.3,0.2,10,1),\n"
+     "each in [0, 1e6]",
      [](Options& o, const std::string& f, const std::string& v) {
        const auto w = to_numbers(f, v, 5, "5 comma-separated numbers wp,wfH,wfL,ws,wa");
        o.weights = Weights{};
@@ -183,6 +196,11 @@ const Flag kFlags[] = {
        o.weights->limb = w[2];
        o.weights->smoothing = w[3];
        o.weights->emphasis = w[4];
+       const char* names[] = {"wp", "wfH", "wfL", "ws", "wa"};
+       for (std::size_t k = 0; k < 5; ++k)
+         if (!(w[k] >= 0 && w[k] <= kMaxWeight))
+           usage_error(f + ": " + names[k] + " = " + chibi::io::format_number(w[k]) +
+                       " is out of range; energy weights must be in [0, 1e6]");
      }},
     {kEmphasis, nullptr, "--solver", "direct|iterative", "linear solver (default iterative)",
      [](Options& o, const std::string& f, const std::string& v) {
@@ -317,6 +335,11 @@ void check(const Options& o) {
       chibi::fail(chibi::ErrorCode::io_error, "chibify", flag, ": cannot write '", path, "': the folder '",
                   folder.string(), "' does not exist");
   }
+  const std::pair<const char*, std::optional<double>> ratios[] = {
+      {"--head-ratio", o.head_ratio}, {"--body-leg-ratio", o.body_leg}, {"--shoulder-head-ratio", o.shoulder_head}};
+  for (const auto& [flag, r] : ratios)
+    if (r && *r > kMaxRatio)
+      usage_error(std::string(flag) + " " + chibi::io::format_number(*r) + " is out of range; ratios must be <= 1e6");
   (void)chibi::io::format_from_path(o.output);  // an unknown mesh extension fails here
   if (!o.save_input.empty()) (void)chibi::io::format_from_path(o.save_input);
 }
@@ -433,8 +456,9 @@ std::vector<int> read_vertex_list(const std::string& path, const char* flag, Eig
 }
 
 Eigen::VectorXd read_importance(const std::string& path, Eigen::Index n) {
-  auto vals = read_list<double>(path, "--importance", "a number >= 0",
-                                [](std::string_view t, double& x) { return chibi::io::parse_number(t, x) && x >= 0; });
+  auto vals = read_list<double>(path, "--importance", "a number in [0, 1e6]", [](std::string_view t, double& x) {
+    return chibi::io::parse_number(t, x) && x >= 0 && x <= kMaxWeight;
+  });
   if (static_cast<Eigen::Index>(vals.size()) != n)
     chibi::fail(chibi::ErrorCode::parse_error, "chibify --importance", path, " has ", vals.size(),
                 " values but the mesh has ", n, " vertices");
@@ -587,7 +611,11 @@ std::string report_json(const chibi::StylizeReport<double>& r,
   proportions(js, "achieved", r.achieved);
   js.end_object();
   // measured on the meshes themselves (the proportions above are the skeleton's)
-  js.key("mesh").begin_object().field("input_head_ratio", r.mesh_input_head_ratio).field("head_ratio", r.mesh_head_ratio).end_object();
+  js.key("mesh")
+      .begin_object()
+      .field("input_head_ratio", r.mesh_input_head_ratio)
+      .field("head_ratio", r.mesh_head_ratio)
+      .end_object();
   js.field("template", chibi::to_string(rig.skeleton.kind));
   js.key("warnings").begin_array();
   for (const auto* list : {&rig.warnings, &r.warnings})
@@ -627,7 +655,8 @@ void summary(const Options& o, const Log& log, const Rig& rig, const chibi::Styl
     for (const auto& w : *list) std::cerr << "chibify: warning: " << w << "\n";
   if (log.show)
     std::cerr << "chibify: wrote " << o.output << " (" << r.vertices << " vertices; head ratio " << r.input.head_ratio
-              << " -> " << r.achieved.head_ratio << ", on the mesh " << r.mesh_input_head_ratio << " -> " << r.mesh_head_ratio << ") in " << static_cast<long>(total_ms) << " ms\n";
+              << " -> " << r.achieved.head_ratio << ", on the mesh " << r.mesh_input_head_ratio << " -> "
+              << r.mesh_head_ratio << ") in " << static_cast<long>(total_ms) << " ms\n";
 }
 
 int run(const Options& o) {
@@ -644,7 +673,16 @@ int run(const Options& o) {
       std::to_string(rig.skeleton.bone_count()) + " bones)");
   chibi::Stylizer<double> st(in.mesh, rig.skeleton);
   log("solving");
-  const auto res = st.run(p);
+  const auto res = [&] {
+    try {
+      return st.run(p);
+    } catch (const chibi::SolverError& e) {
+      if (o.solver != chibi::SolverKind::iterative ||
+          std::string(e.what()).find("did not converge") == std::string::npos)
+        throw;
+      chibi::fail(chibi::ErrorCode::solver_failure, "chibify", e.what(), "; try --solver direct");
+    }
+  }();
   std::vector<std::pair<const char*, double>> timings = {{"load", in.ms}};
   if (rig.embed_ms) timings.emplace_back("embed", *rig.embed_ms);
   add_stylize_timings(timings, res.report.timings_ms);
@@ -667,9 +705,31 @@ int run(const Options& o) {
   return 0;
 }
 
+// ---- signals -------------------------------------------------------------------------------
+
+// SIGINT, SIGTERM, SIGHUP: remove the temporary files in flight, then end as the signal would.
+void on_signal(int sig) {
+  chibi::io::remove_temporaries();  // async-signal-safe: unlink() only
+  ::signal(sig, SIG_DFL);
+  ::raise(sig);  // delivered when the handler returns
+}
+
+void install_signal_handlers() {
+  for (const int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    struct sigaction old {};
+    if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;  // e.g. under nohup
+    struct sigaction sa {};
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    for (const int other : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&sa.sa_mask, other);
+    ::sigaction(sig, &sa, nullptr);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  install_signal_handlers();
   try {
     if (argc <= 1) {
       std::cerr << usage_text();

@@ -123,6 +123,90 @@ check "unknown preview bone: no file written" "[ ! -e y.png ] && [ ! -e y.skel ]
 expect_error "report folder missing" "no_such_dir" y.obj "$chibify" --sample human -o y.obj --report no_such_dir/y.json
 expect_error "two outputs, one file" "-o and --save-input" y.obj "$chibify" --sample human -o y.obj --save-input y.obj
 
+# 4b. misuse of the file contract: inputs that are not regular files are refused at once (never
+# read forever nor blocked on), outputs that are an input or each other under another name
+# (hard link, symbolic link, ..) are refused before any work
+mkfifo fifo.obj fifo.txt
+expect_error "FIFO as input" "fifo.obj': it is a FIFO" y.obj timeout 10 "$chibify" fifo.obj -o y.obj
+expect_error "FIFO as --importance" "--importance: cannot read 'fifo.txt': it is a FIFO" y.obj \
+  timeout 10 "$chibify" --sample human -o y.obj --importance fifo.txt
+expect_error "FIFO as --skeleton" "fifo.txt': it is a FIFO" y.obj timeout 10 "$chibify" --sample human -o y.obj --skeleton fifo.txt
+expect_error "/dev/zero as --importance" "'/dev/zero': it is a character device" y.obj \
+  timeout 10 "$chibify" --sample human -o y.obj --importance /dev/zero
+mkdir -p list_dir
+expect_error "a directory as a vertex list" "--stretch: cannot read 'list_dir': it is a directory" y.obj \
+  timeout 10 "$chibify" --sample human -o y.obj --stretch list_dir:2
+expect_error "a directory as --enlarge" "list_dir': it is a directory" y.obj \
+  timeout 10 "$chibify" --sample human -o y.obj --enlarge list_dir:2
+"$chibify" --sample human -o src.obj --quiet
+sum=$(md5sum <src.obj)
+ln -f src.obj hard.obj && ln -sf src.obj sym.obj
+expect_error "output is a hard link to the input" "'hard.obj' is the input" "" "$chibify" src.obj -o hard.obj
+expect_error "output is a symbolic link to the input" "'sym.obj' is the input" "" "$chibify" src.obj -o sym.obj
+expect_error "output names the input through .." "is the input" "" "$chibify" src.obj -o "../$(basename "$PWD")/src.obj"
+expect_error "--save-input is a symbolic link to --importance" "is the importance file" y.obj \
+  "$chibify" --sample human -o y.obj --importance hard.obj --save-input sym.obj
+expect_error "--report is a hard link to --save-skeleton" "given to both --report and --save-skeleton" y.obj \
+  "$chibify" --sample human -o y.obj --save-skeleton src.obj --report hard.obj
+check "links to the input: input untouched" "[ \"\$(md5sum <src.obj)\" = \"$sum\" ]"
+# values so large that the solve would go wrong are refused by name, with the range
+n=$(grep -c '^v ' src.obj)
+python3 -c "import sys; n=int(sys.argv[1]); print('\n'.join(['1'] * (n - 1) + ['1e300']))" "$n" >huge.txt
+expect_error "huge importance" "--importance: huge.txt line $n: '1e300' is not a number in \[0, 1e6\]" y.obj \
+  "$chibify" --sample human -o y.obj --importance huge.txt
+expect_error "huge weight" "--weights: ws = 1e+308 is out of range; energy weights must be in \[0, 1e6\]" y.obj \
+  "$chibify" --sample human -o y.obj --weights 1,0.3,0.2,1e308,1
+expect_error "negative weight" "wp = -1 is out of range" y.obj "$chibify" --sample human -o y.obj --weights -1,0.3,0.2,10,1
+expect_error "huge head ratio" "--head-ratio 1e+300 is out of range; ratios must be <= 1e6" y.obj \
+  "$chibify" --sample human -o y.obj --head-ratio 1e300
+check "help: names the range of the weights" "\"$chibify\" --help | grep -q 'each in \[0, 1e6\]'"
+
+# 4c. SIGINT, SIGTERM, SIGHUP while a file is being written leave no temporary file: chibify is
+# stopped (SIGSTOP) as soon as a .chibi-tmp file appears, then sent the signal and continued
+if [ -f "$meshes/armadillo.obj" ]; then
+  sig_args=("$meshes/armadillo.obj" -o sig.obj --save-input sig_in.obj --quiet)
+else
+  echo "note: $meshes/armadillo.obj not found, the signal tests use --sample human"
+  sig_args=(--sample human -o sig.obj --save-input sig_in.obj --quiet)
+fi
+for sig in TERM INT HUP; do
+  mkdir -p sig_$sig && rm -f sig_$sig/*
+  python3 - "$sig" "$chibify" "${sig_args[@]}" <<'PY' >py.txt 2>&1
+import os, signal, subprocess, sys, time
+sig = getattr(signal, "SIG" + sys.argv[1])
+os.chdir("sig_" + sys.argv[1])
+tmp = lambda: [f for f in os.listdir(".") if "chibi-tmp" in f]
+for attempt in range(5):  # the write may be too quick to be caught; try again
+    p = subprocess.Popen(sys.argv[2:])
+    caught, rc = False, None
+    while rc is None and p.poll() is None:
+        if tmp():
+            os.kill(p.pid, signal.SIGSTOP)
+            _, status = os.waitpid(p.pid, os.WUNTRACED)
+            if not os.WIFSTOPPED(status):  # it ended first
+                rc = -os.WTERMSIG(status) if os.WIFSIGNALED(status) else os.WEXITSTATUS(status)
+                p.returncode = rc
+                break
+            caught = bool(tmp())  # frozen: the temporary file is really there
+            os.kill(p.pid, sig)
+            os.kill(p.pid, signal.SIGCONT)
+            break
+    if rc is None:
+        rc = p.wait()
+    if caught:
+        assert rc == -sig, "exit %d, expected death by signal %d" % (rc, sig)
+        assert not tmp(), "left behind: %s" % tmp()
+        print("caught a temporary file on attempt %d; removed" % (attempt + 1))
+        sys.exit(0)
+    assert not tmp(), "left behind: %s" % tmp()
+    for f in os.listdir("."):
+        os.remove(f)
+print("never caught a temporary file in flight (writes too fast)")
+PY
+  check "SIG$sig during writing: no temporary file left ($(tail -1 py.txt))" "[ \$? -eq 0 ]"
+  echo "SIG$sig: $(tail -1 py.txt)"
+done
+
 # 5. usage: --help on stdout with exit 0; no arguments at all: the usage on stderr, exit 2
 "$chibify" --help >help.txt 2>err.txt; rc=$?
 check "help: exit 0 and lists the flags" "[ $rc -eq 0 ] && grep -q -- --head-ratio help.txt && grep -q -- --threads help.txt"
