@@ -7745,8 +7745,8 @@ inline double narrowest_section(const EmbedSpace& s, const Polyline& q, double a
     area.push_back(double(s.section(q.at(t), q.tangent(t, step), reach).cells));
   }
   const std::size_t n = arc.size();
-  std::size_t imax = n / 2;
-  for (std::size_t i = n / 2; i < n; ++i)
+  std::size_t imax = n / 4;
+  for (std::size_t i = n / 4; i < n; ++i)
     if (area[i] > area[imax]) imax = i;
   if (imax < 2) return -1.0;
   std::size_t imin = 0;
