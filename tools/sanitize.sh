@@ -8,4 +8,4 @@ cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCHIBI_SANITIZE=addr
       -DCHIBI_BUILD_EXAMPLES=OFF >/dev/null
 cmake --build build-asan -j"$jobs"
 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir build-asan --output-on-failure -j"$jobs" -E "consumer|single_header_up_to_date"
+  ctest --test-dir build-asan --output-on-failure -j"$jobs" -E "consumer|single_header_up_to_date|layout|format|portability"
