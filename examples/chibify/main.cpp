@@ -299,10 +299,23 @@ Options parse_args(int argc, char** argv) {
 
 // ---- checks before any work ------------------------------------------------------------------
 
+// Where a path leads: its symbolic links followed, even a dangling one (the file it will create).
+fs::path resolved(fs::path p) {
+  std::error_code ec;
+  for (int k = 0; k < 40 && fs::is_symlink(p, ec); ++k) {
+    const fs::path t = fs::read_symlink(p, ec);
+    if (ec) break;
+    p = t.is_absolute() ? t : p.parent_path() / t;
+  }
+  return fs::weakly_canonical(p, ec);
+}
+
+// Whether two paths are one file: std::filesystem::equivalent when both exist (hard links,
+// symbolic links, ..), else the same resolved path (e.g. a dangling link to the other output).
 bool same_file(const fs::path& a, const fs::path& b) {
   std::error_code ec;
   if (fs::exists(a, ec) && fs::exists(b, ec)) return fs::equivalent(a, b, ec);
-  return fs::weakly_canonical(a, ec) == fs::weakly_canonical(b, ec);
+  return resolved(a) == resolved(b);
 }
 
 // Everything that can be checked on the options alone; throws the usage error.

@@ -148,6 +148,9 @@ expect_error "--save-input is a symbolic link to --importance" "is the importanc
   "$chibify" --sample human -o y.obj --importance hard.obj --save-input sym.obj
 expect_error "--report is a hard link to --save-skeleton" "given to both --report and --save-skeleton" y.obj \
   "$chibify" --sample human -o y.obj --save-skeleton src.obj --report hard.obj
+ln -sf not_yet.obj dangling.obj
+expect_error "--save-input is a dangling link to -o" "given to both -o and --save-input" not_yet.obj \
+  "$chibify" --sample human -o not_yet.obj --save-input dangling.obj
 check "links to the input: input untouched" "[ \"\$(md5sum <src.obj)\" = \"$sum\" ]"
 # values so large that the solve would go wrong are refused by name, with the range
 n=$(grep -c '^v ' src.obj)
