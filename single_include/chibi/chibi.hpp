@@ -2664,6 +2664,10 @@ inline void triangulate_polygon(const Positions<double>& V, const int* poly, int
 }
 
 /// Triangulates all polygons: F (#T by 3) and the polygon of each triangle.
+/// Faces with more corners are refused: ear clipping is quadratic in the corners (100k corners
+/// took 15-18 s), and no character mesh has such faces.
+constexpr int kMaxPolygonCorners = 16384;
+
 inline void triangulate(const Positions<double>& V, const std::vector<int>& start, const std::vector<int>& corner,
                         Triangles& F, std::vector<int>& polygon_of_triangle) {
   const std::size_t np = start.empty() ? 0 : start.size() - 1;
@@ -2678,6 +2682,10 @@ inline void triangulate(const Positions<double>& V, const std::vector<int>& star
   for (std::size_t p = 0; p < np; ++p) {
     const int n = start[p + 1] - start[p];
     if (n < 3) continue;
+    if (n > kMaxPolygonCorners)
+      fail(ErrorCode::unsupported, "triangulate", "face ", p, " has ", n, " corners; faces of more than ",
+           kMaxPolygonCorners,
+           " corners are refused (ear clipping takes time quadratic in the corners): triangulate or split it first");
     const std::size_t before = tri.size();
     triangulate_polygon(V, corner.data() + start[p], n, tri);
     pot.insert(pot.end(), (tri.size() - before) / 3, static_cast<int>(p));

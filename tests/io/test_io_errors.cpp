@@ -5,6 +5,8 @@
 
 #include <chibi/io/io.hpp>
 
+#include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -337,4 +339,29 @@ TEST_CASE("fuzz: truncated and corrupted files only ever throw chibi::Error") {
   }
   CHECK(parsed > 0);
   CHECK(thrown > 0);
+}
+
+TEST_CASE("a face with too many corners is refused at once, naming the limit; a large one still loads") {
+  auto polygon = [](int n) {
+    std::string obj;
+    for (int i = 0; i < n; ++i) {
+      const double a = 6.283185307179586 * i / n;
+      obj += "v " + std::to_string(std::cos(a)) + " " + std::to_string(std::sin(a)) + " 0\n";
+    }
+    obj += "f";
+    for (int i = 1; i <= n; ++i) obj += " " + std::to_string(i);
+    return obj + "\n";
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    chibi::io::read_obj_string(polygon(100000), "big.obj");
+    FAIL("a 100000-corner face was accepted");
+  } catch (const chibi::Error& e) {
+    CHECK(e.code() == chibi::ErrorCode::unsupported);
+    CHECK(std::string(e.what()).find("16384") != std::string::npos);
+    CHECK(std::string(e.what()).find("face 0") != std::string::npos);
+  }
+  CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 5.0);
+  const auto ok = chibi::io::read_obj_string(polygon(2000), "ok.obj");
+  CHECK(ok.F.rows() == 1998);
 }
