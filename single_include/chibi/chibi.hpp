@@ -11714,12 +11714,6 @@ class SdEnergy {
   /// @brief The handle of a term by name: "E_p", "E_fH", "E_fL", "E_s", "E_a" or a user's.
   TermHandle<Scalar> term(const std::string& name) { return sys_.find(name); }
 
-  const WeightedTargets<Scalar>& position_term() const { return *position_; }
-  const WeightedTargets<Scalar>& head_term() const { return *head_; }
-  const WeightedTargets<Scalar>& limb_term() const { return *limb_; }
-  const UmbrellaLaplacian<Scalar>& smoothing_term() const { return *smoothing_; }
-  const WeightedTargets<Scalar>& emphasis_term() const { return *emphasis_; }
-
   /// @brief The system behind it (solver choice and options, timings, energy).
   EnergySystem<Scalar>& system() { return sys_; }
   const EnergySystem<Scalar>& system() const { return sys_; }

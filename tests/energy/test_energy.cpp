@@ -1,5 +1,6 @@
 // The energy builder: assembly, solves against a dense reference, kept factorization, anchoring.
 #include "support/fixtures.hpp"
+#include "support/terms.hpp"
 
 #include <chibi/energy/terms.hpp>
 #include <chibi/mesh/topology.hpp>
@@ -7,6 +8,7 @@
 #include <Eigen/Dense>
 
 using namespace chibi;
+using chibi_test::PullVertex;
 
 namespace {
 // A small closed mesh: an octahedron.
@@ -19,15 +21,6 @@ MeshData<double> octahedron() {
   return m;
 }
 
-// A user's own term: pulls one vertex toward a point with a given strength.
-struct PullOne : EnergyTerm<double> {
-  int v;
-  Vec3<double> target;
-  PullOne(int v_, Vec3<double> t) : v(v_), target(t) {}
-  void add_matrix(double w, std::vector<Eigen::Triplet<double>>& t) const override { t.emplace_back(v, v, w); }
-  void add_rhs(double w, Positions<double>& b) const override { b.row(v) += w * target.transpose(); }
-  double energy(const Positions<double>& X) const override { return (X.row(v).transpose() - target).squaredNorm(); }
-};
 }  // namespace
 
 TEST_CASE_TEMPLATE("targets + umbrella Laplacian: solve equals the dense normal equations", T, float, double) {
@@ -136,8 +129,8 @@ TEST_CASE("a user's own term plugs in without touching the library") {
   auto smooth = std::make_shared<UmbrellaLaplacian<double>>(vertex_adjacency(m.F, 6), Eigen::VectorXd::Ones(6));
   EnergySystem<double> sys(6);
   sys.add("s", 1, smooth);
-  sys.add("pull", 1e6, std::make_shared<PullOne>(0, Vec3<double>(5, 0, 0)));
-  sys.add("pull2", 1e6, std::make_shared<PullOne>(1, Vec3<double>(-5, 0, 0)));
+  sys.add("pull", 1e6, std::make_shared<PullVertex>(0, Vec3<double>(5, 0, 0)));
+  sys.add("pull2", 1e6, std::make_shared<PullVertex>(1, Vec3<double>(-5, 0, 0)));
   const auto X = sys.solve();
   CHECK(X(0, 0) == doctest::Approx(5).epsilon(1e-4));
   CHECK(X(1, 0) == doctest::Approx(-5).epsilon(1e-4));
@@ -162,7 +155,7 @@ TEST_CASE("an unanchored system is refused, not silently solved") {
   sys2.add("p", 1, std::make_shared<WeightedTargets<double>>(c, two.V));
   sys2.add("s", 1, std::make_shared<UmbrellaLaplacian<double>>(vertex_adjacency(two.F, 12), Eigen::VectorXd::Ones(12)));
   CHECK_THROWS_WITH(sys2.solve(), doctest::Contains("unknown 6 belongs to a group with no target term"));
-  CHECK_THROWS_AS(sys2.add("bad", -1, std::make_shared<PullOne>(0, Vec3<double>(0, 0, 0))), InvalidInput);
+  CHECK_THROWS_AS(sys2.add("bad", -1, std::make_shared<PullVertex>(0, Vec3<double>(0, 0, 0))), InvalidInput);
   CHECK_THROWS_AS(WeightedTargets<double>(Eigen::VectorXd::Constant(2, -1), Positions<double>::Zero(2, 3)),
                   InvalidInput);
 }

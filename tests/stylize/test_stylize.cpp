@@ -1,6 +1,7 @@
 // The whole method (Eq. 1-13) through the staged and the one-call API.
 #include "support/figures.hpp"
 #include "support/fixtures.hpp"
+#include "support/terms.hpp"
 
 #include <chibi/mesh/eigen.hpp>
 #include <chibi/mesh/subdivide.hpp>
@@ -8,6 +9,7 @@
 #include <chibi/stylize.hpp>
 
 using namespace chibi;
+using chibi_test::PullVertex;
 using chibi_test::tube_figure;
 
 namespace {
@@ -238,18 +240,6 @@ TEST_CASE("emphasis: stretching a marked region lengthens it; enlarging pushes i
   };
   CHECK(radius(en.V, en.deformed_skeleton) > 1.2 * radius(base.V, base.deformed_skeleton));
 }
-
-namespace {
-// A user's term: pulls one vertex toward a point.
-struct PullVertex : EnergyTerm<double> {
-  int v;
-  Vec3<double> target;
-  PullVertex(int v_, Vec3<double> t) : v(v_), target(t) {}
-  void add_matrix(double w, std::vector<Eigen::Triplet<double>>& t) const override { t.emplace_back(v, v, w); }
-  void add_rhs(double w, Positions<double>& b) const override { b.row(v) += w * target.transpose(); }
-  double energy(const Positions<double>& X) const override { return (X.row(v).transpose() - target).squaredNorm(); }
-};
-}  // namespace
 
 TEST_CASE("a user's term: its handle and StylizeParams::term_weights set its weight like a built-in's") {
   const auto skel = human_template<double>();
