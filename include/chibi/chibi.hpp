@@ -29,6 +29,7 @@
 #include "chibi/weights/heat.hpp"
 #include "chibi/weights/joint.hpp"
 #include "chibi/weights/skin.hpp"
+#include "chibi/weights/trust.hpp"
 #include "chibi/solver/block_cg.hpp"
 #include "chibi/solver/one_ring_cg.hpp"
 #include "chibi/solver/solver.hpp"
