@@ -19,6 +19,7 @@
 #include "chibi/weights/heat.hpp"
 #include "chibi/weights/joint.hpp"
 #include "chibi/weights/skin.hpp"
+#include "chibi/weights/trust.hpp"
 #include "chibi/timings.hpp"
 
 #include <chrono>
@@ -60,6 +61,7 @@ struct StylizeReport {
   /// The head ratio measured on the meshes: extent / the head region's extent, along up (the
   /// length axis for a quadruped); the head region is the vertices the head bone dominates.
   Scalar mesh_input_head_ratio = 0, mesh_head_ratio = 0;
+  SkeletonTrust<Scalar> trust;  ///< the skeleton against the mesh (weights/trust.hpp); findings also in warnings
   std::vector<std::string> warnings;
   bool refactorized = false;  ///< false when the kept factorization was re-used
 };
@@ -113,6 +115,9 @@ class Stylizer {
   const Matrix& weights() const { return bone_weights_; }
   /// @brief Warnings of the weight computation (fallbacks).
   const std::vector<std::string>& weight_warnings() const { return weight_warnings_; }
+  /// @brief Whether the skeleton can be trusted with this mesh (check_skeleton on the bone weights,
+  /// computed once here). The Stylizer runs either way: the caller decides.
+  const SkeletonTrust<Scalar>& trust() const { return trust_; }
   /// @brief The energy of Eq. 13 (terms, weights, solver state); for inspection and extension.
   SdEnergy<Scalar>& energy() { return *energy_; }
   /// @brief The system behind energy().
@@ -216,6 +221,8 @@ class Stylizer {
     rep.vertices = mesh_.vertex_count();
     rep.faces = mesh_.face_count();
     rep.warnings = weight_warnings_;
+    rep.trust = trust_;
+    for (const auto& f : trust_.findings) rep.warnings.push_back("untrusted skeleton: " + f.message);
   }
 
   /// Eq. 1-2: the deformed skeleton and its proportions.
@@ -495,6 +502,7 @@ class Stylizer {
     precompute_limb_entries();
     ones_ = Vector::Ones(n);
     precompute_edge_lengths();
+    trust_ = check_skeleton(mesh_, skeleton_, bone_weights_);
     enlarge_count_ = Vector::Zero(n);
     energy_ = std::make_unique<SdEnergy<Scalar>>(vertex_adjacency(mesh_.F, mesh_.vertex_count()),
                                                  Vector(bone_weights_.col(head_bone_)), limb_coefficient_);
@@ -555,6 +563,7 @@ class Stylizer {
   Matrix bone_weights_;        // W, #V by #bones
   Matrix rest_joint_weights_;  // E of Eq. 5, #V by #bones
   std::vector<std::string> weight_warnings_;
+  SkeletonTrust<Scalar> trust_;  // check_skeleton of the skeleton, mesh and weights
   double weights_ms_ = 0;
   Eigen::Index head_bone_ = -1;
   std::vector<Eigen::Index> limb_bones_;  // hand and feet bones

@@ -1,4 +1,4 @@
-// Tests of the skeleton trust check (chibi/weights/trust.hpp).
+// Tests of the skeleton trust check (chibi/weights/trust.hpp) and of the Stylizer's use of it.
 // Deliberate corruptions of the built-in samples' skeletons (the neck joint moved up to the eyes,
 // the head joint halfway down the head, the head joint far above it, the arm chains shrunk into
 // the chest) must be refused with a finding naming the joint; the samples themselves, both scalars,
@@ -10,6 +10,7 @@
 #include <chibi/io/io.hpp>
 #include <chibi/samples/samples.hpp>
 #include <chibi/skeleton/io.hpp>
+#include <chibi/stylize.hpp>
 #include <chibi/weights/heat.hpp>
 #include <chibi/weights/trust.hpp>
 
@@ -186,6 +187,36 @@ TEST_CASE("check_skeleton: a leg chain that dominates no vertex is refused") {
   check_finding(t.findings[0], TrustCheck::limb_extent, "ankle_l");
   CHECK(t.findings[0].value == 0.0);
   CHECK(t.findings[0].message.find("reach only 0 times") != std::string::npos);
+}
+
+TEST_CASE("check_skeleton: a user's skeleton from a file goes through the same check, in the Stylizer too") {
+  const auto& s = human<double>();
+  auto skel = s.skeleton;
+  at(skel, "neck") += 0.55 * (at(skel, "head") - at(skel, "neck"));
+  const auto from_file = io::read_skeleton_string<double>(io::write_skeleton_string(skel), "user.skel");
+  Stylizer<double> st(s.mesh, from_file);
+  CHECK(!st.trust().trusted());
+  CHECK(blamed(st.trust()) == blamed(trust_of(s.mesh, skel)));
+  // the Stylizer reports and runs anyway: the caller decides
+  StylizeParams<double> p;
+  const auto r = st.run(p);
+  CHECK(r.V.allFinite());
+  CHECK(!r.report.trust.trusted());
+  CHECK(r.report.trust.findings.size() == st.trust().findings.size());
+  bool warned = false;
+  for (const auto& w : r.report.warnings)
+    warned = warned || w == "untrusted skeleton: " + st.trust().findings[0].message;
+  CHECK(warned);
+  // the untouched sample: trusted, and no such warning
+  Stylizer<double> good(s.mesh, s.skeleton);
+  CHECK(good.trust().trusted());
+  const auto r2 = good.run(p);
+  CHECK(r2.report.trust.trusted());
+  CHECK(r2.report.trust.measurements.size() == 6);
+  for (const auto& w : r2.report.warnings) CHECK(w.find("untrusted skeleton") == std::string::npos);
+  // the caller's own weights go through it as well
+  Stylizer<double> mine(s.mesh, from_file, heat_weights(s.mesh, from_file).W);
+  CHECK(!mine.trust().trusted());
 }
 
 TEST_CASE("check_skeleton: invalid input is refused with chibi::InvalidInput") {
