@@ -59,6 +59,7 @@ struct Options {
   int preview_w = 1024, preview_h = 512;
   int threads = 0;
   bool quiet = false, verbose = false, preview_skeleton = false, help = false;
+  bool trust_skeleton = false;  // go on with a skeleton the trust check refuses
 };
 
 // ---- values ----------------------------------------------------------------------------------
@@ -162,6 +163,10 @@ const Flag kFlags[] = {
        const auto c = to_numbers(f, std::string_view(v).substr(eq + 1), 3, "NAME=X,Y,Z");
        o.hints.emplace_back(v.substr(0, eq), Eigen::Vector3d(c[0], c[1], c[2]));
      }},
+    {kSkeleton, nullptr, "--trust-skeleton", nullptr,
+     "use the skeleton even when it does not fit the mesh (the check's\n"
+     "findings become warnings; without it chibify stops, exit 2)",
+     [](Options& o, const std::string&, const std::string&) { o.trust_skeleton = true; }},
     {kSkeleton, nullptr, "--save-skeleton", "FILE", "write the skeleton used (before deformation), chibi format",
      [](Options& o, const std::string&, const std::string& v) { o.save_skeleton = v; }},
     {kSkeleton, nullptr, "--save-deformed-skeleton", "FILE", "write the deformed skeleton, chibi format",
@@ -540,6 +545,16 @@ int preview_bone(const Options& o, const chibi::Skeleton<double>& s) {
   usage_error("--preview-weights: no bone ends at a joint named '" + o.preview_weights + "' (bones: " + names + ")");
 }
 
+// Stops (exit 2, nothing written) when the skeleton does not fit the mesh, unless --trust-skeleton:
+// one line, the first finding (it names the joint and the fix).
+void check_trust(const Options& o, const chibi::SkeletonTrust<double>& trust) {
+  if (trust.trusted() || o.trust_skeleton) return;
+  const std::size_t more = trust.findings.size() - 1;
+  chibi::fail(chibi::ErrorCode::invalid_skeleton, "chibify",
+              "the skeleton does not fit the mesh: ", trust.findings.front().message,
+              more ? " (and " + std::to_string(more) + " more finding" + (more > 1 ? "s" : "") + ")" : "");
+}
+
 // ---- outputs ---------------------------------------------------------------------------------
 
 struct OutputFile {
@@ -630,6 +645,16 @@ std::string report_json(const chibi::StylizeReport<double>& r,
       .field("head_ratio", r.mesh_head_ratio)
       .end_object();
   js.field("template", chibi::to_string(rig.skeleton.kind));
+  // the skeleton against the mesh (chibi/weights/trust.hpp); findings only with --trust-skeleton
+  js.key("skeleton_trust").begin_object().field("trusted", r.trust.trusted());
+  js.key("measurements").begin_array();
+  for (const auto& m : r.trust.measurements) {
+    js.begin_object().field("check", chibi::to_string(m.check)).field("joint", m.joint).field("value", m.value);
+    js.field("low", m.low).field("high", m.high).field("passed", m.passed()).end_object();
+  }
+  js.end_array().key("findings").begin_array();
+  for (const auto& f : r.trust.findings) js.value(f.message);
+  js.end_array().end_object();
   js.key("warnings").begin_array();
   for (const auto* list : {&rig.warnings, &r.warnings})
     for (const auto& w : *list) js.value(w);
@@ -685,6 +710,7 @@ int run(const Options& o) {
   log("computing bone weights (" + std::to_string(in.mesh.V.rows()) + " vertices, " +
       std::to_string(rig.skeleton.bone_count()) + " bones)");
   chibi::Stylizer<double> st(in.mesh, rig.skeleton);
+  check_trust(o, st.trust());
   log("solving");
   const auto res = [&] {
     try {

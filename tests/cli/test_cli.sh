@@ -42,6 +42,10 @@ for k in ["load", "weights", "assemble", "solve", "write", "total"]:
 a = r["proportions"]["achieved"]["head_ratio"]
 assert abs(a - 2.5) < 1e-6, a
 assert abs(r["proportions"]["requested"]["head_ratio"] - 2.5) < 1e-12
+t = r["skeleton_trust"]
+assert t["trusted"] is True and t["findings"] == [], t
+assert [m["check"] for m in t["measurements"]] == ["head_ratio", "head_extent"] + ["limb_extent"] * 4, t
+assert all(m["passed"] and m["low"] <= m["value"] <= m["high"] for m in t["measurements"]), t
 v = [l for l in open(sys.argv[2]) if l.startswith("v ")]
 assert len(v) == r["vertices"], (len(v), r["vertices"])
 for l in v:
@@ -167,7 +171,8 @@ check "help: names the range of the weights" "\"$chibify\" --help | grep -q 'eac
 # 4c. SIGINT, SIGTERM, SIGHUP while a file is being written leave no temporary file: chibify is
 # stopped (SIGSTOP) as soon as a .chibi-tmp file appears, then sent the signal and continued
 if [ -f "$meshes/armadillo.obj" ]; then
-  sig_args=("$meshes/armadillo.obj" -o sig.obj --save-input sig_in.obj --quiet)
+  # (--trust-skeleton: the embedded skeleton may not pass the trust check; the signals are the point here)
+  sig_args=("$meshes/armadillo.obj" -o sig.obj --save-input sig_in.obj --quiet --trust-skeleton)
 else
   echo "note: $meshes/armadillo.obj not found, the signal tests use --sample human"
   sig_args=(--sample human -o sig.obj --save-input sig_in.obj --quiet)
@@ -209,6 +214,51 @@ PY
   check "SIG$sig during writing: no temporary file left ($(tail -1 py.txt))" "[ \$? -eq 0 ]"
   echo "SIG$sig: $(tail -1 py.txt)"
 done
+
+# 4d. the skeleton trust check: a skeleton that does not fit the mesh stops chibify (exit 2, one
+# line naming the joint and the fix, nothing written) unless --trust-skeleton is given; a user's
+# skeleton file goes through the same check as an embedded one. The corruptions of the sample
+# human's skeleton: the neck joint moved up to the eyes, the arm chains shrunk into the chest.
+python3 - human.skel <<'PY' >py.txt 2>&1
+import sys
+rows = [l.split() for l in open(sys.argv[1])]
+pos = {r[1]: [float(x) for x in r[2:5]] for r in rows if r and r[0] == "joint"}
+def write(path, moved):
+    with open(path, "w") as f:
+        for r in rows:
+            if r and r[0] == "joint" and r[1] in moved:
+                r = r[:2] + ["%.9g" % x for x in moved[r[1]]] + r[5:]
+            f.write(" ".join(r) + "\n")
+n, h, c = pos["neck"], pos["head"], pos["chest"]
+write("neck_eyes.skel", {"neck": [n[k] + 0.55 * (h[k] - n[k]) for k in range(3)]})
+write("arms_chest.skel", {j: [c[k] + 0.3 * (pos[j][k] - c[k]) for k in range(3)]
+                          for j in pos if j.split("_")[0] in ("shoulder", "elbow", "wrist")})
+PY
+check "trust: corrupted skeletons written ($(tail -1 py.txt))" "[ \$? -eq 0 ] && [ -s neck_eyes.skel ] && [ -s arms_chest.skel ]"
+expect_error "trust: neck at the eyes is refused" "joint 'neck'" ne.obj \
+  "$chibify" --sample human --skeleton neck_eyes.skel -o ne.obj --report ne.json --save-skeleton ne.skel
+check "trust: neck at the eyes: the fix and the way out named" \
+  "grep -q -- '--hint neck=X,Y,Z' err.txt && grep -q -- '--skeleton FILE' err.txt && grep -q -- '--trust-skeleton' err.txt"
+check "trust: neck at the eyes: no report, no skeleton written" "[ ! -e ne.json ] && [ ! -e ne.skel ]"
+expect_error "trust: arms in the chest are refused" "joint 'wrist_l'" ac.obj \
+  "$chibify" --sample human --skeleton arms_chest.skel -o ac.obj --report ac.json
+check "trust: arms in the chest: one more finding (wrist_r) counted" "grep -q '(and 1 more finding)' err.txt"
+"$chibify" --sample human --skeleton neck_eyes.skel -o ne.obj --report ne.json --trust-skeleton >out.txt 2>err.txt
+rc=$?
+check "trust: --trust-skeleton goes on ($(head -c 300 err.txt))" "[ $rc -eq 0 ] && [ -s ne.obj ] && [ -s ne.json ]"
+check "trust: --trust-skeleton prints the finding as a warning" \
+  "grep -q \"chibify: warning: untrusted skeleton: joint 'neck'\" err.txt"
+python3 - ne.json <<'PY' >py.txt 2>&1
+import json, sys
+t = json.load(open(sys.argv[1]))["skeleton_trust"]
+assert t["trusted"] is False, t
+assert len(t["findings"]) == 1 and t["findings"][0].startswith("joint 'neck': "), t["findings"]
+bad = [m for m in t["measurements"] if not m["passed"]]
+assert [(m["check"], m["joint"]) for m in bad] == [("head_ratio", "neck")], bad
+assert bad[0]["value"] > bad[0]["high"] == 10, bad
+PY
+check "trust: the report carries the finding ($(tail -1 py.txt))" "[ \$? -eq 0 ]"
+check "help: lists --trust-skeleton" "\"$chibify\" --help | grep -q -- --trust-skeleton"
 
 # 5. usage: --help on stdout with exit 0; no arguments at all: the usage on stderr, exit 2
 "$chibify" --help >help.txt 2>err.txt; rc=$?
