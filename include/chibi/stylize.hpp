@@ -18,6 +18,7 @@
 #include "chibi/skeleton/proportions.hpp"
 #include "chibi/weights/heat.hpp"
 #include "chibi/weights/joint.hpp"
+#include "chibi/weights/pieces.hpp"
 #include "chibi/weights/skin.hpp"
 #include "chibi/weights/trust.hpp"
 #include "chibi/timings.hpp"
@@ -50,6 +51,9 @@ struct StylizeParams {
   SolverKind solver = SolverKind::iterative;  ///< default by measurement, see README "Speed"
   /// weights of the user's terms (Stylizer::add_term) by name; a term not named keeps its weight
   std::map<std::string, Scalar> term_weights;
+  /// move the pieces no bone passes through (eyes, teeth, a hat) rigidly with the surface they
+  /// touch, scaled with it (weights/pieces.hpp); false leaves them to Eq. 13
+  bool follow_loose_pieces = true;
 };
 
 /// @brief Timings (ms), proportions and warnings of one run.
@@ -118,6 +122,8 @@ class Stylizer {
   /// @brief Whether the skeleton can be trusted with this mesh (check_skeleton on the bone weights,
   /// computed once here). The Stylizer runs either way: the caller decides.
   const SkeletonTrust<Scalar>& trust() const { return trust_; }
+  /// @brief The loose pieces (weights/pieces.hpp) that follow their anchors after the solve.
+  const std::vector<LoosePiece>& loose_pieces() const { return loose_pieces_; }
   /// @brief The energy of Eq. 13 (terms, weights, solver state); for inspection and extension.
   SdEnergy<Scalar>& energy() { return *energy_; }
   /// @brief The system behind energy().
@@ -165,6 +171,7 @@ class Stylizer {
     rep.timings_ms["targets"] = elapsed_ms(t);
     // === one solve for x, y and z
     solve(out);
+    if (p.follow_loose_pieces) follow_loose_pieces(loose_pieces_, mesh_.V, out.V);
     if (ratio_up_ != p.proportions.up) precompute_head_region(p.proportions.up);
     end_report(def, out);
   }
@@ -503,6 +510,7 @@ class Stylizer {
     ones_ = Vector::Ones(n);
     precompute_edge_lengths();
     trust_ = check_skeleton(mesh_, skeleton_, bone_weights_);
+    loose_pieces_ = find_loose_pieces(mesh_, skeleton_);
     enlarge_count_ = Vector::Zero(n);
     energy_ = std::make_unique<SdEnergy<Scalar>>(vertex_adjacency(mesh_.F, mesh_.vertex_count()),
                                                  Vector(bone_weights_.col(head_bone_)), limb_coefficient_);
@@ -563,7 +571,8 @@ class Stylizer {
   Matrix bone_weights_;        // W, #V by #bones
   Matrix rest_joint_weights_;  // E of Eq. 5, #V by #bones
   std::vector<std::string> weight_warnings_;
-  SkeletonTrust<Scalar> trust_;  // check_skeleton of the skeleton, mesh and weights
+  SkeletonTrust<Scalar> trust_;           // check_skeleton of the skeleton, mesh and weights
+  std::vector<LoosePiece> loose_pieces_;  // find_loose_pieces: moved with their anchors after the solve
   double weights_ms_ = 0;
   Eigen::Index head_bone_ = -1;
   std::vector<Eigen::Index> limb_bones_;  // hand and feet bones
