@@ -6,8 +6,9 @@
 //           extent along the front axis / the head region's extent along it (quadrupeds)
 //   flip    the fraction of faces whose normal turned around
 //   str3    the fraction of edges stretched more than 3x
-//   loose   pieces (connected components but the largest) whose gap to the rest grew by more
-//           than 2% of the height, or doubled
+//   loose   pieces (connected components but the largest) that left the part they belong to:
+//           each piece vertex is paired with its nearest vertex of the rest of the input, and the
+//           median pair distance in the output exceeds twice the input's plus 2% of the height
 //   res     the same character subdivided once (midpoint), same skeleton: mean / max distance of
 //           the original vertices, in % of the height (at rho_H 2.5)
 //   embedding  the embedded skeleton against heads.json: the neck joint's distance to the plane
@@ -133,16 +134,36 @@ double mesh_head_ratio(const Positions<double>& V, const std::vector<char>& head
 }
 
 // the smallest distance from the vertices of piece c to those of the other pieces (subsampled)
-double gap(const Positions<double>& V, const std::vector<int>& comp, int c) {
+// How far piece c moved from the part it belongs to: each of its vertices (up to 500) is paired
+// with its nearest vertex of the rest of the input (up to 4000 sampled); the medians of the
+// pair distances in the input and in the output.
+std::pair<double, double> drift(const Positions<double>& in, const Positions<double>& out, const std::vector<int>& comp,
+                                int c) {
   std::vector<Eigen::Index> mine, other;
-  for (Eigen::Index i = 0; i < V.rows(); ++i) (comp[static_cast<std::size_t>(i)] == c ? mine : other).push_back(i);
+  for (Eigen::Index i = 0; i < in.rows(); ++i) (comp[static_cast<std::size_t>(i)] == c ? mine : other).push_back(i);
   const std::size_t step_o = std::max<std::size_t>(1, other.size() / 4000),
                     step_m = std::max<std::size_t>(1, mine.size() / 500);
-  double best = 1e300;
-  for (std::size_t a = 0; a < mine.size(); a += step_m)
-    for (std::size_t b = 0; b < other.size(); b += step_o)
-      best = std::min(best, (V.row(mine[a]) - V.row(other[b])).squaredNorm());
-  return std::sqrt(best);
+  std::vector<double> d0, d1;
+  for (std::size_t a = 0; a < mine.size(); a += step_m) {
+    double best = 1e300;
+    Eigen::Index near = -1;
+    for (std::size_t b = 0; b < other.size(); b += step_o) {
+      const double d = (in.row(mine[a]) - in.row(other[b])).squaredNorm();
+      if (d < best) {
+        best = d;
+        near = other[b];
+      }
+    }
+    if (near < 0) continue;
+    d0.push_back(std::sqrt(best));
+    d1.push_back((out.row(mine[a]) - out.row(near)).norm());
+  }
+  auto median = [](std::vector<double>& v) {
+    if (v.empty()) return 0.0;
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  return {median(d0), median(d1)};
 }
 
 Measure measure(const MeshData<double>& in, const Positions<double>& out, const HeadTruth& h) {
@@ -178,8 +199,8 @@ Measure measure(const MeshData<double>& in, const Positions<double>& out, const 
   for (int c = 0; c < count; ++c) {
     if (c == largest || size[static_cast<std::size_t>(c)] < 3) continue;
     ++m.pieces;
-    const double g0 = gap(in.V, comp, c), g1 = gap(out, comp, c);
-    if (g1 > g0 + 0.02 * height_out && g1 > 2 * g0) ++m.loose;
+    const auto [d0, d1] = drift(in.V, out, comp, c);
+    if (d1 > 2 * d0 + 0.02 * height_out) ++m.loose;
   }
   return m;
 }
