@@ -33,6 +33,13 @@ foreach(area IN LISTS CHIBI_TEST_AREAS)
   endif()
 endforeach()
 
+# heads.json (the head ground truth of the shared characters) is read with nlohmann-json
+find_package(nlohmann_json 3 QUIET)
+if(TARGET test_embed AND nlohmann_json_FOUND)
+  target_link_libraries(test_embed PRIVATE nlohmann_json::nlohmann_json)
+  target_compile_definitions(test_embed PRIVATE CHIBI_HAVE_JSON=1)
+endif()
+
 if(TARGET test_render)
   find_path(STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb)
   if(STB_INCLUDE_DIR)
