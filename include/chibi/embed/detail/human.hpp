@@ -444,32 +444,7 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
   double y_head_top = out.neck.y();
   while (y_head_top < s.ymax + h && s.voxel_at(Eigen::Vector3d(out.neck.x(), y_head_top + 0.5 * h, out.neck.z())) >= 0)
     y_head_top += 0.5 * h;
-  double y_top2 = std::max(y_head_top + 0.5 * h, std::min(y_top, out.neck.y() + 2 * h));
-  // ... or the highest cell of the solid above the neck within that head length of the neck's
-  // vertical (ears, horns or a crest off the middle are the top of the head too)
-  {
-    const double reach = y_top2 - out.neck.y() + 2 * h;
-    const int seed = s.voxel_at(out.neck);
-    if (seed >= 0) {
-      std::vector<char> seen(static_cast<std::size_t>(s.sg.size()), 0);
-      std::vector<int> stack{seed};
-      seen[static_cast<std::size_t>(seed)] = 1;
-      double y_max = y_top2 - 0.5 * h;
-      while (!stack.empty()) {
-        const int v = stack.back();
-        stack.pop_back();
-        y_max = std::max(y_max, s.sg.position(v).y());
-        s.sg.for_neighbors(v, [&](int w, float) {
-          if (seen[static_cast<std::size_t>(w)]) return;
-          const Eigen::Vector3d x = s.sg.position(w);
-          if (x.y() < out.neck.y() || horizontal(x - out.neck).norm() > reach) return;
-          seen[static_cast<std::size_t>(w)] = 1;
-          stack.push_back(w);
-        });
-      }
-      y_top2 = std::max(y_top2, y_max + 0.5 * h);
-    }
-  }
+  const double y_top2 = std::max(y_head_top + 0.5 * h, std::min(y_top, out.neck.y() + 2 * h));
   const double lh = y_top2 - out.neck.y();
   Eigen::Vector3d top(out.neck.x(), y_top2 - 0.08 * lh, out.neck.z());
   out.head = s.section_centroid(top, up, 0.5 * lh);
