@@ -14,6 +14,7 @@
 #include <chibi/geometry/axis.hpp>
 #include <chibi/geometry/parallel.hpp>
 #include <chibi/io/file.hpp>
+#include <chibi/io/gltf.hpp>
 #include <chibi/io/io.hpp>
 #include <chibi/io/number.hpp>
 #include <chibi/render/preview.hpp>
@@ -264,7 +265,9 @@ std::string usage_text() {
       "usage: chibify INPUT -o OUTPUT [options]\n"
       "       chibify --sample human|quadruped -o OUTPUT [options]\n\n"
       "Turns a character mesh (OBJ, OFF, PLY, STL) into its super-deformed version. OUTPUT gets the\n"
-      "format of its extension; UVs, normals, groups and materials are kept.\n\n";
+      "format of its extension; UVs, normals, groups and materials are kept. A .glb or .gltf\n"
+      "OUTPUT is a skinned glTF 2.0 mesh, +Y up: the SD skeleton in its rest pose, the bone\n"
+      "weights (4 per vertex), normals, UVs and the OBJ's materials and textures, embedded.\n\n";
   constexpr std::size_t column = 29;  // where the help text starts
   const char* group = nullptr;
   for (const Flag& f : kFlags) {
@@ -323,6 +326,16 @@ bool same_file(const fs::path& a, const fs::path& b) {
   return resolved(a) == resolved(b);
 }
 
+// Whether a path's extension is a mesh format of chibi::io::format_from_path.
+bool is_mesh_path(const std::string& path) {
+  try {
+    (void)chibi::io::format_from_path(path);
+    return true;
+  } catch (const chibi::Error&) {
+    return false;
+  }
+}
+
 // Everything that can be checked on the options alone; throws the usage error.
 void check(const Options& o) {
   if (o.output.empty()) usage_error("no output file (-o OUTPUT)");
@@ -358,7 +371,10 @@ void check(const Options& o) {
   for (const auto& [flag, r] : ratios)
     if (r && *r > kMaxRatio)
       usage_error(std::string(flag) + " " + chibi::io::format_number(*r) + " is out of range; ratios must be <= 1e6");
-  (void)chibi::io::format_from_path(o.output);  // an unknown mesh extension fails here
+  if (!chibi::io::is_gltf_path(o.output) && !is_mesh_path(o.output))  // an unknown extension fails here
+    chibi::fail(chibi::ErrorCode::unsupported, "chibify", "-o: unknown extension '",
+                fs::path(o.output).extension().string(), "' of '", o.output,
+                "' (expected .obj, .off, .ply, .stl, .glb or .gltf)");
   if (!o.save_input.empty()) (void)chibi::io::format_from_path(o.save_input);
 }
 
@@ -599,12 +615,26 @@ std::string preview_png(const Options& o, const Input& in, const Rig& rig, const
   return std::string(png.begin(), png.end());
 }
 
+// The SD character as glTF (.glb or .gltf): the working frame is +Y up, as glTF wants; the
+// deformed skeleton in its rest pose, the bone weights, the input's UVs and OBJ materials.
+std::string gltf_bytes(const std::string& path, const Input& in, const chibi::Stylizer<double>& st,
+                       const chibi::StylizeResult<double>& res, std::vector<std::string>& warnings) {
+  const chibi::io::GltfSurface surface = chibi::io::gltf_surface(in.file, &warnings);
+  return chibi::io::write_gltf_string(chibi::io::gltf_container_from_path(path), res.V, in.mesh.F,
+                                      res.deformed_skeleton, st.weights(), surface);
+}
+
 // Every output but the report, encoded: the SD mesh first.
 std::vector<OutputFile> outputs(const Options& o, const Frame& frame, const Input& in, const Rig& rig,
-                                const chibi::StylizeResult<double>& res) {
+                                const chibi::Stylizer<double>& st, const chibi::StylizeResult<double>& res,
+                                std::vector<std::string>& warnings) {
   std::vector<OutputFile> files;
-  const Eigen::MatrixXd V = frame.to_input(chibi::Positions<double>(res.V));
-  files.push_back({o.output, mesh_bytes(o.output, chibi::io::with_positions(in.file, V)), "write_mesh"});
+  if (chibi::io::is_gltf_path(o.output)) {
+    files.push_back({o.output, gltf_bytes(o.output, in, st, res, warnings), "write_gltf"});
+  } else {
+    const Eigen::MatrixXd V = frame.to_input(chibi::Positions<double>(res.V));
+    files.push_back({o.output, mesh_bytes(o.output, chibi::io::with_positions(in.file, V)), "write_mesh"});
+  }
   if (!o.save_input.empty()) files.push_back({o.save_input, mesh_bytes(o.save_input, in.file), "write_mesh"});
   if (!o.save_skeleton.empty())
     files.push_back(
@@ -704,7 +734,7 @@ int run(const Options& o) {
   const Frame frame(o.up);
   const Input in = load(o, frame, log);
   const auto p = parameters(o, in.mesh.V.rows());
-  const Rig rig = skeleton(o, frame, in, log);
+  Rig rig = skeleton(o, frame, in, log);
   const int bone = preview_bone(o, rig.skeleton);
 
   log("computing bone weights (" + std::to_string(in.mesh.V.rows()) + " vertices, " +
@@ -727,7 +757,7 @@ int run(const Options& o) {
   add_stylize_timings(timings, res.report.timings_ms);
 
   auto t = clock_type::now();
-  std::vector<OutputFile> files = outputs(o, frame, in, rig, res);
+  std::vector<OutputFile> files = outputs(o, frame, in, rig, st, res, rig.warnings);
   const double encode_ms = chibi::elapsed_ms(t);
   if (!o.preview.empty()) {
     log("rendering " + o.preview);

@@ -1,0 +1,373 @@
+#pragma once
+/// @file io/detail/gltf_write.hpp
+/// @brief The glTF 2.0 writer behind chibi::io::write_gltf_string (chibi/io/gltf.hpp), on doubles:
+/// checks, +Y up, the vertex split per UV, normals, skin weights, the buffer, the JSON, the
+/// container. Included by chibi/io/gltf.hpp after its public types.
+
+#include "chibi/error.hpp"
+#include "chibi/geometry/axis.hpp"
+#include "chibi/io/detail/gltf.hpp"
+#include "chibi/mesh/traits.hpp"
+#include "chibi/skeleton/skeleton.hpp"
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace chibi::detail::io::gltf {
+
+/// The character, in double.
+struct Input {
+  Positions<double> V;
+  Triangles F;
+  Skeleton<double> skeleton;
+  Eigen::MatrixXd W;
+};
+
+// === checks
+
+inline void check_input(const Input& in, const chibi::io::GltfSurface& s) {
+  const char* fn = "write_gltf";
+  const Eigen::Index nv = in.V.rows(), nf = in.F.rows();
+  if (nv == 0 || nf == 0)
+    fail(ErrorCode::invalid_argument, fn, "the mesh is empty (", nv, " vertices, ", nf, " triangles)");
+  if (!in.V.allFinite()) fail(ErrorCode::invalid_argument, fn, "a vertex position is not finite");
+  for (Eigen::Index f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k)
+      if (in.F(f, k) < 0 || in.F(f, k) >= nv)
+        fail(ErrorCode::invalid_argument, fn, "triangle ", f, " corner ", k, " references vertex ", in.F(f, k),
+             " but there are ", nv, " vertices");
+  const auto& joints = in.skeleton.joints;
+  const int nj = static_cast<int>(joints.size());
+  if (nj == 0) fail(ErrorCode::invalid_argument, fn, "the skeleton has no joint");
+  if (nj > 65535) fail(ErrorCode::invalid_argument, fn, "the skeleton has ", nj, " joints (at most 65535)");
+  int roots = 0;
+  for (int j = 0; j < nj; ++j) {
+    const auto& jt = joints[static_cast<std::size_t>(j)];
+    if (!jt.position.allFinite())
+      fail(ErrorCode::invalid_argument, fn, "joint ", j, " '", jt.name, "' has a non-finite position");
+    if (jt.parent < -1 || jt.parent >= nj)
+      fail(ErrorCode::invalid_argument, fn, "joint ", j, " '", jt.name, "' has parent ", jt.parent, " but there are ",
+           nj, " joints");
+    roots += jt.parent < 0;
+    int p = jt.parent;
+    for (int steps = 0; p >= 0 && steps <= nj; ++steps) p = joints[static_cast<std::size_t>(p)].parent;
+    if (p >= 0) fail(ErrorCode::invalid_argument, fn, "joint ", j, " '", jt.name, "' is on a cycle");
+  }
+  if (roots != 1) fail(ErrorCode::invalid_argument, fn, "the skeleton has ", roots, " roots (expected 1)");
+  if (in.W.rows() != nv || in.W.cols() != nj - 1)
+    fail(ErrorCode::invalid_argument, fn, "the weights are ", in.W.rows(), " by ", in.W.cols(),
+         " (expected #V by #bones: ", nv, " by ", nj - 1, ")");
+  if (!in.W.allFinite()) fail(ErrorCode::invalid_argument, fn, "a bone weight is not finite");
+  if (!s.corner_uv.empty()) {
+    if (s.corner_uv.size() != static_cast<std::size_t>(3 * nf))
+      fail(ErrorCode::invalid_argument, fn, "corner_uv has ", s.corner_uv.size(),
+           " entries (expected 3 * #F = ", 3 * nf, ")");
+    for (std::size_t c = 0; c < s.corner_uv.size(); ++c)
+      if (s.corner_uv[c] < -1 || s.corner_uv[c] >= s.UV.rows())
+        fail(ErrorCode::invalid_argument, fn, "corner_uv[", c, "] = ", s.corner_uv[c], " but there are ", s.UV.rows(),
+             " UVs");
+    if (!s.UV.allFinite()) fail(ErrorCode::invalid_argument, fn, "a texture coordinate is not finite");
+  }
+  if (!s.triangle_material.empty()) {
+    if (s.triangle_material.size() != static_cast<std::size_t>(nf))
+      fail(ErrorCode::invalid_argument, fn, "triangle_material has ", s.triangle_material.size(),
+           " entries (expected #F = ", nf, ")");
+    for (std::size_t f = 0; f < s.triangle_material.size(); ++f)
+      if (s.triangle_material[f] < -1 || s.triangle_material[f] >= static_cast<int>(s.materials.size()))
+        fail(ErrorCode::invalid_argument, fn, "triangle ", f, " has material ", s.triangle_material[f],
+             " but there are ", s.materials.size(), " materials");
+  }
+}
+
+/// The rotation taking `up` to +Y (rows: a, up, a x up; the identity for +Y).
+inline Eigen::Matrix3d to_y_up(Axis up) {
+  const Eigen::Vector3d u = axis_vector<double>(up);
+  const Eigen::Vector3d a = std::abs(u.x()) > 0.5 ? u.cross(Eigen::Vector3d::UnitZ()) : Eigen::Vector3d::UnitX();
+  Eigen::Matrix3d R;
+  R.row(0) = a.transpose();
+  R.row(1) = u.transpose();
+  R.row(2) = a.cross(u).transpose();
+  return R;
+}
+
+/// Area-weighted unit vertex normals (+Y where the area is zero).
+inline Positions<double> vertex_normals(const Positions<double>& V, const Triangles& F) {
+  Positions<double> N = Positions<double>::Zero(V.rows(), 3);
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const Eigen::RowVector3d a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
+    const Eigen::RowVector3d n = (b - a).cross(c - a);
+    for (int k = 0; k < 3; ++k) N.row(F(f, k)) += n;
+  }
+  for (Eigen::Index i = 0; i < N.rows(); ++i) {
+    const double len = N.row(i).norm();
+    if (len > 0 && std::isfinite(len))
+      N.row(i) /= len;
+    else
+      N.row(i) = Eigen::RowVector3d(0, 1, 0);
+  }
+  return N;
+}
+
+// === the JSON of accessors and views
+
+struct Json {
+  std::vector<std::string> views, accessors;
+  Buffer buf;
+
+  /// Starts a view at the next 4-byte boundary; finish_view closes it. @return its index
+  std::size_t start_ = 0;
+  void start_view() {
+    buf.pad();
+    start_ = buf.bytes.size();
+  }
+  int finish_view(int target) {
+    std::string v = "{\"buffer\":0,\"byteOffset\":" + std::to_string(start_) +
+                    ",\"byteLength\":" + std::to_string(buf.bytes.size() - start_);
+    if (target) v += ",\"target\":" + std::to_string(target);
+    views.push_back(v + "}");
+    return static_cast<int>(views.size()) - 1;
+  }
+  int accessor(int view, int component, std::size_t count, const char* type, const std::string& extra = "") {
+    accessors.push_back("{\"bufferView\":" + std::to_string(view) + ",\"componentType\":" + std::to_string(component) +
+                        ",\"count\":" + std::to_string(count) + ",\"type\":\"" + type + "\"" + extra + "}");
+    return static_cast<int>(accessors.size()) - 1;
+  }
+};
+
+constexpr int kFloat = 5126, kUnsignedByte = 5121, kUnsignedShort = 5123, kUnsignedInt = 5125;
+constexpr int kArrayBuffer = 34962, kElementArrayBuffer = 34963;
+
+// === the writer
+
+inline std::string write(chibi::io::GltfContainer container, Input in, const chibi::io::GltfSurface& s,
+                         const chibi::io::GltfOptions& options) {
+  check_input(in, s);
+  // === +Y up
+  const Eigen::Matrix3d R = to_y_up(options.up);
+  in.V = (in.V * R.transpose()).eval();
+  for (auto& j : in.skeleton.joints) j.position = R * j.position;
+  const auto& joints = in.skeleton.joints;
+  const std::size_t nj = joints.size();
+  const Eigen::Index nf = in.F.rows();
+
+  // === vertex split: one output vertex per (vertex, UV) of the corners, in order of first use
+  const bool has_uv = !s.corner_uv.empty();
+  std::vector<std::vector<std::pair<int, int>>> split(static_cast<std::size_t>(in.V.rows()));  // (uv, out)
+  std::vector<int> out_vertex, out_uv, out_index(static_cast<std::size_t>(3 * nf));
+  for (Eigen::Index f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int v = in.F(f, k), uv = has_uv ? s.corner_uv[static_cast<std::size_t>(3 * f + k)] : -1;
+      auto& list = split[static_cast<std::size_t>(v)];
+      int o = -1;
+      for (const auto& [u, idx] : list)
+        if (u == uv) o = idx;
+      if (o < 0) {
+        o = static_cast<int>(out_vertex.size());
+        list.emplace_back(uv, o);
+        out_vertex.push_back(v);
+        out_uv.push_back(uv);
+      }
+      out_index[static_cast<std::size_t>(3 * f + k)] = o;
+    }
+  const std::size_t no = out_vertex.size();
+
+  // === normals and weights per input vertex
+  const Positions<double> N = vertex_normals(in.V, in.F);
+  std::vector<int> bone_joint;  // the joint each weight column turns about: the bone's parent
+  for (const auto& b : in.skeleton.bones()) bone_joint.push_back(b.parent);
+  const int root = in.skeleton.root();
+  std::vector<std::array<std::uint16_t, 4>> jw;
+  std::vector<std::array<float, 4>> ww;
+  skin_influences(in.W, bone_joint, root, jw, ww);
+
+  // === buffer views and accessors
+  Json js;
+  float lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+  js.start_view();
+  for (std::size_t o = 0; o < no; ++o)
+    for (int k = 0; k < 3; ++k) {
+      const float x = static_cast<float>(in.V(out_vertex[o], k));
+      if (o == 0 || x < lo[k]) lo[k] = x;
+      if (o == 0 || x > hi[k]) hi[k] = x;
+      js.buf.f32(x);
+    }
+  const int position = js.accessor(js.finish_view(kArrayBuffer), kFloat, no, "VEC3",
+                                   ",\"min\":" + json_numbers(lo, 3) + ",\"max\":" + json_numbers(hi, 3));
+  js.start_view();
+  for (std::size_t o = 0; o < no; ++o) {
+    Eigen::Vector3f n = N.row(out_vertex[o]).transpose().cast<float>();
+    n /= n.norm();
+    for (int k = 0; k < 3; ++k) js.buf.f32(n[k]);
+  }
+  const int normal = js.accessor(js.finish_view(kArrayBuffer), kFloat, no, "VEC3");
+  int texcoord = -1;
+  if (has_uv) {
+    js.start_view();
+    for (std::size_t o = 0; o < no; ++o) {
+      const int uv = out_uv[o];
+      js.buf.f32(uv < 0 ? 0.0f : static_cast<float>(s.UV(uv, 0)));
+      js.buf.f32(uv < 0 ? 0.0f : static_cast<float>(1.0 - s.UV(uv, 1)));
+    }
+    texcoord = js.accessor(js.finish_view(kArrayBuffer), kFloat, no, "VEC2");
+  }
+  const bool byte_joints = nj <= 256;
+  js.start_view();
+  for (std::size_t o = 0; o < no; ++o)
+    for (const std::uint16_t j : jw[static_cast<std::size_t>(out_vertex[o])]) {
+      if (byte_joints)
+        js.buf.u8(static_cast<std::uint8_t>(j));
+      else
+        js.buf.u16(j);
+    }
+  const int joints0 =
+      js.accessor(js.finish_view(kArrayBuffer), byte_joints ? kUnsignedByte : kUnsignedShort, no, "VEC4");
+  js.start_view();
+  for (std::size_t o = 0; o < no; ++o)
+    for (const float w : ww[static_cast<std::size_t>(out_vertex[o])]) js.buf.f32(w);
+  const int weights0 = js.accessor(js.finish_view(kArrayBuffer), kFloat, no, "VEC4");
+
+  // the rest pose: each joint translated from its parent; its world position is the sum of the
+  // (float) translations, and its inverse bind matrix the translation by minus that sum
+  std::vector<std::array<float, 3>> translation(nj);
+  std::vector<Eigen::Vector3d> world(nj, Eigen::Vector3d::Zero());
+  std::vector<int> order;  // parents before children
+  std::vector<char> done(nj, 0);
+  while (order.size() < nj)
+    for (std::size_t j = 0; j < nj; ++j)
+      if (!done[j] && (joints[j].parent < 0 || done[static_cast<std::size_t>(joints[j].parent)])) {
+        done[j] = 1;
+        order.push_back(static_cast<int>(j));
+      }
+  for (const int j : order) {
+    const auto& jt = joints[static_cast<std::size_t>(j)];
+    const Eigen::Vector3d d = jt.parent < 0
+                                  ? jt.position
+                                  : Eigen::Vector3d(jt.position - joints[static_cast<std::size_t>(jt.parent)].position);
+    Eigen::Vector3d t;
+    for (int k = 0; k < 3; ++k)
+      t[k] = translation[static_cast<std::size_t>(j)][static_cast<std::size_t>(k)] = static_cast<float>(d[k]);
+    world[static_cast<std::size_t>(j)] =
+        (jt.parent < 0 ? Eigen::Vector3d::Zero() : world[static_cast<std::size_t>(jt.parent)]) + t;
+  }
+  js.start_view();
+  for (std::size_t j = 0; j < nj; ++j)
+    for (int c = 0; c < 4; ++c)  // column-major 4x4
+      for (int r = 0; r < 4; ++r)
+        js.buf.f32(r == c ? 1.0f : (c == 3 && r < 3 ? static_cast<float>(-world[j][r]) : 0.0f));
+  const int ibm = js.accessor(js.finish_view(0), kFloat, nj, "MAT4");
+
+  // === primitives: one per material used, in order of first use
+  std::vector<int> prim_material;
+  std::vector<std::vector<Eigen::Index>> prim_triangles;
+  for (Eigen::Index f = 0; f < nf; ++f) {
+    const int m = s.triangle_material.empty() ? -1 : s.triangle_material[static_cast<std::size_t>(f)];
+    std::size_t p = 0;
+    while (p < prim_material.size() && prim_material[p] != m) ++p;
+    if (p == prim_material.size()) {
+      prim_material.push_back(m);
+      prim_triangles.emplace_back();
+    }
+    prim_triangles[p].push_back(f);
+  }
+  const int index_type = no <= 65535 ? kUnsignedShort : kUnsignedInt;
+  std::vector<int> prim_indices;
+  for (const auto& tris : prim_triangles) {
+    js.start_view();
+    for (const Eigen::Index f : tris)
+      for (int k = 0; k < 3; ++k) {
+        const auto o = static_cast<std::uint32_t>(out_index[static_cast<std::size_t>(3 * f + k)]);
+        if (index_type == kUnsignedShort)
+          js.buf.u16(static_cast<std::uint16_t>(o));
+        else
+          js.buf.u32(o);
+      }
+    prim_indices.push_back(js.accessor(js.finish_view(kElementArrayBuffer), index_type, 3 * tris.size(), "SCALAR"));
+  }
+
+  // === materials, textures, images (images in the buffer; a texture only with UVs)
+  std::string materials, textures, images;
+  int image_count = 0;
+  for (std::size_t m = 0; m < s.materials.size(); ++m) {
+    const auto& mat = s.materials[m];
+    float color[4];
+    for (int k = 0; k < 4; ++k)
+      color[k] = static_cast<float>(std::clamp(mat.base_color[static_cast<std::size_t>(k)], 0.0, 1.0));
+    std::string pbr = "\"baseColorFactor\":" + json_numbers(color, 4) + ",\"metallicFactor\":0,\"roughnessFactor\":1";
+    if (has_uv && !mat.image.empty() && *image_mime_type(mat.image) != '\0') {
+      js.start_view();
+      js.buf.bytes += mat.image;
+      const int view = js.finish_view(0);
+      const int image = image_count++;
+      images += std::string(images.empty() ? "" : ",") + "{\"bufferView\":" + std::to_string(view) +
+                ",\"mimeType\":\"" + image_mime_type(mat.image) + "\",\"name\":" + json_string(mat.image_name) + "}";
+      textures += std::string(textures.empty() ? "" : ",") + "{\"sampler\":0,\"source\":" + std::to_string(image) + "}";
+      pbr += ",\"baseColorTexture\":{\"index\":" + std::to_string(image) + "}";
+    }
+    materials += std::string(m ? "," : "") + "{\"name\":" + json_string(mat.name) + ",\"pbrMetallicRoughness\":{" +
+                 pbr + "},\"doubleSided\":true}";
+  }
+  js.buf.pad();
+
+  // === the JSON
+  std::string j = "{\"asset\":{\"version\":\"2.0\",\"generator\":\"chibi\"},\"scene\":0,";
+  j += "\"scenes\":[{\"nodes\":[0," + std::to_string(1 + root) + "]}],\"nodes\":[";
+  j += "{\"name\":" + json_string(options.mesh_name) + ",\"mesh\":0,\"skin\":0}";
+  for (std::size_t n = 0; n < nj; ++n) {
+    j += ",{\"name\":" + json_string(joints[n].name) + ",\"translation\":" + json_numbers(translation[n].data(), 3);
+    std::string children;
+    for (std::size_t c = 0; c < nj; ++c)
+      if (joints[c].parent == static_cast<int>(n)) children += (children.empty() ? "" : ",") + std::to_string(1 + c);
+    if (!children.empty()) j += ",\"children\":[" + children + "]";
+    j += "}";
+  }
+  j += "],\"skins\":[{\"inverseBindMatrices\":" + std::to_string(ibm) + ",\"skeleton\":" + std::to_string(1 + root) +
+       ",\"joints\":[";
+  for (std::size_t n = 0; n < nj; ++n) j += (n ? "," : "") + std::to_string(1 + n);
+  j += "]}],\"meshes\":[{\"name\":" + json_string(options.mesh_name) + ",\"primitives\":[";
+  for (std::size_t p = 0; p < prim_material.size(); ++p) {
+    j += std::string(p ? "," : "") + "{\"attributes\":{\"POSITION\":" + std::to_string(position) +
+         ",\"NORMAL\":" + std::to_string(normal);
+    if (texcoord >= 0) j += ",\"TEXCOORD_0\":" + std::to_string(texcoord);
+    j += ",\"JOINTS_0\":" + std::to_string(joints0) + ",\"WEIGHTS_0\":" + std::to_string(weights0) +
+         "},\"indices\":" + std::to_string(prim_indices[p]) + ",\"mode\":4";
+    if (prim_material[p] >= 0) j += ",\"material\":" + std::to_string(prim_material[p]);
+    j += "}";
+  }
+  j += "]}]";
+  if (!materials.empty()) j += ",\"materials\":[" + materials + "]";
+  if (!textures.empty())
+    j += ",\"textures\":[" + textures + "],\"images\":[" + images +
+         "],\"samplers\":[{\"magFilter\":9729,\"minFilter\":9987,\"wrapS\":10497,\"wrapT\":10497}]";
+  j += ",\"accessors\":[";
+  for (std::size_t a = 0; a < js.accessors.size(); ++a) j += (a ? "," : "") + js.accessors[a];
+  j += "],\"bufferViews\":[";
+  for (std::size_t v = 0; v < js.views.size(); ++v) j += (v ? "," : "") + js.views[v];
+  j += "],\"buffers\":[{\"byteLength\":" + std::to_string(js.buf.bytes.size());
+  if (container == chibi::io::GltfContainer::gltf)
+    return j + ",\"uri\":\"data:application/octet-stream;base64," + base64(js.buf.bytes) + "\"}]}\n";
+  j += "}]}";
+
+  // === the .glb container: header, JSON chunk (padded with spaces), BIN chunk (padded with zeros)
+  while (j.size() % 4) j += ' ';
+  if (12 + 8 + j.size() + 8 + js.buf.bytes.size() > 0xFFFFFFFFull)
+    fail(ErrorCode::unsupported, "write_gltf", "the .glb would be larger than 4 GiB");
+  Buffer out;
+  out.bytes = "glTF";
+  out.u32(2);
+  out.u32(static_cast<std::uint32_t>(12 + 8 + j.size() + 8 + js.buf.bytes.size()));
+  out.u32(static_cast<std::uint32_t>(j.size()));
+  out.u32(0x4E4F534A);  // JSON
+  out.bytes += j;
+  out.u32(static_cast<std::uint32_t>(js.buf.bytes.size()));
+  out.u32(0x004E4942);  // BIN
+  out.bytes += js.buf.bytes;
+  return out.bytes;
+}
+
+}  // namespace chibi::detail::io::gltf

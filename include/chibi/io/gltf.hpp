@@ -1,0 +1,206 @@
+#pragma once
+/// @file io/gltf.hpp
+/// @brief glTF 2.0 output (.glb and .gltf) of a skinned character: the mesh, its skeleton as a
+/// node hierarchy in its rest pose, and its bone weights. Optional header (chibi/chibi.hpp does
+/// not include it); it needs nothing but the standard library and Eigen.
+///
+/// What is written (one mesh, one skin, one scene):
+/// - node 0 holds the mesh and the skin; nodes 1..#J are the skeleton's joints (in skeleton
+///   order, named as the joints), each translated from its parent by the bone (no rotation, no
+///   scale: the rest pose is the skeleton as given); scene = [node 0, the root joint].
+/// - the skin's joints are all joint nodes; inverse bind matrices are the inverse of each joint's
+///   world transform (a translation by minus its position).
+/// - weights: a bone (parent a -> child b, stored on b; chibi/skeleton/skeleton.hpp) turns about
+///   a, so its weight goes to joint a's node; bones sharing a parent add up. JOINTS_0 / WEIGHTS_0
+///   keep the 4 largest, renormalized (sum 1 in float); unused slots are joint 0, weight 0; a
+///   vertex with no weight follows the root.
+/// - attributes: POSITION (with min / max), NORMAL (area-weighted, unit), TEXCOORD_0 when the
+///   surface has UVs (v flipped: glTF's origin is the image's top left, OBJ's its bottom left).
+///   A vertex is split per distinct UV of its corners (a seam keeps its two UVs); the split copies
+///   share position, normal and weights. Vertices no triangle uses are left out.
+/// - one primitive per material used (triangles in file order), sharing the attributes; a
+///   material is base colour (Kd) and base colour texture (map_Kd, PNG or JPEG) with metallic 0
+///   and roughness 1, as an OBJ material has no metal. Images are embedded: a buffer view of the
+///   binary chunk in .glb; in .gltf the one buffer (views and images) is a base64 data URI, so a
+///   .gltf is one self-contained file (no paths, no network).
+/// - +Y up, as glTF requires: positions and joints are rotated from `GltfOptions::up` to +Y.
+/// - little-endian binary, every buffer view 4-byte aligned, floats (32 bit) throughout.
+///
+/// Units are the mesh's. Reading glTF is not supported yet.
+
+#include "chibi/error.hpp"
+#include "chibi/geometry/axis.hpp"
+#include "chibi/io/detail/gltf.hpp"
+#include "chibi/io/file.hpp"
+#include "chibi/io/mesh_file.hpp"
+#include "chibi/mesh/traits.hpp"
+#include "chibi/skeleton/skeleton.hpp"
+
+#include <Eigen/Core>
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace chibi::io {
+
+/// @brief A glTF material: a base colour and optionally its texture (PNG or JPEG bytes).
+struct GltfMaterial {
+  std::string name;
+  std::array<double, 4> base_color{{1, 1, 1, 1}};  ///< linear RGBA in [0, 1]
+  std::string image;                               ///< the texture's file bytes ("" for none)
+  std::string image_name;                          ///< its file name, kept as the image's name
+};
+
+/// @brief What a glTF file carries beyond positions, triangles and the skin.
+struct GltfSurface {
+  TexCoords UV;                ///< #UV by 2 texture coordinates (OBJ convention: v up)
+  std::vector<int> corner_uv;  ///< 3 * #F: the UV row of corner k of triangle f at 3f+k (-1 none); empty: no UVs
+  std::vector<int> triangle_material;   ///< #F: index into materials (-1 none); empty: no materials
+  std::vector<GltfMaterial> materials;  ///< referenced by triangle_material
+};
+
+/// @brief Options of the glTF writer.
+struct GltfOptions {
+  Axis up = Axis::pos_y;  ///< the up axis of the data given; rotated into +Y
+  std::string mesh_name = "chibi";
+};
+
+/// @brief The two glTF containers: binary .glb, JSON .gltf.
+enum class GltfContainer { glb, gltf };
+
+/// @brief True when the path's extension is .glb or .gltf (case-insensitive).
+inline bool is_gltf_path(const std::filesystem::path& path) {
+  const std::string ext = chibi::detail::io::lower(path.extension().string());
+  return ext == ".glb" || ext == ".gltf";
+}
+
+/// @brief The container of a path's extension.
+/// @throws chibi::Error (unsupported) for an extension other than .glb or .gltf, naming the path.
+inline GltfContainer gltf_container_from_path(const std::filesystem::path& path) {
+  const std::string ext = chibi::detail::io::lower(path.extension().string());
+  if (ext == ".glb") return GltfContainer::glb;
+  if (ext == ".gltf") return GltfContainer::gltf;
+  chibi::detail::fail(ErrorCode::unsupported, "gltf_container_from_path", "'", path.string(),
+                      "' is not a glTF file name (expected .glb or .gltf)");
+}
+
+/// @brief UVs and materials of a MeshFile for glTF: each triangle corner's UV from its polygon's
+/// corner, and the OBJ's materials from its `mtllib` files (read beside the OBJ, MeshFile::source)
+/// with their `Kd` and `map_Kd` textures (read and embedded).
+///
+/// A library, material or texture that cannot be read, or a texture that is not PNG or JPEG, is
+/// left out with a warning (the material keeps its colour); nothing is fetched from a network.
+/// @param[in] m what was read (any format; only OBJ has UVs and materials)
+/// @param[out] warnings when not null, gets one line per thing left out, naming the file
+inline GltfSurface gltf_surface(const MeshFile& m, std::vector<std::string>* warnings = nullptr) {
+  namespace fs = std::filesystem;
+  namespace g = chibi::detail::io::gltf;
+  auto warn = [warnings](std::string w) {
+    if (warnings) warnings->push_back(std::move(w));
+  };
+  GltfSurface s;
+  const std::size_t nf = static_cast<std::size_t>(m.F.rows());
+  // === UVs: triangle corner -> the polygon corner at the same vertex
+  if (!m.corner_uv.empty() && m.UV.rows() > 0 && m.polygon_of_triangle.size() == nf) {
+    s.UV = m.UV;
+    s.corner_uv.assign(3 * nf, -1);
+    for (std::size_t f = 0; f < nf; ++f) {
+      const auto p = static_cast<std::size_t>(m.polygon_of_triangle[f]);
+      for (int k = 0; k < 3; ++k)
+        for (int c = m.polygon_start[p]; c < m.polygon_start[p + 1]; ++c)
+          if (m.corner_vertex[static_cast<std::size_t>(c)] == m.F(static_cast<Eigen::Index>(f), k)) {
+            s.corner_uv[3 * f + static_cast<std::size_t>(k)] = m.corner_uv[static_cast<std::size_t>(c)];
+            break;
+          }
+    }
+  }
+  // === materials: usemtl names, looked up in the mtllib files
+  if (m.obj.materials.empty() || m.obj.polygon_material.empty() || m.polygon_of_triangle.size() != nf) return s;
+  const fs::path folder = fs::path(m.source).parent_path();
+  std::vector<std::pair<g::MtlMaterial, fs::path>> library;  // material, the folder of its .mtl
+  for (const std::string& lib : m.obj.material_libraries) {
+    const fs::path path = folder / lib;
+    try {
+      for (auto& mat : g::parse_mtl(read_file(path, "gltf_surface"))) library.emplace_back(mat, path.parent_path());
+    } catch (const Error& e) {
+      warn(std::string("material library left out: ") + e.what());
+    }
+  }
+  for (const std::string& name : m.obj.materials) {
+    GltfMaterial out;
+    out.name = name;
+    auto it = std::find_if(library.begin(), library.end(), [&](const auto& l) { return l.first.name == name; });
+    if (it == library.end()) {
+      warn("material '" + name + "' of " + m.source + " is in no material library; written white");
+      s.materials.push_back(std::move(out));
+      continue;
+    }
+    const g::MtlMaterial& mat = it->first;
+    if (mat.has_kd) out.base_color = {{mat.kd[0], mat.kd[1], mat.kd[2], 1}};
+    if (!mat.map_kd.empty()) {
+      std::string file = mat.map_kd;
+      std::replace(file.begin(), file.end(), '\\', '/');
+      const fs::path path = it->second / file;
+      try {
+        std::string bytes = read_file(path, "gltf_surface");
+        if (*g::image_mime_type(bytes) == '\0') {
+          warn("texture " + path.string() + " of material '" + name + "' is neither PNG nor JPEG; left out");
+        } else {
+          if (!mat.has_kd) out.base_color = {{1, 1, 1, 1}};  // the texture alone gives the colour
+          out.image = std::move(bytes);
+          out.image_name = path.filename().string();
+        }
+      } catch (const Error& e) {
+        warn(std::string("texture of material '") + name + "' left out: " + e.what());
+      }
+    }
+    s.materials.push_back(std::move(out));
+  }
+  s.triangle_material.resize(nf);
+  for (std::size_t f = 0; f < nf; ++f)
+    s.triangle_material[f] = m.obj.polygon_material[static_cast<std::size_t>(m.polygon_of_triangle[f])];
+  return s;
+}
+
+}  // namespace chibi::io
+
+#include "chibi/io/detail/gltf_write.hpp"
+
+namespace chibi::io {
+
+/// @brief A skinned character as glTF 2.0 bytes (see the file comment for what is written).
+/// @tparam DV, DW Eigen expressions (float or double)
+/// @param[in] container glb (binary) or gltf (JSON with the buffer as a data URI)
+/// @param[in] V #V by 3 positions, in the frame of `options.up`
+/// @param[in] F #F by 3 triangles
+/// @param[in] skeleton the rig in its rest pose, same frame as V
+/// @param[in] W #V by #bones bone weights, column b for skeleton.bones()[b] (as Stylizer::weights())
+/// @param[in] surface UVs and materials (gltf_surface), or empty
+/// @throws chibi::InvalidInput (invalid_argument) for wrong shapes, non-finite values, indices out
+///         of range, a skeleton that is not a tree, or a surface whose sizes do not match F.
+template <class DV, class DF, class Scalar, class DW>
+std::string write_gltf_string(GltfContainer container, const Eigen::MatrixBase<DV>& V, const Eigen::MatrixBase<DF>& F,
+                              const Skeleton<Scalar>& skeleton, const Eigen::MatrixBase<DW>& W,
+                              const GltfSurface& surface = {}, const GltfOptions& options = {}) {
+  chibi::detail::io::gltf::Input in{Positions<double>(V.template cast<double>()), Triangles(F.template cast<int>()),
+                                    skeleton.template cast<double>(), Eigen::MatrixXd(W.template cast<double>())};
+  return chibi::detail::io::gltf::write(container, in, surface, options);
+}
+
+/// @brief Writes a skinned character as .glb or .gltf (by the path's extension), atomically.
+/// @throws as write_gltf_string; chibi::Error (unsupported) for another extension, (io_error)
+///         naming the path when it cannot be written (nothing partial is left).
+template <class DV, class DF, class Scalar, class DW>
+void write_gltf(const std::filesystem::path& path, const Eigen::MatrixBase<DV>& V, const Eigen::MatrixBase<DF>& F,
+                const Skeleton<Scalar>& skeleton, const Eigen::MatrixBase<DW>& W, const GltfSurface& surface = {},
+                const GltfOptions& options = {}) {
+  const GltfContainer c = gltf_container_from_path(path);
+  write_file_atomic(path, write_gltf_string(c, V, F, skeleton, W, surface, options), "write_gltf");
+}
+
+}  // namespace chibi::io
