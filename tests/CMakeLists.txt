@@ -55,6 +55,11 @@ if(TARGET chibify)
   add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:chibify>
            ${CHIBI_TEST_MESHES} ${CMAKE_CURRENT_BINARY_DIR}/cli_work)
   set_tests_properties(cli PROPERTIES TIMEOUT 300)
+  # the glTF output against the Khronos validator, installed with npm into the build folder
+  # (tests/cli/test_gltf.sh; skipped when node, npm or the registry is missing)
+  add_test(NAME gltf_validator COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_gltf.sh $<TARGET_FILE:chibify>
+           ${CHIBI_TEST_MESHES} ${CMAKE_CURRENT_BINARY_DIR}/gltf_work ${CMAKE_BINARY_DIR}/npm)
+  set_tests_properties(gltf_validator PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 endif()
 
 # the custom adapter example runs and checks itself

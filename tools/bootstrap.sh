@@ -8,6 +8,11 @@ cd "$(dirname "$0")/.."
 mode=${1:-demo}
 pkgs="cmake g++ make python3 libeigen3-dev libglm-dev doctest-dev libstb-dev nlohmann-json3-dev"
 [ "${1:-demo}" = test ] && pkgs="$pkgs clang-format clang libc++-dev libc++abi-dev"
+# the glTF test runs the Khronos validator (npm gltf-validator) with node; a node installed
+# otherwise (e.g. with its own npm) is used as it is
+if [ "${1:-demo}" = test ] && ! { command -v node && command -v npm; } >/dev/null 2>&1; then
+  pkgs="$pkgs nodejs npm"
+fi
 missing=""
 for p in $pkgs; do dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"; done
 if [ -n "$missing" ]; then

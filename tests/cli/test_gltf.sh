@@ -1,0 +1,158 @@
+#!/usr/bin/env bash
+# chibify's glTF output checked by the Khronos glTF validator (npm gltf-validator, run with node):
+# 0 errors and 0 warnings on the built-in samples and on shared characters (plain, with UVs, with
+# materials and textures, Z up), plus the container's layout and the error contract.
+# usage: test_gltf.sh CHIBIFY MESHES_DIR WORK_DIR NPM_PREFIX
+# Exit code 77 (skipped) when node or npm is missing or the validator cannot be installed.
+set -u
+chibify=$1 meshes=$2 work=$3 npm_prefix=$4
+here=$(cd "$(dirname "$0")" && pwd)
+skip() { echo "SKIPPED: $*"; exit 77; }
+command -v node >/dev/null || skip "node is not installed (Debian: nodejs)"
+command -v npm >/dev/null || skip "npm is not installed (Debian: npm)"
+validator=$npm_prefix/node_modules/gltf-validator
+if [ ! -f "$validator/package.json" ]; then
+  mkdir -p "$npm_prefix"
+  npm install --prefix "$npm_prefix" --no-audit --no-fund --loglevel=error gltf-validator >"$npm_prefix/install.log" 2>&1 ||
+    skip "npm could not install gltf-validator (no registry?): $(grep -m1 . "$npm_prefix/install.log")"
+fi
+echo "gltf-validator $(node -p "require('$validator/package.json').version")"
+
+rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
+pass=0 fail=0
+ok() { pass=$((pass + 1)); }
+bad() { fail=$((fail + 1)); echo "FAILED: $*"; }
+check() { if eval "$2"; then ok; else bad "$1"; fi; }
+
+# every output, validated at the end
+files=()
+make() {  # make NAME OUT ARGS...: runs chibify, expects exit 0 and the file
+  local name=$1 out=$2; shift 2
+  "$chibify" "$@" -o "$out" --quiet 2>err.txt
+  local rc=$?
+  check "$name: exit 0 ($(head -c 300 err.txt))" "[ $rc -eq 0 ] && [ -s $out ]"
+  check "$name: no temporary files left" "[ -z \"\$(ls | grep chibi-tmp)\" ]"
+  files+=("$out")
+}
+
+# 1. the built-in samples, both containers
+make "sample human glb" human.glb --sample human
+make "sample human gltf" human.gltf --sample human
+make "sample quadruped glb" quadruped.glb --sample quadruped
+
+# 2. shared characters: no UVs (homer), UVs without material (spot), two materials with a JPEG
+# and a PNG texture (frankie), and homer turned Z up
+have_meshes=0
+if [ -f "$meshes/homer.obj" ] && [ -f "$meshes/spot.obj" ]; then
+  have_meshes=1
+  make "homer" homer.glb "$meshes/homer.obj" --template human
+  make "spot" spot.gltf "$meshes/spot.obj" --template quadruped
+  python3 - "$meshes/homer.obj" homer_z.obj <<'PY'
+import sys
+with open(sys.argv[2], "w") as out:
+    for line in open(sys.argv[1]):
+        if line.startswith("v "):
+            x, y, z = map(float, line.split()[1:4])
+            line = "v %.9g %.9g %.9g\n" % (x, -z, y)  # up becomes +Z
+        out.write(line)
+PY
+  make "homer Z up" homer_z.glb homer_z.obj --template human --up z
+  if [ -f "$meshes/frankie.obj" ]; then
+    make "frankie (textures)" frankie.glb "$meshes/frankie.obj" --trust-skeleton
+  fi
+else
+  echo "SKIPPED (shared characters): $meshes has no homer.obj and spot.obj"
+fi
+
+# 3. the container: header, chunks, alignment; what the JSON holds
+python3 - "$have_meshes" "${files[@]}" <<'PY' >py.txt 2>&1
+import base64, json, struct, sys
+have_meshes = sys.argv[1] == "1"
+def load(path):
+    b = open(path, "rb").read()
+    if path.endswith(".gltf"):
+        j = json.loads(b)
+        uri = j["buffers"][0]["uri"]
+        assert uri.startswith("data:application/octet-stream;base64,"), uri[:40]
+        return j, base64.b64decode(uri.split(",", 1)[1])
+    magic, version, length = struct.unpack("<4sII", b[:12])
+    assert magic == b"glTF" and version == 2 and length == len(b), (path, magic, version, length, len(b))
+    jlen, jtype = struct.unpack("<II", b[12:20])
+    assert jtype == 0x4E4F534A and jlen % 4 == 0, (path, "JSON chunk")
+    blen, btype = struct.unpack("<II", b[20 + jlen:28 + jlen])
+    assert btype == 0x004E4942 and blen % 4 == 0 and 28 + jlen + blen == len(b), (path, "BIN chunk")
+    return json.loads(b[20:20 + jlen]), b[28 + jlen:]
+out = {}
+for path in sys.argv[2:]:
+    j, bin_ = load(path)
+    out[path] = j
+    assert j["buffers"][0]["byteLength"] == len(bin_), path
+    for v in j["bufferViews"]:
+        assert v["byteOffset"] % 4 == 0, (path, v)
+    prim = j["meshes"][0]["primitives"][0]
+    assert {"POSITION", "NORMAL", "JOINTS_0", "WEIGHTS_0"} <= set(prim["attributes"]), (path, prim)
+    names = [n.get("name") for n in j["nodes"]]
+    assert "elbow_l" in names or "knee_l" in names, (path, names)
+    skin = j["skins"][0]
+    assert len(skin["joints"]) == len(j["nodes"]) - 1, path
+    # no reference to anything outside the file
+    for key in ("images", "buffers"):
+        for x in j.get(key, []):
+            assert "uri" not in x or x["uri"].startswith("data:"), (path, x)
+    # weights: 4 per vertex, summing to 1; unused slots joint 0
+    acc = j["accessors"][prim["attributes"]["WEIGHTS_0"]]
+    view = j["bufferViews"][acc["bufferView"]]
+    w = struct.unpack("<%df" % (4 * acc["count"]), bin_[view["byteOffset"]:view["byteOffset"] + view["byteLength"]])
+    jacc = j["accessors"][prim["attributes"]["JOINTS_0"]]
+    jview = j["bufferViews"][jacc["bufferView"]]
+    js = bin_[jview["byteOffset"]:jview["byteOffset"] + jview["byteLength"]]
+    for i in range(acc["count"]):
+        q = w[4 * i:4 * i + 4]
+        assert abs(sum(q) - 1) < 1e-6 and min(q) >= 0, (path, i, q)
+        for k in range(4):
+            assert q[k] > 0 or js[4 * i + k] == 0, (path, i, k, "unused slot not joint 0")
+def box(j):
+    a = j["accessors"][j["meshes"][0]["primitives"][0]["attributes"]["POSITION"]]
+    return a["min"], a["max"]
+# +Y up: the humans stand along Y
+for p in ["human.glb"] + (["homer.glb", "homer_z.glb"] if have_meshes else []):
+    lo, hi = box(out[p])
+    ext = [hi[k] - lo[k] for k in range(3)]
+    assert ext[1] == max(ext), (p, "not +Y up", ext)
+if have_meshes:
+    # homer given Z up comes out as homer given Y up (same frame, same result up to the solver)
+    (lo, hi), (lz, hz) = box(out["homer.glb"]), box(out["homer_z.glb"])
+    h = hi[1] - lo[1]
+    assert all(abs(a - b) < 0.01 * h for a, b in zip(lo + hi, lz + hz)), (lo, hi, lz, hz)
+    assert "TEXCOORD_0" in out["spot.gltf"]["meshes"][0]["primitives"][0]["attributes"]
+    assert "TEXCOORD_0" not in out["homer.glb"]["meshes"][0]["primitives"][0]["attributes"]
+    if "frankie.glb" in out:
+        f = out["frankie.glb"]
+        assert [m["name"] for m in f["materials"]] == ["skin", "tail"], f["materials"]
+        assert sorted(i["mimeType"] for i in f["images"]) == ["image/jpeg", "image/png"], f["images"]
+        assert len(f["meshes"][0]["primitives"]) == 2
+        assert all("baseColorTexture" in m["pbrMetallicRoughness"] for m in f["materials"])
+print("ok")
+PY
+check "container layout and content ($(tail -1 py.txt))" "[ \$? -eq 0 ]"
+
+# 4. the Khronos validator: 0 errors, 0 warnings on every file
+node "$here/validate_gltf.js" "$validator" "${files[@]}" >validator.txt 2>&1
+rc=$?
+cat validator.txt
+check "validator: 0 errors and 0 warnings on every file" "[ $rc -eq 0 ] && [ \$(grep -c ' 0 errors, 0 warnings' validator.txt) -eq ${#files[@]} ]"
+
+# 5. the error contract: nothing written on failure, an output never overwrites an input
+"$chibify" --sample human -o bad.glb --skeleton missing.skel --quiet 2>err.txt
+rc=$?
+check "a failed run writes no .glb (exit $rc)" "[ $rc -eq 2 ] && [ ! -e bad.glb ]"
+cp human.glb in.glb
+"$chibify" in.glb -o in.glb --quiet 2>err.txt
+rc=$?
+check "the input is never overwritten ($(head -c 200 err.txt))" "[ $rc -eq 2 ] && cmp -s in.glb human.glb"
+"$chibify" --sample human -o out.gltb --quiet 2>err.txt
+rc=$?
+check "an unknown extension is refused, naming glTF ($(head -c 200 err.txt))" "[ $rc -eq 2 ] && [ ! -e out.gltb ] && grep -q '.glb or .gltf' err.txt"
+
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ]
