@@ -51,6 +51,9 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
   const double La1 = s.dist_nodes(a1, m1) / H, La2 = s.dist_nodes(a2, m2) / H;
   const double Lt = 0.5 * (s.dist_nodes(P, m1) + s.dist_nodes(P, m2)) / H, Lh = s.dist_nodes(C, h) / H,
                Lc = s.dist_nodes(m1, m2) / H;
+  // the arms' junctions with the central line are one chest when they are within the torso's
+  // thickness of each other (curve-skeleton branches of one shoulder girdle part a little apart)
+  const double r_chest = std::min(s.radius_at(s.node_pos(m1)), s.radius_at(s.node_pos(m2))) / H;
   // the legs must part below the arms: each foot's path to the head passes the pelvis junction
   const double knot = s.dist_nodes(s.median(f1, f2, a1), P) / H + s.dist_nodes(s.median(f1, f2, a2), P) / H;
   const Eigen::Vector3d ha = horizontal(pa1 - pa2), hf = horizontal(pf1 - pf2);
@@ -73,7 +76,7 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
       {"feet low", 4.0 * (s.yrel(pf1) + s.yrel(pf2))},
       {"head high", 3.0 * (1.0 - s.yrel(ph))},
       {"equal lengths", 2.0 * (std::abs(Lf1 - Lf2) / (Lf1 + Lf2) + std::abs(La1 - La2) / (La1 + La2))},
-      {"one chest", 4.0 * Lc + 6.0 * knot},
+      {"one chest", 4.0 * std::max(0.0, Lc - r_chest) + 6.0 * knot},
       {"hands symmetric", horizontal(0.5 * (pa1 + pa2) - pC).norm() / std::max(ha.norm(), 0.05 * H)},
       {"feet symmetric", 0.5 * horizontal(0.5 * (pf1 + pf2) - pP).norm() / std::max(hf.norm(), 0.05 * H)},
       {"proportions",
