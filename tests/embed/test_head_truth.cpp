@@ -38,12 +38,11 @@ chibi::Axis axis(const std::string& s) {
 
 // name -> why the embedding misses its head today (see README "Embedding: where it fails")
 const std::map<std::string, std::string> kKnownMisses = {
-    {"armadillo", "the head leaf chosen is the top of the shell behind the head"},
     {"camel_b", "the head base is found half way along the head, so the head bone covers the snout only"},
     {"frankie", "the path to the head runs into an ear and the neck is put at the ear's base"},
-    {"snoutx10k",
-     "the helmet's spikes are thinner than a voxel and the muzzle hangs below the narrowest "
-     "section, so the head bone is about 0.6 of the head"},
+    {"armadillo",
+     "its ears curve out of straight sight of the neck, so the head joint stops about 0.17 head "
+     "lengths below their tips"},
 };
 
 }  // namespace

@@ -452,6 +452,42 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
   Eigen::Vector3d top(out.neck.x(), y_top2 - 0.08 * lh, out.neck.z());
   out.head = s.section_centroid(top, up, 0.5 * lh);
   out.head.y() = y_top2 - 0.05 * lh;
+  // the head's top may be off the neck's vertical (ears, horns, a head bent forward): the solid
+  // above the neck, connected to it there, reaches higher; the head joint then goes to the highest
+  // of its cells that the neck sees along a straight line through the solid (the head bone stays
+  // inside the head)
+  {
+    const int seed = s.voxel_at(out.neck);
+    if (seed >= 0) {
+      std::vector<char> seen(static_cast<std::size_t>(s.sg.size()), 0);
+      std::vector<int> stack{seed}, region;
+      seen[static_cast<std::size_t>(seed)] = 1;
+      while (!stack.empty()) {
+        const int v = stack.back();
+        stack.pop_back();
+        if (s.sg.position(v).y() > y_top2 - 0.05 * lh + h) region.push_back(v);
+        s.sg.for_neighbors(v, [&](int w, float) {
+          if (seen[static_cast<std::size_t>(w)] || s.sg.position(w).y() < out.neck.y()) return;
+          seen[static_cast<std::size_t>(w)] = 1;
+          stack.push_back(w);
+        });
+      }
+      std::sort(region.begin(), region.end(),
+                [&](int a, int b) { return s.sg.position(a).y() > s.sg.position(b).y(); });
+      auto seen_from_neck = [&](const Eigen::Vector3d& x) {
+        const double len = (x - out.neck).norm();
+        const int steps = static_cast<int>(std::ceil(len / (0.5 * h)));
+        for (int k = 1; k < steps; ++k)
+          if (s.voxel_at(out.neck + (double(k) / steps) * (x - out.neck)) < 0) return false;
+        return true;
+      };
+      for (int v : region)
+        if (seen_from_neck(s.sg.position(v))) {
+          out.head = s.sg.position(v);
+          break;
+        }
+    }
+  }
   out.central = central;
   out.leg[0] = leg[0];
   out.leg[1] = leg[1];
