@@ -38,7 +38,9 @@ chibi::Axis axis(const std::string& s) {
 
 // name -> why the embedding misses its head today (see README "Embedding: where it fails")
 const std::map<std::string, std::string> kKnownMisses = {
-    {"camel_b", "the head base is found half way along the head, so the head bone covers the snout only"},
+    {"camel_b",
+     "the head bone is 0.73 of the head length (bound 0.75): the head joint stops a tenth of a head "
+     "short of the snout tip"},
     {"frankie", "the path to the head runs into an ear and the neck is put at the ear's base"},
     {"armadillo",
      "its ears curve out of straight sight of the neck, so the head joint stops about 0.17 head "

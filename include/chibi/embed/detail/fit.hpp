@@ -145,13 +145,19 @@ inline double rise_after_narrowest(const Polyline& q, double a, double b, double
 /// @brief The base of a head at the end of q (q runs towards the head's tip, `a` bounds the search
 ///        away from the tip): walking back from the tip, past the widest point of the head
 ///        (cranium) to the narrowest point of the neck, the arc length where the radius has risen
-///        `frac` of the way from that narrowest radius back to the cranium's. When the path never
-///        narrows and widens again (a head no wider than its neck), -1.
+///        `frac` of the way from that narrowest radius back to the cranium's. Of several dips
+///        (a snout's bulge, the skull, the base of a long neck) the deepest relative to the maximum
+///        before it is the neck. When the path never narrows and widens again (a head no wider
+///        than its neck), -1.
 inline double head_base(const Polyline& q, double a, double frac) {
   if (q.size() < 3) return q.length();
   const std::size_t i0 = q.index_at(a);
-  std::size_t imax = q.size() - 1, imin = q.size() - 1;
-  int state = 0;  // 0: rising into the cranium, 1: falling into the neck, 2: rising again
+  // every dip walking back from the tip (a maximum, a fall of 3%, a minimum, a rise of 3% of the
+  // maximum); the neck is the deepest one relative to the maximum before it (a snout's bulge or
+  // the base of a long neck dip less than the skull into the neck)
+  std::size_t imax = q.size() - 1, imin = q.size() - 1, best_max = 0, best_min = 0;
+  double best = -1;
+  int state = 0;  // 0: rising into a maximum, 1: falling into a minimum
   for (std::size_t i = q.size() - 1; i-- > i0;) {
     const float r = q.r[i];
     if (state == 0) {
@@ -161,20 +167,26 @@ inline double head_base(const Polyline& q, double a, double frac) {
         state = 1;
         imin = i;
       }
-    } else if (state == 1) {
+    } else {
       if (r <= q.r[imin])
         imin = i;
       else if (r > q.r[imin] + 0.03f * q.r[imax]) {
-        state = 2;
-        break;
+        const double depth = double(q.r[imax] - q.r[imin]) / double(q.r[imax]);
+        if (depth > best) {
+          best = depth;
+          best_max = imax;
+          best_min = imin;
+        }
+        state = 0;
+        imax = i;
       }
     }
   }
-  if (state != 2) return -1.0;  // no clear neck
-  const float thr = q.r[imin] + static_cast<float>(frac) * (q.r[imax] - q.r[imin]);
-  for (std::size_t i = imin; i <= imax; ++i)
+  if (best < 0) return -1.0;  // no clear neck
+  const float thr = q.r[best_min] + static_cast<float>(frac) * (q.r[best_max] - q.r[best_min]);
+  for (std::size_t i = best_min; i <= best_max; ++i)
     if (q.r[i] >= thr) return q.s[i];
-  return q.s[imax];
+  return q.s[best_max];
 }
 
 /// @brief The point of q between arc lengths a and b farthest from the chord q(a) q(b), or the
