@@ -54,6 +54,9 @@ struct StylizeParams {
   /// move the pieces no bone passes through (eyes, teeth, a hat) rigidly with the surface they
   /// touch, scaled with it (weights/pieces.hpp); false leaves them to Eq. 13
   bool follow_loose_pieces = true;
+  /// quadrupeds: rho_H is the body's length over the head's length along it (README decision),
+  /// measured on the mesh like the report's mesh ratio; false: along the bone chain of Eq. 1
+  bool quadruped_ratio_along_length = true;
 };
 
 /// @brief Timings (ms), proportions and warnings of one run.
@@ -153,7 +156,8 @@ class Stylizer {
     check_params(p);
     auto t = std::chrono::steady_clock::now();
     // === Sec. 3.2: the proportions (Eq. 1-2)
-    const SkeletonDeformation<Scalar> def = deform(p.proportions, rep);
+    if (ratio_up_ != p.proportions.up) precompute_head_region(p.proportions.up);
+    const SkeletonDeformation<Scalar> def = deform(p, rep);
     rep.timings_ms["deform"] = elapsed_ms(t);
     t = std::chrono::steady_clock::now();
     // === Sec. 3.3.1: joint weights (Eq. 5 / 10), then skin (Eq. 4)
@@ -172,7 +176,6 @@ class Stylizer {
     // === one solve for x, y and z
     solve(out);
     if (p.follow_loose_pieces) follow_loose_pieces(loose_pieces_, mesh_.V, out.V);
-    if (ratio_up_ != p.proportions.up) precompute_head_region(p.proportions.up);
     end_report(def, out);
   }
 
@@ -233,12 +236,26 @@ class Stylizer {
   }
 
   /// Eq. 1-2: the deformed skeleton and its proportions.
-  SkeletonDeformation<Scalar> deform(const ProportionParams<Scalar>& proportions, StylizeReport<Scalar>& rep) const {
-    SkeletonDeformation<Scalar> def = deform_skeleton(skeleton_, proportions);
+  /// Eq. 1-2. A quadruped's rho_H along its length (the default) becomes the chain's: the parts
+  /// but the head scale by k = (rho - 1) / (rho_len,in - 1) along the length, so the chain asks
+  /// for 1 + k (rho_chain,in - 1); the report gives the length values back.
+  SkeletonDeformation<Scalar> deform(const StylizeParams<Scalar>& p, StylizeReport<Scalar>& rep) {
+    ProportionParams<Scalar> prop = p.proportions;
+    const Scalar chain_in = measure_proportions(skeleton_).head_ratio, len_in = mesh_head_ratio(mesh_.V);
+    along_length_ = skeleton_.kind == TemplateKind::quadruped && p.quadruped_ratio_along_length &&
+                    std::isfinite(len_in) && len_in > Scalar(1) && std::isfinite(chain_in) && chain_in > Scalar(1);
+    if (along_length_) prop.head_ratio = 1 + (prop.head_ratio - 1) * (chain_in - 1) / (len_in - 1);
+    SkeletonDeformation<Scalar> def = deform_skeleton(skeleton_, prop);
     for (const auto& w : def.warnings) rep.warnings.push_back(w);
     rep.input = def.input;
     rep.requested = def.requested;
     rep.achieved = def.achieved;
+    if (along_length_) {
+      auto to_length = [&](Scalar chain) { return 1 + (chain - 1) * (len_in - 1) / (chain_in - 1); };
+      rep.input.head_ratio = len_in;
+      rep.requested.head_ratio = p.proportions.head_ratio;
+      rep.achieved.head_ratio = to_length(def.achieved.head_ratio);
+    }
     return def;
   }
 
@@ -433,9 +450,9 @@ class Stylizer {
     rep.timings_ms["weights"] = weights_ms_;
     rep.mesh_input_head_ratio = mesh_head_ratio(mesh_.V);
     rep.mesh_head_ratio = mesh_head_ratio(out.V);
-    // a biped's mesh ratio is compared with the skeleton's directly; a quadruped's (along its
-    // length, not along the bone chain of Eq. 1) by the change from the input
-    const bool biped = skeleton_.kind != TemplateKind::quadruped;
+    // the mesh ratio is compared with the skeleton's directly, but for a quadruped whose rho_H is
+    // along the bone chain of Eq. 1 (not its length), by the change from the input
+    const bool biped = skeleton_.kind != TemplateKind::quadruped || along_length_;
     const Scalar skel = biped ? rep.achieved.head_ratio : rep.achieved.head_ratio / rep.input.head_ratio;
     const Scalar mesh = biped ? rep.mesh_head_ratio : rep.mesh_head_ratio / rep.mesh_input_head_ratio;
     if (std::isfinite(mesh) && mesh > 0 && std::abs(mesh - skel) > Scalar(0.1) * skel)
@@ -572,7 +589,8 @@ class Stylizer {
   Matrix rest_joint_weights_;  // E of Eq. 5, #V by #bones
   std::vector<std::string> weight_warnings_;
   SkeletonTrust<Scalar> trust_;           // check_skeleton of the skeleton, mesh and weights
-  std::vector<LoosePiece> loose_pieces_;  // find_loose_pieces: moved with their anchors after the solve
+  std::vector<LoosePiece> loose_pieces_;
+  bool along_length_ = false;  // this run's rho_H is a quadruped's along its length (deform())  // find_loose_pieces: moved with their anchors after the solve
   double weights_ms_ = 0;
   Eigen::Index head_bone_ = -1;
   std::vector<Eigen::Index> limb_bones_;  // hand and feet bones

@@ -63,3 +63,38 @@ TEST_CASE("the human sample: the SD height follows rho_H on the mesh") {
     CHECK(h / h0 == doctest::Approx(rho / rho0).epsilon(0.15));
   }
 }
+
+TEST_CASE("the quadruped sample: rho_H is its length over its head's length, measured on the mesh") {
+  // the head: the vertices in front of the neck joint (the sample faces +Z); the ratio: the mesh's
+  // extent along Z over theirs
+  const auto s = samples::quadruped<double>();
+  const double z_neck = s.skeleton.joints[std::size_t(s.skeleton.at("neck"))].position.z();
+  auto ratio = [&](const Positions<double>& V) {
+    double lo = 1e300, hi = -1e300, hlo = 1e300, hhi = -1e300;
+    for (Eigen::Index i = 0; i < V.rows(); ++i) {
+      lo = std::min(lo, V(i, 2));
+      hi = std::max(hi, V(i, 2));
+      if (s.mesh.V(i, 2) <= z_neck) continue;
+      hlo = std::min(hlo, V(i, 2));
+      hhi = std::max(hhi, V(i, 2));
+    }
+    return (hi - lo) / (hhi - hlo);
+  };
+  Stylizer<double> st(s.mesh, s.skeleton);
+  for (double rho : {2.0, 2.5, 3.5}) {
+    StylizeParams<double> p;
+    p.proportions.head_ratio = rho;
+    const auto r = st.run(p);
+    CAPTURE(rho);
+    CHECK(ratio(r.V) == doctest::Approx(rho).epsilon(0.15));
+    CHECK(r.report.requested.head_ratio == doctest::Approx(rho));
+    CHECK(r.report.achieved.head_ratio == doctest::Approx(rho).epsilon(1e-6));
+  }
+  // along the bone chain of Eq. 1 instead (the sample's chain ratio is above its length ratio),
+  // rho_H 2.5 squeezes the body further
+  StylizeParams<double> chain, length;
+  chain.proportions.head_ratio = length.proportions.head_ratio = 2.5;
+  chain.quadruped_ratio_along_length = false;
+  CHECK(measure_proportions(s.skeleton).head_ratio > ratio(s.mesh.V));
+  CHECK(ratio(st.run(chain).V) < ratio(st.run(length).V) - 0.1);
+}
