@@ -589,8 +589,8 @@ class Stylizer {
   Matrix rest_joint_weights_;  // E of Eq. 5, #V by #bones
   std::vector<std::string> weight_warnings_;
   SkeletonTrust<Scalar> trust_;           // check_skeleton of the skeleton, mesh and weights
-  std::vector<LoosePiece> loose_pieces_;
-  bool along_length_ = false;  // this run's rho_H is a quadruped's along its length (deform())  // find_loose_pieces: moved with their anchors after the solve
+  std::vector<LoosePiece> loose_pieces_;  // find_loose_pieces: moved with their anchors after the solve
+  bool along_length_ = false;             // this run's rho_H is a quadruped's along its length (deform())
   double weights_ms_ = 0;
   Eigen::Index head_bone_ = -1;
   std::vector<Eigen::Index> limb_bones_;  // hand and feet bones
