@@ -246,7 +246,11 @@ class Stylizer {
                     std::isfinite(len_in) && len_in > Scalar(1) && std::isfinite(chain_in) && chain_in > Scalar(1);
     if (along_length_) prop.head_ratio = 1 + (prop.head_ratio - 1) * (chain_in - 1) / (len_in - 1);
     SkeletonDeformation<Scalar> def = deform_skeleton(skeleton_, prop);
-    for (const auto& w : def.warnings) rep.warnings.push_back(w);
+    for (const auto& w : def.warnings)  // the range warning is the user's value's, not the chain's
+      if (!along_length_ || w.rfind("head ratio ", 0) != 0) rep.warnings.push_back(w);
+    const Scalar rho = p.proportions.head_ratio;
+    if (along_length_ && (rho < Scalar(1.5) || rho > Scalar(5)))
+      rep.warnings.push_back(detail::cat("head ratio ", rho, " is outside the usual range [1.5, 5]"));
     rep.input = def.input;
     rep.requested = def.requested;
     rep.achieved = def.achieved;
