@@ -273,5 +273,50 @@ check "no arguments: the usage on stderr, nothing on stdout" "cmp -s err.txt hel
 rc=$?
 check "threads: exit 0 and the same mesh on 1 and 2 threads" "[ $rc -eq 0 ] && cmp -s q1.obj q2.obj && cmp -s q1.obj quadruped.obj"
 
+# 7. meshes that are not characters, or characters in a hostile form: exit 2, one line, nothing
+# written (these crashed with SIGSEGV or std::bad_alloc in the embedding)
+printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n' >tri.obj
+printf 'v 1 1 1\nv 1 1 1\nv 1 1 1\nv 5 6 7\nf 1 2 3\n' >equal.obj
+printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 0 0 1\nv 1 0 1\nv 0 1 1\nv 1 1 1\nf 1 1 8\nf 4 6 4\nf 7 7 7\nf 3 3 5\n' >degfaces.obj
+expect_error "one triangle" "flat or degenerate" tri_sd.obj "$chibify" tri.obj -o tri_sd.obj
+expect_error "equal face corners, a vertex in no face" "bounding box 0 by 0 by 0" equal_sd.obj "$chibify" equal.obj -o equal_sd.obj
+expect_error "only degenerate faces" "encloses almost no volume" degfaces_sd.obj \
+  "$chibify" degfaces.obj -o degfaces_sd.obj --report degfaces.json
+check "only degenerate faces: no report" "[ ! -e degfaces.json ]"
+"$chibify" --sample human --save-input h.obj -o h_sd.obj --quiet
+nv=$(grep -c '^v ' h.obj)
+{ cat h.obj; echo "v 1e30 1e30 1e30"; echo "f 1 2 $((nv + 1))"; } >far.obj
+expect_error "the sample human plus a vertex at 1e30" "vertex $nv lies" far_sd.obj "$chibify" far.obj -o far_sd.obj
+python3 - h.obj >two.obj <<'PY'
+import sys
+lines = open(sys.argv[1]).read().splitlines()
+v = [l for l in lines if l.startswith("v ")]
+f = [l.split()[1:] for l in lines if l.startswith("f ")]
+for dx in (0, 1000):
+    for l in v:
+        x, y, z = map(float, l.split()[1:4])
+        print("v", x + dx, y, z)
+for off in (0, len(v)):
+    for c in f:
+        print("f", *[str(int(t.split("/")[0]) + off) for t in c])
+PY
+expect_error "two sample humans 1000 apart" "pieces lie far apart" two_sd.obj "$chibify" two.obj -o two_sd.obj
+python3 - >ball.obj <<'PY'
+import math
+n, m = 24, 12
+for i in range(m + 1):
+    for j in range(n):
+        t, p = math.pi * i / m, 2 * math.pi * j / n
+        print("v", math.sin(t) * math.cos(p), math.cos(t), math.sin(t) * math.sin(p))
+for i in range(m):
+    for j in range(n):
+        a, b, c, d = i * n + j, i * n + (j + 1) % n, (i + 1) * n + (j + 1) % n, (i + 1) * n + j
+        print("f", a + 1, b + 1, c + 1)
+        print("f", a + 1, c + 1, d + 1)
+PY
+expect_error "a closed ball" "embedding_failed\\|no human or quadruped layout\\|neither a standing human" ball_sd.obj \
+  "$chibify" ball.obj -o ball_sd.obj
+check "a closed ball: not 'no volume'" "! grep -q 'no volume\\|no solid' err.txt"
+
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

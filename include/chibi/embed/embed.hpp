@@ -118,27 +118,9 @@ EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, TemplateKind kind, 
     fail(ErrorCode::invalid_argument, fn, "the front axis (", to_string(*opts.front),
          ") must be perpendicular to the up axis (", to_string(opts.up), ")");
   const Eigen::Matrix3d R = embed_frame(opts.up, opts.front);
-  std::vector<Eigen::Vector3d> V(static_cast<std::size_t>(mesh.V.rows()));
-  for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) {
-    const Eigen::Vector3d p = mesh.V.row(i).template cast<double>().transpose();
-    if (!p.allFinite()) fail(ErrorCode::invalid_mesh, fn, "vertex ", i, " has a non-finite coordinate");
-    V[static_cast<std::size_t>(i)] = R * p;
-  }
-  // a flat (or degenerate) mesh encloses no volume: nothing to voxelize, no inside for the joints
-  {
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
-    for (const auto& p : V) {
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-    }
-    const Eigen::Vector3d ext = hi - lo;
-    if (!(ext.maxCoeff() > 0) || !(ext.minCoeff() > 1e-3 * ext.maxCoeff()))
-      fail(ErrorCode::embedding_failed, "embed", "the mesh is flat or degenerate (bounding box ", ext.x(), " by ",
-           ext.y(), " by ", ext.z(),
-           "): it encloses no volume, so no skeleton can be placed inside it; give one with --skeleton (chibify) or "
-           "build the Stylizer with your own skeleton");
-  }
+  // === validate, into the canonical frame
   std::vector<std::array<int, 3>> F(static_cast<std::size_t>(mesh.F.rows()));
+  std::vector<char> used(static_cast<std::size_t>(mesh.V.rows()), 0);
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
     for (int k = 0; k < 3; ++k) {
       const int v = mesh.F(f, k);
@@ -146,12 +128,60 @@ EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, TemplateKind kind, 
         fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", v, " but the mesh has ",
              mesh.V.rows(), " vertices");
       F[static_cast<std::size_t>(f)][static_cast<std::size_t>(k)] = v;
+      used[static_cast<std::size_t>(v)] = 1;
     }
+  std::vector<Eigen::Vector3d> V(static_cast<std::size_t>(mesh.V.rows()));
+  for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) {
+    const Eigen::Vector3d p = mesh.V.row(i).template cast<double>().transpose();
+    if (!p.allFinite()) fail(ErrorCode::invalid_mesh, fn, "vertex ", i, " has a non-finite coordinate");
+    V[static_cast<std::size_t>(i)] = R * p;
+  }
+  // a vertex in no face takes no part (it would stretch the boxes below)
+  const Eigen::Vector3d first_corner = V[static_cast<std::size_t>(F[0][0])];
+  for (std::size_t i = 0; i < V.size(); ++i)
+    if (!used[i]) V[i] = first_corner;
+  // === scale: by a power of two (exact) when the coordinates are so large or the mesh so small
+  // that squares, volumes or cell counts would overflow or underflow; the result is scaled back
+  double big = 0;
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (const auto& p : V) {
+    big = std::max(big, p.cwiseAbs().maxCoeff());
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const double kLarge = std::ldexp(1.0, 64), kSmall = std::ldexp(1.0, -64);
+  const double ext_max = (0.5 * hi - 0.5 * lo).maxCoeff() * 2;  // halves first: no overflow near DBL_MAX
+  double scale = 1;
+  if (big > kLarge)
+    scale = std::ldexp(1.0, -std::ilogb(big));
+  else if (ext_max > 0 && ext_max < kSmall)
+    scale = std::ldexp(1.0, std::min(-std::ilogb(ext_max), 64 - std::ilogb(big)));  // big > 0 here
+  if (scale != 1) {
+    for (auto& p : V) p *= scale;
+    lo *= scale;
+    hi *= scale;
+  }
+  // a flat (or degenerate) mesh encloses no volume: nothing to voxelize, no inside for the joints
+  {
+    const Eigen::Vector3d ext = hi - lo;
+    if (!(ext.maxCoeff() > 0) || !(ext.minCoeff() > 1e-3 * ext.maxCoeff())) {
+      const Eigen::Vector3d e = ext / scale;
+      const std::string cause = sparse_mesh_cause(V, F, scale);
+      if (!cause.empty())
+        fail(ErrorCode::embedding_failed, "embed", "the mesh's bounding box is thin (", e.x(), " by ", e.y(), " by ",
+             e.z(), ") because ", cause, embed_advice());
+      fail(ErrorCode::embedding_failed, "embed", "the mesh is flat or degenerate (bounding box ", e.x(), " by ", e.y(),
+           " by ", e.z(),
+           "): it encloses no volume, so no skeleton can be placed inside it; give one with --skeleton (chibify) or "
+           "build the Stylizer with your own skeleton");
+    }
+  }
   EmbedJob job;
   job.kind = kind;
   job.tail = opts.tail == TailMode::automatic ? -1 : (opts.tail == TailMode::on ? 1 : 0);
   job.resolution = opts.resolution;
   job.symmetrize = opts.symmetrize;
+  job.scale = scale;
   if (opts.front) job.front = Eigen::Vector3d::UnitZ();
   const Skeleton<double> tmpl_h = human_template<double>(), tmpl_q = quadruped_template<double>(true);
   for (const auto& [name, pos] : opts.hints) {
@@ -159,7 +189,7 @@ EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, TemplateKind kind, 
       fail(ErrorCode::invalid_argument, fn, "hint '", name, "' is not a joint of the human or quadruped template");
     const Eigen::Vector3d p = pos.template cast<double>();
     if (!p.allFinite()) fail(ErrorCode::invalid_argument, fn, "hint '", name, "' has a non-finite position");
-    job.hints.push_back({name, R * p});
+    job.hints.push_back({name, scale * (R * p)});
   }
   const EmbedOutcome o = run_embedding(V, F, job);
 
@@ -170,7 +200,7 @@ EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, TemplateKind kind, 
     Eigen::Vector3d p = Eigen::Vector3d::Zero();
     for (const auto& x : o.joints)
       if (x.first == j.name) p = x.second;
-    j.position = (R.transpose() * p).template cast<Scalar>();
+    j.position = (R.transpose() * (p / scale)).template cast<Scalar>();
   }
   sk.validate();
   r.skeleton = sk;

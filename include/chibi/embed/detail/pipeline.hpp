@@ -8,6 +8,7 @@
 #include "chibi/embed/detail/quadruped.hpp"
 #include "chibi/embed/detail/space.hpp"
 #include "chibi/error.hpp"
+#include "chibi/geometry/union_find.hpp"
 #include "chibi/skeleton/skeleton.hpp"
 #include "chibi/timings.hpp"
 
@@ -33,6 +34,7 @@ struct EmbedJob {
   std::vector<std::pair<std::string, Eigen::Vector3d>> hints;
   int resolution = 96;
   bool symmetrize = true;
+  double scale = 1;  ///< the mesh's coordinates were multiplied by this (a power of two); messages undo it
 };
 
 /// @brief What the pipeline found (canonical frame).
@@ -189,6 +191,83 @@ inline std::string embed_reason(const std::string& msg) {
   const std::size_t b = r.find(embed_advice());
   if (b != std::string::npos) r = r.substr(0, b);
   return r;
+}
+
+/// @brief Why a mesh gives too little solid (or too thin a box) for a skeleton, when its vertices
+///        tell: its pieces lie far apart, or a stray vertex lies far from the rest and stretches
+///        the bounding box (so the cells outgrow the character). Empty when neither: the faces
+///        then enclose no volume (zero-area faces, a sheet, a thin shell). F valid for V; lengths
+///        in the message are divided by `scale` (the factor V was multiplied by).
+inline std::string sparse_mesh_cause(const std::vector<Eigen::Vector3d>& V, const std::vector<std::array<int, 3>>& F,
+                                     double scale = 1) {
+  if (F.empty()) return {};
+  // === pieces: the largest (by the diagonal of its bounding box) against the whole
+  geometry::UnionFind uf(V.size());
+  for (const auto& f : F) {
+    uf.unite(f[0], f[1]);
+    uf.unite(f[1], f[2]);
+  }
+  std::vector<Eigen::AlignedBox3d> box(V.size());
+  std::vector<std::size_t> faces(V.size(), 0);
+  std::vector<char> used(V.size(), 0);
+  Eigen::AlignedBox3d whole;
+  for (const auto& f : F) {
+    const std::size_t r = static_cast<std::size_t>(uf.find(f[0]));
+    ++faces[r];
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d& p = V[static_cast<std::size_t>(f[static_cast<std::size_t>(k)])];
+      box[r].extend(p);
+      whole.extend(p);
+      used[static_cast<std::size_t>(f[static_cast<std::size_t>(k)])] = 1;
+    }
+  }
+  const double span = whole.diagonal().norm();
+  std::size_t best = 0, pieces = 0;
+  for (std::size_t r = 0; r < V.size(); ++r) {
+    if (!faces[r]) continue;
+    ++pieces;
+    if (!faces[best] || box[r].diagonal().norm() > box[best].diagonal().norm()) best = r;
+  }
+  // the used vertex farthest from a box
+  auto farthest = [&](const Eigen::AlignedBox3d& b, double& d) {
+    std::size_t far = 0;
+    d = -1;
+    for (std::size_t i = 0; i < V.size(); ++i)
+      if (used[i] && b.exteriorDistance(V[i]) > d) {
+        d = b.exteriorDistance(V[i]);
+        far = i;
+      }
+    return far;
+  };
+  double d = 0;
+  const double largest = box[best].diagonal().norm();
+  if (pieces > 1 && span > 0 && largest < 0.05 * span) {
+    const std::size_t far = farthest(box[best], d);
+    return cat("its ", pieces, " pieces lie far apart: together they span ", span / scale, " but the largest (",
+               faces[best], " faces) only ", largest / scale, ", and vertex ", far, " is ", d / scale,
+               " from it; embed one character at a time, or remove the stray pieces");
+  }
+  // === a stray vertex: the box of the used vertices without the farthest 1% along each axis
+  std::vector<double> c;
+  Eigen::AlignedBox3d core;
+  for (int a = 0; a < 3; ++a) {
+    c.clear();
+    for (std::size_t i = 0; i < V.size(); ++i)
+      if (used[i]) c.push_back(V[i][a]);
+    const std::size_t lo = c.size() / 100, hi = c.size() - 1 - c.size() / 100;
+    std::nth_element(c.begin(), c.begin() + static_cast<std::ptrdiff_t>(lo), c.end());
+    const double clo = c[lo];
+    std::nth_element(c.begin(), c.begin() + static_cast<std::ptrdiff_t>(hi), c.end());
+    core.min()[a] = clo;
+    core.max()[a] = c[hi];
+  }
+  const double core_span = core.diagonal().norm();
+  if (core_span > 0 && span > 20 * core_span) {
+    const std::size_t far = farthest(core, d);
+    return cat("vertex ", far, " lies ", d / scale, " from the rest of the mesh, which spans ", core_span / scale,
+               ", and stretches the bounding box (so the voxels outgrow the character); remove it");
+  }
+  return {};
 }
 
 /// @brief Fits template `kind` (1 human, 2 quadruped) to the prepared space and checks the result.
@@ -423,6 +502,16 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
   EmbedSpace s;
   build_space_voxels(s, V, F, tree, job.resolution);
   out.t_voxels = elapsed_ms(t0);
+  // too little solid for a curve skeleton (zero-area faces, an open sheet, a far vertex that
+  // makes the cells larger than the character): refused before the skeleton is traced
+  if (s.sg.size() < 50) {
+    const std::string cause = sparse_mesh_cause(V, F, job.scale);
+    embed_fail(
+        "the mesh encloses almost no volume at this resolution (" + std::to_string(s.sg.size()) +
+            " solid cells in its largest piece): " +
+            (cause.empty() ? "its faces enclose nothing (zero-area faces, an open sheet or a thin shell)" : cause),
+        "no solid");
+  }
   t0 = clock::now();
   const auto ext_hints = extremity_hints(job);
   std::vector<Eigen::Vector3d> tips;
@@ -435,10 +524,10 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
   out.solid_cells = s.sg.solid_total;
   out.pieces = s.sg.pieces;
   out.leaves = s.leaves.size();
-  if (s.sg.size() < 50 || s.n < 3)
-    embed_fail(
-        "the mesh encloses almost no volume at this resolution (" + std::to_string(s.sg.size()) + " solid cells)",
-        "no solid");
+  if (s.n < 3)
+    embed_fail("the shape has no extremities (its curve skeleton has " + std::to_string(s.n) +
+                   " nodes: a ball or a blob), so no human or quadruped layout was found",
+               "no limbs");
   std::vector<std::string> warnings;
   if (s.sg.pieces > 1 && double(s.sg.size()) < 0.9 * double(s.sg.solid_total))
     warnings.push_back("the solid has " + std::to_string(s.sg.pieces) +

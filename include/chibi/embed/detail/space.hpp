@@ -261,6 +261,11 @@ inline void index_tree(EmbedSpace& s) {
   s.n = static_cast<int>(nodes.size());
   const std::size_t n = nodes.size();
   s.adj.assign(n, {});
+  s.D.clear();
+  s.next.clear();
+  s.leaves.clear();
+  s.importance.clear();
+  if (n == 0) return;  // no solid, no tree (run_embedding refuses it)
   for (std::size_t i = 1; i < n; ++i) {
     const int p = nodes[i].parent;
     const double len = nodes[i].length * s.grid.h;
