@@ -190,12 +190,25 @@ class Stylizer {
     for (Eigen::Index i = 0; i < mesh_.V.rows(); ++i)
       if (!mesh_.V.row(i).allFinite())
         detail::fail(ErrorCode::invalid_mesh, fn, "vertex ", i, " has a non-finite coordinate");
+    // the energy squares lengths: beyond sqrt(max) / 1024 (1.3e151 in double, 1.8e16 in float) it
+    // overflows (measured: the sample human stylizes at 1e150 and gives inf at 1e154)
+    const Scalar limit = std::sqrt(std::numeric_limits<Scalar>::max()) / Scalar(1024);
+    for (Eigen::Index i = 0; i < mesh_.V.rows(); ++i)
+      if (!(mesh_.V.row(i).cwiseAbs().maxCoeff() <= limit))
+        detail::fail(ErrorCode::invalid_mesh, fn, "vertex ", i, " has a coordinate of ",
+                     mesh_.V.row(i).cwiseAbs().maxCoeff(), ", beyond the ", limit,
+                     " the stylization can square in this precision; scale the mesh down");
     for (Eigen::Index f = 0; f < mesh_.F.rows(); ++f)
       for (int k = 0; k < 3; ++k)
         if (mesh_.F(f, k) < 0 || mesh_.F(f, k) >= mesh_.V.rows())
           detail::fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", mesh_.F(f, k),
                        " but the mesh has ", mesh_.V.rows(), " vertices");
     skeleton_.validate();
+    for (const auto& j : skeleton_.joints)
+      if (!(j.position.cwiseAbs().maxCoeff() <= limit))
+        detail::fail(ErrorCode::invalid_skeleton, fn, "joint '", j.name, "' has a coordinate of ",
+                     j.position.cwiseAbs().maxCoeff(), ", beyond the ", limit,
+                     " the stylization can square in this precision; scale the mesh and skeleton down");
   }
 
   void check_params(const StylizeParams<Scalar>& p) {

@@ -394,9 +394,23 @@ TEST_CASE("degenerate: the sample human at 1e-6, 1 and 1e6 goes through the whol
   }
 }
 
-TEST_CASE("degenerate: the embedding does not depend on a power-of-two scale up to 1e300") {
+TEST_CASE("degenerate: huge coordinates (1e300) are embedded, then refused by name by the stylization") {
+  const auto o = run_mesh(human(1e300), "human_1e300");
+  CHECK_FALSE(o.ok);
+  CHECK(o.stage == "weights");  // the Stylizer's constructor, before the weights
+  CHECK(o.code == chibi::ErrorCode::invalid_mesh);
+  CHECK(has(o.message, "beyond the 1.309356243e+151 the stylization can square"));
+  CHECK(has(o.message, "scale the mesh down"));
+  // a unit cube moved to 1e300: its corners round to one point
+  Mesh c = box(V3(0, 0, 0), V3(1, 1, 1));
+  c.V.array() += 1e300;
+  check_refused(run_mesh(c, "cube_1e300"), "bounding box 0 by 0 by 0");
+}
+
+TEST_CASE("degenerate: embedding and heat weights do not depend on a power-of-two scale up to 1e300") {
   const Mesh h = human();
   const auto r1 = chibi::embed(h);
+  const auto w1 = chibi::heat_weights(h, r1.skeleton);
   for (double s : {std::ldexp(1.0, 900), std::ldexp(1.0, -400), std::ldexp(1.0, 70)}) {
     INFO("scale " << s);
     Mesh m = h;
@@ -405,6 +419,33 @@ TEST_CASE("degenerate: the embedding does not depend on a power-of-two scale up 
     REQUIRE(r.skeleton.joints.size() == r1.skeleton.joints.size());
     for (std::size_t j = 0; j < r.skeleton.joints.size(); ++j)
       CHECK((r.skeleton.joints[j].position / s - r1.skeleton.joints[j].position).norm() < 1e-9);
+    auto sk = r1.skeleton;
+    for (auto& j : sk.joints) j.position *= s;
+    const auto w = chibi::heat_weights(m, sk);
+    REQUIRE(w.W.rows() == w1.W.rows());
+    CHECK((w.W - w1.W).cwiseAbs().maxCoeff() < 1e-9);
   }
 }
 
+TEST_CASE("degenerate: the stylization takes 1e150 and refuses 1e200 by name, in double and float") {
+  auto smp = chibi::samples::human<double>();
+  chibi::StylizeParams<double> p;
+  p.proportions.head_ratio = 2.5;
+  for (double s : {1e150, 1e200}) {
+    Mesh m = smp.mesh;
+    m.V *= s;
+    auto sk = smp.skeleton;
+    for (auto& j : sk.joints) j.position *= s;
+    if (s < 1e151) {
+      chibi::Stylizer<double> st(m, sk);
+      CHECK(st.run(p).V.allFinite());
+    } else {
+      CHECK_THROWS_WITH_AS(chibi::Stylizer<double>(m, sk), doctest::Contains("scale the mesh down"),
+                           chibi::InvalidInput);
+    }
+  }
+  auto f = chibi::samples::human<float>();
+  f.mesh.V *= 1e18f;
+  CHECK_THROWS_WITH_AS(chibi::Stylizer<float>(f.mesh, f.skeleton), doctest::Contains("beyond the 1.8"),
+                       chibi::InvalidInput);
+}

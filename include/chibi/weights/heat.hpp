@@ -109,12 +109,26 @@ BoneWeights<Scalar> heat_weights(const MeshData<Scalar>& mesh, const Skeleton<Sc
   o.tie_tolerance = static_cast<double>(options.tie_tolerance);
   o.min_weight = static_cast<double>(options.min_weight);
   o.threads = options.threads;
+  // coordinates beyond 2^64 would overflow the squared distances and the areas, below 2^-64 make
+  // them underflow; the weights do not depend on the scale, so such a mesh is solved multiplied by
+  // a power of two (exact)
+  double big = mesh.V.size() ? static_cast<double>(mesh.V.cwiseAbs().maxCoeff()) : 0.0;
+  for (std::size_t b = 0; b < A.size(); ++b)
+    big = std::max({big, A[b].cwiseAbs().maxCoeff(), B[b].cwiseAbs().maxCoeff()});
+  const bool extreme = big > std::ldexp(1.0, 64) || (big > 0 && big < std::ldexp(1.0, -64));
+  const double scale = extreme ? std::ldexp(1.0, -std::ilogb(big)) : 1.0;
+  for (std::size_t b = 0; b < A.size(); ++b) A[b] *= scale, B[b] *= scale;
   BoneWeights<double> r;
   if constexpr (std::is_same_v<Scalar, double>) {
-    r = detail::heat_weights_core(mesh.V, mesh.F, A, B, o);
+    if (scale == 1) {
+      r = detail::heat_weights_core(mesh.V, mesh.F, A, B, o);
+    } else {
+      const Positions<double> Vs = mesh.V * scale;
+      r = detail::heat_weights_core(Vs, mesh.F, A, B, o);
+    }
     return r;
   } else {
-    const Positions<double> Vd = mesh.V.template cast<double>();
+    const Positions<double> Vd = mesh.V.template cast<double>() * scale;
     r = detail::heat_weights_core(Vd, mesh.F, A, B, o);
     BoneWeights<Scalar> out;
     out.W = r.W.template cast<Scalar>();
