@@ -59,7 +59,14 @@ TEST_CASE_TEMPLATE("find_loose_pieces: a piece no bone passes through is loose, 
   const auto pieces = find_loose_pieces(s.mesh, s.skeleton);
   REQUIRE(pieces.size() == 1);
   CHECK(pieces[0].vertices == std::vector<int>{eye, eye + 1, eye + 2, eye + 3, eye + 4, eye + 5});
-  CHECK(pieces[0].anchors.size() >= 12);
+  REQUIRE(pieces[0].anchors.size() >= 4);
+  // the anchors span at least half the eye's bounding-box diagonal (0.04 * sqrt(3))
+  Vec3<T> alo = s.mesh.V.row(pieces[0].anchors[0]).transpose(), ahi = alo;
+  for (int a : pieces[0].anchors) {
+    alo = alo.cwiseMin(s.mesh.V.row(a).transpose());
+    ahi = ahi.cwiseMax(s.mesh.V.row(a).transpose());
+  }
+  CHECK(double((ahi - alo).norm()) >= 0.5 * 0.04 * std::sqrt(3.0) - 1e-6);
   for (int a : pieces[0].anchors) CHECK(a < body);  // anchors on the body
   // the anchors are where the eye touches: all within a few eye radii of it
   for (int a : pieces[0].anchors) CHECK((s.mesh.V.row(a).transpose() - face_point(s)).norm() < T(0.1));

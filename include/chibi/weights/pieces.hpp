@@ -18,7 +18,8 @@
 /// What a piece follows: its contact vertices are those within a quarter of its bounding-box
 /// diagonal of its smallest distance to the driven surface (the back of an eye in its socket, the
 /// grip of a sword, the rim of a hat); the anchors are the corners of the driven triangles
-/// closest to them, grown by rings of the driven mesh to at least 12 vertices.
+/// closest to them, grown by rings of the driven mesh until they span half the piece's
+/// bounding-box diagonal (a length, so the patch is the same at any resolution).
 ///
 /// How it follows: the uniform scale about the anchors' centroid and the translation that map
 /// the anchors' input positions best onto their output positions in the least-squares sense are
@@ -200,8 +201,19 @@ std::vector<LoosePiece> find_loose_pieces(const MeshData<Scalar>& mesh, const Sk
         }
       }
     }
-    // grow by rings of the driven mesh to at least 12 anchors (a few rings at most)
-    for (int round = 0; round < 8 && piece.anchors.size() < 12; ++round) {
+    // grow by rings of the driven mesh until the anchors span half the piece's size (a length,
+    // so the same surface patch at any resolution), with at least 4 of them
+    const Scalar span = Scalar(0.5) * (hi - lo).norm();
+    auto anchor_span = [&]() {
+      Vec3<Scalar> alo = mesh.V.row(piece.anchors[0]).transpose(), ahi = alo;
+      for (int a : piece.anchors) {
+        alo = alo.cwiseMin(mesh.V.row(a).transpose());
+        ahi = ahi.cwiseMax(mesh.V.row(a).transpose());
+      }
+      return (ahi - alo).norm();
+    };
+    for (int round = 0; round < 256 && !piece.anchors.empty() && (piece.anchors.size() < 4 || anchor_span() < span);
+         ++round) {
       ring.clear();
       for (int a : piece.anchors)
         for (int f : incident[static_cast<std::size_t>(a)])
