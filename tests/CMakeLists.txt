@@ -62,6 +62,15 @@ if(TARGET chibify)
   set_tests_properties(gltf_validator PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 endif()
 
+# the pipeline fuzzer's checked-in corpus, replayed without libFuzzer (tools/fuzz/fuzz_pipeline.cpp:
+# any crash, abort or exception other than chibi::Error fails it)
+add_executable(fuzz_pipeline_replay ${PROJECT_SOURCE_DIR}/tools/fuzz/fuzz_pipeline.cpp
+                                    ${PROJECT_SOURCE_DIR}/tools/fuzz/replay.cpp)
+target_link_libraries(fuzz_pipeline_replay PRIVATE chibi::chibi)
+chibi_target_warnings(fuzz_pipeline_replay)
+add_test(NAME fuzz_pipeline_corpus COMMAND fuzz_pipeline_replay ${PROJECT_SOURCE_DIR}/tools/fuzz/corpus_pipeline)
+set_tests_properties(fuzz_pipeline_corpus PROPERTIES TIMEOUT 300)
+
 # the custom adapter example runs and checks itself
 if(TARGET custom_adapter)
   add_test(NAME custom_adapter COMMAND custom_adapter)
