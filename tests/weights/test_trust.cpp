@@ -82,17 +82,19 @@ TEST_CASE_TEMPLATE("check_skeleton: the built-in samples are trusted, with every
     const auto t = trust_of(s->mesh, s->skeleton);
     CHECK(t.trusted());
     CHECK(t.findings.empty());
-    REQUIRE(t.measurements.size() == 6);  // head ratio, head extent, four limb chains
+    REQUIRE(t.measurements.size() == 7);  // head ratio, head extent, four limb chains, head area
     CHECK(t.measurements[0].check == TrustCheck::head_ratio);
     CHECK(t.measurements[0].joint == "neck");
     CHECK(t.measurements[0].value == doctest::Approx(measure_proportions(s->skeleton).head_ratio));
     CHECK(t.measurements[1].check == TrustCheck::head_extent);
     for (std::size_t k = 2; k < 6; ++k) CHECK(t.measurements[k].check == TrustCheck::limb_extent);
+    CHECK(t.measurements[6].check == TrustCheck::head_area);
+    CHECK(t.measurements[6].value > T(0.05));  // the samples' heads: about a tenth of the surface
     for (const auto& m : t.measurements) {
       CHECK(m.passed());
       CHECK(m.message.empty());
       // comfortably inside the range, not at its edge
-      CHECK(m.value < T(0.8) * m.high);
+      if (m.check != TrustCheck::head_area) CHECK(m.value < T(0.8) * m.high);
     }
   }
   const auto t = trust_of(human<T>().mesh, human<T>().skeleton);
@@ -117,7 +119,7 @@ TEST_CASE("check_skeleton: the quadruped's neck joint moved up the snout is refu
   auto skel = quadruped<double>().skeleton;
   at(skel, "neck") += 0.7 * (at(skel, "head") - at(skel, "neck"));
   const auto t = trust_of(quadruped<double>().mesh, skel);
-  CHECK(blamed(t) == std::vector<std::string>{"neck"});
+  for (const auto& j : blamed(t)) CHECK(j == "neck");
   check_finding(t.findings[0], TrustCheck::head_ratio, "neck");
   CHECK(t.findings[0].message.find("quadruped") != std::string::npos);
   CHECK(t.findings[0].high == doctest::Approx(15));
@@ -212,7 +214,7 @@ TEST_CASE("check_skeleton: a user's skeleton from a file goes through the same c
   CHECK(good.trust().trusted());
   const auto r2 = good.run(p);
   CHECK(r2.report.trust.trusted());
-  CHECK(r2.report.trust.measurements.size() == 6);
+  CHECK(r2.report.trust.measurements.size() == 7);
   for (const auto& w : r2.report.warnings) CHECK(w.find("untrusted skeleton") == std::string::npos);
   // the caller's own weights go through it as well
   Stylizer<double> mine(s.mesh, from_file, heat_weights(s.mesh, from_file).W);
@@ -274,4 +276,25 @@ TEST_CASE("check_skeleton: the shared characters whose embedding is right are tr
   const MeshData<double> mesh{f.V, f.F};
   const auto t = trust_of(mesh, io::read_skeleton<double>(tgf, TemplateKind::human));
   CHECK(t.trusted());  // a user's skeleton with toes: legs of three bones
+}
+
+TEST_CASE("check_skeleton: a neck joint high in the head leaves the head bone a sliver of the surface: refused") {
+  // the neck at 85% of the way to the head joint: the head bone dominates the top of the skull
+  // only (under 2% of the surface), the neck bone the rest of the head
+  const auto& s = human<double>();
+  auto skel = s.skeleton;
+  at(skel, "neck") += 0.85 * (at(skel, "head") - at(skel, "neck"));
+  const auto t = trust_of(s.mesh, skel);
+  bool area = false;
+  for (const auto& f : t.findings)
+    if (f.check == TrustCheck::head_area) {
+      area = true;
+      CHECK(f.joint == "neck");
+      CHECK(f.value < 0.02);
+      CHECK(f.message.find("% of the surface") != std::string::npos);
+    }
+  CHECK(area);
+  // the untouched sample's head bone dominates several times the bound
+  const auto good = trust_of(s.mesh, s.skeleton);
+  CHECK(good.measurements.back().value > 3 * good.measurements.back().low);
 }

@@ -7,12 +7,16 @@
 /// covers a fifth of the head squeezes the body five times too far, and a limb chain that sits
 /// inside the torso leaves the limb at its full length. Neither shows in the skeleton alone; both
 /// show against the mesh. A vertex is dominated by the bone of its largest weight (the head region
-/// of StylizeReport::mesh_input_head_ratio). Three checks, each a ratio with no unit and no
+/// of StylizeReport::mesh_input_head_ratio). Four checks, each a ratio with no unit and no
 /// per-character constant:
 ///  - head_ratio:  rho_H = (head + neck + body + leg) / head along the bone chain (Eq. 1), against
 ///                 what a biped (more than 10 is implausible) or a quadruped (15) can have;
 ///  - head_extent: the extent, along the head bone, of the vertices the head bone dominates, over
 ///                 the head bone's length (a short head bone still dominates the whole head);
+///  - head_area:   the share of the surface area the head bone dominates (a triangle counts by the
+///                 share of its corners), at least 2%: a head is more of a character's skin than
+///                 that (a person's head is about 9% of the body's surface); a neck joint put high
+///                 inside the head, at an ear's base, leaves the head bone a sliver;
 ///  - limb_extent: per arm or leg chain (hand or feet bones from the joint where the chain starts),
 ///                 the farthest vertex its bones dominate, measured from that joint, over the
 ///                 chain's length (the hand or foot reaches beyond the last joint; bones inside the
@@ -39,9 +43,9 @@
 namespace chibi {
 
 /// @brief The three checks of check_skeleton (see the file comment).
-enum class TrustCheck { head_ratio, head_extent, limb_extent };
+enum class TrustCheck { head_ratio, head_extent, limb_extent, head_area };
 
-/// @brief "head_ratio", "head_extent", "limb_extent".
+/// @brief "head_ratio", "head_extent", "limb_extent", "head_area".
 inline const char* to_string(TrustCheck c) noexcept {
   switch (c) {
     case TrustCheck::head_ratio:
@@ -50,6 +54,8 @@ inline const char* to_string(TrustCheck c) noexcept {
       return "head_extent";
     case TrustCheck::limb_extent:
       return "limb_extent";
+    case TrustCheck::head_area:
+      return "head_area";
   }
   return "head_ratio";
 }
@@ -65,6 +71,7 @@ struct TrustBounds {
   Scalar head_extent_high = Scalar(2.25);    ///< ... at most
   Scalar limb_extent_low = Scalar(0.5);      ///< farthest dominated vertex / chain length, at least
   Scalar limb_extent_high = Scalar(2.5);     ///< ... at most
+  Scalar head_area_low = Scalar(0.02);       ///< share of the surface area the head bone dominates, at least
 };
 
 /// @brief One measured ratio, its plausible range and the joint it blames.
@@ -81,7 +88,7 @@ struct TrustMeasurement {
 /// @brief What check_skeleton found.
 template <class Scalar>
 struct SkeletonTrust {
-  /// every ratio measured: head_ratio, head_extent, then limb_extent per chain in joint order
+  /// every ratio measured: head_ratio, head_extent, limb_extent per chain in joint order, head_area
   std::vector<TrustMeasurement<Scalar>> measurements;
   std::vector<TrustMeasurement<Scalar>> findings;  ///< the measurements out of range, in the same order
   bool trusted() const { return findings.empty(); }
@@ -127,7 +134,7 @@ void limb_chain(const Skeleton<Scalar>& s, int j, std::vector<char>& in_chain, S
 
 /// @brief Compares a skeleton with the mesh it drives (see the file comment).
 /// @tparam Scalar float or double
-/// @param[in] mesh   #V by 3 positions, #F by 3 triangles (only the positions are read)
+/// @param[in] mesh   #V by 3 positions, #F by 3 triangles (in range)
 /// @param[in] skel   the skeleton (validated); a quadruped's kind selects its rho_H bound
 /// @param[in] W      #V by #bones bone weights, column b = skel.bones()[b] (e.g. heat_weights)
 /// @param[in] bounds the plausible ranges
@@ -149,6 +156,11 @@ SkeletonTrust<Scalar> check_skeleton(const MeshData<Scalar>& mesh, const Skeleto
     detail::fail(ErrorCode::invalid_argument, fn, "the weights are ", W.rows(), " by ", W.cols(), " but the mesh has ",
                  n, " vertices and the skeleton ", nb, " bones");
   if (!W.allFinite()) detail::fail(ErrorCode::invalid_argument, fn, "the weights have a non-finite entry");
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k)
+      if (mesh.F(f, k) < 0 || mesh.F(f, k) >= n)
+        detail::fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", mesh.F(f, k),
+                     " but the mesh has ", n, " vertices");
 
   // === the bone that dominates each vertex, per bone the joint it is stored on
   std::vector<int> dominant(static_cast<std::size_t>(n), 0);  // joint index of the dominant bone
@@ -224,6 +236,25 @@ SkeletonTrust<Scalar> check_skeleton(const MeshData<Scalar>& mesh, const Skeleto
                     short_chain ? "the bones are too short or inside the body" : "the chain runs past the limb"),
         jt.label == BoneLabel::hand ? "at the wrist" : "at the ankle");
   }
+  // === head_area: the share of the surface the head bone dominates
+  {
+    Scalar all = 0, mine = 0;
+    for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+      const Vec3<Scalar> p0 = mesh.V.row(mesh.F(f, 0)).transpose(), p1 = mesh.V.row(mesh.F(f, 1)).transpose(),
+                         p2 = mesh.V.row(mesh.F(f, 2)).transpose();
+      const Scalar area = (p1 - p0).cross(p2 - p0).norm();
+      int k = 0;
+      for (int c = 0; c < 3; ++c) k += dominant[static_cast<std::size_t>(mesh.F(f, c))] == head ? 1 : 0;
+      all += area;
+      mine += area * Scalar(k) / Scalar(3);
+    }
+    const Scalar share = all > 0 ? mine / all : Scalar(0);
+    add(TrustCheck::head_area, neck_name, share, bounds.head_area_low, Scalar(1),
+        detail::cat("the head bone ", neck_name, " -> ", head_j.name, " dominates only ",
+                    detail::trust_number(Scalar(100) * share), "% of the surface: the neck joint is inside the head"),
+        quadruped ? "where the head meets the neck" : "at the base of the head");
+  }
+
   return out;
 }
 
