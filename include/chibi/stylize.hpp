@@ -154,10 +154,33 @@ class Stylizer {
     auto& rep = out.report;
     begin_report(rep);
     check_params(p);
+    if (ratio_up_ != p.proportions.up) precompute_head_region(p.proportions.up);
+    const std::size_t warnings = rep.warnings.size();
+    SkeletonDeformation<Scalar> def = pass(p, {}, out);
+    // a quadruped's rho_H along its length is the mesh's: when the mesh misses it by more than
+    // 2%, one secant step on the chain's rho_H (the same factorization, a warm start)
+    const Scalar want = p.proportions.head_ratio, got = mesh_head_ratio(out.V);
+    if (along_length_ && std::isfinite(got) && got > Scalar(1) && std::abs(got - want) > Scalar(0.02) * want) {
+      const Timings first = rep.timings_ms;
+      const bool refactorized = rep.refactorized;
+      rep.warnings.resize(warnings);
+      const Scalar chain = def.requested.head_ratio;
+      def = pass(p, 1 + (chain - 1) * (want - 1) / (got - 1), out);
+      for (const auto& [k, v] : first) rep.timings_ms[k] += v;
+      rep.refactorized = rep.refactorized || refactorized;
+    }
+    end_report(def, out);
+  }
+
+ private:
+  /// One pass of run(): Eq. 1-2 (with the chain's rho_H given, or from the parameters), Eq. 4,
+  /// the targets, Eq. 13, the solve and the loose pieces.
+  SkeletonDeformation<Scalar> pass(const StylizeParams<Scalar>& p, std::optional<Scalar> chain,
+                                   StylizeResult<Scalar>& out) {
+    auto& rep = out.report;
     auto t = std::chrono::steady_clock::now();
     // === Sec. 3.2: the proportions (Eq. 1-2)
-    if (ratio_up_ != p.proportions.up) precompute_head_region(p.proportions.up);
-    const SkeletonDeformation<Scalar> def = deform(p, rep);
+    SkeletonDeformation<Scalar> def = deform(p, chain, rep);
     rep.timings_ms["deform"] = elapsed_ms(t);
     t = std::chrono::steady_clock::now();
     // === Sec. 3.3.1: joint weights (Eq. 5 / 10), then skin (Eq. 4)
@@ -176,10 +199,9 @@ class Stylizer {
     // === one solve for x, y and z
     solve(out);
     if (p.follow_loose_pieces) follow_loose_pieces(loose_pieces_, mesh_.V, out.V);
-    end_report(def, out);
+    return def;
   }
 
- private:
   // ---- checks
 
   void validate_inputs() {
@@ -252,12 +274,13 @@ class Stylizer {
   /// Eq. 1-2. A quadruped's rho_H along its length (the default) becomes the chain's: the parts
   /// but the head scale by k = (rho - 1) / (rho_len,in - 1) along the length, so the chain asks
   /// for 1 + k (rho_chain,in - 1); the report gives the length values back.
-  SkeletonDeformation<Scalar> deform(const StylizeParams<Scalar>& p, StylizeReport<Scalar>& rep) {
+  SkeletonDeformation<Scalar> deform(const StylizeParams<Scalar>& p, std::optional<Scalar> chain,
+                                     StylizeReport<Scalar>& rep) {
     ProportionParams<Scalar> prop = p.proportions;
     const Scalar chain_in = measure_proportions(skeleton_).head_ratio, len_in = mesh_head_ratio(mesh_.V);
     along_length_ = skeleton_.kind == TemplateKind::quadruped && p.quadruped_ratio_along_length &&
                     std::isfinite(len_in) && len_in > Scalar(1) && std::isfinite(chain_in) && chain_in > Scalar(1);
-    if (along_length_) prop.head_ratio = 1 + (prop.head_ratio - 1) * (chain_in - 1) / (len_in - 1);
+    if (along_length_) prop.head_ratio = chain ? *chain : 1 + (prop.head_ratio - 1) * (chain_in - 1) / (len_in - 1);
     SkeletonDeformation<Scalar> def = deform_skeleton(skeleton_, prop);
     for (const auto& w : def.warnings)  // the range warning is the user's value's, not the chain's
       if (!along_length_ || w.rfind("head ratio ", 0) != 0) rep.warnings.push_back(w);
@@ -267,11 +290,11 @@ class Stylizer {
     rep.input = def.input;
     rep.requested = def.requested;
     rep.achieved = def.achieved;
-    if (along_length_) {
-      auto to_length = [&](Scalar chain) { return 1 + (chain - 1) * (len_in - 1) / (chain_in - 1); };
+    if (along_length_) {  // the length values: the chain's achieved one scaled as the chain was asked
       rep.input.head_ratio = len_in;
       rep.requested.head_ratio = p.proportions.head_ratio;
-      rep.achieved.head_ratio = to_length(def.achieved.head_ratio);
+      rep.achieved.head_ratio =
+          1 + (def.achieved.head_ratio - 1) * (p.proportions.head_ratio - 1) / (def.requested.head_ratio - 1);
     }
     return def;
   }

@@ -87,6 +87,8 @@ TEST_CASE("the quadruped sample: rho_H is its length over its head's length, mea
     const auto r = st.run(p);
     CAPTURE(rho);
     CHECK(ratio(r.V) == doctest::Approx(rho).epsilon(0.15));
+    // the report's own mesh measure (the head bone's region), which the secant step aims at
+    CHECK(r.report.mesh_head_ratio == doctest::Approx(rho).epsilon(0.05));
     CHECK(r.report.requested.head_ratio == doctest::Approx(rho));
     CHECK(r.report.achieved.head_ratio == doctest::Approx(rho).epsilon(1e-6));
   }
