@@ -32,10 +32,12 @@ case $target in
     ;;
   pipeline)
     mkdir -p build-fuzz/corpus_pipeline
-    clang++ $flags tools/fuzz/fuzz_pipeline.cpp -o build-fuzz/fuzz_pipeline
+    # -O2: a sample input takes 10.6 s at -O1, 8.5 s at -O2 under the sanitizers (0.3 s in Release);
+    # -timeout=120 as a loaded machine made one take more than 30 s
+    clang++ ${flags/-O1/-O2} tools/fuzz/fuzz_pipeline.cpp -o build-fuzz/fuzz_pipeline
     cd build-fuzz
     # new inputs into build-fuzz/corpus_pipeline, seeds read from the checked-in corpus
-    ./fuzz_pipeline -max_total_time="$secs" -max_len=1024 -rss_limit_mb=2048 -timeout=30 -print_final_stats=1 "$@" \
+    ./fuzz_pipeline -max_total_time="$secs" -max_len=1024 -rss_limit_mb=2048 -timeout=120 -print_final_stats=1 "$@" \
       corpus_pipeline ../tools/fuzz/corpus_pipeline 2>&1 | grep -E '^(#|stat::|==|SUMMARY|Done)|ERROR|Test unit' | tail -15
     ;;
   *)

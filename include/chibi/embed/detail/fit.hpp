@@ -253,7 +253,8 @@ inline double parting_height(const EmbedSpace& s, const Polyline& a, const Polyl
 }
 
 /// @brief Where two paths from the same root part: the number of leading voxels of a that stay
-///        within max(1.5 cells, r / 2) of b (so parallel paths through thick parts count as one).
+///        within max(1.5 cells, r / 2) of b (so parallel paths through thick parts count as one),
+///        at most b's length (callers index both paths with it).
 inline std::size_t common_prefix(const EmbedSpace& s, const std::vector<int>& a, const std::vector<int>& b) {
   std::size_t k = 0;
   std::size_t j0 = 0;  // b is searched from about where the last match was
@@ -272,7 +273,7 @@ inline std::size_t common_prefix(const EmbedSpace& s, const std::vector<int>& a,
     if (best > tol) break;
     j0 = bj;
   }
-  return k;
+  return std::min(k, b.size());
 }
 
 /// @brief Distance from p to leaf l's branch (the path from the leaf to its junction).
