@@ -7430,6 +7430,11 @@ inline void index_tree(EmbedSpace& s) {
   s.n = static_cast<int>(nodes.size());
   const std::size_t n = nodes.size();
   s.adj.assign(n, {});
+  s.D.clear();
+  s.next.clear();
+  s.leaves.clear();
+  s.importance.clear();
+  if (n == 0) return;  // no solid, no tree (run_embedding refuses it)
   for (std::size_t i = 1; i < n; ++i) {
     const int p = nodes[i].parent;
     const double len = nodes[i].length * s.grid.h;
@@ -7786,13 +7791,19 @@ inline double rise_after_narrowest(const Polyline& q, double a, double b, double
 /// @brief The base of a head at the end of q (q runs towards the head's tip, `a` bounds the search
 ///        away from the tip): walking back from the tip, past the widest point of the head
 ///        (cranium) to the narrowest point of the neck, the arc length where the radius has risen
-///        `frac` of the way from that narrowest radius back to the cranium's. When the path never
-///        narrows and widens again (a head no wider than its neck), -1.
+///        `frac` of the way from that narrowest radius back to the cranium's. Of several dips
+///        (a snout's bulge, the skull, the base of a long neck) the deepest relative to the maximum
+///        before it is the neck. When the path never narrows and widens again (a head no wider
+///        than its neck), -1.
 inline double head_base(const Polyline& q, double a, double frac) {
   if (q.size() < 3) return q.length();
   const std::size_t i0 = q.index_at(a);
-  std::size_t imax = q.size() - 1, imin = q.size() - 1;
-  int state = 0;  // 0: rising into the cranium, 1: falling into the neck, 2: rising again
+  // every dip walking back from the tip (a maximum, a fall of 3%, a minimum, a rise of 3% of the
+  // maximum); the neck is the deepest one relative to the maximum before it (a snout's bulge or
+  // the base of a long neck dip less than the skull into the neck)
+  std::size_t imax = q.size() - 1, imin = q.size() - 1, best_max = 0, best_min = 0;
+  double best = -1;
+  int state = 0;  // 0: rising into a maximum, 1: falling into a minimum
   for (std::size_t i = q.size() - 1; i-- > i0;) {
     const float r = q.r[i];
     if (state == 0) {
@@ -7802,20 +7813,26 @@ inline double head_base(const Polyline& q, double a, double frac) {
         state = 1;
         imin = i;
       }
-    } else if (state == 1) {
+    } else {
       if (r <= q.r[imin])
         imin = i;
       else if (r > q.r[imin] + 0.03f * q.r[imax]) {
-        state = 2;
-        break;
+        const double depth = double(q.r[imax] - q.r[imin]) / double(q.r[imax]);
+        if (depth > best) {
+          best = depth;
+          best_max = imax;
+          best_min = imin;
+        }
+        state = 0;
+        imax = i;
       }
     }
   }
-  if (state != 2) return -1.0;  // no clear neck
-  const float thr = q.r[imin] + static_cast<float>(frac) * (q.r[imax] - q.r[imin]);
-  for (std::size_t i = imin; i <= imax; ++i)
+  if (best < 0) return -1.0;  // no clear neck
+  const float thr = q.r[best_min] + static_cast<float>(frac) * (q.r[best_max] - q.r[best_min]);
+  for (std::size_t i = best_min; i <= best_max; ++i)
     if (q.r[i] >= thr) return q.s[i];
-  return q.s[imax];
+  return q.s[best_max];
 }
 
 /// @brief The point of q between arc lengths a and b farthest from the chord q(a) q(b), or the
@@ -7882,7 +7899,8 @@ inline double parting_height(const EmbedSpace& s, const Polyline& a, const Polyl
 }
 
 /// @brief Where two paths from the same root part: the number of leading voxels of a that stay
-///        within max(1.5 cells, r / 2) of b (so parallel paths through thick parts count as one).
+///        within max(1.5 cells, r / 2) of b (so parallel paths through thick parts count as one),
+///        at most b's length (callers index both paths with it).
 inline std::size_t common_prefix(const EmbedSpace& s, const std::vector<int>& a, const std::vector<int>& b) {
   std::size_t k = 0;
   std::size_t j0 = 0;  // b is searched from about where the last match was
@@ -7901,7 +7919,7 @@ inline std::size_t common_prefix(const EmbedSpace& s, const std::vector<int>& a,
     if (best > tol) break;
     j0 = bj;
   }
-  return k;
+  return std::min(k, b.size());
 }
 
 /// @brief Distance from p to leaf l's branch (the path from the leaf to its junction).
@@ -8016,6 +8034,9 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
   const double La1 = s.dist_nodes(a1, m1) / H, La2 = s.dist_nodes(a2, m2) / H;
   const double Lt = 0.5 * (s.dist_nodes(P, m1) + s.dist_nodes(P, m2)) / H, Lh = s.dist_nodes(C, h) / H,
                Lc = s.dist_nodes(m1, m2) / H;
+  // the arms' junctions with the central line are one chest when they are within the torso's
+  // thickness of each other (curve-skeleton branches of one shoulder girdle part a little apart)
+  const double r_chest = std::min(s.radius_at(s.node_pos(m1)), s.radius_at(s.node_pos(m2))) / H;
   // the legs must part below the arms: each foot's path to the head passes the pelvis junction
   const double knot = s.dist_nodes(s.median(f1, f2, a1), P) / H + s.dist_nodes(s.median(f1, f2, a2), P) / H;
   const Eigen::Vector3d ha = horizontal(pa1 - pa2), hf = horizontal(pf1 - pf2);
@@ -8038,7 +8059,7 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
       {"feet low", 4.0 * (s.yrel(pf1) + s.yrel(pf2))},
       {"head high", 3.0 * (1.0 - s.yrel(ph))},
       {"equal lengths", 2.0 * (std::abs(Lf1 - Lf2) / (Lf1 + Lf2) + std::abs(La1 - La2) / (La1 + La2))},
-      {"one chest", 4.0 * Lc + 6.0 * knot},
+      {"one chest", 4.0 * std::max(0.0, Lc - r_chest) + 6.0 * knot},
       {"hands symmetric", horizontal(0.5 * (pa1 + pa2) - pC).norm() / std::max(ha.norm(), 0.05 * H)},
       {"feet symmetric", 0.5 * horizontal(0.5 * (pf1 + pf2) - pP).norm() / std::max(hf.norm(), 0.05 * H)},
       {"proportions",
@@ -8414,6 +8435,42 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
   Eigen::Vector3d top(out.neck.x(), y_top2 - 0.08 * lh, out.neck.z());
   out.head = s.section_centroid(top, up, 0.5 * lh);
   out.head.y() = y_top2 - 0.05 * lh;
+  // the head's top may be off the neck's vertical (ears, horns, a head bent forward): the solid
+  // above the neck, connected to it there, reaches higher; the head joint then goes to the highest
+  // of its cells that the neck sees along a straight line through the solid (the head bone stays
+  // inside the head)
+  {
+    const int seed = s.voxel_at(out.neck);
+    if (seed >= 0) {
+      std::vector<char> seen(static_cast<std::size_t>(s.sg.size()), 0);
+      std::vector<int> stack{seed}, region;
+      seen[static_cast<std::size_t>(seed)] = 1;
+      while (!stack.empty()) {
+        const int v = stack.back();
+        stack.pop_back();
+        if (s.sg.position(v).y() > y_top2 - 0.05 * lh + h) region.push_back(v);
+        s.sg.for_neighbors(v, [&](int w, float) {
+          if (seen[static_cast<std::size_t>(w)] || s.sg.position(w).y() < out.neck.y()) return;
+          seen[static_cast<std::size_t>(w)] = 1;
+          stack.push_back(w);
+        });
+      }
+      std::sort(region.begin(), region.end(),
+                [&](int a, int b) { return s.sg.position(a).y() > s.sg.position(b).y(); });
+      auto seen_from_neck = [&](const Eigen::Vector3d& x) {
+        const double len = (x - out.neck).norm();
+        const int steps = static_cast<int>(std::ceil(len / (0.5 * h)));
+        for (int k = 1; k < steps; ++k)
+          if (s.voxel_at(out.neck + (double(k) / steps) * (x - out.neck)) < 0) return false;
+        return true;
+      };
+      for (int v : region)
+        if (seen_from_neck(s.sg.position(v))) {
+          out.head = s.sg.position(v);
+          break;
+        }
+    }
+  }
   out.central = central;
   out.leg[0] = leg[0];
   out.leg[1] = leg[1];
@@ -8769,6 +8826,7 @@ struct EmbedJob {
   std::vector<std::pair<std::string, Eigen::Vector3d>> hints;
   int resolution = 96;
   bool symmetrize = true;
+  double scale = 1;  ///< the mesh's coordinates were multiplied by this (a power of two); messages undo it
 };
 
 /// @brief What the pipeline found (canonical frame).
@@ -8925,6 +8983,83 @@ inline std::string embed_reason(const std::string& msg) {
   const std::size_t b = r.find(embed_advice());
   if (b != std::string::npos) r = r.substr(0, b);
   return r;
+}
+
+/// @brief Why a mesh gives too little solid (or too thin a box) for a skeleton, when its vertices
+///        tell: its pieces lie far apart, or a stray vertex lies far from the rest and stretches
+///        the bounding box (so the cells outgrow the character). Empty when neither: the faces
+///        then enclose no volume (zero-area faces, a sheet, a thin shell). F valid for V; lengths
+///        in the message are divided by `scale` (the factor V was multiplied by).
+inline std::string sparse_mesh_cause(const std::vector<Eigen::Vector3d>& V, const std::vector<std::array<int, 3>>& F,
+                                     double scale = 1) {
+  if (F.empty()) return {};
+  // === pieces: the largest (by the diagonal of its bounding box) against the whole
+  geometry::UnionFind uf(V.size());
+  for (const auto& f : F) {
+    uf.unite(f[0], f[1]);
+    uf.unite(f[1], f[2]);
+  }
+  std::vector<Eigen::AlignedBox3d> box(V.size());
+  std::vector<std::size_t> faces(V.size(), 0);
+  std::vector<char> used(V.size(), 0);
+  Eigen::AlignedBox3d whole;
+  for (const auto& f : F) {
+    const std::size_t r = static_cast<std::size_t>(uf.find(f[0]));
+    ++faces[r];
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d& p = V[static_cast<std::size_t>(f[static_cast<std::size_t>(k)])];
+      box[r].extend(p);
+      whole.extend(p);
+      used[static_cast<std::size_t>(f[static_cast<std::size_t>(k)])] = 1;
+    }
+  }
+  const double span = whole.diagonal().norm();
+  std::size_t best = 0, pieces = 0;
+  for (std::size_t r = 0; r < V.size(); ++r) {
+    if (!faces[r]) continue;
+    ++pieces;
+    if (!faces[best] || box[r].diagonal().norm() > box[best].diagonal().norm()) best = r;
+  }
+  // the used vertex farthest from a box
+  auto farthest = [&](const Eigen::AlignedBox3d& b, double& d) {
+    std::size_t far = 0;
+    d = -1;
+    for (std::size_t i = 0; i < V.size(); ++i)
+      if (used[i] && b.exteriorDistance(V[i]) > d) {
+        d = b.exteriorDistance(V[i]);
+        far = i;
+      }
+    return far;
+  };
+  double d = 0;
+  const double largest = box[best].diagonal().norm();
+  if (pieces > 1 && span > 0 && largest < 0.05 * span) {
+    const std::size_t far = farthest(box[best], d);
+    return cat("its ", pieces, " pieces lie far apart: together they span ", span / scale, " but the largest (",
+               faces[best], " faces) only ", largest / scale, ", and vertex ", far, " is ", d / scale,
+               " from it; embed one character at a time, or remove the stray pieces");
+  }
+  // === a stray vertex: the box of the used vertices without the farthest 1% along each axis
+  std::vector<double> c;
+  Eigen::AlignedBox3d core;
+  for (int a = 0; a < 3; ++a) {
+    c.clear();
+    for (std::size_t i = 0; i < V.size(); ++i)
+      if (used[i]) c.push_back(V[i][a]);
+    const std::size_t lo = c.size() / 100, hi = c.size() - 1 - c.size() / 100;
+    std::nth_element(c.begin(), c.begin() + static_cast<std::ptrdiff_t>(lo), c.end());
+    const double clo = c[lo];
+    std::nth_element(c.begin(), c.begin() + static_cast<std::ptrdiff_t>(hi), c.end());
+    core.min()[a] = clo;
+    core.max()[a] = c[hi];
+  }
+  const double core_span = core.diagonal().norm();
+  if (core_span > 0 && span > 20 * core_span) {
+    const std::size_t far = farthest(core, d);
+    return cat("vertex ", far, " lies ", d / scale, " from the rest of the mesh, which spans ", core_span / scale,
+               ", and stretches the bounding box (so the voxels outgrow the character); remove it");
+  }
+  return {};
 }
 
 /// @brief Fits template `kind` (1 human, 2 quadruped) to the prepared space and checks the result.
@@ -9159,6 +9294,16 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
   EmbedSpace s;
   build_space_voxels(s, V, F, tree, job.resolution);
   out.t_voxels = elapsed_ms(t0);
+  // too little solid for a curve skeleton (zero-area faces, an open sheet, a far vertex that
+  // makes the cells larger than the character): refused before the skeleton is traced
+  if (s.sg.size() < 50) {
+    const std::string cause = sparse_mesh_cause(V, F, job.scale);
+    embed_fail(
+        "the mesh encloses almost no volume at this resolution (" + std::to_string(s.sg.size()) +
+            " solid cells in its largest piece): " +
+            (cause.empty() ? "its faces enclose nothing (zero-area faces, an open sheet or a thin shell)" : cause),
+        "no solid");
+  }
   t0 = clock::now();
   const auto ext_hints = extremity_hints(job);
   std::vector<Eigen::Vector3d> tips;
@@ -9171,10 +9316,10 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
   out.solid_cells = s.sg.solid_total;
   out.pieces = s.sg.pieces;
   out.leaves = s.leaves.size();
-  if (s.sg.size() < 50 || s.n < 3)
-    embed_fail(
-        "the mesh encloses almost no volume at this resolution (" + std::to_string(s.sg.size()) + " solid cells)",
-        "no solid");
+  if (s.n < 3)
+    embed_fail("the shape has no extremities (its curve skeleton has " + std::to_string(s.n) +
+                   " nodes: a ball or a blob), so no human or quadruped layout was found",
+               "no limbs");
   std::vector<std::string> warnings;
   if (s.sg.pieces > 1 && double(s.sg.size()) < 0.9 * double(s.sg.solid_total))
     warnings.push_back("the solid has " + std::to_string(s.sg.pieces) +
@@ -9343,27 +9488,9 @@ EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, TemplateKind kind, 
     fail(ErrorCode::invalid_argument, fn, "the front axis (", to_string(*opts.front),
          ") must be perpendicular to the up axis (", to_string(opts.up), ")");
   const Eigen::Matrix3d R = embed_frame(opts.up, opts.front);
-  std::vector<Eigen::Vector3d> V(static_cast<std::size_t>(mesh.V.rows()));
-  for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) {
-    const Eigen::Vector3d p = mesh.V.row(i).template cast<double>().transpose();
-    if (!p.allFinite()) fail(ErrorCode::invalid_mesh, fn, "vertex ", i, " has a non-finite coordinate");
-    V[static_cast<std::size_t>(i)] = R * p;
-  }
-  // a flat (or degenerate) mesh encloses no volume: nothing to voxelize, no inside for the joints
-  {
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
-    for (const auto& p : V) {
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-    }
-    const Eigen::Vector3d ext = hi - lo;
-    if (!(ext.maxCoeff() > 0) || !(ext.minCoeff() > 1e-3 * ext.maxCoeff()))
-      fail(ErrorCode::embedding_failed, "embed", "the mesh is flat or degenerate (bounding box ", ext.x(), " by ",
-           ext.y(), " by ", ext.z(),
-           "): it encloses no volume, so no skeleton can be placed inside it; give one with --skeleton (chibify) or "
-           "build the Stylizer with your own skeleton");
-  }
+  // === validate, into the canonical frame
   std::vector<std::array<int, 3>> F(static_cast<std::size_t>(mesh.F.rows()));
+  std::vector<char> used(static_cast<std::size_t>(mesh.V.rows()), 0);
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
     for (int k = 0; k < 3; ++k) {
       const int v = mesh.F(f, k);
@@ -9371,12 +9498,60 @@ EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, TemplateKind kind, 
         fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", v, " but the mesh has ",
              mesh.V.rows(), " vertices");
       F[static_cast<std::size_t>(f)][static_cast<std::size_t>(k)] = v;
+      used[static_cast<std::size_t>(v)] = 1;
     }
+  std::vector<Eigen::Vector3d> V(static_cast<std::size_t>(mesh.V.rows()));
+  for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) {
+    const Eigen::Vector3d p = mesh.V.row(i).template cast<double>().transpose();
+    if (!p.allFinite()) fail(ErrorCode::invalid_mesh, fn, "vertex ", i, " has a non-finite coordinate");
+    V[static_cast<std::size_t>(i)] = R * p;
+  }
+  // a vertex in no face takes no part (it would stretch the boxes below)
+  const Eigen::Vector3d first_corner = V[static_cast<std::size_t>(F[0][0])];
+  for (std::size_t i = 0; i < V.size(); ++i)
+    if (!used[i]) V[i] = first_corner;
+  // === scale: by a power of two (exact) when the coordinates are so large or the mesh so small
+  // that squares, volumes or cell counts would overflow or underflow; the result is scaled back
+  double big = 0;
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (const auto& p : V) {
+    big = std::max(big, p.cwiseAbs().maxCoeff());
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const double kLarge = std::ldexp(1.0, 64), kSmall = std::ldexp(1.0, -64);
+  const double ext_max = (0.5 * hi - 0.5 * lo).maxCoeff() * 2;  // halves first: no overflow near DBL_MAX
+  double scale = 1;
+  if (big > kLarge)
+    scale = std::ldexp(1.0, -std::ilogb(big));
+  else if (ext_max > 0 && ext_max < kSmall)
+    scale = std::ldexp(1.0, std::min(-std::ilogb(ext_max), 64 - std::ilogb(big)));  // big > 0 here
+  if (scale != 1) {
+    for (auto& p : V) p *= scale;
+    lo *= scale;
+    hi *= scale;
+  }
+  // a flat (or degenerate) mesh encloses no volume: nothing to voxelize, no inside for the joints
+  {
+    const Eigen::Vector3d ext = hi - lo;
+    if (!(ext.maxCoeff() > 0) || !(ext.minCoeff() > 1e-3 * ext.maxCoeff())) {
+      const Eigen::Vector3d e = ext / scale;
+      const std::string cause = sparse_mesh_cause(V, F, scale);
+      if (!cause.empty())
+        fail(ErrorCode::embedding_failed, "embed", "the mesh's bounding box is thin (", e.x(), " by ", e.y(), " by ",
+             e.z(), ") because ", cause, embed_advice());
+      fail(ErrorCode::embedding_failed, "embed", "the mesh is flat or degenerate (bounding box ", e.x(), " by ", e.y(),
+           " by ", e.z(),
+           "): it encloses no volume, so no skeleton can be placed inside it; give one with --skeleton (chibify) or "
+           "build the Stylizer with your own skeleton");
+    }
+  }
   EmbedJob job;
   job.kind = kind;
   job.tail = opts.tail == TailMode::automatic ? -1 : (opts.tail == TailMode::on ? 1 : 0);
   job.resolution = opts.resolution;
   job.symmetrize = opts.symmetrize;
+  job.scale = scale;
   if (opts.front) job.front = Eigen::Vector3d::UnitZ();
   const Skeleton<double> tmpl_h = human_template<double>(), tmpl_q = quadruped_template<double>(true);
   for (const auto& [name, pos] : opts.hints) {
@@ -9384,7 +9559,7 @@ EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, TemplateKind kind, 
       fail(ErrorCode::invalid_argument, fn, "hint '", name, "' is not a joint of the human or quadruped template");
     const Eigen::Vector3d p = pos.template cast<double>();
     if (!p.allFinite()) fail(ErrorCode::invalid_argument, fn, "hint '", name, "' has a non-finite position");
-    job.hints.push_back({name, R * p});
+    job.hints.push_back({name, scale * (R * p)});
   }
   const EmbedOutcome o = run_embedding(V, F, job);
 
@@ -9395,7 +9570,7 @@ EmbedResult<Scalar> embed_impl(const MeshData<Scalar>& mesh, TemplateKind kind, 
     Eigen::Vector3d p = Eigen::Vector3d::Zero();
     for (const auto& x : o.joints)
       if (x.first == j.name) p = x.second;
-    j.position = (R.transpose() * p).template cast<Scalar>();
+    j.position = (R.transpose() * (p / scale)).template cast<Scalar>();
   }
   sk.validate();
   r.skeleton = sk;
@@ -9986,12 +10161,26 @@ BoneWeights<Scalar> heat_weights(const MeshData<Scalar>& mesh, const Skeleton<Sc
   o.tie_tolerance = static_cast<double>(options.tie_tolerance);
   o.min_weight = static_cast<double>(options.min_weight);
   o.threads = options.threads;
+  // coordinates beyond 2^64 would overflow the squared distances and the areas, below 2^-64 make
+  // them underflow; the weights do not depend on the scale, so such a mesh is solved multiplied by
+  // a power of two (exact)
+  double big = mesh.V.size() ? static_cast<double>(mesh.V.cwiseAbs().maxCoeff()) : 0.0;
+  for (std::size_t b = 0; b < A.size(); ++b)
+    big = std::max({big, A[b].cwiseAbs().maxCoeff(), B[b].cwiseAbs().maxCoeff()});
+  const bool extreme = big > std::ldexp(1.0, 64) || (big > 0 && big < std::ldexp(1.0, -64));
+  const double scale = extreme ? std::ldexp(1.0, -std::ilogb(big)) : 1.0;
+  for (std::size_t b = 0; b < A.size(); ++b) A[b] *= scale, B[b] *= scale;
   BoneWeights<double> r;
   if constexpr (std::is_same_v<Scalar, double>) {
-    r = detail::heat_weights_core(mesh.V, mesh.F, A, B, o);
+    if (scale == 1) {
+      r = detail::heat_weights_core(mesh.V, mesh.F, A, B, o);
+    } else {
+      const Positions<double> Vs = mesh.V * scale;
+      r = detail::heat_weights_core(Vs, mesh.F, A, B, o);
+    }
     return r;
   } else {
-    const Positions<double> Vd = mesh.V.template cast<double>();
+    const Positions<double> Vd = mesh.V.template cast<double>() * scale;
     r = detail::heat_weights_core(Vd, mesh.F, A, B, o);
     BoneWeights<Scalar> out;
     out.W = r.W.template cast<Scalar>();
@@ -10372,6 +10561,263 @@ VertexBoneMatrix<Scalar> emphasis_radii(const Positions<Scalar>& V, const Skelet
 
 }  // namespace chibi
 // end chibi/weights/joint.hpp
+// begin chibi/weights/trust.hpp
+/// @file weights/trust.hpp
+/// @brief Whether a skeleton can be trusted to drive its mesh: scale-invariant ratios of the
+/// skeleton's bones against the vertices those bones dominate in the bone weights.
+///
+/// Every proportion of Eq. 1 (Shen et al. 2012) is measured in head lengths, so a head bone that
+/// covers a fifth of the head squeezes the body five times too far, and a limb chain that sits
+/// inside the torso leaves the limb at its full length. Neither shows in the skeleton alone; both
+/// show against the mesh. A vertex is dominated by the bone of its largest weight (the head region
+/// of StylizeReport::mesh_input_head_ratio). Four checks, each a ratio with no unit and no
+/// per-character constant:
+///  - head_ratio:  rho_H = (head + neck + body + leg) / head along the bone chain (Eq. 1), against
+///                 what a biped (more than 10 is implausible) or a quadruped (15) can have;
+///  - head_extent: the extent, along the head bone, of the vertices the head bone dominates, over
+///                 the head bone's length (a short head bone still dominates the whole head);
+///  - head_area:   the share of the surface area the head bone dominates (a triangle counts by the
+///                 share of its corners), at least 2%: a head is more of a character's skin than
+///                 that (a person's head is about 9% of the body's surface); a neck joint put high
+///                 inside the head, at an ear's base, leaves the head bone a sliver;
+///  - limb_extent: per arm or leg chain (hand or feet bones from the joint where the chain starts),
+///                 the farthest vertex its bones dominate, measured from that joint, over the
+///                 chain's length (the hand or foot reaches beyond the last joint; bones inside the
+///                 torso dominate the whole limb from far too short a chain).
+/// The bounds (TrustBounds) and the values measured on the shared characters are in README
+/// ("Skeleton trust"). The check reports and never throws for an untrusted skeleton: the caller
+/// decides (chibify stops unless --trust-skeleton is given).
+
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace chibi {
+
+/// @brief The three checks of check_skeleton (see the file comment).
+enum class TrustCheck { head_ratio, head_extent, limb_extent, head_area };
+
+/// @brief "head_ratio", "head_extent", "limb_extent", "head_area".
+inline const char* to_string(TrustCheck c) noexcept {
+  switch (c) {
+    case TrustCheck::head_ratio:
+      return "head_ratio";
+    case TrustCheck::head_extent:
+      return "head_extent";
+    case TrustCheck::limb_extent:
+      return "limb_extent";
+    case TrustCheck::head_area:
+      return "head_area";
+  }
+  return "head_ratio";
+}
+
+/// @brief The plausible ranges of check_skeleton's ratios (inclusive). The defaults are generous:
+/// about 1.3 to 1.6 times beyond the values measured on characters whose skeletons are right
+/// (README "Skeleton trust").
+template <class Scalar>
+struct TrustBounds {
+  Scalar biped_head_ratio = Scalar(10);      ///< largest rho_H of a human (or custom) skeleton
+  Scalar quadruped_head_ratio = Scalar(15);  ///< largest rho_H of a quadruped (a giraffe is about 11)
+  Scalar head_extent_low = Scalar(0.5);      ///< head region extent / head bone length, at least
+  Scalar head_extent_high = Scalar(2.25);    ///< ... at most
+  Scalar limb_extent_low = Scalar(0.5);      ///< farthest dominated vertex / chain length, at least
+  Scalar limb_extent_high = Scalar(2.5);     ///< ... at most
+  Scalar head_area_low = Scalar(0.02);       ///< share of the surface area the head bone dominates, at least
+};
+
+/// @brief One measured ratio, its plausible range and the joint it blames.
+template <class Scalar>
+struct TrustMeasurement {
+  TrustCheck check = TrustCheck::head_ratio;
+  std::string joint;         ///< the joint at fault if out of range (neck, head, wrist_l, ...)
+  Scalar value = 0;          ///< the ratio measured (0 when the bones dominate no vertex)
+  Scalar low = 0, high = 0;  ///< the plausible range, inclusive
+  std::string message;       ///< one line naming the joint and the fix; empty when in range
+  bool passed() const { return value >= low && value <= high; }  ///< false for NaN
+};
+
+/// @brief What check_skeleton found.
+template <class Scalar>
+struct SkeletonTrust {
+  /// every ratio measured: head_ratio, head_extent, limb_extent per chain in joint order, head_area
+  std::vector<TrustMeasurement<Scalar>> measurements;
+  std::vector<TrustMeasurement<Scalar>> findings;  ///< the measurements out of range, in the same order
+  bool trusted() const { return findings.empty(); }
+};
+
+namespace detail {
+
+inline std::string trust_number(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", x);
+  return buf;
+}
+
+/// A finding's message: the joint, what is wrong, the range, the fix (one line).
+inline std::string trust_message(const std::string& joint, const std::string& what, double low, double high,
+                                 const char* where) {
+  return cat("joint '", joint, "': ", what, " (plausible ", trust_number(low), " to ", trust_number(high),
+             "); fix: --hint ", joint, "=X,Y,Z ", where, ", or --skeleton FILE (--trust-skeleton to use it anyway)");
+}
+
+/// The bones of the limb chain starting at joint j (j and its descendants through bones of the
+/// same label), its length along the longest path and the joint that path ends at.
+template <class Scalar>
+void limb_chain(const Skeleton<Scalar>& s, int j, std::vector<char>& in_chain, Scalar& length, int& end) {
+  in_chain[static_cast<std::size_t>(j)] = 1;
+  Scalar best = 0;
+  int best_end = j;
+  for (int c : s.children(j)) {
+    if (s.joints[static_cast<std::size_t>(c)].label != s.joints[static_cast<std::size_t>(j)].label) continue;
+    Scalar l = 0;
+    int e = c;
+    limb_chain(s, c, in_chain, l, e);
+    if (l > best) {
+      best = l;
+      best_end = e;
+    }
+  }
+  length = s.bone_length(j) + best;
+  end = best_end;
+}
+
+}  // namespace detail
+
+/// @brief Compares a skeleton with the mesh it drives (see the file comment).
+/// @tparam Scalar float or double
+/// @param[in] mesh   #V by 3 positions, #F by 3 triangles (in range)
+/// @param[in] skel   the skeleton (validated); a quadruped's kind selects its rho_H bound
+/// @param[in] W      #V by #bones bone weights, column b = skel.bones()[b] (e.g. heat_weights)
+/// @param[in] bounds the plausible ranges
+/// @return every measurement, and those out of range as findings with a one-line message
+/// @throws chibi::InvalidInput (invalid_skeleton) for an invalid skeleton, (invalid_mesh) for an
+///         empty mesh or a non-finite position, (invalid_argument) for W of the wrong shape or with a
+///         non-finite entry. An untrusted skeleton is reported, not thrown.
+template <class Scalar>
+SkeletonTrust<Scalar> check_skeleton(const MeshData<Scalar>& mesh, const Skeleton<Scalar>& skel,
+                                     const VertexBoneMatrix<Scalar>& W, const TrustBounds<Scalar>& bounds = {}) {
+  const char* fn = "check_skeleton";
+  skel.validate();
+  const Eigen::Index n = mesh.V.rows();
+  const auto bones = skel.bones();
+  const auto nb = static_cast<Eigen::Index>(bones.size());
+  if (n == 0) detail::fail(ErrorCode::invalid_mesh, fn, "the mesh has no vertices");
+  if (!mesh.V.allFinite()) detail::fail(ErrorCode::invalid_mesh, fn, "the mesh has a non-finite coordinate");
+  if (W.rows() != n || W.cols() != nb)
+    detail::fail(ErrorCode::invalid_argument, fn, "the weights are ", W.rows(), " by ", W.cols(), " but the mesh has ",
+                 n, " vertices and the skeleton ", nb, " bones");
+  if (!W.allFinite()) detail::fail(ErrorCode::invalid_argument, fn, "the weights have a non-finite entry");
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k)
+      if (mesh.F(f, k) < 0 || mesh.F(f, k) >= n)
+        detail::fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", mesh.F(f, k),
+                     " but the mesh has ", n, " vertices");
+
+  // === the bone that dominates each vertex, per bone the joint it is stored on
+  std::vector<int> dominant(static_cast<std::size_t>(n), 0);  // joint index of the dominant bone
+  for (Eigen::Index i = 0; i < n; ++i) {
+    Eigen::Index b = 0;
+    W.row(i).maxCoeff(&b);
+    dominant[static_cast<std::size_t>(i)] = bones[static_cast<std::size_t>(b)].child;
+  }
+  SkeletonTrust<Scalar> out;
+  auto add = [&](TrustCheck check, const std::string& joint, Scalar value, Scalar low, Scalar high,
+                 const std::string& what, const char* where) {
+    TrustMeasurement<Scalar> m{check, joint, value, low, high, {}};
+    if (!m.passed()) m.message = detail::trust_message(joint, what, double(low), double(high), where);
+    out.measurements.push_back(m);
+    if (!m.passed()) out.findings.push_back(m);
+  };
+
+  // === head_ratio: rho_H of Eq. 1 against a biped's or a quadruped's
+  const int head = head_joint(skel);
+  const auto& head_j = skel.joints[static_cast<std::size_t>(head)];
+  const std::string neck_name = skel.joints[static_cast<std::size_t>(head_j.parent)].name;
+  const bool quadruped = skel.kind == TemplateKind::quadruped;
+  const Scalar rho = measure_proportions(skel).head_ratio;
+  add(TrustCheck::head_ratio, neck_name, rho, Scalar(1),
+      quadruped ? bounds.quadruped_head_ratio : bounds.biped_head_ratio,
+      detail::cat("the skeleton's head ratio rho_H is ", detail::trust_number(rho), " for a ",
+                  quadruped ? "quadruped" : "biped", ": its head bone ", neck_name, " -> ", head_j.name,
+                  " is too short for the body"),
+      quadruped ? "where the head meets the neck" : "at the base of the head");
+
+  // === head_extent: the head region along the head bone, over the bone's length
+  const Vec3<Scalar> a = skel.joints[static_cast<std::size_t>(head_j.parent)].position, h = head_j.position;
+  const Scalar length = (h - a).norm();
+  const Vec3<Scalar> dir = (h - a) / length;
+  Scalar lo = std::numeric_limits<Scalar>::max(), hi = -lo;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (dominant[static_cast<std::size_t>(i)] != head) continue;
+    const Scalar t = (mesh.V.row(i).transpose() - a).dot(dir);
+    lo = std::min(lo, t);
+    hi = std::max(hi, t);
+  }
+  const Scalar extent = hi >= lo ? (hi - lo) / length : Scalar(0);
+  const bool long_region = extent > bounds.head_extent_high;
+  add(TrustCheck::head_extent, long_region ? neck_name : head_j.name, extent, bounds.head_extent_low,
+      bounds.head_extent_high,
+      detail::cat("the vertices the head bone dominates reach ", long_region ? "" : "only ",
+                  detail::trust_number(extent), " times its length along it: ",
+                  long_region ? "the head bone covers only part of the head" : "the head joint lies beyond the head"),
+      long_region ? "at the base of the head" : (quadruped ? "at the snout tip" : "at the top of the head"));
+
+  // === limb_extent: per arm or leg chain, the farthest vertex it dominates over its length
+  std::vector<char> in_chain(skel.joints.size(), 0);
+  for (std::size_t j = 0; j < skel.joints.size(); ++j) {
+    const auto& jt = skel.joints[j];
+    if (jt.parent < 0 || (jt.label != BoneLabel::hand && jt.label != BoneLabel::feet)) continue;
+    const auto& root = skel.joints[static_cast<std::size_t>(jt.parent)];
+    if (root.parent >= 0 && root.label == jt.label) continue;  // inside a chain, not its start
+    std::fill(in_chain.begin(), in_chain.end(), 0);
+    Scalar chain = 0;
+    int end = static_cast<int>(j);
+    detail::limb_chain(skel, static_cast<int>(j), in_chain, chain, end);
+    Scalar far = 0;
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (in_chain[static_cast<std::size_t>(dominant[static_cast<std::size_t>(i)])])
+        far = std::max(far, (mesh.V.row(i).transpose() - root.position).norm());
+    const Scalar ratio = far / chain;
+    const char* limb = jt.label == BoneLabel::hand ? "arm" : "leg";
+    const std::string& end_name = skel.joints[static_cast<std::size_t>(end)].name;
+    const bool short_chain = ratio > bounds.limb_extent_high;
+    add(TrustCheck::limb_extent, end_name, ratio, bounds.limb_extent_low, bounds.limb_extent_high,
+        detail::cat("the vertices the ", limb, " chain ", root.name, " -> ", end_name, " dominates reach ",
+                    short_chain ? "" : "only ", detail::trust_number(ratio), " times its length from ", root.name, ": ",
+                    short_chain ? "the bones are too short or inside the body" : "the chain runs past the limb"),
+        jt.label == BoneLabel::hand ? "at the wrist" : "at the ankle");
+  }
+  // === head_area: the share of the surface the head bone dominates
+  {
+    Scalar all = 0, mine = 0;
+    for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+      const Vec3<Scalar> p0 = mesh.V.row(mesh.F(f, 0)).transpose(), p1 = mesh.V.row(mesh.F(f, 1)).transpose(),
+                         p2 = mesh.V.row(mesh.F(f, 2)).transpose();
+      const Scalar area = (p1 - p0).cross(p2 - p0).norm();
+      int k = 0;
+      for (int c = 0; c < 3; ++c) k += dominant[static_cast<std::size_t>(mesh.F(f, c))] == head ? 1 : 0;
+      all += area;
+      mine += area * Scalar(k) / Scalar(3);
+    }
+    const Scalar share = all > 0 ? mine / all : Scalar(0);
+    add(TrustCheck::head_area, neck_name, share, bounds.head_area_low, Scalar(1),
+        detail::cat("the head bone ", neck_name, " -> ", head_j.name, " dominates only ",
+                    detail::trust_number(Scalar(100) * share), "% of the surface: the neck joint is inside the head"),
+        quadruped ? "where the head meets the neck" : "at the base of the head");
+  }
+
+  return out;
+}
+
+}  // namespace chibi
+// end chibi/weights/trust.hpp
 // begin chibi/solver/block_cg.hpp
 /// @file solver/block_cg.hpp
 /// @brief Jacobi-preconditioned conjugate gradients for k right-hand sides at once (k independent
@@ -11741,6 +12187,275 @@ class SdEnergy {
 /// the importance rho_v and the set of enlarged vertices; when only rho_H, rho_BF, delta_BH,
 /// r_H, S or S_E change, run() re-uses the factorization and only back-substitutes.
 
+// begin chibi/weights/pieces.hpp
+/// @file weights/pieces.hpp
+/// @brief Loose pieces: the connected components of a mesh that no bone passes through (separate
+/// eyes, teeth, nails, a hat, a weapon, a wing). Their bone weights mean little (the heat of
+/// Baran and Popovic 2007 reaches a vertex only where it sees a bone), so Eq. 13 alone lets them
+/// drop, stay behind or stretch. chibi binds each one to the surface it touches or is nearest to
+/// and moves it rigidly with that surface, scaled with it.
+///
+///     auto pieces = chibi::find_loose_pieces(mesh, skeleton);   // once, on the input
+///     chibi::follow_loose_pieces(pieces, mesh.V, result.V);      // after every solve
+///
+/// Which pieces are loose: every component but the largest (by vertices) whose generalized
+/// winding number (geometry/winding.hpp) is below 1/2 at every joint and at eight points along
+/// every bone. The largest component is always driven, so a one-piece mesh has no loose piece.
+/// Loose components that touch each other (a vertex of one within the longer of their mean
+/// edge lengths of a vertex of the other: a tail in segments, a hat and its band) are one piece.
+///
+/// What a piece follows: its contact vertices are those within a quarter of its bounding-box
+/// diagonal of its smallest distance to the driven surface (the back of an eye in its socket, the
+/// grip of a sword, the rim of a hat); the anchors are the corners of the driven triangles
+/// closest to them, grown by rings of the driven mesh until they span half the piece's
+/// bounding-box diagonal (a length, so the patch is the same at any resolution).
+///
+/// How it follows: the uniform scale about the anchors' centroid and the translation that map
+/// the anchors' input positions best onto their output positions in the least-squares sense are
+/// applied to the piece's input positions. There is no rotation: the SD deformation changes
+/// proportions, not the pose, and a rotation fitted to a small, non-rigidly squashed patch is
+/// unreliable (it turned the separate tail of frankie.obj by 90 degrees). Anchors that all
+/// coincide give a translation by their mean displacement.
+
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <vector>
+
+namespace chibi {
+
+/// @brief A loose piece and the driven vertices it follows.
+struct LoosePiece {
+  std::vector<int> vertices;  ///< the piece's vertices
+  std::vector<int> anchors;   ///< vertices of the bone-driven surface it moves with
+};
+
+namespace detail {
+
+/// Whether the component with faces `faces` (rows of F) contains any of the points (|winding| > 1/2).
+template <class Scalar>
+bool component_contains_any(const Positions<Scalar>& V, const Triangles& F, const std::vector<int>& faces,
+                            const std::vector<Eigen::Vector3d>& points) {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (int f : faces)
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d p = V.row(F(f, k)).transpose().template cast<double>();
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+  for (const auto& q : points) {
+    if ((q.array() < lo.array()).any() || (q.array() > hi.array()).any()) continue;
+    double w = 0;
+    for (int f : faces)
+      w += geometry::triangle_winding(q, V.row(F(f, 0)).transpose().template cast<double>(),
+                                      V.row(F(f, 1)).transpose().template cast<double>(),
+                                      V.row(F(f, 2)).transpose().template cast<double>());
+    if (std::abs(w) > 0.5) return true;
+  }
+  return false;
+}
+
+}  // namespace detail
+
+/// @brief The loose pieces of a mesh for a skeleton (see the file comment).
+/// @param[in] mesh a valid mesh (in-range indices, finite positions)
+/// @param[in] skeleton its skeleton, in the mesh's coordinates
+/// @return the loose pieces; empty for a one-piece mesh
+template <class Scalar>
+std::vector<LoosePiece> find_loose_pieces(const MeshData<Scalar>& mesh, const Skeleton<Scalar>& skeleton) {
+  const auto n = static_cast<std::size_t>(mesh.V.rows());
+  int count = 0;
+  const std::vector<int> comp = connected_components(mesh.F, n, &count);
+  if (count <= 1) return {};
+  std::vector<std::vector<int>> faces(static_cast<std::size_t>(count));
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    faces[static_cast<std::size_t>(comp[static_cast<std::size_t>(mesh.F(f, 0))])].push_back(static_cast<int>(f));
+  std::vector<int> size(static_cast<std::size_t>(count), 0);
+  for (int c : comp) ++size[static_cast<std::size_t>(c)];
+  const int largest = static_cast<int>(std::max_element(size.begin(), size.end()) - size.begin());
+  // the points a driven piece holds: the joints and 8 points along each bone
+  std::vector<Eigen::Vector3d> points;
+  for (const auto& j : skeleton.joints) {
+    const Eigen::Vector3d b = j.position.template cast<double>();
+    points.push_back(b);
+    if (j.parent < 0 || j.parent >= static_cast<int>(skeleton.joints.size())) continue;
+    const Eigen::Vector3d a = skeleton.joints[static_cast<std::size_t>(j.parent)].position.template cast<double>();
+    for (int k = 0; k < 8; ++k) points.push_back(a + (k + 0.5) / 8.0 * (b - a));
+  }
+  std::vector<char> driven(static_cast<std::size_t>(count), 0);
+  bool any_loose = false;
+  for (int c = 0; c < count; ++c) {
+    const auto& fc = faces[static_cast<std::size_t>(c)];
+    driven[static_cast<std::size_t>(c)] =
+        c == largest || (!fc.empty() && detail::component_contains_any(mesh.V, mesh.F, fc, points));
+    any_loose = any_loose || (!driven[static_cast<std::size_t>(c)] && !fc.empty());
+  }
+  if (!any_loose) return {};
+  // the driven surface, its vertex-face incidence and a closest-point tree
+  Triangles FD(mesh.F.rows(), 3);
+  Eigen::Index m = 0;
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    if (driven[static_cast<std::size_t>(comp[static_cast<std::size_t>(mesh.F(f, 0))])]) FD.row(m++) = mesh.F.row(f);
+  FD.conservativeResize(m, 3);
+  std::vector<std::vector<int>> incident(n);
+  for (Eigen::Index f = 0; f < FD.rows(); ++f)
+    for (int k = 0; k < 3; ++k) incident[static_cast<std::size_t>(FD(f, k))].push_back(static_cast<int>(f));
+  const geometry::TriangleTree<Scalar> tree(mesh.V, FD);
+
+  // loose components that touch are one piece
+  std::vector<std::vector<int>> members(static_cast<std::size_t>(count));
+  for (std::size_t v = 0; v < n; ++v)
+    if (!driven[static_cast<std::size_t>(comp[v])])
+      members[static_cast<std::size_t>(comp[v])].push_back(static_cast<int>(v));
+  std::vector<int> loose;
+  std::vector<Scalar> edge(static_cast<std::size_t>(count), Scalar(0));
+  std::vector<Vec3<Scalar>> blo(static_cast<std::size_t>(count)), bhi(static_cast<std::size_t>(count));
+  for (int c = 0; c < count; ++c) {
+    const auto& fc = faces[static_cast<std::size_t>(c)];
+    if (driven[static_cast<std::size_t>(c)] || fc.empty()) continue;
+    loose.push_back(c);
+    Scalar sum = 0;
+    for (int f : fc)
+      for (int k = 0; k < 3; ++k) sum += (mesh.V.row(mesh.F(f, k)) - mesh.V.row(mesh.F(f, (k + 1) % 3))).norm();
+    edge[static_cast<std::size_t>(c)] = sum / Scalar(3 * fc.size());
+    const auto& mc = members[static_cast<std::size_t>(c)];
+    blo[static_cast<std::size_t>(c)] = bhi[static_cast<std::size_t>(c)] = mesh.V.row(mc[0]).transpose();
+    for (int v : mc) {
+      blo[static_cast<std::size_t>(c)] = blo[static_cast<std::size_t>(c)].cwiseMin(mesh.V.row(v).transpose());
+      bhi[static_cast<std::size_t>(c)] = bhi[static_cast<std::size_t>(c)].cwiseMax(mesh.V.row(v).transpose());
+    }
+  }
+  geometry::UnionFind groups(static_cast<std::size_t>(count));
+  for (std::size_t i = 0; i < loose.size(); ++i)
+    for (std::size_t j = i + 1; j < loose.size(); ++j) {
+      const auto a = static_cast<std::size_t>(loose[i]), b = static_cast<std::size_t>(loose[j]);
+      const Scalar tol = std::max(edge[a], edge[b]);
+      if (((blo[a].array() - tol) > bhi[b].array()).any() || ((blo[b].array() - tol) > bhi[a].array()).any()) continue;
+      bool touch = false;
+      for (int u : members[a]) {
+        for (int w : members[b])
+          if ((mesh.V.row(u) - mesh.V.row(w)).squaredNorm() <= tol * tol) {
+            touch = true;
+            break;
+          }
+        if (touch) break;
+      }
+      if (touch) groups.unite(loose[i], loose[j]);
+    }
+
+  std::vector<LoosePiece> out;
+  std::vector<char> mark(n, 0);
+  for (int c : loose) {
+    if (groups.find(c) != c) continue;
+    LoosePiece piece;
+    for (int d : loose)
+      if (groups.find(d) == c)
+        piece.vertices.insert(piece.vertices.end(), members[static_cast<std::size_t>(d)].begin(),
+                              members[static_cast<std::size_t>(d)].end());
+    std::sort(piece.vertices.begin(), piece.vertices.end());
+    Vec3<Scalar> lo = mesh.V.row(piece.vertices[0]).transpose(), hi = lo;
+    std::vector<Scalar> dist(piece.vertices.size());
+    std::vector<int> closest(piece.vertices.size());
+    Scalar dmin = std::numeric_limits<Scalar>::infinity();
+    for (std::size_t i = 0; i < piece.vertices.size(); ++i) {
+      const Vec3<Scalar> p = mesh.V.row(piece.vertices[i]).transpose();
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+      const auto q = tree.closest_point(p);
+      dist[i] = std::sqrt(q.squared_distance);
+      closest[i] = q.face;
+      dmin = std::min(dmin, dist[i]);
+    }
+    const Scalar reach = dmin + Scalar(0.25) * (hi - lo).norm();
+    std::vector<int> ring;
+    for (std::size_t i = 0; i < piece.vertices.size(); ++i) {
+      if (closest[i] < 0 || !(dist[i] <= reach)) continue;
+      for (int k = 0; k < 3; ++k) {
+        const int a = FD(closest[i], k);
+        if (!mark[static_cast<std::size_t>(a)]) {
+          mark[static_cast<std::size_t>(a)] = 1;
+          piece.anchors.push_back(a);
+        }
+      }
+    }
+    // grow by rings of the driven mesh until the anchors span half the piece's size (a length,
+    // so the same surface patch at any resolution), with at least 4 of them
+    const Scalar span = Scalar(0.5) * (hi - lo).norm();
+    auto anchor_span = [&]() {
+      Vec3<Scalar> alo = mesh.V.row(piece.anchors[0]).transpose(), ahi = alo;
+      for (int a : piece.anchors) {
+        alo = alo.cwiseMin(mesh.V.row(a).transpose());
+        ahi = ahi.cwiseMax(mesh.V.row(a).transpose());
+      }
+      return (ahi - alo).norm();
+    };
+    for (int round = 0; round < 256 && !piece.anchors.empty() && (piece.anchors.size() < 4 || anchor_span() < span);
+         ++round) {
+      ring.clear();
+      for (int a : piece.anchors)
+        for (int f : incident[static_cast<std::size_t>(a)])
+          for (int k = 0; k < 3; ++k) {
+            const int b = FD(f, k);
+            if (!mark[static_cast<std::size_t>(b)]) {
+              mark[static_cast<std::size_t>(b)] = 1;
+              ring.push_back(b);
+            }
+          }
+      if (ring.empty()) break;
+      piece.anchors.insert(piece.anchors.end(), ring.begin(), ring.end());
+    }
+    for (int a : piece.anchors) mark[static_cast<std::size_t>(a)] = 0;
+    std::sort(piece.anchors.begin(), piece.anchors.end());
+    out.push_back(std::move(piece));
+  }
+  return out;
+}
+
+/// @brief Moves each loose piece with its anchors: V(piece) = c' + s (rest(piece) - c), with c, c'
+///        the anchors' centroids before and after and s their least-squares scale (file comment).
+/// @param[in] pieces from find_loose_pieces on the mesh whose input positions are `rest`
+/// @param[in] rest #V by 3 input positions
+/// @param[in,out] V #V by 3 output positions; the pieces' rows are replaced
+/// @throws chibi::Error (invalid_argument) when rest and V differ in size or an index is out of range
+template <class Scalar>
+void follow_loose_pieces(const std::vector<LoosePiece>& pieces, const Positions<Scalar>& rest, Positions<Scalar>& V) {
+  if (rest.rows() != V.rows())
+    detail::fail(ErrorCode::invalid_argument, "follow_loose_pieces", "the input has ", rest.rows(),
+                 " vertices but the output ", V.rows());
+  const Eigen::Index n = V.rows();
+  for (std::size_t p = 0; p < pieces.size(); ++p) {
+    const LoosePiece& piece = pieces[p];
+    for (const auto* list : {&piece.vertices, &piece.anchors})
+      for (int v : *list)
+        if (v < 0 || v >= n)
+          detail::fail(ErrorCode::invalid_argument, "follow_loose_pieces", "piece ", p, " names vertex ", v, " of ", n);
+    if (piece.anchors.empty()) continue;
+    const auto k = static_cast<Eigen::Index>(piece.anchors.size());
+    Eigen::Matrix<Scalar, 3, Eigen::Dynamic> src(3, k), dst(3, k);
+    for (Eigen::Index i = 0; i < k; ++i) {
+      src.col(i) = rest.row(piece.anchors[static_cast<std::size_t>(i)]).transpose();
+      dst.col(i) = V.row(piece.anchors[static_cast<std::size_t>(i)]).transpose();
+    }
+    const Vec3<Scalar> ms = src.rowwise().mean(), md = dst.rowwise().mean();
+    const Eigen::Matrix<Scalar, 3, Eigen::Dynamic> cs = src.colwise() - ms, cd = dst.colwise() - md;
+    const Scalar spread = cs.squaredNorm();
+    // least-squares scale of the centred anchors (no rotation: see the file comment)
+    Scalar scale = spread > Scalar(0) ? (cs.array() * cd.array()).sum() / spread : Scalar(1);
+    if (!std::isfinite(scale) || !(scale > Scalar(0))) scale = Scalar(1);
+    for (int v : piece.vertices) {
+      const Vec3<Scalar> x = rest.row(v).transpose();
+      V.row(v) = (md + scale * (x - ms)).transpose();
+    }
+  }
+}
+
+}  // namespace chibi
+// end chibi/weights/pieces.hpp
 
 #include <chrono>
 #include <cmath>
@@ -11770,6 +12485,12 @@ struct StylizeParams {
   SolverKind solver = SolverKind::iterative;  ///< default by measurement, see README "Speed"
   /// weights of the user's terms (Stylizer::add_term) by name; a term not named keeps its weight
   std::map<std::string, Scalar> term_weights;
+  /// move the pieces no bone passes through (eyes, teeth, a hat) rigidly with the surface they
+  /// touch, scaled with it (weights/pieces.hpp); false leaves them to Eq. 13
+  bool follow_loose_pieces = true;
+  /// quadrupeds: rho_H is the body's length over the head's length along it (README decision),
+  /// measured on the mesh like the report's mesh ratio; false: along the bone chain of Eq. 1
+  bool quadruped_ratio_along_length = true;
 };
 
 /// @brief Timings (ms), proportions and warnings of one run.
@@ -11781,6 +12502,7 @@ struct StylizeReport {
   /// The head ratio measured on the meshes: extent / the head region's extent, along up (the
   /// length axis for a quadruped); the head region is the vertices the head bone dominates.
   Scalar mesh_input_head_ratio = 0, mesh_head_ratio = 0;
+  SkeletonTrust<Scalar> trust;  ///< the skeleton against the mesh (weights/trust.hpp); findings also in warnings
   std::vector<std::string> warnings;
   bool refactorized = false;  ///< false when the kept factorization was re-used
 };
@@ -11834,6 +12556,11 @@ class Stylizer {
   const Matrix& weights() const { return bone_weights_; }
   /// @brief Warnings of the weight computation (fallbacks).
   const std::vector<std::string>& weight_warnings() const { return weight_warnings_; }
+  /// @brief Whether the skeleton can be trusted with this mesh (check_skeleton on the bone weights,
+  /// computed once here). The Stylizer runs either way: the caller decides.
+  const SkeletonTrust<Scalar>& trust() const { return trust_; }
+  /// @brief The loose pieces (weights/pieces.hpp) that follow their anchors after the solve.
+  const std::vector<LoosePiece>& loose_pieces() const { return loose_pieces_; }
   /// @brief The energy of Eq. 13 (terms, weights, solver state); for inspection and extension.
   SdEnergy<Scalar>& energy() { return *energy_; }
   /// @brief The system behind energy().
@@ -11861,9 +12588,33 @@ class Stylizer {
     auto& rep = out.report;
     begin_report(rep);
     check_params(p);
+    if (ratio_up_ != p.proportions.up) precompute_head_region(p.proportions.up);
+    const std::size_t warnings = rep.warnings.size();
+    SkeletonDeformation<Scalar> def = pass(p, {}, out);
+    // a quadruped's rho_H along its length is the mesh's: when the mesh misses it by more than
+    // 2%, one secant step on the chain's rho_H (the same factorization, a warm start)
+    const Scalar want = p.proportions.head_ratio, got = mesh_head_ratio(out.V);
+    if (along_length_ && std::isfinite(got) && got > Scalar(1) && std::abs(got - want) > Scalar(0.02) * want) {
+      const Timings first = rep.timings_ms;
+      const bool refactorized = rep.refactorized;
+      rep.warnings.resize(warnings);
+      const Scalar chain = def.requested.head_ratio;
+      def = pass(p, 1 + (chain - 1) * (want - 1) / (got - 1), out);
+      for (const auto& [k, v] : first) rep.timings_ms[k] += v;
+      rep.refactorized = rep.refactorized || refactorized;
+    }
+    end_report(def, out);
+  }
+
+ private:
+  /// One pass of run(): Eq. 1-2 (with the chain's rho_H given, or from the parameters), Eq. 4,
+  /// the targets, Eq. 13, the solve and the loose pieces.
+  SkeletonDeformation<Scalar> pass(const StylizeParams<Scalar>& p, std::optional<Scalar> chain,
+                                   StylizeResult<Scalar>& out) {
+    auto& rep = out.report;
     auto t = std::chrono::steady_clock::now();
     // === Sec. 3.2: the proportions (Eq. 1-2)
-    const SkeletonDeformation<Scalar> def = deform(p.proportions, rep);
+    SkeletonDeformation<Scalar> def = deform(p, chain, rep);
     rep.timings_ms["deform"] = elapsed_ms(t);
     t = std::chrono::steady_clock::now();
     // === Sec. 3.3.1: joint weights (Eq. 5 / 10), then skin (Eq. 4)
@@ -11881,11 +12632,10 @@ class Stylizer {
     rep.timings_ms["targets"] = elapsed_ms(t);
     // === one solve for x, y and z
     solve(out);
-    if (ratio_up_ != p.proportions.up) precompute_head_region(p.proportions.up);
-    end_report(def, out);
+    if (p.follow_loose_pieces) follow_loose_pieces(loose_pieces_, mesh_.V, out.V);
+    return def;
   }
 
- private:
   // ---- checks
 
   void validate_inputs() {
@@ -11896,12 +12646,25 @@ class Stylizer {
     for (Eigen::Index i = 0; i < mesh_.V.rows(); ++i)
       if (!mesh_.V.row(i).allFinite())
         detail::fail(ErrorCode::invalid_mesh, fn, "vertex ", i, " has a non-finite coordinate");
+    // the energy squares lengths: beyond sqrt(max) / 1024 (1.3e151 in double, 1.8e16 in float) it
+    // overflows (measured: the sample human stylizes at 1e150 and gives inf at 1e154)
+    const Scalar limit = std::sqrt(std::numeric_limits<Scalar>::max()) / Scalar(1024);
+    for (Eigen::Index i = 0; i < mesh_.V.rows(); ++i)
+      if (!(mesh_.V.row(i).cwiseAbs().maxCoeff() <= limit))
+        detail::fail(ErrorCode::invalid_mesh, fn, "vertex ", i, " has a coordinate of ",
+                     mesh_.V.row(i).cwiseAbs().maxCoeff(), ", beyond the ", limit,
+                     " the stylization can square in this precision; scale the mesh down");
     for (Eigen::Index f = 0; f < mesh_.F.rows(); ++f)
       for (int k = 0; k < 3; ++k)
         if (mesh_.F(f, k) < 0 || mesh_.F(f, k) >= mesh_.V.rows())
           detail::fail(ErrorCode::invalid_mesh, fn, "face ", f, " corner ", k, " references vertex ", mesh_.F(f, k),
                        " but the mesh has ", mesh_.V.rows(), " vertices");
     skeleton_.validate();
+    for (const auto& j : skeleton_.joints)
+      if (!(j.position.cwiseAbs().maxCoeff() <= limit))
+        detail::fail(ErrorCode::invalid_skeleton, fn, "joint '", j.name, "' has a coordinate of ",
+                     j.position.cwiseAbs().maxCoeff(), ", beyond the ", limit,
+                     " the stylization can square in this precision; scale the mesh and skeleton down");
   }
 
   void check_params(const StylizeParams<Scalar>& p) {
@@ -11937,15 +12700,36 @@ class Stylizer {
     rep.vertices = mesh_.vertex_count();
     rep.faces = mesh_.face_count();
     rep.warnings = weight_warnings_;
+    rep.trust = trust_;
+    for (const auto& f : trust_.findings) rep.warnings.push_back("untrusted skeleton: " + f.message);
   }
 
   /// Eq. 1-2: the deformed skeleton and its proportions.
-  SkeletonDeformation<Scalar> deform(const ProportionParams<Scalar>& proportions, StylizeReport<Scalar>& rep) const {
-    SkeletonDeformation<Scalar> def = deform_skeleton(skeleton_, proportions);
-    for (const auto& w : def.warnings) rep.warnings.push_back(w);
+  /// Eq. 1-2. A quadruped's rho_H along its length (the default) becomes the chain's: the parts
+  /// but the head scale by k = (rho - 1) / (rho_len,in - 1) along the length, so the chain asks
+  /// for 1 + k (rho_chain,in - 1); the report gives the length values back.
+  SkeletonDeformation<Scalar> deform(const StylizeParams<Scalar>& p, std::optional<Scalar> chain,
+                                     StylizeReport<Scalar>& rep) {
+    ProportionParams<Scalar> prop = p.proportions;
+    const Scalar chain_in = measure_proportions(skeleton_).head_ratio, len_in = mesh_head_ratio(mesh_.V);
+    along_length_ = skeleton_.kind == TemplateKind::quadruped && p.quadruped_ratio_along_length &&
+                    std::isfinite(len_in) && len_in > Scalar(1) && std::isfinite(chain_in) && chain_in > Scalar(1);
+    if (along_length_) prop.head_ratio = chain ? *chain : 1 + (prop.head_ratio - 1) * (chain_in - 1) / (len_in - 1);
+    SkeletonDeformation<Scalar> def = deform_skeleton(skeleton_, prop);
+    for (const auto& w : def.warnings)  // the range warning is the user's value's, not the chain's
+      if (!along_length_ || w.rfind("head ratio ", 0) != 0) rep.warnings.push_back(w);
+    const Scalar rho = p.proportions.head_ratio;
+    if (along_length_ && (rho < Scalar(1.5) || rho > Scalar(5)))
+      rep.warnings.push_back(detail::cat("head ratio ", rho, " is outside the usual range [1.5, 5]"));
     rep.input = def.input;
     rep.requested = def.requested;
     rep.achieved = def.achieved;
+    if (along_length_) {  // the length values: the chain's achieved one scaled as the chain was asked
+      rep.input.head_ratio = len_in;
+      rep.requested.head_ratio = p.proportions.head_ratio;
+      rep.achieved.head_ratio =
+          1 + (def.achieved.head_ratio - 1) * (p.proportions.head_ratio - 1) / (def.requested.head_ratio - 1);
+    }
     return def;
   }
 
@@ -12140,9 +12924,9 @@ class Stylizer {
     rep.timings_ms["weights"] = weights_ms_;
     rep.mesh_input_head_ratio = mesh_head_ratio(mesh_.V);
     rep.mesh_head_ratio = mesh_head_ratio(out.V);
-    // a biped's mesh ratio is compared with the skeleton's directly; a quadruped's (along its
-    // length, not along the bone chain of Eq. 1) by the change from the input
-    const bool biped = skeleton_.kind != TemplateKind::quadruped;
+    // the mesh ratio is compared with the skeleton's directly, but for a quadruped whose rho_H is
+    // along the bone chain of Eq. 1 (not its length), by the change from the input
+    const bool biped = skeleton_.kind != TemplateKind::quadruped || along_length_;
     const Scalar skel = biped ? rep.achieved.head_ratio : rep.achieved.head_ratio / rep.input.head_ratio;
     const Scalar mesh = biped ? rep.mesh_head_ratio : rep.mesh_head_ratio / rep.mesh_input_head_ratio;
     if (std::isfinite(mesh) && mesh > 0 && std::abs(mesh - skel) > Scalar(0.1) * skel)
@@ -12216,6 +13000,8 @@ class Stylizer {
     precompute_limb_entries();
     ones_ = Vector::Ones(n);
     precompute_edge_lengths();
+    trust_ = check_skeleton(mesh_, skeleton_, bone_weights_);
+    loose_pieces_ = find_loose_pieces(mesh_, skeleton_);
     enlarge_count_ = Vector::Zero(n);
     energy_ = std::make_unique<SdEnergy<Scalar>>(vertex_adjacency(mesh_.F, mesh_.vertex_count()),
                                                  Vector(bone_weights_.col(head_bone_)), limb_coefficient_);
@@ -12276,6 +13062,9 @@ class Stylizer {
   Matrix bone_weights_;        // W, #V by #bones
   Matrix rest_joint_weights_;  // E of Eq. 5, #V by #bones
   std::vector<std::string> weight_warnings_;
+  SkeletonTrust<Scalar> trust_;           // check_skeleton of the skeleton, mesh and weights
+  std::vector<LoosePiece> loose_pieces_;  // find_loose_pieces: moved with their anchors after the solve
+  bool along_length_ = false;             // this run's rho_H is a quadruped's along its length (deform())
   double weights_ms_ = 0;
   Eigen::Index head_bone_ = -1;
   std::vector<Eigen::Index> limb_bones_;  // hand and feet bones
