@@ -277,7 +277,7 @@ class Stylizer {
   SkeletonDeformation<Scalar> deform(const StylizeParams<Scalar>& p, std::optional<Scalar> chain,
                                      StylizeReport<Scalar>& rep) {
     ProportionParams<Scalar> prop = p.proportions;
-    const Scalar chain_in = measure_proportions(skeleton_).head_ratio, len_in = mesh_head_ratio(mesh_.V);
+    const Scalar chain_in = input_chain_ratio_, len_in = input_mesh_ratio_;
     along_length_ = skeleton_.kind == TemplateKind::quadruped && p.quadruped_ratio_along_length &&
                     std::isfinite(len_in) && len_in > Scalar(1) && std::isfinite(chain_in) && chain_in > Scalar(1);
     if (along_length_) prop.head_ratio = chain ? *chain : 1 + (prop.head_ratio - 1) * (chain_in - 1) / (len_in - 1);
@@ -488,7 +488,7 @@ class Stylizer {
   void end_report(const SkeletonDeformation<Scalar>& def, StylizeResult<Scalar>& out) const {
     auto& rep = out.report;
     rep.timings_ms["weights"] = weights_ms_;
-    rep.mesh_input_head_ratio = mesh_head_ratio(mesh_.V);
+    rep.mesh_input_head_ratio = input_mesh_ratio_;
     rep.mesh_head_ratio = mesh_head_ratio(out.V);
     // the mesh ratio is compared with the skeleton's directly, but for a quadruped whose rho_H is
     // along the bone chain of Eq. 1 (not its length), by the change from the input
@@ -540,6 +540,8 @@ class Stylizer {
       if (d.norm() > Scalar(0)) ratio_axis_ = d.normalized();
     }
     ratio_up_ = up;
+    input_mesh_ratio_ = mesh_head_ratio(mesh_.V);
+    input_chain_ratio_ = measure_proportions(skeleton_).head_ratio;
   }
 
   // ---- set-up (once per Stylizer)
@@ -631,6 +633,8 @@ class Stylizer {
   SkeletonTrust<Scalar> trust_;           // check_skeleton of the skeleton, mesh and weights
   std::vector<LoosePiece> loose_pieces_;  // find_loose_pieces: moved with their anchors after the solve
   bool along_length_ = false;             // this run's rho_H is a quadruped's along its length (deform())
+  Scalar input_mesh_ratio_ = 0;           // mesh_head_ratio of the input (precompute_head_region)
+  Scalar input_chain_ratio_ = 0;          // rho_H of the input skeleton along its chain (Eq. 1)
   double weights_ms_ = 0;
   Eigen::Index head_bone_ = -1;
   std::vector<Eigen::Index> limb_bones_;  // hand and feet bones
