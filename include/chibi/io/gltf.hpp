@@ -1,8 +1,27 @@
 #pragma once
 /// @file io/gltf.hpp
-/// @brief glTF 2.0 output (.glb and .gltf) of a skinned character: the mesh, its skeleton as a
+/// @brief glTF 2.0 input and output (.glb and .gltf): read_gltf reads a scene's meshes (static or
+/// skinned) into one surface; write_gltf writes a skinned character: the mesh, its skeleton as a
 /// node hierarchy in its rest pose, and its bone weights. Optional header (chibi/chibi.hpp does
-/// not include it); it needs nothing but the standard library and Eigen.
+/// not include it); it needs nothing but the standard library and Eigen (the JSON parser is
+/// chibi's own, io/detail/json.hpp).
+///
+/// What is read (read_gltf): the default scene (`scene`, else scenes[0], else every root node);
+/// every primitive in triangles mode (mode 4; other modes are left out with a warning) of every
+/// mesh node, transformed to the world by the node hierarchy (matrix or TRS; a mirroring
+/// transform turns the winding); skinned primitives are placed by their skin as the nodes pose
+/// them (joint world transform x inverse bind matrix x weights). Positions exactly equal after
+/// that are welded into one vertex (UV seams and primitives split a glTF vertex; chibi needs one
+/// connected surface); a triangle left with two corners at one vertex is dropped. Buffers: the
+/// .glb binary chunk, base64 data URIs, and files relative to the glTF file (no scheme, no
+/// absolute path: http(s) and file URIs are refused, nothing is fetched). Accessors: any
+/// component type, normalized integers, byteStride, sparse; indices u8/u16/u32 or none.
+/// Materials: base colour (factor and PNG/JPEG texture), metallic and roughness factors,
+/// alphaMode, doubleSided; other textures are left out with a warning. Normals, tangents, colours,
+/// morph targets and animations are not read (normals are recomputed on output).
+/// Extensions the file requires (extensionsRequired) other than KHR_mesh_quantization,
+/// KHR_texture_transform, KHR_materials_unlit and KHR_materials_emissive_strength are refused
+/// (Draco and meshopt compression among them).
 ///
 /// What is written (one mesh, one skin, one scene):
 /// - node 0 holds the mesh and the skin; nodes 1..#J are the skeleton's joints (in skeleton
@@ -26,7 +45,7 @@
 /// - +Y up, as glTF requires: positions and joints are rotated from `GltfOptions::up` to +Y.
 /// - little-endian binary, every buffer view 4-byte aligned, floats (32 bit) throughout.
 ///
-/// Units are the mesh's. Reading glTF is not supported yet.
+/// Units are the mesh's.
 
 #include "chibi/error.hpp"
 #include "chibi/geometry/axis.hpp"
@@ -42,6 +61,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -54,6 +74,10 @@ struct GltfMaterial {
   std::array<double, 4> base_color{{1, 1, 1, 1}};  ///< linear RGBA in [0, 1]
   std::string image;                               ///< the texture's file bytes ("" for none)
   std::string image_name;                          ///< its file name, kept as the image's name
+  double metallic = 0, roughness = 1;              ///< metallicFactor, roughnessFactor (OBJ: 0, 1)
+  bool double_sided = true;                        ///< doubleSided (OBJ materials: true)
+  std::string alpha_mode = "OPAQUE";               ///< OPAQUE, MASK or BLEND
+  double alpha_cutoff = 0.5;                       ///< alphaCutoff (MASK)
 };
 
 /// @brief What a glTF file carries beyond positions, triangles and the skin.
@@ -62,6 +86,34 @@ struct GltfSurface {
   std::vector<int> corner_uv;  ///< 3 * #F: the UV row of corner k of triangle f at 3f+k (-1 none); empty: no UVs
   std::vector<int> triangle_material;   ///< #F: index into materials (-1 none); empty: no materials
   std::vector<GltfMaterial> materials;  ///< referenced by triangle_material
+};
+
+/// @brief Where triangles of a read glTF came from: the node, mesh, primitive and material.
+struct GltfPrimitiveRef {
+  int node = -1, mesh = -1, primitive = -1;
+  int material = -1;  ///< index into the file's materials (= GltfSurface::materials), -1 for none
+};
+
+/// @brief The skin of a read glTF: its joints as nodes of the file, and the weights.
+struct GltfSkin {
+  std::vector<std::string> names;  ///< #J node names ("node<k>" for a node without one)
+  std::vector<int> parent;         ///< #J the nearest ancestor node that is a joint (index into names), -1 none
+  std::vector<int> node;           ///< #J the node index in the file
+  Positions<double> positions;     ///< #J by 3 joint positions in the world, as the nodes pose them
+  Eigen::MatrixXd W;               ///< #V by #J weights (rows sum to 1; 0 for a vertex no joint moves)
+};
+
+/// @brief What read_gltf gives: one welded surface, what it needs to be written back as glTF, and
+/// the skin when every primitive read has the same one.
+struct GltfModel {
+  std::string source;                   ///< the path (or name) read
+  Positions<double> V;                  ///< #V by 3 world positions (glTF: +Y up, metres)
+  Triangles F;                          ///< #F by 3 triangles
+  GltfSurface surface;                  ///< UVs per corner (OBJ convention) and the file's materials
+  std::vector<int> triangle_primitive;  ///< #F: index into primitives
+  std::vector<GltfPrimitiveRef> primitives;
+  std::optional<GltfSkin> skin;       ///< the joints and weights, when every primitive has the same skin
+  std::vector<std::string> warnings;  ///< what was left out, one line each, naming the file
 };
 
 /// @brief Options of the glTF writer.
@@ -169,6 +221,7 @@ inline GltfSurface gltf_surface(const MeshFile& m, std::vector<std::string>* war
 
 }  // namespace chibi::io
 
+#include "chibi/io/detail/gltf_read.hpp"
 #include "chibi/io/detail/gltf_write.hpp"
 
 namespace chibi::io {
@@ -201,6 +254,46 @@ void write_gltf(const std::filesystem::path& path, const Eigen::MatrixBase<DV>& 
                 const GltfOptions& options = {}) {
   const GltfContainer c = gltf_container_from_path(path);
   write_file_atomic(path, write_gltf_string(c, V, F, skeleton, W, surface, options), "write_gltf");
+}
+
+/// @brief Reads glTF 2.0 bytes (.glb or .gltf JSON, told apart by the first bytes) into one surface
+/// (see the file comment for what is read).
+/// @param[in] bytes the file's contents
+/// @param[in] name the name used in messages and GltfModel::source
+/// @param[in] folder where relative URIs (external .bin and images) are read from; empty: such
+///            URIs are refused (a string has no folder)
+/// @throws chibi::Error (parse_error) naming the file and the element, e.g. `accessors[3]: ...`,
+///         for a truncated or malformed container, bad JSON, references or ranges out of bounds,
+///         non-finite values, no triangles; (unsupported) for a required extension chibi does not
+///         implement, a URI with a scheme (http, https, file, ...) or an absolute path, glTF 1;
+///         (io_error) when an external file cannot be read.
+inline GltfModel read_gltf_string(std::string bytes, const std::string& name = "(string)",
+                                  const std::filesystem::path& folder = {}) {
+  GltfModel m;
+  m.source = name;
+  chibi::detail::io::gltf::Reader reader(std::move(bytes), name, folder, !folder.empty(), m.warnings);
+  chibi::detail::io::gltf::read_model(reader, m);
+  return m;
+}
+
+/// @brief Reads a .glb or .gltf file; relative URIs are read beside it.
+/// @throws as read_gltf_string; chibi::Error (io_error) when the file cannot be read.
+inline GltfModel read_gltf(const std::filesystem::path& path) {
+  std::filesystem::path folder = path.parent_path();
+  if (folder.empty()) folder = ".";
+  return read_gltf_string(read_file(path, "read_gltf"), path.string(), folder);
+}
+
+/// @brief A MeshFile of a read glTF (positions, triangles, UVs per corner), for the algorithms
+/// and for writing it as OBJ, OFF, PLY or STL.
+inline MeshFile gltf_mesh_file(const GltfModel& g) {
+  MeshFile m = make_mesh_file(g.V, g.F);
+  m.source = g.source;
+  if (!g.surface.corner_uv.empty()) {
+    m.UV = g.surface.UV;
+    m.corner_uv = g.surface.corner_uv;
+  }
+  return m;
 }
 
 }  // namespace chibi::io

@@ -298,7 +298,9 @@ inline std::string write(chibi::io::GltfContainer container, Input in, const chi
     float color[4];
     for (int k = 0; k < 4; ++k)
       color[k] = static_cast<float>(std::clamp(mat.base_color[static_cast<std::size_t>(k)], 0.0, 1.0));
-    std::string pbr = "\"baseColorFactor\":" + json_numbers(color, 4) + ",\"metallicFactor\":0,\"roughnessFactor\":1";
+    std::string pbr = "\"baseColorFactor\":" + json_numbers(color, 4) +
+                      ",\"metallicFactor\":" + json_number(static_cast<float>(std::clamp(mat.metallic, 0.0, 1.0))) +
+                      ",\"roughnessFactor\":" + json_number(static_cast<float>(std::clamp(mat.roughness, 0.0, 1.0)));
     if (has_uv && !mat.image.empty() && *image_mime_type(mat.image) != '\0') {
       js.start_view();
       js.buf.bytes += mat.image;
@@ -309,8 +311,12 @@ inline std::string write(chibi::io::GltfContainer container, Input in, const chi
       textures += std::string(textures.empty() ? "" : ",") + "{\"sampler\":0,\"source\":" + std::to_string(image) + "}";
       pbr += ",\"baseColorTexture\":{\"index\":" + std::to_string(image) + "}";
     }
+    std::string alpha;
+    if (mat.alpha_mode == "MASK" || mat.alpha_mode == "BLEND") alpha = ",\"alphaMode\":\"" + mat.alpha_mode + "\"";
+    if (mat.alpha_mode == "MASK" && std::isfinite(mat.alpha_cutoff) && mat.alpha_cutoff >= 0 && mat.alpha_cutoff != 0.5)
+      alpha += ",\"alphaCutoff\":" + json_number(static_cast<float>(mat.alpha_cutoff));
     materials += std::string(m ? "," : "") + "{\"name\":" + json_string(mat.name) + ",\"pbrMetallicRoughness\":{" +
-                 pbr + "},\"doubleSided\":true}";
+                 pbr + "}" + alpha + (mat.double_sided ? ",\"doubleSided\":true" : "") + "}";
   }
   js.buf.pad();
 

@@ -1,0 +1,921 @@
+#pragma once
+/// @file io/detail/gltf_read.hpp
+/// @brief The glTF 2.0 reader behind chibi::io::read_gltf (chibi/io/gltf.hpp): the container
+/// (.glb chunks or .gltf JSON), buffers, buffer views and accessors (strides, every component
+/// type, normalized integers, sparse), the node hierarchy and its transforms, primitives merged
+/// into one welded surface, materials, images and the skin. Included by chibi/io/gltf.hpp after
+/// its public types. Every read is bounds-checked; every error names the file and the element.
+
+#include "chibi/error.hpp"
+#include "chibi/io/detail/common.hpp"
+#include "chibi/io/detail/gltf.hpp"
+#include "chibi/io/detail/json.hpp"
+#include "chibi/io/file.hpp"
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <string>
+#include <string_view>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+namespace chibi::detail::io::gltf {
+
+using json::Value;
+
+/// glTF's component types and their sizes.
+inline int component_size(int type) {
+  switch (type) {
+    case 5120:  // BYTE
+    case 5121:  // UNSIGNED_BYTE
+      return 1;
+    case 5122:  // SHORT
+    case 5123:  // UNSIGNED_SHORT
+      return 2;
+    case 5125:  // UNSIGNED_INT
+    case 5126:  // FLOAT
+      return 4;
+    default:
+      return 0;
+  }
+}
+
+/// Components of an accessor type ("VEC3": 3), 0 for an unknown type; rows of its columns.
+inline int type_components(const std::string& t, int* rows = nullptr) {
+  const std::pair<const char*, int> types[] = {{"SCALAR", 1}, {"VEC2", 2}, {"VEC3", 3}, {"VEC4", 4},
+                                               {"MAT2", 4},   {"MAT3", 9}, {"MAT4", 16}};
+  for (const auto& [name, n] : types)
+    if (t == name) {
+      if (rows) *rows = t.rfind("MAT", 0) == 0 ? (n == 4 ? 2 : n == 9 ? 3 : 4) : n;
+      return n;
+    }
+  return 0;
+}
+
+/// Strict base64 (RFC 4648, with padding); false for anything else.
+inline bool decode_base64(std::string_view in, std::string& out) {
+  auto digit = [](char c) -> int {
+    if (c >= 'A' && c <= 'Z') return c - 'A';
+    if (c >= 'a' && c <= 'z') return c - 'a' + 26;
+    if (c >= '0' && c <= '9') return c - '0' + 52;
+    if (c == '+') return 62;
+    if (c == '/') return 63;
+    return -1;
+  };
+  if (in.size() % 4) return false;
+  out.clear();
+  out.reserve(in.size() / 4 * 3);
+  for (std::size_t i = 0; i < in.size(); i += 4) {
+    int d[4];
+    int pad = 0;
+    for (int k = 0; k < 4; ++k) {
+      const char c = in[i + static_cast<std::size_t>(k)];
+      if (c == '=' && i + 4 == in.size() && k >= 2) {
+        d[k] = 0;
+        ++pad;
+      } else {
+        if (pad) return false;  // data after '='
+        d[k] = digit(c);
+        if (d[k] < 0) return false;
+      }
+    }
+    const std::uint32_t t = (static_cast<std::uint32_t>(d[0]) << 18) | (static_cast<std::uint32_t>(d[1]) << 12) |
+                            (static_cast<std::uint32_t>(d[2]) << 6) | static_cast<std::uint32_t>(d[3]);
+    out += static_cast<char>((t >> 16) & 0xFF);
+    if (pad < 2) out += static_cast<char>((t >> 8) & 0xFF);
+    if (pad < 1) out += static_cast<char>(t & 0xFF);
+  }
+  return true;
+}
+
+/// A little-endian unsigned integer of n bytes at p.
+inline std::uint32_t read_le(const char* p, int n) {
+  std::uint32_t v = 0;
+  for (int k = n - 1; k >= 0; --k) v = (v << 8) | static_cast<unsigned char>(p[k]);
+  return v;
+}
+
+/// One accessor's values as doubles: count elements of `components` values each.
+struct AccessorData {
+  std::size_t count = 0;
+  int components = 0;
+  int component_type = 0;
+  std::vector<double> values;  ///< count * components
+  double operator()(std::size_t e, int k) const { return values[e * static_cast<std::size_t>(components) + k]; }
+};
+
+/// What the reader gives back (the public GltfModel is filled from it).
+struct ReadSkin {
+  std::vector<int> joint_nodes;
+  Eigen::MatrixXd W;  ///< #V by #joints
+};
+
+/// The reader: the JSON, the buffers, and what has been read of them.
+class Reader {
+ public:
+  Reader(std::string bytes, std::string source, std::filesystem::path folder, bool files_allowed,
+         std::vector<std::string>& warnings)
+      : bytes_(std::move(bytes)),
+        source_(std::move(source)),
+        folder_(std::move(folder)),
+        files_allowed_(files_allowed),
+        warnings_(warnings) {
+    container();
+  }
+
+  const Value& doc() const { return doc_; }
+
+  // === errors and JSON access
+
+  template <class... Args>
+  [[noreturn]] void error(const std::string& where, Args&&... args) const {
+    fail(ErrorCode::parse_error, "read_gltf", where, ": ", std::forward<Args>(args)..., " (", source_, ")");
+  }
+  template <class... Args>
+  [[noreturn]] void unsupported(const std::string& where, Args&&... args) const {
+    fail(ErrorCode::unsupported, "read_gltf", where, ": ", std::forward<Args>(args)..., " (", source_, ")");
+  }
+  void warn(const std::string& w) { warnings_.push_back(w + " (" + source_ + ")"); }
+
+  /// The array doc[key] (an empty one when absent).
+  const std::vector<Value>& list(const std::string& key) const {
+    static const std::vector<Value> none;
+    const Value* v = doc_.find(key);
+    if (!v) return none;
+    if (!v->is_array()) error(key, "expected an array, got ", json::type_name(v->type));
+    return v->items;
+  }
+  /// doc[key][i], an object; `from` names the reference in messages.
+  const Value& element(const std::string& key, long long i, const std::string& from) const {
+    const auto& l = list(key);
+    if (i < 0 || i >= static_cast<long long>(l.size()))
+      error(from, "refers to ", key, "[", i, "] but the file has ", l.size(), " ", key);
+    const Value& v = l[static_cast<std::size_t>(i)];
+    if (!v.is_object()) error(key + "[" + std::to_string(i) + "]", "expected an object");
+    return v;
+  }
+  /// A non-negative integer member (default when absent).
+  long long integer(const Value& obj, const char* key, const std::string& where, long long dflt = -1,
+                    long long max = std::numeric_limits<std::int32_t>::max()) const {
+    const Value* v = obj.find(key);
+    if (!v) return dflt;
+    if (!v->is_number() || v->number != std::floor(v->number) || v->number < 0 || v->number > double(max))
+      error(where + "." + key, "expected an integer from 0 to ", max);
+    return static_cast<long long>(v->number);
+  }
+  long long required_integer(const Value& obj, const char* key, const std::string& where,
+                             long long max = std::numeric_limits<std::int32_t>::max()) const {
+    if (!obj.find(key)) error(where, "has no ", key);
+    return integer(obj, key, where, -1, max);
+  }
+  std::string string(const Value& obj, const char* key, const std::string& where, std::string dflt = {}) const {
+    const Value* v = obj.find(key);
+    if (!v) return dflt;
+    if (!v->is_string()) error(where + "." + key, "expected a string");
+    return v->string;
+  }
+  double number(const Value& obj, const char* key, const std::string& where, double dflt) const {
+    const Value* v = obj.find(key);
+    if (!v) return dflt;
+    if (!v->is_number()) error(where + "." + key, "expected a number");
+    return v->number;
+  }
+  /// n numbers of obj[key] into out (left unchanged when absent).
+  void numbers(const Value& obj, const char* key, const std::string& where, double* out, std::size_t n) const {
+    const Value* v = obj.find(key);
+    if (!v) return;
+    if (!v->is_array() || v->items.size() != n) error(where + "." + key, "expected an array of ", n, " numbers");
+    for (std::size_t k = 0; k < n; ++k) {
+      if (!v->items[k].is_number()) error(where + "." + key, "expected an array of ", n, " numbers");
+      out[k] = v->items[k].number;
+    }
+  }
+
+  // === buffers and views
+
+  /// The bytes of a URI: a base64 data URI, or (reading a file) a relative path beside it.
+  std::string uri_bytes(const std::string& uri, const std::string& where) const {
+    if (uri.rfind("data:", 0) == 0) {
+      const auto comma = uri.find(',');
+      if (comma == std::string::npos || comma < 12 || uri.compare(comma - 7, 7, ";base64") != 0)
+        unsupported(where, "a data URI that is not base64");
+      std::string out;
+      if (!decode_base64(std::string_view(uri).substr(comma + 1), out)) error(where, "bad base64 in its data URI");
+      return out;
+    }
+    const auto colon = uri.find(':'), slash = uri.find('/');
+    if (colon != std::string::npos && (slash == std::string::npos || colon < slash))
+      unsupported(where, "the URI '", uri.substr(0, 60), "' is not a relative file name (nothing is fetched)");
+    if (uri.empty() || uri[0] == '/' || uri[0] == '\\') unsupported(where, "the URI '", uri, "' is not relative");
+    if (!files_allowed_) unsupported(where, "the URI '", uri, "' names a file, and this input was not read from one");
+    std::string path;  // percent-decoded
+    for (std::size_t i = 0; i < uri.size(); ++i) {
+      if (uri[i] == '%' && i + 2 < uri.size() && std::isxdigit(static_cast<unsigned char>(uri[i + 1])) &&
+          std::isxdigit(static_cast<unsigned char>(uri[i + 2]))) {
+        path += static_cast<char>(std::stoi(uri.substr(i + 1, 2), nullptr, 16));
+        i += 2;
+      } else {
+        path += uri[i];
+      }
+    }
+    return chibi::io::read_file(folder_ / path, "read_gltf");
+  }
+
+  /// The bytes of buffers[b] (its byteLength of them), loaded once.
+  std::string_view buffer(long long b, const std::string& from) {
+    const Value& buf = element("buffers", b, from);
+    const std::string where = "buffers[" + std::to_string(b) + "]";
+    auto it = buffers_.find(b);
+    if (it == buffers_.end()) {
+      std::string data;
+      if (!buf.find("uri")) {
+        if (b != 0 || !has_bin_) error(where, "has no uri, and the file has no binary chunk");
+        data.assign(bin_);
+      } else {
+        data = uri_bytes(string(buf, "uri", where), where);
+      }
+      it = buffers_.emplace(b, std::move(data)).first;
+    }
+    const long long length = required_integer(buf, "byteLength", where, std::numeric_limits<std::int64_t>::max());
+    if (static_cast<std::uint64_t>(length) > it->second.size())
+      error(where, "byteLength is ", length, " but the data has ", it->second.size(), " bytes");
+    return std::string_view(it->second).substr(0, static_cast<std::size_t>(length));
+  }
+
+  struct ViewData {
+    std::string_view bytes;
+    long long stride = 0;  ///< 0: tightly packed
+  };
+
+  ViewData view(long long v, const std::string& from) {
+    const Value& bv = element("bufferViews", v, from);
+    const std::string where = "bufferViews[" + std::to_string(v) + "]";
+    const std::string_view buf = buffer(required_integer(bv, "buffer", where), where);
+    const auto max64 = std::numeric_limits<std::int64_t>::max();
+    const long long offset = integer(bv, "byteOffset", where, 0, max64);
+    const long long length = required_integer(bv, "byteLength", where, max64);
+    if (static_cast<std::uint64_t>(offset) > buf.size() ||
+        static_cast<std::uint64_t>(length) > buf.size() - static_cast<std::uint64_t>(offset))
+      error(where, "bytes ", offset, " to ", offset + length, " pass the end of its buffer (", buf.size(), " bytes)");
+    ViewData d;
+    d.bytes = buf.substr(static_cast<std::size_t>(offset), static_cast<std::size_t>(length));
+    d.stride = integer(bv, "byteStride", where, 0, 252);
+    if (d.stride != 0 && (d.stride < 4 || d.stride % 4 != 0))
+      error(where, "byteStride ", d.stride, " is not a multiple of 4 from 4 to 252");
+    return d;
+  }
+
+  // === accessors
+
+  /// Reads accessors[a] as doubles (normalized integers mapped to [0, 1] or [-1, 1], as the
+  /// glTF spec says), checking its type against `types` (e.g. {"VEC3"}) and its component type
+  /// against `components` (empty: any).
+  AccessorData accessor(long long a, const std::string& from, std::initializer_list<const char*> types,
+                        std::initializer_list<int> components = {}) {
+    const Value& acc = element("accessors", a, from);
+    const std::string where = "accessors[" + std::to_string(a) + "]";
+    AccessorData d;
+    const std::string type = string(acc, "type", where);
+    int rows = 0;
+    d.components = type_components(type, &rows);
+    if (d.components == 0) error(where, "unknown type '", type.substr(0, 20), "'");
+    if (std::find_if(types.begin(), types.end(), [&](const char* t) { return type == t; }) == types.end()) {
+      std::string want;
+      for (const char* t : types) want += (want.empty() ? "" : " or ") + std::string(t);
+      error(where, "is ", type, " but ", from, " needs ", want);
+    }
+    d.component_type = static_cast<int>(required_integer(acc, "componentType", where));
+    const int cs = component_size(d.component_type);
+    if (cs == 0) error(where, "unknown componentType ", d.component_type);
+    if (components.size() && std::find(components.begin(), components.end(), d.component_type) == components.end())
+      error(where, "componentType ", d.component_type, " is not allowed for ", from);
+    const bool normalized =
+        acc.find("normalized") && acc.find("normalized")->is_boolean() && acc.find("normalized")->boolean;
+    if (normalized && (d.component_type == 5125 || d.component_type == 5126))
+      error(where, "normalized is only for byte and short components");
+    const long long count = required_integer(acc, "count", where, std::numeric_limits<std::int64_t>::max());
+    if (count < 1) error(where, "count is 0");
+    // a matrix column starts at a 4-byte boundary (MAT2 and MAT3 of bytes, MAT3 of shorts)
+    const int cols = d.components / rows;
+    const long long column_bytes = (rows * cs + 3) / 4 * 4;
+    const long long element_bytes = cols > 1 ? cols * column_bytes : static_cast<long long>(d.components) * cs;
+    const bool padded_columns = cols > 1 && column_bytes != rows * cs;
+    constexpr long long kMaxSynthetic = 1ll << 26;  // elements of an accessor without a buffer view
+    std::string_view bytes;
+    long long stride = element_bytes;
+    if (acc.find("bufferView")) {
+      const ViewData vd = view(required_integer(acc, "bufferView", where), where);
+      const long long offset = integer(acc, "byteOffset", where, 0, std::numeric_limits<std::int64_t>::max());
+      if (offset % cs) error(where, "byteOffset ", offset, " is not a multiple of its component size ", cs);
+      if (vd.stride) stride = vd.stride;
+      if (stride < element_bytes) error(where, "byteStride ", stride, " is less than an element (", element_bytes, ")");
+      const auto size = static_cast<long long>(vd.bytes.size());
+      if (offset > size || element_bytes > size - offset || (count - 1) > (size - offset - element_bytes) / stride)
+        error(where, count, " elements of ", element_bytes, " bytes from byte ", offset, " (stride ", stride,
+              ") pass the end of its buffer view (", size, " bytes)");
+      bytes = vd.bytes.substr(static_cast<std::size_t>(offset));
+    } else if (count > kMaxSynthetic) {
+      error(where, "count ", count, " without a bufferView is more than ", kMaxSynthetic);
+    }
+    d.count = static_cast<std::size_t>(count);
+    d.values.assign(d.count * static_cast<std::size_t>(d.components), 0.0);
+    auto decode = [&](const char* p) -> double {
+      const std::uint32_t u = read_le(p, cs);
+      switch (d.component_type) {
+        case 5120: {
+          const auto v = static_cast<std::int8_t>(u);
+          return normalized ? std::max(v / 127.0, -1.0) : v;
+        }
+        case 5121:
+          return normalized ? u / 255.0 : u;
+        case 5122: {
+          const auto v = static_cast<std::int16_t>(u);
+          return normalized ? std::max(v / 32767.0, -1.0) : v;
+        }
+        case 5123:
+          return normalized ? u / 65535.0 : u;
+        case 5125:
+          return u;
+        default: {
+          float f = 0;
+          std::memcpy(&f, &u, 4);
+          return f;
+        }
+      }
+    };
+    if (!bytes.empty() || acc.find("bufferView"))
+      for (std::size_t e = 0; e < d.count; ++e) {
+        const char* base = bytes.data() + static_cast<long long>(e) * stride;
+        for (int k = 0; k < d.components; ++k) {
+          const long long at = padded_columns ? (k / rows) * column_bytes + (k % rows) * cs : k * cs;
+          d.values[e * static_cast<std::size_t>(d.components) + static_cast<std::size_t>(k)] = decode(base + at);
+        }
+      }
+    if (const Value* sp = acc.find("sparse")) sparse(*sp, where + ".sparse", d, cs, element_bytes, decode);
+    for (const double x : d.values)
+      if (!std::isfinite(x)) error(where, "holds a value that is not finite");
+    return d;
+  }
+
+  template <class Decode>
+  void sparse(const Value& sp, const std::string& where, AccessorData& d, int cs, long long element_bytes,
+              Decode& decode) {
+    if (!sp.is_object()) error(where, "expected an object");
+    if (cs * d.components != element_bytes) unsupported(where, "a sparse matrix accessor with padded columns");
+    const long long n = required_integer(sp, "count", where, std::numeric_limits<std::int64_t>::max());
+    if (n < 1 || static_cast<std::size_t>(n) > d.count) error(where, "count ", n, " is not from 1 to ", d.count);
+    const Value* idx = sp.find("indices");
+    const Value* val = sp.find("values");
+    if (!idx || !idx->is_object() || !val || !val->is_object()) error(where, "needs indices and values objects");
+    const int it = static_cast<int>(required_integer(*idx, "componentType", where + ".indices"));
+    const int is = it == 5121 || it == 5123 || it == 5125 ? component_size(it) : 0;
+    if (!is) error(where + ".indices", "componentType ", it, " is not an unsigned integer type");
+    auto range = [&](const Value& o, const std::string& w, long long elem) {
+      const ViewData vd = view(required_integer(o, "bufferView", w), w);
+      const long long off = integer(o, "byteOffset", w, 0, std::numeric_limits<std::int64_t>::max());
+      const auto size = static_cast<long long>(vd.bytes.size());
+      if (off > size || n > (size - off) / elem)
+        error(w, n, " elements of ", elem, " bytes from byte ", off, " pass the end of its buffer view (", size,
+              " bytes)");
+      return vd.bytes.substr(static_cast<std::size_t>(off));
+    };
+    const std::string_view ib = range(*idx, where + ".indices", is);
+    const std::string_view vb = range(*val, where + ".values", element_bytes);
+    for (long long k = 0; k < n; ++k) {
+      const std::uint32_t e = read_le(ib.data() + k * is, is);
+      if (e >= d.count)
+        error(where + ".indices", "index ", e, " at ", k, " but the accessor has ", d.count, " elements");
+      for (int c = 0; c < d.components; ++c)
+        d.values[e * static_cast<std::size_t>(d.components) + static_cast<std::size_t>(c)] =
+            decode(vb.data() + k * element_bytes + c * cs);
+    }
+  }
+
+ private:
+  std::string bytes_;
+  std::string source_;
+  std::filesystem::path folder_;
+  bool files_allowed_ = false;
+  std::vector<std::string>& warnings_;
+  Value doc_;
+  std::string_view bin_;
+  bool has_bin_ = false;
+  std::map<long long, std::string> buffers_;
+
+  /// .glb (header, JSON chunk, optional BIN chunk) or JSON text.
+  void container() {
+    std::string_view json_text = bytes_;
+    if (bytes_.size() >= 4 && bytes_.compare(0, 4, "glTF") == 0) {
+      if (bytes_.size() < 20) error("the GLB header", "the file has ", bytes_.size(), " bytes (at least 20 needed)");
+      const std::uint32_t version = read_le(&bytes_[4], 4), length = read_le(&bytes_[8], 4);
+      if (version != 2) unsupported("the GLB header", "version ", version, " (only glTF 2 is read)");
+      if (length != bytes_.size())
+        error("the GLB header", "the length is ", length, " bytes but the file has ", bytes_.size(), " (truncated?)");
+      bool have_json = false;
+      for (std::size_t at = 12; at < bytes_.size();) {
+        if (bytes_.size() - at < 8) error("the GLB chunk at byte " + std::to_string(at), "a truncated chunk header");
+        const std::uint32_t clen = read_le(&bytes_[at], 4), ctype = read_le(&bytes_[at + 4], 4);
+        const std::string where = "the GLB chunk at byte " + std::to_string(at);
+        if (clen > bytes_.size() - at - 8)
+          error(where, "its length ", clen, " passes the end of the file (", bytes_.size() - at - 8, " bytes left)");
+        const std::string_view data = std::string_view(bytes_).substr(at + 8, clen);
+        if (!have_json) {
+          if (ctype != 0x4E4F534Au) error(where, "the first chunk must be JSON");
+          json_text = data;
+          have_json = true;
+        } else if (ctype == 0x004E4942u && !has_bin_) {
+          bin_ = data;
+          has_bin_ = true;
+        }  // other chunks are ignored, as the spec asks
+        at += 8 + static_cast<std::size_t>(clen);
+      }
+      if (!have_json) error("the GLB header", "no JSON chunk");
+    }
+    if (!valid_utf8(json_text)) error("the JSON", "it is not valid UTF-8");
+    doc_ = json::parse(json_text, "read_gltf", source_);
+    if (!doc_.is_object()) error("the JSON", "the top level is not an object");
+    const Value* asset = doc_.find("asset");
+    if (!asset || !asset->is_object()) error("asset", "missing (not a glTF file?)");
+    const std::string version = string(*asset, "version", "asset");
+    if (version.rfind("2.", 0) != 0) unsupported("asset.version", "'", version.substr(0, 20), "' (only 2.x is read)");
+    // extensions the file cannot be read without
+    static const char* known[] = {"KHR_mesh_quantization", "KHR_materials_unlit", "KHR_texture_transform",
+                                  "KHR_materials_emissive_strength"};
+    for (const Value& e : list("extensionsRequired")) {
+      if (!e.is_string()) error("extensionsRequired", "expected strings");
+      if (std::find(std::begin(known), std::end(known), e.string) == std::end(known))
+        unsupported("extensionsRequired", "the extension '", e.string.substr(0, 60),
+                    "' is needed to read this file and chibi does not implement it");
+    }
+  }
+};
+
+// === transforms
+
+/// A node's local transform: its matrix, or T * R * S.
+inline Eigen::Matrix4d node_matrix(const Reader& r, const Value& node, const std::string& where) {
+  Eigen::Matrix4d M = Eigen::Matrix4d::Identity();
+  if (node.find("matrix")) {
+    double m[16];
+    r.numbers(node, "matrix", where, m, 16);
+    for (int c = 0; c < 4; ++c)
+      for (int k = 0; k < 4; ++k) M(k, c) = m[4 * c + k];  // column-major
+  } else {
+    double t[3] = {0, 0, 0}, q[4] = {0, 0, 0, 1}, s[3] = {1, 1, 1};
+    r.numbers(node, "translation", where, t, 3);
+    r.numbers(node, "rotation", where, q, 4);
+    r.numbers(node, "scale", where, s, 3);
+    const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    if (!(n > 0)) r.error(where + ".rotation", "a zero quaternion");
+    const double x = q[0] / n, y = q[1] / n, z = q[2] / n, w = q[3] / n;
+    Eigen::Matrix3d R;
+    R << 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),  //
+        2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),   //
+        2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y);
+    for (int c = 0; c < 3; ++c) M.block<3, 1>(0, c) = R.col(c) * s[c];
+    M.block<3, 1>(0, 3) = Eigen::Vector3d(t[0], t[1], t[2]);
+  }
+  if (!M.allFinite()) r.error(where, "its transform is not finite");
+  return M;
+}
+
+/// The node tree: each node's parent (-1 for none) and world transform.
+struct NodeTree {
+  std::vector<long long> parent;
+  std::vector<Eigen::Matrix4d, Eigen::aligned_allocator<Eigen::Matrix4d>> world;
+};
+
+inline NodeTree node_tree(const Reader& r) {
+  const auto& nodes = r.list("nodes");
+  const std::size_t n = nodes.size();
+  NodeTree t;
+  t.parent.assign(n, -1);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string where = "nodes[" + std::to_string(i) + "]";
+    if (!nodes[i].is_object()) r.error(where, "expected an object");
+    const Value* ch = nodes[i].find("children");
+    if (!ch) continue;
+    if (!ch->is_array()) r.error(where + ".children", "expected an array");
+    for (const Value& c : ch->items) {
+      if (!c.is_number() || c.number != std::floor(c.number) || c.number < 0 || c.number >= double(n))
+        r.error(where + ".children", "a child that is not a node index below ", n);
+      const auto k = static_cast<std::size_t>(c.number);
+      if (t.parent[k] >= 0)
+        r.error("nodes[" + std::to_string(k) + "]", "is a child of both nodes[", t.parent[k], "] and ", where);
+      t.parent[k] = static_cast<long long>(i);
+    }
+  }
+  std::vector<Eigen::Matrix4d, Eigen::aligned_allocator<Eigen::Matrix4d>> local(n);
+  for (std::size_t i = 0; i < n; ++i) local[i] = node_matrix(r, nodes[i], "nodes[" + std::to_string(i) + "]");
+  t.world.assign(n, Eigen::Matrix4d::Identity());
+  std::vector<char> done(n, 0);
+  std::vector<std::size_t> chain;
+  for (std::size_t i = 0; i < n; ++i) {
+    chain.clear();
+    for (long long k = static_cast<long long>(i); k >= 0 && !done[static_cast<std::size_t>(k)];
+         k = t.parent[static_cast<std::size_t>(k)]) {
+      chain.push_back(static_cast<std::size_t>(k));
+      if (chain.size() > n) r.error("nodes[" + std::to_string(i) + "]", "is on a cycle of children");
+    }
+    for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
+      const long long p = t.parent[*it];
+      t.world[*it] = p < 0 ? local[*it] : Eigen::Matrix4d(t.world[static_cast<std::size_t>(p)] * local[*it]);
+      if (!t.world[*it].allFinite()) r.error("nodes[" + std::to_string(*it) + "]", "its world transform overflows");
+      done[*it] = 1;
+    }
+  }
+  return t;
+}
+
+/// The nodes of the default scene (`scene`, else scenes[0], else every root node), parents first.
+inline std::vector<std::size_t> scene_nodes(const Reader& r, const NodeTree& t) {
+  std::vector<std::size_t> roots;
+  const auto& scenes = r.list("scenes");
+  const std::size_t n = t.parent.size();
+  if (!scenes.empty()) {
+    const long long s = r.integer(r.doc(), "scene", "the file", 0);
+    const Value& sc = r.element("scenes", s, "scene");
+    const std::string where = "scenes[" + std::to_string(s) + "]";
+    if (const Value* ns = sc.find("nodes")) {
+      if (!ns->is_array()) r.error(where + ".nodes", "expected an array");
+      for (const Value& v : ns->items) {
+        if (!v.is_number() || v.number != std::floor(v.number) || v.number < 0 || v.number >= double(n))
+          r.error(where + ".nodes", "an entry that is not a node index below ", n);
+        const auto k = static_cast<std::size_t>(v.number);
+        if (t.parent[k] >= 0) r.error(where + ".nodes", "nodes[", k, "] is listed but is not a root");
+        if (std::find(roots.begin(), roots.end(), k) != roots.end())
+          r.error(where + ".nodes", "nodes[", k, "] is listed twice");
+        roots.push_back(k);
+      }
+    }
+  } else {
+    for (std::size_t i = 0; i < n; ++i)
+      if (t.parent[i] < 0) roots.push_back(i);
+  }
+  std::vector<std::vector<std::size_t>> children(n);
+  for (std::size_t i = 0; i < n; ++i)
+    if (t.parent[i] >= 0) children[static_cast<std::size_t>(t.parent[i])].push_back(i);
+  std::vector<std::size_t> order, stack(roots.rbegin(), roots.rend());  // depth first, in file order
+  while (!stack.empty()) {
+    const std::size_t k = stack.back();
+    stack.pop_back();
+    order.push_back(k);
+    stack.insert(stack.end(), children[k].rbegin(), children[k].rend());
+  }
+  return order;
+}
+
+// === the surface
+
+/// Welds exactly equal positions (bit for bit) into one vertex.
+struct Welder {
+  struct Hash {
+    std::size_t operator()(const std::array<std::uint64_t, 3>& k) const {
+      return static_cast<std::size_t>(k[0] * 0x9E3779B97F4A7C15ull ^ (k[1] + 0x632BE59BD9B4E019ull) * 31 ^ k[2]);
+    }
+  };
+  std::unordered_map<std::array<std::uint64_t, 3>, int, Hash> index;
+  std::vector<double> positions;
+  int add(const Eigen::Vector3d& p) {
+    std::array<std::uint64_t, 3> key{};
+    for (int k = 0; k < 3; ++k) {
+      const double x = p[k] == 0 ? 0.0 : p[k];  // -0 and +0 are one position
+      std::memcpy(&key[static_cast<std::size_t>(k)], &x, 8);
+    }
+    const auto [it, fresh] = index.emplace(key, static_cast<int>(positions.size() / 3));
+    if (fresh)
+      for (int k = 0; k < 3; ++k) positions.push_back(p[k] == 0 ? 0.0 : p[k]);
+    return it->second;
+  }
+};
+
+// === materials and images
+
+/// The bytes of images[i] (PNG or JPEG), or "" with a warning.
+inline std::string image_bytes(Reader& r, long long i, const std::string& from, std::string& name) {
+  const Value& im = r.element("images", i, from);
+  const std::string where = "images[" + std::to_string(i) + "]";
+  std::string bytes;
+  if (im.find("uri")) {
+    bytes = r.uri_bytes(r.string(im, "uri", where), where);
+    name = r.string(im, "name", where,
+                    r.string(im, "uri", where).rfind("data:", 0) == 0 ? "" : r.string(im, "uri", where));
+  } else {
+    const auto v = r.view(r.required_integer(im, "bufferView", where), where);
+    bytes.assign(v.bytes);
+    name = r.string(im, "name", where);
+  }
+  if (*image_mime_type(bytes) == '\0') {
+    r.warn(where + " is neither PNG nor JPEG; its texture is left out");
+    return {};
+  }
+  return bytes;
+}
+
+inline std::vector<chibi::io::GltfMaterial> read_materials(Reader& r) {
+  std::vector<chibi::io::GltfMaterial> out;
+  const auto& mats = r.list("materials");
+  for (std::size_t i = 0; i < mats.size(); ++i) {
+    const std::string where = "materials[" + std::to_string(i) + "]";
+    const Value& m = r.element("materials", static_cast<long long>(i), "materials");
+    chibi::io::GltfMaterial g;
+    g.name = r.string(m, "name", where);
+    g.double_sided = m.find("doubleSided") && m.find("doubleSided")->is_boolean() && m.find("doubleSided")->boolean;
+    g.alpha_mode = r.string(m, "alphaMode", where, "OPAQUE");
+    if (g.alpha_mode != "OPAQUE" && g.alpha_mode != "MASK" && g.alpha_mode != "BLEND")
+      r.error(where + ".alphaMode", "'", g.alpha_mode.substr(0, 20), "' is not OPAQUE, MASK or BLEND");
+    g.alpha_cutoff = r.number(m, "alphaCutoff", where, 0.5);
+    for (const char* tex : {"normalTexture", "occlusionTexture", "emissiveTexture"})
+      if (m.find(tex)) r.warn(where + "." + tex + " is left out (only the base colour texture is carried)");
+    if (const Value* pbr = m.find("pbrMetallicRoughness")) {
+      const std::string pw = where + ".pbrMetallicRoughness";
+      if (!pbr->is_object()) r.error(pw, "expected an object");
+      double c[4] = {1, 1, 1, 1};
+      r.numbers(*pbr, "baseColorFactor", pw, c, 4);
+      for (int k = 0; k < 4; ++k) g.base_color[static_cast<std::size_t>(k)] = std::clamp(c[k], 0.0, 1.0);
+      g.metallic = std::clamp(r.number(*pbr, "metallicFactor", pw, 1.0), 0.0, 1.0);
+      g.roughness = std::clamp(r.number(*pbr, "roughnessFactor", pw, 1.0), 0.0, 1.0);
+      if (pbr->find("metallicRoughnessTexture"))
+        r.warn(pw + ".metallicRoughnessTexture is left out (only the base colour texture is carried)");
+      if (const Value* bt = pbr->find("baseColorTexture")) {
+        const std::string bw = pw + ".baseColorTexture";
+        if (!bt->is_object()) r.error(bw, "expected an object");
+        if (r.integer(*bt, "texCoord", bw, 0) != 0) r.warn(bw + " uses TEXCOORD_1 or later; read as TEXCOORD_0");
+        if (bt->find("extensions")) r.warn(bw + " has extensions (e.g. a texture transform); they are left out");
+        const long long t = r.required_integer(*bt, "index", bw);
+        const Value& tx = r.element("textures", t, bw);
+        const long long src = r.integer(tx, "source", "textures[" + std::to_string(t) + "]");
+        if (src < 0)
+          r.warn("textures[" + std::to_string(t) + "] has no PNG or JPEG source; left out");
+        else
+          g.image = image_bytes(r, src, "textures[" + std::to_string(t) + "].source", g.image_name);
+      }
+    }
+    out.push_back(std::move(g));
+  }
+  return out;
+}
+
+// === the skin
+
+/// skins[s]: its joint nodes and inverse bind matrices (identity when absent).
+inline void read_skin(Reader& r, long long s, const std::string& from, std::vector<std::size_t>& joints,
+                      std::vector<Eigen::Matrix4d, Eigen::aligned_allocator<Eigen::Matrix4d>>& ibm) {
+  const Value& sk = r.element("skins", s, from);
+  const std::string where = "skins[" + std::to_string(s) + "]";
+  const Value* js = sk.find("joints");
+  if (!js || !js->is_array() || js->items.empty()) r.error(where, "needs a non-empty array of joints");
+  const std::size_t n = r.list("nodes").size();
+  joints.clear();
+  for (const Value& v : js->items) {
+    if (!v.is_number() || v.number != std::floor(v.number) || v.number < 0 || v.number >= double(n))
+      r.error(where + ".joints", "an entry that is not a node index below ", n);
+    const auto k = static_cast<std::size_t>(v.number);
+    if (std::find(joints.begin(), joints.end(), k) != joints.end())
+      r.error(where + ".joints", "nodes[", k, "] is listed twice");
+    joints.push_back(k);
+  }
+  ibm.assign(joints.size(), Eigen::Matrix4d::Identity());
+  if (sk.find("inverseBindMatrices")) {
+    const AccessorData a = r.accessor(r.required_integer(sk, "inverseBindMatrices", where),
+                                      where + ".inverseBindMatrices", {"MAT4"}, {5126});
+    if (a.count < joints.size())
+      r.error(where + ".inverseBindMatrices", "has ", a.count, " matrices for ", joints.size(), " joints");
+    for (std::size_t j = 0; j < joints.size(); ++j)
+      for (int c = 0; c < 4; ++c)
+        for (int k = 0; k < 4; ++k) ibm[j](k, c) = a(j, 4 * c + k);
+  }
+}
+
+// === the model
+
+/// Reads the default scene into m: every triangle primitive of every mesh node, transformed to
+/// the world, welded into one surface; materials; the skin when every primitive has the same one.
+inline void read_model(Reader& r, chibi::io::GltfModel& m) {
+  const NodeTree tree = node_tree(r);
+  const std::vector<std::size_t> order = scene_nodes(r, tree);
+  Welder weld;
+  std::vector<int> F, corner_uv, triangle_primitive;
+  std::vector<double> uvs;
+  std::vector<std::vector<std::pair<int, double>>> vertex_weights;  // per welded vertex: (joint, weight)
+  long long skin = -2;                                              // -2: none seen yet, -1: static or mixed
+  bool skinned_any = false, morph_warned = false, posed_warned = false;
+  std::vector<std::size_t> joints;
+  std::vector<Eigen::Matrix4d, Eigen::aligned_allocator<Eigen::Matrix4d>> ibm;
+  std::size_t degenerate = 0;
+  for (const std::size_t node : order) {
+    const Value& nd = r.list("nodes")[node];
+    const std::string nwhere = "nodes[" + std::to_string(node) + "]";
+    const long long mesh = r.integer(nd, "mesh", nwhere);
+    if (mesh < 0) continue;
+    const long long node_skin = r.integer(nd, "skin", nwhere);
+    const Value& me = r.element("meshes", mesh, nwhere + ".mesh");
+    const std::string mwhere = "meshes[" + std::to_string(mesh) + "]";
+    const Value* prims = me.find("primitives");
+    if (!prims || !prims->is_array()) r.error(mwhere, "needs an array of primitives");
+    // the skin's joint matrices (world x inverse bind), for the vertices' positions as posed
+    std::vector<Eigen::Matrix4d, Eigen::aligned_allocator<Eigen::Matrix4d>> joint_matrix;
+    bool bind_pose = false;
+    Eigen::Matrix4d bind_matrix = tree.world[node];
+    if (node_skin >= 0) {
+      std::vector<std::size_t> js;
+      read_skin(r, node_skin, nwhere + ".skin", js, ibm);
+      for (std::size_t j = 0; j < js.size(); ++j) joint_matrix.push_back(tree.world[js[j]] * ibm[j]);
+      if (skin == -2 || skin == node_skin) joints = js;
+      // in the bind pose every joint matrix is one rigid transform: the mesh node's (as most
+      // exporters write it) or another; then it is applied as such, not blended (no rounding)
+      auto same = [](const Eigen::Matrix4d& a, const Eigen::Matrix4d& b) {
+        return (a - b).cwiseAbs().maxCoeff() <= 1e-5 * std::max(1.0, b.cwiseAbs().maxCoeff());
+      };
+      const Eigen::Matrix4d common = same(joint_matrix[0], tree.world[node]) ? tree.world[node] : joint_matrix[0];
+      bind_pose = std::all_of(joint_matrix.begin(), joint_matrix.end(),
+                              [&](const Eigen::Matrix4d& J) { return same(J, common); });
+      if (bind_pose) bind_matrix = common;
+      if (!bind_pose && !posed_warned) {
+        r.warn(nwhere + ": the skin is not in its bind pose; the mesh is read as the nodes pose it");
+        posed_warned = true;
+      }
+    }
+    for (std::size_t p = 0; p < prims->items.size(); ++p) {
+      const Value& prim = prims->items[p];
+      const std::string pwhere = mwhere + ".primitives[" + std::to_string(p) + "]";
+      if (!prim.is_object()) r.error(pwhere, "expected an object");
+      const long long mode = r.integer(prim, "mode", pwhere, 4);
+      if (mode != 4) {
+        r.warn(pwhere + " is left out: mode " + std::to_string(mode) + " is not triangles (4)");
+        continue;
+      }
+      const Value* attrs = prim.find("attributes");
+      if (!attrs || !attrs->is_object()) r.error(pwhere, "needs an attributes object");
+      if (!attrs->find("POSITION")) {
+        r.warn(pwhere + " is left out: it has no POSITION");
+        continue;
+      }
+      if (prim.find("targets") && !morph_warned) {
+        r.warn(pwhere + " has morph targets; they are left out (the base shape is read)");
+        morph_warned = true;
+      }
+      const std::string awhere = pwhere + ".attributes";
+      const AccessorData P = r.accessor(r.integer(*attrs, "POSITION", awhere), awhere + ".POSITION", {"VEC3"});
+      const std::size_t nv = P.count;
+      std::vector<std::uint32_t> I;
+      if (prim.find("indices")) {
+        const AccessorData ia =
+            r.accessor(r.integer(prim, "indices", pwhere), pwhere + ".indices", {"SCALAR"}, {5121, 5123, 5125});
+        I.resize(ia.count);
+        for (std::size_t k = 0; k < ia.count; ++k) {
+          if (ia.values[k] >= double(nv))
+            r.error(pwhere + ".indices", "index ", ia.values[k], " at ", k, " but POSITION has ", nv, " vertices");
+          I[k] = static_cast<std::uint32_t>(ia.values[k]);
+        }
+      } else {
+        I.resize(nv);
+        for (std::size_t k = 0; k < nv; ++k) I[k] = static_cast<std::uint32_t>(k);
+      }
+      if (I.size() % 3)
+        r.error(pwhere, I.size(), prim.find("indices") ? " indices" : " vertices", " are not a multiple of 3");
+      AccessorData U;
+      if (attrs->find("TEXCOORD_0")) {
+        U = r.accessor(r.integer(*attrs, "TEXCOORD_0", awhere), awhere + ".TEXCOORD_0", {"VEC2"}, {5126, 5121, 5123});
+        if (U.count != nv) r.error(awhere + ".TEXCOORD_0", "has ", U.count, " elements but POSITION has ", nv);
+      }
+      // the influences of a skinned primitive: JOINTS_n / WEIGHTS_n pairs
+      std::vector<std::vector<std::pair<int, double>>> influences;
+      const bool skinned = node_skin >= 0 && attrs->find("JOINTS_0") && attrs->find("WEIGHTS_0");
+      if (node_skin >= 0 && !skinned) r.warn(pwhere + " is in a skinned node but has no JOINTS_0 / WEIGHTS_0");
+      if (skinned) {
+        influences.resize(nv);
+        for (int set = 0;; ++set) {
+          const std::string jn = "JOINTS_" + std::to_string(set), wn = "WEIGHTS_" + std::to_string(set);
+          if (!attrs->find(jn) || !attrs->find(wn)) break;
+          const AccessorData J =
+              r.accessor(r.integer(*attrs, jn.c_str(), awhere), awhere + "." + jn, {"VEC4"}, {5121, 5123});
+          const AccessorData W =
+              r.accessor(r.integer(*attrs, wn.c_str(), awhere), awhere + "." + wn, {"VEC4"}, {5126, 5121, 5123});
+          if (J.count != nv || W.count != nv)
+            r.error(awhere + "." + jn, "has ", J.count, " and ", wn, " ", W.count, " elements but POSITION has ", nv);
+          for (std::size_t v = 0; v < nv; ++v)
+            for (int k = 0; k < 4; ++k) {
+              const double w = W(v, k);
+              if (w < 0) r.error(awhere + "." + wn, "a negative weight at vertex ", v);
+              if (!(w > 0)) continue;
+              if (J(v, k) >= double(joint_matrix.size()))
+                r.error(awhere + "." + jn, "joint ", J(v, k), " at vertex ", v, " but the skin has ",
+                        joint_matrix.size(), " joints");
+              influences[v].emplace_back(static_cast<int>(J(v, k)), w);
+            }
+        }
+      }
+      // === positions in the world (skinned: as posed by the nodes), welded
+      const Eigen::Matrix4d& M = skinned ? bind_matrix : tree.world[node];
+      std::vector<int> global(nv);
+      for (std::size_t v = 0; v < nv; ++v) {
+        const Eigen::Vector4d x(P(v, 0), P(v, 1), P(v, 2), 1.0);
+        Eigen::Vector4d y = M * x;
+        if (skinned && !bind_pose) {
+          double sum = 0;
+          Eigen::Vector4d acc = Eigen::Vector4d::Zero();
+          for (const auto& [j, w] : influences[v]) {
+            acc += w * (joint_matrix[static_cast<std::size_t>(j)] * x);
+            sum += w;
+          }
+          if (sum > 0) y = acc / sum;
+        }
+        if (!y.allFinite()) r.error(awhere + ".POSITION", "vertex ", v, " is not finite in the world");
+        const std::size_t before = weld.positions.size() / 3;
+        global[v] = weld.add(y.head<3>());
+        if (static_cast<std::size_t>(global[v]) == before) {
+          vertex_weights.emplace_back();
+          if (skinned) vertex_weights.back() = influences[v];
+        }
+      }
+      // === triangles (a mirroring transform turns the winding), UVs per corner
+      const bool flip = (!skinned || bind_pose) && M.block<3, 3>(0, 0).determinant() < 0;
+      const int uv_base = static_cast<int>(uvs.size() / 2);
+      if (U.count)
+        for (std::size_t v = 0; v < nv; ++v) {
+          uvs.push_back(U(v, 0));
+          uvs.push_back(1.0 - U(v, 1));  // glTF's v runs down the image, OBJ's up
+        }
+      const int prim_index = static_cast<int>(m.primitives.size());
+      m.primitives.push_back({static_cast<int>(node), static_cast<int>(mesh), static_cast<int>(p),
+                              static_cast<int>(r.integer(prim, "material", pwhere))});
+      if (m.primitives.back().material >= static_cast<int>(r.list("materials").size()))
+        r.error(pwhere + ".material", "refers to materials[", m.primitives.back().material, "] but the file has ",
+                r.list("materials").size(), " materials");
+      for (std::size_t t = 0; t + 2 < I.size(); t += 3) {
+        std::uint32_t c[3] = {I[t], I[t + 1], I[t + 2]};
+        if (flip) std::swap(c[1], c[2]);
+        const int a = global[c[0]], b = global[c[1]], d = global[c[2]];
+        if (a == b || b == d || a == d) {
+          ++degenerate;
+          continue;
+        }
+        for (const std::uint32_t k : c) {
+          F.push_back(global[k]);
+          corner_uv.push_back(U.count ? uv_base + static_cast<int>(k) : -1);
+        }
+        triangle_primitive.push_back(prim_index);
+      }
+      // one skin for every primitive, or none used
+      skinned_any = skinned_any || skinned;
+      const long long this_skin = skinned ? node_skin : -1;
+      skin = skin == -2 ? this_skin : (skin == this_skin ? skin : -1);
+    }
+  }
+  if (F.empty()) r.error("the default scene", "has no triangles (no mesh primitive in triangles mode with POSITION)");
+  if (degenerate) r.warn(std::to_string(degenerate) + " triangle(s) with two corners at one position are left out");
+  // === the outputs
+  const auto nv = static_cast<Eigen::Index>(weld.positions.size() / 3);
+  m.V = Eigen::Map<const Positions<double>>(weld.positions.data(), nv, 3);
+  m.F = Eigen::Map<const Triangles>(F.data(), static_cast<Eigen::Index>(F.size() / 3), 3);
+  m.triangle_primitive = std::move(triangle_primitive);
+  m.surface.materials = read_materials(r);
+  if (!m.surface.materials.empty()) {
+    m.surface.triangle_material.resize(m.triangle_primitive.size());
+    for (std::size_t f = 0; f < m.triangle_primitive.size(); ++f)
+      m.surface.triangle_material[f] = m.primitives[static_cast<std::size_t>(m.triangle_primitive[f])].material;
+  }
+  if (!uvs.empty()) {
+    m.surface.UV = Eigen::Map<const chibi::io::TexCoords>(uvs.data(), static_cast<Eigen::Index>(uvs.size() / 2), 2);
+    m.surface.corner_uv = std::move(corner_uv);
+  }
+  if (skinned_any && skin < 0) r.warn("the primitives do not share one skin (or some have none); the skin is not used");
+  if (skin >= 0) {
+    chibi::io::GltfSkin s;
+    s.node.assign(joints.begin(), joints.end());
+    const auto& nodes = r.list("nodes");
+    for (std::size_t j = 0; j < joints.size(); ++j) {
+      std::string name = r.string(nodes[joints[j]], "name", "nodes[" + std::to_string(joints[j]) + "]");
+      s.names.push_back(name.empty() ? "node" + std::to_string(joints[j]) : name);
+      long long p = tree.parent[joints[j]];
+      while (p >= 0 && std::find(joints.begin(), joints.end(), static_cast<std::size_t>(p)) == joints.end())
+        p = tree.parent[static_cast<std::size_t>(p)];
+      s.parent.push_back(p < 0 ? -1
+                               : static_cast<int>(std::find(joints.begin(), joints.end(), static_cast<std::size_t>(p)) -
+                                                  joints.begin()));
+    }
+    s.positions.resize(static_cast<Eigen::Index>(joints.size()), 3);
+    for (std::size_t j = 0; j < joints.size(); ++j)
+      s.positions.row(static_cast<Eigen::Index>(j)) = tree.world[joints[j]].block<3, 1>(0, 3).transpose();
+    s.W = Eigen::MatrixXd::Zero(nv, static_cast<Eigen::Index>(joints.size()));
+    for (Eigen::Index v = 0; v < nv; ++v) {
+      double sum = 0;
+      for (const auto& [j, w] : vertex_weights[static_cast<std::size_t>(v)]) sum += w;
+      for (const auto& [j, w] : vertex_weights[static_cast<std::size_t>(v)]) s.W(v, j) += w / sum;
+    }
+    m.skin = std::move(s);
+  }
+}
+
+}  // namespace chibi::detail::io::gltf
