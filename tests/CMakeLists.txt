@@ -55,6 +55,10 @@ if(TARGET chibify)
   add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:chibify>
            ${CHIBI_TEST_MESHES} ${CMAKE_CURRENT_BINARY_DIR}/cli_work)
   set_tests_properties(cli PROPERTIES TIMEOUT 300)
+  # chibify --batch over a folder of good and bad files (tests/cli/test_batch.sh)
+  add_test(NAME cli_batch COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_batch.sh $<TARGET_FILE:chibify>
+           ${CMAKE_CURRENT_BINARY_DIR}/batch_work)
+  set_tests_properties(cli_batch PROPERTIES TIMEOUT 120)
   # the glTF output against the Khronos validator, installed with npm into the build folder
   # (tests/cli/test_gltf.sh; skipped when node, npm or the registry is missing)
   add_test(NAME gltf_validator COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_gltf.sh $<TARGET_FILE:chibify>

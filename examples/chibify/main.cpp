@@ -21,6 +21,7 @@
 #include <chibi/samples/samples.hpp>
 #include <chibi/timings.hpp>
 
+#include "batch.hpp"
 #include "common/json.hpp"
 #include "common/png.hpp"
 
@@ -61,6 +62,8 @@ struct Options {
   int threads = 0;
   bool quiet = false, verbose = false, preview_skeleton = false, help = false;
   bool trust_skeleton = false;  // go on with a skeleton the trust check refuses
+  std::string batch, format;    // --batch IN_DIR, --format EXT (examples/chibify/batch.hpp)
+  std::optional<int> jobs;      // --jobs N
 };
 
 // ---- values ----------------------------------------------------------------------------------
@@ -131,6 +134,7 @@ constexpr const char* kSkeleton = "Skeleton (default: embedded automatically):";
 constexpr const char* kProportions = "Proportions (Sec. 3 of Shen et al. 2012):";
 constexpr const char* kEmphasis = "Emphasis and detail:";
 constexpr const char* kOutput = "Output:";
+constexpr const char* kBatch = "Batch (every mesh file of a folder, each in a chibify process of its own):";
 
 // The largest importance and energy weight accepted: far beyond any useful value, and far below
 // those (1e300) whose products overflow or swamp the other terms, leaving the system singular.
@@ -258,12 +262,30 @@ const Flag kFlags[] = {
      [](Options& o, const std::string&, const std::string&) { o.verbose = true; }},
     {kOutput, "-h", "--help", nullptr, "this text",
      [](Options& o, const std::string&, const std::string&) { o.help = true; }},
+    {kBatch, nullptr, "--batch", "IN_DIR",
+     "stylize every file of IN_DIR chibify reads into the folder -o OUT_DIR\n"
+     "(OUT_DIR/<stem>.<ext>; created if missing); one JSON line per\n"
+     "character on stdout in sorted order, then a summary; exit 0 when all\n"
+     "succeeded, 1 when one failed; --preview, --report and --save-* take\n"
+     "a suffix (OUT_DIR/<stem><suffix>, e.g. --preview .png); the other\n"
+     "flags go to every character",
+     [](Options& o, const std::string&, const std::string& v) { o.batch = v; }},
+    {kBatch, nullptr, "--jobs", "N", "characters at once (default 0: the core count)",
+     [](Options& o, const std::string& f, const std::string& v) {
+       long long n = -1;
+       if (!chibi::io::parse_integer(v, n) || n < 0 || n > 256)
+         usage_error(f + " expects a whole number from 0 (the core count) to 256, got '" + v + "'");
+       o.jobs = static_cast<int>(n);
+     }},
+    {kBatch, nullptr, "--format", "EXT", "the SD meshes' format: obj (default), off, ply, stl, glb or gltf",
+     [](Options& o, const std::string&, const std::string& v) { o.format = v; }},
 };
 
 std::string usage_text() {
   std::string s =
       "usage: chibify INPUT -o OUTPUT [options]\n"
-      "       chibify --sample human|quadruped -o OUTPUT [options]\n\n"
+      "       chibify --sample human|quadruped -o OUTPUT [options]\n"
+      "       chibify --batch IN_DIR -o OUT_DIR [--jobs N] [--format EXT] [options]\n\n"
       "Turns a character mesh (OBJ, OFF, PLY, STL) into its super-deformed version. OUTPUT gets the\n"
       "format of its extension; UVs, normals, groups and materials are kept. A .glb or .gltf\n"
       "OUTPUT is a skinned glTF 2.0 mesh, +Y up: the SD skeleton in its rest pose, the bone\n"
@@ -339,6 +361,7 @@ bool is_mesh_path(const std::string& path) {
 // Everything that can be checked on the options alone; throws the usage error.
 void check(const Options& o) {
   if (o.output.empty()) usage_error("no output file (-o OUTPUT)");
+  if (o.jobs || !o.format.empty()) usage_error("--jobs and --format go with --batch IN_DIR");
   if (o.input.empty() && o.sample.empty()) usage_error("no input file (or --sample human|quadruped)");
   if (!o.input.empty() && !o.sample.empty()) usage_error("give either INPUT or --sample, not both");
   std::vector<std::pair<std::string, std::string>> read = {
@@ -774,6 +797,21 @@ int run(const Options& o) {
   return 0;
 }
 
+// ---- batch (examples/chibify/batch.hpp) ------------------------------------------------------
+
+// What chibify --batch needs of this file: the flags, which files are characters, the checks.
+chibify::BatchTool batch_tool() {
+  chibify::BatchTool tool;
+  for (const Flag& f : kFlags) tool.flags.push_back({f.name, f.short_name ? f.short_name : "", f.value != nullptr});
+  tool.reads = [](const std::string& name) { return is_mesh_path(name); };
+  tool.check = [](const std::vector<std::string>& args) {
+    std::vector<char*> argv = {const_cast<char*>("chibify")};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    check(parse_args(static_cast<int>(argv.size()), argv.data()));
+  };
+  return tool;
+}
+
 // ---- signals -------------------------------------------------------------------------------
 
 // SIGINT, SIGTERM, SIGHUP: remove the temporary files in flight, then end as the signal would.
@@ -809,15 +847,14 @@ int main(int argc, char** argv) {
       std::cout << usage_text();
       return 0;
     }
+    if (!o.batch.empty()) {
+      if (!o.input.empty() || !o.sample.empty()) usage_error("--batch reads IN_DIR: give no INPUT and no --sample");
+      return chibify::run_batch({o.batch, o.output, o.format, o.jobs.value_or(0)}, argc, argv, batch_tool());
+    }
     chibi::set_thread_count(o.threads);
     return run(o);
   } catch (const std::exception& e) {
-    std::string msg = e.what();
-    for (char& c : msg)
-      if (c == '\n') c = ' ';
-    if (msg.rfind("chibi::chibify", 0) == 0) msg.erase(0, 7);  // chibify's own errors, thrown with chibi::fail
-    if (msg.rfind("chibify", 0) != 0) msg = "chibify: " + msg;
-    std::cerr << msg << "\n";
+    std::cerr << chibify::error_line(e.what()) << "\n";
     return 2;
   }
 }

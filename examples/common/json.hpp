@@ -53,6 +53,12 @@ class JsonWriter {
   JsonWriter& value(const std::string& s) { return value(std::string_view(s)); }
   JsonWriter& value(bool b) { return literal(b ? "true" : "false"); }
   JsonWriter& null() { return literal("null"); }
+  /// @brief A value that is JSON text already (e.g. a member copied from another document), as is.
+  JsonWriter& raw(std::string_view json) {
+    separate();
+    out_ += json;
+    return *this;
+  }
   template <class T, std::enable_if_t<std::is_arithmetic_v<T> && !std::is_same_v<T, bool>, int> = 0>
   JsonWriter& value(T x) {
     if constexpr (std::is_floating_point_v<T>) {
