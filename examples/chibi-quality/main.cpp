@@ -13,7 +13,10 @@
 //           the original vertices, in % of the height (at rho_H 2.5)
 //   embedding  the embedded skeleton against heads.json: the neck joint's distance to the plane
 //           (% of the height), the head joint's miss of head_end and the head bone's length, both
-//           over the true head length (targets: 5%, 0.15 biped / 0.25 quadruped, 0.75..1.25)
+//           over the true head length (targets: 5%, 0.15 biped / 0.25 quadruped, 0.75..1.25), and in
+//           3D the neck joint's distance to neck_point and the head joint's to head_end, over the head
+//           length (target 0.5 each: the plane and along-up bounds alone pass a head put in a hand
+//           raised to head height)
 // It prints a table (and --json FILE writes it) and --sheet FILE writes one contact sheet PNG of
 // every character, before and after (rho_H 2.5), front and side.
 #include <chibi/chibi.hpp>
@@ -47,15 +50,19 @@ struct HeadTruth {
   double sphere_r = 0;
   Vec3 up{0, 1, 0}, front{0, 0, 1};
   bool quadruped = false;
-  std::optional<Vec3> head_end;  // top of the head (bipeds) or snout tip (quadrupeds)
+  std::optional<Vec3> head_end;    // top of the head (bipeds) or snout tip (quadrupeds)
+  std::optional<Vec3> neck_point;  // the centre of the head's base
   double head_length = 0, height = 0;
 };
 
 // The embedded skeleton against the ground truth (issue 14): the neck joint's distance to the
 // plane in % of the height, the head joint's miss of head_end (along up for bipeds) and the head
-// bone's length, both over the head length.
+// bone's length, both over the head length; in 3D, over the head length, the neck joint's distance
+// to neck_point and the head joint's to head_end (a head in a raised hand is near the plane and at
+// the head's height, but far from both); `ok` when all the bounds hold.
 struct EmbedCheck {
-  double neck = 0, head = 0, length = 0;
+  double neck = 0, head = 0, length = 0, neck_3d = 0, head_3d = 0;
+  bool ok = false;
 };
 
 EmbedCheck check_embedding(const chibi::Skeleton<double>& s, const HeadTruth& h) {
@@ -68,6 +75,10 @@ EmbedCheck check_embedding(const chibi::Skeleton<double>& s, const HeadTruth& h)
   c.head =
       h.quadruped ? (ph - *h.head_end).norm() / h.head_length : std::abs((ph - *h.head_end).dot(h.up)) / h.head_length;
   c.length = (ph - pn).norm() / h.head_length;
+  c.head_3d = (ph - *h.head_end).norm() / h.head_length;
+  c.neck_3d = h.neck_point ? (pn - *h.neck_point).norm() / h.head_length : 0.0;
+  c.ok = c.neck <= 0.05 && c.head <= (h.quadruped ? 0.25 : 0.15) && c.length >= 0.75 && c.length <= 1.25 &&
+         c.neck_3d <= 0.5 && c.head_3d <= 0.5;
   return c;
 }
 
@@ -233,6 +244,7 @@ std::vector<Character> load_characters(const fs::path& dir, const std::vector<st
       c.head.front = axis_of(e.at("front").get<std::string>());
       c.head.quadruped = e.at("template").get<std::string>() == "quadruped";
       if (e.contains("head_end")) c.head.head_end = vec(e.at("head_end"));
+      if (e.contains("neck_point")) c.head.neck_point = vec(e.at("neck_point"));
       c.head.head_length = e.value("head_length", 0.0);
       c.head.height = e.value("height", 0.0);
       cs.push_back(std::move(c));
@@ -315,7 +327,7 @@ int main(int argc, char** argv) try {
   std::vector<chibi::render::Image> rows;
   std::printf("%-17s %5s %5s | %-22s | %-22s | %-22s | %6s | %11s | %s\n", "character", "in", "rhoIn",
               "rho_H 2: head ratio flip", "rho_H 2.5: head ratio flip", "rho_H 3.5: head ratio flip", "loose",
-              "res mean/max", "neck  head  len");
+              "res mean/max", "neck  head  len  neck3d head3d");
   for (auto& c : cs) {
     nlohmann::json row;
     row["character"] = c.name;
@@ -332,8 +344,12 @@ int main(int argc, char** argv) try {
                    .skeleton;
       }
       const EmbedCheck ec = check_embedding(skel, c.head);
-      row["embedding"] = {
-          {"neck_to_plane", ec.neck}, {"head_to_head_end", ec.head}, {"head_bone_over_head_length", ec.length}};
+      row["embedding"] = {{"neck_to_plane", ec.neck},
+                          {"head_to_head_end", ec.head},
+                          {"head_bone_over_head_length", ec.length},
+                          {"neck_to_neck_point_3d", ec.neck_3d},
+                          {"head_to_head_end_3d", ec.head_3d},
+                          {"within_bounds", ec.ok}};
       chibi::Stylizer<double> st(c.mesh, skel);
       const auto head = head_region(c.mesh.V, c.head);
       const double rho_in = mesh_head_ratio(c.mesh.V, head, c.head);
@@ -383,9 +399,10 @@ int main(int argc, char** argv) try {
         row["resolution_max"] = mx;
         res = format(100 * mean, 2) + "/" + format(100 * mx, 1) + "%";
       }
-      std::printf("%-17s %5zu %5.2f | %-22s | %-22s | %-22s | %2d of %-2d | %11s | %5.1f%% %5.2f %5.2f\n",
+      std::printf("%-17s %5zu %5.2f | %-22s | %-22s | %-22s | %2d of %-2d | %11s | %5.1f%% %5.2f %5.2f %5.2f %5.2f%s\n",
                   c.name.c_str(), c.mesh.vertex_count(), rho_in, cells[0].c_str(), cells[1].c_str(), cells[2].c_str(),
-                  m25.loose, m25.pieces, res.c_str(), 100 * ec.neck, ec.head, ec.length);
+                  m25.loose, m25.pieces, res.c_str(), 100 * ec.neck, ec.head, ec.length, ec.neck_3d, ec.head_3d,
+                  c.skeleton ? "" : (ec.ok ? "" : " miss"));
       if (!sheet.empty()) {
         chibi::render::PreviewOptions po;
         po.width = 1024;

@@ -3,7 +3,14 @@
 //   - the neck joint within 5% of the height of the ground-truth plane at the head's base;
 //   - the head joint near head_end: within 15% of the head length along up (bipeds), within 25%
 //     of the head length of the snout tip (quadrupeds);
-//   - the head bone's length within +-25% of the true head length.
+//   - the head bone's length within +-25% of the true head length;
+//   - and, in 3D, the neck joint within 0.5 head lengths of neck_point (the centre of the head's
+//     base) and the head joint within 0.5 head lengths of head_end. The plane and the along-up
+//     bounds alone pass a head put in a hand raised to head height (armadillo: neck 1.11, head 1.54
+//     head lengths away in 3D, yet 5.0% from the plane and 0.17 along up); the characters embedded
+//     right measure at most 0.35 (cow's neck) and 0.31 (snoutx10k's head joint between its two
+//     helmet spikes, head_end being one of them), so 0.5 leaves 1.4 and 1.6 times room and a head in
+//     a hand (at least a head's width away) still fails.
 // Characters the embedding is known to get wrong are listed with the reason; for them the test
 // checks that they still fail (so a fix must take them off the list and they are then held to
 // the bounds). Flat characters (woody, alligator) must be refused with embedding_failed.
@@ -43,8 +50,9 @@ const std::map<std::string, std::string> kKnownMisses = {
      "short of the snout tip"},
     {"frankie", "the path to the head runs into an ear and the neck is put at the ear's base"},
     {"armadillo",
-     "its ears curve out of straight sight of the neck, so the head joint stops about 0.17 head "
-     "lengths below their tips"},
+     "the head is put in the raised right hand (neck 1.11, head joint 1.54 head lengths from the truth "
+     "in 3D): that hand's leaf is taken as the head, the real head's (an ear) and the tail's as the "
+     "hands"},
 };
 
 }  // namespace
@@ -83,15 +91,21 @@ TEST_CASE("embedding: the head against heads.json on every shared character") {
     const double neck_err = std::abs((neck - pp).dot(pn)) / height;
     const double head_err = quadruped ? (head - head_end).norm() / len : std::abs((head - head_end).dot(up)) / len;
     const double length = (head - neck).norm() / len;
-    const bool ok = neck_err <= 0.05 && head_err <= (quadruped ? 0.25 : 0.15) && length >= 0.75 && length <= 1.25;
+    // in 3D, in head lengths: the neck joint from the centre of the head's base, the head joint from head_end
+    const double neck_3d = (neck - vec(t.at("neck_point"))).norm() / len, head_3d = (head - head_end).norm() / len;
+    const bool ok = neck_err <= 0.05 && head_err <= (quadruped ? 0.25 : 0.15) && length >= 0.75 && length <= 1.25 &&
+                    neck_3d <= 0.5 && head_3d <= 0.5;
     MESSAGE(name << ": neck " << 100 * neck_err << "% of the height from the plane, head joint " << head_err
-                 << " head lengths from head_end, head bone " << length << " of the head length");
+                 << " head lengths from head_end, head bone " << length << " of the head length; in 3D the neck "
+                 << neck_3d << " head lengths from neck_point, the head joint " << head_3d << " from head_end");
     const auto miss = kKnownMisses.find(name);
     if (miss == kKnownMisses.end()) {
       CHECK(neck_err <= 0.05);
       CHECK(head_err <= (quadruped ? 0.25 : 0.15));
       CHECK(length >= 0.75);
       CHECK(length <= 1.25);
+      CHECK(neck_3d <= 0.5);
+      CHECK(head_3d <= 0.5);
     } else {
       INFO("known miss (" << miss->second << "): it now passes, so take it off kKnownMisses");
       CHECK_FALSE(ok);
