@@ -286,7 +286,7 @@ std::string usage_text() {
       "usage: chibify INPUT -o OUTPUT [options]\n"
       "       chibify --sample human|quadruped -o OUTPUT [options]\n"
       "       chibify --batch IN_DIR -o OUT_DIR [--jobs N] [--format EXT] [options]\n\n"
-      "Turns a character mesh (OBJ, OFF, PLY, STL) into its super-deformed version. OUTPUT gets the\n"
+      "Turns a character mesh (OBJ, OFF, PLY, STL, glTF) into its super-deformed version. OUTPUT gets the\n"
       "format of its extension; UVs, normals, groups and materials are kept. A .glb or .gltf\n"
       "OUTPUT is a skinned glTF 2.0 mesh, +Y up: the SD skeleton in its rest pose, the bone\n"
       "weights (4 per vertex), normals, UVs and the OBJ's materials and textures, embedded.\n\n";
@@ -454,6 +454,7 @@ struct Input {
   chibi::io::MeshFile file;                                // as read, in the input's frame
   chibi::MeshData<double> mesh;                            // working frame
   std::optional<chibi::Skeleton<double>> sample_skeleton;  // working frame
+  std::optional<chibi::io::GltfModel> gltf;                // a .glb / .gltf input: its materials, skin, warnings
   double ms = 0;
 };
 
@@ -467,7 +468,12 @@ Input load(const Options& o, const Frame& frame, const Log& log) {
     in.sample_skeleton = std::move(s.skeleton);
   } else {
     log("reading " + o.input);
-    in.file = chibi::io::read_mesh(o.input);
+    if (chibi::io::is_gltf_path(o.input)) {
+      in.gltf = chibi::io::read_gltf(o.input);
+      in.file = chibi::io::gltf_mesh_file(*in.gltf);
+    } else {
+      in.file = chibi::io::read_mesh(o.input);
+    }
   }
   in.mesh.V = frame.to_work(in.file.V);
   in.mesh.F = in.file.F;
@@ -642,7 +648,7 @@ std::string preview_png(const Options& o, const Input& in, const Rig& rig, const
 // deformed skeleton in its rest pose, the bone weights, the input's UVs and OBJ materials.
 std::string gltf_bytes(const std::string& path, const Input& in, const chibi::Stylizer<double>& st,
                        const chibi::StylizeResult<double>& res, std::vector<std::string>& warnings) {
-  const chibi::io::GltfSurface surface = chibi::io::gltf_surface(in.file, &warnings);
+  const chibi::io::GltfSurface surface = in.gltf ? in.gltf->surface : chibi::io::gltf_surface(in.file, &warnings);
   return chibi::io::write_gltf_string(chibi::io::gltf_container_from_path(path), res.V, in.mesh.F,
                                       res.deformed_skeleton, st.weights(), surface);
 }
@@ -758,6 +764,7 @@ int run(const Options& o) {
   const Input in = load(o, frame, log);
   const auto p = parameters(o, in.mesh.V.rows());
   Rig rig = skeleton(o, frame, in, log);
+  if (in.gltf) rig.warnings.insert(rig.warnings.begin(), in.gltf->warnings.begin(), in.gltf->warnings.end());
   const int bone = preview_bone(o, rig.skeleton);
 
   log("computing bone weights (" + std::to_string(in.mesh.V.rows()) + " vertices, " +

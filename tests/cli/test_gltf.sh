@@ -64,6 +64,51 @@ else
   echo "SKIPPED (shared characters): $meshes has no homer.obj and spot.obj"
 fi
 
+# 2b. glTF input: characters written as glTF by tests/cli/obj_to_gltf.py (independent of chibi):
+# the sample human's input as .glb, homer as .glb (the same SD result as from its OBJ), spot as
+# .gltf with UVs and an external .bin; their two materials carried to the output
+obj2gltf="python3 $here/obj_to_gltf.py"
+"$chibify" --sample human --save-input sample_in.obj -o sample_out.obj --quiet 2>err.txt
+$obj2gltf sample_in.obj sample_in.glb && $obj2gltf sample_in.obj sample_in.gltf
+make "glb input (the sample human)" from_glb.glb sample_in.glb --template human
+"$chibify" sample_in.obj -o from_obj.obj --template human --quiet 2>err.txt
+"$chibify" sample_in.gltf -o from_gltf.obj --template human --quiet 2>>err.txt
+python3 - from_obj.obj from_gltf.obj <<'PY' >py_in.txt 2>&1
+import sys
+def verts(p):
+    return [tuple(map(float, l.split()[1:4])) for l in open(p) if l.startswith("v ")]
+a, b = verts(sys.argv[1]), verts(sys.argv[2])
+assert len(a) == len(b), (len(a), len(b))
+h = max(p[1] for p in a) - min(p[1] for p in a)
+d = max(max(abs(x - y) for x, y in zip(p, q)) for p, q in zip(a, b))
+assert d < 1e-3 * h, ("the SD human from .gltf differs from the one from its OBJ by", d / h, "of its height")
+print("ok: within", "%.1g" % (d / h), "of its height")
+PY
+rc=$?
+check "the SD human from .gltf is the one from the OBJ ($(tail -1 py_in.txt))" "[ $rc -eq 0 ]"
+if [ $have_meshes -eq 1 ]; then
+  $obj2gltf "$meshes/homer.obj" homer_in.glb
+  make "glb input (homer)" homer_from_glb.glb homer_in.glb --template human
+  $obj2gltf "$meshes/spot.obj" spot_in.gltf --uv --external
+  make "gltf input with UVs and an external .bin (spot)" spot_from_gltf.glb spot_in.gltf --template quadruped
+fi
+# malformed glTF input: exit 2, one line naming the file, nothing written
+head -c 2000 sample_in.glb >truncated.glb
+printf '{"asset":{"version":"2.0"},}' >bad_json.gltf
+python3 - sample_in.gltf range.gltf <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+d["accessors"][0]["count"] *= 2
+json.dump(d, open(sys.argv[2], "w"))
+PY
+for f in truncated.glb bad_json.gltf range.gltf; do
+  "$chibify" $f -o bad_out.glb --quiet 2>err.txt
+  rc=$?
+  check "malformed $f: exit 2, one line naming it, nothing written ($(head -c 200 err.txt))" \
+    "[ $rc -eq 2 ] && [ ! -e bad_out.glb ] && [ \$(wc -l <err.txt) -eq 1 ] && grep -q 'read_gltf.*$f' err.txt"
+done
+grep -q "accessors\[0\]" err.txt || bad "range.gltf: the message names accessors[0] ($(cat err.txt))"
+
 # 3. the container: header, chunks, alignment; what the JSON holds
 python3 - "$have_meshes" "${files[@]}" <<'PY' >py.txt 2>&1
 import base64, json, struct, sys
@@ -114,11 +159,18 @@ for path in sys.argv[2:]:
 def box(j):
     a = j["accessors"][j["meshes"][0]["primitives"][0]["attributes"]["POSITION"]]
     return a["min"], a["max"]
-# +Y up: the humans stand along Y
+def joint(j, name):  # a joint node's world position (the nodes are translations only)
+    parent = {c: i for i, n in enumerate(j["nodes"]) for c in n.get("children", [])}
+    k, p = [n.get("name") for n in j["nodes"]].index(name), [0.0, 0.0, 0.0]
+    while k is not None:
+        p = [a + b for a, b in zip(p, j["nodes"][k].get("translation", [0, 0, 0]))]
+        k = parent.get(k)
+    return p
+# +Y up: the humans' heads are above their ankles along +Y, their largest offset (the SD human in
+# its T-pose is wider than it is tall, so the box does not tell)
 for p in ["human.glb"] + (["homer.glb", "homer_z.glb"] if have_meshes else []):
-    lo, hi = box(out[p])
-    ext = [hi[k] - lo[k] for k in range(3)]
-    assert ext[1] == max(ext), (p, "not +Y up", ext)
+    d = [a - b for a, b in zip(joint(out[p], "head"), joint(out[p], "ankle_l"))]
+    assert d[1] > 0 and d[1] == max(map(abs, d)), (p, "not +Y up", d)
 if have_meshes:
     # homer given Z up comes out as homer given Y up (same frame, same result up to the solver)
     (lo, hi), (lz, hz) = box(out["homer.glb"]), box(out["homer_z.glb"])
@@ -126,6 +178,11 @@ if have_meshes:
     assert all(abs(a - b) < 0.01 * h for a, b in zip(lo + hi, lz + hz)), (lo, hi, lz, hz)
     assert "TEXCOORD_0" in out["spot.gltf"]["meshes"][0]["primitives"][0]["attributes"]
     assert "TEXCOORD_0" not in out["homer.glb"]["meshes"][0]["primitives"][0]["attributes"]
+    # the input's materials carried from glTF input
+    for p in ("homer_from_glb.glb", "spot_from_gltf.glb"):
+        assert [m["name"] for m in out[p]["materials"]] == ["red", "blue"], out[p].get("materials")
+        assert len(out[p]["meshes"][0]["primitives"]) == 2, p
+    assert "TEXCOORD_0" in out["spot_from_gltf.glb"]["meshes"][0]["primitives"][0]["attributes"]
     if "frankie.glb" in out:
         f = out["frankie.glb"]
         assert [m["name"] for m in f["materials"]] == ["skin", "tail"], f["materials"]
@@ -134,7 +191,8 @@ if have_meshes:
         assert all("baseColorTexture" in m["pbrMetallicRoughness"] for m in f["materials"])
 print("ok")
 PY
-check "container layout and content ($(tail -1 py.txt))" "[ \$? -eq 0 ]"
+rc=$?  # (read before the check's arguments run tail)
+check "container layout and content ($(tail -1 py.txt))" "[ $rc -eq 0 ]"
 
 # 4. the Khronos validator: 0 errors, 0 warnings on every file
 node "$here/validate_gltf.js" "$validator" "${files[@]}" >validator.txt 2>&1
