@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # chibify's glTF output checked by the Khronos glTF validator (npm gltf-validator, run with node):
 # 0 errors and 0 warnings on the built-in samples and on shared characters (plain, with UVs, with
-# materials and textures, Z up), plus the container's layout and the error contract.
+# materials and textures, Z up), plus the container's layout and the error contract; and loaded by
+# three.js's GLTFLoader (npm three, tests/cli/load_three.mjs): SkinnedMeshes with a bone per joint
+# and the vertex count written, the elbow posed through three.js's own skinning.
 # usage: test_gltf.sh CHIBIFY MESHES_DIR WORK_DIR NPM_PREFIX
-# Exit code 77 (skipped) when node or npm is missing or the validator cannot be installed.
+# Exit code 77 (skipped) when node or npm is missing or the npm packages cannot be installed.
 set -u
 chibify=$1 meshes=$2 work=$3 npm_prefix=$4
 here=$(cd "$(dirname "$0")" && pwd)
@@ -11,12 +13,15 @@ skip() { echo "SKIPPED: $*"; exit 77; }
 command -v node >/dev/null || skip "node is not installed (Debian: nodejs)"
 command -v npm >/dev/null || skip "npm is not installed (Debian: npm)"
 validator=$npm_prefix/node_modules/gltf-validator
-if [ ! -f "$validator/package.json" ]; then
+three=$npm_prefix/node_modules/three
+three_version=0.187.0  # pinned: GLTFLoader and SkinnedMesh.applyBoneTransform as tested
+if [ ! -f "$validator/package.json" ] || [ "$(node -p "require('$three/package.json').version" 2>/dev/null)" != $three_version ]; then
   mkdir -p "$npm_prefix"
-  npm install --prefix "$npm_prefix" --no-audit --no-fund --loglevel=error gltf-validator >"$npm_prefix/install.log" 2>&1 ||
-    skip "npm could not install gltf-validator (no registry?): $(grep -m1 . "$npm_prefix/install.log")"
+  npm install --prefix "$npm_prefix" --no-audit --no-fund --loglevel=error gltf-validator three@$three_version \
+    >"$npm_prefix/install.log" 2>&1 ||
+    skip "npm could not install gltf-validator and three (no registry?): $(grep -m1 . "$npm_prefix/install.log")"
 fi
-echo "gltf-validator $(node -p "require('$validator/package.json').version")"
+echo "gltf-validator $(node -p "require('$validator/package.json').version"), three $(node -p "require('$three/package.json').version")"
 
 rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
 pass=0 fail=0
@@ -36,9 +41,9 @@ make() {  # make NAME OUT ARGS...: runs chibify, expects exit 0 and the file
 }
 
 # 1. the built-in samples, both containers
-make "sample human glb" human.glb --sample human
+make "sample human glb" human.glb --sample human --save-deformed-skeleton human_sd.skel --report human.json
 make "sample human gltf" human.gltf --sample human
-make "sample quadruped glb" quadruped.glb --sample quadruped
+make "sample quadruped glb" quadruped.glb --sample quadruped --save-deformed-skeleton quadruped_sd.skel --report quadruped.json
 
 # 2. shared characters: no UVs (homer), UVs without material (spot), two materials with a JPEG
 # and a PNG texture (frankie), and homer turned Z up
@@ -200,7 +205,19 @@ rc=$?
 cat validator.txt
 check "validator: 0 errors and 0 warnings on every file" "[ $rc -eq 0 ] && [ \$(grep -c ' 0 errors, 0 warnings' validator.txt) -eq ${#files[@]} ]"
 
-# 5. the error contract: nothing written on failure, an output never overwrites an input
+# 5. three.js's GLTFLoader: SkinnedMeshes with one bone per joint (the skeleton file's count) and
+# the report's vertex and triangle counts (the samples have no UVs, so no vertex is split), the rest
+# pose, textures (checked bytes, no DOM in node), elbow_l turned through three.js's skinning
+three_files=(human.glb:human_sd.skel:human.json quadruped.glb:quadruped_sd.skel:quadruped.json)
+for f in "${files[@]}"; do
+  case $f in human.glb | quadruped.glb) ;; *) three_files+=("$f") ;; esac
+done
+node "$here/load_three.mjs" "$three" "${three_files[@]}" >three.txt 2>&1
+rc=$?
+cat three.txt
+check "three.js: every file loads as skinned meshes and poses" "[ $rc -eq 0 ] && [ \$(grep -c ': ok: ' three.txt) -eq ${#files[@]} ]"
+
+# 6. the error contract: nothing written on failure, an output never overwrites an input
 "$chibify" --sample human -o bad.glb --skeleton missing.skel --quiet 2>err.txt
 rc=$?
 check "a failed run writes no .glb (exit $rc)" "[ $rc -eq 2 ] && [ ! -e bad.glb ]"
