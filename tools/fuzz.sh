@@ -2,7 +2,7 @@
 # Fuzzes with libFuzzer + ASan + UBSan for SECONDS (default 300). Needs Debian's clang (apt-get
 # install clang). Crashing inputs are left as crash-* in build-fuzz/; a run prints libFuzzer's
 # summary.
-#   tools/fuzz.sh [read] [SECONDS]     the file readers (OBJ, OFF, PLY, STL meshes; chibi and TGF skeletons)
+#   tools/fuzz.sh [read] [SECONDS]     the file readers (OBJ, OFF, PLY, STL, glTF meshes; chibi and TGF skeletons)
 #   tools/fuzz.sh pipeline [SECONDS]   the stages after them: check, embed, heat weights, stylize, write
 #                                      (tools/fuzz/fuzz_pipeline.cpp), from tools/fuzz/corpus_pipeline/;
 #                                      new inputs go to build-fuzz/corpus_pipeline/
@@ -27,6 +27,28 @@ case $target in
     printf '\003solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n' >build-fuzz/corpus/stl
     printf '\004template human\njoint pelvis 0 1 0 - -\njoint spine 0 1.2 0 pelvis spine\n' >build-fuzz/corpus/skel
     printf '\0051 0 1 0\n2 0 1.2 0\n#\n1 2\n' >build-fuzz/corpus/tgf
+    # glTF: a .gltf with a data URI (one triangle, u16 indices, a material) and the same as .glb
+    python3 - build-fuzz/corpus <<'PY'
+import base64, json, struct, sys
+bin_ = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0) + struct.pack("<3H2x", 0, 1, 2) + struct.pack("<6f", 0, 0, 1, 0, 0, 1)
+doc = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+       "nodes": [{"children": [1], "translation": [1, 0, 0]}, {"mesh": 0, "rotation": [0, 0, 0.6, 0.8], "scale": [2, 2, 2]}],
+       "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 2}, "indices": 1, "material": 0}]}],
+       "materials": [{"name": "m", "pbrMetallicRoughness": {"baseColorFactor": [1, 0, 0, 1]}}],
+       "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]},
+                     {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"},
+                     {"bufferView": 2, "componentType": 5126, "count": 3, "type": "VEC2"}],
+       "bufferViews": [{"buffer": 0, "byteLength": 36, "byteStride": 12}, {"buffer": 0, "byteOffset": 36, "byteLength": 6},
+                       {"buffer": 0, "byteOffset": 44, "byteLength": 24}],
+       "buffers": [{"byteLength": len(bin_)}]}
+glb_json = json.dumps(doc, separators=(",", ":")).encode()
+glb_json += b" " * (-len(glb_json) % 4)
+glb = b"glTF" + struct.pack("<II", 2, 28 + len(glb_json) + len(bin_)) + struct.pack("<I4s", len(glb_json), b"JSON") + glb_json
+glb += struct.pack("<I4s", len(bin_), b"BIN\0") + bin_
+doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(bin_).decode()
+open(sys.argv[1] + "/gltf", "wb").write(b"\x06" + json.dumps(doc).encode())
+open(sys.argv[1] + "/glb", "wb").write(b"\x06" + glb)
+PY
     cd build-fuzz
     ./fuzz_read -max_total_time="$secs" -max_len=4096 -rss_limit_mb=2048 -timeout=10 "$@" corpus 2>&1 | tail -3
     ;;

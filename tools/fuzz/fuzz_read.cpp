@@ -1,15 +1,21 @@
 // libFuzzer harness for the file readers: the first byte picks OBJ, OFF, PLY, STL, a chibi
-// skeleton or a TGF skeleton, the rest is the file. Every input must either parse (into a mesh
+// skeleton, a TGF skeleton or glTF (.glb or .gltf, told apart by its first bytes), the rest is the file. Every input must either parse (into a mesh
 // that to_mesh_data and check() accept, or a skeleton that validates) or throw chibi::Error; anything else (a crash, a sanitizer report, a hang) is a bug. Run with
 // tools/fuzz.sh.
 #include <chibi/chibi.hpp>
+#include <chibi/io/gltf.hpp>
 #include <cstdint>
 #include <string>
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size < 1) return 0;
-  const int which = data[0] % 6;
+  const int which = data[0] % 7;
   std::string s(reinterpret_cast<const char*>(data + 1), size - 1);
   try {
+    if (which == 6) {  // glTF: one surface that to_mesh_data and check() accept
+      const auto g = chibi::io::read_gltf_string(s, "f.glb");
+      (void)chibi::check(chibi::to_mesh_data<double>(chibi::io::gltf_mesh_file(g)));
+      return 0;
+    }
     if (which >= 4) {
       const auto sk = which == 4 ? chibi::io::read_skeleton_string<double>(s, "f.skel") : chibi::io::read_tgf_string<double>(s, chibi::TemplateKind::human);
       sk.validate();
