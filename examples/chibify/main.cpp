@@ -806,11 +806,12 @@ int run(const Options& o) {
 
 // ---- batch (examples/chibify/batch.hpp) ------------------------------------------------------
 
-// What chibify --batch needs of this file: the flags, which files are characters, the checks.
+// What chibify --batch needs of this file: the flags, which files are characters (those load() reads),
+// the checks.
 chibify::BatchTool batch_tool() {
   chibify::BatchTool tool;
   for (const Flag& f : kFlags) tool.flags.push_back({f.name, f.short_name ? f.short_name : "", f.value != nullptr});
-  tool.reads = [](const std::string& name) { return is_mesh_path(name); };
+  tool.reads = [](const std::string& name) { return is_mesh_path(name) || chibi::io::is_gltf_path(name); };
   tool.check = [](const std::vector<std::string>& args) {
     std::vector<char*> argv = {const_cast<char*>("chibify")};
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));

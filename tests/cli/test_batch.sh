@@ -8,6 +8,7 @@
 # usage: test_batch.sh CHIBIFY WORK_DIR
 set -u
 chibify=$1 work=$2
+here=$(cd "$(dirname "$0")" && pwd)
 rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
 pass=0 fail=0
 ok() { pass=$((pass + 1)); }
@@ -52,10 +53,11 @@ check "glb + preview + report: exit 1 ($(head -c 300 err3.txt))" "[ $rc -eq 1 ]"
 check "glb + preview + report: the files" \
   "[ \"\$(ls out3/sub | tr '\n' ' ')\" = 'human.glb human.png human_report.json quadruped.glb quadruped.png quadruped_report.json ' ]"
 
-# 3. OUT_DIR = IN_DIR: an output that is an input is refused (its own or another's), the rest runs;
-# two characters with one output name are both refused
+# 3. OUT_DIR = IN_DIR: an output that is an input is refused (its own or another's), the rest runs
+# (a .glb input too); two characters with one output name are both refused
 mkdir io two
 cp in/human.obj io/a.obj && cp in/quadruped.ply io/a.ply && cp in/quadruped.ply io/q.ply
+python3 "$here/obj_to_gltf.py" in/human.obj io/g.glb  # glTF input is read too
 (cd io && md5sum * >../io.md5)
 "$chibify" --batch io -o io --jobs 2 >lines4.txt 2>err4.txt
 rc4=$?
@@ -63,7 +65,8 @@ cp in/flat.obj two/b.obj && cp in/garbage.stl two/b.stl && cp in/human.obj two/c
 "$chibify" --batch two -o out5 --jobs 2 >lines5.txt 2>err5.txt
 rc5=$?
 check "OUT_DIR = IN_DIR and collisions: exit 1" "[ $rc4 -eq 1 ] && [ $rc5 -eq 1 ]"
-check "OUT_DIR = IN_DIR: inputs untouched, q.obj written" "(cd io && md5sum -c --quiet ../io.md5) && [ -s io/q.obj ] && [ \$(ls io | wc -l) -eq 4 ]"
+check "OUT_DIR = IN_DIR: inputs untouched, g.obj and q.obj written" \
+  "(cd io && md5sum -c --quiet ../io.md5) && [ -s io/g.obj ] && [ -s io/q.obj ] && [ \$(ls io | wc -l) -eq 6 ]"
 check "collisions: nothing written for b" "[ \"\$(ls out5)\" = c.obj ]"
 
 # 4. a child killed by a signal while it writes (SIGXFSZ: the file size limit between the sizes of
@@ -132,7 +135,8 @@ def glb():
         assert abs(r["proportions"]["requested"]["head_ratio"] - 3) < 1e-12, r["proportions"]
     assert ls[3]["files"] == ["out3/sub/human.glb", "out3/sub/human.png", "out3/sub/human_report.json"], ls[3]
 def collisions():
-    a, b, q, s = lines("lines4.txt")
+    a, b, g, q, s = lines("lines4.txt")
+    assert g["status"] == "ok" and g["output"] == "io/g.obj", g
     assert a["status"] == b["status"] == "failed" and a["exit_code"] is None and b["exit_code"] is None, (a, b)
     assert "'io/a.obj' is the input" in a["error"], a
     assert "'io/a.obj' is the input 'io/a.obj'" in b["error"], b
