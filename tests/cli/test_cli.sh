@@ -44,14 +44,15 @@ assert abs(a - 2.5) < 1e-6, a
 assert abs(r["proportions"]["requested"]["head_ratio"] - 2.5) < 1e-12
 t = r["skeleton_trust"]
 assert t["trusted"] is True and t["findings"] == [], t
-assert [m["check"] for m in t["measurements"]] == ["head_ratio", "head_extent"] + ["limb_extent"] * 4, t
+assert [m["check"] for m in t["measurements"]] == ["head_ratio", "head_extent"] + ["limb_extent"] * 4 + ["head_area"], t
 assert all(m["passed"] and m["low"] <= m["value"] <= m["high"] for m in t["measurements"]), t
 v = [l for l in open(sys.argv[2]) if l.startswith("v ")]
 assert len(v) == r["vertices"], (len(v), r["vertices"])
 for l in v:
     assert all(math.isfinite(float(x)) for x in l.split()[1:4]), l
 PY
-  check "sample $s: report consistent ($(tail -1 py.txt))" "[ \$? -eq 0 ]"
+  rc=$?
+  check "sample $s: report consistent ($(tail -1 py.txt))" "[ $rc -eq 0 ]"
 done
 # the SD human is shorter than the input: compare the heights of the two OBJ files
 "$chibify" --sample human -o human_ref.obj --head-ratio 2.5 --weights 1,0,0,0,0 --quiet
@@ -61,7 +62,8 @@ ys = [float(l.split()[2]) for l in open(sys.argv[1]) if l.startswith("v ")]
 h = max(ys) - min(ys)
 assert h < 0.75 * 1.8, h   # the sample is 1.8 tall; rho_H 2.5 makes it much shorter
 PY
-check "sample human: SD version is shorter ($(tail -1 py.txt))" "[ \$? -eq 0 ]"
+rc=$?
+check "sample human: SD version is shorter ($(tail -1 py.txt))" "[ $rc -eq 0 ]"
 
 # 2. a real mesh with its TGF skeleton, other output formats
 if [ -f "$meshes/elephant.obj" ]; then
@@ -96,7 +98,8 @@ assert set(a) == set(b) and {"head", "tail", "forefoot_l", "hindfoot_r"} <= set(
 # the deformed skeleton is the SD one: the head is bigger relative to the body
 assert a != b
 PY
-  check "spot: report has the embed time, both skeletons written ($(tail -1 py.txt))" "[ \$? -eq 0 ]"
+  rc=$?
+  check "spot: report has the embed time, both skeletons written ($(tail -1 py.txt))" "[ $rc -eq 0 ]"
 else
   echo "skipped: $meshes/spot.obj not found"
 fi
@@ -211,7 +214,8 @@ for attempt in range(5):  # the write may be too quick to be caught; try again
         os.remove(f)
 print("never caught a temporary file in flight (writes too fast)")
 PY
-  check "SIG$sig during writing: no temporary file left ($(tail -1 py.txt))" "[ \$? -eq 0 ]"
+  rc=$?
+  check "SIG$sig during writing: no temporary file left ($(tail -1 py.txt))" "[ $rc -eq 0 ]"
   echo "SIG$sig: $(tail -1 py.txt)"
 done
 
@@ -234,7 +238,8 @@ write("neck_eyes.skel", {"neck": [n[k] + 0.55 * (h[k] - n[k]) for k in range(3)]
 write("arms_chest.skel", {j: [c[k] + 0.3 * (pos[j][k] - c[k]) for k in range(3)]
                           for j in pos if j.split("_")[0] in ("shoulder", "elbow", "wrist")})
 PY
-check "trust: corrupted skeletons written ($(tail -1 py.txt))" "[ \$? -eq 0 ] && [ -s neck_eyes.skel ] && [ -s arms_chest.skel ]"
+rc=$?
+check "trust: corrupted skeletons written ($(tail -1 py.txt))" "[ $rc -eq 0 ] && [ -s neck_eyes.skel ] && [ -s arms_chest.skel ]"
 expect_error "trust: neck at the eyes is refused" "joint 'neck'" ne.obj \
   "$chibify" --sample human --skeleton neck_eyes.skel -o ne.obj --report ne.json --save-skeleton ne.skel
 check "trust: neck at the eyes: the fix and the way out named" \
@@ -257,7 +262,8 @@ bad = [m for m in t["measurements"] if not m["passed"]]
 assert [(m["check"], m["joint"]) for m in bad] == [("head_ratio", "neck")], bad
 assert bad[0]["value"] > bad[0]["high"] == 10, bad
 PY
-check "trust: the report carries the finding ($(tail -1 py.txt))" "[ \$? -eq 0 ]"
+rc=$?
+check "trust: the report carries the finding ($(tail -1 py.txt))" "[ $rc -eq 0 ]"
 check "help: lists --trust-skeleton" "\"$chibify\" --help | grep -q -- --trust-skeleton"
 
 # 5. usage: --help on stdout with exit 0; no arguments at all: the usage on stderr, exit 2
