@@ -12,7 +12,8 @@
 ///   it exits with 0 are its files copied into OUT_DIR, each with chibi's atomic writer
 ///   (chibi::io::write_file_atomic); a failed character writes nothing there, even when it died
 ///   between two of its files. The staging folder is removed at the end and on SIGINT, SIGTERM or
-///   SIGHUP (which are passed on to the running children).
+///   SIGHUP (which are passed on to the running children). SIGPIPE is ignored: when stdout's
+///   reader goes away the lines are lost but the characters are still done.
 /// - **Checks before the run.** The options are checked once, as chibify checks them (a usage
 ///   error: one line on stderr, exit 2, nothing run or written); then each character's command
 ///   line with its real output paths; then across characters: an output that is another
@@ -121,6 +122,9 @@ inline void on_signal(int sig) {
 }
 
 inline void install_signal_handlers() {
+  // a reader that goes away (chibify --batch ... | head -1) must not end the batch with its
+  // children running and the staging folder left: the lines are lost, the characters are finished
+  ::signal(SIGPIPE, SIG_IGN);
   for (const int sig : {SIGINT, SIGTERM, SIGHUP}) {
     struct sigaction old {};
     if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;  // e.g. under nohup

@@ -97,6 +97,12 @@ echo "SIGTERM: exit $rc on attempt $attempt, $(wc -l <$out.txt) lines printed"
 check "SIGTERM: the batch ends by the signal, leaving no staging folder (exit $rc)" \
   "[ $rc -eq 143 ] && [ -z \"\$(ls -A $out)\" ]"
 
+# 5b. the reader of the lines goes away (| head -c 1): the batch still does every character
+"$chibify" --batch in -o out10 --jobs 1 "${flags[@]}" 2>err10.txt | head -c 1 >/dev/null
+rc=${PIPESTATUS[0]}
+check "stdout closed early: every character still done (exit $rc, $(head -c 200 err10.txt))" \
+  "[ $rc -eq 1 ] && cmp -s out10/human.obj out1/human.obj && cmp -s out10/quadruped.obj out1/quadruped.obj && no_staging"
+
 # the JSON lines of every run above
 python3 - "$big_name" "$out.txt" <<'PY' >py.txt 2>&1
 import json, os, signal, sys
