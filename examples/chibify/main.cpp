@@ -15,6 +15,7 @@
 #include <chibi/geometry/parallel.hpp>
 #include <chibi/io/file.hpp>
 #include <chibi/io/gltf.hpp>
+#include <chibi/io/gltf_rig.hpp>
 #include <chibi/io/io.hpp>
 #include <chibi/io/number.hpp>
 #include <chibi/render/preview.hpp>
@@ -549,7 +550,31 @@ struct Rig {
   chibi::Skeleton<double> skeleton;  // working frame
   std::optional<double> embed_ms;    // when it was embedded
   std::vector<std::string> warnings;
+  const char* source = "embedded";               // "file", "sample", "embedded" or "gltf_skin"
+  std::optional<chibi::io::GltfRig> gltf_rig;    // a skinned glTF input's own rig (chibi/io/gltf_rig.hpp)
+  std::optional<chibi::io::GltfSkin> gltf_skin;  // its skin, working frame
 };
+
+// A skinned glTF input's skin mapped onto the template (names, else topology); false with a
+// warning when it cannot be, and the skeleton is embedded.
+bool gltf_skin_rig(const Options& o, const Frame& frame, const Input& in, Rig& rig, const Log& log) {
+  if (!in.gltf || !in.gltf->skin) return false;
+  chibi::io::GltfSkin skin = *in.gltf->skin;
+  skin.positions = frame.to_work(skin.positions);
+  const auto kind = o.templ && *o.templ == chibi::TemplateKind::quadruped ? chibi::TemplateKind::quadruped
+                                                                          : chibi::TemplateKind::human;
+  try {
+    rig.gltf_rig = chibi::io::map_gltf_rig(skin, in.mesh.V, kind);
+  } catch (const chibi::Error& e) {
+    rig.warnings.push_back(std::string("the skin of ") + o.input + " is not used, a skeleton is embedded: " + e.what());
+    return false;
+  }
+  log("using the input's skin (" + rig.gltf_rig->convention + ", " + std::to_string(skin.names.size()) + " joints)");
+  rig.skeleton = rig.gltf_rig->skeleton;
+  rig.gltf_skin = std::move(skin);
+  rig.source = "gltf_skin";
+  return true;
+}
 
 Rig skeleton(const Options& o, const Frame& frame, const Input& in, const Log& log) {
   Rig rig;
@@ -559,9 +584,11 @@ Rig skeleton(const Options& o, const Frame& frame, const Input& in, const Log& l
     const Eigen::Vector3d up = frame.R.transpose() * Eigen::Vector3d::UnitY();  // in the input's frame
     rig.skeleton = frame.skel_to_work(
         chibi::io::read_skeleton<double>(o.skeleton, automatic ? chibi::TemplateKind::human : *o.templ, up));
+    rig.source = "file";
   } else if (in.sample_skeleton) {
     rig.skeleton = *in.sample_skeleton;
-  } else {
+    rig.source = "sample";
+  } else if (!gltf_skin_rig(o, frame, in, rig, log)) {
     log("embedding a skeleton");
     const auto t = clock_type::now();
     chibi::EmbedOptions<double> eo;
@@ -646,9 +673,20 @@ std::string preview_png(const Options& o, const Input& in, const Rig& rig, const
 
 // The SD character as glTF (.glb or .gltf): the working frame is +Y up, as glTF wants; the
 // deformed skeleton in its rest pose, the bone weights, the input's UVs and OBJ materials.
-std::string gltf_bytes(const std::string& path, const Input& in, const chibi::Stylizer<double>& st,
+std::string gltf_bytes(const std::string& path, const Input& in, const Rig& rig, const chibi::Stylizer<double>& st,
                        const chibi::StylizeResult<double>& res, std::vector<std::string>& warnings) {
   const chibi::io::GltfSurface surface = in.gltf ? in.gltf->surface : chibi::io::gltf_surface(in.file, &warnings);
+  if (rig.gltf_rig) {  // the input's own joints (names, hierarchy) in the SD rest pose, its own weights
+    const auto P = chibi::io::carry_gltf_rig(*rig.gltf_rig, *rig.gltf_skin, res.deformed_skeleton);
+    chibi::Skeleton<double> joints;
+    for (std::size_t j = 0; j < rig.gltf_skin->names.size(); ++j)
+      joints.add(rig.gltf_skin->names[j], P.row(static_cast<Eigen::Index>(j)).transpose(), rig.gltf_skin->parent[j],
+                 chibi::BoneLabel::other);
+    chibi::io::GltfOptions go;
+    go.weights_per_joint = true;
+    return chibi::io::write_gltf_string(chibi::io::gltf_container_from_path(path), res.V, in.mesh.F, joints,
+                                        rig.gltf_skin->W, surface, go);
+  }
   return chibi::io::write_gltf_string(chibi::io::gltf_container_from_path(path), res.V, in.mesh.F,
                                       res.deformed_skeleton, st.weights(), surface);
 }
@@ -659,7 +697,7 @@ std::vector<OutputFile> outputs(const Options& o, const Frame& frame, const Inpu
                                 std::vector<std::string>& warnings) {
   std::vector<OutputFile> files;
   if (chibi::io::is_gltf_path(o.output)) {
-    files.push_back({o.output, gltf_bytes(o.output, in, st, res, warnings), "write_gltf"});
+    files.push_back({o.output, gltf_bytes(o.output, in, rig, st, res, warnings), "write_gltf"});
   } else {
     const Eigen::MatrixXd V = frame.to_input(chibi::Positions<double>(res.V));
     files.push_back({o.output, mesh_bytes(o.output, chibi::io::with_positions(in.file, V)), "write_mesh"});
@@ -703,7 +741,15 @@ std::string report_json(const chibi::StylizeReport<double>& r,
       .field("input_head_ratio", r.mesh_input_head_ratio)
       .field("head_ratio", r.mesh_head_ratio)
       .end_object();
-  js.field("template", chibi::to_string(rig.skeleton.kind));
+  js.field("template", chibi::to_string(rig.skeleton.kind)).field("skeleton_source", rig.source);
+  if (rig.gltf_rig) {  // which joint of the input's skin became which template joint
+    js.field("rig_convention", rig.gltf_rig->convention).key("rig_mapping").begin_object();
+    for (std::size_t t = 0; t < rig.skeleton.joints.size(); ++t) {
+      const int j = rig.gltf_rig->rig_joint[t];
+      js.field(rig.skeleton.joints[t].name, j < 0 ? std::string() : rig.gltf_skin->names[static_cast<std::size_t>(j)]);
+    }
+    js.end_object();
+  }
   // the skeleton against the mesh (chibi/weights/trust.hpp); findings only with --trust-skeleton
   js.key("skeleton_trust").begin_object().field("trusted", r.trust.trusted());
   js.key("measurements").begin_array();
@@ -769,7 +815,8 @@ int run(const Options& o) {
 
   log("computing bone weights (" + std::to_string(in.mesh.V.rows()) + " vertices, " +
       std::to_string(rig.skeleton.bone_count()) + " bones)");
-  chibi::Stylizer<double> st(in.mesh, rig.skeleton);
+  chibi::Stylizer<double> st = rig.gltf_rig ? chibi::Stylizer<double>(in.mesh, rig.skeleton, rig.gltf_rig->W)
+                                            : chibi::Stylizer<double>(in.mesh, rig.skeleton);
   check_trust(o, st.trust());
   log("solving");
   const auto res = [&] {

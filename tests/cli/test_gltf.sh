@@ -114,6 +114,141 @@ for f in truncated.glb bad_json.gltf range.gltf; do
 done
 grep -q "accessors\[0\]" err.txt || bad "range.gltf: the message names accessors[0] ($(cat err.txt))"
 
+# 2c. skinned glTF input: chibi's own SD human (human.glb) with its joints renamed to Mixamo and
+# rigify names (rigify without a head-top joint) and a two-joint finger added under the left hand,
+# fed back at 1.8 heads: its skin is used (no embedding), mapped by name, the output keeps the joint names and
+# hierarchy, the finger follows the forearm's turn and scale, and the validator passes
+python3 - human.glb <<'PY' >py_rig.txt 2>&1
+import json, struct, sys
+def load(path):
+    b = open(path, "rb").read()
+    jlen = struct.unpack("<I", b[12:16])[0]
+    return json.loads(b[20:20 + jlen]), bytearray(b[28 + jlen:])
+def save(path, j, bin_):
+    t = json.dumps(j, separators=(",", ":")).encode()
+    t += b" " * (-len(t) % 4)
+    while len(bin_) % 4:
+        bin_.append(0)
+    open(path, "wb").write(b"glTF" + struct.pack("<II", 2, 28 + len(t) + len(bin_)) + struct.pack("<I", len(t)) +
+                           b"JSON" + t + struct.pack("<I", len(bin_)) + b"BIN\0" + bytes(bin_))
+names = {"mixamo": {"pelvis": "Hips", "spine": "Spine", "chest": "Spine2", "neck": "Head", "head": "HeadTop_End"},
+         "rigify": {"pelvis": "DEF-spine", "spine": "DEF-spine.001", "chest": "DEF-spine.003", "neck": "DEF-spine.006",
+                    "head": "DEF-spine.007"}}
+for side, mix, rig in (("_l", "Left", ".L"), ("_r", "Right", ".R")):
+    for t, m, r in (("shoulder", "Arm", "upper_arm"), ("elbow", "ForeArm", "forearm"), ("wrist", "Hand", "hand"),
+                    ("hip", "UpLeg", "thigh"), ("knee", "Leg", "shin"), ("ankle", "Foot", "foot")):
+        names["mixamo"][t + side] = mix + m
+        names["rigify"][t + side] = "DEF-" + r + rig
+prefix = {"mixamo": "mixamorig:", "rigify": ""}
+finger = {"mixamo": ("mixamorig:LeftHandIndex1", "mixamorig:LeftHandIndex2"), "rigify": ("DEF-f_index.01.L", "DEF-f_index.02.L")}
+for conv in ("mixamo", "rigify"):
+    j, bin_ = load(sys.argv[1])
+    for n in j["nodes"][1:]:
+        n["name"] = prefix[conv] + names[conv][n["name"]]
+    hand = [n["name"] for n in j["nodes"]].index(prefix[conv] + names[conv]["wrist_l"])
+    fore = [n["name"] for n in j["nodes"]].index(prefix[conv] + names[conv]["elbow_l"])
+    # the finger: along the forearm from the hand, 0.04 then 0.03 of a unit
+    d = j["nodes"][hand]["translation"]
+    l = sum(x * x for x in d) ** 0.5
+    step = [x / l for x in d]
+    skin = j["skins"][0]
+    for k, (name, length) in enumerate(zip(finger[conv], (0.04, 0.03))):
+        j["nodes"].append({"name": name, "translation": [length * x for x in step]})
+        parent = hand if k == 0 else len(j["nodes"]) - 2
+        j["nodes"][parent].setdefault("children", []).append(len(j["nodes"]) - 1)
+        skin["joints"].append(len(j["nodes"]) - 1)
+    # inverse bind matrices: the old ones and two more (minus each finger joint's world position)
+    acc = j["accessors"][skin["inverseBindMatrices"]]
+    view = j["bufferViews"][acc["bufferView"]]
+    ibm = bytearray(bin_[view["byteOffset"]:view["byteOffset"] + view["byteLength"]])
+    def world(i):
+        parent = {c: p for p, n in enumerate(j["nodes"]) for c in n.get("children", [])}
+        w = [0.0, 0.0, 0.0]
+        while i is not None:
+            w = [a + b for a, b in zip(w, j["nodes"][i].get("translation", [0, 0, 0]))]
+            i = parent.get(i)
+        return w
+    for i in skin["joints"][-2:]:
+        w = world(i)
+        ibm += struct.pack("<16f", 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, -w[0], -w[1], -w[2], 1)
+    while len(bin_) % 4:
+        bin_.append(0)
+    j["bufferViews"].append({"buffer": 0, "byteOffset": len(bin_), "byteLength": len(ibm)})
+    bin_ += ibm
+    j["accessors"].append({"bufferView": len(j["bufferViews"]) - 1, "componentType": 5126,
+                           "count": len(skin["joints"]), "type": "MAT4"})
+    skin["inverseBindMatrices"] = len(j["accessors"]) - 1
+    j["buffers"][0]["byteLength"] = len(bin_) + (-len(bin_) % 4)
+    save(conv + "_in.glb", j, bin_)
+print("ok")
+PY
+check "renamed rigs written ($(tail -1 py_rig.txt))" "[ -s mixamo_in.glb ] && [ -s rigify_in.glb ]"
+for conv in mixamo rigify; do
+  "$chibify" ${conv}_in.glb -o ${conv}_sd.glb --report ${conv}.json --head-ratio 1.8 --quiet 2>err.txt
+  rc=$?
+  check "$conv rig: exit 0 ($(head -c 300 err.txt))" "[ $rc -eq 0 ] && [ -s ${conv}_sd.glb ]"
+done
+node "$here/validate_gltf.js" "$validator" mixamo_sd.glb rigify_sd.glb >validator_rig.txt 2>&1
+rc=$?
+cat validator_rig.txt
+check "validator: 0 errors and 0 warnings on the SD rigs" "[ $rc -eq 0 ] && [ \$(grep -c ' 0 errors, 0 warnings' validator_rig.txt) -eq 2 ]"
+python3 - <<'PY' >py_rig.txt 2>&1
+import json, struct
+def load(path):
+    b = open(path, "rb").read()
+    jlen = struct.unpack("<I", b[12:16])[0]
+    return json.loads(b[20:20 + jlen])
+def tree(j):  # joint name -> (parent name, world position)
+    parent = {c: p for p, n in enumerate(j["nodes"]) for c in n.get("children", [])}
+    out = {}
+    for i in j["skins"][0]["joints"]:
+        w, k = [0.0, 0.0, 0.0], i
+        while k is not None:
+            w = [a + b for a, b in zip(w, j["nodes"][k].get("translation", [0, 0, 0]))]
+            k = parent.get(k)
+        p = parent.get(i)
+        out[j["nodes"][i]["name"]] = (j["nodes"][p]["name"] if p is not None and p in j["skins"][0]["joints"] else None, w)
+    return out
+sub = lambda a, b: [x - y for x, y in zip(a, b)]
+norm = lambda a: sum(x * x for x in a) ** 0.5
+for conv, fore, hand, f1, f2, expect in (
+        ("mixamo", "mixamorig:LeftForeArm", "mixamorig:LeftHand", "mixamorig:LeftHandIndex1", "mixamorig:LeftHandIndex2",
+         {"elbow_l": "mixamorig:LeftForeArm", "neck": "mixamorig:Head", "head": "mixamorig:HeadTop_End", "pelvis": "mixamorig:Hips"}),
+        ("rigify", "DEF-forearm.L", "DEF-hand.L", "DEF-f_index.01.L", "DEF-f_index.02.L",
+         {"elbow_l": "DEF-forearm.L", "neck": "DEF-spine.006", "head": "", "chest": "DEF-spine.003"})):
+    r = json.load(open(conv + ".json"))
+    assert r["skeleton_source"] == "gltf_skin" and "embed" not in r["timings_ms"], (conv, r["skeleton_source"], r["timings_ms"])
+    assert r["rig_convention"] == conv, r["rig_convention"]
+    for t, n in expect.items():
+        assert r["rig_mapping"][t] == n, (conv, t, r["rig_mapping"][t], n)
+    a, b = tree(load(conv + "_in.glb")), tree(load(conv + "_sd.glb"))
+    assert {k: v[0] for k, v in a.items()} == {k: v[0] for k, v in b.items()}, (conv, "names or hierarchy differ")
+    # the finger follows the forearm: the similarity taking the input's forearm to the output's
+    # (here a scale and a turn about the axis across both) predicts the finger joints
+    e0, w0, e1, w1 = a[fore][1], a[hand][1], b[fore][1], b[hand][1]
+    u, v = sub(w0, e0), sub(w1, e1)
+    s = norm(v) / norm(u)
+    def rot(x):  # the rotation taking u to v (Rodrigues), applied to x
+        import math
+        un, vn = [c / norm(u) for c in u], [c / norm(v) for c in v]
+        k = [un[1] * vn[2] - un[2] * vn[1], un[2] * vn[0] - un[0] * vn[2], un[0] * vn[1] - un[1] * vn[0]]
+        sn, cs = norm(k), sum(p * q for p, q in zip(un, vn))
+        if sn < 1e-12:
+            return x
+        k = [c / sn for c in k]
+        kx = [k[1] * x[2] - k[2] * x[1], k[2] * x[0] - k[0] * x[2], k[0] * x[1] - k[1] * x[0]]
+        kd = sum(p * q for p, q in zip(k, x))
+        return [x[i] * cs + kx[i] * sn + k[i] * kd * (1 - cs) for i in range(3)]
+    for f in (f1, f2):
+        pred = [e1[i] + s * rot(sub(a[f][1], e0))[i] for i in range(3)]
+        err = norm(sub(pred, b[f][1]))
+        assert err < 1e-4, (conv, f, "is not where the forearm carries it", pred, b[f][1])
+    assert abs(s - 1) > 1e-3 or norm(sub(e1, e0)) > 1e-3, (conv, "the forearm did not change; the test shows nothing")
+print("ok")
+PY
+rc=$?
+check "skinned input: skin used, names mapped, hierarchy kept, the finger follows ($(tail -1 py_rig.txt))" "[ $rc -eq 0 ]"
+
 # 3. the container: header, chunks, alignment; what the JSON holds
 python3 - "$have_meshes" "${files[@]}" <<'PY' >py.txt 2>&1
 import base64, json, struct, sys

@@ -96,11 +96,12 @@ struct GltfPrimitiveRef {
 
 /// @brief The skin of a read glTF: its joints as nodes of the file, and the weights.
 struct GltfSkin {
-  std::vector<std::string> names;  ///< #J node names ("node<k>" for a node without one)
-  std::vector<int> parent;         ///< #J the nearest ancestor node that is a joint (index into names), -1 none
-  std::vector<int> node;           ///< #J the node index in the file
-  Positions<double> positions;     ///< #J by 3 joint positions in the world, as the nodes pose them
-  Eigen::MatrixXd W;               ///< #V by #J weights (rows sum to 1; 0 for a vertex no joint moves)
+  std::vector<std::string> names;     ///< #J node names ("node<k>" for a node without one)
+  std::vector<int> parent;            ///< #J the nearest ancestor node that is a joint (index into names), -1 none
+  std::vector<int> node;              ///< #J the node index in the file
+  Positions<double> positions;        ///< #J by 3 joint positions in the world, as the nodes pose them
+  Eigen::MatrixXd W;                  ///< #V by #J weights (rows sum to 1; 0 for a vertex no joint moves)
+  std::vector<std::string> humanoid;  ///< #J the VRM humanoid bone of the joint ("hips", ...; "" none)
 };
 
 /// @brief What read_gltf gives: one welded surface, what it needs to be written back as glTF, and
@@ -120,6 +121,9 @@ struct GltfModel {
 struct GltfOptions {
   Axis up = Axis::pos_y;  ///< the up axis of the data given; rotated into +Y
   std::string mesh_name = "chibi";
+  /// false: W is #V by #bones, a bone's weight goes to its parent joint's node (chibi's bones);
+  /// true: W is #V by #joints, column j is joint j's node's weight (a glTF skin's own weights)
+  bool weights_per_joint = false;
 };
 
 /// @brief The two glTF containers: binary .glb, JSON .gltf.
@@ -232,7 +236,8 @@ namespace chibi::io {
 /// @param[in] V #V by 3 positions, in the frame of `options.up`
 /// @param[in] F #F by 3 triangles
 /// @param[in] skeleton the rig in its rest pose, same frame as V
-/// @param[in] W #V by #bones bone weights, column b for skeleton.bones()[b] (as Stylizer::weights())
+/// @param[in] W #V by #bones bone weights, column b for skeleton.bones()[b] (as Stylizer::weights());
+///            #V by #joints with GltfOptions::weights_per_joint
 /// @param[in] surface UVs and materials (gltf_surface), or empty
 /// @throws chibi::InvalidInput (invalid_argument) for wrong shapes, non-finite values, indices out
 ///         of range, a skeleton that is not a tree, or a surface whose sizes do not match F.

@@ -697,6 +697,29 @@ inline void read_skin(Reader& r, long long s, const std::string& from, std::vect
   }
 }
 
+/// The VRM humanoid bone name of each joint node, from VRMC_vrm (VRM 1.0: humanBones is an object
+/// of {"node": n}) or VRM (0.x: an array of {"bone", "node"}); malformed entries are ignored.
+inline std::vector<std::string> vrm_humanoid(const Reader& r, const std::vector<std::size_t>& joints) {
+  std::vector<std::string> out(joints.size());
+  const Value* ext = r.doc().find("extensions");
+  auto set = [&](const std::string& bone, const Value* node) {
+    if (!node || !node->is_number()) return;
+    for (std::size_t j = 0; j < joints.size(); ++j)
+      if (double(joints[j]) == node->number) out[j] = bone;
+  };
+  if (!ext) return out;
+  if (const Value* v1 = ext->find("VRMC_vrm"))
+    if (const Value* h = v1->find("humanoid"))
+      if (const Value* hb = h->find("humanBones"))
+        for (const auto& [bone, b] : hb->members) set(bone, b.find("node"));
+  if (const Value* v0 = ext->find("VRM"))
+    if (const Value* h = v0->find("humanoid"))
+      if (const Value* hb = h->find("humanBones"))
+        for (const Value& b : hb->items)
+          if (b.find("bone") && b.find("bone")->is_string()) set(b.find("bone")->string, b.find("node"));
+  return out;
+}
+
 // === the model
 
 /// Reads the default scene into m: every triangle primitive of every mesh node, transformed to
@@ -914,6 +937,7 @@ inline void read_model(Reader& r, chibi::io::GltfModel& m) {
       for (const auto& [j, w] : vertex_weights[static_cast<std::size_t>(v)]) sum += w;
       for (const auto& [j, w] : vertex_weights[static_cast<std::size_t>(v)]) s.W(v, j) += w / sum;
     }
+    s.humanoid = vrm_humanoid(r, joints);
     m.skin = std::move(s);
   }
 }

@@ -31,7 +31,7 @@ struct Input {
 
 // === checks
 
-inline void check_input(const Input& in, const chibi::io::GltfSurface& s) {
+inline void check_input(const Input& in, const chibi::io::GltfSurface& s, bool per_joint) {
   const char* fn = "write_gltf";
   const Eigen::Index nv = in.V.rows(), nf = in.F.rows();
   if (nv == 0 || nf == 0)
@@ -60,9 +60,9 @@ inline void check_input(const Input& in, const chibi::io::GltfSurface& s) {
     if (p >= 0) fail(ErrorCode::invalid_argument, fn, "joint ", j, " '", jt.name, "' is on a cycle");
   }
   if (roots != 1) fail(ErrorCode::invalid_argument, fn, "the skeleton has ", roots, " roots (expected 1)");
-  if (in.W.rows() != nv || in.W.cols() != nj - 1)
-    fail(ErrorCode::invalid_argument, fn, "the weights are ", in.W.rows(), " by ", in.W.cols(),
-         " (expected #V by #bones: ", nv, " by ", nj - 1, ")");
+  if (in.W.rows() != nv || in.W.cols() != (per_joint ? nj : nj - 1))
+    fail(ErrorCode::invalid_argument, fn, "the weights are ", in.W.rows(), " by ", in.W.cols(), " (expected ",
+         per_joint ? "#V by #joints: " : "#V by #bones: ", nv, " by ", per_joint ? nj : nj - 1, ")");
   if (!in.W.allFinite()) fail(ErrorCode::invalid_argument, fn, "a bone weight is not finite");
   if (!s.corner_uv.empty()) {
     if (s.corner_uv.size() != static_cast<std::size_t>(3 * nf))
@@ -147,7 +147,7 @@ constexpr int kArrayBuffer = 34962, kElementArrayBuffer = 34963;
 
 inline std::string write(chibi::io::GltfContainer container, Input in, const chibi::io::GltfSurface& s,
                          const chibi::io::GltfOptions& options) {
-  check_input(in, s);
+  check_input(in, s, options.weights_per_joint);
   // === +Y up
   const Eigen::Matrix3d R = to_y_up(options.up);
   in.V = (in.V * R.transpose()).eval();
@@ -180,7 +180,10 @@ inline std::string write(chibi::io::GltfContainer container, Input in, const chi
   // === normals and weights per input vertex
   const Positions<double> N = vertex_normals(in.V, in.F);
   std::vector<int> bone_joint;  // the joint each weight column turns about: the bone's parent
-  for (const auto& b : in.skeleton.bones()) bone_joint.push_back(b.parent);
+  if (options.weights_per_joint)
+    for (std::size_t j = 0; j < nj; ++j) bone_joint.push_back(static_cast<int>(j));
+  else
+    for (const auto& b : in.skeleton.bones()) bone_joint.push_back(b.parent);
   const int root = in.skeleton.root();
   std::vector<std::array<std::uint16_t, 4>> jw;
   std::vector<std::array<float, 4>> ww;
