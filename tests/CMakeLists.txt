@@ -57,7 +57,7 @@ if(TARGET chibify)
   set_tests_properties(cli PROPERTIES TIMEOUT 300)
   # chibify --batch over a folder of good and bad files (tests/cli/test_batch.sh)
   add_test(NAME cli_batch COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_batch.sh $<TARGET_FILE:chibify>
-           ${CMAKE_CURRENT_BINARY_DIR}/batch_work)
+           ${CMAKE_CURRENT_BINARY_DIR}/batch_work ${CHIBI_TEST_MESHES})
   set_tests_properties(cli_batch PROPERTIES TIMEOUT 120)
   # the glTF output against the Khronos validator, installed with npm into the build folder
   # (tests/cli/test_gltf.sh; skipped when node, npm or the registry is missing)

@@ -5,9 +5,10 @@
 # byte-identical for --jobs 1 and --jobs 2 and to a single chibify run, failed characters write
 # nothing, inputs untouched, collisions refused, a child killed by a signal while writing (SIGXFSZ
 # from ulimit -f) stops only itself, SIGTERM to the batch leaves nothing behind, usage errors.
-# usage: test_batch.sh CHIBIFY WORK_DIR
+# With MESHES_DIR (../shared/data/meshes), also a character that runs out of memory (ulimit -v).
+# usage: test_batch.sh CHIBIFY WORK_DIR [MESHES_DIR]
 set -u
-chibify=$1 work=$2
+chibify=$1 work=$2 meshes=${3:-}
 here=$(cd "$(dirname "$0")" && pwd)
 rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
 pass=0 fail=0
@@ -96,6 +97,19 @@ done
 echo "SIGTERM: exit $rc on attempt $attempt, $(wc -l <$out.txt) lines printed"
 check "SIGTERM: the batch ends by the signal, leaving no staging folder (exit $rc)" \
   "[ $rc -eq 143 ] && [ -z \"\$(ls -A $out)\" ]"
+
+# 4b. a character that runs out of memory (the armadillo, 97 MB, under ulimit -v 50 MB, with the
+# sample human that needs about 15 MB): it fails alone, the batch goes on
+if [ -n "$meshes" ] && [ -f "$meshes/armadillo.obj" ]; then
+  mkdir oom_in && cp in/human.obj "$meshes/armadillo.obj" oom_in/
+  (ulimit -v 50000 && exec "$chibify" --batch oom_in -o out11 --jobs 1 --threads 1 --trust-skeleton "${flags[@]}") \
+    >lines11.txt 2>err11.txt
+  rc=$?
+  check "out of memory: exit 1, the armadillo failed (bad_alloc or a signal), the human written ($(cut -c1-200 lines11.txt | head -1))" \
+    "[ $rc -eq 1 ] && head -1 lines11.txt | grep -q '\"status\": \"failed\".*\\(bad_alloc\\|\"signal\": [0-9]\\)' && [ \"\$(ls out11)\" = human.obj ] && cmp -s out11/human.obj out1/human.obj"
+else
+  echo "skipped (out of memory): no armadillo.obj in '$meshes'"
+fi
 
 # 5b. the reader of the lines goes away (| head -c 1): the batch still does every character
 "$chibify" --batch in -o out10 --jobs 1 "${flags[@]}" 2>err10.txt | head -c 1 >/dev/null
