@@ -57,6 +57,11 @@ struct StylizeParams {
   /// quadrupeds: rho_H is the body's length over the head's length along it (README decision),
   /// measured on the mesh like the report's mesh ratio; false: along the bone chain of Eq. 1
   bool quadruped_ratio_along_length = true;
+  /// The radial scale of the limb bones (hand and feet labels) is s_S^limb_radial_exponent, s_S the
+  /// body's (Eq. 2): 1 is the paper (R_j = s_S on every bone but the head), 0 keeps the limbs'
+  /// thickness; the default 1/2 thins them half as much as the body (in log scale), so limbs
+  /// shortened more than the body come out stubby, not thin (README decision).
+  Scalar limb_radial_exponent = Scalar(0.5);
 };
 
 /// @brief Timings (ms), proportions and warnings of one run.
@@ -157,17 +162,31 @@ class Stylizer {
     if (ratio_up_ != p.proportions.up) precompute_head_region(p.proportions.up);
     const std::size_t warnings = rep.warnings.size();
     SkeletonDeformation<Scalar> def = pass(p, {}, out);
-    // a quadruped's rho_H along its length is the mesh's: when the mesh misses it by more than
-    // 2%, one secant step on the chain's rho_H (the same factorization, a warm start)
-    const Scalar want = p.proportions.head_ratio, got = mesh_head_ratio(out.V);
-    if (along_length_ && std::isfinite(got) && got > Scalar(1) && std::abs(got - want) > Scalar(0.02) * want) {
+    // a quadruped's rho_H along its length is the mesh's: while the mesh misses it by more than
+    // 0.5%, up to three steps on the chain's rho_H (the same factorization, a warm start): the
+    // first scales chain - 1 by the miss, the next are secant steps through the last two passes.
+    // A tolerance this tight keeps a mesh and its subdivision within it of each other.
+    const Scalar want = p.proportions.head_ratio;
+    Scalar got = mesh_head_ratio(out.V), chain = def.requested.head_ratio;
+    Scalar prev_got = 0, prev_chain = 0;
+    for (int step = 0; step < 3; ++step) {
+      if (!along_length_ || !std::isfinite(got) || !(got > Scalar(1)) || std::abs(got - want) <= Scalar(0.005) * want)
+        break;
+      Scalar next = 1 + (chain - 1) * (want - 1) / (got - 1);
+      if (step > 0 && std::abs(got - prev_got) > Scalar(1e-3) * want) {
+        const Scalar secant = chain + (want - got) * (chain - prev_chain) / (got - prev_got);
+        if (std::isfinite(secant) && secant > Scalar(1)) next = secant;
+      }
       const Timings first = rep.timings_ms;
       const bool refactorized = rep.refactorized;
       rep.warnings.resize(warnings);
-      const Scalar chain = def.requested.head_ratio;
-      def = pass(p, 1 + (chain - 1) * (want - 1) / (got - 1), out);
+      prev_got = got;
+      prev_chain = chain;
+      def = pass(p, next, out);
       for (const auto& [k, v] : first) rep.timings_ms[k] += v;
       rep.refactorized = rep.refactorized || refactorized;
+      got = mesh_head_ratio(out.V);
+      chain = next;
     }
     end_report(def, out);
   }
@@ -185,7 +204,12 @@ class Stylizer {
     t = std::chrono::steady_clock::now();
     // === Sec. 3.3.1: joint weights (Eq. 5 / 10), then skin (Eq. 4)
     update_joint_weights(p.stretch);
-    skinning_.apply(def.deformed, {def.s_shoulder, Scalar(1)}, skinned_);
+    group_radial_ = {def.s_shoulder, Scalar(1), std::pow(def.s_shoulder, p.limb_radial_exponent)};
+    for (const auto& u : neck_u_) {  // the neck from the body's girth to the head's, in log scale
+      group_radial_.push_back(std::pow(def.s_shoulder, Scalar(1) - u.first));
+      group_radial_.push_back(std::pow(def.s_shoulder, Scalar(1) - u.second));
+    }
+    skinning_.apply(def.deformed, group_radial_, skinned_);
     rep.timings_ms["skin"] = elapsed_ms(t);
     t = std::chrono::steady_clock::now();
     // === Sec. 3.3.2-3.3.4: targets of E_fH (Eq. 7), E_fL (Eq. 8), E_a (Eq. 11-12)
@@ -432,7 +456,7 @@ class Stylizer {
           const auto sp =
               geometry::closest_point_on_segment(v, skeleton_.joints[static_cast<std::size_t>(bb.parent)].position,
                                                  skeleton_.joints[static_cast<std::size_t>(bb.child)].position);
-          const Scalar radial_scale = b == head_bone_ ? Scalar(1) : def.s_shoulder;  // R_j of Eq. 4
+          const Scalar radial_scale = bone_radial(static_cast<std::size_t>(b), sp.t);  // R_j of Eq. 4
           const Scalar radial = radial_scale * (em.factor * R(static_cast<Eigen::Index>(k), b) + Scalar(1));
           enlarge_targets_.row(i) +=
               (w * skinned_bone_point<Scalar>(def.deformed.joints[static_cast<std::size_t>(bb.parent)].position,
@@ -551,19 +575,26 @@ class Stylizer {
     const Eigen::Index n = mesh_.V.rows(), nb = static_cast<Eigen::Index>(bones_.size());
     head_bone_ = -1;
     limb_bones_.clear();
-    std::vector<int> radial_group(bones_.size(), 0);  // 0: R_j = s_S, 1: the head, R_j = 1
+    // radial groups: 0: R_j = s_S, 1: the head, R_j = 1, 2: the limbs, R_j = s_S^limb_radial_exponent
+    std::vector<int>& radial_group = radial_group_;
+    radial_group.assign(bones_.size(), 0);
     for (Eigen::Index b = 0; b < nb; ++b) {
       const auto l = skeleton_.joints[static_cast<std::size_t>(bones_[static_cast<std::size_t>(b)].child)].label;
       if (l == BoneLabel::head) head_bone_ = b;
-      if (l == BoneLabel::hand || l == BoneLabel::feet) limb_bones_.push_back(b);
+      if (l == BoneLabel::hand || l == BoneLabel::feet) {
+        limb_bones_.push_back(b);
+        radial_group[static_cast<std::size_t>(b)] = 2;
+      }
     }
     if (head_bone_ < 0)
       detail::fail(
           ErrorCode::invalid_skeleton, "stylize",
           "the skeleton has no head bone (no joint labelled head); Eq. 1 measures every proportion in head lengths");
     radial_group[static_cast<std::size_t>(head_bone_)] = 1;
+    precompute_neck_groups();
     rest_joint_weights_ = joint_weights(mesh_.V, skeleton_);
-    skinning_ = Skinning<Scalar>(mesh_.V, skeleton_, bone_weights_, rest_joint_weights_, radial_group);
+    skinning_ =
+        Skinning<Scalar>(mesh_.V, skeleton_, bone_weights_, rest_joint_weights_, radial_group, radial_group_end_);
     stretch_cache_.clear();
     precompute_limb_entries();
     ones_ = Vector::Ones(n);
@@ -573,6 +604,48 @@ class Stylizer {
     enlarge_count_ = Vector::Zero(n);
     energy_ = std::make_unique<SdEnergy<Scalar>>(vertex_adjacency(mesh_.F, mesh_.vertex_count()),
                                                  Vector(bone_weights_.col(head_bone_)), limb_coefficient_);
+  }
+
+  /// The neck bones' radial scale runs from the body's (s_S) where the neck leaves the body to the
+  /// head's (1) where it meets the head, so the head's base keeps the head's size: per neck bone,
+  /// the fractions u0, u1 of the neck chain's length at its two ends and two radial groups.
+  void precompute_neck_groups() {
+    radial_group_end_.assign(bones_.size(), -1);
+    neck_u_.clear();
+    auto is_neck = [&](int j) {
+      return j >= 0 && skeleton_.joints[static_cast<std::size_t>(j)].label == BoneLabel::neck;
+    };
+    for (std::size_t b = 0; b < bones_.size(); ++b) {
+      const int child = bones_[b].child;
+      if (!is_neck(child)) continue;
+      Scalar before = 0, after = 0;
+      for (int j = skeleton_.joints[static_cast<std::size_t>(child)].parent; is_neck(j);
+           j = skeleton_.joints[static_cast<std::size_t>(j)].parent)
+        before += skeleton_.bone_length(j);
+      for (int j = child;;) {  // down the chain of neck bones (the first neck child)
+        int next = -1;
+        for (int c : skeleton_.children(j))
+          if (is_neck(c)) {
+            next = c;
+            break;
+          }
+        if (next < 0) break;
+        after += skeleton_.bone_length(next);
+        j = next;
+      }
+      const Scalar l = skeleton_.bone_length(child), total = before + l + after;
+      if (!(total > Scalar(0))) continue;
+      radial_group_[b] = static_cast<int>(3 + 2 * neck_u_.size());
+      radial_group_end_[b] = radial_group_[b] + 1;
+      neck_u_.emplace_back(before / total, (before + l) / total);
+    }
+  }
+
+  /// R_j of Eq. 4 for bone b at parameter t along it (the last pass's group scales).
+  Scalar bone_radial(std::size_t b, Scalar t) const {
+    const Scalar r0 = group_radial_[static_cast<std::size_t>(radial_group_[b])];
+    if (radial_group_end_[b] < 0) return r0;
+    return (Scalar(1) - t) * r0 + t * group_radial_[static_cast<std::size_t>(radial_group_end_[b])];
   }
 
   /// E_fL uses, per limb bone, the vertices with weight >= kActiveWeight: heat weights are nowhere
@@ -637,8 +710,12 @@ class Stylizer {
   Scalar input_chain_ratio_ = 0;          // rho_H of the input skeleton along its chain (Eq. 1)
   double weights_ms_ = 0;
   Eigen::Index head_bone_ = -1;
-  std::vector<Eigen::Index> limb_bones_;  // hand and feet bones
-  Skinning<Scalar> skinning_;             // Eq. 4
+  std::vector<Eigen::Index> limb_bones_;           // hand and feet bones
+  std::vector<int> radial_group_;                  // per bone: 0 the body (R_j = s_S), 1 the head (1), 2 the limbs
+  std::vector<int> radial_group_end_;              // per bone: -1, or the neck bone's child-end group
+  std::vector<std::pair<Scalar, Scalar>> neck_u_;  // per neck bone: its ends' fractions of the neck
+  std::vector<Scalar> group_radial_;               // R_j of each group in the last pass
+  Skinning<Scalar> skinning_;                      // Eq. 4
   std::vector<Emphasis<Scalar>> stretch_cache_;
   std::unique_ptr<SdEnergy<Scalar>> energy_;  // Eq. 13
   Vector ones_, smoothing_rho_;

@@ -14,6 +14,7 @@ namespace {
 template <class T>
 struct Measured {
   double rho_h, rho_bf, delta;
+  double head, body, leg, shoulder;  // set lengths (a leg: the feet bones over the number of legs)
 };
 
 template <class T>
@@ -48,7 +49,7 @@ Measured<T> measure(const Skeleton<T>& s) {
     }
   }
   const double lf = feet / legs;
-  return {(head + neck + body + lf) / head, body / lf, shoulder / head};
+  return {(head + neck + body + lf) / head, body / lf, shoulder / head, head, body, lf, shoulder};
 }
 
 // A random variant of a template: every joint moved by up to `jitter` (relative), mirror pairs kept symmetric.
@@ -122,8 +123,23 @@ TEST_CASE_TEMPLATE("Eq. 1-2: random skeletons reach the requested proportions", 
     const auto m = measure(d.deformed);
     const auto in = measure(s);
     CHECK(m.rho_h == doctest::Approx(double(p.head_ratio)).epsilon(tol));
-    CHECK(m.rho_bf == doctest::Approx(p.body_leg_ratio ? double(*p.body_leg_ratio) : in.rho_bf).epsilon(tol));
-    CHECK(m.delta == doctest::Approx(p.shoulder_head_ratio ? double(*p.shoulder_head_ratio) : in.delta).epsilon(tol));
+    // unset rho_BF: kept by a human; a quadruped's legs scale by the square root of the body's factor
+    const double s_body = m.body / in.body;
+    if (p.body_leg_ratio)
+      CHECK(m.rho_bf == doctest::Approx(double(*p.body_leg_ratio)).epsilon(tol));
+    else if (kind == TemplateKind::human)
+      CHECK(m.rho_bf == doctest::Approx(in.rho_bf).epsilon(tol));
+    else
+      CHECK(m.leg / in.leg == doctest::Approx(std::sqrt(s_body)).epsilon(tol));
+    // unset delta_BH: the shoulders scale by sqrt(s_body), a human's at most to one head length
+    if (p.shoulder_head_ratio) {
+      CHECK(m.delta == doctest::Approx(double(*p.shoulder_head_ratio)).epsilon(tol));
+    } else {
+      double s_shoulder = std::sqrt(s_body);
+      if (kind == TemplateKind::human) s_shoulder = std::min(s_shoulder, 1.0 * in.head / in.shoulder);
+      CHECK(m.shoulder / in.shoulder == doctest::Approx(s_shoulder).epsilon(tol));
+      if (kind == TemplateKind::human) CHECK(m.delta <= 1.0 + tol);
+    }
     CHECK(double(d.achieved.head_ratio) == doctest::Approx(m.rho_h).epsilon(tol));
     // bones keep their directions; the head keeps its length; symmetric bones are equal
     for (std::size_t j = 0; j < s.joints.size(); ++j) {
@@ -167,7 +183,12 @@ TEST_CASE("Eq. 1 by hand on the human template") {
   const double X = 1.0 * 0.16 / (1 + 0.10 / (0.24 + leg));
   CHECK(d.s_neck == doctest::Approx(X / (0.24 + leg)).epsilon(1e-12));
   CHECK(d.s_feet * leg + d.s_body * 0.24 == doctest::Approx(X).epsilon(1e-12));
-  CHECK(d.s_shoulder == doctest::Approx(1.0).epsilon(1e-12));  // delta_BH kept
+  // delta_BH unset: s_S = sqrt(s_B), at most the factor that makes the shoulders one head wide
+  const double sum_s = 2 * std::hypot(0.17, 0.03);
+  CHECK(d.s_shoulder == doctest::Approx(std::min(std::sqrt(d.s_body), 0.16 / sum_s)).epsilon(1e-12));
+  p.human_shoulder_head_cap = 0;  // no cap: the square root alone
+  CHECK(deform_skeleton(s, p).s_shoulder == doctest::Approx(std::sqrt(d.s_body)).epsilon(1e-12));
+  p.human_shoulder_head_cap = 1;
   // decisions: arms take the leg factor, hips the shoulder factor
   const auto bones = s.bones();
   for (std::size_t b = 0; b < bones.size(); ++b) {

@@ -100,3 +100,91 @@ TEST_CASE("the quadruped sample: rho_H is its length over its head's length, mea
   CHECK(measure_proportions(s.skeleton).head_ratio > ratio(s.mesh.V));
   CHECK(ratio(st.run(chain).V) < ratio(st.run(length).V) - 0.1);
 }
+
+namespace {
+// the vertices whose largest bone weight is a bone of one of the labels
+std::vector<char> dominated_by(const Stylizer<double>& st, const Skeleton<double>& s, std::vector<BoneLabel> labels) {
+  const auto bones = s.bones();
+  const auto& W = st.weights();
+  std::vector<char> in(std::size_t(W.rows()), 0);
+  for (Eigen::Index i = 0; i < W.rows(); ++i) {
+    Eigen::Index b = 0;
+    W.row(i).maxCoeff(&b);
+    const auto l = s.joints[std::size_t(bones[std::size_t(b)].child)].label;
+    in[std::size_t(i)] = std::find(labels.begin(), labels.end(), l) != labels.end() ? 1 : 0;
+  }
+  return in;
+}
+double extent_of(const Positions<double>& V, int axis, const std::vector<char>& only) {
+  double lo = 1e300, hi = -1e300;
+  for (Eigen::Index i = 0; i < V.rows(); ++i)
+    if (only[std::size_t(i)]) {
+      lo = std::min(lo, V(i, axis));
+      hi = std::max(hi, V(i, axis));
+    }
+  return hi - lo;
+}
+double lowest(const Positions<double>& V, const std::vector<char>& only) {
+  double lo = 1e300;
+  for (Eigen::Index i = 0; i < V.rows(); ++i)
+    if (only[std::size_t(i)]) lo = std::min(lo, V(i, 1));
+  return lo;
+}
+// RMS distance of the vertices beyond the plane through `p` with normal `n` from their centroid
+double head_size(const Positions<double>& V, const Positions<double>& rest, const Vec3<double>& p,
+                 const Vec3<double>& n) {
+  Vec3<double> c = Vec3<double>::Zero();
+  int k = 0;
+  for (Eigen::Index i = 0; i < V.rows(); ++i)
+    if ((rest.row(i).transpose() - p).dot(n) > 0) {
+      c += V.row(i).transpose();
+      ++k;
+    }
+  c /= k;
+  double s = 0;
+  for (Eigen::Index i = 0; i < V.rows(); ++i)
+    if ((rest.row(i).transpose() - p).dot(n) > 0) s += (V.row(i).transpose() - c).squaredNorm();
+  return std::sqrt(s / k);
+}
+}  // namespace
+
+TEST_CASE("SD defaults, on the output mesh: the human's head is its widest part, not the torso") {
+  // the sample human faces +Z, so its width is along X; the torso: the vertices the body bones dominate
+  const auto s = samples::human<double>();
+  Stylizer<double> st(s.mesh, s.skeleton);
+  const auto head = dominated_by(st, s.skeleton, {BoneLabel::head});
+  const auto torso = dominated_by(st, s.skeleton, {BoneLabel::body});
+  StylizeParams<double> sd, keep;
+  sd.proportions.head_ratio = keep.proportions.head_ratio = 2.5;
+  keep.proportions.shoulder_head_ratio = measure_proportions(s.skeleton).shoulder_head_ratio;  // the paper's "keep"
+  const auto a = st.run(sd), b = st.run(keep);
+  CHECK(extent_of(s.mesh.V, 0, torso) > extent_of(s.mesh.V, 0, head));  // the input: torso wider than the head
+  CHECK(extent_of(b.V, 0, torso) > extent_of(b.V, 0, head));            // keep: still a slab
+  CHECK(extent_of(a.V, 0, head) > extent_of(a.V, 0, torso));            // the default: the head is wider
+  // and chubby, not a stick: the torso is wider for its height than in the input
+  CHECK(extent_of(a.V, 0, torso) / extent_of(a.V, 1, torso) >
+        1.2 * extent_of(s.mesh.V, 0, torso) / extent_of(s.mesh.V, 1, torso));
+}
+
+TEST_CASE("SD defaults, on the output mesh: a quadruped's legs stay visible and its head keeps its size") {
+  const auto s = samples::quadruped<double>();
+  Stylizer<double> st(s.mesh, s.skeleton);
+  const auto body = dominated_by(st, s.skeleton, {BoneLabel::body});
+  const auto& j = s.skeleton.joints;
+  const Vec3<double> neck = j[std::size_t(s.skeleton.at("neck"))].position,
+                     axis = (j[std::size_t(s.skeleton.at("head"))].position - neck).normalized();
+  StylizeParams<double> sd, kept;
+  sd.proportions.head_ratio = kept.proportions.head_ratio = 2.0;
+  kept.proportions.body_leg_ratio = measure_proportions(s.skeleton).body_leg_ratio;  // legs like the body
+  const auto a = st.run(sd), b = st.run(kept);
+  auto clearance = [&](const Positions<double>& V) {  // the belly's height over the feet, over the height
+    return (lowest(V, body) - V.col(1).minCoeff()) / (V.col(1).maxCoeff() - V.col(1).minCoeff());
+  };
+  const double in = clearance(s.mesh.V);
+  CAPTURE(in);
+  CHECK(clearance(a.V) > 0.6 * in);
+  CHECK(clearance(a.V) > clearance(b.V) + 0.05);
+  // the head (beyond the plane across the neck bone at the neck joint) keeps its size within 5%
+  CHECK(head_size(a.V, s.mesh.V, neck, axis) / head_size(s.mesh.V, s.mesh.V, neck, axis) ==
+        doctest::Approx(1.0).epsilon(0.05));
+}

@@ -39,7 +39,11 @@ TEST_CASE_TEMPLATE("identity parameters with only E_p give back the mesh", T, fl
   // weights: partition of unity on every vertex (several components here)
   CHECK((st.weights().rowwise().sum().array() - T(1)).abs().maxCoeff() < T(1e-4));
   StylizeParams<T> p;
-  p.proportions.head_ratio = measure_proportions(skel).head_ratio;
+  // the input's three proportions (the default delta_BH is not the input's: README decisions)
+  const auto in = measure_proportions(skel);
+  p.proportions.head_ratio = in.head_ratio;
+  p.proportions.body_leg_ratio = in.body_leg_ratio;
+  p.proportions.shoulder_head_ratio = in.shoulder_head_ratio;
   p.weights = {T(1), T(0), T(0), T(0), T(0)};
   const auto r = st.run(p);
   const double tol = std::is_same_v<T, double> ? 1e-9 : 1e-4;
@@ -144,11 +148,19 @@ TEST_CASE("the Stylizer's v* is Eq. 4 as skin() computes it, with and without a 
     auto E = joint_weights(mesh.V, skel);
     for (const auto& em : p.stretch) apply_stretch_emphasis(E, mesh.V, skel, st.weights(), em);
     const auto def = deform_skeleton(skel, p.proportions);
-    std::vector<double> R(skel.bone_count(), def.s_shoulder);
+    // R_j: s_S on the body, 1 on the head, sqrt(s_S) on the limbs (limb_radial_exponent 1/2),
+    // and along the (one) neck bone from s_S at the chest to 1 at the head
+    std::vector<double> R(skel.bone_count(), def.s_shoulder), R_end;
     const auto bones = skel.bones();
+    for (std::size_t b = 0; b < bones.size(); ++b) {
+      const auto l = skel.joints[std::size_t(bones[b].child)].label;
+      if (l == BoneLabel::head) R[b] = 1.0;
+      if (l == BoneLabel::hand || l == BoneLabel::feet) R[b] = std::sqrt(def.s_shoulder);
+    }
+    R_end = R;
     for (std::size_t b = 0; b < bones.size(); ++b)
-      if (skel.joints[std::size_t(bones[b].child)].label == BoneLabel::head) R[b] = 1.0;
-    const auto ref = skin(mesh.V, skel, def.deformed, st.weights(), E, R);
+      if (skel.joints[std::size_t(bones[b].child)].label == BoneLabel::neck) R_end[b] = 1.0;
+    const auto ref = skin(mesh.V, skel, def.deformed, st.weights(), E, R, R_end);
     CHECK((r.skinned - ref).cwiseAbs().maxCoeff() < 1e-10 * extent_y(mesh.V));
   }
 }

@@ -20,10 +20,15 @@
 ///    Every factor can be overridden per label.
 ///  - Bones keep their directions; joints are placed by walking the tree from the root; then the
 ///    skeleton is translated along the up axis so the lowest foot joint keeps its height.
+///  - Unset delta_BH: s_S = sqrt(s_B) (a shortened body comes out chubby: its girth, R_j of Eq. 4,
+///    follows s_S), for a human at most the factor that makes delta_BH = human_shoulder_head_cap.
+///  - Unset rho_BF: a human keeps it; a quadruped's legs take s_F = sqrt(s_B), solved with Eq. 1's
+///    X = sum_B' + l_F' as B q^2 + l_F q = X, q = sqrt(s_B).
 
 #include "chibi/geometry/axis.hpp"
 #include "chibi/skeleton/skeleton.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -41,12 +46,21 @@ struct Proportions {
   Scalar shoulder_head_ratio = 0;  ///< delta_BH
 };
 
-/// @brief Requested proportions. Unset optional values keep the input skeleton's.
+/// @brief Requested proportions. Unset optional values follow the SD defaults below (README "The
+/// method and the decisions taken"); give the input's values to keep them as the paper does.
 template <class Scalar>
 struct ProportionParams {
-  Scalar head_ratio = Scalar(2.5);            ///< rho_H, usual range [1.5, 5]; must be > 1
-  std::optional<Scalar> body_leg_ratio;       ///< rho_BF, usual range [0.5, 1.5]; default: keep
-  std::optional<Scalar> shoulder_head_ratio;  ///< delta_BH, usual range [0.3, 1]; default: keep
+  Scalar head_ratio = Scalar(2.5);  ///< rho_H, usual range [1.5, 5]; must be > 1
+  /// rho_BF, usual range [0.5, 1.5]. Unset: a human keeps the input's; a quadruped's legs scale by
+  /// sqrt(s_B), like its girth, so the belly keeps its height over the feet.
+  std::optional<Scalar> body_leg_ratio;
+  /// delta_BH, usual range [0.3, 1]. Unset: the shoulder factor is s_S = sqrt(s_B), the body's
+  /// length factor, capped for a human at human_shoulder_head_cap (README "The method and the
+  /// decisions taken"); give the input's value (measure_proportions) to keep it as the paper does.
+  std::optional<Scalar> shoulder_head_ratio;
+  /// With shoulder_head_ratio unset, a human's delta_BH is at most this: the paper's SD range ends
+  /// at 1 (shoulders no wider than the head is long); 0: no cap.
+  Scalar human_shoulder_head_cap = Scalar(1);
   /// Optional per-label override of the scale factor (index = BoneLabel); NaN = use the rule.
   std::array<Scalar, 7> label_scale_override{
       {std::numeric_limits<Scalar>::quiet_NaN(), std::numeric_limits<Scalar>::quiet_NaN(),
@@ -181,8 +195,8 @@ SkeletonDeformation<Scalar> deform_skeleton(const Skeleton<Scalar>& s, const Pro
   out.input = detail::proportions_from(sets);
 
   const Scalar rho_h = params.head_ratio;
-  const Scalar rho_bf = params.body_leg_ratio.value_or(out.input.body_leg_ratio);
-  const Scalar delta = params.shoulder_head_ratio.value_or(out.input.shoulder_head_ratio);
+  Scalar rho_bf = params.body_leg_ratio.value_or(out.input.body_leg_ratio);           // the rule's below if unset
+  Scalar delta = params.shoulder_head_ratio.value_or(out.input.shoulder_head_ratio);  // set below if unset
   if (!std::isfinite(rho_h) || !(rho_h > Scalar(1)))
     detail::fail(ErrorCode::invalid_argument, fn, "head ratio rho_H must be a number > 1 (got ", rho_h, ")");
   if (!std::isfinite(rho_bf) || !(rho_bf > Scalar(0)))
@@ -198,19 +212,34 @@ SkeletonDeformation<Scalar> deform_skeleton(const Skeleton<Scalar>& s, const Pro
     out.warnings.push_back(detail::cat("shoulder-to-head ratio ", delta, " is outside the usual range [0.3, 1]"));
 
   const Scalar X = (rho_h - Scalar(1)) * sets.head / (Scalar(1) + sets.neck / (sets.body + sets.leg()));
-  const Scalar leg_new = X / (Scalar(1) + rho_bf);
-  const Scalar body_new = rho_bf * leg_new;
+  Scalar leg_new = X / (Scalar(1) + rho_bf), body_new = rho_bf * leg_new;
+  if (!params.body_leg_ratio && s.kind == TemplateKind::quadruped) {
+    // the default for a quadruped: the legs follow the body's girth, s_F = sqrt(s_B) (as s_S),
+    // not its length, so the belly keeps its height over the feet and the legs stay visible
+    // (README): B s_B + F sqrt(s_B) = X, a quadratic in q = sqrt(s_B)
+    const Scalar B = sets.body, F = sets.leg();
+    const Scalar q = (std::sqrt(F * F + Scalar(4) * B * X) - F) / (Scalar(2) * B);
+    body_new = B * q * q;
+    leg_new = F * q;
+    rho_bf = body_new / leg_new;
+  }
   out.s_head = Scalar(1);
   out.s_neck = X / (sets.body + sets.leg());
   out.s_body = body_new / sets.body;
   out.s_feet = leg_new / sets.leg();
-  if (sets.shoulder > 0) {
-    out.s_shoulder = delta * sets.head / sets.shoulder;
+  if (params.shoulder_head_ratio) {
+    out.s_shoulder = sets.shoulder > 0 ? delta * sets.head / sets.shoulder : Scalar(1);
+    if (!(sets.shoulder > 0)) out.warnings.push_back("the skeleton has no shoulder bones: delta_BH is ignored");
   } else {
-    out.s_shoulder = Scalar(1);
-    if (params.shoulder_head_ratio) out.warnings.push_back("the skeleton has no shoulder bones: delta_BH is ignored");
+    // the default: the shoulders (and with them the girth, R_j of Eq. 4) follow the body's length
+    // half way in log scale, s_S = sqrt(s_B): a shortened body comes out chubby, neither a slab
+    // that keeps its width nor a stick that thins like its length; a human's shoulders at most
+    // human_shoulder_head_cap head lengths wide (README "The method and the decisions taken")
+    out.s_shoulder = std::sqrt(out.s_body);
+    if (s.kind == TemplateKind::human && params.human_shoulder_head_cap > Scalar(0) && sets.shoulder > 0)
+      out.s_shoulder = std::min(out.s_shoulder, params.human_shoulder_head_cap * sets.head / sets.shoulder);
+    if (sets.shoulder > 0) delta = out.s_shoulder * sets.shoulder / sets.head;
   }
-
   // per-joint factor by label, in an order where parents come first
   const std::size_t n = s.joints.size();
   std::vector<Scalar> f(n, Scalar(1));

@@ -45,19 +45,27 @@ class Skinning {
   /// @param[in] V #V by 3 rest positions; @param[in] rest the rest skeleton
   /// @param[in] W #V by #bones bone weights; @param[in] E #V by #bones joint weights (Eq. 5 or 10)
   /// @param[in] group per bone, the index of its radial-scale group (0 .. groups-1)
+  /// @param[in] group_end optional, per bone: -1, or a second group for the bone's child end. The
+  ///            bone's radial scale then runs from its group's at the parent joint to this one's
+  ///            at the child joint, linearly in the closest point's parameter t along the bone
+  ///            (the offset is split as (1 - t) Q_group + t Q_group_end).
   /// @throws chibi::InvalidInput on a shape mismatch or a group index out of range.
   Skinning(const Positions<Scalar>& V, const Skeleton<Scalar>& rest, const VertexBoneMatrix<Scalar>& W,
-           const VertexBoneMatrix<Scalar>& E, const std::vector<int>& group)
+           const VertexBoneMatrix<Scalar>& E, const std::vector<int>& group, const std::vector<int>& group_end = {})
       : bones_(rest.bones()) {
     const Eigen::Index nb = static_cast<Eigen::Index>(bones_.size());
-    if (W.rows() != V.rows() || W.cols() != nb || group.size() != bones_.size())
+    if (W.rows() != V.rows() || W.cols() != nb || group.size() != bones_.size() ||
+        (!group_end.empty() && group_end.size() != bones_.size()))
       detail::fail(ErrorCode::invalid_argument, "skin", "shape mismatch: V ", V.rows(), ", W ", W.rows(), "x", W.cols(),
-                   ", groups ", group.size(), ", bones ", nb);
+                   ", groups ", group.size(), " and ", group_end.size(), ", bones ", nb);
     int groups = 0;
-    for (int g : group) {
-      if (g < 0 || g >= static_cast<int>(group.size()))
-        detail::fail(ErrorCode::invalid_argument, "skin", "radial group ", g, " out of range");
-      groups = std::max(groups, g + 1);
+    const int max_groups = 2 * static_cast<int>(group.size());
+    for (std::size_t b = 0; b < group.size(); ++b) {
+      const int g = group[b], ge = group_end.empty() ? -1 : group_end[b];
+      if (g < 0 || g >= max_groups || ge < -1 || ge >= max_groups)
+        detail::fail(ErrorCode::invalid_argument, "skin", "radial group ", g < 0 || g >= max_groups ? g : ge,
+                     " of bone ", b, " out of range");
+      groups = std::max(groups, std::max(g, ge) + 1);
     }
     Q_.assign(static_cast<std::size_t>(groups), Positions<Scalar>::Zero(V.rows(), 3));
     for (Eigen::Index b = 0; b < nb; ++b) {
@@ -65,11 +73,19 @@ class Skinning {
       const Vec3<Scalar> a = rest.joints[static_cast<std::size_t>(bb.parent)].position;
       const Vec3<Scalar> c = rest.joints[static_cast<std::size_t>(bb.child)].position;
       auto& Q = Q_[static_cast<std::size_t>(group[static_cast<std::size_t>(b)])];
+      const int ge = group_end.empty() ? -1 : group_end[static_cast<std::size_t>(b)];
       for (Eigen::Index i = 0; i < V.rows(); ++i) {
         const Scalar w = W(i, b);
         if (w == Scalar(0)) continue;
         const Vec3<Scalar> v = V.row(i).transpose();
-        Q.row(i) += (w * (v - geometry::closest_point_on_segment(v, a, c).point)).transpose();
+        const auto sp = geometry::closest_point_on_segment(v, a, c);
+        const Vec3<Scalar> off = w * (v - sp.point);
+        if (ge < 0) {
+          Q.row(i) += off.transpose();
+        } else {
+          Q.row(i) += ((Scalar(1) - sp.t) * off).transpose();
+          Q_[static_cast<std::size_t>(ge)].row(i) += (sp.t * off).transpose();
+        }
       }
     }
     set_joint_weights(W, E);
@@ -136,27 +152,34 @@ class Skinning {
 /// @param[in] s  original skeleton; @param[in] d deformed skeleton (same joints)
 /// @param[in] W  #V by #bones bone weights; @param[in] E #V by #bones joint weights
 /// @param[in] R  per-bone radial scale R_j (the paper: s_S for every bone but the head, 1 there)
+/// @param[in] R_end optional per-bone radial scale at the bone's child joint: R_j then runs
+///            linearly from R at the parent joint to R_end at the child (empty: constant R)
 /// @return #V by 3 positions v*
 /// @throws chibi::InvalidInput on a shape mismatch.
 template <class Scalar>
 Positions<Scalar> skin(const Positions<Scalar>& V, const Skeleton<Scalar>& s, const Skeleton<Scalar>& d,
                        const VertexBoneMatrix<Scalar>& W, const VertexBoneMatrix<Scalar>& E,
-                       const std::vector<Scalar>& R) {
+                       const std::vector<Scalar>& R, const std::vector<Scalar>& R_end = {}) {
   const std::size_t nb = s.bones().size();
-  if (R.size() != nb || d.joints.size() != s.joints.size() || E.rows() != V.rows())
+  if (R.size() != nb || (!R_end.empty() && R_end.size() != nb) || d.joints.size() != s.joints.size() ||
+      E.rows() != V.rows())
     detail::fail(ErrorCode::invalid_argument, "skin", "shape mismatch: V ", V.rows(), ", W ", W.rows(), "x", W.cols(),
-                 ", E ", E.rows(), "x", E.cols(), ", R ", R.size(), ", bones ", nb);
-  // one radial group per distinct R value
-  std::vector<int> group(nb);
+                 ", E ", E.rows(), "x", E.cols(), ", R ", R.size(), " and ", R_end.size(), ", bones ", nb);
+  // one radial group per distinct value; a bone with an end value has a second group
+  std::vector<int> group(nb), group_end(R_end.empty() ? 0 : nb, -1);
   std::vector<Scalar> scale;
-  for (std::size_t b = 0; b < nb; ++b) {
+  auto group_of = [&](Scalar r) {
     std::size_t g = 0;
-    while (g < scale.size() && scale[g] != R[b]) ++g;
-    if (g == scale.size()) scale.push_back(R[b]);
-    group[b] = static_cast<int>(g);
+    while (g < scale.size() && scale[g] != r) ++g;
+    if (g == scale.size()) scale.push_back(r);
+    return static_cast<int>(g);
+  };
+  for (std::size_t b = 0; b < nb; ++b) {
+    group[b] = group_of(R[b]);
+    if (!R_end.empty() && R_end[b] != R[b]) group_end[b] = group_of(R_end[b]);
   }
   Positions<Scalar> out;
-  Skinning<Scalar>(V, s, W, E, group).apply(d, scale, out);
+  Skinning<Scalar>(V, s, W, E, group, group_end).apply(d, scale, out);
   return out;
 }
 
