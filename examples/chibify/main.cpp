@@ -55,6 +55,7 @@ struct Options {
   std::optional<chibi::Axis> front;
   std::vector<std::pair<std::string, Eigen::Vector3d>> hints;
   std::optional<double> head_ratio, body_leg, shoulder_head, head_radius;
+  bool keep_body_leg = false, keep_shoulder_head = false;        // "keep": the input skeleton's value
   std::vector<std::pair<std::string, double>> stretch, enlarge;  // vertex list file, factor
   std::string importance;
   std::optional<Weights> weights;
@@ -179,11 +180,24 @@ const Flag kFlags[] = {
      [](Options& o, const std::string&, const std::string& v) { o.save_deformed = v; }},
     {kProportions, nullptr, "--head-ratio", "R", "rho_H: height / head length, usually 1.5-5 (default 2.5)",
      [](Options& o, const std::string& f, const std::string& v) { o.head_ratio = to_number(f, v); }},
-    {kProportions, nullptr, "--body-leg-ratio", "R", "rho_BF: body / leg length, usually 0.5-1.5 (default: keep)",
-     [](Options& o, const std::string& f, const std::string& v) { o.body_leg = to_number(f, v); }},
+    {kProportions, nullptr, "--body-leg-ratio", "R",
+     "rho_BF: body / leg length, usually 0.5-1.5, or 'keep' (default: a human keeps it, a quadruped's "
+     "legs scale like its girth)",
+     [](Options& o, const std::string& f, const std::string& v) {
+       if (v == "keep")
+         o.keep_body_leg = true;
+       else
+         o.body_leg = to_number(f, v);
+     }},
     {kProportions, nullptr, "--shoulder-head-ratio", "R",
-     "delta_BH: shoulder width / head length, usually 0.3-1 (default: keep)",
-     [](Options& o, const std::string& f, const std::string& v) { o.shoulder_head = to_number(f, v); }},
+     "delta_BH: shoulder width / head length, usually 0.3-1, or 'keep' (default: the shoulders and the "
+     "girth scale by the square root of the body's factor; a human's at most 1)",
+     [](Options& o, const std::string& f, const std::string& v) {
+       if (v == "keep")
+         o.keep_shoulder_head = true;
+       else
+         o.shoulder_head = to_number(f, v);
+     }},
     {kProportions, nullptr, "--head-radius", "R", "radius of the head sphere r_H (default: fitted)",
      [](Options& o, const std::string& f, const std::string& v) { o.head_radius = to_number(f, v); }},
     {kEmphasis, nullptr, "--stretch", "FILE:S", "stretch the vertices listed in FILE along their bones by S (Eq. 10)",
@@ -808,8 +822,13 @@ int run(const Options& o) {
   check(o);
   const Frame frame(o.up);
   const Input in = load(o, frame, log);
-  const auto p = parameters(o, in.mesh.V.rows());
+  auto p = parameters(o, in.mesh.V.rows());
   Rig rig = skeleton(o, frame, in, log);
+  if (o.keep_body_leg || o.keep_shoulder_head) {  // the paper's "keep": the input skeleton's values
+    const auto kept = chibi::measure_proportions(rig.skeleton);
+    if (o.keep_body_leg) p.proportions.body_leg_ratio = kept.body_leg_ratio;
+    if (o.keep_shoulder_head) p.proportions.shoulder_head_ratio = kept.shoulder_head_ratio;
+  }
   if (in.gltf) rig.warnings.insert(rig.warnings.begin(), in.gltf->warnings.begin(), in.gltf->warnings.end());
   const int bone = preview_bone(o, rig.skeleton);
 
