@@ -56,6 +56,7 @@
 #include "chibi/skeleton/skeleton.hpp"
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>  // cross products (the writer's +Y frame, normals)
 
 #include <array>
 #include <cstdint>
