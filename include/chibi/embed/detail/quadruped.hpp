@@ -47,8 +47,11 @@ inline double score_quadruped(const EmbedSpace& s, QuadrupedChoice& c,
   const double Lb1 = s.dist_nodes(b1, P) / H, Lb2 = s.dist_nodes(b2, P) / H;
   const double Lbody = s.dist_nodes(P, C) / H, Lhead = s.dist_nodes(C, h) / H;
   auto detour = [&](int a, int m, int b) { return (s.dist_nodes(a, m) + s.dist_nodes(m, b) - s.dist_nodes(a, b)) / H; };
-  // the hind legs join behind the front legs, the front legs between the head and the hind legs
-  const double knot = detour(h, C, P) + s.dist_nodes(s.median(b1, b2, a1), P) / H +
+  // the hind legs join behind the front legs, the front legs between the head and the hind legs;
+  // the neck may join the body's line a little behind the front legs' junction (a thick chest, the
+  // curve skeleton's branches part inside it): within the chest's radius that is one junction
+  const double r_chest = s.radius_at(s.node_pos(C)) / H;
+  const double knot = std::max(0.0, detour(h, C, P) - 2.0 * r_chest) + s.dist_nodes(s.median(b1, b2, a1), P) / H +
                       s.dist_nodes(s.median(b1, b2, a2), P) / H + s.dist_nodes(s.median(a1, a2, b1), C) / H +
                       s.dist_nodes(s.median(a1, a2, b2), C) / H;
   // the body's axis from the middle of the hind feet to the middle of the front feet; the pairs
