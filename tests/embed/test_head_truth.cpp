@@ -45,9 +45,6 @@ chibi::Axis axis(const std::string& s) {
 
 // name -> why the embedding misses its head today (see README "Embedding: where it fails")
 const std::map<std::string, std::string> kKnownMisses = {
-    {"camel_b",
-     "the head bone is 0.73 of the head length (bound 0.75): the head joint stops a tenth of a head "
-     "short of the snout tip"},
     {"frankie", "the path to the head runs into an ear and the neck is put at the ear's base"},
     {"armadillo",
      "the head is put in the raised right hand (neck 1.11, head joint 1.54 head lengths from the truth "

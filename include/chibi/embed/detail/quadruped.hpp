@@ -308,8 +308,10 @@ inline QuadrupedPlacement place_quadruped(const EmbedSpace& s, const QuadrupedCh
         tip = x;
       }
     }
-    const Eigen::Vector3d in = tip - s.h() * fwd;
-    out.head = s.voxel_at(in) >= 0 ? in : tip;
+    // the joint a quarter cell inside the mesh's own tip beyond that cell (a cell centre lies up
+    // to a cell short of the surface)
+    const double beyond = s.solid_along(tip, fwd, 2 * s.h());
+    out.head = tip + std::max(0.0, beyond - 0.25 * s.h()) * fwd;
   }
   if (c.tail >= 0) {
     // the tail joint at the centre of the tail's end, about its radius in from the tip

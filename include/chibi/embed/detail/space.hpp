@@ -79,6 +79,9 @@ struct EmbedSpace {
   std::vector<double> importance;  ///< per node: length of the branch it ends (leaves)
   std::vector<int> leaves;
   std::vector<std::pair<std::string, Eigen::Vector3d>> hints;  ///< the user's extremity hints (canonical frame)
+  /// the winding-number tree of the mesh the space was built from (set by build_space_voxels; the
+  /// caller keeps it alive while the space is used), for queries finer than a cell
+  const geometry::WindingTree* tree = nullptr;
   // scratch of section() (so an EmbedSpace is not to be shared between threads)
   mutable std::vector<unsigned> stamp_;
   mutable unsigned stamp_id_ = 0;
@@ -99,6 +102,29 @@ struct EmbedSpace {
       if (c[a] < 0 || c[a] >= grid.n[static_cast<std::size_t>(a)]) return -1;
     }
     return sg.id[grid.index(c[0], c[1], c[2])];
+  }
+  /// @brief How far the mesh's solid (|w| > 1/2) goes from p along the unit vector dir, up to
+  ///        `reach`: marched in quarter cells, then bisected to a sixty-fourth of a cell. 0 when p
+  ///        is outside or there is no tree. Finer than the cells: a cell centre is up to a cell
+  ///        short of the surface (a head's top, a snout's tip, a thin ear).
+  double solid_along(const Eigen::Vector3d& p, const Eigen::Vector3d& dir, double reach) const {
+    if (!tree || !(std::abs((*tree)(p)) > 0.5)) return 0.0;
+    const double step = 0.25 * grid.h;
+    double in = 0, out = -1;
+    for (double t = step; t <= reach + 1e-12; t += step) {
+      if (std::abs((*tree)(p + t * dir)) > 0.5) {
+        in = t;
+      } else {
+        out = t;
+        break;
+      }
+    }
+    if (out < 0) return in;
+    for (int k = 0; k < 4; ++k) {
+      const double m = 0.5 * (in + out);
+      (std::abs((*tree)(p + m * dir)) > 0.5 ? in : out) = m;
+    }
+    return in;
   }
   /// @brief Distance to the surface (world units) at the cell containing p, 0 outside.
   double radius_at(const Eigen::Vector3d& p) const {
@@ -366,6 +392,7 @@ inline void build_space_voxels(EmbedSpace& s, const std::vector<Eigen::Vector3d>
   const double h_cap = std::cbrt(std::abs(vol) / 70000.0);
   if (h_cap > h) h = std::min(h_cap, ext / std::min(64, resolution));
   s.grid = voxelize(V, F, h, tree);
+  s.tree = &tree;
   // distances to the surface: solid cells on either side of a surface crossing between two solid
   // cells (a gap thinner than a cell) count as surface too
   std::vector<std::uint8_t> core = s.grid.solid;
