@@ -6,6 +6,7 @@
 #include "support/fixtures.hpp"
 #include "support/geometry.hpp"
 
+#include <chibi/embed/detail/curve.hpp>
 #include <chibi/embed/detail/distance.hpp>
 #include <chibi/embed/detail/voxels.hpp>
 #include <chibi/geometry/winding.hpp>
@@ -241,6 +242,34 @@ TEST_CASE("embed: voxelization of an open mesh and of two pieces matches the exa
   // both boxes are there: the volume in cells is about the volume of the two boxes
   const double vol = 1.0 * 0.6 * 0.8 + 0.5 * 0.4 * 0.4;
   CHECK(double(solid) * 0.05 * 0.05 * 0.05 == doctest::Approx(vol).epsilon(0.15));
+}
+
+TEST_CASE("embed: pieces that overlap are one solid; pieces across a gap stay apart") {
+  // a body and an arm made as separate closed pieces: the arm's end poking 0.2 into the body (an
+  // overlap: the winding number goes 1 -> 2, never to 0), or 0.01 off it (a gap thinner than a
+  // cell: 1 -> 0 -> 1), or poking in with its end left open (a tube inside the body: no count
+  // agrees there, the winding number decides)
+  const auto body = box(V3(0, 0, 0), V3(1, 2, 1));
+  auto pieces = [&](double x0, bool open_end) {
+    const auto arm = box(V3(x0, 1.5, 0.3), V3(2, 1.8, 0.7));
+    chibi::MeshData<double> m;
+    m.V.resize(16, 3);
+    m.V << body.V, arm.V;
+    m.F.resize(open_end ? 22 : 24, 3);
+    int r = 0;
+    for (int f = 0; f < 12; ++f) m.F.row(r++) = body.F.row(f);
+    for (int f = 0; f < 12; ++f)
+      if (!open_end || (f != 8 && f != 9)) m.F.row(r++) = arm.F.row(f).array() + 8;  // 8, 9: the arm's -x end
+    const auto V = verts(m);
+    const auto F = faces(m);
+    const chibi::geometry::WindingTree tree(V, F);
+    const auto g = chibi::detail::voxelize(V, F, 0.05, tree);
+    const auto sg = chibi::detail::solid_graph(g, chibi::detail::distance_transform(g.solid, g.n));
+    return sg.pieces;
+  };
+  CHECK(pieces(0.8, false) == 1);
+  CHECK(pieces(0.8, true) == 1);
+  CHECK(pieces(1.01, false) == 2);
 }
 
 TEST_CASE("embed: the distance transform equals brute-force distances to the nearest empty cell") {

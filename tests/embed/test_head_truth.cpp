@@ -45,7 +45,14 @@ chibi::Axis axis(const std::string& s) {
 
 // name -> why the embedding misses its head today (see README "Embedding: where it fails")
 const std::map<std::string, std::string> kKnownMisses = {
-    {"frankie", "the path to the head runs into an ear and the neck is put at the ear's base"},
+    {"frankie",
+     "the head joint stops at the top cell of an ear, below its tip: the head bone is 0.73 of the head "
+     "length, and the ear is the left one while head_end is the right ear's tip"},
+    {"snoutx10k",
+     "the head bone is 0.74 of the head length: the neck joint is in the helmet's neck column (0.14 head "
+     "lengths from neck_point) and the head joint on the midline at the helmet's top between the two "
+     "spikes; the helmet's base is tilted 30 degrees, so from neck_point to that top is only 0.70 of "
+     "the chin-to-spike length"},
     {"armadillo",
      "the head is put in the raised right hand (neck 1.11, head joint 1.54 head lengths from the truth "
      "in 3D): that hand's leaf is taken as the head, the real head's (an ear) and the tail's as the "

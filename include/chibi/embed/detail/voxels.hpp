@@ -16,6 +16,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -30,8 +31,11 @@ struct VoxelGrid {
   double h = 1.0;                   ///< cell size
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
   std::vector<std::uint8_t> solid;  ///< 1 = inside, x fastest
-  /// bit a set: the surface crosses the segment from this cell's centre to the next cell's along
-  /// axis a (so two solid cells across a gap thinner than a cell are not connected)
+  /// bit a set: the segment from this cell's centre to the next cell's along axis a goes outside
+  /// the solid between them (a gap thinner than a cell: two solid cells across it are not
+  /// connected). A segment that only crosses into or out of another piece overlapping this one
+  /// (the winding number going 1 -> 2 or 2 -> 1 and never to 0) is not blocked: overlapping pieces
+  /// are one solid.
   std::vector<std::uint8_t> blocked;
   std::size_t ambiguous = 0;  ///< cells that needed the tree evaluation of w
 
@@ -75,6 +79,15 @@ inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vect
   std::vector<std::uint8_t> amb(N, 0);
   std::vector<std::int16_t> dm(N), dp(N);
   g.blocked.assign(N, 0);
+  // the crossings of blocked segments: (lower cell, axis), position along the segment, sign of the
+  // normal's component along the axis, and the crossing count from the low end before it
+  struct Crossing {
+    std::size_t cell;
+    float t;
+    std::int8_t axis, sign, w0;
+  };
+  std::vector<Crossing> crossings;
+  std::vector<std::int8_t> wcount(N, 0);  // per cell, the crossing count along the current axis
   const std::array<std::size_t, 3> stride{{1, std::size_t(g.n[0]), std::size_t(g.n[0]) * std::size_t(g.n[1])}};
 
   for (int a = 0; a < 3; ++a) {
@@ -120,9 +133,12 @@ inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vect
           const std::size_t col = std::size_t(iu) * stride[static_cast<std::size_t>(u)] +
                                   std::size_t(jv) * stride[static_cast<std::size_t>(v)];
           const int after = static_cast<int>(std::floor(t)) + 1;  // first cell with centre beyond t
-          if (after >= 1 && after < na)
-            g.blocked[col + std::size_t(after - 1) * stride[static_cast<std::size_t>(a)]] |=
-                static_cast<std::uint8_t>(1u << a);
+          if (after >= 1 && after < na) {
+            const std::size_t lo_cell = col + std::size_t(after - 1) * stride[static_cast<std::size_t>(a)];
+            g.blocked[lo_cell] |= static_cast<std::uint8_t>(1u << a);
+            crossings.push_back({lo_cell, static_cast<float>(t - (after - 1)), static_cast<std::int8_t>(a),
+                                 static_cast<std::int8_t>(s), 0});
+          }
           if (after <= 0) {
             // everything after: contributes to dm everywhere, dp nowhere
             dm[col] = static_cast<std::int16_t>(dm[col] - s);
@@ -150,6 +166,7 @@ inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vect
           sm += dm[id];
           sp += dp[id];
           const int wm = std::max(-100, std::min(100, sm)), wp = std::max(-100, std::min(100, sp));
+          wcount[id] = static_cast<std::int8_t>(wm);
           if (a == 0) {
             first[id] = static_cast<std::int8_t>(wm);
             if (wp != wm) amb[id] = 1;
@@ -158,6 +175,8 @@ inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vect
           }
         }
       }
+    for (auto& x : crossings)
+      if (x.axis == a) x.w0 = wcount[x.cell];
   }
   g.solid.assign(N, 0);
   for (std::size_t id = 0; id < N; ++id) {
@@ -170,6 +189,42 @@ inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vect
     } else {
       g.solid[id] = first[id] != 0 ? 1 : 0;
     }
+  }
+  // a blocked segment between two solid cells stays blocked only when it leaves the solid between
+  // its crossings: where every direction agrees (no hole near), when the crossing count along it,
+  // in order, reaches 0; near a hole, when w is at most 1/2 half way between two crossings. A
+  // segment that stays inside (1 -> 2 -> 1: a piece poking into another, an arm's cap inside the
+  // shoulder, an open tube inside the body) crosses an overlap of pieces, which is one solid.
+  crossings.erase(std::remove_if(crossings.begin(), crossings.end(),
+                                 [&](const Crossing& x) {
+                                   return !g.solid[x.cell] || !g.solid[x.cell + stride[std::size_t(x.axis)]];
+                                 }),
+                  crossings.end());
+  std::sort(crossings.begin(), crossings.end(), [](const Crossing& x, const Crossing& y) {
+    return x.cell != y.cell ? x.cell < y.cell : x.axis != y.axis ? x.axis < y.axis : x.t < y.t;
+  });
+  for (std::size_t i = 0; i < crossings.size();) {
+    const std::size_t cell = crossings[i].cell;
+    const int a = crossings[i].axis;
+    std::size_t j = i;
+    while (j < crossings.size() && crossings[j].cell == cell && crossings[j].axis == a) ++j;
+    bool outside = false;
+    if (!amb[cell] && !amb[cell + stride[std::size_t(a)]]) {
+      int w = crossings[i].w0;
+      for (std::size_t k = i; k < j && !outside; ++k) {
+        w -= crossings[k].sign;
+        outside = w == 0;
+      }
+    } else {
+      Eigen::Vector3d p = g.center(cell);
+      const double p0 = p[a];
+      for (std::size_t k = i; k + 1 < j && !outside; ++k) {
+        p[a] = p0 + 0.5 * h * (double(crossings[k].t) + double(crossings[k + 1].t));
+        outside = std::abs(tree(p)) <= 0.5;
+      }
+    }
+    if (!outside) g.blocked[cell] &= static_cast<std::uint8_t>(~(1u << a));
+    i = j;
   }
   return g;
 }
