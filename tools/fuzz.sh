@@ -48,6 +48,34 @@ glb += struct.pack("<I4s", len(bin_), b"BIN\0") + bin_
 doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(bin_).decode()
 open(sys.argv[1] + "/gltf", "wb").write(b"\x06" + json.dumps(doc).encode())
 open(sys.argv[1] + "/glb", "wb").write(b"\x06" + glb)
+# skinned: the human template's 17 joints with Mixamo names (translations from their parents),
+# the triangle's vertices on three of them
+J = [("Hips", None, (0, .5, 0)), ("Spine", 0, (0, .62, 0)), ("Spine2", 1, (0, .74, 0)), ("Head", 2, (0, .84, 0)),
+     ("HeadTop_End", 3, (0, 1, 0))]
+for side, x in (("Left", 1), ("Right", -1)):
+    J += [(side + "Arm", 2, (.17 * x, .77, 0)), (side + "ForeArm", len(J), (.4 * x, .77, 0)),
+          (side + "Hand", len(J) + 1, (.62 * x, .77, 0))]
+for side, x in (("Left", 1), ("Right", -1)):
+    J += [(side + "UpLeg", 0, (.09 * x, .5, 0)), (side + "Leg", len(J), (.09 * x, .27, .01)),
+          (side + "Foot", len(J) + 1, (.09 * x, .05, 0))]
+skin_bin = bin_ + struct.pack("<12B", 0, 0, 0, 0, 3, 0, 0, 0, 9, 0, 0, 0) + struct.pack("<12f", *([1, 0, 0, 0] * 3))
+for name, parent, p in J:
+    skin_bin += struct.pack("<16f", 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, -p[0], -p[1], -p[2], 1)
+nodes = [{"mesh": 0, "skin": 0}]
+for k, (name, parent, p) in enumerate(J):
+    q = J[parent][2] if parent is not None else (0, 0, 0)
+    nodes.append({"name": "mixamorig:" + name, "translation": [a - b for a, b in zip(p, q)]})
+    if parent is not None:
+        nodes[1 + parent].setdefault("children", []).append(1 + k)
+sk = {"asset": {"version": "2.0"}, "scenes": [{"nodes": [0, 1]}], "nodes": nodes, "skins": [{"joints": list(range(1, 18)), "inverseBindMatrices": 5}],
+      "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "JOINTS_0": 3, "WEIGHTS_0": 4}, "indices": 1}]}],
+      "accessors": doc["accessors"][:3] + [{"bufferView": 3, "componentType": 5121, "count": 3, "type": "VEC4"},
+                                           {"bufferView": 4, "componentType": 5126, "count": 3, "type": "VEC4"},
+                                           {"bufferView": 5, "componentType": 5126, "count": 17, "type": "MAT4"}],
+      "bufferViews": doc["bufferViews"] + [{"buffer": 0, "byteOffset": 68, "byteLength": 12}, {"buffer": 0, "byteOffset": 80, "byteLength": 48},
+                                           {"buffer": 0, "byteOffset": 128, "byteLength": 17 * 64}],
+      "buffers": [{"byteLength": len(skin_bin), "uri": "data:application/octet-stream;base64," + base64.b64encode(skin_bin).decode()}]}
+open(sys.argv[1] + "/gltf_skin", "wb").write(b"\x06" + json.dumps(sk, separators=(",", ":")).encode())
 PY
     cd build-fuzz
     ./fuzz_read -max_total_time="$secs" -max_len=4096 -rss_limit_mb=2048 -timeout=10 "$@" corpus 2>&1 | tail -3

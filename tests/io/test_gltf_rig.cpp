@@ -255,4 +255,9 @@ TEST_CASE("glTF rig: a skin that is no human by names or topology is refused by 
                        chibi::InvalidInput);
   skin.parent = {-1, -1, 1};
   CHECK_THROWS_WITH_AS(chibi::io::map_gltf_rig(skin, V), doctest::Contains("2 root joints"), chibi::InvalidInput);
+  skin.parent = {-1, 2, 1};
+  CHECK_THROWS_WITH_AS(chibi::io::map_gltf_rig(skin, V), doctest::Contains("joint 1 'b' is on a cycle"),
+                       chibi::InvalidInput);
+  skin.parent = {-1, 0, 7};
+  CHECK_THROWS_WITH_AS(chibi::io::map_gltf_rig(skin, V), doctest::Contains("has parent 7"), chibi::InvalidInput);
 }

@@ -4,6 +4,7 @@
 // tools/fuzz.sh.
 #include <chibi/chibi.hpp>
 #include <chibi/io/gltf.hpp>
+#include <chibi/io/gltf_rig.hpp>
 #include <cstdint>
 #include <string>
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
@@ -14,6 +15,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (which == 6) {  // glTF: one surface that to_mesh_data and check() accept
       const auto g = chibi::io::read_gltf_string(s, "f.glb");
       (void)chibi::check(chibi::to_mesh_data<double>(chibi::io::gltf_mesh_file(g)));
+      if (g.skin) {  // the skin onto the template, and carried (by its own rest pose)
+        const auto rig = chibi::io::map_gltf_rig(*g.skin, g.V);
+        (void)chibi::io::carry_gltf_rig(rig, *g.skin, rig.skeleton);
+      }
       return 0;
     }
     if (which >= 4) {

@@ -201,6 +201,21 @@ inline GltfRig map_gltf_rig(const GltfSkin& skin, const Positions<double>& V, Te
       skin.W.rows() != V.rows())
     fail(ErrorCode::invalid_argument, fn, "the skin's sizes do not match (", nj, " joints, W ", skin.W.rows(), " by ",
          skin.W.cols(), ", ", V.rows(), " vertices)");
+  for (int j = 0; j < nj; ++j) {  // parents in range, no cycle
+    int k = j, steps = 0;
+    for (; k >= 0 && steps <= nj; ++steps) {
+      const int p = skin.parent[static_cast<std::size_t>(k)];
+      if (p < -1 || p >= nj)
+        fail(ErrorCode::invalid_skeleton, fn, "joint ", j, " '", skin.names[static_cast<std::size_t>(j)],
+             "' has parent ", p, " but the skin has ", nj, " joints");
+      k = p;
+    }
+    if (k >= 0)
+      fail(ErrorCode::invalid_skeleton, fn, "joint ", j, " '", skin.names[static_cast<std::size_t>(j)],
+           "' is on a cycle");
+  }
+  if (!skin.positions.allFinite() || !skin.W.allFinite() || !V.allFinite())
+    fail(ErrorCode::invalid_argument, fn, "a joint position, weight or vertex is not finite");
   if (std::count(skin.parent.begin(), skin.parent.end(), -1) != 1)
     fail(ErrorCode::invalid_skeleton, fn, "the skin has ", std::count(skin.parent.begin(), skin.parent.end(), -1),
          " root joints (one is needed)");
@@ -357,7 +372,9 @@ inline GltfRig map_gltf_rig(const GltfSkin& skin, const Positions<double>& V, Te
 /// @throws chibi::InvalidInput (invalid_argument) when `deformed` does not match rig.skeleton.
 inline Positions<double> carry_gltf_rig(const GltfRig& rig, const GltfSkin& skin, const Skeleton<double>& deformed) {
   const auto& s = rig.skeleton;
-  if (deformed.joints.size() != s.joints.size() || skin.names.size() != rig.follows.size())
+  if (deformed.joints.size() != s.joints.size() || skin.names.size() != rig.follows.size() ||
+      rig.template_joint.size() != rig.follows.size() ||
+      skin.positions.rows() != static_cast<Eigen::Index>(skin.names.size()))
     fail(ErrorCode::invalid_argument, "carry_gltf_rig", "the deformed skeleton has ", deformed.joints.size(),
          " joints, the rig's ", s.joints.size());
   const auto bones = s.bones();
