@@ -97,6 +97,32 @@ if [ $have_meshes -eq 1 ]; then
   $obj2gltf "$meshes/spot.obj" spot_in.gltf --uv --external
   make "gltf input with UVs and an external .bin (spot)" spot_from_gltf.glb spot_in.gltf --template quadruped
 fi
+# a real exporter's glTF: Debian's assimp (assimp-utils) converts frankie (two materials, a JPEG and
+# a PNG texture as files beside the .glb); its textures are embedded in the SD output
+if [ $have_meshes -eq 1 ] && [ -f "$meshes/frankie.obj" ] && command -v assimp >/dev/null; then
+  cp "$meshes"/frankie_skin.jpg "$meshes"/frankie_tail.png .
+  assimp export "$meshes/frankie.obj" frankie_assimp.glb -fglb2 >assimp.txt 2>&1
+  "$chibify" frankie_assimp.glb -o frankie_from_assimp.glb --trust-skeleton --quiet 2>err.txt
+  rc=$?
+  check "assimp's frankie.glb: exit 0 ($(head -c 300 err.txt))" "[ $rc -eq 0 ] && [ -s frankie_from_assimp.glb ]"
+  node "$here/validate_gltf.js" "$validator" frankie_from_assimp.glb >validator_assimp.txt 2>&1
+  rc=$?
+  cat validator_assimp.txt
+  check "assimp's frankie: 0 errors and 0 warnings" "[ $rc -eq 0 ] && grep -q ' 0 errors, 0 warnings' validator_assimp.txt"
+  python3 - frankie_from_assimp.glb <<'PY' >py_assimp.txt 2>&1
+import json, struct, sys
+b = open(sys.argv[1], "rb").read()
+j = json.loads(b[20:20 + struct.unpack("<I", b[12:16])[0]])
+names = [m["name"] for m in j["materials"]]
+assert "skin" in names and "tail" in names, names
+assert sorted(i["mimeType"] for i in j["images"]) == ["image/jpeg", "image/png"], j.get("images")
+print("ok")
+PY
+  rc=$?
+  check "assimp's frankie: its materials and both textures carried ($(tail -1 py_assimp.txt))" "[ $rc -eq 0 ]"
+else
+  echo "SKIPPED (assimp's glTF): no assimp (Debian: assimp-utils) or no frankie.obj"
+fi
 # malformed glTF input: exit 2, one line naming the file, nothing written
 head -c 2000 sample_in.glb >truncated.glb
 printf '{"asset":{"version":"2.0"},}' >bad_json.gltf

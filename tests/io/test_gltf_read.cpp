@@ -304,6 +304,20 @@ TEST_CASE("glTF read: malformed files are refused, naming the file and the eleme
     REQUIRE(at != std::string::npos);
     return t.replace(at, from.size(), to);
   };
+  {  // an image that cannot be had (a web address, a missing file) costs its texture only
+    const auto m = chibi::io::read_gltf_string(
+        edit("\"meshes\":",
+             "\"images\":[{\"uri\":\"https://example.com/skin.png\"}],\"textures\":[{\"source\":0}],"
+             "\"materials\":[{\"name\":\"skin\",\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":0}}}],"
+             "\"meshes\":"),
+        "web.gltf");
+    REQUIRE(m.warnings.size() == 1);
+    CHECK(m.warnings[0].find("images[0]: its texture is left out") != std::string::npos);
+    CHECK(m.warnings[0].find("not a relative file name") != std::string::npos);
+    REQUIRE(m.surface.materials.size() == 1);
+    CHECK(m.surface.materials[0].image.empty());
+    CHECK(m.F.rows() == 1);
+  }
   const std::string pos = "\"componentType\":5126,\"count\":3";
   expect_error(edit(pos, "\"componentType\":5126,\"count\":4"), {"accessors[0]", "pass the end of its buffer view"});
   expect_error(edit(pos, "\"componentType\":5126,\"count\":2"),

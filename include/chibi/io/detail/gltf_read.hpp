@@ -607,7 +607,13 @@ inline std::string image_bytes(Reader& r, long long i, const std::string& from, 
   const std::string where = "images[" + std::to_string(i) + "]";
   std::string bytes;
   if (im.find("uri")) {
-    bytes = r.uri_bytes(r.string(im, "uri", where), where);
+    try {  // an image that cannot be had costs its texture, not the file
+      bytes = r.uri_bytes(r.string(im, "uri", where), where);
+    } catch (const Error& e) {
+      if (e.code() != ErrorCode::io_error && e.code() != ErrorCode::unsupported) throw;
+      r.warn(where + ": its texture is left out: " + e.what());
+      return {};
+    }
     name = r.string(im, "name", where,
                     r.string(im, "uri", where).rfind("data:", 0) == 0 ? "" : r.string(im, "uri", where));
   } else {
