@@ -45,9 +45,6 @@ chibi::Axis axis(const std::string& s) {
 
 // name -> why the embedding misses its head today (see README "Embedding: where it fails")
 const std::map<std::string, std::string> kKnownMisses = {
-    {"frankie",
-     "the head joint stops at the top cell of an ear, below its tip: the head bone is 0.73 of the head "
-     "length, and the ear is the left one while head_end is the right ear's tip"},
     {"snoutx10k",
      "the head bone is 0.74 of the head length: the neck joint is in the helmet's neck column (0.14 head "
      "lengths from neck_point) and the head joint on the midline at the helmet's top between the two "

@@ -481,11 +481,44 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
           if (s.voxel_at(out.neck + (double(k) / steps) * (x - out.neck)) < 0) return false;
         return true;
       };
-      for (int v : region)
-        if (seen_from_neck(s.sg.position(v))) {
-          out.head = s.sg.position(v);
-          break;
+      // of the highest seen cells (within a cell of the highest), the one under the highest point
+      // of the mesh itself, and the joint on the way to that point: a cell centre lies up to a
+      // cell below the surface, and a thin ear's tip, a crest or spikes rise beyond the cells;
+      // the mesh's highest vertices within 3 cells of such a cell, each reached along the straight
+      // line from the cell's centre as far as it stays inside, a quarter cell short of the vertex
+      std::vector<Eigen::Vector3d> top_cells;
+      for (int v : region) {
+        const Eigen::Vector3d x = s.sg.position(v);
+        if (!top_cells.empty() && x.y() < top_cells.front().y() - 1.01 * h) break;
+        if (seen_from_neck(x)) top_cells.push_back(x);
+        if (top_cells.size() >= 64) break;
+      }
+      if (!top_cells.empty()) {
+        out.head = top_cells.front();
+        if (s.V && s.tree) {
+          std::vector<const Eigen::Vector3d*> high;
+          for (const Eigen::Vector3d& x : *s.V)
+            if (x.y() > top_cells.front().y() - 0.5 * h) high.push_back(&x);
+          std::sort(high.begin(), high.end(), [](const auto* a, const auto* b) { return a->y() > b->y(); });
+          if (high.size() > 48) high.resize(48);
+          for (const Eigen::Vector3d* x : high) {
+            if (x->y() <= out.head.y()) break;
+            for (const Eigen::Vector3d& c : top_cells) {
+              const Eigen::Vector3d d = *x - c;
+              const double len = d.norm();
+              if (len > 3 * h || d.y() <= 0) continue;
+              const int steps = static_cast<int>(std::ceil(8 * len / h));
+              Eigen::Vector3d last = c;
+              for (int k = 1; k <= steps; ++k) {
+                const Eigen::Vector3d q = c + (double(k) / steps) * d;
+                if ((*x - q).norm() < 0.25 * h || !(std::abs((*s.tree)(q)) > 0.5)) break;
+                last = q;
+              }
+              if (last.y() > out.head.y()) out.head = last;
+            }
+          }
         }
+      }
     }
   }
   out.central = central;

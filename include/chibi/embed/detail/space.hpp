@@ -82,6 +82,7 @@ struct EmbedSpace {
   /// the winding-number tree of the mesh the space was built from (set by build_space_voxels; the
   /// caller keeps it alive while the space is used), for queries finer than a cell
   const geometry::WindingTree* tree = nullptr;
+  const std::vector<Eigen::Vector3d>* V = nullptr;  ///< the mesh's vertices (set with tree, same lifetime)
   // scratch of section() (so an EmbedSpace is not to be shared between threads)
   mutable std::vector<unsigned> stamp_;
   mutable unsigned stamp_id_ = 0;
@@ -393,6 +394,7 @@ inline void build_space_voxels(EmbedSpace& s, const std::vector<Eigen::Vector3d>
   if (h_cap > h) h = std::min(h_cap, ext / std::min(64, resolution));
   s.grid = voxelize(V, F, h, tree);
   s.tree = &tree;
+  s.V = &V;
   // distances to the surface: solid cells on either side of a surface crossing between two solid
   // cells (a gap thinner than a cell) count as surface too
   std::vector<std::uint8_t> core = s.grid.solid;
