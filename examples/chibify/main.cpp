@@ -832,8 +832,8 @@ int run(const Options& o) {
   if (in.gltf) rig.warnings.insert(rig.warnings.begin(), in.gltf->warnings.begin(), in.gltf->warnings.end());
   const int bone = preview_bone(o, rig.skeleton);
 
-  log("computing bone weights (" + std::to_string(in.mesh.V.rows()) + " vertices, " +
-      std::to_string(rig.skeleton.bone_count()) + " bones)");
+  log(std::string(rig.gltf_rig ? "folding the skin's weights onto the bones (" : "computing bone weights (") +
+      std::to_string(in.mesh.V.rows()) + " vertices, " + std::to_string(rig.skeleton.bone_count()) + " bones)");
   chibi::Stylizer<double> st = rig.gltf_rig ? chibi::Stylizer<double>(in.mesh, rig.skeleton, rig.gltf_rig->W)
                                             : chibi::Stylizer<double>(in.mesh, rig.skeleton);
   check_trust(o, st.trust());
