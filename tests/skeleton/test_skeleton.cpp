@@ -131,14 +131,15 @@ TEST_CASE_TEMPLATE("Eq. 1-2: random skeletons reach the requested proportions", 
       CHECK(m.rho_bf == doctest::Approx(in.rho_bf).epsilon(tol));
     else
       CHECK(m.leg / in.leg == doctest::Approx(std::sqrt(s_body)).epsilon(tol));
-    // unset delta_BH: the shoulders scale by sqrt(s_body), a human's at most to one head length
+    // unset delta_BH: the shoulders scale by sqrt(s_body), a human's at most to human_shoulder_head_cap
     if (p.shoulder_head_ratio) {
       CHECK(m.delta == doctest::Approx(double(*p.shoulder_head_ratio)).epsilon(tol));
     } else {
       double s_shoulder = std::sqrt(s_body);
-      if (kind == TemplateKind::human) s_shoulder = std::min(s_shoulder, 1.0 * in.head / in.shoulder);
+      if (kind == TemplateKind::human)
+        s_shoulder = std::min(s_shoulder, double(p.human_shoulder_head_cap) * in.head / in.shoulder);
       CHECK(m.shoulder / in.shoulder == doctest::Approx(s_shoulder).epsilon(tol));
-      if (kind == TemplateKind::human) CHECK(m.delta <= 1.0 + tol);
+      if (kind == TemplateKind::human) CHECK(m.delta <= double(p.human_shoulder_head_cap) + tol);
     }
     CHECK(double(d.achieved.head_ratio) == doctest::Approx(m.rho_h).epsilon(tol));
     // bones keep their directions; the head keeps its length; symmetric bones are equal
@@ -183,12 +184,13 @@ TEST_CASE("Eq. 1 by hand on the human template") {
   const double X = 1.0 * 0.16 / (1 + 0.10 / (0.24 + leg));
   CHECK(d.s_neck == doctest::Approx(X / (0.24 + leg)).epsilon(1e-12));
   CHECK(d.s_feet * leg + d.s_body * 0.24 == doctest::Approx(X).epsilon(1e-12));
-  // delta_BH unset: s_S = sqrt(s_B), at most the factor that makes the shoulders one head wide
+  // delta_BH unset: s_S = sqrt(s_B), at most the factor that makes the shoulders 0.65 head lengths wide
   const double sum_s = 2 * std::hypot(0.17, 0.03);
-  CHECK(d.s_shoulder == doctest::Approx(std::min(std::sqrt(d.s_body), 0.16 / sum_s)).epsilon(1e-12));
+  CHECK(p.human_shoulder_head_cap == 0.65);
+  CHECK(d.s_shoulder == doctest::Approx(std::min(std::sqrt(d.s_body), 0.65 * 0.16 / sum_s)).epsilon(1e-12));
   p.human_shoulder_head_cap = 0;  // no cap: the square root alone
   CHECK(deform_skeleton(s, p).s_shoulder == doctest::Approx(std::sqrt(d.s_body)).epsilon(1e-12));
-  p.human_shoulder_head_cap = 1;
+  p.human_shoulder_head_cap = 0.65;
   // decisions: arms take the leg factor, hips the shoulder factor
   const auto bones = s.bones();
   for (std::size_t b = 0; b < bones.size(); ++b) {

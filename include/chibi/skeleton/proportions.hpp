@@ -58,9 +58,9 @@ struct ProportionParams {
   /// length factor, capped for a human at human_shoulder_head_cap (README "The method and the
   /// decisions taken"); give the input's value (measure_proportions) to keep it as the paper does.
   std::optional<Scalar> shoulder_head_ratio;
-  /// With shoulder_head_ratio unset, a human's delta_BH is at most this: the paper's SD range ends
-  /// at 1 (shoulders no wider than the head is long); 0: no cap.
-  Scalar human_shoulder_head_cap = Scalar(1);
+  /// With shoulder_head_ratio unset, a human's delta_BH is at most this: the middle of the paper's
+  /// SD range [0.3, 1], where the SD body is narrower than its head (README); 0: no cap.
+  Scalar human_shoulder_head_cap = Scalar(0.65);
   /// Optional per-label override of the scale factor (index = BoneLabel); NaN = use the rule.
   std::array<Scalar, 7> label_scale_override{
       {std::numeric_limits<Scalar>::quiet_NaN(), std::numeric_limits<Scalar>::quiet_NaN(),
