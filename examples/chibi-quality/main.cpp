@@ -11,6 +11,9 @@
 //           median pair distance in the output exceeds twice the input's plus 2% of the height
 //   res     the same character subdivided once (midpoint), same skeleton: mean / max distance of
 //           the original vertices, in % of the height (at rho_H 2.5)
+//   shape   at a glance, input > rho_H 2.5: a biped's head width over its torso's (hw/tw, the head
+//           is the widest part when > 1); a quadruped's belly height over its feet, output over
+//           input (belly: legs of visible length keep it near 1)
 //   embedding  the embedded skeleton against heads.json: the neck joint's distance to the plane
 //           (% of the height), the head joint's miss of head_end and the head bone's length, both
 //           over the true head length (targets: 5%, 0.15 biped / 0.25 quadruped, 0.75..1.25), and in
@@ -216,6 +219,43 @@ Measure measure(const MeshData<double>& in, const Positions<double>& out, const 
   return m;
 }
 
+// The SD shape at a glance (issue 11 point 3), on the output mesh: for a biped the head's width
+// over the torso's (along up x front; the head region of heads.json, the torso the vertices the
+// body, shoulder and hip bones dominate: > 1 when the head is the widest part); for a quadruped the belly's height
+// over the feet (the body-dominated vertices' lowest point above the lowest vertex) over the
+// height, output over input (legs of visible length keep it near 1).
+double shape_measure(const chibi::Stylizer<double>& st, const chibi::Skeleton<double>& skel,
+                     const Positions<double>& in, const Positions<double>& out, const HeadTruth& h) {
+  const auto bones = skel.bones();
+  const auto& W = st.weights();
+  std::vector<char> torso(static_cast<std::size_t>(W.rows()), 0);
+  for (Eigen::Index i = 0; i < W.rows(); ++i) {
+    Eigen::Index b = 0;
+    W.row(i).maxCoeff(&b);
+    const auto l = skel.joints[static_cast<std::size_t>(bones[static_cast<std::size_t>(b)].child)].label;
+    const bool trunk = l == chibi::BoneLabel::body || l == chibi::BoneLabel::shoulder || l == chibi::BoneLabel::other;
+    torso[static_cast<std::size_t>(i)] = l == chibi::BoneLabel::body || (!h.quadruped && trunk) ? 1 : 0;
+  }
+  if (!h.quadruped) {
+    const Vec3 lateral = h.up.cross(h.front).normalized();
+    const auto head = head_region(in, h);
+    const double tw = extent(out, lateral, &torso);
+    return tw > 0 ? extent(out, lateral, &head) / tw : 0;
+  }
+  auto clearance = [&](const Positions<double>& V) {
+    double lo = 1e300, blo = 1e300;
+    for (Eigen::Index i = 0; i < V.rows(); ++i) {
+      const double t = V.row(i).dot(h.up.transpose());
+      lo = std::min(lo, t);
+      if (torso[static_cast<std::size_t>(i)]) blo = std::min(blo, t);
+    }
+    const double H = extent(V, h.up);
+    return H > 0 ? (blo - lo) / H : 0;
+  };
+  const double c0 = clearance(in);
+  return c0 > 0 ? clearance(out) / c0 : 0;
+}
+
 std::vector<Character> load_characters(const fs::path& dir, const std::vector<std::string>& only) {
   std::vector<Character> cs;
   auto wanted = [&](const std::string& n) {
@@ -325,9 +365,9 @@ int main(int argc, char** argv) try {
   auto cs = load_characters(dir, only);
   nlohmann::json report = nlohmann::json::array();
   std::vector<chibi::render::Image> rows;
-  std::printf("%-17s %5s %5s | %-22s | %-22s | %-22s | %6s | %11s | %s\n", "character", "in", "rhoIn",
+  std::printf("%-17s %5s %5s | %-22s | %-22s | %-22s | %6s | %11s | %-15s | %s\n", "character", "in", "rhoIn",
               "rho_H 2: head ratio flip", "rho_H 2.5: head ratio flip", "rho_H 3.5: head ratio flip", "loose",
-              "res mean/max", "neck  head  len  neck3d head3d");
+              "res mean/max", "shape in>2.5", "neck  head  len  neck3d head3d");
   for (auto& c : cs) {
     nlohmann::json row;
     row["character"] = c.name;
@@ -378,6 +418,10 @@ int main(int argc, char** argv) try {
                                {"loose", m.loose},
                                {"pieces", m.pieces}});
       }
+      const double shape_in = c.head.quadruped ? 1.0 : shape_measure(st, skel, c.mesh.V, c.mesh.V, c.head),
+                   shape = shape_measure(st, skel, c.mesh.V, at25, c.head);
+      row[c.head.quadruped ? "belly_clearance_out_over_in" : "head_over_torso_width"] = {{"input", shape_in},
+                                                                                         {"output", shape}};
       std::string res = "-";
       if (resolution) {
         const auto fine = chibi::subdivide_midpoint(c.mesh);
@@ -399,10 +443,12 @@ int main(int argc, char** argv) try {
         row["resolution_max"] = mx;
         res = format(100 * mean, 2) + "/" + format(100 * mx, 1) + "%";
       }
-      std::printf("%-17s %5zu %5.2f | %-22s | %-22s | %-22s | %2d of %-2d | %11s | %5.1f%% %5.2f %5.2f %5.2f %5.2f%s\n",
-                  c.name.c_str(), c.mesh.vertex_count(), rho_in, cells[0].c_str(), cells[1].c_str(), cells[2].c_str(),
-                  m25.loose, m25.pieces, res.c_str(), 100 * ec.neck, ec.head, ec.length, ec.neck_3d, ec.head_3d,
-                  c.skeleton ? "" : (ec.ok ? "" : " miss"));
+      std::printf(
+          "%-17s %5zu %5.2f | %-22s | %-22s | %-22s | %2d of %-2d | %11s | %s %4.2f>%4.2f | %5.1f%% %5.2f %5.2f "
+          "%5.2f %5.2f%s\n",
+          c.name.c_str(), c.mesh.vertex_count(), rho_in, cells[0].c_str(), cells[1].c_str(), cells[2].c_str(),
+          m25.loose, m25.pieces, res.c_str(), c.head.quadruped ? "belly" : "hw/tw", shape_in, shape, 100 * ec.neck,
+          ec.head, ec.length, ec.neck_3d, ec.head_3d, c.skeleton ? "" : (ec.ok ? "" : " miss"));
       if (!sheet.empty()) {
         chibi::render::PreviewOptions po;
         po.width = 1024;
