@@ -191,7 +191,7 @@ const Flag kFlags[] = {
      }},
     {kProportions, nullptr, "--shoulder-head-ratio", "R",
      "delta_BH: shoulder width / head length, usually 0.3-1, or 'keep' (default: the shoulders and the "
-     "girth scale by the square root of the body's factor; a human's at most 1)",
+     "girth scale by the square root of the body's factor; a human's at most 0.65)",
      [](Options& o, const std::string& f, const std::string& v) {
        if (v == "keep")
          o.keep_shoulder_head = true;

@@ -54,20 +54,20 @@ PY
   rc=$?
   check "sample $s: report consistent ($(tail -1 py.txt))" "[ $rc -eq 0 ]"
 done
-# the proportions' defaults and 'keep': a human's delta_BH is at most 1 by default; 'keep' gives
+# the proportions' defaults and 'keep': a human's delta_BH is at most 0.65 by default; 'keep' gives
 # the input skeleton's delta_BH and rho_BF in the report
 "$chibify" --sample human -o keep.obj --report keep.json --shoulder-head-ratio keep --body-leg-ratio keep --quiet
 python3 - human.json keep.json <<'PY' >py.txt 2>&1
 import json, sys
 d, k = (json.load(open(f))["proportions"] for f in sys.argv[1:3])
 assert d["input"]["shoulder_head_ratio"] > 1.2, d["input"]
-assert d["requested"]["shoulder_head_ratio"] <= 1 + 1e-9, d["requested"]
+assert d["requested"]["shoulder_head_ratio"] <= 0.65 + 1e-9, d["requested"]
 for q in ["shoulder_head_ratio", "body_leg_ratio"]:
     assert abs(k["requested"][q] - k["input"][q]) < 1e-9 * k["input"][q], (q, k)
     assert abs(k["achieved"][q] - k["input"][q]) < 1e-6 * k["input"][q], (q, k)
 PY
 rc=$?
-check "proportions: default delta_BH <= 1 for a human, 'keep' keeps the input's ($(tail -1 py.txt))" "[ $rc -eq 0 ]"
+check "proportions: default delta_BH <= 0.65 for a human, 'keep' keeps the input's ($(tail -1 py.txt))" "[ $rc -eq 0 ]"
 expect_error "--shoulder-head-ratio kept" "expects a number" y.obj "$chibify" --sample human -o y.obj --shoulder-head-ratio kept
 # the SD human is shorter than the input: compare the heights of the two OBJ files
 "$chibify" --sample human -o human_ref.obj --head-ratio 2.5 --weights 1,0,0,0,0 --quiet
