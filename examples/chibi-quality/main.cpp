@@ -17,9 +17,10 @@
 //   embedding  the embedded skeleton against heads.json: the neck joint's distance to the plane
 //           (% of the height), the head joint's miss of head_end and the head bone's length, both
 //           over the true head length (targets: 5%, 0.15 biped / 0.25 quadruped, 0.75..1.25), and in
-//           3D the neck joint's distance to neck_point and the head joint's to head_end, over the head
-//           length (target 0.5 each: the plane and along-up bounds alone pass a head put in a hand
-//           raised to head height)
+//           3D the neck joint's distance to neck_point and the head joint's to head_end (or to its
+//           mirror image across the character: the other ear's tip), over the head length (target
+//           0.5 each: the plane and along-up bounds alone pass a head put in a hand raised to head
+//           height)
 // It prints a table (and --json FILE writes it) and --sheet FILE writes one contact sheet PNG of
 // every character, before and after (rho_H 2.5), front and side.
 #include <chibi/chibi.hpp>
@@ -61,8 +62,8 @@ struct HeadTruth {
 // The embedded skeleton against the ground truth (issue 14): the neck joint's distance to the
 // plane in % of the height, the head joint's miss of head_end (along up for bipeds) and the head
 // bone's length, both over the head length; in 3D, over the head length, the neck joint's distance
-// to neck_point and the head joint's to head_end (a head in a raised hand is near the plane and at
-// the head's height, but far from both); `ok` when all the bounds hold.
+// to neck_point and the head joint's to head_end or its mirror image (a head in a raised hand is
+// near the plane and at the head's height, but far from both); `ok` when all the bounds hold.
 struct EmbedCheck {
   double neck = 0, head = 0, length = 0, neck_3d = 0, head_3d = 0;
   bool ok = false;
@@ -78,7 +79,13 @@ EmbedCheck check_embedding(const chibi::Skeleton<double>& s, const HeadTruth& h)
   c.head =
       h.quadruped ? (ph - *h.head_end).norm() / h.head_length : std::abs((ph - *h.head_end).dot(h.up)) / h.head_length;
   c.length = (ph - pn).norm() / h.head_length;
-  c.head_3d = (ph - *h.head_end).norm() / h.head_length;
+  // the head joint from head_end or its mirror image across the character (the other ear's tip)
+  Vec3 end_mirror = *h.head_end;
+  if (h.neck_point) {
+    const Vec3 lat = h.up.cross(h.front).normalized();
+    end_mirror -= 2.0 * (*h.head_end - *h.neck_point).dot(lat) * lat;
+  }
+  c.head_3d = std::min((ph - *h.head_end).norm(), (ph - end_mirror).norm()) / h.head_length;
   c.neck_3d = h.neck_point ? (pn - *h.neck_point).norm() / h.head_length : 0.0;
   c.ok = c.neck <= 0.05 && c.head <= (h.quadruped ? 0.25 : 0.15) && c.length >= 0.75 && c.length <= 1.25 &&
          c.neck_3d <= 0.5 && c.head_3d <= 0.5;

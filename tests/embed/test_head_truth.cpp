@@ -5,15 +5,18 @@
 //     of the head length of the snout tip (quadrupeds);
 //   - the head bone's length within +-25% of the true head length;
 //   - and, in 3D, the neck joint within 0.5 head lengths of neck_point (the centre of the head's
-//     base) and the head joint within 0.5 head lengths of head_end. The plane and the along-up
-//     bounds alone pass a head put in a hand raised to head height (armadillo: neck 1.11, head 1.54
-//     head lengths away in 3D, yet 5.0% from the plane and 0.17 along up); the characters embedded
+//     base) and the head joint within 0.5 head lengths of head_end or of its mirror image across
+//     the character (the plane through neck_point normal to up x front: the tip of the other ear or
+//     horn is as good a head top). The plane and the along-up bounds alone pass a head put in a
+//     hand raised to head height (armadillo: neck 1.11, head 1.54 head lengths away in 3D, 0.76
+//     from the mirror image, yet 5.0% from the plane and 0.17 along up); the characters embedded
 //     right measure at most 0.35 (cow's neck) and 0.31 (snoutx10k's head joint between its two
 //     helmet spikes, head_end being one of them), so 0.5 leaves 1.4 and 1.6 times room and a head in
 //     a hand (at least a head's width away) still fails.
-// Characters the embedding is known to get wrong are listed with the reason; for them the test
-// checks that they still fail (so a fix must take them off the list and they are then held to
-// the bounds). Flat characters (woody, alligator) must be refused with embedding_failed.
+// Characters the embedding is known to get wrong are listed with the bounds they miss and the
+// reason; every other bound must hold for them, and at least one listed bound must still fail (a
+// fix takes them off the list, and they are then held to all the bounds). Flat characters (woody,
+// alligator) must be refused with embedding_failed.
 #include "support/fixtures.hpp"
 
 #include <chibi/embed/embed.hpp>
@@ -26,6 +29,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <set>
 #include <string>
 
 #if CHIBI_HAVE_JSON
@@ -43,17 +47,25 @@ chibi::Axis axis(const std::string& s) {
   return sign > 0 ? chibi::Axis::pos_z : chibi::Axis::neg_z;
 }
 
-// name -> why the embedding misses its head today (see README "Embedding: where it fails")
-const std::map<std::string, std::string> kKnownMisses = {
+// The bounds: plane (neck to the plane), top (head joint along up, or to the snout tip), length
+// (head bone), neck_3d, head_3d.
+struct Miss {
+  std::set<std::string> bounds;  // the bounds it misses today
+  std::string why;
+};
+// name -> the bounds the embedding misses on it today and why (see README "Automatic embedding")
+const std::map<std::string, Miss> kKnownMisses = {
     {"snoutx10k",
-     "the head bone is 0.74 of the head length: the neck joint is in the helmet's neck column (0.14 head "
-     "lengths from neck_point) and the head joint on the midline at the helmet's top between the two "
-     "spikes; the helmet's base is tilted 30 degrees, so from neck_point to that top is only 0.70 of "
-     "the chin-to-spike length"},
+     {{"length"},
+      "the head bone is 0.74 of the head length: the neck joint is in the helmet's neck column (0.14 head "
+      "lengths from neck_point) and the head joint on the midline at the helmet's top between the two "
+      "spikes; the helmet's base is tilted 30 degrees, so from neck_point to that top is only 0.70 of "
+      "the chin-to-spike length"}},
     {"armadillo",
-     "the head is put in the raised right hand (neck 1.11, head joint 1.54 head lengths from the truth "
-     "in 3D): that hand's leaf is taken as the head, the real head's (an ear) and the tail's as the "
-     "hands"},
+     {{"top", "neck_3d", "head_3d"},
+      "the head is put in the raised right hand (neck 1.11, head joint 1.54 head lengths from the truth "
+      "in 3D): that hand's leaf is taken as the head, the real head's (an ear) and the tail's as the "
+      "hands"}},
 };
 
 }  // namespace
@@ -92,24 +104,34 @@ TEST_CASE("embedding: the head against heads.json on every shared character") {
     const double neck_err = std::abs((neck - pp).dot(pn)) / height;
     const double head_err = quadruped ? (head - head_end).norm() / len : std::abs((head - head_end).dot(up)) / len;
     const double length = (head - neck).norm() / len;
-    // in 3D, in head lengths: the neck joint from the centre of the head's base, the head joint from head_end
-    const double neck_3d = (neck - vec(t.at("neck_point"))).norm() / len, head_3d = (head - head_end).norm() / len;
-    const bool ok = neck_err <= 0.05 && head_err <= (quadruped ? 0.25 : 0.15) && length >= 0.75 && length <= 1.25 &&
-                    neck_3d <= 0.5 && head_3d <= 0.5;
+    // in 3D, in head lengths: the neck joint from the centre of the head's base, the head joint from
+    // head_end or its mirror image across the character (the other ear's tip)
+    const V3 np = vec(t.at("neck_point"));
+    const V3 lat = up.cross(chibi::axis_vector<double>(axis(t.at("front").get<std::string>())));
+    const V3 head_end_mirror = head_end - 2.0 * (head_end - np).dot(lat) * lat;
+    const double neck_3d = (neck - np).norm() / len,
+                 head_3d = std::min((head - head_end).norm(), (head - head_end_mirror).norm()) / len;
+    const std::map<std::string, bool> holds = {{"plane", neck_err <= 0.05},
+                                               {"top", head_err <= (quadruped ? 0.25 : 0.15)},
+                                               {"length", length >= 0.75 && length <= 1.25},
+                                               {"neck_3d", neck_3d <= 0.5},
+                                               {"head_3d", head_3d <= 0.5}};
     MESSAGE(name << ": neck " << 100 * neck_err << "% of the height from the plane, head joint " << head_err
                  << " head lengths from head_end, head bone " << length << " of the head length; in 3D the neck "
                  << neck_3d << " head lengths from neck_point, the head joint " << head_3d << " from head_end");
     const auto miss = kKnownMisses.find(name);
-    if (miss == kKnownMisses.end()) {
-      CHECK(neck_err <= 0.05);
-      CHECK(head_err <= (quadruped ? 0.25 : 0.15));
-      CHECK(length >= 0.75);
-      CHECK(length <= 1.25);
-      CHECK(neck_3d <= 0.5);
-      CHECK(head_3d <= 0.5);
-    } else {
-      INFO("known miss (" << miss->second << "): it now passes, so take it off kKnownMisses");
-      CHECK_FALSE(ok);
+    bool excused_fails = false;
+    for (const auto& [bound, ok] : holds) {
+      CAPTURE(bound);
+      if (miss != kKnownMisses.end() && miss->second.bounds.count(bound)) {
+        excused_fails = excused_fails || !ok;
+        continue;
+      }
+      CHECK(ok);
+    }
+    if (miss != kKnownMisses.end()) {
+      INFO("known miss (" << miss->second.why << "): it now meets the bounds listed, so take it off kKnownMisses");
+      CHECK(excused_fails);
     }
     ++checked;
   }
