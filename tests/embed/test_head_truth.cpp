@@ -62,10 +62,10 @@ const std::map<std::string, Miss> kKnownMisses = {
       "spikes; the helmet's base is tilted 30 degrees, so from neck_point to that top is only 0.70 of "
       "the chin-to-spike length"}},
     {"armadillo",
-     {{"top", "neck_3d", "head_3d"},
-      "the head is put in the raised right hand (neck 1.11, head joint 1.54 head lengths from the truth "
-      "in 3D): that hand's leaf is taken as the head, the real head's (an ear) and the tail's as the "
-      "hands"}},
+     {{"length"},
+      "the head bone is 0.68 of the head length, and the truth's own neck_point -> head_end is 0.70: the "
+      "head juts forward from the shell on a steep base, so the head length along up runs down to a chin "
+      "far below the centre of the head's base"}},
 };
 
 }  // namespace

@@ -29,12 +29,66 @@ struct HumanChoice {
   double cost = std::numeric_limits<double>::infinity();
 };
 
+/// @brief The body's mid-plane before any extremity is assigned: the solid's best vertical mirror
+///        plane through its centroid, any direction, and how far to trust it (`weight`: 0 at an
+///        overlap of 0.6 or less, 1 from 0.8). A biped's head is on it and its hands come in a
+///        mirror pair about it, whatever the pose; raised hands beside the head are off it.
+struct BodyMidPlane {
+  MirrorPlane plane;
+  double weight = 0;
+  mutable std::unordered_map<long long, double> offset;  ///< (chest, head) -> mean |d| of its path's first half
+  /// @brief Signed distance of p from the plane, over the height.
+  double d(const EmbedSpace& s, const Eigen::Vector3d& p) const { return (p - plane.point).dot(plane.normal) / s.H; }
+};
+inline BodyMidPlane body_mid_plane(const EmbedSpace& s) {
+  BodyMidPlane m;
+  if (s.sg.size() == 0) return m;
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (int v = 0; v < s.sg.size(); ++v) c += s.sg.position(v);
+  c /= double(s.sg.size());
+  // every direction (each 10 degrees) and offsets up to 8 cells on about 1000 cells per trial,
+  // then 2 degrees and half a cell about the best on about 2000
+  const double deg = 3.14159265358979323846 / 180.0, h = s.h();
+  double th0 = 0, off0 = 0;
+  auto search = [&](int stride, double th_lo, double th_hi, double th_step, double off_lo, double off_hi,
+                    double off_step) {
+    double best = -1, bt = th0, bo = off0;
+    for (double th = th_lo; th <= th_hi + 1e-9; th += th_step)
+      for (double off = off_lo; off <= off_hi + 1e-9 * h; off += off_step) {
+        const Eigen::Vector3d n(std::cos(th), 0.0, std::sin(th));
+        const double ov = mirror_overlap(s, c + off * n, n, stride);
+        if (ov > best) {
+          best = ov;
+          bt = th;
+          bo = off;
+        }
+      }
+    th0 = bt;
+    off0 = bo;
+  };
+  search(std::max(5, s.sg.size() / 1000), 0.0, 170 * deg, 10 * deg, -8 * h, 8 * h, 2 * h);
+  search(std::max(5, s.sg.size() / 2000), th0 - 6 * deg, th0 + 6 * deg, 2 * deg, off0 - 1.5 * h, off0 + 1.5 * h,
+         0.5 * h);
+  m.plane.normal = Eigen::Vector3d(std::cos(th0), 0.0, std::sin(th0));
+  m.plane.point = c + off0 * m.plane.normal;
+  m.plane.overlap = mirror_overlap(s, m.plane.point, m.plane.normal);
+  m.weight = std::clamp((m.plane.overlap - 0.6) / 0.2, 0.0, 1.0);
+  return m;
+}
+
 /// @brief Scores one human assignment (lower is better); infinity when it is not a human layout.
-///        `terms`, when given, receives the weighted cost terms (for diagnostics).
+///        `terms`, when given, receives the weighted cost terms (for diagnostics); `mid` is the
+///        body's mid-plane (body_mid_plane; computed here when not given).
 inline double score_human(const EmbedSpace& s, HumanChoice& c,
                           std::vector<std::pair<const char*, double>>* terms = nullptr,
-                          std::unordered_map<long long, double>* cache = nullptr, HintCache* hints = nullptr) {
+                          std::unordered_map<long long, double>* cache = nullptr, HintCache* hints = nullptr,
+                          const BodyMidPlane* mid = nullptr) {
   const double H = s.H, inf = std::numeric_limits<double>::infinity();
+  BodyMidPlane own;
+  if (!mid) {
+    own = body_mid_plane(s);
+    mid = &own;
+  }
   const int f1 = c.foot[0], f2 = c.foot[1], a1 = c.hand[0], a2 = c.hand[1], h = c.head;
   const int P = s.median(f1, f2, h);
   if (P == f1 || P == f2 || P == h) return inf;
@@ -70,6 +124,28 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
       if (cache) (*cache)[key] = neck;
     }
   }
+  // the body's mid-plane: the hands on its two sides at about equal distances (a mirror pair, in
+  // any pose that keeps each hand on its own side); the head's path from the chest near it over its
+  // first half (the neck and the skull; ears or horns part from it further on, while the path to a
+  // hand raised to the head's height goes out sideways from the start), in chest radii
+  double mirror_hands = 0, mirror_head = 0;
+  if (mid->weight > 0) {
+    const double d1 = mid->d(s, pa1), d2 = mid->d(s, pa2);
+    mirror_hands = std::abs(d1 + d2) / std::max(std::abs(d1) + std::abs(d2), 0.05);
+    const long long key = static_cast<long long>(C) * s.n + h;
+    const auto it = mid->offset.find(key);
+    double off = 0;
+    if (it != mid->offset.end()) {
+      off = it->second;
+    } else {
+      const Polyline q = s.path(C, h);
+      std::size_t k = 0;
+      for (; k < q.size() && q.s[k] <= 0.5 * q.length(); ++k) off += std::abs(mid->d(s, q.p[k]));
+      off /= double(std::max<std::size_t>(1, k));
+      mid->offset[key] = off;
+    }
+    mirror_head = std::max(0.0, off / std::max(r_chest, 2.0 * s.h() / H) - 0.5);
+  }
   double weak = 0;
   for (int l : {f1, f2, a1, a2, h}) weak += std::max(0.0, 1.0 - s.importance[static_cast<std::size_t>(l)] / (0.25 * H));
   const std::pair<const char*, double> t[] = {
@@ -87,6 +163,8 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
       {"arms vs legs", 2.0 * band_penalty((La1 + La2) / (Lf1 + Lf2), 0.5, 2.0)},
       {"head vs body", 2.0 * band_penalty(Lh / std::max(Lt, 1e-9), 0.5, 15.0)},
       {"weak extremities", 1.0 * weak},
+      {"hands mirrored", 2.0 * mid->weight * mirror_hands},
+      {"head on mid-plane", 2.0 * mid->weight * mirror_head},
       {"hints", hints && !s.hints.empty() ? hint_cost(s, *hints, "head", h) + hint_cost(s, *hints, "wrist", a1, a2) +
                                                 hint_cost(s, *hints, "ankle", f1, f2)
                                           : 0.0},
@@ -96,7 +174,7 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
     const std::string n = x.first;
     const bool arm_term = n == "one chest" || n == "hands symmetric" || n == "proportions" ||
                           n == "chest above pelvis" || n == "arms vs legs" || n == "head vs body" ||
-                          n == "equal lengths" || n == "neck";
+                          n == "equal lengths" || n == "neck" || n == "hands mirrored" || n == "head on mid-plane";
     if (c.hands_pinned && arm_term) continue;
     e += x.second;
   }
@@ -112,6 +190,7 @@ inline HumanChoice choose_human(const EmbedSpace& s) {
   std::vector<int> cand = top_leaves(s, 12);
   std::unordered_map<long long, double> neck_cache;  // narrowing of the path chest -> head
   HintCache hint_cache;
+  const BodyMidPlane mid = body_mid_plane(s);
   // hints for both wrists pin the hands to the leaves nearest them (an arm lying against the body
   // joins the extraction tree anywhere, so the arm terms would not be fair)
   int pinned[2] = {-1, -1};
@@ -160,7 +239,7 @@ inline HumanChoice choose_human(const EmbedSpace& s) {
             c.hand[1] = a2;
             c.head = h;
             c.hands_pinned = pin;
-            c.cost = score_human(s, c, nullptr, &neck_cache, &hint_cache);
+            c.cost = score_human(s, c, nullptr, &neck_cache, &hint_cache, &mid);
             if (c.cost < best.cost) best = c;
           }
       }
