@@ -18,7 +18,9 @@
 /// component type, normalized integers, byteStride, sparse; indices u8/u16/u32 or none.
 /// Materials: base colour (factor and PNG/JPEG texture), metallic and roughness factors,
 /// alphaMode, doubleSided; other textures are left out with a warning. Normals, tangents, colours,
-/// morph targets and animations are not read (normals are recomputed on output).
+/// morph targets are not read (normals are recomputed on output). Animations: the channels on the
+/// skin's joints (translation, rotation, scale; LINEAR, STEP, CUBICSPLINE), relative to the parent
+/// joint; a malformed clip or channel is left out with a warning.
 /// Extensions the file requires (extensionsRequired) other than KHR_mesh_quantization,
 /// KHR_texture_transform, KHR_materials_unlit and KHR_materials_emissive_strength are refused
 /// (Draco and meshopt compression among them).
@@ -26,9 +28,12 @@
 /// What is written (one mesh, one skin, one scene):
 /// - node 0 holds the mesh and the skin; nodes 1..#J are the skeleton's joints (in skeleton
 ///   order, named as the joints), each translated from its parent by the bone (no rotation, no
-///   scale: the rest pose is the skeleton as given); scene = [node 0, the root joint].
+///   scale: the rest pose is the skeleton as given; with GltfOptions::joint_rotations each joint
+///   keeps its given rotation and scale and its translation puts it at its position);
+///   scene = [node 0, the root joint].
 /// - the skin's joints are all joint nodes; inverse bind matrices are the inverse of each joint's
-///   world transform (a translation by minus its position).
+///   world transform (a translation by minus its position when there are no rotations).
+/// - GltfOptions::animations: one animation per clip, one sampler per channel.
 /// - weights: a bone (parent a -> child b, stored on b; chibi/skeleton/skeleton.hpp) turns about
 ///   a, so its weight goes to joint a's node; bones sharing a parent add up. JOINTS_0 / WEIGHTS_0
 ///   keep the 4 largest, renormalized (sum 1 in float); unused slots are joint 0, weight 0; a
@@ -103,6 +108,31 @@ struct GltfSkin {
   Positions<double> positions;        ///< #J by 3 joint positions in the world, as the nodes pose them
   Eigen::MatrixXd W;                  ///< #V by #J weights (rows sum to 1; 0 for a vertex no joint moves)
   std::vector<std::string> humanoid;  ///< #J the VRM humanoid bone of the joint ("hips", ...; "" none)
+  /// #J rest transform of each joint relative to its parent joint (the root's: to the world), as
+  /// translation, rotation (x y z w) and scale; the node's own TRS with any node between the two
+  /// joints (an armature above the root) folded in. Empty for a skin made by hand: translations
+  /// only (positions), no rotation, unit scale.
+  Positions<double> translation;
+  Eigen::MatrixX4d rotation;
+  Positions<double> scale;
+};
+
+/// @brief One animated property of one joint: a glTF animation channel and its sampler.
+struct GltfChannel {
+  int joint = -1;    ///< index into the skin's joints (GltfSkin::names; the written skeleton's joints)
+  std::string path;  ///< "translation", "rotation" or "scale"
+  std::string interpolation = "LINEAR";  ///< LINEAR, STEP or CUBICSPLINE
+  std::vector<double> times;             ///< #K key times in seconds, strictly increasing
+  /// #K by 3 (translation, scale) or 4 (rotation, x y z w) values, relative to the parent joint as
+  /// GltfSkin::translation / rotation / scale; CUBICSPLINE: 3 #K rows (in-tangent, value,
+  /// out-tangent of each key, as glTF stores them)
+  Eigen::MatrixXd values;
+};
+
+/// @brief A glTF animation (a clip): its channels on the skin's joints.
+struct GltfAnimation {
+  std::string name;
+  std::vector<GltfChannel> channels;
 };
 
 /// @brief What read_gltf gives: one welded surface, what it needs to be written back as glTF, and
@@ -114,8 +144,9 @@ struct GltfModel {
   GltfSurface surface;                  ///< UVs per corner (OBJ convention) and the file's materials
   std::vector<int> triangle_primitive;  ///< #F: index into primitives
   std::vector<GltfPrimitiveRef> primitives;
-  std::optional<GltfSkin> skin;       ///< the joints and weights, when every primitive has the same skin
-  std::vector<std::string> warnings;  ///< what was left out, one line each, naming the file
+  std::optional<GltfSkin> skin;           ///< the joints and weights, when every primitive has the same skin
+  std::vector<GltfAnimation> animations;  ///< the clips' channels on the skin's joints (none without a skin)
+  std::vector<std::string> warnings;      ///< what was left out, one line each, naming the file
 };
 
 /// @brief Options of the glTF writer.
@@ -125,6 +156,14 @@ struct GltfOptions {
   /// false: W is #V by #bones, a bone's weight goes to its parent joint's node (chibi's bones);
   /// true: W is #V by #joints, column j is joint j's node's weight (a glTF skin's own weights)
   bool weights_per_joint = false;
+  /// #J by 4 rest rotation (x y z w) of each joint relative to its parent joint (the root's: in the
+  /// frame of `up`); empty: none. Each joint's translation is then solved so that it stands at its
+  /// skeleton position, and the inverse bind matrices undo the whole transform.
+  Eigen::MatrixX4d joint_rotations;
+  Positions<double> joint_scales;  ///< #J by 3 rest scale of each joint; empty: 1
+  /// clips on the joints (GltfChannel::joint indexes the skeleton's joints), values relative to the
+  /// parent joint as the rest rotations and scales (the root's in the frame of `up`)
+  std::vector<GltfAnimation> animations;
 };
 
 /// @brief The two glTF containers: binary .glb, JSON .gltf.

@@ -407,4 +407,122 @@ inline Positions<double> carry_gltf_rig(const GltfRig& rig, const GltfSkin& skin
   return P;
 }
 
+/// @brief The SD rig as glTF joints: the input's rest rotations and scales, the SD positions, and
+/// the input's clips retargeted to it.
+struct GltfSdRig {
+  Skeleton<double> joints;    ///< the rig's joints (names, parents) at their SD rest positions (carry_gltf_rig)
+  Eigen::MatrixX4d rotation;  ///< #J by 4 rest rotations, the input's (GltfOptions::joint_rotations)
+  Positions<double> scale;    ///< #J by 3 rest scales, the input's (GltfOptions::joint_scales)
+  std::vector<GltfAnimation> animations;  ///< the clips on the SD rig (GltfOptions::animations)
+  double leg_scale = 1;                   ///< the SD legs' length over the input's
+};
+
+/// @brief Puts the rig and its clips in SD form for write_gltf: each joint keeps the input's rest
+/// rotation and scale and gets the translation that puts it at its SD position, so a clip's
+/// rotations mean what they meant on the input. Rotation and scale channels are copied as they
+/// are; translations are scaled about the rest: the root's and every joint's down to the pelvis by
+/// the leg scale (the SD legs' length over the input's: the bones labelled feet), so a walk still
+/// touches the ground and its stride fits the legs; any other joint's by its offset's scale (SD
+/// length over the input's), so a constant channel gives the SD offset.
+/// @param[in] rig, skin the mapped skin (map_gltf_rig) and the skin it was mapped from
+/// @param[in] deformed the deformed skeleton (StylizeResult::deformed_skeleton) of rig.skeleton
+/// @param[in] clips the skin's animations (GltfModel::animations), values relative to the parent joints
+/// @throws chibi::InvalidInput (invalid_argument) when the sizes do not match.
+inline GltfSdRig sd_gltf_rig(const GltfRig& rig, const GltfSkin& skin, const Skeleton<double>& deformed,
+                             const std::vector<GltfAnimation>& clips = {}) {
+  namespace g = chibi::detail::io::gltf;
+  const Positions<double> P = carry_gltf_rig(rig, skin, deformed);
+  const std::size_t nj = skin.names.size();
+  const auto nje = static_cast<Eigen::Index>(nj);
+  if ((skin.rotation.rows() != 0 && skin.rotation.rows() != nje) || skin.scale.rows() != skin.rotation.rows() ||
+      skin.translation.rows() != skin.rotation.rows())
+    fail(ErrorCode::invalid_argument, "sd_gltf_rig", "the skin's rest transforms have ", skin.rotation.rows(),
+         " rows for ", nj, " joints");
+  GltfSdRig out;
+  for (std::size_t j = 0; j < nj; ++j)
+    out.joints.add(skin.names[j], P.row(static_cast<Eigen::Index>(j)).transpose(), skin.parent[j], BoneLabel::other);
+  out.rotation = skin.rotation;
+  out.scale = skin.scale;
+  if (out.rotation.rows() == 0) {
+    out.rotation = Eigen::MatrixX4d::Zero(nje, 4);
+    out.rotation.col(3).setOnes();
+    out.scale = Positions<double>::Ones(nje, 3);
+  }
+  // === the leg scale: the bones labelled feet (a human's legs, a quadruped's four)
+  const auto bones = rig.skeleton.bones();
+  double in_length = 0, sd_length = 0;
+  for (const Bone& b : bones)
+    if (rig.skeleton.joints[static_cast<std::size_t>(b.child)].label == BoneLabel::feet) {
+      const auto p = static_cast<std::size_t>(b.parent), c = static_cast<std::size_t>(b.child);
+      in_length += (rig.skeleton.joints[c].position - rig.skeleton.joints[p].position).norm();
+      sd_length += (deformed.joints[c].position - deformed.joints[p].position).norm();
+    }
+  out.leg_scale = in_length > 0 && sd_length > 0 ? sd_length / in_length : 1.0;
+  // === the translation channels' scale per joint, about the rest
+  const Positions<double> T = g::joint_translations(out.joints, out.rotation, out.scale);
+  Skeleton<double> rest;  // the input's joints, for the rest offsets of a skin without rest transforms
+  for (std::size_t j = 0; j < nj; ++j)
+    rest.add(skin.names[j], skin.positions.row(static_cast<Eigen::Index>(j)).transpose(), skin.parent[j],
+             BoneLabel::other);
+  const Positions<double> T0 =
+      skin.translation.rows() ? skin.translation : g::joint_translations(rest, out.rotation, out.scale);
+  const int pelvis = rig.skeleton.root();
+  std::vector<double> k(nj, 1.0);
+  for (std::size_t j = 0; j < nj; ++j) {
+    const auto r = static_cast<Eigen::Index>(j);
+    const bool hips = rig.template_joint[j] == pelvis || rig.follows[j] < 0;
+    const double l0 = T0.row(r).norm(), l1 = T.row(r).norm();
+    k[j] = hips ? out.leg_scale : (l0 > 1e-12 * std::max(1.0, l1) ? l1 / l0 : 1.0);
+  }
+  for (const GltfAnimation& clip : clips) {
+    GltfAnimation c2;
+    c2.name = clip.name;
+    for (GltfChannel ch : clip.channels) {
+      if (ch.joint < 0 || ch.joint >= nje)
+        fail(ErrorCode::invalid_argument, "sd_gltf_rig", "a channel animates joint ", ch.joint, " of ", nj);
+      if (ch.path == "translation") {
+        const auto j = static_cast<std::size_t>(ch.joint);
+        const bool cubic = ch.interpolation == "CUBICSPLINE";
+        for (Eigen::Index e = 0; e < ch.values.rows(); ++e) {
+          if (cubic && e % 3 != 1)
+            ch.values.row(e) *= k[j];  // a tangent
+          else
+            ch.values.row(e) = T.row(ch.joint) + k[j] * (ch.values.row(e) - T0.row(ch.joint));
+        }
+      }
+      c2.channels.push_back(std::move(ch));
+    }
+    out.animations.push_back(std::move(c2));
+  }
+  return out;
+}
+
+/// @brief Turns a skin and its clips by a rotation R (the input's frame to a working frame): the
+/// joint positions, and the root's rest transform and channels (every other joint is relative to
+/// its parent, so it does not change).
+inline void rotate_gltf_skin(GltfSkin& skin, std::vector<GltfAnimation>& clips, const Eigen::Matrix3d& R) {
+  skin.positions = (skin.positions * R.transpose()).eval();
+  const auto root = std::find(skin.parent.begin(), skin.parent.end(), -1) - skin.parent.begin();
+  if (root >= static_cast<long>(skin.parent.size())) return;
+  const Eigen::Quaterniond qr(R);
+  auto turn = [&](auto&& x) {
+    const Eigen::Quaterniond q = qr * Eigen::Quaterniond(x(3), x(0), x(1), x(2));
+    x(0) = q.x(), x(1) = q.y(), x(2) = q.z(), x(3) = q.w();
+  };
+  if (skin.rotation.rows() > root) {
+    skin.translation.row(root) = (R * skin.translation.row(root).transpose()).transpose();
+    turn(skin.rotation.row(root));
+  }
+  for (GltfAnimation& clip : clips)
+    for (GltfChannel& ch : clip.channels) {
+      if (ch.joint != root) continue;
+      for (Eigen::Index e = 0; e < ch.values.rows(); ++e) {
+        if (ch.path == "translation")
+          ch.values.row(e) = (R * ch.values.row(e).transpose()).transpose();
+        else if (ch.path == "rotation")
+          turn(ch.values.row(e));
+      }
+    }
+}
+
 }  // namespace chibi::io

@@ -13,6 +13,8 @@
 #include "chibi/io/file.hpp"
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
 
 #include <algorithm>
 #include <array>
@@ -726,6 +728,183 @@ inline std::vector<std::string> vrm_humanoid(const Reader& r, const std::vector<
   return out;
 }
 
+// === rest transforms and animations
+
+/// A node's own transform as translation, rotation (x y z w) and scale: its TRS, or its matrix
+/// decomposed (columns' lengths as the scale, a mirror on x).
+inline void node_trs(const Reader& r, const Value& node, const std::string& where, Eigen::Vector3d& t,
+                     Eigen::Quaterniond& q, Eigen::Vector3d& s) {
+  const Eigen::Matrix4d M = node_matrix(r, node, where);
+  t = M.block<3, 1>(0, 3);
+  if (!node.find("matrix")) {
+    double qq[4] = {0, 0, 0, 1}, ss[3] = {1, 1, 1};
+    r.numbers(node, "rotation", where, qq, 4);
+    r.numbers(node, "scale", where, ss, 3);
+    q = Eigen::Quaterniond(qq[3], qq[0], qq[1], qq[2]).normalized();
+    s = Eigen::Vector3d(ss[0], ss[1], ss[2]);
+    return;
+  }
+  Eigen::Matrix3d L = M.block<3, 3>(0, 0);
+  for (int c = 0; c < 3; ++c) s[c] = L.col(c).norm();
+  if (L.determinant() < 0) s[0] = -s[0];
+  for (int c = 0; c < 3; ++c) L.col(c) /= s[c] == 0 ? 1.0 : s[c];
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(L, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d Q = svd.matrixU() * svd.matrixV().transpose();
+  if (Q.determinant() < 0) Q = -Q;
+  q = Eigen::Quaterniond(Q).normalized();
+}
+
+/// The rotation and uniform scale of a linear map (false when it is not one, to 1e-4).
+inline bool similarity(const Eigen::Matrix3d& C, Eigen::Quaterniond& q, double& sigma) {
+  const double det = C.determinant();
+  sigma = std::cbrt(std::abs(det));
+  Eigen::Matrix3d Q = sigma > 0 ? Eigen::Matrix3d(C / sigma) : Eigen::Matrix3d::Identity();
+  const bool ok = det > 0 && (Q.transpose() * Q - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-4;
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(Q, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Q = svd.matrixU() * svd.matrixV().transpose();
+  if (Q.determinant() < 0) Q = -Q;
+  q = Eigen::Quaterniond(Q).normalized();
+  if (!(sigma > 0)) sigma = 1;
+  return ok;
+}
+
+/// The skin's rest transforms relative to the parent joints, and its clips (channels on joints).
+/// A joint's node may sit below non-joint nodes (an armature above the root): their transform C
+/// (rotation and uniform scale) is folded in, rotation q -> q_C q, scale s -> sigma_C s,
+/// translation t -> C t, for the rest values and the animated ones alike.
+inline void read_rig_animations(Reader& r, const NodeTree& tree, chibi::io::GltfSkin& s,
+                                std::vector<chibi::io::GltfAnimation>& clips) {
+  const auto& nodes = r.list("nodes");
+  const std::size_t nj = s.node.size();
+  s.translation.resize(static_cast<Eigen::Index>(nj), 3);
+  s.rotation.resize(static_cast<Eigen::Index>(nj), 4);
+  s.scale.resize(static_cast<Eigen::Index>(nj), 3);
+  std::vector<Eigen::Matrix4d, Eigen::aligned_allocator<Eigen::Matrix4d>> fold(nj);  // C per joint
+  std::vector<Eigen::Quaterniond, Eigen::aligned_allocator<Eigen::Quaterniond>> fold_q(nj,
+                                                                                       Eigen::Quaterniond::Identity());
+  std::vector<double> fold_sigma(nj, 1.0);
+  std::vector<char> animatable(nj, 1);
+  for (std::size_t j = 0; j < nj; ++j) {
+    const auto node = static_cast<std::size_t>(s.node[j]);
+    const std::string where = "nodes[" + std::to_string(node) + "]";
+    Eigen::Vector3d t, sc;
+    Eigen::Quaterniond q;
+    node_trs(r, nodes[node], where, t, q, sc);
+    // C: from the parent joint's frame (the world for the root) to the node's parent's frame
+    const long long pn = tree.parent[node];
+    const Eigen::Matrix4d above = pn < 0 ? Eigen::Matrix4d::Identity() : tree.world[static_cast<std::size_t>(pn)];
+    const int pj = s.parent[j];
+    const Eigen::Matrix4d C =
+        pj < 0 ? above
+               : Eigen::Matrix4d(tree.world[static_cast<std::size_t>(s.node[static_cast<std::size_t>(pj)])].inverse() *
+                                 above);
+    fold[j] = C.allFinite() ? C : Eigen::Matrix4d::Identity();  // a parent joint scaled to 0: no fold
+    if (!C.allFinite() || !similarity(C.block<3, 3>(0, 0), fold_q[j], fold_sigma[j])) {
+      r.warn(where +
+             ": the nodes above it (up to its parent joint) are not a rotation and a uniform scale; its "
+             "rest rotation is approximated and its animations are left out");
+      animatable[j] = 0;
+    }
+    const Eigen::Quaterniond rq = (fold_q[j] * q).normalized();
+    s.translation.row(static_cast<Eigen::Index>(j)) =
+        (fold[j].block<3, 3>(0, 0) * t + fold[j].block<3, 1>(0, 3)).transpose();
+    s.rotation.row(static_cast<Eigen::Index>(j)) << rq.x(), rq.y(), rq.z(), rq.w();
+    s.scale.row(static_cast<Eigen::Index>(j)) = (fold_sigma[j] * sc).transpose();
+  }
+  const auto& anims = r.list("animations");
+  for (std::size_t a = 0; a < anims.size(); ++a) {
+    const std::string where = "animations[" + std::to_string(a) + "]";
+    chibi::io::GltfAnimation clip;
+    try {
+      const Value& an = r.element("animations", static_cast<long long>(a), "animations");
+      clip.name = r.string(an, "name", where);
+      const Value* chs = an.find("channels");
+      const Value* sms = an.find("samplers");
+      if (!chs || !chs->is_array() || !sms || !sms->is_array()) r.error(where, "needs arrays of channels and samplers");
+      for (std::size_t c = 0; c < chs->items.size(); ++c) {
+        const std::string cw = where + ".channels[" + std::to_string(c) + "]";
+        const Value& ch = chs->items[c];
+        if (!ch.is_object() || !ch.find("target") || !ch.find("target")->is_object()) r.error(cw, "needs a target");
+        const Value& target = *ch.find("target");
+        const std::string path = r.string(target, "path", cw + ".target");
+        const long long node = r.integer(target, "node", cw + ".target");
+        if (path != "translation" && path != "rotation" && path != "scale") {
+          r.warn(cw + " animates '" + path.substr(0, 20) + "'; left out (joint transforms only)");
+          continue;
+        }
+        const auto it = std::find(s.node.begin(), s.node.end(), static_cast<int>(node));
+        if (node < 0 || it == s.node.end()) {
+          r.warn(cw + " animates nodes[" + std::to_string(node) + "], which is not a joint of the skin; left out");
+          continue;
+        }
+        const auto j = static_cast<std::size_t>(it - s.node.begin());
+        if (!animatable[j]) continue;
+        const long long si = r.required_integer(ch, "sampler", cw);
+        if (si >= static_cast<long long>(sms->items.size()) || !sms->items[static_cast<std::size_t>(si)].is_object())
+          r.error(cw + ".sampler", "refers to sampler ", si, " but the animation has ", sms->items.size());
+        const Value& sm = sms->items[static_cast<std::size_t>(si)];
+        const std::string sw = where + ".samplers[" + std::to_string(si) + "]";
+        chibi::io::GltfChannel out;
+        out.joint = static_cast<int>(j);
+        out.path = path;
+        out.interpolation = r.string(sm, "interpolation", sw, "LINEAR");
+        if (out.interpolation != "LINEAR" && out.interpolation != "STEP" && out.interpolation != "CUBICSPLINE")
+          r.error(sw + ".interpolation", "'", out.interpolation.substr(0, 20), "' is not LINEAR, STEP or CUBICSPLINE");
+        const AccessorData in = r.accessor(r.required_integer(sm, "input", sw), sw + ".input", {"SCALAR"}, {5126});
+        const bool rot = path == "rotation";
+        const AccessorData ov = r.accessor(
+            r.required_integer(sm, "output", sw), sw + ".output", {rot ? "VEC4" : "VEC3"},
+            rot ? std::initializer_list<int>{5126, 5120, 5121, 5122, 5123} : std::initializer_list<int>{5126});
+        const bool cubic = out.interpolation == "CUBICSPLINE";
+        if (ov.count != (cubic ? 3 : 1) * in.count)
+          r.error(sw + ".output", "has ", ov.count, " elements for ", in.count, " key times (", out.interpolation, ")");
+        if (cubic && in.count < 2) r.error(sw, "a CUBICSPLINE sampler needs 2 keys at least");
+        for (std::size_t k = 0; k < in.count; ++k) {
+          if (k && !(in.values[k] > in.values[k - 1])) r.error(sw + ".input", "the key times do not increase at ", k);
+          out.times.push_back(in.values[k]);
+        }
+        const int nc = rot ? 4 : 3;
+        out.values.resize(static_cast<Eigen::Index>(ov.count), nc);
+        for (std::size_t e = 0; e < ov.count; ++e) {
+          const bool value = !cubic || e % 3 == 1;  // a key's value, not a tangent
+          const auto row = static_cast<Eigen::Index>(e);
+          if (rot) {
+            Eigen::Quaterniond q(ov(e, 3), ov(e, 0), ov(e, 1), ov(e, 2));
+            if (value && !cubic) {
+              if (!(q.norm() > 0)) r.error(sw + ".output", "a zero quaternion at ", e);
+              q.normalize();
+            }
+            q = fold_q[j] * q;
+            out.values.row(row) << q.x(), q.y(), q.z(), q.w();
+          } else {
+            const Eigen::Vector3d v(ov(e, 0), ov(e, 1), ov(e, 2));
+            Eigen::Vector3d y;
+            if (path == "scale")
+              y = fold_sigma[j] * v;
+            else
+              y = fold[j].block<3, 3>(0, 0) * v +
+                  (value ? Eigen::Vector3d(fold[j].block<3, 1>(0, 3)) : Eigen::Vector3d::Zero());
+            out.values.row(row) = y.transpose();
+          }
+        }
+        const bool twice =
+            std::any_of(clip.channels.begin(), clip.channels.end(),
+                        [&](const chibi::io::GltfChannel& o) { return o.joint == out.joint && o.path == out.path; });
+        if (twice) {
+          r.warn(cw + " animates the " + path + " of nodes[" + std::to_string(node) + "] a second time; left out");
+          continue;
+        }
+        clip.channels.push_back(std::move(out));
+      }
+    } catch (const Error& e) {
+      if (e.code() != ErrorCode::parse_error && e.code() != ErrorCode::unsupported) throw;
+      r.warn(where + " is left out: " + e.what());
+      continue;
+    }
+    if (!clip.channels.empty()) clips.push_back(std::move(clip));
+  }
+}
+
 // === the model
 
 /// Reads the default scene into m: every triangle primitive of every mesh node, transformed to
@@ -920,6 +1099,7 @@ inline void read_model(Reader& r, chibi::io::GltfModel& m) {
     m.surface.corner_uv = std::move(corner_uv);
   }
   if (skinned_any && skin < 0) r.warn("the primitives do not share one skin (or some have none); the skin is not used");
+  if (skin < 0 && !r.list("animations").empty()) r.warn("the animations are left out: the file has no skin chibi uses");
   if (skin >= 0) {
     chibi::io::GltfSkin s;
     s.node.assign(joints.begin(), joints.end());
@@ -944,6 +1124,7 @@ inline void read_model(Reader& r, chibi::io::GltfModel& m) {
       for (const auto& [j, w] : vertex_weights[static_cast<std::size_t>(v)]) s.W(v, j) += w / sum;
     }
     s.humanoid = vrm_humanoid(r, joints);
+    read_rig_animations(r, tree, s, m.animations);
     m.skin = std::move(s);
   }
 }

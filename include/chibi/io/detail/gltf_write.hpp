@@ -11,6 +11,8 @@
 #include "chibi/skeleton/skeleton.hpp"
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <Eigen/LU>
 
 #include <algorithm>
 #include <array>
@@ -143,11 +145,102 @@ struct Json {
 constexpr int kFloat = 5126, kUnsignedByte = 5121, kUnsignedShort = 5123, kUnsignedInt = 5125;
 constexpr int kArrayBuffer = 34962, kElementArrayBuffer = 34963;
 
+// === joints with rest rotations, and clips
+
+/// The parents-first order of a skeleton's joints.
+inline std::vector<int> parents_first(const Skeleton<double>& s) {
+  const std::size_t nj = s.joints.size();
+  std::vector<int> order;
+  std::vector<char> done(nj, 0);
+  while (order.size() < nj)
+    for (std::size_t j = 0; j < nj; ++j)
+      if (!done[j] && (s.joints[j].parent < 0 || done[static_cast<std::size_t>(s.joints[j].parent)])) {
+        done[j] = 1;
+        order.push_back(static_cast<int>(j));
+      }
+  return order;
+}
+
+/// A joint's rotation (x y z w row, normalized; identity when `rot` is empty) and scale.
+inline Eigen::Quaterniond joint_rotation(const Eigen::MatrixX4d& rot, std::size_t j) {
+  if (rot.rows() == 0) return Eigen::Quaterniond::Identity();
+  const auto r = static_cast<Eigen::Index>(j);
+  return Eigen::Quaterniond(rot(r, 3), rot(r, 0), rot(r, 1), rot(r, 2)).normalized();
+}
+inline Eigen::Vector3d joint_scale(const Positions<double>& scale, std::size_t j) {
+  return scale.rows() == 0 ? Eigen::Vector3d::Ones()
+                           : Eigen::Vector3d(scale.row(static_cast<Eigen::Index>(j)).transpose());
+}
+
+/// Each joint's translation from its parent joint that puts it at its skeleton position when every
+/// joint keeps its rotation and scale: t_j = (R_p S_p ... of the chain)^-1 (x_j - x_p); the root's
+/// is its position. #J by 3.
+inline Positions<double> joint_translations(const Skeleton<double>& s, const Eigen::MatrixX4d& rot,
+                                            const Positions<double>& scale) {
+  const std::size_t nj = s.joints.size();
+  Positions<double> T(static_cast<Eigen::Index>(nj), 3);
+  std::vector<Eigen::Matrix3d, Eigen::aligned_allocator<Eigen::Matrix3d>> linear(nj);  // world linear parts
+  for (const int j : parents_first(s)) {
+    const auto& jt = s.joints[static_cast<std::size_t>(j)];
+    const Eigen::Matrix3d own = joint_rotation(rot, static_cast<std::size_t>(j)).toRotationMatrix() *
+                                joint_scale(scale, static_cast<std::size_t>(j)).asDiagonal();
+    Eigen::Vector3d t = jt.position;
+    if (jt.parent >= 0) {
+      const auto p = static_cast<std::size_t>(jt.parent);
+      t = linear[p].fullPivLu().solve(Eigen::Vector3d(jt.position - s.joints[p].position));
+      linear[static_cast<std::size_t>(j)] = linear[p] * own;
+    } else {
+      linear[static_cast<std::size_t>(j)] = own;
+    }
+    T.row(j) = t.transpose();
+  }
+  return T;
+}
+
+inline void check_rest_and_clips(const Input& in, const chibi::io::GltfOptions& o) {
+  const char* fn = "write_gltf";
+  const auto nj = static_cast<Eigen::Index>(in.skeleton.joints.size());
+  if (o.joint_rotations.rows() != 0 && o.joint_rotations.rows() != nj)
+    fail(ErrorCode::invalid_argument, fn, "joint_rotations has ", o.joint_rotations.rows(), " rows (expected 0 or ", nj,
+         ")");
+  if (o.joint_scales.rows() != 0 && o.joint_scales.rows() != nj)
+    fail(ErrorCode::invalid_argument, fn, "joint_scales has ", o.joint_scales.rows(), " rows (expected 0 or ", nj, ")");
+  for (Eigen::Index j = 0; j < o.joint_rotations.rows(); ++j)
+    if (!o.joint_rotations.row(j).allFinite() || !(o.joint_rotations.row(j).norm() > 0))
+      fail(ErrorCode::invalid_argument, fn, "joint ", j, " has a zero or non-finite rotation");
+  for (Eigen::Index j = 0; j < o.joint_scales.rows(); ++j)
+    if (!o.joint_scales.row(j).allFinite() || o.joint_scales.row(j).cwiseAbs().minCoeff() < 1e-12)
+      fail(ErrorCode::invalid_argument, fn, "joint ", j, " has a zero or non-finite scale");
+  for (std::size_t a = 0; a < o.animations.size(); ++a)
+    for (std::size_t c = 0; c < o.animations[a].channels.size(); ++c) {
+      const auto& ch = o.animations[a].channels[c];
+      const std::string where = "animation " + std::to_string(a) + " channel " + std::to_string(c);
+      if (ch.joint < 0 || ch.joint >= nj)
+        fail(ErrorCode::invalid_argument, fn, where, " animates joint ", ch.joint, " but there are ", nj, " joints");
+      const int nc = ch.path == "rotation" ? 4 : (ch.path == "translation" || ch.path == "scale") ? 3 : 0;
+      if (nc == 0) fail(ErrorCode::invalid_argument, fn, where, " has path '", ch.path, "'");
+      const bool cubic = ch.interpolation == "CUBICSPLINE";
+      if (!cubic && ch.interpolation != "LINEAR" && ch.interpolation != "STEP")
+        fail(ErrorCode::invalid_argument, fn, where, " has interpolation '", ch.interpolation, "'");
+      if (ch.times.empty() || (cubic && ch.times.size() < 2))
+        fail(ErrorCode::invalid_argument, fn, where, " has ", ch.times.size(), " keys");
+      for (std::size_t k = 0; k < ch.times.size(); ++k)
+        if (!std::isfinite(ch.times[k]) ||
+            (k && !(static_cast<float>(ch.times[k]) > static_cast<float>(ch.times[k - 1]))))
+          fail(ErrorCode::invalid_argument, fn, where, ": its key times do not increase (in float) at ", k);
+      if (ch.values.cols() != nc || ch.values.rows() != static_cast<Eigen::Index>((cubic ? 3 : 1) * ch.times.size()) ||
+          !ch.values.allFinite())
+        fail(ErrorCode::invalid_argument, fn, where, " has ", ch.values.rows(), " by ", ch.values.cols(),
+             " finite values? (expected ", (cubic ? 3 : 1) * ch.times.size(), " by ", nc, ")");
+    }
+}
+
 // === the writer
 
 inline std::string write(chibi::io::GltfContainer container, Input in, const chibi::io::GltfSurface& s,
                          const chibi::io::GltfOptions& options) {
   check_input(in, s, options.weights_per_joint);
+  check_rest_and_clips(in, options);
   // === +Y up
   const Eigen::Matrix3d R = to_y_up(options.up);
   in.V = (in.V * R.transpose()).eval();
@@ -236,33 +329,58 @@ inline std::string write(chibi::io::GltfContainer container, Input in, const chi
   const int weights0 = js.accessor(js.finish_view(kArrayBuffer), kFloat, no, "VEC4");
 
   // the rest pose: each joint translated from its parent; its world position is the sum of the
-  // (float) translations, and its inverse bind matrix the translation by minus that sum
-  std::vector<std::array<float, 3>> translation(nj);
-  std::vector<Eigen::Vector3d> world(nj, Eigen::Vector3d::Zero());
-  std::vector<int> order;  // parents before children
-  std::vector<char> done(nj, 0);
-  while (order.size() < nj)
-    for (std::size_t j = 0; j < nj; ++j)
-      if (!done[j] && (joints[j].parent < 0 || done[static_cast<std::size_t>(joints[j].parent)])) {
-        done[j] = 1;
-        order.push_back(static_cast<int>(j));
-      }
-  for (const int j : order) {
-    const auto& jt = joints[static_cast<std::size_t>(j)];
-    const Eigen::Vector3d d = jt.parent < 0
+  // (float) translations, and its inverse bind matrix the translation by minus that sum. With rest
+  // rotations (GltfOptions::joint_rotations, joint_scales): each joint keeps its rotation and scale
+  // (the root's turned to +Y), its translation is solved to put it at its position, and its inverse
+  // bind matrix is the inverse of the world transform of the values written (in float).
+  const bool has_rest = options.joint_rotations.rows() > 0 || options.joint_scales.rows() > 0;
+  const Eigen::Quaterniond q_up(R);
+  std::vector<std::array<float, 3>> translation(nj), scale(nj, {{1, 1, 1}});
+  std::vector<std::array<float, 4>> rotation(nj, {{0, 0, 0, 1}});
+  std::vector<Eigen::Matrix4d, Eigen::aligned_allocator<Eigen::Matrix4d>> world(nj, Eigen::Matrix4d::Identity());
+  Eigen::MatrixX4d rot;
+  if (has_rest) {
+    rot.resize(static_cast<Eigen::Index>(nj), 4);
+    for (std::size_t n = 0; n < nj; ++n) {
+      Eigen::Quaterniond q = joint_rotation(options.joint_rotations, n);
+      if (static_cast<int>(n) == root) q = q_up * q;
+      rot.row(static_cast<Eigen::Index>(n)) << q.x(), q.y(), q.z(), q.w();
+    }
+  }
+  const Positions<double> T =
+      has_rest ? joint_translations(in.skeleton, rot, options.joint_scales) : Positions<double>();
+  for (const int j : parents_first(in.skeleton)) {
+    const auto u = static_cast<std::size_t>(j);
+    const auto& jt = joints[u];
+    const Eigen::Vector3d d = has_rest ? Eigen::Vector3d(T.row(j).transpose())
+                              : jt.parent < 0
                                   ? jt.position
                                   : Eigen::Vector3d(jt.position - joints[static_cast<std::size_t>(jt.parent)].position);
-    Eigen::Vector3d t;
-    for (int k = 0; k < 3; ++k)
-      t[k] = translation[static_cast<std::size_t>(j)][static_cast<std::size_t>(k)] = static_cast<float>(d[k]);
-    world[static_cast<std::size_t>(j)] =
-        (jt.parent < 0 ? Eigen::Vector3d::Zero() : world[static_cast<std::size_t>(jt.parent)]) + t;
+    Eigen::Matrix4d L = Eigen::Matrix4d::Identity();
+    for (int k = 0; k < 3; ++k) L(k, 3) = translation[u][static_cast<std::size_t>(k)] = static_cast<float>(d[k]);
+    if (has_rest) {
+      Eigen::Quaternionf qf = joint_rotation(rot, u).cast<float>();
+      qf.normalize();
+      rotation[u] = {{qf.x(), qf.y(), qf.z(), qf.w()}};
+      const Eigen::Vector3d sc = joint_scale(options.joint_scales, u);
+      Eigen::Vector3d sf;
+      for (int k = 0; k < 3; ++k) sf[k] = scale[u][static_cast<std::size_t>(k)] = static_cast<float>(sc[k]);
+      L.block<3, 3>(0, 0) = qf.cast<double>().toRotationMatrix() * sf.asDiagonal();
+    }
+    world[u] = jt.parent < 0 ? L : Eigen::Matrix4d(world[static_cast<std::size_t>(jt.parent)] * L);
   }
   js.start_view();
-  for (std::size_t j = 0; j < nj; ++j)
+  for (std::size_t n = 0; n < nj; ++n) {
+    Eigen::Matrix4d inv = Eigen::Matrix4d::Identity();
+    if (has_rest) {
+      inv = world[n].inverse();
+      inv.row(3) << 0, 0, 0, 1;
+    } else {
+      inv.block<3, 1>(0, 3) = -world[n].block<3, 1>(0, 3);
+    }
     for (int c = 0; c < 4; ++c)  // column-major 4x4
-      for (int r = 0; r < 4; ++r)
-        js.buf.f32(r == c ? 1.0f : (c == 3 && r < 3 ? static_cast<float>(-world[j][r]) : 0.0f));
+      for (int r = 0; r < 4; ++r) js.buf.f32(static_cast<float>(inv(r, c)));
+  }
   const int ibm = js.accessor(js.finish_view(0), kFloat, nj, "MAT4");
 
   // === primitives: one per material used, in order of first use
@@ -291,6 +409,47 @@ inline std::string write(chibi::io::GltfContainer container, Input in, const chi
           js.buf.u32(o);
       }
     prim_indices.push_back(js.accessor(js.finish_view(kElementArrayBuffer), index_type, 3 * tris.size(), "SCALAR"));
+  }
+
+  // === animations: one sampler per channel (key times, values); the root's turned to +Y
+  std::string animations;
+  for (const auto& clip : options.animations) {
+    std::string samplers, channels;
+    for (std::size_t c = 0; c < clip.channels.size(); ++c) {
+      const auto& ch = clip.channels[c];
+      const bool cubic = ch.interpolation == "CUBICSPLINE", is_root = ch.joint == root;
+      js.start_view();
+      for (const double t : ch.times) js.buf.f32(static_cast<float>(t));
+      const float t0 = static_cast<float>(ch.times.front()), t1 = static_cast<float>(ch.times.back());
+      const int input = js.accessor(js.finish_view(0), kFloat, ch.times.size(), "SCALAR",
+                                    ",\"min\":" + json_numbers(&t0, 1) + ",\"max\":" + json_numbers(&t1, 1));
+      js.start_view();
+      for (Eigen::Index e = 0; e < ch.values.rows(); ++e) {
+        const bool value = !cubic || e % 3 == 1;
+        if (ch.path == "rotation") {
+          Eigen::Quaterniond q(ch.values(e, 3), ch.values(e, 0), ch.values(e, 1), ch.values(e, 2));
+          if (value && !cubic) q.normalize();
+          if (is_root) q = q_up * q;
+          Eigen::Quaternionf qf = q.cast<float>();
+          if (value && !cubic) qf.normalize();
+          for (const float x : {qf.x(), qf.y(), qf.z(), qf.w()}) js.buf.f32(x);
+        } else {
+          Eigen::Vector3d v = ch.values.row(e).transpose();
+          if (is_root && ch.path == "translation") v = R * v;
+          for (int k = 0; k < 3; ++k) js.buf.f32(static_cast<float>(v[k]));
+        }
+      }
+      const int output = js.accessor(js.finish_view(0), kFloat, static_cast<std::size_t>(ch.values.rows()),
+                                     ch.path == "rotation" ? "VEC4" : "VEC3");
+      samplers += std::string(c ? "," : "") + "{\"input\":" + std::to_string(input) + ",\"interpolation\":\"" +
+                  ch.interpolation + "\",\"output\":" + std::to_string(output) + "}";
+      channels += std::string(c ? "," : "") + "{\"sampler\":" + std::to_string(c) +
+                  ",\"target\":{\"node\":" + std::to_string(1 + ch.joint) + ",\"path\":\"" + ch.path + "\"}}";
+    }
+    if (channels.empty()) continue;
+    animations += std::string(animations.empty() ? "" : ",") + "{" +
+                  (clip.name.empty() ? std::string() : "\"name\":" + json_string(clip.name) + ",") + "\"channels\":[" +
+                  channels + "],\"samplers\":[" + samplers + "]}";
   }
 
   // === materials, textures, images (images in the buffer; a texture only with UVs)
@@ -329,6 +488,8 @@ inline std::string write(chibi::io::GltfContainer container, Input in, const chi
   j += "{\"name\":" + json_string(options.mesh_name) + ",\"mesh\":0,\"skin\":0}";
   for (std::size_t n = 0; n < nj; ++n) {
     j += ",{\"name\":" + json_string(joints[n].name) + ",\"translation\":" + json_numbers(translation[n].data(), 3);
+    if (rotation[n] != std::array<float, 4>{{0, 0, 0, 1}}) j += ",\"rotation\":" + json_numbers(rotation[n].data(), 4);
+    if (scale[n] != std::array<float, 3>{{1, 1, 1}}) j += ",\"scale\":" + json_numbers(scale[n].data(), 3);
     std::string children;
     for (std::size_t c = 0; c < nj; ++c)
       if (joints[c].parent == static_cast<int>(n)) children += (children.empty() ? "" : ",") + std::to_string(1 + c);
@@ -349,6 +510,7 @@ inline std::string write(chibi::io::GltfContainer container, Input in, const chi
     j += "}";
   }
   j += "]}]";
+  if (!animations.empty()) j += ",\"animations\":[" + animations + "]";
   if (!materials.empty()) j += ",\"materials\":[" + materials + "]";
   if (!textures.empty())
     j += ",\"textures\":[" + textures + "],\"images\":[" + images +
