@@ -564,9 +564,10 @@ struct Rig {
   chibi::Skeleton<double> skeleton;  // working frame
   std::optional<double> embed_ms;    // when it was embedded
   std::vector<std::string> warnings;
-  const char* source = "embedded";               // "file", "sample", "embedded" or "gltf_skin"
-  std::optional<chibi::io::GltfRig> gltf_rig;    // a skinned glTF input's own rig (chibi/io/gltf_rig.hpp)
-  std::optional<chibi::io::GltfSkin> gltf_skin;  // its skin, working frame
+  const char* source = "embedded";                   // "file", "sample", "embedded" or "gltf_skin"
+  std::optional<chibi::io::GltfRig> gltf_rig;        // a skinned glTF input's own rig (chibi/io/gltf_rig.hpp)
+  std::optional<chibi::io::GltfSkin> gltf_skin;      // its skin, working frame
+  std::vector<chibi::io::GltfAnimation> gltf_clips;  // its animations, working frame
 };
 
 // A skinned glTF input's skin mapped onto the template (names, else topology); false with a
@@ -574,7 +575,8 @@ struct Rig {
 bool gltf_skin_rig(const Options& o, const Frame& frame, const Input& in, Rig& rig, const Log& log) {
   if (!in.gltf || !in.gltf->skin) return false;
   chibi::io::GltfSkin skin = *in.gltf->skin;
-  skin.positions = frame.to_work(skin.positions);
+  std::vector<chibi::io::GltfAnimation> clips = in.gltf->animations;
+  chibi::io::rotate_gltf_skin(skin, clips, frame.R);
   const auto kind = o.templ && *o.templ == chibi::TemplateKind::quadruped ? chibi::TemplateKind::quadruped
                                                                           : chibi::TemplateKind::human;
   try {
@@ -586,6 +588,7 @@ bool gltf_skin_rig(const Options& o, const Frame& frame, const Input& in, Rig& r
   log("using the input's skin (" + rig.gltf_rig->convention + ", " + std::to_string(skin.names.size()) + " joints)");
   rig.skeleton = rig.gltf_rig->skeleton;
   rig.gltf_skin = std::move(skin);
+  rig.gltf_clips = std::move(clips);
   rig.source = "gltf_skin";
   return true;
 }
@@ -690,15 +693,15 @@ std::string preview_png(const Options& o, const Input& in, const Rig& rig, const
 std::string gltf_bytes(const std::string& path, const Input& in, const Rig& rig, const chibi::Stylizer<double>& st,
                        const chibi::StylizeResult<double>& res, std::vector<std::string>& warnings) {
   const chibi::io::GltfSurface surface = in.gltf ? in.gltf->surface : chibi::io::gltf_surface(in.file, &warnings);
-  if (rig.gltf_rig) {  // the input's own joints (names, hierarchy) in the SD rest pose, its own weights
-    const auto P = chibi::io::carry_gltf_rig(*rig.gltf_rig, *rig.gltf_skin, res.deformed_skeleton);
-    chibi::Skeleton<double> joints;
-    for (std::size_t j = 0; j < rig.gltf_skin->names.size(); ++j)
-      joints.add(rig.gltf_skin->names[j], P.row(static_cast<Eigen::Index>(j)).transpose(), rig.gltf_skin->parent[j],
-                 chibi::BoneLabel::other);
+  if (rig.gltf_rig) {  // the input's own joints (names, hierarchy, rest rotations) in the SD rest
+                       // pose, its own weights, its clips
+    auto sd = chibi::io::sd_gltf_rig(*rig.gltf_rig, *rig.gltf_skin, res.deformed_skeleton, rig.gltf_clips);
     chibi::io::GltfOptions go;
     go.weights_per_joint = true;
-    return chibi::io::write_gltf_string(chibi::io::gltf_container_from_path(path), res.V, in.mesh.F, joints,
+    go.joint_rotations = std::move(sd.rotation);
+    go.joint_scales = std::move(sd.scale);
+    go.animations = std::move(sd.animations);
+    return chibi::io::write_gltf_string(chibi::io::gltf_container_from_path(path), res.V, in.mesh.F, sd.joints,
                                         rig.gltf_skin->W, surface, go);
   }
   return chibi::io::write_gltf_string(chibi::io::gltf_container_from_path(path), res.V, in.mesh.F,

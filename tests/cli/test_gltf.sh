@@ -275,6 +275,26 @@ PY
 rc=$?
 check "skinned input: skin used, names mapped, hierarchy kept, the finger follows ($(tail -1 py_rig.txt))" "[ $rc -eq 0 ]"
 
+# 2d. animations (tests/cli/gltf_anim.py, independent of chibi): chibi's SD human renamed to Mixamo
+# names, rest rotations on six joints, and a clip (shoulder and elbow rotations LINEAR, the other
+# elbow CUBICSPLINE, a knee STEP, the hips' translation), fed back at 1.8 heads: the output keeps the
+# rest rotations and the five channels; posed by each file's own clip and skin at the keys and
+# between them, the SD limbs point where the input's do (< 2 degrees joint to joint, < 5 for the
+# skinned forearm's vertices), and the hips' move is the input's times the leg scale (SD legs over
+# the input's); the validator passes
+python3 "$here/gltf_anim.py" make human.glb anim_in.glb >py_anim.txt 2>&1
+"$chibify" anim_in.glb -o anim_sd.glb --head-ratio 1.8 --quiet 2>err.txt
+rc=$?
+check "animated rig: exit 0 ($(head -c 300 err.txt; tail -1 py_anim.txt))" "[ $rc -eq 0 ] && [ -s anim_sd.glb ]"
+python3 "$here/gltf_anim.py" check anim_in.glb anim_sd.glb >py_anim.txt 2>&1
+rc=$?
+check "animated rig: the clip plays on the SD character ($(tail -1 py_anim.txt))" "[ $rc -eq 0 ]"
+tail -1 py_anim.txt
+node "$here/validate_gltf.js" "$validator" anim_sd.glb >validator_anim.txt 2>&1
+rc=$?
+cat validator_anim.txt
+check "validator: 0 errors and 0 warnings on the animated SD rig" "[ $rc -eq 0 ] && grep -q ' 0 errors, 0 warnings' validator_anim.txt"
+
 # 3. the container: header, chunks, alignment; what the JSON holds
 python3 - "$have_meshes" "${files[@]}" <<'PY' >py.txt 2>&1
 import base64, json, struct, sys
