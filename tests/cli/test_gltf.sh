@@ -281,7 +281,7 @@ check "skinned input: skin used, names mapped, hierarchy kept, the finger follow
 # rest rotations and the five channels; posed by each file's own clip and skin at the keys and
 # between them, the SD limbs point where the input's do (< 2 degrees joint to joint, < 5 for the
 # skinned forearm's vertices), and the hips' move is the input's times the leg scale (SD legs over
-# the input's); the validator passes
+# the input's); the validator passes; three.js's AnimationMixer plays both the same way
 python3 "$here/gltf_anim.py" make human.glb anim_in.glb >py_anim.txt 2>&1
 "$chibify" anim_in.glb -o anim_sd.glb --head-ratio 1.8 --quiet 2>err.txt
 rc=$?
@@ -294,6 +294,11 @@ node "$here/validate_gltf.js" "$validator" anim_sd.glb >validator_anim.txt 2>&1
 rc=$?
 cat validator_anim.txt
 check "validator: 0 errors and 0 warnings on the animated SD rig" "[ $rc -eq 0 ] && grep -q ' 0 errors, 0 warnings' validator_anim.txt"
+# and played by three.js's own AnimationMixer (tests/cli/play_three.mjs): the same limbs, the same hips
+node "$here/play_three.mjs" "$three" anim_in.glb anim_sd.glb >three_anim.txt 2>&1
+rc=$?
+cat three_anim.txt
+check "three.js AnimationMixer: the clip plays on the SD character ($(tail -1 three_anim.txt))" "[ $rc -eq 0 ]"
 
 # 3. the container: header, chunks, alignment; what the JSON holds
 python3 - "$have_meshes" "${files[@]}" <<'PY' >py.txt 2>&1
