@@ -3,7 +3,8 @@
 // translation, channels on a non-joint node and on morph weights, a malformed clip): the rest
 // transforms and channels relative to the parent joints (the armature folded in, worked out by
 // hand), the warnings naming the element; written back with its rest rotations and clip and read
-// again (same rest, same channels, the mesh in its bind pose); sd_gltf_rig's translation rule.
+// again (same rest, same channels, the mesh in its bind pose); turned into another frame
+// (rotate_gltf_skin); sd_gltf_rig's translation rule.
 #include <chibi/io/gltf.hpp>
 #include <chibi/io/gltf_rig.hpp>
 #include <chibi/samples/samples.hpp>
@@ -193,6 +194,22 @@ TEST_CASE("glTF animations: read relative to the parent joints (an armature fold
   go.animations[0].channels[0].times = {1, 1};
   CHECK_THROWS_WITH(chibi::io::write_gltf_string(chibi::io::GltfContainer::glb, m.V, m.F, joints, s.W, {}, go),
                     doctest::Contains("do not increase"));
+  go.animations = m.animations;
+  go.animations[0].channels[1].values.conservativeResize(5, 3);
+  CHECK_THROWS_WITH(chibi::io::write_gltf_string(chibi::io::GltfContainer::glb, m.V, m.F, joints, s.W, {}, go),
+                    doctest::Contains("has 5 by 3 values (expected 6 by 3)"));
+
+  // === turned into another frame (rotate_gltf_skin): positions, the root's rest and channels turn
+  auto s2 = s;
+  auto clips = m.animations;
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(-EIGEN_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  chibi::io::rotate_gltf_skin(s2, clips, R);
+  CHECK((s2.positions - s.positions * R.transpose()).cwiseAbs().maxCoeff() < 1e-12);
+  CHECK(same_rotation(s2.rotation.row(0), q_root, 1e-12));  // R undoes the armature's turn
+  CHECK((s2.translation.row(0) - (R * s.translation.row(0).transpose()).transpose()).norm() < 1e-12);
+  CHECK(s2.rotation.row(1) == s.rotation.row(1));  // relative to its parent: unchanged
+  CHECK((clips[0].channels[1].values.row(1) - Eigen::RowVector3d(0, 2, 0)).norm() < 1e-12);  // R (0, 0, 2)
+  CHECK(clips[0].channels[0].values == m.animations[0].channels[0].values);                  // not the root's
 }
 
 TEST_CASE("glTF animations: sd_gltf_rig keeps rotations, scales the hips' moves by the legs, constant offsets SD") {

@@ -228,10 +228,10 @@ inline void check_rest_and_clips(const Input& in, const chibi::io::GltfOptions& 
         if (!std::isfinite(ch.times[k]) ||
             (k && !(static_cast<float>(ch.times[k]) > static_cast<float>(ch.times[k - 1]))))
           fail(ErrorCode::invalid_argument, fn, where, ": its key times do not increase (in float) at ", k);
-      if (ch.values.cols() != nc || ch.values.rows() != static_cast<Eigen::Index>((cubic ? 3 : 1) * ch.times.size()) ||
-          !ch.values.allFinite())
+      if (ch.values.cols() != nc || ch.values.rows() != static_cast<Eigen::Index>((cubic ? 3 : 1) * ch.times.size()))
         fail(ErrorCode::invalid_argument, fn, where, " has ", ch.values.rows(), " by ", ch.values.cols(),
-             " finite values? (expected ", (cubic ? 3 : 1) * ch.times.size(), " by ", nc, ")");
+             " values (expected ", (cubic ? 3 : 1) * ch.times.size(), " by ", nc, ")");
+      if (!ch.values.allFinite()) fail(ErrorCode::invalid_argument, fn, where, " has a value that is not finite");
     }
 }
 
