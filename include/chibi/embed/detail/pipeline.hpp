@@ -584,11 +584,37 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
     order.push_back(job.kind);
     why_h = why_q = "requested";
   }
+  // a quadruped on more legs than four: leaves down on the ground like its chosen feet, at the
+  // end of a branch at least half as long as a foot's and away from every chosen foot (not a toe
+  // or a heel of one). Two or more are legs, not a tail or a staff lying on the ground.
+  auto extra_feet = [&](TemplateKind k) {
+    if (k != TemplateKind::quadruped) return 0;
+    const std::vector<int> feet = {qc.fore[0], qc.fore[1], qc.hind[0], qc.hind[1]}, used = {qc.head, qc.tail};
+    double top = -1, branch = std::numeric_limits<double>::infinity();
+    for (int f : feet) {
+      if (f < 0) return 0;
+      top = std::max(top, s.yrel(s.node_pos(f)));
+      branch = std::min(branch, s.importance[static_cast<std::size_t>(f)]);
+    }
+    int extra = 0;
+    for (int l : s.leaves) {
+      if (std::find(feet.begin(), feet.end(), l) != feet.end() || std::find(used.begin(), used.end(), l) != used.end())
+        continue;
+      if (s.yrel(s.node_pos(l)) > top + 0.05 || s.importance[static_cast<std::size_t>(l)] < 0.5 * branch) continue;
+      double near = std::numeric_limits<double>::infinity();
+      for (int f : feet) near = std::min(near, (s.node_pos(l) - s.node_pos(f)).norm());
+      if (near > 0.1 * s.H) ++extra;
+    }
+    return extra;
+  };
   std::string first_failure;
   for (std::size_t i = 0; i < order.size(); ++i) {
     EmbedOutcome attempt = out;
     attempt.warnings = warnings;
     try {
+      if (const int extra = extra_feet(order[i]); extra >= 2)
+        fail(ErrorCode::embedding_failed, "embed", "the shape stands on ", extra, " more feet than a ",
+             to_string(order[i]), " has: a many-legged shape is not a ", to_string(order[i]), embed_advice());
       fit_template(s, tree, job, order[i], hc, qc, attempt);
     } catch (const Error& e) {
       if (i + 1 == order.size()) {
