@@ -6016,6 +6016,10 @@ Skeleton<Scalar> read_skeleton(const std::filesystem::path& path, TemplateKind k
 ///    Every factor can be overridden per label.
 ///  - Bones keep their directions; joints are placed by walking the tree from the root; then the
 ///    skeleton is translated along the up axis so the lowest foot joint keeps its height.
+///  - Unset delta_BH: s_S = sqrt(s_B) (a shortened body comes out chubby: its girth, R_j of Eq. 4,
+///    follows s_S), for a human at most the factor that makes delta_BH = human_shoulder_head_cap.
+///  - Unset rho_BF: a human keeps it; a quadruped's legs take s_F = sqrt(s_B), solved with Eq. 1's
+///    X = sum_B' + l_F' as B q^2 + l_F q = X, q = sqrt(s_B).
 
 // begin chibi/geometry/axis.hpp
 /// @file geometry/axis.hpp
@@ -6088,6 +6092,7 @@ Vec3<Scalar> axis_vector(Axis a) {
 }  // namespace chibi
 // end chibi/geometry/axis.hpp
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -6105,12 +6110,21 @@ struct Proportions {
   Scalar shoulder_head_ratio = 0;  ///< delta_BH
 };
 
-/// @brief Requested proportions. Unset optional values keep the input skeleton's.
+/// @brief Requested proportions. Unset optional values follow the SD defaults below (README "The
+/// method and the decisions taken"); give the input's values to keep them as the paper does.
 template <class Scalar>
 struct ProportionParams {
-  Scalar head_ratio = Scalar(2.5);            ///< rho_H, usual range [1.5, 5]; must be > 1
-  std::optional<Scalar> body_leg_ratio;       ///< rho_BF, usual range [0.5, 1.5]; default: keep
-  std::optional<Scalar> shoulder_head_ratio;  ///< delta_BH, usual range [0.3, 1]; default: keep
+  Scalar head_ratio = Scalar(2.5);  ///< rho_H, usual range [1.5, 5]; must be > 1
+  /// rho_BF, usual range [0.5, 1.5]. Unset: a human keeps the input's; a quadruped's legs scale by
+  /// sqrt(s_B), like its girth, so the belly keeps its height over the feet.
+  std::optional<Scalar> body_leg_ratio;
+  /// delta_BH, usual range [0.3, 1]. Unset: the shoulder factor is s_S = sqrt(s_B), the body's
+  /// length factor, capped for a human at human_shoulder_head_cap (README "The method and the
+  /// decisions taken"); give the input's value (measure_proportions) to keep it as the paper does.
+  std::optional<Scalar> shoulder_head_ratio;
+  /// With shoulder_head_ratio unset, a human's delta_BH is at most this: the middle of the paper's
+  /// SD range [0.3, 1], where the SD body is narrower than its head (README); 0: no cap.
+  Scalar human_shoulder_head_cap = Scalar(0.65);
   /// Optional per-label override of the scale factor (index = BoneLabel); NaN = use the rule.
   std::array<Scalar, 7> label_scale_override{
       {std::numeric_limits<Scalar>::quiet_NaN(), std::numeric_limits<Scalar>::quiet_NaN(),
@@ -6245,8 +6259,8 @@ SkeletonDeformation<Scalar> deform_skeleton(const Skeleton<Scalar>& s, const Pro
   out.input = detail::proportions_from(sets);
 
   const Scalar rho_h = params.head_ratio;
-  const Scalar rho_bf = params.body_leg_ratio.value_or(out.input.body_leg_ratio);
-  const Scalar delta = params.shoulder_head_ratio.value_or(out.input.shoulder_head_ratio);
+  Scalar rho_bf = params.body_leg_ratio.value_or(out.input.body_leg_ratio);           // the rule's below if unset
+  Scalar delta = params.shoulder_head_ratio.value_or(out.input.shoulder_head_ratio);  // set below if unset
   if (!std::isfinite(rho_h) || !(rho_h > Scalar(1)))
     detail::fail(ErrorCode::invalid_argument, fn, "head ratio rho_H must be a number > 1 (got ", rho_h, ")");
   if (!std::isfinite(rho_bf) || !(rho_bf > Scalar(0)))
@@ -6262,19 +6276,34 @@ SkeletonDeformation<Scalar> deform_skeleton(const Skeleton<Scalar>& s, const Pro
     out.warnings.push_back(detail::cat("shoulder-to-head ratio ", delta, " is outside the usual range [0.3, 1]"));
 
   const Scalar X = (rho_h - Scalar(1)) * sets.head / (Scalar(1) + sets.neck / (sets.body + sets.leg()));
-  const Scalar leg_new = X / (Scalar(1) + rho_bf);
-  const Scalar body_new = rho_bf * leg_new;
+  Scalar leg_new = X / (Scalar(1) + rho_bf), body_new = rho_bf * leg_new;
+  if (!params.body_leg_ratio && s.kind == TemplateKind::quadruped) {
+    // the default for a quadruped: the legs follow the body's girth, s_F = sqrt(s_B) (as s_S),
+    // not its length, so the belly keeps its height over the feet and the legs stay visible
+    // (README): B s_B + F sqrt(s_B) = X, a quadratic in q = sqrt(s_B)
+    const Scalar B = sets.body, F = sets.leg();
+    const Scalar q = (std::sqrt(F * F + Scalar(4) * B * X) - F) / (Scalar(2) * B);
+    body_new = B * q * q;
+    leg_new = F * q;
+    rho_bf = body_new / leg_new;
+  }
   out.s_head = Scalar(1);
   out.s_neck = X / (sets.body + sets.leg());
   out.s_body = body_new / sets.body;
   out.s_feet = leg_new / sets.leg();
-  if (sets.shoulder > 0) {
-    out.s_shoulder = delta * sets.head / sets.shoulder;
+  if (params.shoulder_head_ratio) {
+    out.s_shoulder = sets.shoulder > 0 ? delta * sets.head / sets.shoulder : Scalar(1);
+    if (!(sets.shoulder > 0)) out.warnings.push_back("the skeleton has no shoulder bones: delta_BH is ignored");
   } else {
-    out.s_shoulder = Scalar(1);
-    if (params.shoulder_head_ratio) out.warnings.push_back("the skeleton has no shoulder bones: delta_BH is ignored");
+    // the default: the shoulders (and with them the girth, R_j of Eq. 4) follow the body's length
+    // half way in log scale, s_S = sqrt(s_B): a shortened body comes out chubby, neither a slab
+    // that keeps its width nor a stick that thins like its length; a human's shoulders at most
+    // human_shoulder_head_cap head lengths wide (README "The method and the decisions taken")
+    out.s_shoulder = std::sqrt(out.s_body);
+    if (s.kind == TemplateKind::human && params.human_shoulder_head_cap > Scalar(0) && sets.shoulder > 0)
+      out.s_shoulder = std::min(out.s_shoulder, params.human_shoulder_head_cap * sets.head / sets.shoulder);
+    if (sets.shoulder > 0) delta = out.s_shoulder * sets.shoulder / sets.head;
   }
-
   // per-joint factor by label, in an order where parents come first
   const std::size_t n = s.joints.size();
   std::vector<Scalar> f(n, Scalar(1));
@@ -6447,6 +6476,7 @@ SkeletonDeformation<Scalar> deform_skeleton(const Skeleton<Scalar>& s, const Pro
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -6461,8 +6491,11 @@ struct VoxelGrid {
   double h = 1.0;                   ///< cell size
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
   std::vector<std::uint8_t> solid;  ///< 1 = inside, x fastest
-  /// bit a set: the surface crosses the segment from this cell's centre to the next cell's along
-  /// axis a (so two solid cells across a gap thinner than a cell are not connected)
+  /// bit a set: the segment from this cell's centre to the next cell's along axis a goes outside
+  /// the solid between them (a gap thinner than a cell: two solid cells across it are not
+  /// connected). A segment that only crosses into or out of another piece overlapping this one
+  /// (the winding number going 1 -> 2 or 2 -> 1 and never to 0) is not blocked: overlapping pieces
+  /// are one solid.
   std::vector<std::uint8_t> blocked;
   std::size_t ambiguous = 0;  ///< cells that needed the tree evaluation of w
 
@@ -6506,6 +6539,15 @@ inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vect
   std::vector<std::uint8_t> amb(N, 0);
   std::vector<std::int16_t> dm(N), dp(N);
   g.blocked.assign(N, 0);
+  // the crossings of blocked segments: (lower cell, axis), position along the segment, sign of the
+  // normal's component along the axis, and the crossing count from the low end before it
+  struct Crossing {
+    std::size_t cell;
+    float t;
+    std::int8_t axis, sign, w0;
+  };
+  std::vector<Crossing> crossings;
+  std::vector<std::int8_t> wcount(N, 0);  // per cell, the crossing count along the current axis
   const std::array<std::size_t, 3> stride{{1, std::size_t(g.n[0]), std::size_t(g.n[0]) * std::size_t(g.n[1])}};
 
   for (int a = 0; a < 3; ++a) {
@@ -6551,9 +6593,12 @@ inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vect
           const std::size_t col = std::size_t(iu) * stride[static_cast<std::size_t>(u)] +
                                   std::size_t(jv) * stride[static_cast<std::size_t>(v)];
           const int after = static_cast<int>(std::floor(t)) + 1;  // first cell with centre beyond t
-          if (after >= 1 && after < na)
-            g.blocked[col + std::size_t(after - 1) * stride[static_cast<std::size_t>(a)]] |=
-                static_cast<std::uint8_t>(1u << a);
+          if (after >= 1 && after < na) {
+            const std::size_t lo_cell = col + std::size_t(after - 1) * stride[static_cast<std::size_t>(a)];
+            g.blocked[lo_cell] |= static_cast<std::uint8_t>(1u << a);
+            crossings.push_back({lo_cell, static_cast<float>(t - (after - 1)), static_cast<std::int8_t>(a),
+                                 static_cast<std::int8_t>(s), 0});
+          }
           if (after <= 0) {
             // everything after: contributes to dm everywhere, dp nowhere
             dm[col] = static_cast<std::int16_t>(dm[col] - s);
@@ -6581,6 +6626,7 @@ inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vect
           sm += dm[id];
           sp += dp[id];
           const int wm = std::max(-100, std::min(100, sm)), wp = std::max(-100, std::min(100, sp));
+          wcount[id] = static_cast<std::int8_t>(wm);
           if (a == 0) {
             first[id] = static_cast<std::int8_t>(wm);
             if (wp != wm) amb[id] = 1;
@@ -6589,6 +6635,8 @@ inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vect
           }
         }
       }
+    for (auto& x : crossings)
+      if (x.axis == a) x.w0 = wcount[x.cell];
   }
   g.solid.assign(N, 0);
   for (std::size_t id = 0; id < N; ++id) {
@@ -6601,6 +6649,42 @@ inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vect
     } else {
       g.solid[id] = first[id] != 0 ? 1 : 0;
     }
+  }
+  // a blocked segment between two solid cells stays blocked only when it leaves the solid between
+  // its crossings: where every direction agrees (no hole near), when the crossing count along it,
+  // in order, reaches 0; near a hole, when w is at most 1/2 half way between two crossings. A
+  // segment that stays inside (1 -> 2 -> 1: a piece poking into another, an arm's cap inside the
+  // shoulder, an open tube inside the body) crosses an overlap of pieces, which is one solid.
+  crossings.erase(std::remove_if(crossings.begin(), crossings.end(),
+                                 [&](const Crossing& x) {
+                                   return !g.solid[x.cell] || !g.solid[x.cell + stride[std::size_t(x.axis)]];
+                                 }),
+                  crossings.end());
+  std::sort(crossings.begin(), crossings.end(), [](const Crossing& x, const Crossing& y) {
+    return x.cell != y.cell ? x.cell < y.cell : x.axis != y.axis ? x.axis < y.axis : x.t < y.t;
+  });
+  for (std::size_t i = 0; i < crossings.size();) {
+    const std::size_t cell = crossings[i].cell;
+    const int a = crossings[i].axis;
+    std::size_t j = i;
+    while (j < crossings.size() && crossings[j].cell == cell && crossings[j].axis == a) ++j;
+    bool outside = false;
+    if (!amb[cell] && !amb[cell + stride[std::size_t(a)]]) {
+      int w = crossings[i].w0;
+      for (std::size_t k = i; k < j && !outside; ++k) {
+        w -= crossings[k].sign;
+        outside = w == 0;
+      }
+    } else {
+      Eigen::Vector3d p = g.center(cell);
+      const double p0 = p[a];
+      for (std::size_t k = i; k + 1 < j && !outside; ++k) {
+        p[a] = p0 + 0.5 * h * (double(crossings[k].t) + double(crossings[k + 1].t));
+        outside = std::abs(tree(p)) <= 0.5;
+      }
+    }
+    if (!outside) g.blocked[cell] &= static_cast<std::uint8_t>(~(1u << a));
+    i = j;
   }
   return g;
 }
@@ -7248,6 +7332,10 @@ struct EmbedSpace {
   std::vector<double> importance;  ///< per node: length of the branch it ends (leaves)
   std::vector<int> leaves;
   std::vector<std::pair<std::string, Eigen::Vector3d>> hints;  ///< the user's extremity hints (canonical frame)
+  /// the winding-number tree of the mesh the space was built from (set by build_space_voxels; the
+  /// caller keeps it alive while the space is used), for queries finer than a cell
+  const geometry::WindingTree* tree = nullptr;
+  const std::vector<Eigen::Vector3d>* V = nullptr;  ///< the mesh's vertices (set with tree, same lifetime)
   // scratch of section() (so an EmbedSpace is not to be shared between threads)
   mutable std::vector<unsigned> stamp_;
   mutable unsigned stamp_id_ = 0;
@@ -7268,6 +7356,29 @@ struct EmbedSpace {
       if (c[a] < 0 || c[a] >= grid.n[static_cast<std::size_t>(a)]) return -1;
     }
     return sg.id[grid.index(c[0], c[1], c[2])];
+  }
+  /// @brief How far the mesh's solid (|w| > 1/2) goes from p along the unit vector dir, up to
+  ///        `reach`: marched in quarter cells, then bisected to a sixty-fourth of a cell. 0 when p
+  ///        is outside or there is no tree. Finer than the cells: a cell centre is up to a cell
+  ///        short of the surface (a head's top, a snout's tip, a thin ear).
+  double solid_along(const Eigen::Vector3d& p, const Eigen::Vector3d& dir, double reach) const {
+    if (!tree || !(std::abs((*tree)(p)) > 0.5)) return 0.0;
+    const double step = 0.25 * grid.h;
+    double in = 0, out = -1;
+    for (double t = step; t <= reach + 1e-12; t += step) {
+      if (std::abs((*tree)(p + t * dir)) > 0.5) {
+        in = t;
+      } else {
+        out = t;
+        break;
+      }
+    }
+    if (out < 0) return in;
+    for (int k = 0; k < 4; ++k) {
+      const double m = 0.5 * (in + out);
+      (std::abs((*tree)(p + m * dir)) > 0.5 ? in : out) = m;
+    }
+    return in;
   }
   /// @brief Distance to the surface (world units) at the cell containing p, 0 outside.
   double radius_at(const Eigen::Vector3d& p) const {
@@ -7535,6 +7646,8 @@ inline void build_space_voxels(EmbedSpace& s, const std::vector<Eigen::Vector3d>
   const double h_cap = std::cbrt(std::abs(vol) / 70000.0);
   if (h_cap > h) h = std::min(h_cap, ext / std::min(64, resolution));
   s.grid = voxelize(V, F, h, tree);
+  s.tree = &tree;
+  s.V = &V;
   // distances to the surface: solid cells on either side of a surface crossing between two solid
   // cells (a gap thinner than a cell) count as surface too
   std::vector<std::uint8_t> core = s.grid.solid;
@@ -8012,12 +8125,66 @@ struct HumanChoice {
   double cost = std::numeric_limits<double>::infinity();
 };
 
+/// @brief The body's mid-plane before any extremity is assigned: the solid's best vertical mirror
+///        plane through its centroid, any direction, and how far to trust it (`weight`: 0 at an
+///        overlap of 0.6 or less, 1 from 0.8). A biped's head is on it and its hands come in a
+///        mirror pair about it, whatever the pose; raised hands beside the head are off it.
+struct BodyMidPlane {
+  MirrorPlane plane;
+  double weight = 0;
+  mutable std::unordered_map<long long, double> offset;  ///< (chest, head) -> mean |d| of its path's first half
+  /// @brief Signed distance of p from the plane, over the height.
+  double d(const EmbedSpace& s, const Eigen::Vector3d& p) const { return (p - plane.point).dot(plane.normal) / s.H; }
+};
+inline BodyMidPlane body_mid_plane(const EmbedSpace& s) {
+  BodyMidPlane m;
+  if (s.sg.size() == 0) return m;
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (int v = 0; v < s.sg.size(); ++v) c += s.sg.position(v);
+  c /= double(s.sg.size());
+  // every direction (each 10 degrees) and offsets up to 8 cells on about 1000 cells per trial,
+  // then 2 degrees and half a cell about the best on about 2000
+  const double deg = 3.14159265358979323846 / 180.0, h = s.h();
+  double th0 = 0, off0 = 0;
+  auto search = [&](int stride, double th_lo, double th_hi, double th_step, double off_lo, double off_hi,
+                    double off_step) {
+    double best = -1, bt = th0, bo = off0;
+    for (double th = th_lo; th <= th_hi + 1e-9; th += th_step)
+      for (double off = off_lo; off <= off_hi + 1e-9 * h; off += off_step) {
+        const Eigen::Vector3d n(std::cos(th), 0.0, std::sin(th));
+        const double ov = mirror_overlap(s, c + off * n, n, stride);
+        if (ov > best) {
+          best = ov;
+          bt = th;
+          bo = off;
+        }
+      }
+    th0 = bt;
+    off0 = bo;
+  };
+  search(std::max(5, s.sg.size() / 1000), 0.0, 170 * deg, 10 * deg, -8 * h, 8 * h, 2 * h);
+  search(std::max(5, s.sg.size() / 2000), th0 - 6 * deg, th0 + 6 * deg, 2 * deg, off0 - 1.5 * h, off0 + 1.5 * h,
+         0.5 * h);
+  m.plane.normal = Eigen::Vector3d(std::cos(th0), 0.0, std::sin(th0));
+  m.plane.point = c + off0 * m.plane.normal;
+  m.plane.overlap = mirror_overlap(s, m.plane.point, m.plane.normal);
+  m.weight = std::clamp((m.plane.overlap - 0.6) / 0.2, 0.0, 1.0);
+  return m;
+}
+
 /// @brief Scores one human assignment (lower is better); infinity when it is not a human layout.
-///        `terms`, when given, receives the weighted cost terms (for diagnostics).
+///        `terms`, when given, receives the weighted cost terms (for diagnostics); `mid` is the
+///        body's mid-plane (body_mid_plane; computed here when not given).
 inline double score_human(const EmbedSpace& s, HumanChoice& c,
                           std::vector<std::pair<const char*, double>>* terms = nullptr,
-                          std::unordered_map<long long, double>* cache = nullptr, HintCache* hints = nullptr) {
+                          std::unordered_map<long long, double>* cache = nullptr, HintCache* hints = nullptr,
+                          const BodyMidPlane* mid = nullptr) {
   const double H = s.H, inf = std::numeric_limits<double>::infinity();
+  BodyMidPlane own;
+  if (!mid) {
+    own = body_mid_plane(s);
+    mid = &own;
+  }
   const int f1 = c.foot[0], f2 = c.foot[1], a1 = c.hand[0], a2 = c.hand[1], h = c.head;
   const int P = s.median(f1, f2, h);
   if (P == f1 || P == f2 || P == h) return inf;
@@ -8053,6 +8220,28 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
       if (cache) (*cache)[key] = neck;
     }
   }
+  // the body's mid-plane: the hands on its two sides at about equal distances (a mirror pair, in
+  // any pose that keeps each hand on its own side); the head's path from the chest near it over its
+  // first half (the neck and the skull; ears or horns part from it further on, while the path to a
+  // hand raised to the head's height goes out sideways from the start), in chest radii
+  double mirror_hands = 0, mirror_head = 0;
+  if (mid->weight > 0) {
+    const double d1 = mid->d(s, pa1), d2 = mid->d(s, pa2);
+    mirror_hands = std::abs(d1 + d2) / std::max(std::abs(d1) + std::abs(d2), 0.05);
+    const long long key = static_cast<long long>(C) * s.n + h;
+    const auto it = mid->offset.find(key);
+    double off = 0;
+    if (it != mid->offset.end()) {
+      off = it->second;
+    } else {
+      const Polyline q = s.path(C, h);
+      std::size_t k = 0;
+      for (; k < q.size() && q.s[k] <= 0.5 * q.length(); ++k) off += std::abs(mid->d(s, q.p[k]));
+      off /= double(std::max<std::size_t>(1, k));
+      mid->offset[key] = off;
+    }
+    mirror_head = std::max(0.0, off / std::max(r_chest, 2.0 * s.h() / H) - 0.5);
+  }
   double weak = 0;
   for (int l : {f1, f2, a1, a2, h}) weak += std::max(0.0, 1.0 - s.importance[static_cast<std::size_t>(l)] / (0.25 * H));
   const std::pair<const char*, double> t[] = {
@@ -8070,6 +8259,8 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
       {"arms vs legs", 2.0 * band_penalty((La1 + La2) / (Lf1 + Lf2), 0.5, 2.0)},
       {"head vs body", 2.0 * band_penalty(Lh / std::max(Lt, 1e-9), 0.5, 15.0)},
       {"weak extremities", 1.0 * weak},
+      {"hands mirrored", 2.0 * mid->weight * mirror_hands},
+      {"head on mid-plane", 2.0 * mid->weight * mirror_head},
       {"hints", hints && !s.hints.empty() ? hint_cost(s, *hints, "head", h) + hint_cost(s, *hints, "wrist", a1, a2) +
                                                 hint_cost(s, *hints, "ankle", f1, f2)
                                           : 0.0},
@@ -8079,7 +8270,7 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
     const std::string n = x.first;
     const bool arm_term = n == "one chest" || n == "hands symmetric" || n == "proportions" ||
                           n == "chest above pelvis" || n == "arms vs legs" || n == "head vs body" ||
-                          n == "equal lengths" || n == "neck";
+                          n == "equal lengths" || n == "neck" || n == "hands mirrored" || n == "head on mid-plane";
     if (c.hands_pinned && arm_term) continue;
     e += x.second;
   }
@@ -8095,6 +8286,7 @@ inline HumanChoice choose_human(const EmbedSpace& s) {
   std::vector<int> cand = top_leaves(s, 12);
   std::unordered_map<long long, double> neck_cache;  // narrowing of the path chest -> head
   HintCache hint_cache;
+  const BodyMidPlane mid = body_mid_plane(s);
   // hints for both wrists pin the hands to the leaves nearest them (an arm lying against the body
   // joins the extraction tree anywhere, so the arm terms would not be fair)
   int pinned[2] = {-1, -1};
@@ -8143,7 +8335,7 @@ inline HumanChoice choose_human(const EmbedSpace& s) {
             c.hand[1] = a2;
             c.head = h;
             c.hands_pinned = pin;
-            c.cost = score_human(s, c, nullptr, &neck_cache, &hint_cache);
+            c.cost = score_human(s, c, nullptr, &neck_cache, &hint_cache, &mid);
             if (c.cost < best.cost) best = c;
           }
       }
@@ -8464,11 +8656,44 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
           if (s.voxel_at(out.neck + (double(k) / steps) * (x - out.neck)) < 0) return false;
         return true;
       };
-      for (int v : region)
-        if (seen_from_neck(s.sg.position(v))) {
-          out.head = s.sg.position(v);
-          break;
+      // of the highest seen cells (within a cell of the highest), the one under the highest point
+      // of the mesh itself, and the joint on the way to that point: a cell centre lies up to a
+      // cell below the surface, and a thin ear's tip, a crest or spikes rise beyond the cells;
+      // the mesh's highest vertices within 3 cells of such a cell, each reached along the straight
+      // line from the cell's centre as far as it stays inside, a quarter cell short of the vertex
+      std::vector<Eigen::Vector3d> top_cells;
+      for (int v : region) {
+        const Eigen::Vector3d x = s.sg.position(v);
+        if (!top_cells.empty() && x.y() < top_cells.front().y() - 1.01 * h) break;
+        if (seen_from_neck(x)) top_cells.push_back(x);
+        if (top_cells.size() >= 64) break;
+      }
+      if (!top_cells.empty()) {
+        out.head = top_cells.front();
+        if (s.V && s.tree) {
+          std::vector<const Eigen::Vector3d*> high;
+          for (const Eigen::Vector3d& x : *s.V)
+            if (x.y() > top_cells.front().y() - 0.5 * h) high.push_back(&x);
+          std::sort(high.begin(), high.end(), [](const auto* a, const auto* b) { return a->y() > b->y(); });
+          if (high.size() > 48) high.resize(48);
+          for (const Eigen::Vector3d* x : high) {
+            if (x->y() <= out.head.y()) break;
+            for (const Eigen::Vector3d& c : top_cells) {
+              const Eigen::Vector3d d = *x - c;
+              const double len = d.norm();
+              if (len > 3 * h || d.y() <= 0) continue;
+              const int steps = static_cast<int>(std::ceil(8 * len / h));
+              Eigen::Vector3d last = c;
+              for (int k = 1; k <= steps; ++k) {
+                const Eigen::Vector3d q = c + (double(k) / steps) * d;
+                if ((*x - q).norm() < 0.25 * h || !(std::abs((*s.tree)(q)) > 0.5)) break;
+                last = q;
+              }
+              if (last.y() > out.head.y()) out.head = last;
+            }
+          }
         }
+      }
     }
   }
   out.central = central;
@@ -8527,8 +8752,11 @@ inline double score_quadruped(const EmbedSpace& s, QuadrupedChoice& c,
   const double Lb1 = s.dist_nodes(b1, P) / H, Lb2 = s.dist_nodes(b2, P) / H;
   const double Lbody = s.dist_nodes(P, C) / H, Lhead = s.dist_nodes(C, h) / H;
   auto detour = [&](int a, int m, int b) { return (s.dist_nodes(a, m) + s.dist_nodes(m, b) - s.dist_nodes(a, b)) / H; };
-  // the hind legs join behind the front legs, the front legs between the head and the hind legs
-  const double knot = detour(h, C, P) + s.dist_nodes(s.median(b1, b2, a1), P) / H +
+  // the hind legs join behind the front legs, the front legs between the head and the hind legs;
+  // the neck may join the body's line a little behind the front legs' junction (a thick chest, the
+  // curve skeleton's branches part inside it): within the chest's radius that is one junction
+  const double r_chest = s.radius_at(s.node_pos(C)) / H;
+  const double knot = std::max(0.0, detour(h, C, P) - 2.0 * r_chest) + s.dist_nodes(s.median(b1, b2, a1), P) / H +
                       s.dist_nodes(s.median(b1, b2, a2), P) / H + s.dist_nodes(s.median(a1, a2, b1), C) / H +
                       s.dist_nodes(s.median(a1, a2, b2), C) / H;
   // the body's axis from the middle of the hind feet to the middle of the front feet; the pairs
@@ -8785,8 +9013,10 @@ inline QuadrupedPlacement place_quadruped(const EmbedSpace& s, const QuadrupedCh
         tip = x;
       }
     }
-    const Eigen::Vector3d in = tip - s.h() * fwd;
-    out.head = s.voxel_at(in) >= 0 ? in : tip;
+    // the joint a quarter cell inside the mesh's own tip beyond that cell (a cell centre lies up
+    // to a cell short of the surface)
+    const double beyond = s.solid_along(tip, fwd, 2 * s.h());
+    out.head = tip + std::max(0.0, beyond - 0.25 * s.h()) * fwd;
   }
   if (c.tail >= 0) {
     // the tail joint at the centre of the tail's end, about its radius in from the tip
@@ -9376,11 +9606,37 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
     order.push_back(job.kind);
     why_h = why_q = "requested";
   }
+  // a quadruped on more legs than four: leaves down on the ground like its chosen feet, at the
+  // end of a branch at least half as long as a foot's and away from every chosen foot (not a toe
+  // or a heel of one). Two or more are legs, not a tail or a staff lying on the ground.
+  auto extra_feet = [&](TemplateKind k) {
+    if (k != TemplateKind::quadruped) return 0;
+    const std::vector<int> feet = {qc.fore[0], qc.fore[1], qc.hind[0], qc.hind[1]}, used = {qc.head, qc.tail};
+    double top = -1, branch = std::numeric_limits<double>::infinity();
+    for (int f : feet) {
+      if (f < 0) return 0;
+      top = std::max(top, s.yrel(s.node_pos(f)));
+      branch = std::min(branch, s.importance[static_cast<std::size_t>(f)]);
+    }
+    int extra = 0;
+    for (int l : s.leaves) {
+      if (std::find(feet.begin(), feet.end(), l) != feet.end() || std::find(used.begin(), used.end(), l) != used.end())
+        continue;
+      if (s.yrel(s.node_pos(l)) > top + 0.05 || s.importance[static_cast<std::size_t>(l)] < 0.5 * branch) continue;
+      double near = std::numeric_limits<double>::infinity();
+      for (int f : feet) near = std::min(near, (s.node_pos(l) - s.node_pos(f)).norm());
+      if (near > 0.1 * s.H) ++extra;
+    }
+    return extra;
+  };
   std::string first_failure;
   for (std::size_t i = 0; i < order.size(); ++i) {
     EmbedOutcome attempt = out;
     attempt.warnings = warnings;
     try {
+      if (const int extra = extra_feet(order[i]); extra >= 2)
+        fail(ErrorCode::embedding_failed, "embed", "the shape stands on ", extra, " more feet than a ",
+             to_string(order[i]), " has: a many-legged shape is not a ", to_string(order[i]), embed_advice());
       fit_template(s, tree, job, order[i], hc, qc, attempt);
     } catch (const Error& e) {
       if (i + 1 == order.size()) {
@@ -10324,19 +10580,27 @@ class Skinning {
   /// @param[in] V #V by 3 rest positions; @param[in] rest the rest skeleton
   /// @param[in] W #V by #bones bone weights; @param[in] E #V by #bones joint weights (Eq. 5 or 10)
   /// @param[in] group per bone, the index of its radial-scale group (0 .. groups-1)
+  /// @param[in] group_end optional, per bone: -1, or a second group for the bone's child end. The
+  ///            bone's radial scale then runs from its group's at the parent joint to this one's
+  ///            at the child joint, linearly in the closest point's parameter t along the bone
+  ///            (the offset is split as (1 - t) Q_group + t Q_group_end).
   /// @throws chibi::InvalidInput on a shape mismatch or a group index out of range.
   Skinning(const Positions<Scalar>& V, const Skeleton<Scalar>& rest, const VertexBoneMatrix<Scalar>& W,
-           const VertexBoneMatrix<Scalar>& E, const std::vector<int>& group)
+           const VertexBoneMatrix<Scalar>& E, const std::vector<int>& group, const std::vector<int>& group_end = {})
       : bones_(rest.bones()) {
     const Eigen::Index nb = static_cast<Eigen::Index>(bones_.size());
-    if (W.rows() != V.rows() || W.cols() != nb || group.size() != bones_.size())
+    if (W.rows() != V.rows() || W.cols() != nb || group.size() != bones_.size() ||
+        (!group_end.empty() && group_end.size() != bones_.size()))
       detail::fail(ErrorCode::invalid_argument, "skin", "shape mismatch: V ", V.rows(), ", W ", W.rows(), "x", W.cols(),
-                   ", groups ", group.size(), ", bones ", nb);
+                   ", groups ", group.size(), " and ", group_end.size(), ", bones ", nb);
     int groups = 0;
-    for (int g : group) {
-      if (g < 0 || g >= static_cast<int>(group.size()))
-        detail::fail(ErrorCode::invalid_argument, "skin", "radial group ", g, " out of range");
-      groups = std::max(groups, g + 1);
+    const int max_groups = 2 * static_cast<int>(group.size());
+    for (std::size_t b = 0; b < group.size(); ++b) {
+      const int g = group[b], ge = group_end.empty() ? -1 : group_end[b];
+      if (g < 0 || g >= max_groups || ge < -1 || ge >= max_groups)
+        detail::fail(ErrorCode::invalid_argument, "skin", "radial group ", g < 0 || g >= max_groups ? g : ge,
+                     " of bone ", b, " out of range");
+      groups = std::max(groups, std::max(g, ge) + 1);
     }
     Q_.assign(static_cast<std::size_t>(groups), Positions<Scalar>::Zero(V.rows(), 3));
     for (Eigen::Index b = 0; b < nb; ++b) {
@@ -10344,11 +10608,19 @@ class Skinning {
       const Vec3<Scalar> a = rest.joints[static_cast<std::size_t>(bb.parent)].position;
       const Vec3<Scalar> c = rest.joints[static_cast<std::size_t>(bb.child)].position;
       auto& Q = Q_[static_cast<std::size_t>(group[static_cast<std::size_t>(b)])];
+      const int ge = group_end.empty() ? -1 : group_end[static_cast<std::size_t>(b)];
       for (Eigen::Index i = 0; i < V.rows(); ++i) {
         const Scalar w = W(i, b);
         if (w == Scalar(0)) continue;
         const Vec3<Scalar> v = V.row(i).transpose();
-        Q.row(i) += (w * (v - geometry::closest_point_on_segment(v, a, c).point)).transpose();
+        const auto sp = geometry::closest_point_on_segment(v, a, c);
+        const Vec3<Scalar> off = w * (v - sp.point);
+        if (ge < 0) {
+          Q.row(i) += off.transpose();
+        } else {
+          Q.row(i) += ((Scalar(1) - sp.t) * off).transpose();
+          Q_[static_cast<std::size_t>(ge)].row(i) += (sp.t * off).transpose();
+        }
       }
     }
     set_joint_weights(W, E);
@@ -10415,27 +10687,34 @@ class Skinning {
 /// @param[in] s  original skeleton; @param[in] d deformed skeleton (same joints)
 /// @param[in] W  #V by #bones bone weights; @param[in] E #V by #bones joint weights
 /// @param[in] R  per-bone radial scale R_j (the paper: s_S for every bone but the head, 1 there)
+/// @param[in] R_end optional per-bone radial scale at the bone's child joint: R_j then runs
+///            linearly from R at the parent joint to R_end at the child (empty: constant R)
 /// @return #V by 3 positions v*
 /// @throws chibi::InvalidInput on a shape mismatch.
 template <class Scalar>
 Positions<Scalar> skin(const Positions<Scalar>& V, const Skeleton<Scalar>& s, const Skeleton<Scalar>& d,
                        const VertexBoneMatrix<Scalar>& W, const VertexBoneMatrix<Scalar>& E,
-                       const std::vector<Scalar>& R) {
+                       const std::vector<Scalar>& R, const std::vector<Scalar>& R_end = {}) {
   const std::size_t nb = s.bones().size();
-  if (R.size() != nb || d.joints.size() != s.joints.size() || E.rows() != V.rows())
+  if (R.size() != nb || (!R_end.empty() && R_end.size() != nb) || d.joints.size() != s.joints.size() ||
+      E.rows() != V.rows())
     detail::fail(ErrorCode::invalid_argument, "skin", "shape mismatch: V ", V.rows(), ", W ", W.rows(), "x", W.cols(),
-                 ", E ", E.rows(), "x", E.cols(), ", R ", R.size(), ", bones ", nb);
-  // one radial group per distinct R value
-  std::vector<int> group(nb);
+                 ", E ", E.rows(), "x", E.cols(), ", R ", R.size(), " and ", R_end.size(), ", bones ", nb);
+  // one radial group per distinct value; a bone with an end value has a second group
+  std::vector<int> group(nb), group_end(R_end.empty() ? 0 : nb, -1);
   std::vector<Scalar> scale;
-  for (std::size_t b = 0; b < nb; ++b) {
+  auto group_of = [&](Scalar r) {
     std::size_t g = 0;
-    while (g < scale.size() && scale[g] != R[b]) ++g;
-    if (g == scale.size()) scale.push_back(R[b]);
-    group[b] = static_cast<int>(g);
+    while (g < scale.size() && scale[g] != r) ++g;
+    if (g == scale.size()) scale.push_back(r);
+    return static_cast<int>(g);
+  };
+  for (std::size_t b = 0; b < nb; ++b) {
+    group[b] = group_of(R[b]);
+    if (!R_end.empty() && R_end[b] != R[b]) group_end[b] = group_of(R_end[b]);
   }
   Positions<Scalar> out;
-  Skinning<Scalar>(V, s, W, E, group).apply(d, scale, out);
+  Skinning<Scalar>(V, s, W, E, group, group_end).apply(d, scale, out);
   return out;
 }
 
@@ -12491,6 +12770,11 @@ struct StylizeParams {
   /// quadrupeds: rho_H is the body's length over the head's length along it (README decision),
   /// measured on the mesh like the report's mesh ratio; false: along the bone chain of Eq. 1
   bool quadruped_ratio_along_length = true;
+  /// The radial scale of the limb bones (hand and feet labels) is s_S^limb_radial_exponent, s_S the
+  /// body's (Eq. 2): 1 is the paper (R_j = s_S on every bone but the head), 0 keeps the limbs'
+  /// thickness; the default 1/2 thins them half as much as the body (in log scale), so limbs
+  /// shortened more than the body come out stubby, not thin (README decision).
+  Scalar limb_radial_exponent = Scalar(0.5);
 };
 
 /// @brief Timings (ms), proportions and warnings of one run.
@@ -12591,17 +12875,31 @@ class Stylizer {
     if (ratio_up_ != p.proportions.up) precompute_head_region(p.proportions.up);
     const std::size_t warnings = rep.warnings.size();
     SkeletonDeformation<Scalar> def = pass(p, {}, out);
-    // a quadruped's rho_H along its length is the mesh's: when the mesh misses it by more than
-    // 2%, one secant step on the chain's rho_H (the same factorization, a warm start)
-    const Scalar want = p.proportions.head_ratio, got = mesh_head_ratio(out.V);
-    if (along_length_ && std::isfinite(got) && got > Scalar(1) && std::abs(got - want) > Scalar(0.02) * want) {
+    // a quadruped's rho_H along its length is the mesh's: while the mesh misses it by more than
+    // 0.5%, up to three steps on the chain's rho_H (the same factorization, a warm start): the
+    // first scales chain - 1 by the miss, the next are secant steps through the last two passes.
+    // A tolerance this tight keeps a mesh and its subdivision within it of each other.
+    const Scalar want = p.proportions.head_ratio;
+    Scalar got = mesh_head_ratio(out.V), chain = def.requested.head_ratio;
+    Scalar prev_got = 0, prev_chain = 0;
+    for (int step = 0; step < 3; ++step) {
+      if (!along_length_ || !std::isfinite(got) || !(got > Scalar(1)) || std::abs(got - want) <= Scalar(0.005) * want)
+        break;
+      Scalar next = 1 + (chain - 1) * (want - 1) / (got - 1);
+      if (step > 0 && std::abs(got - prev_got) > Scalar(1e-3) * want) {
+        const Scalar secant = chain + (want - got) * (chain - prev_chain) / (got - prev_got);
+        if (std::isfinite(secant) && secant > Scalar(1)) next = secant;
+      }
       const Timings first = rep.timings_ms;
       const bool refactorized = rep.refactorized;
       rep.warnings.resize(warnings);
-      const Scalar chain = def.requested.head_ratio;
-      def = pass(p, 1 + (chain - 1) * (want - 1) / (got - 1), out);
+      prev_got = got;
+      prev_chain = chain;
+      def = pass(p, next, out);
       for (const auto& [k, v] : first) rep.timings_ms[k] += v;
       rep.refactorized = rep.refactorized || refactorized;
+      got = mesh_head_ratio(out.V);
+      chain = next;
     }
     end_report(def, out);
   }
@@ -12619,7 +12917,12 @@ class Stylizer {
     t = std::chrono::steady_clock::now();
     // === Sec. 3.3.1: joint weights (Eq. 5 / 10), then skin (Eq. 4)
     update_joint_weights(p.stretch);
-    skinning_.apply(def.deformed, {def.s_shoulder, Scalar(1)}, skinned_);
+    group_radial_ = {def.s_shoulder, Scalar(1), std::pow(def.s_shoulder, p.limb_radial_exponent)};
+    for (const auto& u : neck_u_) {  // the neck from the body's girth to the head's, in log scale
+      group_radial_.push_back(std::pow(def.s_shoulder, Scalar(1) - u.first));
+      group_radial_.push_back(std::pow(def.s_shoulder, Scalar(1) - u.second));
+    }
+    skinning_.apply(def.deformed, group_radial_, skinned_);
     rep.timings_ms["skin"] = elapsed_ms(t);
     t = std::chrono::steady_clock::now();
     // === Sec. 3.3.2-3.3.4: targets of E_fH (Eq. 7), E_fL (Eq. 8), E_a (Eq. 11-12)
@@ -12866,7 +13169,7 @@ class Stylizer {
           const auto sp =
               geometry::closest_point_on_segment(v, skeleton_.joints[static_cast<std::size_t>(bb.parent)].position,
                                                  skeleton_.joints[static_cast<std::size_t>(bb.child)].position);
-          const Scalar radial_scale = b == head_bone_ ? Scalar(1) : def.s_shoulder;  // R_j of Eq. 4
+          const Scalar radial_scale = bone_radial(static_cast<std::size_t>(b), sp.t);  // R_j of Eq. 4
           const Scalar radial = radial_scale * (em.factor * R(static_cast<Eigen::Index>(k), b) + Scalar(1));
           enlarge_targets_.row(i) +=
               (w * skinned_bone_point<Scalar>(def.deformed.joints[static_cast<std::size_t>(bb.parent)].position,
@@ -12985,19 +13288,26 @@ class Stylizer {
     const Eigen::Index n = mesh_.V.rows(), nb = static_cast<Eigen::Index>(bones_.size());
     head_bone_ = -1;
     limb_bones_.clear();
-    std::vector<int> radial_group(bones_.size(), 0);  // 0: R_j = s_S, 1: the head, R_j = 1
+    // radial groups: 0: R_j = s_S, 1: the head, R_j = 1, 2: the limbs, R_j = s_S^limb_radial_exponent
+    std::vector<int>& radial_group = radial_group_;
+    radial_group.assign(bones_.size(), 0);
     for (Eigen::Index b = 0; b < nb; ++b) {
       const auto l = skeleton_.joints[static_cast<std::size_t>(bones_[static_cast<std::size_t>(b)].child)].label;
       if (l == BoneLabel::head) head_bone_ = b;
-      if (l == BoneLabel::hand || l == BoneLabel::feet) limb_bones_.push_back(b);
+      if (l == BoneLabel::hand || l == BoneLabel::feet) {
+        limb_bones_.push_back(b);
+        radial_group[static_cast<std::size_t>(b)] = 2;
+      }
     }
     if (head_bone_ < 0)
       detail::fail(
           ErrorCode::invalid_skeleton, "stylize",
           "the skeleton has no head bone (no joint labelled head); Eq. 1 measures every proportion in head lengths");
     radial_group[static_cast<std::size_t>(head_bone_)] = 1;
+    precompute_neck_groups();
     rest_joint_weights_ = joint_weights(mesh_.V, skeleton_);
-    skinning_ = Skinning<Scalar>(mesh_.V, skeleton_, bone_weights_, rest_joint_weights_, radial_group);
+    skinning_ =
+        Skinning<Scalar>(mesh_.V, skeleton_, bone_weights_, rest_joint_weights_, radial_group, radial_group_end_);
     stretch_cache_.clear();
     precompute_limb_entries();
     ones_ = Vector::Ones(n);
@@ -13007,6 +13317,48 @@ class Stylizer {
     enlarge_count_ = Vector::Zero(n);
     energy_ = std::make_unique<SdEnergy<Scalar>>(vertex_adjacency(mesh_.F, mesh_.vertex_count()),
                                                  Vector(bone_weights_.col(head_bone_)), limb_coefficient_);
+  }
+
+  /// The neck bones' radial scale runs from the body's (s_S) where the neck leaves the body to the
+  /// head's (1) where it meets the head, so the head's base keeps the head's size: per neck bone,
+  /// the fractions u0, u1 of the neck chain's length at its two ends and two radial groups.
+  void precompute_neck_groups() {
+    radial_group_end_.assign(bones_.size(), -1);
+    neck_u_.clear();
+    auto is_neck = [&](int j) {
+      return j >= 0 && skeleton_.joints[static_cast<std::size_t>(j)].label == BoneLabel::neck;
+    };
+    for (std::size_t b = 0; b < bones_.size(); ++b) {
+      const int child = bones_[b].child;
+      if (!is_neck(child)) continue;
+      Scalar before = 0, after = 0;
+      for (int j = skeleton_.joints[static_cast<std::size_t>(child)].parent; is_neck(j);
+           j = skeleton_.joints[static_cast<std::size_t>(j)].parent)
+        before += skeleton_.bone_length(j);
+      for (int j = child;;) {  // down the chain of neck bones (the first neck child)
+        int next = -1;
+        for (int c : skeleton_.children(j))
+          if (is_neck(c)) {
+            next = c;
+            break;
+          }
+        if (next < 0) break;
+        after += skeleton_.bone_length(next);
+        j = next;
+      }
+      const Scalar l = skeleton_.bone_length(child), total = before + l + after;
+      if (!(total > Scalar(0))) continue;
+      radial_group_[b] = static_cast<int>(3 + 2 * neck_u_.size());
+      radial_group_end_[b] = radial_group_[b] + 1;
+      neck_u_.emplace_back(before / total, (before + l) / total);
+    }
+  }
+
+  /// R_j of Eq. 4 for bone b at parameter t along it (the last pass's group scales).
+  Scalar bone_radial(std::size_t b, Scalar t) const {
+    const Scalar r0 = group_radial_[static_cast<std::size_t>(radial_group_[b])];
+    if (radial_group_end_[b] < 0) return r0;
+    return (Scalar(1) - t) * r0 + t * group_radial_[static_cast<std::size_t>(radial_group_end_[b])];
   }
 
   /// E_fL uses, per limb bone, the vertices with weight >= kActiveWeight: heat weights are nowhere
@@ -13071,8 +13423,12 @@ class Stylizer {
   Scalar input_chain_ratio_ = 0;          // rho_H of the input skeleton along its chain (Eq. 1)
   double weights_ms_ = 0;
   Eigen::Index head_bone_ = -1;
-  std::vector<Eigen::Index> limb_bones_;  // hand and feet bones
-  Skinning<Scalar> skinning_;             // Eq. 4
+  std::vector<Eigen::Index> limb_bones_;           // hand and feet bones
+  std::vector<int> radial_group_;                  // per bone: 0 the body (R_j = s_S), 1 the head (1), 2 the limbs
+  std::vector<int> radial_group_end_;              // per bone: -1, or the neck bone's child-end group
+  std::vector<std::pair<Scalar, Scalar>> neck_u_;  // per neck bone: its ends' fractions of the neck
+  std::vector<Scalar> group_radial_;               // R_j of each group in the last pass
+  Skinning<Scalar> skinning_;                      // Eq. 4
   std::vector<Emphasis<Scalar>> stretch_cache_;
   std::unique_ptr<SdEnergy<Scalar>> energy_;  // Eq. 13
   Vector ones_, smoothing_rho_;
