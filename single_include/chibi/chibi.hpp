@@ -13288,26 +13288,24 @@ class Stylizer {
     const Eigen::Index n = mesh_.V.rows(), nb = static_cast<Eigen::Index>(bones_.size());
     head_bone_ = -1;
     limb_bones_.clear();
-    // radial groups: 0: R_j = s_S, 1: the head, R_j = 1, 2: the limbs, R_j = s_S^limb_radial_exponent
-    std::vector<int>& radial_group = radial_group_;
-    radial_group.assign(bones_.size(), 0);
+    radial_group_.assign(bones_.size(), kBodyGroup);
     for (Eigen::Index b = 0; b < nb; ++b) {
       const auto l = skeleton_.joints[static_cast<std::size_t>(bones_[static_cast<std::size_t>(b)].child)].label;
       if (l == BoneLabel::head) head_bone_ = b;
       if (l == BoneLabel::hand || l == BoneLabel::feet) {
         limb_bones_.push_back(b);
-        radial_group[static_cast<std::size_t>(b)] = 2;
+        radial_group_[static_cast<std::size_t>(b)] = kLimbGroup;
       }
     }
     if (head_bone_ < 0)
       detail::fail(
           ErrorCode::invalid_skeleton, "stylize",
           "the skeleton has no head bone (no joint labelled head); Eq. 1 measures every proportion in head lengths");
-    radial_group[static_cast<std::size_t>(head_bone_)] = 1;
+    radial_group_[static_cast<std::size_t>(head_bone_)] = kHeadGroup;
     precompute_neck_groups();
     rest_joint_weights_ = joint_weights(mesh_.V, skeleton_);
     skinning_ =
-        Skinning<Scalar>(mesh_.V, skeleton_, bone_weights_, rest_joint_weights_, radial_group, radial_group_end_);
+        Skinning<Scalar>(mesh_.V, skeleton_, bone_weights_, rest_joint_weights_, radial_group_, radial_group_end_);
     stretch_cache_.clear();
     precompute_limb_entries();
     ones_ = Vector::Ones(n);
@@ -13348,7 +13346,7 @@ class Stylizer {
       }
       const Scalar l = skeleton_.bone_length(child), total = before + l + after;
       if (!(total > Scalar(0))) continue;
-      radial_group_[b] = static_cast<int>(3 + 2 * neck_u_.size());
+      radial_group_[b] = static_cast<int>(kFirstNeckGroup + 2 * neck_u_.size());
       radial_group_end_[b] = radial_group_[b] + 1;
       neck_u_.emplace_back(before / total, (before + l) / total);
     }
@@ -13423,8 +13421,11 @@ class Stylizer {
   Scalar input_chain_ratio_ = 0;          // rho_H of the input skeleton along its chain (Eq. 1)
   double weights_ms_ = 0;
   Eigen::Index head_bone_ = -1;
-  std::vector<Eigen::Index> limb_bones_;           // hand and feet bones
-  std::vector<int> radial_group_;                  // per bone: 0 the body (R_j = s_S), 1 the head (1), 2 the limbs
+  std::vector<Eigen::Index> limb_bones_;  // hand and feet bones
+  // radial groups of Eq. 4 (R_j): the body s_S, the head 1, the limbs s_S^limb_radial_exponent,
+  // then two per neck bone (its parent and child ends); pass() fills group_radial_ in this order
+  static constexpr int kBodyGroup = 0, kHeadGroup = 1, kLimbGroup = 2, kFirstNeckGroup = 3;
+  std::vector<int> radial_group_;                  // per bone: its group (its parent end's for a neck bone)
   std::vector<int> radial_group_end_;              // per bone: -1, or the neck bone's child-end group
   std::vector<std::pair<Scalar, Scalar>> neck_u_;  // per neck bone: its ends' fractions of the neck
   std::vector<Scalar> group_radial_;               // R_j of each group in the last pass
