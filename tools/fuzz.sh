@@ -2,7 +2,8 @@
 # Fuzzes with libFuzzer + ASan + UBSan for SECONDS (default 300). Needs Debian's clang (apt-get
 # install clang). Crashing inputs are left as crash-* in build-fuzz/; a run prints libFuzzer's
 # summary.
-#   tools/fuzz.sh [read] [SECONDS]     the file readers (OBJ, OFF, PLY, STL, glTF meshes; chibi and TGF skeletons)
+#   tools/fuzz.sh [read] [SECONDS]     the file readers (OBJ, OFF, PLY, STL, glTF meshes; chibi and TGF skeletons),
+#                                      JSON parse -> write -> parse
 #   tools/fuzz.sh pipeline [SECONDS]   the stages after them: check, embed, heat weights, stylize, write
 #                                      (tools/fuzz/fuzz_pipeline.cpp), from tools/fuzz/corpus_pipeline/;
 #                                      new inputs go to build-fuzz/corpus_pipeline/
@@ -27,6 +28,7 @@ case $target in
     printf '\003solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n' >build-fuzz/corpus/stl
     printf '\004template human\njoint pelvis 0 1 0 - -\njoint spine 0 1.2 0 pelvis spine\n' >build-fuzz/corpus/skel
     printf '\0051 0 1 0\n2 0 1.2 0\n#\n1 2\n' >build-fuzz/corpus/tgf
+    printf '\007{"a":[1,2.5e-3,-0,1E-400,"\\u00e9\\ud83d\\ude00\\n"],"b":{"c":null,"d":true},"big":12345678901234567890}' >build-fuzz/corpus/json
     # glTF: a .gltf with a data URI (one triangle, u16 indices, a material) and the same as .glb
     python3 - build-fuzz/corpus <<'PY'
 import base64, json, struct, sys

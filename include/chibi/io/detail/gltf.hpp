@@ -6,6 +6,7 @@
 
 #include "chibi/error.hpp"
 #include "chibi/io/detail/common.hpp"
+#include "chibi/io/detail/json.hpp"
 
 #include <Eigen/Core>
 
@@ -24,40 +25,14 @@ namespace chibi::detail::io::gltf {
 
 // === JSON text
 
-/// Whether s is valid UTF-8 (glTF's JSON must be).
-inline bool valid_utf8(std::string_view s) {
-  for (std::size_t i = 0; i < s.size();) {
-    const auto c = static_cast<unsigned char>(s[i]);
-    const std::size_t n = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xE ? 3 : (c >> 3) == 0x1E ? 4 : 0;
-    if (n == 0 || i + n > s.size()) return false;
-    for (std::size_t k = 1; k < n; ++k)
-      if ((static_cast<unsigned char>(s[i + k]) >> 6) != 0x2) return false;
-    i += n;
-  }
-  return true;
-}
+using json::valid_utf8;
 
-/// A JSON string literal: quotes, backslashes and control characters escaped; a name that is not
-/// valid UTF-8 has its non-ASCII bytes replaced by '_'.
+/// A JSON string literal (json::append_string: quotes, backslashes and control characters escaped;
+/// a name that is not valid UTF-8 has its non-ASCII bytes replaced by '_').
 inline std::string json_string(std::string_view s) {
-  const bool utf8 = valid_utf8(s);
-  std::string out = "\"";
-  for (const char ch : s) {
-    const auto c = static_cast<unsigned char>(ch);
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += ch;
-    } else if (c < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      out += buf;
-    } else if (c >= 0x80 && !utf8) {
-      out += '_';
-    } else {
-      out += ch;
-    }
-  }
-  return out + "\"";
+  std::string out;
+  json::append_string(out, s);
+  return out;
 }
 
 /// A float as JSON text that reads back to the same float (9 significant digits).

@@ -1,18 +1,28 @@
 #pragma once
 /// @file io/detail/json.hpp
-/// @brief A small strict JSON parser (RFC 8259) for chibi's glTF reader: the standard library
-/// only. Objects keep their members in file order; every value keeps the byte offset where it
-/// starts, for messages.
+/// @brief A small strict JSON parser (RFC 8259) and compact writer for chibi's glTF reader and
+/// writer: the standard library only. Objects keep their members in file order; every value keeps
+/// the byte offset where it starts, for messages, and a number its literal text as read.
 ///
 /// Strict: no comments, no trailing commas, no leading zeros, no NaN/Infinity, no control
 /// characters in strings, no lone surrogates, no duplicate keys, nothing after the value (but
 /// whitespace). Bounded: nesting deeper than `max_depth` (64 by default) is refused, so the
 /// recursion is bounded whatever the input; every read checks the end of the text first. A number
 /// too large for a double is refused; one too small becomes 0.
+///
+/// Writer (write, to_text): compact (no whitespace), members in order. A number read by the parser
+/// is written as its literal (so an integer beyond 2^53 or a `1.0` comes back as given); one made
+/// in code is written as an integer when it is one below 2^53 in magnitude, else as the shortest
+/// text that reads back to the same double (std::to_chars: at most max_digits10 digits); NaN and
+/// infinities are refused, as JSON has no text for them. Strings: `"` and `\` escaped, control
+/// characters as \b \f \n \r \t or \u00XX, everything else as UTF-8; a string that is not valid
+/// UTF-8 has its non-ASCII bytes written as '_' (the glTF JSON must be UTF-8). So for a document
+/// the parser read from valid UTF-8, parse(to_text(v)) is v (offsets aside).
 
 #include "chibi/error.hpp"
 #include "chibi/io/number.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -30,8 +40,8 @@ struct Value {
   Type type = Type::null;
   bool boolean = false;
   double number = 0;
-  std::string string;
-  std::vector<Value> items;                            ///< array
+  std::string string;        ///< a string's value; a number's literal text as read ("" for one made in code)
+  std::vector<Value> items;  ///< array
   std::vector<std::pair<std::string, Value>> members;  ///< object, in file order
   std::size_t offset = 0;                              ///< byte offset of the value in the text
 
@@ -157,6 +167,7 @@ class Parser {
     } else if (c == '-' || (c >= '0' && c <= '9')) {
       v.type = Value::Type::number;
       v.number = number();
+      v.string.assign(s_.data() + v.offset, i_ - v.offset);
     } else {
       error("unexpected character");
     }
@@ -297,6 +308,141 @@ class Parser {
 /// @throws chibi::Error (parse_error) naming the byte offset and what is wrong.
 inline Value parse(std::string_view text, const char* fn, const std::string& source, std::size_t max_depth = 64) {
   return Parser(text, fn, source, max_depth).document();
+}
+
+// === the writer
+
+/// Whether s is valid UTF-8 (glTF's JSON must be).
+inline bool valid_utf8(std::string_view s) {
+  for (std::size_t i = 0; i < s.size();) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    const std::size_t n = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xE ? 3 : (c >> 3) == 0x1E ? 4 : 0;
+    if (n == 0 || i + n > s.size()) return false;
+    for (std::size_t k = 1; k < n; ++k)
+      if ((static_cast<unsigned char>(s[i + k]) >> 6) != 0x2) return false;
+    i += n;
+  }
+  return true;
+}
+
+/// Appends s as a JSON string literal (see the file comment for the escapes).
+inline void append_string(std::string& out, std::string_view s) {
+  const bool utf8 = valid_utf8(s);
+  out += '"';
+  for (const char ch : s) {
+    const auto c = static_cast<unsigned char>(ch);
+    switch (ch) {
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\b':
+        out += "\\b";
+        break;
+      case '\f':
+        out += "\\f";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      default:
+        if (c < 0x20) {
+          static const char* hex = "0123456789abcdef";
+          out += "\\u00";
+          out += hex[c >> 4];
+          out += hex[c & 15];
+        } else {
+          out += c >= 0x80 && !utf8 ? '_' : ch;
+        }
+    }
+  }
+  out += '"';
+}
+
+/// Appends x as a JSON number: an integer when it is one below 2^53 in magnitude, else the
+/// shortest text that reads back to x.
+/// @throws chibi::Error (invalid_argument) for NaN or an infinity, naming `fn`.
+inline void append_number(std::string& out, double x, const char* fn = "json::write") {
+  if (!std::isfinite(x)) fail(ErrorCode::invalid_argument, fn, "a number that is not finite has no JSON text");
+  char buf[64];
+  std::to_chars_result r{};
+  if (x == std::floor(x) && std::abs(x) < 9007199254740992.0) {
+    if (x == 0 && std::signbit(x)) {
+      out += "-0";
+      return;
+    }
+    r = std::to_chars(buf, buf + sizeof buf, static_cast<long long>(x));
+  } else {
+    r = std::to_chars(buf, buf + sizeof buf, x);
+  }
+  out.append(buf, r.ptr);
+}
+
+/// Whether a number's `string` is its literal: it reads back to its value, bit for bit (a number
+/// changed in code after it was read is written from its value).
+inline bool literal_of(const Value& v) {
+  if (v.string.empty() || !std::isfinite(v.number)) return false;
+  double y = 0;
+  const auto r = chibi::io::from_chars_real(v.string.data(), v.string.data() + v.string.size(), y);
+  return r.ec == std::errc() && r.ptr == v.string.data() + v.string.size() && y == v.number &&
+         std::signbit(y) == std::signbit(v.number);
+}
+
+/// Appends v as compact JSON text (see the file comment).
+/// @throws chibi::Error (invalid_argument) for a non-finite number made in code; a value nested
+///         deeper than max_depth (64) levels, naming `fn`.
+inline void write(const Value& v, std::string& out, const char* fn = "json::write", std::size_t depth = 0,
+                  std::size_t max_depth = 64) {
+  switch (v.type) {
+    case Value::Type::null:
+      out += "null";
+      return;
+    case Value::Type::boolean:
+      out += v.boolean ? "true" : "false";
+      return;
+    case Value::Type::number:
+      if (literal_of(v))
+        out += v.string;  // the literal as read (the parser checked its grammar)
+      else
+        append_number(out, v.number, fn);
+      return;
+    case Value::Type::string:
+      append_string(out, v.string);
+      return;
+    case Value::Type::array:
+    case Value::Type::object:
+      break;
+  }
+  if (depth >= max_depth)
+    fail(ErrorCode::invalid_argument, fn, "a JSON value nested deeper than ", max_depth, " levels");
+  const bool object = v.type == Value::Type::object;
+  out += object ? '{' : '[';
+  const std::size_t n = object ? v.members.size() : v.items.size();
+  for (std::size_t k = 0; k < n; ++k) {
+    if (k) out += ',';
+    if (object) {
+      append_string(out, v.members[k].first);
+      out += ':';
+    }
+    write(object ? v.members[k].second : v.items[k], out, fn, depth + 1, max_depth);
+  }
+  out += object ? '}' : ']';
+}
+
+/// v as compact JSON text.
+/// @throws as write.
+inline std::string to_text(const Value& v, const char* fn = "json::write") {
+  std::string out;
+  write(v, out, fn);
+  return out;
 }
 
 }  // namespace chibi::detail::io::json
