@@ -693,19 +693,25 @@ std::string preview_png(const Options& o, const Input& in, const Rig& rig, const
 std::string gltf_bytes(const std::string& path, const Input& in, const Rig& rig, const chibi::Stylizer<double>& st,
                        const chibi::StylizeResult<double>& res, std::vector<std::string>& warnings) {
   const chibi::io::GltfSurface surface = in.gltf ? in.gltf->surface : chibi::io::gltf_surface(in.file, &warnings);
-  if (rig.gltf_rig) {  // the input's own joints (names, hierarchy, rest rotations) in the SD rest
-                       // pose, its own weights, its clips
+  chibi::io::GltfOptions go;
+  if (in.gltf) {  // a glTF input's extras (asset, scene, mesh, primitives, skin) go through
+    go.extras = in.gltf->extras;
+    go.extensions_required = in.gltf->extensions_required;
+  }
+  if (rig.gltf_rig) {  // the input's own joints (names, hierarchy, rest rotations, extras) in the
+                       // SD rest pose, its own weights, its clips
     auto sd = chibi::io::sd_gltf_rig(*rig.gltf_rig, *rig.gltf_skin, res.deformed_skeleton, rig.gltf_clips);
-    chibi::io::GltfOptions go;
     go.weights_per_joint = true;
+    go.joint_extras = rig.gltf_skin->extras;
     go.joint_rotations = std::move(sd.rotation);
     go.joint_scales = std::move(sd.scale);
     go.animations = std::move(sd.animations);
     return chibi::io::write_gltf_string(chibi::io::gltf_container_from_path(path), res.V, in.mesh.F, sd.joints,
                                         rig.gltf_skin->W, surface, go);
   }
+  go.extras.skin.clear();  // the skin is chibi's own, not the input's
   return chibi::io::write_gltf_string(chibi::io::gltf_container_from_path(path), res.V, in.mesh.F,
-                                      res.deformed_skeleton, st.weights(), surface);
+                                      res.deformed_skeleton, st.weights(), surface, go);
 }
 
 // Every output but the report, encoded: the SD mesh first.

@@ -112,8 +112,8 @@ TEST_CASE("glTF read: chibi's own .glb and .gltf give back the positions, triang
   const std::string png = std::string("\x89PNG\r\n\x1a\n", 8) + "not really an image";
   surface.materials.resize(2);
   surface.materials[0].name = "skin";
-  surface.materials[0].image = png;
-  surface.materials[0].image_name = "skin.png";
+  surface.materials[0].base_color_texture.image = png;
+  surface.materials[0].base_color_texture.image_name = "skin.png";
   surface.materials[1].name = "cloth";
   surface.materials[1].base_color = {{0.25, 0.5, 0.75, 1}};
   surface.materials[1].double_sided = false;
@@ -151,11 +151,11 @@ TEST_CASE("glTF read: chibi's own .glb and .gltf give back the positions, triang
     // materials and the primitive of each triangle
     REQUIRE(m.surface.materials.size() == 2);
     CHECK(m.surface.materials[0].name == "skin");
-    CHECK(m.surface.materials[0].image == png);
-    CHECK(m.surface.materials[0].image_name == "skin.png");
+    CHECK(m.surface.materials[0].base_color_texture.image == png);
+    CHECK(m.surface.materials[0].base_color_texture.image_name == "skin.png");
     CHECK(m.surface.materials[0].double_sided);
     CHECK(m.surface.materials[0].metallic == 0);
-    CHECK(m.surface.materials[1].image.empty());
+    CHECK(m.surface.materials[1].base_color_texture.image.empty());
     CHECK(std::abs(m.surface.materials[1].base_color[2] - 0.75) < 1e-7);
     CHECK_FALSE(m.surface.materials[1].double_sided);
     CHECK(m.surface.materials[1].alpha_mode == "MASK");
@@ -315,7 +315,7 @@ TEST_CASE("glTF read: malformed files are refused, naming the file and the eleme
     CHECK(m.warnings[0].find("images[0]: its texture is left out") != std::string::npos);
     CHECK(m.warnings[0].find("not a relative file name") != std::string::npos);
     REQUIRE(m.surface.materials.size() == 1);
-    CHECK(m.surface.materials[0].image.empty());
+    CHECK(m.surface.materials[0].base_color_texture.image.empty());
     CHECK(m.F.rows() == 1);
   }
   const std::string pos = "\"componentType\":5126,\"count\":3";

@@ -16,11 +16,15 @@
 /// .glb binary chunk, base64 data URIs, and files relative to the glTF file (no scheme, no
 /// absolute path: http(s) and file URIs are refused, nothing is fetched). Accessors: any
 /// component type, normalized integers, byteStride, sparse; indices u8/u16/u32 or none.
-/// Materials: base colour (factor and PNG/JPEG texture), metallic and roughness factors,
-/// alphaMode, doubleSided; other textures are left out with a warning. Normals, tangents, colours,
-/// morph targets are not read (normals are recomputed on output). Animations: the channels on the
-/// skin's joints (translation, rotation, scale; LINEAR, STEP, CUBICSPLINE), relative to the parent
-/// joint; a malformed clip or channel is left out with a warning.
+/// Materials: base colour, metallic and roughness (factors and PNG/JPEG textures), normal (scale),
+/// occlusion (strength) and emissive (factor) maps, each texture's sampler and KHR_texture_transform,
+/// alphaMode, doubleSided, KHR_materials_unlit and KHR_materials_emissive_strength; a second UV set
+/// is read as TEXCOORD_0 (a warning). Normals, tangents, colours, morph targets are not read
+/// (normals and tangents are recomputed on output). Animations: the channels on the skin's joints (translation,
+/// rotation, scale; LINEAR, STEP, CUBICSPLINE), relative to the parent joint; a malformed clip or
+/// channel is left out with a warning. `extras` of the asset, scene, first mesh node and mesh, each
+/// material's first primitive, the skin, the joints and the materials are kept as JSON text; any
+/// other extension is left out with one warning per extension naming where.
 /// Extensions the file requires (extensionsRequired) other than KHR_mesh_quantization,
 /// KHR_texture_transform, KHR_materials_unlit and KHR_materials_emissive_strength are refused
 /// (Draco and meshopt compression among them).
@@ -43,10 +47,13 @@
 ///   A vertex is split per distinct UV of its corners (a seam keeps its two UVs); the split copies
 ///   share position, normal and weights. Vertices no triangle uses are left out.
 /// - one primitive per material used (triangles in file order), sharing the attributes; a
-///   material is base colour (Kd) and base colour texture (map_Kd, PNG or JPEG) with metallic 0
-///   and roughness 1, as an OBJ material has no metal. Images are embedded: a buffer view of the
-///   binary chunk in .glb; in .gltf the one buffer (views and images) is a base64 data URI, so a
-///   .gltf is one self-contained file (no paths, no network).
+///   material is its GltfMaterial (an OBJ's: base colour Kd and texture map_Kd, metallic 0,
+///   roughness 1, as an OBJ material has no metal); TANGENT (unit, w the bitangent's side, from the
+///   UVs) when a material used has a normal map. Images are embedded, each once: a buffer view of
+///   the binary chunk in .glb; in .gltf the one buffer (views and images) is a base64 data URI, so
+///   a .gltf is one self-contained file (no paths, no network). Extensions written are listed in
+///   extensionsUsed.
+/// - GltfOptions::extras, joint_extras and each material's extras: written as given (checked JSON).
 /// - +Y up, as glTF requires: positions and joints are rotated from `GltfOptions::up` to +Y.
 /// - little-endian binary, every buffer view 4-byte aligned, floats (32 bit) throughout.
 ///
@@ -74,16 +81,59 @@
 
 namespace chibi::io {
 
-/// @brief A glTF material: a base colour and optionally its texture (PNG or JPEG bytes).
+/// @brief How a texture is sampled: glTF's sampler numbers (0: not given, the viewer's choice).
+struct GltfSampler {
+  int mag_filter = 9729;  ///< 9728 NEAREST, 9729 LINEAR, 0 not given
+  int min_filter = 9987;  ///< 9728, 9729, 9984-9987 (the mipmap ones), 0 not given
+  int wrap_s = 10497;     ///< 33071 CLAMP_TO_EDGE, 33648 MIRRORED_REPEAT, 10497 REPEAT
+  int wrap_t = 10497;
+  bool operator==(const GltfSampler& o) const {
+    return mag_filter == o.mag_filter && min_filter == o.min_filter && wrap_s == o.wrap_s && wrap_t == o.wrap_t;
+  }
+};
+
+/// @brief One texture of a material: its image (PNG or JPEG bytes) and how it is sampled, on
+/// TEXCOORD_0.
+struct GltfTexture {
+  std::string image;       ///< the image file's bytes ("" for none)
+  std::string image_name;  ///< its file name, kept as the image's name
+  GltfSampler sampler;     ///< chibi's default for an OBJ texture: linear, mipmapped, repeated
+  double scale = 1;        ///< normalTexture.scale or occlusionTexture.strength (unused for the others)
+  /// the texture reference's extensions as a JSON object text ("" none): KHR_texture_transform
+  /// only (the UVs are written as read, so a transform still applies)
+  std::string extensions;
+  bool empty() const { return image.empty(); }
+};
+
+/// @brief A glTF material: base colour, metal and roughness, the normal, occlusion and emissive
+/// maps, alpha and sidedness; with the extensions chibi can carry and its extras.
 struct GltfMaterial {
   std::string name;
   std::array<double, 4> base_color{{1, 1, 1, 1}};  ///< linear RGBA in [0, 1]
-  std::string image;                               ///< the texture's file bytes ("" for none)
-  std::string image_name;                          ///< its file name, kept as the image's name
+  GltfTexture base_color_texture;                  ///< (OBJ: map_Kd)
   double metallic = 0, roughness = 1;              ///< metallicFactor, roughnessFactor (OBJ: 0, 1)
-  bool double_sided = true;                        ///< doubleSided (OBJ materials: true)
-  std::string alpha_mode = "OPAQUE";               ///< OPAQUE, MASK or BLEND
-  double alpha_cutoff = 0.5;                       ///< alphaCutoff (MASK)
+  GltfTexture metallic_roughness_texture;          ///< roughness in G, metal in B
+  GltfTexture normal_texture;                      ///< tangent space; scale: normalTexture.scale
+  GltfTexture occlusion_texture;                   ///< in R; scale: occlusionTexture.strength
+  GltfTexture emissive_texture;
+  std::array<double, 3> emissive{{0, 0, 0}};  ///< emissiveFactor, linear RGB in [0, 1]
+  bool double_sided = true;                   ///< doubleSided (OBJ materials: true)
+  std::string alpha_mode = "OPAQUE";          ///< OPAQUE, MASK or BLEND
+  double alpha_cutoff = 0.5;                  ///< alphaCutoff (MASK)
+  /// the material's extensions as a JSON object text ("" none): KHR_materials_unlit and
+  /// KHR_materials_emissive_strength, the ones the output still satisfies
+  std::string extensions;
+  std::string extras;  ///< the material's extras, JSON text ("" none)
+};
+
+/// @brief The `extras` of a glTF file's objects (JSON texts, "" for none), passed from read_gltf
+/// to write_gltf; materials and joints keep theirs in GltfMaterial::extras and GltfSkin::extras.
+struct GltfExtras {
+  std::string asset, scene;
+  std::string mesh_node;                 ///< the first node holding a mesh read (the output's mesh node)
+  std::string mesh;                      ///< the first mesh read (the output's one mesh)
+  std::string skin;                      ///< the first skin used (the output's one skin)
+  std::map<int, std::string> primitive;  ///< by material (-1: none): the first primitive's of that material
 };
 
 /// @brief What a glTF file carries beyond positions, triangles and the skin.
@@ -108,6 +158,7 @@ struct GltfSkin {
   Positions<double> positions;        ///< #J by 3 joint positions in the world, as the nodes pose them
   Eigen::MatrixXd W;                  ///< #V by #J weights (rows sum to 1; 0 for a vertex no joint moves)
   std::vector<std::string> humanoid;  ///< #J the VRM humanoid bone of the joint ("hips", ...; "" none)
+  std::vector<std::string> extras;    ///< #J the joint node's extras, JSON text ("" none); empty: none
   /// #J rest transform of each joint relative to its parent joint (the root's: to the world), as
   /// translation, rotation (x y z w) and scale; the node's own TRS with any node between the two
   /// joints (an armature above the root) folded in. Empty for a skin made by hand: translations
@@ -144,9 +195,11 @@ struct GltfModel {
   GltfSurface surface;                  ///< UVs per corner (OBJ convention) and the file's materials
   std::vector<int> triangle_primitive;  ///< #F: index into primitives
   std::vector<GltfPrimitiveRef> primitives;
-  std::optional<GltfSkin> skin;           ///< the joints and weights, when every primitive has the same skin
-  std::vector<GltfAnimation> animations;  ///< the clips' channels on the skin's joints (none without a skin)
-  std::vector<std::string> warnings;      ///< what was left out, one line each, naming the file
+  std::optional<GltfSkin> skin;                  ///< the joints and weights, when every primitive has the same skin
+  std::vector<GltfAnimation> animations;         ///< the clips' channels on the skin's joints (none without a skin)
+  GltfExtras extras;                             ///< the extras of the asset, scene, mesh node, mesh, primitives, skin
+  std::vector<std::string> extensions_required;  ///< the file's extensionsRequired (those chibi reads)
+  std::vector<std::string> warnings;             ///< what was left out, one line each, naming the file
 };
 
 /// @brief Options of the glTF writer.
@@ -164,6 +217,11 @@ struct GltfOptions {
   /// clips on the joints (GltfChannel::joint indexes the skeleton's joints), values relative to the
   /// parent joint as the rest rotations and scales (the root's in the frame of `up`)
   std::vector<GltfAnimation> animations;
+  GltfExtras extras;                      ///< written on the asset, scene, mesh node, mesh, primitives, skin
+  std::vector<std::string> joint_extras;  ///< #J (or empty) each joint node's extras, JSON text ("" none)
+  /// extensions to list in extensionsRequired as well as extensionsUsed when the output uses them
+  /// (e.g. a required KHR_texture_transform of the input)
+  std::vector<std::string> extensions_required;
 };
 
 /// @brief The two glTF containers: binary .glb, JSON .gltf.
@@ -248,8 +306,8 @@ inline GltfSurface gltf_surface(const MeshFile& m, std::vector<std::string>* war
           warn("texture " + path.string() + " of material '" + name + "' is neither PNG nor JPEG; left out");
         } else {
           if (!mat.has_kd) out.base_color = {{1, 1, 1, 1}};  // the texture alone gives the colour
-          out.image = std::move(bytes);
-          out.image_name = path.filename().string();
+          out.base_color_texture.image = std::move(bytes);
+          out.base_color_texture.image_name = path.filename().string();
         }
       } catch (const Error& e) {
         warn(std::string("texture of material '") + name + "' left out: " + e.what());
@@ -280,7 +338,8 @@ namespace chibi::io {
 ///            #V by #joints with GltfOptions::weights_per_joint
 /// @param[in] surface UVs and materials (gltf_surface), or empty
 /// @throws chibi::InvalidInput (invalid_argument) for wrong shapes, non-finite values, indices out
-///         of range, a skeleton that is not a tree, or a surface whose sizes do not match F.
+///         of range, a skeleton that is not a tree, a surface whose sizes do not match F, extras
+///         that are not JSON or extensions that are not an object.
 template <class DV, class DF, class Scalar, class DW>
 std::string write_gltf_string(GltfContainer container, const Eigen::MatrixBase<DV>& V, const Eigen::MatrixBase<DF>& F,
                               const Skeleton<Scalar>& skeleton, const Eigen::MatrixBase<DW>& W,

@@ -149,6 +149,33 @@ class Reader {
   }
   void warn(const std::string& w) { warnings_.push_back(w + " (" + source_ + ")"); }
 
+  /// obj's extras as compact JSON text, "" when it has none.
+  static std::string extras(const Value& obj) {
+    const Value* e = obj.find("extras");
+    return e ? json::to_text(*e, "read_gltf") : std::string();
+  }
+  /// Notes obj's extensions that are not in `kept` as left out (one warning per extension, given
+  /// by flush_extensions, naming the first place and how many more).
+  void drop_extensions(const Value& obj, const std::string& where, std::initializer_list<const char*> kept = {}) {
+    const Value* e = obj.find("extensions");
+    if (!e) return;
+    if (!e->is_object()) error(where + ".extensions", "expected an object");
+    for (const auto& m : e->members) {
+      if (std::find_if(kept.begin(), kept.end(), [&](const char* k) { return m.first == k; }) != kept.end()) continue;
+      auto it = std::find_if(dropped_.begin(), dropped_.end(), [&](const auto& d) { return d.name == m.first; });
+      if (it == dropped_.end())
+        dropped_.push_back({m.first, where, 0});
+      else
+        ++it->more;
+    }
+  }
+  void flush_extensions() {
+    for (const auto& d : dropped_)
+      warn("the extension '" + d.name.substr(0, 60) + "' is left out (on " + d.where +
+           (d.more ? " and " + std::to_string(d.more) + " more" : std::string()) + "): chibi does not carry it");
+    dropped_.clear();
+  }
+
   /// The array doc[key] (an empty one when absent).
   const std::vector<Value>& list(const std::string& key) const {
     static const std::vector<Value> none;
@@ -413,6 +440,11 @@ class Reader {
   std::string_view bin_;
   bool has_bin_ = false;
   std::map<long long, std::string> buffers_;
+  struct Dropped {
+    std::string name, where;
+    int more = 0;
+  };
+  std::vector<Dropped> dropped_;  ///< extensions left out, in order of first sight
 
   /// .glb (header, JSON chunk, optional BIN chunk) or JSON text.
   void container() {
@@ -630,6 +662,66 @@ inline std::string image_bytes(Reader& r, long long i, const std::string& from, 
   return bytes;
 }
 
+/// samplers[i]'s filters and wraps; a value glTF does not define is left out with a warning.
+inline chibi::io::GltfSampler read_sampler(Reader& r, long long i, const std::string& from) {
+  chibi::io::GltfSampler out{0, 0, 10497, 10497};  // glTF's defaults: no filter given, repeat
+  if (i < 0) return out;
+  const Value& sm = r.element("samplers", i, from);
+  const std::string where = "samplers[" + std::to_string(i) + "]";
+  auto get = [&](const char* key, int& field, std::initializer_list<int> allowed) {
+    const long long v = r.integer(sm, key, where, -1, 1 << 20);
+    if (v < 0) return;
+    if (std::find(allowed.begin(), allowed.end(), static_cast<int>(v)) == allowed.end())
+      r.warn(where + "." + key + " " + std::to_string(v) + " is not a glTF value; left out");
+    else
+      field = static_cast<int>(v);
+  };
+  get("magFilter", out.mag_filter, {9728, 9729});
+  get("minFilter", out.min_filter, {9728, 9729, 9984, 9985, 9986, 9987});
+  get("wrapS", out.wrap_s, {33071, 33648, 10497});
+  get("wrapT", out.wrap_t, {33071, 33648, 10497});
+  r.drop_extensions(sm, where);
+  return out;
+}
+
+/// A texture reference (textureInfo) of a material into t: its image, sampler, scale or strength
+/// (`scale_key`), KHR_texture_transform. TEXCOORD_1 or later is read as TEXCOORD_0 (a warning).
+inline void read_texture(Reader& r, const Value& info, const std::string& where, chibi::io::GltfTexture& t,
+                         const char* scale_key = nullptr) {
+  if (!info.is_object()) r.error(where, "expected an object");
+  if (r.integer(info, "texCoord", where, 0) != 0) r.warn(where + " uses TEXCOORD_1 or later; read as TEXCOORD_0");
+  if (scale_key) t.scale = r.number(info, scale_key, where, 1.0);
+  if (!std::isfinite(t.scale)) t.scale = 1;
+  if (const Value* ext = info.find("extensions")) {
+    r.drop_extensions(info, where, {"KHR_texture_transform"});
+    if (const Value* tt = ext->find("KHR_texture_transform")) {
+      if (!tt->is_object()) r.error(where + ".extensions.KHR_texture_transform", "expected an object");
+      Value kept = *tt;  // its own texCoord goes too: the output has TEXCOORD_0 only
+      const auto tc =
+          std::find_if(kept.members.begin(), kept.members.end(), [](const auto& m) { return m.first == "texCoord"; });
+      if (tc != kept.members.end()) {
+        if (!(tc->second.is_number() && tc->second.number == 0))
+          r.warn(where + ".extensions.KHR_texture_transform.texCoord is not 0; read as TEXCOORD_0");
+        kept.members.erase(tc);
+      }
+      t.extensions = "{\"KHR_texture_transform\":" + json::to_text(kept, "read_gltf") + "}";
+    }
+  }
+  const long long ti = r.required_integer(info, "index", where);
+  const Value& tx = r.element("textures", ti, where);
+  const std::string tw = "textures[" + std::to_string(ti) + "]";
+  r.drop_extensions(tx, tw);
+  const long long src = r.integer(tx, "source", tw);
+  if (src < 0) {
+    r.warn(tw + " has no PNG or JPEG source; left out");
+    t.extensions.clear();
+    return;
+  }
+  t.image = image_bytes(r, src, tw + ".source", t.image_name);
+  t.sampler = read_sampler(r, r.integer(tx, "sampler", tw), tw + ".sampler");
+  if (t.image.empty()) t.extensions.clear();
+}
+
 inline std::vector<chibi::io::GltfMaterial> read_materials(Reader& r) {
   std::vector<chibi::io::GltfMaterial> out;
   const auto& mats = r.list("materials");
@@ -643,8 +735,14 @@ inline std::vector<chibi::io::GltfMaterial> read_materials(Reader& r) {
     if (g.alpha_mode != "OPAQUE" && g.alpha_mode != "MASK" && g.alpha_mode != "BLEND")
       r.error(where + ".alphaMode", "'", g.alpha_mode.substr(0, 20), "' is not OPAQUE, MASK or BLEND");
     g.alpha_cutoff = r.number(m, "alphaCutoff", where, 0.5);
-    for (const char* tex : {"normalTexture", "occlusionTexture", "emissiveTexture"})
-      if (m.find(tex)) r.warn(where + "." + tex + " is left out (only the base colour texture is carried)");
+    double e[3] = {0, 0, 0};
+    r.numbers(m, "emissiveFactor", where, e, 3);
+    for (int k = 0; k < 3; ++k) g.emissive[static_cast<std::size_t>(k)] = std::clamp(e[k], 0.0, 1.0);
+    if (const Value* t = m.find("normalTexture"))
+      read_texture(r, *t, where + ".normalTexture", g.normal_texture, "scale");
+    if (const Value* t = m.find("occlusionTexture"))
+      read_texture(r, *t, where + ".occlusionTexture", g.occlusion_texture, "strength");
+    if (const Value* t = m.find("emissiveTexture")) read_texture(r, *t, where + ".emissiveTexture", g.emissive_texture);
     if (const Value* pbr = m.find("pbrMetallicRoughness")) {
       const std::string pw = where + ".pbrMetallicRoughness";
       if (!pbr->is_object()) r.error(pw, "expected an object");
@@ -653,22 +751,32 @@ inline std::vector<chibi::io::GltfMaterial> read_materials(Reader& r) {
       for (int k = 0; k < 4; ++k) g.base_color[static_cast<std::size_t>(k)] = std::clamp(c[k], 0.0, 1.0);
       g.metallic = std::clamp(r.number(*pbr, "metallicFactor", pw, 1.0), 0.0, 1.0);
       g.roughness = std::clamp(r.number(*pbr, "roughnessFactor", pw, 1.0), 0.0, 1.0);
-      if (pbr->find("metallicRoughnessTexture"))
-        r.warn(pw + ".metallicRoughnessTexture is left out (only the base colour texture is carried)");
-      if (const Value* bt = pbr->find("baseColorTexture")) {
-        const std::string bw = pw + ".baseColorTexture";
-        if (!bt->is_object()) r.error(bw, "expected an object");
-        if (r.integer(*bt, "texCoord", bw, 0) != 0) r.warn(bw + " uses TEXCOORD_1 or later; read as TEXCOORD_0");
-        if (bt->find("extensions")) r.warn(bw + " has extensions (e.g. a texture transform); they are left out");
-        const long long t = r.required_integer(*bt, "index", bw);
-        const Value& tx = r.element("textures", t, bw);
-        const long long src = r.integer(tx, "source", "textures[" + std::to_string(t) + "]");
-        if (src < 0)
-          r.warn("textures[" + std::to_string(t) + "] has no PNG or JPEG source; left out");
-        else
-          g.image = image_bytes(r, src, "textures[" + std::to_string(t) + "].source", g.image_name);
-      }
+      if (const Value* t = pbr->find("metallicRoughnessTexture"))
+        read_texture(r, *t, pw + ".metallicRoughnessTexture", g.metallic_roughness_texture);
+      if (const Value* t = pbr->find("baseColorTexture"))
+        read_texture(r, *t, pw + ".baseColorTexture", g.base_color_texture);
+      r.drop_extensions(*pbr, pw);
+    } else {
+      g.metallic = g.roughness = 1;  // glTF's defaults
     }
+    // === extensions the output still satisfies: unlit, and the emissive strength (checked)
+    if (const Value* ext = m.find("extensions")) {
+      r.drop_extensions(m, where, {"KHR_materials_unlit", "KHR_materials_emissive_strength"});
+      Value kept;
+      kept.type = Value::Type::object;
+      for (const auto& [name, v] : ext->members) {
+        if (name != "KHR_materials_unlit" && name != "KHR_materials_emissive_strength") continue;
+        const Value* es = v.find("emissiveStrength");
+        if (!v.is_object() ||
+            (name == "KHR_materials_emissive_strength" && es && !(es->is_number() && es->number >= 0))) {
+          r.warn(where + ".extensions." + name + " is malformed; left out");
+          continue;
+        }
+        kept.members.emplace_back(name, v);
+      }
+      if (!kept.members.empty()) g.extensions = json::to_text(kept, "read_gltf");
+    }
+    g.extras = Reader::extras(m);
     out.push_back(std::move(g));
   }
   return out;
@@ -921,8 +1029,9 @@ inline void read_model(Reader& r, chibi::io::GltfModel& m) {
   std::vector<std::size_t> joints;
   std::vector<Eigen::Matrix4d, Eigen::aligned_allocator<Eigen::Matrix4d>> ibm;
   std::size_t degenerate = 0;
+  const auto& nodes = r.list("nodes");
   for (const std::size_t node : order) {
-    const Value& nd = r.list("nodes")[node];
+    const Value& nd = nodes[node];
     const std::string nwhere = "nodes[" + std::to_string(node) + "]";
     const long long mesh = r.integer(nd, "mesh", nwhere);
     if (mesh < 0) continue;
@@ -931,6 +1040,8 @@ inline void read_model(Reader& r, chibi::io::GltfModel& m) {
     const std::string mwhere = "meshes[" + std::to_string(mesh) + "]";
     const Value* prims = me.find("primitives");
     if (!prims || !prims->is_array()) r.error(mwhere, "needs an array of primitives");
+    r.drop_extensions(nd, nwhere);
+    r.drop_extensions(me, mwhere);
     // the skin's joint matrices (world x inverse bind), for the vertices' positions as posed
     std::vector<Eigen::Matrix4d, Eigen::aligned_allocator<Eigen::Matrix4d>> joint_matrix;
     bool bind_pose = false;
@@ -963,6 +1074,7 @@ inline void read_model(Reader& r, chibi::io::GltfModel& m) {
         r.warn(pwhere + " is left out: mode " + std::to_string(mode) + " is not triangles (4)");
         continue;
       }
+      r.drop_extensions(prim, pwhere);
       const Value* attrs = prim.find("attributes");
       if (!attrs || !attrs->is_object()) r.error(pwhere, "needs an attributes object");
       if (!attrs->find("POSITION")) {
@@ -1061,6 +1173,16 @@ inline void read_model(Reader& r, chibi::io::GltfModel& m) {
       if (m.primitives.back().material >= static_cast<int>(r.list("materials").size()))
         r.error(pwhere + ".material", "refers to materials[", m.primitives.back().material, "] but the file has ",
                 r.list("materials").size(), " materials");
+      // extras: the first mesh node's, mesh's and primitive's of each material (the output has one
+      // mesh node, one mesh and one primitive per material)
+      if (prim_index == 0) {
+        m.extras.mesh_node = Reader::extras(nd);
+        m.extras.mesh = Reader::extras(me);
+      }
+      if (!m.extras.primitive.count(m.primitives.back().material)) {
+        std::string e = Reader::extras(prim);
+        if (!e.empty()) m.extras.primitive[m.primitives.back().material] = std::move(e);
+      }
       for (std::size_t t = 0; t + 2 < I.size(); t += 3) {
         std::uint32_t c[3] = {I[t], I[t + 1], I[t + 2]};
         if (flip) std::swap(c[1], c[2]);
@@ -1103,7 +1225,16 @@ inline void read_model(Reader& r, chibi::io::GltfModel& m) {
   if (skin >= 0) {
     chibi::io::GltfSkin s;
     s.node.assign(joints.begin(), joints.end());
-    const auto& nodes = r.list("nodes");
+    r.drop_extensions(r.element("skins", skin, "the skin"), "skins[" + std::to_string(skin) + "]");
+    m.extras.skin = Reader::extras(r.element("skins", skin, "the skin"));
+    bool any_extras = false;
+    for (std::size_t j = 0; j < joints.size(); ++j) {
+      const std::string jw = "nodes[" + std::to_string(joints[j]) + "]";
+      r.drop_extensions(nodes[joints[j]], jw);
+      s.extras.push_back(Reader::extras(nodes[joints[j]]));
+      any_extras = any_extras || !s.extras.back().empty();
+    }
+    if (!any_extras) s.extras.clear();
     for (std::size_t j = 0; j < joints.size(); ++j) {
       std::string name = r.string(nodes[joints[j]], "name", "nodes[" + std::to_string(joints[j]) + "]");
       s.names.push_back(name.empty() ? "node" + std::to_string(joints[j]) : name);
@@ -1127,6 +1258,18 @@ inline void read_model(Reader& r, chibi::io::GltfModel& m) {
     read_rig_animations(r, tree, s, m.animations);
     m.skin = std::move(s);
   }
+  // === what the rest of the file carries: extras; the extensions chibi cannot carry, named
+  const Value* asset = r.doc().find("asset");
+  m.extras.asset = Reader::extras(*asset);
+  r.drop_extensions(*asset, "asset");
+  if (!r.list("scenes").empty()) {
+    const long long sc = r.integer(r.doc(), "scene", "the file", 0);
+    m.extras.scene = Reader::extras(r.element("scenes", sc, "scene"));
+    r.drop_extensions(r.element("scenes", sc, "scene"), "scenes[" + std::to_string(sc) + "]");
+  }
+  r.drop_extensions(r.doc(), "the file");
+  for (const Value& e : r.list("extensionsRequired")) m.extensions_required.push_back(e.string);
+  r.flush_extensions();
 }
 
 }  // namespace chibi::detail::io::gltf

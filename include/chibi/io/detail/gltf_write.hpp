@@ -19,6 +19,7 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace chibi::detail::io::gltf {
@@ -114,6 +115,75 @@ inline Positions<double> vertex_normals(const Positions<double>& V, const Triang
       N.row(i) = Eigen::RowVector3d(0, 1, 0);
   }
   return N;
+}
+
+/// Unit tangents (x y z, w = +-1 the bitangent's side) per output vertex for a normal map: per
+/// triangle dP/du, with the bitangent dP/dv (OBJ's v, up the image: glTF's normal maps are green
+/// up), summed at its corners, made orthogonal to the vertex normal. A vertex whose UVs give no
+/// direction gets one across its normal. `uv` per output vertex (OBJ convention).
+inline std::vector<std::array<float, 4>> vertex_tangents(const Positions<double>& V, const Positions<double>& N,
+                                                         const std::vector<int>& out_vertex,
+                                                         const std::vector<Eigen::Vector2d>& uv,
+                                                         const std::vector<int>& out_index) {
+  const std::size_t no = out_vertex.size();
+  std::vector<Eigen::Vector3d> T(no, Eigen::Vector3d::Zero()), B(no, Eigen::Vector3d::Zero());
+  for (std::size_t f = 0; f + 2 < out_index.size(); f += 3) {
+    const auto a = static_cast<std::size_t>(out_index[f]), b = static_cast<std::size_t>(out_index[f + 1]),
+               c = static_cast<std::size_t>(out_index[f + 2]);
+    const Eigen::Vector3d pa = V.row(out_vertex[a]).transpose();
+    const Eigen::Vector3d e1 = V.row(out_vertex[b]).transpose() - pa, e2 = V.row(out_vertex[c]).transpose() - pa;
+    const Eigen::Vector2d d1 = uv[b] - uv[a], d2 = uv[c] - uv[a];
+    const double det = d1.x() * d2.y() - d2.x() * d1.y();
+    if (!(std::abs(det) > 1e-20)) continue;
+    const Eigen::Vector3d t = (e1 * d2.y() - e2 * d1.y()) / det, bt = (e2 * d1.x() - e1 * d2.x()) / det;
+    if (!t.allFinite() || !bt.allFinite()) continue;
+    for (const std::size_t o : {a, b, c}) {
+      T[o] += t;
+      B[o] += bt;
+    }
+  }
+  std::vector<std::array<float, 4>> out(no);
+  for (std::size_t o = 0; o < no; ++o) {
+    const Eigen::Vector3d n = N.row(out_vertex[o]).transpose();
+    Eigen::Vector3d t = T[o] - n * n.dot(T[o]);
+    if (!(t.norm() > 1e-12 * std::max(1.0, T[o].norm())) || !t.allFinite())
+      t = n.unitOrthogonal();  // no UV direction here: any across the normal
+    Eigen::Vector3f tf = t.normalized().cast<float>();
+    tf /= tf.norm();
+    const float w = n.cross(t).dot(B[o]) < 0 ? -1.0f : 1.0f;
+    out[o] = {{tf.x(), tf.y(), tf.z(), w}};
+  }
+  return out;
+}
+
+/// A JSON text given to the writer (extras, extensions) re-written compactly; it must be JSON
+/// (and, for `object`, an object).
+/// @throws chibi::InvalidInput (invalid_argument) naming `what` otherwise.
+inline std::string json_text(const std::string& text, const std::string& what, bool object = false) {
+  json::Value v;
+  try {
+    v = json::parse(text, "write_gltf", what);
+  } catch (const Error& e) {
+    fail(ErrorCode::invalid_argument, "write_gltf", what, " is not JSON: ", e.what());
+  }
+  if (!valid_utf8(text)) fail(ErrorCode::invalid_argument, "write_gltf", what, " is not valid UTF-8");
+  if (object && !v.is_object()) fail(ErrorCode::invalid_argument, "write_gltf", what, " is not a JSON object");
+  return json::to_text(v, "write_gltf");
+}
+
+/// `,"extras":TEXT` for a non-empty extras text (checked), else "".
+inline std::string extras_member(const std::string& text, const std::string& what) {
+  return text.empty() ? std::string() : ",\"extras\":" + json_text(text, what + " extras");
+}
+
+/// `,"extensions":TEXT` for a non-empty extensions object text (checked), else ""; the names go
+/// into `used`.
+inline std::string extensions_member(const std::string& text, const std::string& what, std::vector<std::string>& used) {
+  if (text.empty()) return {};
+  const std::string t = json_text(text, what + " extensions", true);
+  for (const auto& m : json::parse(t, "write_gltf", what).members)
+    if (std::find(used.begin(), used.end(), m.first) == used.end()) used.push_back(m.first);
+  return ",\"extensions\":" + t;
 }
 
 // === the JSON of accessors and views
@@ -241,6 +311,9 @@ inline std::string write(chibi::io::GltfContainer container, Input in, const chi
                          const chibi::io::GltfOptions& options) {
   check_input(in, s, options.weights_per_joint);
   check_rest_and_clips(in, options);
+  if (!options.joint_extras.empty() && options.joint_extras.size() != in.skeleton.joints.size())
+    fail(ErrorCode::invalid_argument, "write_gltf", "joint_extras has ", options.joint_extras.size(),
+         " entries (expected 0 or ", in.skeleton.joints.size(), ")");
   // === +Y up
   const Eigen::Matrix3d R = to_y_up(options.up);
   in.V = (in.V * R.transpose()).eval();
@@ -311,6 +384,23 @@ inline std::string write(chibi::io::GltfContainer container, Input in, const chi
       js.buf.f32(uv < 0 ? 0.0f : static_cast<float>(1.0 - s.UV(uv, 1)));
     }
     texcoord = js.accessor(js.finish_view(kArrayBuffer), kFloat, no, "VEC2");
+  }
+  // tangents when a material used has a normal map (written only with UVs)
+  auto writes = [&](const chibi::io::GltfTexture& t) { return has_uv && *image_mime_type(t.image) != '\0'; };
+  bool need_tangents = false;
+  for (Eigen::Index f = 0; f < nf && !need_tangents; ++f) {
+    const int m = s.triangle_material.empty() ? -1 : s.triangle_material[static_cast<std::size_t>(f)];
+    need_tangents = m >= 0 && writes(s.materials[static_cast<std::size_t>(m)].normal_texture);
+  }
+  int tangent = -1;
+  if (need_tangents) {
+    std::vector<Eigen::Vector2d> uv(no, Eigen::Vector2d::Zero());
+    for (std::size_t o = 0; o < no; ++o)
+      if (out_uv[o] >= 0) uv[o] = s.UV.row(out_uv[o]).transpose();
+    js.start_view();
+    for (const auto& t : vertex_tangents(in.V, N, out_vertex, uv, out_index))
+      for (const float x : t) js.buf.f32(x);
+    tangent = js.accessor(js.finish_view(kArrayBuffer), kFloat, no, "VEC4");
   }
   const bool byte_joints = nj <= 256;
   js.start_view();
@@ -452,40 +542,96 @@ inline std::string write(chibi::io::GltfContainer container, Input in, const chi
                   channels + "],\"samplers\":[" + samplers + "]}";
   }
 
-  // === materials, textures, images (images in the buffer; a texture only with UVs)
-  std::string materials, textures, images;
-  int image_count = 0;
+  // === materials, textures, images (images in the buffer, each once; a texture only with UVs)
+  std::string materials, textures, images, samplers;
+  std::vector<std::string> used;  // extensionsUsed
+  std::vector<std::string_view> image_bytes;
+  std::vector<chibi::io::GltfSampler> sampler_list;
+  std::vector<std::pair<int, int>> texture_list;  // (image, sampler)
+  auto texture_info = [&](const chibi::io::GltfTexture& t, const char* key, const char* scale_key,
+                          const std::string& what) -> std::string {
+    if (!writes(t)) return {};
+    std::size_t image = 0;
+    while (image < image_bytes.size() && image_bytes[image] != t.image) ++image;
+    if (image == image_bytes.size()) {
+      js.start_view();
+      js.buf.bytes += t.image;
+      const int view = js.finish_view(0);
+      image_bytes.emplace_back(t.image);
+      images += std::string(images.empty() ? "" : ",") + "{\"bufferView\":" + std::to_string(view) +
+                ",\"mimeType\":\"" + image_mime_type(t.image) + "\",\"name\":" + json_string(t.image_name) + "}";
+    }
+    std::size_t sampler = 0;
+    while (sampler < sampler_list.size() && !(sampler_list[sampler] == t.sampler)) ++sampler;
+    if (sampler == sampler_list.size()) {
+      sampler_list.push_back(t.sampler);
+      std::string sm;
+      if (t.sampler.mag_filter) sm += ",\"magFilter\":" + std::to_string(t.sampler.mag_filter);
+      if (t.sampler.min_filter) sm += ",\"minFilter\":" + std::to_string(t.sampler.min_filter);
+      sm += ",\"wrapS\":" + std::to_string(t.sampler.wrap_s) + ",\"wrapT\":" + std::to_string(t.sampler.wrap_t);
+      samplers += std::string(samplers.empty() ? "" : ",") + "{" + sm.substr(1) + "}";
+    }
+    const std::pair<int, int> key_pair(static_cast<int>(image), static_cast<int>(sampler));
+    std::size_t texture = 0;
+    while (texture < texture_list.size() && texture_list[texture] != key_pair) ++texture;
+    if (texture == texture_list.size()) {
+      texture_list.push_back(key_pair);
+      textures += std::string(textures.empty() ? "" : ",") + "{\"sampler\":" + std::to_string(sampler) +
+                  ",\"source\":" + std::to_string(image) + "}";
+    }
+    std::string info = std::string(",\"") + key + "\":{\"index\":" + std::to_string(texture);
+    if (scale_key && std::isfinite(t.scale) && t.scale != 1)
+      info += std::string(",\"") + scale_key + "\":" + json_number(static_cast<float>(t.scale));
+    return info + extensions_member(t.extensions, what, used) + "}";
+  };
   for (std::size_t m = 0; m < s.materials.size(); ++m) {
     const auto& mat = s.materials[m];
-    float color[4];
+    const std::string what = "materials[" + std::to_string(m) + "]";
+    float color[4], emissive[3];
     for (int k = 0; k < 4; ++k)
       color[k] = static_cast<float>(std::clamp(mat.base_color[static_cast<std::size_t>(k)], 0.0, 1.0));
+    for (int k = 0; k < 3; ++k)
+      emissive[k] = static_cast<float>(std::clamp(mat.emissive[static_cast<std::size_t>(k)], 0.0, 1.0));
     std::string pbr = "\"baseColorFactor\":" + json_numbers(color, 4) +
                       ",\"metallicFactor\":" + json_number(static_cast<float>(std::clamp(mat.metallic, 0.0, 1.0))) +
                       ",\"roughnessFactor\":" + json_number(static_cast<float>(std::clamp(mat.roughness, 0.0, 1.0)));
-    if (has_uv && !mat.image.empty() && *image_mime_type(mat.image) != '\0') {
-      js.start_view();
-      js.buf.bytes += mat.image;
-      const int view = js.finish_view(0);
-      const int image = image_count++;
-      images += std::string(images.empty() ? "" : ",") + "{\"bufferView\":" + std::to_string(view) +
-                ",\"mimeType\":\"" + image_mime_type(mat.image) + "\",\"name\":" + json_string(mat.image_name) + "}";
-      textures += std::string(textures.empty() ? "" : ",") + "{\"sampler\":0,\"source\":" + std::to_string(image) + "}";
-      pbr += ",\"baseColorTexture\":{\"index\":" + std::to_string(image) + "}";
-    }
+    pbr += texture_info(mat.base_color_texture, "baseColorTexture", nullptr, what + ".baseColorTexture");
+    pbr += texture_info(mat.metallic_roughness_texture, "metallicRoughnessTexture", nullptr,
+                        what + ".metallicRoughnessTexture");
+    std::string maps = texture_info(mat.normal_texture, "normalTexture", "scale", what + ".normalTexture");
+    maps += texture_info(mat.occlusion_texture, "occlusionTexture", "strength", what + ".occlusionTexture");
+    maps += texture_info(mat.emissive_texture, "emissiveTexture", nullptr, what + ".emissiveTexture");
+    if (emissive[0] != 0 || emissive[1] != 0 || emissive[2] != 0)
+      maps += ",\"emissiveFactor\":" + json_numbers(emissive, 3);
     std::string alpha;
     if (mat.alpha_mode == "MASK" || mat.alpha_mode == "BLEND") alpha = ",\"alphaMode\":\"" + mat.alpha_mode + "\"";
     if (mat.alpha_mode == "MASK" && std::isfinite(mat.alpha_cutoff) && mat.alpha_cutoff >= 0 && mat.alpha_cutoff != 0.5)
       alpha += ",\"alphaCutoff\":" + json_number(static_cast<float>(mat.alpha_cutoff));
     materials += std::string(m ? "," : "") + "{\"name\":" + json_string(mat.name) + ",\"pbrMetallicRoughness\":{" +
-                 pbr + "}" + alpha + (mat.double_sided ? ",\"doubleSided\":true" : "") + "}";
+                 pbr + "}" + maps + alpha + (mat.double_sided ? ",\"doubleSided\":true" : "") +
+                 extensions_member(mat.extensions, what, used) + extras_member(mat.extras, what) + "}";
   }
   js.buf.pad();
 
   // === the JSON
-  std::string j = "{\"asset\":{\"version\":\"2.0\",\"generator\":\"chibi\"},\"scene\":0,";
-  j += "\"scenes\":[{\"nodes\":[0," + std::to_string(1 + root) + "]}],\"nodes\":[";
-  j += "{\"name\":" + json_string(options.mesh_name) + ",\"mesh\":0,\"skin\":0}";
+  const auto& ex = options.extras;
+  std::string j =
+      "{\"asset\":{\"version\":\"2.0\",\"generator\":\"chibi\"" + extras_member(ex.asset, "the asset's") + "},";
+  if (!used.empty()) {
+    std::string u, req;
+    for (const auto& e : used) {
+      u += (u.empty() ? "" : ",") + json_string(e);
+      if (std::find(options.extensions_required.begin(), options.extensions_required.end(), e) !=
+          options.extensions_required.end())
+        req += (req.empty() ? "" : ",") + json_string(e);
+    }
+    j += "\"extensionsUsed\":[" + u + "],";
+    if (!req.empty()) j += "\"extensionsRequired\":[" + req + "],";
+  }
+  j += "\"scene\":0,\"scenes\":[{\"nodes\":[0," + std::to_string(1 + root) + "]" +
+       extras_member(ex.scene, "the scene's") + "}],\"nodes\":[";
+  j += "{\"name\":" + json_string(options.mesh_name) + ",\"mesh\":0,\"skin\":0" +
+       extras_member(ex.mesh_node, "the mesh node's") + "}";
   for (std::size_t n = 0; n < nj; ++n) {
     j += ",{\"name\":" + json_string(joints[n].name) + ",\"translation\":" + json_numbers(translation[n].data(), 3);
     if (rotation[n] != std::array<float, 4>{{0, 0, 0, 1}}) j += ",\"rotation\":" + json_numbers(rotation[n].data(), 4);
@@ -494,27 +640,32 @@ inline std::string write(chibi::io::GltfContainer container, Input in, const chi
     for (std::size_t c = 0; c < nj; ++c)
       if (joints[c].parent == static_cast<int>(n)) children += (children.empty() ? "" : ",") + std::to_string(1 + c);
     if (!children.empty()) j += ",\"children\":[" + children + "]";
+    if (!options.joint_extras.empty())
+      j += extras_member(options.joint_extras[n], "joint " + std::to_string(n) + " '" + joints[n].name + "'");
     j += "}";
   }
   j += "],\"skins\":[{\"inverseBindMatrices\":" + std::to_string(ibm) + ",\"skeleton\":" + std::to_string(1 + root) +
        ",\"joints\":[";
   for (std::size_t n = 0; n < nj; ++n) j += (n ? "," : "") + std::to_string(1 + n);
-  j += "]}],\"meshes\":[{\"name\":" + json_string(options.mesh_name) + ",\"primitives\":[";
+  j += "]" + extras_member(ex.skin, "the skin's") + "}],\"meshes\":[{\"name\":" + json_string(options.mesh_name) +
+       ",\"primitives\":[";
   for (std::size_t p = 0; p < prim_material.size(); ++p) {
     j += std::string(p ? "," : "") + "{\"attributes\":{\"POSITION\":" + std::to_string(position) +
          ",\"NORMAL\":" + std::to_string(normal);
+    if (tangent >= 0) j += ",\"TANGENT\":" + std::to_string(tangent);
     if (texcoord >= 0) j += ",\"TEXCOORD_0\":" + std::to_string(texcoord);
     j += ",\"JOINTS_0\":" + std::to_string(joints0) + ",\"WEIGHTS_0\":" + std::to_string(weights0) +
          "},\"indices\":" + std::to_string(prim_indices[p]) + ",\"mode\":4";
     if (prim_material[p] >= 0) j += ",\"material\":" + std::to_string(prim_material[p]);
+    const auto pe = ex.primitive.find(prim_material[p]);
+    if (pe != ex.primitive.end()) j += extras_member(pe->second, "primitive " + std::to_string(p) + "'s");
     j += "}";
   }
-  j += "]}]";
+  j += "]" + extras_member(ex.mesh, "the mesh's") + "}]";
   if (!animations.empty()) j += ",\"animations\":[" + animations + "]";
   if (!materials.empty()) j += ",\"materials\":[" + materials + "]";
   if (!textures.empty())
-    j += ",\"textures\":[" + textures + "],\"images\":[" + images +
-         "],\"samplers\":[{\"magFilter\":9729,\"minFilter\":9987,\"wrapS\":10497,\"wrapT\":10497}]";
+    j += ",\"textures\":[" + textures + "],\"images\":[" + images + "],\"samplers\":[" + samplers + "]";
   j += ",\"accessors\":[";
   for (std::size_t a = 0; a < js.accessors.size(); ++a) j += (a ? "," : "") + js.accessors[a];
   j += "],\"bufferViews\":[";
