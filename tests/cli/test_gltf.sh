@@ -304,13 +304,16 @@ check "three.js AnimationMixer: the clip plays on the SD character ($(tail -1 th
 # rig above with UVs, two materials (base colour, metallic-roughness and occlusion in one image, a
 # normal map with its own sampler and scale, an emissive map with KHR_texture_transform, emissive
 # strength; the other unlit and with an extension chibi cannot carry) and extras everywhere (nested,
-# unicode escapes, integers beyond 2^53), an extension on a joint: the output keeps every extras
-# value (compared by Python's json), each texture's image bytes, scale and sampler, the extensions
-# the output satisfies (declared), has one skin and TANGENT; the dropped extensions are named in the
-# report; the validator passes
-python3 "$here/gltf_pass.py" make mixamo_in.glb pass_in.glb >py_pass.txt 2>&1
-check "pass-through input written ($(tail -1 py_pass.txt))" "[ -s pass_in.glb ]"
-for f in pass; do
+# unicode escapes, integers beyond 2^53), an extension on a joint; once with one skin, once with the
+# cloth on a mesh of its own skinned by a second skin (the joints in reverse order): both outputs
+# keep every extras value (compared by Python's json), each texture's image bytes, scale and
+# sampler, the extensions the output satisfies (declared), have one skin and TANGENT; the two-skin
+# output is the one-skin output; the dropped extensions are named in the report; the validator
+# passes on both
+python3 "$here/gltf_pass.py" make mixamo_in.glb pass_in.glb >py_pass.txt 2>&1 &&
+  python3 "$here/gltf_pass.py" make mixamo_in.glb pass2_in.glb --two-skins >>py_pass.txt 2>&1
+check "pass-through inputs written ($(tail -1 py_pass.txt))" "[ -s pass_in.glb ] && [ -s pass2_in.glb ]"
+for f in pass pass2; do
   "$chibify" ${f}_in.glb -o ${f}_sd.glb --report ${f}.json --head-ratio 1.8 --quiet 2>err.txt
   rc=$?
   check "$f: exit 0 ($(head -c 300 err.txt))" "[ $rc -eq 0 ] && [ -s ${f}_sd.glb ]"
@@ -321,11 +324,14 @@ done
 python3 "$here/gltf_pass.py" check pass_in.glb pass_sd.glb >py_pass.txt 2>&1
 rc=$?
 check "one skin: extras, textures and extensions passed through ($(tail -1 py_pass.txt))" "[ $rc -eq 0 ]"
-node "$here/validate_gltf.js" "$validator" pass_sd.glb >validator_pass.txt 2>&1
+python3 "$here/gltf_pass.py" check pass2_in.glb pass2_sd.glb pass_sd.glb >py_pass.txt 2>&1
+rc=$?
+check "two skins merged: the same, and one skin's result ($(tail -1 py_pass.txt))" "[ $rc -eq 0 ]"
+node "$here/validate_gltf.js" "$validator" pass_sd.glb pass2_sd.glb >validator_pass.txt 2>&1
 rc=$?
 cat validator_pass.txt
-check "validator: 0 errors and 0 warnings on the pass-through output" \
-  "[ $rc -eq 0 ] && [ \$(grep -c ' 0 errors, 0 warnings' validator_pass.txt) -eq 1 ]"
+check "validator: 0 errors and 0 warnings on the pass-through outputs" \
+  "[ $rc -eq 0 ] && [ \$(grep -c ' 0 errors, 0 warnings' validator_pass.txt) -eq 2 ]"
 
 # 3. the container: header, chunks, alignment; what the JSON holds
 python3 - "$have_meshes" "${files[@]}" <<'PY' >py.txt 2>&1

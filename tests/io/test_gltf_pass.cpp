@@ -2,7 +2,7 @@
 // numbers as read); extras of the asset, scene, mesh node, mesh, primitives, skin, joints and
 // materials, with the extensions the output satisfies (and the others named in a warning);
 // normal, occlusion, emissive and metallic-roughness textures with their samplers, and the
-// tangents a normal map needs.
+// tangents a normal map needs; several skins over one joint tree merged into one.
 #include <chibi/io/detail/json.hpp>
 #include <chibi/io/gltf.hpp>
 #include <chibi/samples/samples.hpp>
@@ -380,4 +380,147 @@ TEST_CASE("glTF pass-through: normal, occlusion, emissive and metallic-roughness
   CHECK(w.find("KHR_texture_transform.texCoord is not 0") != std::string::npos);
   CHECK(m2.surface.materials[0].normal_texture.sampler.wrap_s == 10497);
   CHECK(m2.surface.materials[0].base_color_texture.extensions == "{\"KHR_texture_transform\":{\"rotation\":0.5}}");
+}
+
+namespace {
+
+/// A file with a joint tree root -> a -> b, root -> c and two skinned meshes: mesh 0 on
+/// skins[0] = [root, a, b], mesh 1 on skins[1] = [c, a] (another subset, another order). Joint a
+/// is turned 90 degrees about z, so the file is not in its bind pose and its meshes are placed by
+/// their skins. `ibm_shift` moves a's inverse bind matrix in skins[1]; `far` makes c a root of
+/// its own (two trees).
+std::string two_skins(double ibm_shift = 0, bool far = false) {
+  std::string bin;
+  auto put = [&](float x) {
+    char b[4];
+    std::memcpy(b, &x, 4);
+    bin.append(b, 4);
+  };
+  // positions: mesh 0 (3 vertices), mesh 1 (3 vertices), as bound (bind pose)
+  for (float x : {0.f, 0.5f, 0.f, 0.f, 1.5f, 0.f, 0.5f, 2.5f, 0.f}) put(x);                 // 0..35
+  for (float x : {1.f, 0.f, 0.f, 1.f, 1.f, 0.f, 0.f, 1.2f, 0.5f}) put(x);                   // 36..71
+  for (std::uint8_t j : {0, 0, 0, 0, 1, 0, 0, 0, 2, 1, 0, 0}) bin += static_cast<char>(j);  // 72..83 JOINTS mesh 0
+  for (float w : {1.f, 0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 0.75f, 0.25f, 0.f, 0.f}) put(w);  // 84..131
+  for (std::uint8_t j : {0, 0, 0, 0, 0, 1, 0, 0, 1, 0, 0, 0}) bin += static_cast<char>(j);  // 132..143 mesh 1
+  for (float w : {1.f, 0.f, 0.f, 0.f, 0.5f, 0.5f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f}) put(w);    // 144..191
+  auto ibm = [&](float x, float y, float z) {
+    for (float v : {1.f, 0.f, 0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 0.f, 1.f, 0.f, -x, -y, -z, 1.f}) put(v);
+  };
+  ibm(0, 0, 0), ibm(0, 1, 0), ibm(0, 2, 0);                    // 192..383 skins[0]
+  ibm(1, 0, 0), ibm(0, 1 + static_cast<float>(ibm_shift), 0);  // 384..511 skins[1]
+  const std::string b64 = [&] {
+    const char* d = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    std::string out;
+    for (std::size_t i = 0; i < bin.size(); i += 3) {
+      unsigned t = static_cast<unsigned char>(bin[i]) << 16;
+      if (i + 1 < bin.size()) t |= static_cast<unsigned char>(bin[i + 1]) << 8;
+      if (i + 2 < bin.size()) t |= static_cast<unsigned char>(bin[i + 2]);
+      out += d[(t >> 18) & 63];
+      out += d[(t >> 12) & 63];
+      out += i + 1 < bin.size() ? d[(t >> 6) & 63] : '=';
+      out += i + 2 < bin.size() ? d[t & 63] : '=';
+    }
+    return out;
+  }();
+  auto view = [](int off, int len) {
+    return "{\"buffer\":0,\"byteOffset\":" + std::to_string(off) + ",\"byteLength\":" + std::to_string(len) + "}";
+  };
+  auto acc = [](int v, int ct, int n, const char* t) {
+    return "{\"bufferView\":" + std::to_string(v) + ",\"componentType\":" + std::to_string(ct) +
+           ",\"count\":" + std::to_string(n) + ",\"type\":\"" + t + "\"}";
+  };
+  const double r = std::sqrt(0.5);
+  return std::string("{\"asset\":{\"version\":\"2.0\"},\"scene\":0,\"scenes\":[{\"nodes\":") +
+         (far ? "[0,1,4,5]" : "[0,1,5]") +
+         "}],\"nodes\":["
+         "{\"mesh\":0,\"skin\":0},"
+         "{\"name\":\"root\",\"children\":" +
+         (far ? "[2]" : "[2,4]") +
+         "},"
+         "{\"name\":\"a\",\"translation\":[0,1,0],\"rotation\":[0,0," +
+         std::to_string(r) + "," + std::to_string(r) +
+         "],\"children\":[3]},"
+         "{\"name\":\"b\",\"translation\":[0,1,0]},"
+         "{\"name\":\"c\",\"translation\":[1,0,0]},"
+         "{\"mesh\":1,\"skin\":1}],"
+         "\"skins\":[{\"joints\":[1,2,3],\"inverseBindMatrices\":6},{\"joints\":[4,2],\"inverseBindMatrices\":7}],"
+         "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0,\"JOINTS_0\":2,\"WEIGHTS_0\":3}}]},"
+         "{\"primitives\":[{\"attributes\":{\"POSITION\":1,\"JOINTS_0\":4,\"WEIGHTS_0\":5}}]}],"
+         "\"accessors\":[" +
+         acc(0, 5126, 3, "VEC3") + "," + acc(1, 5126, 3, "VEC3") + "," + acc(2, 5121, 3, "VEC4") + "," +
+         acc(3, 5126, 3, "VEC4") + "," + acc(4, 5121, 3, "VEC4") + "," + acc(5, 5126, 3, "VEC4") + "," +
+         acc(6, 5126, 3, "MAT4") + "," + acc(7, 5126, 2, "MAT4") + "],\"bufferViews\":[" + view(0, 36) + "," +
+         view(36, 36) + "," + view(72, 12) + "," + view(84, 48) + "," + view(132, 12) + "," + view(144, 48) + "," +
+         view(192, 192) + "," + view(384, 128) + "],\"buffers\":[{\"byteLength\":" + std::to_string(bin.size()) +
+         ",\"uri\":\"data:application/octet-stream;base64," + b64 + "\"}]}";
+}
+
+}  // namespace
+
+TEST_CASE("glTF pass-through: two skins over one joint tree are merged into one") {
+  // === the expected posed positions, worked out by hand: a's and b's joint matrices are both the
+  // turn of 90 degrees about z through a's bind position (0, 1, 0); root's and c's the identity
+  auto turn_a = [](const Eigen::Vector3d& p) -> Eigen::Vector3d {
+    return Eigen::Vector3d(0, 1, 0) +
+           Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()) * (p - Eigen::Vector3d(0, 1, 0));
+  };
+  const Eigen::Vector3d p0(0, 0.5, 0), p1(0, 1.5, 0), p2(0.5, 2.5, 0), q0(1, 0, 0), q1(1, 1, 0), q2(0, 1.2, 0.5);
+  const std::vector<Eigen::Vector3d> expected = {p0,                           // root
+                                                 turn_a(p1),                   // a
+                                                 turn_a(p2),                   // b 0.75, a 0.25
+                                                 q0,                           // c
+                                                 0.5 * q1 + 0.5 * turn_a(q1),  // c 0.5, a 0.5
+                                                 turn_a(q2)};                  // a
+  const auto m = chibi::io::read_gltf_string(two_skins(), "two_skins.gltf");
+  CAPTURE(all(m.warnings));
+  REQUIRE(m.skin);
+  const auto& sk = *m.skin;
+  // the union of the joints: skins[0]'s in order, then c
+  CHECK(sk.names == std::vector<std::string>{"root", "a", "b", "c"});
+  CHECK(sk.parent == std::vector<int>{-1, 0, 1, 0});
+  CHECK((sk.positions.row(2).transpose() - Eigen::Vector3d(-1, 1, 0)).norm() < 1e-6);
+  CHECK((sk.positions.row(3).transpose() - Eigen::Vector3d(1, 0, 0)).norm() < 1e-6);
+  // every vertex where its own skin puts it, with its weights on the union's joints by name
+  const std::vector<std::vector<std::pair<int, double>>> weights = {
+      {{0, 1}}, {{1, 1}}, {{2, 0.75}, {1, 0.25}}, {{3, 1}}, {{3, 0.5}, {1, 0.5}}, {{1, 1}}};
+  REQUIRE(m.V.rows() == 6);
+  for (std::size_t v = 0; v < 6; ++v) {
+    CAPTURE(v);
+    Eigen::Index found = -1;
+    for (Eigen::Index i = 0; i < m.V.rows(); ++i)
+      if ((m.V.row(i).transpose() - expected[v]).norm() < 1e-6) found = i;
+    REQUIRE(found >= 0);
+    Eigen::VectorXd w = Eigen::VectorXd::Zero(4);
+    for (const auto& [j, x] : weights[v]) w[j] += x;
+    CHECK((sk.W.row(found).transpose() - w).cwiseAbs().maxCoeff() < 1e-7);
+  }
+  // === written (one skin) and read back: the same positions in its bind pose, the same weights
+  chibi::Skeleton<double> joints;
+  for (std::size_t j = 0; j < sk.names.size(); ++j)
+    joints.add(sk.names[j], sk.positions.row(static_cast<Eigen::Index>(j)).transpose(), sk.parent[j],
+               chibi::BoneLabel::other);
+  chibi::io::GltfOptions o;
+  o.weights_per_joint = true;
+  o.joint_rotations = sk.rotation;
+  o.joint_scales = sk.scale;
+  const auto back = chibi::io::read_gltf_string(
+      chibi::io::write_gltf_string(chibi::io::GltfContainer::glb, m.V, m.F, joints, sk.W, {}, o), "back.glb");
+  CHECK(back.warnings.empty());
+  REQUIRE(back.skin);
+  CHECK(back.skin->names == sk.names);
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i) {
+    CHECK((back.V.row(i) - m.V.row(i)).norm() < 1e-6);
+    CHECK((back.skin->W.row(i) - sk.W.row(i)).cwiseAbs().maxCoeff() < 1e-6);
+  }
+  // === skins that disagree on a joint's inverse bind matrix, or make two trees: not used, named
+  const auto shifted = chibi::io::read_gltf_string(two_skins(0.01), "shifted.gltf");
+  CHECK_FALSE(shifted.skin);
+  const std::string w1 = all(shifted.warnings);
+  CAPTURE(w1);
+  CHECK(w1.find("skins (skins[0], skins[1]) cannot be merged into one: skins[1] gives nodes[2] 'a' an inverse bind "
+                "matrix") != std::string::npos);
+  const auto apart = chibi::io::read_gltf_string(two_skins(0, true), "apart.gltf");
+  CHECK_FALSE(apart.skin);
+  CHECK(all(apart.warnings).find("cannot be merged into one: their joints make 2 trees, not one") != std::string::npos);
+  CHECK(chibi::io::read_gltf_string(two_skins(1e-6), "close.gltf").skin);  // within the tolerance
 }

@@ -20,7 +20,9 @@
 /// occlusion (strength) and emissive (factor) maps, each texture's sampler and KHR_texture_transform,
 /// alphaMode, doubleSided, KHR_materials_unlit and KHR_materials_emissive_strength; a second UV set
 /// is read as TEXCOORD_0 (a warning). Normals, tangents, colours, morph targets are not read
-/// (normals and tangents are recomputed on output). Animations: the channels on the skin's joints (translation,
+/// (normals and tangents are recomputed on output). Skins: one, or several over one joint tree (a
+/// body and its clothes) merged over the union of their joints when they agree on the inverse bind
+/// matrices of the joints they share. Animations: the channels on the skin's joints (translation,
 /// rotation, scale; LINEAR, STEP, CUBICSPLINE), relative to the parent joint; a malformed clip or
 /// channel is left out with a warning. `extras` of the asset, scene, first mesh node and mesh, each
 /// material's first primitive, the skin, the joints and the materials are kept as JSON text; any

@@ -1024,10 +1024,14 @@ inline void read_model(Reader& r, chibi::io::GltfModel& m) {
   std::vector<int> F, corner_uv, triangle_primitive;
   std::vector<double> uvs;
   std::vector<std::vector<std::pair<int, double>>> vertex_weights;  // per welded vertex: (joint, weight)
-  long long skin = -2;                                              // -2: none seen yet, -1: static or mixed
-  bool skinned_any = false, morph_warned = false, posed_warned = false;
+  // the skins: every skinned primitive's skin, merged over the union of their joints (a body and
+  // its clothes skinned to one armature by skins of their own); `joints` the union's nodes in
+  // order of first use, `joint_ibm` their inverse bind matrices
+  bool skinned_any = false, static_any = false, morph_warned = false, posed_warned = false;
+  std::vector<long long> skins_used;
   std::vector<std::size_t> joints;
-  std::vector<Eigen::Matrix4d, Eigen::aligned_allocator<Eigen::Matrix4d>> ibm;
+  std::vector<Eigen::Matrix4d, Eigen::aligned_allocator<Eigen::Matrix4d>> ibm, joint_ibm;
+  std::string merge_refused;  // why the skins cannot be one (inverse bind matrices that disagree)
   std::size_t degenerate = 0;
   const auto& nodes = r.list("nodes");
   for (const std::size_t node : order) {
@@ -1044,13 +1048,28 @@ inline void read_model(Reader& r, chibi::io::GltfModel& m) {
     r.drop_extensions(me, mwhere);
     // the skin's joint matrices (world x inverse bind), for the vertices' positions as posed
     std::vector<Eigen::Matrix4d, Eigen::aligned_allocator<Eigen::Matrix4d>> joint_matrix;
+    std::vector<int> to_union;  // this skin's joint k is joints[to_union[k]]
     bool bind_pose = false;
     Eigen::Matrix4d bind_matrix = tree.world[node];
     if (node_skin >= 0) {
       std::vector<std::size_t> js;
       read_skin(r, node_skin, nwhere + ".skin", js, ibm);
       for (std::size_t j = 0; j < js.size(); ++j) joint_matrix.push_back(tree.world[js[j]] * ibm[j]);
-      if (skin == -2 || skin == node_skin) joints = js;
+      for (std::size_t j = 0; j < js.size(); ++j) {
+        const auto it = std::find(joints.begin(), joints.end(), js[j]);
+        to_union.push_back(static_cast<int>(it - joints.begin()));
+        if (it == joints.end()) {
+          joints.push_back(js[j]);
+          joint_ibm.push_back(ibm[j]);
+          continue;
+        }
+        const Eigen::Matrix4d& other = joint_ibm[static_cast<std::size_t>(it - joints.begin())];
+        const double d = (ibm[j] - other).cwiseAbs().maxCoeff();
+        if (d > 1e-4 * std::max(1.0, other.cwiseAbs().maxCoeff()) && merge_refused.empty())
+          merge_refused = "skins[" + std::to_string(node_skin) + "] gives nodes[" + std::to_string(js[j]) + "] '" +
+                          r.string(nodes[js[j]], "name", "nodes[" + std::to_string(js[j]) + "]").substr(0, 60) +
+                          "' an inverse bind matrix " + std::to_string(d) + " away from an earlier skin's";
+      }
       // in the bind pose every joint matrix is one rigid transform: the mesh node's (as most
       // exporters write it) or another; then it is applied as such, not blended (no rounding)
       auto same = [](const Eigen::Matrix4d& a, const Eigen::Matrix4d& b) {
@@ -1156,7 +1175,9 @@ inline void read_model(Reader& r, chibi::io::GltfModel& m) {
         global[v] = weld.add(y.head<3>());
         if (static_cast<std::size_t>(global[v]) == before) {
           vertex_weights.emplace_back();
-          if (skinned) vertex_weights.back() = influences[v];
+          if (skinned)  // this skin's joints -> the union's
+            for (const auto& [j, w] : influences[v])
+              vertex_weights.back().emplace_back(to_union[static_cast<std::size_t>(j)], w);
         }
       }
       // === triangles (a mirroring transform turns the winding), UVs per corner
@@ -1197,10 +1218,11 @@ inline void read_model(Reader& r, chibi::io::GltfModel& m) {
         }
         triangle_primitive.push_back(prim_index);
       }
-      // one skin for every primitive, or none used
+      // every primitive skinned (by one skin or several over one joint tree), or none used
       skinned_any = skinned_any || skinned;
-      const long long this_skin = skinned ? node_skin : -1;
-      skin = skin == -2 ? this_skin : (skin == this_skin ? skin : -1);
+      static_any = static_any || !skinned;
+      if (skinned && std::find(skins_used.begin(), skins_used.end(), node_skin) == skins_used.end())
+        skins_used.push_back(node_skin);
     }
   }
   if (F.empty()) r.error("the default scene", "has no triangles (no mesh primitive in triangles mode with POSITION)");
@@ -1220,13 +1242,42 @@ inline void read_model(Reader& r, chibi::io::GltfModel& m) {
     m.surface.UV = Eigen::Map<const chibi::io::TexCoords>(uvs.data(), static_cast<Eigen::Index>(uvs.size() / 2), 2);
     m.surface.corner_uv = std::move(corner_uv);
   }
-  if (skinned_any && skin < 0) r.warn("the primitives do not share one skin (or some have none); the skin is not used");
-  if (skin < 0 && !r.list("animations").empty()) r.warn("the animations are left out: the file has no skin chibi uses");
-  if (skin >= 0) {
+  // === the skin: one, or several merged when they agree and make one joint tree
+  bool use_skin = skinned_any;
+  if (skinned_any && static_any) {
+    r.warn("some primitives have a skin and some none; the skin is not used");
+    use_skin = false;
+  }
+  std::vector<int> joint_parent;  // the nearest ancestor node that is a joint, as an index into joints
+  for (const std::size_t jn : joints) {
+    long long p = tree.parent[jn];
+    while (p >= 0 && std::find(joints.begin(), joints.end(), static_cast<std::size_t>(p)) == joints.end())
+      p = tree.parent[static_cast<std::size_t>(p)];
+    joint_parent.push_back(
+        p < 0
+            ? -1
+            : static_cast<int>(std::find(joints.begin(), joints.end(), static_cast<std::size_t>(p)) - joints.begin()));
+  }
+  if (use_skin && skins_used.size() > 1) {
+    std::string list;
+    for (const long long k : skins_used) list += (list.empty() ? "skins[" : ", skins[") + std::to_string(k) + "]";
+    const auto roots = std::count(joint_parent.begin(), joint_parent.end(), -1);
+    if (!merge_refused.empty() || roots != 1) {
+      r.warn(
+          "the primitives' skins (" + list + ") cannot be merged into one: " +
+          (merge_refused.empty() ? "their joints make " + std::to_string(roots) + " trees, not one" : merge_refused) +
+          "; the skin is not used");
+      use_skin = false;
+    }
+  }
+  if (!use_skin && !r.list("animations").empty())
+    r.warn("the animations are left out: the file has no skin chibi uses");
+  if (use_skin) {
     chibi::io::GltfSkin s;
     s.node.assign(joints.begin(), joints.end());
-    r.drop_extensions(r.element("skins", skin, "the skin"), "skins[" + std::to_string(skin) + "]");
-    m.extras.skin = Reader::extras(r.element("skins", skin, "the skin"));
+    s.parent = joint_parent;
+    r.drop_extensions(r.element("skins", skins_used[0], "the skin"), "skins[" + std::to_string(skins_used[0]) + "]");
+    m.extras.skin = Reader::extras(r.element("skins", skins_used[0], "the skin"));
     bool any_extras = false;
     for (std::size_t j = 0; j < joints.size(); ++j) {
       const std::string jw = "nodes[" + std::to_string(joints[j]) + "]";
@@ -1238,12 +1289,6 @@ inline void read_model(Reader& r, chibi::io::GltfModel& m) {
     for (std::size_t j = 0; j < joints.size(); ++j) {
       std::string name = r.string(nodes[joints[j]], "name", "nodes[" + std::to_string(joints[j]) + "]");
       s.names.push_back(name.empty() ? "node" + std::to_string(joints[j]) : name);
-      long long p = tree.parent[joints[j]];
-      while (p >= 0 && std::find(joints.begin(), joints.end(), static_cast<std::size_t>(p)) == joints.end())
-        p = tree.parent[static_cast<std::size_t>(p)];
-      s.parent.push_back(p < 0 ? -1
-                               : static_cast<int>(std::find(joints.begin(), joints.end(), static_cast<std::size_t>(p)) -
-                                                  joints.begin()));
     }
     s.positions.resize(static_cast<Eigen::Index>(joints.size()), 3);
     for (std::size_t j = 0; j < joints.size(); ++j)
