@@ -3,7 +3,7 @@
 # install clang). Crashing inputs are left as crash-* in build-fuzz/; a run prints libFuzzer's
 # summary.
 #   tools/fuzz.sh [read] [SECONDS]     the file readers (OBJ, OFF, PLY, STL, glTF meshes; chibi and TGF skeletons),
-#                                      JSON parse -> write -> parse
+#                                      glTF written back from what was read, JSON parse -> write -> parse
 #   tools/fuzz.sh pipeline [SECONDS]   the stages after them: check, embed, heat weights, stylize, write
 #                                      (tools/fuzz/fuzz_pipeline.cpp), from tools/fuzz/corpus_pipeline/;
 #                                      new inputs go to build-fuzz/corpus_pipeline/
@@ -33,10 +33,11 @@ case $target in
     python3 - build-fuzz/corpus <<'PY'
 import base64, json, struct, sys
 bin_ = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0) + struct.pack("<3H2x", 0, 1, 2) + struct.pack("<6f", 0, 0, 1, 0, 0, 1)
-doc = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+doc = {"asset": {"version": "2.0", "extras": {"a": [1, {"b": "\u00e9"}], "big": 12345678901234567890}}, "scene": 0, "scenes": [{"nodes": [0]}],
        "nodes": [{"children": [1], "translation": [1, 0, 0]}, {"mesh": 0, "rotation": [0, 0, 0.6, 0.8], "scale": [2, 2, 2]}],
        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 2}, "indices": 1, "material": 0}]}],
-       "materials": [{"name": "m", "pbrMetallicRoughness": {"baseColorFactor": [1, 0, 0, 1]}}],
+       "materials": [{"name": "m", "pbrMetallicRoughness": {"baseColorFactor": [1, 0, 0, 1]}, "extras": [1, 2],
+                      "extensions": {"KHR_materials_unlit": {}, "KHR_materials_emissive_strength": {"emissiveStrength": 2}}}],
        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]},
                      {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"},
                      {"bufferView": 2, "componentType": 5126, "count": 3, "type": "VEC2"}],

@@ -248,6 +248,25 @@ TEST_CASE("glTF pass-through: extras and the extensions the output satisfies go 
   }
 }
 
+TEST_CASE("glTF pass-through: a value beyond a float's range is refused, not written as inf") {
+  const auto s = chibi::samples::human<double>();
+  const auto nb = static_cast<Eigen::Index>(s.skeleton.bones().size());
+  const Eigen::MatrixXd W = Eigen::MatrixXd::Constant(s.mesh.V.rows(), nb, 1.0 / static_cast<double>(nb));
+  for (int k = 0; k < 2; ++k) {
+    auto V = s.mesh.V;
+    auto skel = s.skeleton;
+    if (k == 0) V(3, 1) = 1e39;
+    if (k == 1) skel.joints[2].position.x() = -1e39;
+    try {
+      (void)chibi::io::write_gltf_string(chibi::io::GltfContainer::glb, V, s.mesh.F, skel, W);
+      FAIL("no exception");
+    } catch (const chibi::Error& e) {
+      CHECK(e.code() == chibi::ErrorCode::invalid_argument);
+      CHECK(std::string(e.what()).find("does not fit a 32-bit float") != std::string::npos);
+    }
+  }
+}
+
 TEST_CASE("glTF pass-through: normal, occlusion, emissive and metallic-roughness textures, samplers, tangents") {
   const auto s = chibi::samples::human<double>();
   const auto& V = s.mesh.V;

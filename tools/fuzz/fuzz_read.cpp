@@ -2,8 +2,10 @@
 // skeleton, a TGF skeleton, glTF (.glb or .gltf, told apart by its first bytes) or bare JSON; the
 // rest is the file. Every input must either parse (into a mesh that to_mesh_data and check() accept,
 // or a skeleton that validates) or throw chibi::Error; anything else (a crash, a sanitizer report, a
-// hang) is a bug. JSON that parses (and is UTF-8) must give the same value when written and
-// parsed again, and the same text when written again. Run with tools/fuzz.sh.
+// hang) is a bug. A glTF that reads is also written back as glTF (the SD rig of its skin, as
+// chibify writes it, with its clips, materials and extras; or a one-joint rig) and that output must
+// read again without an error; JSON that parses (and is UTF-8) must give the same value when
+// written and parsed again, and the same text when written again. Run with tools/fuzz.sh.
 #include <chibi/chibi.hpp>
 #include <chibi/io/gltf.hpp>
 #include <chibi/io/gltf_rig.hpp>
@@ -31,6 +33,49 @@ bool same(const json::Value& a, const json::Value& b) {
   return true;
 }
 
+// What chibify writes for a read glTF: the SD rig of its skin (here: its own rest pose) with its
+// clips, or a one-joint rig; materials, UVs and extras as read. A chibi::Error from the writer is a
+// refusal (e.g. a zero joint scale); the bytes it does give must read back.
+void write_back(const chibi::io::GltfModel& g) {
+  chibi::io::GltfOptions o;
+  o.extras = g.extras;
+  o.extensions_required = g.extensions_required;
+  std::string bytes;
+  try {
+    if (g.skin) {
+      const auto rig = chibi::io::map_gltf_rig(*g.skin, g.V);
+      auto sd = chibi::io::sd_gltf_rig(rig, *g.skin, rig.skeleton, g.animations);
+      chibi::io::GltfOptions so = o;
+      so.weights_per_joint = true;
+      so.joint_rotations = sd.rotation;
+      so.joint_scales = sd.scale;
+      so.animations = sd.animations;
+      so.joint_extras = g.skin->extras;
+      bytes =
+          chibi::io::write_gltf_string(chibi::io::GltfContainer::glb, g.V, g.F, sd.joints, g.skin->W, g.surface, so);
+    }
+  } catch (const chibi::Error&) {  // a skin chibify would not use (embedded instead), or refused
+  }
+  try {
+    if (bytes.empty()) {
+      chibi::Skeleton<double> one;
+      one.add("root", Eigen::Vector3d::Zero(), -1, chibi::BoneLabel::other);
+      const Eigen::MatrixXd W(g.V.rows(), 0);
+      bytes = chibi::io::write_gltf_string(chibi::io::GltfContainer::gltf, g.V, g.F, one, W, g.surface, o);
+    }
+  } catch (const chibi::Error&) {
+    return;
+  }
+  try {
+    (void)chibi::io::read_gltf_string(bytes, "written.glb");
+  } catch (const chibi::Error& e) {
+    // triangles smaller than a float's step collapse when written: none left is the one refusal
+    if (std::string(e.what()).find("has no triangles") != std::string::npos) return;
+    std::fprintf(stderr, "the glTF written does not read back: %s\n", e.what());
+    std::abort();
+  }
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
@@ -53,9 +98,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       const auto g = chibi::io::read_gltf_string(s, "f.glb");
       (void)chibi::check(chibi::to_mesh_data<double>(chibi::io::gltf_mesh_file(g)));
       if (g.skin) {  // the skin onto the template, and carried (by its own rest pose)
-        const auto rig = chibi::io::map_gltf_rig(*g.skin, g.V);
-        (void)chibi::io::carry_gltf_rig(rig, *g.skin, rig.skeleton);
+        try {
+          const auto rig = chibi::io::map_gltf_rig(*g.skin, g.V);
+          (void)chibi::io::carry_gltf_rig(rig, *g.skin, rig.skeleton);
+        } catch (const chibi::Error&) {}
       }
+      write_back(g);
       return 0;
     }
     if (which >= 4) {

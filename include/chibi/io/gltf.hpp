@@ -56,6 +56,7 @@
 ///   a .gltf is one self-contained file (no paths, no network). Extensions written are listed in
 ///   extensionsUsed.
 /// - GltfOptions::extras, joint_extras and each material's extras: written as given (checked JSON).
+/// - a value that does not fit a float (JSON and the buffer hold floats) is refused.
 /// - +Y up, as glTF requires: positions and joints are rotated from `GltfOptions::up` to +Y.
 /// - little-endian binary, every buffer view 4-byte aligned, floats (32 bit) throughout.
 ///
@@ -340,8 +341,8 @@ namespace chibi::io {
 ///            #V by #joints with GltfOptions::weights_per_joint
 /// @param[in] surface UVs and materials (gltf_surface), or empty
 /// @throws chibi::InvalidInput (invalid_argument) for wrong shapes, non-finite values, indices out
-///         of range, a skeleton that is not a tree, a surface whose sizes do not match F, extras
-///         that are not JSON or extensions that are not an object.
+///         of range, a skeleton that is not a tree, a surface whose sizes do not match F, a value
+///         beyond a float's range, extras that are not JSON or extensions that are not an object.
 template <class DV, class DF, class Scalar, class DW>
 std::string write_gltf_string(GltfContainer container, const Eigen::MatrixBase<DV>& V, const Eigen::MatrixBase<DF>& F,
                               const Skeleton<Scalar>& skeleton, const Eigen::MatrixBase<DW>& W,

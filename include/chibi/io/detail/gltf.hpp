@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -36,7 +37,11 @@ inline std::string json_string(std::string_view s) {
 }
 
 /// A float as JSON text that reads back to the same float (9 significant digits).
+/// @throws chibi::Error (invalid_argument) for a value that does not fit a float (JSON has no inf).
 inline std::string json_number(float x) {
+  if (!std::isfinite(x))
+    fail(ErrorCode::invalid_argument, "write_gltf", "a value does not fit a 32-bit float (its magnitude is over ",
+         std::numeric_limits<float>::max(), ")");
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(x));
   return buf;
@@ -65,7 +70,9 @@ struct Buffer {
   void u32(std::uint32_t v) {
     for (int k = 0; k < 4; ++k) bytes.push_back(static_cast<char>((v >> (8 * k)) & 0xFF));
   }
+  bool finite = true;  ///< false once a value that does not fit a float was written
   void f32(float v) {
+    finite = finite && std::isfinite(v);
     std::uint32_t u = 0;
     std::memcpy(&u, &v, 4);
     u32(u);

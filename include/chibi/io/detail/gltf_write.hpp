@@ -18,6 +18,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -612,6 +613,11 @@ inline std::string write(chibi::io::GltfContainer container, Input in, const chi
                  extensions_member(mat.extensions, what, used) + extras_member(mat.extras, what) + "}";
   }
   js.buf.pad();
+  if (!js.buf.finite)
+    fail(ErrorCode::invalid_argument, "write_gltf",
+         "a value does not fit a 32-bit float (a position, joint transform, inverse bind matrix, texture "
+         "coordinate or key over ",
+         std::numeric_limits<float>::max(), " in magnitude)");
 
   // === the JSON
   const auto& ex = options.extras;
