@@ -26,6 +26,7 @@
 #include "chibi/skeleton/proportions.hpp"
 #include "chibi/embed/embed.hpp"
 #include "chibi/weights/bone_weights.hpp"
+#include "chibi/weights/head.hpp"
 #include "chibi/weights/heat.hpp"
 #include "chibi/weights/joint.hpp"
 #include "chibi/weights/skin.hpp"

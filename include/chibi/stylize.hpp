@@ -16,6 +16,7 @@
 #include "chibi/geometry/parallel.hpp"
 #include "chibi/mesh/topology.hpp"
 #include "chibi/skeleton/proportions.hpp"
+#include "chibi/weights/head.hpp"
 #include "chibi/weights/heat.hpp"
 #include "chibi/weights/joint.hpp"
 #include "chibi/weights/pieces.hpp"
@@ -57,6 +58,10 @@ struct StylizeParams {
   /// quadrupeds: rho_H is the body's length over the head's length along it (README decision),
   /// measured on the mesh like the report's mesh ratio; false: along the bone chain of Eq. 1
   bool quadruped_ratio_along_length = true;
+  /// bipeds: rho_H is the height over the head's height, both measured on the mesh (the head:
+  /// the vertices the head bone dominates, without what hangs below the chin; README decision),
+  /// not over the head bone's length; false: Eq. 1 as printed, in head-bone lengths
+  bool biped_ratio_on_mesh = true;
   /// The radial scale of the limb bones (hand and feet labels) is s_S^limb_radial_exponent, s_S the
   /// body's (Eq. 2): 1 is the paper (R_j = s_S on every bone but the head), 0 keeps the limbs'
   /// thickness; the default 1/2 thins them half as much as the body (in log scale), so limbs
@@ -70,8 +75,10 @@ struct StylizeReport {
   std::size_t vertices = 0, faces = 0;
   Timings timings_ms;                              ///< weights, deform, skin, targets, assemble, factorize, solve
   Proportions<Scalar> input, requested, achieved;  ///< of the skeleton (Eq. 1-2)
-  /// The head ratio measured on the meshes: extent / the head region's extent, along up (the
-  /// length axis for a quadruped); the head region is the vertices the head bone dominates.
+  /// The head ratio measured on the meshes: extent / the head's extent, along up (the length axis
+  /// for a quadruped). The head is where the head bone's weight is the largest; a biped's without
+  /// what hangs below its chin (weights/head.hpp), a quadruped's all the vertices it dominates.
+  /// With rho_H counted on the mesh (the default) these are also input / achieved .head_ratio.
   Scalar mesh_input_head_ratio = 0, mesh_head_ratio = 0;
   SkeletonTrust<Scalar> trust;  ///< the skeleton against the mesh (weights/trust.hpp); findings also in warnings
   std::vector<std::string> warnings;
@@ -162,10 +169,10 @@ class Stylizer {
     if (ratio_up_ != p.proportions.up) precompute_head_region(p.proportions.up);
     const std::size_t warnings = rep.warnings.size();
     SkeletonDeformation<Scalar> def = pass(p, {}, out);
-    // a quadruped's rho_H along its length is the mesh's: while the mesh misses it by more than
-    // 0.5%, up to three steps on the chain's rho_H (the same factorization, a warm start): the
-    // first scales chain - 1 by the miss, the next are secant steps through the last two passes.
-    // A tolerance this tight keeps a mesh and its subdivision within it of each other.
+    // rho_H counted on the mesh (a biped's along up, a quadruped's along its length): while the mesh misses it by more
+    // than 0.5%, up to three steps on the chain's rho_H (the same factorization, a warm start): the first scales chain
+    // - 1 by the miss, the next are secant steps through the last two passes. A tolerance this tight keeps a mesh and
+    // its subdivision within it of each other.
     const Scalar want = p.proportions.head_ratio;
     Scalar got = mesh_head_ratio(out.V), chain = def.requested.head_ratio;
     Scalar prev_got = 0, prev_chain = 0;
@@ -175,7 +182,10 @@ class Stylizer {
       Scalar next = 1 + (chain - 1) * (want - 1) / (got - 1);
       if (step > 0 && std::abs(got - prev_got) > Scalar(1e-3) * want) {
         const Scalar secant = chain + (want - got) * (chain - prev_chain) / (got - prev_got);
-        if (std::isfinite(secant) && secant > Scalar(1)) next = secant;
+        // (a secant through two passes that barely moved the mesh reaches far: not past twice
+        // the proportional step)
+        if (std::isfinite(secant) && secant > Scalar(1) && std::abs(secant - chain) <= 2 * std::abs(next - chain))
+          next = secant;
       }
       const Timings first = rep.timings_ms;
       const bool refactorized = rep.refactorized;
@@ -295,15 +305,17 @@ class Stylizer {
   }
 
   /// Eq. 1-2: the deformed skeleton and its proportions.
-  /// Eq. 1-2. A quadruped's rho_H along its length (the default) becomes the chain's: the parts
-  /// but the head scale by k = (rho - 1) / (rho_len,in - 1) along the length, so the chain asks
-  /// for 1 + k (rho_chain,in - 1); the report gives the length values back.
+  /// Eq. 1-2. rho_H counted on the mesh (the default: a biped's height over its head's height,
+  /// a quadruped's length over its head's length along it) becomes the chain's: the parts but the
+  /// head scale by k = (rho - 1) / (rho_mesh,in - 1), so the chain asks for
+  /// 1 + k (rho_chain,in - 1); the report gives the mesh values back.
   SkeletonDeformation<Scalar> deform(const StylizeParams<Scalar>& p, std::optional<Scalar> chain,
                                      StylizeReport<Scalar>& rep) {
     ProportionParams<Scalar> prop = p.proportions;
     const Scalar chain_in = input_chain_ratio_, len_in = input_mesh_ratio_;
-    along_length_ = skeleton_.kind == TemplateKind::quadruped && p.quadruped_ratio_along_length &&
-                    std::isfinite(len_in) && len_in > Scalar(1) && std::isfinite(chain_in) && chain_in > Scalar(1);
+    const bool quad = skeleton_.kind == TemplateKind::quadruped;
+    along_length_ = (quad ? p.quadruped_ratio_along_length : p.biped_ratio_on_mesh) && std::isfinite(len_in) &&
+                    len_in > Scalar(1) && std::isfinite(chain_in) && chain_in > Scalar(1);
     if (along_length_) prop.head_ratio = chain ? *chain : 1 + (prop.head_ratio - 1) * (chain_in - 1) / (len_in - 1);
     SkeletonDeformation<Scalar> def = deform_skeleton(skeleton_, prop);
     for (const auto& w : def.warnings)  // the range warning is the user's value's, not the chain's
@@ -311,6 +323,9 @@ class Stylizer {
     const Scalar rho = p.proportions.head_ratio;
     if (along_length_ && (rho < Scalar(1.5) || rho > Scalar(5)))
       rep.warnings.push_back(detail::cat("head ratio ", rho, " is outside the usual range [1.5, 5]"));
+    if (along_length_ && rho > len_in)
+      rep.warnings.push_back(detail::cat("head ratio ", rho, " is above the input's (", len_in,
+                                         " on the mesh): the body is lengthened, the result less SD than the input"));
     rep.input = def.input;
     rep.requested = def.requested;
     rep.achieved = def.achieved;
@@ -521,15 +536,17 @@ class Stylizer {
     const Scalar mesh = biped ? rep.mesh_head_ratio : rep.mesh_head_ratio / rep.mesh_input_head_ratio;
     if (std::isfinite(mesh) && mesh > 0 && std::abs(mesh - skel) > Scalar(0.1) * skel)
       rep.warnings.push_back(
-          detail::cat("the output mesh's head ratio is ", rep.mesh_head_ratio, " (extent over the extent of the ",
-                      "vertices the head bone dominates) but the skeleton's is ", rep.achieved.head_ratio,
+          detail::cat("the output mesh's head ratio is ", rep.mesh_head_ratio, " (extent over the head's extent) but ",
+                      "the skeleton's is ", rep.achieved.head_ratio,
                       ": the mesh did not follow the skeleton; check the head and neck joints (--hint, --skeleton)"));
     out.skinned = skinned_;
     out.deformed_skeleton = def.deformed;
     out.bone_scale = def.bone_scale;
   }
 
-  /// extent / the head region's extent along the ratio axis (see StylizeReport).
+  /// extent / the head's extent along the ratio axis (see StylizeReport): for a quadruped the
+  /// head region's vertices; for a biped head_span (the region's surface, without what hangs
+  /// below the chin).
   Scalar mesh_head_ratio(const Positions<Scalar>& V) const {
     Scalar lo = std::numeric_limits<Scalar>::max(), hi = -lo, hlo = lo, hhi = -lo;
     for (Eigen::Index i = 0; i < V.rows(); ++i) {
@@ -540,6 +557,10 @@ class Stylizer {
       hlo = std::min(hlo, t);
       hhi = std::max(hhi, t);
     }
+    if (skeleton_.kind != TemplateKind::quadruped) {
+      const Scalar span = head_span(V, mesh_.F, head_margin_, ratio_axis_).height();
+      return span > 0 ? (hi - lo) / span : Scalar(0);
+    }
     return hhi > hlo ? (hi - lo) / (hhi - hlo) : Scalar(0);
   }
 
@@ -547,6 +568,7 @@ class Stylizer {
   /// up, or for a quadruped the horizontal direction from the root joint to the head joint.
   void precompute_head_region(Axis up) {
     head_region_.assign(static_cast<std::size_t>(mesh_.V.rows()), 0);
+    head_margin_ = head_margin<Scalar>(bone_weights_, head_bone_);
     for (Eigen::Index i = 0; i < mesh_.V.rows(); ++i) {
       Eigen::Index best = 0;
       bone_weights_.row(i).maxCoeff(&best);
@@ -721,7 +743,8 @@ class Stylizer {
   std::unique_ptr<SdEnergy<Scalar>> energy_;  // Eq. 13
   Vector ones_, smoothing_rho_;
   Scalar diagonal_ = 0, mean_edge_ = 0;
-  std::vector<char> head_region_;  // per vertex: the head bone dominates it
+  std::vector<char> head_region_;    // per vertex: the head bone dominates it
+  std::vector<Scalar> head_margin_;  // per vertex: the head bone's weight less the largest other
   Vec3<Scalar> ratio_axis_ = Vec3<Scalar>::UnitY();
   std::optional<Axis> ratio_up_;  // the up axis head_region_ and ratio_axis_ were made for  // of the input:
                                   // bounding-box diagonal, mean edge length

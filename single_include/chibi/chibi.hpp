@@ -9965,6 +9965,124 @@ struct BoneWeights {
 
 }  // namespace chibi
 // end chibi/weights/bone_weights.hpp
+// begin chibi/weights/head.hpp
+/// @file weights/head.hpp
+/// @brief The head's height on the mesh, from the bone weights: the surface where the head bone's
+/// weight is the largest, measured along an axis (up for a biped), without what hangs below the
+/// chin. The Stylizer counts a biped's rho_H with it (StylizeParams::biped_ratio_on_mesh) and
+/// the report's mesh ratio uses it.
+///
+/// - The region is cut between vertices: on each triangle the margin m = w_head - (the largest
+///   other weight) is linear, and the region is {m >= 0}, so a mesh and its subdivision give the
+///   same region (the vertex-wise rule "the head bone dominates this vertex" moves by an edge).
+/// - The chin leaves out a trunk, a beard, hair or ear lobes hanging below the head: the region's
+///   area per unit of height, in 40 bins from its lowest point to its highest, going up from the
+///   lowest, first reaches a quarter of the median bin's there. A sphere has the same area in every
+///   bin (Archimedes' hat-box theorem), so a round head keeps its whole height; a trunk of a fifth
+///   of the skull's radius has a fifth of its area per unit of height. The crossing is interpolated
+///   across the bin below it, so the chin moves continuously with the mesh.
+
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <array>
+#include <limits>
+#include <vector>
+
+namespace chibi {
+
+/// @brief The head's extent along an axis: its highest point, its chin and its lowest point.
+template <class Scalar>
+struct HeadSpan {
+  Scalar top = 0, chin = 0, lowest = 0;  ///< positions along the axis
+  /// @brief top - chin (0 when there is no head region).
+  Scalar height() const { return top - chin; }
+};
+
+/// @brief Per vertex, the weight of bone `head` less the largest weight of any other bone
+///        (>= 0 where the head bone dominates). W is #V by #bones.
+template <class Scalar, class DerivedW>
+std::vector<Scalar> head_margin(const Eigen::MatrixBase<DerivedW>& W, Eigen::Index head) {
+  std::vector<Scalar> m(static_cast<std::size_t>(W.rows()), Scalar(0));
+  for (Eigen::Index i = 0; i < W.rows(); ++i) {
+    Scalar other = 0;
+    for (Eigen::Index b = 0; b < W.cols(); ++b)
+      if (b != head) other = std::max(other, Scalar(W(i, b)));
+    m[static_cast<std::size_t>(i)] = Scalar(W(i, head)) - other;
+  }
+  return m;
+}
+
+/// @brief The head's span along the unit vector `axis` (see the file comment). `margin` is per
+///        vertex (head_margin); V may be a deformed copy of the mesh the margin was made on.
+///        All zero when no triangle reaches the region.
+template <class Scalar>
+HeadSpan<Scalar> head_span(const Positions<Scalar>& V, const Triangles& F, const std::vector<Scalar>& margin,
+                           const Vec3<Scalar>& axis) {
+  struct Piece {
+    double area, t0, t1;
+  };
+  std::vector<Piece> pieces;
+  const Eigen::Vector3d ax = axis.template cast<double>();
+  double lo = std::numeric_limits<double>::max(), hi = -lo;
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    Eigen::Vector3d p[3];
+    double g[3];
+    int inside = 0;
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Index v = F(f, k);
+      if (v < 0 || v >= V.rows() || static_cast<std::size_t>(v) >= margin.size()) return {};
+      p[k] = V.row(v).transpose().template cast<double>();
+      g[k] = double(margin[static_cast<std::size_t>(v)]);
+      inside += g[k] >= 0 ? 1 : 0;
+    }
+    if (inside == 0) continue;
+    // the polygon {g >= 0} of the triangle: the triangle, a triangle or a quadrilateral
+    Eigen::Vector3d poly[4];
+    int n = 0;
+    for (int k = 0; k < 3; ++k) {
+      const int l = (k + 1) % 3;
+      if (g[k] >= 0) poly[n++] = p[k];
+      if ((g[k] >= 0) != (g[l] >= 0)) poly[n++] = p[k] + (g[k] / (g[k] - g[l])) * (p[l] - p[k]);
+    }
+    Piece q{0.0, std::numeric_limits<double>::max(), -std::numeric_limits<double>::max()};
+    for (int k = 1; k + 1 < n; ++k) q.area += 0.5 * (poly[k] - poly[0]).cross(poly[k + 1] - poly[0]).norm();
+    for (int k = 0; k < n; ++k) {
+      q.t0 = std::min(q.t0, poly[k].dot(ax));
+      q.t1 = std::max(q.t1, poly[k].dot(ax));
+    }
+    lo = std::min(lo, q.t0);
+    hi = std::max(hi, q.t1);
+    pieces.push_back(q);
+  }
+  if (!(hi > lo)) return {};
+  constexpr int B = 40;
+  std::array<double, B> dens{};
+  const double w = (hi - lo) / B;
+  for (const Piece& q : pieces) {  // each piece's area spread evenly over its range along the axis
+    const double t0 = q.t0 - lo, t1 = q.t1 - lo;
+    const int k0 = std::clamp(static_cast<int>(t0 / w), 0, B - 1), k1 = std::clamp(static_cast<int>(t1 / w), 0, B - 1);
+    for (int k = k0; k <= k1; ++k) {
+      const double s0 = std::max(t0, k * w), s1 = std::min(t1, (k + 1) * w);
+      dens[static_cast<std::size_t>(k)] += k0 == k1 ? q.area : s1 > s0 ? q.area * (s1 - s0) / (t1 - t0) : 0.0;
+    }
+  }
+  std::array<double, B> sorted = dens;
+  std::nth_element(sorted.begin(), sorted.begin() + B / 2, sorted.end());
+  const double thr = 0.25 * sorted[B / 2];
+  double chin = 0;
+  if (thr > 0 && dens[0] < thr) {
+    int k = 1;
+    while (k < B - 1 && dens[static_cast<std::size_t>(k)] < thr) ++k;
+    const double d0 = dens[static_cast<std::size_t>(k - 1)], d1 = dens[static_cast<std::size_t>(k)];
+    chin = (k - 1 + (d1 > d0 ? std::clamp((thr - d0) / (d1 - d0), 0.0, 1.0) : 0.0)) * w;
+  }
+  return {static_cast<Scalar>(hi), static_cast<Scalar>(lo + chin), static_cast<Scalar>(lo)};
+}
+
+}  // namespace chibi
+// end chibi/weights/head.hpp
 // begin chibi/weights/heat.hpp
 /// @file weights/heat.hpp
 /// @brief Bone weights by heat equilibrium (Baran & Popovic 2007, "Automatic Rigging and Animation
@@ -12770,6 +12888,10 @@ struct StylizeParams {
   /// quadrupeds: rho_H is the body's length over the head's length along it (README decision),
   /// measured on the mesh like the report's mesh ratio; false: along the bone chain of Eq. 1
   bool quadruped_ratio_along_length = true;
+  /// bipeds: rho_H is the height over the head's height, both measured on the mesh (the head:
+  /// the vertices the head bone dominates, without what hangs below the chin; README decision),
+  /// not over the head bone's length; false: Eq. 1 as printed, in head-bone lengths
+  bool biped_ratio_on_mesh = true;
   /// The radial scale of the limb bones (hand and feet labels) is s_S^limb_radial_exponent, s_S the
   /// body's (Eq. 2): 1 is the paper (R_j = s_S on every bone but the head), 0 keeps the limbs'
   /// thickness; the default 1/2 thins them half as much as the body (in log scale), so limbs
@@ -12783,8 +12905,10 @@ struct StylizeReport {
   std::size_t vertices = 0, faces = 0;
   Timings timings_ms;                              ///< weights, deform, skin, targets, assemble, factorize, solve
   Proportions<Scalar> input, requested, achieved;  ///< of the skeleton (Eq. 1-2)
-  /// The head ratio measured on the meshes: extent / the head region's extent, along up (the
-  /// length axis for a quadruped); the head region is the vertices the head bone dominates.
+  /// The head ratio measured on the meshes: extent / the head's extent, along up (the length axis
+  /// for a quadruped). The head is where the head bone's weight is the largest; a biped's without
+  /// what hangs below its chin (weights/head.hpp), a quadruped's all the vertices it dominates.
+  /// With rho_H counted on the mesh (the default) these are also input / achieved .head_ratio.
   Scalar mesh_input_head_ratio = 0, mesh_head_ratio = 0;
   SkeletonTrust<Scalar> trust;  ///< the skeleton against the mesh (weights/trust.hpp); findings also in warnings
   std::vector<std::string> warnings;
@@ -12875,10 +12999,10 @@ class Stylizer {
     if (ratio_up_ != p.proportions.up) precompute_head_region(p.proportions.up);
     const std::size_t warnings = rep.warnings.size();
     SkeletonDeformation<Scalar> def = pass(p, {}, out);
-    // a quadruped's rho_H along its length is the mesh's: while the mesh misses it by more than
-    // 0.5%, up to three steps on the chain's rho_H (the same factorization, a warm start): the
-    // first scales chain - 1 by the miss, the next are secant steps through the last two passes.
-    // A tolerance this tight keeps a mesh and its subdivision within it of each other.
+    // rho_H counted on the mesh (a biped's along up, a quadruped's along its length): while the mesh misses it by more
+    // than 0.5%, up to three steps on the chain's rho_H (the same factorization, a warm start): the first scales chain
+    // - 1 by the miss, the next are secant steps through the last two passes. A tolerance this tight keeps a mesh and
+    // its subdivision within it of each other.
     const Scalar want = p.proportions.head_ratio;
     Scalar got = mesh_head_ratio(out.V), chain = def.requested.head_ratio;
     Scalar prev_got = 0, prev_chain = 0;
@@ -12888,7 +13012,10 @@ class Stylizer {
       Scalar next = 1 + (chain - 1) * (want - 1) / (got - 1);
       if (step > 0 && std::abs(got - prev_got) > Scalar(1e-3) * want) {
         const Scalar secant = chain + (want - got) * (chain - prev_chain) / (got - prev_got);
-        if (std::isfinite(secant) && secant > Scalar(1)) next = secant;
+        // (a secant through two passes that barely moved the mesh reaches far: not past twice
+        // the proportional step)
+        if (std::isfinite(secant) && secant > Scalar(1) && std::abs(secant - chain) <= 2 * std::abs(next - chain))
+          next = secant;
       }
       const Timings first = rep.timings_ms;
       const bool refactorized = rep.refactorized;
@@ -13008,15 +13135,17 @@ class Stylizer {
   }
 
   /// Eq. 1-2: the deformed skeleton and its proportions.
-  /// Eq. 1-2. A quadruped's rho_H along its length (the default) becomes the chain's: the parts
-  /// but the head scale by k = (rho - 1) / (rho_len,in - 1) along the length, so the chain asks
-  /// for 1 + k (rho_chain,in - 1); the report gives the length values back.
+  /// Eq. 1-2. rho_H counted on the mesh (the default: a biped's height over its head's height,
+  /// a quadruped's length over its head's length along it) becomes the chain's: the parts but the
+  /// head scale by k = (rho - 1) / (rho_mesh,in - 1), so the chain asks for
+  /// 1 + k (rho_chain,in - 1); the report gives the mesh values back.
   SkeletonDeformation<Scalar> deform(const StylizeParams<Scalar>& p, std::optional<Scalar> chain,
                                      StylizeReport<Scalar>& rep) {
     ProportionParams<Scalar> prop = p.proportions;
     const Scalar chain_in = input_chain_ratio_, len_in = input_mesh_ratio_;
-    along_length_ = skeleton_.kind == TemplateKind::quadruped && p.quadruped_ratio_along_length &&
-                    std::isfinite(len_in) && len_in > Scalar(1) && std::isfinite(chain_in) && chain_in > Scalar(1);
+    const bool quad = skeleton_.kind == TemplateKind::quadruped;
+    along_length_ = (quad ? p.quadruped_ratio_along_length : p.biped_ratio_on_mesh) && std::isfinite(len_in) &&
+                    len_in > Scalar(1) && std::isfinite(chain_in) && chain_in > Scalar(1);
     if (along_length_) prop.head_ratio = chain ? *chain : 1 + (prop.head_ratio - 1) * (chain_in - 1) / (len_in - 1);
     SkeletonDeformation<Scalar> def = deform_skeleton(skeleton_, prop);
     for (const auto& w : def.warnings)  // the range warning is the user's value's, not the chain's
@@ -13024,6 +13153,9 @@ class Stylizer {
     const Scalar rho = p.proportions.head_ratio;
     if (along_length_ && (rho < Scalar(1.5) || rho > Scalar(5)))
       rep.warnings.push_back(detail::cat("head ratio ", rho, " is outside the usual range [1.5, 5]"));
+    if (along_length_ && rho > len_in)
+      rep.warnings.push_back(detail::cat("head ratio ", rho, " is above the input's (", len_in,
+                                         " on the mesh): the body is lengthened, the result less SD than the input"));
     rep.input = def.input;
     rep.requested = def.requested;
     rep.achieved = def.achieved;
@@ -13234,15 +13366,17 @@ class Stylizer {
     const Scalar mesh = biped ? rep.mesh_head_ratio : rep.mesh_head_ratio / rep.mesh_input_head_ratio;
     if (std::isfinite(mesh) && mesh > 0 && std::abs(mesh - skel) > Scalar(0.1) * skel)
       rep.warnings.push_back(
-          detail::cat("the output mesh's head ratio is ", rep.mesh_head_ratio, " (extent over the extent of the ",
-                      "vertices the head bone dominates) but the skeleton's is ", rep.achieved.head_ratio,
+          detail::cat("the output mesh's head ratio is ", rep.mesh_head_ratio, " (extent over the head's extent) but ",
+                      "the skeleton's is ", rep.achieved.head_ratio,
                       ": the mesh did not follow the skeleton; check the head and neck joints (--hint, --skeleton)"));
     out.skinned = skinned_;
     out.deformed_skeleton = def.deformed;
     out.bone_scale = def.bone_scale;
   }
 
-  /// extent / the head region's extent along the ratio axis (see StylizeReport).
+  /// extent / the head's extent along the ratio axis (see StylizeReport): for a quadruped the
+  /// head region's vertices; for a biped head_span (the region's surface, without what hangs
+  /// below the chin).
   Scalar mesh_head_ratio(const Positions<Scalar>& V) const {
     Scalar lo = std::numeric_limits<Scalar>::max(), hi = -lo, hlo = lo, hhi = -lo;
     for (Eigen::Index i = 0; i < V.rows(); ++i) {
@@ -13253,6 +13387,10 @@ class Stylizer {
       hlo = std::min(hlo, t);
       hhi = std::max(hhi, t);
     }
+    if (skeleton_.kind != TemplateKind::quadruped) {
+      const Scalar span = head_span(V, mesh_.F, head_margin_, ratio_axis_).height();
+      return span > 0 ? (hi - lo) / span : Scalar(0);
+    }
     return hhi > hlo ? (hi - lo) / (hhi - hlo) : Scalar(0);
   }
 
@@ -13260,6 +13398,7 @@ class Stylizer {
   /// up, or for a quadruped the horizontal direction from the root joint to the head joint.
   void precompute_head_region(Axis up) {
     head_region_.assign(static_cast<std::size_t>(mesh_.V.rows()), 0);
+    head_margin_ = head_margin<Scalar>(bone_weights_, head_bone_);
     for (Eigen::Index i = 0; i < mesh_.V.rows(); ++i) {
       Eigen::Index best = 0;
       bone_weights_.row(i).maxCoeff(&best);
@@ -13434,7 +13573,8 @@ class Stylizer {
   std::unique_ptr<SdEnergy<Scalar>> energy_;  // Eq. 13
   Vector ones_, smoothing_rho_;
   Scalar diagonal_ = 0, mean_edge_ = 0;
-  std::vector<char> head_region_;  // per vertex: the head bone dominates it
+  std::vector<char> head_region_;    // per vertex: the head bone dominates it
+  std::vector<Scalar> head_margin_;  // per vertex: the head bone's weight less the largest other
   Vec3<Scalar> ratio_axis_ = Vec3<Scalar>::UnitY();
   std::optional<Axis> ratio_up_;  // the up axis head_region_ and ratio_axis_ were made for  // of the input:
                                   // bounding-box diagonal, mean edge length

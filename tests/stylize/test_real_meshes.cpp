@@ -59,6 +59,7 @@ TEST_CASE("elephant + elephant.tgf: the head keeps its size, the rest follows rh
   const double rho0 = measure_proportions(skel).head_ratio;
   MESSAGE("elephant: input head ratio " << rho0);
   StylizeParams<double> p;
+  p.biped_ratio_on_mesh = false;  // Eq. 1 as printed: rho_H in head-bone lengths, as predicted below
   double body_h[2];
   int k = 0;
   for (double rho : {2.0, 4.0}) {

@@ -44,6 +44,7 @@ TEST_CASE_TEMPLATE("identity parameters with only E_p give back the mesh", T, fl
   p.proportions.head_ratio = in.head_ratio;
   p.proportions.body_leg_ratio = in.body_leg_ratio;
   p.proportions.shoulder_head_ratio = in.shoulder_head_ratio;
+  p.biped_ratio_on_mesh = false;  // the input's rho_H is the skeleton's (Eq. 1 as printed)
   p.weights = {T(1), T(0), T(0), T(0), T(0)};
   const auto r = st.run(p);
   const double tol = std::is_same_v<T, double> ? 1e-9 : 1e-4;
@@ -140,6 +141,7 @@ TEST_CASE("the Stylizer's v* is Eq. 4 as skin() computes it, with and without a 
   StylizeParams<double> p;
   p.proportions.head_ratio = 2.4;
   p.proportions.shoulder_head_ratio = 0.7;
+  p.biped_ratio_on_mesh = false;  // deform_skeleton() below is asked the same rho_H
   std::vector<int> marked;
   for (int i = 0; i < int(mesh.V.rows()); i += 7) marked.push_back(i);
   for (int pass = 0; pass < 2; ++pass) {
@@ -258,6 +260,7 @@ TEST_CASE("a user's term: its handle and StylizeParams::term_weights set its wei
   const auto mesh = tube_figure(skel);
   Stylizer<double> st(mesh, skel);
   StylizeParams<double> p;
+  p.biped_ratio_on_mesh = false;  // one pass per run: the runs compare within the CG tolerance
   const auto base = st.run(p);
   const Vec3<double> far = base.V.row(0).transpose() + Vec3<double>(0, 0, 1.0);
   const auto h = st.add_term("pull", 0.0, std::make_shared<PullVertex>(0, far));
@@ -291,6 +294,10 @@ TEST_CASE("E_s does not depend on the resolution: a mesh and its subdivision giv
     p.proportions.head_ratio = 2.5;
     p.detail_size = detail_size;
     p.solver = SolverKind::direct;
+    // E_s alone: rho_H on the skeleton (counted on the mesh, it follows the heat weights' head
+    // region, which on these overlapping tubes moves with the resolution; chibi-quality's res
+    // column measures that on the real characters)
+    p.biped_ratio_on_mesh = false;
     const auto a = Stylizer<double>(mesh, skel).run(p).V;
     const auto b = Stylizer<double>(fine, skel).run(p).V;
     double mean = 0;
