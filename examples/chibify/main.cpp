@@ -56,6 +56,7 @@ struct Options {
   std::vector<std::pair<std::string, Eigen::Vector3d>> hints;
   std::optional<double> head_ratio, body_leg, shoulder_head, head_radius;
   bool keep_body_leg = false, keep_shoulder_head = false;        // "keep": the input skeleton's value
+  bool ratio_on_bones = false;                                   // --head-ratio-on bones: Eq. 1 as printed
   std::vector<std::pair<std::string, double>> stretch, enlarge;  // vertex list file, factor
   std::string importance;
   std::optional<Weights> weights;
@@ -180,6 +181,14 @@ const Flag kFlags[] = {
      [](Options& o, const std::string&, const std::string& v) { o.save_deformed = v; }},
     {kProportions, nullptr, "--head-ratio", "R", "rho_H: height / head length, usually 1.5-5 (default 2.5)",
      [](Options& o, const std::string& f, const std::string& v) { o.head_ratio = to_number(f, v); }},
+    {kProportions, nullptr, "--head-ratio-on", "mesh|bones",
+     "what rho_H counts: 'mesh' (default) the height over the head's height\n"
+     "on the mesh (a quadruped's length over its head's), 'bones' head-bone\n"
+     "lengths along the skeleton (Eq. 1 as printed)",
+     [](Options& o, const std::string& f, const std::string& v) {
+       if (v != "mesh" && v != "bones") usage_error(f + " expects 'mesh' or 'bones', not '" + v + "'");
+       o.ratio_on_bones = v == "bones";
+     }},
     {kProportions, nullptr, "--body-leg-ratio", "R",
      "rho_BF: body / leg length, usually 0.5-1.5, or 'keep' (default: a human keeps it, a quadruped's "
      "legs scale like its girth)",
@@ -546,6 +555,7 @@ Eigen::VectorXd read_importance(const std::string& path, Eigen::Index n) {
 chibi::StylizeParams<double> parameters(const Options& o, Eigen::Index vertices) {
   chibi::StylizeParams<double> p;
   p.proportions.head_ratio = o.head_ratio.value_or(2.5);
+  p.biped_ratio_on_mesh = p.quadruped_ratio_along_length = !o.ratio_on_bones;
   p.proportions.body_leg_ratio = o.body_leg;
   p.proportions.shoulder_head_ratio = o.shoulder_head;
   p.proportions.up = chibi::Axis::pos_y;  // the working frame

@@ -69,6 +69,23 @@ PY
 rc=$?
 check "proportions: default delta_BH <= 0.65 for a human, 'keep' keeps the input's ($(tail -1 py.txt))" "[ $rc -eq 0 ]"
 expect_error "--shoulder-head-ratio kept" "expects a number" y.obj "$chibify" --sample human -o y.obj --shoulder-head-ratio kept
+# rho_H counted on the mesh (default) or in head-bone lengths (--head-ratio-on bones, Eq. 1 as
+# printed): the default's output mesh is 2.5 of its heads tall, the paper's is not (its head bone
+# is shorter than the head), and both skeletons say 2.5 in their own count
+"$chibify" --sample human -o bones.obj --report bones.json --head-ratio-on bones --quiet
+python3 - human.json bones.json <<'PY' >py.txt 2>&1
+import json, sys
+d, b = (json.load(open(f)) for f in sys.argv[1:3])
+assert abs(d["mesh"]["head_ratio"] - 2.5) < 0.025, d["mesh"]
+assert abs(d["proportions"]["input"]["head_ratio"] - d["mesh"]["input_head_ratio"]) < 1e-9, d
+assert abs(b["proportions"]["achieved"]["head_ratio"] - 2.5) < 1e-6, b["proportions"]
+assert b["mesh"]["head_ratio"] > 2.6, b["mesh"]
+assert b["proportions"]["input"]["head_ratio"] > b["mesh"]["input_head_ratio"] + 0.2, (b["proportions"]["input"], b["mesh"])
+print("mesh ratio: default %.3f, bones %.3f" % (d["mesh"]["head_ratio"], b["mesh"]["head_ratio"]))
+PY
+rc=$?
+check "proportions: --head-ratio-on mesh (default) / bones ($(tail -1 py.txt))" "[ $rc -eq 0 ]"
+expect_error "--head-ratio-on head" "expects 'mesh' or 'bones'" y.obj "$chibify" --sample human -o y.obj --head-ratio-on head
 # the SD human is shorter than the input: compare the heights of the two OBJ files
 "$chibify" --sample human -o human_ref.obj --head-ratio 2.5 --weights 1,0,0,0,0 --quiet
 python3 - human.obj <<'PY' >py.txt 2>&1
