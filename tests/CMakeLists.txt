@@ -34,11 +34,14 @@ foreach(area IN LISTS CHIBI_TEST_AREAS)
 endforeach()
 
 # heads.json (the head ground truth of the shared characters) is read with nlohmann-json
+# (test_embed: the embedded head; test_stylize: the SD output's head)
 find_package(nlohmann_json 3 QUIET)
-if(TARGET test_embed AND nlohmann_json_FOUND)
-  target_link_libraries(test_embed PRIVATE nlohmann_json::nlohmann_json)
-  target_compile_definitions(test_embed PRIVATE CHIBI_HAVE_JSON=1)
-endif()
+foreach(area embed stylize)
+  if(TARGET test_${area} AND nlohmann_json_FOUND)
+    target_link_libraries(test_${area} PRIVATE nlohmann_json::nlohmann_json)
+    target_compile_definitions(test_${area} PRIVATE CHIBI_HAVE_JSON=1)
+  endif()
+endforeach()
 
 if(TARGET test_render)
   find_path(STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb)

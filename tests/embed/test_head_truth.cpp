@@ -23,7 +23,7 @@
 #include <chibi/io/io.hpp>
 
 #if CHIBI_HAVE_JSON
-#include <nlohmann/json.hpp>
+#include "support/heads.hpp"
 #endif
 
 #include <cmath>
@@ -37,15 +37,8 @@ namespace {
 
 using V3 = Eigen::Vector3d;
 
-V3 vec(const nlohmann::json& a) { return V3(a.at(0).get<double>(), a.at(1).get<double>(), a.at(2).get<double>()); }
-
-chibi::Axis axis(const std::string& s) {
-  const int sign = s[0] == '-' ? -1 : 1;
-  const char c = s.back();
-  if (c == 'x') return sign > 0 ? chibi::Axis::pos_x : chibi::Axis::neg_x;
-  if (c == 'y') return sign > 0 ? chibi::Axis::pos_y : chibi::Axis::neg_y;
-  return sign > 0 ? chibi::Axis::pos_z : chibi::Axis::neg_z;
-}
+using chibi_test::axis;
+using chibi_test::vec;
 
 // The bounds: plane (neck to the plane), top (head joint along up, or to the snout tip), length
 // (head bone), neck_3d, head_3d.
