@@ -96,22 +96,27 @@ inline std::uint32_t cell_links(const VoxelGrid& g, std::size_t c, const std::ar
   return m;
 }
 
-/// @brief Builds the graph of the largest 26-connected piece (voxelize() leaves the grid border empty).
-inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist) {
-  SolidGraph s;
-  s.grid = &g;
+/// @brief The 26 neighbour offsets of a grid (x fastest) and their lengths in cells.
+inline void neighbour_offsets(const VoxelGrid& g, std::array<long long, 26>& offset, std::array<float, 26>& step) {
   int t = 0;
   for (int dz = -1; dz <= 1; ++dz)
     for (int dy = -1; dy <= 1; ++dy)
       for (int dx = -1; dx <= 1; ++dx) {
         if (!dx && !dy && !dz) continue;
-        s.offset[static_cast<std::size_t>(t)] =
+        offset[static_cast<std::size_t>(t)] =
             dx + static_cast<long long>(g.n[0]) * (dy + static_cast<long long>(g.n[1]) * dz);
-        s.step[static_cast<std::size_t>(t)] = std::sqrt(float(dx * dx + dy * dy + dz * dz));
+        step[static_cast<std::size_t>(t)] = std::sqrt(float(dx * dx + dy * dy + dz * dz));
         ++t;
       }
+}
+
+/// @brief The pieces of the solid: per grid cell the label of its 26-connected piece (-1 when
+///        empty), joined only through steps that cross no surface (see cell_links), and the sizes
+///        of the pieces in cells. `links`, when given, receives each solid cell's link mask.
+inline std::vector<std::size_t> solid_pieces(const VoxelGrid& g, const std::array<long long, 26>& offset,
+                                             std::vector<int>& label, std::vector<std::uint32_t>* links = nullptr) {
   const std::size_t N = g.size();
-  std::vector<int> label(N, -1);
+  label.assign(N, -1);
   // cells with a surface crossing towards a solid neighbour (a gap thinner than a cell)
   std::vector<std::uint8_t> gap(g.size(), 0);
   {
@@ -124,14 +129,15 @@ inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist
   auto links_of = [&](std::size_t c) {
     bool near_gap = gap[c] != 0;
     for (int k = 0; k < 26 && !near_gap; ++k)
-      near_gap = gap[static_cast<std::size_t>(static_cast<long long>(c) + s.offset[static_cast<std::size_t>(k)])];
-    if (near_gap) return cell_links(g, c, s.offset);
+      near_gap = gap[static_cast<std::size_t>(static_cast<long long>(c) + offset[static_cast<std::size_t>(k)])];
+    if (near_gap) return cell_links(g, c, offset);
     std::uint32_t m = 0;
     for (int k = 0; k < 26; ++k)
-      if (g.solid[static_cast<std::size_t>(static_cast<long long>(c) + s.offset[static_cast<std::size_t>(k)])])
+      if (g.solid[static_cast<std::size_t>(static_cast<long long>(c) + offset[static_cast<std::size_t>(k)])])
         m |= 1u << k;
     return m;
   };
+  if (links) links->assign(N, 0);
   std::vector<std::size_t> stack, sizes;
   for (std::size_t c = 0; c < N; ++c) {
     if (!g.solid[c] || label[c] >= 0) continue;
@@ -144,10 +150,10 @@ inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist
       stack.pop_back();
       ++count;
       const std::uint32_t lk = links_of(x);
+      if (links) (*links)[x] = lk;
       for (int k = 0; k < 26; ++k) {
         if (!(lk >> k & 1u)) continue;
-        const std::size_t y =
-            static_cast<std::size_t>(static_cast<long long>(x) + s.offset[static_cast<std::size_t>(k)]);
+        const std::size_t y = static_cast<std::size_t>(static_cast<long long>(x) + offset[static_cast<std::size_t>(k)]);
         if (g.solid[y] && label[y] < 0) {
           label[y] = l;
           stack.push_back(y);
@@ -156,6 +162,18 @@ inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist
     }
     sizes.push_back(count);
   }
+  return sizes;
+}
+
+/// @brief Builds the graph of the largest 26-connected piece (voxelize() leaves the grid border empty).
+inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist) {
+  SolidGraph s;
+  s.grid = &g;
+  neighbour_offsets(g, s.offset, s.step);
+  const std::size_t N = g.size();
+  std::vector<int> label;
+  std::vector<std::uint32_t> links;
+  const std::vector<std::size_t> sizes = solid_pieces(g, s.offset, label, &links);
   s.pieces = static_cast<int>(sizes.size());
   s.id.assign(N, -1);
   if (sizes.empty()) return s;
@@ -166,7 +184,7 @@ inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist
       s.id[c] = static_cast<int>(s.cell.size());
       s.cell.push_back(c);
       s.r.push_back(std::max(dist[c], 0.7f));
-      s.links.push_back(links_of(c));
+      s.links.push_back(links[c]);
     }
   return s;
 }

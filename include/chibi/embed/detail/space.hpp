@@ -78,6 +78,7 @@ struct EmbedSpace {
   std::vector<int> next;           ///< next[a * n + b]: a's neighbour on the way to b (n by n)
   std::vector<double> importance;  ///< per node: length of the branch it ends (leaves)
   std::vector<int> leaves;
+  int joined = 0;  ///< pieces of the solid joined to the largest (join_pieces)
   std::vector<std::pair<std::string, Eigen::Vector3d>> hints;  ///< the user's extremity hints (canonical frame)
   /// the winding-number tree of the mesh the space was built from (set by build_space_voxels; the
   /// caller keeps it alive while the space is used), for queries finer than a cell
@@ -366,6 +367,108 @@ inline void index_tree(EmbedSpace& s) {
   for (std::size_t i = 0; i < n; ++i) s.importance[i] = s.dist_nodes(static_cast<int>(i), start[i]);
 }
 
+/// @brief The solid cells less those on either side of a surface crossing between two solid cells
+///        (a gap thinner than a cell), which count as surface for the distance to it.
+inline std::vector<std::uint8_t> solid_core(const VoxelGrid& g) {
+  std::vector<std::uint8_t> core = g.solid;
+  const std::size_t st[3] = {1, std::size_t(g.n[0]), std::size_t(g.n[0]) * std::size_t(g.n[1])};
+  for (std::size_t c = 0; c + st[2] < core.size(); ++c) {
+    if (!g.solid[c] || !g.blocked[c]) continue;
+    for (int a = 0; a < 3; ++a)
+      if ((g.blocked[c] >> a & 1u) && g.solid[c + st[a]]) core[c] = core[c + st[a]] = 0;
+  }
+  return core;
+}
+
+/// @brief Joins to the largest piece of the solid the pieces that touch it or lie near it, as a
+///        character made of separate parts is one body: boxes for a head, a torso and limbs that
+///        only touch (the surfaces between them are cut like any gap thinner than a cell), or an
+///        arm modelled a little off the body. A piece is joined when the empty cells between it
+///        and the body are no more than its own thickness (twice the largest distance to its
+///        surface); it is joined where it comes nearest the body, and of those places only within
+///        its thickness below the highest (a limb hangs from its upper end: an arm touching the
+///        torso along its length is joined at the shoulder, not along the arm, so it stays a limb).
+///        There, the steps towards the body are opened and the empty cells on the way made solid.
+///        Repeated from the grown body (the legs join the torso, not each other, when they reach
+///        it in the same round). Returns the number of pieces joined; g changes only when > 0.
+inline int join_pieces(VoxelGrid& g) {
+  std::array<long long, 26> offset{};
+  std::array<float, 26> step{};
+  neighbour_offsets(g, offset, step);
+  std::vector<int> label;
+  const std::vector<std::size_t> sizes = solid_pieces(g, offset, label);
+  const std::size_t np = sizes.size();
+  if (np <= 1) return 0;
+  const std::size_t N = g.size();
+  const int body = static_cast<int>(std::max_element(sizes.begin(), sizes.end()) - sizes.begin());
+  std::vector<float> rmax(np, 0.0f);
+  {
+    const std::vector<float> depth = distance_transform(solid_core(g), g.n);
+    for (std::size_t c = 0; c < N; ++c)
+      if (label[c] >= 0)
+        rmax[static_cast<std::size_t>(label[c])] = std::max(rmax[static_cast<std::size_t>(label[c])], depth[c]);
+  }
+  const std::array<long long, 3> st{{1, static_cast<long long>(g.n[0]), static_cast<long long>(g.n[0]) * g.n[1]}};
+  std::vector<std::uint8_t> in(N, 0), joined(np, 0);
+  for (std::size_t c = 0; c < N; ++c) in[c] = label[c] == body;
+  joined[static_cast<std::size_t>(body)] = 1;
+  int count = 0;
+  const float inf = std::numeric_limits<float>::infinity();
+  for (;;) {
+    std::vector<std::uint8_t> out(N);
+    for (std::size_t c = 0; c < N; ++c) out[c] = !in[c];
+    const std::vector<float> d = distance_transform(out, g.n);  // cells to the body
+    std::vector<float> gap(np, inf);
+    for (std::size_t c = 0; c < N; ++c) {
+      const int l = label[c];
+      if (l >= 0 && !joined[static_cast<std::size_t>(l)])
+        gap[static_cast<std::size_t>(l)] = std::min(gap[static_cast<std::size_t>(l)], d[c]);
+    }
+    std::vector<std::uint8_t> take(np, 0);
+    bool any = false;
+    for (std::size_t l = 0; l < np; ++l)
+      if (!joined[l] && gap[l] - 1.0f <= 2.0f * rmax[l] + 1e-3f) take[l] = 1, any = true;
+    if (!any) break;
+    std::vector<int> top(np, -1);  // the highest layer of each piece's nearest cells
+    auto nearest = [&](std::size_t c) {
+      const int l = label[c];
+      return l >= 0 && take[static_cast<std::size_t>(l)] && d[c] <= gap[static_cast<std::size_t>(l)] + 0.5f;
+    };
+    for (std::size_t c = 0; c < N; ++c)
+      if (nearest(c))
+        top[static_cast<std::size_t>(label[c])] = std::max(top[static_cast<std::size_t>(label[c])], g.coords(c)[1]);
+    for (std::size_t c = 0; c < N; ++c) {
+      if (!nearest(c)) continue;
+      const std::size_t l = static_cast<std::size_t>(label[c]);
+      if (double(g.coords(c)[1]) < double(top[l]) - 2.0 * double(rmax[l]) - 1e-6) continue;
+      // down the distance to the body, one axis step at a time, opening each step
+      std::size_t x = c;
+      for (int guard = 0; !in[x] && guard < 3 * (g.n[0] + g.n[1] + g.n[2]); ++guard) {
+        std::size_t y = x;
+        int ay = -1;
+        const auto cx = g.coords(x);
+        for (int a = 0; a < 3; ++a)
+          for (int sgn = -1; sgn <= 1; sgn += 2) {
+            const int k = cx[static_cast<std::size_t>(a)] + sgn;
+            if (k < 1 || k >= g.n[static_cast<std::size_t>(a)] - 1) continue;
+            const std::size_t z =
+                static_cast<std::size_t>(static_cast<long long>(x) + sgn * st[static_cast<std::size_t>(a)]);
+            if (d[z] < d[y]) y = z, ay = a;
+          }
+        if (ay < 0) break;
+        g.solid[y] = 1;
+        g.blocked[std::min(x, y)] &= static_cast<std::uint8_t>(~(1u << ay));
+        x = y;
+      }
+    }
+    for (std::size_t c = 0; c < N; ++c)
+      if (label[c] >= 0 && take[static_cast<std::size_t>(label[c])]) in[c] = 1;
+    for (std::size_t l = 0; l < np; ++l)
+      if (take[l]) joined[l] = 1, ++count;
+  }
+  return count;
+}
+
 /// @brief Voxelizes (V, F) with `resolution` cells along the longest side of its bounding box and
 ///        computes the distance field and the solid graph; V in the canonical frame (+Y up).
 inline void build_space_voxels(EmbedSpace& s, const std::vector<Eigen::Vector3d>& V,
@@ -395,16 +498,8 @@ inline void build_space_voxels(EmbedSpace& s, const std::vector<Eigen::Vector3d>
   s.grid = voxelize(V, F, h, tree);
   s.tree = &tree;
   s.V = &V;
-  // distances to the surface: solid cells on either side of a surface crossing between two solid
-  // cells (a gap thinner than a cell) count as surface too
-  std::vector<std::uint8_t> core = s.grid.solid;
-  const std::size_t st[3] = {1, std::size_t(s.grid.n[0]), std::size_t(s.grid.n[0]) * std::size_t(s.grid.n[1])};
-  for (std::size_t c = 0; c + st[2] < core.size(); ++c) {
-    if (!s.grid.solid[c] || !s.grid.blocked[c]) continue;
-    for (int a = 0; a < 3; ++a)
-      if ((s.grid.blocked[c] >> a & 1u) && s.grid.solid[c + st[a]]) core[c] = core[c + st[a]] = 0;
-  }
-  s.dist = distance_transform(core, s.grid.n);
+  s.joined = join_pieces(s.grid);
+  s.dist = distance_transform(solid_core(s.grid), s.grid.n);
   s.sg = solid_graph(s.grid, s.dist);
 }
 

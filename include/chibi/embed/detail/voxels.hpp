@@ -210,10 +210,16 @@ inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vect
     while (j < crossings.size() && crossings[j].cell == cell && crossings[j].axis == a) ++j;
     bool outside = false;
     if (!amb[cell] && !amb[cell + stride[std::size_t(a)]]) {
+      // crossings at one place (within 1e-5 of a cell: two pieces' faces on one plane, boxes that
+      // touch) in the order that leaves first, so a contact is a gap of no thickness
       int w = crossings[i].w0;
-      for (std::size_t k = i; k < j && !outside; ++k) {
-        w -= crossings[k].sign;
-        outside = w == 0;
+      for (std::size_t k = i; k < j && !outside;) {
+        std::size_t e = k;
+        int down = 0, up = 0;
+        for (; e < j && crossings[e].t - crossings[k].t < 1e-5f; ++e) (crossings[e].sign > 0 ? down : up) += 1;
+        outside = (w - down <= 0 && 0 <= w + up) || w - down + up == 0;
+        w += up - down;
+        k = e;
       }
     } else {
       Eigen::Vector3d p = g.center(cell);
