@@ -81,7 +81,7 @@ inline double closest_arc(const Polyline& q, const Eigen::Vector3d& x) {
 /// @brief Narrowing along q between arc lengths a and b: with m the widest point of the second
 ///        half (a head's centre), the narrowest point between a and m over the smaller of the widest
 ///        radius before it and the radius at m (1 = no narrowing). `where` gets its arc length.
-inline double narrowing(const Polyline& q, double a, double b, double* where = nullptr) {
+inline double narrowing(const Polyline& q, double a, double b, double* where = nullptr, bool* step = nullptr) {
   const std::size_t i0 = q.index_at(a), i1 = q.index_at(b);
   if (i1 <= i0 + 3) return 1.0;
   std::size_t imax = (i0 + i1) / 2;
@@ -91,6 +91,14 @@ inline double narrowing(const Polyline& q, double a, double b, double* where = n
   std::size_t im = i0 + 1;
   for (std::size_t i = i0 + 1; i < imax; ++i)
     if (q.r[i] < q.r[im]) im = i;
+  // the narrowest radius held over a stretch: a step up from it with no dip (a box head on a box
+  // torso: the head's base is where the step is) is its top; a neck of even width, its middle
+  {
+    std::size_t last = im;
+    while (last + 1 < imax && q.r[last + 1] == q.r[im]) ++last;
+    if (step) *step = im == i0 + 1;
+    if (last > im) im = im == i0 + 1 ? last : (im + last) / 2;
+  }
   float before = 0;
   for (std::size_t i = i0; i <= im; ++i) before = std::max(before, q.r[i]);
   if (where) *where = q.s[im];

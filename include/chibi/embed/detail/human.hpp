@@ -146,6 +146,32 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
     }
     mirror_head = std::max(0.0, off / std::max(r_chest, 2.0 * s.h() / H) - 0.5);
   }
+  // limbs carry volume: an arm is not much thinner than a leg (a wing, a cape or a flat accessory
+  // ending in a leaf is a plate a cell or two thick); the median inscribed radius of each leaf's
+  // own branch (the leaf to its junction), the thinner arm against the thicker leg
+  double thin = 0;
+  {
+    auto branch_r = [&](int l, int j) {  // the median radius over the middle half of the path l -> j
+      const long long key = -1 - (static_cast<long long>(l) * s.n + j);
+      if (cache) {
+        const auto it = cache->find(key);
+        if (it != cache->end()) return it->second;
+      }
+      const Polyline q = s.path(l, j);
+      std::vector<float> r;
+      for (std::size_t k = 0; k < q.size(); ++k)
+        if (q.s[k] >= 0.25 * q.length() && q.s[k] <= 0.75 * q.length()) r.push_back(q.r[k]);
+      double v = 0;
+      if (!r.empty()) {
+        std::nth_element(r.begin(), r.begin() + static_cast<long>(r.size() / 2), r.end());
+        v = double(r[r.size() / 2]);
+      }
+      if (cache) (*cache)[key] = v;
+      return v;
+    };
+    const double ra = std::min(branch_r(a1, m1), branch_r(a2, m2)), rf = std::max(branch_r(f1, P), branch_r(f2, P));
+    if (rf > 0) thin = band_penalty(std::max(ra, 1e-9) / rf, 0.3, 1e9);
+  }
   double weak = 0;
   for (int l : {f1, f2, a1, a2, h}) weak += std::max(0.0, 1.0 - s.importance[static_cast<std::size_t>(l)] / (0.25 * H));
   const std::pair<const char*, double> t[] = {
@@ -163,6 +189,7 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
       {"arms vs legs", 2.0 * band_penalty((La1 + La2) / (Lf1 + Lf2), 0.5, 2.0)},
       {"head vs body", 2.0 * band_penalty(Lh / std::max(Lt, 1e-9), 0.5, 15.0)},
       {"weak extremities", 1.0 * weak},
+      {"thin arms", 2.0 * thin},
       {"hands mirrored", 2.0 * mid->weight * mirror_hands},
       {"head on mid-plane", 2.0 * mid->weight * mirror_head},
       {"hints", hints && !s.hints.empty() ? hint_cost(s, *hints, "head", h) + hint_cost(s, *hints, "wrist", a1, a2) +
@@ -174,7 +201,8 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
     const std::string n = x.first;
     const bool arm_term = n == "one chest" || n == "hands symmetric" || n == "proportions" ||
                           n == "chest above pelvis" || n == "arms vs legs" || n == "head vs body" ||
-                          n == "equal lengths" || n == "neck" || n == "hands mirrored" || n == "head on mid-plane";
+                          n == "equal lengths" || n == "neck" || n == "hands mirrored" || n == "head on mid-plane" ||
+                          n == "thin arms";
     if (c.hands_pinned && arm_term) continue;
     e += x.second;
   }
@@ -279,7 +307,7 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
   const std::vector<int> A[2] = {from_head(c.hand[0]), from_head(c.hand[1])};
   const std::size_t kf = std::max<std::size_t>(1, common_prefix(s, F[0], F[1]));
   const std::size_t ka = std::max<std::size_t>(1, common_prefix(s, A[0], A[1]));
-  const Polyline central =
+  Polyline central =
       s.line(std::vector<int>(F[0].rbegin() + static_cast<long>(F[0].size() - kf), F[0].rend()));  // crotch -> head
   // legs
   double r_thigh = 0;
@@ -300,16 +328,39 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
     out.crotch_y = out.legs_part ? std::max(yp, s.ymin + 0.08 * H) : s.ymin + 0.08 * H;
   }
   out.r_thigh = r_thigh;
+  // the legs' paths may part high above the crotch, running side by side down a torso as wide as
+  // both legs (a box: every path across its flat middle is as centred as another); the body's
+  // line goes on down to the crotch half way between them
+  if (central.size() > 0 && central.p.front().y() > out.crotch_y + 2 * h) {
+    Polyline low;
+    for (double y = out.crotch_y; y < central.p.front().y() - 0.5 * h; y += h) {
+      const Eigen::Vector3d m =
+          0.5 * (leg[0].at(arc_from_start_at_height(leg[0], y)) + leg[1].at(arc_from_start_at_height(leg[1], y)));
+      low.s.push_back(low.p.empty() ? 0.0 : low.s.back() + (m - low.p.back()).norm());
+      low.p.push_back(m);
+      low.r.push_back(static_cast<float>(std::max(s.radius_at(m), 0.7 * h)));
+    }
+    for (std::size_t k = 0; k < central.size(); ++k) {
+      low.s.push_back(low.p.empty() ? 0.0 : low.s.back() + (central.p[k] - low.p.back()).norm());
+      low.p.push_back(central.p[k]);
+      low.r.push_back(central.r[k]);
+    }
+    central = low;
+  }
   // neck: a little above the narrowest point of the central path in its upper part
   const double s_top = central.length();
   double s_narrow = 0.75 * s_top;
   const double y_div = 0.5 * (s.sg.position(A[0][ka - 1]).y() + s.sg.position(A[1][ka - 1]).y());
-  narrowing(central, arc_at_height(central, y_div - 0.02 * H), s_top - 0.02 * H, &s_narrow);
+  // (a step: the narrowest radius held from the window's start up to where it rises, with no dip:
+  // a box head on a box torso, whose base is the step; sections across a path that turns towards
+  // a box's corner would see a false narrowing there)
+  bool step = false;
+  narrowing(central, arc_at_height(central, y_div - 0.02 * H), s_top - 0.02 * H, &s_narrow, &step);
   // ... and where the cross-section's area is smallest, when the sections show one (a jaw or a
   // skull wider than the neck, which the inscribed radius can miss)
   const double s_area =
       narrowest_section(s, central, arc_at_height(central, y_div - 0.02 * H), s_top - 0.02 * H, 0.15 * H);
-  if (s_area >= 0) s_narrow = s_area;
+  if (s_area >= 0 && !step) s_narrow = s_area;
   const double y_top = std::max(central.p.back().y() + 0.5 * h, central.at(s_narrow).y() + 2 * h);
   const double y_narrow = central.at(s_narrow).y();
   out.neck = central.at(arc_at_height(central, y_narrow + 0.08 * (y_top - y_narrow)));
