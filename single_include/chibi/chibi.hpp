@@ -6670,10 +6670,16 @@ inline VoxelGrid voxelize(const std::vector<Eigen::Vector3d>& V, const std::vect
     while (j < crossings.size() && crossings[j].cell == cell && crossings[j].axis == a) ++j;
     bool outside = false;
     if (!amb[cell] && !amb[cell + stride[std::size_t(a)]]) {
+      // crossings at one place (within 1e-5 of a cell: two pieces' faces on one plane, boxes that
+      // touch) in the order that leaves first, so a contact is a gap of no thickness
       int w = crossings[i].w0;
-      for (std::size_t k = i; k < j && !outside; ++k) {
-        w -= crossings[k].sign;
-        outside = w == 0;
+      for (std::size_t k = i; k < j && !outside;) {
+        std::size_t e = k;
+        int down = 0, up = 0;
+        for (; e < j && crossings[e].t - crossings[k].t < 1e-5f; ++e) (crossings[e].sign > 0 ? down : up) += 1;
+        outside = (w - down <= 0 && 0 <= w + up) || w - down + up == 0;
+        w += up - down;
+        k = e;
       }
     } else {
       Eigen::Vector3d p = g.center(cell);
@@ -6774,22 +6780,27 @@ inline std::uint32_t cell_links(const VoxelGrid& g, std::size_t c, const std::ar
   return m;
 }
 
-/// @brief Builds the graph of the largest 26-connected piece (voxelize() leaves the grid border empty).
-inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist) {
-  SolidGraph s;
-  s.grid = &g;
+/// @brief The 26 neighbour offsets of a grid (x fastest) and their lengths in cells.
+inline void neighbour_offsets(const VoxelGrid& g, std::array<long long, 26>& offset, std::array<float, 26>& step) {
   int t = 0;
   for (int dz = -1; dz <= 1; ++dz)
     for (int dy = -1; dy <= 1; ++dy)
       for (int dx = -1; dx <= 1; ++dx) {
         if (!dx && !dy && !dz) continue;
-        s.offset[static_cast<std::size_t>(t)] =
+        offset[static_cast<std::size_t>(t)] =
             dx + static_cast<long long>(g.n[0]) * (dy + static_cast<long long>(g.n[1]) * dz);
-        s.step[static_cast<std::size_t>(t)] = std::sqrt(float(dx * dx + dy * dy + dz * dz));
+        step[static_cast<std::size_t>(t)] = std::sqrt(float(dx * dx + dy * dy + dz * dz));
         ++t;
       }
+}
+
+/// @brief The pieces of the solid: per grid cell the label of its 26-connected piece (-1 when
+///        empty), joined only through steps that cross no surface (see cell_links), and the sizes
+///        of the pieces in cells. `links`, when given, receives each solid cell's link mask.
+inline std::vector<std::size_t> solid_pieces(const VoxelGrid& g, const std::array<long long, 26>& offset,
+                                             std::vector<int>& label, std::vector<std::uint32_t>* links = nullptr) {
   const std::size_t N = g.size();
-  std::vector<int> label(N, -1);
+  label.assign(N, -1);
   // cells with a surface crossing towards a solid neighbour (a gap thinner than a cell)
   std::vector<std::uint8_t> gap(g.size(), 0);
   {
@@ -6802,14 +6813,15 @@ inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist
   auto links_of = [&](std::size_t c) {
     bool near_gap = gap[c] != 0;
     for (int k = 0; k < 26 && !near_gap; ++k)
-      near_gap = gap[static_cast<std::size_t>(static_cast<long long>(c) + s.offset[static_cast<std::size_t>(k)])];
-    if (near_gap) return cell_links(g, c, s.offset);
+      near_gap = gap[static_cast<std::size_t>(static_cast<long long>(c) + offset[static_cast<std::size_t>(k)])];
+    if (near_gap) return cell_links(g, c, offset);
     std::uint32_t m = 0;
     for (int k = 0; k < 26; ++k)
-      if (g.solid[static_cast<std::size_t>(static_cast<long long>(c) + s.offset[static_cast<std::size_t>(k)])])
+      if (g.solid[static_cast<std::size_t>(static_cast<long long>(c) + offset[static_cast<std::size_t>(k)])])
         m |= 1u << k;
     return m;
   };
+  if (links) links->assign(N, 0);
   std::vector<std::size_t> stack, sizes;
   for (std::size_t c = 0; c < N; ++c) {
     if (!g.solid[c] || label[c] >= 0) continue;
@@ -6822,10 +6834,10 @@ inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist
       stack.pop_back();
       ++count;
       const std::uint32_t lk = links_of(x);
+      if (links) (*links)[x] = lk;
       for (int k = 0; k < 26; ++k) {
         if (!(lk >> k & 1u)) continue;
-        const std::size_t y =
-            static_cast<std::size_t>(static_cast<long long>(x) + s.offset[static_cast<std::size_t>(k)]);
+        const std::size_t y = static_cast<std::size_t>(static_cast<long long>(x) + offset[static_cast<std::size_t>(k)]);
         if (g.solid[y] && label[y] < 0) {
           label[y] = l;
           stack.push_back(y);
@@ -6834,6 +6846,18 @@ inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist
     }
     sizes.push_back(count);
   }
+  return sizes;
+}
+
+/// @brief Builds the graph of the largest 26-connected piece (voxelize() leaves the grid border empty).
+inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist) {
+  SolidGraph s;
+  s.grid = &g;
+  neighbour_offsets(g, s.offset, s.step);
+  const std::size_t N = g.size();
+  std::vector<int> label;
+  std::vector<std::uint32_t> links;
+  const std::vector<std::size_t> sizes = solid_pieces(g, s.offset, label, &links);
   s.pieces = static_cast<int>(sizes.size());
   s.id.assign(N, -1);
   if (sizes.empty()) return s;
@@ -6844,7 +6868,7 @@ inline SolidGraph solid_graph(const VoxelGrid& g, const std::vector<float>& dist
       s.id[c] = static_cast<int>(s.cell.size());
       s.cell.push_back(c);
       s.r.push_back(std::max(dist[c], 0.7f));
-      s.links.push_back(links_of(c));
+      s.links.push_back(links[c]);
     }
   return s;
 }
@@ -7331,6 +7355,7 @@ struct EmbedSpace {
   std::vector<int> next;           ///< next[a * n + b]: a's neighbour on the way to b (n by n)
   std::vector<double> importance;  ///< per node: length of the branch it ends (leaves)
   std::vector<int> leaves;
+  int joined = 0;  ///< pieces of the solid joined to the largest (join_pieces)
   std::vector<std::pair<std::string, Eigen::Vector3d>> hints;  ///< the user's extremity hints (canonical frame)
   /// the winding-number tree of the mesh the space was built from (set by build_space_voxels; the
   /// caller keeps it alive while the space is used), for queries finer than a cell
@@ -7619,6 +7644,108 @@ inline void index_tree(EmbedSpace& s) {
   for (std::size_t i = 0; i < n; ++i) s.importance[i] = s.dist_nodes(static_cast<int>(i), start[i]);
 }
 
+/// @brief The solid cells less those on either side of a surface crossing between two solid cells
+///        (a gap thinner than a cell), which count as surface for the distance to it.
+inline std::vector<std::uint8_t> solid_core(const VoxelGrid& g) {
+  std::vector<std::uint8_t> core = g.solid;
+  const std::size_t st[3] = {1, std::size_t(g.n[0]), std::size_t(g.n[0]) * std::size_t(g.n[1])};
+  for (std::size_t c = 0; c + st[2] < core.size(); ++c) {
+    if (!g.solid[c] || !g.blocked[c]) continue;
+    for (int a = 0; a < 3; ++a)
+      if ((g.blocked[c] >> a & 1u) && g.solid[c + st[a]]) core[c] = core[c + st[a]] = 0;
+  }
+  return core;
+}
+
+/// @brief Joins to the largest piece of the solid the pieces that touch it or lie near it, as a
+///        character made of separate parts is one body: boxes for a head, a torso and limbs that
+///        only touch (the surfaces between them are cut like any gap thinner than a cell), or an
+///        arm modelled a little off the body. A piece is joined when the empty cells between it
+///        and the body are no more than its own thickness (twice the largest distance to its
+///        surface); it is joined where it comes nearest the body, and of those places only within
+///        its thickness below the highest (a limb hangs from its upper end: an arm touching the
+///        torso along its length is joined at the shoulder, not along the arm, so it stays a limb).
+///        There, the steps towards the body are opened and the empty cells on the way made solid.
+///        Repeated from the grown body (the legs join the torso, not each other, when they reach
+///        it in the same round). Returns the number of pieces joined; g changes only when > 0.
+inline int join_pieces(VoxelGrid& g) {
+  std::array<long long, 26> offset{};
+  std::array<float, 26> step{};
+  neighbour_offsets(g, offset, step);
+  std::vector<int> label;
+  const std::vector<std::size_t> sizes = solid_pieces(g, offset, label);
+  const std::size_t np = sizes.size();
+  if (np <= 1) return 0;
+  const std::size_t N = g.size();
+  const int body = static_cast<int>(std::max_element(sizes.begin(), sizes.end()) - sizes.begin());
+  std::vector<float> rmax(np, 0.0f);
+  {
+    const std::vector<float> depth = distance_transform(solid_core(g), g.n);
+    for (std::size_t c = 0; c < N; ++c)
+      if (label[c] >= 0)
+        rmax[static_cast<std::size_t>(label[c])] = std::max(rmax[static_cast<std::size_t>(label[c])], depth[c]);
+  }
+  const std::array<long long, 3> st{{1, static_cast<long long>(g.n[0]), static_cast<long long>(g.n[0]) * g.n[1]}};
+  std::vector<std::uint8_t> in(N, 0), joined(np, 0);
+  for (std::size_t c = 0; c < N; ++c) in[c] = label[c] == body;
+  joined[static_cast<std::size_t>(body)] = 1;
+  int count = 0;
+  const float inf = std::numeric_limits<float>::infinity();
+  for (;;) {
+    std::vector<std::uint8_t> out(N);
+    for (std::size_t c = 0; c < N; ++c) out[c] = !in[c];
+    const std::vector<float> d = distance_transform(out, g.n);  // cells to the body
+    std::vector<float> gap(np, inf);
+    for (std::size_t c = 0; c < N; ++c) {
+      const int l = label[c];
+      if (l >= 0 && !joined[static_cast<std::size_t>(l)])
+        gap[static_cast<std::size_t>(l)] = std::min(gap[static_cast<std::size_t>(l)], d[c]);
+    }
+    std::vector<std::uint8_t> take(np, 0);
+    bool any = false;
+    for (std::size_t l = 0; l < np; ++l)
+      if (!joined[l] && gap[l] - 1.0f <= 2.0f * rmax[l] + 1e-3f) take[l] = 1, any = true;
+    if (!any) break;
+    std::vector<int> top(np, -1);  // the highest layer of each piece's nearest cells
+    auto nearest = [&](std::size_t c) {
+      const int l = label[c];
+      return l >= 0 && take[static_cast<std::size_t>(l)] && d[c] <= gap[static_cast<std::size_t>(l)] + 0.5f;
+    };
+    for (std::size_t c = 0; c < N; ++c)
+      if (nearest(c))
+        top[static_cast<std::size_t>(label[c])] = std::max(top[static_cast<std::size_t>(label[c])], g.coords(c)[1]);
+    for (std::size_t c = 0; c < N; ++c) {
+      if (!nearest(c)) continue;
+      const std::size_t l = static_cast<std::size_t>(label[c]);
+      if (double(g.coords(c)[1]) < double(top[l]) - 2.0 * double(rmax[l]) - 1e-6) continue;
+      // down the distance to the body, one axis step at a time, opening each step
+      std::size_t x = c;
+      for (int guard = 0; !in[x] && guard < 3 * (g.n[0] + g.n[1] + g.n[2]); ++guard) {
+        std::size_t y = x;
+        int ay = -1;
+        const auto cx = g.coords(x);
+        for (int a = 0; a < 3; ++a)
+          for (int sgn = -1; sgn <= 1; sgn += 2) {
+            const int k = cx[static_cast<std::size_t>(a)] + sgn;
+            if (k < 1 || k >= g.n[static_cast<std::size_t>(a)] - 1) continue;
+            const std::size_t z =
+                static_cast<std::size_t>(static_cast<long long>(x) + sgn * st[static_cast<std::size_t>(a)]);
+            if (d[z] < d[y]) y = z, ay = a;
+          }
+        if (ay < 0) break;
+        g.solid[y] = 1;
+        g.blocked[std::min(x, y)] &= static_cast<std::uint8_t>(~(1u << ay));
+        x = y;
+      }
+    }
+    for (std::size_t c = 0; c < N; ++c)
+      if (label[c] >= 0 && take[static_cast<std::size_t>(label[c])]) in[c] = 1;
+    for (std::size_t l = 0; l < np; ++l)
+      if (take[l]) joined[l] = 1, ++count;
+  }
+  return count;
+}
+
 /// @brief Voxelizes (V, F) with `resolution` cells along the longest side of its bounding box and
 ///        computes the distance field and the solid graph; V in the canonical frame (+Y up).
 inline void build_space_voxels(EmbedSpace& s, const std::vector<Eigen::Vector3d>& V,
@@ -7648,16 +7775,8 @@ inline void build_space_voxels(EmbedSpace& s, const std::vector<Eigen::Vector3d>
   s.grid = voxelize(V, F, h, tree);
   s.tree = &tree;
   s.V = &V;
-  // distances to the surface: solid cells on either side of a surface crossing between two solid
-  // cells (a gap thinner than a cell) count as surface too
-  std::vector<std::uint8_t> core = s.grid.solid;
-  const std::size_t st[3] = {1, std::size_t(s.grid.n[0]), std::size_t(s.grid.n[0]) * std::size_t(s.grid.n[1])};
-  for (std::size_t c = 0; c + st[2] < core.size(); ++c) {
-    if (!s.grid.solid[c] || !s.grid.blocked[c]) continue;
-    for (int a = 0; a < 3; ++a)
-      if ((s.grid.blocked[c] >> a & 1u) && s.grid.solid[c + st[a]]) core[c] = core[c + st[a]] = 0;
-  }
-  s.dist = distance_transform(core, s.grid.n);
+  s.joined = join_pieces(s.grid);
+  s.dist = distance_transform(solid_core(s.grid), s.grid.n);
   s.sg = solid_graph(s.grid, s.dist);
 }
 
@@ -7840,7 +7959,7 @@ inline double closest_arc(const Polyline& q, const Eigen::Vector3d& x) {
 /// @brief Narrowing along q between arc lengths a and b: with m the widest point of the second
 ///        half (a head's centre), the narrowest point between a and m over the smaller of the widest
 ///        radius before it and the radius at m (1 = no narrowing). `where` gets its arc length.
-inline double narrowing(const Polyline& q, double a, double b, double* where = nullptr) {
+inline double narrowing(const Polyline& q, double a, double b, double* where = nullptr, bool* step = nullptr) {
   const std::size_t i0 = q.index_at(a), i1 = q.index_at(b);
   if (i1 <= i0 + 3) return 1.0;
   std::size_t imax = (i0 + i1) / 2;
@@ -7850,6 +7969,14 @@ inline double narrowing(const Polyline& q, double a, double b, double* where = n
   std::size_t im = i0 + 1;
   for (std::size_t i = i0 + 1; i < imax; ++i)
     if (q.r[i] < q.r[im]) im = i;
+  // the narrowest radius held over a stretch: a step up from it with no dip (a box head on a box
+  // torso: the head's base is where the step is) is its top; a neck of even width, its middle
+  {
+    std::size_t last = im;
+    while (last + 1 < imax && q.r[last + 1] == q.r[im]) ++last;
+    if (step) *step = im == i0 + 1;
+    if (last > im) im = im == i0 + 1 ? last : (im + last) / 2;
+  }
   float before = 0;
   for (std::size_t i = i0; i <= im; ++i) before = std::max(before, q.r[i]);
   if (where) *where = q.s[im];
@@ -8242,6 +8369,32 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
     }
     mirror_head = std::max(0.0, off / std::max(r_chest, 2.0 * s.h() / H) - 0.5);
   }
+  // limbs carry volume: an arm is not much thinner than a leg (a wing, a cape or a flat accessory
+  // ending in a leaf is a plate a cell or two thick); the median inscribed radius of each leaf's
+  // own branch (the leaf to its junction), the thinner arm against the thicker leg
+  double thin = 0;
+  {
+    auto branch_r = [&](int l, int j) {  // the median radius over the middle half of the path l -> j
+      const long long key = -1 - (static_cast<long long>(l) * s.n + j);
+      if (cache) {
+        const auto it = cache->find(key);
+        if (it != cache->end()) return it->second;
+      }
+      const Polyline q = s.path(l, j);
+      std::vector<float> r;
+      for (std::size_t k = 0; k < q.size(); ++k)
+        if (q.s[k] >= 0.25 * q.length() && q.s[k] <= 0.75 * q.length()) r.push_back(q.r[k]);
+      double v = 0;
+      if (!r.empty()) {
+        std::nth_element(r.begin(), r.begin() + static_cast<long>(r.size() / 2), r.end());
+        v = double(r[r.size() / 2]);
+      }
+      if (cache) (*cache)[key] = v;
+      return v;
+    };
+    const double ra = std::min(branch_r(a1, m1), branch_r(a2, m2)), rf = std::max(branch_r(f1, P), branch_r(f2, P));
+    if (rf > 0) thin = band_penalty(std::max(ra, 1e-9) / rf, 0.3, 1e9);
+  }
   double weak = 0;
   for (int l : {f1, f2, a1, a2, h}) weak += std::max(0.0, 1.0 - s.importance[static_cast<std::size_t>(l)] / (0.25 * H));
   const std::pair<const char*, double> t[] = {
@@ -8259,6 +8412,7 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
       {"arms vs legs", 2.0 * band_penalty((La1 + La2) / (Lf1 + Lf2), 0.5, 2.0)},
       {"head vs body", 2.0 * band_penalty(Lh / std::max(Lt, 1e-9), 0.5, 15.0)},
       {"weak extremities", 1.0 * weak},
+      {"thin arms", 2.0 * thin},
       {"hands mirrored", 2.0 * mid->weight * mirror_hands},
       {"head on mid-plane", 2.0 * mid->weight * mirror_head},
       {"hints", hints && !s.hints.empty() ? hint_cost(s, *hints, "head", h) + hint_cost(s, *hints, "wrist", a1, a2) +
@@ -8270,7 +8424,8 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
     const std::string n = x.first;
     const bool arm_term = n == "one chest" || n == "hands symmetric" || n == "proportions" ||
                           n == "chest above pelvis" || n == "arms vs legs" || n == "head vs body" ||
-                          n == "equal lengths" || n == "neck" || n == "hands mirrored" || n == "head on mid-plane";
+                          n == "equal lengths" || n == "neck" || n == "hands mirrored" || n == "head on mid-plane" ||
+                          n == "thin arms";
     if (c.hands_pinned && arm_term) continue;
     e += x.second;
   }
@@ -8375,7 +8530,7 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
   const std::vector<int> A[2] = {from_head(c.hand[0]), from_head(c.hand[1])};
   const std::size_t kf = std::max<std::size_t>(1, common_prefix(s, F[0], F[1]));
   const std::size_t ka = std::max<std::size_t>(1, common_prefix(s, A[0], A[1]));
-  const Polyline central =
+  Polyline central =
       s.line(std::vector<int>(F[0].rbegin() + static_cast<long>(F[0].size() - kf), F[0].rend()));  // crotch -> head
   // legs
   double r_thigh = 0;
@@ -8396,16 +8551,39 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
     out.crotch_y = out.legs_part ? std::max(yp, s.ymin + 0.08 * H) : s.ymin + 0.08 * H;
   }
   out.r_thigh = r_thigh;
+  // the legs' paths may part high above the crotch, running side by side down a torso as wide as
+  // both legs (a box: every path across its flat middle is as centred as another); the body's
+  // line goes on down to the crotch half way between them
+  if (central.size() > 0 && central.p.front().y() > out.crotch_y + 2 * h) {
+    Polyline low;
+    for (double y = out.crotch_y; y < central.p.front().y() - 0.5 * h; y += h) {
+      const Eigen::Vector3d m =
+          0.5 * (leg[0].at(arc_from_start_at_height(leg[0], y)) + leg[1].at(arc_from_start_at_height(leg[1], y)));
+      low.s.push_back(low.p.empty() ? 0.0 : low.s.back() + (m - low.p.back()).norm());
+      low.p.push_back(m);
+      low.r.push_back(static_cast<float>(std::max(s.radius_at(m), 0.7 * h)));
+    }
+    for (std::size_t k = 0; k < central.size(); ++k) {
+      low.s.push_back(low.p.empty() ? 0.0 : low.s.back() + (central.p[k] - low.p.back()).norm());
+      low.p.push_back(central.p[k]);
+      low.r.push_back(central.r[k]);
+    }
+    central = low;
+  }
   // neck: a little above the narrowest point of the central path in its upper part
   const double s_top = central.length();
   double s_narrow = 0.75 * s_top;
   const double y_div = 0.5 * (s.sg.position(A[0][ka - 1]).y() + s.sg.position(A[1][ka - 1]).y());
-  narrowing(central, arc_at_height(central, y_div - 0.02 * H), s_top - 0.02 * H, &s_narrow);
+  // (a step: the narrowest radius held from the window's start up to where it rises, with no dip:
+  // a box head on a box torso, whose base is the step; sections across a path that turns towards
+  // a box's corner would see a false narrowing there)
+  bool step = false;
+  narrowing(central, arc_at_height(central, y_div - 0.02 * H), s_top - 0.02 * H, &s_narrow, &step);
   // ... and where the cross-section's area is smallest, when the sections show one (a jaw or a
   // skull wider than the neck, which the inscribed radius can miss)
   const double s_area =
       narrowest_section(s, central, arc_at_height(central, y_div - 0.02 * H), s_top - 0.02 * H, 0.15 * H);
-  if (s_area >= 0) s_narrow = s_area;
+  if (s_area >= 0 && !step) s_narrow = s_area;
   const double y_top = std::max(central.p.back().y() + 0.5 * h, central.at(s_narrow).y() + 2 * h);
   const double y_narrow = central.at(s_narrow).y();
   out.neck = central.at(arc_at_height(central, y_narrow + 0.08 * (y_top - y_narrow)));

@@ -740,3 +740,103 @@ TEST_CASE("a flat or degenerate mesh is refused with advice, never a crash") {
     }
   }
 }
+
+// ---------------------------------------------------------------- low-poly box characters
+
+namespace {
+
+/// A character made of separate boxes (each its own closed piece, faces touching or a little
+/// apart, as low-poly game models are often built), with the boxes kept as the ground truth.
+struct BoxMan {
+  chibi::MeshData<double> mesh;
+  std::vector<std::pair<std::string, Eigen::AlignedBox3d>> parts;
+  void add(const std::string& role, const V3& centre, const V3& size) {
+    const auto b = box(centre - 0.5 * size, centre + 0.5 * size);
+    const Eigen::Index v0 = mesh.V.rows(), f0 = mesh.F.rows();
+    mesh.V.conservativeResize(v0 + 8, 3);
+    mesh.F.conservativeResize(f0 + 12, 3);
+    mesh.V.bottomRows(8) = b.V;
+    mesh.F.bottomRows(12) = b.F.array() + static_cast<int>(v0);
+    parts.push_back({role, Eigen::AlignedBox3d(centre - 0.5 * size, centre + 0.5 * size)});
+  }
+  const Eigen::AlignedBox3d& part(const std::string& role) const {
+    for (const auto& p : parts)
+      if (p.first == role) return p.second;
+    return parts.front().second;
+  }
+};
+
+/// Height 7.6 (head 1.6): head, torso and legs touching; the arms as given.
+BoxMan box_man(const V3& arm_centre, const V3& arm_size) {
+  BoxMan m;
+  m.add("head", V3(0, 6.8, 0), V3(1.4, 1.6, 1.4));
+  m.add("torso", V3(0, 4.5, 0), V3(2.0, 3.0, 1.0));
+  m.add("arm_l", V3(arm_centre.x(), arm_centre.y(), arm_centre.z()), arm_size);
+  m.add("arm_r", V3(-arm_centre.x(), arm_centre.y(), arm_centre.z()), arm_size);
+  m.add("leg_l", V3(0.5, 1.5, 0), V3(0.8, 3.0, 0.8));
+  m.add("leg_r", V3(-0.5, 1.5, 0), V3(0.8, 3.0, 0.8));
+  return m;
+}
+
+/// Every joint in the box it belongs to (within `tol` of the height), the neck within 5% of the
+/// height of the head box's base, the head joint in the head's upper part.
+void check_box_man(const BoxMan& m) {
+  const auto r = chibi::embed(m.mesh, chibi::TemplateKind::human);
+  INFO(chibi::embed_report(r));
+  const double H = 7.6, tol = 0.02 * H;
+  auto in = [&](const std::string& joint, const std::string& part) {
+    Eigen::AlignedBox3d b = m.part(part);
+    b.extend(b.min() - V3::Constant(tol)).extend(b.max() + V3::Constant(tol));
+    INFO(joint << " in " << part << ": " << jpos(r.skeleton, joint).transpose());
+    CHECK(b.contains(jpos(r.skeleton, joint)));
+  };
+  const Eigen::AlignedBox3d head = m.part("head");
+  INFO("neck " << jpos(r.skeleton, "neck").transpose());
+  CHECK(std::abs(jpos(r.skeleton, "neck").y() - head.min().y()) < 0.05 * H);
+  in("head", "head");
+  CHECK(jpos(r.skeleton, "head").y() > head.max().y() - 0.15 * head.sizes().y());
+  in("chest", "torso");
+  in("spine", "torso");
+  in("pelvis", "torso");
+  // the arms and legs: each wrist and elbow in one arm box, each knee and ankle in one leg box,
+  // the two sides in different boxes
+  for (const char* limb : {"arm", "leg"}) {
+    const bool arm = limb[0] == 'a';
+    const std::string a = arm ? "wrist" : "ankle", b = arm ? "elbow" : "knee";
+    int box_of[2] = {-1, -1};
+    for (int side = 0; side < 2; ++side) {
+      const std::string sfx = side == 0 ? "_l" : "_r";
+      for (int k = 0; k < 2; ++k) {
+        Eigen::AlignedBox3d bx = m.part(std::string(limb) + (k == 0 ? "_l" : "_r"));
+        bx.extend(bx.min() - V3::Constant(tol)).extend(bx.max() + V3::Constant(tol));
+        if (bx.contains(jpos(r.skeleton, a + sfx)) && bx.contains(jpos(r.skeleton, b + sfx))) box_of[side] = k;
+      }
+      INFO(a << sfx << " " << jpos(r.skeleton, a + sfx).transpose() << ", " << b << sfx << " "
+              << jpos(r.skeleton, b + sfx).transpose());
+      CHECK(box_of[side] >= 0);
+    }
+    CHECK(box_of[0] != box_of[1]);
+  }
+}
+
+}  // namespace
+
+TEST_CASE("embed: low-poly box men (separate touching boxes, T-pose, arms against the body, wings)") {
+  SUBCASE("T-pose: the arms' boxes touch the torso's sides, the head's and the legs' touch it too") {
+    // each box is its own piece; the faces that touch are cut like a gap thinner than a cell and the
+    // pieces joined again where they meet the body; the head's base is the step from the torso's
+    // section to the head's (there is no narrower neck)
+    check_box_man(box_man(V3(2.2, 5.6, 0), V3(2.4, 0.6, 0.6)));
+  }
+  SUBCASE("arms hanging, their boxes touching the torso along their whole length") {
+    // joined at the top of the contact (the shoulder), so the arms stay limbs
+    check_box_man(box_man(V3(1.3, 4.3, 0), V3(0.6, 2.8, 0.6)));
+  }
+  SUBCASE("wings: two thin plates a little behind the back, wider than the arms, which hang a little off the body") {
+    // the plates end in leaves like the hands; an arm is not much thinner than a leg, a plate is
+    BoxMan m = box_man(V3(1.6, 4.6, 0), V3(0.6, 2.4, 0.6));
+    m.add("wing", V3(1.8, 6.0, -0.8), V3(3.0, 2.0, 0.15));
+    m.add("wing", V3(-1.8, 6.0, -0.8), V3(3.0, 2.0, 0.15));
+    check_box_man(m);
+  }
+}
