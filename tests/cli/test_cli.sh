@@ -356,5 +356,39 @@ expect_error "a closed ball" "embedding_failed\\|no human or quadruped layout\\|
   "$chibify" ball.obj -o ball_sd.obj
 check "a closed ball: not 'no volume'" "! grep -q 'no volume\\|no solid' err.txt"
 
+# invariance, the whole way (embedding, weights, the mesh-counted rho_H, the solve): the sample
+# human read from OBJ, scaled by 1000, and turned Z up (given --up z), gives the same SD mesh
+# scaled and turned back (to float-text rounding: 1e-6 of the height; Z up exactly)
+"$chibify" --sample human -o inv_base.obj --save-input inv_in.obj --quiet
+python3 - inv_in.obj <<'PY'
+import sys
+L = open(sys.argv[1]).read().splitlines()
+def xf(f, name):
+    with open(name, "w") as o:
+        for l in L:
+            if l.startswith("v "):
+                x, y, z = map(float, l.split()[1:4])
+                l = "v %.17g %.17g %.17g" % f(x, y, z)
+            o.write(l + "\n")
+xf(lambda x, y, z: (1000 * x, 1000 * y, 1000 * z), "inv_s1000.obj")
+xf(lambda x, y, z: (x, -z, y), "inv_zup.obj")
+PY
+"$chibify" inv_in.obj -o inv_sd.obj --template human --quiet
+"$chibify" inv_s1000.obj -o inv_s1000_sd.obj --template human --quiet
+"$chibify" inv_zup.obj -o inv_zup_sd.obj --template human --up z --quiet
+python3 - <<'PY' >py.txt 2>&1
+import math
+def V(n): return [tuple(map(float, l.split()[1:4])) for l in open(n) if l.startswith("v ")]
+a, b, c = V("inv_sd.obj"), V("inv_s1000_sd.obj"), V("inv_zup_sd.obj")
+assert len(a) == len(b) == len(c) > 1000, (len(a), len(b), len(c))
+H = max(p[1] for p in a) - min(p[1] for p in a)
+ds = max(math.dist(p, (q[0] / 1000, q[1] / 1000, q[2] / 1000)) for p, q in zip(a, b)) / H
+dz = max(math.dist(p, (q[0], q[2], -q[1])) for p, q in zip(a, c)) / H
+assert ds < 1e-6 and dz < 1e-9, (ds, dz)
+print("x1000: %.1e of the height, Z up: %.1e" % (ds, dz))
+PY
+rc=$?
+check "invariance: x1000 and Z up give the same SD mesh ($(tail -1 py.txt))" "[ $rc -eq 0 ]"
+
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]
