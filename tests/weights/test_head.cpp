@@ -11,6 +11,7 @@
 #include <chibi/weights/head.hpp>
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 using namespace chibi;
@@ -160,6 +161,19 @@ TEST_CASE_TEMPLATE("Stylizer: a biped comes out as many of its own heads tall as
     CHECK(double((hi - lo) / (hhi - hlo)) == doctest::Approx(rho).epsilon(0.08));
     CHECK(double(r.report.achieved.head_ratio) == doctest::Approx(double(r.report.mesh_head_ratio)).epsilon(0.01));
   }
+  // asked for more heads than the input has (on the mesh), the body is lengthened: said so
+  auto warned = [](const StylizeReport<T>& rep) {
+    for (const auto& w : rep.warnings)
+      if (w.find("less SD than the input") != std::string::npos) return true;
+    return false;
+  };
+  StylizeParams<T> taller;
+  taller.proportions.head_ratio = T(2.5);
+  CHECK_FALSE(warned(st.run(taller).report));
+  taller.proportions.head_ratio = T(7);
+  const auto tall = st.run(taller);
+  CHECK(double(tall.report.mesh_input_head_ratio) < 7.0);
+  CHECK(warned(tall.report));
   // Eq. 1 as printed counts head-bone lengths on the skeleton
   StylizeParams<T> paper;
   paper.biped_ratio_on_mesh = false;
