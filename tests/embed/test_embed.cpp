@@ -3,6 +3,7 @@
 // their ground truth, and the real test characters (inside, sides, symmetry, head, feet, front).
 // Facts are computed here independently: brute-force winding numbers over all triangles,
 // brute-force distances, the samples' own skeletons, the known facing of each real mesh.
+#include "support/figures.hpp"
 #include "support/fixtures.hpp"
 #include "support/geometry.hpp"
 
@@ -60,35 +61,6 @@ chibi::MeshData<double> box(const V3& lo, const V3& hi) {
                         {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
   m.F.resize(12, 3);
   for (int i = 0; i < 12; ++i) m.F.row(i) << f[i][0], f[i][1], f[i][2];
-  return m;
-}
-
-/// A UV sphere (closed, outward).
-chibi::MeshData<double> sphere(const V3& c, double r, int n = 16) {
-  chibi::MeshData<double> m;
-  const int rings = n, segs = 2 * n;
-  m.V.resize(2 + (rings - 1) * segs, 3);
-  m.V.row(0) = (c + V3(0, r, 0)).transpose();
-  for (int i = 1; i < rings; ++i)
-    for (int j = 0; j < segs; ++j) {
-      const double th = kPi * i / rings, ph = 2 * kPi * j / segs;
-      m.V.row(1 + (i - 1) * segs + j) =
-          (c + r * V3(std::sin(th) * std::cos(ph), std::cos(th), std::sin(th) * std::sin(ph))).transpose();
-    }
-  const int south = 1 + (rings - 1) * segs;
-  m.V.row(south) = (c - V3(0, r, 0)).transpose();
-  std::vector<std::array<int, 3>> F;
-  for (int j = 0; j < segs; ++j) F.push_back({0, 1 + (j + 1) % segs, 1 + j});
-  for (int i = 1; i < rings - 1; ++i)
-    for (int j = 0; j < segs; ++j) {
-      const int a = 1 + (i - 1) * segs + j, b = 1 + (i - 1) * segs + (j + 1) % segs, cc = a + segs, d = b + segs;
-      F.push_back({a, b, d});
-      F.push_back({a, d, cc});
-    }
-  for (int j = 0; j < segs; ++j)
-    F.push_back({south, 1 + (rings - 2) * segs + j, 1 + (rings - 2) * segs + (j + 1) % segs});
-  m.F.resize(static_cast<Eigen::Index>(F.size()), 3);
-  for (std::size_t i = 0; i < F.size(); ++i) m.F.row(static_cast<Eigen::Index>(i)) << F[i][0], F[i][1], F[i][2];
   return m;
 }
 
@@ -197,7 +169,7 @@ void accumulate(Accuracy& a, const chibi::Skeleton<T>& got, const chibi::Skeleto
 // ---------------------------------------------------------------- winding numbers, voxels, EDT
 
 TEST_CASE("embed: winding number is 1 inside a closed mesh, 0 outside; the tree agrees with the exact sum") {
-  const auto m = sphere(V3(0.1, -0.2, 0.3), 1.0, 12);
+  const auto m = chibi_test::uv_sphere(V3(0.1, -0.2, 0.3), 1.0, 12);
   const auto V = verts(m);
   const auto F = faces(m);
   const chibi::geometry::WindingTree tree(V, F);
@@ -336,7 +308,7 @@ TEST_CASE("embed: invalid input is rejected with a message that names it") {
 }
 
 TEST_CASE("embed: shapes that are no character are refused with embedding_failed and advice") {
-  for (const auto& m : {box(V3(0, 0, 0), V3(1, 2, 1)), sphere(V3(0, 0, 0), 1.0)}) {
+  for (const auto& m : {box(V3(0, 0, 0), V3(1, 2, 1)), chibi_test::uv_sphere(V3(0, 0, 0), 1.0)}) {
     for (auto kind : {chibi::TemplateKind::human, chibi::TemplateKind::quadruped, chibi::TemplateKind::automatic}) {
       try {
         chibi::embed(m, kind);
@@ -812,7 +784,7 @@ void check_box_man(const BoxMan& m) {
         if (bx.contains(jpos(r.skeleton, a + sfx)) && bx.contains(jpos(r.skeleton, b + sfx))) box_of[side] = k;
       }
       INFO(a << sfx << " " << jpos(r.skeleton, a + sfx).transpose() << ", " << b << sfx << " "
-              << jpos(r.skeleton, b + sfx).transpose());
+             << jpos(r.skeleton, b + sfx).transpose());
       CHECK(box_of[side] >= 0);
     }
     CHECK(box_of[0] != box_of[1]);

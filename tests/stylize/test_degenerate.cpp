@@ -6,6 +6,7 @@
 // whose code and message name the real cause; a signal, std::bad_alloc or a hang fails the suite.
 // The same shapes also go through the weights and the stylization with a skeleton of the user's
 // (the human template stretched over the bounding box), which must end the same way.
+#include "support/figures.hpp"
 #include "support/fixtures.hpp"
 
 #include <chibi/chibi.hpp>
@@ -25,6 +26,7 @@ namespace {
 
 using V3 = Eigen::Vector3d;
 using Mesh = chibi::MeshData<double>;
+using chibi_test::join;
 
 // ---- shapes
 
@@ -35,16 +37,6 @@ Mesh make(const std::vector<V3>& v, const std::vector<std::array<int, 3>>& f) {
   for (std::size_t i = 0; i < v.size(); ++i) m.V.row(static_cast<Eigen::Index>(i)) = v[i].transpose();
   for (std::size_t i = 0; i < f.size(); ++i)
     for (int k = 0; k < 3; ++k) m.F(static_cast<Eigen::Index>(i), k) = f[i][static_cast<std::size_t>(k)];
-  return m;
-}
-
-/// Appends b to a (indices shifted).
-Mesh join(const Mesh& a, const Mesh& b) {
-  Mesh m;
-  m.V.resize(a.V.rows() + b.V.rows(), 3);
-  m.V << a.V, b.V;
-  m.F.resize(a.F.rows() + b.F.rows(), 3);
-  m.F << a.F, (b.F.array() + static_cast<int>(a.V.rows())).matrix();
   return m;
 }
 

@@ -3,6 +3,7 @@
 // a cap cut by a plane between vertices at the plane's height on a mesh and on its subdivision;
 // and the Stylizer's use of it: the built-in human's output is as many of its own heads tall as
 // asked, its head measured on the output by the input's vertices above the neck joint.
+#include "support/figures.hpp"
 #include "support/fixtures.hpp"
 
 #include <chibi/mesh/subdivide.hpp>
@@ -18,65 +19,34 @@ using namespace chibi;
 
 namespace {
 
-// A closed UV sphere (poles on the z axis) of radius r about c, `rings` x `segments`.
-void add_sphere(MeshData<double>& m, const Eigen::Vector3d& c, double r, int rings, int segments) {
-  const int base = static_cast<int>(m.V.rows());
-  std::vector<Eigen::Vector3d> P;
-  P.push_back(c + Eigen::Vector3d(0, 0, -r));
-  for (int i = 1; i < rings; ++i)
-    for (int j = 0; j < segments; ++j) {
-      const double th = M_PI * i / rings, ph = 2 * M_PI * j / segments;
-      P.push_back(c + r * Eigen::Vector3d(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), -std::cos(th)));
-    }
-  P.push_back(c + Eigen::Vector3d(0, 0, r));
-  std::vector<Eigen::Vector3i> T;
-  auto ring = [&](int i, int j) { return 1 + (i - 1) * segments + (j % segments); };
-  const int top = static_cast<int>(P.size()) - 1;
-  for (int j = 0; j < segments; ++j) {
-    T.emplace_back(0, ring(1, j + 1), ring(1, j));
-    T.emplace_back(top, ring(rings - 1, j), ring(rings - 1, j + 1));
-    for (int i = 1; i + 1 < rings; ++i) {
-      T.emplace_back(ring(i, j), ring(i, j + 1), ring(i + 1, j + 1));
-      T.emplace_back(ring(i, j), ring(i + 1, j + 1), ring(i + 1, j));
-    }
-  }
-  m.V.conservativeResize(base + static_cast<Eigen::Index>(P.size()), 3);
-  for (std::size_t k = 0; k < P.size(); ++k) m.V.row(base + static_cast<Eigen::Index>(k)) = P[k].transpose();
-  const Eigen::Index f0 = m.F.rows();
-  m.F.conservativeResize(f0 + static_cast<Eigen::Index>(T.size()), 3);
-  for (std::size_t k = 0; k < T.size(); ++k)
-    m.F.row(f0 + static_cast<Eigen::Index>(k)) = (T[k].array() + base).matrix().transpose();
-}
-
-// An open cylinder of radius r along z from z0 down to z1, centred on the z axis.
-void add_cylinder(MeshData<double>& m, double r, double z0, double z1, int rings, int segments) {
-  const int base = static_cast<int>(m.V.rows());
-  m.V.conservativeResize(base + (rings + 1) * segments, 3);
+// An open cylinder of radius r about the y axis, from y0 down to y1.
+MeshData<double> cylinder(double r, double y0, double y1, int rings, int segments) {
+  MeshData<double> m;
+  m.V.resize((rings + 1) * segments, 3);
   for (int i = 0; i <= rings; ++i)
     for (int j = 0; j < segments; ++j) {
-      const double ph = 2 * M_PI * j / segments, z = z0 + (z1 - z0) * i / rings;
-      m.V.row(base + i * segments + j) << r * std::cos(ph), r * std::sin(ph), z;
+      const double ph = 2 * M_PI * j / segments, y = y0 + (y1 - y0) * i / rings;
+      m.V.row(i * segments + j) << r * std::cos(ph), y, r * std::sin(ph);
     }
-  const Eigen::Index f0 = m.F.rows();
-  m.F.conservativeResize(f0 + 2 * rings * segments, 3);
-  Eigen::Index f = f0;
+  m.F.resize(2 * rings * segments, 3);
+  Eigen::Index f = 0;
   for (int i = 0; i < rings; ++i)
     for (int j = 0; j < segments; ++j) {
-      const int a = base + i * segments + j, b = base + i * segments + (j + 1) % segments;
+      const int a = i * segments + j, b = i * segments + (j + 1) % segments;
       m.F.row(f++) << a, b, b + segments;
       m.F.row(f++) << a, b + segments, a + segments;
     }
+  return m;
 }
 
 std::vector<double> all_head(const MeshData<double>& m) { return std::vector<double>(m.vertex_count(), 1.0); }
 
-const Vec3<double> kUp(0, 0, 1);
+const Vec3<double> kUp(0, 1, 0);
 
 }  // namespace
 
 TEST_CASE("head_span: a sphere's height is its diameter") {
-  MeshData<double> m;
-  add_sphere(m, Eigen::Vector3d(0, 0, 3), 2.0, 24, 32);
+  const auto m = chibi_test::uv_sphere(Eigen::Vector3d(0, 3, 0), 2.0, 16);
   const auto s = head_span(m.V, m.F, all_head(m), kUp);
   CHECK(s.top == doctest::Approx(5.0).epsilon(1e-9));
   CHECK(s.lowest == doctest::Approx(1.0).epsilon(1e-9));
@@ -86,30 +56,27 @@ TEST_CASE("head_span: a sphere's height is its diameter") {
 TEST_CASE("head_span: a thin trunk hanging below the head is left out, a wide neck is kept") {
   const double R = 1.0;
   SUBCASE("a trunk of a fifth of the radius, 1.5 radii long") {
-    MeshData<double> m;
-    add_sphere(m, Eigen::Vector3d(0, 0, 0), R, 24, 32);
-    add_cylinder(m, 0.2 * R, -0.9 * R, -2.5 * R, 30, 12);
+    const auto m = chibi_test::join(chibi_test::uv_sphere(Eigen::Vector3d::Zero(), R, 16),
+                                    cylinder(0.2 * R, -0.9 * R, -2.5 * R, 30, 12));
     const auto s = head_span(m.V, m.F, all_head(m), kUp);
     CHECK(s.lowest == doctest::Approx(-2.5 * R));
     CHECK(s.height() == doctest::Approx(2.0 * R).epsilon(0.05));  // not 3.5 R
   }
   SUBCASE("a neck of 0.8 radii: part of the shape, kept") {
-    MeshData<double> m;
-    add_sphere(m, Eigen::Vector3d(0, 0, 0), R, 24, 32);
-    add_cylinder(m, 0.8 * R, -0.6 * R, -2.0 * R, 30, 32);
+    const auto m = chibi_test::join(chibi_test::uv_sphere(Eigen::Vector3d::Zero(), R, 16),
+                                    cylinder(0.8 * R, -0.6 * R, -2.0 * R, 30, 32));
     const auto s = head_span(m.V, m.F, all_head(m), kUp);
     CHECK(s.height() == doctest::Approx(3.0 * R).epsilon(0.02));
   }
 }
 
 TEST_CASE("head_span: the region ends between vertices, the same on a mesh and its subdivision") {
-  // margin = z - z0: the head is the cap above z0, cut across the triangles at exactly z0
-  MeshData<double> m;
-  add_sphere(m, Eigen::Vector3d(0, 0, 0), 1.0, 9, 12);
+  // margin = y - z0: the head is the cap above z0, cut across the triangles at exactly z0
+  const auto m = chibi_test::uv_sphere(Eigen::Vector3d::Zero(), 1.0, 9);
   const double z0 = 0.123;  // between rings
   auto margin = [&](const MeshData<double>& mesh) {
     std::vector<double> g(mesh.vertex_count());
-    for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) g[static_cast<std::size_t>(i)] = mesh.V(i, 2) - z0;
+    for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) g[static_cast<std::size_t>(i)] = mesh.V(i, 1) - z0;
     return g;
   };
   const MeshData<double> fine = subdivide_midpoint(subdivide_midpoint(m));
@@ -129,8 +96,7 @@ TEST_CASE("head_span: the region ends between vertices, the same on a mesh and i
 }
 
 TEST_CASE("head_span: no region and bad indices give an empty span, never a read out of bounds") {
-  MeshData<double> m;
-  add_sphere(m, Eigen::Vector3d(0, 0, 0), 1.0, 6, 8);
+  const auto m = chibi_test::uv_sphere(Eigen::Vector3d::Zero(), 1.0, 6);
   CHECK(head_span(m.V, m.F, std::vector<double>(m.vertex_count(), -1.0), kUp).height() == 0.0);
   CHECK(head_span(m.V, m.F, std::vector<double>(3, 1.0), kUp).height() == 0.0);  // margin too short
 }
