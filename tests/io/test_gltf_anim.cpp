@@ -5,6 +5,8 @@
 // hand), the warnings naming the element; written back with its rest rotations and clip and read
 // again (same rest, same channels, the mesh in its bind pose); turned into another frame
 // (rotate_gltf_skin); sd_gltf_rig's translation rule.
+#include "support/bytes.hpp"
+
 #include <chibi/io/gltf.hpp>
 #include <chibi/io/gltf_rig.hpp>
 #include <chibi/samples/samples.hpp>
@@ -14,33 +16,13 @@
 #include <Eigen/Geometry>
 
 #include <cstdint>
-#include <cstring>
 #include <string>
 #include <vector>
 
 namespace {
 
-template <class T>
-void put(std::string& s, T v) {  // little-endian hosts
-  char b[sizeof(T)];
-  std::memcpy(b, &v, sizeof(T));
-  s.append(b, sizeof(T));
-}
-
-std::string base64(const std::string& in) {  // written here, not chibi's
-  const char* d = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  for (std::size_t i = 0; i < in.size(); i += 3) {
-    unsigned t = static_cast<unsigned char>(in[i]) << 16;
-    if (i + 1 < in.size()) t |= static_cast<unsigned char>(in[i + 1]) << 8;
-    if (i + 2 < in.size()) t |= static_cast<unsigned char>(in[i + 2]);
-    out += d[(t >> 18) & 63];
-    out += d[(t >> 12) & 63];
-    out += i + 1 < in.size() ? d[(t >> 6) & 63] : '=';
-    out += i + 2 < in.size() ? d[t & 63] : '=';
-  }
-  return out;
-}
+using chibi_test::base64;
+using chibi_test::put;
 
 Eigen::Matrix4d trs(const Eigen::Vector3d& t, const Eigen::Quaterniond& q, double s) {
   Eigen::Matrix4d M = Eigen::Matrix4d::Identity();

@@ -3,6 +3,8 @@
 // materials, with the extensions the output satisfies (and the others named in a warning);
 // normal, occlusion, emissive and metallic-roughness textures with their samplers, and the
 // tangents a normal map needs; several skins over one joint tree merged into one.
+#include "support/bytes.hpp"
+
 #include <chibi/io/detail/json.hpp>
 #include <chibi/io/gltf.hpp>
 #include <chibi/samples/samples.hpp>
@@ -410,11 +412,7 @@ namespace {
 /// its own (two trees).
 std::string two_skins(double ibm_shift = 0, bool far = false) {
   std::string bin;
-  auto put = [&](float x) {
-    char b[4];
-    std::memcpy(b, &x, 4);
-    bin.append(b, 4);
-  };
+  auto put = [&](float x) { chibi_test::put(bin, x); };
   // positions: mesh 0 (3 vertices), mesh 1 (3 vertices), as bound (bind pose)
   for (float x : {0.f, 0.5f, 0.f, 0.f, 1.5f, 0.f, 0.5f, 2.5f, 0.f}) put(x);                 // 0..35
   for (float x : {1.f, 0.f, 0.f, 1.f, 1.f, 0.f, 0.f, 1.2f, 0.5f}) put(x);                   // 36..71
@@ -427,20 +425,7 @@ std::string two_skins(double ibm_shift = 0, bool far = false) {
   };
   ibm(0, 0, 0), ibm(0, 1, 0), ibm(0, 2, 0);                    // 192..383 skins[0]
   ibm(1, 0, 0), ibm(0, 1 + static_cast<float>(ibm_shift), 0);  // 384..511 skins[1]
-  const std::string b64 = [&] {
-    const char* d = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    std::string out;
-    for (std::size_t i = 0; i < bin.size(); i += 3) {
-      unsigned t = static_cast<unsigned char>(bin[i]) << 16;
-      if (i + 1 < bin.size()) t |= static_cast<unsigned char>(bin[i + 1]) << 8;
-      if (i + 2 < bin.size()) t |= static_cast<unsigned char>(bin[i + 2]);
-      out += d[(t >> 18) & 63];
-      out += d[(t >> 12) & 63];
-      out += i + 1 < bin.size() ? d[(t >> 6) & 63] : '=';
-      out += i + 2 < bin.size() ? d[t & 63] : '=';
-    }
-    return out;
-  }();
+  const std::string b64 = chibi_test::base64(bin);
   auto view = [](int off, int len) {
     return "{\"buffer\":0,\"byteOffset\":" + std::to_string(off) + ",\"byteLength\":" + std::to_string(len) + "}";
   };

@@ -3,6 +3,7 @@
 // inputs); hand-made files for strides, normalized and sparse accessors, node transforms, a
 // mirroring node, skipped primitives and external buffers; malformed files refused by name; the
 // JSON parser's strictness.
+#include "support/bytes.hpp"
 #include "support/fixtures.hpp"
 
 #include <chibi/io/detail/json.hpp>
@@ -11,7 +12,6 @@
 
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -23,27 +23,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-template <class T>
-void put(std::string& s, T v) {  // little-endian hosts (as the glb writer's test files)
-  char b[sizeof(T)];
-  std::memcpy(b, &v, sizeof(T));
-  s.append(b, sizeof(T));
-}
-
-std::string base64(const std::string& in) {  // written here, not chibi's
-  const char* d = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  for (std::size_t i = 0; i < in.size(); i += 3) {
-    unsigned t = static_cast<unsigned char>(in[i]) << 16;
-    if (i + 1 < in.size()) t |= static_cast<unsigned char>(in[i + 1]) << 8;
-    if (i + 2 < in.size()) t |= static_cast<unsigned char>(in[i + 2]);
-    out += d[(t >> 18) & 63];
-    out += d[(t >> 12) & 63];
-    out += i + 1 < in.size() ? d[(t >> 6) & 63] : '=';
-    out += i + 2 < in.size() ? d[t & 63] : '=';
-  }
-  return out;
-}
+using chibi_test::base64;
+using chibi_test::put;
 
 void expect_error(const std::string& bytes, std::vector<std::string> fragments,
                   chibi::ErrorCode code = chibi::ErrorCode::parse_error) {
