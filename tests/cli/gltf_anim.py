@@ -11,29 +11,13 @@ skinning: joint world x inverse bind matrix x weights).
                                      elbow's (CUBICSPLINE), a knee's (STEP), the hips' translation
   gltf_anim.py check IN.glb SD.glb   poses both at the keys and between them and compares
 """
-import json
 import math
 import struct
 import sys
 
-# ---- the container
+from glb import load, save
 
-
-def load(path):
-    b = open(path, "rb").read()
-    jlen = struct.unpack("<I", b[12:16])[0]
-    return json.loads(b[20:20 + jlen]), bytearray(b[28 + jlen:])
-
-
-def save(path, j, bin_):
-    while len(bin_) % 4:
-        bin_.append(0)
-    j["buffers"][0]["byteLength"] = len(bin_)
-    t = json.dumps(j, separators=(",", ":")).encode()
-    t += b" " * (-len(t) % 4)
-    open(path, "wb").write(b"glTF" + struct.pack("<II", 2, 28 + len(t) + len(bin_)) + struct.pack("<I", len(t)) +
-                           b"JSON" + t + struct.pack("<I", len(bin_)) + b"BIN\0" + bytes(bin_))
-
+# ---- the container (load, save: glb.py)
 
 SIZES = {5120: ("b", 1), 5121: ("B", 1), 5122: ("h", 2), 5123: ("H", 2), 5125: ("I", 4), 5126: ("f", 4)}
 COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}

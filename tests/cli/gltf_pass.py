@@ -17,26 +17,11 @@ PNG encoder; JSON values compared by Python's json module, so large integers are
       transform equal, the extensions declared, one skin, TANGENT given; with REF_SD.glb (the SD
       output of the same file with one skin) the same positions and joints
 """
-import json
 import struct
 import sys
 import zlib
 
-
-def load(path):
-    b = open(path, "rb").read()
-    jlen = struct.unpack("<I", b[12:16])[0]
-    return json.loads(b[20:20 + jlen]), bytearray(b[28 + jlen:])
-
-
-def save(path, j, bin_):
-    while len(bin_) % 4:
-        bin_.append(0)
-    j["buffers"][0]["byteLength"] = len(bin_)
-    t = json.dumps(j, separators=(",", ":"), ensure_ascii=True).encode()
-    t += b" " * (-len(t) % 4)
-    open(path, "wb").write(b"glTF" + struct.pack("<II", 2, 28 + len(t) + len(bin_)) + struct.pack("<I", len(t)) +
-                           b"JSON" + t + struct.pack("<I", len(bin_)) + b"BIN\0" + bytes(bin_))
+from glb import load, save
 
 
 def png(r, g, b):  # a 2 x 2 RGB image
