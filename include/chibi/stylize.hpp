@@ -83,6 +83,9 @@ struct StylizeReport {
   SkeletonTrust<Scalar> trust;  ///< the skeleton against the mesh (weights/trust.hpp); findings also in warnings
   std::vector<std::string> warnings;
   bool refactorized = false;  ///< false when the kept factorization was re-used
+  /// passes of the solve: 1, or up to 4 while a ratio counted on the mesh misses by > 0.5%
+  int passes = 0;
+  int iterations = 0;  ///< conjugate-gradient iterations over all passes (0: direct solver)
 };
 
 /// @brief The result of a stylization.
@@ -198,7 +201,7 @@ class Stylizer {
       got = mesh_head_ratio(out.V);
       chain = next;
     }
-    end_report(def, out);
+    end_report(def, got, out);
   }
 
  private:
@@ -510,11 +513,13 @@ class Stylizer {
     auto& rep = out.report;
     rep.refactorized = sys.needs_factorization();
     if (rep.refactorized) sys.factorize();
+    ++rep.passes;
     if (last_solution_.rows() == mesh_.V.rows())
       out.V = last_solution_ + (skinned_ - last_skinned_);
     else
       out.V = skinned_;
-    sys.solve_into(out.V);
+    sys.solve_into(out.V, &skinned_);
+    rep.iterations += sys.iterations();
     if (!out.V.allFinite()) detail::fail(ErrorCode::solver_failure, "stylize", "the result has non-finite coordinates");
     last_skinned_ = skinned_;
     last_solution_ = out.V;
@@ -524,11 +529,12 @@ class Stylizer {
     rep.timings_ms["solve"] = sys_ms.at("rhs") + sys_ms.at("solve");
   }
 
-  void end_report(const SkeletonDeformation<Scalar>& def, StylizeResult<Scalar>& out) const {
+  /// @param mesh_ratio mesh_head_ratio(out.V), measured by run()
+  void end_report(const SkeletonDeformation<Scalar>& def, Scalar mesh_ratio, StylizeResult<Scalar>& out) const {
     auto& rep = out.report;
     rep.timings_ms["weights"] = weights_ms_;
     rep.mesh_input_head_ratio = input_mesh_ratio_;
-    rep.mesh_head_ratio = mesh_head_ratio(out.V);
+    rep.mesh_head_ratio = mesh_ratio;
     // the mesh ratio is compared with the skeleton's directly, but for a quadruped whose rho_H is
     // along the bone chain of Eq. 1 (not its length), by the change from the input
     const bool biped = skeleton_.kind != TemplateKind::quadruped || along_length_;
@@ -558,7 +564,7 @@ class Stylizer {
       hhi = std::max(hhi, t);
     }
     if (skeleton_.kind != TemplateKind::quadruped) {
-      const Scalar span = head_span(V, mesh_.F, head_margin_, ratio_axis_).height();
+      const Scalar span = head_span(V, head_faces_, head_margin_, ratio_axis_).height();
       return span > 0 ? (hi - lo) / span : Scalar(0);
     }
     return hhi > hlo ? (hi - lo) / (hhi - hlo) : Scalar(0);
@@ -569,6 +575,18 @@ class Stylizer {
   void precompute_head_region(Axis up) {
     head_region_.assign(static_cast<std::size_t>(mesh_.V.rows()), 0);
     head_margin_ = head_margin<Scalar>(bone_weights_, head_bone_);
+    {  // the faces head_span can see (a corner with margin >= 0): it skips the others anyway
+      std::vector<Eigen::Index> keep;
+      for (Eigen::Index f = 0; f < mesh_.F.rows(); ++f)
+        for (int k = 0; k < 3; ++k)
+          if (head_margin_[static_cast<std::size_t>(mesh_.F(f, k))] >= 0) {
+            keep.push_back(f);
+            break;
+          }
+      head_faces_.resize(static_cast<Eigen::Index>(keep.size()), 3);
+      for (std::size_t k = 0; k < keep.size(); ++k)
+        head_faces_.row(static_cast<Eigen::Index>(k)) = mesh_.F.row(keep[k]);
+    }
     for (Eigen::Index i = 0; i < mesh_.V.rows(); ++i) {
       Eigen::Index best = 0;
       bone_weights_.row(i).maxCoeff(&best);
@@ -744,6 +762,7 @@ class Stylizer {
   Vector ones_, smoothing_rho_;
   Scalar diagonal_ = 0, mean_edge_ = 0;
   std::vector<char> head_region_;    // per vertex: the head bone dominates it
+  Triangles head_faces_;             // the faces with a corner where head_margin_ >= 0
   std::vector<Scalar> head_margin_;  // per vertex: the head bone's weight less the largest other
   Vec3<Scalar> ratio_axis_ = Vec3<Scalar>::UnitY();
   std::optional<Axis> ratio_up_;  // the up axis head_region_ and ratio_axis_ were made for  // of the input:

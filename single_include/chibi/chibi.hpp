@@ -11696,19 +11696,27 @@ void one_ring_gather(const int* off, const int* nb, const Scalar* S, const Scala
 /// Kept between solves (fresh memory is slow to touch), with the renumbering of the operator.
 template <class Scalar>
 struct OneRingCgWorkspace {
-  std::vector<Scalar> x, b, r, p, q, s, m, f, d;
+  std::vector<Scalar> x, b, r, p, q, s, m, f, d, o;
   std::vector<int> perm, off, nbr;  // perm[new] = old; off, nbr: the one-rings in new numbering
   std::vector<Scalar> inv;          // 1/deg in new numbering
   const int* key_offset = nullptr;
   const int* key_neighbours = nullptr;
   Eigen::Index key_n = -1;
   Eigen::Index half = 0;
+  /// earlier corrections (new numbering, 3 values per row as x), A-orthonormal per column, each
+  /// slot allocated when first filled; slot basis_next is replaced next once all are full.
+  /// forget() when the operator changes.
+  std::vector<std::vector<Scalar>> basis, abasis;  // the corrections q_k and A q_k
+  int basis_count = 0, basis_next = 0;
+  int solves = 0;  ///< since the last forget(): corrections are kept from the third on
+  void forget() { basis_count = basis_next = solves = 0; }
 };
 
 /// Renumbers the one-rings of L into ws (once per operator; see the file comment).
 template <class Scalar>
 void one_ring_renumber(const OneRingView<Scalar>& L, OneRingCgWorkspace<Scalar>& ws) {
   if (ws.key_offset == L.offset && ws.key_neighbours == L.neighbours && ws.key_n == L.n) return;
+  ws.forget();
   const Eigen::Index n = L.n;
   const std::size_t N = static_cast<std::size_t>(n);
   // breadth-first order (each component in turn): a prefix of it is a connected region
@@ -11767,10 +11775,21 @@ void one_ring_renumber(const OneRingView<Scalar>& L, OneRingCgWorkspace<Scalar>&
 
 /// Solves (diag(d) + w L^T diag(rho) L) X = B for n by 3 row-major X, B (X holds the warm start).
 /// @param diag the diagonal of A (preconditioner)
+/// @param recycle how many earlier corrections (solution - offset) ws keeps (0: none). The warm
+///        start is first moved by the A-orthogonal projection of its error onto them (Galerkin:
+///        the best change within their span in the energy norm), then the residual is computed
+///        again, exactly; the correction joins them afterwards, A-orthogonalized against the
+///        others. The caller calls ws.forget() when the operator changes.
+/// @param offset what the kept corrections are measured from (n by 3, null: 0). The Stylizer
+///        gives v*: its warm start is v* plus the last correction, and a value met before starts
+///        at its own solution. (Kept solutions instead, recombined with one weight per column
+///        for the whole mesh, left errors of 2e-3 of the size in weakly held parts, where the
+///        residual hardly sees them.)
 template <class Scalar, class Block>
 BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& d,
                         const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& diag, const Block& B, Block& X, Scalar tol,
-                        int max_iter, OneRingCgWorkspace<Scalar>& ws, int threads) {
+                        int max_iter, OneRingCgWorkspace<Scalar>& ws, int threads, int recycle = 0,
+                        const Block* offset = nullptr) {
   static_assert(Block::IsRowMajor && Block::ColsAtCompileTime == 3,
                 "one_ring_cg works on n by 3 row-major blocks (chibi::Positions)");
   const Eigen::Index n = L.n;
@@ -11782,6 +11801,17 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
   for (auto* v : {&ws.x, &ws.b, &ws.r, &ws.p, &ws.q}) v->resize(3 * N);
   ws.s.resize(4 * N);
   for (auto* v : {&ws.m, &ws.f, &ws.d}) v->resize(N);
+  if (offset && offset->rows() != n)
+    detail::fail(ErrorCode::invalid_argument, "one_ring_cg", "an offset of ", offset->rows(), " rows for ", n,
+                 " unknowns");
+  ws.o.resize(offset ? 3 * N : 0);
+  constexpr int kMaxRecycle = 8;
+  recycle = std::clamp(recycle, 0, kMaxRecycle);
+  if (ws.basis_count > recycle || (!ws.basis.empty() && ws.basis.front().size() != 3 * N)) ws.forget();
+  if (ws.basis_count == 0) {
+    ws.basis.resize(std::min<std::size_t>(ws.basis.size(), static_cast<std::size_t>(recycle)));
+    ws.abasis.resize(ws.basis.size());
+  }
   const int* off = ws.off.data();
   const int* nb = ws.nbr.data();
   const int* perm = ws.perm.data();
@@ -11803,6 +11833,7 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
     for (int j = 0; j < 3; ++j) {
       x[3 * k + j] = X(o, j);
       b[3 * k + j] = B(o, j);
+      if (offset) ws.o[3 * k + j] = (*offset)(o, j);
     }
   }
   // two fixed halves, balanced by neighbour count
@@ -11820,6 +11851,20 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
 
   // per-half partial sums, combined in half order by both threads
   Scalar part[2][9] = {};
+  Scalar proj[2][3 * (kMaxRecycle + 1)] = {};
+  const int nbasis = ws.basis_count;
+  // a one-off run and its first change keep nothing (keeping costs about two products; measured
+  // on the armadillo, a first rho_H change 17.5 -> 22 ms): a slider's later moves do
+  const bool keep_this = ++ws.solves > 2;
+  const Scalar* o = offset ? ws.o.data() : nullptr;
+  // a correction whose energy outside the others' span is below this fraction of its own is not
+  // kept: normalized, its rounding and its solve's own error in weakly held parts (small
+  // eigenvalues, hardly seen by the residual) are magnified by 1/sqrt(fraction). At 1e3
+  // epsilons (2e-13) a figure of tubes solved to 1e-8 came out 2.5e-3 of its size off; 1e-8 to
+  // 1e-6 were right to 3e-9; 1e-6 keeps the margin (README "Speed")
+  const Scalar kSpan = std::max(Scalar(1e-6), Scalar(1000) * std::numeric_limits<Scalar>::epsilon());
+  auto basis_at = [&](int k) -> const Scalar* { return ws.basis[static_cast<std::size_t>(k)].data(); };
+  auto abasis_at = [&](int k) -> const Scalar* { return ws.abasis[static_cast<std::size_t>(k)].data(); };
   BlockCgInfo info;
   Scalar bnorm[3] = {0, 0, 0}, final_rr[3] = {0, 0, 0};
   auto body = [&](int tid) {
@@ -11828,18 +11873,43 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
         if (nt == 1 || h == tid) fn(h);
     };
     auto sum = [&](int k) { return part[0][k] + part[1][k]; };
-    // r = b - A x, p = M r
+    auto psum = [&](int k) { return proj[0][k] + proj[1][k]; };
     halves([&](int h) { laplace(x, lo[h], hi[h]); });
     barrier.wait();
+    // r = b - A x; with kept corrections q_k (A-orthonormal, A q_k kept too) first x += sum_k
+    // c_k q_k and r -= sum_k c_k A q_k, c_k = q_k . r: the error's A-orthogonal projection onto
+    // them (no further product)
     halves([&](int h) {
       Scalar dot[3];
       gather(x, q, lo[h], hi[h], dot);
+      Scalar c[3 * kMaxRecycle] = {};
+      for (Eigen::Index i = lo[h]; i < hi[h]; ++i)
+        for (int j = 0; j < 3; ++j) {
+          const Eigen::Index t = 3 * i + j;
+          r[t] = b[t] - q[t];
+          for (int k = 0; k < nbasis; ++k) c[3 * k + j] += basis_at(k)[t] * r[t];
+        }
+      for (int k = 0; k < 3 * nbasis; ++k) proj[h][k] = c[k];
+    });
+    if (nbasis > 0) barrier.wait();
+    Scalar c[3 * kMaxRecycle] = {};
+    for (int k = 0; k < 3 * nbasis; ++k) c[k] = psum(k);
+    // p = M r
+    halves([&](int h) {
       Scalar rz[3] = {0, 0, 0}, rr[3] = {0, 0, 0}, bb[3] = {0, 0, 0};
       for (Eigen::Index i = lo[h]; i < hi[h]; ++i)
         for (int j = 0; j < 3; ++j) {
           const Eigen::Index t = 3 * i + j;
-          const Scalar ri = b[t] - q[t];
-          r[t] = ri;
+          Scalar ri = r[t];
+          if (nbasis > 0) {
+            Scalar xi = x[t];
+            for (int k = 0; k < nbasis; ++k) {
+              xi += c[3 * k + j] * basis_at(k)[t];
+              ri -= c[3 * k + j] * abasis_at(k)[t];
+            }
+            x[t] = xi;
+            r[t] = ri;
+          }
           p[t] = m[i] * ri;
           rz[j] += ri * p[t];
           rr[j] += ri * ri;
@@ -11924,6 +11994,73 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
       });
       barrier.wait();
     }
+    if (recycle > 0 && it > 0 && keep_this) {
+      // the correction v = x - offset joins the kept ones, A-orthogonalized against them and
+      // A-normalized per column (A v computed: one more product); when all are full it replaces
+      // the oldest (slot basis_next), which is left out of the orthogonalization
+      const int slot = ws.basis_count < recycle ? ws.basis_count : ws.basis_next;
+      halves([&](int h) {
+        for (Eigen::Index i = lo[h]; i < hi[h]; ++i)
+          for (int j = 0; j < 3; ++j) p[3 * i + j] = x[3 * i + j] - (o ? o[3 * i + j] : Scalar(0));
+      });
+      barrier.wait();
+      halves([&](int h) { laplace(p, lo[h], hi[h]); });
+      barrier.wait();
+      halves([&](int h) {
+        Scalar acc[3 * (kMaxRecycle + 1)] = {};
+        gather(p, q, lo[h], hi[h], acc + 3 * kMaxRecycle);  // q = A v, v . A v
+        for (int k = 0; k < nbasis; ++k) {
+          if (k == slot) continue;
+          const Scalar* qk = basis_at(k);
+          for (Eigen::Index i = lo[h]; i < hi[h]; ++i)
+            for (int j = 0; j < 3; ++j) acc[3 * k + j] += qk[3 * i + j] * q[3 * i + j];
+        }
+        for (int k = 0; k < 3 * (kMaxRecycle + 1); ++k) proj[h][k] = acc[k];
+      });
+      barrier.wait();
+      Scalar hk[3 * kMaxRecycle] = {}, scale[3];
+      for (int j = 0; j < 3; ++j) {
+        const Scalar vav = psum(3 * kMaxRecycle + j);
+        Scalar left = vav;
+        for (int k = 0; k < nbasis; ++k)
+          if (k != slot) {
+            hk[3 * k + j] = psum(3 * k + j);
+            left -= hk[3 * k + j] * hk[3 * k + j];
+          }
+        // a column already (nearly) in the span of the others is left at zero
+        scale[j] = vav > Scalar(0) && left > kSpan * vav ? Scalar(1) / std::sqrt(left) : Scalar(0);
+      }
+      const bool fresh = scale[0] > Scalar(0) || scale[1] > Scalar(0) || scale[2] > Scalar(0);
+      if (fresh && tid == 0 && ws.basis.size() <= static_cast<std::size_t>(slot)) {
+        ws.basis.emplace_back(3 * N);
+        ws.abasis.emplace_back(3 * N);
+      }
+      barrier.wait();  // the slot exists
+      Scalar* qs = fresh ? ws.basis[static_cast<std::size_t>(slot)].data() : nullptr;
+      Scalar* aqs = fresh ? ws.abasis[static_cast<std::size_t>(slot)].data() : nullptr;
+      if (fresh)
+        halves([&](int h) {
+          for (Eigen::Index i = lo[h]; i < hi[h]; ++i)
+            for (int j = 0; j < 3; ++j) {
+              const Eigen::Index t = 3 * i + j;
+              Scalar v = p[t], av = q[t];
+              for (int k = 0; k < nbasis; ++k)
+                if (k != slot) {
+                  v -= hk[3 * k + j] * basis_at(k)[t];
+                  av -= hk[3 * k + j] * abasis_at(k)[t];
+                }
+              qs[t] = scale[j] * v;
+              aqs[t] = scale[j] * av;
+            }
+        });
+      barrier.wait();
+      if (tid == 0 && fresh) {
+        if (ws.basis_count < recycle)
+          ++ws.basis_count;
+        else
+          ws.basis_next = (ws.basis_next + 1) % recycle;
+      }
+    }
     if (tid == 0) {
       info.iterations = it;
       // the recurrence's residual, as Eigen's ConjugateGradient reports it (a true residual cost
@@ -11975,6 +12112,11 @@ struct IterativeOptions {
   /// the model's size of the direct solve (README "Speed"); the bound asked is 1e-4
   Scalar tolerance = Scalar(1e-5);
   int max_iterations = 2000;
+  /// earlier corrections (solution - v*) kept, up to 8, while the matrix stays the same: a solve
+  /// starts from its warm start moved by the A-orthogonal projection of its error onto them (the
+  /// fused one-ring path; README "Speed"); a value met before starts at its own solution. Each
+  /// costs 48 bytes per vertex (the correction and its product with A); 0 turns it off
+  int recycle = 4;
 };
 
 }  // namespace chibi
@@ -12197,6 +12339,7 @@ class EnergySystem {
         detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize",
                      "sparse LDL^T factorization failed (matrix not positive definite?)");
     }
+    ring_work_.forget();  // the kept solutions belong to the old matrix
     dirty_ = false;
     for (auto& t : terms_) t.term->clear_matrix_changed();
     const auto t2 = std::chrono::steady_clock::now();
@@ -12253,9 +12396,10 @@ class EnergySystem {
 
   /// @brief As solve(), in place: X (#V by 3) holds the warm start on entry (iterative; zeros
   /// are used when it has the wrong size or non-finite values; ignored by the direct solver) and
-  /// the solution on exit. Re-uses X's storage.
+  /// the solution on exit. Re-uses X's storage. `offset` (#V by 3, optional): what the iterative
+  /// solver's kept corrections (IterativeOptions::recycle) are measured from; the Stylizer gives v*.
   /// @throws chibi::SolverError if the solve fails or gives non-finite values.
-  void solve_into(Positions<Scalar>& X) {
+  void solve_into(Positions<Scalar>& X, const Positions<Scalar>* offset = nullptr) {
     if (needs_factorization()) factorize();
     const auto t0 = std::chrono::steady_clock::now();
     rhs_into(b_);
@@ -12280,12 +12424,14 @@ class EnergySystem {
         }
       solver::OneRingView<Scalar> view;
       const bool fused = free_terms == 1 && A_rows_.nonZeros() == 0 && ring->term->one_ring(view) && view.n == n_;
-      const auto info = fused ? solver::one_ring_cg<Scalar>(view, ring->weight, fold_, diag_, b, X, iterative.tolerance,
-                                                            iterative.max_iterations, ring_work_,
-                                                            n_ >= 20000 ? std::min(2, thread_count()) : 1)
-                              : solver::block_cg<Scalar>(
-                                    [this](const Positions<Scalar>& P, Positions<Scalar>& AP) { multiply(P, AP); },
-                                    diag_, b, X, iterative.tolerance, iterative.max_iterations, cg_work_);
+      const auto info =
+          fused
+              ? solver::one_ring_cg<Scalar>(view, ring->weight, fold_, diag_, b, X, iterative.tolerance,
+                                            iterative.max_iterations, ring_work_,
+                                            n_ >= 20000 ? std::min(2, thread_count()) : 1, iterative.recycle,
+                                            offset && offset->rows() == n_ ? offset : nullptr)
+              : solver::block_cg<Scalar>([this](const Positions<Scalar>& P, Positions<Scalar>& AP) { multiply(P, AP); },
+                                         diag_, b, X, iterative.tolerance, iterative.max_iterations, cg_work_);
       iterations_ = info.iterations;
       if (!info.converged)
         detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "conjugate gradients did not converge in ",
@@ -13091,6 +13237,9 @@ struct StylizeReport {
   SkeletonTrust<Scalar> trust;  ///< the skeleton against the mesh (weights/trust.hpp); findings also in warnings
   std::vector<std::string> warnings;
   bool refactorized = false;  ///< false when the kept factorization was re-used
+  /// passes of the solve: 1, or up to 4 while a ratio counted on the mesh misses by > 0.5%
+  int passes = 0;
+  int iterations = 0;  ///< conjugate-gradient iterations over all passes (0: direct solver)
 };
 
 /// @brief The result of a stylization.
@@ -13206,7 +13355,7 @@ class Stylizer {
       got = mesh_head_ratio(out.V);
       chain = next;
     }
-    end_report(def, out);
+    end_report(def, got, out);
   }
 
  private:
@@ -13518,11 +13667,13 @@ class Stylizer {
     auto& rep = out.report;
     rep.refactorized = sys.needs_factorization();
     if (rep.refactorized) sys.factorize();
+    ++rep.passes;
     if (last_solution_.rows() == mesh_.V.rows())
       out.V = last_solution_ + (skinned_ - last_skinned_);
     else
       out.V = skinned_;
-    sys.solve_into(out.V);
+    sys.solve_into(out.V, &skinned_);
+    rep.iterations += sys.iterations();
     if (!out.V.allFinite()) detail::fail(ErrorCode::solver_failure, "stylize", "the result has non-finite coordinates");
     last_skinned_ = skinned_;
     last_solution_ = out.V;
@@ -13532,11 +13683,12 @@ class Stylizer {
     rep.timings_ms["solve"] = sys_ms.at("rhs") + sys_ms.at("solve");
   }
 
-  void end_report(const SkeletonDeformation<Scalar>& def, StylizeResult<Scalar>& out) const {
+  /// @param mesh_ratio mesh_head_ratio(out.V), measured by run()
+  void end_report(const SkeletonDeformation<Scalar>& def, Scalar mesh_ratio, StylizeResult<Scalar>& out) const {
     auto& rep = out.report;
     rep.timings_ms["weights"] = weights_ms_;
     rep.mesh_input_head_ratio = input_mesh_ratio_;
-    rep.mesh_head_ratio = mesh_head_ratio(out.V);
+    rep.mesh_head_ratio = mesh_ratio;
     // the mesh ratio is compared with the skeleton's directly, but for a quadruped whose rho_H is
     // along the bone chain of Eq. 1 (not its length), by the change from the input
     const bool biped = skeleton_.kind != TemplateKind::quadruped || along_length_;
@@ -13566,7 +13718,7 @@ class Stylizer {
       hhi = std::max(hhi, t);
     }
     if (skeleton_.kind != TemplateKind::quadruped) {
-      const Scalar span = head_span(V, mesh_.F, head_margin_, ratio_axis_).height();
+      const Scalar span = head_span(V, head_faces_, head_margin_, ratio_axis_).height();
       return span > 0 ? (hi - lo) / span : Scalar(0);
     }
     return hhi > hlo ? (hi - lo) / (hhi - hlo) : Scalar(0);
@@ -13577,6 +13729,18 @@ class Stylizer {
   void precompute_head_region(Axis up) {
     head_region_.assign(static_cast<std::size_t>(mesh_.V.rows()), 0);
     head_margin_ = head_margin<Scalar>(bone_weights_, head_bone_);
+    {  // the faces head_span can see (a corner with margin >= 0): it skips the others anyway
+      std::vector<Eigen::Index> keep;
+      for (Eigen::Index f = 0; f < mesh_.F.rows(); ++f)
+        for (int k = 0; k < 3; ++k)
+          if (head_margin_[static_cast<std::size_t>(mesh_.F(f, k))] >= 0) {
+            keep.push_back(f);
+            break;
+          }
+      head_faces_.resize(static_cast<Eigen::Index>(keep.size()), 3);
+      for (std::size_t k = 0; k < keep.size(); ++k)
+        head_faces_.row(static_cast<Eigen::Index>(k)) = mesh_.F.row(keep[k]);
+    }
     for (Eigen::Index i = 0; i < mesh_.V.rows(); ++i) {
       Eigen::Index best = 0;
       bone_weights_.row(i).maxCoeff(&best);
@@ -13752,6 +13916,7 @@ class Stylizer {
   Vector ones_, smoothing_rho_;
   Scalar diagonal_ = 0, mean_edge_ = 0;
   std::vector<char> head_region_;    // per vertex: the head bone dominates it
+  Triangles head_faces_;             // the faces with a corner where head_margin_ >= 0
   std::vector<Scalar> head_margin_;  // per vertex: the head bone's weight less the largest other
   Vec3<Scalar> ratio_axis_ = Vec3<Scalar>::UnitY();
   std::optional<Axis> ratio_up_;  // the up axis head_region_ and ratio_axis_ were made for  // of the input:

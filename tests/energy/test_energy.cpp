@@ -261,3 +261,83 @@ TEST_CASE("the fused one-ring solver: same answer on one or two threads, as the 
   CHECK((sol[1] - ref).cwiseAbs().maxCoeff() < 1e-7);
   CHECK((sol[2] - ref).cwiseAbs().maxCoeff() < 1e-7);
 }
+
+TEST_CASE("the fused one-ring solver starts from its earlier solutions: a revisited right-hand side at once") {
+  // a slider's family of right-hand sides, B(s) = c o targets(s), the targets moving with s and s^3
+  const auto m = strip_and_pieces(300);
+  const Eigen::Index n = m.V.rows();
+  const auto adj = vertex_adjacency(m.F, m.vertex_count());
+  Eigen::VectorXd rho = Eigen::VectorXd::Ones(n), c = Eigen::VectorXd::Ones(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    rho(i) = 0.5 + 0.01 * double(i % 37);
+    c(i) = 0.05 + 0.1 * double(i % 5);
+  }
+  auto umb = std::make_shared<UmbrellaLaplacian<double>>(adj, rho);
+  solver::OneRingView<double> view;
+  REQUIRE(umb->one_ring(view));
+  Eigen::VectorXd diag = c;
+  umb->add_diagonal(10.0, diag);
+  auto targets = [&](double s) {
+    Positions<double> t = m.V;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double u = m.V(i, 0) / 300.0;
+      t.row(i) << m.V(i, 0) * (1 + 0.3 * s * u + 0.1 * s * s * s * std::sin(9 * u)),
+          m.V(i, 1) + 5 * s * std::sin(20 * u) + 5 * s * s * s * std::cos(30 * u),
+          m.V(i, 2) + 5 * s * s * std::sin(7 * u) + 5 * s * s * s * std::cos(11 * u);
+    }
+    return t;
+  };
+  auto rhs = [&](double s) { return Positions<double>(c.asDiagonal() * targets(s)); };
+  // the dense reference
+  Eigen::MatrixXd L = Eigen::MatrixXd::Identity(n, n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (adj[std::size_t(i)].empty()) L(i, i) = 0;
+    for (int j : adj[std::size_t(i)]) L(i, j) = -1.0 / double(adj[std::size_t(i)].size());
+  }
+  const Eigen::MatrixXd A = Eigen::MatrixXd(c.asDiagonal()) + 10 * L.transpose() * rho.asDiagonal() * L;
+  const auto ldlt = A.ldlt();
+  const double tol = 1e-8;
+  // the same moves with and without kept corrections, measured from the targets (as the
+  // Stylizer's from v*); the warm start as a slider's: the targets plus the last correction
+  solver::OneRingCgWorkspace<double> kept, none, kept2;
+  Positions<double> Xk = Positions<double>::Zero(n, 3), Xn = Xk, Xk2 = Xk, last = Xk;
+  const double moves[] = {0, 1, 0, 1, 0, 1, 0.5, 0.7, 0.6};
+  int with = 0, without = 0;
+  for (std::size_t k = 0; k < std::size(moves); ++k) {
+    const Positions<double> B = rhs(moves[k]), offset = targets(moves[k]);
+    if (k > 0) {
+      Xk = offset + (Xk - last);
+      Xn = offset + (Xn - last);
+      Xk2 = offset + (Xk2 - last);
+    }
+    last = offset;
+    const auto ik = solver::one_ring_cg<double>(view, 10.0, c, diag, B, Xk, tol, 1000, kept, 1, 4, &offset);
+    const auto in = solver::one_ring_cg<double>(view, 10.0, c, diag, B, Xn, tol, 1000, none, 1, 0);
+    const auto ik2 = solver::one_ring_cg<double>(view, 10.0, c, diag, B, Xk2, tol, 1000, kept2, 2, 4, &offset);
+    INFO("move " << k << " s = " << moves[k] << ": " << ik.iterations << " iterations kept, " << in.iterations
+                 << " without");
+    CHECK(ik.converged);
+    CHECK(in.converged);
+    CHECK(ik.iterations == ik2.iterations);  // two threads: bit for bit, as without
+    CHECK((Xk - Xk2).cwiseAbs().maxCoeff() == 0.0);
+    const Eigen::MatrixXd ref = ldlt.solve(Eigen::MatrixXd(B));
+    const double size = ref.cwiseAbs().maxCoeff();
+    CHECK((Xk - ref).cwiseAbs().maxCoeff() < 1e-6 * size);
+    CHECK((Xn - ref).cwiseAbs().maxCoeff() < 1e-6 * size);
+    if (k == 1) CHECK(kept.basis_count == 0);         // a one-off run and its first change keep nothing
+    if (k == 4 || k == 5) CHECK(ik.iterations == 0);  // its own correction is kept
+    if (k == 5) CHECK(kept.basis_count == 2);         // and not kept twice
+    if (k >= 4) {
+      with += ik.iterations;
+      without += in.iterations;
+    }
+  }
+  CHECK(with < without / 2);
+  // forgotten (a new operator): a revisited value has only its warm start
+  kept.forget();
+  kept.solves = 2;  // as if a slider had moved
+  const Positions<double> t0 = targets(0), t1 = targets(1);
+  Positions<double> X = Positions<double>(ldlt.solve(Eigen::MatrixXd(rhs(0)))) - t0 + t1;
+  const auto first = solver::one_ring_cg<double>(view, 10.0, c, diag, rhs(1), X, tol, 1000, kept, 1, 4, &t1);
+  CHECK(first.iterations > 0);
+}

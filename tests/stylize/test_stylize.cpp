@@ -114,7 +114,22 @@ TEST_CASE("a slider re-solve re-uses the factorization and equals a fresh solve"
   q.proportions.head_ratio = 2;
   const auto r4 = it.run(q);
   CHECK(!r4.report.refactorized);
+  INFO("passes " << r4.report.passes << " / " << r3.report.passes << ", mesh ratio " << r4.report.mesh_head_ratio
+                 << " / " << r3.report.mesh_head_ratio << ", chain " << r4.report.achieved.head_ratio << " / "
+                 << r3.report.achieved.head_ratio);
   CHECK((r4.V - r3.V).cwiseAbs().maxCoeff() < 1e-5 * extent_y(mesh.V));
+  // solved tighter, the kept corrections (IterativeOptions::recycle) must not leave an error
+  // the residual hardly sees (weakly held parts): keeping near-copies, normalized, gave 2.5e-3
+  Stylizer<double> tight(mesh, skel);
+  tight.system().iterative.tolerance = 1e-8;
+  StylizeResult<double> r5;
+  // (corrections are kept from the third solve on; near-copies come from near-equal values)
+  for (double rh : {3.0, 2.5, 2.0, 2.0 + 1e-6, 2.0 + 2e-6, 3.0, 2.0}) {
+    q.proportions.head_ratio = rh;
+    tight.run(q, r5);
+  }
+  CHECK(r5.report.iterations > 0);
+  CHECK((r5.V - r3.V).cwiseAbs().maxCoeff() < 1e-7 * extent_y(mesh.V));
   // a weight change does re-factorize
   p.weights.smoothing = 5;
   CHECK(st.run(p).report.refactorized);

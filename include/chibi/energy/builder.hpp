@@ -224,6 +224,7 @@ class EnergySystem {
         detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize",
                      "sparse LDL^T factorization failed (matrix not positive definite?)");
     }
+    ring_work_.forget();  // the kept solutions belong to the old matrix
     dirty_ = false;
     for (auto& t : terms_) t.term->clear_matrix_changed();
     const auto t2 = std::chrono::steady_clock::now();
@@ -280,9 +281,10 @@ class EnergySystem {
 
   /// @brief As solve(), in place: X (#V by 3) holds the warm start on entry (iterative; zeros
   /// are used when it has the wrong size or non-finite values; ignored by the direct solver) and
-  /// the solution on exit. Re-uses X's storage.
+  /// the solution on exit. Re-uses X's storage. `offset` (#V by 3, optional): what the iterative
+  /// solver's kept corrections (IterativeOptions::recycle) are measured from; the Stylizer gives v*.
   /// @throws chibi::SolverError if the solve fails or gives non-finite values.
-  void solve_into(Positions<Scalar>& X) {
+  void solve_into(Positions<Scalar>& X, const Positions<Scalar>* offset = nullptr) {
     if (needs_factorization()) factorize();
     const auto t0 = std::chrono::steady_clock::now();
     rhs_into(b_);
@@ -307,12 +309,14 @@ class EnergySystem {
         }
       solver::OneRingView<Scalar> view;
       const bool fused = free_terms == 1 && A_rows_.nonZeros() == 0 && ring->term->one_ring(view) && view.n == n_;
-      const auto info = fused ? solver::one_ring_cg<Scalar>(view, ring->weight, fold_, diag_, b, X, iterative.tolerance,
-                                                            iterative.max_iterations, ring_work_,
-                                                            n_ >= 20000 ? std::min(2, thread_count()) : 1)
-                              : solver::block_cg<Scalar>(
-                                    [this](const Positions<Scalar>& P, Positions<Scalar>& AP) { multiply(P, AP); },
-                                    diag_, b, X, iterative.tolerance, iterative.max_iterations, cg_work_);
+      const auto info =
+          fused
+              ? solver::one_ring_cg<Scalar>(view, ring->weight, fold_, diag_, b, X, iterative.tolerance,
+                                            iterative.max_iterations, ring_work_,
+                                            n_ >= 20000 ? std::min(2, thread_count()) : 1, iterative.recycle,
+                                            offset && offset->rows() == n_ ? offset : nullptr)
+              : solver::block_cg<Scalar>([this](const Positions<Scalar>& P, Positions<Scalar>& AP) { multiply(P, AP); },
+                                         diag_, b, X, iterative.tolerance, iterative.max_iterations, cg_work_);
       iterations_ = info.iterations;
       if (!info.converged)
         detail::fail(ErrorCode::solver_failure, "EnergySystem::solve", "conjugate gradients did not converge in ",

@@ -19,6 +19,11 @@ struct IterativeOptions {
   /// the model's size of the direct solve (README "Speed"); the bound asked is 1e-4
   Scalar tolerance = Scalar(1e-5);
   int max_iterations = 2000;
+  /// earlier corrections (solution - v*) kept, up to 8, while the matrix stays the same: a solve
+  /// starts from its warm start moved by the A-orthogonal projection of its error onto them (the
+  /// fused one-ring path; README "Speed"); a value met before starts at its own solution. Each
+  /// costs 48 bytes per vertex (the correction and its product with A); 0 turns it off
+  int recycle = 4;
 };
 
 }  // namespace chibi
