@@ -52,6 +52,7 @@ const std::vector<std::string> kStages = {"load",
                                           "total",
                                           "resolve_head_ratio",
                                           "resolve_shoulder_head_ratio",
+                                          "slider_head_ratio",
                                           "render"};
 
 struct Stat {
@@ -94,7 +95,7 @@ Result measure(const Input& in, int runs) {
   Result r;
   r.name = in.name;
   chibi::io::MeshFile file;
-  std::vector<double> t_load, t_embed, t_weights, t_assemble, t_solve, t_write, t_rh, t_rs, t_render;
+  std::vector<double> t_load, t_embed, t_weights, t_assemble, t_solve, t_write, t_rh, t_rs, t_slide, t_render;
   chibi::Skeleton<double> skel;
   chibi::MeshData<double> mesh;
   for (int k = 0; k < runs; ++k) {
@@ -128,6 +129,11 @@ Result measure(const Input& in, int runs) {
     t_rh.push_back(time_ms([&] { st->run(p, res); }));
     p.proportions.shoulder_head_ratio = 0.6;
     t_rs.push_back(time_ms([&] { st->run(p, res); }));
+    // dragging a slider: rho_H from 3 down to 2.5 and up again in steps of 0.05, a run per step
+    for (int k = 1; k <= 20; ++k) {
+      p.proportions.head_ratio = 3.0 - 0.05 * (k <= 10 ? k : 20 - k);
+      t_slide.push_back(time_ms([&] { st->run(p, res); }));
+    }
     t_write.push_back(time_ms([&] { chibi::io::write_mesh(tmp, file, res.V); }));
     chibi::MeshData<double> after{res.V, mesh.F};
     t_render.push_back(time_ms([&] {
@@ -147,6 +153,7 @@ Result measure(const Input& in, int runs) {
   r.stages["write"] = stat(t_write);
   r.stages["resolve_head_ratio"] = stat(t_rh);
   r.stages["resolve_shoulder_head_ratio"] = stat(t_rs);
+  r.stages["slider_head_ratio"] = stat(t_slide);
   r.stages["render"] = stat(t_render);
   Stat total;
   for (const char* s : {"load", "embed", "weights", "assemble", "solve", "write"}) {
@@ -292,7 +299,7 @@ std::string machine() {
 void print_table(const std::vector<Result>& results) {
   std::printf("%-22s %8s %7s", "mesh", "vertices", "MB");
   for (const char* s : {"load", "embed", "weights", "assemble", "solve", "write", "total"}) std::printf(" %15s", s);
-  std::printf(" %9s %9s %8s %8s %8s\n", "ms/vert", "paper", "re-rhoH", "re-dBH", "render");
+  std::printf(" %9s %9s %8s %8s %8s %8s\n", "ms/vert", "paper", "re-rhoH", "re-dBH", "slide", "render");
   for (const auto& r : results) {
     if (!r.error.empty()) {
       std::printf("%-22s %8ld  FAILED: %s\n", r.name.c_str(), r.vertices, r.error.c_str());
@@ -304,8 +311,9 @@ void print_table(const std::vector<Result>& results) {
       std::snprintf(cell, sizeof cell, "%.1f (%.1f)", r.stages.at(s).median, r.stages.at(s).min);
       std::printf(" %15s", cell);
     }
-    std::printf(" %9.4f %9.3f %8.1f %8.1f %8.1f\n", r.stages.at("total").median / double(r.vertices), kPaperMsPerVertex,
-                r.stages.at("resolve_head_ratio").median, r.stages.at("resolve_shoulder_head_ratio").median,
+    std::printf(" %9.4f %9.3f %8.1f %8.1f %8.1f %8.1f\n", r.stages.at("total").median / double(r.vertices),
+                kPaperMsPerVertex, r.stages.at("resolve_head_ratio").median,
+                r.stages.at("resolve_shoulder_head_ratio").median, r.stages.at("slider_head_ratio").median,
                 r.stages.at("render").median);
   }
   std::printf(
@@ -313,7 +321,8 @@ void print_table(const std::vector<Result>& results) {
       "paper: Table 1 of Shen et al. 2012, optimization only, their i7 3.5 GHz with TAUCS (armadillo, 25,273 "
       "vertices);\n"
       "re-rhoH / re-dBH: a whole run(p, result) after changing only rho_H / delta_BH (kept matrix, warm start, result "
-      "storage re-used).\n");
+      "storage re-used);\n"
+      "slide: median of a run per step of 0.05 while rho_H is dragged from 3 to 2.5 and back.\n");
 }
 
 void write_json(const fs::path& path, const std::vector<Result>& results, int runs) {
@@ -334,7 +343,6 @@ void write_json(const fs::path& path, const std::vector<Result>& results, int ru
   js.end_array().end_object();
   chibi::io::write_file_atomic(path, js.str(), "chibi-bench");
 }
-
 
 void scaling(const fs::path& armadillo, int runs) {
   if (!fs::exists(armadillo)) {
