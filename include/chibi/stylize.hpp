@@ -77,7 +77,8 @@ struct StylizeReport {
   Proportions<Scalar> input, requested, achieved;  ///< of the skeleton (Eq. 1-2)
   /// The head ratio measured on the meshes: extent / the head's extent, along up (the length axis
   /// for a quadruped). The head is where the head bone's weight is the largest; a biped's without
-  /// what hangs below its chin (weights/head.hpp), a quadruped's all the vertices it dominates.
+  /// what hangs below its chin (weights/head.hpp), a quadruped's the whole region (both cut
+  /// across the triangles, so a mesh and its subdivision agree).
   /// With rho_H counted on the mesh (the default) these are also input / achieved .head_ratio.
   Scalar mesh_input_head_ratio = 0, mesh_head_ratio = 0;
   SkeletonTrust<Scalar> trust;  ///< the skeleton against the mesh (weights/trust.hpp); findings also in warnings
@@ -550,30 +551,26 @@ class Stylizer {
     out.bone_scale = def.bone_scale;
   }
 
-  /// extent / the head's extent along the ratio axis (see StylizeReport): for a quadruped the
-  /// head region's vertices; for a biped head_span (the region's surface, without what hangs
-  /// below the chin).
+  /// extent / the head's extent along the ratio axis (see StylizeReport): head_span, the region's
+  /// surface cut across the triangles; a biped's without what hangs below the chin, a quadruped's
+  /// whole.
   Scalar mesh_head_ratio(const Positions<Scalar>& V) const {
-    Scalar lo = std::numeric_limits<Scalar>::max(), hi = -lo, hlo = lo, hhi = -lo;
+    Scalar lo = std::numeric_limits<Scalar>::max(), hi = -lo;
     for (Eigen::Index i = 0; i < V.rows(); ++i) {
       const Scalar t = V.row(i).dot(ratio_axis_.transpose());
       lo = std::min(lo, t);
       hi = std::max(hi, t);
-      if (!head_region_[static_cast<std::size_t>(i)]) continue;
-      hlo = std::min(hlo, t);
-      hhi = std::max(hhi, t);
     }
-    if (skeleton_.kind != TemplateKind::quadruped) {
-      const Scalar span = head_span(V, head_faces_, head_margin_, ratio_axis_).height();
-      return span > 0 ? (hi - lo) / span : Scalar(0);
-    }
-    return hhi > hlo ? (hi - lo) / (hhi - hlo) : Scalar(0);
+    // (a quadruped's head counted by whole vertices gained, on a mesh's subdivision, the
+    // midpoints the head bone dominates beyond its last vertex: sample quadruped 0.42%)
+    const HeadSpan<Scalar> s = head_span(V, head_faces_, head_margin_, ratio_axis_);
+    const Scalar span = skeleton_.kind != TemplateKind::quadruped ? s.height() : s.top - s.lowest;
+    return span > 0 ? (hi - lo) / span : Scalar(0);
   }
 
-  /// The head region (vertices whose largest bone weight is the head bone's) and the ratio axis:
-  /// up, or for a quadruped the horizontal direction from the root joint to the head joint.
+  /// The head region (the margin of the head bone's weight over the largest other) and the ratio
+  /// axis: up, or for a quadruped the horizontal direction from the root joint to the head joint.
   void precompute_head_region(Axis up) {
-    head_region_.assign(static_cast<std::size_t>(mesh_.V.rows()), 0);
     head_margin_ = head_margin<Scalar>(bone_weights_, head_bone_);
     {  // the faces head_span can see (a corner with margin >= 0): it skips the others anyway
       std::vector<Eigen::Index> keep;
@@ -586,11 +583,6 @@ class Stylizer {
       head_faces_.resize(static_cast<Eigen::Index>(keep.size()), 3);
       for (std::size_t k = 0; k < keep.size(); ++k)
         head_faces_.row(static_cast<Eigen::Index>(k)) = mesh_.F.row(keep[k]);
-    }
-    for (Eigen::Index i = 0; i < mesh_.V.rows(); ++i) {
-      Eigen::Index best = 0;
-      bone_weights_.row(i).maxCoeff(&best);
-      head_region_[static_cast<std::size_t>(i)] = best == head_bone_ ? 1 : 0;
     }
     ratio_axis_ = axis_vector<Scalar>(up);
     if (skeleton_.kind == TemplateKind::quadruped) {
@@ -761,11 +753,10 @@ class Stylizer {
   std::unique_ptr<SdEnergy<Scalar>> energy_;  // Eq. 13
   Vector ones_, smoothing_rho_;
   Scalar diagonal_ = 0, mean_edge_ = 0;
-  std::vector<char> head_region_;    // per vertex: the head bone dominates it
   Triangles head_faces_;             // the faces with a corner where head_margin_ >= 0
   std::vector<Scalar> head_margin_;  // per vertex: the head bone's weight less the largest other
   Vec3<Scalar> ratio_axis_ = Vec3<Scalar>::UnitY();
-  std::optional<Axis> ratio_up_;  // the up axis head_region_ and ratio_axis_ were made for  // of the input:
+  std::optional<Axis> ratio_up_;  // the up axis head_margin_ and ratio_axis_ were made for  // of the input:
                                   // bounding-box diagonal, mean edge length
   // E_fL's limb entries (CSR per vertex): the limb bones with weight >= kActiveWeight, their weights
   std::vector<int> limb_entry_offset_, limb_entry_bone_;

@@ -1,6 +1,7 @@
 // The built-in characters made SD: counts and connectivity kept, finite, < 1% flipped faces.
 #include "support/fixtures.hpp"
 
+#include <chibi/mesh/subdivide.hpp>
 #include <chibi/samples/samples.hpp>
 #include <chibi/stylize.hpp>
 
@@ -99,6 +100,24 @@ TEST_CASE("the quadruped sample: rho_H is its length over its head's length, mea
   chain.quadruped_ratio_along_length = false;
   CHECK(measure_proportions(s.skeleton).head_ratio > ratio(s.mesh.V));
   CHECK(ratio(st.run(chain).V) < ratio(st.run(length).V) - 0.1);
+}
+
+TEST_CASE("the quadruped sample: its head counted on the mesh does not depend on the resolution") {
+  // the head region is cut between vertices (weights/head.hpp), so a midpoint subdivision, the same
+  // surface, has the same head length; by whole vertices it gained the midpoints the head bone
+  // dominates beyond its last vertex (measured: input ratio 0.42% lower, 1x/4x mean 0.29% of the height)
+  const auto s = samples::quadruped<double>();
+  const auto fine = subdivide_midpoint(s.mesh);
+  Stylizer<double> coarse_st(s.mesh, s.skeleton), fine_st(fine, s.skeleton);
+  StylizeParams<double> p;
+  p.proportions.head_ratio = 2.5;
+  const auto a = coarse_st.run(p), b = fine_st.run(p);
+  CHECK(b.report.mesh_input_head_ratio == doctest::Approx(a.report.mesh_input_head_ratio).epsilon(0.002));
+  const double h = a.V.col(1).maxCoeff() - a.V.col(1).minCoeff();
+  double mean = 0;
+  for (Eigen::Index i = 0; i < s.mesh.V.rows(); ++i) mean += (a.V.row(i) - b.V.row(i)).norm();
+  mean /= double(s.mesh.V.rows()) * h;
+  CHECK(mean < 0.002);  // measured 0.094%
 }
 
 namespace {
