@@ -5,10 +5,11 @@
 /// Extremities first: every choice of two feet, two hands and a head among the most important
 /// leaves is scored (feet low, head high, legs and arms of equal lengths, hands and feet
 /// symmetric about the body, the arms meeting the body between the legs and the head, a neck
-/// narrowing between the arms and the head, lengths in wide human bands); the best choice fixes
-/// the pelvis (where the legs meet) and the chest (where the arms meet). The other joints are
-/// put along the tree paths at fixed fractions or at features (the narrowest point of the neck,
-/// the height of the ankle, the bend of a limb) and centred in the solid's cross-section.
+/// narrowing between the arms and the head, lengths in wide human bands, arms that are tubes rather
+/// than the cones of a box's corners); the best choice fixes the pelvis (where the legs meet) and
+/// the chest (where the arms meet). The other joints are put along the tree paths at fixed
+/// fractions or at features (the narrowest point of the neck, the height of the ankle, the bend of
+/// a limb) and centred in the solid's cross-section.
 
 #include "chibi/embed/detail/fit.hpp"
 
@@ -172,6 +173,35 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
     const double ra = std::min(branch_r(a1, m1), branch_r(a2, m2)), rf = std::max(branch_r(f1, P), branch_r(f2, P));
     if (rf > 0) thin = band_penalty(std::max(ra, 1e-9) / rf, 0.3, 1e9);
   }
+  // limbs are tubes: the branch a hand ends (from the hand to where it starts on a longer branch)
+  // reaches several of its own radii beyond the radius at its start (the shared bipeds' arms 4.1
+  // to 17); a branch that ends at a box's corner is a cone whose radius grows from the tip all the
+  // way, reaching about 1.5 of its median radius beyond (a cube's corner: the radius at t along the
+  // diagonal is t / sqrt 3); each arm below 2.5 (between the two) pays the log of the shortfall
+  double cone = 0;
+  {
+    auto reach = [&](int l) {  // (length - radius at the start) / median radius over the middle half
+      const int j = s.branch_start[static_cast<std::size_t>(l)];
+      const long long key = -1 - (static_cast<long long>(s.n) * s.n + l);  // after branch_r's keys
+      if (cache) {
+        const auto it = cache->find(key);
+        if (it != cache->end()) return it->second;
+      }
+      const Polyline q = s.path(l, j);
+      std::vector<float> r;
+      for (std::size_t k = 0; k < q.size(); ++k)
+        if (q.s[k] >= 0.25 * q.length() && q.s[k] <= 0.75 * q.length()) r.push_back(q.r[k]);
+      double v = 1e9;
+      if (!r.empty()) {
+        std::nth_element(r.begin(), r.begin() + static_cast<long>(r.size() / 2), r.end());
+        const double rm = double(r[r.size() / 2]);
+        if (rm > 0) v = (q.length() - double(q.r.back())) / rm;
+      }
+      if (cache) (*cache)[key] = v;
+      return v;
+    };
+    cone = band_penalty(std::max(reach(a1), 1e-9), 2.5, 1e18) + band_penalty(std::max(reach(a2), 1e-9), 2.5, 1e18);
+  }
   double weak = 0;
   for (int l : {f1, f2, a1, a2, h}) weak += std::max(0.0, 1.0 - s.importance[static_cast<std::size_t>(l)] / (0.25 * H));
   const std::pair<const char*, double> t[] = {
@@ -190,6 +220,7 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
       {"head vs body", 2.0 * band_penalty(Lh / std::max(Lt, 1e-9), 0.5, 15.0)},
       {"weak extremities", 1.0 * weak},
       {"thin arms", 2.0 * thin},
+      {"cone arms", 2.0 * cone},
       {"hands mirrored", 2.0 * mid->weight * mirror_hands},
       {"head on mid-plane", 2.0 * mid->weight * mirror_head},
       {"hints", hints && !s.hints.empty() ? hint_cost(s, *hints, "head", h) + hint_cost(s, *hints, "wrist", a1, a2) +
@@ -202,7 +233,7 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
     const bool arm_term = n == "one chest" || n == "hands symmetric" || n == "proportions" ||
                           n == "chest above pelvis" || n == "arms vs legs" || n == "head vs body" ||
                           n == "equal lengths" || n == "neck" || n == "hands mirrored" || n == "head on mid-plane" ||
-                          n == "thin arms";
+                          n == "thin arms" || n == "cone arms";
     if (c.hands_pinned && arm_term) continue;
     e += x.second;
   }

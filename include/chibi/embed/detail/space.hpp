@@ -77,6 +77,7 @@ struct EmbedSpace {
   std::vector<double> D;           ///< all-pairs tree distances, world units (n by n)
   std::vector<int> next;           ///< next[a * n + b]: a's neighbour on the way to b (n by n)
   std::vector<double> importance;  ///< per node: length of the branch it ends (leaves)
+  std::vector<int> branch_start;   ///< per node: the node where the branch it ends starts (importance)
   std::vector<int> leaves;
   int joined = 0;  ///< pieces of the solid joined to the largest (join_pieces)
   std::vector<std::pair<std::string, Eigen::Vector3d>> hints;  ///< the user's extremity hints (canonical frame)
@@ -293,6 +294,7 @@ inline void index_tree(EmbedSpace& s) {
   s.next.clear();
   s.leaves.clear();
   s.importance.clear();
+  s.branch_start.clear();
   if (n == 0) return;  // no solid, no tree (run_embedding refuses it)
   for (std::size_t i = 1; i < n; ++i) {
     const int p = nodes[i].parent;
@@ -365,6 +367,7 @@ inline void index_tree(EmbedSpace& s) {
   }
   s.importance.assign(n, 0.0);
   for (std::size_t i = 0; i < n; ++i) s.importance[i] = s.dist_nodes(static_cast<int>(i), start[i]);
+  s.branch_start = start;
 }
 
 /// @brief The solid cells less those on either side of a surface crossing between two solid cells
