@@ -387,6 +387,14 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
   // a box's corner would see a false narrowing there)
   bool step = false;
   narrowing(central, arc_at_height(central, y_div - 0.02 * H), s_top - 0.02 * H, &s_narrow, &step);
+  // (the step's foot below the window: a head wider than the torso carries the paths to both arms
+  // through itself, so they part above its base and the radius is rising from the window's start;
+  // the step's foot is where the radius stops falling, going down)
+  if (step) {
+    std::size_t k = central.index_at(s_narrow);
+    while (k > 0 && central.r[k - 1] < central.r[k]) --k;
+    s_narrow = central.s[k];
+  }
   // ... and where the cross-section's area is smallest, when the sections show one (a jaw or a
   // skull wider than the neck, which the inscribed radius can miss)
   const double s_area =
