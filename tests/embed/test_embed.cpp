@@ -750,23 +750,48 @@ BoxMan box_man(const V3& arm_centre, const V3& arm_size) {
   return m;
 }
 
+/// Minecraft proportions (head 8 by 8 by 8, torso 8 wide, 12 tall and 4 deep, arms and legs 4 by 12
+/// by 4), every box touching the next: the head is as wide as the torso and twice as deep, so its
+/// top corners end branches of the curve skeleton as long as the arms' own beyond the body.
+BoxMan minecraft_man(bool t_pose) {
+  BoxMan m;
+  m.add("head", V3(0, 28, 0), V3(8, 8, 8));
+  m.add("torso", V3(0, 18, 0), V3(8, 12, 4));
+  for (double side : {1.0, -1.0})
+    m.add(side > 0 ? "arm_l" : "arm_r", t_pose ? V3(10 * side, 22, 0) : V3(6 * side, 18, 0),
+          t_pose ? V3(12, 4, 4) : V3(4, 12, 4));
+  m.add("leg_l", V3(2, 6, 0), V3(4, 12, 4));
+  m.add("leg_r", V3(-2, 6, 0), V3(4, 12, 4));
+  return m;
+}
+
 /// Every joint in the box it belongs to (within `tol` of the height), the neck within 5% of the
-/// height of the head box's base, the head joint in the head's upper part.
-void check_box_man(const BoxMan& m) {
-  const auto r = chibi::embed(m.mesh, chibi::TemplateKind::human);
+/// height of the head box's base, the head joint in the head's upper part. The man is built +Y up;
+/// `turn` (degrees about up) and `z_up` (up = +Z, the figure's +Y taken to +Z) place it in the
+/// mesh's frame, and the joints are taken back before they are checked.
+void check_box_man(const BoxMan& m, double turn = 0, bool z_up = false) {
+  const Eigen::Matrix3d R =
+      (z_up ? Eigen::Matrix3d(Eigen::AngleAxisd(0.5 * kPi, V3::UnitX())) : Eigen::Matrix3d::Identity()) *
+      Eigen::AngleAxisd(turn * kPi / 180, V3::UnitY()).toRotationMatrix();
+  chibi::MeshData<double> mesh = m.mesh;
+  mesh.V = (m.mesh.V * R.transpose()).eval();
+  chibi::EmbedOptions<double> opts;
+  opts.up = z_up ? chibi::Axis::pos_z : chibi::Axis::pos_y;
+  const auto r = chibi::embed(mesh, chibi::TemplateKind::human, opts);
   INFO(chibi::embed_report(r));
-  const double H = 7.6, tol = 0.02 * H;
+  const double H = m.mesh.V.col(1).maxCoeff() - m.mesh.V.col(1).minCoeff(), tol = 0.02 * H;
+  auto at = [&](const std::string& joint) { return V3(R.transpose() * jpos(r.skeleton, joint)); };
   auto in = [&](const std::string& joint, const std::string& part) {
     Eigen::AlignedBox3d b = m.part(part);
     b.extend(b.min() - V3::Constant(tol)).extend(b.max() + V3::Constant(tol));
-    INFO(joint << " in " << part << ": " << jpos(r.skeleton, joint).transpose());
-    CHECK(b.contains(jpos(r.skeleton, joint)));
+    INFO(joint << " in " << part << ": " << at(joint).transpose());
+    CHECK(b.contains(at(joint)));
   };
   const Eigen::AlignedBox3d head = m.part("head");
-  INFO("neck " << jpos(r.skeleton, "neck").transpose());
-  CHECK(std::abs(jpos(r.skeleton, "neck").y() - head.min().y()) < 0.05 * H);
+  INFO("neck " << at("neck").transpose());
+  CHECK(std::abs(at("neck").y() - head.min().y()) < 0.05 * H);
   in("head", "head");
-  CHECK(jpos(r.skeleton, "head").y() > head.max().y() - 0.15 * head.sizes().y());
+  CHECK(at("head").y() > head.max().y() - 0.15 * head.sizes().y());
   in("chest", "torso");
   in("spine", "torso");
   in("pelvis", "torso");
@@ -781,10 +806,9 @@ void check_box_man(const BoxMan& m) {
       for (int k = 0; k < 2; ++k) {
         Eigen::AlignedBox3d bx = m.part(std::string(limb) + (k == 0 ? "_l" : "_r"));
         bx.extend(bx.min() - V3::Constant(tol)).extend(bx.max() + V3::Constant(tol));
-        if (bx.contains(jpos(r.skeleton, a + sfx)) && bx.contains(jpos(r.skeleton, b + sfx))) box_of[side] = k;
+        if (bx.contains(at(a + sfx)) && bx.contains(at(b + sfx))) box_of[side] = k;
       }
-      INFO(a << sfx << " " << jpos(r.skeleton, a + sfx).transpose() << ", " << b << sfx << " "
-             << jpos(r.skeleton, b + sfx).transpose());
+      INFO(a << sfx << " " << at(a + sfx).transpose() << ", " << b << sfx << " " << at(b + sfx).transpose());
       CHECK(box_of[side] >= 0);
     }
     CHECK(box_of[0] != box_of[1]);
@@ -810,5 +834,24 @@ TEST_CASE("embed: low-poly box men (separate touching boxes, T-pose, arms agains
     m.add("wing", V3(1.8, 6.0, -0.8), V3(3.0, 2.0, 0.15));
     m.add("wing", V3(-1.8, 6.0, -0.8), V3(3.0, 2.0, 0.15));
     check_box_man(m);
+  }
+}
+
+TEST_CASE("embed: Minecraft-like men (head wider than the torso), T-pose and arms down, turned, Z up") {
+  // the head box's top corners end branches as long as the arms' beyond the body; an arm is a tube
+  // (it reaches several of its own radii beyond its branch's start), a box corner a cone (about 1.5);
+  // the paths to both arms part inside the head, above its base, so the neck is the foot of the
+  // radius's step up to the head below that; and the boxes mirror front to back as well as left to
+  // right, so the hands are tested against the mirror plane that suits them
+  for (const bool t_pose : {true, false}) {
+    const BoxMan m = minecraft_man(t_pose);
+    for (const double turn : {0.0, 30.0, 90.0})
+      for (const bool z_up : {false, true}) {
+        if (z_up && turn == 90.0) continue;
+        CAPTURE(t_pose);
+        CAPTURE(turn);
+        CAPTURE(z_up);
+        check_box_man(m, turn, z_up);
+      }
   }
 }

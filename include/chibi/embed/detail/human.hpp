@@ -33,13 +33,20 @@ struct HumanChoice {
 /// @brief The body's mid-plane before any extremity is assigned: the solid's best vertical mirror
 ///        plane through its centroid, any direction, and how far to trust it (`weight`: 0 at an
 ///        overlap of 0.6 or less, 1 from 0.8). A biped's head is on it and its hands come in a
-///        mirror pair about it, whatever the pose; raised hands beside the head are off it.
+///        mirror pair about it, whatever the pose; raised hands beside the head are off it. A body
+///        of boxes mirrors front to back as well as left to right: the best plane at least 45 degrees
+///        from the first, when it mirrors the solid as well (within 0.02), is kept as `alt`, and the
+///        terms take the plane that suits the assignment.
 struct BodyMidPlane {
-  MirrorPlane plane;
+  MirrorPlane plane, alt;
+  bool has_alt = false;
   double weight = 0;
-  mutable std::unordered_map<long long, double> offset;  ///< (chest, head) -> mean |d| of its path's first half
-  /// @brief Signed distance of p from the plane, over the height.
-  double d(const EmbedSpace& s, const Eigen::Vector3d& p) const { return (p - plane.point).dot(plane.normal) / s.H; }
+  mutable std::unordered_map<long long, double> offset;  ///< (chest, head, plane) -> mean |d| of its path's first half
+  /// @brief Signed distance of p from the plane (`k` 1: the alternative), over the height.
+  double d(const EmbedSpace& s, const Eigen::Vector3d& p, int k = 0) const {
+    const MirrorPlane& m = k == 0 ? plane : alt;
+    return (p - m.point).dot(m.normal) / s.H;
+  }
 };
 inline BodyMidPlane body_mid_plane(const EmbedSpace& s) {
   BodyMidPlane m;
@@ -50,30 +57,49 @@ inline BodyMidPlane body_mid_plane(const EmbedSpace& s) {
   // every direction (each 10 degrees) and offsets up to 8 cells on about 1000 cells per trial,
   // then 2 degrees and half a cell about the best on about 2000
   const double deg = 3.14159265358979323846 / 180.0, h = s.h();
-  double th0 = 0, off0 = 0;
+  struct Trial {
+    double th, off, ov;
+  };
+  std::vector<Trial> coarse;
   auto search = [&](int stride, double th_lo, double th_hi, double th_step, double off_lo, double off_hi,
-                    double off_step) {
+                    double off_step, double th0, double off0, std::vector<Trial>* all) {
     double best = -1, bt = th0, bo = off0;
     for (double th = th_lo; th <= th_hi + 1e-9; th += th_step)
       for (double off = off_lo; off <= off_hi + 1e-9 * h; off += off_step) {
         const Eigen::Vector3d n(std::cos(th), 0.0, std::sin(th));
         const double ov = mirror_overlap(s, c + off * n, n, stride);
+        if (all) all->push_back({th, off, ov});
         if (ov > best) {
           best = ov;
           bt = th;
           bo = off;
         }
       }
-    th0 = bt;
-    off0 = bo;
+    return Trial{bt, bo, best};
   };
-  search(std::max(5, s.sg.size() / 1000), 0.0, 170 * deg, 10 * deg, -8 * h, 8 * h, 2 * h);
-  search(std::max(5, s.sg.size() / 2000), th0 - 6 * deg, th0 + 6 * deg, 2 * deg, off0 - 1.5 * h, off0 + 1.5 * h,
-         0.5 * h);
-  m.plane.normal = Eigen::Vector3d(std::cos(th0), 0.0, std::sin(th0));
-  m.plane.point = c + off0 * m.plane.normal;
-  m.plane.overlap = mirror_overlap(s, m.plane.point, m.plane.normal);
+  auto refine = [&](const Trial& t0) {
+    const Trial t = search(std::max(5, s.sg.size() / 2000), t0.th - 6 * deg, t0.th + 6 * deg, 2 * deg, t0.off - 1.5 * h,
+                           t0.off + 1.5 * h, 0.5 * h, t0.th, t0.off, nullptr);
+    MirrorPlane p;
+    p.normal = Eigen::Vector3d(std::cos(t.th), 0.0, std::sin(t.th));
+    p.point = c + t.off * p.normal;
+    p.overlap = mirror_overlap(s, p.point, p.normal);
+    return p;
+  };
+  const Trial first =
+      search(std::max(5, s.sg.size() / 1000), 0.0, 170 * deg, 10 * deg, -8 * h, 8 * h, 2 * h, 0.0, 0.0, &coarse);
+  m.plane = refine(first);
   m.weight = std::clamp((m.plane.overlap - 0.6) / 0.2, 0.0, 1.0);
+  // the best plane at least 45 degrees from the first (directions modulo 180 degrees)
+  Trial second{0, 0, -1};
+  for (const Trial& t : coarse) {
+    const double a = std::abs(std::remainder(t.th - first.th, 180 * deg));
+    if (a >= 45 * deg - 1e-9 && t.ov > second.ov) second = t;
+  }
+  if (second.ov >= first.ov - 0.05) {
+    m.alt = refine(second);
+    m.has_alt = m.alt.overlap >= m.plane.overlap - 0.02;
+  }
   return m;
 }
 
@@ -131,21 +157,29 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
   // hand raised to the head's height goes out sideways from the start), in chest radii
   double mirror_hands = 0, mirror_head = 0;
   if (mid->weight > 0) {
-    const double d1 = mid->d(s, pa1), d2 = mid->d(s, pa2);
-    mirror_hands = std::abs(d1 + d2) / std::max(std::abs(d1) + std::abs(d2), 0.05);
-    const long long key = static_cast<long long>(C) * s.n + h;
-    const auto it = mid->offset.find(key);
-    double off = 0;
-    if (it != mid->offset.end()) {
-      off = it->second;
-    } else {
-      const Polyline q = s.path(C, h);
-      std::size_t k = 0;
-      for (; k < q.size() && q.s[k] <= 0.5 * q.length(); ++k) off += std::abs(mid->d(s, q.p[k]));
-      off /= double(std::max<std::size_t>(1, k));
-      mid->offset[key] = off;
+    double best = inf;
+    for (int k = 0; k < (mid->has_alt ? 2 : 1); ++k) {
+      const double d1 = mid->d(s, pa1, k), d2 = mid->d(s, pa2, k);
+      const double hands = std::abs(d1 + d2) / std::max(std::abs(d1) + std::abs(d2), 0.05);
+      const long long key = (static_cast<long long>(C) * s.n + h) * 2 + k;
+      const auto it = mid->offset.find(key);
+      double off = 0;
+      if (it != mid->offset.end()) {
+        off = it->second;
+      } else {
+        const Polyline q = s.path(C, h);
+        std::size_t j = 0;
+        for (; j < q.size() && q.s[j] <= 0.5 * q.length(); ++j) off += std::abs(mid->d(s, q.p[j], k));
+        off /= double(std::max<std::size_t>(1, j));
+        mid->offset[key] = off;
+      }
+      const double head = std::max(0.0, off / std::max(r_chest, 2.0 * s.h() / H) - 0.5);
+      if (hands + head < best) {
+        best = hands + head;
+        mirror_hands = hands;
+        mirror_head = head;
+      }
     }
-    mirror_head = std::max(0.0, off / std::max(r_chest, 2.0 * s.h() / H) - 0.5);
   }
   // limbs carry volume: an arm is not much thinner than a leg (a wing, a cape or a flat accessory
   // ending in a leaf is a plate a cell or two thick); the median inscribed radius of each leaf's
