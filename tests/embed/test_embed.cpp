@@ -828,6 +828,16 @@ TEST_CASE("embed: low-poly box men (separate touching boxes, T-pose, arms agains
     // joined at the top of the contact (the shoulder), so the arms stay limbs
     check_box_man(box_man(V3(1.3, 4.3, 0), V3(0.6, 2.8, 0.6)));
   }
+  SUBCASE(
+      "arms hanging a little off a box torso narrower in depth than the head (blocky_down), facing +Z, turned, Z up") {
+    // the head box (1.4 deep) is the solid's thickest part, so the tree's centre, from which the
+    // branches are measured, is inside it and the head's own branch is short: it counts from the
+    // chest (a corner of the torso's top was taken for the head, the neck 6.5% of the height low)
+    const BoxMan m = box_man(V3(1.5, 4.4, 0), V3(0.6, 2.6, 0.6));
+    check_box_man(m);
+    check_box_man(m, 90);
+    check_box_man(m, 0, true);
+  }
   SUBCASE("wings: two thin plates a little behind the back, wider than the arms, which hang a little off the body") {
     // the plates end in leaves like the hands; an arm is not much thinner than a leg, a plate is
     BoxMan m = box_man(V3(1.6, 4.6, 0), V3(0.6, 2.4, 0.6));

@@ -50,8 +50,9 @@ struct Miss {
 const std::map<std::string, Miss> kKnownMisses = {
     {"snoutx10k",
      {{"length"},
-      "the head bone is 0.74 of the head length: the neck joint is in the helmet's neck column (0.14 head "
-      "lengths from neck_point) and the head joint on the midline at the helmet's top between the two "
+      "the head bone is 0.69 of the head length: the neck joint is in the helmet's neck column (0.12 head "
+      "lengths from neck_point, 0.8% of the height from the plane) and the head joint on the midline at the "
+      "helmet's top between the two "
       "spikes; the helmet's base is tilted 30 degrees, so from neck_point to that top is only 0.70 of "
       "the chin-to-spike length"}},
     {"armadillo",

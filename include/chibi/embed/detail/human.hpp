@@ -236,8 +236,12 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
     };
     cone = band_penalty(std::max(reach(a1), 1e-9), 2.5, 1e18) + band_penalty(std::max(reach(a2), 1e-9), 2.5, 1e18);
   }
-  double weak = 0;
-  for (int l : {f1, f2, a1, a2, h}) weak += std::max(0.0, 1.0 - s.importance[static_cast<std::size_t>(l)] / (0.25 * H));
+  // (a head's branch counts from the chest: when the head is the thickest part of the solid, the
+  // tree's centre, from which the branches are measured, lies inside it, and the head's own branch
+  // is only its upper half; a box head deeper than a box torso)
+  double weak =
+      std::max(0.0, 1.0 - std::max(s.importance[static_cast<std::size_t>(h)], s.dist_nodes(C, h)) / (0.25 * H));
+  for (int l : {f1, f2, a1, a2}) weak += std::max(0.0, 1.0 - s.importance[static_cast<std::size_t>(l)] / (0.25 * H));
   const std::pair<const char*, double> t[] = {
       {"feet low", 4.0 * (s.yrel(pf1) + s.yrel(pf2))},
       {"head high", 3.0 * (1.0 - s.yrel(ph))},
