@@ -6429,10 +6429,11 @@ SkeletonDeformation<Scalar> deform_skeleton(const Skeleton<Scalar>& s, const Pro
 /// Extremities first: every choice of two feet, two hands and a head among the most important
 /// leaves is scored (feet low, head high, legs and arms of equal lengths, hands and feet
 /// symmetric about the body, the arms meeting the body between the legs and the head, a neck
-/// narrowing between the arms and the head, lengths in wide human bands); the best choice fixes
-/// the pelvis (where the legs meet) and the chest (where the arms meet). The other joints are
-/// put along the tree paths at fixed fractions or at features (the narrowest point of the neck,
-/// the height of the ankle, the bend of a limb) and centred in the solid's cross-section.
+/// narrowing between the arms and the head, lengths in wide human bands, arms that are tubes rather
+/// than the cones of a box's corners); the best choice fixes the pelvis (where the legs meet) and
+/// the chest (where the arms meet). The other joints are put along the tree paths at fixed
+/// fractions or at features (the narrowest point of the neck, the height of the ankle, the bend of
+/// a limb) and centred in the solid's cross-section.
 
 // begin chibi/embed/detail/fit.hpp
 /// @file embed/detail/fit.hpp
@@ -7354,6 +7355,7 @@ struct EmbedSpace {
   std::vector<double> D;           ///< all-pairs tree distances, world units (n by n)
   std::vector<int> next;           ///< next[a * n + b]: a's neighbour on the way to b (n by n)
   std::vector<double> importance;  ///< per node: length of the branch it ends (leaves)
+  std::vector<int> branch_start;   ///< per node: the node where the branch it ends starts (importance)
   std::vector<int> leaves;
   int joined = 0;  ///< pieces of the solid joined to the largest (join_pieces)
   std::vector<std::pair<std::string, Eigen::Vector3d>> hints;  ///< the user's extremity hints (canonical frame)
@@ -7570,6 +7572,7 @@ inline void index_tree(EmbedSpace& s) {
   s.next.clear();
   s.leaves.clear();
   s.importance.clear();
+  s.branch_start.clear();
   if (n == 0) return;  // no solid, no tree (run_embedding refuses it)
   for (std::size_t i = 1; i < n; ++i) {
     const int p = nodes[i].parent;
@@ -7642,6 +7645,7 @@ inline void index_tree(EmbedSpace& s) {
   }
   s.importance.assign(n, 0.0);
   for (std::size_t i = 0; i < n; ++i) s.importance[i] = s.dist_nodes(static_cast<int>(i), start[i]);
+  s.branch_start = start;
 }
 
 /// @brief The solid cells less those on either side of a surface crossing between two solid cells
@@ -8255,13 +8259,20 @@ struct HumanChoice {
 /// @brief The body's mid-plane before any extremity is assigned: the solid's best vertical mirror
 ///        plane through its centroid, any direction, and how far to trust it (`weight`: 0 at an
 ///        overlap of 0.6 or less, 1 from 0.8). A biped's head is on it and its hands come in a
-///        mirror pair about it, whatever the pose; raised hands beside the head are off it.
+///        mirror pair about it, whatever the pose; raised hands beside the head are off it. A body
+///        of boxes mirrors front to back as well as left to right: the best plane at least 45 degrees
+///        from the first, when it mirrors the solid as well (within 0.02), is kept as `alt`, and the
+///        terms take the plane that suits the assignment.
 struct BodyMidPlane {
-  MirrorPlane plane;
+  MirrorPlane plane, alt;
+  bool has_alt = false;
   double weight = 0;
-  mutable std::unordered_map<long long, double> offset;  ///< (chest, head) -> mean |d| of its path's first half
-  /// @brief Signed distance of p from the plane, over the height.
-  double d(const EmbedSpace& s, const Eigen::Vector3d& p) const { return (p - plane.point).dot(plane.normal) / s.H; }
+  mutable std::unordered_map<long long, double> offset;  ///< (chest, head, plane) -> mean |d| of its path's first half
+  /// @brief Signed distance of p from the plane (`k` 1: the alternative), over the height.
+  double d(const EmbedSpace& s, const Eigen::Vector3d& p, int k = 0) const {
+    const MirrorPlane& m = k == 0 ? plane : alt;
+    return (p - m.point).dot(m.normal) / s.H;
+  }
 };
 inline BodyMidPlane body_mid_plane(const EmbedSpace& s) {
   BodyMidPlane m;
@@ -8272,30 +8283,49 @@ inline BodyMidPlane body_mid_plane(const EmbedSpace& s) {
   // every direction (each 10 degrees) and offsets up to 8 cells on about 1000 cells per trial,
   // then 2 degrees and half a cell about the best on about 2000
   const double deg = 3.14159265358979323846 / 180.0, h = s.h();
-  double th0 = 0, off0 = 0;
+  struct Trial {
+    double th, off, ov;
+  };
+  std::vector<Trial> coarse;
   auto search = [&](int stride, double th_lo, double th_hi, double th_step, double off_lo, double off_hi,
-                    double off_step) {
+                    double off_step, double th0, double off0, std::vector<Trial>* all) {
     double best = -1, bt = th0, bo = off0;
     for (double th = th_lo; th <= th_hi + 1e-9; th += th_step)
       for (double off = off_lo; off <= off_hi + 1e-9 * h; off += off_step) {
         const Eigen::Vector3d n(std::cos(th), 0.0, std::sin(th));
         const double ov = mirror_overlap(s, c + off * n, n, stride);
+        if (all) all->push_back({th, off, ov});
         if (ov > best) {
           best = ov;
           bt = th;
           bo = off;
         }
       }
-    th0 = bt;
-    off0 = bo;
+    return Trial{bt, bo, best};
   };
-  search(std::max(5, s.sg.size() / 1000), 0.0, 170 * deg, 10 * deg, -8 * h, 8 * h, 2 * h);
-  search(std::max(5, s.sg.size() / 2000), th0 - 6 * deg, th0 + 6 * deg, 2 * deg, off0 - 1.5 * h, off0 + 1.5 * h,
-         0.5 * h);
-  m.plane.normal = Eigen::Vector3d(std::cos(th0), 0.0, std::sin(th0));
-  m.plane.point = c + off0 * m.plane.normal;
-  m.plane.overlap = mirror_overlap(s, m.plane.point, m.plane.normal);
+  auto refine = [&](const Trial& t0) {
+    const Trial t = search(std::max(5, s.sg.size() / 2000), t0.th - 6 * deg, t0.th + 6 * deg, 2 * deg, t0.off - 1.5 * h,
+                           t0.off + 1.5 * h, 0.5 * h, t0.th, t0.off, nullptr);
+    MirrorPlane p;
+    p.normal = Eigen::Vector3d(std::cos(t.th), 0.0, std::sin(t.th));
+    p.point = c + t.off * p.normal;
+    p.overlap = mirror_overlap(s, p.point, p.normal);
+    return p;
+  };
+  const Trial first =
+      search(std::max(5, s.sg.size() / 1000), 0.0, 170 * deg, 10 * deg, -8 * h, 8 * h, 2 * h, 0.0, 0.0, &coarse);
+  m.plane = refine(first);
   m.weight = std::clamp((m.plane.overlap - 0.6) / 0.2, 0.0, 1.0);
+  // the best plane at least 45 degrees from the first (directions modulo 180 degrees)
+  Trial second{0, 0, -1};
+  for (const Trial& t : coarse) {
+    const double a = std::abs(std::remainder(t.th - first.th, 180 * deg));
+    if (a >= 45 * deg - 1e-9 && t.ov > second.ov) second = t;
+  }
+  if (second.ov >= first.ov - 0.05) {
+    m.alt = refine(second);
+    m.has_alt = m.alt.overlap >= m.plane.overlap - 0.02;
+  }
   return m;
 }
 
@@ -8353,21 +8383,29 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
   // hand raised to the head's height goes out sideways from the start), in chest radii
   double mirror_hands = 0, mirror_head = 0;
   if (mid->weight > 0) {
-    const double d1 = mid->d(s, pa1), d2 = mid->d(s, pa2);
-    mirror_hands = std::abs(d1 + d2) / std::max(std::abs(d1) + std::abs(d2), 0.05);
-    const long long key = static_cast<long long>(C) * s.n + h;
-    const auto it = mid->offset.find(key);
-    double off = 0;
-    if (it != mid->offset.end()) {
-      off = it->second;
-    } else {
-      const Polyline q = s.path(C, h);
-      std::size_t k = 0;
-      for (; k < q.size() && q.s[k] <= 0.5 * q.length(); ++k) off += std::abs(mid->d(s, q.p[k]));
-      off /= double(std::max<std::size_t>(1, k));
-      mid->offset[key] = off;
+    double best = inf;
+    for (int k = 0; k < (mid->has_alt ? 2 : 1); ++k) {
+      const double d1 = mid->d(s, pa1, k), d2 = mid->d(s, pa2, k);
+      const double hands = std::abs(d1 + d2) / std::max(std::abs(d1) + std::abs(d2), 0.05);
+      const long long key = (static_cast<long long>(C) * s.n + h) * 2 + k;
+      const auto it = mid->offset.find(key);
+      double off = 0;
+      if (it != mid->offset.end()) {
+        off = it->second;
+      } else {
+        const Polyline q = s.path(C, h);
+        std::size_t j = 0;
+        for (; j < q.size() && q.s[j] <= 0.5 * q.length(); ++j) off += std::abs(mid->d(s, q.p[j], k));
+        off /= double(std::max<std::size_t>(1, j));
+        mid->offset[key] = off;
+      }
+      const double head = std::max(0.0, off / std::max(r_chest, 2.0 * s.h() / H) - 0.5);
+      if (hands + head < best) {
+        best = hands + head;
+        mirror_hands = hands;
+        mirror_head = head;
+      }
     }
-    mirror_head = std::max(0.0, off / std::max(r_chest, 2.0 * s.h() / H) - 0.5);
   }
   // limbs carry volume: an arm is not much thinner than a leg (a wing, a cape or a flat accessory
   // ending in a leaf is a plate a cell or two thick); the median inscribed radius of each leaf's
@@ -8395,8 +8433,41 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
     const double ra = std::min(branch_r(a1, m1), branch_r(a2, m2)), rf = std::max(branch_r(f1, P), branch_r(f2, P));
     if (rf > 0) thin = band_penalty(std::max(ra, 1e-9) / rf, 0.3, 1e9);
   }
-  double weak = 0;
-  for (int l : {f1, f2, a1, a2, h}) weak += std::max(0.0, 1.0 - s.importance[static_cast<std::size_t>(l)] / (0.25 * H));
+  // limbs are tubes: the branch a hand ends (from the hand to where it starts on a longer branch)
+  // reaches several of its own radii beyond the radius at its start (the shared bipeds' arms 4.1
+  // to 17); a branch that ends at a box's corner is a cone whose radius grows from the tip all the
+  // way, reaching about 1.5 of its median radius beyond (a cube's corner: the radius at t along the
+  // diagonal is t / sqrt 3); each arm below 2.5 (between the two) pays the log of the shortfall
+  double cone = 0;
+  {
+    auto reach = [&](int l) {  // (length - radius at the start) / median radius over the middle half
+      const int j = s.branch_start[static_cast<std::size_t>(l)];
+      const long long key = -1 - (static_cast<long long>(s.n) * s.n + l);  // after branch_r's keys
+      if (cache) {
+        const auto it = cache->find(key);
+        if (it != cache->end()) return it->second;
+      }
+      const Polyline q = s.path(l, j);
+      std::vector<float> r;
+      for (std::size_t k = 0; k < q.size(); ++k)
+        if (q.s[k] >= 0.25 * q.length() && q.s[k] <= 0.75 * q.length()) r.push_back(q.r[k]);
+      double v = 1e9;
+      if (!r.empty()) {
+        std::nth_element(r.begin(), r.begin() + static_cast<long>(r.size() / 2), r.end());
+        const double rm = double(r[r.size() / 2]);
+        if (rm > 0) v = (q.length() - double(q.r.back())) / rm;
+      }
+      if (cache) (*cache)[key] = v;
+      return v;
+    };
+    cone = band_penalty(std::max(reach(a1), 1e-9), 2.5, 1e18) + band_penalty(std::max(reach(a2), 1e-9), 2.5, 1e18);
+  }
+  // (a head's branch counts from the chest: when the head is the thickest part of the solid, the
+  // tree's centre, from which the branches are measured, lies inside it, and the head's own branch
+  // is only its upper half; a box head deeper than a box torso)
+  double weak =
+      std::max(0.0, 1.0 - std::max(s.importance[static_cast<std::size_t>(h)], s.dist_nodes(C, h)) / (0.25 * H));
+  for (int l : {f1, f2, a1, a2}) weak += std::max(0.0, 1.0 - s.importance[static_cast<std::size_t>(l)] / (0.25 * H));
   const std::pair<const char*, double> t[] = {
       {"feet low", 4.0 * (s.yrel(pf1) + s.yrel(pf2))},
       {"head high", 3.0 * (1.0 - s.yrel(ph))},
@@ -8413,6 +8484,7 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
       {"head vs body", 2.0 * band_penalty(Lh / std::max(Lt, 1e-9), 0.5, 15.0)},
       {"weak extremities", 1.0 * weak},
       {"thin arms", 2.0 * thin},
+      {"cone arms", 2.0 * cone},
       {"hands mirrored", 2.0 * mid->weight * mirror_hands},
       {"head on mid-plane", 2.0 * mid->weight * mirror_head},
       {"hints", hints && !s.hints.empty() ? hint_cost(s, *hints, "head", h) + hint_cost(s, *hints, "wrist", a1, a2) +
@@ -8425,7 +8497,7 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
     const bool arm_term = n == "one chest" || n == "hands symmetric" || n == "proportions" ||
                           n == "chest above pelvis" || n == "arms vs legs" || n == "head vs body" ||
                           n == "equal lengths" || n == "neck" || n == "hands mirrored" || n == "head on mid-plane" ||
-                          n == "thin arms";
+                          n == "thin arms" || n == "cone arms";
     if (c.hands_pinned && arm_term) continue;
     e += x.second;
   }
@@ -8579,6 +8651,14 @@ inline HumanPlacement place_human(const EmbedSpace& s, const HumanChoice& c) {
   // a box's corner would see a false narrowing there)
   bool step = false;
   narrowing(central, arc_at_height(central, y_div - 0.02 * H), s_top - 0.02 * H, &s_narrow, &step);
+  // (the step's foot below the window: a head wider than the torso carries the paths to both arms
+  // through itself, so they part above its base and the radius is rising from the window's start;
+  // the step's foot is where the radius stops falling, going down)
+  if (step) {
+    std::size_t k = central.index_at(s_narrow);
+    while (k > 0 && central.r[k - 1] < central.r[k]) --k;
+    s_narrow = central.s[k];
+  }
   // ... and where the cross-section's area is smallest, when the sections show one (a jaw or a
   // skull wider than the neck, which the inscribed radius can miss)
   const double s_area =
@@ -13231,7 +13311,8 @@ struct StylizeReport {
   Proportions<Scalar> input, requested, achieved;  ///< of the skeleton (Eq. 1-2)
   /// The head ratio measured on the meshes: extent / the head's extent, along up (the length axis
   /// for a quadruped). The head is where the head bone's weight is the largest; a biped's without
-  /// what hangs below its chin (weights/head.hpp), a quadruped's all the vertices it dominates.
+  /// what hangs below its chin (weights/head.hpp), a quadruped's the whole region (both cut
+  /// across the triangles, so a mesh and its subdivision agree).
   /// With rho_H counted on the mesh (the default) these are also input / achieved .head_ratio.
   Scalar mesh_input_head_ratio = 0, mesh_head_ratio = 0;
   SkeletonTrust<Scalar> trust;  ///< the skeleton against the mesh (weights/trust.hpp); findings also in warnings
@@ -13704,30 +13785,26 @@ class Stylizer {
     out.bone_scale = def.bone_scale;
   }
 
-  /// extent / the head's extent along the ratio axis (see StylizeReport): for a quadruped the
-  /// head region's vertices; for a biped head_span (the region's surface, without what hangs
-  /// below the chin).
+  /// extent / the head's extent along the ratio axis (see StylizeReport): head_span, the region's
+  /// surface cut across the triangles; a biped's without what hangs below the chin, a quadruped's
+  /// whole.
   Scalar mesh_head_ratio(const Positions<Scalar>& V) const {
-    Scalar lo = std::numeric_limits<Scalar>::max(), hi = -lo, hlo = lo, hhi = -lo;
+    Scalar lo = std::numeric_limits<Scalar>::max(), hi = -lo;
     for (Eigen::Index i = 0; i < V.rows(); ++i) {
       const Scalar t = V.row(i).dot(ratio_axis_.transpose());
       lo = std::min(lo, t);
       hi = std::max(hi, t);
-      if (!head_region_[static_cast<std::size_t>(i)]) continue;
-      hlo = std::min(hlo, t);
-      hhi = std::max(hhi, t);
     }
-    if (skeleton_.kind != TemplateKind::quadruped) {
-      const Scalar span = head_span(V, head_faces_, head_margin_, ratio_axis_).height();
-      return span > 0 ? (hi - lo) / span : Scalar(0);
-    }
-    return hhi > hlo ? (hi - lo) / (hhi - hlo) : Scalar(0);
+    // (a quadruped's head counted by whole vertices gained, on a mesh's subdivision, the
+    // midpoints the head bone dominates beyond its last vertex: sample quadruped 0.42%)
+    const HeadSpan<Scalar> s = head_span(V, head_faces_, head_margin_, ratio_axis_);
+    const Scalar span = skeleton_.kind != TemplateKind::quadruped ? s.height() : s.top - s.lowest;
+    return span > 0 ? (hi - lo) / span : Scalar(0);
   }
 
-  /// The head region (vertices whose largest bone weight is the head bone's) and the ratio axis:
-  /// up, or for a quadruped the horizontal direction from the root joint to the head joint.
+  /// The head region (the margin of the head bone's weight over the largest other) and the ratio
+  /// axis: up, or for a quadruped the horizontal direction from the root joint to the head joint.
   void precompute_head_region(Axis up) {
-    head_region_.assign(static_cast<std::size_t>(mesh_.V.rows()), 0);
     head_margin_ = head_margin<Scalar>(bone_weights_, head_bone_);
     {  // the faces head_span can see (a corner with margin >= 0): it skips the others anyway
       std::vector<Eigen::Index> keep;
@@ -13740,11 +13817,6 @@ class Stylizer {
       head_faces_.resize(static_cast<Eigen::Index>(keep.size()), 3);
       for (std::size_t k = 0; k < keep.size(); ++k)
         head_faces_.row(static_cast<Eigen::Index>(k)) = mesh_.F.row(keep[k]);
-    }
-    for (Eigen::Index i = 0; i < mesh_.V.rows(); ++i) {
-      Eigen::Index best = 0;
-      bone_weights_.row(i).maxCoeff(&best);
-      head_region_[static_cast<std::size_t>(i)] = best == head_bone_ ? 1 : 0;
     }
     ratio_axis_ = axis_vector<Scalar>(up);
     if (skeleton_.kind == TemplateKind::quadruped) {
@@ -13915,11 +13987,10 @@ class Stylizer {
   std::unique_ptr<SdEnergy<Scalar>> energy_;  // Eq. 13
   Vector ones_, smoothing_rho_;
   Scalar diagonal_ = 0, mean_edge_ = 0;
-  std::vector<char> head_region_;    // per vertex: the head bone dominates it
   Triangles head_faces_;             // the faces with a corner where head_margin_ >= 0
   std::vector<Scalar> head_margin_;  // per vertex: the head bone's weight less the largest other
   Vec3<Scalar> ratio_axis_ = Vec3<Scalar>::UnitY();
-  std::optional<Axis> ratio_up_;  // the up axis head_region_ and ratio_axis_ were made for  // of the input:
+  std::optional<Axis> ratio_up_;  // the up axis head_margin_ and ratio_axis_ were made for  // of the input:
                                   // bounding-box diagonal, mean edge length
   // E_fL's limb entries (CSR per vertex): the limb bones with weight >= kActiveWeight, their weights
   std::vector<int> limb_entry_offset_, limb_entry_bone_;
