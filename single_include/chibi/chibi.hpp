@@ -8329,6 +8329,16 @@ inline BodyMidPlane body_mid_plane(const EmbedSpace& s) {
   return m;
 }
 
+/// The median inscribed radius over the middle half (by length) of a path; 0 for none.
+inline double middle_median_radius(const Polyline& q) {
+  std::vector<float> r;
+  for (std::size_t k = 0; k < q.size(); ++k)
+    if (q.s[k] >= 0.25 * q.length() && q.s[k] <= 0.75 * q.length()) r.push_back(q.r[k]);
+  if (r.empty()) return 0;
+  std::nth_element(r.begin(), r.begin() + static_cast<long>(r.size() / 2), r.end());
+  return double(r[r.size() / 2]);
+}
+
 /// @brief Scores one human assignment (lower is better); infinity when it is not a human layout.
 ///        `terms`, when given, receives the weighted cost terms (for diagnostics); `mid` is the
 ///        body's mid-plane (body_mid_plane; computed here when not given).
@@ -8418,15 +8428,7 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
         const auto it = cache->find(key);
         if (it != cache->end()) return it->second;
       }
-      const Polyline q = s.path(l, j);
-      std::vector<float> r;
-      for (std::size_t k = 0; k < q.size(); ++k)
-        if (q.s[k] >= 0.25 * q.length() && q.s[k] <= 0.75 * q.length()) r.push_back(q.r[k]);
-      double v = 0;
-      if (!r.empty()) {
-        std::nth_element(r.begin(), r.begin() + static_cast<long>(r.size() / 2), r.end());
-        v = double(r[r.size() / 2]);
-      }
+      const double v = middle_median_radius(s.path(l, j));
       if (cache) (*cache)[key] = v;
       return v;
     };
@@ -8448,15 +8450,8 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
         if (it != cache->end()) return it->second;
       }
       const Polyline q = s.path(l, j);
-      std::vector<float> r;
-      for (std::size_t k = 0; k < q.size(); ++k)
-        if (q.s[k] >= 0.25 * q.length() && q.s[k] <= 0.75 * q.length()) r.push_back(q.r[k]);
-      double v = 1e9;
-      if (!r.empty()) {
-        std::nth_element(r.begin(), r.begin() + static_cast<long>(r.size() / 2), r.end());
-        const double rm = double(r[r.size() / 2]);
-        if (rm > 0) v = (q.length() - double(q.r.back())) / rm;
-      }
+      const double rm = middle_median_radius(q);
+      const double v = rm > 0 ? (q.length() - double(q.r.back())) / rm : 1e9;
       if (cache) (*cache)[key] = v;
       return v;
     };
