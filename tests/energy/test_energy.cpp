@@ -340,4 +340,30 @@ TEST_CASE("the fused one-ring solver starts from its earlier solutions: a revisi
   Positions<double> X = Positions<double>(ldlt.solve(Eigen::MatrixXd(rhs(0)))) - t0 + t1;
   const auto first = solver::one_ring_cg<double>(view, 10.0, c, diag, rhs(1), X, tol, 1000, kept, 1, 4, &t1);
   CHECK(first.iterations > 0);
+  // the same workspace on a larger system (its own renumbering): kept slots of the old size
+  // are dropped, not written past their end
+  const auto big = strip_and_pieces(400);
+  const Eigen::Index nb = big.V.rows();
+  const auto adj2 = vertex_adjacency(big.F, big.vertex_count());
+  Eigen::VectorXd rho2 = Eigen::VectorXd::Ones(nb), c2 = Eigen::VectorXd::Ones(nb);
+  auto umb2 = std::make_shared<UmbrellaLaplacian<double>>(adj2, rho2);
+  solver::OneRingView<double> view2;
+  REQUIRE(umb2->one_ring(view2));
+  Eigen::VectorXd diag2 = c2;
+  umb2->add_diagonal(10.0, diag2);
+  Eigen::MatrixXd L2 = Eigen::MatrixXd::Identity(nb, nb);
+  for (Eigen::Index i = 0; i < nb; ++i) {
+    if (adj2[std::size_t(i)].empty()) L2(i, i) = 0;
+    for (int j : adj2[std::size_t(i)]) L2(i, j) = -1.0 / double(adj2[std::size_t(i)].size());
+  }
+  const Eigen::MatrixXd A2 = Eigen::MatrixXd(c2.asDiagonal()) + 10 * L2.transpose() * L2;
+  for (int k = 0; k < 4; ++k) {
+    const Positions<double> t2 = big.V * (1.0 + 0.1 * k), B2 = c2.asDiagonal() * t2;
+    Positions<double> X2 = t2;
+    const auto info = solver::one_ring_cg<double>(view2, 10.0, c2, diag2, B2, X2, tol, 1000, kept, 1, 4, &t2);
+    CHECK(info.converged);
+    const Eigen::MatrixXd ref2 = A2.ldlt().solve(Eigen::MatrixXd(B2));
+    CHECK((X2 - ref2).cwiseAbs().maxCoeff() < 1e-6 * ref2.cwiseAbs().maxCoeff());
+  }
+  CHECK(kept.basis.front().size() == std::size_t(3 * nb));
 }

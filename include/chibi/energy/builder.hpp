@@ -224,7 +224,7 @@ class EnergySystem {
         detail::fail(ErrorCode::solver_failure, "EnergySystem::factorize",
                      "sparse LDL^T factorization failed (matrix not positive definite?)");
     }
-    ring_work_.forget();  // the kept solutions belong to the old matrix
+    ring_work_.forget();  // the kept corrections belong to the old matrix
     dirty_ = false;
     for (auto& t : terms_) t.term->clear_matrix_changed();
     const auto t2 = std::chrono::steady_clock::now();

@@ -210,11 +210,12 @@ void one_ring_renumber(const OneRingView<Scalar>& L, OneRingCgWorkspace<Scalar>&
 
 /// Solves (diag(d) + w L^T diag(rho) L) X = B for n by 3 row-major X, B (X holds the warm start).
 /// @param diag the diagonal of A (preconditioner)
-/// @param recycle how many earlier corrections (solution - offset) ws keeps (0: none). The warm
-///        start is first moved by the A-orthogonal projection of its error onto them (Galerkin:
-///        the best change within their span in the energy norm), then the residual is computed
-///        again, exactly; the correction joins them afterwards, A-orthogonalized against the
-///        others. The caller calls ws.forget() when the operator changes.
+/// @param recycle how many earlier corrections (solution - offset) ws keeps (0: none), from the
+///        third solve since ws.forget() on. The warm start is first moved by the A-orthogonal
+///        projection of its error onto them (Galerkin: the best change within their span in the
+///        energy norm), the residual updated with their kept products with A; the correction
+///        joins them afterwards, A-orthogonalized against the others (one more product). The
+///        caller calls ws.forget() when the operator changes.
 /// @param offset what the kept corrections are measured from (n by 3, null: 0). The Stylizer
 ///        gives v*: its warm start is v* plus the last correction, and a value met before starts
 ///        at its own solution. (Kept solutions instead, recombined with one weight per column
@@ -242,7 +243,12 @@ BlockCgInfo one_ring_cg(const OneRingView<Scalar>& L, Scalar w, const Eigen::Mat
   ws.o.resize(offset ? 3 * N : 0);
   constexpr int kMaxRecycle = 8;
   recycle = std::clamp(recycle, 0, kMaxRecycle);
-  if (ws.basis_count > recycle || (!ws.basis.empty() && ws.basis.front().size() != 3 * N)) ws.forget();
+  if (!ws.basis.empty() && ws.basis.front().size() != 3 * N) {  // slots of another system's size
+    ws.forget();
+    ws.basis.clear();
+    ws.abasis.clear();
+  }
+  if (ws.basis_count > recycle) ws.forget();
   if (ws.basis_count == 0) {
     ws.basis.resize(std::min<std::size_t>(ws.basis.size(), static_cast<std::size_t>(recycle)));
     ws.abasis.resize(ws.basis.size());
