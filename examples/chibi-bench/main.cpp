@@ -130,8 +130,8 @@ Result measure(const Input& in, int runs) {
     p.proportions.shoulder_head_ratio = 0.6;
     t_rs.push_back(time_ms([&] { st->run(p, res); }));
     // dragging a slider: rho_H from 3 down to 2.5 and up again in steps of 0.05, a run per step
-    for (int k = 1; k <= 20; ++k) {
-      p.proportions.head_ratio = 3.0 - 0.05 * (k <= 10 ? k : 20 - k);
+    for (int step = 1; step <= 20; ++step) {
+      p.proportions.head_ratio = 3.0 - 0.05 * (step <= 10 ? step : 20 - step);
       t_slide.push_back(time_ms([&] { st->run(p, res); }));
     }
     t_write.push_back(time_ms([&] { chibi::io::write_mesh(tmp, file, res.V); }));
