@@ -13,7 +13,8 @@
 //           the original vertices, in % of the height (at rho_H 2.5)
 //   shape   at a glance, input > rho_H 2.5: a biped's head width over its torso's (hw/tw, the head
 //           is the widest part when > 1); a quadruped's belly height over its feet, output over
-//           input (belly: legs of visible length keep it near 1)
+//           input (belly: legs of visible length keep it near 1); then for a biped its torso's width
+//           over its height, output over input (asp: under 1 the trunk went toward a stick)
 //   embedding  the embedded skeleton against heads.json: the neck joint's distance to the plane
 //           (% of the height), the head joint's miss of head_end and the head bone's length, both
 //           over the true head length (targets: 5%, 0.15 biped / 0.25 quadruped, 0.75..1.25), and in
@@ -232,7 +233,8 @@ Measure measure(const MeshData<double>& in, const Positions<double>& out, const 
 // over the feet (the body-dominated vertices' lowest point above the lowest vertex) over the
 // height, output over input (legs of visible length keep it near 1).
 double shape_measure(const chibi::Stylizer<double>& st, const chibi::Skeleton<double>& skel,
-                     const Positions<double>& in, const Positions<double>& out, const HeadTruth& h) {
+                     const Positions<double>& in, const Positions<double>& out, const HeadTruth& h,
+                     double* aspect = nullptr) {
   const auto bones = skel.bones();
   const auto& W = st.weights();
   std::vector<char> torso(static_cast<std::size_t>(W.rows()), 0);
@@ -247,6 +249,10 @@ double shape_measure(const chibi::Stylizer<double>& st, const chibi::Skeleton<do
     const Vec3 lateral = h.up.cross(h.front).normalized();
     const auto head = head_region(in, h);
     const double tw = extent(out, lateral, &torso);
+    if (aspect) {
+      const double th = extent(out, h.up, &torso);
+      *aspect = th > 0 ? tw / th : 0;
+    }
     return tw > 0 ? extent(out, lateral, &head) / tw : 0;
   }
   auto clearance = [&](const Positions<double>& V) {
@@ -372,9 +378,9 @@ int main(int argc, char** argv) try {
   auto cs = load_characters(dir, only);
   nlohmann::json report = nlohmann::json::array();
   std::vector<chibi::render::Image> rows;
-  std::printf("%-17s %5s %5s | %-22s | %-22s | %-22s | %6s | %11s | %-15s | %s\n", "character", "in", "rhoIn",
+  std::printf("%-17s %5s %5s | %-22s | %-22s | %-22s | %6s | %11s | %-20s | %s\n", "character", "in", "rhoIn",
               "rho_H 2: head ratio flip", "rho_H 2.5: head ratio flip", "rho_H 3.5: head ratio flip", "loose",
-              "res mean/max", "shape in>2.5", "neck  head  len  neck3d head3d");
+              "res mean/max", "shape in>2.5 asp", "neck  head  len  neck3d head3d");
   for (auto& c : cs) {
     nlohmann::json row;
     row["character"] = c.name;
@@ -425,8 +431,11 @@ int main(int argc, char** argv) try {
                                {"loose", m.loose},
                                {"pieces", m.pieces}});
       }
-      const double shape_in = c.head.quadruped ? 1.0 : shape_measure(st, skel, c.mesh.V, c.mesh.V, c.head),
-                   shape = shape_measure(st, skel, c.mesh.V, at25, c.head);
+      double aspect_in = 0, aspect = 0;  // a biped's torso width over its height (a stick when it drops)
+      const double shape_in = c.head.quadruped ? 1.0 : shape_measure(st, skel, c.mesh.V, c.mesh.V, c.head, &aspect_in),
+                   shape = shape_measure(st, skel, c.mesh.V, at25, c.head, &aspect);
+      const double aspect_gain = aspect_in > 0 ? aspect / aspect_in : 0;
+      if (!c.head.quadruped) row["torso_aspect_out_over_in"] = aspect_gain;
       row[c.head.quadruped ? "belly_clearance_out_over_in" : "head_over_torso_width"] = {{"input", shape_in},
                                                                                          {"output", shape}};
       std::string res = "-";
@@ -451,11 +460,11 @@ int main(int argc, char** argv) try {
         res = format(100 * mean, 2) + "/" + format(100 * mx, 1) + "%";
       }
       std::printf(
-          "%-17s %5zu %5.2f | %-22s | %-22s | %-22s | %2d of %-2d | %11s | %s %4.2f>%4.2f | %5.1f%% %5.2f %5.2f "
-          "%5.2f %5.2f%s\n",
+          "%-17s %5zu %5.2f | %-22s | %-22s | %-22s | %2d of %-2d | %11s | %s %4.2f>%4.2f %4.2f | %5.1f%% %5.2f "
+          "%5.2f %5.2f %5.2f%s\n",
           c.name.c_str(), c.mesh.vertex_count(), rho_in, cells[0].c_str(), cells[1].c_str(), cells[2].c_str(),
-          m25.loose, m25.pieces, res.c_str(), c.head.quadruped ? "belly" : "hw/tw", shape_in, shape, 100 * ec.neck,
-          ec.head, ec.length, ec.neck_3d, ec.head_3d, c.skeleton ? "" : (ec.ok ? "" : " miss"));
+          m25.loose, m25.pieces, res.c_str(), c.head.quadruped ? "belly" : "hw/tw", shape_in, shape, aspect_gain,
+          100 * ec.neck, ec.head, ec.length, ec.neck_3d, ec.head_3d, c.skeleton ? "" : (ec.ok ? "" : " miss"));
       if (!sheet.empty()) {
         chibi::render::PreviewOptions po;
         po.width = 1024;

@@ -132,14 +132,20 @@ TEST_CASE_TEMPLATE("Eq. 1-2: random skeletons reach the requested proportions", 
     else
       CHECK(m.leg / in.leg == doctest::Approx(std::sqrt(s_body)).epsilon(tol));
     // unset delta_BH: the shoulders scale by sqrt(s_body), a human's at most to human_shoulder_head_cap
+    // but never below min(s_body, 1)
     if (p.shoulder_head_ratio) {
       CHECK(m.delta == doctest::Approx(double(*p.shoulder_head_ratio)).epsilon(tol));
     } else {
       double s_shoulder = std::sqrt(s_body);
       if (kind == TemplateKind::human)
-        s_shoulder = std::min(s_shoulder, double(p.human_shoulder_head_cap) * in.head / in.shoulder);
+        s_shoulder = std::max(std::min(s_shoulder, double(p.human_shoulder_head_cap) * in.head / in.shoulder),
+                              std::min(s_body, 1.0));
       CHECK(m.shoulder / in.shoulder == doctest::Approx(s_shoulder).epsilon(tol));
-      if (kind == TemplateKind::human) CHECK(m.delta <= double(p.human_shoulder_head_cap) + tol);
+      if (kind == TemplateKind::human) {
+        CHECK(m.shoulder / in.shoulder >= std::min(s_body, 1.0) * (1 - tol));
+        if (m.shoulder / in.shoulder > std::min(s_body, 1.0) * (1 + tol))
+          CHECK(m.delta <= double(p.human_shoulder_head_cap) + tol);
+      }
     }
     CHECK(double(d.achieved.head_ratio) == doctest::Approx(m.rho_h).epsilon(tol));
     // bones keep their directions; the head keeps its length; symmetric bones are equal
@@ -188,9 +194,23 @@ TEST_CASE("Eq. 1 by hand on the human template") {
   const double sum_s = 2 * std::hypot(0.17, 0.03);
   CHECK(p.human_shoulder_head_cap == 0.65);
   CHECK(d.s_shoulder == doctest::Approx(std::min(std::sqrt(d.s_body), 0.65 * 0.16 / sum_s)).epsilon(1e-12));
-  p.human_shoulder_head_cap = 0;  // no cap: the square root alone
+  CHECK(d.s_shoulder == doctest::Approx(0.65 * 0.16 / sum_s).epsilon(1e-12));  // the cap binds: 0.30 < sqrt(0.20)
+  p.human_shoulder_head_cap = 0;                                               // no cap: the square root alone
   CHECK(deform_skeleton(s, p).s_shoulder == doctest::Approx(std::sqrt(d.s_body)).epsilon(1e-12));
   p.human_shoulder_head_cap = 0.65;
+  {  // the cap never makes a stick: at rho_H 3.5 s_B = 0.51 > the cap's 0.30, so s_S = s_B (the
+     // trunk keeps its width over its height); lengthened (rho_H 8 > the input's 5.3) s_S = 1 at least
+    ProportionParams<double> q;
+    q.head_ratio = 3.5;
+    const auto d35 = deform_skeleton(s, q);
+    const double s_b = 2.5 * 0.16 / (1 + 0.10 / (0.24 + leg)) / (0.24 + leg);
+    CHECK(d35.s_body == doctest::Approx(s_b).epsilon(1e-12));
+    CHECK(d35.s_shoulder == doctest::Approx(s_b).epsilon(1e-12));
+    q.head_ratio = 8;
+    const auto d8 = deform_skeleton(s, q);
+    CHECK(d8.s_body > 1);
+    CHECK(d8.s_shoulder == doctest::Approx(1.0).epsilon(1e-12));
+  }
   // decisions: arms take the leg factor, hips the shoulder factor
   const auto bones = s.bones();
   for (std::size_t b = 0; b < bones.size(); ++b) {

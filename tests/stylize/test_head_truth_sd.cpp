@@ -65,10 +65,6 @@ const std::map<std::string, std::pair<std::string, std::string>> kKnownMisses = 
      {"ratio",
       "2.76 for 2.5: the head chibi measures leaves out the trunk but keeps the ear lobes hanging beside the "
       "neck, which heads.json leaves out, so the head counts 15% taller than the truth's"}},
-    {"frankie",
-     {"head",
-      "0.87 of its size: the true head reaches below the neck joint (the plane runs from the nape down to under "
-      "the jaw), into parts that take the body's girth"}},
 };
 
 }  // namespace

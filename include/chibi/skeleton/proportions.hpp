@@ -21,7 +21,8 @@
 ///  - Bones keep their directions; joints are placed by walking the tree from the root; then the
 ///    skeleton is translated along the up axis so the lowest foot joint keeps its height.
 ///  - Unset delta_BH: s_S = sqrt(s_B) (a shortened body comes out chubby: its girth, R_j of Eq. 4,
-///    follows s_S), for a human at most the factor that makes delta_BH = human_shoulder_head_cap.
+///    follows s_S), for a human at most the factor that makes delta_BH = human_shoulder_head_cap,
+///    but never below min(s_B, 1): the cap does not make a stick of the trunk.
 ///  - Unset rho_BF: a human keeps it; a quadruped's legs take s_F = sqrt(s_B), solved with Eq. 1's
 ///    X = sum_B' + l_F' as B q^2 + l_F q = X, q = sqrt(s_B).
 
@@ -59,7 +60,8 @@ struct ProportionParams {
   /// decisions taken"); give the input's value (measure_proportions) to keep it as the paper does.
   std::optional<Scalar> shoulder_head_ratio;
   /// With shoulder_head_ratio unset, a human's delta_BH is at most this: the middle of the paper's
-  /// SD range [0.3, 1], where the SD body is narrower than its head (README); 0: no cap.
+  /// SD range [0.3, 1], where the SD body is narrower than its head (README); 0: no cap. The cap
+  /// never takes s_S below min(s_B, 1) (the trunk would thin more than it shortens: a stick).
   Scalar human_shoulder_head_cap = Scalar(0.65);
   /// Optional per-label override of the scale factor (index = BoneLabel); NaN = use the rule.
   std::array<Scalar, 7> label_scale_override{
@@ -235,9 +237,12 @@ SkeletonDeformation<Scalar> deform_skeleton(const Skeleton<Scalar>& s, const Pro
     // half way in log scale, s_S = sqrt(s_B): a shortened body comes out chubby, neither a slab
     // that keeps its width nor a stick that thins like its length; a human's shoulders at most
     // human_shoulder_head_cap head lengths wide (README "The method and the decisions taken")
+    // The cap never makes a stick: it thins the trunk at most as much as the body is shortened
+    // (s_S >= s_B, the trunk keeps its width over its height) and never below the input's width.
     out.s_shoulder = std::sqrt(out.s_body);
     if (s.kind == TemplateKind::human && params.human_shoulder_head_cap > Scalar(0) && sets.shoulder > 0)
-      out.s_shoulder = std::min(out.s_shoulder, params.human_shoulder_head_cap * sets.head / sets.shoulder);
+      out.s_shoulder = std::max(std::min(out.s_shoulder, params.human_shoulder_head_cap * sets.head / sets.shoulder),
+                                std::min(out.s_body, Scalar(1)));
     if (sets.shoulder > 0) delta = out.s_shoulder * sets.shoulder / sets.head;
   }
   // per-joint factor by label, in an order where parents come first
