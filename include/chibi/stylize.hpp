@@ -67,6 +67,12 @@ struct StylizeParams {
   /// thickness; the default 1/2 thins them half as much as the body (in log scale), so limbs
   /// shortened more than the body come out stubby, not thin (README decision).
   Scalar limb_radial_exponent = Scalar(0.5);
+  /// A limb bone shortened more than it is thinned (s_len / s_rad < 1) keeps the slopes of its
+  /// profile: the skinned vertices' distance to the bone, less a line fitted to it along the bone
+  /// (the taper), is scaled by (s_len / s_rad)^limb_profile_exponent, so the bumps along a limb
+  /// are squashed in height as much as in length, not turned into ripple bands (README
+  /// decision). 0: off (the paper).
+  Scalar limb_profile_exponent = Scalar(1);
 };
 
 /// @brief Timings (ms), proportions and warnings of one run.
@@ -93,7 +99,7 @@ struct StylizeReport {
 template <class Scalar>
 struct StylizeResult {
   Positions<Scalar> V;                 ///< #V by 3 new positions (same connectivity)
-  Positions<Scalar> skinned;           ///< #V by 3 skeleton-driven positions v* (Eq. 4)
+  Positions<Scalar> skinned;           ///< #V by 3 skeleton-driven positions v* (Eq. 4, then the limb profiles)
   Skeleton<Scalar> deformed_skeleton;  ///< after Eq. 1-2
   std::vector<Scalar> bone_scale;      ///< per bone |B'|/|B|
   StylizeReport<Scalar> report;
@@ -229,6 +235,7 @@ class Stylizer {
     // === Sec. 3.3.2-3.3.4: targets of E_fH (Eq. 7), E_fL (Eq. 8), E_a (Eq. 11-12)
     head_targets(def.deformed, p.head_radius);
     limb_radii(def.deformed);
+    limb_profiles(def, p);
     limb_targets();
     enlarge_targets(def, p.enlarge);
     // === Eq. 13: targets, importance and weights into the one system
@@ -279,6 +286,12 @@ class Stylizer {
                    n, " vertices");
     if (!std::isfinite(p.detail_size) || p.detail_size < 0 || p.detail_size > Scalar(0.5))
       detail::fail(ErrorCode::invalid_argument, fn, "detail_size must be in [0, 0.5] (got ", p.detail_size, ")");
+    if (!std::isfinite(p.limb_radial_exponent) || p.limb_radial_exponent < 0 || p.limb_radial_exponent > Scalar(4))
+      detail::fail(ErrorCode::invalid_argument, fn, "limb_radial_exponent must be in [0, 4] (got ",
+                   p.limb_radial_exponent, ")");
+    if (!std::isfinite(p.limb_profile_exponent) || p.limb_profile_exponent < 0 || p.limb_profile_exponent > Scalar(4))
+      detail::fail(ErrorCode::invalid_argument, fn, "limb_profile_exponent must be in [0, 4] (got ",
+                   p.limb_profile_exponent, ")");
     if (p.head_radius && (!std::isfinite(*p.head_radius) || !(*p.head_radius > 0)))
       detail::fail(ErrorCode::invalid_argument, fn, "head radius r_H must be a number > 0 (got ", *p.head_radius, ")");
     auto check_set = [&](const Emphasis<Scalar>& e, const char* what) {
@@ -429,6 +442,126 @@ class Stylizer {
         sw += part[2 * nl * static_cast<std::size_t>(c) + 2 * lb + 1];
       }
       limb_radius_[lb] = sw > 0 ? r / sw : Scalar(0);
+    }
+  }
+
+  /// The limb profiles (StylizeParams::limb_profile_exponent). Per limb entry of a vertex: t and d,
+  /// the parameter of its projection on the deformed bone's line and its distance to that line
+  /// (not clamped to the bone), and a weight phi(t): 1 inside the bone; at an end joined to another
+  /// limb bone (a knee, an elbow) from 1 at the end to 0 a tenth of the bone beyond it, so the two
+  /// bones hand over smoothly; at a free end (the limb's root at the body, its tip) from 0 at the
+  /// end to 1 a tenth of the bone inside, so shoulders, hips, hands and feet keep their shape.
+  /// Per limb bone, the line r_j(t) = a + b t fitted to the distances (least squares weighted by
+  /// w_j, phi and the vertex's area, so a mesh and its subdivision fit the same line); the line is
+  /// the limb's taper, kept. Each vertex then moves across its bones by the sum of
+  /// w_j phi psi (k_j - 1) (d - r_j(t)) along its direction from the line, k_j = (s_len / s_rad)^e
+  /// at most 1; psi is 1 within half a radius of the line and 0 from a radius off it (that is
+  /// another part: the trunk beside a shoulder, the head by a raised hand). Every factor is
+  /// continuous in the positions, so a slider's small step makes a small change.
+  void limb_profiles(const SkeletonDeformation<Scalar>& def, const StylizeParams<Scalar>& p) {
+    const std::size_t nl = limb_bones_.size();
+    if (!(p.limb_profile_exponent > Scalar(0)) || nl == 0) return;
+    const Scalar s_rad = std::pow(def.s_shoulder, p.limb_radial_exponent);
+    std::vector<Scalar> k(nl, Scalar(1));
+    bool any = false;
+    for (std::size_t lb = 0; lb < nl; ++lb) {
+      const Scalar s_len = def.bone_scale[static_cast<std::size_t>(limb_bones_[lb])];
+      if (s_rad > Scalar(0) && s_len < s_rad && limb_inv_length2_[lb] > Scalar(0)) {
+        k[lb] = std::pow(s_len / s_rad, p.limb_profile_exponent);
+        any = true;
+      }
+    }
+    if (!any) return;
+    std::vector<Scalar> line_a, line_b;
+    limb_profile_lines(k, line_a, line_b);
+    geometry::parallel_blocks(mesh_.V.rows(), [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+      for (Eigen::Index i = b; i < e; ++i) {
+        const int q0 = limb_entry_offset_[static_cast<std::size_t>(i)],
+                  q1 = limb_entry_offset_[static_cast<std::size_t>(i) + 1];
+        if (q0 == q1) continue;
+        const Vec3<Scalar> v = skinned_.row(i).transpose();
+        Vec3<Scalar> move = Vec3<Scalar>::Zero();
+        for (int q = q0; q < q1; ++q) {
+          const auto uq = static_cast<std::size_t>(q);
+          const std::size_t lb = static_cast<std::size_t>(limb_entry_bone_[uq]);
+          if (k[lb] == Scalar(1)) continue;
+          Scalar t, d;
+          const Scalar phi = limb_profile_entry(lb, v, t, d);
+          const Scalar r = std::max(Scalar(0), line_a[lb] + line_b[lb] * t);
+          if (!(phi > Scalar(0)) || !(d > Scalar(0)) || !(r > Scalar(0))) continue;
+          const Scalar psi = smoothstep(Scalar(2) * (Scalar(1) - std::abs(d - r) / r));
+          const Vec3<Scalar> radial = v - limb_start_[lb] - t * limb_dir_[lb];
+          move += (limb_entry_weight_[uq] * phi * psi * (k[lb] - Scalar(1)) * (d - r) / d) * radial;
+        }
+        const Vec3<Scalar> w = v + move;
+        skinned_.row(i) = w.transpose();
+        for (int q = q0; q < q1; ++q) {  // E_fL's distances, on the same closest points
+          const auto uq = static_cast<std::size_t>(q);
+          const std::size_t lb = static_cast<std::size_t>(limb_entry_bone_[uq]);
+          limb_entry_distance_[uq] = (w - limb_point(lb, limb_entry_t_[uq])).norm();
+        }
+      }
+    });
+  }
+
+  static Scalar smoothstep(Scalar x) {
+    x = std::clamp(x, Scalar(0), Scalar(1));
+    return x * x * (Scalar(3) - Scalar(2) * x);
+  }
+
+  /// A limb entry's t and d for vertex v on limb bone lb (limb_profiles), and its weight phi.
+  Scalar limb_profile_entry(std::size_t lb, const Vec3<Scalar>& v, Scalar& t, Scalar& d) const {
+    constexpr Scalar kRamp = Scalar(0.1);
+    t = (v - limb_start_[lb]).dot(limb_dir_[lb]) * limb_inv_length2_[lb];
+    d = (v - limb_start_[lb] - t * limb_dir_[lb]).norm();
+    const Scalar lo = limb_start_shared_[lb] ? smoothstep(Scalar(1) + t / kRamp) : smoothstep(t / kRamp);
+    const Scalar hi =
+        limb_end_shared_[lb] ? smoothstep(Scalar(1) - (t - Scalar(1)) / kRamp) : smoothstep((Scalar(1) - t) / kRamp);
+    return std::min(lo, hi);
+  }
+
+  /// The line r_j(t) = line_a + line_b t per limb bone (limb_profiles); k set to 1 for a bone
+  /// with no vertex along it.
+  void limb_profile_lines(std::vector<Scalar>& k, std::vector<Scalar>& line_a, std::vector<Scalar>& line_b) const {
+    const std::size_t nl = limb_bones_.size();
+    // the line per bone: sums of w, w t, w t^2, w d, w t d per fixed chunk, added in chunk order
+    constexpr int kChunks = 8, kSums = 5;
+    std::vector<Scalar> part(kSums * nl * kChunks, Scalar(0));
+    geometry::parallel_chunks(mesh_.V.rows(), kChunks, [&](int chunk, std::ptrdiff_t b, std::ptrdiff_t e) {
+      Scalar* pr = &part[kSums * nl * static_cast<std::size_t>(chunk)];
+      for (Eigen::Index i = b; i < e; ++i) {
+        const Vec3<Scalar> v = skinned_.row(i).transpose();
+        for (int q = limb_entry_offset_[static_cast<std::size_t>(i)];
+             q < limb_entry_offset_[static_cast<std::size_t>(i) + 1]; ++q) {
+          const auto uq = static_cast<std::size_t>(q);
+          const std::size_t lb = static_cast<std::size_t>(limb_entry_bone_[uq]);
+          Scalar t, d;
+          const Scalar w = limb_entry_weight_[uq] * vertex_area_(i) * limb_profile_entry(lb, v, t, d);
+          if (!(w > Scalar(0))) continue;
+          Scalar* a = pr + kSums * lb;
+          a[0] += w;
+          a[1] += w * t;
+          a[2] += w * t * t;
+          a[3] += w * d;
+          a[4] += w * t * d;
+        }
+      }
+    });
+    line_a.assign(nl, Scalar(0));
+    line_b.assign(nl, Scalar(0));
+    for (std::size_t lb = 0; lb < nl; ++lb) {
+      Scalar a[kSums] = {0, 0, 0, 0, 0};
+      for (int c = 0; c < kChunks; ++c)
+        for (int m = 0; m < kSums; ++m) a[m] += part[kSums * (nl * static_cast<std::size_t>(c) + lb) + m];
+      const Scalar det = a[0] * a[2] - a[1] * a[1];
+      if (!(a[0] > Scalar(0))) {
+        k[lb] = Scalar(1);  // no vertex along the bone: nothing to squash
+      } else if (det > Scalar(1e-12) * a[0] * a[0]) {
+        line_b[lb] = (a[0] * a[4] - a[1] * a[3]) / det;
+        line_a[lb] = (a[3] - line_b[lb] * a[1]) / a[0];
+      } else {
+        line_a[lb] = a[3] / a[0];  // all at one t: a constant
+      }
     }
   }
 
@@ -616,6 +749,15 @@ class Stylizer {
         radial_group_[static_cast<std::size_t>(b)] = kLimbGroup;
       }
     }
+    limb_start_shared_.assign(limb_bones_.size(), 0);  // the ends joined to another limb bone
+    limb_end_shared_.assign(limb_bones_.size(), 0);
+    for (std::size_t a = 0; a < limb_bones_.size(); ++a)
+      for (std::size_t c = 0; c < limb_bones_.size(); ++c) {
+        const Bone& ba = bones_[static_cast<std::size_t>(limb_bones_[a])];
+        const Bone& bc = bones_[static_cast<std::size_t>(limb_bones_[c])];
+        if (a != c && ba.parent == bc.child) limb_start_shared_[a] = 1;
+        if (a != c && ba.child == bc.parent) limb_end_shared_[a] = 1;
+      }
     if (head_bone_ < 0)
       detail::fail(
           ErrorCode::invalid_skeleton, "stylize",
@@ -698,8 +840,15 @@ class Stylizer {
     }
   }
 
-  /// The mean edge length and the bounding-box diagonal, for the resolution-independent E_s.
+  /// The mean edge length and the bounding-box diagonal, for the resolution-independent E_s; each
+  /// vertex's area (a third of its triangles'), for the limb profiles' line fit.
   void precompute_edge_lengths() {
+    vertex_area_ = Vector::Zero(mesh_.V.rows());
+    for (Eigen::Index f = 0; f < mesh_.F.rows(); ++f) {
+      const Vec3<Scalar> a = mesh_.V.row(mesh_.F(f, 0)), b = mesh_.V.row(mesh_.F(f, 1)), c = mesh_.V.row(mesh_.F(f, 2));
+      const Scalar third = (b - a).cross(c - a).norm() / Scalar(6);
+      for (int k = 0; k < 3; ++k) vertex_area_(mesh_.F(f, k)) += third;
+    }
     diagonal_ = (mesh_.V.colwise().maxCoeff() - mesh_.V.colwise().minCoeff()).norm();
     Scalar sum = 0;
     for (Eigen::Index f = 0; f < mesh_.F.rows(); ++f)
@@ -740,7 +889,8 @@ class Stylizer {
   Scalar input_chain_ratio_ = 0;          // rho_H of the input skeleton along its chain (Eq. 1)
   double weights_ms_ = 0;
   Eigen::Index head_bone_ = -1;
-  std::vector<Eigen::Index> limb_bones_;  // hand and feet bones
+  std::vector<Eigen::Index> limb_bones_;                   // hand and feet bones
+  std::vector<char> limb_start_shared_, limb_end_shared_;  // per limb bone: that end meets another limb bone
   // radial groups of Eq. 4 (R_j): the body s_S, the head 1, the limbs s_S^limb_radial_exponent,
   // then two per neck bone (its parent and child ends); pass() fills group_radial_ in this order
   static constexpr int kBodyGroup = 0, kHeadGroup = 1, kLimbGroup = 2, kFirstNeckGroup = 3;
@@ -751,7 +901,7 @@ class Stylizer {
   Skinning<Scalar> skinning_;                      // Eq. 4
   std::vector<Emphasis<Scalar>> stretch_cache_;
   std::unique_ptr<SdEnergy<Scalar>> energy_;  // Eq. 13
-  Vector ones_, smoothing_rho_;
+  Vector ones_, smoothing_rho_, vertex_area_;
   Scalar diagonal_ = 0, mean_edge_ = 0;
   Triangles head_faces_;             // the faces with a corner where head_margin_ >= 0
   std::vector<Scalar> head_margin_;  // per vertex: the head bone's weight less the largest other

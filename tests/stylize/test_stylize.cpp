@@ -157,6 +157,7 @@ TEST_CASE("the Stylizer's v* is Eq. 4 as skin() computes it, with and without a 
   p.proportions.head_ratio = 2.4;
   p.proportions.shoulder_head_ratio = 0.7;
   p.biped_ratio_on_mesh = false;  // deform_skeleton() below is asked the same rho_H
+  p.limb_profile_exponent = 0;    // Eq. 4 alone (the limb profiles move v* after it)
   std::vector<int> marked;
   for (int i = 0; i < int(mesh.V.rows()); i += 7) marked.push_back(i);
   for (int pass = 0; pass < 2; ++pass) {
@@ -180,6 +181,89 @@ TEST_CASE("the Stylizer's v* is Eq. 4 as skin() computes it, with and without a 
     const auto ref = skin(mesh.V, skel, def.deformed, st.weights(), E, R, R_end);
     CHECK((r.skinned - ref).cwiseAbs().maxCoeff() < 1e-10 * extent_y(mesh.V));
   }
+}
+
+TEST_CASE("limb profiles: a shortened limb's ripples are squashed by s_len / s_rad, its taper kept") {
+  // a tube figure whose shins ripple (4 waves of 15% of the radius) and taper (1 -> 0.7)
+  const auto skel = human_template<double>();
+  MeshData<double> mesh;
+  mesh.V.resize(0, 3);
+  mesh.F.resize(0, 3);
+  const auto bones = skel.bones();
+  std::vector<std::pair<Eigen::Index, Eigen::Index>> shin;  // vertex ranges of the two shins
+  for (std::size_t b = 0; b < bones.size(); ++b) {
+    const auto& c = skel.joints[std::size_t(bones[b].child)];
+    const bool is_shin = c.name == "ankle_l" || c.name == "ankle_r";
+    const Eigen::Index first = mesh.V.rows();
+    std::function<double(double)> profile;
+    if (is_shin) profile = [](double u) { return (1 - 0.3 * u) * (1 + 0.15 * std::sin(8 * M_PI * u)); };
+    chibi_test::add_tube<double>(mesh, skel.joints[std::size_t(bones[b].parent)].position, c.position,
+                                 c.label == BoneLabel::head ? 0.075 : 0.03, 32, 12, profile);
+    if (is_shin) shin.push_back({first, first + 33 * 12});
+  }
+  Stylizer<double> st(mesh, skel);
+  StylizeParams<double> p;
+  p.proportions.head_ratio = 2.5;
+  // per shin vertex in the bone's middle (u in [0.2, 0.8]): the distance to the deformed bone and
+  // its parameter; the RMS residual about the least-squares line and the line's slope
+  struct Fit {
+    double rms, slope, mean;
+  };
+  auto fit = [&](const Positions<double>& V, const Skeleton<double>& S, std::pair<Eigen::Index, Eigen::Index> range,
+                 const char* ankle) {
+    const int j = S.find(ankle);
+    const Vec3<double> a = S.joints[std::size_t(S.joints[std::size_t(j)].parent)].position,
+                       d = S.joints[std::size_t(j)].position - a;
+    std::vector<double> ts, rs;
+    for (Eigen::Index i = range.first; i < range.second; ++i) {
+      const Vec3<double> v = V.row(i).transpose();
+      const double t = (v - a).dot(d) / d.squaredNorm();
+      if (t < 0.2 || t > 0.8) continue;
+      ts.push_back(t);
+      rs.push_back((v - a - t * d).norm());
+    }
+    const double n = double(ts.size());
+    double st_ = 0, sr = 0, stt = 0, str = 0;
+    for (std::size_t k = 0; k < ts.size(); ++k) {
+      st_ += ts[k], sr += rs[k], stt += ts[k] * ts[k], str += ts[k] * rs[k];
+    }
+    const double slope = (n * str - st_ * sr) / (n * stt - st_ * st_), icpt = (sr - slope * st_) / n;
+    double e = 0;
+    for (std::size_t k = 0; k < ts.size(); ++k) e += std::pow(rs[k] - icpt - slope * ts[k], 2);
+    return Fit{std::sqrt(e / n), slope, sr / n};
+  };
+  p.limb_profile_exponent = 0;
+  const auto off = st.run(p);
+  p.limb_profile_exponent = 1;
+  const auto on = st.run(p);
+  int b_shin = -1, b_shoulder = -1;
+  for (std::size_t b = 0; b < bones.size(); ++b) {
+    const auto& n = skel.joints[std::size_t(bones[b].child)].name;
+    if (n == "ankle_l") b_shin = int(b);
+    if (n == "shoulder_l") b_shoulder = int(b);
+  }
+  REQUIRE(b_shin >= 0);
+  REQUIRE(b_shoulder >= 0);
+  // k = s_len / s_rad, s_rad = s_S^(1/2) (limb_radial_exponent), s_S the shoulder bones' factor
+  const double k_shin = on.bone_scale[std::size_t(b_shin)] / std::sqrt(on.bone_scale[std::size_t(b_shoulder)]);
+  CHECK(k_shin < 0.7);
+  for (int side = 0; side < 2; ++side) {
+    const char* ankle = side == 0 ? "ankle_l" : "ankle_r";
+    const Fit f_off = fit(off.skinned, off.deformed_skeleton, shin[std::size_t(side)], ankle),
+              f_on = fit(on.skinned, on.deformed_skeleton, shin[std::size_t(side)], ankle);
+    CAPTURE(side);
+    CHECK(f_off.rms > 0.05 * f_off.mean);  // the ripples are there without the profiles
+    // squashed by k = s_len / s_rad: slopes kept (the shin is shortened far more than thinned)
+    CHECK(f_on.rms / f_off.rms == doctest::Approx(k_shin).epsilon(0.15));
+    CHECK(f_on.slope == doctest::Approx(f_off.slope).epsilon(0.1));  // the taper is kept
+    CHECK(f_on.mean == doctest::Approx(f_off.mean).epsilon(0.05));
+    // and on the output
+    const Fit o_off = fit(off.V, off.deformed_skeleton, shin[std::size_t(side)], ankle),
+              o_on = fit(on.V, on.deformed_skeleton, shin[std::size_t(side)], ankle);
+    CHECK(o_on.rms < 0.7 * o_off.rms);
+  }
+  p.limb_profile_exponent = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_AS(st.run(p), InvalidInput);
 }
 
 TEST_CASE("a slider's run into a kept result gives what a fresh result gets") {

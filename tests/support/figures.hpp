@@ -9,14 +9,16 @@
 
 #include <array>
 #include <cmath>
+#include <functional>
 #include <vector>
 
 namespace chibi_test {
 
-/// Appends a closed tube from a to b with the given radius (rings x segments quads, capped).
+/// Appends a closed tube from a to b with the given radius (rings x segments quads, capped); with
+/// `profile`, ring r's radius is radius * profile(r / rings).
 template <class T>
 void add_tube(chibi::MeshData<T>& m, const chibi::Vec3<T>& a, const chibi::Vec3<T>& b, T radius, int rings = 8,
-              int seg = 12) {
+              int seg = 12, const std::function<T(T)>& profile = {}) {
   using V3 = chibi::Vec3<T>;
   const V3 axis = (b - a).normalized();
   V3 u = axis.unitOrthogonal(), w = axis.cross(u);
@@ -26,7 +28,8 @@ void add_tube(chibi::MeshData<T>& m, const chibi::Vec3<T>& a, const chibi::Vec3<
   for (int r = 0; r <= rings; ++r)
     for (int s = 0; s < seg; ++s) {
       const T ang = T(2 * M_PI * s / seg);
-      const V3 p = a + (b - a) * (T(r) / T(rings)) + radius * (std::cos(ang) * u + std::sin(ang) * w);
+      const T rad = profile ? radius * profile(T(r) / T(rings)) : radius;
+      const V3 p = a + (b - a) * (T(r) / T(rings)) + rad * (std::cos(ang) * u + std::sin(ang) * w);
       m.V.row(base + r * seg + s) = p.transpose();
     }
   const Eigen::Index ca = base + (rings + 1) * seg, cb = ca + 1;
