@@ -13474,8 +13474,8 @@ class Stylizer {
     t = std::chrono::steady_clock::now();
     // === Sec. 3.3.2-3.3.4: targets of E_fH (Eq. 7), E_fL (Eq. 8), E_a (Eq. 11-12)
     head_targets(def.deformed, p.head_radius);
+    limb_profile_factors(def, p);
     limb_radii(def.deformed);
-    limb_profiles(def, p);
     limb_targets();
     enlarge_targets(def, p.enlarge);
     // === Eq. 13: targets, importance and weights into the one system
@@ -13653,119 +13653,14 @@ class Stylizer {
       const Scalar len2 = limb_dir_[lb].squaredNorm();
       limb_inv_length2_[lb] = len2 > Scalar(0) ? Scalar(1) / len2 : Scalar(0);
     }
-    constexpr int kChunks = 8;
+    constexpr int kChunks = 8, kSums = 7;  // per bone: w d, w; the profile line's w, w t, w t^2, w d, w t d
     limb_entry_t_.resize(limb_entry_weight_.size());
     limb_entry_distance_.resize(limb_entry_weight_.size());
-    std::vector<Scalar> part(2 * nl * kChunks, Scalar(0));
-    geometry::parallel_chunks(mesh_.V.rows(), kChunks, [&](int chunk, std::ptrdiff_t b, std::ptrdiff_t e) {
-      Scalar* pr = &part[2 * nl * static_cast<std::size_t>(chunk)];
-      for (Eigen::Index i = b; i < e; ++i) {
-        const Vec3<Scalar> v = skinned_.row(i).transpose();
-        for (int q = limb_entry_offset_[static_cast<std::size_t>(i)];
-             q < limb_entry_offset_[static_cast<std::size_t>(i) + 1]; ++q) {
-          const auto uq = static_cast<std::size_t>(q);
-          const std::size_t lb = static_cast<std::size_t>(limb_entry_bone_[uq]);
-          Scalar t;
-          const Scalar d = (v - limb_closest(lb, v, t)).norm();
-          limb_entry_t_[uq] = t;
-          limb_entry_distance_[uq] = d;
-          pr[2 * lb] += limb_entry_weight_[uq] * d;
-          pr[2 * lb + 1] += limb_entry_weight_[uq];
-        }
-      }
-    });
-    limb_radius_.assign(nl, Scalar(0));
-    for (std::size_t lb = 0; lb < nl; ++lb) {
-      Scalar r = 0, sw = 0;
-      for (int c = 0; c < kChunks; ++c) {
-        r += part[2 * nl * static_cast<std::size_t>(c) + 2 * lb];
-        sw += part[2 * nl * static_cast<std::size_t>(c) + 2 * lb + 1];
-      }
-      limb_radius_[lb] = sw > 0 ? r / sw : Scalar(0);
+    if (profiles_on_) {
+      profile_t_.resize(profile_w_.size());
+      profile_d_.resize(profile_w_.size());
+      profile_phi_.resize(profile_w_.size());
     }
-  }
-
-  /// The limb profiles (StylizeParams::limb_profile_exponent). Per limb entry of a vertex: t and d,
-  /// the parameter of its projection on the deformed bone's line and its distance to that line
-  /// (not clamped to the bone), and a weight phi(t): 1 inside the bone; at an end joined to another
-  /// limb bone (a knee, an elbow) from 1 at the end to 0 a tenth of the bone beyond it, so the two
-  /// bones hand over smoothly; at a free end (the limb's root at the body, its tip) from 0 at the
-  /// end to 1 a tenth of the bone inside, so shoulders, hips, hands and feet keep their shape.
-  /// Per limb bone, the line r_j(t) = a + b t fitted to the distances (least squares weighted by
-  /// w_j, phi and the vertex's area, so a mesh and its subdivision fit the same line); the line is
-  /// the limb's taper, kept. Each vertex then moves across its bones by the sum of
-  /// w_j phi psi (k_j - 1) (d - r_j(t)) along its direction from the line, k_j = (s_len / s_rad)^e
-  /// at most 1; psi is 1 within half a radius of the line and 0 from a radius off it (that is
-  /// another part: the trunk beside a shoulder, the head by a raised hand). Every factor is
-  /// continuous in the positions, so a slider's small step makes a small change.
-  void limb_profiles(const SkeletonDeformation<Scalar>& def, const StylizeParams<Scalar>& p) {
-    const std::size_t nl = limb_bones_.size();
-    if (!(p.limb_profile_exponent > Scalar(0)) || nl == 0) return;
-    const Scalar s_rad = std::pow(def.s_shoulder, p.limb_radial_exponent);
-    std::vector<Scalar> k(nl, Scalar(1));
-    bool any = false;
-    for (std::size_t lb = 0; lb < nl; ++lb) {
-      const Scalar s_len = def.bone_scale[static_cast<std::size_t>(limb_bones_[lb])];
-      if (s_rad > Scalar(0) && s_len < s_rad && limb_inv_length2_[lb] > Scalar(0)) {
-        k[lb] = std::pow(s_len / s_rad, p.limb_profile_exponent);
-        any = true;
-      }
-    }
-    if (!any) return;
-    std::vector<Scalar> line_a, line_b;
-    limb_profile_lines(k, line_a, line_b);
-    geometry::parallel_blocks(mesh_.V.rows(), [&](std::ptrdiff_t b, std::ptrdiff_t e) {
-      for (Eigen::Index i = b; i < e; ++i) {
-        const int q0 = limb_entry_offset_[static_cast<std::size_t>(i)],
-                  q1 = limb_entry_offset_[static_cast<std::size_t>(i) + 1];
-        if (q0 == q1) continue;
-        const Vec3<Scalar> v = skinned_.row(i).transpose();
-        Vec3<Scalar> move = Vec3<Scalar>::Zero();
-        for (int q = q0; q < q1; ++q) {
-          const auto uq = static_cast<std::size_t>(q);
-          const std::size_t lb = static_cast<std::size_t>(limb_entry_bone_[uq]);
-          if (k[lb] == Scalar(1)) continue;
-          Scalar t, d;
-          const Scalar phi = limb_profile_entry(lb, v, t, d);
-          const Scalar r = std::max(Scalar(0), line_a[lb] + line_b[lb] * t);
-          if (!(phi > Scalar(0)) || !(d > Scalar(0)) || !(r > Scalar(0))) continue;
-          const Scalar psi = smoothstep(Scalar(2) * (Scalar(1) - std::abs(d - r) / r));
-          const Vec3<Scalar> radial = v - limb_start_[lb] - t * limb_dir_[lb];
-          move += (limb_entry_weight_[uq] * phi * psi * (k[lb] - Scalar(1)) * (d - r) / d) * radial;
-        }
-        const Vec3<Scalar> w = v + move;
-        skinned_.row(i) = w.transpose();
-        for (int q = q0; q < q1; ++q) {  // E_fL's distances, on the same closest points
-          const auto uq = static_cast<std::size_t>(q);
-          const std::size_t lb = static_cast<std::size_t>(limb_entry_bone_[uq]);
-          limb_entry_distance_[uq] = (w - limb_point(lb, limb_entry_t_[uq])).norm();
-        }
-      }
-    });
-  }
-
-  static Scalar smoothstep(Scalar x) {
-    x = std::clamp(x, Scalar(0), Scalar(1));
-    return x * x * (Scalar(3) - Scalar(2) * x);
-  }
-
-  /// A limb entry's t and d for vertex v on limb bone lb (limb_profiles), and its weight phi.
-  Scalar limb_profile_entry(std::size_t lb, const Vec3<Scalar>& v, Scalar& t, Scalar& d) const {
-    constexpr Scalar kRamp = Scalar(0.1);
-    t = (v - limb_start_[lb]).dot(limb_dir_[lb]) * limb_inv_length2_[lb];
-    d = (v - limb_start_[lb] - t * limb_dir_[lb]).norm();
-    const Scalar lo = limb_start_shared_[lb] ? smoothstep(Scalar(1) + t / kRamp) : smoothstep(t / kRamp);
-    const Scalar hi =
-        limb_end_shared_[lb] ? smoothstep(Scalar(1) - (t - Scalar(1)) / kRamp) : smoothstep((Scalar(1) - t) / kRamp);
-    return std::min(lo, hi);
-  }
-
-  /// The line r_j(t) = line_a + line_b t per limb bone (limb_profiles); k set to 1 for a bone
-  /// with no vertex along it.
-  void limb_profile_lines(std::vector<Scalar>& k, std::vector<Scalar>& line_a, std::vector<Scalar>& line_b) const {
-    const std::size_t nl = limb_bones_.size();
-    // the line per bone: sums of w, w t, w t^2, w d, w t d per fixed chunk, added in chunk order
-    constexpr int kChunks = 8, kSums = 5;
     std::vector<Scalar> part(kSums * nl * kChunks, Scalar(0));
     geometry::parallel_chunks(mesh_.V.rows(), kChunks, [&](int chunk, std::ptrdiff_t b, std::ptrdiff_t e) {
       Scalar* pr = &part[kSums * nl * static_cast<std::size_t>(chunk)];
@@ -13775,34 +13670,123 @@ class Stylizer {
              q < limb_entry_offset_[static_cast<std::size_t>(i) + 1]; ++q) {
           const auto uq = static_cast<std::size_t>(q);
           const std::size_t lb = static_cast<std::size_t>(limb_entry_bone_[uq]);
-          Scalar t, d;
-          const Scalar w = limb_entry_weight_[uq] * vertex_area_(i) * limb_profile_entry(lb, v, t, d);
-          if (!(w > Scalar(0))) continue;
+          const Vec3<Scalar> rel = v - limb_start_[lb];
+          const Scalar tu = rel.dot(limb_dir_[lb]) * limb_inv_length2_[lb];  // on the bone's line
+          const Scalar t = std::clamp(tu, Scalar(0), Scalar(1));
+          const Scalar d = (rel - t * limb_dir_[lb]).norm();
+          limb_entry_t_[uq] = t;
+          limb_entry_distance_[uq] = d;
           Scalar* a = pr + kSums * lb;
-          a[0] += w;
-          a[1] += w * t;
-          a[2] += w * t * t;
-          a[3] += w * d;
-          a[4] += w * t * d;
+          a[0] += limb_entry_weight_[uq] * d;
+          a[1] += limb_entry_weight_[uq];
+          const int slot = profiles_on_ ? profile_slot_[uq] : -1;
+          if (slot < 0 || profile_k_[lb] == Scalar(1)) continue;
+          const auto us = static_cast<std::size_t>(slot);
+          const Scalar du = t == tu ? d : (rel - tu * limb_dir_[lb]).norm();
+          const Scalar phi = limb_profile_phi(lb, tu);
+          profile_t_[us] = tu;
+          profile_d_[us] = du;
+          profile_phi_[us] = phi;
+          const Scalar w = profile_w_[us] * vertex_area_(i) * phi;
+          a[2] += w;
+          a[3] += w * tu;
+          a[4] += w * tu * tu;
+          a[5] += w * du;
+          a[6] += w * tu * du;
         }
       }
     });
-    line_a.assign(nl, Scalar(0));
-    line_b.assign(nl, Scalar(0));
+    limb_radius_.assign(nl, Scalar(0));
+    profile_a_.assign(nl, Scalar(0));
+    profile_b_.assign(nl, Scalar(0));
     for (std::size_t lb = 0; lb < nl; ++lb) {
-      Scalar a[kSums] = {0, 0, 0, 0, 0};
+      Scalar a[kSums] = {0, 0, 0, 0, 0, 0, 0};
       for (int c = 0; c < kChunks; ++c)
         for (int m = 0; m < kSums; ++m) a[m] += part[kSums * (nl * static_cast<std::size_t>(c) + lb) + m];
-      const Scalar det = a[0] * a[2] - a[1] * a[1];
-      if (!(a[0] > Scalar(0))) {
-        k[lb] = Scalar(1);  // no vertex along the bone: nothing to squash
-      } else if (det > Scalar(1e-12) * a[0] * a[0]) {
-        line_b[lb] = (a[0] * a[4] - a[1] * a[3]) / det;
-        line_a[lb] = (a[3] - line_b[lb] * a[1]) / a[0];
-      } else {
-        line_a[lb] = a[3] / a[0];  // all at one t: a constant
+      limb_radius_[lb] = a[1] > 0 ? a[0] / a[1] : Scalar(0);
+      if (profile_k_[lb] != Scalar(1)) limb_profile_line(lb, a + 2);
+    }
+  }
+
+  /// The limb profiles (StylizeParams::limb_profile_exponent), part 1: k_j = (s_len / s_rad)^e per
+  /// limb bone, at most 1 (1: the bone is left alone). Per limb entry of a vertex the profiles use
+  /// t and d, the parameter of its projection on the deformed bone's line and its distance to that
+  /// line (not clamped to the bone), and a weight phi(t): 1 inside the bone; at an end joined to
+  /// another limb bone (a knee, an elbow) from 1 at the end to 0 a tenth of the bone beyond it, so
+  /// the two bones hand over smoothly; at a free end (the limb's root at the body, its tip) from 0
+  /// at the end to 1 a tenth of the bone inside, so shoulders, hips, hands and feet keep their
+  /// shape. limb_radii fits per bone the line r_j(t) = a + b t to the distances (least squares
+  /// weighted by w_j, phi and the vertex's area, so a mesh and its subdivision fit the same line):
+  /// the limb's taper, kept. limb_targets then moves each vertex, before its E_fL target, by the
+  /// sum over its bones of w_j phi psi (k_j - 1) (d - r_j(t)) along its direction from the line;
+  /// psi is 1 within half a radius of the line and 0 from a radius off it (that is another part:
+  /// the trunk beside a shoulder, the head by a raised hand). Every factor is continuous in the
+  /// positions, so a slider's small step makes a small change.
+  void limb_profile_factors(const SkeletonDeformation<Scalar>& def, const StylizeParams<Scalar>& p) {
+    const std::size_t nl = limb_bones_.size();
+    profile_k_.assign(nl, Scalar(1));
+    profiles_on_ = false;
+    if (!(p.limb_profile_exponent > Scalar(0))) return;
+    const Scalar s_rad = std::pow(def.s_shoulder, p.limb_radial_exponent);
+    for (std::size_t lb = 0; lb < nl; ++lb) {
+      const Scalar s_len = def.bone_scale[static_cast<std::size_t>(limb_bones_[lb])];
+      if (s_rad > Scalar(0) && s_len < s_rad) {
+        profile_k_[lb] = std::pow(s_len / s_rad, p.limb_profile_exponent);
+        profiles_on_ = true;
       }
     }
+  }
+
+  static Scalar smoothstep(Scalar x) {
+    x = std::clamp(x, Scalar(0), Scalar(1));
+    return x * x * (Scalar(3) - Scalar(2) * x);
+  }
+
+  /// A limb entry's bone weight as the limb profiles count it: 0 under 0.01, w from 0.02 on,
+  /// smooth between (heat weights reach far: 7.7 limb entries per vertex on the armadillo, 2.5
+  /// of them at 0.01 or more; those under move a vertex by under 1% of its bump).
+  static Scalar limb_profile_weight(Scalar w) { return w * smoothstep((w - Scalar(0.01)) / Scalar(0.01)); }
+
+  /// A limb entry's phi at parameter t of limb bone lb's line (limb_profile_factors).
+  Scalar limb_profile_phi(std::size_t lb, Scalar t) const {
+    constexpr Scalar kRamp = Scalar(0.1);
+    const Scalar lo = limb_start_shared_[lb] ? smoothstep(Scalar(1) + t / kRamp) : smoothstep(t / kRamp);
+    const Scalar hi =
+        limb_end_shared_[lb] ? smoothstep(Scalar(1) - (t - Scalar(1)) / kRamp) : smoothstep((Scalar(1) - t) / kRamp);
+    return std::min(lo, hi);
+  }
+
+  /// The line of limb bone lb from its sums of w, w t, w t^2, w d, w t d (limb_radii).
+  void limb_profile_line(std::size_t lb, const Scalar* a) {
+    const Scalar det = a[0] * a[2] - a[1] * a[1];
+    profile_a_[lb] = profile_b_[lb] = Scalar(0);
+    if (!(a[0] > Scalar(0))) {
+      profile_k_[lb] = Scalar(1);  // no vertex along the bone: nothing to squash
+    } else if (det > Scalar(1e-12) * a[0] * a[0]) {
+      profile_b_[lb] = (a[0] * a[4] - a[1] * a[3]) / det;
+      profile_a_[lb] = (a[3] - profile_b_[lb] * a[1]) / a[0];
+    } else {
+      profile_a_[lb] = a[3] / a[0];  // all at one t: a constant
+    }
+  }
+
+  /// The limb profiles' move of vertex i at v, its v* (limb_profile_factors; t, d and phi as
+  /// limb_radii found them there).
+  Vec3<Scalar> limb_profile_move(Eigen::Index i, const Vec3<Scalar>& v) const {
+    Vec3<Scalar> move = Vec3<Scalar>::Zero();
+    for (int q = profile_offset_[static_cast<std::size_t>(i)]; q < profile_offset_[static_cast<std::size_t>(i) + 1];
+         ++q) {
+      const auto us = static_cast<std::size_t>(q);
+      const std::size_t lb = static_cast<std::size_t>(profile_bone_[us]);
+      if (profile_k_[lb] == Scalar(1)) continue;
+      const Scalar t = profile_t_[us], d = profile_d_[us], phi = profile_phi_[us];  // limb_radii's, at v
+      const Scalar r = std::max(Scalar(0), profile_a_[lb] + profile_b_[lb] * t);
+      if (!(phi > Scalar(0)) || !(d > Scalar(0)) || !(r > Scalar(0))) continue;
+      const Scalar psi = smoothstep(Scalar(2) * (Scalar(1) - std::abs(d - r) / r));
+      move += (profile_w_[us] * phi * psi * (profile_k_[lb] - Scalar(1)) * (d - r) / d) *
+              (v - limb_start_[lb] - t * limb_dir_[lb]);
+    }
+    return move;
   }
 
   /// Eq. 8, pass 2: the targets of E_fL combined over limb bones, t = sum_j w_j p^j / sum_j w_j.
@@ -13811,7 +13795,13 @@ class Stylizer {
     limb_targets_.resize(n, 3);
     geometry::parallel_blocks(n, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
       for (Eigen::Index i = b; i < e; ++i) {
-        const Vec3<Scalar> v = skinned_.row(i).transpose();
+        Vec3<Scalar> v = skinned_.row(i).transpose();
+        const Vec3<Scalar> move = profiles_on_ ? limb_profile_move(i, v) : Vec3<Scalar>::Zero();
+        const bool moved = !move.isZero(Scalar(0));
+        if (moved) {  // the limb profiles move v* before E_fL's target is made from it
+          v += move;
+          skinned_.row(i) = v.transpose();
+        }
         if (!(limb_coefficient_(i) > Scalar(0))) {
           limb_targets_.row(i) = v.transpose();
           continue;
@@ -13822,7 +13812,7 @@ class Stylizer {
           const auto uq = static_cast<std::size_t>(q);
           const std::size_t lb = static_cast<std::size_t>(limb_entry_bone_[uq]);
           const Vec3<Scalar> c = limb_point(lb, limb_entry_t_[uq]);
-          const Scalar d = limb_entry_distance_[uq];
+          const Scalar d = moved ? (v - c).norm() : limb_entry_distance_[uq];
           acc += limb_entry_weight_[uq] * (d > Scalar(0) ? Vec3<Scalar>(c + (v - c) * (limb_radius_[lb] / d)) : v);
         }
         limb_targets_.row(i) = (acc / limb_coefficient_(i)).transpose();
@@ -14078,6 +14068,22 @@ class Stylizer {
       }
       limb_entry_offset_[static_cast<std::size_t>(i) + 1] = static_cast<int>(limb_entry_weight_.size());
     }
+    // the limb profiles' entries: those of weight 0.01 or more, with their slots
+    profile_slot_.assign(limb_entry_weight_.size(), -1);
+    profile_offset_.assign(static_cast<std::size_t>(n) + 1, 0);
+    profile_bone_.clear();
+    profile_w_.clear();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (int q = limb_entry_offset_[static_cast<std::size_t>(i)];
+           q < limb_entry_offset_[static_cast<std::size_t>(i) + 1]; ++q) {
+        const Scalar w = limb_profile_weight(limb_entry_weight_[static_cast<std::size_t>(q)]);
+        if (w == Scalar(0)) continue;
+        profile_slot_[static_cast<std::size_t>(q)] = static_cast<int>(profile_w_.size());
+        profile_bone_.push_back(limb_entry_bone_[static_cast<std::size_t>(q)]);
+        profile_w_.push_back(w);
+      }
+      profile_offset_[static_cast<std::size_t>(i) + 1] = static_cast<int>(profile_w_.size());
+    }
   }
 
   /// The mean edge length and the bounding-box diagonal, for the resolution-independent E_s; each
@@ -14096,11 +14102,6 @@ class Stylizer {
     mean_edge_ = mesh_.F.rows() > 0 ? sum / Scalar(3 * mesh_.F.rows()) : Scalar(0);
   }
 
-  // the closest point of deformed limb bone lb to v, with its parameter t (the ends exactly)
-  Vec3<Scalar> limb_closest(std::size_t lb, const Vec3<Scalar>& v, Scalar& t) const {
-    t = std::clamp((v - limb_start_[lb]).dot(limb_dir_[lb]) * limb_inv_length2_[lb], Scalar(0), Scalar(1));
-    return limb_point(lb, t);
-  }
   Vec3<Scalar> limb_point(std::size_t lb, Scalar t) const {
     return t <= Scalar(0) ? limb_start_[lb]
                           : (t >= Scalar(1) ? limb_end_[lb] : Vec3<Scalar>(limb_start_[lb] + t * limb_dir_[lb]));
@@ -14131,6 +14132,12 @@ class Stylizer {
   Eigen::Index head_bone_ = -1;
   std::vector<Eigen::Index> limb_bones_;                   // hand and feet bones
   std::vector<char> limb_start_shared_, limb_end_shared_;  // per limb bone: that end meets another limb bone
+  std::vector<Scalar> profile_k_, profile_a_, profile_b_;  // per limb bone: the limb profiles' k and line
+  bool profiles_on_ = false;                               // a limb bone has k < 1 in this pass
+  // the limb profiles' entries (limb entries of weight >= 0.01), per vertex from profile_offset_:
+  // bone, weight (limb_profile_weight) and this pass's t, d, phi; profile_slot_: per limb entry, its slot or -1
+  std::vector<int> profile_offset_, profile_bone_, profile_slot_;
+  std::vector<Scalar> profile_w_, profile_t_, profile_d_, profile_phi_;
   // radial groups of Eq. 4 (R_j): the body s_S, the head 1, the limbs s_S^limb_radial_exponent,
   // then two per neck bone (its parent and child ends); pass() fills group_radial_ in this order
   static constexpr int kBodyGroup = 0, kHeadGroup = 1, kLimbGroup = 2, kFirstNeckGroup = 3;
