@@ -9,6 +9,7 @@
 
 #include <chibi/embed/detail/curve.hpp>
 #include <chibi/embed/detail/distance.hpp>
+#include <chibi/embed/detail/space.hpp>
 #include <chibi/embed/detail/voxels.hpp>
 #include <chibi/geometry/winding.hpp>
 #include <chibi/io/io.hpp>
@@ -816,6 +817,40 @@ void check_box_man(const BoxMan& m, double turn = 0, bool z_up = false) {
 }
 
 }  // namespace
+
+TEST_CASE("embed: the links between solid cells go both ways (a box man turned 30 degrees, its boxes touching)") {
+  // turned, the head's and the arms' corners overhang the torso's edges: a torso cell with no cut
+  // step near it linked diagonally to every solid neighbour, while the head's cell beside it, next
+  // to the cut faces, found no way back through solid cells. The head and the arms were then part
+  // of the torso's piece seen from the torso only: never joined, and a path from the head could
+  // not leave it (the legs were not found apart)
+  const BoxMan m = box_man(V3(1.3, 4.3, 0), V3(0.6, 2.8, 0.6));
+  chibi::MeshData<double> mesh = m.mesh;
+  mesh.V = (m.mesh.V * Eigen::AngleAxisd(kPi / 6, V3::UnitY()).toRotationMatrix().transpose()).eval();
+  const auto V = verts(mesh);
+  const auto F = faces(mesh);
+  const chibi::geometry::WindingTree tree(V, F);
+  chibi::detail::EmbedSpace s;
+  chibi::detail::build_space_voxels(s, V, F, tree, 96);
+  CHECK(s.joined == 5);  // the head, two arms and two legs, each its own piece, joined to the torso
+  std::size_t links = 0, one_way = 0;
+  for (int u = 0; u < s.sg.size(); ++u)
+    s.sg.for_neighbors(u, [&](int v, float) {
+      bool back = false;
+      s.sg.for_neighbors(v, [&](int w, float) { back = back || w == u; });
+      ++links;
+      one_way += !back;
+    });
+  CHECK(links > 0);
+  CHECK(one_way == 0);
+  // every cell is reached from the top of the head (the centred paths leave it)
+  const int top = s.voxel_at(V3(Eigen::AngleAxisd(kPi / 6, V3::UnitY()) * V3(0, m.part("head").max().y() - 0.1, 0)));
+  REQUIRE(top >= 0);
+  const std::vector<int> par = chibi::detail::centred_tree(s.sg, top);
+  std::size_t reached = 1;
+  for (int x : par) reached += x >= 0;
+  CHECK(reached == std::size_t(s.sg.size()));
+}
 
 TEST_CASE("embed: low-poly box men (separate touching boxes, T-pose, arms against the body, wings)") {
   SUBCASE("T-pose: the arms' boxes touch the torso's sides, the head's and the legs' touch it too") {

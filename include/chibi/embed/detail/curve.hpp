@@ -137,7 +137,24 @@ inline std::vector<std::size_t> solid_pieces(const VoxelGrid& g, const std::arra
         m |= 1u << k;
     return m;
   };
-  if (links) links->assign(N, 0);
+  // every solid cell's links, then only those its neighbour has back: a cell with no gap near it
+  // links to every solid neighbour, while that neighbour, next to a gap, may find no way back
+  // through solid cells (a diagonal step past a box's corner onto a face that touches it); one-way
+  // links would make a touching piece part of the body seen from one side only (not joined, and
+  // a path from inside it could never leave)
+  std::vector<std::uint32_t> own;
+  std::vector<std::uint32_t>& lks = links ? *links : own;
+  lks.assign(N, 0);
+  for (std::size_t c = 0; c < N; ++c)
+    if (g.solid[c]) lks[c] = links_of(c);
+  for (std::size_t c = 0; c < N; ++c) {
+    if (!g.solid[c]) continue;
+    for (int k = 0; k < 26; ++k) {
+      if (!(lks[c] >> k & 1u)) continue;
+      const std::size_t y = static_cast<std::size_t>(static_cast<long long>(c) + offset[static_cast<std::size_t>(k)]);
+      if (!(lks[y] >> (25 - k) & 1u)) lks[c] &= ~(1u << k);  // neighbour 25 - k is the opposite step
+    }
+  }
   std::vector<std::size_t> stack, sizes;
   for (std::size_t c = 0; c < N; ++c) {
     if (!g.solid[c] || label[c] >= 0) continue;
@@ -149,8 +166,7 @@ inline std::vector<std::size_t> solid_pieces(const VoxelGrid& g, const std::arra
       const std::size_t x = stack.back();
       stack.pop_back();
       ++count;
-      const std::uint32_t lk = links_of(x);
-      if (links) (*links)[x] = lk;
+      const std::uint32_t lk = lks[x];
       for (int k = 0; k < 26; ++k) {
         if (!(lk >> k & 1u)) continue;
         const std::size_t y = static_cast<std::size_t>(static_cast<long long>(x) + offset[static_cast<std::size_t>(k)]);
