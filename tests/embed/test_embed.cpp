@@ -861,7 +861,13 @@ TEST_CASE("embed: low-poly box men (separate touching boxes, T-pose, arms agains
   }
   SUBCASE("arms hanging, their boxes touching the torso along their whole length") {
     // joined at the top of the contact (the shoulder), so the arms stay limbs
-    check_box_man(box_man(V3(1.3, 4.3, 0), V3(0.6, 2.8, 0.6)));
+    const BoxMan m = box_man(V3(1.3, 4.3, 0), V3(0.6, 2.8, 0.6));
+    check_box_man(m);
+    // turned 30 degrees: the boxes mirror front to back as well as left to right, and an arm box's
+    // top corner and the other arm's hand passed for a mirror pair front to back; the plane the
+    // hands are mirrored about is the one the legs lie on either side of
+    check_box_man(m, 30);
+    check_box_man(m, 30, true);
   }
   SUBCASE(
       "arms hanging a little off a box torso narrower in depth than the head (blocky_down), facing +Z, turned, Z up") {

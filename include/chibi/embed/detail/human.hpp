@@ -42,6 +42,7 @@ struct BodyMidPlane {
   bool has_alt = false;
   double weight = 0;
   mutable std::unordered_map<long long, double> offset;  ///< (chest, head, plane) -> mean |d| of its path's first half
+  mutable std::unordered_map<long long, Eigen::Vector3d> leg_middle;  ///< (foot, pelvis) -> middle of the path
   /// @brief Signed distance of p from the plane (`k` 1: the alternative), over the height.
   double d(const EmbedSpace& s, const Eigen::Vector3d& p, int k = 0) const {
     const MirrorPlane& m = k == 0 ? plane : alt;
@@ -165,10 +166,29 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
   // any pose that keeps each hand on its own side); the head's path from the chest near it over its
   // first half (the neck and the skull; ears or horns part from it further on, while the path to a
   // hand raised to the head's height goes out sideways from the start), in chest radii
+  // (of two planes that mirror the solid as well, a body of boxes front to back and left to right,
+  // the one the legs lie on either side of: the middles of the legs' paths, which a corner leaf
+  // of a box's foot does not move; the hands may then not pass for a mirror pair front to back)
   double mirror_hands = 0, mirror_head = 0;
   if (mid->weight > 0) {
+    int k0 = 0, k1 = mid->has_alt ? 1 : 0;
+    if (mid->has_alt) {
+      auto leg_middle = [&](int f) {
+        const long long key = static_cast<long long>(f) * s.n + P;
+        const auto it = mid->leg_middle.find(key);
+        if (it != mid->leg_middle.end()) return it->second;
+        const Polyline q = s.path(f, P);
+        const Eigen::Vector3d x = q.at(0.5 * q.length());
+        mid->leg_middle[key] = x;
+        return x;
+      };
+      const Eigen::Vector3d l1 = leg_middle(f1), l2 = leg_middle(f2);
+      const double apart0 = std::abs(mid->d(s, l1, 0) - mid->d(s, l2, 0)),
+                   apart1 = std::abs(mid->d(s, l1, 1) - mid->d(s, l2, 1));
+      k0 = k1 = apart1 > apart0 ? 1 : 0;
+    }
     double best = inf;
-    for (int k = 0; k < (mid->has_alt ? 2 : 1); ++k) {
+    for (int k = k0; k <= k1; ++k) {
       const double d1 = mid->d(s, pa1, k), d2 = mid->d(s, pa2, k);
       const double hands = std::abs(d1 + d2) / std::max(std::abs(d1) + std::abs(d2), 0.05);
       const long long key = (static_cast<long long>(C) * s.n + h) * 2 + k;
