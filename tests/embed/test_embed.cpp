@@ -878,6 +878,11 @@ TEST_CASE("embed: low-poly box men (separate touching boxes, T-pose, arms agains
     check_box_man(m);
     check_box_man(m, 90);
     check_box_man(m, 0, true);
+    // turned 30 degrees, the best layout has a hand on the top inner corner of an arm box (its
+    // branch enters the torso through the join at the arm's top) and is refused for arms of
+    // unequal length; the next best with the same head and feet has the hands at the arms' ends
+    check_box_man(m, 30);
+    check_box_man(m, 30, true);
   }
   SUBCASE("wings: two thin plates a little behind the back, wider than the arms, which hang a little off the body") {
     // the plates end in leaves like the hands; an arm is not much thinner than a leg, a plate is

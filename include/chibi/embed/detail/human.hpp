@@ -297,8 +297,9 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
   return e;
 }
 
-/// @brief Exhaustive search over the candidate leaves.
-inline HumanChoice choose_human(const EmbedSpace& s) {
+/// @brief Exhaustive search over the candidate leaves: the `keep` best assignments, best first
+///        (each a different set of leaves; fewer when fewer score finite).
+inline std::vector<HumanChoice> choose_humans(const EmbedSpace& s, std::size_t keep) {
   std::vector<int> cand = top_leaves(s, 12);
   std::unordered_map<long long, double> neck_cache;  // narrowing of the path chest -> head
   HintCache hint_cache;
@@ -330,7 +331,15 @@ inline HumanChoice choose_human(const EmbedSpace& s) {
     }
   }
   const bool pin = pinned[0] >= 0 && pinned[1] >= 0;
-  HumanChoice best;
+  std::vector<HumanChoice> best;  // sorted by cost, at most `keep`
+  auto offer = [&](const HumanChoice& c) {
+    if (!(c.cost < std::numeric_limits<double>::infinity())) return;
+    if (best.size() == keep && !(c.cost < best.back().cost)) return;
+    const auto at =
+        std::upper_bound(best.begin(), best.end(), c.cost, [](double x, const HumanChoice& b) { return x < b.cost; });
+    best.insert(at, c);
+    if (best.size() > keep) best.pop_back();
+  };
   const std::size_t m = cand.size();
   for (std::size_t i = 0; i < m; ++i)
     for (std::size_t j = i + 1; j < m; ++j) {
@@ -352,11 +361,17 @@ inline HumanChoice choose_human(const EmbedSpace& s) {
             c.head = h;
             c.hands_pinned = pin;
             c.cost = score_human(s, c, nullptr, &neck_cache, &hint_cache, &mid);
-            if (c.cost < best.cost) best = c;
+            offer(c);
           }
       }
     }
   return best;
+}
+
+/// @brief The best assignment of choose_humans (cost infinity when there is none).
+inline HumanChoice choose_human(const EmbedSpace& s) {
+  const std::vector<HumanChoice> c = choose_humans(s, 1);
+  return c.empty() ? HumanChoice{} : c.front();
 }
 
 /// @brief Joint positions of a human before the sides are named (index 0/1 = the two members of a pair).

@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <exception>
 #include <cmath>
 #include <optional>
 #include <sstream>
@@ -478,6 +479,50 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
   out.quality = std::exp(-out.cost / 4.0);
 }
 
+/// @brief How many human layouts are scored for the fallback of fit_human_alternatives, and how
+///        much more than the best one the others may cost.
+constexpr std::size_t kHumanAlternatives = 12;
+constexpr double kHumanAlternativeMargin = 1.0;
+
+/// @brief Fits the best human layout, or when its placement fails the checks (a leaf at a box's
+///        corner taken for a hand, so the arms differ in length), the next best with the same head
+///        and feet (other hands) whose cost is within kHumanAlternativeMargin of the best's: the
+///        score ranks layouts by the leaves alone, the checks see the joints placed. Throws the best
+///        layout's failure when none passes.
+inline void fit_human_alternatives(const EmbedSpace& s, const geometry::WindingTree& tree, const EmbedJob& job,
+                                   const std::vector<HumanChoice>& hcs, EmbedOutcome& out) {
+  const HumanChoice none;
+  const QuadrupedChoice qc;
+  if (hcs.empty()) fit_template(s, tree, job, TemplateKind::human, none, qc, out);  // throws
+  std::exception_ptr first;
+  const HumanChoice& b = hcs.front();
+  auto same_body = [&](const HumanChoice& c) {  // the best's head and feet, other hands
+    return c.head == b.head && std::min(c.foot[0], c.foot[1]) == std::min(b.foot[0], b.foot[1]) &&
+           std::max(c.foot[0], c.foot[1]) == std::max(b.foot[0], b.foot[1]);
+  };
+  for (std::size_t k = 0; k < hcs.size(); ++k) {
+    if (k > 0 && !same_body(hcs[k])) {
+      if (k + 1 < hcs.size() && hcs[k + 1].cost <= b.cost + kHumanAlternativeMargin) continue;
+      std::rethrow_exception(first);
+    }
+    EmbedOutcome attempt = out;
+    try {
+      fit_template(s, tree, job, TemplateKind::human, hcs[k], qc, attempt);
+    } catch (const Error&) {
+      if (k == 0) first = std::current_exception();
+      if (k + 1 < hcs.size() && hcs[k + 1].cost <= hcs.front().cost + kHumanAlternativeMargin) continue;
+      std::rethrow_exception(first);
+    }
+    if (k > 0)
+      attempt.warnings.push_back("the best human layout failed its checks; the next best that passes (" +
+                                 std::to_string(k + 1) + " of " + std::to_string(hcs.size()) + ", cost " +
+                                 std::to_string(hcs[k].cost) + " against " + std::to_string(hcs.front().cost) +
+                                 ") was taken");
+    out = attempt;
+    return;
+  }
+}
+
 /// @brief The extremity hints of a job (positions of joints that end limbs in either template).
 inline std::vector<std::pair<std::string, Eigen::Vector3d>> extremity_hints(const EmbedJob& job) {
   static const char* names[] = {"head",       "wrist_l",    "wrist_r",    "ankle_l",    "ankle_r",
@@ -540,7 +585,11 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
   // automatic mode a template whose fit fails its checks gives way to the other
   HumanChoice hc;
   QuadrupedChoice qc;
-  if (job.kind != TemplateKind::quadruped) hc = choose_human(s);
+  std::vector<HumanChoice> hcs;  // the best human layouts, best first
+  if (job.kind != TemplateKind::quadruped) {
+    hcs = choose_humans(s, kHumanAlternatives);
+    if (!hcs.empty()) hc = hcs.front();
+  }
   if (job.kind != TemplateKind::human) qc = choose_quadruped(s, job.tail);
   auto spine_rise = [&](int a, int b) {  // |vertical| / length of the segment between two nodes
     if (a < 0 || b < 0) return 0.0;
@@ -615,7 +664,10 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
       if (const int extra = extra_feet(order[i]); extra >= 2)
         fail(ErrorCode::embedding_failed, "embed", "the shape stands on ", extra, " more feet than a ",
              to_string(order[i]), " has: a many-legged shape is not a ", to_string(order[i]), embed_advice());
-      fit_template(s, tree, job, order[i], hc, qc, attempt);
+      if (order[i] == TemplateKind::human)
+        fit_human_alternatives(s, tree, job, hcs, attempt);
+      else
+        fit_template(s, tree, job, order[i], hc, qc, attempt);
     } catch (const Error& e) {
       if (i + 1 == order.size()) {
         if (first_failure.empty()) throw;
