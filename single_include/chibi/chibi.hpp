@@ -6827,7 +6827,24 @@ inline std::vector<std::size_t> solid_pieces(const VoxelGrid& g, const std::arra
         m |= 1u << k;
     return m;
   };
-  if (links) links->assign(N, 0);
+  // every solid cell's links, then only those its neighbour has back: a cell with no gap near it
+  // links to every solid neighbour, while that neighbour, next to a gap, may find no way back
+  // through solid cells (a diagonal step past a box's corner onto a face that touches it); one-way
+  // links would make a touching piece part of the body seen from one side only (not joined, and
+  // a path from inside it could never leave)
+  std::vector<std::uint32_t> own;
+  std::vector<std::uint32_t>& lks = links ? *links : own;
+  lks.assign(N, 0);
+  for (std::size_t c = 0; c < N; ++c)
+    if (g.solid[c]) lks[c] = links_of(c);
+  for (std::size_t c = 0; c < N; ++c) {
+    if (!g.solid[c]) continue;
+    for (int k = 0; k < 26; ++k) {
+      if (!(lks[c] >> k & 1u)) continue;
+      const std::size_t y = static_cast<std::size_t>(static_cast<long long>(c) + offset[static_cast<std::size_t>(k)]);
+      if (!(lks[y] >> (25 - k) & 1u)) lks[c] &= ~(1u << k);  // neighbour 25 - k is the opposite step
+    }
+  }
   std::vector<std::size_t> stack, sizes;
   for (std::size_t c = 0; c < N; ++c) {
     if (!g.solid[c] || label[c] >= 0) continue;
@@ -6839,8 +6856,7 @@ inline std::vector<std::size_t> solid_pieces(const VoxelGrid& g, const std::arra
       const std::size_t x = stack.back();
       stack.pop_back();
       ++count;
-      const std::uint32_t lk = links_of(x);
-      if (links) (*links)[x] = lk;
+      const std::uint32_t lk = lks[x];
       for (int k = 0; k < 26; ++k) {
         if (!(lk >> k & 1u)) continue;
         const std::size_t y = static_cast<std::size_t>(static_cast<long long>(x) + offset[static_cast<std::size_t>(k)]);
@@ -8273,6 +8289,7 @@ struct BodyMidPlane {
   bool has_alt = false;
   double weight = 0;
   mutable std::unordered_map<long long, double> offset;  ///< (chest, head, plane) -> mean |d| of its path's first half
+  mutable std::unordered_map<long long, Eigen::Vector3d> leg_middle;  ///< (foot, pelvis) -> middle of the path
   /// @brief Signed distance of p from the plane (`k` 1: the alternative), over the height.
   double d(const EmbedSpace& s, const Eigen::Vector3d& p, int k = 0) const {
     const MirrorPlane& m = k == 0 ? plane : alt;
@@ -8396,10 +8413,29 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
   // any pose that keeps each hand on its own side); the head's path from the chest near it over its
   // first half (the neck and the skull; ears or horns part from it further on, while the path to a
   // hand raised to the head's height goes out sideways from the start), in chest radii
+  // (of two planes that mirror the solid as well, a body of boxes front to back and left to right,
+  // the one the legs lie on either side of: the middles of the legs' paths, which a corner leaf
+  // of a box's foot does not move; the hands may then not pass for a mirror pair front to back)
   double mirror_hands = 0, mirror_head = 0;
   if (mid->weight > 0) {
+    int k0 = 0, k1 = mid->has_alt ? 1 : 0;
+    if (mid->has_alt) {
+      auto leg_middle = [&](int f) {
+        const long long key = static_cast<long long>(f) * s.n + P;
+        const auto it = mid->leg_middle.find(key);
+        if (it != mid->leg_middle.end()) return it->second;
+        const Polyline q = s.path(f, P);
+        const Eigen::Vector3d x = q.at(0.5 * q.length());
+        mid->leg_middle[key] = x;
+        return x;
+      };
+      const Eigen::Vector3d l1 = leg_middle(f1), l2 = leg_middle(f2);
+      const double apart0 = std::abs(mid->d(s, l1, 0) - mid->d(s, l2, 0)),
+                   apart1 = std::abs(mid->d(s, l1, 1) - mid->d(s, l2, 1));
+      k0 = k1 = apart1 > apart0 ? 1 : 0;
+    }
     double best = inf;
-    for (int k = 0; k < (mid->has_alt ? 2 : 1); ++k) {
+    for (int k = k0; k <= k1; ++k) {
       const double d1 = mid->d(s, pa1, k), d2 = mid->d(s, pa2, k);
       const double hands = std::abs(d1 + d2) / std::max(std::abs(d1) + std::abs(d2), 0.05);
       const long long key = (static_cast<long long>(C) * s.n + h) * 2 + k;
@@ -8508,8 +8544,9 @@ inline double score_human(const EmbedSpace& s, HumanChoice& c,
   return e;
 }
 
-/// @brief Exhaustive search over the candidate leaves.
-inline HumanChoice choose_human(const EmbedSpace& s) {
+/// @brief Exhaustive search over the candidate leaves: the `keep` best assignments, best first
+///        (each a different set of leaves; fewer when fewer score finite).
+inline std::vector<HumanChoice> choose_humans(const EmbedSpace& s, std::size_t keep) {
   std::vector<int> cand = top_leaves(s, 12);
   std::unordered_map<long long, double> neck_cache;  // narrowing of the path chest -> head
   HintCache hint_cache;
@@ -8541,7 +8578,15 @@ inline HumanChoice choose_human(const EmbedSpace& s) {
     }
   }
   const bool pin = pinned[0] >= 0 && pinned[1] >= 0;
-  HumanChoice best;
+  std::vector<HumanChoice> best;  // sorted by cost, at most `keep`
+  auto offer = [&](const HumanChoice& c) {
+    if (!(c.cost < std::numeric_limits<double>::infinity())) return;
+    if (best.size() == keep && !(c.cost < best.back().cost)) return;
+    const auto at =
+        std::upper_bound(best.begin(), best.end(), c.cost, [](double x, const HumanChoice& b) { return x < b.cost; });
+    best.insert(at, c);
+    if (best.size() > keep) best.pop_back();
+  };
   const std::size_t m = cand.size();
   for (std::size_t i = 0; i < m; ++i)
     for (std::size_t j = i + 1; j < m; ++j) {
@@ -8563,11 +8608,17 @@ inline HumanChoice choose_human(const EmbedSpace& s) {
             c.head = h;
             c.hands_pinned = pin;
             c.cost = score_human(s, c, nullptr, &neck_cache, &hint_cache, &mid);
-            if (c.cost < best.cost) best = c;
+            offer(c);
           }
       }
     }
   return best;
+}
+
+/// @brief The best assignment of choose_humans (cost infinity when there is none).
+inline HumanChoice choose_human(const EmbedSpace& s) {
+  const std::vector<HumanChoice> c = choose_humans(s, 1);
+  return c.empty() ? HumanChoice{} : c.front();
 }
 
 /// @brief Joint positions of a human before the sides are named (index 0/1 = the two members of a pair).
@@ -9297,6 +9348,7 @@ inline QuadrupedPlacement place_quadruped(const EmbedSpace& s, const QuadrupedCh
 
 #include <algorithm>
 #include <chrono>
+#include <exception>
 #include <cmath>
 #include <optional>
 #include <sstream>
@@ -9758,6 +9810,50 @@ inline void fit_template(const EmbedSpace& s, const geometry::WindingTree& tree,
   out.quality = std::exp(-out.cost / 4.0);
 }
 
+/// @brief How many human layouts are scored for the fallback of fit_human_alternatives, and how
+///        much more than the best one the others may cost.
+constexpr std::size_t kHumanAlternatives = 12;
+constexpr double kHumanAlternativeMargin = 1.0;
+
+/// @brief Fits the best human layout, or when its placement fails the checks (a leaf at a box's
+///        corner taken for a hand, so the arms differ in length), the next best with the same head
+///        and feet (other hands) whose cost is within kHumanAlternativeMargin of the best's: the
+///        score ranks layouts by the leaves alone, the checks see the joints placed. Throws the best
+///        layout's failure when none passes.
+inline void fit_human_alternatives(const EmbedSpace& s, const geometry::WindingTree& tree, const EmbedJob& job,
+                                   const std::vector<HumanChoice>& hcs, EmbedOutcome& out) {
+  const HumanChoice none;
+  const QuadrupedChoice qc;
+  if (hcs.empty()) fit_template(s, tree, job, TemplateKind::human, none, qc, out);  // throws
+  std::exception_ptr first;
+  const HumanChoice& b = hcs.front();
+  auto same_body = [&](const HumanChoice& c) {  // the best's head and feet, other hands
+    return c.head == b.head && std::min(c.foot[0], c.foot[1]) == std::min(b.foot[0], b.foot[1]) &&
+           std::max(c.foot[0], c.foot[1]) == std::max(b.foot[0], b.foot[1]);
+  };
+  for (std::size_t k = 0; k < hcs.size(); ++k) {
+    if (k > 0 && !same_body(hcs[k])) {
+      if (k + 1 < hcs.size() && hcs[k + 1].cost <= b.cost + kHumanAlternativeMargin) continue;
+      std::rethrow_exception(first);
+    }
+    EmbedOutcome attempt = out;
+    try {
+      fit_template(s, tree, job, TemplateKind::human, hcs[k], qc, attempt);
+    } catch (const Error&) {
+      if (k == 0) first = std::current_exception();
+      if (k + 1 < hcs.size() && hcs[k + 1].cost <= hcs.front().cost + kHumanAlternativeMargin) continue;
+      std::rethrow_exception(first);
+    }
+    if (k > 0)
+      attempt.warnings.push_back("the best human layout failed its checks; the next best that passes (" +
+                                 std::to_string(k + 1) + " of " + std::to_string(hcs.size()) + ", cost " +
+                                 std::to_string(hcs[k].cost) + " against " + std::to_string(hcs.front().cost) +
+                                 ") was taken");
+    out = attempt;
+    return;
+  }
+}
+
 /// @brief The extremity hints of a job (positions of joints that end limbs in either template).
 inline std::vector<std::pair<std::string, Eigen::Vector3d>> extremity_hints(const EmbedJob& job) {
   static const char* names[] = {"head",       "wrist_l",    "wrist_r",    "ankle_l",    "ankle_r",
@@ -9820,7 +9916,11 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
   // automatic mode a template whose fit fails its checks gives way to the other
   HumanChoice hc;
   QuadrupedChoice qc;
-  if (job.kind != TemplateKind::quadruped) hc = choose_human(s);
+  std::vector<HumanChoice> hcs;  // the best human layouts, best first
+  if (job.kind != TemplateKind::quadruped) {
+    hcs = choose_humans(s, kHumanAlternatives);
+    if (!hcs.empty()) hc = hcs.front();
+  }
   if (job.kind != TemplateKind::human) qc = choose_quadruped(s, job.tail);
   auto spine_rise = [&](int a, int b) {  // |vertical| / length of the segment between two nodes
     if (a < 0 || b < 0) return 0.0;
@@ -9895,7 +9995,10 @@ inline EmbedOutcome run_embedding(const std::vector<Eigen::Vector3d>& V, const s
       if (const int extra = extra_feet(order[i]); extra >= 2)
         fail(ErrorCode::embedding_failed, "embed", "the shape stands on ", extra, " more feet than a ",
              to_string(order[i]), " has: a many-legged shape is not a ", to_string(order[i]), embed_advice());
-      fit_template(s, tree, job, order[i], hc, qc, attempt);
+      if (order[i] == TemplateKind::human)
+        fit_human_alternatives(s, tree, job, hcs, attempt);
+      else
+        fit_template(s, tree, job, order[i], hc, qc, attempt);
     } catch (const Error& e) {
       if (i + 1 == order.size()) {
         if (first_failure.empty()) throw;
