@@ -121,6 +121,8 @@ Result measure(const Input& in, int runs) {
     chibi::StylizeParams<double> p;
     p.proportions.head_ratio = 2.5;
     auto res = st->run(p);
+    // the first run's low-pass of the rest shape (StylizeParams::detail_reduction) is set-up: with the weights
+    t_weights.back() += res.report.timings_ms["detail"];
     t_assemble.push_back(res.report.timings_ms["assemble"] + res.report.timings_ms["factorize"]);
     t_solve.push_back(res.report.timings_ms["skin"] + res.report.timings_ms["targets"] +
                       res.report.timings_ms["solve"]);
@@ -318,6 +320,7 @@ void print_table(const std::vector<Result>& results) {
   }
   std::printf(
       "cells: median (min) in ms over the runs; total = load + embed + weights + assemble + solve + write;\n"
+      "weights: the Stylizer's set-up, with the first run's low-pass of the input (detail_reduction, if on);\n"
       "paper: Table 1 of Shen et al. 2012, optimization only, their i7 3.5 GHz with TAUCS (armadillo, 25,273 "
       "vertices);\n"
       "re-rhoH / re-dBH: a whole run(p, result) after changing only rho_H / delta_BH (kept matrix, warm start, result "

@@ -338,7 +338,7 @@ int main(int argc, char** argv) try {
   fs::path dir = CHIBI_QUALITY_MESHES, sheet, json_out;
   std::vector<std::string> only;
   bool resolution = true;
-  std::optional<double> detail_size, delta;
+  std::optional<double> detail_size, delta, reduction, head_reduction;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto number = [&](const std::string& t) {
@@ -363,13 +363,18 @@ int main(int argc, char** argv) try {
       resolution = false;
     else if (a == "--detail-size")
       detail_size = number(next());
+    else if (a == "--detail-reduction")
+      reduction = number(next());
+    else if (a == "--head-detail-reduction")
+      head_reduction = number(next());
     else if (a == "--shoulder-head-ratio")
       delta = number(next());
     else if (a == "--help") {
       std::printf(
           "usage: chibi-quality [--meshes DIR] [--only NAME]... [--sheet OUT.png] [--json OUT.json] "
           "[--no-resolution]\n"
-          "       [--detail-size X] [--shoulder-head-ratio X]   (override the defaults, for experiments)\n");
+          "       [--detail-size X] [--detail-reduction X] [--head-detail-reduction X] [--shoulder-head-ratio X]\n"
+          "       (override the defaults, for experiments)\n");
       return 0;
     } else
       chibi::fail(chibi::ErrorCode::invalid_argument, "chibi-quality", "unknown argument '", a, "' (see --help)");
@@ -414,6 +419,8 @@ int main(int argc, char** argv) try {
       for (std::size_t k = 0; k < ratios.size(); ++k) {
         chibi::StylizeParams<double> p;
         if (detail_size) p.detail_size = *detail_size;
+        if (reduction) p.detail_reduction = *reduction;
+        if (head_reduction) p.head_detail_reduction = *head_reduction;
         if (delta) p.proportions.shoulder_head_ratio = *delta;
         p.proportions.head_ratio = ratios[k];
         const auto r = st.run(p);
@@ -444,6 +451,8 @@ int main(int argc, char** argv) try {
         chibi::Stylizer<double> sf(fine, skel);
         chibi::StylizeParams<double> p;
         if (detail_size) p.detail_size = *detail_size;
+        if (reduction) p.detail_reduction = *reduction;
+        if (head_reduction) p.head_detail_reduction = *head_reduction;
         if (delta) p.proportions.shoulder_head_ratio = *delta;
         p.proportions.head_ratio = 2.5;
         const auto rf = sf.run(p);

@@ -54,7 +54,7 @@ struct Options {
   chibi::Axis up = chibi::Axis::pos_y;
   std::optional<chibi::Axis> front;
   std::vector<std::pair<std::string, Eigen::Vector3d>> hints;
-  std::optional<double> head_ratio, body_leg, shoulder_head, head_radius;
+  std::optional<double> head_ratio, body_leg, shoulder_head, head_radius, detail_reduction, head_detail;
   bool keep_body_leg = false, keep_shoulder_head = false;        // "keep": the input skeleton's value
   bool ratio_on_bones = false;                                   // --head-ratio-on bones: Eq. 1 as printed
   std::vector<std::pair<std::string, double>> stretch, enlarge;  // vertex list file, factor
@@ -219,6 +219,15 @@ const Flag kFlags[] = {
      "one value per vertex line: smoothing importance rho_v (Eq. 9),\n"
      "each in [0, 1e6]",
      [](Options& o, const std::string&, const std::string& v) { o.importance = v; }},
+    {kEmphasis, nullptr, "--detail-reduction", "X",
+     "fewer details: low-pass the input before skinning with a length of X\n"
+     "times its bounding-box diagonal, in [0, 0.1] (default 0: off; 0.005\n"
+     "takes a scan's fine relief away, see README)",
+     [](Options& o, const std::string& f, const std::string& v) { o.detail_reduction = to_number(f, v); }},
+    {kEmphasis, nullptr, "--head-detail", "X",
+     "the head's low-pass length over the body's, in [0, 1] (default 0.5;\n"
+     "0 keeps the head's details, 1 smooths it like the body)",
+     [](Options& o, const std::string& f, const std::string& v) { o.head_detail = to_number(f, v); }},
     {kEmphasis, nullptr, "--weights", "wp,wfH,wfL,ws,wa",
      "energy weights of Eq. 13 (default 1,0.3,0.2,10,1),\n"
      "each in [0, 1e6]",
@@ -560,6 +569,8 @@ chibi::StylizeParams<double> parameters(const Options& o, Eigen::Index vertices)
   p.proportions.shoulder_head_ratio = o.shoulder_head;
   p.proportions.up = chibi::Axis::pos_y;  // the working frame
   p.head_radius = o.head_radius;
+  if (o.detail_reduction) p.detail_reduction = *o.detail_reduction;
+  if (o.head_detail) p.head_detail_reduction = *o.head_detail;
   p.solver = o.solver;
   if (o.weights) p.weights = *o.weights;
   for (const auto& [f, s] : o.stretch) p.stretch.push_back({read_vertex_list(f, "--stretch", vertices), s});

@@ -14,6 +14,7 @@
 
 #include "chibi/energy/sd_energy.hpp"
 #include "chibi/geometry/parallel.hpp"
+#include "chibi/mesh/low_pass.hpp"
 #include "chibi/mesh/topology.hpp"
 #include "chibi/skeleton/proportions.hpp"
 #include "chibi/weights/head.hpp"
@@ -47,6 +48,15 @@ struct StylizeParams {
   /// smoothing is the same on a mesh and on its subdivision (README "Decisions").
   /// 0: the paper's plain Eq. 9 (the same weight at every vertex, whatever the resolution).
   Scalar detail_size = Scalar(0.005);
+  /// Fewer details (README decision "fewer details"): the input surface is low-passed once, before
+  /// skinning (mesh/low_pass.hpp), with the length sigma = detail_reduction * the bounding-box
+  /// diagonal: bumps of wavelength 2 pi sigma keep half their height, finer ones almost none. The
+  /// slider's system is not touched. 0 (the default, by measurement: README): off, the input's
+  /// details less what E_s smooths; 0.005 takes the armadillo's shell plates and scales away.
+  Scalar detail_reduction = Scalar(0);
+  /// The head's length as a fraction of the body's (the head bone's weight blends the two, and
+  /// rho_v of `importance` scales both): 1 smooths the head like the body, 0 keeps its details.
+  Scalar head_detail_reduction = Scalar(0.5);
   std::vector<Emphasis<Scalar>> stretch;      ///< marked sets with stretch factor S (Eq. 10)
   std::vector<Emphasis<Scalar>> enlarge;      ///< marked sets with enlarging factor S_E (Eq. 11-12)
   SolverKind solver = SolverKind::iterative;  ///< default by measurement, see README "Speed"
@@ -79,7 +89,7 @@ struct StylizeParams {
 template <class Scalar>
 struct StylizeReport {
   std::size_t vertices = 0, faces = 0;
-  Timings timings_ms;                              ///< weights, deform, skin, targets, assemble, factorize, solve
+  Timings timings_ms;  ///< weights, detail, deform, skin, targets, assemble, factorize, solve
   Proportions<Scalar> input, requested, achieved;  ///< of the skeleton (Eq. 1-2)
   /// The head ratio measured on the meshes: extent / the head's extent, along up (the length axis
   /// for a quadruped). The head is where the head bone's weight is the largest; a biped's without
@@ -177,6 +187,7 @@ class Stylizer {
     begin_report(rep);
     check_params(p);
     if (ratio_up_ != p.proportions.up) precompute_head_region(p.proportions.up);
+    const double detail_ms = prepare_rest(p);
     const std::size_t warnings = rep.warnings.size();
     SkeletonDeformation<Scalar> def = pass(p, {}, out);
     // rho_H counted on the mesh (a biped's along up, a quadruped's along its length): while the mesh misses it by more
@@ -208,6 +219,7 @@ class Stylizer {
       got = mesh_head_ratio(out.V);
       chain = next;
     }
+    rep.timings_ms["detail"] = detail_ms;  // (once, not per pass)
     end_report(def, got, out);
   }
 
@@ -243,7 +255,7 @@ class Stylizer {
     rep.timings_ms["targets"] = elapsed_ms(t);
     // === one solve for x, y and z
     solve(out);
-    if (p.follow_loose_pieces) follow_loose_pieces(loose_pieces_, mesh_.V, out.V);
+    if (p.follow_loose_pieces) follow_loose_pieces(loose_pieces_, rest_, out.V);
     return def;
   }
 
@@ -292,6 +304,16 @@ class Stylizer {
     if (!std::isfinite(p.limb_profile_exponent) || p.limb_profile_exponent < 0 || p.limb_profile_exponent > Scalar(4))
       detail::fail(ErrorCode::invalid_argument, fn, "limb_profile_exponent must be in [0, 4] (got ",
                    p.limb_profile_exponent, ")");
+    if (!std::isfinite(p.detail_reduction) || p.detail_reduction < 0 || p.detail_reduction > Scalar(0.1))
+      detail::fail(ErrorCode::invalid_argument, fn, "detail_reduction must be in [0, 0.1] (got ", p.detail_reduction,
+                   ")");
+    if (!std::isfinite(p.head_detail_reduction) || p.head_detail_reduction < 0 || p.head_detail_reduction > Scalar(1))
+      detail::fail(ErrorCode::invalid_argument, fn, "head_detail_reduction must be in [0, 1] (got ",
+                   p.head_detail_reduction, ")");
+    for (Eigen::Index i = 0; i < p.importance.size(); ++i)
+      if (!std::isfinite(p.importance(i)) || p.importance(i) < 0)
+        detail::fail(ErrorCode::invalid_argument, fn, "importance of vertex ", i, " must be a number >= 0 (got ",
+                     p.importance(i), ")");
     if (p.head_radius && (!std::isfinite(*p.head_radius) || !(*p.head_radius > 0)))
       detail::fail(ErrorCode::invalid_argument, fn, "head radius r_H must be a number > 0 (got ", *p.head_radius, ")");
     auto check_set = [&](const Emphasis<Scalar>& e, const char* what) {
@@ -311,6 +333,39 @@ class Stylizer {
   }
 
   // ---- the stages of run()
+
+  /// Fewer details: the rest shape the skeleton drives (Eq. 4, 5, 10-12) is the input low-passed
+  /// with sigma = detail_reduction * diagonal (mesh/low_pass.hpp), rho_v = importance * ((1 - w_H)
+  /// + w_H head^4) (the head's length head_detail_reduction times the body's); the loose pieces
+  /// keep their input shape (they follow their anchors rigidly). Computed when these parameters
+  /// change, so a slider pays nothing; the skinning and the joint weights are rebuilt with it.
+  /// @return the time it took (ms; 0 when the kept rest shape was re-used)
+  double prepare_rest(const StylizeParams<Scalar>& p) {
+    const auto t = std::chrono::steady_clock::now();
+    const bool same = rest_.rows() == mesh_.V.rows() && p.detail_reduction == rest_reduction_ &&
+                      (p.detail_reduction == Scalar(0) ||
+                       (p.head_detail_reduction == rest_head_ && p.importance.size() == rest_importance_.size() &&
+                        p.importance == rest_importance_));
+    if (same) return 0.0;
+    if (p.detail_reduction > Scalar(0)) {
+      const Scalar h4 = std::pow(p.head_detail_reduction, Scalar(4));
+      Vector rho = Vector::Ones(mesh_.V.rows()) - (Scalar(1) - h4) * bone_weights_.col(head_bone_);
+      if (p.importance.size()) rho = rho.cwiseProduct(p.importance);
+      rest_ = low_pass(mesh_, p.detail_reduction * diagonal_, Vector(rho.cwiseMax(Scalar(0))));
+      for (const auto& piece : loose_pieces_)
+        for (int v : piece.vertices) rest_.row(v) = mesh_.V.row(v);
+    } else {
+      rest_ = mesh_.V;
+    }
+    rest_reduction_ = p.detail_reduction;
+    rest_head_ = p.head_detail_reduction;
+    rest_importance_ = p.importance;
+    rest_joint_weights_ = joint_weights(rest_, skeleton_);
+    skinning_ =
+        Skinning<Scalar>(rest_, skeleton_, bone_weights_, rest_joint_weights_, radial_group_, radial_group_end_);
+    stretch_cache_.clear();
+    return elapsed_ms(t);
+  }
 
   void begin_report(StylizeReport<Scalar>& rep) const {
     rep = StylizeReport<Scalar>{};
@@ -359,7 +414,7 @@ class Stylizer {
   void update_joint_weights(const std::vector<Emphasis<Scalar>>& stretch) {
     if (same_sets(stretch, stretch_cache_)) return;
     Matrix E = rest_joint_weights_;
-    for (const auto& em : stretch) apply_stretch_emphasis(E, mesh_.V, skeleton_, bone_weights_, em);
+    for (const auto& em : stretch) apply_stretch_emphasis(E, rest_, skeleton_, bone_weights_, em);
     skinning_.set_joint_weights(bone_weights_, E);
     stretch_cache_ = stretch;
   }
@@ -587,10 +642,10 @@ class Stylizer {
     const Eigen::Index n = mesh_.V.rows(), nb = static_cast<Eigen::Index>(bones_.size());
     enlarge_targets_ = Positions<Scalar>::Zero(n, 3);
     for (const auto& em : enlarge) {
-      const auto R = emphasis_radii(mesh_.V, skeleton_, bone_weights_, em.vertices);
+      const auto R = emphasis_radii(rest_, skeleton_, bone_weights_, em.vertices);
       for (std::size_t k = 0; k < em.vertices.size(); ++k) {
         const int i = em.vertices[k];
-        const Vec3<Scalar> v = mesh_.V.row(i).transpose();
+        const Vec3<Scalar> v = rest_.row(i).transpose();
         for (Eigen::Index b = 0; b < nb; ++b) {
           const Scalar w = bone_weights_(i, b);
           if (w == Scalar(0)) continue;
@@ -754,10 +809,6 @@ class Stylizer {
           "the skeleton has no head bone (no joint labelled head); Eq. 1 measures every proportion in head lengths");
     radial_group_[static_cast<std::size_t>(head_bone_)] = kHeadGroup;
     precompute_neck_groups();
-    rest_joint_weights_ = joint_weights(mesh_.V, skeleton_);
-    skinning_ =
-        Skinning<Scalar>(mesh_.V, skeleton_, bone_weights_, rest_joint_weights_, radial_group_, radial_group_end_);
-    stretch_cache_.clear();
     precompute_limb_entries();
     ones_ = Vector::Ones(n);
     precompute_edge_lengths();
@@ -909,6 +960,10 @@ class Stylizer {
   std::vector<Emphasis<Scalar>> stretch_cache_;
   std::unique_ptr<SdEnergy<Scalar>> energy_;  // Eq. 13
   Vector ones_, smoothing_rho_, vertex_area_;
+  // the rest shape Eq. 4 skins (prepare_rest) and the parameters it was made with
+  Positions<Scalar> rest_;
+  Scalar rest_reduction_ = -1, rest_head_ = -1;
+  Vector rest_importance_;
   Scalar diagonal_ = 0, mean_edge_ = 0;
   Triangles head_faces_;             // the faces with a corner where head_margin_ >= 0
   std::vector<Scalar> head_margin_;  // per vertex: the head bone's weight less the largest other

@@ -46,6 +46,7 @@ TEST_CASE_TEMPLATE("identity parameters with only E_p give back the mesh", T, fl
   p.proportions.shoulder_head_ratio = in.shoulder_head_ratio;
   p.biped_ratio_on_mesh = false;  // the input's rho_H is the skeleton's (Eq. 1 as printed)
   p.weights = {T(1), T(0), T(0), T(0), T(0)};
+  p.detail_reduction = 0;  // the input's details (test_detail.cpp: the low-passed rest shape)
   const auto r = st.run(p);
   const double tol = std::is_same_v<T, double> ? 1e-9 : 1e-4;
   CHECK((r.V - mesh.V).cwiseAbs().maxCoeff() < tol);
@@ -158,6 +159,7 @@ TEST_CASE("the Stylizer's v* is Eq. 4 as skin() computes it, with and without a 
   p.proportions.shoulder_head_ratio = 0.7;
   p.biped_ratio_on_mesh = false;  // deform_skeleton() below is asked the same rho_H
   p.limb_profile_exponent = 0;    // Eq. 4 alone (the limb profiles move v* after it)
+  p.detail_reduction = 0;         // v* of the input itself (test_detail.cpp: of the low-passed input)
   std::vector<int> marked;
   for (int i = 0; i < int(mesh.V.rows()); i += 7) marked.push_back(i);
   for (int pass = 0; pass < 2; ++pass) {
