@@ -11,6 +11,11 @@
 //           median pair distance in the output exceeds twice the input's plus 2% of the height
 //   res     the same character subdivided once (midpoint), same skeleton: mean / max distance of
 //           the original vertices, in % of the height (at rho_H 2.5)
+//   detail  how much detail is left: a surface's roughness is the area-weighted RMS distance of its
+//           vertices to the surface low-passed with a length of 1% of its own bounding-box diagonal
+//           (chibi/mesh/low_pass.hpp: bumps under about 6% of the size), over that diagonal; the
+//           column is the output's roughness over the input's (at rho_H 2.5), of the whole
+//           character and of its head region (heads.json): under 1 the SD result has fewer details
 //   shape   at a glance, input > rho_H 2.5: a biped's head width over its torso's (hw/tw, the head
 //           is the widest part when > 1); a quadruped's belly height over its feet, output over
 //           input (belly: legs of visible length keep it near 1); then for a biped its torso's width
@@ -25,6 +30,7 @@
 // It prints a table (and --json FILE writes it) and --sheet FILE writes one contact sheet PNG of
 // every character, before and after (rho_H 2.5), front and side.
 #include <chibi/chibi.hpp>
+#include <chibi/mesh/low_pass.hpp>
 #include <chibi/render/preview.hpp>
 #include <chibi/samples/samples.hpp>
 
@@ -227,6 +233,29 @@ Measure measure(const MeshData<double>& in, const Positions<double>& out, const 
   return m;
 }
 
+// The roughness of a surface (the file comment's "detail"): the area-weighted RMS distance of its
+// vertices to its low-passed copy (length 1% of its bounding-box diagonal), over the diagonal; of
+// all vertices and of those in `only`. Scale-invariant and resolution-independent, like the filter.
+std::pair<double, double> roughness(const Positions<double>& V, const chibi::Triangles& F,
+                                    const std::vector<char>& only) {
+  const MeshData<double> m{V, F};
+  const double diag = (V.colwise().maxCoeff() - V.colwise().minCoeff()).norm();
+  if (!(diag > 0)) return {0, 0};
+  const Positions<double> low = chibi::low_pass(m, 0.01 * diag);
+  const Eigen::VectorXd area = chibi::mixed_voronoi_areas(m);
+  double s = 0, a = 0, sh = 0, ah = 0;
+  for (Eigen::Index i = 0; i < V.rows(); ++i) {
+    const double d2 = (V.row(i) - low.row(i)).squaredNorm();
+    s += area(i) * d2;
+    a += area(i);
+    if (only[static_cast<std::size_t>(i)]) {
+      sh += area(i) * d2;
+      ah += area(i);
+    }
+  }
+  return {a > 0 ? std::sqrt(s / a) / diag : 0.0, ah > 0 ? std::sqrt(sh / ah) / diag : 0.0};
+}
+
 // The SD shape at a glance (issue 11 point 3), on the output mesh: for a biped the head's width
 // over the torso's (along up x front; the head region of heads.json, the torso the vertices the
 // body, shoulder and hip bones dominate: > 1 when the head is the widest part); for a quadruped the belly's height
@@ -383,9 +412,9 @@ int main(int argc, char** argv) try {
   auto cs = load_characters(dir, only);
   nlohmann::json report = nlohmann::json::array();
   std::vector<chibi::render::Image> rows;
-  std::printf("%-17s %5s %5s | %-22s | %-22s | %-22s | %6s | %11s | %-20s | %s\n", "character", "in", "rhoIn",
+  std::printf("%-17s %5s %5s | %-22s | %-22s | %-22s | %6s | %11s | %-11s | %-20s | %s\n", "character", "in", "rhoIn",
               "rho_H 2: head ratio flip", "rho_H 2.5: head ratio flip", "rho_H 3.5: head ratio flip", "loose",
-              "res mean/max", "shape in>2.5 asp", "neck  head  len  neck3d head3d");
+              "res mean/max", "detail/head", "shape in>2.5 asp", "neck  head  len  neck3d head3d");
   for (auto& c : cs) {
     nlohmann::json row;
     row["character"] = c.name;
@@ -445,6 +474,13 @@ int main(int argc, char** argv) try {
       if (!c.head.quadruped) row["torso_aspect_out_over_in"] = aspect_gain;
       row[c.head.quadruped ? "belly_clearance_out_over_in" : "head_over_torso_width"] = {{"input", shape_in},
                                                                                          {"output", shape}};
+      const auto rough_in = roughness(c.mesh.V, c.mesh.F, head);
+      const auto rough_out = roughness(at25, c.mesh.F, head);
+      const double detail = rough_in.first > 0 ? rough_out.first / rough_in.first : 0,
+                   detail_head = rough_in.second > 0 ? rough_out.second / rough_in.second : 0;
+      row["detail"] = {{"input", rough_in.first},         {"output", rough_out.first},
+                       {"output_over_input", detail},     {"head_input", rough_in.second},
+                       {"head_output", rough_out.second}, {"head_output_over_input", detail_head}};
       std::string res = "-";
       if (resolution) {
         const auto fine = chibi::subdivide_midpoint(c.mesh);
@@ -469,11 +505,13 @@ int main(int argc, char** argv) try {
         res = format(100 * mean, 2) + "/" + format(100 * mx, 1) + "%";
       }
       std::printf(
-          "%-17s %5zu %5.2f | %-22s | %-22s | %-22s | %2d of %-2d | %11s | %s %4.2f>%4.2f %4.2f | %5.1f%% %5.2f "
-          "%5.2f %5.2f %5.2f%s\n",
+          "%-17s %5zu %5.2f | %-22s | %-22s | %-22s | %2d of %-2d | %11s | %5.2f %5.2f | %s %4.2f>%4.2f %4.2f | "
+          "%5.1f%% "
+          "%5.2f %5.2f %5.2f %5.2f%s\n",
           c.name.c_str(), c.mesh.vertex_count(), rho_in, cells[0].c_str(), cells[1].c_str(), cells[2].c_str(),
-          m25.loose, m25.pieces, res.c_str(), c.head.quadruped ? "belly" : "hw/tw", shape_in, shape, aspect_gain,
-          100 * ec.neck, ec.head, ec.length, ec.neck_3d, ec.head_3d, c.skeleton ? "" : (ec.ok ? "" : " miss"));
+          m25.loose, m25.pieces, res.c_str(), detail, detail_head, c.head.quadruped ? "belly" : "hw/tw", shape_in,
+          shape, aspect_gain, 100 * ec.neck, ec.head, ec.length, ec.neck_3d, ec.head_3d,
+          c.skeleton ? "" : (ec.ok ? "" : " miss"));
       if (!sheet.empty()) {
         chibi::render::PreviewOptions po;
         po.width = 1024;
