@@ -13097,6 +13097,227 @@ class SdEnergy {
 /// the importance rho_v and the set of enlarged vertices; when only rho_H, rho_BF, delta_BH,
 /// r_H, S or S_E change, run() re-uses the factorization and only back-substitutes.
 
+// begin chibi/mesh/low_pass.hpp
+/// @file mesh/low_pass.hpp
+/// @brief A resolution-independent low-pass of a surface's positions: the minimizer of
+///
+///     E(x) = integral |x - x0|^2 dA + sigma^4 integral rho |Delta x|^2 dA,
+///
+/// discretized with the cotangent Laplacian and the mixed Voronoi areas (mesh/laplacian.hpp):
+/// (M + sigma^4 K diag(rho / M) K) x = M x0, K = -L the positive semi-definite cotangent matrix,
+/// M the lumped mass. On an eigenfunction of the Laplace-Beltrami operator with wavenumber k
+/// (wavelength 2 pi / k) the filter multiplies by 1 / (1 + rho (sigma k)^4): bumps of wavelength
+/// 2 pi sigma lose half their height, finer ones nearly all of it, coarser ones almost nothing
+/// (a fourth-order response: a tube of radius r shrinks by 1 / (1 + (sigma / r)^4), 6% at r = 2
+/// sigma, where a second-order (heat) filter with the same half point shrinks it by 18%).
+/// It is the discrete version of a continuous operator, so a mesh and its midpoint subdivision
+/// give the same surface (to the discretization error); sigma is a length, so scaling the mesh and
+/// sigma together scales the result. rho (per vertex, >= 0) lowers the smoothing locally, as the
+/// painted importance of Eq. 9 of Shen et al. 2012 does for E_s: the effective length is
+/// sigma rho^(1/4).
+///
+/// Solve: conjugate gradients preconditioned by two solves with the factored second-order
+/// operator P = M + sigma^2 K_s (K_s: K with each edge scaled by the mean of sqrt(rho) at its
+/// ends), P M^-1 P = M + 2 sigma^2 K_s + sigma^4 K_s M^-1 K_s, whose ratio to the system lies in
+/// [1/2, 1] where rho is smooth: a handful of iterations, and one factorization of the one-ring
+/// pattern, not of the two-ring one (measured on the 43k-vertex armadillo: the direct LDL^T of the
+/// two-ring system took 400 ms).
+///
+/// No triangle turns over: the cotangent weights of slivers and obtuse triangles (negative
+/// weights) can push a corner through the opposite edge, even where sigma is below the edge
+/// length (measured: 0.6% of snoutx10k's faces). The corners of a triangle whose normal turned
+/// have their moves halved, in rounds until none turns (after 12 rounds, they keep the input's
+/// positions).
+
+
+#include <Eigen/Core>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace chibi {
+
+/// @brief What low_pass did.
+struct LowPassReport {
+  int iterations = 0;         ///< conjugate-gradient iterations (the largest over x, y, z)
+  double residual = 0;        ///< the largest relative residual |b - A x| / |b| at the end
+  int kept_from_turning = 0;  ///< rounds in which triangles that turned over had their corners' moves halved
+};
+
+namespace detail {
+
+/// The vertices' lumped mass, floored at kMassFloor of the mean (a vertex in no triangle keeps its
+/// position: its row of K is empty).
+constexpr double kLowPassMassFloor = 1e-3;
+constexpr double kLowPassTolerance = 1e-6;
+constexpr int kLowPassMaxIterations = 200;
+constexpr int kLowPassFlipRounds = 12;  // halvings of a turning triangle's corner moves; then the input
+
+template <class Scalar>
+Positions<Scalar> low_pass_core(const MeshData<Scalar>& mesh, Scalar sigma,
+                                const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& rho, LowPassReport* report) {
+  using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+  using Sparse = Eigen::SparseMatrix<Scalar>;
+  const Eigen::Index n = mesh.V.rows();
+  const auto& V = mesh.V;
+  const auto& F = mesh.F;
+  // === Build K (positive semi-definite cotangent matrix), M, then P = M + sigma^2 K_s
+  Vector M = mixed_voronoi_areas_core(V, F);
+  std::vector<Eigen::Triplet<Scalar>> trip;  // the off-diagonal entries; the diagonal from their sums
+  trip.reserve(static_cast<std::size_t>(F.rows()) * 6 + static_cast<std::size_t>(n));
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const int idx[3] = {F(f, 0), F(f, 1), F(f, 2)};
+    if (idx[0] == idx[1] || idx[1] == idx[2] || idx[2] == idx[0]) continue;
+    Scalar c[3];
+    face_half_cotangents<Scalar>(V.row(idx[0]).transpose(), V.row(idx[1]).transpose(), V.row(idx[2]).transpose(), c);
+    for (int k = 0; k < 3; ++k) {
+      if (c[k] == Scalar(0)) continue;
+      const int a = idx[(k + 1) % 3], b = idx[(k + 2) % 3];
+      trip.emplace_back(a, b, -c[k]);
+      trip.emplace_back(b, a, -c[k]);
+    }
+  }
+  for (Eigen::Index i = 0; i < n; ++i) trip.emplace_back(i, i, Scalar(0));  // every diagonal entry present
+  Sparse K(n, n);
+  K.setFromTriplets(trip.begin(), trip.end());
+  trip = {};
+  const Scalar floor = static_cast<Scalar>(kLowPassMassFloor) * (n > 0 ? M.sum() / Scalar(n) : Scalar(0));
+  if (!(floor > Scalar(0))) return V;  // no area at all: nothing to filter
+  M = M.cwiseMax(floor);
+  const Scalar s2 = sigma * sigma, s4 = s2 * s2;
+  const Vector root = rho.size() ? Vector(rho.cwiseSqrt()) : Vector::Ones(n);
+  Sparse P = K;  // same pattern: K_s's off-diagonals, then both diagonals from the row sums
+  for (Eigen::Index j = 0; j < n; ++j) {
+    Scalar k_sum = 0, p_sum = 0;
+    typename Sparse::InnerIterator kd(K, j), pd(P, j);
+    for (typename Sparse::InnerIterator kit(K, j), pit(P, j); kit; ++kit, ++pit) {
+      if (kit.row() == j) continue;
+      k_sum -= kit.value();
+      pit.valueRef() = s2 * kit.value() * (root(kit.row()) + root(j)) / Scalar(2);
+      p_sum -= pit.value();
+    }
+    for (; kd; ++kd, ++pd)
+      if (kd.row() == j) {
+        kd.valueRef() = k_sum;
+        pd.valueRef() = p_sum + M(j);
+      }
+  }
+  const Vector weight = (rho.size() ? rho : Vector::Ones(n)).cwiseQuotient(M) * s4;  // sigma^4 rho / M
+
+  // === Factor the preconditioner P = M + sigma^2 K_s (one-ring pattern)
+  Eigen::SimplicialLDLT<Sparse> ldlt(P);
+  if (ldlt.info() != Eigen::Success)
+    fail(ErrorCode::solver_failure, "low_pass", "the factorization of M + sigma^2 K failed (", n, " vertices)");
+  using Block3 = Eigen::Matrix<Scalar, Eigen::Dynamic, 3>;
+  auto apply_A = [&](const Block3& x) -> Block3 {  // (M + sigma^4 K diag(rho / M) K) x
+    Block3 y = K * x;
+    y = K * Block3(weight.asDiagonal() * y);
+    return y + M.asDiagonal() * x;
+  };
+  auto precondition = [&](const Block3& r) -> Block3 {  // (P M^-1 P)^-1 r = P^-1 M P^-1 r
+    Block3 z = ldlt.solve(r);
+    return ldlt.solve(Block3(M.asDiagonal() * z));
+  };
+
+  // === Conjugate gradients, x, y and z together (one solve of three right-hand sides is cheaper
+  // than three), from the result of the preconditioner alone (the second-order filter applied twice)
+  using Block = Eigen::Matrix<Scalar, Eigen::Dynamic, 3>;
+  using Row = Eigen::Matrix<Scalar, 1, 3>;
+  const Block B = M.asDiagonal() * V;
+  Block X = precondition(B);
+  Block R = B - apply_A(X);
+  Block Z = precondition(R);
+  Block Pd = Z;
+  Row rz = R.cwiseProduct(Z).colwise().sum();
+  const Row bnorm = B.colwise().norm();
+  auto converged = [&]() {
+    for (int d = 0; d < 3; ++d)
+      if (R.col(d).norm() > static_cast<Scalar>(kLowPassTolerance) * bnorm(d)) return false;
+    return true;
+  };
+  LowPassReport rep;
+  while (rep.iterations < kLowPassMaxIterations && !converged()) {
+    const Block AP = apply_A(Pd);
+    const Row pap = Pd.cwiseProduct(AP).colwise().sum();
+    Row alpha;
+    for (int d = 0; d < 3; ++d) alpha(d) = pap(d) > Scalar(0) ? rz(d) / pap(d) : Scalar(0);
+    X += Pd * alpha.asDiagonal();
+    R -= AP * alpha.asDiagonal();
+    Z = precondition(R);
+    const Row rz_next = R.cwiseProduct(Z).colwise().sum();
+    Row beta;
+    for (int d = 0; d < 3; ++d) beta(d) = rz(d) > Scalar(0) ? rz_next(d) / rz(d) : Scalar(0);
+    Pd = Z + Pd * beta.asDiagonal();
+    rz = rz_next;
+    ++rep.iterations;
+  }
+  for (int d = 0; d < 3; ++d)
+    rep.residual = std::max(rep.residual, bnorm(d) > 0 ? static_cast<double>(R.col(d).norm() / bnorm(d)) : 0.0);
+  if (!X.allFinite())
+    fail(ErrorCode::solver_failure, "low_pass", "the filtered positions are not finite (", n, " vertices)");
+
+  // === No triangle turns over: the corners of one that would move half as far, until none does
+  Positions<Scalar> out(X);
+  auto normal = [&F](const Positions<Scalar>& P, Eigen::Index f) {
+    const Vec3<Scalar> a = P.row(F(f, 0)).transpose();
+    return Vec3<Scalar>((P.row(F(f, 1)).transpose() - a).cross(P.row(F(f, 2)).transpose() - a));
+  };
+  std::vector<char> halve(static_cast<std::size_t>(n));
+  for (int round = 0; round <= kLowPassFlipRounds; ++round) {
+    std::fill(halve.begin(), halve.end(), 0);
+    bool any = false;
+    for (Eigen::Index f = 0; f < F.rows(); ++f) {
+      const Vec3<Scalar> n0 = normal(V, f);
+      if (!(n0.squaredNorm() > Scalar(0)) || n0.dot(normal(out, f)) > Scalar(0)) continue;
+      for (int k = 0; k < 3; ++k) halve[static_cast<std::size_t>(F(f, k))] = 1;
+      any = true;
+    }
+    if (!any) break;
+    ++rep.kept_from_turning;
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (halve[static_cast<std::size_t>(i)])
+        out.row(i) = round == kLowPassFlipRounds ? V.row(i) : Eigen::Matrix<Scalar, 1, 3>((out.row(i) + V.row(i)) / 2);
+  }
+  if (report) *report = rep;
+  return out;
+}
+
+}  // namespace detail
+
+/// @brief The low-passed positions of a surface (see the file comment).
+/// @param[in] mesh the surface (#V by 3 positions, #F by 3 triangles)
+/// @param[in] sigma the length (in the mesh's units) of the details removed: wavelength 2 pi sigma
+///            keeps half its amplitude; 0 returns the positions unchanged
+/// @param[in] rho empty (1 everywhere) or #V values >= 0 that scale the smoothing per vertex
+/// @param[out] report optional: iterations and the final residual
+/// @return #V by 3 positions, same connectivity
+/// @throws chibi::InvalidInput (invalid_mesh) for an invalid mesh, (invalid_argument) for sigma
+///         not finite or < 0, or rho of the wrong size or with a value not finite or < 0;
+///         chibi::SolverError if the factorization fails or the result is not finite.
+template <class Scalar>
+Positions<Scalar> low_pass(const MeshData<Scalar>& mesh, Scalar sigma,
+                           const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& rho = {}, LowPassReport* report = nullptr) {
+  static_assert(std::is_floating_point_v<Scalar>, "chibi::low_pass: the positions must be float or double");
+  const char* fn = "low_pass";
+  detail::require_valid_mesh(mesh.V, mesh.F, fn);
+  if (!std::isfinite(sigma) || sigma < Scalar(0))
+    detail::fail(ErrorCode::invalid_argument, fn, "sigma must be a finite length >= 0 (got ", sigma, ")");
+  if (rho.size() && rho.size() != mesh.V.rows())
+    detail::fail(ErrorCode::invalid_argument, fn, "rho has ", rho.size(), " values but the mesh has ", mesh.V.rows(),
+                 " vertices");
+  for (Eigen::Index i = 0; i < rho.size(); ++i)
+    if (!std::isfinite(rho(i)) || rho(i) < Scalar(0))
+      detail::fail(ErrorCode::invalid_argument, fn, "rho at vertex ", i, " must be a number >= 0 (got ", rho(i), ")");
+  if (report) *report = LowPassReport{};
+  if (sigma == Scalar(0) || mesh.V.rows() == 0) return mesh.V;
+  return detail::low_pass_core(mesh, sigma, rho, report);
+}
+
+}  // namespace chibi
+// end chibi/mesh/low_pass.hpp
 // begin chibi/weights/pieces.hpp
 /// @file weights/pieces.hpp
 /// @brief Loose pieces: the connected components of a mesh that no bone passes through (separate
@@ -13390,6 +13611,15 @@ struct StylizeParams {
   /// smoothing is the same on a mesh and on its subdivision (README "Decisions").
   /// 0: the paper's plain Eq. 9 (the same weight at every vertex, whatever the resolution).
   Scalar detail_size = Scalar(0.005);
+  /// Fewer details (README decision "fewer details"): the input surface is low-passed once, before
+  /// skinning (mesh/low_pass.hpp), with the length sigma = detail_reduction * the bounding-box
+  /// diagonal: bumps of wavelength 2 pi sigma keep half their height, finer ones almost none. The
+  /// slider's system is not touched. 0 (the default, by measurement: README): off, the input's
+  /// details less what E_s smooths; 0.005 takes the armadillo's shell plates and scales away.
+  Scalar detail_reduction = Scalar(0);
+  /// The head's length as a fraction of the body's (the head bone's weight blends the two, and
+  /// rho_v of `importance` scales both): 1 smooths the head like the body, 0 keeps its details.
+  Scalar head_detail_reduction = Scalar(0.5);
   std::vector<Emphasis<Scalar>> stretch;      ///< marked sets with stretch factor S (Eq. 10)
   std::vector<Emphasis<Scalar>> enlarge;      ///< marked sets with enlarging factor S_E (Eq. 11-12)
   SolverKind solver = SolverKind::iterative;  ///< default by measurement, see README "Speed"
@@ -13422,7 +13652,7 @@ struct StylizeParams {
 template <class Scalar>
 struct StylizeReport {
   std::size_t vertices = 0, faces = 0;
-  Timings timings_ms;                              ///< weights, deform, skin, targets, assemble, factorize, solve
+  Timings timings_ms;  ///< weights, detail, deform, skin, targets, assemble, factorize, solve
   Proportions<Scalar> input, requested, achieved;  ///< of the skeleton (Eq. 1-2)
   /// The head ratio measured on the meshes: extent / the head's extent, along up (the length axis
   /// for a quadruped). The head is where the head bone's weight is the largest; a biped's without
@@ -13520,6 +13750,7 @@ class Stylizer {
     begin_report(rep);
     check_params(p);
     if (ratio_up_ != p.proportions.up) precompute_head_region(p.proportions.up);
+    const double detail_ms = prepare_rest(p);
     const std::size_t warnings = rep.warnings.size();
     SkeletonDeformation<Scalar> def = pass(p, {}, out);
     // rho_H counted on the mesh (a biped's along up, a quadruped's along its length): while the mesh misses it by more
@@ -13551,6 +13782,7 @@ class Stylizer {
       got = mesh_head_ratio(out.V);
       chain = next;
     }
+    rep.timings_ms["detail"] = detail_ms;  // (once, not per pass)
     end_report(def, got, out);
   }
 
@@ -13586,7 +13818,7 @@ class Stylizer {
     rep.timings_ms["targets"] = elapsed_ms(t);
     // === one solve for x, y and z
     solve(out);
-    if (p.follow_loose_pieces) follow_loose_pieces(loose_pieces_, mesh_.V, out.V);
+    if (p.follow_loose_pieces) follow_loose_pieces(loose_pieces_, rest_, out.V);
     return def;
   }
 
@@ -13635,6 +13867,16 @@ class Stylizer {
     if (!std::isfinite(p.limb_profile_exponent) || p.limb_profile_exponent < 0 || p.limb_profile_exponent > Scalar(4))
       detail::fail(ErrorCode::invalid_argument, fn, "limb_profile_exponent must be in [0, 4] (got ",
                    p.limb_profile_exponent, ")");
+    if (!std::isfinite(p.detail_reduction) || p.detail_reduction < 0 || p.detail_reduction > Scalar(0.1))
+      detail::fail(ErrorCode::invalid_argument, fn, "detail_reduction must be in [0, 0.1] (got ", p.detail_reduction,
+                   ")");
+    if (!std::isfinite(p.head_detail_reduction) || p.head_detail_reduction < 0 || p.head_detail_reduction > Scalar(1))
+      detail::fail(ErrorCode::invalid_argument, fn, "head_detail_reduction must be in [0, 1] (got ",
+                   p.head_detail_reduction, ")");
+    for (Eigen::Index i = 0; i < p.importance.size(); ++i)
+      if (!std::isfinite(p.importance(i)) || p.importance(i) < 0)
+        detail::fail(ErrorCode::invalid_argument, fn, "importance of vertex ", i, " must be a number >= 0 (got ",
+                     p.importance(i), ")");
     if (p.head_radius && (!std::isfinite(*p.head_radius) || !(*p.head_radius > 0)))
       detail::fail(ErrorCode::invalid_argument, fn, "head radius r_H must be a number > 0 (got ", *p.head_radius, ")");
     auto check_set = [&](const Emphasis<Scalar>& e, const char* what) {
@@ -13654,6 +13896,39 @@ class Stylizer {
   }
 
   // ---- the stages of run()
+
+  /// Fewer details: the rest shape the skeleton drives (Eq. 4, 5, 10-12) is the input low-passed
+  /// with sigma = detail_reduction * diagonal (mesh/low_pass.hpp), rho_v = importance * ((1 - w_H)
+  /// + w_H head^4) (the head's length head_detail_reduction times the body's); the loose pieces
+  /// keep their input shape (they follow their anchors rigidly). Computed when these parameters
+  /// change, so a slider pays nothing; the skinning and the joint weights are rebuilt with it.
+  /// @return the time it took (ms; 0 when the kept rest shape was re-used)
+  double prepare_rest(const StylizeParams<Scalar>& p) {
+    const auto t = std::chrono::steady_clock::now();
+    const bool same = rest_.rows() == mesh_.V.rows() && p.detail_reduction == rest_reduction_ &&
+                      (p.detail_reduction == Scalar(0) ||
+                       (p.head_detail_reduction == rest_head_ && p.importance.size() == rest_importance_.size() &&
+                        p.importance == rest_importance_));
+    if (same) return 0.0;
+    if (p.detail_reduction > Scalar(0)) {
+      const Scalar h4 = std::pow(p.head_detail_reduction, Scalar(4));
+      Vector rho = Vector::Ones(mesh_.V.rows()) - (Scalar(1) - h4) * bone_weights_.col(head_bone_);
+      if (p.importance.size()) rho = rho.cwiseProduct(p.importance);
+      rest_ = low_pass(mesh_, p.detail_reduction * diagonal_, Vector(rho.cwiseMax(Scalar(0))));
+      for (const auto& piece : loose_pieces_)
+        for (int v : piece.vertices) rest_.row(v) = mesh_.V.row(v);
+    } else {
+      rest_ = mesh_.V;
+    }
+    rest_reduction_ = p.detail_reduction;
+    rest_head_ = p.head_detail_reduction;
+    rest_importance_ = p.importance;
+    rest_joint_weights_ = joint_weights(rest_, skeleton_);
+    skinning_ =
+        Skinning<Scalar>(rest_, skeleton_, bone_weights_, rest_joint_weights_, radial_group_, radial_group_end_);
+    stretch_cache_.clear();
+    return elapsed_ms(t);
+  }
 
   void begin_report(StylizeReport<Scalar>& rep) const {
     rep = StylizeReport<Scalar>{};
@@ -13702,7 +13977,7 @@ class Stylizer {
   void update_joint_weights(const std::vector<Emphasis<Scalar>>& stretch) {
     if (same_sets(stretch, stretch_cache_)) return;
     Matrix E = rest_joint_weights_;
-    for (const auto& em : stretch) apply_stretch_emphasis(E, mesh_.V, skeleton_, bone_weights_, em);
+    for (const auto& em : stretch) apply_stretch_emphasis(E, rest_, skeleton_, bone_weights_, em);
     skinning_.set_joint_weights(bone_weights_, E);
     stretch_cache_ = stretch;
   }
@@ -13930,10 +14205,10 @@ class Stylizer {
     const Eigen::Index n = mesh_.V.rows(), nb = static_cast<Eigen::Index>(bones_.size());
     enlarge_targets_ = Positions<Scalar>::Zero(n, 3);
     for (const auto& em : enlarge) {
-      const auto R = emphasis_radii(mesh_.V, skeleton_, bone_weights_, em.vertices);
+      const auto R = emphasis_radii(rest_, skeleton_, bone_weights_, em.vertices);
       for (std::size_t k = 0; k < em.vertices.size(); ++k) {
         const int i = em.vertices[k];
-        const Vec3<Scalar> v = mesh_.V.row(i).transpose();
+        const Vec3<Scalar> v = rest_.row(i).transpose();
         for (Eigen::Index b = 0; b < nb; ++b) {
           const Scalar w = bone_weights_(i, b);
           if (w == Scalar(0)) continue;
@@ -14097,10 +14372,6 @@ class Stylizer {
           "the skeleton has no head bone (no joint labelled head); Eq. 1 measures every proportion in head lengths");
     radial_group_[static_cast<std::size_t>(head_bone_)] = kHeadGroup;
     precompute_neck_groups();
-    rest_joint_weights_ = joint_weights(mesh_.V, skeleton_);
-    skinning_ =
-        Skinning<Scalar>(mesh_.V, skeleton_, bone_weights_, rest_joint_weights_, radial_group_, radial_group_end_);
-    stretch_cache_.clear();
     precompute_limb_entries();
     ones_ = Vector::Ones(n);
     precompute_edge_lengths();
@@ -14252,6 +14523,10 @@ class Stylizer {
   std::vector<Emphasis<Scalar>> stretch_cache_;
   std::unique_ptr<SdEnergy<Scalar>> energy_;  // Eq. 13
   Vector ones_, smoothing_rho_, vertex_area_;
+  // the rest shape Eq. 4 skins (prepare_rest) and the parameters it was made with
+  Positions<Scalar> rest_;
+  Scalar rest_reduction_ = -1, rest_head_ = -1;
+  Vector rest_importance_;
   Scalar diagonal_ = 0, mean_edge_ = 0;
   Triangles head_faces_;             // the faces with a corner where head_margin_ >= 0
   std::vector<Scalar> head_margin_;  // per vertex: the head bone's weight less the largest other

@@ -104,6 +104,7 @@ TEST_CASE("detail_reduction: v* skins the low-passed input; a slider does not re
   StylizeParams<double> p;
   p.proportions.head_ratio = 2.4;
   p.biped_ratio_on_mesh = false;  // deform_skeleton() below is asked the same rho_H
+  p.limb_profile_exponent = 0;    // Eq. 4 alone (the limb profiles move v* after it)
   p.detail_reduction = 0.01;
   p.head_detail_reduction = 0.5;
   auto r = st.run(p);
