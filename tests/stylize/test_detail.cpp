@@ -2,6 +2,7 @@
 // low-passed once (mesh/low_pass.hpp), the head less; a slider does not redo it; bad values throw.
 #include "support/figures.hpp"
 #include "support/fixtures.hpp"
+#include "support/radial.hpp"
 
 #include <chibi/mesh/low_pass.hpp>
 #include <chibi/samples/samples.hpp>
@@ -110,20 +111,12 @@ TEST_CASE("detail_reduction: v* skins the low-passed input; a slider does not re
   auto r = st.run(p);
   CHECK(r.report.timings_ms.at("detail") > 0.0);
   // the rest shape: low_pass with sigma = 0.01 diagonal and rho = 1 - (1 - 0.5^4) w_H
-  const auto bones = skel.bones();
   const Eigen::VectorXd rho = Eigen::VectorXd::Ones(mesh.V.rows()) - (1 - 0.0625) * st.weights().col(head_bone(skel));
   const double diag = (mesh.V.colwise().maxCoeff() - mesh.V.colwise().minCoeff()).norm();
   const auto rest = low_pass(mesh, 0.01 * diag, rho);
   const auto def = deform_skeleton(skel, p.proportions);
-  std::vector<double> R(skel.bone_count(), def.s_shoulder), R_end;
-  for (std::size_t b = 0; b < bones.size(); ++b) {
-    const auto l = skel.joints[std::size_t(bones[b].child)].label;
-    if (l == BoneLabel::head) R[b] = 1.0;
-    if (l == BoneLabel::hand || l == BoneLabel::feet) R[b] = std::sqrt(def.s_shoulder);
-  }
-  R_end = R;
-  for (std::size_t b = 0; b < bones.size(); ++b)
-    if (skel.joints[std::size_t(bones[b].child)].label == BoneLabel::neck) R_end[b] = 1.0;
+  std::vector<double> R, R_end;
+  chibi_test::default_radial(skel, def.s_shoulder, R, R_end);
   const auto ref = skin(rest, skel, def.deformed, st.weights(), joint_weights(rest, skel), R, R_end);
   const double size = mesh.V.col(1).maxCoeff() - mesh.V.col(1).minCoeff();
   CHECK((r.skinned - ref).cwiseAbs().maxCoeff() < 1e-10 * size);

@@ -1,6 +1,7 @@
 // The whole method (Eq. 1-13) through the staged and the one-call API.
 #include "support/figures.hpp"
 #include "support/fixtures.hpp"
+#include "support/radial.hpp"
 #include "support/terms.hpp"
 
 #include <chibi/mesh/eigen.hpp>
@@ -168,18 +169,8 @@ TEST_CASE("the Stylizer's v* is Eq. 4 as skin() computes it, with and without a 
     auto E = joint_weights(mesh.V, skel);
     for (const auto& em : p.stretch) apply_stretch_emphasis(E, mesh.V, skel, st.weights(), em);
     const auto def = deform_skeleton(skel, p.proportions);
-    // R_j: s_S on the body, 1 on the head, sqrt(s_S) on the limbs (limb_radial_exponent 1/2),
-    // and along the (one) neck bone from s_S at the chest to 1 at the head
-    std::vector<double> R(skel.bone_count(), def.s_shoulder), R_end;
-    const auto bones = skel.bones();
-    for (std::size_t b = 0; b < bones.size(); ++b) {
-      const auto l = skel.joints[std::size_t(bones[b].child)].label;
-      if (l == BoneLabel::head) R[b] = 1.0;
-      if (l == BoneLabel::hand || l == BoneLabel::feet) R[b] = std::sqrt(def.s_shoulder);
-    }
-    R_end = R;
-    for (std::size_t b = 0; b < bones.size(); ++b)
-      if (skel.joints[std::size_t(bones[b].child)].label == BoneLabel::neck) R_end[b] = 1.0;
+    std::vector<double> R, R_end;  // R_j (support/radial.hpp)
+    chibi_test::default_radial(skel, def.s_shoulder, R, R_end);
     const auto ref = skin(mesh.V, skel, def.deformed, st.weights(), E, R, R_end);
     CHECK((r.skinned - ref).cwiseAbs().maxCoeff() < 1e-10 * extent_y(mesh.V));
   }
