@@ -18,11 +18,18 @@ chibi_target_warnings(chibi_test_main)
 
 find_package(glm QUIET)
 
+# Each area's test files compile as one translation unit (a unity build): every file that runs the
+# pipeline instantiates the whole library, so one translation unit per area instead of one per file
+# cut the fresh build+test by minutes. -DCHIBI_TEST_UNITY=OFF compiles them one by one (a faster
+# rebuild after editing a single test file).
+option(CHIBI_TEST_UNITY "compile each test area as one translation unit" ON)
+
 set(CHIBI_TEST_AREAS geometry mesh io skeleton embed weights energy solver stylize samples render)
 foreach(area IN LISTS CHIBI_TEST_AREAS)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
   if(sources)
     add_executable(test_${area} ${sources})
+    set_target_properties(test_${area} PROPERTIES UNITY_BUILD ${CHIBI_TEST_UNITY} UNITY_BUILD_BATCH_SIZE 0)
     target_link_libraries(test_${area} PRIVATE chibi_test_main)
     if(TARGET glm::glm)
       target_link_libraries(test_${area} PRIVATE glm::glm)

@@ -27,16 +27,14 @@ std::string read_error(const fs::path& p, std::uint64_t max_bytes = chibi::io::k
   return {};
 }
 
-void spit(const fs::path& p, const std::string& s) { std::ofstream(p, std::ios::binary) << s; }
-
 }  // namespace
 
 TEST_CASE("read_file reads a regular file whole") {
   const auto dir = chibi_test::temp_dir("file_read");
   const std::string text(200000, 'x');
-  spit(dir / "a.txt", text);
+  chibi_test::write_file(dir / "a.txt", text);
   CHECK(chibi::io::read_file(dir / "a.txt") == text);
-  spit(dir / "empty.txt", "");
+  chibi_test::write_file(dir / "empty.txt", "");
   CHECK(chibi::io::read_file(dir / "empty.txt").empty());
   const std::string missing = read_error(dir / "none.txt");
   CHECK(missing.find("cannot open") != std::string::npos);
@@ -70,7 +68,7 @@ TEST_CASE("read_file refuses a directory and devices") {
 
 TEST_CASE("read_file refuses a file larger than the limit, naming the limit") {
   const auto dir = chibi_test::temp_dir("file_limit");
-  spit(dir / "big.txt", std::string(2048, 'x'));
+  chibi_test::write_file(dir / "big.txt", std::string(2048, 'x'));
   CHECK(chibi::io::read_file(dir / "big.txt", "test", 2048).size() == 2048);
   const std::string msg = read_error(dir / "big.txt", 1024);
   CAPTURE(msg);
@@ -82,8 +80,8 @@ TEST_CASE("read_file refuses a file larger than the limit, naming the limit") {
 
 TEST_CASE("remove_temporaries unlinks the registered temporary files only") {
   const auto dir = chibi_test::temp_dir("file_registry");
-  spit(dir / ".a.chibi-tmp-1", "a");
-  spit(dir / ".b.chibi-tmp-2", "b");
+  chibi_test::write_file(dir / ".a.chibi-tmp-1", "a");
+  chibi_test::write_file(dir / ".b.chibi-tmp-2", "b");
   const int a = chibi::detail::register_temporary(dir / ".a.chibi-tmp-1");
   const int b = chibi::detail::register_temporary(dir / ".b.chibi-tmp-2");
   REQUIRE(a >= 0);

@@ -27,10 +27,6 @@ std::string slurp(const fs::path& p) {
   ss << is.rdbuf();
   return ss.str();
 }
-void spit(const fs::path& p, const std::string& s) {
-  std::ofstream os(p, std::ios::binary);
-  os << s;
-}
 std::vector<std::string> split_lines(const std::string& s) {
   std::vector<std::string> out;
   std::istringstream is(s);
@@ -599,7 +595,7 @@ TEST_CASE("PLY ascii, binary little and big endian round-trip with extra propert
   for (const auto& [fmt, enc] : formats) {
     CAPTURE(fmt);
     const std::string bytes = ply_file(fmt);
-    spit(dir / "in.ply", bytes);
+    chibi_test::write_file(dir / "in.ply", bytes);
     const MeshFile m = chibi::io::read_mesh(dir / "in.ply");
     CHECK(m.ply.encoding == enc);
     check_ply_content(m);
@@ -697,7 +693,7 @@ void check_tet(const MeshFile& m) {
 TEST_CASE("STL binary and ascii round-trip; duplicate positions are welded") {
   const auto dir = chibi_test::temp_dir("io_stl");
   const std::string bin = stl_binary();
-  spit(dir / "b.stl", bin);
+  chibi_test::write_file(dir / "b.stl", bin);
   const MeshFile b = chibi::io::read_mesh(dir / "b.stl");
   CHECK(b.stl.encoding == chibi::io::StlEncoding::binary);
   check_tet(b);
@@ -708,7 +704,7 @@ TEST_CASE("STL binary and ascii round-trip; duplicate positions are welded") {
   CHECK(slurp(dir / "b2.stl") == bin);  // bit for bit, -0 included
 
   const std::string asc = stl_ascii();
-  spit(dir / "a.STL", asc);
+  chibi_test::write_file(dir / "a.STL", asc);
   const MeshFile a = chibi::io::read_mesh(dir / "a.STL");
   CHECK(a.stl.encoding == chibi::io::StlEncoding::ascii);
   check_tet(a);
@@ -841,7 +837,7 @@ TEST_CASE("writes are atomic: failures throw io_error naming the path and leave 
   CHECK_THROWS_AS(chibi::io::write_mesh(dir / "bad.obj", shrunk), chibi::InvalidInput);
   CHECK(entries() == 1);
   // overwriting replaces the whole file; no temporary file is left
-  spit(dir / "x.obj", std::string(100000, '#'));
+  chibi_test::write_file(dir / "x.obj", std::string(100000, '#'));
   chibi::io::write_mesh(dir / "x.obj", m);
   CHECK(slurp(dir / "x.obj") == kRichObj);
   CHECK(entries() == 2);
@@ -893,7 +889,7 @@ TEST_CASE("write_mesh with new positions writes what with_positions gives, in ev
 TEST_CASE("writes go through symbolic links and keep the replaced file's permissions") {
   const auto dir = chibi_test::temp_dir("io_link");
   const MeshFile m = chibi::io::read_obj_string(kRichObj, "rich.obj");
-  spit(dir / "real.obj", "old");
+  chibi_test::write_file(dir / "real.obj", "old");
   fs::permissions(dir / "real.obj", fs::perms::owner_read | fs::perms::owner_write);
   std::error_code ec;
   fs::create_symlink(dir / "real.obj", dir / "link.obj", ec);

@@ -1,6 +1,7 @@
 // Bad mesh files: every reader throws chibi::Error with parse_error (io_error for files that cannot
 // be opened) naming the file and the line / element / byte offset; never crashes, hangs or
 // allocates what the file cannot hold.
+#include "support/bytes.hpp"
 #include "support/fixtures.hpp"
 
 #include <chibi/io/io.hpp>
@@ -39,13 +40,6 @@ void expect_error(const Reader& read, const std::string& data, std::vector<std::
     CHECK(msg.rfind("chibi::read_", 0) == 0);
     for (const auto& f : fragments) CHECK_MESSAGE(msg.find(f) != std::string::npos, "missing: " << f);
   }
-}
-
-template <class T>
-void put(std::string& s, T v) {  // little endian host assumed only by these hand-made files
-  char b[sizeof(T)];
-  std::memcpy(b, &v, sizeof(T));
-  for (std::size_t i = 0; i < sizeof(T); ++i) s += b[i];
 }
 
 const std::string kTriObj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\n";
@@ -170,9 +164,9 @@ std::string ply_header(const std::string& format, int nv, int nf, const std::str
 }
 std::string ply_tri_binary(int bad_index = 2, float x0 = 0.f) {
   std::string s = ply_header("binary_little_endian", 3, 1);
-  for (float v : {x0, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f}) put(s, v);
+  for (float v : {x0, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f}) chibi_test::put(s, v);
   s += static_cast<char>(3);
-  for (int i : {0, 1, bad_index}) put(s, static_cast<std::int32_t>(i));
+  for (int i : {0, 1, bad_index}) chibi_test::put(s, static_cast<std::int32_t>(i));
   return s;
 }
 }  // namespace
@@ -240,10 +234,10 @@ TEST_CASE("PLY: truncated and wrong data") {
 
 TEST_CASE("STL: truncated, trailing and malformed") {
   std::string bin(80, 'h');
-  put(bin, std::uint32_t{2});
+  chibi_test::put(bin, std::uint32_t{2});
   for (int t = 0; t < 2; ++t) {
-    for (float v : {0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f}) put(bin, v);
-    put(bin, std::uint16_t{0});
+    for (float v : {0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f}) chibi_test::put(bin, v);
+    chibi_test::put(bin, std::uint16_t{0});
   }
   CHECK(stl(bin).F.rows() == 2);
   expect_error(stl, bin.substr(0, bin.size() - 1),
@@ -259,7 +253,7 @@ TEST_CASE("STL: truncated, trailing and malformed") {
   expect_error(stl, nan, {"triangle 1 vertex 1 has a non-finite coordinate", "byte offset 162"});
   std::string solid_binary = "solid but binary";
   solid_binary.resize(80, '\0');
-  put(solid_binary, std::uint32_t{5});
+  chibi_test::put(solid_binary, std::uint32_t{5});
   expect_error(stl, solid_binary, {"starts with 'solid' but holds binary data", "truncated or corrupt"});
 
   const std::string facet =

@@ -3,6 +3,7 @@
 // symmetry, -L PSD, linear precision on planar meshes, Dirichlet energy of a linear function,
 // the mean-curvature normal of a sphere (2 x), cot 60 on an equilateral grid, areas summing to
 // the surface area computed from cross products.
+#include "support/figures.hpp"
 #include "support/fixtures.hpp"
 
 #include <chibi/mesh/laplacian.hpp>
@@ -20,46 +21,6 @@
 namespace {
 
 using chibi::MeshData;
-
-// Icosphere of radius 1 (every subdivision projects midpoints back to the sphere).
-MeshData<double> icosphere(int levels) {
-  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Eigen::Vector3d> v = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
-                                    {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
-  for (auto& p : v) p.normalize();
-  std::vector<std::array<int, 3>> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
-                                       {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                                       {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
-                                       {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
-  for (int l = 0; l < levels; ++l) {
-    std::map<std::pair<int, int>, int> mid;
-    auto midpoint = [&](int a, int b) {
-      const auto key = std::minmax(a, b);
-      auto it = mid.find(key);
-      if (it != mid.end()) return it->second;
-      v.push_back(((v[static_cast<std::size_t>(a)] + v[static_cast<std::size_t>(b)]) / 2).normalized());
-      const int id = static_cast<int>(v.size()) - 1;
-      mid[key] = id;
-      return id;
-    };
-    std::vector<std::array<int, 3>> g;
-    for (const auto& tri : f) {
-      const int a = midpoint(tri[0], tri[1]), b = midpoint(tri[1], tri[2]), c = midpoint(tri[2], tri[0]);
-      g.push_back({tri[0], a, c});
-      g.push_back({tri[1], b, a});
-      g.push_back({tri[2], c, b});
-      g.push_back({a, b, c});
-    }
-    f = g;
-  }
-  MeshData<double> m;
-  m.V.resize(static_cast<Eigen::Index>(v.size()), 3);
-  m.F.resize(static_cast<Eigen::Index>(f.size()), 3);
-  for (std::size_t i = 0; i < v.size(); ++i) m.V.row(static_cast<Eigen::Index>(i)) = v[i].transpose();
-  for (std::size_t i = 0; i < f.size(); ++i)
-    for (int k = 0; k < 3; ++k) m.F(static_cast<Eigen::Index>(i), k) = f[i][static_cast<std::size_t>(k)];
-  return m;
-}
 
 // Planar (z = 0) grid of (n+1)^2 vertices on [0, 1]^2, each square split along a diagonal;
 // interior vertices jittered by up to `jitter` cells (deterministic).
@@ -173,7 +134,7 @@ T tol_for(double dbl, double flt) {
 }  // namespace
 
 TEST_CASE_TEMPLATE("cotangent_laplacian: symmetric, rows sum to zero, negative semi-definite", T, float, double) {
-  for (const auto& m0 : {icosphere(2), planar_grid(8, 0.3)}) {
+  for (const auto& m0 : {chibi_test::icosphere(2), planar_grid(8, 0.3)}) {
     const auto m = cast<T>(m0);
     const Eigen::SparseMatrix<T> L = chibi::cotangent_laplacian(m);
     REQUIRE(L.rows() == m.V.rows());
@@ -234,7 +195,7 @@ TEST_CASE("cotangent_laplacian: an equilateral grid has edge weights cot(60 deg)
 }
 
 TEST_CASE("cotangent_laplacian and mixed areas: mean curvature normal of the unit sphere is 2 x") {
-  const auto m = icosphere(4);
+  const auto m = chibi_test::icosphere(4);
   const Eigen::SparseMatrix<double> L = chibi::cotangent_laplacian(m);
   const Eigen::VectorXd A = chibi::mixed_voronoi_areas(m);
   const Eigen::MatrixXd LV = -(L * m.V);
@@ -244,7 +205,7 @@ TEST_CASE("cotangent_laplacian and mixed areas: mean curvature normal of the uni
 }
 
 TEST_CASE_TEMPLATE("mixed_voronoi_areas: positive and summing to the surface area", T, float, double) {
-  for (const auto& m0 : {icosphere(3), planar_grid(9, 0.4), equilateral_grid(5)}) {
+  for (const auto& m0 : {chibi_test::icosphere(3), planar_grid(9, 0.4), equilateral_grid(5)}) {
     const auto m = cast<T>(m0);
     const Eigen::Matrix<T, Eigen::Dynamic, 1> A = chibi::mixed_voronoi_areas(m);
     REQUIRE(A.size() == m.V.rows());
@@ -315,7 +276,7 @@ TEST_CASE_TEMPLATE("cotangent_laplacian: degenerate triangles give bounded, fini
 }
 
 TEST_CASE("cotangent_laplacian: any Eigen layout gives the same matrix") {
-  const auto m = icosphere(1);
+  const auto m = chibi_test::icosphere(1);
   const Eigen::MatrixXd Vc = m.V;  // column-major
   const Eigen::MatrixXi Fc = m.F;
   const Eigen::SparseMatrix<double> L1 = chibi::cotangent_laplacian(m);

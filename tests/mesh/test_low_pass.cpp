@@ -4,6 +4,7 @@
 // -Delta with k^2 = 2 / R^2) shrink by 1 / (1 + 4 (sigma / R)^4); a mesh and its midpoint
 // subdivision agree; scaling by 1000 scales the result; rho = 0 keeps the positions; degenerate
 // input stays finite; bad parameters throw.
+#include "support/figures.hpp"
 #include "support/fixtures.hpp"
 
 #include <chibi/mesh/low_pass.hpp>
@@ -32,24 +33,6 @@ MeshData<double> bumpy_strip(int nx, int nz, double a, double k) {
       m.F.row(f++) << v, v + nx + 1, v + 1;
       m.F.row(f++) << v + 1, v + nx + 1, v + nx + 2;
     }
-  return m;
-}
-
-// Unit icosphere: the icosahedron, midpoint-subdivided `levels` times, projected on the sphere.
-MeshData<double> icosphere(int levels) {
-  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  MeshData<double> m;
-  m.V.resize(12, 3);
-  m.V << -1, t, 0, 1, t, 0, -1, -t, 0, 1, -t, 0, 0, -1, t, 0, 1, t, 0, -1, -t, 0, 1, -t, t, 0, -1, t, 0, 1, -t, 0, -1,
-      -t, 0, 1;
-  m.F.resize(20, 3);
-  m.F << 0, 11, 5, 0, 5, 1, 0, 1, 7, 0, 7, 10, 0, 10, 11, 1, 5, 9, 5, 11, 4, 11, 10, 2, 10, 7, 6, 7, 1, 8, 3, 9, 4, 3,
-      4, 2, 3, 2, 6, 3, 6, 8, 3, 8, 9, 4, 9, 5, 2, 4, 11, 6, 2, 10, 8, 6, 7, 9, 8, 1;
-  m.V.rowwise().normalize();
-  for (int l = 0; l < levels; ++l) {
-    m = chibi::subdivide_midpoint(m);
-    m.V.rowwise().normalize();
-  }
   return m;
 }
 
@@ -86,7 +69,7 @@ TEST_CASE("low_pass: a cosine bump keeps 1 / (1 + (sigma k)^4) of its height") {
 }
 
 TEST_CASE("low_pass: a sphere of radius R shrinks to R / (1 + 4 (sigma / R)^4)") {
-  auto m = icosphere(4);  // 2562 vertices
+  auto m = chibi_test::icosphere(4);  // 2562 vertices
   m.V *= 3.0;
   const double sigma = 0.3 * 3.0;
   const auto X = chibi::low_pass(m, sigma);
@@ -96,7 +79,7 @@ TEST_CASE("low_pass: a sphere of radius R shrinks to R / (1 + 4 (sigma / R)^4)")
 }
 
 TEST_CASE("low_pass: a mesh and its midpoint subdivision agree to the coarse mesh's sagitta, at any sigma") {
-  auto m = icosphere(3);  // 642 vertices, edges of about 0.14, bumps of about 9 edge lengths
+  auto m = chibi_test::icosphere(3);  // 642 vertices, edges of about 0.14, bumps of about 9 edge lengths
   for (Eigen::Index i = 0; i < m.V.rows(); ++i) {
     const Eigen::RowVector3d p = m.V.row(i);
     m.V.row(i) *= 1.0 + 0.05 * std::sin(5 * p(0)) * std::cos(4 * p(1)) * std::sin(3 * p(2) + 1);
@@ -125,7 +108,7 @@ TEST_CASE("low_pass: a mesh and its midpoint subdivision agree to the coarse mes
 }
 
 TEST_CASE("low_pass: scaling the mesh and sigma by 1000 scales the result") {
-  auto m = icosphere(3);
+  auto m = chibi_test::icosphere(3);
   for (Eigen::Index i = 0; i < m.V.rows(); ++i) m.V.row(i) *= 1.0 + 0.05 * std::sin(7 * m.V(i, 0));
   auto big = m;
   big.V *= 1000.0;

@@ -1,5 +1,6 @@
 // The stylization on real characters (../shared/data/meshes): the elephant with its TGF skeleton.
 #include "support/fixtures.hpp"
+#include "support/measure.hpp"
 
 #include <chibi/io/io.hpp>
 #include <chibi/skeleton/io.hpp>
@@ -8,17 +9,6 @@
 using namespace chibi;
 
 namespace {
-double flipped(const MeshData<double>& m, const Positions<double>& V) {
-  int n = 0;
-  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
-    auto nrm = [&](const Positions<double>& P) {
-      const Eigen::Vector3d a = P.row(m.F(f, 0)), b = P.row(m.F(f, 1)), c = P.row(m.F(f, 2));
-      return Eigen::Vector3d((b - a).cross(c - a));
-    };
-    n += nrm(m.V).dot(nrm(V)) < 0 ? 1 : 0;
-  }
-  return double(n) / double(m.F.rows());
-}
 struct Box {
   Eigen::Vector3d lo, hi;
   double diag() const { return (hi - lo).norm(); }
@@ -67,7 +57,7 @@ TEST_CASE("elephant + elephant.tgf: the head keeps its size, the rest follows rh
     const auto r = st.run(p);
     REQUIRE(r.V.allFinite());
     CHECK(r.V.rows() == mesh.V.rows());
-    CHECK(flipped(mesh, r.V) < 0.01);
+    CHECK(chibi_test::flipped_fraction(mesh, r.V) < 0.01);
     const Box h = box(r.V, head), b = box(r.V, body);
     CHECK(h.diag() == doctest::Approx(head0.diag()).epsilon(0.1));  // the head keeps its size
     body_h[k++] = b.height();

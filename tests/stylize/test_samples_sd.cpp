@@ -1,5 +1,6 @@
 // The built-in characters made SD: counts and connectivity kept, finite, < 1% flipped faces.
 #include "support/fixtures.hpp"
+#include "support/measure.hpp"
 
 #include <chibi/mesh/subdivide.hpp>
 #include <chibi/samples/samples.hpp>
@@ -7,21 +8,7 @@
 
 using namespace chibi;
 
-namespace {
-template <class T>
-double flipped_fraction(const MeshData<T>& m, const Positions<T>& V) {
-  int n = 0;
-  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
-    auto nrm = [&](const Positions<T>& P) {
-      const Vec3<T> a = P.row(m.F(f, 0)).transpose(), b = P.row(m.F(f, 1)).transpose(),
-                    c = P.row(m.F(f, 2)).transpose();
-      return Vec3<T>((b - a).cross(c - a));
-    };
-    n += nrm(m.V).dot(nrm(V)) < 0 ? 1 : 0;
-  }
-  return double(n) / double(m.F.rows());
-}
-}  // namespace
+using chibi_test::flipped_fraction;
 
 TEST_CASE_TEMPLATE("samples at rho_H 2.5 and 4: valid SD meshes", T, float, double) {
   for (int kind = 0; kind < 2; ++kind) {

@@ -1,6 +1,7 @@
 // The whole method (Eq. 1-13) through the staged and the one-call API.
 #include "support/figures.hpp"
 #include "support/fixtures.hpp"
+#include "support/measure.hpp"
 #include "support/radial.hpp"
 #include "support/terms.hpp"
 
@@ -15,23 +16,11 @@
 #include <limits>
 
 using namespace chibi;
+using chibi_test::flipped_fraction;
 using chibi_test::PullVertex;
 using chibi_test::tube_figure;
 
 namespace {
-template <class T>
-double flipped_fraction(const MeshData<T>& before, const Positions<T>& after) {
-  int flipped = 0;
-  for (Eigen::Index f = 0; f < before.F.rows(); ++f) {
-    auto n = [&](const auto& V) {
-      const Vec3<T> a = V.row(before.F(f, 0)).transpose(), b = V.row(before.F(f, 1)).transpose(),
-                    c = V.row(before.F(f, 2)).transpose();
-      return Vec3<T>((b - a).cross(c - a));
-    };
-    if (n(before.V).dot(n(after)) < 0) ++flipped;
-  }
-  return double(flipped) / double(before.F.rows());
-}
 template <class T>
 T extent_y(const Positions<T>& V) {
   return V.col(1).maxCoeff() - V.col(1).minCoeff();

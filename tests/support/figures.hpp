@@ -10,6 +10,8 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <algorithm>
+#include <map>
 #include <vector>
 
 namespace chibi_test {
@@ -62,6 +64,67 @@ chibi::MeshData<T> tube_figure(const chibi::Skeleton<T>& s, T radius = T(0.03)) 
     const T r = s.joints[std::size_t(b.child)].label == chibi::BoneLabel::head ? radius * T(2.5) : radius;
     add_tube(m, a, c, r);
   }
+  return m;
+}
+
+/// An icosphere of radius 1: the icosahedron subdivided `levels` times, each midpoint projected
+/// back to the sphere.
+inline chibi::MeshData<double> icosphere(int levels) {
+  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
+  std::vector<Eigen::Vector3d> v = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+                                    {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
+  for (auto& p : v) p.normalize();
+  std::vector<std::array<int, 3>> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                                       {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                                       {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                                       {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
+  for (int l = 0; l < levels; ++l) {
+    std::map<std::pair<int, int>, int> mid;
+    auto midpoint = [&](int a, int b) {
+      const auto key = std::minmax(a, b);
+      auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      v.push_back(((v[static_cast<std::size_t>(a)] + v[static_cast<std::size_t>(b)]) / 2).normalized());
+      const int id = static_cast<int>(v.size()) - 1;
+      mid[key] = id;
+      return id;
+    };
+    std::vector<std::array<int, 3>> g;
+    for (const auto& tri : f) {
+      const int a = midpoint(tri[0], tri[1]), b = midpoint(tri[1], tri[2]), c = midpoint(tri[2], tri[0]);
+      g.push_back({tri[0], a, c});
+      g.push_back({tri[1], b, a});
+      g.push_back({tri[2], c, b});
+      g.push_back({a, b, c});
+    }
+    f = g;
+  }
+  chibi::MeshData<double> m;
+  m.V.resize(static_cast<Eigen::Index>(v.size()), 3);
+  m.F.resize(static_cast<Eigen::Index>(f.size()), 3);
+  for (std::size_t i = 0; i < v.size(); ++i) m.V.row(static_cast<Eigen::Index>(i)) = v[i].transpose();
+  for (std::size_t i = 0; i < f.size(); ++i)
+    for (int k = 0; k < 3; ++k) m.F(static_cast<Eigen::Index>(i), k) = f[i][static_cast<std::size_t>(k)];
+  return m;
+}
+
+/// An open cylinder of radius r about the y axis: rings + 1 rings of seg vertices from y = y0 to y1.
+inline chibi::MeshData<double> open_cylinder(double r, double y0, double y1, int rings, int seg) {
+  chibi::MeshData<double> m;
+  m.V.resize((rings + 1) * seg, 3);
+  m.F.resize(2 * rings * seg, 3);
+  for (int k = 0; k <= rings; ++k)
+    for (int s = 0; s < seg; ++s) {
+      const double t = 2 * M_PI * s / seg;
+      m.V.row(k * seg + s) << r * std::cos(t), y0 + (y1 - y0) * k / rings, r * std::sin(t);
+    }
+  int f = 0;
+  for (int k = 0; k < rings; ++k)
+    for (int s = 0; s < seg; ++s) {
+      const int a = k * seg + s, b = k * seg + (s + 1) % seg, c = a + seg, d = b + seg;
+      m.F.row(f++) << a, c, b;
+      m.F.row(f++) << b, c, d;
+    }
   return m;
 }
 

@@ -1,6 +1,10 @@
 #pragma once
 // Shared test helpers: where the real test characters are, and a skip for when they are absent.
+#include <chibi/error.hpp>
 #include <doctest/doctest.h>
+
+#include <fstream>
+#include <functional>
 
 #include <filesystem>
 #include <string>
@@ -26,6 +30,21 @@ inline std::filesystem::path temp_dir(const std::string& tag) {
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;
+}
+
+/// What f throws as a chibi::Error, or "(no exception)".
+inline std::string message_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const chibi::Error& e) {
+    return e.what();
+  }
+  return "(no exception)";
+}
+
+/// Writes s to the file p, bytes as they are.
+inline void write_file(const std::filesystem::path& p, const std::string& s) {
+  std::ofstream(p, std::ios::binary) << s;
 }
 
 }  // namespace chibi_test

@@ -19,26 +19,6 @@ using namespace chibi;
 
 namespace {
 
-// An open cylinder of radius r about the y axis, from y0 down to y1.
-MeshData<double> cylinder(double r, double y0, double y1, int rings, int segments) {
-  MeshData<double> m;
-  m.V.resize((rings + 1) * segments, 3);
-  for (int i = 0; i <= rings; ++i)
-    for (int j = 0; j < segments; ++j) {
-      const double ph = 2 * M_PI * j / segments, y = y0 + (y1 - y0) * i / rings;
-      m.V.row(i * segments + j) << r * std::cos(ph), y, r * std::sin(ph);
-    }
-  m.F.resize(2 * rings * segments, 3);
-  Eigen::Index f = 0;
-  for (int i = 0; i < rings; ++i)
-    for (int j = 0; j < segments; ++j) {
-      const int a = i * segments + j, b = i * segments + (j + 1) % segments;
-      m.F.row(f++) << a, b, b + segments;
-      m.F.row(f++) << a, b + segments, a + segments;
-    }
-  return m;
-}
-
 std::vector<double> all_head(const MeshData<double>& m) { return std::vector<double>(m.vertex_count(), 1.0); }
 
 const Vec3<double> kUp(0, 1, 0);
@@ -57,14 +37,14 @@ TEST_CASE("head_span: a thin trunk hanging below the head is left out, a wide ne
   const double R = 1.0;
   SUBCASE("a trunk of a fifth of the radius, 1.5 radii long") {
     const auto m = chibi_test::join(chibi_test::uv_sphere(Eigen::Vector3d::Zero(), R, 16),
-                                    cylinder(0.2 * R, -0.9 * R, -2.5 * R, 30, 12));
+                                    chibi_test::open_cylinder(0.2 * R, -0.9 * R, -2.5 * R, 30, 12));
     const auto s = head_span(m.V, m.F, all_head(m), kUp);
     CHECK(s.lowest == doctest::Approx(-2.5 * R));
     CHECK(s.height() == doctest::Approx(2.0 * R).epsilon(0.05));  // not 3.5 R
   }
   SUBCASE("a neck of 0.8 radii: part of the shape, kept") {
     const auto m = chibi_test::join(chibi_test::uv_sphere(Eigen::Vector3d::Zero(), R, 16),
-                                    cylinder(0.8 * R, -0.6 * R, -2.0 * R, 30, 32));
+                                    chibi_test::open_cylinder(0.8 * R, -0.6 * R, -2.0 * R, 30, 32));
     const auto s = head_span(m.V, m.F, all_head(m), kUp);
     CHECK(s.height() == doctest::Approx(3.0 * R).epsilon(0.02));
   }

@@ -4,6 +4,7 @@
 // cylinder (it fixes the balance of H against the area-normalised Laplacian), partition of unity
 // and non-negativity on procedural and real meshes (closed, open, several components), mirror
 // symmetry, brute-force segment and closest-point queries, and every error message.
+#include "support/figures.hpp"
 #include "support/fixtures.hpp"
 
 #include <chibi/geometry/aabb.hpp>
@@ -33,29 +34,9 @@ using chibi::Skeleton;
 
 constexpr double kPi = 3.14159265358979323846;
 
-// Open cylinder around the y axis: rings+1 rings of seg vertices from y0 to y1.
-MeshData<double> cylinder(double r, double y0, double y1, int rings, int seg) {
-  MeshData<double> m;
-  m.V.resize((rings + 1) * seg, 3);
-  m.F.resize(2 * rings * seg, 3);
-  for (int k = 0; k <= rings; ++k)
-    for (int s = 0; s < seg; ++s) {
-      const double t = 2 * kPi * s / seg;
-      m.V.row(k * seg + s) << r * std::cos(t), y0 + (y1 - y0) * k / rings, r * std::sin(t);
-    }
-  int f = 0;
-  for (int k = 0; k < rings; ++k)
-    for (int s = 0; s < seg; ++s) {
-      const int a = k * seg + s, b = k * seg + (s + 1) % seg, c = a + seg, d = b + seg;
-      m.F.row(f++) << a, c, b;
-      m.F.row(f++) << b, c, d;
-    }
-  return m;
-}
-
 // Closed cylinder: the open one plus a centre vertex and a fan at each end.
 MeshData<double> closed_cylinder(double r, double y0, double y1, int rings, int seg) {
-  MeshData<double> o = cylinder(r, y0, y1, rings, seg);
+  MeshData<double> o = chibi_test::open_cylinder(r, y0, y1, rings, seg);
   const Eigen::Index nv = o.V.rows(), nf = o.F.rows();
   MeshData<double> m;
   m.V.resize(nv + 2, 3);
@@ -221,15 +202,6 @@ double tol_for(double dbl, double flt) {
   return std::is_same_v<T, float> ? flt : dbl;
 }
 
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const chibi::Error& e) {
-    return e.what();
-  }
-  return "no throw";
-}
-
 }  // namespace
 
 // ------------------------------------------------------------------------------------------------
@@ -363,7 +335,7 @@ TEST_CASE_TEMPLATE("heat_weights: a long cylinder reproduces the 1D heat solutio
   // A wrong balance of H against the area-normalised Laplacian (e.g. barycentric areas summed
   // over the one-ring, 3x the mixed area) changes the decay rate and fails this test.
   const double r = 0.2;
-  const auto m = cast<T>(cylinder(r, -3, 3, 120, 24));
+  const auto m = cast<T>(chibi_test::open_cylinder(r, -3, 3, 120, 24));
   const auto skel = chain({-3, 0, 3}).cast<T>();
   for (double c : {1.0, 4.0}) {
     chibi::HeatWeightsOptions<T> opt;
@@ -649,31 +621,31 @@ TEST_CASE("heat_weights: Pinocchio's rule (search_farther = false) still gives a
 TEST_CASE("heat_weights: invalid input is reported") {
   const auto m = closed_cylinder(0.25, -1.5, 1.5, 4, 6);
   const auto skel = chain({-1.3, 0.2, 1.3});
-  CHECK(message_of([&] { chibi::heat_weights(MeshData<double>{}, skel); }) ==
+  CHECK(chibi_test::message_of([&] { chibi::heat_weights(MeshData<double>{}, skel); }) ==
         "chibi::heat_weights: the mesh has no vertices");
   auto bad = m;
   bad.F(3, 1) = 999;
-  CHECK(message_of([&] { chibi::heat_weights(bad, skel); }) ==
+  CHECK(chibi_test::message_of([&] { chibi::heat_weights(bad, skel); }) ==
         "chibi::heat_weights: face 3 corner 1 references vertex 999 but the mesh has " + std::to_string(m.V.rows()) +
             " vertices");
   bad = m;
   bad.V(2, 0) = std::numeric_limits<double>::infinity();
-  CHECK(message_of([&] { chibi::heat_weights(bad, skel); }) ==
+  CHECK(chibi_test::message_of([&] { chibi::heat_weights(bad, skel); }) ==
         "chibi::heat_weights: vertex 2 has a non-finite coordinate (inf)");
-  CHECK(message_of([&] { chibi::heat_weights(m, chain({0.0})); }) ==
+  CHECK(chibi_test::message_of([&] { chibi::heat_weights(m, chain({0.0})); }) ==
         "chibi::heat_weights: the skeleton has no bone (1 joints)");
   auto s2 = skel;
   s2.joints[1].parent = 7;
-  CHECK(message_of([&] { chibi::heat_weights(m, s2); }) ==
+  CHECK(chibi_test::message_of([&] { chibi::heat_weights(m, s2); }) ==
         "chibi::heat_weights: joint 1 'j1' has parent 7 out of range (3 joints)");
   s2 = skel;
   s2.joints[2].position.y() = std::nan("");
-  CHECK(message_of([&] { chibi::heat_weights(m, s2); }) ==
+  CHECK(chibi_test::message_of([&] { chibi::heat_weights(m, s2); }) ==
         "chibi::heat_weights: joint 2 'j2' has a non-finite position");
   auto opt_msg = [&](auto set) {
     chibi::HeatWeightsOptions<double> o;
     set(o);
-    return message_of([&] { chibi::heat_weights(m, skel, o); });
+    return chibi_test::message_of([&] { chibi::heat_weights(m, skel, o); });
   };
   CHECK(opt_msg([](auto& o) { o.heat_constant = 0; }) ==
         "chibi::heat_weights: heat_constant must be finite and > 0 (got 0)");
@@ -687,7 +659,7 @@ TEST_CASE("heat_weights: invalid input is reported") {
   CHECK(opt_msg([](auto& o) { o.threads = -2; }) == "chibi::heat_weights: threads must be >= 0 (got -2)");
   const Eigen::MatrixXd V2 = Eigen::MatrixXd::Zero(3, 2);
   const Eigen::MatrixXi F2 = Eigen::MatrixXi::Zero(1, 3);
-  CHECK(message_of([&] { chibi::heat_weights(V2, F2, skel); }) ==
+  CHECK(chibi_test::message_of([&] { chibi::heat_weights(V2, F2, skel); }) ==
         "chibi::heat_weights: V has 2 columns (expected #V by 3)");
   try {
     chibi::heat_weights(m, chain({0.0}));
@@ -701,22 +673,22 @@ TEST_CASE_TEMPLATE("validate_weights and normalize_weights", T, float, double) {
   M W(3, 2);
   W << T(0.25), T(0.75), T(1), T(0), T(0.5), T(0.5);
   CHECK_NOTHROW(chibi::validate_weights(W, 3, 2));
-  CHECK(message_of([&] { chibi::validate_weights(W, 4, 2); }) ==
+  CHECK(chibi_test::message_of([&] { chibi::validate_weights(W, 4, 2); }) ==
         "chibi::validate_weights: weights are 3 by 2 (expected #V by #bones = 4 by 2)");
-  CHECK(message_of([&] { chibi::validate_weights(W, 3, 3); }) ==
+  CHECK(chibi_test::message_of([&] { chibi::validate_weights(W, 3, 3); }) ==
         "chibi::validate_weights: weights are 3 by 2 (expected #V by #bones = 3 by 3)");
   M bad = W;
   bad(1, 1) = std::numeric_limits<T>::quiet_NaN();
-  CHECK(message_of([&] { chibi::validate_weights(bad, 3, 2); }) ==
+  CHECK(chibi_test::message_of([&] { chibi::validate_weights(bad, 3, 2); }) ==
         "chibi::validate_weights: weight of vertex 1 for bone 1 is not finite (nan)");
   bad = W;
   bad(2, 0) = T(-0.25);
   bad(2, 1) = T(1.25);
-  CHECK(message_of([&] { chibi::validate_weights(bad, 3, 2); }) ==
+  CHECK(chibi_test::message_of([&] { chibi::validate_weights(bad, 3, 2); }) ==
         "chibi::validate_weights: weight of vertex 2 for bone 0 is negative (-0.25)");
   bad = W;
   bad(1, 0) = T(0.5);
-  CHECK(message_of([&] { chibi::validate_weights(bad, 3, 2); }) ==
+  CHECK(chibi_test::message_of([&] { chibi::validate_weights(bad, 3, 2); }) ==
         "chibi::validate_weights: weights of vertex 1 sum to 0.5 (expected 1 within 0.0001)");
   bad(1, 0) = T(1.00001);  // within the tolerance
   CHECK_NOTHROW(chibi::validate_weights(bad, 3, 2));
@@ -737,11 +709,11 @@ TEST_CASE_TEMPLATE("validate_weights and normalize_weights", T, float, double) {
   M Z(2, 2);
   Z << T(1), T(1), T(0), T(-1);
   const M Z0 = Z;
-  CHECK(message_of([&] { chibi::normalize_weights(Z); }) ==
+  CHECK(chibi_test::message_of([&] { chibi::normalize_weights(Z); }) ==
         "chibi::normalize_weights: vertex 1 has no positive weight (cannot normalise)");
   CHECK(Z == Z0);  // unchanged
   Z(0, 0) = std::numeric_limits<T>::infinity();
-  CHECK(message_of([&] { chibi::normalize_weights(Z); }) ==
+  CHECK(chibi_test::message_of([&] { chibi::normalize_weights(Z); }) ==
         "chibi::normalize_weights: weight of vertex 0 for bone 0 is not finite (inf)");
   // the heat weights pass validation
   const auto m = cast<T>(closed_cylinder(0.25, -1.5, 1.5, 10, 8));

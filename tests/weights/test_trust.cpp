@@ -66,15 +66,6 @@ void check_finding(const TrustMeasurement<T>& f, TrustCheck check, const std::st
   CHECK(f.message.find("--trust-skeleton") != std::string::npos);
 }
 
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no exception)";
-}
-
 }  // namespace
 
 TEST_CASE_TEMPLATE("check_skeleton: the built-in samples are trusted, with every ratio measured", T, float, double) {
@@ -225,19 +216,19 @@ TEST_CASE("check_skeleton: invalid input is refused with chibi::InvalidInput") {
   const auto& s = human<double>();
   const auto W = heat_weights(s.mesh, s.skeleton).W;
   const VertexBoneMatrix<double> short_w = W.topRows(10);
-  CHECK(message_of([&] { check_skeleton(s.mesh, s.skeleton, short_w); }) ==
+  CHECK(chibi_test::message_of([&] { check_skeleton(s.mesh, s.skeleton, short_w); }) ==
         "chibi::check_skeleton: the weights are 10 by 16 but the mesh has " + std::to_string(s.mesh.V.rows()) +
             " vertices and the skeleton 16 bones");
   auto nan_w = W;
   nan_w(3, 2) = std::numeric_limits<double>::quiet_NaN();
-  CHECK(message_of([&] { check_skeleton(s.mesh, s.skeleton, nan_w); }) ==
+  CHECK(chibi_test::message_of([&] { check_skeleton(s.mesh, s.skeleton, nan_w); }) ==
         "chibi::check_skeleton: the weights have a non-finite entry");
   MeshData<double> empty;
-  CHECK(message_of([&] { check_skeleton(empty, s.skeleton, VertexBoneMatrix<double>(0, 16)); }) ==
+  CHECK(chibi_test::message_of([&] { check_skeleton(empty, s.skeleton, VertexBoneMatrix<double>(0, 16)); }) ==
         "chibi::check_skeleton: the mesh has no vertices");
   auto bad_mesh = s.mesh;
   bad_mesh.V(0, 1) = std::numeric_limits<double>::infinity();
-  CHECK(message_of([&] { check_skeleton(bad_mesh, s.skeleton, W); }) ==
+  CHECK(chibi_test::message_of([&] { check_skeleton(bad_mesh, s.skeleton, W); }) ==
         "chibi::check_skeleton: the mesh has a non-finite coordinate");
   auto bad_skel = s.skeleton;
   bad_skel.joints[4].position = bad_skel.joints[3].position;  // the head bone of zero length
