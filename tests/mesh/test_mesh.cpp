@@ -31,10 +31,12 @@ chibi::MeshData<T> cube() {
   return m;
 }
 
+}  // namespace
+
+// (outside the anonymous namespace: UserMesh, which mesh_traits is specialized for, holds them)
 struct MyPoint {
   float x, y, z;
 };
-}  // namespace
 
 // A user's own struct, adapted by specializing mesh_traits (the pattern of examples/custom_adapter).
 struct UserMesh {
