@@ -12304,8 +12304,11 @@ struct IterativeOptions {
   /// earlier corrections (solution - v*) kept, up to 8, while the matrix stays the same: a solve
   /// starts from its warm start moved by the A-orthogonal projection of its error onto them (the
   /// fused one-ring path; README "Speed"); a value met before starts at its own solution. Each
-  /// costs 48 bytes per vertex (the correction and its product with A); 0 turns it off
-  int recycle = 4;
+  /// costs 48 bytes per vertex (the correction and its product with A); 0 (the default) turns it
+  /// off: measured on every shared character, keeping made the Stylizer's re-solves slower (its
+  /// passes on a ratio counted on the mesh and the limb profiles change the corrections), the
+  /// armadillo's first rho_H change 39.5 -> 31.6 ms without (README "Speed")
+  int recycle = 0;
 };
 
 }  // namespace chibi

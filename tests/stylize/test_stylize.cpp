@@ -118,6 +118,7 @@ TEST_CASE("a slider re-solve re-uses the factorization and equals a fresh solve"
   // the residual hardly sees (weakly held parts): keeping near-copies, normalized, gave 2.5e-3
   Stylizer<double> tight(mesh, skel);
   tight.system().iterative.tolerance = 1e-8;
+  tight.system().iterative.recycle = 4;
   StylizeResult<double> r5;
   // (corrections are kept from the third solve on; near-copies come from near-equal values)
   for (double rh : {3.0, 2.5, 2.0, 2.0 + 1e-6, 2.0 + 2e-6, 3.0, 2.0}) {
