@@ -28,11 +28,14 @@
 //           0.5 each: the plane and along-up bounds alone pass a head put in a hand raised to head
 //           height)
 // It prints a table (and --json FILE writes it) and --sheet FILE writes one contact sheet PNG of
-// every character, before and after (rho_H 2.5), front and side.
+// every character, before and after (rho_H 2.5), front and side. --turn DEGREES first turns every
+// character (and its head truth) about its up axis: the embedding's dependence on the facing.
 #include <chibi/chibi.hpp>
 #include <chibi/mesh/low_pass.hpp>
 #include <chibi/render/preview.hpp>
 #include <chibi/samples/samples.hpp>
+
+#include <Eigen/Geometry>
 
 #include "common/png.hpp"
 
@@ -355,6 +358,19 @@ std::vector<Character> load_characters(const fs::path& dir, const std::vector<st
   return cs;
 }
 
+// --turn: the character, its head truth and (the samples) its skeleton turned by `deg` degrees
+// about its up axis through the origin, to measure how the embedding and the result depend on
+// the facing
+void turn(Character& c, double deg) {
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(deg * std::acos(-1.0) / 180, c.head.up.normalized()).toRotationMatrix();
+  c.mesh.V = (c.mesh.V * R.transpose()).eval();
+  for (Vec3* v : {&c.head.plane_p, &c.head.plane_n, &c.head.front}) *v = R * *v;
+  for (std::optional<Vec3>* v : {&c.head.sphere_c, &c.head.head_end, &c.head.neck_point})
+    if (*v) **v = R * **v;
+  if (c.skeleton)
+    for (auto& j : c.skeleton->joints) j.position = R * j.position;
+}
+
 std::string format(double x, int digits = 2) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.*f", digits, x);
@@ -367,7 +383,7 @@ int main(int argc, char** argv) try {
   fs::path dir = CHIBI_QUALITY_MESHES, sheet, json_out;
   std::vector<std::string> only;
   bool resolution = true;
-  std::optional<double> detail_size, delta, reduction, head_reduction;
+  std::optional<double> detail_size, delta, reduction, head_reduction, turn_deg;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto number = [&](const std::string& t) {
@@ -398,18 +414,23 @@ int main(int argc, char** argv) try {
       head_reduction = number(next());
     else if (a == "--shoulder-head-ratio")
       delta = number(next());
+    else if (a == "--turn")
+      turn_deg = number(next());
     else if (a == "--help") {
       std::printf(
           "usage: chibi-quality [--meshes DIR] [--only NAME]... [--sheet OUT.png] [--json OUT.json] "
           "[--no-resolution]\n"
           "       [--detail-size X] [--detail-reduction X] [--head-detail-reduction X] [--shoulder-head-ratio X]\n"
-          "       (override the defaults, for experiments)\n");
+          "       (override the defaults, for experiments)\n"
+          "       [--turn DEGREES] (every character turned about its up axis first: the facing's effect)\n");
       return 0;
     } else
       chibi::fail(chibi::ErrorCode::invalid_argument, "chibi-quality", "unknown argument '", a, "' (see --help)");
   }
   const std::vector<double> ratios = {2.0, 2.5, 3.5};
   auto cs = load_characters(dir, only);
+  if (turn_deg)
+    for (auto& c : cs) turn(c, *turn_deg);
   nlohmann::json report = nlohmann::json::array();
   std::vector<chibi::render::Image> rows;
   std::printf("%-17s %5s %5s | %-22s | %-22s | %-22s | %6s | %11s | %-11s | %-20s | %s\n", "character", "in", "rhoIn",
