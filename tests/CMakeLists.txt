@@ -76,6 +76,13 @@ if(TARGET chibify)
   set_tests_properties(gltf_validator PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 endif()
 
+# chibi-quality --turn: a quarter turn leaves the knight's measures as they are (tests/cli/test_quality_turn.py)
+if(TARGET chibi-quality)
+  add_test(NAME quality_turn COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_quality_turn.py
+           $<TARGET_FILE:chibi-quality> ${CHIBI_TEST_MESHES})
+  set_tests_properties(quality_turn PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
+endif()
+
 # the pipeline fuzzer's checked-in corpus, replayed without libFuzzer (tools/fuzz/fuzz_pipeline.cpp:
 # any crash, abort or exception other than chibi::Error fails it)
 add_executable(fuzz_pipeline_replay ${PROJECT_SOURCE_DIR}/tools/fuzz/fuzz_pipeline.cpp
