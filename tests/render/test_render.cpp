@@ -1,7 +1,7 @@
 // Tests of the software renderer and the preview composer: pixel facts computed independently
 // (areas and extents of known shapes at a known scale, camera conventions, fill rule, layout).
-#include "support/fixtures.hpp"
 #include "support/figures.hpp"
+#include "support/fixtures.hpp"
 
 #include "chibi/render/image.hpp"
 #include "chibi/render/preview.hpp"
@@ -25,43 +25,15 @@ using chibi::render::Rgb;
 
 namespace {
 
-// An icosphere: the icosahedron subdivided `level` times, vertices pushed onto the sphere.
+// chibi_test::icosphere(level) scaled by radius about center, in T.
 template <class T>
 chibi::MeshData<T> icosphere(T radius, int level, const chibi::Vec3<T>& center = chibi::Vec3<T>::Zero()) {
-  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Eigen::Vector3d> P = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
-                                    {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
-  std::vector<std::array<int, 3>> F = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
-                                       {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                                       {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
-                                       {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
-  for (auto& p : P) p.normalize();
-  for (int l = 0; l < level; ++l) {
-    std::map<std::pair<int, int>, int> mid;
-    auto midpoint = [&](int a, int b) {
-      const auto key = std::make_pair(std::min(a, b), std::max(a, b));
-      auto it = mid.find(key);
-      if (it != mid.end()) return it->second;
-      P.push_back((P[std::size_t(a)] + P[std::size_t(b)]).normalized());
-      const int i = int(P.size()) - 1;
-      mid[key] = i;
-      return i;
-    };
-    std::vector<std::array<int, 3>> G;
-    for (const auto& f : F) {
-      const int a = midpoint(f[0], f[1]), b = midpoint(f[1], f[2]), c = midpoint(f[2], f[0]);
-      G.push_back({f[0], a, c});
-      G.push_back({f[1], b, a});
-      G.push_back({f[2], c, b});
-      G.push_back({a, b, c});
-    }
-    F = G;
-  }
+  const auto unit = chibi_test::icosphere(level);
   chibi::MeshData<T> m;
-  m.V.resize(Eigen::Index(P.size()), 3);
-  m.F.resize(Eigen::Index(F.size()), 3);
-  for (std::size_t i = 0; i < P.size(); ++i) m.V.row(Eigen::Index(i)) = (center + radius * P[i].cast<T>()).transpose();
-  for (std::size_t i = 0; i < F.size(); ++i) m.F.row(Eigen::Index(i)) << F[i][0], F[i][1], F[i][2];
+  m.V.resize(unit.V.rows(), 3);
+  for (Eigen::Index i = 0; i < unit.V.rows(); ++i)
+    m.V.row(i) = (center + radius * unit.V.row(i).transpose().template cast<T>()).transpose();
+  m.F = unit.F;
   return m;
 }
 

@@ -27,35 +27,26 @@ namespace {
 using V3 = Eigen::Vector3d;
 using Mesh = chibi::MeshData<double>;
 using chibi_test::join;
+using chibi_test::mesh_of;
 
 // ---- shapes
-
-Mesh make(const std::vector<V3>& v, const std::vector<std::array<int, 3>>& f) {
-  Mesh m;
-  m.V.resize(static_cast<Eigen::Index>(v.size()), 3);
-  m.F.resize(static_cast<Eigen::Index>(f.size()), 3);
-  for (std::size_t i = 0; i < v.size(); ++i) m.V.row(static_cast<Eigen::Index>(i)) = v[i].transpose();
-  for (std::size_t i = 0; i < f.size(); ++i)
-    for (int k = 0; k < 3; ++k) m.F(static_cast<Eigen::Index>(i), k) = f[i][static_cast<std::size_t>(k)];
-  return m;
-}
 
 /// A closed axis-aligned box, outward.
 Mesh box(const V3& lo, const V3& hi) {
   std::vector<V3> v;
   for (int i = 0; i < 8; ++i) v.emplace_back(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(), i & 4 ? hi.z() : lo.z());
-  return make(v, {{0, 2, 1},
-                  {1, 2, 3},
-                  {4, 5, 6},
-                  {5, 7, 6},
-                  {0, 1, 4},
-                  {1, 5, 4},
-                  {2, 6, 3},
-                  {3, 6, 7},
-                  {0, 4, 2},
-                  {2, 4, 6},
-                  {1, 3, 5},
-                  {3, 7, 5}});
+  return mesh_of(v, {{0, 2, 1},
+                     {1, 2, 3},
+                     {4, 5, 6},
+                     {5, 7, 6},
+                     {0, 1, 4},
+                     {1, 5, 4},
+                     {2, 6, 3},
+                     {3, 6, 7},
+                     {0, 4, 2},
+                     {2, 4, 6},
+                     {1, 3, 5},
+                     {3, 7, 5}});
 }
 
 Mesh flat_grid(int k) {
@@ -68,7 +59,7 @@ Mesh flat_grid(int k) {
       f.push_back({i * k + j, (i + 1) * k + j, i * k + j + 1});
       f.push_back({(i + 1) * k + j, (i + 1) * k + j + 1, i * k + j + 1});
     }
-  return make(v, f);
+  return mesh_of(v, f);
 }
 
 /// Ten separate triangles along x, each tilted out of the others' plane: a bounding box of
@@ -82,7 +73,7 @@ Mesh line_of_triangles() {
     v.emplace_back(i + 0.5, 0, 1);
     f.push_back({3 * i, 3 * i + 1, 3 * i + 2});
   }
-  return make(v, f);
+  return mesh_of(v, f);
 }
 
 /// The corners of a cube, every face of zero area (a repeated corner or three corners on a line).
@@ -93,37 +84,6 @@ Mesh only_degenerate_faces() {
   m.F.resize(5, 3);
   m.F << 0, 0, 7, 3, 5, 3, 6, 6, 6, 0, 8, 1, 2, 2, 4;
   return m;
-}
-
-Mesh icosphere(int levels) {
-  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<V3> v = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
-                       {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
-  for (auto& p : v) p.normalize();
-  std::vector<std::array<int, 3>> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
-                                       {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                                       {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
-                                       {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
-  for (int l = 0; l < levels; ++l) {
-    std::map<std::pair<int, int>, int> mid;
-    auto midpoint = [&](int a, int b) {
-      const auto key = std::minmax(a, b);
-      const auto it = mid.find(key);
-      if (it != mid.end()) return it->second;
-      v.push_back(((v[static_cast<std::size_t>(a)] + v[static_cast<std::size_t>(b)]) / 2).normalized());
-      return mid[key] = static_cast<int>(v.size()) - 1;
-    };
-    std::vector<std::array<int, 3>> g;
-    for (const auto& tri : f) {
-      const int a = midpoint(tri[0], tri[1]), b = midpoint(tri[1], tri[2]), c = midpoint(tri[2], tri[0]);
-      g.push_back({tri[0], a, c});
-      g.push_back({tri[1], b, a});
-      g.push_back({tri[2], c, b});
-      g.push_back({a, b, c});
-    }
-    f = g;
-  }
-  return make(v, f);
 }
 
 /// A torus around the y axis (major radius R, minor r), outward.
@@ -142,7 +102,7 @@ Mesh torus(double R, double r, int n = 32, int m = 16) {
       f.push_back({a, d, c});
       f.push_back({a, c, b});
     }
-  return make(v, f);
+  return mesh_of(v, f);
 }
 
 /// A centipede: a long box body on ten legs (five a side), overlapping boxes.
@@ -270,7 +230,7 @@ void check_refused(const Outcome& o, const std::string& why) {
 }  // namespace
 
 TEST_CASE("degenerate: a single triangle is refused as flat; with a skeleton of the user's it stylizes") {
-  const Mesh m = make({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {{0, 1, 2}});
+  const Mesh m = mesh_of({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {{0, 1, 2}});
   check_refused(run_mesh(m, "triangle"), "flat or degenerate (bounding box 1 by 1 by 0)");
   CHECK(run_with_template(m, "triangle").ok);
 }
@@ -298,7 +258,7 @@ TEST_CASE("degenerate: a mesh of only degenerate faces encloses nothing (was a c
 }
 
 TEST_CASE("degenerate: all four vertices equal") {
-  const Mesh m = make({{1, 1, 1}, {1, 1, 1}, {1, 1, 1}, {1, 1, 1}}, {{0, 1, 2}, {0, 2, 3}});
+  const Mesh m = mesh_of({{1, 1, 1}, {1, 1, 1}, {1, 1, 1}, {1, 1, 1}}, {{0, 1, 2}, {0, 2, 3}});
   check_refused(run_mesh(m, "equal"), "bounding box 0 by 0 by 0");
   // the template stretched over a point has bones of zero length
   const auto t = run_with_template(m, "equal");
@@ -308,7 +268,7 @@ TEST_CASE("degenerate: all four vertices equal") {
 
 TEST_CASE("degenerate: equal face corners and a vertex in no face (was std::bad_alloc in voxelize)") {
   // the box of all vertices is not flat, the box of the faces is a point
-  const Mesh m = make({{1, 1, 1}, {1, 1, 1}, {1, 1, 1}, {5, 6, 7}}, {{0, 1, 2}});
+  const Mesh m = mesh_of({{1, 1, 1}, {1, 1, 1}, {1, 1, 1}, {5, 6, 7}}, {{0, 1, 2}});
   check_refused(run_mesh(m, "equal_unused"), "bounding box 0 by 0 by 0");
   CHECK(run_with_template(m, "equal_unused").ok);
 }
@@ -326,7 +286,7 @@ TEST_CASE("degenerate: a closed sphere finds no layout; it is not said to enclos
     chibi::EmbedOptions<double> eo;
     eo.resolution = res;
     for (int levels : {1, 3}) {
-      const auto o = run_mesh(icosphere(levels), "sphere", eo);
+      const auto o = run_mesh(chibi_test::icosphere(levels), "sphere", eo);
       INFO("resolution " << res << ", " << levels << " subdivisions: " << o.message);
       check_refused(o, "");
       CHECK_FALSE(has(o.message, "no solid"));
@@ -338,7 +298,7 @@ TEST_CASE("degenerate: a closed sphere finds no layout; it is not said to enclos
   // at 32 cells the one-subdivision sphere's skeleton is a single branch: named as such
   chibi::EmbedOptions<double> eo;
   eo.resolution = 32;
-  CHECK(has(run_mesh(icosphere(1), "sphere", eo).message, "the shape has no extremities"));
+  CHECK(has(run_mesh(chibi_test::icosphere(1), "sphere", eo).message, "the shape has no extremities"));
 }
 
 TEST_CASE("degenerate: a cube, a torus and a ten-legged centipede are not characters") {
@@ -356,7 +316,7 @@ TEST_CASE("degenerate: the sample human plus one vertex at 1e30 (was a crash in 
   const Mesh h = human();
   const int far = static_cast<int>(h.V.rows());
   // the far vertex in a triangle of its own, then in a face with two of the character's vertices
-  const auto a = run_mesh(join(h, make({{1e30, 1e30, 1e30}, {0, 0, 0}, {0, 0.01, 0}}, {{0, 1, 2}})), "far_piece");
+  const auto a = run_mesh(join(h, mesh_of({{1e30, 1e30, 1e30}, {0, 0, 0}, {0, 0.01, 0}}, {{0, 1, 2}})), "far_piece");
   Mesh m = h;
   m.V.conservativeResize(m.V.rows() + 1, 3);
   m.V.row(far) << 1e30, 1e30, 1e30;

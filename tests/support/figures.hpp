@@ -67,8 +67,20 @@ chibi::MeshData<T> tube_figure(const chibi::Skeleton<T>& s, T radius = T(0.03)) 
   return m;
 }
 
+/// A mesh of the points v and the triangles f.
+inline chibi::MeshData<double> mesh_of(const std::vector<Eigen::Vector3d>& v,
+                                       const std::vector<std::array<int, 3>>& f) {
+  chibi::MeshData<double> m;
+  m.V.resize(static_cast<Eigen::Index>(v.size()), 3);
+  m.F.resize(static_cast<Eigen::Index>(f.size()), 3);
+  for (std::size_t i = 0; i < v.size(); ++i) m.V.row(static_cast<Eigen::Index>(i)) = v[i].transpose();
+  for (std::size_t i = 0; i < f.size(); ++i)
+    for (int k = 0; k < 3; ++k) m.F(static_cast<Eigen::Index>(i), k) = f[i][static_cast<std::size_t>(k)];
+  return m;
+}
+
 /// An icosphere of radius 1: the icosahedron subdivided `levels` times, each midpoint projected
-/// back to the sphere.
+/// back to the sphere (exactly mirror-symmetric in x: the construction commutes with x -> -x).
 inline chibi::MeshData<double> icosphere(int levels) {
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
   std::vector<Eigen::Vector3d> v = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
@@ -99,13 +111,7 @@ inline chibi::MeshData<double> icosphere(int levels) {
     }
     f = g;
   }
-  chibi::MeshData<double> m;
-  m.V.resize(static_cast<Eigen::Index>(v.size()), 3);
-  m.F.resize(static_cast<Eigen::Index>(f.size()), 3);
-  for (std::size_t i = 0; i < v.size(); ++i) m.V.row(static_cast<Eigen::Index>(i)) = v[i].transpose();
-  for (std::size_t i = 0; i < f.size(); ++i)
-    for (int k = 0; k < 3; ++k) m.F(static_cast<Eigen::Index>(i), k) = f[i][static_cast<std::size_t>(k)];
-  return m;
+  return mesh_of(v, f);
 }
 
 /// An open cylinder of radius r about the y axis: rings + 1 rings of seg vertices from y = y0 to y1.

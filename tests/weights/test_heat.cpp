@@ -74,44 +74,6 @@ MeshData<double> concat(const MeshData<double>& a, const MeshData<double>& b) {
   return m;
 }
 
-// Unit icosphere (exactly mirror-symmetric in x: the construction commutes with x -> -x).
-MeshData<double> icosphere(int levels) {
-  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Eigen::Vector3d> v = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
-                                    {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
-  for (auto& p : v) p.normalize();
-  std::vector<std::array<int, 3>> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
-                                       {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                                       {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
-                                       {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
-  for (int l = 0; l < levels; ++l) {
-    std::map<std::pair<int, int>, int> mid;
-    auto midpoint = [&](int a, int b) {
-      const auto key = std::minmax(a, b);
-      auto it = mid.find(key);
-      if (it != mid.end()) return it->second;
-      v.push_back(((v[static_cast<std::size_t>(a)] + v[static_cast<std::size_t>(b)]) / 2).normalized());
-      return mid[key] = static_cast<int>(v.size()) - 1;
-    };
-    std::vector<std::array<int, 3>> g;
-    for (const auto& tri : f) {
-      const int a = midpoint(tri[0], tri[1]), b = midpoint(tri[1], tri[2]), c = midpoint(tri[2], tri[0]);
-      g.push_back({tri[0], a, c});
-      g.push_back({tri[1], b, a});
-      g.push_back({tri[2], c, b});
-      g.push_back({a, b, c});
-    }
-    f = g;
-  }
-  MeshData<double> m;
-  m.V.resize(static_cast<Eigen::Index>(v.size()), 3);
-  m.F.resize(static_cast<Eigen::Index>(f.size()), 3);
-  for (std::size_t i = 0; i < v.size(); ++i) m.V.row(static_cast<Eigen::Index>(i)) = v[i].transpose();
-  for (std::size_t i = 0; i < f.size(); ++i)
-    for (int k = 0; k < 3; ++k) m.F(static_cast<Eigen::Index>(i), k) = f[i][static_cast<std::size_t>(k)];
-  return m;
-}
-
 MeshData<double> load_obj(const std::string& path) {
   std::ifstream in(path);
   std::vector<double> v;
@@ -237,7 +199,7 @@ TEST_CASE_TEMPLATE("closest_point_on_segment: parameter, clamping and exact end 
 }
 
 TEST_CASE("TriangleTree: segment queries agree with a brute-force loop and with inside/outside") {
-  const auto m = icosphere(3);
+  const auto m = chibi_test::icosphere(3);
   const chibi::geometry::TriangleTree<double> tree(m.V, m.F);
   CHECK(tree.size() == int(m.F.rows()));
   auto brute = [&](const Eigen::Vector3d& s, const Eigen::Vector3d& e) {
@@ -286,7 +248,7 @@ TEST_CASE("TriangleTree: segment queries agree with a brute-force loop and with 
 }
 
 TEST_CASE_TEMPLATE("TriangleTree: closest points agree with a brute-force loop", T, float, double) {
-  const auto m0 = icosphere(2);
+  const auto m0 = chibi_test::icosphere(2);
   const auto m = cast<T>(m0);
   const chibi::geometry::TriangleTree<T> tree(m.V, m.F);
   // brute force: the minimum over triangles of the distance to a dense sampling refined by
@@ -382,7 +344,7 @@ TEST_CASE_TEMPLATE("heat_weights: capsule with a 3-bone chain", T, float, double
 TEST_CASE_TEMPLATE("heat_weights: a mirror-symmetric mesh and skeleton give mirrored weights", T, float, double) {
   // A dumbbell (icosphere stretched along x, pinched in the middle, bent up at the ends):
   // exactly symmetric under x -> -x.
-  auto m0 = icosphere(3);
+  auto m0 = chibi_test::icosphere(3);
   for (Eigen::Index i = 0; i < m0.V.rows(); ++i) {
     const double x = m0.V(i, 0);
     const double pinch = 0.45 + 0.55 * x * x;
