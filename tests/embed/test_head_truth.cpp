@@ -22,6 +22,8 @@
 #include <chibi/embed/embed.hpp>
 #include <chibi/io/io.hpp>
 
+#include <Eigen/Geometry>
+
 #if CHIBI_HAVE_JSON
 #include "support/heads.hpp"
 #endif
@@ -130,6 +132,27 @@ TEST_CASE("embedding: the head against heads.json on every shared character") {
     ++checked;
   }
   CHECK(checked >= 8);
+}
+
+// homer's neck sections are near-equal from the chin to the crown: a turn of a tenth of a degree
+// moved their smallest count 4% of the height up (the neck 5.8% off the plane) until the neck took
+// the soft minimum of the sections (fit.hpp narrowest_section)
+TEST_CASE("embedding: homer turned a fraction of a degree keeps his neck at the chin") {
+  const auto path = chibi_test::real_mesh("heads.json");
+  if (path.empty()) return;
+  std::ifstream f(path);
+  const auto t = nlohmann::json::parse(f).at("homer");
+  const auto mesh = chibi::io::read_mesh(chibi_test::meshes_dir() / t.at("file").get<std::string>());
+  const V3 pp = vec(t.at("plane").at("p")), pn = vec(t.at("plane").at("n")).normalized();
+  const double height = t.at("height").get<double>();
+  for (const double deg : {-0.1, 0.5, 1.0, 30.0}) {
+    CAPTURE(deg);
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(deg * M_PI / 180, V3::UnitY()).toRotationMatrix();
+    chibi::MeshData<double> turned{(mesh.V * R.transpose()).eval(), mesh.F};
+    const auto s = chibi::embed(turned, chibi::TemplateKind::human).skeleton;
+    const V3 neck = R.transpose() * s.joints[std::size_t(s.at("neck"))].position;
+    CHECK(std::abs((neck - pp).dot(pn)) / height <= 0.05);
+  }
 }
 #else
 TEST_CASE("embedding: the head against heads.json on every shared character") {

@@ -130,7 +130,17 @@ inline double narrowest_section(const EmbedSpace& s, const Polyline& q, double a
   double before = 0;
   for (std::size_t i = 0; i <= imin; ++i) before = std::max(before, area[i]);
   if (!(area[imin] < 0.9 * std::min(before, area[imax]))) return -1.0;
-  return arc[imin];
+  // a soft minimum: cell counts move by several percent when the solid turns a fraction of a
+  // degree against the grid, and a neck of near-equal sections has its smallest one anywhere
+  // along it (homer's traded places 4% of the height apart at 0.1 degrees); the sections within
+  // 10% of the smallest, weighted by how close they come to it, give the arc length
+  double sw = 0, sa = 0;
+  for (std::size_t i = 0; i < imax; ++i) {
+    const double w = std::max(0.0, 1.0 - (area[i] - area[imin]) / (0.1 * area[imin]));
+    sw += w;
+    sa += w * arc[i];
+  }
+  return sw > 0 ? sa / sw : arc[imin];
 }
 
 /// @brief Arc length where q, going from its narrowest point between a and b towards the widest
