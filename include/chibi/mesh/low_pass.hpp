@@ -70,24 +70,11 @@ Positions<Scalar> low_pass_core(const MeshData<Scalar>& mesh, Scalar sigma,
   const auto& F = mesh.F;
   // === Build K (positive semi-definite cotangent matrix), M, then P = M + sigma^2 K_s
   Vector M = mixed_voronoi_areas_core(V, F);
-  std::vector<Eigen::Triplet<Scalar>> trip;  // the off-diagonal entries; the diagonal from their sums
-  trip.reserve(static_cast<std::size_t>(F.rows()) * 6 + static_cast<std::size_t>(n));
-  for (Eigen::Index f = 0; f < F.rows(); ++f) {
-    const int idx[3] = {F(f, 0), F(f, 1), F(f, 2)};
-    if (idx[0] == idx[1] || idx[1] == idx[2] || idx[2] == idx[0]) continue;
-    Scalar c[3];
-    face_half_cotangents<Scalar>(V.row(idx[0]).transpose(), V.row(idx[1]).transpose(), V.row(idx[2]).transpose(), c);
-    for (int k = 0; k < 3; ++k) {
-      if (c[k] == Scalar(0)) continue;
-      const int a = idx[(k + 1) % 3], b = idx[(k + 2) % 3];
-      trip.emplace_back(a, b, -c[k]);
-      trip.emplace_back(b, a, -c[k]);
-    }
-  }
-  for (Eigen::Index i = 0; i < n; ++i) trip.emplace_back(i, i, Scalar(0));  // every diagonal entry present
-  Sparse K(n, n);
-  K.setFromTriplets(trip.begin(), trip.end());
-  trip = {};
+  // K = -L (mesh/laplacian.hpp), every diagonal entry present (a vertex in no face has none in L);
+  // its diagonal, like P's, is set from the row sums below
+  Sparse K = -cotangent_laplacian_core(V, F);
+  for (Eigen::Index i = 0; i < n; ++i) K.coeffRef(i, i) += Scalar(0);
+  K.makeCompressed();
   const Scalar floor = static_cast<Scalar>(kLowPassMassFloor) * (n > 0 ? M.sum() / Scalar(n) : Scalar(0));
   if (!(floor > Scalar(0))) return V;  // no area at all: nothing to filter
   M = M.cwiseMax(floor);
