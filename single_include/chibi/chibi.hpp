@@ -9358,8 +9358,8 @@ inline QuadrupedPlacement place_quadruped(const EmbedSpace& s, const QuadrupedCh
 
 #include <algorithm>
 #include <chrono>
-#include <exception>
 #include <cmath>
+#include <exception>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -9841,18 +9841,22 @@ inline void fit_human_alternatives(const EmbedSpace& s, const geometry::WindingT
     return c.head == b.head && std::min(c.foot[0], c.foot[1]) == std::min(b.foot[0], b.foot[1]) &&
            std::max(c.foot[0], c.foot[1]) == std::max(b.foot[0], b.foot[1]);
   };
+  // (sorted by cost: once the next is beyond the margin, so are the rest)
+  auto next_within_margin = [&](std::size_t k) {
+    return k + 1 < hcs.size() && hcs[k + 1].cost <= b.cost + kHumanAlternativeMargin;
+  };
   for (std::size_t k = 0; k < hcs.size(); ++k) {
     if (k > 0 && !same_body(hcs[k])) {
-      if (k + 1 < hcs.size() && hcs[k + 1].cost <= b.cost + kHumanAlternativeMargin) continue;
-      std::rethrow_exception(first);
+      if (next_within_margin(k)) continue;
+      break;
     }
     EmbedOutcome attempt = out;
     try {
       fit_template(s, tree, job, TemplateKind::human, hcs[k], qc, attempt);
     } catch (const Error&) {
       if (k == 0) first = std::current_exception();
-      if (k + 1 < hcs.size() && hcs[k + 1].cost <= hcs.front().cost + kHumanAlternativeMargin) continue;
-      std::rethrow_exception(first);
+      if (next_within_margin(k)) continue;
+      break;
     }
     if (k > 0)
       attempt.warnings.push_back("the best human layout failed its checks; the next best that passes (" +
@@ -9862,6 +9866,7 @@ inline void fit_human_alternatives(const EmbedSpace& s, const geometry::WindingT
     out = attempt;
     return;
   }
+  std::rethrow_exception(first);  // (set: only a failed best layout gets past it)
 }
 
 /// @brief The extremity hints of a job (positions of joints that end limbs in either template).
