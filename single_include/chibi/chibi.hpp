@@ -13864,20 +13864,15 @@ class Stylizer {
     if (p.importance.size() && p.importance.size() != n)
       detail::fail(ErrorCode::invalid_argument, fn, "importance has ", p.importance.size(), " values but the mesh has ",
                    n, " vertices");
-    if (!std::isfinite(p.detail_size) || p.detail_size < 0 || p.detail_size > Scalar(0.5))
-      detail::fail(ErrorCode::invalid_argument, fn, "detail_size must be in [0, 0.5] (got ", p.detail_size, ")");
-    if (!std::isfinite(p.limb_radial_exponent) || p.limb_radial_exponent < 0 || p.limb_radial_exponent > Scalar(4))
-      detail::fail(ErrorCode::invalid_argument, fn, "limb_radial_exponent must be in [0, 4] (got ",
-                   p.limb_radial_exponent, ")");
-    if (!std::isfinite(p.limb_profile_exponent) || p.limb_profile_exponent < 0 || p.limb_profile_exponent > Scalar(4))
-      detail::fail(ErrorCode::invalid_argument, fn, "limb_profile_exponent must be in [0, 4] (got ",
-                   p.limb_profile_exponent, ")");
-    if (!std::isfinite(p.detail_reduction) || p.detail_reduction < 0 || p.detail_reduction > Scalar(0.1))
-      detail::fail(ErrorCode::invalid_argument, fn, "detail_reduction must be in [0, 0.1] (got ", p.detail_reduction,
-                   ")");
-    if (!std::isfinite(p.head_detail_reduction) || p.head_detail_reduction < 0 || p.head_detail_reduction > Scalar(1))
-      detail::fail(ErrorCode::invalid_argument, fn, "head_detail_reduction must be in [0, 1] (got ",
-                   p.head_detail_reduction, ")");
+    auto check_range = [&](Scalar x, const char* name, const char* range, Scalar hi) {  // [0, hi]
+      if (!std::isfinite(x) || x < 0 || x > hi)
+        detail::fail(ErrorCode::invalid_argument, fn, name, " must be in ", range, " (got ", x, ")");
+    };
+    check_range(p.detail_size, "detail_size", "[0, 0.5]", Scalar(0.5));
+    check_range(p.limb_radial_exponent, "limb_radial_exponent", "[0, 4]", Scalar(4));
+    check_range(p.limb_profile_exponent, "limb_profile_exponent", "[0, 4]", Scalar(4));
+    check_range(p.detail_reduction, "detail_reduction", "[0, 0.1]", Scalar(0.1));
+    check_range(p.head_detail_reduction, "head_detail_reduction", "[0, 1]", Scalar(1));
     for (Eigen::Index i = 0; i < p.importance.size(); ++i)
       if (!std::isfinite(p.importance(i)) || p.importance(i) < 0)
         detail::fail(ErrorCode::invalid_argument, fn, "importance of vertex ", i, " must be a number >= 0 (got ",
