@@ -10,6 +10,7 @@
 // Characters known to miss a bound are listed with the bound and the reason; every other bound
 // must hold for them, and a listed bound must still fail (a fix takes them off the list).
 #include "support/fixtures.hpp"
+#include "support/measure.hpp"
 
 #include <chibi/embed/embed.hpp>
 #include <chibi/io/io.hpp>
@@ -100,16 +101,11 @@ TEST_CASE("the SD output against heads.json: mesh head ratio, head size, flipped
     REQUIRE(r.V.allFinite());
     const double ratio = extent(r.V, ax) / extent(r.V, ax, &head);
     const double size = rms_size(r.V, head) / rms_size(mesh.V, head);
-    int flipped = 0;
-    for (Eigen::Index k = 0; k < mesh.F.rows(); ++k) {
-      const V3 a0 = mesh.V.row(mesh.F(k, 0)), b0 = mesh.V.row(mesh.F(k, 1)), c0 = mesh.V.row(mesh.F(k, 2));
-      const V3 a1 = r.V.row(mesh.F(k, 0)), b1 = r.V.row(mesh.F(k, 1)), c1 = r.V.row(mesh.F(k, 2));
-      if ((b0 - a0).cross(c0 - a0).dot((b1 - a1).cross(c1 - a1)) < 0) ++flipped;
-    }
-    MESSAGE(name << ": mesh head ratio " << ratio << " for 2.5, head size " << size << ", flipped "
-                 << 100.0 * flipped / double(mesh.F.rows()) << "%");
+    const double flipped = chibi_test::flipped_fraction(mesh, r.V);
+    MESSAGE(name << ": mesh head ratio " << ratio << " for 2.5, head size " << size << ", flipped " << 100.0 * flipped
+                 << "%");
     const bool ratio_ok = std::abs(ratio - 2.5) <= 0.1 * 2.5, head_ok = std::abs(size - 1.0) <= 0.1;
-    CHECK(flipped < 0.005 * double(mesh.F.rows()));
+    CHECK(flipped < 0.005);
     const auto miss = kKnownMisses.find(name);
     if (miss == kKnownMisses.end()) {
       CHECK(ratio_ok);
